@@ -1,0 +1,1 @@
+"""Yaw/furl dynamics models."""

@@ -1,0 +1,258 @@
+"""The paper's 2-DOF Lagrangian yaw/furl dynamics (Eqs. 7-23), with stops, friction and rotor speed.
+
+State x = (θ, ψ, θ̇, ψ̇, Ω, rotor azimuth). With r_T(ψ) the tail centre of mass in N and k̂ the furl
+axis:
+    J1(ψ) = M_T |ẑ × r_T|² + J_ot (ẑ·k̂)² + J_gy
+    J2    = M_T |∂r_T/∂ψ|² + J_ot
+    J3(ψ) = M_T (∂r_T/∂ψ)·(ẑ × r_T) + J_ot (ẑ·k̂)
+    [J1 J3] [θ̈]   [Q_θ − J1′ψ̇θ̇ − J3′ψ̇²     − b1θ̇ − friction]
+    [J3 J2] [ψ̈] = [Q_ψ + ½J1′θ̇² − dV/dψ     − b2ψ̇ − friction + stops]
+Generalized forces come from virtual work, Q_q = Σ F·∂r/∂q, so no moment sign can go wrong.
+Dry friction follows Karnopp's stick-slip law: a joint slower than `stick_rate` sticks (its
+acceleration brings its rate to zero within two steps) while the moment needed to hold it stays
+below static_ratio × the sliding moment; otherwise it slides against the sliding moment.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from furl_twin.model import params as P
+from furl_twin.model.rotor import fixed_tsr, free_speed
+from furl_twin.model.vane import polar_vane
+from furl_twin.model.vane.polar_vane import lookup
+from furl_twin.model.wake import parabolic
+
+NAME = "lagrange"
+NX = 6
+# auxiliary outputs of one evaluation
+A_THRUST, A_TORQUE, A_QTH, A_QPSI, A_ERR, A_UVANE, A_WAKE, A_CONTACT, A_ALPHA, A_OMEGA = range(10)
+A_FX, A_FY, A_FZ, A_POWER, A_GEN, A_SPEED, A_QTH_ROTOR, A_QTH_VANE, A_FRIC_Y, A_FRIC_F = range(10, 20)
+NAUX = 20
+
+
+@njit(cache=True)
+def _interp(xs, ys, x):
+    n = xs.shape[0]
+    if n == 0 or x <= xs[0]:
+        return 0.0 if n == 0 else ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    i = np.searchsorted(xs, x) - 1
+    f = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return ys[i] * (1.0 - f) + ys[i + 1] * f
+
+
+@njit(cache=True)
+def _v(p, i):
+    return p[i], p[i + 1], p[i + 2]
+
+
+@njit(cache=True)
+def _rot(p, base, cp, sp):
+    """Vector par + cos ψ perp + sin ψ (k × perp) stored at p[base:base+9]."""
+    return (p[base] + cp * p[base + 3] + sp * p[base + 6],
+            p[base + 1] + cp * p[base + 4] + sp * p[base + 7],
+            p[base + 2] + cp * p[base + 5] + sp * p[base + 8])
+
+
+@njit(cache=True)
+def _drot(p, base, cp, sp):
+    """d/dψ of _rot: k × (vector)."""
+    return (-sp * p[base + 3] + cp * p[base + 6],
+            -sp * p[base + 4] + cp * p[base + 7],
+            -sp * p[base + 5] + cp * p[base + 8])
+
+
+@njit(cache=True)
+def mass_terms(p, psi):
+    """(J1, J2, J3, J1′, J3′, dV/dψ, potential V) at furl angle psi."""
+    cp, sp = math.cos(psi), math.sin(psi)
+    hx, hy, hz = _v(p, P.HINGE)
+    ox, oy, oz = _rot(p, P.T_PAR, cp, sp)
+    rx, ry, rz = hx + ox, hy + oy, hz + oz
+    dx, dy, dz = _drot(p, P.T_PAR, cp, sp)
+    ddx, ddy = -cp * p[P.T_PERP] - sp * p[P.T_KX], -cp * p[P.T_PERP + 1] - sp * p[P.T_KX + 1]
+    mt, jot, kz = p[P.MT], p[P.JOT], p[P.K + 2]
+    j1 = mt * (rx * rx + ry * ry) + jot * kz * kz + p[P.JGY]
+    j2 = mt * (dx * dx + dy * dy + dz * dz) + jot
+    j3 = mt * (-ry * dx + rx * dy) + jot * kz
+    j1p = 2.0 * mt * (rx * dx + ry * dy)
+    j3p = mt * (-ry * ddx + rx * ddy)
+    return j1, j2, j3, j1p, j3p, mt * p[P.G] * dz, mt * p[P.G] * rz
+
+
+@njit(cache=True)
+def stop_moment(p, psi, psid):
+    """Furl stop moment (paper Eq. 36 springs + dampers, never pulling) and contact flag (−1, 0, +1)."""
+    m = 0.0
+    contact = 0.0
+    if psi < p[P.PSI_LO]:
+        m = -p[P.K_LO] * (psi - p[P.PSI_LO])
+        contact = -1.0
+    elif psi > p[P.PSI_UP]:
+        m = -p[P.K_UP] * (psi - p[P.PSI_UP])
+        contact = 1.0
+    if psi < p[P.PSI_LO_D]:
+        m -= p[P.C_LO] * psid
+    elif psi > p[P.PSI_UP_D]:
+        m -= p[P.C_UP] * psid
+    if contact < 0.0 and m < 0.0:
+        m = 0.0
+    if contact > 0.0 and m > 0.0:
+        m = 0.0
+    if p[P.PRELOAD] > 0.0:
+        band = 0.5 * math.pi / 180.0
+        f = 1.0 - (psi - p[P.PSI_LO]) / band
+        if f > 1.0:
+            f = 1.0
+        if f > 0.0:
+            m -= p[P.PRELOAD] * f
+    return m, contact
+
+
+@njit(cache=True)
+def _solve(j1, j2, j3, f1, f2, fix1, a1, fix2, a2):
+    """Accelerations and holding moments with DOF i prescribed (fix_i) to acceleration a_i."""
+    if fix1 and fix2:
+        return a1, a2, f1 - j1 * a1 - j3 * a2, f2 - j3 * a1 - j2 * a2
+    if fix1:
+        acc2 = (f2 - j3 * a1) / j2
+        return a1, acc2, f1 - j1 * a1 - j3 * acc2, 0.0
+    if fix2:
+        acc1 = (f1 - j3 * a2) / j1
+        return acc1, a2, 0.0, f2 - j3 * acc1 - j2 * a2
+    det = j1 * j2 - j3 * j3
+    return (j2 * f1 - j3 * f2) / det, (j1 * f2 - j3 * f1) / det, 0.0, 0.0
+
+
+@njit(cache=True)
+def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
+    """θ̈, ψ̈ and the dry-friction moments (Karnopp stick-slip) for driving moments f1, f2."""
+    mc1, mc2, eps, tau = p[P.MC1], p[P.MC2], p[P.STICK], 2.0 * p[P.DT]
+    static = p[P.STATIC]
+    stick1 = mc1 > 0.0 and abs(thd) < eps
+    stick2 = mc2 > 0.0 and abs(psd) < eps
+    s1 = 1.0 if thd > 0.0 else -1.0
+    s2 = 1.0 if psd > 0.0 else -1.0
+    slide1 = mc1 if (mc1 > 0.0 and not stick1) else 0.0
+    slide2 = mc2 if (mc2 > 0.0 and not stick2) else 0.0
+    for _ in range(3):
+        g1 = f1 - (s1 * slide1 if not stick1 else 0.0)
+        g2 = f2 - (s2 * slide2 if not stick2 else 0.0)
+        a1, a2, h1, h2 = _solve(j1, j2, j3, g1, g2, stick1, -thd / tau, stick2, -psd / tau)
+        changed = False
+        if stick1 and abs(h1) > static * mc1:
+            stick1, slide1, s1, changed = False, mc1, (1.0 if h1 > 0.0 else -1.0), True
+        if stick2 and abs(h2) > static * mc2:
+            stick2, slide2, s2, changed = False, mc2, (1.0 if h2 > 0.0 else -1.0), True
+        if not changed:
+            fr1 = h1 if stick1 else s1 * slide1
+            fr2 = h2 if stick2 else s2 * slide2
+            return a1, a2, fr1, fr2
+    fr1 = h1 if stick1 else s1 * slide1
+    fr2 = h2 if stick2 else s2 * slide2
+    return a1, a2, fr1, fr2
+
+
+@njit(cache=True)
+def evaluate(x, wx, wy, p, vt, rt, gt, dx, aux):
+    """Time derivative dx of state x in world wind (wx, wy); fills aux with the loads.
+
+    vt = (alpha0, dalpha, cl, cd) vane polar on a uniform grid; rt = (tsr0, dtsr, ct, cq, a) rotor
+    tables on a uniform grid; gt = (generator speed, torque) table (generator side).
+    """
+    th, psi, thd, psd, om = x[0], x[1], x[2], x[3], x[4]
+    ct_, st_ = math.cos(th), math.sin(th)
+    # wind in N
+    wnx, wny = ct_ * wx + st_ * wy, -st_ * wx + ct_ * wy
+    speed = math.sqrt(wx * wx + wy * wy)
+    if speed > 1e-9:
+        ux, uy = wnx / speed, wny / speed
+    else:
+        ux, uy = 1.0, 0.0
+    # yaw error θ − φ_w: the wind's angle in N is −err
+    err = -math.atan2(uy, ux)
+    cos_err = ux
+    # ---- rotor
+    rcx, rcy, rcz = _v(p, P.RC)
+    ax, ay, az = _v(p, P.RAX)
+    v_axial = wnx * ax + wny * ay
+    lat_n = math.sqrt(ax * ax + ay * ay)
+    latx, laty = -ay / lat_n, ax / lat_n
+    radius = p[P.R]
+    gen = 0.0
+    if p[P.GEN_MODEL] == 1.0:
+        gear = p[P.GEAR]
+        gen = gear * _interp(gt[0], gt[1], gear * om)
+    if p[P.ROTOR_MODEL] == 0.0:
+        thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
+            speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
+            rt[0][0], rt[1][0], rt[2], rt[3], rt[4])
+    else:
+        thrust, torque, a_ind, om_now, omd = free_speed.loads(
+            speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
+            rt[0][0], rt[1][0], rt[2], rt[3], rt[4])
+    if p[P.THRUST_AXIS] == 1.0:
+        fx, fy, fz = thrust * ax, thrust * ay, thrust * az
+    else:
+        fx, fy, fz = thrust * ux, thrust * uy, 0.0
+    shift = p[P.ASHIFT] * radius * math.sin(err)
+    acx = rcx - p[P.AC_OFF] * ax + shift * latx
+    acy = rcy - p[P.AC_OFF] * ay + shift * laty
+    q_rot = acx * fy - acy * fx
+    # ---- tail
+    cp, sp = math.cos(psi), math.sin(psi)
+    hx, hy, hz = _v(p, P.HINGE)
+    ox, oy, oz = _rot(p, P.V_PAR, cp, sp)
+    vx, vy, vz = hx + ox, hy + oy, hz + oz
+    dvx, dvy, dvz = _drot(p, P.V_PAR, cp, sp)
+    cx, cy, cz = _rot(p, P.C_PAR, cp, sp)
+    sx, sy, sz = _rot(p, P.S_PAR, cp, sp)
+    if p[P.WAKE_MODEL] == 1.0:
+        b = parabolic.deficit(vx, vy, vz, rcx, rcy, rcz, latx, laty, ux, uy, radius, a_ind,
+                              p[P.WAKE_DEPTH], p[P.WAKE_WIDTH])
+    else:
+        b = 0.0
+    # relative wind at the vane: wake-reduced wind minus the vane's velocity
+    rux = (1.0 - b) * wnx - (thd * -vy + psd * dvx)
+    ruy = (1.0 - b) * wny - (thd * vx + psd * dvy)
+    ruz = -(psd * dvz)
+    fvx, fvy, fvz, alpha = polar_vane.force(rux, ruy, ruz, cx, cy, cz, sx, sy, sz, p[P.RHO], p[P.VANE_AREA],
+                                            p[P.VANE_SCALE], vt[0][0], vt[1][0], vt[2], vt[3])
+    q_vane_th = vx * fvy - vy * fvx
+    q_vane_psi = dvx * fvx + dvy * fvy + dvz * fvz
+    # ---- dynamics
+    j1, j2, j3, j1p, j3p, dvdpsi, _pot = mass_terms(p, psi)
+    m_stop, contact = stop_moment(p, psi, psd)
+    f1 = q_rot + q_vane_th - j1p * psd * thd - j3p * psd * psd - p[P.B1] * thd
+    f2 = q_vane_psi + m_stop + 0.5 * j1p * thd * thd - dvdpsi - p[P.B2] * psd
+    a1, a2, fr1, fr2 = accelerations(p, j1, j2, j3, f1, f2, thd, psd)
+    dx[0] = thd
+    dx[1] = psd
+    dx[2] = a1
+    dx[3] = a2
+    dx[4] = omd
+    dx[5] = om_now
+    aux[A_THRUST] = thrust
+    aux[A_TORQUE] = torque
+    aux[A_QTH] = q_rot + q_vane_th
+    aux[A_QPSI] = q_vane_psi + m_stop
+    aux[A_ERR] = err
+    aux[A_UVANE] = math.sqrt(rux * rux + ruy * ruy + ruz * ruz)
+    aux[A_WAKE] = b
+    aux[A_CONTACT] = contact
+    aux[A_ALPHA] = alpha
+    aux[A_OMEGA] = om_now
+    aux[A_FX] = fx
+    aux[A_FY] = fy
+    aux[A_FZ] = fz
+    aux[A_POWER] = torque * om_now
+    aux[A_GEN] = gen
+    aux[A_SPEED] = speed
+    aux[A_QTH_ROTOR] = q_rot
+    aux[A_QTH_VANE] = q_vane_th
+    aux[A_FRIC_Y] = fr1
+    aux[A_FRIC_F] = fr2

@@ -1,0 +1,68 @@
+"""Layout of the per-turbine parameter vector the numba kernel reads.
+
+`pack(values, geometry, dt)` turns validated config values (furl_twin.schema) and the geometry into
+one float64 row; a batch of turbines is a 2-D array of such rows. Each name below is an index.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from furl_twin.model.geometry import Geometry
+
+_NAMES = (
+    "RHO G MT JOT JGY R TSR ASHIFT THRUST_AXIS THRUST_SCALE JROT GEAR VANE_AREA VANE_SCALE "
+    "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
+    "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT"
+).split()
+for _i, _n in enumerate(_NAMES):
+    globals()[_n] = _i
+_VEC = ("RC", "RAX", "HINGE", "K", "T_PAR", "T_PERP", "T_KX", "V_PAR", "V_PERP", "V_KX",
+        "C_PAR", "C_PERP", "C_KX", "S_PAR", "S_PERP", "S_KX")
+for _j, _n in enumerate(_VEC):
+    globals()[_n] = len(_NAMES) + 3 * _j
+NP = len(_NAMES) + 3 * len(_VEC)
+
+ROTOR_MODELS = {"fixed_tsr": 0, "free_speed": 1}
+WAKE_MODELS = {"none": 0, "parabolic": 1}
+GENERATOR_MODELS = {"none": 0, "table": 1}
+
+
+def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Parts of v parallel and normal to k, and k × normal part: v(ψ) = par + cos ψ perp + sin ψ kx."""
+    par = (v @ k) * k
+    perp = v - par
+    return par, perp, np.cross(k, perp)
+
+
+def pack(v: dict, g: Geometry, dt: float) -> np.ndarray:
+    """One parameter row from validated values `v` and geometry `g`."""
+    p = np.zeros(NP)
+    d = math.radians
+    p[RHO], p[G], p[MT], p[JOT], p[JGY] = v["rho"], v["g"], v["MT"], v["J_ot"], v["J_gy"]
+    p[R], p[TSR], p[ASHIFT] = v["R"], v["tsr"], v["a_shift"]
+    p[THRUST_AXIS] = 1.0 if v["thrust_direction"] == "axis" else 0.0
+    p[THRUST_SCALE], p[JROT], p[GEAR] = v["thrust_scale"], v["J_rot"], v["gear_ratio"]
+    p[VANE_AREA], p[VANE_SCALE] = v["vane_area"], v["vane_lift_scale"]
+    p[WAKE_DEPTH], p[WAKE_WIDTH] = v["wake_depth"], v["wake_width"]
+    p[PSI_LO], p[PSI_UP] = d(v["furl_lower_deg"]), d(v["furl_upper_deg"])
+    p[K_LO], p[K_UP], p[C_LO], p[C_UP] = v["k_lower"], v["k_upper"], v["c_lower"], v["c_upper"]
+    lo_d = v["furl_lower_damper_deg"]
+    up_d = v["furl_upper_damper_deg"]
+    p[PSI_LO_D] = d(v["furl_lower_deg"] if lo_d is None else lo_d)
+    p[PSI_UP_D] = d(v["furl_upper_deg"] if up_d is None else up_d)
+    p[PRELOAD] = v["furl_preload"]
+    p[B1], p[B2], p[MC1], p[MC2] = v["yaw_viscous"], v["furl_viscous"], v["yaw_coulomb"], v["furl_coulomb"]
+    p[STATIC], p[STICK] = v["static_ratio"], v["stick_rate"]
+    p[ROTOR_MODEL] = ROTOR_MODELS[v["rotor_model"]]
+    p[WAKE_MODEL] = WAKE_MODELS[v["wake_model"]]
+    p[GEN_MODEL] = GENERATOR_MODELS[v["generator_model"]]
+    p[AC_OFF] = g.ac_offset
+    p[DT] = dt
+    k = g.furl_axis
+    p[RC:RC + 3], p[RAX:RAX + 3], p[HINGE:HINGE + 3], p[K:K + 3] = g.rotor_center, g.rotor_axis, g.hinge, k
+    for base, vec in ((T_PAR, g.tail_cm - g.hinge), (V_PAR, g.vane_ac - g.hinge), (C_PAR, g.vane_chord), (S_PAR, g.vane_span)):
+        par, perp, kx = _split(k, vec)
+        p[base:base + 3], p[base + 3:base + 6], p[base + 6:base + 9] = par, perp, kx
+    return p

@@ -1,0 +1,26 @@
+"""Rotor at its operating tip-speed ratio (the paper's policy).
+
+Ω = λ V / R follows the free-stream speed; the aligned thrust F⁰ = ½ρπR² C_T(λ) V² comes from the
+BEM tables and the paper's cos² law scales it with the yaw error (Eq. 24).
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from furl_twin.model.vane.polar_vane import lookup
+
+NAME = "fixed_tsr"
+FIELDS = ("tsr", "R", "a_shift", "thrust_direction", "thrust_scale")
+
+
+@njit(cache=True)
+def loads(speed, v_axial, cos_err, omega, radius, tsr, rho, scale, j_rot, gen_torque, t0, dt, ct, cq, ai):
+    """(thrust N, aero torque N·m, mean axial induction, rotor speed rad/s, d(omega)/dt)."""
+    area = math.pi * radius * radius
+    c2 = cos_err * cos_err
+    q = 0.5 * rho * area * speed * speed * scale
+    thrust = q * lookup(t0, dt, ct, tsr) * c2
+    torque = q * radius * lookup(t0, dt, cq, tsr) * c2
+    return thrust, torque, lookup(t0, dt, ai, tsr), tsr * speed / radius, 0.0

@@ -1,0 +1,40 @@
+"""Rotor speed as a degree of freedom: J_rot Ω̇ = Q_aero − gear·Q_gen(gear·Ω).
+
+The rotor sees the wind component along its axis, V_n = V cos(yaw error) (the momentum form of the
+paper's cos² law); λ = ΩR/V_n indexes the BEM tables. A wind from behind (V_n < 0) pushes the
+other way with the same coefficients.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from furl_twin.model.vane.polar_vane import lookup
+
+NAME = "free_speed"
+FIELDS = ("R", "J_rot", "gear_ratio", "a_shift", "thrust_direction", "thrust_scale")
+
+
+@njit(cache=True)
+def loads(speed, v_axial, cos_err, omega, radius, tsr, rho, scale, j_rot, gen_torque, t0, dt, ct, cq, ai):
+    """(thrust N, aero torque N·m, mean axial induction, rotor speed rad/s, d(omega)/dt)."""
+    vn = abs(v_axial)
+    area = math.pi * radius * radius
+    tmax = t0 + dt * (ct.shape[0] - 1)
+    if vn * tmax > abs(omega) * radius:
+        lam = abs(omega) * radius / vn
+        q = 0.5 * rho * area * vn * vn * scale
+        c_t = lookup(t0, dt, ct, lam)
+        c_q = lookup(t0, dt, cq, lam)
+    else:
+        # beyond the table (tip speed >> wind): coefficients scale as 1/λ² at the last entry
+        vt = abs(omega) * radius / tmax
+        q = 0.5 * rho * area * vt * vt * scale
+        lam = tmax
+        c_t = ct[ct.shape[0] - 1]
+        c_q = cq[cq.shape[0] - 1]
+    sgn = 1.0 if v_axial >= 0.0 else -1.0
+    thrust = sgn * q * c_t
+    torque = sgn * q * radius * c_q
+    return thrust, torque, lookup(t0, dt, ai, lam), omega, (torque - gen_torque) / j_rot

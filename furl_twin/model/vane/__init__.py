@@ -1,0 +1,1 @@
+"""Tail vane aerodynamics models."""

@@ -1,0 +1,1 @@
+"""Rotor near-wake models at the vane."""

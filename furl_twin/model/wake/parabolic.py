@@ -1,0 +1,37 @@
+"""Paper's parabolic near wake (Eqs. 37-45): the deficit b at the vane, U_vane = V (1 - b).
+
+The wake is a paraboloid whose base is the rotor disk projected along the wind (half-widths
+R|cos(yaw error)| across, R vertically), swept downwind. Its centre-line deficit is
+K = wake_depth · 2a (a: the rotor's mean axial induction from BEM), capped at 0.95.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+NAME = "parabolic"
+FIELDS = ("wake_depth", "wake_width")
+
+
+@njit(cache=True, fastmath=False)
+def deficit(vx, vy, vz, rcx, rcy, rcz, lat_x, lat_y, ux, uy, radius, a_ind, depth, width):
+    """Deficit b at point v for wind unit vector u (N frame), rotor centre rc and in-plane lateral axis lat."""
+    dx, dy, dz = vx - rcx, vy - rcy, vz - rcz
+    if dx * ux + dy * uy <= 0.0:
+        return 0.0
+    # lateral unit vector normal to the wind, horizontal: (-uy, ux)
+    xl = -dx * uy + dy * ux
+    half = width * radius * abs(-lat_x * uy + lat_y * ux)
+    hz = width * radius
+    if half <= 1e-9:
+        return 0.0
+    e = (xl / half) ** 2 + (dz / hz) ** 2
+    if e >= 1.0:
+        return 0.0
+    k = depth * 2.0 * a_ind
+    if k > 0.95:
+        k = 0.95
+    if k < 0.0:
+        k = 0.0
+    return k * (1.0 - e)

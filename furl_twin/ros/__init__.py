@@ -1,0 +1,1 @@
+"""furl_twin.ros"""

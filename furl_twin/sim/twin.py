@@ -1,0 +1,180 @@
+"""The twin: a batch of turbines, their state, and the one step API (`Twin.advance`).
+
+The ROS node, the offline runner, the sweeps and the comparison all drive the physics through
+`advance`; nothing else integrates the equations of motion.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from furl_twin import schema
+from furl_twin.errors import ConfigError, ParameterError
+from furl_twin.model import geometry, params as P
+from furl_twin.model.dynamics import lagrange as L
+from furl_twin.sim import integrator
+
+
+@dataclass(frozen=True)
+class TurbineSpec:
+    """Everything the model needs: validated values and the tables built from the config's files.
+
+    `rotor` holds non-dimensional BEM tables on a uniform tip-speed-ratio grid (tsr, ct, cq, a);
+    `vane` the vane polar on a uniform angle grid over [−π, π] (alpha, cl, cd); `generator` the
+    generator-side (speed rad/s, torque N·m) table or empty arrays.
+    """
+
+    values: dict[str, Any]
+    rotor_tsr: np.ndarray
+    rotor_ct: np.ndarray
+    rotor_cq: np.ndarray
+    rotor_a: np.ndarray
+    vane_alpha: np.ndarray
+    vane_cl: np.ndarray
+    vane_cd: np.ndarray
+    gen_speed: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    gen_torque: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    source: str = ""
+
+    def with_values(self, **changes) -> "TurbineSpec":
+        """A copy with some values changed (validated)."""
+        return replace(self, values=schema.validate_values({**self.values, **changes}))
+
+
+OUT_NAMES = ("yaw", "furl", "yaw_rate", "furl_rate", "rotor_speed", "rotor_angle",
+             "thrust", "rotor_torque", "yaw_moment", "furl_moment", "yaw_error", "vane_speed",
+             "wake_deficit", "stop_contact", "vane_alpha", "omega_aero", "force_x", "force_y", "force_z",
+             "power", "generator_torque", "wind_speed", "yaw_moment_rotor", "yaw_moment_vane",
+             "yaw_friction", "furl_friction")
+
+
+@dataclass
+class Outputs:
+    """Samples at the end of each interval: `data[:, j, c]` for turbine j and column c (OUT_NAMES)."""
+
+    t: np.ndarray  # (steps,) s
+    data: np.ndarray  # (steps, n, NOUT)
+    wind: np.ndarray  # (steps, n, 2) ENU m/s held over each interval
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            i = OUT_NAMES.index(name)
+        except ValueError:
+            raise AttributeError(name) from None
+        return self.data[:, :, i]
+
+
+def _uniform_step(x: np.ndarray, what: str) -> float:
+    d = np.diff(x)
+    if x.size < 2 or not np.allclose(d, d[0], rtol=1e-9, atol=1e-12):
+        raise ConfigError(f"{what}: table must be on a uniform grid")
+    return float(d[0])
+
+
+class Twin:
+    """A batch of `n` turbines of one spec; per-turbine value overrides allowed (sweeps, fleets)."""
+
+    def __init__(self, spec: TurbineSpec, n: int = 1, overrides: Sequence[dict] | None = None):
+        self.spec = spec
+        self.n = int(n)
+        if overrides is not None and len(overrides) != self.n:
+            raise ConfigError(f"overrides: {len(overrides)} given for {self.n} turbines")
+        self.values = [schema.validate_values({**spec.values, **(overrides[j] if overrides else {})})
+                       for j in range(self.n)]
+        _uniform_step(spec.rotor_tsr, "rotor tables")
+        _uniform_step(spec.vane_alpha, "vane polar")
+        self._vt = (spec.vane_alpha[:1].copy(), np.array([spec.vane_alpha[1] - spec.vane_alpha[0]]),
+                    np.ascontiguousarray(spec.vane_cl, dtype=float), np.ascontiguousarray(spec.vane_cd, dtype=float))
+        self._rt = (spec.rotor_tsr[:1].copy(), np.array([spec.rotor_tsr[1] - spec.rotor_tsr[0]]),
+                    np.ascontiguousarray(spec.rotor_ct, dtype=float), np.ascontiguousarray(spec.rotor_cq, dtype=float),
+                    np.ascontiguousarray(spec.rotor_a, dtype=float))
+        self._gt = (np.ascontiguousarray(spec.gen_speed, dtype=float), np.ascontiguousarray(spec.gen_torque, dtype=float))
+        self.params = np.empty((self.n, P.NP))
+        self.dt = min(self._stable_dt(v) for v in self.values)
+        for j, v in enumerate(self.values):
+            self.params[j] = P.pack(v, geometry.from_values(v), self.dt)
+        self.x = np.zeros((self.n, L.NX))
+        self.t = 0.0
+        self.reset()
+
+    # ------------------------------------------------------------------ set-up
+    def _stable_dt(self, v: dict) -> float:
+        """The configured step, reduced so the stiffest stop and its damper stay well resolved."""
+        g = geometry.from_values(v)
+        j2 = v["MT"] * g.tail_radius() ** 2 + v["J_ot"]
+        k = max(v["k_lower"], v["k_upper"], 1e-9)
+        c = max(v["c_lower"], v["c_upper"], v["furl_viscous"], 1e-9)
+        return min(v["dt"], 0.25 / math.sqrt(k / j2), 0.5 * j2 / c)
+
+    def reset(self) -> None:
+        """Back to the configured initial state at t = 0."""
+        self.t = 0.0
+        for j, v in enumerate(self.values):
+            self.x[j] = 0.0
+            self.x[j, 0] = math.radians(v["yaw0_deg"])
+            self.x[j, 1] = math.radians(v["furl0_deg"])
+            self.x[j, 4] = v["rpm0"] * math.pi / 30.0
+
+    def set_state(self, yaw=None, furl=None, yaw_rate=None, furl_rate=None, rotor_speed=None, index=None) -> None:
+        """Overwrite parts of the state (rad, rad/s) of one turbine or all."""
+        sel = slice(None) if index is None else index
+        for col, val in ((0, yaw), (1, furl), (2, yaw_rate), (3, furl_rate), (4, rotor_speed)):
+            if val is not None:
+                self.x[sel, col] = val
+
+    def set_params(self, changes: dict[str, Any], index: int | None = None) -> None:
+        """Change parameters while running; refuses (ParameterError) and keeps the old values if any is bad."""
+        targets = range(self.n) if index is None else [index]
+        new = {}
+        for name, value in changes.items():
+            f = schema.field(name)
+            if not f.live:
+                raise ParameterError(f"{name}: cannot be changed while the twin runs (restart with a new config)")
+        for j in targets:
+            try:
+                v = schema.validate_values({**self.values[j], **changes})
+                g = geometry.from_values(v)
+            except ConfigError as e:
+                raise ParameterError(str(e)) from None
+            new[j] = (v, P.pack(v, g, self.dt))
+        for j, (v, row) in new.items():
+            self.values[j] = v
+            self.params[j] = row
+
+    # ------------------------------------------------------------------ stepping
+    def advance(self, wind_xy: np.ndarray, interval: float, parallel: bool | None = None) -> Outputs:
+        """Integrate len(wind_xy) intervals; wind_xy (steps, 2) for all turbines or (steps, n, 2)."""
+        w = np.asarray(wind_xy, dtype=float)
+        if w.ndim == 2:
+            w = np.broadcast_to(w[:, None, :], (w.shape[0], self.n, 2))
+        if w.ndim != 3 or w.shape[1:] != (self.n, 2):
+            raise ValueError(f"wind_xy must be (steps, 2) or (steps, {self.n}, 2), got {np.shape(wind_xy)}")
+        if not np.all(np.isfinite(w)):
+            raise ValueError("wind_xy contains non-finite values")
+        w = np.ascontiguousarray(w)
+        nsub = max(1, int(math.ceil(interval / self.dt - 1e-9)))
+        out = np.empty((w.shape[0], self.n, integrator.NOUT))
+        par = self.n >= 4 if parallel is None else parallel
+        fn = integrator.advance_parallel if par else integrator.advance_serial
+        fn(self.x, w, float(interval), nsub, self.params, self._vt, self._rt, self._gt, out)
+        t = self.t + interval * np.arange(1, w.shape[0] + 1)
+        self.t = float(t[-1]) if t.size else self.t
+        return Outputs(t=t, data=out, wind=w)
+
+    def derivatives(self, x: np.ndarray, wind_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """State derivatives and loads of states x (n, NX) in wind (n, 2), without stepping."""
+        x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(self.n, L.NX))
+        w = np.ascontiguousarray(np.asarray(wind_xy, dtype=float).reshape(self.n, 2))
+        return integrator.derivatives(x, w, self.params, self._vt, self._rt, self._gt)
+
+    def energy(self, x: np.ndarray | None = None) -> np.ndarray:
+        """Kinetic + potential energy of the yaw/furl system (J) per turbine."""
+        x = self.x if x is None else np.asarray(x).reshape(self.n, L.NX)
+        e = np.empty(self.n)
+        for j in range(self.n):
+            j1, j2, j3, _, _, _, pot = L.mass_terms(self.params[j], x[j, 1])
+            e[j] = 0.5 * j1 * x[j, 2] ** 2 + j3 * x[j, 2] * x[j, 3] + 0.5 * j2 * x[j, 3] ** 2 + pot
+        return e
