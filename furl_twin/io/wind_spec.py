@@ -1,0 +1,159 @@
+"""The one parser of wind specs (`KIND:FIELDS`) used by every command and node.
+
+See WIND_SPEC_HELP for the grammar. Optional trailing fields and `key=value` options extend the
+contract forms without changing them; every bad spec is one WindError line naming the field.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from furl_twin.errors import WindError
+from furl_twin.io.windlog import load_wind_log
+from furl_twin.sim.wind.base import check_number
+from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Turbulent, UpDown,
+                                WindSource)
+
+WIND_SPEC_HELP = """\
+wind spec (KIND:FIELDS; speeds m/s, times s; DIR_DEG is meteorological: where the wind comes
+from, clockwise from north; default 270 = from the west, blowing towards +x/east):
+  constant:V[,DIR_DEG]                 steady wind
+  sine:V0,DV,PERIOD_S[,DIR_DEG]        V0 + DV sin(2 pi t / PERIOD_S), |DV| <= V0
+  ramp:V_START,V_END,DURATION_S[,DIR_DEG]
+                                       linear over DURATION_S, then holds V_END
+  updown:V_LOW,V_HIGH,DURATION_S[,DIR_DEG]
+                                       up over DURATION_S, down over DURATION_S, then holds V_LOW
+  gust:V_HUB[,DIR_DEG][,start=S][,class=I|II|III][,category=A+|A|B|C][,diameter=M][,hub=M][,vgust=V]
+                                       IEC 61400-1 extreme operating gust (T = 10.5 s); defaults
+                                       start=5, class=I, category=A, diameter=2.2, hub=18
+  turbulent:V_MEAN,TI[,SEED[,DIR_DEG]][,hub=M][,window=S][,dt=S]
+                                       IEC Kaimal turbulence (u and v), TI a fraction in [0, 0.5],
+                                       SEED an integer (default 0): same seed, same wind
+  log:PATH[#/TOPIC]                    CSV time_s,speed_mps[,direction_deg]; OpenFAST uniform
+                                       wind .wnd/.hh; bag .mcap/.db3/rosbag2 dir (topic /wind)
+examples: constant:8  sine:10,2,50  updown:4,16,300  gust:12  turbulent:10,0.15,3  log:run.csv"""
+
+_KINDS = {
+    "constant": (("V",), ("DIR_DEG",), ()),
+    "sine": (("V0", "DV", "PERIOD_S"), ("DIR_DEG",), ()),
+    "ramp": (("V_START", "V_END", "DURATION_S"), ("DIR_DEG",), ()),
+    "updown": (("V_LOW", "V_HIGH", "DURATION_S"), ("DIR_DEG",), ()),
+    "gust": (("V_HUB",), ("DIR_DEG",), ("start", "class", "category", "diameter", "hub", "vgust")),
+    "turbulent": (("V_MEAN", "TI"), ("SEED", "DIR_DEG"), ("hub", "window", "dt")),
+    "log": (("PATH",), (), ()),
+}
+
+
+def _form(kind: str) -> str:
+    required, optional, options = _KINDS[kind]
+    text = f"{kind}:" + ",".join(required)
+    for name in optional:
+        text += f"[,{name}"
+    text += "]" * len(optional)
+    return text + "".join(f"[,{o}=...]" for o in options)
+
+
+def _seed(text: str) -> int:
+    try:
+        seed = int(text)
+    except ValueError:
+        raise WindError(f"SEED must be an integer >= 0, got {text!r}") from None
+    if seed < 0:
+        raise WindError(f"SEED must be an integer >= 0, got {seed}")
+    return seed
+
+
+def _split(kind: str, body: str) -> tuple[dict[str, str], dict[str, str]]:
+    """Positional fields by name and key=value options, checked against the kind's form."""
+    required, optional, allowed = _KINDS[kind]
+    names = required + optional
+    fields, options = {}, {}
+    parts = [p.strip() for p in body.split(",")] if body.strip() else []
+    for k, part in enumerate(parts):
+        if "=" in part:
+            key, _, value = part.partition("=")
+            key = key.strip().lower()
+            if key not in allowed:
+                expected = ", ".join(allowed) if allowed else "none"
+                raise WindError(f"unknown option {key!r} for {kind} (options: {expected}); form {_form(kind)}")
+            if key in options:
+                raise WindError(f"option {key!r} given twice")
+            options[key] = value.strip()
+        else:
+            if options:
+                raise WindError(f"field {part!r} after an option; positional fields come first: {_form(kind)}")
+            if len(fields) >= len(names):
+                raise WindError(f"too many fields ({k + 1}); form {_form(kind)}")
+            fields[names[len(fields)]] = part
+    for name in required:
+        if name not in fields:
+            raise WindError(f"{name} is missing; form {_form(kind)}")
+    return fields, options
+
+
+def _build(kind: str, fields: dict[str, str], options: dict[str, str], *,
+           duration_s: float | None, variant_offset_s: float) -> WindSource:
+    direction = fields.get("DIR_DEG", 270.0)
+    if kind == "constant":
+        return Constant(fields["V"], direction, variant_offset_s=variant_offset_s)
+    if kind == "sine":
+        return Sine(fields["V0"], fields["DV"], fields["PERIOD_S"], direction,
+                    variant_offset_s=variant_offset_s)
+    if kind == "ramp":
+        return Ramp(fields["V_START"], fields["V_END"], fields["DURATION_S"], direction,
+                    variant_offset_s=variant_offset_s)
+    if kind == "updown":
+        return UpDown(fields["V_LOW"], fields["V_HIGH"], fields["DURATION_S"], direction,
+                      variant_offset_s=variant_offset_s)
+    if kind == "gust":
+        return ExtremeOperatingGust(
+            fields["V_HUB"], direction, t_start_s=options.get("start", 5.0),
+            turbine_class=options.get("class", "I"), turbulence_category=options.get("category", "A"),
+            rotor_diameter_m=options.get("diameter", 2.2), hub_height_m=options.get("hub", 18.0),
+            v_gust_mps=options.get("vgust"), variant_offset_s=variant_offset_s)
+    return Turbulent(fields["V_MEAN"], fields["TI"], _seed(fields.get("SEED", "0")), direction,
+                     hub_height_m=options.get("hub", 18.0), duration_s=duration_s,
+                     window_s=options.get("window"), dt_s=options.get("dt", 0.05))
+
+
+def _log(body: str, *, variant_offset_s: float) -> WindSource:
+    """`PATH[#/TOPIC]`, PATH relative to the current directory; errors name the file."""
+    text = body.strip()
+    topic = None
+    head, sep, tail = text.rpartition("#")
+    if sep and tail.startswith("/"):
+        text, topic = head.strip(), tail
+    path = Path(text).expanduser()
+    if not path.is_absolute():
+        path = Path.cwd() / path
+    source = load_wind_log(path, topic)
+    source.variant_offset_s = variant_offset_s
+    return source
+
+
+def parse_wind_spec(spec: str, *, duration_s: float | None = None,
+                    variant_offset_s: float = 0.0) -> WindSource:
+    """Build the WindSource a spec names (grammar: WIND_SPEC_HELP).
+
+    duration_s: the run length, so a turbulent window covers it (periodic window of at least
+    max(1 h, duration_s)). variant_offset_s: the per-index time shift of `variant(i)` for every
+    kind except turbulent (which draws a new realisation per index instead).
+    """
+    if not isinstance(spec, str):
+        raise WindError(f"wind spec must be a string like 'constant:10', got {spec!r}")
+    variant_offset_s = check_number("variant_offset_s", variant_offset_s, unit="s")
+    kind, sep, body = spec.strip().partition(":")
+    kind = kind.strip().lower()
+    if not sep:
+        raise WindError(f"wind spec {spec!r}: expected KIND:FIELDS, e.g. constant:10 "
+                        f"(kinds: {', '.join(_KINDS)})")
+    if kind not in _KINDS:
+        raise WindError(f"wind spec {spec!r}: unknown kind {kind!r}; expected one of {', '.join(_KINDS)}")
+    if kind == "log" and body.strip().partition("#")[0].strip():
+        return _log(body, variant_offset_s=variant_offset_s)
+    try:
+        if kind == "log":
+            raise WindError(f"PATH is missing; form {_form(kind)}[#/TOPIC]")
+        fields, options = _split(kind, body)
+        return _build(kind, fields, options, duration_s=duration_s, variant_offset_s=variant_offset_s)
+    except WindError as e:
+        raise WindError(f"wind spec {spec!r}: {e}") from None

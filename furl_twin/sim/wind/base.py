@@ -1,0 +1,153 @@
+"""The WindSource interface every wind in furl_twin implements, and the shared checks.
+
+A source maps time (s, any array shape) to the horizontal wind velocity (vx, vy) in world ENU m/s,
+vectorised and deterministic (same t, same bits). Directions at the edges are meteorological
+degrees (where the wind comes from, clockwise from north): heading φ_w = 270° − DIR
+(`furl_twin.model.frames`), so DIR = 270° blows towards +x.
+
+Fleets: `variant(index)` gives turbine `index` its own wind. Index 0 is always the source itself.
+Deterministic sources (and logs) shift time: variant i sees `velocity(t + i * variant_offset_s)`,
+with `variant_offset_s` given at construction (default 0: every turbine sees the same wind).
+Turbulent sources instead draw a different, reproducible realisation per index.
+"""
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+
+from furl_twin.errors import WindError
+from furl_twin.model.frames import heading_to_met_dir, met_dir_to_heading
+
+
+def check_number(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=False,
+                 unit: str = "", hint: str = "") -> float:
+    """Return `value` as a finite float in the given range, else raise a one-line WindError."""
+    if isinstance(value, bool):
+        raise WindError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise WindError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise WindError(f"{name} must be a finite number, got {value!r}")
+    u = f" {unit}" if unit else ""
+    bad = ((lo is not None and (v <= lo if lo_open else v < lo))
+           or (hi is not None and (v >= hi if hi_open else v > hi)))
+    if bad:
+        if lo is not None and hi is not None:
+            rng = f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
+        elif lo is not None:
+            rng = f"{'>' if lo_open else '>='} {lo:g}{u}"
+        else:
+            rng = f"{'<' if hi_open else '<='} {hi:g}{u}"
+        raise WindError(f"{name} must be {rng}{hint}, got {v:g}")
+    return v
+
+
+def unit_heading(direction_deg: float) -> tuple[float, float]:
+    """(cos φ_w, sin φ_w) of a meteorological direction, exact at multiples of 90°."""
+    h = float(met_dir_to_heading(direction_deg))
+    c, s = math.cos(h), math.sin(h)
+    c = 0.0 if abs(c) < 1e-15 else c
+    s = 0.0 if abs(s) < 1e-15 else s
+    return c, s
+
+
+def fmt(x: float) -> str:
+    """Compact number for describe()."""
+    return f"{x:.4g}"
+
+
+class WindSource:
+    """Horizontal wind (vx, vy) in world ENU m/s as a function of time.
+
+    Subclasses implement `_velocity(t)` for a float64 array `t` (already shifted by the
+    variant time offset) and set `duration` (natural length in s, None if unbounded).
+    """
+
+    duration: float | None = None
+
+    def __init__(self, *, variant_offset_s: float = 0.0):
+        self.variant_offset_s = check_number("variant_offset_s", variant_offset_s, unit="s")
+        self.time_offset_s = 0.0
+
+    def velocity(self, t) -> np.ndarray:
+        """ENU wind velocity (m/s) at times `t` (s): shape `np.shape(t) + (2,)`."""
+        ta = np.asarray(t, dtype=np.float64)
+        if self.time_offset_s:
+            ta = ta + self.time_offset_s
+        return self._velocity(ta)
+
+    def speed_direction(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """(horizontal speed m/s, meteorological direction in [0, 360) deg) at times `t`."""
+        v = self.velocity(t)
+        speed = np.hypot(v[..., 0], v[..., 1])
+        direction = heading_to_met_dir(np.arctan2(v[..., 1], v[..., 0]))
+        return speed, direction
+
+    def describe(self) -> str:
+        """One line saying what this wind is, for logs and CLI output."""
+        text = self._describe()
+        if self.time_offset_s:
+            text += f", shifted by {fmt(self.time_offset_s)} s"
+        return text
+
+    def variant(self, index: int) -> "WindSource":
+        """The wind of fleet member `index` (0 = this source): time-shifted by
+        `index * variant_offset_s` (turbulent sources override: a new realisation per index)."""
+        index = _check_index(index)
+        if index == 0 or self.variant_offset_s == 0.0:
+            return self
+        other = copy.copy(self)
+        other.time_offset_s = self.time_offset_s + index * self.variant_offset_s
+        return other
+
+    def _velocity(self, t: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _describe(self) -> str:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__}: {self.describe()}>"
+
+
+def _check_index(index) -> int:
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or index < 0:
+        raise ValueError(f"variant index must be an integer >= 0, got {index!r}")
+    return int(index)
+
+
+class FixedDirectionSource(WindSource):
+    """A speed profile s(t) >= 0 blowing from one fixed meteorological direction."""
+
+    def __init__(self, direction_deg: float = 270.0, *, variant_offset_s: float = 0.0):
+        super().__init__(variant_offset_s=variant_offset_s)
+        self.direction_deg = float(np.mod(check_number("DIR_DEG", direction_deg, unit="deg"), 360.0))
+        self._c, self._s = unit_heading(self.direction_deg)
+
+    def speed(self, t) -> np.ndarray:
+        """Horizontal speed (m/s) at times `t` (s), same shape as `t`."""
+        ta = np.asarray(t, dtype=np.float64)
+        if self.time_offset_s:
+            ta = ta + self.time_offset_s
+        return self._speed(ta)
+
+    def _speed(self, t: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _velocity(self, t: np.ndarray) -> np.ndarray:
+        s = self._speed(t)
+        out = np.empty(s.shape + (2,))
+        np.multiply(s, self._c, out=out[..., 0])
+        np.multiply(s, self._s, out=out[..., 1])
+        return out
+
+    def speed_direction(self, t) -> tuple[np.ndarray, np.ndarray]:
+        s = self.speed(t)
+        return s, np.full(s.shape, self.direction_deg)
+
+    def _from(self) -> str:
+        return f"from {fmt(self.direction_deg)} deg"

@@ -1,0 +1,149 @@
+"""Deterministic winds: constant, sine, ramp, up-down, and tabulated (from a log).
+
+Before t = 0 the profiles hold their starting value (the sine runs for all t).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from furl_twin.errors import WindError
+from furl_twin.sim.wind.base import FixedDirectionSource, WindSource, check_number, fmt
+
+
+class Constant(FixedDirectionSource):
+    """Steady wind of `speed_mps` from `direction_deg`."""
+
+    duration = None
+
+    def __init__(self, speed_mps: float, direction_deg: float = 270.0, *, variant_offset_s: float = 0.0):
+        super().__init__(direction_deg, variant_offset_s=variant_offset_s)
+        self.speed_mps = check_number("V", speed_mps, lo=0.0, unit="m/s")
+
+    def _speed(self, t):
+        return np.full(t.shape, self.speed_mps)
+
+    def _describe(self):
+        return f"constant {fmt(self.speed_mps)} m/s {self._from()}"
+
+
+class Sine(FixedDirectionSource):
+    """V(t) = V0 + DV sin(2π t / PERIOD_S); |DV| <= V0 keeps the speed >= 0 (paper Fig. 13)."""
+
+    duration = None
+
+    def __init__(self, v0_mps: float, dv_mps: float, period_s: float, direction_deg: float = 270.0,
+                 *, variant_offset_s: float = 0.0):
+        super().__init__(direction_deg, variant_offset_s=variant_offset_s)
+        self.v0_mps = check_number("V0", v0_mps, lo=0.0, unit="m/s")
+        self.dv_mps = check_number("DV", dv_mps, lo=-self.v0_mps, hi=self.v0_mps, unit="m/s",
+                                   hint=" (|DV| <= V0 keeps the speed >= 0)")
+        self.period_s = check_number("PERIOD_S", period_s, lo=0.0, lo_open=True, unit="s")
+        self._omega = 2.0 * np.pi / self.period_s
+
+    def _speed(self, t):
+        s = np.sin(self._omega * t)
+        s *= self.dv_mps
+        s += self.v0_mps
+        return s
+
+    def _describe(self):
+        return (f"sine {fmt(self.v0_mps)} +/- {fmt(self.dv_mps)} m/s, period {fmt(self.period_s)} s, "
+                f"{self._from()}")
+
+
+class Ramp(FixedDirectionSource):
+    """Linear from V_START (t <= 0) to V_END at t = DURATION_S, then holds V_END."""
+
+    def __init__(self, v_start_mps: float, v_end_mps: float, duration_s: float,
+                 direction_deg: float = 270.0, *, variant_offset_s: float = 0.0):
+        super().__init__(direction_deg, variant_offset_s=variant_offset_s)
+        self.v_start_mps = check_number("V_START", v_start_mps, lo=0.0, unit="m/s")
+        self.v_end_mps = check_number("V_END", v_end_mps, lo=0.0, unit="m/s")
+        self.duration = check_number("DURATION_S", duration_s, lo=0.0, lo_open=True, unit="s")
+
+    def _speed(self, t):
+        x = np.clip(t * (1.0 / self.duration), 0.0, 1.0)
+        x *= self.v_end_mps - self.v_start_mps
+        x += self.v_start_mps
+        return x
+
+    def _describe(self):
+        return (f"ramp {fmt(self.v_start_mps)} -> {fmt(self.v_end_mps)} m/s over "
+                f"{fmt(self.duration)} s then hold, {self._from()}")
+
+
+class UpDown(FixedDirectionSource):
+    """Up from V_LOW to V_HIGH over DURATION_S, back down over DURATION_S, then holds V_LOW.
+
+    The quasi-steady hysteresis test of the paper (wind stepped up then down); `duration`
+    is 2 DURATION_S.
+    """
+
+    def __init__(self, v_low_mps: float, v_high_mps: float, duration_s: float,
+                 direction_deg: float = 270.0, *, variant_offset_s: float = 0.0):
+        super().__init__(direction_deg, variant_offset_s=variant_offset_s)
+        self.v_low_mps = check_number("V_LOW", v_low_mps, lo=0.0, unit="m/s")
+        self.v_high_mps = check_number("V_HIGH", v_high_mps, lo=self.v_low_mps, unit="m/s",
+                                       hint=" (V_HIGH >= V_LOW)")
+        self.leg_s = check_number("DURATION_S", duration_s, lo=0.0, lo_open=True, unit="s")
+        self.duration = 2.0 * self.leg_s
+
+    def _speed(self, t):
+        x = 1.0 - np.minimum(np.abs(t * (1.0 / self.leg_s) - 1.0), 1.0)
+        x *= self.v_high_mps - self.v_low_mps
+        x += self.v_low_mps
+        return x
+
+    def _describe(self):
+        return (f"updown {fmt(self.v_low_mps)} -> {fmt(self.v_high_mps)} -> {fmt(self.v_low_mps)} m/s, "
+                f"{fmt(self.leg_s)} s each way then hold, {self._from()}")
+
+
+class Tabulated(WindSource):
+    """Wind from a table (t, vx, vy): linear interpolation of the velocity components, the end
+    values held outside the table, or (loop=True) the table repeated with period t[-1] − t[0].
+
+    Interpolating components (not speed and direction) keeps a 359° -> 1° turn short.
+    `duration` is the last time in the table.
+    """
+
+    def __init__(self, t, vx, vy, *, loop: bool = False, label: str = "table",
+                 variant_offset_s: float = 0.0):
+        super().__init__(variant_offset_s=variant_offset_s)
+        t = np.array(t, dtype=np.float64).ravel()
+        vx = np.array(vx, dtype=np.float64).ravel()
+        vy = np.array(vy, dtype=np.float64).ravel()
+        if t.size == 0:
+            raise WindError(f"{label}: wind table is empty")
+        if not (t.size == vx.size == vy.size):
+            raise WindError(f"{label}: t, vx, vy must have the same length, got "
+                            f"{t.size}, {vx.size}, {vy.size}")
+        for name, a in (("t", t), ("vx", vx), ("vy", vy)):
+            if not np.all(np.isfinite(a)):
+                raise WindError(f"{label}: {name} has a non-finite value at index "
+                                f"{int(np.flatnonzero(~np.isfinite(a))[0])}")
+        if t.size > 1 and not np.all(np.diff(t) > 0):
+            i = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
+            raise WindError(f"{label}: time must increase strictly, t[{i}] = {t[i]:g} after {t[i - 1]:g}")
+        if loop and t.size < 2:
+            raise WindError(f"{label}: a looped table needs at least 2 samples")
+        self.t, self.vx, self.vy = t, vx, vy
+        for a in (self.t, self.vx, self.vy):
+            a.setflags(write=False)
+        self.loop = bool(loop)
+        self.label = label
+        self.duration = float(t[-1])
+
+    def _velocity(self, t):
+        if self.loop:
+            t0 = self.t[0]
+            t = t0 + np.mod(t - t0, self.t[-1] - t0)
+        out = np.empty(t.shape + (2,))
+        out[..., 0] = np.interp(t, self.t, self.vx)
+        out[..., 1] = np.interp(t, self.t, self.vy)
+        return out
+
+    def _describe(self):
+        how = "looped" if self.loop else "ends held"
+        return (f"log {self.label} ({self.t.size} samples, {fmt(self.t[0])}..{fmt(self.t[-1])} s, "
+                f"{how})")
