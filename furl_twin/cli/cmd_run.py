@@ -1,0 +1,110 @@
+"""`furl-twin run`: the twin offline, as fast as it can, with a summary."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from furl_twin.cli.common import add_config, add_wind, positive_float, print_json
+from furl_twin.model import params as P
+
+NAME = "run"
+ORDER = 10
+HELP = "run the twin offline and print a summary"
+
+
+def add_arguments(p) -> None:
+    add_config(p)
+    add_wind(p)
+    p.add_argument("--duration", type=positive_float("--duration"), default=300.0, metavar="SECONDS",
+                   help="simulated time (default 300 s)")
+    p.add_argument("--rate", type=positive_float("--rate"), default=100.0, metavar="HZ",
+                   help="output (and wind sampling) rate (default 100 Hz)")
+    p.add_argument("--out", metavar="FILE.mcap", help="write the run as an MCAP bag (project bag layout)")
+    p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def write_csv(path: str, out, j: int = 0) -> None:
+    """Time series of turbine j: angles in degrees, loads in SI."""
+    from furl_twin.model.frames import heading_to_met_dir
+
+    w = out.wind[:, j]
+    cols = {
+        "time_s": out.t,
+        "wind_speed_mps": np.hypot(w[:, 0], w[:, 1]),
+        "wind_direction_deg": heading_to_met_dir(np.arctan2(w[:, 1], w[:, 0])),
+        "yaw_deg": np.degrees(out.yaw[:, j]),
+        "furl_deg": np.degrees(out.furl[:, j]),
+        "yaw_error_deg": np.degrees(out.yaw_error[:, j]),
+        "yaw_rate_dps": np.degrees(out.yaw_rate[:, j]),
+        "furl_rate_dps": np.degrees(out.furl_rate[:, j]),
+        "rotor_speed_rpm": out.rotor_speed[:, j] * 30.0 / math.pi,
+        "thrust_n": out.thrust[:, j],
+        "power_w": out.power[:, j],
+        "vane_speed_mps": out.vane_speed[:, j],
+        "wake_deficit": out.wake_deficit[:, j],
+        "stop_contact": out.stop_contact[:, j],
+    }
+    data = np.column_stack(list(cols.values()))
+    np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+
+
+def write_bag(path: str, out, axis: np.ndarray, j: int = 0) -> None:
+    from furl_twin.io.bag import write_run_bag
+
+    rotor = out.rotor_speed[:, j]
+    write_run_bag(path, out.t, out.wind[:, j], out.yaw[:, j], out.furl[:, j], out.yaw_rate[:, j], out.furl_rate[:, j],
+                  out.yaw_moment[:, j], out.furl_moment[:, j], thrust_xyz=thrust_in_rotor_frame(out, axis, j),
+                  rotor_angle=out.rotor_angle[:, j], rotor_speed=rotor)
+
+
+def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
+    """Rotor force in frame `rotor` (x along the shaft downwind, y left, z normal), from its N components."""
+    a = np.asarray(axis, dtype=float)
+    lat = np.cross([0.0, 0.0, 1.0], a)
+    lat /= np.linalg.norm(lat)
+    up = np.cross(a, lat)
+    f = np.column_stack([out.force_x[:, j], out.force_y[:, j], out.force_z[:, j]])
+    return np.column_stack([f @ a, f @ lat, f @ up])
+
+
+def run(args) -> int:
+    from furl_twin.io.config import load_config
+    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.sim.runner import run as run_twin
+    from furl_twin.sim.twin import Twin
+
+    spec = load_config(args.config)
+    wind = parse_wind_spec(args.wind)
+    twin = Twin(spec)
+    r = run_twin(twin, wind, args.duration, rate_hz=args.rate)
+    s = r.summary()
+    s["physics_dt_s"] = twin.dt
+    s["config"] = spec.source
+    s["wind"] = args.wind
+    if args.out:
+        if Path(args.out).exists():
+            from furl_twin.errors import BagError
+
+            raise BagError(f"--out {args.out}: file exists (furl-twin never overwrites a bag)")
+        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3])
+        s["bag"] = str(Path(args.out).resolve())
+    if args.csv:
+        write_csv(args.csv, r.out)
+        s["csv"] = str(Path(args.csv).resolve())
+    if args.json:
+        print_json(s)
+    else:
+        f = s["final"]
+        print(f"furl-twin run: {spec.values['name']} in {args.wind} for {s['sim_time_s']:.1f} s "
+              f"({s['realtime_factor']:.0f}x real time, physics step {twin.dt * 1e3:.2f} ms)")
+        print(f"  final: yaw {f['yaw_deg']:.2f} deg, furl {f['furl_deg']:.2f} deg, yaw error {f['yaw_error_deg']:.2f} deg,"
+              f" wind {f['wind_speed_mps']:.2f} m/s")
+        print(f"  max furl {s['max_furl_deg']:.2f} deg, max |yaw error| {s['max_abs_yaw_error_deg']:.2f} deg")
+        if args.out:
+            print(f"  bag: {s['bag']}")
+        if args.csv:
+            print(f"  csv: {s['csv']}")
+    return 0

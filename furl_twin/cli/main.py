@@ -1,0 +1,57 @@
+"""`furl-twin`: one command, subcommands discovered from furl_twin/cli/cmd_*.py.
+
+Each cmd_<name>.py module defines NAME, HELP, add_arguments(parser) and run(args) -> int. Any
+FurlTwinError (bad config, wind, bag, parameter, argument) becomes one line on stderr and exit 2.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from furl_twin import __version__
+from furl_twin.errors import FurlTwinError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _commands():
+    import furl_twin.cli as pkg
+
+    mods = []
+    for info in pkgutil.iter_modules(pkg.__path__):
+        if info.name.startswith("cmd_"):
+            mods.append(importlib.import_module(f"furl_twin.cli.{info.name}"))
+    return sorted(mods, key=lambda m: getattr(m, "ORDER", 50))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="furl-twin", description="Digital twin of a small wind turbine's furling system.")
+    p.add_argument("--version", action="version", version=f"furl-twin {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for m in _commands():
+        sp = sub.add_parser(m.NAME, help=m.HELP, description=getattr(m, "DESCRIPTION", m.HELP),
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
+        m.add_arguments(sp)
+        sp.set_defaults(_run=m.run)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except FurlTwinError as e:
+        print(f"furl-twin {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"furl-twin {args.command}: interrupted", file=sys.stderr)
+        return 130

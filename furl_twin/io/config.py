@@ -1,0 +1,146 @@
+"""Turbine config files: strict YAML in the form of a ROS 2 parameter file.
+
+A config is a ROS 2 params file (so `--ros-args --params-file config/paper.yaml` works), with
+flat parameter names from furl_twin.schema under the node key:
+
+    furl_twin_sim:
+      ros__parameters:
+        MT: 8.0
+        ...
+
+(`/**` also works as the node key.) Unknown keys, wrong types, non-finite and out-of-range
+values are refused with one line naming the field. Files named in the config (blade table,
+vane polar, generator table) are resolved relative to the config file.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from furl_twin import schema
+from furl_twin.errors import ConfigError
+from furl_twin.sim.twin import TurbineSpec
+
+NODE_KEYS = ("furl_twin_sim", "/**", "/furl_twin_sim")
+PATH_FIELDS = ("blade_file", "vane_polar", "generator_table")
+TSR_GRID = np.linspace(0.0, 20.0, 401)
+ALPHA_GRID = np.linspace(-math.pi, math.pi, 1441)
+
+
+def config_dir() -> Path:
+    """The folder holding the shipped configs (repo checkout, or share/furl_twin/config)."""
+    here = Path(__file__).resolve().parents[2] / "config"
+    if (here / "paper.yaml").exists():
+        return here
+    return Path(sys.prefix) / "share" / "furl_twin" / "config"
+
+
+def default_config_path() -> Path:
+    return config_dir() / "paper.yaml"
+
+
+def read_values(path: str | Path) -> dict[str, Any]:
+    """The flat {name: value} mapping of a config file, keys checked against the schema."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"config {path}: no such file")
+    try:
+        doc = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"config {path}:{where} is not valid YAML ({getattr(e, 'problem', e)})") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(f"config {path}: expected a mapping at the top level")
+    keys = [k for k in doc if k in NODE_KEYS]
+    extra = [k for k in doc if k not in NODE_KEYS]
+    if extra or len(keys) != 1:
+        raise ConfigError(f"config {path}: top level must be one node key ('furl_twin_sim:' or '/**:'), found {list(doc)}")
+    node = doc[keys[0]]
+    if not isinstance(node, dict) or set(node) != {"ros__parameters"} or not isinstance(node["ros__parameters"], dict):
+        raise ConfigError(f"config {path}: {keys[0]} must hold exactly one mapping 'ros__parameters'")
+    values = dict(node["ros__parameters"])
+    for k in values:
+        if k not in schema.BY_NAME:
+            near = [n for n in schema.BY_NAME if n.lower() == str(k).lower()]
+            hint = f" (did you mean {near[0]}?)" if near else ""
+            raise ConfigError(f"config {path}: unknown key {k!r}{hint}")
+    return values
+
+
+def resolve_paths(values: dict[str, Any], base: Path) -> dict[str, Any]:
+    """Make the file fields absolute (relative to `base`); 'flat_plate' is not a file."""
+    out = dict(values)
+    for k in PATH_FIELDS:
+        v = out.get(k)
+        if isinstance(v, str) and v and v != "flat_plate":
+            q = Path(v)
+            if not q.is_absolute():
+                q = (base / q).resolve()
+            out[k] = str(q)
+    return out
+
+
+def load_config(path: str | Path | None = None, **overrides: Any) -> TurbineSpec:
+    """Read, validate and build the model inputs of a config file (default: the paper turbine)."""
+    p = Path(path) if path is not None else default_config_path()
+    raw = read_values(p)
+    raw.update(overrides)
+    values = schema.validate_values(resolve_paths(raw, p.parent))
+    return build_spec(values, source=str(p))
+
+
+def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
+    """Tables for validated values: BEM rotor tables, vane polar, generator table."""
+    from furl_twin.io import airfoil
+    from furl_twin.model import polar as polar_mod
+    from furl_twin.model.rotor import bem
+
+    for k in PATH_FIELDS:
+        v = values.get(k)
+        if isinstance(v, str) and v != "flat_plate" and not Path(v).is_file():
+            raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file {v} not found")
+    blade = airfoil.load_blade(values["blade_file"], n_blades=values["n_blades"], tip_radius=values["R"],
+                               hub_radius=values["R_hub"])
+    tables = bem.rotor_tables(blade, TSR_GRID, pitch=math.radians(values["pitch_deg"]), rho=values["rho"])
+    if values["vane_polar"] == "flat_plate":
+        vp = polar_mod.flat_plate(cl_alpha=values["vane_cl_alpha"], stall=math.radians(values["vane_stall_deg"]),
+                                  cd_max=values["vane_cd_max"], cd0=values["vane_cd0"])
+    else:
+        vp = airfoil.read_polar(values["vane_polar"])
+    cl = np.interp(ALPHA_GRID, vp.alpha, vp.cl)
+    cd = np.interp(ALPHA_GRID, vp.alpha, vp.cd)
+    if values["generator_model"] == "table":
+        from furl_twin.io.generator_table import read_speed_torque_table
+
+        gspd, gtrq = read_speed_torque_table(values["generator_table"])
+    else:
+        gspd, gtrq = np.zeros(0), np.zeros(0)
+    return TurbineSpec(values=values, rotor_tsr=np.asarray(tables.tsr), rotor_ct=np.asarray(tables.ct),
+                       rotor_cq=np.asarray(tables.cq), rotor_a=np.asarray(tables.a_mean),
+                       vane_alpha=ALPHA_GRID, vane_cl=cl, vane_cd=cd,
+                       gen_speed=np.asarray(gspd, dtype=float), gen_torque=np.asarray(gtrq, dtype=float), source=source)
+
+
+def dump_values(values: dict[str, Any], comments: dict[str, str] | None = None, header: str = "") -> str:
+    """A config file text for `values`, grouped by schema section, with optional per-key comments."""
+    comments = comments or {}
+    lines = [("# " + ln).rstrip() for ln in header.splitlines()] if header else []
+    lines += ["furl_twin_sim:", "  ros__parameters:"]
+    for section in schema.SECTIONS:
+        fields = [f for f in schema.FIELDS if f.section == section and f.name in values and values[f.name] is not None]
+        if not fields:
+            continue
+        lines.append(f"    # --- {section}")
+        for f in fields:
+            text = yaml.safe_dump({f.name: values[f.name]}, default_flow_style=True, width=1000).strip()[1:-1]
+            note = comments.get(f.name, "")
+            unit = f" [{f.unit}]" if f.unit not in ("-", "") else ""
+            tail = f"  #{unit} {note}".rstrip() if (note or unit) else ""
+            lines.append(f"    {text}{tail}")
+    return "\n".join(lines) + "\n"

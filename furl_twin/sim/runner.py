@@ -1,0 +1,81 @@
+"""Offline runner: drive a Twin with a wind source over a duration, as fast as it can."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from furl_twin.model.frames import wrap_angle
+from furl_twin.sim.twin import Outputs, Twin
+
+
+@dataclass
+class Run:
+    """A finished run: outputs at `rate_hz` (the t = 0 sample first) and how long it took."""
+
+    out: Outputs
+    wall_time_s: float
+    rate_hz: float
+
+    def summary(self, j: int = 0) -> dict:
+        """The `furl-twin run --json` object (angles in degrees) for turbine j."""
+        o = self.out
+        sim = float(o.t[-1] - o.t[0]) if o.t.size else 0.0
+        err = np.degrees(wrap_angle(o.yaw_error[:, j]))
+        furl = np.degrees(o.furl[:, j])
+        return {
+            "sim_time_s": sim,
+            "wall_time_s": self.wall_time_s,
+            "realtime_factor": sim / self.wall_time_s if self.wall_time_s > 0 else math.inf,
+            "final": {
+                "yaw_deg": float(np.degrees(wrap_angle(o.yaw[-1, j]))),
+                "furl_deg": float(furl[-1]),
+                "yaw_error_deg": float(err[-1]),
+                "wind_speed_mps": float(o.wind_speed[-1, j]),
+                "thrust_n": float(o.thrust[-1, j]),
+            },
+            "max_furl_deg": float(furl.max()),
+            "max_abs_yaw_error_deg": float(np.abs(err).max()),
+            "mean_wind_speed_mps": float(o.wind_speed[:, j].mean()),
+            "samples": int(o.t.size),
+            "rate_hz": self.rate_hz,
+            "physics_dt_s": None,
+        }
+
+
+def sample_times(duration: float, rate_hz: float) -> np.ndarray:
+    """Interval start times 0, 1/rate, … covering `duration`."""
+    n = int(round(duration * rate_hz))
+    return np.arange(n) / rate_hz
+
+
+def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
+    """The t = 0 sample: the state and the loads before any step."""
+    from furl_twin.sim.integrator import NOUT
+
+    dx, aux = twin.derivatives(twin.x, np.broadcast_to(wind0, (twin.n, 2)))
+    data = np.concatenate([twin.x, aux], axis=1)[None, :, :]
+    assert data.shape[2] == NOUT
+    return Outputs(t=np.array([twin.t]), data=data, wind=np.broadcast_to(wind0, (1, twin.n, 2)).copy())
+
+
+def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: float = 600.0) -> Run:
+    """Advance `twin` through `duration` s of `wind` (a WindSource: velocity(t) -> (…, 2)) sampled at rate_hz.
+
+    Wind is sampled at the start of each output interval and held over it (see Twin.advance).
+    """
+    t = sample_times(duration, rate_hz)
+    t0 = time.perf_counter()
+    w_all = np.asarray(wind.velocity(t), dtype=float) if t.size else np.zeros((0, 2))
+    first = initial_outputs(twin, w_all[0] if t.size else np.zeros(2))
+    parts = [first]
+    step = max(1, int(chunk_s * rate_hz))
+    for i in range(0, t.size, step):
+        parts.append(twin.advance(w_all[i:i + step], 1.0 / rate_hz))
+    wall = time.perf_counter() - t0
+    out = Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
+                  wind=np.concatenate([p.wind for p in parts]))
+    r = Run(out=out, wall_time_s=wall, rate_hz=rate_hz)
+    return r
