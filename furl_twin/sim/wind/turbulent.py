@@ -94,8 +94,7 @@ class Turbulent(WindSource):
 
     def _velocity(self, t):
         x = np.mod(t * self._inv_dt, self.n_samples)
-        i = x.astype(np.intp)
-        np.minimum(i, self.n_samples - 1, out=i)
+        i = np.minimum(x.astype(np.intp), self.n_samples - 1)
         w = x - i
         out = np.empty(np.shape(t) + (2,))
         for j, grid in enumerate((self._vx, self._vy)):
