@@ -72,45 +72,64 @@ def _to_table(path: Path, lines: list[int], t, speed, direction_deg) -> tuple[np
     return t, speed * np.cos(heading), speed * np.sin(heading)
 
 
+def _csv_row(fields: list[str], where: str, ncol: int, cols: tuple, labels: tuple) -> tuple[float, ...]:
+    """One data row -> (time, speed, direction), or the WindError naming its first bad column."""
+    if len(fields) != ncol:
+        raise WindError(f"{where}: expected {ncol} columns, got {len(fields)}")
+    it, is_, id_ = cols
+    t = _number(fields[it], where, labels[0])
+    speed = _number(fields[is_], where, labels[1])
+    if speed < 0.0:
+        raise WindError(f"{where}: {labels[1]} must be >= 0, got {speed:g}")
+    direction = DEFAULT_DIRECTION_DEG if id_ is None else _number(fields[id_], where, labels[2])
+    return t, speed, direction
+
+
 def read_csv_wind(path) -> Tabulated:
     """Wind from a CSV `time_s,speed_mps[,direction_deg]` (see module doc)."""
     path = Path(path)
-    rows = _read_lines(path)
-    header, cols = None, {}
-    t, speed, direction, line_of = [], [], [], []
-    for lineno, raw in enumerate(rows, start=1):
+    header, data, line_of = None, [], []
+    for lineno, raw in enumerate(_read_lines(path), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
-        fields = [f.strip() for f in line.split(",")]
         if header is None:
-            header = fields
-            for k, name in enumerate(fields):
-                if name in cols:
-                    raise WindError(f"{path}:{lineno}: column {name!r} appears twice in the header")
-                cols[name] = k
-            missing = [c for c in CSV_COLUMNS[:2] if c not in cols]
-            if missing:
-                raise WindError(f"{path}:{lineno}: header lacks column {missing[0]!r} "
-                                f"(expected time_s,speed_mps[,direction_deg], got {line!r})")
-            it, is_, id_ = cols["time_s"], cols["speed_mps"], cols.get("direction_deg")
-            lt, ls = f"time_s (column {it + 1})", f"speed_mps (column {is_ + 1})"
-            ld = f"direction_deg (column {id_ + 1})" if id_ is not None else ""
+            header = [f.strip() for f in line.split(",")]
+            header_line = lineno
             continue
-        where = f"{path}:{lineno}"
-        if len(fields) != len(header):
-            raise WindError(f"{where}: expected {len(header)} columns, got {len(fields)}")
-        si = _number(fields[is_], where, ls)
-        if si < 0.0:
-            raise WindError(f"{where}: {ls} must be >= 0, got {si:g}")
-        t.append(_number(fields[it], where, lt))
-        speed.append(si)
-        direction.append(DEFAULT_DIRECTION_DEG if id_ is None else _number(fields[id_], where, ld))
+        data.append(line)
         line_of.append(lineno)
     if header is None:
         raise WindError(f"{path}: empty, expected a header time_s,speed_mps[,direction_deg]")
-    if not t:
+    index = {}
+    for k, name in enumerate(header):
+        if name in index:
+            raise WindError(f"{path}:{header_line}: column {name!r} appears twice in the header")
+        index[name] = k
+    for name in CSV_COLUMNS[:2]:
+        if name not in index:
+            raise WindError(f"{path}:{header_line}: header lacks column {name!r} "
+                            f"(expected time_s,speed_mps[,direction_deg], got {','.join(header)!r})")
+    if not data:
         raise WindError(f"{path}: no data rows after the header")
+    cols = (index["time_s"], index["speed_mps"], index.get("direction_deg"))
+    labels = tuple(f"{n} (column {c + 1})" if c is not None else n for n, c in zip(CSV_COLUMNS, cols))
+    ncol = len(header)
+    try:  # fast path: numpy's C parser; any doubt falls back to the row-by-row check
+        table = np.loadtxt(data, delimiter=",", comments=None, ndmin=2, dtype=np.float64)
+        ok = table.shape == (len(data), ncol)
+    except ValueError:
+        ok = False
+    if ok:
+        t, speed = table[:, cols[0]], table[:, cols[1]]
+        direction = table[:, cols[2]] if cols[2] is not None else np.full(t.shape, DEFAULT_DIRECTION_DEG)
+        bad = ~(np.isfinite(t) & np.isfinite(speed) & np.isfinite(direction) & (speed >= 0.0))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            _csv_row(data[i].split(","), f"{path}:{line_of[i]}", ncol, cols, labels)
+    else:
+        rows = [_csv_row(line.split(","), f"{path}:{n}", ncol, cols, labels) for line, n in zip(data, line_of)]
+        t, speed, direction = (np.array(c, dtype=np.float64) for c in zip(*rows))
     tt, vx, vy = _to_table(path, line_of, t, speed, direction)
     return Tabulated(tt, vx, vy, label=path.name)
 
