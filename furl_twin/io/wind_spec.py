@@ -9,9 +9,9 @@ from pathlib import Path
 
 from furl_twin.errors import WindError
 from furl_twin.io.windlog import load_wind_log
-from furl_twin.sim.wind.base import check_number
 from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Turbulent, UpDown,
                                 WindSource)
+from furl_twin.sim.wind.base import check_number
 
 WIND_SPEC_HELP = """\
 wind spec (KIND:FIELDS; speeds m/s, times s; DIR_DEG is meteorological: where the wind comes

@@ -89,6 +89,6 @@ class ExtremeOperatingGust(FixedDirectionSource):
         return s
 
     def _describe(self):
-        return (f"IEC EOG class {self.turbine_class}{self.turbulence_category}, V_hub {fmt(self.v_hub_mps)} m/s, "
+        return (f"IEC EOG class {self.turbine_class} category {self.turbulence_category}, V_hub {fmt(self.v_hub_mps)} m/s, "
                 f"V_gust {fmt(self.v_gust_mps)} m/s, T {fmt(self.period_s)} s from t = {fmt(self.t_start_s)} s, "
                 f"{self._from()}")
