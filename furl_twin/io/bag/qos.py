@@ -1,0 +1,136 @@
+"""QoS profiles in the form rosbag2 (Kilted, bag metadata version 9) stores them.
+
+rosbag2 keeps the publishers' offered QoS per topic: in an MCAP channel as the YAML text of a list
+of profiles (``offered_qos_profiles`` metadata), and in ``metadata.yaml`` (version 9) as the same
+list as YAML structure. Version 9 writes the policies as names (``keep_last``, ``reliable``, ...);
+older bags used the rmw enum numbers, which :func:`normalize` still accepts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import yaml
+
+from furl_twin.errors import BagError
+from furl_twin.io.bag.yamlout import dump
+
+#: rmw's "infinite" duration as rosbag2 writes it (RMW_DURATION_INFINITE = 2**63 - 1 ns).
+INFINITE = {"sec": 9223372036, "nsec": 854775807}
+
+_POLICIES = {
+    "history": ("system_default", "keep_last", "keep_all", "unknown"),
+    "reliability": ("system_default", "reliable", "best_effort", "unknown", "best_available"),
+    "durability": ("system_default", "transient_local", "volatile", "unknown", "best_available"),
+    "liveliness": ("system_default", "automatic", "manual_by_node", "manual_by_topic", "unknown", "best_available"),
+}
+_DURATIONS = ("deadline", "lifespan", "liveliness_lease_duration")
+_ORDER = (
+    "history",
+    "depth",
+    "reliability",
+    "durability",
+    "deadline",
+    "lifespan",
+    "liveliness",
+    "liveliness_lease_duration",
+    "avoid_ros_namespace_conventions",
+)
+
+
+def profile(
+    *,
+    history: str = "unknown",
+    depth: int = 0,
+    reliability: str = "reliable",
+    durability: str = "volatile",
+    liveliness: str = "automatic",
+) -> dict[str, Any]:
+    """One offered profile with infinite deadline, lifespan and lease, as rosbag2 records a default publisher.
+
+    rosbag2 reads offers from the ROS graph, which carries no history, hence ``unknown`` / depth 0.
+    """
+    return normalize(
+        [
+            {
+                "history": history,
+                "depth": depth,
+                "reliability": reliability,
+                "durability": durability,
+                "deadline": dict(INFINITE),
+                "lifespan": dict(INFINITE),
+                "liveliness": liveliness,
+                "liveliness_lease_duration": dict(INFINITE),
+                "avoid_ros_namespace_conventions": False,
+            }
+        ]
+    )[0]
+
+
+def _policy(name: str, value: Any) -> str:
+    names = _POLICIES[name]
+    if isinstance(value, bool):
+        raise BagError(f"QoS {name} {value!r} is not a policy (allowed: {', '.join(names)})")
+    if isinstance(value, int):
+        if 0 <= value < len(names):
+            return names[value]
+        raise BagError(f"QoS {name} {value} is out of range 0..{len(names) - 1}")
+    text = str(value).lower()
+    if text not in names:
+        raise BagError(f"QoS {name} {value!r} is unknown (allowed: {', '.join(names)})")
+    return text
+
+
+def _duration(name: str, value: Any) -> dict[str, int]:
+    try:
+        return {"sec": int(value["sec"]), "nsec": int(value["nsec"])}
+    except (KeyError, TypeError, ValueError):
+        raise BagError(f"QoS {name} {value!r} is not a {{sec, nsec}} duration") from None
+
+
+def normalize(qos: str | Mapping[str, Any] | Sequence[Mapping[str, Any]] | None) -> list[dict[str, Any]]:
+    """Profiles as a list of dicts in version-9 form, from YAML text, one mapping, or a list of them."""
+    if qos is None:
+        return [profile()]
+    if isinstance(qos, str):
+        if not qos.strip():
+            return []
+        try:
+            qos = yaml.safe_load(qos)
+        except yaml.YAMLError as exc:
+            raise BagError(f"offered_qos_profiles is not YAML: {str(exc).splitlines()[0]}") from None
+        if qos is None:
+            return []
+    if isinstance(qos, Mapping):
+        qos = [qos]
+    if not isinstance(qos, Sequence):
+        raise BagError(f"offered_qos_profiles must be a list of profiles, not {type(qos).__name__}")
+    out = []
+    for item in qos:
+        if not isinstance(item, Mapping):
+            raise BagError(f"a QoS profile must be a mapping, not {item!r}")
+        missing = [k for k in _ORDER if k not in item]
+        if missing:
+            raise BagError(f"QoS profile lacks {', '.join(missing)}")
+        p: dict[str, Any] = {}
+        for key in _ORDER:
+            value = item[key]
+            if key in _POLICIES:
+                p[key] = _policy(key, value)
+            elif key in _DURATIONS:
+                p[key] = _duration(key, value)
+            elif key == "depth":
+                p[key] = int(value)
+            else:
+                p[key] = bool(value)
+        out.append(p)
+    return out
+
+
+def to_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
+    """The ``offered_qos_profiles`` text rosbag2 writes for these (normalized) profiles."""
+    return dump(list(profiles)) if profiles else ""
+
+
+DEFAULT_QOS_YAML = to_yaml([profile()])
