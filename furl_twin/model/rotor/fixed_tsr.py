@@ -9,18 +9,18 @@ import math
 
 from numba import njit
 
-from furl_twin.model.vane.polar_vane import lookup
+from furl_twin.model.tables import AIND, CQ, CT, lookup
 
 NAME = "fixed_tsr"
 FIELDS = ("tsr", "R", "a_shift", "thrust_direction", "thrust_scale")
 
 
-@njit(cache=True)
-def loads(speed, v_axial, cos_err, omega, radius, tsr, rho, scale, j_rot, gen_torque, t0, dt, ct, cq, ai):
+@njit(cache=True, fastmath=True)
+def loads(speed, v_axial, cos_err, omega, radius, tsr, rho, scale, j_rot, gen_torque, T, t0, dt, n):
     """(thrust N, aero torque N·m, mean axial induction, rotor speed rad/s, d(omega)/dt)."""
     area = math.pi * radius * radius
     c2 = cos_err * cos_err
     q = 0.5 * rho * area * speed * speed * scale
-    thrust = q * lookup(t0, dt, ct, tsr) * c2
-    torque = q * radius * lookup(t0, dt, cq, tsr) * c2
-    return thrust, torque, lookup(t0, dt, ai, tsr), tsr * speed / radius, 0.0
+    thrust = q * lookup(T, CT, t0, dt, n, tsr) * c2
+    torque = q * radius * lookup(T, CQ, t0, dt, n, tsr) * c2
+    return thrust, torque, lookup(T, AIND, t0, dt, n, tsr), tsr * speed / radius, 0.0

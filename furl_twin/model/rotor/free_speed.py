@@ -10,31 +10,31 @@ import math
 
 from numba import njit
 
-from furl_twin.model.vane.polar_vane import lookup
+from furl_twin.model.tables import AIND, CQ, CT, lookup
 
 NAME = "free_speed"
 FIELDS = ("R", "J_rot", "gear_ratio", "a_shift", "thrust_direction", "thrust_scale")
 
 
-@njit(cache=True)
-def loads(speed, v_axial, cos_err, omega, radius, tsr, rho, scale, j_rot, gen_torque, t0, dt, ct, cq, ai):
+@njit(cache=True, fastmath=True)
+def loads(speed, v_axial, cos_err, omega, radius, tsr, rho, scale, j_rot, gen_torque, T, t0, dt, n):
     """(thrust N, aero torque N·m, mean axial induction, rotor speed rad/s, d(omega)/dt)."""
     vn = abs(v_axial)
     area = math.pi * radius * radius
-    tmax = t0 + dt * (ct.shape[0] - 1)
+    tmax = t0 + dt * (n - 1)
     if vn * tmax > abs(omega) * radius:
         lam = abs(omega) * radius / vn
         q = 0.5 * rho * area * vn * vn * scale
-        c_t = lookup(t0, dt, ct, lam)
-        c_q = lookup(t0, dt, cq, lam)
+        c_t = lookup(T, CT, t0, dt, n, lam)
+        c_q = lookup(T, CQ, t0, dt, n, lam)
     else:
         # beyond the table (tip speed >> wind): coefficients scale as 1/λ² at the last entry
         vt = abs(omega) * radius / tmax
         q = 0.5 * rho * area * vt * vt * scale
         lam = tmax
-        c_t = ct[ct.shape[0] - 1]
-        c_q = cq[cq.shape[0] - 1]
+        c_t = T[CT, n - 1]
+        c_q = T[CQ, n - 1]
     sgn = 1.0 if v_axial >= 0.0 else -1.0
     thrust = sgn * q * c_t
     torque = sgn * q * radius * c_q
-    return thrust, torque, lookup(t0, dt, ai, lam), omega, (torque - gen_torque) / j_rot
+    return thrust, torque, lookup(T, AIND, t0, dt, n, lam), omega, (torque - gen_torque) / j_rot

@@ -1,0 +1,75 @@
+"""Generator torque from a torque–speed table (OpenFAST's spd_trq.dat, Kirk Pierce's UserVSCont).
+
+Torque is linear in speed between table points, zero below the first point (and at negative
+speed), and held at the last value above the last point (OpenFAST clamps the speed to the
+table). The SWRT table (ServoDyn VSContrl = 3 with GBRatio = 1, which that routine requires)
+is in generator = rotor rpm and N·m. OpenFAST's routine also low-pass filters the speed
+(0.7/0.3 recursive filter every 5 steps) and lags the torque by 0.05 s; this steady lookup
+leaves both out. Electrical power: T·ω·η when generating, T·ω/η when motoring.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from furl_twin.errors import ModelError
+
+NAME = "table"
+FIELDS = ("generator_table", "gear_ratio")
+
+
+@dataclass(frozen=True)
+class TableGeneratorParams:
+    """speed (rad/s, generator shaft, strictly increasing, >= 0), torque (N·m, resisting the
+    rotation when > 0), efficiency η in (0, 1]."""
+
+    speed: np.ndarray
+    torque: np.ndarray
+    efficiency: float = 1.0
+
+    def __post_init__(self) -> None:
+        s = np.ascontiguousarray(self.speed, dtype=np.float64)
+        t = np.ascontiguousarray(self.torque, dtype=np.float64)
+        if s.ndim != 1 or s.size < 2 or t.shape != s.shape:
+            raise ModelError(f"generator table: speed and torque must be 1-D arrays of the same length >= 2 (got {s.size}, {t.size})")
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(t))):
+            raise ModelError("generator table: speed and torque must be finite")
+        if s[0] < 0.0 or np.any(np.diff(s) <= 0.0):
+            raise ModelError("generator table: speeds must start at >= 0 and increase strictly")
+        eff = float(self.efficiency)
+        if not (math.isfinite(eff) and 0.0 < eff <= 1.0):
+            raise ModelError(f"generator table: efficiency {self.efficiency!r} must be in (0, 1]")
+        object.__setattr__(self, "speed", s)
+        object.__setattr__(self, "torque", t)
+        object.__setattr__(self, "efficiency", eff)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(speed, torque, efficiency) as the kernel passes them to `outputs`."""
+        return self.speed, self.torque, self.efficiency
+
+
+@njit(cache=True)
+def outputs(omega_gen, speed, torque, efficiency):
+    """(generator torque N·m, electrical power W) at generator speed omega_gen (rad/s)."""
+    n = speed.shape[0]
+    if omega_gen < speed[0]:
+        return 0.0, 0.0
+    if omega_gen >= speed[n - 1]:
+        q = torque[n - 1]
+    else:
+        lo, hi = 0, n - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if speed[mid] <= omega_gen:
+                lo = mid
+            else:
+                hi = mid
+        f = (omega_gen - speed[lo]) / (speed[hi] - speed[lo])
+        q = torque[lo] + f * (torque[hi] - torque[lo])
+    p = q * omega_gen
+    if p > 0.0:
+        return q, p * efficiency
+    return q, p / efficiency
