@@ -165,7 +165,7 @@ FIELDS: tuple[Field, ...] = (
     _f("furl0_deg", "initial", "deg", "Initial furl angle.", 0.0, lo=-180.0, hi=180.0, live=False),
     _f("rpm0", "initial", "rpm", "Initial rotor speed (free_speed).", 0.0, lo=0.0, hi=5000.0, live=False),
     # --- integrator ----------------------------------------------------------------------------
-    _f("dt", "integrator", "s", "Largest physics step (RK4); the twin picks a smaller one if the stops or the tail pendulum need it.", 0.005, lo=1e-5, hi=0.05, live=False),
+    _f("dt", "integrator", "s", "Largest physics step (RK4); the twin picks a smaller one if the stops or the tail pendulum need it.", 0.01, lo=1e-5, hi=0.05, live=False),
 )
 
 BY_NAME: dict[str, Field] = {f.name: f for f in FIELDS}

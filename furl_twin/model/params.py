@@ -14,7 +14,8 @@ from furl_twin.model.geometry import Geometry
 _NAMES = (
     "RHO G MT JOT JGY R TSR ASHIFT THRUST_AXIS THRUST_SCALE JROT GEAR VANE_AREA VANE_SCALE "
     "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
-    "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT"
+    "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT "
+    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N GEN_N"
 ).split()
 for _i, _n in enumerate(_NAMES):
     globals()[_n] = _i
@@ -36,8 +37,9 @@ def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return par, perp, np.cross(k, perp)
 
 
-def pack(v: dict, g: Geometry, dt: float) -> np.ndarray:
-    """One parameter row from validated values `v` and geometry `g`."""
+def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 0.0)) -> np.ndarray:
+    """One parameter row from validated values `v`, geometry `g` and the table grids
+    (vane alpha0, dalpha, n, tsr0, dtsr, n, generator points)."""
     p = np.zeros(NP)
     d = math.radians
     p[RHO], p[G], p[MT], p[JOT], p[JGY] = v["rho"], v["g"], v["MT"], v["J_ot"], v["J_gy"]
@@ -60,6 +62,7 @@ def pack(v: dict, g: Geometry, dt: float) -> np.ndarray:
     p[GEN_MODEL] = GENERATOR_MODELS[v["generator_model"]]
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
+    p[VANE_A0:GEN_N + 1] = grids
     k = g.furl_axis
     p[RC:RC + 3], p[RAX:RAX + 3], p[HINGE:HINGE + 3], p[K:K + 3] = g.rotor_center, g.rotor_axis, g.hinge, k
     for base, vec in ((T_PAR, g.tail_cm - g.hinge), (V_PAR, g.vane_ac - g.hinge), (C_PAR, g.vane_chord), (S_PAR, g.vane_span)):

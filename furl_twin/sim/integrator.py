@@ -16,18 +16,18 @@ from furl_twin.model.dynamics.lagrange import NAUX, NX, evaluate
 NOUT = NX + NAUX
 
 
-@njit(cache=True)
-def _rk4(x, wx, wy, p, vt, rt, gt, h, k1, k2, k3, k4, xt, aux):
-    evaluate(x, wx, wy, p, vt, rt, gt, k1, aux)
+@njit(cache=True, fastmath=True)
+def _rk4(x, wx, wy, p, T, h, k1, k2, k3, k4, xt, aux):
+    evaluate(x, wx, wy, p, T, k1, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    evaluate(xt, wx, wy, p, vt, rt, gt, k2, aux)
+    evaluate(xt, wx, wy, p, T, k2, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    evaluate(xt, wx, wy, p, vt, rt, gt, k3, aux)
+    evaluate(xt, wx, wy, p, T, k3, aux, False)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    evaluate(xt, wx, wy, p, vt, rt, gt, k4, aux)
+    evaluate(xt, wx, wy, p, T, k4, aux, False)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     if p[P.ROTOR_MODEL] == 0.0:
@@ -35,7 +35,7 @@ def _rk4(x, wx, wy, p, vt, rt, gt, h, k1, k2, k3, k4, xt, aux):
 
 
 @njit(cache=True)
-def _advance_one(x, wind, interval, nsub, p, vt, rt, gt, out, j):
+def _advance_one(x, wind, interval, nsub, p, T, out, j):
     k1 = np.empty(NX)
     k2 = np.empty(NX)
     k3 = np.empty(NX)
@@ -46,34 +46,34 @@ def _advance_one(x, wind, interval, nsub, p, vt, rt, gt, out, j):
     for s in range(wind.shape[0]):
         wx, wy = wind[s, j, 0], wind[s, j, 1]
         for _ in range(nsub):
-            _rk4(x, wx, wy, p, vt, rt, gt, h, k1, k2, k3, k4, xt, aux)
-        evaluate(x, wx, wy, p, vt, rt, gt, k1, aux)
+            _rk4(x, wx, wy, p, T, h, k1, k2, k3, k4, xt, aux)
+        evaluate(x, wx, wy, p, T, k1, aux, True)
         for i in range(NX):
-            out[s, j, i] = x[i]
+            out[j, s, i] = x[i]
         for i in range(NAUX):
-            out[s, j, NX + i] = aux[i]
+            out[j, s, NX + i] = aux[i]
 
 
 @njit(cache=True)
-def advance_serial(x, wind, interval, nsub, params, vt, rt, gt, out):
-    """Advance every turbine j of x (n, NX) through wind (steps, n, 2); fill out (steps, n, NOUT)."""
+def advance_serial(x, wind, interval, nsub, params, T, out):
+    """Advance every turbine j of x (n, NX) through wind (steps, n, 2); fill out (n, steps, NOUT)."""
     for j in range(x.shape[0]):
-        _advance_one(x[j], wind, interval, nsub, params[j], vt, rt, gt, out, j)
+        _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
 
 @njit(cache=True, parallel=True)
-def advance_parallel(x, wind, interval, nsub, params, vt, rt, gt, out):
+def advance_parallel(x, wind, interval, nsub, params, T, out):
     """As advance_serial, turbines spread over the cores."""
     for j in prange(x.shape[0]):
-        _advance_one(x[j], wind, interval, nsub, params[j], vt, rt, gt, out, j)
+        _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
 
 @njit(cache=True)
-def derivatives(x, wind, params, vt, rt, gt):
+def derivatives(x, wind, params, T):
     """Time derivatives (n, NX) and loads (n, NAUX) of states x (n, NX) in wind (n, 2)."""
     n = x.shape[0]
     dx = np.empty((n, NX))
     aux = np.empty((n, NAUX))
     for j in range(n):
-        evaluate(x[j], wind[j, 0], wind[j, 1], params[j], vt, rt, gt, dx[j], aux[j])
+        evaluate(x[j], wind[j, 0], wind[j, 1], params[j], T, dx[j], aux[j])
     return dx, aux

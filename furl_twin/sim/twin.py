@@ -13,7 +13,7 @@ import numpy as np
 
 from furl_twin import schema
 from furl_twin.errors import ConfigError, ParameterError
-from furl_twin.model import geometry, params as P
+from furl_twin.model import geometry, params as P, tables
 from furl_twin.model.dynamics import lagrange as L
 from furl_twin.sim import integrator
 
@@ -84,18 +84,17 @@ class Twin:
             raise ConfigError(f"overrides: {len(overrides)} given for {self.n} turbines")
         self.values = [schema.validate_values({**spec.values, **(overrides[j] if overrides else {})})
                        for j in range(self.n)]
-        _uniform_step(spec.rotor_tsr, "rotor tables")
-        _uniform_step(spec.vane_alpha, "vane polar")
-        self._vt = (spec.vane_alpha[:1].copy(), np.array([spec.vane_alpha[1] - spec.vane_alpha[0]]),
-                    np.ascontiguousarray(spec.vane_cl, dtype=float), np.ascontiguousarray(spec.vane_cd, dtype=float))
-        self._rt = (spec.rotor_tsr[:1].copy(), np.array([spec.rotor_tsr[1] - spec.rotor_tsr[0]]),
-                    np.ascontiguousarray(spec.rotor_ct, dtype=float), np.ascontiguousarray(spec.rotor_cq, dtype=float),
-                    np.ascontiguousarray(spec.rotor_a, dtype=float))
-        self._gt = (np.ascontiguousarray(spec.gen_speed, dtype=float), np.ascontiguousarray(spec.gen_torque, dtype=float))
+        da = _uniform_step(spec.vane_alpha, "vane polar")
+        dtsr = _uniform_step(spec.rotor_tsr, "rotor tables")
+        self._T = tables.stack({tables.VANE_CL: spec.vane_cl, tables.VANE_CD: spec.vane_cd, tables.CT: spec.rotor_ct,
+                                tables.CQ: spec.rotor_cq, tables.AIND: spec.rotor_a, tables.GEN_W: spec.gen_speed,
+                                tables.GEN_Q: spec.gen_torque})
+        self._grids = (float(spec.vane_alpha[0]), da, float(spec.vane_alpha.size),
+                       float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size), float(spec.gen_speed.size))
         self.params = np.empty((self.n, P.NP))
         self.dt = min(self._stable_dt(v) for v in self.values)
         for j, v in enumerate(self.values):
-            self.params[j] = P.pack(v, geometry.from_values(v), self.dt)
+            self.params[j] = P.pack(v, geometry.from_values(v), self.dt, self._grids)
         self.x = np.zeros((self.n, L.NX))
         self.t = 0.0
         self.reset()
@@ -107,7 +106,7 @@ class Twin:
         j2 = v["MT"] * g.tail_radius() ** 2 + v["J_ot"]
         k = max(v["k_lower"], v["k_upper"], 1e-9)
         c = max(v["c_lower"], v["c_upper"], v["furl_viscous"], 1e-9)
-        return min(v["dt"], 0.25 / math.sqrt(k / j2), 0.5 * j2 / c)
+        return min(v["dt"], 0.5 / math.sqrt(k / j2), 1.5 * j2 / c)
 
     def reset(self) -> None:
         """Back to the configured initial state at t = 0."""
@@ -139,7 +138,7 @@ class Twin:
                 g = geometry.from_values(v)
             except ConfigError as e:
                 raise ParameterError(str(e)) from None
-            new[j] = (v, P.pack(v, g, self.dt))
+            new[j] = (v, P.pack(v, g, self.dt, self._grids))
         for j, (v, row) in new.items():
             self.values[j] = v
             self.params[j] = row
@@ -156,19 +155,19 @@ class Twin:
             raise ValueError("wind_xy contains non-finite values")
         w = np.ascontiguousarray(w)
         nsub = max(1, int(math.ceil(interval / self.dt - 1e-9)))
-        out = np.empty((w.shape[0], self.n, integrator.NOUT))
+        out = np.empty((self.n, w.shape[0], integrator.NOUT))
         par = self.n >= 4 if parallel is None else parallel
         fn = integrator.advance_parallel if par else integrator.advance_serial
-        fn(self.x, w, float(interval), nsub, self.params, self._vt, self._rt, self._gt, out)
+        fn(self.x, w, float(interval), nsub, self.params, self._T, out)
         t = self.t + interval * np.arange(1, w.shape[0] + 1)
         self.t = float(t[-1]) if t.size else self.t
-        return Outputs(t=t, data=out, wind=w)
+        return Outputs(t=t, data=out.transpose(1, 0, 2), wind=w)
 
     def derivatives(self, x: np.ndarray, wind_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """State derivatives and loads of states x (n, NX) in wind (n, 2), without stepping."""
         x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(self.n, L.NX))
         w = np.ascontiguousarray(np.asarray(wind_xy, dtype=float).reshape(self.n, 2))
-        return integrator.derivatives(x, w, self.params, self._vt, self._rt, self._gt)
+        return integrator.derivatives(x, w, self.params, self._T)
 
     def energy(self, x: np.ndarray | None = None) -> np.ndarray:
         """Kinetic + potential energy of the yaw/furl system (J) per turbine."""

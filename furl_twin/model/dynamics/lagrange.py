@@ -9,7 +9,7 @@ axis:
     [J3 J2] [ψ̈] = [Q_ψ + ½J1′θ̇² − dV/dψ     − b2ψ̇ − friction + stops]
 Generalized forces come from virtual work, Q_q = Σ F·∂r/∂q, so no moment sign can go wrong.
 Dry friction follows Karnopp's stick-slip law: a joint slower than `stick_rate` sticks (its
-acceleration brings its rate to zero within two steps) while the moment needed to hold it stays
+rate relaxes to zero with time constant STICK_TAU) while the moment needed to hold it stays
 below static_ratio × the sliding moment; otherwise it slides against the sliding moment.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ from numba import njit
 from furl_twin.model import params as P
 from furl_twin.model.rotor import fixed_tsr, free_speed
 from furl_twin.model.vane import polar_vane
-from furl_twin.model.vane.polar_vane import lookup
+from furl_twin.model.tables import GEN_Q, GEN_W, lookup_xy
 from furl_twin.model.wake import parabolic
 
 NAME = "lagrange"
@@ -31,18 +31,8 @@ NX = 6
 A_THRUST, A_TORQUE, A_QTH, A_QPSI, A_ERR, A_UVANE, A_WAKE, A_CONTACT, A_ALPHA, A_OMEGA = range(10)
 A_FX, A_FY, A_FZ, A_POWER, A_GEN, A_SPEED, A_QTH_ROTOR, A_QTH_VANE, A_FRIC_Y, A_FRIC_F = range(10, 20)
 NAUX = 20
-
-
-@njit(cache=True)
-def _interp(xs, ys, x):
-    n = xs.shape[0]
-    if n == 0 or x <= xs[0]:
-        return 0.0 if n == 0 else ys[0]
-    if x >= xs[n - 1]:
-        return ys[n - 1]
-    i = np.searchsorted(xs, x) - 1
-    f = (x - xs[i]) / (xs[i + 1] - xs[i])
-    return ys[i] * (1.0 - f) + ys[i + 1] * f
+# a sticking joint's rate relaxes to zero with this time constant (s): part of the model, not of the step
+STICK_TAU = 0.02
 
 
 @njit(cache=True)
@@ -69,7 +59,11 @@ def _drot(p, base, cp, sp):
 @njit(cache=True)
 def mass_terms(p, psi):
     """(J1, J2, J3, J1′, J3′, dV/dψ, potential V) at furl angle psi."""
-    cp, sp = math.cos(psi), math.sin(psi)
+    return _mass_terms(p, math.cos(psi), math.sin(psi))
+
+
+@njit(cache=True, fastmath=True)
+def _mass_terms(p, cp, sp):
     hx, hy, hz = _v(p, P.HINGE)
     ox, oy, oz = _rot(p, P.T_PAR, cp, sp)
     rx, ry, rz = hx + ox, hy + oy, hz + oz
@@ -128,10 +122,10 @@ def _solve(j1, j2, j3, f1, f2, fix1, a1, fix2, a2):
     return (j2 * f1 - j3 * f2) / det, (j1 * f2 - j3 * f1) / det, 0.0, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
     """θ̈, ψ̈ and the dry-friction moments (Karnopp stick-slip) for driving moments f1, f2."""
-    mc1, mc2, eps, tau = p[P.MC1], p[P.MC2], p[P.STICK], 2.0 * p[P.DT]
+    mc1, mc2, eps, tau = p[P.MC1], p[P.MC2], p[P.STICK], STICK_TAU
     static = p[P.STATIC]
     stick1 = mc1 > 0.0 and abs(thd) < eps
     stick2 = mc2 > 0.0 and abs(psd) < eps
@@ -157,12 +151,12 @@ def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
     return a1, a2, fr1, fr2
 
 
-@njit(cache=True)
-def evaluate(x, wx, wy, p, vt, rt, gt, dx, aux):
+@njit(cache=True, fastmath=True)
+def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     """Time derivative dx of state x in world wind (wx, wy); fills aux with the loads.
 
-    vt = (alpha0, dalpha, cl, cd) vane polar on a uniform grid; rt = (tsr0, dtsr, ct, cq, a) rotor
-    tables on a uniform grid; gt = (generator speed, torque) table (generator side).
+    T holds the vane polar, rotor tables and generator table (furl_twin.model.tables); their grids
+    are in the parameter row p. With full=False (RK4 stages) aux is not written.
     """
     th, psi, thd, psd, om = x[0], x[1], x[2], x[3], x[4]
     ct_, st_ = math.cos(th), math.sin(th)
@@ -174,7 +168,6 @@ def evaluate(x, wx, wy, p, vt, rt, gt, dx, aux):
     else:
         ux, uy = 1.0, 0.0
     # yaw error θ − φ_w: the wind's angle in N is −err
-    err = -math.atan2(uy, ux)
     cos_err = ux
     # ---- rotor
     rcx, rcy, rcz = _v(p, P.RC)
@@ -186,20 +179,20 @@ def evaluate(x, wx, wy, p, vt, rt, gt, dx, aux):
     gen = 0.0
     if p[P.GEN_MODEL] == 1.0:
         gear = p[P.GEAR]
-        gen = gear * _interp(gt[0], gt[1], gear * om)
+        gen = gear * lookup_xy(T, GEN_W, GEN_Q, int(p[P.GEN_N]), gear * om)
     if p[P.ROTOR_MODEL] == 0.0:
         thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
             speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
-            rt[0][0], rt[1][0], rt[2], rt[3], rt[4])
+            T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
     else:
         thrust, torque, a_ind, om_now, omd = free_speed.loads(
             speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
-            rt[0][0], rt[1][0], rt[2], rt[3], rt[4])
+            T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
     if p[P.THRUST_AXIS] == 1.0:
         fx, fy, fz = thrust * ax, thrust * ay, thrust * az
     else:
         fx, fy, fz = thrust * ux, thrust * uy, 0.0
-    shift = p[P.ASHIFT] * radius * math.sin(err)
+    shift = -p[P.ASHIFT] * radius * uy  # a·R·sin(yaw error)
     acx = rcx - p[P.AC_OFF] * ax + shift * latx
     acy = rcy - p[P.AC_OFF] * ay + shift * laty
     q_rot = acx * fy - acy * fx
@@ -221,11 +214,11 @@ def evaluate(x, wx, wy, p, vt, rt, gt, dx, aux):
     ruy = (1.0 - b) * wny - (thd * vx + psd * dvy)
     ruz = -(psd * dvz)
     fvx, fvy, fvz, alpha = polar_vane.force(rux, ruy, ruz, cx, cy, cz, sx, sy, sz, p[P.RHO], p[P.VANE_AREA],
-                                            p[P.VANE_SCALE], vt[0][0], vt[1][0], vt[2], vt[3])
+                                            p[P.VANE_SCALE], T, p[P.VANE_A0], p[P.VANE_DA], int(p[P.VANE_N]))
     q_vane_th = vx * fvy - vy * fvx
     q_vane_psi = dvx * fvx + dvy * fvy + dvz * fvz
     # ---- dynamics
-    j1, j2, j3, j1p, j3p, dvdpsi, _pot = mass_terms(p, psi)
+    j1, j2, j3, j1p, j3p, dvdpsi, _pot = _mass_terms(p, cp, sp)
     m_stop, contact = stop_moment(p, psi, psd)
     f1 = q_rot + q_vane_th - j1p * psd * thd - j3p * psd * psd - p[P.B1] * thd
     f2 = q_vane_psi + m_stop + 0.5 * j1p * thd * thd - dvdpsi - p[P.B2] * psd
@@ -236,11 +229,13 @@ def evaluate(x, wx, wy, p, vt, rt, gt, dx, aux):
     dx[3] = a2
     dx[4] = omd
     dx[5] = om_now
+    if not full:
+        return
     aux[A_THRUST] = thrust
     aux[A_TORQUE] = torque
     aux[A_QTH] = q_rot + q_vane_th
     aux[A_QPSI] = q_vane_psi + m_stop
-    aux[A_ERR] = err
+    aux[A_ERR] = -math.atan2(uy, ux)
     aux[A_UVANE] = math.sqrt(rux * rux + ruy * ruy + ruz * ruz)
     aux[A_WAKE] = b
     aux[A_CONTACT] = contact

@@ -11,34 +11,22 @@ import math
 
 from numba import njit
 
+from furl_twin.model.tables import VANE_CD, VANE_CL, fast_atan2, lookup
+
 NAME = "polar"
 FIELDS = ("vane_area", "vane_polar", "vane_cl_alpha", "vane_stall_deg", "vane_cd_max", "vane_cd0", "vane_lift_scale")
 
 
-@njit(cache=True)
-def lookup(a0, da, tab, alpha):
-    """Linear interpolation on a uniform grid starting at a0 with step da (clamped)."""
-    x = (alpha - a0) / da
-    n = tab.shape[0]
-    if x <= 0.0:
-        return tab[0]
-    if x >= n - 1:
-        return tab[n - 1]
-    i = int(x)
-    f = x - i
-    return tab[i] * (1.0 - f) + tab[i + 1] * f
-
-
-@njit(cache=True)
-def force(ux, uy, uz, cx, cy, cz, sx, sy, sz, rho, area, scale, a0, da, cl_tab, cd_tab):
+@njit(cache=True, fastmath=True)
+def force(ux, uy, uz, cx, cy, cz, sx, sy, sz, rho, area, scale, T, a0, da, n):
     """Vane force (N frame) and angle of attack for relative wind u, chord c, span s."""
     us = ux * sx + uy * sy + uz * sz
     px, py, pz = ux - us * sx, uy - us * sy, uz - us * sz
     nx, ny, nz = sy * cz - sz * cy, sz * cx - sx * cz, sx * cy - sy * cx
-    alpha = math.atan2(px * nx + py * ny + pz * nz, px * cx + py * cy + pz * cz)
+    alpha = fast_atan2(px * nx + py * ny + pz * nz, px * cx + py * cy + pz * cz)
     umag = math.sqrt(px * px + py * py + pz * pz)
-    cl = lookup(a0, da, cl_tab, alpha)
-    cd = lookup(a0, da, cd_tab, alpha)
+    cl = lookup(T, VANE_CL, a0, da, n, alpha)
+    cd = lookup(T, VANE_CD, a0, da, n, alpha)
     q = 0.5 * rho * area * scale * umag
     lx, ly, lz = sy * pz - sz * py, sz * px - sx * pz, sx * py - sy * px
     return q * (cl * lx + cd * px), q * (cl * ly + cd * py), q * (cl * lz + cd * pz), alpha

@@ -1,0 +1,75 @@
+"""Shared lookup tables of the kernel: one 2-D array, one row per curve, uniform grids.
+
+Keeping every curve in one array (grid origin, step and length live in the parameter row, see
+params.py) lets the numba kernel read them without per-call reference counting.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q = range(7)
+NROWS = 7
+
+
+def stack(rows: dict[int, np.ndarray]) -> np.ndarray:
+    """One (NROWS, M) array from {row: curve}; shorter curves are padded with their last value."""
+    m = max(max((len(v) for v in rows.values()), default=1), 1)
+    out = np.zeros((NROWS, m))
+    for r, v in rows.items():
+        v = np.asarray(v, dtype=float)
+        if v.size:
+            out[r, :v.size] = v
+            out[r, v.size:] = v[-1]
+    return out
+
+
+@njit(cache=True, fastmath=True)
+def lookup(T, row, x0, dx, n, x):
+    """Linear interpolation of row `row` on the uniform grid x0 + i·dx, i < n (clamped at the ends)."""
+    u = (x - x0) / dx
+    if u <= 0.0:
+        return T[row, 0]
+    last = n - 1
+    if u >= last:
+        return T[row, last]
+    i = int(u)
+    f = u - i
+    return T[row, i] * (1.0 - f) + T[row, i + 1] * f
+
+
+@njit(cache=True, fastmath=True)
+def lookup_xy(T, xrow, yrow, n, x):
+    """Linear interpolation of row `yrow` against the increasing abscissae in row `xrow` (clamped)."""
+    if n == 0:
+        return 0.0
+    if x <= T[xrow, 0]:
+        return T[yrow, 0]
+    if x >= T[xrow, n - 1]:
+        return T[yrow, n - 1]
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if T[xrow, mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    f = (x - T[xrow, lo]) / (T[xrow, hi] - T[xrow, lo])
+    return T[yrow, lo] * (1.0 - f) + T[yrow, hi] * f
+
+
+@njit(cache=True, fastmath=True)
+def fast_atan2(y, x):
+    """atan2 to within 1e-5 rad (Hastings' odd 9th-order polynomial): angle of attack for polar lookups."""
+    ax, ay = abs(x), abs(y)
+    if ax == 0.0 and ay == 0.0:
+        return 0.0
+    swap = ay > ax
+    t = ax / ay if swap else ay / ax
+    t2 = t * t
+    a = t * (0.9998660 + t2 * (-0.3302995 + t2 * (0.1801410 + t2 * (-0.0851330 + t2 * 0.0208351))))
+    if swap:
+        a = 1.5707963267948966 - a
+    if x < 0.0:
+        a = 3.141592653589793 - a
+    return -a if y < 0.0 else a
