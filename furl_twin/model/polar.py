@@ -242,7 +242,7 @@ def flat_plate_polar(lift_slope: float = 2.0 * np.pi, stall_angle: float = math.
     """Thin flat plate over −π…π on a uniform grid of n angles (tail vanes).
 
     Normal-force model: with β = asin|sin α| the incidence seen by the plate (either edge leading),
-    the normal force coefficient is CN = sign(sin α)·[w·lift_slope + (1 − w)·cd_max]·|sin α|,
+    the normal force coefficient is CN = [w·(lift_slope + cd0) + (1 − w)·cd_max]·sin α,
     w = 1 below stall_angle and 0 above, blended smoothly (smoothstep) over ±blend/2 around it;
     post-stall CN = cd_max sin α (Hoerner). A skin-friction force cd0 acts along the plate.
     cl = CN cos α − cd0 sin α cos α, cd = CN sin α + cd0 cos²α: cl is odd, cd even, period π
@@ -263,7 +263,7 @@ def flat_plate_polar(lift_slope: float = 2.0 * np.pi, stall_angle: float = math.
         w = 1.0 - t * t * (3.0 - 2.0 * t)
     else:
         w = (beta <= stall_angle).astype(float)
-    cn = (w * lift_slope + (1.0 - w) * cd_max) * s
+    cn = (w * (lift_slope + cd0) + (1.0 - w) * cd_max) * s
     cl = cn * c - cd0 * s * c
     cd = cn * s + cd0 * c * c
     cl[0] = cl[-1] = 0.0
