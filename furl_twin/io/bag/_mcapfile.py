@@ -125,6 +125,7 @@ class McapFile:
         self.end_time = 0
         self.chunk_count = 0
         self.metadata_count = 0
+        self._summary_size = 0
         self.closed = False
         self._write(MAGIC + record(OP_HEADER, _str(profile) + _str(library)))
 
@@ -137,8 +138,9 @@ class McapFile:
 
     @property
     def size(self) -> int:
-        """Bytes on disk plus the open chunk (uncompressed): what the file would hold if flushed now."""
-        return self._pos + len(self._chunk)
+        """Bytes the file would have if closed now: on disk, the open chunk (uncompressed) and the summary."""
+        open_chunk = len(self._chunk) + sum(15 + 8 * len(idx) for idx in self._index.values()) + 100
+        return self._pos + open_chunk + self._summary_size + 300  # + statistics, offsets, footer
 
     @property
     def has_messages(self) -> bool:
@@ -148,12 +150,16 @@ class McapFile:
 
     def add_schema(self, schema: Schema) -> None:
         self.schemas[schema.id] = schema
-        self._write(record(OP_SCHEMA, schema.body()))
+        rec = record(OP_SCHEMA, schema.body())
+        self._summary_size += len(rec)
+        self._write(rec)
 
     def add_channel(self, channel: Channel) -> None:
         self.channels[channel.id] = channel
         self.channel_counts.setdefault(channel.id, 0)
-        self._write(record(OP_CHANNEL, channel.body()))
+        rec = record(OP_CHANNEL, channel.body())
+        self._summary_size += len(rec)
+        self._write(rec)
 
     def write_message(self, channel_id: int, sequence: int, log_time: int, publish_time: int, data: bytes) -> None:
         """Append one message to the open chunk; the chunk closes itself once it reaches chunk_size."""
@@ -261,6 +267,7 @@ class McapFile:
             + _str(self.compression)
             + struct.pack("<QQ", len(compressed), len(data))
         )
+        self._summary_size += 9 + len(self._chunk_indexes[-1])
         self.chunk_count += 1
         for cid, count in counts.items():
             self.channel_counts[cid] = self.channel_counts.get(cid, 0) + count

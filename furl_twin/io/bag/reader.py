@@ -200,13 +200,13 @@ class Bag:
                 )
             else:
                 ns = log
-            return msgtype, ns * 1e-9, msgs
+            return msgtype, ns / 1e9, msgs
         first, cols = rows
         if time == "header":
             ns = cols["header.stamp.sec"][:, 0].astype(np.int64) * 1_000_000_000 + cols["header.stamp.nanosec"][:, 0]
         else:
             ns = log
-        return msgtype, ns.astype(np.int64) * 1e-9, (first, cols)
+        return msgtype, ns.astype(np.int64) / 1e9, (first, cols)
 
     def read_joint_states(
         self, topic: str = "/joint_states", joints: Sequence[str] = ("yaw", "furl"), time: str = "header"

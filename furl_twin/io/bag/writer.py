@@ -149,6 +149,7 @@ class BagWriter:
         self._file: McapFile | None = None
         self._stats: _FileStats | None = None
         self._last_flush = time.monotonic()
+        self._tail = 0
         self.closed = False
         self._open_file()
 
@@ -183,6 +184,13 @@ class BagWriter:
         self._files.append(self._stats)
         for t in self._topics.values():
             self._register(t)
+        self._estimate_tail()
+
+    def _estimate_tail(self) -> None:
+        """Size of the rosbag2 metadata record still to come, which size-based splitting reserves."""
+        self._tail = 0
+        if self.split_size_bytes is not None:
+            self._tail = 512 + len(dump(self.metadata()).encode("utf-8"))
 
     def _register(self, t: _Topic) -> None:
         assert self._file is not None
@@ -294,6 +302,7 @@ class BagWriter:
         )
         self._topics[topic] = t
         self._register(t)
+        self._estimate_tail()
         return t.channel_id
 
     def topics(self) -> dict[str, str]:
@@ -318,7 +327,7 @@ class BagWriter:
             return
         if self._split_ns is not None and log_time - self._stats.start >= self._split_ns:
             self._split()
-        elif self.split_size_bytes is not None and self._file.size + size > self.split_size_bytes:
+        elif self.split_size_bytes is not None and self._file.size + self._tail + size > self.split_size_bytes:
             self._split()
 
     def _maybe_flush(self) -> None:
@@ -406,7 +415,7 @@ class BagWriter:
                 start = self._stats.start if self._stats.count else int(log[a])
                 b = min(b, int(np.searchsorted(log, start + self._split_ns, side="left")))
             if self.split_size_bytes is not None:
-                room = (self.split_size_bytes - self._file.size) // row_bytes
+                room = (self.split_size_bytes - self._file.size - self._tail) // row_bytes
                 b = min(b, a + max(int(room), 0))
             if b <= a:
                 if self._stats.count:
