@@ -81,7 +81,6 @@ def run(args) -> int:
     twin = Twin(spec)
     r = run_twin(twin, wind, args.duration, rate_hz=args.rate)
     s = r.summary()
-    s["physics_dt_s"] = twin.dt
     s["config"] = spec.source
     s["wind"] = args.wind
     if args.out:

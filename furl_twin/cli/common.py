@@ -29,7 +29,7 @@ def add_config(p: argparse.ArgumentParser, required: bool = False) -> None:
                    help="turbine config YAML (default: the paper turbine, config/paper.yaml)")
 
 
-def add_wind(p: argparse.ArgumentParser, default: str | None = "sine:10,3,50") -> None:
+def add_wind(p: argparse.ArgumentParser, default: str | None = "sine:12,3,50") -> None:
     p.add_argument("--wind", metavar="SPEC", default=default,
                    help="wind spec: constant:V[,DIR_DEG] | sine:V0,DV,PERIOD_S | ramp:V0,V1,T | updown:VLO,VHI,T | "
                         "gust:V_HUB | turbulent:V_MEAN,TI[,SEED] | log:PATH" + (f" (default {default})" if default else ""))

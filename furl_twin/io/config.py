@@ -105,20 +105,21 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
         v = values.get(k)
         if isinstance(v, str) and v != "flat_plate" and not Path(v).is_file():
             raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file {v} not found")
-    blade = airfoil.load_blade(values["blade_file"], n_blades=values["n_blades"], tip_radius=values["R"],
-                               hub_radius=values["R_hub"])
+    blade = airfoil.read_blade_table(values["blade_file"], n_blades=values["n_blades"], tip_radius=values["R"],
+                                     hub_radius=values["R_hub"])
     tables = bem.rotor_tables(blade, TSR_GRID, pitch=math.radians(values["pitch_deg"]), rho=values["rho"])
     if values["vane_polar"] == "flat_plate":
-        vp = polar_mod.flat_plate(cl_alpha=values["vane_cl_alpha"], stall=math.radians(values["vane_stall_deg"]),
-                                  cd_max=values["vane_cd_max"], cd0=values["vane_cd0"])
+        vp = polar_mod.flat_plate_polar(lift_slope=values["vane_cl_alpha"], stall_angle=math.radians(values["vane_stall_deg"]),
+                                        cd_max=values["vane_cd_max"], cd0=values["vane_cd0"])
     else:
-        vp = airfoil.read_polar(values["vane_polar"])
+        vp = airfoil.read_airfoil(values["vane_polar"])
     cl = np.interp(ALPHA_GRID, vp.alpha, vp.cl)
     cd = np.interp(ALPHA_GRID, vp.alpha, vp.cd)
     if values["generator_model"] == "table":
         from furl_twin.io.generator_table import read_speed_torque_table
 
-        gspd, gtrq = read_speed_torque_table(values["generator_table"])
+        gen = read_speed_torque_table(values["generator_table"])
+        gspd, gtrq = gen.speed, gen.torque
     else:
         gspd, gtrq = np.zeros(0), np.zeros(0)
     return TurbineSpec(values=values, rotor_tsr=np.asarray(tables.tsr), rotor_ct=np.asarray(tables.ct),

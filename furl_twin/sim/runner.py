@@ -18,6 +18,7 @@ class Run:
     out: Outputs
     wall_time_s: float
     rate_hz: float
+    physics_dt_s: float
 
     def summary(self, j: int = 0) -> dict:
         """The `furl-twin run --json` object (angles in degrees) for turbine j."""
@@ -41,7 +42,7 @@ class Run:
             "mean_wind_speed_mps": float(o.wind_speed[:, j].mean()),
             "samples": int(o.t.size),
             "rate_hz": self.rate_hz,
-            "physics_dt_s": None,
+            "physics_dt_s": self.physics_dt_s,
         }
 
 
@@ -67,6 +68,7 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     Wind is sampled at the start of each output interval and held over it (see Twin.advance).
     """
     t = sample_times(duration, rate_hz)
+    twin.warm_up()
     t0 = time.perf_counter()
     w_all = np.asarray(wind.velocity(t), dtype=float) if t.size else np.zeros((0, 2))
     first = initial_outputs(twin, w_all[0] if t.size else np.zeros(2))
@@ -77,5 +79,4 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     wall = time.perf_counter() - t0
     out = Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                   wind=np.concatenate([p.wind for p in parts]))
-    r = Run(out=out, wall_time_s=wall, rate_hz=rate_hz)
-    return r
+    return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt)

@@ -163,6 +163,13 @@ class Twin:
         self.t = float(t[-1]) if t.size else self.t
         return Outputs(t=t, data=out.transpose(1, 0, 2), wind=w)
 
+    def warm_up(self) -> None:
+        """Load (or compile) the numba kernels now, leaving state and time untouched."""
+        x, t = self.x.copy(), self.t
+        self.advance(np.zeros((1, 2)), self.dt)
+        self.derivatives(self.x, np.zeros((self.n, 2)))
+        self.x[:], self.t = x, t
+
     def derivatives(self, x: np.ndarray, wind_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """State derivatives and loads of states x (n, NX) in wind (n, 2), without stepping."""
         x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(self.n, L.NX))

@@ -179,7 +179,9 @@ def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     gen = 0.0
     if p[P.GEN_MODEL] == 1.0:
         gear = p[P.GEAR]
-        gen = gear * lookup_xy(T, GEN_W, GEN_Q, int(p[P.GEN_N]), gear * om)
+        wg = gear * om
+        if wg >= T[GEN_W, 0]:
+            gen = gear * lookup_xy(T, GEN_W, GEN_Q, int(p[P.GEN_N]), wg)
     if p[P.ROTOR_MODEL] == 0.0:
         thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
             speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
