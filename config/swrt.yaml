@@ -1,0 +1,77 @@
+# SWRT imported from the OpenFAST deck ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst
+# by: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml
+# Data files (blade table, airfoils, fin polar, generator table) are in swrt/.
+# Frames and signs are OpenFAST's: NacYaw and TailFurl compare directly with yaw0/furl0 and the twin's traces.
+# BEM switches of the deck (not in the schema): TipLoss=True, HubLoss=False, TanInd=True, AIDrag=False, TIDrag=False
+furl_twin_sim:
+  ros__parameters:
+    # --- turbine
+    name: swrt  # from the .fst name SWRT_YFree_VS_EDG01.fst
+    J_gy: 149.6976  # [kg·m²] NacYIner 39.81 + hub 40.25 (HubMass at apex+HubCM, HubIner·sin²tilt) + blades 69.63 (3×10.85 kg at the apex, rotor inertia about the tilted shaft); tail excluded
+    # --- geometry
+    parametrization: points  # OpenFAST points and axes in the nacelle frame
+    dL4: 0.0  # [m] aerodynamic centre at the apex (no precone: the rotor plane passes through it)
+    rotor_x: -0.7383439  # [m] rotor apex: OverHang·cos(ShftTilt) = -0.7456·cos(-8°) (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    rotor_y: 0.106  # [m] rotor apex: Yaw2Shft (SWRT_ED_Furl.dat)
+    rotor_z: 0.6188795  # [m] rotor apex: Twr2Shft + OverHang·sin(ShftTilt) = 0.515112 + -0.7456·sin(-8°) (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    shaft_tilt_deg: -8.0  # [deg] ShftTilt (SWRT_YFree_VS_EDG01_ElastoDyn.dat); < 0 lifts the upwind end
+    hinge_x: 0.318  # [m] TFrlPnt_n x (SWRT_ED_Furl.dat)
+    hinge_y: 0.106  # [m] TFrlPnt_n y (SWRT_ED_Furl.dat)
+    hinge_z: 0.47  # [m] TFrlPnt_n z (SWRT_ED_Furl.dat)
+    furl_skew_deg: -45.2802  # [deg] TFrlSkew (SWRT_ED_Furl.dat)
+    furl_tilt_deg: 78.7047  # [deg] TFrlTilt (SWRT_ED_Furl.dat)
+    tail_cm_x: 1.7667  # [m] combined COM of BoomMass at BoomCM_n and TFinMass at TFinCM_n, x (SWRT_ED_Furl.dat)
+    tail_cm_y: 0.106  # [m] combined COM of BoomMass at BoomCM_n and TFinMass at TFinCM_n, y (SWRT_ED_Furl.dat)
+    tail_cm_z: 0.2668  # [m] combined COM of BoomMass at BoomCM_n and TFinMass at TFinCM_n, z (SWRT_ED_Furl.dat)
+    vane_x: 2.7674  # [m] TFinRefP_n x (loads act there) (SWRT_AeroDyn_TFin.dat)
+    vane_y: 0.106  # [m] TFinRefP_n y (loads act there) (SWRT_AeroDyn_TFin.dat)
+    vane_z: 0.1262  # [m] TFinRefP_n z (loads act there) (SWRT_AeroDyn_TFin.dat)
+    vane_skew_deg: 8.0  # [deg] chord heading of AeroDyn's fin frame EulerConstructZYX(TFinAngles = 0, -8, 8) (SWRT_AeroDyn_TFin.dat)
+    vane_tilt_deg: 8.0  # [deg] chord elevation (trailing edge up) of the same frame
+    vane_bank_deg: 0.0  # [deg] rotation of the span about the chord in the same frame
+    # --- tail
+    MT: 86.8  # [kg] BoomMass 86.8 + TFinMass 0 (SWRT_ED_Furl.dat)
+    J_ot: 78.94611  # [kg·m²] TFrlIner 264.7 − Σ m·d² of boom and fin about the tail-furl axis (d_boom = 1.4629 m) (SWRT_ED_Furl.dat)
+    # --- rotor
+    rotor_model: free_speed  # GenDOF = True (SWRT_YFree_VS_EDG01_ElastoDyn.dat): rotor speed is a DOF
+    blade_file: swrt/blade.dat  # SWRT_AeroDyn_blade.dat: r = HubRad + BlSpn, chord, twist; airfoils copied
+    n_blades: 3  # NumBl (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    R: 2.9  # [m] TipRad (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    R_hub: 0.303  # [m] HubRad (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    pitch_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat); PCMode = 0 (SWRT_YFree_VS_EDG01_ServoDyn.dat) keeps it fixed
+    a_shift: 0.15  # not in the deck: the paper's default (AeroDyn's skewed-wake model plays this role)
+    thrust_direction: axis  # BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)
+    thrust_scale: 1.0  # no calibration: BEM as computed
+    J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)
+    gear_ratio: 1.0  # GBRatio (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    # --- vane
+    vane_area: 1.017  # [m²] TFinArea (SWRT_AeroDyn_TFin.dat)
+    vane_polar: swrt/TailPlate.dat  # AFNames(1) (TFinAFID), copied (SWRT_YFree_VS_EDG01_AeroDyn.dat)
+    vane_lift_scale: 1.0  # no calibration: the polar as given
+    # --- wake
+    wake_model: none  # TFinIndMod = 0 (SWRT_AeroDyn_TFin.dat): the fin sees the free wind, no rotor induction
+    # --- stops
+    furl_lower_deg: 3.0  # [deg] TFrlDSSP (SWRT_ED_Furl.dat)
+    furl_upper_deg: 85.0  # [deg] TFrlUSSP (SWRT_ED_Furl.dat)
+    k_lower: 17000.0  # [N·m/rad] TFrlDSSpr (SWRT_ED_Furl.dat)
+    k_upper: 1000.0  # [N·m/rad] TFrlUSSpr (SWRT_ED_Furl.dat)
+    c_lower: 137.0  # [N·m·s/rad] TFrlDSDmp (SWRT_ED_Furl.dat)
+    c_upper: 1000.0  # [N·m·s/rad] TFrlUSDmp (SWRT_ED_Furl.dat)
+    furl_lower_damper_deg: 0.0  # [deg] TFrlDSDP (SWRT_ED_Furl.dat): the down-stop damper acts below it
+    furl_upper_damper_deg: 85.0  # [deg] TFrlUSDP (SWRT_ED_Furl.dat): the up-stop damper acts above it
+    furl_preload: 0.0  # [N·m] none in OpenFAST's standard tail-furl model
+    # --- friction
+    yaw_viscous: 0.0  # [N·m·s/rad] YawDamp (SWRT_YFree_VS_EDG01_ServoDyn.dat); YawFrctMod = 0 (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    furl_viscous: 10.0  # [N·m·s/rad] TFrlDmp (SWRT_ED_Furl.dat)
+    yaw_coulomb: 0.0  # [N·m] YawFrctMod = 0 (SWRT_YFree_VS_EDG01_ElastoDyn.dat): no yaw friction
+    furl_coulomb: 0.0  # [N·m] none in OpenFAST's standard tail-furl model
+    # --- generator
+    generator_model: table  # VSContrl = 3 (SWRT_YFree_VS_EDG01_ServoDyn.dat): torque from spd_trq.dat
+    generator_table: swrt/spd_trq.dat  # copied from SWRT_YFree_VS_EDG01/spd_trq.dat (rpm, N·m on the generator shaft)
+    # --- environment
+    rho: 1.0  # [kg/m³] AirDens (SWRT_YFree_VS_EDG01.fst; AeroDyn says default)
+    g: 9.81  # [m/s²] Gravity (SWRT_YFree_VS_EDG01.fst)
+    # --- initial
+    yaw0_deg: 0.0  # [deg] NacYaw (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    furl0_deg: 0.0  # [deg] TailFurl (SWRT_ED_Furl.dat)
+    rpm0: 188.0  # [rpm] RotSpeed (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
