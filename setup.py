@@ -57,7 +57,6 @@ setup(
     maintainer_email="furl-twin@example.org",
     description="ROS 2 digital twin of a small wind turbine's furling system",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "furl-twin = furl_twin.cli.main:main",

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# The whole test suite (sets up .venv first if needed). DDS stays on loopback, in its own domain.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV="${FURL_TWIN_VENV:-.venv}"
+if [ ! -x "$VENV/bin/furl-twin" ] || [ "${CI:-}" = "true" ]; then
+  bash scripts/setup.sh
+fi
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 100 + $$ % 100 ))}"
+TMP_HOME="$(mktemp -d)"
+trap 'rm -rf "$TMP_HOME"' EXIT
+export ROS_HOME="$TMP_HOME/ros" XDG_CONFIG_HOME="$TMP_HOME/config" XDG_DATA_HOME="$TMP_HOME/data" XDG_CACHE_HOME="$TMP_HOME/cache"
+export RERUN_ANALYTICS=0 MPLBACKEND=Agg
+exec "$VENV/bin/python" -m pytest test -q -p no:cacheprovider "$@"

@@ -1,0 +1,52 @@
+"""Frames and signs (furl_twin/model/frames.py) and the geometry parametrizations."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from furl_twin import schema
+from furl_twin.errors import ConfigError
+from furl_twin.model import frames, geometry, registry
+
+
+def test_meteorological_direction_to_enu():
+    np.testing.assert_allclose(frames.wind_velocity(10.0, 270.0), [10.0, 0.0], atol=1e-12)  # westerly blows east
+    np.testing.assert_allclose(frames.wind_velocity(10.0, 180.0), [0.0, 10.0], atol=1e-12)  # southerly blows north
+    np.testing.assert_allclose(frames.wind_velocity(10.0, 0.0), [0.0, -10.0], atol=1e-12)
+    assert frames.heading_to_met_dir(frames.met_dir_to_heading(123.0)) == pytest.approx(123.0)
+
+
+def test_yaw_error_is_wrapped_to_half_open_interval():
+    assert frames.wrap_angle(math.pi) == pytest.approx(math.pi)
+    assert frames.wrap_angle(-math.pi) == pytest.approx(math.pi)
+    assert frames.yaw_error(math.radians(350.0), [1.0, 0.0]) == pytest.approx(math.radians(-10.0))
+    assert frames.yaw_error(0.0, [0.0, 1.0]) == pytest.approx(-math.pi / 2)
+
+
+def test_paper_parametrization_sits_in_the_nacelle_frame_as_documented():
+    g = geometry.from_paper(L1=-0.11, L2=0.033, L3=1.01, L4=0.22, L5=0.11, dL3=0.43, dL4=0.034,
+                            beta=math.radians(3.0), gamma=math.radians(18.75))
+    np.testing.assert_allclose(g.rotor_center, [-0.22, 0.11, 0.0])
+    assert g.hinge[1] == pytest.approx(0.11)  # L1 < 0: on the rotor's side
+    assert g.furl_axis[0] > 0 and g.furl_axis[1] < 0  # beta > 0 leans back, gamma > 0 leans away from the rotor
+    assert g.tail_radius() == pytest.approx(1.01)
+    cm, vane = g.tail_at(math.radians(30.0))
+    assert cm[2] > g.tail_cm[2] and cm[1] > g.tail_cm[1]  # folding (psi > 0) swings to +y and lifts
+
+
+def test_geometry_refuses_impossible_axes():
+    with pytest.raises(ConfigError, match="furl axis"):
+        geometry.from_points(-0.7, 0.1, 0.5, 0.0, 0.0, 0.3, 0.1, 0.4, 0.0, math.radians(5.0),
+                             (1.7, 0.1, 0.3), (2.5, 0.1, 0.3), 0.0, 0.0, 0.0)
+
+
+def test_registry_names_are_the_schema_choices():
+    for kind, fld in (("rotor", "rotor_model"), ("wake", "wake_model"), ("generator", "generator_model")):
+        assert set(registry.REGISTRY[kind]) == set(schema.BY_NAME[fld].choices) == set(registry.CODES[kind])
+        for name, mod in registry.REGISTRY[kind].items():
+            assert mod.NAME == name
+            assert all(f in schema.BY_NAME for f in mod.FIELDS)
+    with pytest.raises(ConfigError, match="unknown"):
+        registry.component("rotor", "magic")
