@@ -13,7 +13,7 @@ from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from furl_twin.errors import BagError
-from furl_twin.io.bag import msgdefs
+from furl_twin.io.bag import msgdefs, qos
 from furl_twin.io.bag._msgdefs_data import DEFINITIONS
 
 REF = Path("/work/shared/reference/rosbag2/topics_and_services/topics_and_services.mcap")
@@ -67,6 +67,8 @@ def test_hashes_equal_what_a_live_ros_graph_reports():
                 time.sleep(0.02)
             assert infos, f"no publisher info for {msgtype}"
             assert str(infos[0].topic_type_hash) == msgdefs.type_hash(msgtype)
+            # what rosbag2 records as the offer of a default publisher is the writer's default QoS
+            assert qos.from_rclpy(infos[0].qos_profile) == qos.profile()
         node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)
@@ -91,6 +93,16 @@ def test_hash_recomputed_by_rosbags_from_the_text(msgtype):
     store = get_typestore(Stores.EMPTY)
     store.register(get_types_from_msg(msgdefs.schema_text(msgtype), msgtype))
     assert store.hash_rihs01(msgtype) == msgdefs.type_hash(msgtype)
+
+
+def test_qos_from_an_rclpy_profile():
+    from rclpy.qos import qos_profile_sensor_data
+
+    p = qos.from_rclpy(qos_profile_sensor_data)
+    assert (p["history"], p["depth"], p["reliability"], p["durability"]) == ("keep_last", 5, "best_effort", "volatile")
+    assert p["deadline"] == {"sec": 0, "nsec": 0} and p["liveliness"] == "system_default"
+    with pytest.raises(BagError, match="not a QoS profile"):
+        qos.from_rclpy(object())
 
 
 def test_unknown_type_is_a_bag_error():

@@ -117,13 +117,21 @@ class _Builder:
             self.string(value)
 
     def f64s(self, values: Any, slot: str | None = None) -> None:
-        arr = np.ascontiguousarray(values if values is not None else (), dtype="<f8")
-        self.u32(arr.size)
-        if arr.size:
+        if values is None:
+            values = ()
+        if isinstance(values, np.ndarray):
+            n = values.size
+            data = np.ascontiguousarray(values, dtype="<f8").tobytes()
+        else:
+            floats = [float(v) for v in values]
+            n = len(floats)
+            data = struct.pack(f"<{n}d", *floats)
+        self.u32(n)
+        if n:
             self.align(8)
-            self.buf += arr.tobytes()
+            self.buf += data
             if self.slots is not None:
-                self._mark(slot, "<f8", arr.size, 8 * arr.size)
+                self._mark(slot, "<f8", n, 8 * n)
 
 
 def _vector3(v: Any) -> tuple[float, float, float]:

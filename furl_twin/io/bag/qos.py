@@ -128,6 +128,34 @@ def normalize(qos: str | Mapping[str, Any] | Sequence[Mapping[str, Any]] | None)
     return out
 
 
+def _ns_duration(value: Any) -> dict[str, int]:
+    ns = int(getattr(value, "nanoseconds", value))
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def from_rclpy(qos_profile: Any) -> dict[str, Any]:
+    """One profile dict from an rclpy ``QoSProfile`` (e.g. ``TopicEndpointInfo.qos_profile``).
+
+    Duck-typed, so this module still imports no ROS: policies are read as their enum numbers and
+    durations through ``.nanoseconds`` (rclpy's infinite duration becomes rosbag2's INFINITE).
+    """
+    try:
+        item = {
+            "history": int(qos_profile.history),
+            "depth": int(qos_profile.depth),
+            "reliability": int(qos_profile.reliability),
+            "durability": int(qos_profile.durability),
+            "deadline": _ns_duration(qos_profile.deadline),
+            "lifespan": _ns_duration(qos_profile.lifespan),
+            "liveliness": int(qos_profile.liveliness),
+            "liveliness_lease_duration": _ns_duration(qos_profile.liveliness_lease_duration),
+            "avoid_ros_namespace_conventions": bool(qos_profile.avoid_ros_namespace_conventions),
+        }
+    except (AttributeError, TypeError, ValueError) as exc:
+        raise BagError(f"not a QoS profile: {exc}") from None
+    return normalize([item])[0]
+
+
 def to_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
     """The ``offered_qos_profiles`` text rosbag2 writes for these (normalized) profiles."""
     return dump(list(profiles)) if profiles else ""

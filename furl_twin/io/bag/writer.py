@@ -19,7 +19,9 @@ writer killed by SIGKILL loses at most the last period. Such a file has no summa
 
 from __future__ import annotations
 
+import functools
 import math
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -87,6 +89,17 @@ class _FileStats:
         }
 
 
+def _locked(method: Any) -> Any:
+    """Serialise a BagWriter method: a recorder may flush from a timer while callbacks write."""
+
+    @functools.wraps(method)
+    def wrapper(self: BagWriter, *args: Any, **kwargs: Any) -> Any:
+        with self._lock:
+            return method(self, *args, **kwargs)
+
+    return wrapper
+
+
 def _positive(name: str, value: Any, *, integer: bool = False) -> Any:
     if value is None:
         return None
@@ -150,6 +163,7 @@ class BagWriter:
         self._stats: _FileStats | None = None
         self._last_flush = time.monotonic()
         self._tail = 0
+        self._lock = threading.RLock()
         self.closed = False
         self._open_file()
 
@@ -260,6 +274,7 @@ class BagWriter:
 
     # ------------------------------------------------------------------ topics
 
+    @_locked
     def add_topic(
         self,
         topic: str,
@@ -336,6 +351,7 @@ class BagWriter:
             if now - self._last_flush >= self.flush_period_s:
                 self.flush()
 
+    @_locked
     def write_raw(
         self, topic: str, cdr_bytes: bytes, log_time_ns: int, publish_time_ns: int | None = None
     ) -> None:
@@ -358,6 +374,7 @@ class BagWriter:
         self._stats.add(t.channel_id, 1, log, log)
         self._maybe_flush()
 
+    @_locked
     def write(
         self, topic: str, msgtype: str, msg: Any, time_ns: int, publish_time_ns: int | None = None
     ) -> None:
@@ -380,6 +397,7 @@ class BagWriter:
                 raise BagError(f"cannot encode {msgtype} message on {topic}: {exc}") from None
         self.write_raw(topic, data, time_ns, publish_time_ns)
 
+    @_locked
     def write_rows(
         self,
         topics: Sequence[str],
@@ -439,6 +457,7 @@ class BagWriter:
             a = b
         self._maybe_flush()
 
+    @_locked
     def flush(self, sync: bool = False) -> None:
         """Close the open chunk and hand it to the OS, so it survives the process (``sync``: fsync too)."""
         self._check_open()
@@ -449,6 +468,7 @@ class BagWriter:
             raise BagError(f"cannot write bag file {self._file.path}: {exc.strerror}") from None
         self._last_flush = time.monotonic()
 
+    @_locked
     def close(self) -> None:
         """Finish the bag: summary and footer of the last file, then ``metadata.yaml`` for a directory."""
         if self.closed:
