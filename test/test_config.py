@@ -66,3 +66,9 @@ def test_cli_exit_code_2_and_no_traceback(tmp_path):
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and "tail.MT" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_config_reference_is_generated_from_the_schema():
+    from furl_twin.cli.cmd_config_docs import render
+
+    assert (ROOT / "docs" / "config.md").read_text() == render()

@@ -1,0 +1,41 @@
+"""`furl-twin config-docs`: docs/config.md from the schema (the one description of every field)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from furl_twin import schema
+
+NAME = "config-docs"
+ORDER = 95
+HELP = "write the config reference (docs/config.md) from the schema"
+
+
+def render() -> str:
+    lines = ["# Config reference", "",
+             "Generated from `furl_twin/schema.py` by `furl-twin config-docs -o docs/config.md`; do not edit by hand.",
+             "A config is a ROS 2 parameter file: these names sit flat under `furl_twin_sim: ros__parameters:`.",
+             "`live`: can be changed while the twin runs (ROS parameter or `Twin.set_params`).", ""]
+    for section in schema.SECTIONS:
+        lines += [f"## {section}", "", "| name | unit | default | range | live | description |", "|---|---|---|---|---|---|"]
+        for f in schema.FIELDS:
+            if f.section != section:
+                continue
+            default = "required" if f.default is schema.REQUIRED else ("—" if f.default is None else f"`{f.default}`")
+            rng = f.range_text() if f.kind in ("float", "int", "choice") else ""
+            only = f" (geometry `{f.only_for}` only)" if f.only_for else ""
+            lines.append(f"| `{f.name}` | {f.unit} | {default} | {rng} | {'yes' if f.live else 'no'} | {f.description}{only} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def add_arguments(p) -> None:
+    p.add_argument("-o", "--output", metavar="FILE", help="write here instead of stdout")
+
+
+def run(args) -> int:
+    text = render()
+    if args.output:
+        Path(args.output).write_text(text)
+    else:
+        print(text)
+    return 0
