@@ -4,6 +4,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from furl_twin.errors import ModelError
 from furl_twin.io.airfoil import read_blade_table
@@ -106,14 +108,14 @@ def test_light_loading_gives_small_induction(paper):
 
 
 def test_parked_rotor_is_finite_and_the_limit_of_slow_rotation(paper, swrt):
-    for blade, pitch in ((paper, 0.0), (swrt, math.radians(11.44))):
+    for blade, pitch in ((paper, 0.0), (swrt, math.radians(11.44)), (swrt, 0.0)):
         parked = bem_solve(blade, 10.0, 0.0, pitch)
         slow = bem_solve(blade, 10.0, 1e-4 * 10.0 / blade.tip_radius, pitch)
         assert parked.tsr == 0.0 and parked.power == 0.0
         vals = np.concatenate([parked.a, parked.ap, parked.phi, parked.fn, parked.ft])
         assert np.all(np.isfinite(vals))
-        assert parked.ct == pytest.approx(slow.ct, rel=1e-3)
-        assert parked.cq == pytest.approx(slow.cq, rel=1e-3)
+        assert parked.ct == pytest.approx(slow.ct, rel=1e-3, abs=1e-5)
+        assert parked.cq == pytest.approx(slow.cq, rel=1e-3, abs=1e-5)
         # about the no-induction estimate CT0 = B ∫ c cd(α = 90° − θ) dr / (πR²): induction lowers it
         alpha = np.pi / 2 - blade.twist - pitch
         cd90 = np.array([p.evaluate(x)[1] for p, x in zip(blade.polars, alpha)])
@@ -123,6 +125,12 @@ def test_parked_rotor_is_finite_and_the_limit_of_slow_rotation(paper, swrt):
         assert 0.75 * ct0 < parked.ct <= ct0 * 1.001
         assert parked.cq == pytest.approx(cq0, rel=0.25)
         assert parked.cq > 0.0  # a parked rotor starts
+    # feathered and parked: almost no load, and still the limit of slow rotation
+    for blade in (paper, swrt):
+        parked = bem_solve(blade, 10.0, 0.0, math.radians(90.0))
+        slow = bem_solve(blade, 10.0, 1e-4 * 10.0 / blade.tip_radius, math.radians(90.0))
+        assert abs(parked.ct) < 0.02 and abs(parked.cq) < 0.05
+        assert parked.ct == pytest.approx(slow.ct, rel=1e-2, abs=1e-5)
 
 
 def test_tables_are_uniform_contiguous_and_consistent(paper):
@@ -132,6 +140,8 @@ def test_tables_are_uniform_contiguous_and_consistent(paper):
         assert arr.dtype == np.float64 and arr.flags.c_contiguous and arr.size == tab.tsr.size
     np.testing.assert_allclose(np.diff(tab.tsr), tab.dtsr, rtol=1e-12)
     np.testing.assert_allclose(tab.cp, tab.cq * tab.tsr, rtol=1e-12, atol=1e-15)
+    # smooth in tsr (no branch jumps between neighbouring grid points), also for the pitched SWRT
+    assert np.max(np.abs(np.diff(tab.ct))) < 0.03 and np.max(np.abs(np.diff(tab.cq))) < 0.005
     run = runaway_tsr(tab)
     assert tab.tsr[-1] >= 1.2 * run  # the table goes past the runaway speed
     assert tab.cq[-1] < 0.0
@@ -161,3 +171,27 @@ def test_refuses_bad_inputs(paper):
         Blade(np.array([0.5, 0.4]), np.ones(2), np.zeros(2), paper.polars[:2], 3, 1.0, 0.1)
     with pytest.raises(ModelError, match="within hub"):
         Blade(np.array([0.5, 1.2]), np.ones(2), np.zeros(2), paper.polars[:2], 3, 1.0, 0.1)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(chord_scale=st.floats(0.2, 4.0), twist_shift=st.floats(-0.3, 0.5), pitch=st.floats(-0.3, 1.6),
+       tsr=st.floats(0.0, 25.0), drag=st.booleans(), swirl=st.booleans())
+def test_any_blade_any_state_converges_below_betz(paper, chord_scale, twist_shift, pitch, tsr, drag, swirl):
+    """Scaled/twisted variants of the paper blade at any pitch and tsr: a finite solution, CP below
+    Betz; with drag in the induction (loads balanced by momentum/Buhl) and no station in the
+    propeller-brake state (φ < 0, a > 1, where real rotors exceed it too) CT stays below Buhl's 2."""
+    blade = Blade(paper.r, paper.chord * chord_scale, paper.twist + twist_shift, paper.polars, 3, 1.1, 0.12)
+    opts = BemOptions(tangential_induction=swirl, axial_drag=drag, tangential_drag=drag)
+    res = bem_solve(blade, 10.0, tsr * 10.0 / 1.1, pitch, options=opts)
+    vals = np.concatenate([[res.ct, res.cq, res.cp, res.a_mean], res.a, res.ap, res.phi, res.fn, res.ft])
+    assert np.all(np.isfinite(vals))
+    assert res.cp < 16.0 / 27.0
+    if drag and np.all(res.phi > 0.0):
+        assert res.ct < 2.0
+
+
+def test_swrt_tables_are_smooth(swrt):
+    tab = rotor_tables(swrt, np.linspace(0.0, 20.0, 401), math.radians(11.44))
+    assert np.max(np.abs(np.diff(tab.ct))) < 0.03
+    assert np.max(np.abs(np.diff(tab.cq))) < 0.005
+    assert np.max(np.abs(np.diff(tab.a_mean))) < 0.01

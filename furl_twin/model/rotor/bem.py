@@ -8,8 +8,9 @@ equations with guaranteed convergence", Wind Energy 17, 2014) multiplied by the 
 ratio λ_r = Ωr/V > 0, which keeps its roots and sign and makes it finite at λ_r = 0, so a
 stationary rotor is the continuous limit of a turning one. a(φ) follows from k = σ′c_n/(4F sin²φ):
 a = k/(1+k) up to k = 2/3 (a = 0.4), above it Buhl's empirical (Glauert) high-induction curve.
-A sign change is bracketed in (0, π/2], else in [−π/4, 0), else in [π/2, π) (Ning's order) and
-Brent's method finds the root, so every station converges. Prandtl tip and hub losses
+A sign change is bracketed in (0, π/2], else in [−π/4, 0), else in [π/2, π) (Ning's order; a
+slow section, λ_r < 1, tries [π/2, π) before the propeller-brake range) and Brent's method finds
+the root, so every station converges. Prandtl tip and hub losses
 F = (2/π) acos(exp(−B(R − r)/(2r|sin φ|))) · (2/π) acos(exp(−B(r − R_h)/(2R_h|sin φ|))).
 
 Conventions: α = φ − (twist + pitch), twist and pitch positive towards feather (AeroDyn). The
@@ -260,28 +261,39 @@ def _brent(f, a: float, b: float, fa: float, fb: float, xtol: float = 1e-12, max
 
 
 def _solve_phi(st: _Station) -> float:
-    """Inflow angle of one station: Ning's bracket order, then Brent."""
+    """Inflow angle of one station: a sign change in (0, π/2], else in the propeller-brake range
+    [−π/4, 0) or in [π/2, π), then Brent. Ning tries the brake range first; a slow section
+    (λ_r < 1, e.g. a parked or starting rotor) tries [π/2, π) first, where the blade's own
+    swirl exceeds its speed, the physical state there (the brake range gives a > 1 nonsense)."""
     f = st.residual
-    lo, hi = _EPS, 0.5 * math.pi
-    flo, fhi = f(lo), f(hi)
-    if flo * fhi > 0.0:
+    half = 0.5 * math.pi
+    flo, fhi = f(_EPS), f(half)
+    if flo * fhi <= 0.0:
+        return _brent(f, _EPS, half, flo, fhi)
+    fpi = f(math.pi - _EPS)
+
+    def brake():
         fm, fe = f(-0.25 * math.pi), f(-_EPS)
-        if fm < 0.0 < fe:
-            lo, hi, flo, fhi = -0.25 * math.pi, -_EPS, fm, fe
-        else:
-            lo, hi = 0.5 * math.pi, math.pi - _EPS
-            flo, fhi = fhi, f(hi)
-            if flo * fhi > 0.0:
-                raise ModelError(f"BEM: no inflow-angle bracket at r = {st.r:g} m (local speed ratio "
-                                 f"{st.lam:g}, twist+pitch {math.degrees(st.theta):g} deg)")
-    return _brent(f, lo, hi, flo, fhi)
+        return (fm, fe) if fm < 0.0 < fe else None
+
+    if st.lam >= 1.0:
+        b = brake()
+        if b is not None:
+            return _brent(f, -0.25 * math.pi, -_EPS, b[0], b[1])
+    if fhi * fpi <= 0.0:
+        return _brent(f, half, math.pi - _EPS, fhi, fpi)
+    b = brake() if st.lam < 1.0 else None
+    if b is not None:
+        return _brent(f, -0.25 * math.pi, -_EPS, b[0], b[1])
+    raise ModelError(f"BEM: no inflow-angle bracket at r = {st.r:g} m (local speed ratio "
+                     f"{st.lam:g}, twist+pitch {math.degrees(st.theta):g} deg)")
 
 
 def _solve_stations(blade: Blade, tsr: float, pitch: float, options: BemOptions):
     """Per-station state at tip-speed ratio tsr for unit wind speed (W in units of V)."""
     n = blade.r.size
-    out = np.zeros((9, n))  # a, ap, phi, alpha, F, cl, cd, cn, ct(loads, with drag); W²
-    w2 = np.zeros(n)
+    out = np.zeros((9, n))  # a, a′, φ, α, F, cl, cd, and the load coefficients cn, ct (with drag)
+    w2 = np.zeros(n)  # (W/V)²
     tip, hub = blade.tip_radius, blade.hub_radius
     for i in range(n):
         r = float(blade.r[i])
@@ -376,8 +388,8 @@ def _coefficients(blade: Blade, tsr: float, pitch: float, rho: float, options: B
 def _find_runaway(blade: Blade, pitch: float, rho: float, options: BemOptions, tsr_cap: float = 40.0) -> float:
     """Smallest tsr above the CP peak where CQ crosses zero (bisection on a coarse scan)."""
     step = 0.5
-    prev_t, prev_q = 0.0, _coefficients(blade, 0.0, pitch, rho, options)[1]
-    seen_positive = prev_q > 0.0
+    prev_t = 0.0
+    seen_positive = _coefficients(blade, 0.0, pitch, rho, options)[1] > 0.0
     t = step
     while t <= tsr_cap:
         q = _coefficients(blade, t, pitch, rho, options)[1]
@@ -392,7 +404,7 @@ def _find_runaway(blade: Blade, pitch: float, rho: float, options: BemOptions, t
                 else:
                     hi = mid
             return 0.5 * (lo + hi)
-        prev_t, prev_q = t, q
+        prev_t = t
         t += step
     raise ModelError(f"BEM: the rotor torque does not fall to zero below tip-speed ratio {tsr_cap:g} "
                      f"(pitch {math.degrees(pitch):g} deg); cannot place the runaway end of the table")
