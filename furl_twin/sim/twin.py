@@ -128,8 +128,11 @@ class Twin:
         """Change parameters while running; refuses (ParameterError) and keeps the old values if any is bad."""
         targets = range(self.n) if index is None else [index]
         new = {}
-        for name, value in changes.items():
-            f = schema.field(name)
+        for name in changes:
+            try:
+                f = schema.field(name)
+            except ConfigError as e:
+                raise ParameterError(str(e)) from None
             if not f.live:
                 raise ParameterError(f"{name}: cannot be changed while the twin runs (restart with a new config)")
         for j in targets:
