@@ -118,3 +118,62 @@ def test_wnd_errors(tmp_path, text, expected):
     with pytest.raises(WindError) as e:
         read_openfast_wind(p)
     assert expected in str(e.value)
+
+
+def _run_bag(path, start_time_ns=0):
+    from furl_twin.io.bag import write_run_bag
+
+    t = np.arange(0.0, 10.0, 0.5)
+    n = t.size
+    wind = np.column_stack([np.linspace(5.0, 10.0, n), np.linspace(0.0, -1.0, n)])
+    z = np.zeros(n)
+    write_run_bag(path, t, wind, z, z, z, z, z, z, np.zeros((n, 3)), start_time_ns=start_time_ns)
+    return t, wind
+
+
+@pytest.mark.parametrize("name", ["run.mcap", "rundir"])
+def test_bag_wind_topic_via_spec(tmp_path, monkeypatch, name):
+    from furl_twin.io.wind_spec import parse_wind_spec
+
+    t, wind = _run_bag(tmp_path / name, start_time_ns=1_700_000_000_000_000_000)
+    monkeypatch.chdir(tmp_path)
+    for spec in (f"log:{name}", f"log:{name}#/wind", f"log:{tmp_path / name}"):
+        src = parse_wind_spec(spec)
+        np.testing.assert_allclose(src.velocity(t), wind, atol=1e-6)   # time relative to the first message
+        np.testing.assert_allclose(src.velocity(100.0), wind[-1])
+        assert "#/wind" in src.describe()
+
+
+def test_bag_errors_are_wind_errors(tmp_path):
+    from furl_twin.io.wind_spec import parse_wind_spec
+
+    _run_bag(tmp_path / "run.mcap")
+    with pytest.raises(WindError, match="has no topic /gusts"):
+        parse_wind_spec(f"log:{tmp_path / 'run.mcap'}#/gusts")
+    with pytest.raises(WindError, match="WrenchStamped, expected"):
+        parse_wind_spec(f"log:{tmp_path / 'run.mcap'}#/rotor/thrust")
+    with pytest.raises(WindError, match="file not found"):
+        parse_wind_spec(f"log:{tmp_path / 'missing.mcap'}")
+    # a real rosbag2 bag without a wind topic: the message lists what it has
+    with pytest.raises(WindError, match=r"has no topic /wind \(topics: .*/topic"):
+        parse_wind_spec("log:/work/shared/reference/rosbag2/talker")
+    with pytest.raises(WindError, match="has no topic /wind"):
+        parse_wind_spec("log:/work/shared/reference/rosbag2/topics_and_services/topics_and_services.db3")
+
+
+def test_bag_twist_stamped_out_of_order_and_repeated_stamps(tmp_path):
+    """A live recording's header stamps need not be ordered: sorted, last of equal stamps kept."""
+    from furl_twin.io.bag import BagWriter
+    from furl_twin.io.bag.cdr import header_of
+
+    path = tmp_path / "live.mcap"
+    samples = [(2.0, 7.0), (1.0, 6.0), (3.0, 9.0), (3.0, 8.0)]      # (stamp s, vx)
+    with BagWriter(path) as w:
+        for k, (stamp, vx) in enumerate(samples):
+            ns = int(stamp * 1e9)
+            msg = {"header": header_of(ns, "world"),
+                   "twist": {"linear": {"x": vx, "y": 1.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": 0.0}}}
+            w.write("/anemometer", "geometry_msgs/msg/TwistStamped", msg, 10 * k)
+    src = load_wind_log(path, "/anemometer")
+    np.testing.assert_allclose(src.t, [0.0, 1.0, 2.0])
+    np.testing.assert_allclose(src.velocity([0.0, 1.0, 2.0]), [[6.0, 1.0], [7.0, 1.0], [8.0, 1.0]])

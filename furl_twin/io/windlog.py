@@ -13,8 +13,8 @@ OpenFAST uniform wind (InflowWind WindType = 2)
     Y = north (the twin's ENU) the meteorological direction is DIR = 270° + δ. Pinned against
     OpenFAST's own Wind1VelX/Y output in test/test_wind_logs.py.
 Bag (MCAP / rosbag2 .db3 / rosbag2 directory)
-    the wind topic read by `furl_twin.io.bag.open_bag(path).read_wind(topic)`; time is made
-    relative to the first wind message.
+    the wind topic (default /wind) read by `furl_twin.io.bag.open_bag(path).read_wind(topic)`;
+    time is made relative to the first wind message.
 
 Rows are turned into (vx, vy) and the components are interpolated linearly (a 359° -> 1° turn
 stays short). Every problem is one WindError line naming `file:line` and the column.
@@ -170,29 +170,28 @@ def is_bag_path(path) -> bool:
 
 
 def read_bag_wind(path, topic: str = DEFAULT_WIND_TOPIC) -> Tabulated:
-    """Wind from a bag's wind topic, time relative to its first message."""
+    """Wind from a bag's wind topic (Vector3Stamped or TwistStamped, ENU m/s, header stamps).
+
+    Time is made relative to the first wind message, so a recorded run replays from t = 0;
+    messages are put in stamp order and, of messages with the same stamp, the last one is kept.
+    """
     path = Path(path)
     if not path.exists():
         raise WindError(f"wind log {path}: file not found")
+    from furl_twin.io.bag import open_bag
+
     try:
-        from furl_twin.io.bag import open_bag
-    except ImportError as e:
-        raise WindError(f"wind log {path}: bag reading is not available ({e})") from None
-    try:
-        t, vx, vy = open_bag(path).read_wind(topic)
-    except WindError:
-        raise
+        with open_bag(path) as bag:
+            t, vx, vy = bag.read_wind(topic)
     except FurlTwinError as e:
-        raise WindError(f"wind log {path}: {e}") from None
+        raise WindError(str(e)) from None
     t = np.asarray(t, dtype=np.float64)
     if t.size == 0:
         raise WindError(f"wind log {path}: topic {topic} has no messages")
-    order_bad = np.flatnonzero(np.diff(t) <= 0.0)
-    if order_bad.size:
-        i = int(order_bad[0]) + 1
-        raise WindError(f"wind log {path}: topic {topic} message {i}: time must increase strictly, "
-                        f"got {t[i]:.9g} after {t[i - 1]:.9g}")
-    return Tabulated(t - t[0], vx, vy, label=f"{path.name}#{topic}")
+    order = np.argsort(t, kind="stable")
+    t, vx, vy = t[order], np.asarray(vx, dtype=np.float64)[order], np.asarray(vy, dtype=np.float64)[order]
+    keep = np.append(np.diff(t) > 0.0, True)
+    return Tabulated(t[keep] - t[0], vx[keep], vy[keep], label=f"{path.name}#{topic}")
 
 
 def load_wind_log(path, topic: str | None = None) -> Tabulated:
