@@ -1,5 +1,6 @@
 """Deterministic wind sources: values, directions, shapes, variants, speed."""
 import timeit
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,7 +10,14 @@ from furl_twin.io.windlog import read_openfast_wind
 from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,
                                 UpDown, eog_shape, iec_v_gust)
 
-EOG_WND = "/work/shared/reference/swrt/SWRT/Wind/EOG_01_R.wnd"
+
+def _shared() -> Path:
+    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
+    beside = Path(__file__).resolve().parents[2] / "shared"
+    return beside if beside.is_dir() else Path("/work/shared")
+
+
+EOG_WND = _shared() / "reference" / "swrt" / "SWRT" / "Wind" / "EOG_01_R.wnd"
 
 
 @pytest.mark.parametrize("direction, expected", [
