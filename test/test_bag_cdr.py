@@ -242,3 +242,11 @@ def test_bad_input_is_a_bag_error():
         cdr.split_stamps(np.array([2**62]))
     assert math.isnan(cdr.decode("sensor_msgs/msg/JointState", cdr.encode(
         "sensor_msgs/msg/JointState", {"header": header(), "name": ["a"], "position": [float("nan")]}))["position"][0])
+
+
+@pytest.mark.parametrize(("msgtype", "i"), CASES)
+def test_rclpy_message_objects_encode_directly(msgtype, i):
+    """write() may be handed the rclpy message itself (attributes instead of mapping keys)."""
+    msg = SAMPLES[msgtype][i]
+    obj = from_dict(_ros_class(msgtype), msg)
+    assert cdr.decode(msgtype, cdr.encode(msgtype, obj)) == cdr.decode(msgtype, cdr.encode(msgtype, msg))

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, ReaderError
 
 from furl_twin.errors import BagError
 from furl_twin.io.bag import BagWriter, is_complete_mcap, open_bag, recover, write_run_bag
@@ -88,9 +88,8 @@ def test_sigkilled_bare_file(tmp_path):
     path = tmp_path / "killed.mcap"
     flushed = _kill_after(path, split=False, flushed_at_least=300)
     assert not is_complete_mcap(path)
-    with pytest.raises(Exception):
-        with Reader(path):
-            pass
+    with pytest.raises(ReaderError, match="magic"), Reader(path):  # rosbags alone cannot read it
+        pass
     report = recover(path, tmp_path / "fixed.mcap")
     assert not report.complete
     assert report.topics["/joint_states"] >= flushed and report.topics["/wind"] >= flushed
@@ -129,6 +128,19 @@ def test_sigkilled_split_directory(tmp_path):
         t2, pos2, vel2, _ = b.read_joint_states()
         _, vx2, vy2 = b.read_wind()
     _check_prefix(t2, pos2, vel2, vx2, vy2, flushed)
+
+
+def test_split_file_killed_at_creation_is_skipped(tmp_path):
+    bag = tmp_path / "bag"
+    write_run_bag(bag, np.arange(60) / 10, np.zeros((60, 2)), *([np.arange(60.0)] * 6), np.zeros((60, 3)),
+                  split_duration_s=2.0)
+    (bag / "bag_3.mcap").write_bytes(b"\x89MCAP0\r\n\x01\x05")  # header record cut short
+    with open_bag(bag) as b:
+        _, pos, _, _ = b.read_joint_states()
+        assert b.skipped == [bag / "bag_3.mcap"] and len(b.files) == 3
+    assert pos[:, 0].tolist() == list(range(60))
+    report = recover(bag, tmp_path / "fixed.mcap")
+    assert report.message_count == 180 and not report.complete and "bag_3.mcap" in report.notes[0]
 
 
 def test_truncated_file_keeps_whole_chunks(tmp_path):

@@ -6,7 +6,8 @@ files) and lists of split files read as one bag. Messages are decoded from their
 :mod:`furl_twin.io.bag.cdr`, whole topics at once when all messages share one layout.
 
 An ``.mcap`` file without footer (its writer was killed) is salvaged into a temporary complete
-copy first (see :func:`furl_twin.io.bag.recover`); :attr:`Bag.recovered` names such files.
+copy first (see :func:`furl_twin.io.bag.recover`); :attr:`Bag.recovered` names such files, and
+:attr:`Bag.skipped` the files of a multi-file bag that held nothing readable.
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ class Bag:
     def __init__(self, path: Path, storage: list[Path], *, whole_dir: bool = False) -> None:
         self.path = path
         self.recovered: list[Path] = []
+        self.skipped: list[Path] = []
         self._tmp: Path | None = None
         self._readers: list[Any] = []
         try:
@@ -60,11 +62,18 @@ class Bag:
                 self._readers.append(_open_reader(path, path))
             else:
                 for f in storage:
-                    self._readers.append(_open_reader(self._readable(f), f))
+                    try:
+                        readable = self._readable(f)
+                    except BagError:
+                        if len(storage) == 1:
+                            raise
+                        self.skipped.append(f)  # e.g. a split file its killed writer had only begun
+                        continue
+                    self._readers.append(_open_reader(readable, f))
         except BaseException:
             self.close()
             raise
-        self.files = storage
+        self.files = [f for f in storage if f not in self.skipped]
         self._types: dict[str, str] = {}
         for reader in self._readers:
             for c in reader.connections:

@@ -65,14 +65,19 @@ def recover(path_in: str | Path, path_out: str | Path, **writer_options: object)
     files = mcap_files(src) if src.is_dir() else [src]
     if not files:
         raise BagError(f"bag folder {src} holds no .mcap file to recover")
-    found = []
+    found, unusable = [], []
     for f in files:
         s = salvage(f)
         if not s.profile and not s.messages and s.reason:
-            raise BagError(f"{f} is not an MCAP file ({s.reason})")
-        found.append((f, s))
+            unusable.append(f"{f.name}: not an MCAP file ({s.reason})")
+        else:
+            found.append((f, s))
+    if not found:
+        raise BagError(f"{files[0] if len(files) == 1 else src} is not an MCAP file ({unusable[0].split('(', 1)[1]}")
     options = {"flush_period_s": None, **writer_options}
-    report = RecoveryReport(Path(path_out), 0)
+    report = RecoveryReport(Path(path_out), 0, notes=unusable)
+    if unusable:
+        report.complete = False
     with BagWriter(path_out, **options) as w:  # type: ignore[arg-type]
         messages = []
         for f, s in found:
