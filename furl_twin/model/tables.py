@@ -24,7 +24,7 @@ def stack(rows: dict[int, np.ndarray]) -> np.ndarray:
     return out
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def lookup(T, row, x0, dx, n, x):
     """Linear interpolation of row `row` on the uniform grid x0 + i·dx, i < n (clamped at the ends)."""
     u = (x - x0) / dx
@@ -38,7 +38,7 @@ def lookup(T, row, x0, dx, n, x):
     return T[row, i] * (1.0 - f) + T[row, i + 1] * f
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def lookup_xy(T, xrow, yrow, n, x):
     """Linear interpolation of row `yrow` against the increasing abscissae in row `xrow` (clamped)."""
     if n == 0:
@@ -58,7 +58,7 @@ def lookup_xy(T, xrow, yrow, n, x):
     return T[yrow, lo] * (1.0 - f) + T[yrow, hi] * f
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def fast_atan2(y, x):
     """atan2 to within 1e-5 rad (Hastings' odd 9th-order polynomial): angle of attack for polar lookups."""
     ax, ay = abs(x), abs(y)

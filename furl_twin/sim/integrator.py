@@ -16,7 +16,7 @@ from furl_twin.model.dynamics.lagrange import NAUX, NX, evaluate
 NOUT = NX + NAUX
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def _rk4(x, wx, wy, p, T, h, k1, k2, k3, k4, xt, aux):
     evaluate(x, wx, wy, p, T, k1, aux, False)
     for i in range(NX):
@@ -34,7 +34,7 @@ def _rk4(x, wx, wy, p, T, h, k1, k2, k3, k4, xt, aux):
         x[4] = k1[5]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _advance_one(x, wind, interval, nsub, p, T, out, j):
     k1 = np.empty(NX)
     k2 = np.empty(NX)
@@ -54,21 +54,21 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
             out[j, s, NX + i] = aux[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def advance_serial(x, wind, interval, nsub, params, T, out):
     """Advance every turbine j of x (n, NX) through wind (steps, n, 2); fill out (n, steps, NOUT)."""
     for j in range(x.shape[0]):
         _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def advance_parallel(x, wind, interval, nsub, params, T, out):
     """As advance_serial, turbines spread over the cores."""
     for j in prange(x.shape[0]):
         _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def derivatives(x, wind, params, T):
     """Time derivatives (n, NX) and loads (n, NAUX) of states x (n, NX) in wind (n, 2)."""
     n = x.shape[0]

@@ -35,12 +35,12 @@ NAUX = 20
 STICK_TAU = 0.02
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _v(p, i):
     return p[i], p[i + 1], p[i + 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rot(p, base, cp, sp):
     """Vector par + cos ψ perp + sin ψ (k × perp) stored at p[base:base+9]."""
     return (p[base] + cp * p[base + 3] + sp * p[base + 6],
@@ -48,7 +48,7 @@ def _rot(p, base, cp, sp):
             p[base + 2] + cp * p[base + 5] + sp * p[base + 8])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _drot(p, base, cp, sp):
     """d/dψ of _rot: k × (vector)."""
     return (-sp * p[base + 3] + cp * p[base + 6],
@@ -56,13 +56,13 @@ def _drot(p, base, cp, sp):
             -sp * p[base + 5] + cp * p[base + 8])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mass_terms(p, psi):
     """(J1, J2, J3, J1′, J3′, dV/dψ, potential V) at furl angle psi."""
     return _mass_terms(p, math.cos(psi), math.sin(psi))
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def _mass_terms(p, cp, sp):
     hx, hy, hz = _v(p, P.HINGE)
     ox, oy, oz = _rot(p, P.T_PAR, cp, sp)
@@ -78,7 +78,7 @@ def _mass_terms(p, cp, sp):
     return j1, j2, j3, j1p, j3p, mt * p[P.G] * dz, mt * p[P.G] * rz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stop_moment(p, psi, psid):
     """Furl stop moment (paper Eq. 36 springs + dampers, never pulling) and contact flag (−1, 0, +1)."""
     m = 0.0
@@ -107,7 +107,7 @@ def stop_moment(p, psi, psid):
     return m, contact
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve(j1, j2, j3, f1, f2, fix1, a1, fix2, a2):
     """Accelerations and holding moments with DOF i prescribed (fix_i) to acceleration a_i."""
     if fix1 and fix2:
@@ -122,7 +122,7 @@ def _solve(j1, j2, j3, f1, f2, fix1, a1, fix2, a2):
     return (j2 * f1 - j3 * f2) / det, (j1 * f2 - j3 * f1) / det, 0.0, 0.0
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
     """θ̈, ψ̈ and the dry-friction moments (Karnopp stick-slip) for driving moments f1, f2."""
     mc1, mc2, eps, tau = p[P.MC1], p[P.MC2], p[P.STICK], STICK_TAU
@@ -151,7 +151,7 @@ def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
     return a1, a2, fr1, fr2
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     """Time derivative dx of state x in world wind (wx, wy); fills aux with the loads.
 

@@ -15,7 +15,7 @@ NAME = "fixed_tsr"
 FIELDS = ("tsr", "R", "a_shift", "thrust_direction", "thrust_scale")
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def loads(speed, v_axial, cos_err, omega, radius, tsr, rho, scale, j_rot, gen_torque, T, t0, dt, n):
     """(thrust N, aero torque N·m, mean axial induction, rotor speed rad/s, d(omega)/dt)."""
     area = math.pi * radius * radius

@@ -17,7 +17,7 @@ NAME = "polar"
 FIELDS = ("vane_area", "vane_polar", "vane_cl_alpha", "vane_stall_deg", "vane_cd_max", "vane_cd0", "vane_lift_scale")
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def force(ux, uy, uz, cx, cy, cz, sx, sy, sz, rho, area, scale, T, a0, da, n):
     """Vane force (N frame) and angle of attack for relative wind u, chord c, span s."""
     us = ux * sx + uy * sy + uz * sz

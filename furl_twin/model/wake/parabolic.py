@@ -14,7 +14,7 @@ NAME = "parabolic"
 FIELDS = ("wake_depth", "wake_width")
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=True, error_model="numpy")
 def deficit(vx, vy, vz, rcx, rcy, rcz, lat_x, lat_y, ux, uy, radius, a_ind, depth, width):
     """Deficit b at point v for wind unit vector u (N frame), rotor centre rc and in-plane lateral axis lat."""
     dx, dy, dz = vx - rcx, vy - rcy, vz - rcz

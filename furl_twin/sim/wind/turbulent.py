@@ -39,7 +39,10 @@ def kaimal_spectrum(f, sigma: float, length_scale_m: float, v_mean: float):
 
 
 class Turbulent(WindSource):
-    """Mean wind `v_mean_mps` from `direction_deg` plus Kaimal u, v turbulence of intensity `ti`."""
+    """Mean wind `v_mean_mps` from `direction_deg` plus Kaimal u, v turbulence of intensity `ti`.
+
+    `duration` is `duration_s` when given (the run it is made for), else None (periodic, unbounded).
+    """
 
     def __init__(self, v_mean_mps: float, ti: float, seed: int = 0, direction_deg: float = 270.0, *,
                  hub_height_m: float = 18.0, duration_s: float | None = None,
