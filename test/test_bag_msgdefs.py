@@ -16,7 +16,13 @@ from furl_twin.errors import BagError
 from furl_twin.io.bag import msgdefs, qos
 from furl_twin.io.bag._msgdefs_data import DEFINITIONS
 
-REF = Path("/work/shared/reference/rosbag2/topics_and_services/topics_and_services.mcap")
+def _shared() -> Path:
+    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
+    beside = Path(__file__).resolve().parents[2] / "shared"
+    return beside if beside.is_dir() else Path("/work/shared")
+
+
+REF = _shared() / "reference/rosbag2/topics_and_services/topics_and_services.mcap"
 
 
 def _reference_schemas() -> dict[str, str]:

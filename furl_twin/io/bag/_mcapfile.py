@@ -70,6 +70,8 @@ def record(op: int, body: bytes) -> bytes:
 
 @dataclass
 class Schema:
+    """An MCAP Schema record (the rosbag2 message definition of one type)."""
+
     id: int
     name: str
     encoding: str
@@ -81,6 +83,8 @@ class Schema:
 
 @dataclass
 class Channel:
+    """An MCAP Channel record (one topic, its schema, encoding and metadata)."""
+
     id: int
     schema_id: int
     topic: str
@@ -141,10 +145,6 @@ class McapFile:
         """Bytes the file would have if closed now: on disk, the open chunk (uncompressed) and the summary."""
         open_chunk = len(self._chunk) + sum(15 + 8 * len(idx) for idx in self._index.values()) + 100
         return self._pos + open_chunk + self._summary_size + 300  # + statistics, offsets, footer
-
-    @property
-    def has_messages(self) -> bool:
-        return self.message_count > 0 or bool(self._index)
 
     # ------------------------------------------------------------------ records
 

@@ -23,13 +23,9 @@ from furl_twin.errors import BagError
 
 ENCAPSULATION = b"\x00\x01\x00\x00"
 
-_I32 = struct.Struct("<i")
 _U32 = struct.Struct("<I")
 _U8 = struct.Struct("<B")
-_F64 = struct.Struct("<d")
 _TIME = struct.Struct("<iI")
-_V3 = struct.Struct("<3d")
-_V6 = struct.Struct("<6d")
 
 
 def _get(msg: Any, name: str, default: Any = None) -> Any:
@@ -89,12 +85,6 @@ class _Builder:
         self.buf += _U32.pack(int(value))
         if self.slots is not None:
             self._mark(slot, "<u4", 1, 4)
-
-    def f64(self, value: float, slot: str | None = None) -> None:
-        self.align(8)
-        self.buf += _F64.pack(float(value))
-        if self.slots is not None:
-            self._mark(slot, "<f8", 1, 8)
 
     def vec(self, values: Sequence[float], slot: str | None = None) -> None:
         """Fixed group of float64 (a Vector3 or a Wrench/Twist pair) written as one slot."""
