@@ -77,7 +77,7 @@ def run(args) -> int:
     from furl_twin.sim.twin import Twin
 
     spec = load_config(args.config)
-    wind = parse_wind_spec(args.wind)
+    wind = parse_wind_spec(args.wind, duration_s=args.duration)
     twin = Twin(spec)
     r = run_twin(twin, wind, args.duration, rate_hz=args.rate)
     s = r.summary()

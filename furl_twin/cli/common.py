@@ -30,9 +30,10 @@ def add_config(p: argparse.ArgumentParser, required: bool = False) -> None:
 
 
 def add_wind(p: argparse.ArgumentParser, default: str | None = "sine:12,3,50") -> None:
+    from furl_twin.io.wind_spec import WIND_SPEC_HELP
+
     p.add_argument("--wind", metavar="SPEC", default=default,
-                   help="wind spec: constant:V[,DIR_DEG] | sine:V0,DV,PERIOD_S | ramp:V0,V1,T | updown:VLO,VHI,T | "
-                        "gust:V_HUB | turbulent:V_MEAN,TI[,SEED] | log:PATH" + (f" (default {default})" if default else ""))
+                   help=WIND_SPEC_HELP + (f" (default {default})" if default else ""))
 
 
 def print_json(obj) -> None:

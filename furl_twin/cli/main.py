@@ -35,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for m in _commands():
         sp = sub.add_parser(m.NAME, help=m.HELP, description=getattr(m, "DESCRIPTION", m.HELP),
-                            formatter_class=argparse.RawDescriptionHelpFormatter)
+                            formatter_class=argparse.RawTextHelpFormatter)
         m.add_arguments(sp)
         sp.set_defaults(_run=m.run)
     return p
