@@ -8,6 +8,11 @@ axis:
     [J1 J3] [θ̈]   [Q_θ − J1′ψ̇θ̇ − J3′ψ̇²     − b1θ̇ − friction]
     [J3 J2] [ψ̈] = [Q_ψ + ½J1′θ̇² − dV/dψ     − b2ψ̇ − friction + stops]
 Generalized forces come from virtual work, Q_q = Σ F·∂r/∂q, so no moment sign can go wrong.
+Two rotor terms act on θ besides the thrust at the aerodynamic centre (`rotor_yaw_terms`): the
+disk's own axial motion under yaw rate, −(∂T/∂V)|_Ω·((r_c·ê)² + ¼R²|ê|²)·θ̇ with ê = â × ẑ (the
+rotor's counterpart of the vane's relative wind; ∂T/∂V from the BEM tables), and, with a tilted
+shaft, the reaction of the torque that holds the rotor, Q_gen·(â·ẑ) (rotation positive about the
+downwind shaft axis, as in OpenFAST; Q_aero for 'fixed_tsr').
 Dry friction follows Karnopp's stick-slip law: a joint slower than `stick_rate` sticks (its
 rate relaxes to zero with time constant STICK_TAU) while the moment needed to hold it stays
 below static_ratio × the sliding moment; otherwise it slides against the sliding moment.
@@ -22,7 +27,7 @@ from numba import njit
 from furl_twin.model import params as P
 from furl_twin.model.rotor import fixed_tsr, free_speed
 from furl_twin.model.vane import polar_vane
-from furl_twin.model.tables import GEN_Q, GEN_W, lookup_xy
+from furl_twin.model.tables import CT, GEN_Q, GEN_W, lookup, lookup_xy
 from furl_twin.model.wake import parabolic
 
 NAME = "lagrange"
@@ -152,6 +157,27 @@ def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
+def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
+    """Yaw moment of the rotor's own yaw motion (aerodynamic damping) and of the shaft-torque
+    reaction on a tilted shaft (see the module docstring)."""
+    ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
+    radius = p[P.R]
+    m = az * (gen if p[P.ROTOR_MODEL] == 1.0 else torque)
+    vn = abs(v_axial)
+    if vn > 1e-6 and thd != 0.0:
+        t0, dtt, nt = p[P.TSR0], p[P.DTSR], int(p[P.TSR_N])
+        lam = p[P.TSR] if p[P.ROTOR_MODEL] == 0.0 else abs(omega) * radius / vn
+        c0 = lookup(T, CT, t0, dtt, nt, lam)
+        slope = (lookup(T, CT, t0, dtt, nt, lam + dtt) - lookup(T, CT, t0, dtt, nt, lam - dtt)) / (2.0 * dtt)
+        dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * (2.0 * c0 - lam * slope)
+        if dtdv > 0.0:
+            ex, ey = ay, -ax
+            re = p[P.RC] * ex + p[P.RC + 1] * ey
+            m -= dtdv * (re * re + 0.25 * radius * radius * (ex * ex + ey * ey)) * thd
+    return m
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
 def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     """Time derivative dx of state x in world wind (wx, wy); fills aux with the loads.
 
@@ -197,7 +223,7 @@ def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     shift = -p[P.ASHIFT] * radius * uy  # a·R·sin(yaw error)
     acx = rcx - p[P.AC_OFF] * ax + shift * latx
     acy = rcy - p[P.AC_OFF] * ay + shift * laty
-    q_rot = acx * fy - acy * fx
+    q_rot = acx * fy - acy * fx + rotor_yaw_terms(p, T, v_axial, om_now, thd, gen, torque)
     # ---- tail
     cp, sp = math.cos(psi), math.sin(psi)
     hx, hy, hz = _v(p, P.HINGE)
