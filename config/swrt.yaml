@@ -39,7 +39,7 @@ furl_twin_sim:
     R: 2.9  # [m] TipRad (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     R_hub: 0.303  # [m] HubRad (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     pitch_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat); PCMode = 0 (SWRT_YFree_VS_EDG01_ServoDyn.dat) keeps it fixed
-    a_shift: 0.15  # not in the deck: the paper's default (AeroDyn's skewed-wake model plays this role)
+    a_shift: 0.06  # Skew_Mod = 1 (SWRT_YFree_VS_EDG01_AeroDyn.dat): AeroDyn's skewed-wake (Pitt/Peters) yaw moment as the paper's shift, measured on OpenFAST's SWRT run (hub yaw moment 52 N·m at −16.9° yaw, 967 N thrust); not in the deck
     thrust_direction: axis  # BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)
     thrust_scale: 1.0  # no calibration: BEM as computed
     J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)

@@ -52,6 +52,13 @@ import numpy as np
 from furl_twin.errors import FurlTwinError
 
 
+AERODYN_SKEW_A = 0.06
+"""The paper's a that reproduces AeroDyn's skewed-wake yaw moment: OpenFAST's SWRT EDG01 run at its
+initial steady state (yaw −16.92°, 11.88 m/s) has a non-rotating hub yaw moment of 52.2 N·m (hub
+loads RtAeroMyh/Mzh turned by the azimuth found from the tip-clearance minima) with 967 N of thrust:
+a = 52.2 / (R sin 16.92° · 967) = 0.064; the twin's own thrust there (1017 N) gives 0.061."""
+
+
 class OpenFastError(FurlTwinError, ValueError):
     """An OpenFAST input or output file is missing, unreadable, or uses a feature the twin lacks."""
 
@@ -416,8 +423,13 @@ def import_deck(fst_path, data_dir: str) -> ImportedDeck:
     c["pitch_deg"] = f"BlPitch(1) ({edn}); PCMode = 0 ({sdn}) keeps it fixed"
     v["blade_file"] = f"{data_dir}/blade.dat"
     c["blade_file"] = f"{d.ad_blade.path.name}: r = HubRad + BlSpn, chord, twist; airfoils copied"
-    v["a_shift"] = 0.15
-    c["a_shift"] = "not in the deck: the paper's default (AeroDyn's skewed-wake model plays this role)"
+    skew_key = "Skew_Mod" if ad.has("Skew_Mod") else "SkewMod"
+    skew_mod = int(ad.num(skew_key)) if ad.has(skew_key) else 0
+    v["a_shift"] = AERODYN_SKEW_A if skew_mod == 1 else 0.0
+    c["a_shift"] = (f"{skew_key} = {skew_mod} ({adn}): " +
+                    ("AeroDyn's skewed-wake (Pitt/Peters) yaw moment as the paper's shift, measured on OpenFAST's "
+                     "SWRT run (hub yaw moment 52 N·m at −16.9° yaw, 967 N thrust); not in the deck"
+                     if skew_mod == 1 else "no skewed-wake model, so no shift of the thrust centre"))
     v["thrust_scale"] = 1.0
     c["thrust_scale"] = "no calibration: BEM as computed"
     bem_opts = {k: ad.flag(k) for k in ("TipLoss", "HubLoss", "TanInd", "AIDrag", "TIDrag")}
@@ -789,3 +801,71 @@ def output_to_bag(path, bag_path, start_time_ns: int = 0) -> Path:
     write_run_bag(bag, s.t, s.wind_xy, s.yaw, s.furl, s.yaw_rate, s.furl_rate, nan, nan, thrust,
                   rotor_speed=s.rotor_speed, start_time_ns=start_time_ns)
     return bag
+
+
+# ------------------------------------------------------------------------------- replay, metrics
+@dataclass
+class Replay:
+    """The twin driven through an OpenFAST case: its traces on the case's time grid (SI)."""
+
+    t: np.ndarray
+    yaw: np.ndarray
+    furl: np.ndarray
+    rotor_speed: np.ndarray
+    thrust: np.ndarray
+    wind_xy: np.ndarray
+
+
+def replay(spec, series: OutputSeries, wind_xy: np.ndarray | None = None) -> Replay:
+    """Run the twin of `spec` from the case's first sample (yaw, furl, their rates, rotor speed)
+    through its time grid, with the case's hub wind (or `wind_xy` sampled on the same grid)
+    averaged over each output interval; returns the traces at the case's sample times."""
+    from furl_twin.sim.twin import Twin
+
+    t = series.t
+    dt = np.diff(t)
+    if dt.size == 0 or not np.allclose(dt, dt[0], rtol=1e-6, atol=1e-9):
+        raise OpenFastError("replay: the OpenFAST output must be on a uniform time grid")
+    w = series.wind_xy if wind_xy is None else np.asarray(wind_xy, dtype=float)
+    if w.shape != (t.size, 2):
+        raise OpenFastError(f"replay: wind must have shape ({t.size}, 2), got {w.shape}")
+    twin = Twin(spec)
+    rs = series.rotor_speed[0] if series.rotor_speed is not None else twin.values[0]["rpm0"] * math.pi / 30.0
+    twin.set_state(yaw=series.yaw[0], furl=series.furl[0], yaw_rate=series.yaw_rate[0],
+                   furl_rate=series.furl_rate[0], rotor_speed=rs)
+    x0 = twin.x.copy()
+    _, aux0 = twin.derivatives(x0, w[:1])
+    out = twin.advance(0.5 * (w[:-1] + w[1:]), float(dt[0]))
+    from furl_twin.sim.twin import OUT_NAMES
+
+    thrust0 = float(aux0[0, OUT_NAMES.index("thrust") - 6])
+    return Replay(t=t.copy(), yaw=np.r_[x0[0, 0], out.yaw[:, 0]], furl=np.r_[x0[0, 1], out.furl[:, 0]],
+                  rotor_speed=np.r_[x0[0, 4], out.rotor_speed[:, 0]], thrust=np.r_[thrust0, out.thrust[:, 0]],
+                  wind_xy=w.copy())
+
+
+def trace_metrics(reference: np.ndarray, model: np.ndarray, scale: float = 180.0 / math.pi) -> dict[str, float]:
+    """RMSE, largest |error|, bias (mean model − reference) and Pearson correlation, times `scale`
+    (default: radians -> degrees; correlation is unscaled)."""
+    r, m = np.asarray(reference, dtype=float), np.asarray(model, dtype=float)
+    if r.shape != m.shape or r.size < 2:
+        raise OpenFastError(f"metrics: traces must have the same length >= 2, got {r.shape} and {m.shape}")
+    e = (m - r) * scale
+    sr, sm = r.std(), m.std()
+    corr = float(np.corrcoef(r, m)[0, 1]) if sr > 0 and sm > 0 else float("nan")
+    return {"rmse": float(np.sqrt(np.mean(e * e))), "max_abs": float(np.abs(e).max()), "bias": float(e.mean()),
+            "corr": corr}
+
+
+def on_grid(series: OutputSeries, t: np.ndarray) -> OutputSeries:
+    """`series` linearly interpolated onto times `t` (e.g. FAST v7 on OpenFAST's grid)."""
+    if t[0] < series.t[0] - 1e-9 or t[-1] > series.t[-1] + 1e-9:
+        raise OpenFastError(f"cannot put {series.t[0]:g}..{series.t[-1]:g} s on {t[0]:g}..{t[-1]:g} s")
+
+    def f(a):
+        return None if a is None else np.interp(t, series.t, a)
+
+    return OutputSeries(t=t.copy(), wind_xy=np.column_stack([f(series.wind_xy[:, 0]), f(series.wind_xy[:, 1])]),
+                        yaw=f(series.yaw), furl=f(series.furl), yaw_rate=f(series.yaw_rate),
+                        furl_rate=f(series.furl_rate), rotor_speed=f(series.rotor_speed), thrust=f(series.thrust),
+                        furl_moment=f(series.furl_moment), wind_z=f(series.wind_z))
