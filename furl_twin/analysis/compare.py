@@ -127,7 +127,7 @@ class Measured:
     thrust: np.ndarray | None  # (k, 3) N in frame rotor
     quality: dict[str, TopicQuality]
     topics: dict[str, str]
-    twin: dict[str, np.ndarray] | None = None  # a comparison bag's /twin/joint_states (t, yaw, furl)
+    twin: dict[str, np.ndarray] | None = None  # a comparison bag's /twin/joint_states (t, yaw, furl, rotor_speed[, thrust_t, thrust])
 
     @property
     def duration_s(self) -> float:
@@ -170,8 +170,13 @@ def load_measured(path: str | Path, *, wind_topic: str = "/wind", joints_topic: 
             thrust = (tt, force, thsrc)
         twin = None
         if twin_topic in topics and twin_topic != joints_topic:
-            (tx, px, _, _), _ = _stamp_choice(bag, bag.read_joint_states, twin_topic, joints=("yaw", "furl"))
-            twin = (tx, px)
+            try:
+                (tx, px, vx_, _), _ = _stamp_choice(bag, bag.read_joint_states, twin_topic, joints=("yaw", "furl", "rotor"))
+            except BagError:
+                (tx, px, vx_, _), _ = _stamp_choice(bag, bag.read_joint_states, twin_topic, joints=("yaw", "furl"))
+            twin_thrust = "/twin" + thrust_topic
+            tth = _stamp_choice(bag, bag.read_thrust, twin_thrust)[0][:2] if twin_thrust in topics else None
+            twin = (tx, px, vx_, tth)
     finally:
         close = getattr(bag, "close", None)
         if close:
@@ -193,8 +198,13 @@ def load_measured(path: str | Path, *, wind_topic: str = "/wind", joints_topic: 
         quality["thrust"] = qt
     twin_d = None
     if twin is not None:
-        tx, px, _ = clean_series(twin_topic, twin[0] - start, twin[1], max_gap_s=max_gap_s)
-        twin_d = {"t": tx, "yaw": px[:, 0], "furl": px[:, 1]}
+        rot = twin[2][:, 2] if twin[2].shape[1] > 2 else np.full(twin[0].size, np.nan)
+        tx, px, _ = clean_series(twin_topic, twin[0] - start, np.column_stack([twin[1][:, :2], rot]), need=(0, 1),
+                                 max_gap_s=max_gap_s)
+        twin_d = {"t": tx, "yaw": px[:, 0], "furl": px[:, 1], "rotor_speed": px[:, 2]}
+        if twin[3] is not None:
+            tt, ff, _ = clean_series("/twin" + thrust_topic, twin[3][0] - start, twin[3][1], max_gap_s=max_gap_s)
+            twin_d.update(thrust_t=tt, thrust=ff)
     if tj_c.size < 3:
         raise CompareError(f"bag {path}: topic {joints_topic} has {tj_c.size} usable {yaw_joint}/{furl_joint} samples (need >= 3)")
     if tw_c.size < 2:

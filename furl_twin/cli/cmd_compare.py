@@ -1,0 +1,98 @@
+"""`furl-twin compare BAG --config PATH`: the twin against an instrumented turbine's bag."""
+from __future__ import annotations
+
+from furl_twin.cli.common import add_config, positive_float, print_json
+
+NAME = "compare"
+ORDER = 40
+HELP = "compare the twin with a bag recorded on a turbine (report, figures, side-by-side bag and .rrd)"
+DESCRIPTION = """Replay a bag's measured wind through the twin, starting from the bag's measured yaw and furl,
+and compare the joints: RMSE, bias (twin - measured), max |error|, correlation and time lag per
+joint, furl events (onsets and returns matched, with timing errors) and the hysteresis loop.
+
+The bag: bare .mcap, a .db3 or a rosbag2 folder (also split), project layout (/joint_states with
+joints yaw and furl, /wind Vector3Stamped or TwistStamped, optional /rotor/thrust). Out-of-order
+and repeated stamps, missing values and gaps are counted in the report; gaps longer than --max-gap
+split the record and the twin restarts from the measured state after each (nothing is interpolated
+across a gap).
+
+Writes into --out (default: <bag>_compare/ next to the bag): report.md with compare_*.png figures,
+compare.mcap (measured and twin side by side), compare.rrd (Rerun view) and compare.json.
+
+example: furl-twin compare bags/swrt_edc01.mcap --config config/swrt.yaml --json"""
+
+
+def add_bag_topics(p) -> None:
+    """Topic and joint options shared by compare, calibrate and view."""
+    p.add_argument("--wind-topic", default="/wind", metavar="TOPIC", help="wind topic (default /wind)")
+    p.add_argument("--joints-topic", default="/joint_states", metavar="TOPIC", help="joint states topic (default /joint_states)")
+    p.add_argument("--yaw-joint", default="yaw", metavar="NAME", help="yaw joint name (default yaw)")
+    p.add_argument("--furl-joint", default="furl", metavar="NAME", help="furl joint name (default furl)")
+    p.add_argument("--thrust-topic", default="/rotor/thrust", metavar="TOPIC",
+                   help="rotor thrust topic, used when present (default /rotor/thrust)")
+    p.add_argument("--max-gap", type=positive_float("--max-gap"), metavar="S",
+                   help="longest interval between samples still treated as continuous (default 5 median intervals)")
+
+
+def load(args):
+    from furl_twin.analysis.compare import load_measured
+
+    return load_measured(args.bag, wind_topic=args.wind_topic, joints_topic=args.joints_topic, yaw_joint=args.yaw_joint,
+                         furl_joint=args.furl_joint, thrust_topic=args.thrust_topic, max_gap_s=args.max_gap)
+
+
+def add_arguments(p) -> None:
+    p.add_argument("bag", metavar="BAG", help="bag: .mcap, .db3 or rosbag2 folder")
+    add_config(p, required=True)
+    add_bag_topics(p)
+    p.add_argument("--out", metavar="DIR", help="output folder (default: <bag>_compare next to the bag)")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--max-lag", type=positive_float("--max-lag"), default=10.0, metavar="S",
+                   help="largest lag searched by the cross-correlation (default 10 s)")
+    p.add_argument("--furl-on-deg", type=float, metavar="DEG",
+                   help="furl event onset threshold (default 30 %% of the way from the lower to the upper stop)")
+    p.add_argument("--furl-off-deg", type=float, metavar="DEG",
+                   help="furl event return threshold (default 20 %% of the way; below the onset threshold)")
+    p.add_argument("--match-window", type=positive_float("--match-window"), default=10.0, metavar="S",
+                   help="largest onset time difference of a matched event (default 10 s)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write compare.rrd")
+    p.add_argument("--no-bag", action="store_true", help="do not write compare.mcap")
+
+
+def run(args) -> int:
+    import math
+
+    from furl_twin.analysis import compare as C
+    from furl_twin.io.config import load_config
+
+    spec = load_config(args.config)
+    m = load(args)
+    for name in ("furl_on_deg", "furl_off_deg"):
+        v = getattr(args, name)
+        if v is not None and not math.isfinite(v):
+            from furl_twin.cli.common import ArgError
+
+            raise ArgError(f"--{name.replace('_', '-')} must be a finite number of degrees, got {v!r}")
+    c = C.compare(m, spec, max_lag_s=args.max_lag, match_window_s=args.match_window, furl_on_deg=args.furl_on_deg,
+                  furl_off_deg=args.furl_off_deg)
+    out = args.out or C.default_out_dir(args.bag)
+    C.write_outputs(c, out, bag=not args.no_bag, rrd=not args.no_rrd)
+    s = c.summary
+    if args.json:
+        print_json(s)
+        return 0
+    print(f"furl-twin compare: {args.bag} vs {spec.values['name']}: {s['n_samples']} samples over {s['duration_s']:.1f} s "
+          f"in {len(s['segments'])} segment(s)")
+    for j in ("yaw", "furl"):
+        r = s[j]
+        print(f"  {j:4s}: RMSE {C._fmt(r['rmse_deg'])} deg, bias {C._fmt(r['bias_deg'])} deg, max {C._fmt(r['max_abs_deg'])} deg, "
+              f"corr {C._fmt(r['corr'], '.3f')}, lag {C._fmt(r['lag_s'], '.3f')} s")
+    e = s["events"]
+    print(f"  furl events: measured {e['measured']}, twin {e['twin']}, matched {e['matched']}"
+          + (f", onset error mean {e['onset_error_s']['mean']:.2f} s" if e["onset_error_s"] else ""))
+    bad = {k: q for k, q in s["data"].items() if q["out_of_order"] or q["duplicates"] or q["missing_values"] or q["gaps"]}
+    for k, q in bad.items():
+        print(f"  data {q['topic']}: {q['out_of_order']} out of order, {q['duplicates']} repeated stamps, "
+              f"{q['missing_values']} missing values, {q['missing_samples']} missing samples, {len(q['gaps'])} gaps")
+    print(f"  report: {s['outputs']['report']}")
+    return 0

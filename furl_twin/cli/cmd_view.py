@@ -1,0 +1,96 @@
+"""`furl-twin view BAG`: a bag as a Rerun recording (3D turbine and time series)."""
+from __future__ import annotations
+
+from furl_twin.cli.common import add_config
+
+NAME = "view"
+ORDER = 42
+HELP = "turn a bag into a Rerun recording (.rrd) with a 3D turbine and time series; open or serve it"
+DESCRIPTION = """Write a Rerun recording of a bag of the project layout (bare .mcap, .db3 or rosbag2 folder):
+a 3D view of the turbine built from the config (tower, nacelle on its yaw, rotor disk with the
+thrust arrow, tail folding about the furl axis, the wind arrow, the near-wake region while the vane
+is in it) and time series of wind speed and direction, yaw misalignment, furl, thrust and rotor
+speed. A bag written by `furl-twin compare` shows measured and twin side by side.
+
+Without -o the .rrd goes next to the bag (<bag>.rrd). --spawn opens it in the Rerun viewer;
+--serve hosts it for a browser (web viewer) and a native viewer until Ctrl-C.
+
+example: furl-twin view bags/paper_field.mcap --config config/paper.yaml --spawn"""
+
+
+def add_arguments(p) -> None:
+    from furl_twin.cli.cmd_compare import add_bag_topics
+
+    p.add_argument("bag", metavar="BAG", help="bag: .mcap, .db3 or rosbag2 folder")
+    p.add_argument("-o", "--output", metavar="OUT.rrd", help="recording to write (default: next to the bag)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--spawn", action="store_true", help="open the recording in the Rerun viewer")
+    g.add_argument("--serve", action="store_true", help="serve the recording (web viewer + gRPC) until Ctrl-C")
+    p.add_argument("--web-port", type=int, default=9090, metavar="PORT", help="web viewer port for --serve (default 9090)")
+    p.add_argument("--grpc-port", type=int, default=9876, metavar="PORT", help="gRPC port for --serve (default 9876)")
+    add_config(p)
+    add_bag_topics(p)
+
+
+def default_rrd(bag: str):
+    from pathlib import Path
+
+    p = Path(bag)
+    return p.with_suffix(".rrd") if p.suffix in (".mcap", ".db3") else p.parent / f"{p.name}.rrd"
+
+
+def rerun_executable() -> str:
+    import shutil
+    import sys
+    from pathlib import Path
+
+    from furl_twin.io.rerun_export import RerunError
+
+    here = Path(sys.executable).parent / "rerun"
+    exe = str(here) if here.exists() else shutil.which("rerun")
+    if not exe:
+        raise RerunError("the Rerun viewer executable 'rerun' is not installed (pip install rerun-sdk)")
+    return exe
+
+
+def write_view(args, out) -> dict:
+    """Read the bag and write the recording; returns what was drawn."""
+    import numpy as np
+
+    from furl_twin.cli.cmd_compare import load
+    from furl_twin.io import rerun_export as rx
+    from furl_twin.io.config import load_config
+
+    spec = load_config(args.config)
+    m = load(args)
+    rot = m.rotor_speed if np.isfinite(m.rotor_speed).any() else None
+    traces = {"measured": rx.JointTrace(m.t, m.yaw, m.furl, rot, m.thrust_t, m.thrust)}
+    if m.twin is not None:
+        tw = m.twin
+        traces["twin"] = rx.JointTrace(tw["t"], tw["yaw"], tw["furl"],
+                                       tw["rotor_speed"] if np.isfinite(tw["rotor_speed"]).any() else None,
+                                       tw.get("thrust_t"), tw.get("thrust"))
+    rx.write_recording(out, spec.values, rx.WindTrace(m.wind_t, m.wind_xy), traces, title=f"{m.path}")
+    return {"rrd": str(out), "traces": list(traces), "samples": int(m.t.size), "duration_s": m.duration_s}
+
+
+def run(args) -> int:
+    import subprocess
+    from pathlib import Path
+
+    from furl_twin.cli.common import ArgError
+
+    out = Path(args.output) if args.output else default_rrd(args.bag)
+    if out.suffix != ".rrd":
+        raise ArgError(f"-o {out}: the recording must end in .rrd")
+    info = write_view(args, out)
+    print(f"furl-twin view: wrote {out} ({', '.join(info['traces'])}, {info['samples']} samples, {info['duration_s']:.1f} s)")
+    if args.spawn:
+        subprocess.Popen([rerun_executable(), str(out)], start_new_session=True, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+        print("  opened in the Rerun viewer")
+    elif args.serve:
+        print(f"  serving: open http://localhost:{args.web_port} (Ctrl-C stops)")
+        return subprocess.call([rerun_executable(), "--serve-web", "--web-viewer-port", str(args.web_port),
+                                "--port", str(args.grpc_port), str(out)])
+    return 0
