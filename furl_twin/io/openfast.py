@@ -647,7 +647,7 @@ class OpenFastOutput:
         unit = _norm_unit(self.units.get(key, ""))
         dim = _UNIT.get(unit)
         if dim is None or dim[0] != dimension:
-            raise OpenFastError(f"{self.path}: channel {key} has unit {self.units.get(key, '')!r}, expected a {dimension} unit")
+            raise OpenFastError(f"{self.path}: channel {key} has unit {self.units.get(key, '')!r}, not a unit of {dimension}")
         return self.channels[key] * dim[1]
 
 

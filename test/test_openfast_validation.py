@@ -1,0 +1,105 @@
+"""config/swrt.yaml replayed through OpenFAST's EDG01 and EDC01: the twin must stay as close to
+OpenFAST as FAST v7 is (the issue's yardstick), and the two rotor yaw terms the kernel adds for it
+must equal what BEM and the shaft torque give independently.
+
+Bounds (see docs/validation_openfast.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
+cases; the twin measures 1.7° (EDG01) and 4.3° (EDC01), so yaw RMSE <= 1.15 × FAST v7's allows the
+EDC01 level (2 % above FAST v7) and nothing worse, and EDG01 is held to 2.5°. Furl: the tail stays
+within 0.4° of its down-stop in OpenFAST; the twin is held to FAST v7's furl RMSE (0.69° EDG01,
+0.09° EDC01) and a 0.3° worst error. A sign error in the geometry, the fin frame or the rotor
+moments moves the yaw by 10-40° (see the doc), far outside these bounds.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from furl_twin.io.config import load_config
+from furl_twin.io.openfast import on_grid, output_series, read_output, replay, trace_metrics
+from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.sim.twin import OUT_NAMES, Twin
+
+REPO = Path(__file__).resolve().parents[1]
+_beside = REPO.parent / "shared"
+SWRT = (_beside if _beside.is_dir() else Path("/work/shared")) / "reference" / "swrt"
+CASES = {"EDG01": ("Test15", "EOG_01_R.wnd"), "EDC01": ("Test16", "EDC_01NR.wnd")}
+
+pytestmark = pytest.mark.skipif(not (SWRT / "SWRT").is_dir(), reason="shared/reference/swrt not found")
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_config(REPO / "config" / "swrt.yaml")
+
+
+def _case(case):
+    return output_series(read_output(SWRT / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb"))
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
+    of = _case(case)
+    f7 = on_grid(output_series(read_output(SWRT / "SWRT" / "FAST7_results" / f"{CASES[case][0]}.out")), of.t)
+    tw = replay(spec, of)
+    yaw, yaw7 = trace_metrics(of.yaw, tw.yaw), trace_metrics(of.yaw, f7.yaw)
+    furl, furl7 = trace_metrics(of.furl, tw.furl), trace_metrics(of.furl, f7.furl)
+    assert yaw["rmse"] <= 1.15 * yaw7["rmse"], (yaw, yaw7)
+    assert yaw["corr"] > 0.9
+    assert furl["rmse"] <= furl7["rmse"] and furl["max_abs"] < 0.3, (furl, furl7)
+    if case == "EDG01":
+        assert yaw["rmse"] < 2.5 and abs(yaw["bias"]) < 1.0
+
+
+def test_wnd_file_through_the_wind_spec_gives_the_same_replay(spec):
+    of = _case("EDC01")
+    wind = parse_wind_spec(f"log:{SWRT / 'SWRT' / 'Wind' / CASES['EDC01'][1]}")
+    w = np.asarray(wind.velocity(of.t))
+    assert w == pytest.approx(of.wind_xy, abs=1e-3)
+    a, b = replay(spec, of), replay(spec, of, w)
+    assert np.degrees(np.abs(a.yaw - b.yaw)).max() < 0.01
+
+
+def _yaw_moment(twin, x, w):
+    _, aux = twin.derivatives(x, w)
+    return dict(zip(OUT_NAMES[6:], aux[0]))
+
+
+def test_rotor_yaw_damping_matches_a_direct_bem_integral(spec):
+    """−∂M/∂θ̇ of the kernel = (B/2)∫(∂f_n/∂V)|_Ω r² dr from BEM on the blade itself (each element
+    moving axially with θ̇·y), within 5 % (the kernel assumes the load sensitivity is uniform over the disk)."""
+    from furl_twin.io.airfoil import read_blade_table
+    from furl_twin.model.rotor import bem
+
+    v = spec.values
+    twin = Twin(spec)
+    om = 220.7 * math.pi / 30.0
+    w = np.array([[11.88, 0.0]])
+    m = []
+    for rate in (-0.05, 0.05):
+        x = np.array([[0.0, math.radians(2.7), rate, 0.0, om, 0.0]])
+        m.append(_yaw_moment(twin, x, w)["yaw_moment_rotor"])
+    c_kernel = -(m[1] - m[0]) / 0.1
+    blade = read_blade_table(REPO / "config" / v["blade_file"], v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
+    vn = 11.88 * math.cos(math.radians(v["shaft_tilt_deg"]))
+    pitch = math.radians(v["pitch_deg"])
+    lo = bem.bem_solve(blade, vn - 0.05, om, pitch, v["rho"])
+    hi = bem.bem_solve(blade, vn + 0.05, om, pitch, v["rho"])
+    dfn = (hi.fn - lo.fn) / 0.1
+    c_bem = 0.5 * v["n_blades"] * np.trapezoid(dfn * blade.r ** 2, blade.r) * math.cos(math.radians(v["shaft_tilt_deg"])) ** 2
+    assert c_kernel == pytest.approx(c_bem, rel=0.05)
+    assert 200.0 < c_kernel < 400.0
+
+
+def test_tilted_shaft_passes_the_generator_torque_into_yaw(spec):
+    """At zero yaw rate the only generator-dependent yaw moment is Q_gen·(â·ẑ) = Q_gen sin(ShftTilt)."""
+    x = np.array([[0.0, math.radians(2.7), 0.0, 0.0, 220.7 * math.pi / 30.0, 0.0]])
+    w = np.array([[11.88, 0.0]])
+    with_gen = _yaw_moment(Twin(spec), x, w)
+    without = _yaw_moment(Twin(spec.with_values(generator_model="none")), x, w)
+    expected = with_gen["generator_torque"] * math.sin(math.radians(spec.values["shaft_tilt_deg"]))
+    assert with_gen["generator_torque"] == pytest.approx(240.8, abs=1.0)  # spd_trq.dat at 220.7 rpm
+    assert with_gen["yaw_moment_rotor"] - without["yaw_moment_rotor"] == pytest.approx(expected, rel=1e-9)
+    assert expected < -30.0  # ShftTilt -8°: the reaction turns the yaw the way the thrust does
