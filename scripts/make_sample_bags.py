@@ -30,7 +30,7 @@ FIELD_RATE_HZ = 10.0
 FIELD_SEED = 2024
 FIELD_TI = 0.15
 FIELD_START_NS = 1710410400 * 1_000_000_000  # 2024-03-14 10:00:00 UTC
-SWRT = Path("/work/shared/reference/swrt")
+SWRT = ROOT.parent / "shared" / "reference" / "swrt"  # ../shared/reference/swrt
 SWRT_CASES = {"swrt_edg01.mcap": "SWRT_YFree_VS_EDG01", "swrt_edc01.mcap": "SWRT_YFree_VS_EDC01"}
 
 

@@ -24,6 +24,9 @@ def add_arguments(p) -> None:
     p.add_argument("--out", metavar="FILE.mcap", help="write the run as an MCAP bag (project bag layout)")
     p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
+                   help="stream the run to Rerun: 'spawn' (default: start a viewer), 'serve' (host it until Ctrl-C), "
+                        "a rerun+http://HOST:PORT/proxy URL, or FILE.rrd")
 
 
 def write_csv(path: str, out, j: int = 0) -> None:
@@ -70,6 +73,18 @@ def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
     return np.column_stack([f @ a, f @ lat, f @ up])
 
 
+def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -> str:
+    """Send the run to Rerun (`--rerun`); 'serve' keeps serving until Ctrl-C."""
+    from furl_twin.io.rerun_export import RerunStream
+
+    with RerunStream(values, target, title=title) as rs:
+        rs.log_arrays(out.t, out.yaw[:, 0], out.furl[:, 0], out.wind[:, 0], thrust_in_rotor_frame(out, axis),
+                      out.rotor_speed[:, 0])
+        if target == "serve":
+            rs.serve_until_interrupted()
+    return str(Path(target).resolve()) if target.endswith(".rrd") else target
+
+
 def run(args) -> int:
     from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec
@@ -93,6 +108,8 @@ def run(args) -> int:
     if args.csv:
         write_csv(args.csv, r.out)
         s["csv"] = str(Path(args.csv).resolve())
+    if args.rerun:
+        s["rerun"] = stream_rerun(args.rerun, spec.values, r.out, twin.params[0, P.RAX:P.RAX + 3], f"furl-twin run {args.wind}")
     if args.json:
         print_json(s)
     else:

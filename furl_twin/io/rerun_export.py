@@ -491,6 +491,17 @@ class RerunStream:
         self.scene.send_turbine(self.name, JointTrace(t, a[:, 1], a[:, 2], rotor, t if thrust is not None else None, thrust),
                                 wind)
 
+    def serve_until_interrupted(self) -> None:
+        """Keep a `serve` sink alive (viewers connect to self.url) until Ctrl-C."""
+        import sys
+        import time
+
+        self.flush()
+        self.rec.flush()
+        print(f"serving the recording at {self.url} (connect: rerun --connect {self.url}); Ctrl-C stops", file=sys.stderr)
+        while True:
+            time.sleep(0.5)
+
     def close(self) -> None:
         """Send what is left and finish the recording (an .rrd gets its footer)."""
         if self.closed:
