@@ -247,6 +247,8 @@ def md_steady(sweep: dict, ramp: dict) -> str:
             "|---|---|---|---|---|---|---|"]
     half = ramp["t"].size // 2
     for i, v in enumerate(sweep["v"]):
+        if v % 2.0:
+            continue
         iu = int(np.argmin(np.abs(ramp["v"][:half] - v)))
         idn = half + int(np.argmin(np.abs(ramp["v"][half:] - v)))
         rows.append(f"| {v:.0f} | {sweep['yaw_err'][i]:+.1f} | {sweep['furl'][i]:.2f} | {sweep['rpm'][i]:.0f} | "
@@ -269,7 +271,7 @@ def main(argv=None) -> int:
         cases[case] = score_case(spec, swrt, case, test)
         plot_case(cases[case], case, title, figs / f"openfast_{case.lower()}.png")
     split = hub_yaw_moment_split(swrt, spec)
-    speeds = np.arange(4.0, 25.0, 2.0)
+    speeds = np.arange(4.0, 24.01, 0.5)
     sweep = steady_sweep(spec, speeds)
     ramp = slow_ramp(spec, 4.0, 24.0, 600.0)
     plot_steady(sweep, ramp, cases, figs / "openfast_steady_ramp.png")
