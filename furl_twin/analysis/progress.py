@@ -1,0 +1,93 @@
+"""Progress bars and a clean Ctrl-C for long studies.
+
+`interruptible()` turns the first Ctrl-C into a flag the study loops poll between batches, so a
+study stops at a consistent point and returns what is finished; a second Ctrl-C raises
+KeyboardInterrupt as usual. `bar()` is a rich progress bar on stderr (silent when stderr is not a
+terminal or when disabled); its `update(done, total)` is the callback every study takes.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+from contextlib import contextmanager
+from typing import Callable, Iterator
+
+ProgressFn = Callable[[int, int], None]
+
+
+class StopFlag:
+    """Set when the user asked to stop; loops check `stop.is_set` between units of work."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+
+    @property
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+    def set(self) -> None:
+        self._event.set()
+
+
+NEVER = StopFlag()
+
+
+@contextmanager
+def interruptible() -> Iterator[StopFlag]:
+    """A StopFlag set by the first SIGINT (main thread only; elsewhere it is never set)."""
+    flag = StopFlag()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag.is_set:
+            raise KeyboardInterrupt
+        flag.set()
+        print("\nstopping after the running batch (Ctrl-C again to abort)", file=sys.stderr)
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+class _Bar:
+    def __init__(self, description: str, enabled: bool):
+        self._progress = None
+        self._task = None
+        if enabled and sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, \
+                TimeRemainingColumn
+
+            self._progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                                      TimeElapsedColumn(), TimeRemainingColumn(),
+                                      console=Console(file=sys.stderr), transient=True)
+            self._progress.start()
+            self._task = self._progress.add_task(description, total=None)
+
+    def update(self, done: int, total: int) -> None:
+        if self._progress is not None:
+            self._progress.update(self._task, completed=done, total=total)
+
+    def close(self) -> None:
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
+
+
+@contextmanager
+def bar(description: str, enabled: bool = True) -> Iterator[ProgressFn]:
+    """A progress callback update(done, total) drawing a bar on stderr while the block runs."""
+    b = _Bar(description, enabled)
+    try:
+        yield b.update
+    finally:
+        b.close()
+
+
+def quiet(done: int, total: int) -> None:
+    """The progress callback that shows nothing."""
