@@ -2,7 +2,7 @@
 # by: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml
 # Data files (blade table, airfoils, fin polar, generator table) are in swrt/.
 # Frames and signs are OpenFAST's: NacYaw and TailFurl compare directly with yaw0/furl0 and the twin's traces.
-# BEM switches of the deck (not in the schema): TipLoss=True, HubLoss=False, TanInd=True, AIDrag=False, TIDrag=False
+# BEM switches of the deck: TipLoss=True, HubLoss=False, TanInd=True, AIDrag=False, TIDrag=False
 furl_twin_sim:
   ros__parameters:
     # --- turbine
@@ -44,6 +44,11 @@ furl_twin_sim:
     thrust_scale: 1.0  # no calibration: BEM as computed
     J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)
     gear_ratio: 1.0  # GBRatio (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
+    bem_tip_loss: true  # TipLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)
+    bem_hub_loss: false  # HubLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)
+    bem_tangential_induction: true  # TanInd (SWRT_YFree_VS_EDG01_AeroDyn.dat)
+    bem_axial_drag: false  # AIDrag (SWRT_YFree_VS_EDG01_AeroDyn.dat)
+    bem_tangential_drag: false  # TIDrag (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     # --- vane
     vane_area: 1.017  # [m²] TFinArea (SWRT_AeroDyn_TFin.dat)
     vane_polar: swrt/TailPlate.dat  # AFNames(1) (TFinAFID), copied (SWRT_YFree_VS_EDG01_AeroDyn.dat)

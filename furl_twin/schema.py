@@ -125,6 +125,11 @@ FIELDS: tuple[Field, ...] = (
     _f("thrust_scale", "rotor", "-", "Calibration factor on the BEM thrust (and torque).", 1.0, lo=0.1, hi=3.0),
     _f("J_rot", "rotor", "kg·m²", "Rotor + generator inertia about the shaft (low-speed side), for 'free_speed'.", 1.0, lo=1e-3, hi=1e6),
     _f("gear_ratio", "rotor", "-", "Generator speed / rotor speed.", 1.0, lo=0.01, hi=200.0),
+    _f("bem_tip_loss", "rotor", "-", "BEM: Prandtl tip loss (AeroDyn TipLoss).", True, kind="bool", live=False),
+    _f("bem_hub_loss", "rotor", "-", "BEM: Prandtl hub loss (AeroDyn HubLoss).", True, kind="bool", live=False),
+    _f("bem_tangential_induction", "rotor", "-", "BEM: tangential induction (AeroDyn TanInd).", True, kind="bool", live=False),
+    _f("bem_axial_drag", "rotor", "-", "BEM: drag in the axial induction (AeroDyn AIDrag).", True, kind="bool", live=False),
+    _f("bem_tangential_drag", "rotor", "-", "BEM: drag in the tangential induction (AeroDyn TIDrag).", True, kind="bool", live=False),
     # --- vane ----------------------------------------------------------------------------------
     _f("vane_area", "vane", "m²", "Vane planform area A_t.", lo=0.01, hi=20.0),
     _f("vane_polar", "vane", "-", "'flat_plate' (from cl_alpha, stall and cd_max) or a polar file path relative to the config.", "flat_plate", kind="str", live=False),

@@ -107,7 +107,10 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
             raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file {v} not found")
     blade = airfoil.read_blade_table(values["blade_file"], n_blades=values["n_blades"], tip_radius=values["R"],
                                      hub_radius=values["R_hub"])
-    tables = bem.rotor_tables(blade, TSR_GRID, pitch=math.radians(values["pitch_deg"]), rho=values["rho"])
+    options = bem.BemOptions(tip_loss=values["bem_tip_loss"], hub_loss=values["bem_hub_loss"],
+                             tangential_induction=values["bem_tangential_induction"],
+                             axial_drag=values["bem_axial_drag"], tangential_drag=values["bem_tangential_drag"])
+    tables = bem.rotor_tables(blade, TSR_GRID, pitch=math.radians(values["pitch_deg"]), rho=values["rho"], options=options)
     if values["vane_polar"] == "flat_plate":
         vp = polar_mod.flat_plate_polar(lift_slope=values["vane_cl_alpha"], stall_angle=math.radians(values["vane_stall_deg"]),
                                         cd_max=values["vane_cd_max"], cd0=values["vane_cd0"])

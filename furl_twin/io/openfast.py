@@ -434,6 +434,10 @@ def import_deck(fst_path, data_dir: str) -> ImportedDeck:
     c["thrust_scale"] = "no calibration: BEM as computed"
     bem_opts = {k: ad.flag(k) for k in ("TipLoss", "HubLoss", "TanInd", "AIDrag", "TIDrag")}
     der["bem_options"] = bem_opts
+    for key, field in (("TipLoss", "bem_tip_loss"), ("HubLoss", "bem_hub_loss"), ("TanInd", "bem_tangential_induction"),
+                       ("AIDrag", "bem_axial_drag"), ("TIDrag", "bem_tangential_drag")):
+        v[field] = bool(bem_opts[key])
+        c[field] = f"{key} ({adn})"
 
     # ---- masses and inertias
     n_nodes = int(ed.num("BldNodes"))
@@ -595,7 +599,7 @@ def import_openfast(fst_path, yaml_path, command: str = "") -> ImportedDeck:
         f"by: {command}" if command else "by furl-twin import-openfast",
         f"Data files (blade table, airfoils, fin polar, generator table) are in {yaml_path.stem}/.",
         "Frames and signs are OpenFAST's: NacYaw and TailFurl compare directly with yaw0/furl0 and the twin's traces.",
-        "BEM switches of the deck (not in the schema): " + ", ".join(f"{k}={val}" for k, val in imp.derived["bem_options"].items()),
+        "BEM switches of the deck: " + ", ".join(f"{k}={val}" for k, val in imp.derived["bem_options"].items()),
     ]
     lines += [f"Note: {n}" for n in imp.notes]
     write_imported(imp, yaml_path, header="\n".join(lines))
