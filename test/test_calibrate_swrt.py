@@ -1,0 +1,50 @@
+"""Calibration improves the held-out error on OpenFAST's SWRT gust and direction-change runs."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from furl_twin.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SWRT = str(ROOT / "config" / "swrt.yaml")
+BAGS = [str(ROOT / "bags" / "swrt_edg01.mcap"), str(ROOT / "bags" / "swrt_edc01.mcap")]
+PARAMS = "J_gy,yaw_viscous=0:400"
+
+
+def _calibrate(bags, tmp_path, capsys) -> dict:
+    assert main(["calibrate", *bags, "--config", SWRT, "--params", PARAMS, "-o", str(tmp_path / "swrt_cal.yaml"),
+                 "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("bag", BAGS, ids=["EDG01", "EDC01"])
+def test_each_case_alone_improves_its_held_out_part(bag, tmp_path, capsys):
+    res = _calibrate([bag], tmp_path, capsys)
+    h = res["held_out"]
+    assert h["after"]["yaw"]["rmse_deg"] < 0.8 * h["before"]["yaw"]["rmse_deg"]
+    assert h["after"]["furl"]["rmse_deg"] <= h["before"]["furl"]["rmse_deg"] + 0.01
+    assert res["train"]["cost_after"] < res["train"]["cost_before"]
+
+
+def test_both_cases_together_improve_both_held_out_parts(tmp_path, capsys):
+    res = _calibrate(BAGS, tmp_path, capsys)
+    per = res["held_out"]["bags"]
+    assert [p["bag"] for p in per] == BAGS
+    for p in per:
+        assert p["after"]["yaw"]["rmse_deg"] < 0.8 * p["before"]["yaw"]["rmse_deg"], p["bag"]
+        assert p["after"]["furl"]["rmse_deg"] <= p["before"]["furl"]["rmse_deg"] + 0.01, p["bag"]
+    # the twin's yaw needs more inertia and damping than the imported deck gives (docs/validation_compare.md)
+    assert res["params"]["J_gy"]["fitted"] > 1.5 * res["params"]["J_gy"]["initial"]
+    assert res["params"]["yaw_viscous"]["fitted"] > 50.0
+    # the calibrated config compares better over the two whole runs together
+    cal = str(tmp_path / "swrt_cal.yaml")
+    mse = {SWRT: 0.0, cal: 0.0}
+    for bag in BAGS:
+        for config in (SWRT, cal):
+            assert main(["compare", bag, "--config", config, "--out", str(tmp_path / "c"), "--json", "--no-rrd",
+                         "--no-bag"]) == 0
+            mse[config] += json.loads(capsys.readouterr().out)["yaw"]["rmse_deg"] ** 2
+    assert mse[cal] < 0.5 * mse[SWRT]
