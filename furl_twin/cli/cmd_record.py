@@ -1,0 +1,49 @@
+"""`furl-twin record`: the recorder node (`furl_twin_recorder`) in this process."""
+from __future__ import annotations
+
+from furl_twin.cli.cmd_sim import add_ros_args, ros_argv
+from furl_twin.cli.common import positive_float
+
+NAME = "record"
+ORDER = 42
+HELP = "record topics into a rosbag2-compatible MCAP bag (ROS 2 node furl_twin_recorder)"
+DESCRIPTION = """Record topics (default: all of the twin's, any fleet namespace, and /clock) as raw
+messages into MCAP as rosbag2 writes it. OUT ending in .mcap is one file; any other name is a
+bag directory (needed to split). Flushed every 0.5 s; Ctrl-C/SIGTERM finish the file; an
+existing OUT is never overwritten."""
+
+
+def add_arguments(p) -> None:
+    p.add_argument("-o", "--out", metavar="PATH", help="bag to write (default furl_twin_YYYYmmdd-HHMMSS/)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to record (default: the twin's)")
+    p.add_argument("--split-size", type=positive_float("--split-size"), metavar="MB", help="new file after MB megabytes")
+    p.add_argument("--split-duration", type=positive_float("--split-duration"), metavar="S", help="new file after S seconds")
+    p.add_argument("--sim-time", action="store_true", help="log times from /clock (use_sim_time)")
+    add_ros_args(p)
+
+
+def overrides(args) -> list:
+    from pathlib import Path
+
+    from rclpy.parameter import Parameter
+
+    out = []
+    if args.out:
+        out.append(Parameter("path", value=str(Path(args.out).expanduser().resolve())))
+    if args.topics:
+        out.append(Parameter("topics", value=list(args.topics)))
+    if args.split_size:
+        out.append(Parameter("split_size_mb", value=float(args.split_size)))
+    if args.split_duration:
+        out.append(Parameter("split_duration_s", value=float(args.split_duration)))
+    if args.sim_time:
+        out.append(Parameter("use_sim_time", value=True))
+    return out
+
+
+def run(args) -> int:
+    from furl_twin.ros.entry import run_graph
+    from furl_twin.ros.recorder import RecorderNode
+
+    ov = overrides(args)
+    return run_graph("furl-twin record", lambda: [RecorderNode(parameter_overrides=ov)], ros_argv("furl-twin", args))

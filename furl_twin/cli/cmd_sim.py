@@ -1,0 +1,71 @@
+"""`furl-twin sim`: the simulator node (`furl_twin_sim`) in this process."""
+from __future__ import annotations
+
+import argparse
+
+from furl_twin.cli.common import add_config, positive_float
+
+NAME = "sim"
+ORDER = 40
+HELP = "run the ROS 2 simulator node furl_twin_sim"
+DESCRIPTION = """Run the ROS 2 simulator node furl_twin_sim: publishes /joint_states, /rotor/thrust,
+/diagnostics (and /clock with --fast), listens to /wind unless --wind is given; services
+~/reset and ~/pause; every turbine parameter is a live ROS parameter. Anything after
+--ros-args goes to ROS (e.g. --ros-args --params-file config/paper.yaml -p MT:=9.0)."""
+
+
+def add_ros_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+                   help="everything after this goes to ROS (-p NAME:=VALUE, --params-file FILE, -r ...)")
+
+
+def add_fleet(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fleet", type=int, metavar="N", help="N turbines in namespaces /turbine_001 ... (default 1)")
+    p.add_argument("--fleet-offset", type=float, metavar="S",
+                   help="turbine i sees the wind shifted by i*S seconds (turbulent: its own realisation)")
+
+
+def ros_argv(prog: str, args) -> list[str]:
+    return [prog] + (["--ros-args", *args.ros_args] if args.ros_args else [])
+
+
+def add_arguments(p) -> None:
+    add_config(p)
+    p.add_argument("--wind", metavar="SPEC", help="make the wind itself from this WIND SPEC (default: listen to /wind)")
+    p.add_argument("--rate", type=positive_float("--rate"), metavar="HZ", help="step and publish rate (default 100 Hz)")
+    p.add_argument("--fast", action="store_true", help="as fast as possible, publishing /clock (default: real time)")
+    p.add_argument("--duration", type=positive_float("--duration"), metavar="SECONDS",
+                   help="stop after this much simulated time (default: run until Ctrl-C)")
+    add_fleet(p)
+    add_ros_args(p)
+
+
+def overrides(args) -> list:
+    from pathlib import Path
+
+    from rclpy.parameter import Parameter
+
+    out = []
+    if args.config:
+        out.append(Parameter("config", value=str(Path(args.config).expanduser().resolve())))
+    if args.wind:
+        out.append(Parameter("wind_spec", value=args.wind))
+    if args.rate:
+        out.append(Parameter("rate_hz", value=float(args.rate)))
+    if args.fast:
+        out.append(Parameter("mode", value="fast"))
+    if args.duration:
+        out.append(Parameter("duration_s", value=float(args.duration)))
+    if args.fleet is not None:
+        out.append(Parameter("fleet", value=int(args.fleet)))
+    if args.fleet_offset is not None:
+        out.append(Parameter("fleet_offset_s", value=float(args.fleet_offset)))
+    return out
+
+
+def run(args) -> int:
+    from furl_twin.ros.entry import run_graph
+    from furl_twin.ros.sim_node import SimNode
+
+    ov = overrides(args)
+    return run_graph("furl-twin sim", lambda: [SimNode(parameter_overrides=ov)], ros_argv("furl-twin", args))

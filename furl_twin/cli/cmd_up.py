@@ -1,0 +1,122 @@
+"""`furl-twin up`: the whole graph in one process: sim + wind + recorder on a multi-threaded executor."""
+from __future__ import annotations
+
+import json
+import math
+import resource
+import sys
+import time
+from pathlib import Path
+
+from furl_twin.cli.cmd_sim import add_fleet, add_ros_args, ros_argv
+from furl_twin.cli.common import add_config, add_wind, positive_float
+
+NAME = "up"
+ORDER = 39
+HELP = "run the whole twin graph (sim + wind + recorder) in one process"
+DESCRIPTION = """Run the whole graph in one process: furl_twin_sim, furl_twin_wind publishing the wind spec
+on /wind, and with --record a furl_twin_recorder writing the bag. Real time by default; --fast
+runs as fast as possible in lockstep on /clock. --fleet N runs N twins as one batch in namespaces
+/turbine_001 ... with per-turbine wind. Stops after --duration seconds or on Ctrl-C."""
+
+
+def add_arguments(p) -> None:
+    add_config(p)
+    add_wind(p)
+    p.add_argument("--duration", type=positive_float("--duration"), metavar="SECONDS",
+                   help="simulated time to run (default: until Ctrl-C)")
+    p.add_argument("--record", metavar="PATH", help="record the twin's topics into this bag (.mcap file or directory)")
+    p.add_argument("--rate", type=positive_float("--rate"), default=100.0, metavar="HZ",
+                   help="sim and wind rate (default 100 Hz)")
+    p.add_argument("--fast", action="store_true", help="as fast as possible in lockstep on /clock")
+    add_fleet(p)
+    p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    add_ros_args(p)
+
+
+def build(args):
+    """The nodes of the graph for these arguments (sim first)."""
+    from rclpy.parameter import Parameter
+
+    from furl_twin.ros.recorder import RecorderNode
+    from furl_twin.ros.sim_node import SimNode
+    from furl_twin.ros.wind_node import WindNode
+
+    fleet = int(args.fleet or 1)
+    offset = float(args.fleet_offset or 0.0)
+    sim_ov = [Parameter("rate_hz", value=float(args.rate)), Parameter("mode", value="fast" if args.fast else "realtime"),
+              Parameter("fleet", value=fleet), Parameter("fleet_offset_s", value=offset)]
+    if args.config:
+        sim_ov.append(Parameter("config", value=str(Path(args.config).expanduser().resolve())))
+    if args.duration:
+        sim_ov.append(Parameter("duration_s", value=float(args.duration)))
+    wind_ov = [Parameter("spec", value=args.wind), Parameter("rate_hz", value=float(args.rate)),
+               Parameter("fleet", value=fleet), Parameter("fleet_offset_s", value=offset)]
+    recorder = {}
+
+    def tap(outlet, data, time_ns):
+        recorder["node"].record_local(outlet, data, time_ns)
+
+    kw = {"tap": tap} if args.record else {}
+    wind = WindNode(parameter_overrides=wind_ov, linked=True, **kw)
+    sim = SimNode(parameter_overrides=sim_ov, wind_link=wind, **kw)
+    nodes = [sim, wind]
+    if args.record:
+        local = [o.topic for o in sim.outlets() + wind.outlets()]
+        recorder["node"] = RecorderNode(parameter_overrides=[
+            Parameter("path", value=str(Path(args.record).expanduser().resolve())),
+            Parameter("use_sim_time", value=bool(args.fast))], local_topics=local)
+        nodes.append(recorder["node"])
+    return nodes
+
+
+def run(args) -> int:
+    from furl_twin.ros.entry import run_graph
+    from furl_twin.ros.recorder import RecorderNode
+    from furl_twin.ros.sim_node import SimNode
+
+    if args.fleet is not None and not 1 <= args.fleet <= 999:
+        from furl_twin.cli.common import ArgError
+
+        raise ArgError(f"--fleet {args.fleet}: must be in [1, 999]")
+    summary = {}
+    t0 = time.monotonic()
+    r0 = resource.getrusage(resource.RUSAGE_SELF)
+
+    def done(nodes) -> None:
+        wall = time.monotonic() - t0
+        r1 = resource.getrusage(resource.RUSAGE_SELF)
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        sim = next(n for n in nodes if isinstance(n, SimNode))
+        st = sim.status()
+        ticks = max(st["ticks"], 1)
+        summary.update({
+            "config": sim.config_source, "wind": args.wind, "mode": sim.mode, "rate_hz": sim.rate_hz,
+            "turbines": sim.n, "sim_time_s": st["sim_time_s"], "wall_time_s": wall, "ticks": st["ticks"],
+            "overruns": st["overruns"], "overrun_fraction": st["overruns"] / ticks, "slips": st["slips"],
+            "lateness_p99_ms": st["lateness_p99_ms"], "tick_work_p99_ms": st["work_p99_ms"],
+            "tick_work_max_ms": st["work_max_ms"], "integrator_faults": st["faults"],
+            "lockstep_timeouts": st["lockstep_timeouts"], "first_publish_s": st["first_publish_s"],
+            "cpu_s": cpu, "cpu_percent_per_turbine": 100.0 * cpu / wall / sim.n if wall > 0 else math.nan,
+            "max_rss_mb": r1.ru_maxrss / 1024.0,
+        })
+        for n in nodes:
+            if isinstance(n, RecorderNode):
+                summary["bag"] = str(n.path)
+                summary["recorded_messages"] = sum(n.counts.values())
+                summary["recorded_topics"] = len(n.counts)
+
+    code = run_graph("furl-twin up", lambda: build(args), ros_argv("furl-twin", args),
+                     duration_s=None, on_done=done)
+    if code == 0 and summary:
+        if args.json:
+            print(json.dumps(summary, allow_nan=False, default=str))
+        else:
+            s = summary
+            print(f"furl-twin up: {s['turbines']} turbine(s), {s['mode']} at {s['rate_hz']:g} Hz: {s['sim_time_s']:.2f} s "
+                  f"simulated in {s['wall_time_s']:.2f} s, {s['ticks']} steps, {s['overruns']} overruns, "
+                  f"CPU {s['cpu_percent_per_turbine']:.2f} % per turbine")
+            if "bag" in s:
+                print(f"  bag: {s['bag']} ({s['recorded_messages']} messages on {s['recorded_topics']} topics)")
+        sys.stdout.flush()
+    return code

@@ -1,0 +1,49 @@
+"""`furl-twin wind`: the wind node (`furl_twin_wind`) in this process."""
+from __future__ import annotations
+
+from furl_twin.cli.cmd_sim import add_fleet, add_ros_args, ros_argv
+from furl_twin.cli.common import add_wind, positive_float
+
+NAME = "wind"
+ORDER = 41
+HELP = "run the ROS 2 wind node furl_twin_wind (publishes /wind)"
+DESCRIPTION = """Run the ROS 2 wind node furl_twin_wind: publishes /wind (geometry_msgs/Vector3Stamped,
+ENU m/s) from a WIND SPEC. With --sim-time it follows /clock: one sample per clock tick, stamped
+with it, so a sim in --fast mode replays deterministically."""
+
+
+def add_arguments(p) -> None:
+    add_wind(p)
+    p.add_argument("--rate", type=positive_float("--rate"), metavar="HZ", help="publish rate (default 100 Hz)")
+    p.add_argument("--loop", action="store_true", help="repeat a finite source (a log) instead of holding its end")
+    p.add_argument("--time-offset", type=float, metavar="S", help="read the source at t + S")
+    p.add_argument("--sim-time", action="store_true", help="follow /clock (use_sim_time)")
+    add_fleet(p)
+    add_ros_args(p)
+
+
+def overrides(args) -> list:
+    from rclpy.parameter import Parameter
+
+    out = [Parameter("spec", value=args.wind)]
+    if args.rate:
+        out.append(Parameter("rate_hz", value=float(args.rate)))
+    if args.loop:
+        out.append(Parameter("loop", value=True))
+    if args.time_offset is not None:
+        out.append(Parameter("time_offset_s", value=float(args.time_offset)))
+    if args.sim_time:
+        out.append(Parameter("use_sim_time", value=True))
+    if args.fleet is not None:
+        out.append(Parameter("fleet", value=int(args.fleet)))
+    if args.fleet_offset is not None:
+        out.append(Parameter("fleet_offset_s", value=float(args.fleet_offset)))
+    return out
+
+
+def run(args) -> int:
+    from furl_twin.ros.entry import run_graph
+    from furl_twin.ros.wind_node import WindNode
+
+    ov = overrides(args)
+    return run_graph("furl-twin wind", lambda: [WindNode(parameter_overrides=ov)], ros_argv("furl-twin", args))

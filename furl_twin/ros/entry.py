@@ -1,0 +1,105 @@
+"""Process entry points: `ros2 run furl_twin sim|wind|recorder`, and the runner `furl-twin` uses.
+
+`run_graph` starts rclpy, builds nodes, spins them (multi-threaded executor), starts the sims'
+step threads, and on SIGINT/SIGTERM, the end of `duration_s`, or the sims finishing, stops the
+sims, closes the recorders' bags and shuts down cleanly. A bad config, wind spec, bag path or
+parameter is one line on stderr and exit code 2, never a traceback.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Callable, Sequence
+
+from furl_twin.errors import FurlTwinError
+
+
+def _err(prog: str, text: str) -> int:
+    print(f"{prog}: error: {text}", file=sys.stderr)
+    return 2
+
+
+def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | None = None, *,
+              duration_s: float | None = None, threads: int | None = None,
+              on_done: Callable[[list], None] | None = None) -> int:
+    """Run the nodes `make_nodes()` builds until stopped; returns the process exit code."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+
+    from furl_twin.ros.recorder import RecorderNode
+    from furl_twin.ros.sim_node import SimNode
+
+    try:
+        rclpy.init(args=list(args) if args is not None else None)
+    except Exception as e:  # rcl's own argument errors (bad --ros-args, unreadable params file)
+        return _err(prog, f"ROS arguments: {str(e).splitlines()[0]}")
+    nodes: list = []
+    executor = None
+    code = 0
+    try:
+        try:
+            nodes = make_nodes()
+        except FurlTwinError as e:
+            return _err(prog, str(e))
+        except Exception as e:  # rclpy refuses a parameter (wrong type, out of range) at declaration
+            name = type(e).__name__
+            if name.startswith("Invalid") or name.startswith("Parameter"):
+                return _err(prog, f"parameter: {str(e).splitlines()[0]}")
+            raise
+        executor = MultiThreadedExecutor(num_threads=threads)
+        for n in nodes:
+            executor.add_node(n)
+        sims = [n for n in nodes if isinstance(n, SimNode)]
+        for s in sims:
+            s.start()
+        end = None if not duration_s else time.monotonic() + duration_s
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.05)
+            if sims and all(s.finished.is_set() for s in sims):
+                break
+            if end is not None and time.monotonic() >= end:
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except FurlTwinError as e:
+        code = _err(prog, str(e))
+    finally:
+        for n in nodes:
+            if isinstance(n, SimNode):
+                n.stop()
+        for n in nodes:
+            if isinstance(n, RecorderNode):
+                try:
+                    n.close()
+                except FurlTwinError as e:
+                    code = _err(prog, str(e))
+        if on_done is not None and nodes:
+            on_done(nodes)
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        for n in nodes:
+            n.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+def sim_main(argv: Sequence[str] | None = None) -> int:
+    """`ros2 run furl_twin sim [--ros-args ...]`: the simulator node alone."""
+    from furl_twin.ros.sim_node import SimNode
+
+    return run_graph("sim", lambda: [SimNode()], sys.argv if argv is None else argv)
+
+
+def wind_main(argv: Sequence[str] | None = None) -> int:
+    """`ros2 run furl_twin wind [--ros-args ...]`: the wind node alone."""
+    from furl_twin.ros.wind_node import WindNode
+
+    return run_graph("wind", lambda: [WindNode()], sys.argv if argv is None else argv)
+
+
+def recorder_main(argv: Sequence[str] | None = None) -> int:
+    """`ros2 run furl_twin recorder [--ros-args ...]`: the recorder node alone."""
+    from furl_twin.ros.recorder import RecorderNode
+
+    return run_graph("recorder", lambda: [RecorderNode()], sys.argv if argv is None else argv)

@@ -1,0 +1,111 @@
+"""Wire messages of the twin's topics, packed for a whole fleet at once.
+
+The sim publishes serialized CDR (`Publisher.publish(bytes)`): one fixed-layout template per
+turbine and topic, built once with furl_twin.io.bag.cdr, and per tick only the value slots are
+filled for all turbines in one numpy operation. This keeps a 100-turbine fleet cheap and the bytes
+identical to what rclpy would serialize (the tests decode them with rclpy).
+"""
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from furl_twin.io.bag import cdr
+
+JOINT_STATE = "sensor_msgs/msg/JointState"
+VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
+WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
+CLOCK = "rosgraph_msgs/msg/Clock"
+DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
+JOINT_NAMES = ("yaw", "furl", "rotor")
+
+
+class RowPacker:
+    """Fixed-layout CDR messages for n publishers: per-row templates, value slots filled per call.
+
+    `templates` are one message (mapping with ROS field names) per row; they must serialize to the
+    same length with the same slot offsets (e.g. frame ids of equal length).
+    """
+
+    def __init__(self, msgtype: str, templates: Sequence[Any]):
+        layouts = [cdr.layout(msgtype, t) for t in templates]
+        first_bytes, self.slots, _ = layouts[0]
+        if any(len(b) != len(first_bytes) or s != self.slots for b, s, _ in layouts):
+            raise ValueError(f"{msgtype}: templates differ in layout")
+        self.rows = np.stack([np.frombuffer(b, dtype=np.uint8) for b, _, _ in layouts]).copy()
+
+    def fill(self, **columns: np.ndarray) -> np.ndarray:
+        """Write value columns (slot name with '.' as '__', e.g. header__stamp__sec) into all rows."""
+        for key, values in columns.items():
+            off, dtype, count = self.slots[key.replace("__", ".")]
+            size = np.dtype(dtype).itemsize * count
+            view = self.rows[:, off:off + size].view(dtype)
+            view[...] = np.asarray(values, dtype=dtype).reshape(view.shape)
+        return self.rows
+
+    def stamp(self, stamp_ns: int, slot: str = "header.stamp") -> None:
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        off = self.slots[slot + ".sec"][0]
+        self.rows[:, off:off + 4].view("<i4")[:] = sec
+        self.rows[:, off + 4:off + 8].view("<u4")[:] = nanosec
+
+
+def joint_state_packer(n: int) -> RowPacker:
+    tmpl = {"header": {"frame_id": ""}, "name": list(JOINT_NAMES), "position": np.zeros(3),
+            "velocity": np.zeros(3), "effort": np.zeros(3)}
+    return RowPacker(JOINT_STATE, [tmpl] * n)
+
+
+def wrench_packer(frame_ids: Sequence[str]) -> RowPacker:
+    return RowPacker(WRENCH_STAMPED, [{"header": {"frame_id": f}} for f in frame_ids])
+
+
+def vector3_packer(frame_ids: Sequence[str]) -> RowPacker:
+    return RowPacker(VECTOR3_STAMPED, [{"header": {"frame_id": f}} for f in frame_ids])
+
+
+def clock_bytes(stamp_ns: int) -> bytes:
+    return cdr.encode(CLOCK, {"clock": cdr.stamp_of(stamp_ns)})
+
+
+def rotor_frame_force(force_n: np.ndarray, axis_n: np.ndarray) -> np.ndarray:
+    """Rotor force (n, 3) from nacelle-frame components to frame `rotor`: x along the shaft
+    downwind, y = ẑ × x normalised (left), z = x × y."""
+    a = np.asarray(axis_n, dtype=float)
+    lat = np.cross(np.array([0.0, 0.0, 1.0]), a)
+    lat /= np.linalg.norm(lat, axis=-1, keepdims=True)
+    up = np.cross(a, lat)
+    f = np.asarray(force_n, dtype=float)
+    return np.stack([np.sum(f * a, axis=-1), np.sum(f * lat, axis=-1), np.sum(f * up, axis=-1)], axis=-1)
+
+
+class Outlet:
+    """A publisher of serialized messages that can also hand each message to a local tap.
+
+    `furl-twin up` taps the outlets into its recorder, so topics published in the process are
+    recorded from the publisher side (the same bytes, no loopback through DDS).
+    """
+
+    def __init__(self, node, msg_cls, msgtype: str, topic: str, qos, tap=None):
+        self.pub = node.create_publisher(msg_cls, topic, qos)
+        self.topic = self.pub.topic_name
+        self.msgtype = msgtype
+        self.qos = qos
+        self.tap = tap
+
+    def send(self, data: bytes, time_ns: int) -> None:
+        self.pub.publish(data)
+        if self.tap is not None:
+            self.tap(self, data, time_ns)
+
+    def get_subscription_count(self) -> int:
+        return self.pub.get_subscription_count()
+
+
+def diagnostics_bytes(stamp_ns: int, statuses: Sequence[dict]) -> bytes:
+    """A DiagnosticArray of status mappings (level int, name, message, hardware_id, values {key: value})."""
+    msg = {"header": cdr.header_of(stamp_ns), "status": [
+        {"level": s["level"], "name": s["name"], "message": s["message"], "hardware_id": s["hardware_id"],
+         "values": [{"key": k, "value": v} for k, v in s["values"].items()]} for s in statuses]}
+    return cdr.encode(DIAGNOSTIC_ARRAY, msg)

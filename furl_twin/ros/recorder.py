@@ -1,0 +1,224 @@
+"""`furl_twin_recorder`: records topics as raw serialized messages into rosbag2-compatible MCAP.
+
+Thin: bag writing is furl_twin.io.bag.BagWriter. The recorder discovers the requested topics on
+the ROS graph (polling every `discovery_period_s`), subscribes with `raw=True` (the wire bytes are
+stored unchanged) using a QoS compatible with every publisher (reliable unless one is best effort,
+transient-local only if all are), and stores the publishers' offered QoS as the channel's
+`offered_qos_profiles`. Log time: the node clock at receipt (sim time with use_sim_time); publish
+time: the publisher's source timestamp.
+
+Durability: the open chunk is flushed to the OS every `flush_period_s` (and by the writer itself
+as messages arrive), so a recorder killed by SIGKILL loses at most that last period (read the file
+with `open_bag` or repair it with `furl-twin`'s bag recovery). SIGINT/SIGTERM close the file
+completely. Split by size (`split_size_mb`) or duration (`split_duration_s`) needs a bag directory
+path; an existing path is never overwritten.
+
+Default topics (parameter `topics` empty): all of the twin's, in the root namespace or any fleet
+namespace: /joint_states, /rotor/thrust, /wind, /diagnostics (and /turbine_NNN/...), and /clock.
+"""
+from __future__ import annotations
+
+import importlib
+import re
+import threading
+import time
+from datetime import datetime
+from pathlib import Path
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from furl_twin.errors import BagError
+from furl_twin.io.bag import BagWriter, msgdefs
+from furl_twin.ros import params as RP
+
+NODE_NAME = "furl_twin_recorder"
+TWIN_TOPICS = re.compile(r"^(/turbine_\d{3})?/(joint_states|rotor/thrust|wind|diagnostics)$|^/clock$")
+DEPTH = 1000
+INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unset one
+
+
+def _d(kind, text, lo=None, hi=None) -> ParameterDescriptor:
+    d = ParameterDescriptor(type=kind, description=text, read_only=True)
+    if lo is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    return d
+
+
+_D, _S, _SA = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_STRING_ARRAY
+NODE_PARAMS = {
+    "path": ("", _d(_S, "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
+                        "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder")),
+    "topics": ([""], _d(_SA, "Topics to record; empty: all of the twin's (any fleet namespace) and /clock")),
+    "split_size_mb": (0.0, _d(_D, "Start a new file after this many MB (0: never; needs a directory path)", 0.0, 1e7)),
+    "split_duration_s": (0.0, _d(_D, "Start a new file after this much time (0: never; needs a directory path) [s]",
+                                 0.0, 1e9)),
+    "flush_period_s": (0.5, _d(_D, "Hand the open chunk to the OS at least this often [s]", 0.01, 1.0)),
+    "discovery_period_s": (0.5, _d(_D, "How often to look for new topics on the graph [s]", 0.01, 60.0)),
+    "compression": ("zstd", _d(_S, "Chunk compression: zstd or none")),
+}
+
+
+def default_bag_path() -> Path:
+    return Path.cwd() / datetime.now().strftime("furl_twin_%Y%m%d-%H%M%S")
+
+
+def message_class(msgtype: str):
+    """The rclpy message class of 'pkg/msg/Type'."""
+    pkg, _, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def _duration(d) -> dict:
+    ns = d.nanoseconds or INFINITE_NS
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def offered_profiles(infos) -> list[dict]:
+    """The publishers' offered QoS as rosbag2 stores it (history unknown: the graph does not carry it)."""
+    return [profile_of(info.qos_profile) for info in infos]
+
+
+def profile_of(q: QoSProfile) -> dict:
+    """A publisher's offered QoS as rosbag2 stores it: history unknown (the graph does not carry it),
+    unset policies and zero durations as the graph reports rmw's defaults (reliable, volatile,
+    automatic, infinite)."""
+    def pick(value, default: int) -> int:
+        return int(value) if int(value) != 0 else default
+
+    return {"history": "unknown", "depth": 0, "reliability": pick(q.reliability, 1), "durability": pick(q.durability, 2),
+            "deadline": _duration(q.deadline), "lifespan": _duration(q.lifespan), "liveliness": pick(q.liveliness, 1),
+            "liveliness_lease_duration": _duration(q.liveliness_lease_duration),
+            "avoid_ros_namespace_conventions": False}
+
+
+def subscription_qos(infos) -> QoSProfile:
+    """A QoS every publisher matches: reliable unless one is best effort, transient local only if all are."""
+    best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+    transient = bool(infos) and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
+class RecorderNode(Node):
+    """Records topics into one bag; call `close()` (or destroy_node) to finish the file."""
+
+    def __init__(self, *, node_name: str = NODE_NAME, namespace: str | None = None,
+                 parameter_overrides: list | None = None, context=None, local_topics=None):
+        """`local_topics`: topics published in this process and recorded through `record_local`
+        (never subscribed)."""
+        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides)
+        own = RP.declare_own(self, NODE_PARAMS)
+        RP.check_unknown(self)
+        topics = [t for t in own["topics"] if t]
+        for t in topics:
+            if not t.startswith("/"):
+                raise BagError(f"parameter topics: {t!r} must be an absolute topic name starting with '/'")
+        self.wanted = set(topics)
+        if own["compression"] not in ("zstd", "none"):
+            raise BagError(f"parameter compression: {own['compression']!r} is not one of zstd, none")
+        path = Path(own["path"]).expanduser() if own["path"] else default_bag_path()
+        split_size = int(own["split_size_mb"] * 1e6) or None
+        split_s = own["split_duration_s"] or None
+        self.writer = BagWriter(path, compression=None if own["compression"] == "none" else "zstd",
+                                flush_period_s=own["flush_period_s"], split_size_bytes=split_size,
+                                split_duration_s=split_s)
+        self.path = self.writer.path
+        self._lock = threading.Lock()
+        self._group = MutuallyExclusiveCallbackGroup()
+        self._subs: dict[str, object] = {}
+        self._skipped: set[str] = set()
+        self._local: set[str] = set(local_topics or ())
+        self.counts: dict[str, int] = {}
+        self._dirty = False
+        self._closed = False
+        self.create_timer(own["flush_period_s"] / 2, self._flush, callback_group=self._group)
+        self.create_timer(own["discovery_period_s"], self._discover, callback_group=self._group)
+        self.get_logger().info(f"recording {'all of the twin topics' if not topics else ', '.join(topics)} into {self.path}")
+        self._discover()
+
+    def _wants(self, topic: str) -> bool:
+        return topic in self.wanted if self.wanted else bool(TWIN_TOPICS.match(topic))
+
+    def record_local(self, outlet, data: bytes, time_ns: int) -> None:
+        """Record a message published in this process (a tap of `furl_twin.ros.messages.Outlet`):
+        the same bytes as on the wire, log and publish time `time_ns`, QoS the outlet's."""
+        topic = outlet.topic
+        if not self._wants(topic):
+            return
+        with self._lock:
+            if self._closed:
+                return
+            if topic not in self.counts:
+                self.writer.add_topic(topic, outlet.msgtype, [profile_of(outlet.qos)])
+                self.counts[topic] = 0
+                self._local.add(topic)
+            self.writer.write_raw(topic, data, time_ns, time_ns)
+            self.counts[topic] += 1
+            self._dirty = True
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or topic in self._skipped or topic in self._local or not self._wants(topic):
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            msgtype = types[0]
+            try:
+                if msgdefs.is_bundled(msgtype):
+                    definition, digest = None, None
+                else:
+                    definition, digest = msgdefs.full_text_from_share(msgtype), msgdefs.type_hash_from_share(msgtype)
+                cls = message_class(msgtype)
+            except (BagError, ImportError, AttributeError, ValueError) as e:
+                self._skipped.add(topic)
+                self.get_logger().warn(f"not recording {topic} ({msgtype}): {e}")
+                continue
+            with self._lock:
+                if self._closed:
+                    return
+                self.writer.add_topic(topic, msgtype, offered_profiles(infos), msgdef=definition, type_hash=digest)
+                self.counts[topic] = 0
+            self._subs[topic] = self.create_subscription(cls, topic, self._callback(topic), subscription_qos(infos),
+                                                         raw=True, callback_group=self._group)
+            self.get_logger().info(f"recording {topic} ({msgtype})")
+
+    def _callback(self, topic: str):
+        clock = self.get_clock()
+
+        def cb(data: bytes, info) -> None:
+            log = clock.now().nanoseconds
+            with self._lock:
+                if self._closed:
+                    return
+                self.writer.write_raw(topic, data, log, info["source_timestamp"])
+                self.counts[topic] += 1
+                self._dirty = True
+        return cb
+
+    def _flush(self) -> None:
+        with self._lock:
+            if self._dirty and not self._closed:
+                self.writer.flush()
+                self._dirty = False
+
+    @property
+    def subscribed(self) -> list[str]:
+        return sorted(self._subs)
+
+    def close(self) -> None:
+        """Finish the bag (summary, footer, metadata.yaml); later messages are dropped."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            self.writer.close()
+        self.get_logger().info(f"wrote {sum(self.counts.values())} messages to {self.path}")
+
+    def destroy_node(self):
+        self.close()
+        return super().destroy_node()

@@ -1,0 +1,632 @@
+"""`furl_twin_sim`: steps the twin (one turbine or a fleet batch) and publishes its state.
+
+Thin: the physics is `Twin.advance`, the wind sources come from furl_twin.io.wind_spec, the wire
+bytes from furl_twin.ros.messages. Stepping runs in its own thread so the executor keeps serving
+/wind, parameters and services while the twin runs on an absolute schedule.
+
+Modes (parameter `mode`, fixed at start):
+- `realtime`: tick k is due at start + k/rate_hz on the monotonic clock (never accumulated, so no
+  drift); a tick that finishes after the next one is due is an overrun (counted, reported in
+  /diagnostics) and late ticks run at once so sim time keeps up with wall time; more than
+  `MAX_LAG_S` behind, the schedule is re-anchored (counted as a slip). Stamps: the tick's due time.
+- `fast`: as fast as possible; sim time starts at 0 and is published on /clock. With `lockstep`
+  (default) and no `wind_spec`, each step waits for the /wind sample stamped with the current sim
+  time (the wind node answers every /clock tick), so a replay is deterministic and equals an
+  offline `furl-twin run` of the same wind and rate.
+
+Per tick k (sim time t_k = k/rate_hz): take the wind, publish the state at t_k, advance one
+interval holding that wind (as the offline runner does). Wind from /wind is held with its age:
+older than `wind_max_age_s` it is stale (WARN, the last value is kept); before the first message
+the air is calm (WARN). Non-finite or implausible wind messages are refused and counted; a step
+whose result is not finite is undone (ERROR), so the node never publishes NaN.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from furl_twin import schema
+from furl_twin.errors import ConfigError, FurlTwinError, ParameterError
+from furl_twin.model import params as P
+from furl_twin.model.frames import heading_to_met_dir, wrap_angle
+from furl_twin.ros import messages as M
+from furl_twin.ros import params as RP
+from furl_twin.sim.runner import initial_outputs
+from furl_twin.sim.twin import OUT_NAMES, Twin
+
+NODE_NAME = "furl_twin_sim"
+MODES = ("realtime", "fast")
+MAX_LAG_S = 0.5
+WIND_LIMIT_MPS = 100.0
+LOCKSTEP_RETRY_S = 0.05
+SWITCH_INTERVAL_S = 0.0005
+COL = {name: i for i, name in enumerate(OUT_NAMES)}
+OK, WARN, ERROR = 0, 1, 2  # DiagnosticStatus levels
+
+
+def fleet_namespace(i: int) -> str:
+    """Namespace of fleet member i (0-based): /turbine_001, /turbine_002, ..."""
+    return f"/turbine_{i + 1:03d}"
+
+
+def _desc(kind: int, text: str, *, lo=None, hi=None, read_only=True, constraints: str = "") -> ParameterDescriptor:
+    d = ParameterDescriptor(type=kind, description=text, read_only=read_only, additional_constraints=constraints)
+    if kind == ParameterType.PARAMETER_DOUBLE and lo is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    if kind == ParameterType.PARAMETER_INTEGER and lo is not None:
+        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    return d
+
+
+_D, _I, _S, _B = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER,
+                  ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BOOL)
+
+#: The node's own parameters (the turbine's come from furl_twin.schema): name -> (default, descriptor).
+NODE_PARAMS: dict[str, tuple[Any, ParameterDescriptor]] = {
+    "config": ("", _desc(_S, "Turbine config file (a ROS 2 params file); empty: the shipped paper turbine")),
+    "rate_hz": (100.0, _desc(_D, "Step and publish rate [Hz]", lo=1.0, hi=1000.0)),
+    "mode": ("realtime", _desc(_S, "'realtime': wall-clock paced, drift-free; 'fast': as fast as possible, publishing /clock",
+                               constraints="one of realtime, fast")),
+    "wind_spec": ("", _desc(_S, "WIND SPEC (e.g. sine:10,3,50); when set the sim makes its own wind and ignores /wind",
+                            read_only=False)),
+    "wind_max_age_s": (1.0, _desc(_D, "Age after which the held /wind is stale (WARN; the last value is kept) [s]",
+                                  lo=0.001, hi=3600.0, read_only=False)),
+    "duration_s": (0.0, _desc(_D, "Stop after this much simulated time; 0 runs until stopped [s]", lo=0.0, hi=1e9)),
+    "fleet": (1, _desc(_I, "Number of turbines stepped as one batch, in namespaces /turbine_001 ... (1: no namespace)",
+                       lo=1, hi=999)),
+    "fleet_offset_s": (0.0, _desc(_D, "Fleet wind: turbine i sees the wind spec shifted by i times this (turbulent: its own "
+                                      "realisation per turbine) [s]", lo=-1e6, hi=1e6)),
+    "wait_subscribers": (0, _desc(_I, "Before the first step wait until every output topic has this many subscribers",
+                                  lo=0, hi=1000)),
+    "start_timeout_s": (10.0, _desc(_D, "Longest wait at start for those subscribers and (fast lockstep) the /wind "
+                                        "publisher [s]",
+                                    lo=0.0, hi=3600.0)),
+    "lockstep": (True, _desc(_B, "fast mode: step only with the /wind sample stamped at the current sim time")),
+    "lockstep_timeout_s": (2.0, _desc(_D, "fast mode: longest wait for that sample before holding the last wind "
+                                          "(WARN) [s]", lo=0.001, hi=3600.0, read_only=False)),
+    "diagnostics_period_s": (1.0, _desc(_D, "Period of /diagnostics [s] (sim time in fast mode)", lo=0.01, hi=3600.0)),
+}
+
+
+@dataclass
+class _Wind:
+    """Wind state of one turbine as the sim holds it."""
+
+    xy: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    received: int = 0
+    rejected: int = 0
+    last_rx: float | None = None  # monotonic (realtime) or sim time (fast) of the last accepted message
+    samples: dict[int, np.ndarray] = field(default_factory=dict)  # stamp ns -> xy (fast lockstep)
+    order: deque = field(default_factory=lambda: deque(maxlen=256))
+
+
+@dataclass
+class _Stats:
+    ticks: int = 0
+    overruns: int = 0
+    slips: int = 0
+    lateness: deque = field(default_factory=lambda: deque(maxlen=4096))
+    work: deque = field(default_factory=lambda: deque(maxlen=4096))  # s per tick, realtime
+    faults: int = 0
+    lockstep_timeouts: int = 0
+
+
+@dataclass
+class _Period:
+    """Counters of the current diagnostics period."""
+
+    start: float = 0.0
+    ticks: int = 0
+    overruns: int = 0
+    faults: int = 0
+
+
+class SimNode(Node):
+    """The simulator node; `fleet` > 1 (or parameter `fleet`) steps that many turbines as one batch."""
+
+    def __init__(self, *, node_name: str = NODE_NAME, namespace: str | None = None,
+                 parameter_overrides: list | None = None, context=None, fleet: int | None = None,
+                 wind_link=None, tap=None):
+        """`wind_link`: an in-process WindNode that supplies (and publishes) the wind at each tick
+        instead of /wind subscriptions; `tap(outlet, bytes, time_ns)`: also receives every message
+        published (furl-twin up records through it)."""
+        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides)
+        own = RP.declare_own(self, NODE_PARAMS, fixed={} if fleet is None else {"fleet": int(fleet)})
+        self.mode = own["mode"]
+        if self.mode not in MODES:
+            raise ConfigError(f"parameter mode: {self.mode!r} is not one of {', '.join(MODES)}")
+        self.rate_hz = float(own["rate_hz"])
+        self.period = 1.0 / self.rate_hz
+        self.n = int(own["fleet"])
+        self.duration_s = float(own["duration_s"])
+        self.fleet_offset_s = float(own["fleet_offset_s"])
+        self.wait_subscribers = int(own["wait_subscribers"])
+        self.start_timeout_s = float(own["start_timeout_s"])
+        self.lockstep = bool(own["lockstep"])
+        self.lockstep_timeout_s = float(own["lockstep_timeout_s"])
+        self.wind_max_age_s = float(own["wind_max_age_s"])
+        self.diag_period = float(own["diagnostics_period_s"])
+
+        from furl_twin.io.config import build_spec
+
+        values, self.config_source = RP.initial_values(own["config"], RP.overrides_of(self))
+        self.spec = build_spec(values, source=self.config_source)
+        self.twin = Twin(self.spec, n=self.n)
+        self._warm_up()
+        self.turbine_names = set(RP.declare_turbine(self, self.twin.values[0]))
+        self.turbine_label = str(values.get("name", "turbine"))
+
+        self._lock = threading.RLock()
+        self._cond = threading.Condition(self._lock)
+        self._winds = [_Wind() for _ in range(self.n)]
+        self._sources = self._make_sources(own["wind_spec"]) if own["wind_spec"] else None
+        self.wind_spec = own["wind_spec"]
+        self._stats = _Stats()
+        self._period = _Period()
+        self._last_period = {"achieved_rate_hz": None, "overruns": 0, "faults": 0}
+        self._diag_ticks = max(1, int(round(self.diag_period * self.rate_hz)))
+        self._paused = False
+        self._fresh = True  # the state was (re)set: compute its loads before publishing
+        self._out_row: np.ndarray | None = None  # (n, NOUT) state and loads at the current tick
+        self._wind_used = np.zeros((self.n, 2))
+        self.k = 0
+        self._stop = threading.Event()
+        self.finished = threading.Event()
+        self._started_at = time.monotonic()
+        self.first_publish_s: float | None = None
+
+        # ------------------------------------------------------------- topics and services
+        self.ns = [""] if self.n == 1 else [fleet_namespace(i) for i in range(self.n)]
+        depth = max(10, int(self.rate_hz))
+        self.qos_out = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                                  reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        qos_wind = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+        def topic(i: int, name: str) -> str:
+            return name if self.n == 1 else f"{self.ns[i]}/{name}"
+
+        qos_diag = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self._pub_js = [M.Outlet(self, JointState, M.JOINT_STATE, topic(i, "joint_states"), self.qos_out, tap)
+                        for i in range(self.n)]
+        self._pub_th = [M.Outlet(self, WrenchStamped, M.WRENCH_STAMPED, topic(i, "rotor/thrust"), self.qos_out, tap)
+                        for i in range(self.n)]
+        self._pub_diag = [M.Outlet(self, DiagnosticArray, M.DIAGNOSTIC_ARRAY, topic(i, "diagnostics"), qos_diag, tap)
+                          for i in range(self.n)]
+        self._pub_clock = (M.Outlet(self, Clock, M.CLOCK, "/clock",
+                                    QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                                               reliability=ReliabilityPolicy.RELIABLE), tap)
+                           if self.mode == "fast" else None)
+        self._wind_link = wind_link
+        if wind_link is not None and wind_link.n != self.n:
+            raise ConfigError(f"wind node serves {wind_link.n} turbine(s), the sim has {self.n}")
+        self._wind_group = MutuallyExclusiveCallbackGroup()
+        self._subs = [] if wind_link is not None else [
+            self.create_subscription(Vector3Stamped, topic(i, "wind"), self._wind_cb(i), qos_wind,
+                                     callback_group=self._wind_group) for i in range(self.n)]
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(SetBool, "~/pause", self._on_pause)
+
+        frames = ["rotor"] * self.n if self.n == 1 else [f"{ns[1:]}/rotor" for ns in self.ns]
+        self._pk_js = M.joint_state_packer(self.n)
+        self._pk_th = M.wrench_packer(frames)
+
+        RP.check_unknown(self)
+        self.add_pre_set_parameters_callback(RP.coerce_numbers)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self._thread = threading.Thread(target=self._run, name="furl_twin_sim_step", daemon=True)
+        self.get_logger().info(
+            f"{self.turbine_label} ({self.config_source}): {self.n} turbine(s), {self.mode} at {self.rate_hz:g} Hz, "
+            f"physics step {self.twin.dt * 1e3:.3g} ms, wind {self.wind_spec or 'from /wind'}")
+
+    # ================================================================= lifecycle
+    def _warm_up(self) -> None:
+        """Load the compiled kernels (numba cache) now, so the first ticks are on time."""
+        x, t = self.twin.x.copy(), self.twin.t
+        w = np.zeros((self.n, 2))
+        w[:, 0] = 8.0
+        initial_outputs(self.twin, w)
+        self.twin.advance(w[None], self.period, parallel=False)
+        self.twin.x[:] = x
+        self.twin.t = t
+
+    def start(self) -> None:
+        """Start stepping (call once the node is added to an executor).
+
+        Shortens the interpreter's thread switch interval (process-wide) so the step thread gets
+        the GIL back within ~0.5 ms when an executor thread holds it."""
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
+        self._started_at = time.monotonic()
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop stepping and wait for the step thread."""
+        self._stop.set()
+        with self._cond:
+            self._cond.notify_all()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
+
+    # ================================================================= wind
+    def _make_sources(self, spec: str):
+        from furl_twin.io.wind_spec import parse_wind_spec
+
+        base = parse_wind_spec(spec, duration_s=self.duration_s or None, variant_offset_s=self.fleet_offset_s)
+        return [base.variant(i) for i in range(self.n)]
+
+    def _wind_cb(self, i: int):
+        def cb(msg: Vector3Stamped) -> None:
+            x, y = msg.vector.x, msg.vector.y
+            w = self._winds[i]
+            with self._cond:
+                if not (math.isfinite(x) and math.isfinite(y)) or math.hypot(x, y) > WIND_LIMIT_MPS:
+                    w.rejected += 1
+                    return
+                xy = np.array([x, y])
+                w.xy = xy
+                w.received += 1
+                if self.mode == "fast":
+                    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                    w.last_rx = stamp * 1e-9
+                    if len(w.order) == w.order.maxlen:
+                        w.samples.pop(w.order[0], None)
+                    w.order.append(stamp)
+                    w.samples[stamp] = xy
+                    self._cond.notify_all()
+                else:
+                    w.last_rx = time.monotonic()
+        return cb
+
+    def _sim_time(self, k: int) -> float:
+        return k / self.rate_hz
+
+    def _stamp_ns(self, k: int) -> int:
+        return int(round(k * 1e9 / self.rate_hz))
+
+    def _wind_for(self, k: int, stamp_ns: int) -> np.ndarray:
+        """The wind (n, 2) to hold over interval k, which starts at stamp_ns (lock held)."""
+        t = self._sim_time(k)
+        if self._sources is not None:
+            return np.stack([np.asarray(s.velocity(t), dtype=float).reshape(2) for s in self._sources])
+        if self._wind_link is not None:
+            xy = self._wind_link.sample(t, stamp_ns)
+            for w, v in zip(self._winds, xy):
+                w.xy = v
+                w.received += 1
+                w.last_rx = t if self.mode == "fast" else time.monotonic()
+            return xy
+        if self.mode == "fast" and self.lockstep and any(s.get_publisher_count() for s in self._subs):
+            self._await_lockstep(k)
+        return np.stack([w.xy for w in self._winds])
+
+    def _await_lockstep(self, k: int) -> None:
+        """Wait until every turbine has its /wind sample stamped t_k; re-announce the tick if slow."""
+        stamp = self._stamp_ns(k)
+        deadline = time.monotonic() + self.lockstep_timeout_s
+        retry = time.monotonic() + LOCKSTEP_RETRY_S
+        while not self._stop.is_set():
+            missing = [w for w in self._winds if stamp not in w.samples]
+            if not missing:
+                for w in self._winds:
+                    w.xy = w.samples[stamp]
+                return
+            now = time.monotonic()
+            if now >= deadline:
+                self._stats.lockstep_timeouts += 1
+                return
+            if now >= retry:
+                self._publish_clock(stamp)
+                retry = now + LOCKSTEP_RETRY_S
+            self._cond.wait(timeout=min(deadline, retry) - now)
+
+    # ================================================================= stepping
+    def _run(self) -> None:
+        try:
+            self._wait_start()
+            if self.mode == "fast":
+                self._loop_fast()
+            else:
+                self._loop_realtime()
+        except Exception as e:  # the step thread must not die silently: say why and stop
+            self.get_logger().fatal(f"stepping stopped: {type(e).__name__}: {e}")
+        finally:
+            self.finished.set()
+
+    def _n_steps(self) -> int | None:
+        return int(round(self.duration_s * self.rate_hz)) if self.duration_s > 0 else None
+
+    def _wait_start(self) -> None:
+        """Wait (bounded) for `wait_subscribers` on every output and, in fast lockstep, for the wind source."""
+        deadline = time.monotonic() + self.start_timeout_s
+        outputs = self._pub_js + self._pub_th + ([self._pub_clock] if self._pub_clock else [])
+
+        def ready() -> bool:
+            if any(p.get_subscription_count() < self.wait_subscribers for p in outputs):
+                return False
+            if self.mode == "fast" and self._sources is None and self._wind_link is None and self.lockstep:
+                if any(s.get_publisher_count() < 1 for s in self._subs) or self._pub_clock.get_subscription_count() < 1:
+                    return False
+            return True
+
+        while not self._stop.is_set() and not ready():
+            if time.monotonic() >= deadline:
+                self.get_logger().warn(f"start: not all subscribers / wind publishers present after "
+                                       f"{self.start_timeout_s:g} s; starting anyway")
+                return
+            time.sleep(0.01)
+
+    def _tick(self, k: int, stamp: int, n_steps: int | None) -> bool:
+        """Tick k at stamp: take the wind, publish the state, then advance; False once the run is done."""
+        wind = self._wind_for(k, stamp)
+        self._publish_state(stamp, wind)
+        t = self._sim_time(k)
+        for i in self._diag_due(k):
+            self._publish_diagnostic(i, stamp, t)
+        if n_steps is not None and k >= n_steps:
+            return False
+        self._step(wind)
+        self.k = k + 1
+        return True
+
+    def _loop_fast(self) -> None:
+        n_steps = self._n_steps()
+        while not self._stop.is_set():
+            with self._cond:
+                while self._paused and not self._stop.is_set():
+                    self._cond.wait(timeout=0.1)
+                if self._stop.is_set():
+                    break
+                stamp = self._stamp_ns(self.k)
+                self._publish_clock(stamp)
+                if not self._tick(self.k, stamp, n_steps):
+                    break
+
+    def _loop_realtime(self) -> None:
+        n_steps = self._n_steps()
+        clock = self.get_clock()
+        anchor_mono, anchor_ros, k_anchor = time.monotonic(), clock.now().nanoseconds, 0
+        self._period.start = anchor_mono
+        next_paused_diag = 0.0
+        while not self._stop.is_set():
+            with self._cond:
+                if self._paused:
+                    self._cond.wait(timeout=0.1)
+                    now = time.monotonic()
+                    if not self._paused:  # resumed: the schedule starts again from now
+                        anchor_mono, anchor_ros, k_anchor = now, clock.now().nanoseconds, self.k
+                    elif now >= next_paused_diag:
+                        for i in range(self.n):
+                            self._publish_diagnostic(i, clock.now().nanoseconds, self._sim_time(self.k))
+                        next_paused_diag = now + self.diag_period
+                    continue
+                k = self.k
+            due = anchor_mono + (k - k_anchor) * self.period
+            now = time.monotonic()
+            if due > now:
+                if self._stop.wait(due - now):
+                    break
+                now = time.monotonic()
+            late = now - due
+            if late > MAX_LAG_S:  # too far behind to catch up: start the schedule again from now
+                anchor_mono, anchor_ros, k_anchor = now, clock.now().nanoseconds, k
+                due, late = now, 0.0
+                self._stats.slips += 1
+            stamp = anchor_ros + int(round((k - k_anchor) * 1e9 / self.rate_hz))
+            with self._cond:
+                if self._paused:
+                    continue
+                self._stats.lateness.append(late)
+                if not self._tick(k, stamp, n_steps):
+                    break
+            done = time.monotonic()
+            self._stats.work.append(done - now)
+            if done > due + self.period:
+                self._stats.overruns += 1
+                self._period.overruns += 1
+
+    def _step(self, wind: np.ndarray) -> None:
+        """Advance one interval holding `wind`; undo a step whose result is not finite (lock held).
+
+        Serial kernel: for a single interval numba's thread pool costs more than it saves (100
+        turbines: 0.3 ms serial against 10 ms parallel per 20 ms tick on the shared 2-core machine)."""
+        x0 = self.twin.x.copy()
+        t0 = self.twin.t
+        out = self.twin.advance(wind[None], self.period, parallel=False)
+        row = out.data[0]
+        if not np.all(np.isfinite(row)):
+            self.twin.x[:] = x0
+            self.twin.t = t0
+            self._stats.faults += 1
+            self._period.faults += 1
+            return
+        self._out_row = row
+        self._stats.ticks += 1
+        self._period.ticks += 1
+
+    def _publish_clock(self, stamp_ns: int) -> None:
+        if self._pub_clock is not None:
+            self._pub_clock.send(M.clock_bytes(stamp_ns), stamp_ns)
+
+    def _publish_state(self, stamp_ns: int, wind: np.ndarray) -> None:
+        """Publish joint_states and thrust of the current state at stamp_ns (lock held)."""
+        if self._fresh or self._out_row is None:
+            self._out_row = initial_outputs(self.twin, wind).data[0]
+            self._fresh = False
+        self._wind_used = wind
+        d = self._out_row
+        c = COL
+        pos = np.stack([d[:, c["yaw"]], d[:, c["furl"]], d[:, c["rotor_angle"]]], axis=1)
+        vel = np.stack([d[:, c["yaw_rate"]], d[:, c["furl_rate"]], d[:, c["rotor_speed"]]], axis=1)
+        eff = np.stack([d[:, c["yaw_moment"]], d[:, c["furl_moment"]], d[:, c["rotor_torque"]]], axis=1)
+        self._pk_js.stamp(stamp_ns)
+        js = self._pk_js.fill(position=pos, velocity=vel, effort=eff)
+        axis = self.twin.params[:, P.RAX:P.RAX + 3]
+        force = M.rotor_frame_force(np.stack([d[:, c["force_x"]], d[:, c["force_y"]], d[:, c["force_z"]]], axis=1), axis)
+        torque = np.zeros((self.n, 3))
+        torque[:, 0] = d[:, c["rotor_torque"]]
+        self._pk_th.stamp(stamp_ns)
+        th = self._pk_th.fill(wrench=np.hstack([force, torque]))
+        for i in range(self.n):
+            self._pub_js[i].send(js[i].tobytes(), stamp_ns)
+            self._pub_th[i].send(th[i].tobytes(), stamp_ns)
+        if self.first_publish_s is None:
+            self.first_publish_s = time.monotonic() - self._started_at
+
+    # ================================================================= diagnostics
+    def _wind_status(self, i: int, t_sim: float) -> tuple[int, str, str, float | None]:
+        """(level, source, text, age) of turbine i's wind (lock held)."""
+        if self._sources is not None:
+            return OK, "wind_spec", f"own wind {self.wind_spec}", 0.0
+        w = self._winds[i]
+        if w.last_rx is None:
+            return WARN, "calm", "no /wind received yet: calm air", None
+        age = (t_sim - w.last_rx) if self.mode == "fast" else (time.monotonic() - w.last_rx)
+        age = max(0.0, age)
+        if age > self.wind_max_age_s:
+            return (WARN, "/wind stale",
+                    f"/wind stale: last message {age:.2f} s ago (limit {self.wind_max_age_s:g} s), holding "
+                    f"{math.hypot(*w.xy):.2f} m/s", age)
+        return OK, "/wind", "/wind fresh", age
+
+    def _diag_due(self, k: int) -> range:
+        """Turbines whose /diagnostics are due at tick k: one period's worth spread over its ticks,
+        so a fleet publishes a few per tick instead of all at once (lock held)."""
+        per = self._diag_ticks
+        if k % per == 0:
+            self._roll_period()
+        return range(k % per, self.n, per)
+
+    def _roll_period(self) -> None:
+        """Close the diagnostics period: keep its figures for the statuses, start a new one."""
+        p, now = self._period, time.monotonic()
+        span = now - p.start
+        self._last_period = {
+            "achieved_rate_hz": (p.ticks / span) if (self.mode == "realtime" and span > 0 and p.start) else None,
+            "overruns": p.overruns, "faults": p.faults}
+        self._period = _Period(start=now)
+
+    def _publish_diagnostic(self, i: int, stamp_ns: int, t_sim: float) -> None:
+        """Publish turbine i's status (lock held)."""
+        s, lp = self._stats, self._last_period
+        late = np.array(s.lateness) if s.lateness else np.zeros(1)
+        d = self._out_row if self._out_row is not None else np.zeros((self.n, len(OUT_NAMES)))
+        level, source, text, age = self._wind_status(i, t_sim)
+        notes = [text]
+        if self._paused:
+            notes.insert(0, "paused")
+        if lp["faults"]:
+            level = ERROR
+            notes.append(f"{lp['faults']} step(s) gave non-finite values and were undone")
+        if lp["overruns"]:
+            level = max(level, WARN)
+            notes.append(f"{lp['overruns']} overrun(s) in the last period")
+        if s.lockstep_timeouts and self.mode == "fast":
+            level = max(level, WARN)
+            notes.append(f"{s.lockstep_timeouts} lockstep timeout(s): held the last wind")
+        wxy = self._wind_used[i]
+        contact = float(d[i, COL["stop_contact"]])
+        achieved = lp["achieved_rate_hz"]
+        kv = {
+            "mode": self.mode, "rate_hz": f"{self.rate_hz:g}",
+            "achieved_rate_hz": "" if achieved is None else f"{achieved:.3f}",
+            "sim_time_s": f"{t_sim:.6f}", "ticks": str(s.ticks), "paused": str(self._paused).lower(),
+            "overruns": str(s.overruns), "overruns_last_period": str(lp["overruns"]), "slips": str(s.slips),
+            "lateness_p99_ms": f"{np.percentile(late, 99) * 1e3:.3f}", "lateness_max_ms": f"{late.max() * 1e3:.3f}",
+            "wind_source": source, "wind_age_s": "" if age is None else f"{age:.3f}",
+            "wind_speed_mps": f"{math.hypot(*wxy):.3f}",
+            "wind_direction_deg": f"{float(heading_to_met_dir(math.atan2(wxy[1], wxy[0]))):.2f}",
+            "wind_messages": str(self._winds[i].received), "wind_rejected": str(self._winds[i].rejected),
+            "lockstep_timeouts": str(s.lockstep_timeouts),
+            "stop_contact": "lower" if contact < 0 else "upper" if contact > 0 else "none",
+            "yaw_deg": f"{math.degrees(float(wrap_angle(d[i, COL['yaw']]))):.3f}",
+            "furl_deg": f"{math.degrees(d[i, COL['furl']]):.3f}",
+            "yaw_error_deg": f"{math.degrees(float(wrap_angle(d[i, COL['yaw_error']]))):.3f}",
+            "integrator": "RK4", "physics_dt_s": f"{self.twin.dt:.6g}",
+            "substeps": str(max(1, int(math.ceil(self.period / self.twin.dt - 1e-9)))),
+            "integrator_faults": str(s.faults),
+        }
+        status = {"level": level, "name": f"{self.get_fully_qualified_name()}{self.ns[i]}: twin",
+                  "message": "; ".join(notes), "hardware_id": f"{self.turbine_label}{self.ns[i]}", "values": kv}
+        self._pub_diag[i].send(M.diagnostics_bytes(stamp_ns, [status]), stamp_ns)
+
+    # ================================================================= services and parameters
+    def _on_reset(self, request, response):
+        with self._cond:
+            self.twin.reset()
+            self._fresh = True
+        response.success = True
+        response.message = "twin back to its initial state (time continues)"
+        return response
+
+    def _on_pause(self, request, response):
+        with self._cond:
+            was = self._paused
+            self._paused = bool(request.data)
+            self._cond.notify_all()
+        response.success = True
+        response.message = ("paused" if self._paused else "running") + (" (unchanged)" if was == self._paused else "")
+        return response
+
+    def _check_step(self, changes: dict[str, Any]) -> None:
+        """Refuse changes the running physics step cannot resolve (stiffer stops need a restart)."""
+        for v in self.twin.values:
+            new = schema.validate_values({**v, **changes})
+            need = self.twin._stable_dt(new)
+            if need < self.twin.dt * (1.0 - 1e-12):
+                names = ", ".join(sorted(changes))
+                raise ParameterError(f"{names}: needs a physics step of {need * 1e3:.3g} ms, below the running "
+                                     f"{self.twin.dt * 1e3:.3g} ms (restart the node with the new value in its config)")
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        try:
+            changes = RP.changes_of(params, self.turbine_names)
+            own = {p.name: p.value for p in params if p.name in NODE_PARAMS}
+            new_sources = None
+            if "wind_spec" in own:
+                new_sources = self._make_sources(own["wind_spec"]) if own["wind_spec"] else False
+            with self._cond:
+                if changes:
+                    self._check_step(changes)
+                    self.twin.set_params(changes)
+                if new_sources is not None:
+                    self._sources = new_sources or None
+                    self.wind_spec = own["wind_spec"]
+                if "wind_max_age_s" in own:
+                    self.wind_max_age_s = float(own["wind_max_age_s"])
+                if "lockstep_timeout_s" in own:
+                    self.lockstep_timeout_s = float(own["lockstep_timeout_s"])
+        except FurlTwinError as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        return SetParametersResult(successful=True)
+
+    # ================================================================= introspection
+    def outlets(self) -> list:
+        """Every topic this node publishes (messages.Outlet)."""
+        return self._pub_js + self._pub_th + self._pub_diag + ([self._pub_clock] if self._pub_clock else [])
+
+    def status(self) -> dict[str, Any]:
+        """Counters for benchmarks and `furl-twin up`'s summary."""
+        with self._cond:
+            late = np.array(self._stats.lateness) if self._stats.lateness else np.zeros(1)
+            work = np.array(self._stats.work) if self._stats.work else np.zeros(1)
+            return {"work_p99_ms": float(np.percentile(work, 99) * 1e3), "work_max_ms": float(work.max() * 1e3),"ticks": self._stats.ticks, "overruns": self._stats.overruns, "slips": self._stats.slips,
+                    "faults": self._stats.faults, "lockstep_timeouts": self._stats.lockstep_timeouts,
+                    "sim_time_s": self._sim_time(self.k), "lateness_p99_ms": float(np.percentile(late, 99) * 1e3),
+                    "first_publish_s": self.first_publish_s, "turbines": self.n}

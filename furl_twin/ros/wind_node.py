@@ -1,0 +1,135 @@
+"""`furl_twin_wind`: publishes /wind (geometry_msgs/Vector3Stamped, ENU m/s, frame `world`) from a WIND SPEC.
+
+Parameters: `spec` (any WIND SPEC of the CLI), `rate_hz`, `loop` (repeat a source of finite
+length, e.g. a log, instead of holding its last value), `time_offset_s` (the source is read at
+t + time_offset_s), `fleet` / `fleet_offset_s` (/turbine_001/wind ... from `WindSource.variant(i)`).
+
+Time: with `use_sim_time` false, t is the time since the node started and a timer publishes at
+`rate_hz`. With `use_sim_time` true the node follows /clock: for every /clock tick T it publishes
+one sample stamped T holding the source's value at its own grid time floor(T·rate_hz)/rate_hz,
+so a sim in fast lockstep mode gets exactly the wind an offline run at the same rate samples.
+"""
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+from geometry_msgs.msg import Vector3Stamped
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from furl_twin.ros import messages as M
+from furl_twin.ros import params as RP
+from furl_twin.ros.sim_node import fleet_namespace
+
+NODE_NAME = "furl_twin_wind"
+FRAME = "world"
+
+
+def _d(kind, text, lo=None, hi=None) -> ParameterDescriptor:
+    d = ParameterDescriptor(type=kind, description=text, read_only=True)
+    if lo is not None and kind == ParameterType.PARAMETER_DOUBLE:
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    if lo is not None and kind == ParameterType.PARAMETER_INTEGER:
+        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    return d
+
+
+_D, _I, _S, _B = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER,
+                  ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BOOL)
+NODE_PARAMS = {
+    "spec": ("sine:10,3,50", _d(_S, "WIND SPEC: constant:V[,DIR] sine:V0,DV,T ramp:... updown:... gust:V turbulent:V,TI[,SEED] log:PATH")),
+    "rate_hz": (100.0, _d(_D, "Publish rate (sample grid with use_sim_time) [Hz]", 0.1, 10000.0)),
+    "loop": (False, _d(_B, "Repeat a source of finite length (a log) instead of holding its last value")),
+    "time_offset_s": (0.0, _d(_D, "Read the source at t + time_offset_s [s]", -1e9, 1e9)),
+    "fleet": (1, _d(_I, "Publish /turbine_001/wind ... for this many turbines (1: just /wind)", 1, 999)),
+    "fleet_offset_s": (0.0, _d(_D, "Turbine i reads the spec shifted by i times this (turbulent: own realisation) [s]",
+                               -1e6, 1e6)),
+}
+
+
+class WindNode(Node):
+    """Publishes the wind of a WindSource, on its own timer or following /clock."""
+
+    def __init__(self, *, node_name: str = NODE_NAME, namespace: str | None = None,
+                 parameter_overrides: list | None = None, context=None, linked: bool = False, tap=None):
+        """`linked`: an in-process sim drives the node through `sample` (no timer, no /clock);
+        `tap(outlet, bytes, time_ns)` also receives every message published."""
+        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides)
+        from furl_twin.io.wind_spec import parse_wind_spec
+
+        own = RP.declare_own(self, NODE_PARAMS)
+        self.spec = own["spec"]
+        self.rate_hz = float(own["rate_hz"])
+        self.loop = bool(own["loop"])
+        self.time_offset_s = float(own["time_offset_s"])
+        self.n = int(own["fleet"])
+        base = parse_wind_spec(self.spec, variant_offset_s=float(own["fleet_offset_s"]))
+        self.sources = [base.variant(i) for i in range(self.n)]
+        self.duration = base.duration
+        topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self._pubs = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, t, qos, tap) for t in topics]
+        self._pack = M.vector3_packer([FRAME] * self.n)
+        self._lock = threading.Lock()
+        self.published = 0
+        self._last_clock: int | None = None
+        RP.check_unknown(self)
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.linked = linked
+        if self.sim_time and not linked:
+            self._clock_sub = self.create_subscription(
+                Clock, "/clock", self._on_clock,
+                QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        elif not linked:
+            self._t0 = self.get_clock().now().nanoseconds
+            self._timer = self.create_timer(1.0 / self.rate_hz, self._on_timer)
+        self.get_logger().info(f"{base.describe()} at {self.rate_hz:g} Hz on {len(topics)} topic(s)"
+                               f"{' driven by the sim' if linked else ' following /clock' if self.sim_time else ''}")
+
+    def outlets(self) -> list:
+        """Every topic this node publishes (messages.Outlet)."""
+        return list(self._pubs)
+
+    def _source_time(self, t: float) -> float:
+        t = t + self.time_offset_s
+        if self.loop and self.duration:
+            t = math.fmod(t, self.duration)
+            if t < 0:
+                t += self.duration
+        return t
+
+    def velocity(self, t: float) -> np.ndarray:
+        """(n, 2) ENU wind of every turbine at node time t (s)."""
+        ts = self._source_time(t)
+        return np.stack([np.asarray(s.velocity(ts), dtype=float).reshape(2) for s in self.sources])
+
+    def _publish(self, stamp_ns: int, t: float) -> np.ndarray:
+        v = self.velocity(t)
+        self._pack.stamp(stamp_ns)
+        rows = self._pack.fill(vector=np.column_stack([v, np.zeros(self.n)]))
+        for i, p in enumerate(self._pubs):
+            p.send(rows[i].tobytes(), stamp_ns)
+        self.published += 1
+        return v
+
+    def sample(self, t: float, stamp_ns: int) -> np.ndarray:
+        """(n, 2) wind at node time t, published stamped stamp_ns (the linked sim's tick)."""
+        with self._lock:
+            return self._publish(stamp_ns, t)
+
+    def _on_timer(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        self._publish(now, (now - self._t0) * 1e-9)
+
+    def _on_clock(self, msg: Clock) -> None:
+        stamp = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        with self._lock:
+            if self._last_clock is not None and stamp <= self._last_clock:
+                return
+            self._last_clock = stamp
+            grid = math.floor(stamp * self.rate_hz / 1e9 + 1e-6)
+            self._publish(stamp, grid / self.rate_hz)
