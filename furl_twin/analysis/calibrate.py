@@ -343,3 +343,47 @@ def write_config(config_path: str | Path, out_path: str | Path, result: dict[str
               f"furl RMSE {h['before']['furl']['rmse_deg']:.3f} -> {h['after']['furl']['rmse_deg']:.3f} deg")
     out.write_text(dump_values(raw, comments=comments, header=header))
     return out
+
+
+def plot_fit(bags: Sequence[Measured], spec: TurbineSpec, params: Sequence[FitParam], result: dict[str, Any],
+             path: str | Path) -> Path:
+    """Measured, initial and calibrated twin (yaw and furl) over each bag; the held-out part shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    base = {p.name: p.initial for p in params}
+    fitted = {k: v["fitted"] for k, v in result["params"].items()}
+    bags = list(bags)
+    fig, axes = plt.subplots(2, len(bags), figsize=(6.5 * len(bags), 6.5), squeeze=False, constrained_layout=True)
+    split = result["train_fraction"]
+    for col, m in enumerate(bags):
+        lo, hi = max(m.t[0], m.wind_t[0]), min(m.t[-1], m.wind_t[-1])
+        cut = lo + split * (hi - lo)
+        for part in (_part(m, "train", None, cut), _part(m, "held_out", cut, None)):
+            ev = Evaluator(spec, m, part, params)
+            idx = np.concatenate([s.idx for s in part.segments])
+            t = m.t[idx]
+            (r0, j0), (r1, j1) = ev.runs([base, fitted])
+            first = part.name == "train"
+            for row, meas, twin0, twin1 in (
+                    (0, ev.yaw_m, twin_yaw_unwrapped(m, part.segments, r0, j0), twin_yaw_unwrapped(m, part.segments, r1, j1)),
+                    (1, ev.furl_m, r0.furl[j0], r1.furl[j1])):
+                ax = axes[row, col]
+                ax.plot(t, np.degrees(meas), color="#1f77b4", lw=1.6, label="measured" if first else None)
+                ax.plot(t, np.degrees(twin0), color="0.55", lw=1.0, ls="--", label="twin, config" if first else None)
+                ax.plot(t, np.degrees(twin1), color="#ff7f0e", lw=1.1, label="twin, calibrated" if first else None)
+        for row in (0, 1):
+            ax = axes[row, col]
+            ax.axvspan(cut, hi, color="0.92", lw=0, zorder=0)
+            ax.grid(alpha=0.3)
+            ax.set_ylabel(("yaw" if row == 0 else "furl") + " [deg]")
+        axes[0, col].set_title(f"{Path(m.path).name} (shaded: held out)")
+        axes[1, col].set_xlabel("time [s]")
+        axes[0, col].legend(fontsize=8)
+    fig.suptitle("calibrated: " + ", ".join(f"{k} {v['initial']:g} -> {v['fitted']:g}" for k, v in result["params"].items()))
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

@@ -680,15 +680,17 @@ def plot_traces(c: Comparison, path: Path) -> None:
     ax[0].plot(t[d], speed[d], color=WIND_COLOR, lw=0.6, label="wind speed")
     ax[0].plot(t[d], c.speed_smoothed[d], color="k", lw=0.9, label=f"{HYSTERESIS_WINDOW_S:g} s mean")
     ax[0].set_ylabel("wind [m/s]")
+    _min_span(ax[0], speed, 1.0)
     ax0b = ax[0].twinx()
     ax0b.plot(t[d], direction[d], color="0.5", lw=0.6, ls=":")
     ax0b.set_ylabel("direction [deg, from]", color="0.4")
+    _min_span(ax0b, direction, 5.0)
     ax[0].legend(loc="upper left", fontsize=8)
-    ax[1].plot(t[d], yaw_m[d], color=MEASURED_COLOR, lw=0.8, label="measured")
+    ax[1].plot(t[d], yaw_m[d], color=MEASURED_COLOR, lw=1.6, label="measured")
     ax[1].plot(t[d], yaw_t[d], color=TWIN_COLOR, lw=0.8, label="twin")
     ax[1].set_ylabel("yaw [deg]")
     ax[1].legend(loc="upper left", fontsize=8)
-    ax[2].plot(t[d], np.degrees(m.furl[run.idx])[d], color=MEASURED_COLOR, lw=0.8, label="measured")
+    ax[2].plot(t[d], np.degrees(m.furl[run.idx])[d], color=MEASURED_COLOR, lw=1.6, label="measured")
     ax[2].plot(t[d], np.degrees(tw["furl"])[d], color=TWIN_COLOR, lw=0.8, label="twin")
     on, off = c.thresholds
     ax[2].axhline(math.degrees(on), color="0.4", lw=0.6, ls="--")
@@ -704,7 +706,7 @@ def plot_traces(c: Comparison, path: Path) -> None:
     ax[3].legend(loc="upper left", fontsize=8)
     if m.thrust is not None and m.thrust_t is not None and m.thrust_t.size:
         ds = _decimate(m.thrust_t.size)
-        ax[4].plot(m.thrust_t[ds], m.thrust[ds, 0], color=MEASURED_COLOR, lw=0.7, label="measured")
+        ax[4].plot(m.thrust_t[ds], m.thrust[ds, 0], color=MEASURED_COLOR, lw=1.4, label="measured")
     ax[4].plot(t[d], tw["thrust"][d, 0], color=TWIN_COLOR, lw=0.7, label="twin")
     ax[4].set_ylabel("thrust [N]")
     ax[4].set_xlabel("time [s]")
@@ -717,6 +719,15 @@ def plot_traces(c: Comparison, path: Path) -> None:
                  f"furl RMSE {_fmt(s['furl']['rmse_deg'])} deg)")
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _min_span(ax, values: np.ndarray, span: float) -> None:
+    """Keep the y range at least `span` wide, so a constant signal is not drawn as float noise."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size and float(v.max() - v.min()) < span:
+        mid = 0.5 * float(v.max() + v.min())
+        ax.set_ylim(mid - 0.5 * span, mid + 0.5 * span)
 
 
 def plot_hysteresis(c: Comparison, path: Path) -> None:
@@ -737,8 +748,9 @@ def plot_hysteresis(c: Comparison, path: Path) -> None:
                                   ("twin", run.furl[0], TWIN_COLOR, c.summary["hysteresis"]["twin"])):
         ax.scatter(v[d], np.degrees(furl[d]), s=2, color=color, alpha=0.15, lw=0)
         loop = hysteresis_loop(v, furl, t, run.seg_of, bins)
-        ax.plot(centres, np.degrees(loop["rising"]), color=color, lw=1.8, label=f"{name}, wind rising")
-        ax.plot(centres, np.degrees(loop["falling"]), color=color, lw=1.8, ls="--", label=f"{name}, wind falling")
+        lw = 3.4 if name == "measured" else 1.6  # measured drawn wider, so it shows under an identical twin
+        ax.plot(centres, np.degrees(loop["rising"]), color=color, lw=lw, label=f"{name}, wind rising")
+        ax.plot(centres, np.degrees(loop["falling"]), color=color, lw=lw, ls="--", label=f"{name}, wind falling")
         for key, marker in (("v_enter_mps", ">"), ("v_exit_mps", "<")):
             if ev[key] is not None:
                 ax.axvline(ev[key], color=color, lw=0.8, ls=":")

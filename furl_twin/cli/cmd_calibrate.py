@@ -34,6 +34,7 @@ def add_arguments(p) -> None:
     p.add_argument("--max-evals", type=int, default=DEFAULT_MAX_EVALS, metavar="N",
                    help=f"most residual evaluations of the optimizer (default {DEFAULT_MAX_EVALS})")
     p.add_argument("--force", action="store_true", help="replace OUT.yaml if it exists")
+    p.add_argument("--plot", metavar="FILE.png", help="also draw measured, initial and calibrated twin traces")
     add_bag_topics(p)
 
 
@@ -53,6 +54,8 @@ def run(args) -> int:
         raise ArgError(f"-o {args.output}: file exists (use --force to replace it)")
     if not math.isfinite(args.train_fraction):
         raise ArgError(f"--train-fraction must be a number in [0.05, 0.95], got {args.train_fraction!r}")
+    if args.plot and not args.plot.lower().endswith(".png"):
+        raise ArgError(f"--plot {args.plot}: the figure must be a .png file")
     if args.max_evals < 2:
         raise ArgError(f"--max-evals must be at least 2, got {args.max_evals}")
     spec = load_config(args.config)
@@ -62,6 +65,8 @@ def run(args) -> int:
             for b in args.bag]
     res = K.calibrate(bags, spec, params, train_fraction=args.train_fraction, max_evals=args.max_evals)
     res["output"] = str(K.write_config(args.config, out, res).resolve())
+    if args.plot:
+        res["plot"] = str(K.plot_fit(bags, spec, params, res, args.plot).resolve())
     if args.json:
         print_json(res)
         return 0

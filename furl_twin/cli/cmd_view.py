@@ -28,6 +28,9 @@ def add_arguments(p) -> None:
     g.add_argument("--serve", action="store_true", help="serve the recording (web viewer + gRPC) until Ctrl-C")
     p.add_argument("--web-port", type=int, default=9090, metavar="PORT", help="web viewer port for --serve (default 9090)")
     p.add_argument("--grpc-port", type=int, default=9876, metavar="PORT", help="gRPC port for --serve (default 9876)")
+    p.add_argument("--screenshot", metavar="FILE.png",
+                   help="also save a screenshot of the view from a headless Rerun viewer (needs Vulkan, e.g. Mesa lavapipe)")
+    p.add_argument("--at", type=float, default=0.0, metavar="S", help="time of the screenshot, s from the start (default 0)")
     add_config(p)
     add_bag_topics(p)
 
@@ -74,6 +77,42 @@ def write_view(args, out) -> dict:
     return {"rrd": str(out), "traces": list(traces), "samples": int(m.t.size), "duration_s": m.duration_s}
 
 
+def screenshot(rrd, png, at_s: float) -> None:
+    """Open the recording in a headless Rerun viewer, put the time cursor at `at_s` and save the window."""
+    import os
+    import socket
+    import time
+    from pathlib import Path
+
+    from furl_twin.io.rerun_export import TIMELINE, RerunError
+
+    try:
+        from rerun.experimental import ViewerClient
+    except ImportError as e:
+        raise RerunError(f"--screenshot needs rerun-sdk's viewer client ({e})") from None
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    viewer = None
+    os.environ.setdefault("RUST_LOG", "error")  # the viewer inherits it: keep its start-up chatter off the terminal
+    try:
+        viewer = ViewerClient.spawn(headless=True, port=port, hide_welcome_screen=True, executable_path=rerun_executable())
+        viewer.open(str(Path(rrd).resolve()))
+        viewer.set_time(TIMELINE, duration=float(at_s), play_state="paused")
+        time.sleep(1.0)  # let the views settle on the new time
+        viewer.save_screenshot(str(Path(png).resolve()))
+    except RerunError:
+        raise
+    except Exception as e:
+        raise RerunError(f"--screenshot {png}: the headless viewer failed ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
+    finally:
+        if viewer is not None:
+            try:
+                viewer.quit()
+            except Exception:
+                pass
+
+
 def run(args) -> int:
     import subprocess
     from pathlib import Path
@@ -83,8 +122,13 @@ def run(args) -> int:
     out = Path(args.output) if args.output else default_rrd(args.bag)
     if out.suffix != ".rrd":
         raise ArgError(f"-o {out}: the recording must end in .rrd")
+    if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
+        raise ArgError(f"--screenshot {args.screenshot}: the screenshot must be a .png file")
     info = write_view(args, out)
     print(f"furl-twin view: wrote {out} ({', '.join(info['traces'])}, {info['samples']} samples, {info['duration_s']:.1f} s)")
+    if args.screenshot:
+        screenshot(out, args.screenshot, args.at)
+        print(f"  screenshot at {args.at:g} s: {args.screenshot}")
     if args.spawn:
         subprocess.Popen([rerun_executable(), str(out)], start_new_session=True, stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL)

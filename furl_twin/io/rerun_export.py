@@ -40,6 +40,7 @@ TIMELINE = "time"
 TOWER_HEIGHT_R = 4.0
 WIND_ARROW_R_PER_MPS = 0.08  # wind arrow length, rotor radii per m/s
 COLORS = {"measured": (31, 119, 180), "twin": (255, 127, 14)}
+THRUST_COLORS = {"measured": (214, 39, 40), "twin": (227, 119, 194)}
 WIND_COLOR = (44, 160, 44)
 WAKE_RINGS = 6
 _WAKE_CIRCLE = 48
@@ -171,7 +172,8 @@ class TurbineScene:
         a = self.g.rotor_axis
         lat = np.array([-a[1], a[0]]) / math.hypot(a[0], a[1])
         self.lat = lat
-        self.thrust_scale = self.R / max(1.0, 0.5 * float(values.get("rho", 1.225)) * math.pi * self.R ** 2 * 0.8 * 12.0 ** 2)
+        # the thrust arrow is one rotor radius long at the thrust of C_T = 0.5 in 10 m/s
+        self.thrust_scale = self.R / max(1.0, 0.5 * float(values.get("rho", 1.225)) * math.pi * self.R ** 2 * 0.5 * 10.0 ** 2)
         self._wake_state: dict[str, bool | None] = {n: None for n in self.names}
         self._wake_len = 1.25 * float(np.linalg.norm(self.g.vane_ac - self.g.rotor_center))
         self._static()
@@ -316,10 +318,10 @@ class TurbineScene:
             return
         t, f, fx = t[ok], f[ok], f_rotor[ok, 0]
         idx = [rr.TimeColumn(TIMELINE, duration=t)]
-        color = np.array([*COLORS.get(name, (200, 200, 200)), 255], dtype=np.uint8)
+        color = np.array([*THRUST_COLORS.get(name, (200, 200, 200)), 255], dtype=np.uint8)
         rec.send_columns(f"world/{name}/thrust", indexes=idx, columns=rr.Arrows3D.columns(
             vectors=f * self.thrust_scale, origins=np.tile(g.rotor_center, (t.size, 1)),
-            radii=np.full(t.size, 0.03 * self.R), colors=np.tile(color, (t.size, 1))))
+            radii=np.full(t.size, 0.04 * self.R), colors=np.tile(color, (t.size, 1))))
         rec.send_columns(f"plots/thrust/{name}", indexes=idx, columns=rr.Scalars.columns(scalars=fx))
 
     def _send_wake(self, name: str, t: np.ndarray, yaw: np.ndarray, furl: np.ndarray, xy: np.ndarray) -> None:
