@@ -27,6 +27,7 @@ from pathlib import Path
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -135,8 +136,9 @@ class RecorderNode(Node):
         self.counts: dict[str, int] = {}
         self._dirty = False
         self._closed = False
-        self.create_timer(own["flush_period_s"] / 2, self._flush, callback_group=self._group)
-        self.create_timer(own["discovery_period_s"], self._discover, callback_group=self._group)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)  # flushing and discovery run on wall time, even in sim time
+        self.create_timer(own["flush_period_s"] / 2, self._flush, callback_group=self._group, clock=steady)
+        self.create_timer(own["discovery_period_s"], self._discover, callback_group=self._group, clock=steady)
         self.get_logger().info(f"recording {'all of the twin topics' if not topics else ', '.join(topics)} into {self.path}")
         self._discover()
 
