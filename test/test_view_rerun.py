@@ -199,3 +199,19 @@ def test_recorder_mcap_opens_in_rerun_and_decodes_joint_state(tmp_path):
     assert len(rows) == pos.shape[0]
     got = np.array(rows)
     assert np.allclose(np.sort(got[:, 1]), np.sort(pos[:, 1]))  # every furl position decoded
+
+
+def test_view_screenshot_from_a_headless_viewer(tmp_path, capsys):
+    png = tmp_path / "shot.png"
+    rc = main(["view", str(ROOT / "bags" / "swrt_edc01.mcap"), "--config", str(ROOT / "config" / "swrt.yaml"),
+               "-o", str(tmp_path / "v.rrd"), "--screenshot", str(png), "--at", "8"])
+    err = capsys.readouterr().err
+    if rc != 0 and "headless viewer failed" in err:
+        pytest.skip(f"no graphics adapter for a headless Rerun viewer here: {err.strip()}")
+    assert rc == 0, err
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)
+    assert img.shape[0] >= 600 and img.shape[1] >= 800
+    assert float(img[..., :3].std()) > 0.02  # a rendered view, not a blank window
+    assert main(["view", str(ROOT / "bags" / "swrt_edc01.mcap"), "--screenshot", str(tmp_path / "x.jpg")]) == 2
