@@ -37,6 +37,12 @@ def config_dir() -> Path:
     here = Path(__file__).resolve().parents[2] / "config"
     if (here / "paper.yaml").exists():
         return here
+    try:  # a colcon/ament install: share/furl_twin of its own prefix, found through the ament index
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("furl_twin")) / "config"
+    except (ImportError, LookupError, ValueError):
+        pass
     return Path(sys.prefix) / "share" / "furl_twin" / "config"
 
 
