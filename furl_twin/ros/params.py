@@ -12,6 +12,7 @@ configs and their blade and polar tables live); those of the `config` file again
 """
 from __future__ import annotations
 
+import difflib
 import math
 import sys
 from pathlib import Path
@@ -190,6 +191,6 @@ def check_unknown(node) -> None:
         known = sorted(node._parameters)
         hints = []
         for u in unknown:
-            near = [k for k in known if k.lower() == u.lower()]
+            near = difflib.get_close_matches(u, known, n=1, cutoff=0.6)
             hints.append(f"{u!r}" + (f" (did you mean {near[0]}?)" if near else ""))
         raise ConfigError(f"node {node.get_name()}: unknown parameter {', '.join(hints)}")

@@ -1,0 +1,110 @@
+"""`furl-twin up` (sim + wind + recorder in one process), fleets, and one-line errors of the ROS commands."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rosbags.highlevel import AnyReader  # noqa: E402
+
+from furl_twin.io.config import load_config  # noqa: E402
+from furl_twin.io.wind_spec import parse_wind_spec  # noqa: E402
+from furl_twin.ros.testing import Proc, isolated_env, pick_domain_id  # noqa: E402
+from furl_twin.sim.runner import run  # noqa: E402
+from furl_twin.sim.twin import Twin  # noqa: E402
+
+SPEC = "sine:11,4,6"
+
+
+@pytest.fixture(scope="module")
+def env(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("up")
+    return tmp, isolated_env(tmp, pick_domain_id())
+
+
+def up(env, name, *args, timeout=90):
+    tmp, e = env
+    p = Proc(["up", "--wind", SPEC, "--json", *args], e, tmp / f"{name}.log")
+    code = p.wait(timeout=timeout)
+    out = p.output()
+    assert code == 0, out
+    return json.loads([ln for ln in out.splitlines() if ln.startswith("{")][-1])
+
+
+def read(bag):
+    got = {}
+    with AnyReader([bag]) as r:
+        for conn, _, raw in r.messages():
+            got.setdefault(conn.topic, []).append(r.deserialize(raw, conn.msgtype))
+    return got
+
+
+def stamps(msgs):
+    return np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in msgs])
+
+
+def offline(duration, rate, source):
+    return run(Twin(load_config()), source, duration, rate_hz=rate).out
+
+
+def test_up_realtime_records_the_twin(env):
+    bag = env[0] / "up.mcap"
+    s = up(env, "rt", "--duration", "2", "--rate", "100", "--record", str(bag))
+    assert s["ticks"] == 200 and s["sim_time_s"] == pytest.approx(2.0) and s["mode"] == "realtime"
+    assert s["overrun_fraction"] < 0.2 and s["integrator_faults"] == 0
+    got = read(bag)
+    assert s["recorded_messages"] == sum(len(v) for v in got.values())
+    js, wind, th = got["/joint_states"], got["/wind"], got["/rotor/thrust"]
+    assert len(js) == len(wind) == len(th) == 201
+    st = stamps(js)
+    assert np.all(np.diff(st) == 10_000_000) and np.array_equal(st, stamps(wind))
+    assert len(got["/diagnostics"]) >= 2
+    # the in-process wind is the spec sampled at the sim's tick times, so even a real-time run
+    # is the offline run
+    ref = offline(2.0, 100.0, parse_wind_spec(SPEC))
+    assert np.max(np.abs(np.array([m.position[0] for m in js]) - ref.yaw[:, 0])) <= 1e-9
+    assert np.max(np.abs(np.array([m.position[1] for m in js]) - ref.furl[:, 0])) <= 1e-9
+    assert np.array_equal(np.array([[m.vector.x, m.vector.y] for m in wind[:-1]]), ref.wind[1:, 0])
+
+
+def test_up_fast_fleet(env):
+    bag = env[0] / "fleet"
+    s = up(env, "fleet", "--fast", "--fleet", "3", "--fleet-offset", "2", "--duration", "3", "--rate", "50",
+           "--record", str(bag))
+    assert s["turbines"] == 3 and s["ticks"] == 150 and s["mode"] == "fast"
+    got = read(bag)
+    names = {f"/turbine_{i:03d}/{t}" for i in (1, 2, 3) for t in ("joint_states", "wind", "rotor/thrust", "diagnostics")}
+    assert names | {"/clock"} == set(got)
+    assert got["/turbine_002/rotor/thrust"][0].header.frame_id == "turbine_002/rotor"
+    base = parse_wind_spec(SPEC, variant_offset_s=2.0)
+    for i in (0, 2):
+        js = got[f"/turbine_{i + 1:03d}/joint_states"]
+        assert len(js) == 151
+        ref = offline(3.0, 50.0, base.variant(i))
+        assert np.max(np.abs(np.array([m.position[0] for m in js]) - ref.yaw[:, 0])) <= 1e-9
+    w1 = np.array([m.vector.x for m in got["/turbine_001/wind"]])
+    w3 = np.array([m.vector.x for m in got["/turbine_003/wind"]])
+    assert np.max(np.abs(w1 - w3)) > 0.5  # each turbine has its own wind
+
+
+@pytest.mark.parametrize("args, words", [
+    (["up", "--wind", "bogus:1", "--duration", "1"], ["wind spec", "bogus"]),
+    (["sim", "--config", "/nonexistent/turbine.yaml"], ["/nonexistent/turbine.yaml"]),
+    (["sim", "--ros-args", "-p", "MTT:=3.0"], ["unknown parameter", "did you mean MT"]),
+    (["sim", "--ros-args", "-p", "rate_hz:=5000"], ["rate_hz", "1000"]),
+    (["sim", "--ros-args", "-p", "MT:=-2.0"], ["MT", "out of range"]),
+    (["record", "--topics", "joint_states"], ["topics", "absolute"]),
+])
+def test_errors_are_one_line(env, args, words):
+    tmp, e = env
+    p = Proc(args, e, tmp / "err.log")
+    code = p.wait(timeout=60)
+    out = p.output()
+    errors = [ln for ln in out.splitlines() if "error" in ln]
+    assert code == 2 and len(errors) == 1, out
+    assert "Traceback" not in out
+    for w in words:
+        assert w in errors[0], out
