@@ -46,7 +46,7 @@ def _arrays(bag: Path) -> dict:
 
 
 def _write(path: Path, a: dict, *, keep=None, order=None, wind_keep=None, twist=False, split_s=None, nan_yaw=(),
-           repeat=()) -> Path:
+           repeat=(), zero_stamps=False) -> Path:
     """Rewrite a run bag's arrays with defects: dropped samples, permuted stamps, NaNs, repeats."""
     n = a["t"].size
     idx = np.arange(n) if keep is None else np.flatnonzero(keep)
@@ -54,6 +54,9 @@ def _write(path: Path, a: dict, *, keep=None, order=None, wind_keep=None, twist=
         idx = idx[order]
     idx = np.concatenate([idx, np.asarray(repeat, dtype=int)]) if len(repeat) else idx
     stamps = START_NS + np.rint(a["t"] * 1e9).astype(np.int64)
+    log_stamps = stamps.copy()
+    if zero_stamps:
+        stamps = np.zeros_like(stamps)
     pos = a["pos"].copy()
     pos[list(nan_yaw), 0] = np.nan
     js = cdr.joint_state_rows(stamps[idx], ["yaw", "furl", "rotor"], pos[idx], a["vel"][idx], a["eff"][idx])
@@ -66,12 +69,14 @@ def _write(path: Path, a: dict, *, keep=None, order=None, wind_keep=None, twist=
         wr = cdr.vector3_stamped_rows(stamps[widx], w3, "world")
         wtype = "geometry_msgs/msg/Vector3Stamped"
     log = START_NS + np.arange(idx.size, dtype=np.int64) * 50_000_000  # log order = arrival order
+    if zero_stamps:
+        log = log_stamps[idx]
     opts = {"split_duration_s": split_s} if split_s else {}
     with BagWriter(path, **opts) as w:
         w.add_topic("/joint_states", "sensor_msgs/msg/JointState")
         w.add_topic("/wind", wtype)
         w.write_rows(["/joint_states"], log, [js])
-        w.write_rows(["/wind"], START_NS + np.rint(a["t"][widx] * 1e9).astype(np.int64), [wr])
+        w.write_rows(["/wind"], log_stamps[widx], [wr])
     return path
 
 
@@ -189,6 +194,13 @@ def test_defects_are_counted_and_gaps_split_the_record(run_bag, spec, tmp_path):
     # the twin restarts from the measured state after each gap: still an exact replay
     assert c.summary["yaw"]["rmse_deg"] < EXACT_DEG and c.summary["furl"]["rmse_deg"] < EXACT_DEG
     assert c.summary["n_samples"] < n
+
+
+def test_unset_header_stamps_fall_back_to_log_times(run_bag, spec, tmp_path):
+    a = _arrays(run_bag)
+    m, c = _compare(_write(tmp_path / "nostamp.mcap", a, zero_stamps=True), spec)
+    assert c.summary["data"]["joints"]["time_source"] == "log" and c.summary["data"]["wind"]["time_source"] == "log"
+    assert c.summary["yaw"]["rmse_deg"] < EXACT_DEG and c.summary["n_samples"] == a["t"].size
 
 
 def test_missing_joint_is_named_with_the_joints_present(run_bag, tmp_path, capsys):

@@ -8,7 +8,8 @@ stamps are all zero). Each topic is cleaned and its defects counted, never hidde
 - an interval longer than `max_gap_s` (default 5 median intervals) is a gap; shorter ones count
   their missing samples and are bridged linearly like any two neighbouring samples.
 Gaps split the record into segments. In each segment the twin starts from the measured yaw and
-furl (and their rates, and the rotor speed, when the bag has them) and is driven on a uniform
+furl (and their rates, and the rotor speed, when the bag has them; else rates fitted over the
+first 0.25 s and a free rotor at its operating tip-speed ratio) and is driven on a uniform
 grid of step h (the median joint interval, within [MIN_STEP_S, MAX_STEP_S]) by the measured wind,
 held over each interval (`Twin.advance`) at its value interpolated at the interval's end: as in
 the project's own bags (and averaging anemometer loggers), a wind sample stamped t describes the
@@ -320,6 +321,10 @@ def run_twin(spec: TurbineSpec, m: Measured, segments: Sequence[Segment], overri
         twin.t = seg.start
         twin.set_state(yaw=seg.yaw0, furl=seg.furl0, yaw_rate=seg.yaw_rate0, furl_rate=seg.furl_rate0,
                        rotor_speed=seg.rotor_speed0)
+        if seg.rotor_speed0 is None and spec.values.get("rotor_model") == "free_speed":
+            # no measured rotor speed: start the free rotor at its operating tip-speed ratio
+            v0 = float(np.hypot(*seg.wind[0]))
+            twin.set_state(rotor_speed=spec.values["tsr"] * v0 / spec.values["R"])
         first = initial_outputs(twin, seg.wind[0])
         out = twin.advance(seg.wind, seg.step)
         grid = np.concatenate([first.t, out.t])

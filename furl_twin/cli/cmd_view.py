@@ -134,7 +134,16 @@ def run(args) -> int:
                          stderr=subprocess.DEVNULL)
         print("  opened in the Rerun viewer")
     elif args.serve:
-        print(f"  serving: open http://localhost:{args.web_port} (Ctrl-C stops)")
-        return subprocess.call([rerun_executable(), "--serve-web", "--web-viewer-port", str(args.web_port),
-                                "--port", str(args.grpc_port), str(out)])
+        print(f"  serving: open http://localhost:{args.web_port} (Ctrl-C stops)", flush=True)
+        server = subprocess.Popen([rerun_executable(), "--serve-web", "--web-viewer-port", str(args.web_port),
+                                   "--port", str(args.grpc_port), str(out)])
+        try:
+            return server.wait()
+        finally:
+            if server.poll() is None:  # Ctrl-C: the Rerun server does not stop on SIGINT, so end it
+                server.terminate()
+                try:
+                    server.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    server.kill()
     return 0
