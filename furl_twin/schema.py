@@ -31,6 +31,7 @@ class Field:
     choices: tuple[str, ...] = ()
     live: bool = True  # may be changed while the twin runs
     only_for: str | None = None  # "paper" / "points": applies only to that geometry parametrization
+    tables: bool = False  # feeds the tables built at start-up (BEM, polars, generator): one value per spec
 
     def range_text(self) -> str:
         if self.kind == "choice":
@@ -113,11 +114,11 @@ FIELDS: tuple[Field, ...] = (
     # --- rotor ---------------------------------------------------------------------------------
     _f("rotor_model", "rotor", "-", "Rotor speed model: 'fixed_tsr' (the paper: rotor at its operating tip-speed ratio) or 'free_speed' (rotor speed a DOF driven by aero and generator torque).",
        "fixed_tsr", kind="choice", choices=("fixed_tsr", "free_speed"), live=False),
-    _f("blade_file", "rotor", "-", "Blade table (r, chord, twist, airfoil) relative to the config file.", kind="path", live=False),
-    _f("n_blades", "rotor", "-", "Number of blades.", 3, lo=1, hi=10, kind="int", live=False),
-    _f("R", "rotor", "m", "Rotor (tip) radius.", lo=0.1, hi=20.0, live=False),
-    _f("R_hub", "rotor", "m", "Hub radius (blade root).", lo=0.0, hi=5.0, live=False),
-    _f("pitch_deg", "rotor", "deg", "Blade pitch.", 0.0, lo=-30.0, hi=90.0, live=False),
+    _f("blade_file", "rotor", "-", "Blade table (r, chord, twist, airfoil) relative to the config file.", kind="path", live=False, tables=True),
+    _f("n_blades", "rotor", "-", "Number of blades.", 3, lo=1, hi=10, kind="int", live=False, tables=True),
+    _f("R", "rotor", "m", "Rotor (tip) radius.", lo=0.1, hi=20.0, live=False, tables=True),
+    _f("R_hub", "rotor", "m", "Hub radius (blade root).", lo=0.0, hi=5.0, live=False, tables=True),
+    _f("pitch_deg", "rotor", "deg", "Blade pitch.", 0.0, lo=-30.0, hi=90.0, live=False, tables=True),
     _f("tsr", "rotor", "-", "Operating tip-speed ratio for rotor_model 'fixed_tsr'.", 6.0, lo=0.5, hi=20.0),
     _f("a_shift", "rotor", "-", "Paper's a: lateral shift of the rotor's aerodynamic centre, a·R·sin(yaw error) (0.5 = flat plate).", 0.15, lo=0.0, hi=0.5),
     _f("thrust_direction", "rotor", "-", "Direction of the rotor force: 'wind' (reproduces the paper's L4 results) or 'axis' (the paper's Eq. 24, normal to the rotor plane).",
@@ -125,18 +126,18 @@ FIELDS: tuple[Field, ...] = (
     _f("thrust_scale", "rotor", "-", "Calibration factor on the BEM thrust (and torque).", 1.0, lo=0.1, hi=3.0),
     _f("J_rot", "rotor", "kg·m²", "Rotor + generator inertia about the shaft (low-speed side), for 'free_speed'.", 1.0, lo=1e-3, hi=1e6),
     _f("gear_ratio", "rotor", "-", "Generator speed / rotor speed.", 1.0, lo=0.01, hi=200.0),
-    _f("bem_tip_loss", "rotor", "-", "BEM: Prandtl tip loss (AeroDyn TipLoss).", True, kind="bool", live=False),
-    _f("bem_hub_loss", "rotor", "-", "BEM: Prandtl hub loss (AeroDyn HubLoss).", True, kind="bool", live=False),
-    _f("bem_tangential_induction", "rotor", "-", "BEM: tangential induction (AeroDyn TanInd).", True, kind="bool", live=False),
-    _f("bem_axial_drag", "rotor", "-", "BEM: drag in the axial induction (AeroDyn AIDrag).", True, kind="bool", live=False),
-    _f("bem_tangential_drag", "rotor", "-", "BEM: drag in the tangential induction (AeroDyn TIDrag).", True, kind="bool", live=False),
+    _f("bem_tip_loss", "rotor", "-", "BEM: Prandtl tip loss (AeroDyn TipLoss).", True, kind="bool", live=False, tables=True),
+    _f("bem_hub_loss", "rotor", "-", "BEM: Prandtl hub loss (AeroDyn HubLoss).", True, kind="bool", live=False, tables=True),
+    _f("bem_tangential_induction", "rotor", "-", "BEM: tangential induction (AeroDyn TanInd).", True, kind="bool", live=False, tables=True),
+    _f("bem_axial_drag", "rotor", "-", "BEM: drag in the axial induction (AeroDyn AIDrag).", True, kind="bool", live=False, tables=True),
+    _f("bem_tangential_drag", "rotor", "-", "BEM: drag in the tangential induction (AeroDyn TIDrag).", True, kind="bool", live=False, tables=True),
     # --- vane ----------------------------------------------------------------------------------
     _f("vane_area", "vane", "m²", "Vane planform area A_t.", lo=0.01, hi=20.0),
-    _f("vane_polar", "vane", "-", "'flat_plate' (from cl_alpha, stall and cd_max) or a polar file path relative to the config.", "flat_plate", kind="str", live=False),
-    _f("vane_cl_alpha", "vane", "1/rad", "Vane lift slope below stall (flat_plate polar; 2π thin airfoil, ≈ 3 for a low aspect ratio plate).", 3.0, lo=0.1, hi=7.0, live=False),
-    _f("vane_stall_deg", "vane", "deg", "Vane stall angle (flat_plate polar).", 20.0, lo=2.0, hi=60.0, live=False),
-    _f("vane_cd_max", "vane", "-", "Vane drag coefficient at 90° (flat_plate polar).", 1.2, lo=0.1, hi=2.5, live=False),
-    _f("vane_cd0", "vane", "-", "Vane drag coefficient at zero incidence (flat_plate polar).", 0.02, lo=0.0, hi=0.5, live=False),
+    _f("vane_polar", "vane", "-", "'flat_plate' (from cl_alpha, stall and cd_max) or a polar file path relative to the config.", "flat_plate", kind="str", live=False, tables=True),
+    _f("vane_cl_alpha", "vane", "1/rad", "Vane lift slope below stall (flat_plate polar; 2π thin airfoil, ≈ 3 for a low aspect ratio plate).", 3.0, lo=0.1, hi=7.0, live=False, tables=True),
+    _f("vane_stall_deg", "vane", "deg", "Vane stall angle (flat_plate polar).", 20.0, lo=2.0, hi=60.0, live=False, tables=True),
+    _f("vane_cd_max", "vane", "-", "Vane drag coefficient at 90° (flat_plate polar).", 1.2, lo=0.1, hi=2.5, live=False, tables=True),
+    _f("vane_cd0", "vane", "-", "Vane drag coefficient at zero incidence (flat_plate polar).", 0.02, lo=0.0, hi=0.5, live=False, tables=True),
     _f("vane_lift_scale", "vane", "-", "Calibration factor on the vane force.", 1.0, lo=0.1, hi=3.0),
     # --- wake ----------------------------------------------------------------------------------
     _f("wake_model", "wake", "-", "Rotor near wake at the vane: 'parabolic' (paper Eqs. 37-45) or 'none'.", "parabolic", kind="choice", choices=("parabolic", "none"), live=False),
@@ -160,8 +161,8 @@ FIELDS: tuple[Field, ...] = (
     _f("static_ratio", "friction", "-", "Static (sticking) / sliding friction ratio (Karnopp stick-slip law).", 1.0, lo=1.0, hi=5.0),
     _f("stick_rate", "friction", "rad/s", "Rate below which a joint with dry friction is treated as sticking.", 1e-3, lo=1e-6, hi=0.1),
     # --- generator -----------------------------------------------------------------------------
-    _f("generator_model", "generator", "-", "'none' or 'table' (torque vs speed table file).", "none", kind="choice", choices=("none", "table"), live=False),
-    _f("generator_table", "generator", "-", "Generator torque-speed table (OpenFAST spd_trq.dat format) relative to the config.", None, kind="path", live=False),
+    _f("generator_model", "generator", "-", "'none' or 'table' (torque vs speed table file).", "none", kind="choice", choices=("none", "table"), live=False, tables=True),
+    _f("generator_table", "generator", "-", "Generator torque-speed table (OpenFAST spd_trq.dat format) relative to the config.", None, kind="path", live=False, tables=True),
     # --- environment ---------------------------------------------------------------------------
     _f("rho", "environment", "kg/m³", "Air density.", 1.225, lo=0.5, hi=1.6),
     _f("g", "environment", "m/s²", "Gravity.", 9.81, lo=9.7, hi=9.9),

@@ -93,3 +93,11 @@ def test_direction_change_is_followed(spec):
     o = tw.advance(w, 0.01)
     assert abs(o.yaw_error[-1, 0]) < math.radians(12.0)
     assert o.yaw[-1, 0] > math.radians(45.0)
+
+
+def test_table_fields_cannot_vary_within_a_batch(spec):
+    from furl_twin.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="vane_cl_alpha: feeds the start-up tables"):
+        Twin(spec, n=2, overrides=[{}, {"vane_cl_alpha": 5.0}])
+    Twin(spec, n=2, overrides=[{"dt": 0.005}, {"MT": 9.0}])  # other non-live fields are fine

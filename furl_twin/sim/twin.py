@@ -40,7 +40,11 @@ class TurbineSpec:
     source: str = ""
 
     def with_values(self, **changes) -> "TurbineSpec":
-        """A copy with some values changed (validated)."""
+        """A copy with some values changed (validated); fields that feed the tables need a rebuilt spec."""
+        for name, value in changes.items():
+            if schema.field(name).tables and value != self.values.get(name):
+                raise ConfigError(f"{name}: feeds the start-up tables; rebuild the spec "
+                                  "(furl_twin.io.config.build_spec or load_config(path, {name}=...))")
         return replace(self, values=schema.validate_values({**self.values, **changes}))
 
 
@@ -82,6 +86,11 @@ class Twin:
         self.n = int(n)
         if overrides is not None and len(overrides) != self.n:
             raise ConfigError(f"overrides: {len(overrides)} given for {self.n} turbines")
+        for o in overrides or ():
+            for name in o:
+                if schema.field(name).tables and o[name] != spec.values.get(name):
+                    raise ConfigError(f"{name}: feeds the start-up tables, so it cannot differ within one batch "
+                                      "(build a spec per value: furl_twin.io.config.build_spec or load_config)")
         self.values = [schema.validate_values({**spec.values, **(overrides[j] if overrides else {})})
                        for j in range(self.n)]
         da = _uniform_step(spec.vane_alpha, "vane polar")
