@@ -1,0 +1,115 @@
+"""`furl-twin energy`: power curves with furling and hysteresis, and annual energy against a never-furling rotor."""
+from __future__ import annotations
+
+from furl_twin.cli._analysis_args import (add_out_json, add_parallel, finite_float, fmt, out_dir, print_json,
+                                          spec_loader)
+from furl_twin.cli.common import add_config
+
+NAME = "energy"
+ORDER = 33
+HELP = "power curve with furling (up and down) and annual energy for a Weibull site, against an ideal rotor"
+DESCRIPTION = """\
+Power curves of the steady states on the way up and on the way down (rotor power at the yaw
+misalignment), and the annual energy production for a Weibull site with the hysteresis counted,
+beside an ideal turbine that never furls below cut-out. With --param/--values one row per value:
+what a design choice costs in energy.
+
+examples:
+  furl-twin energy --mean 5,6,7
+  furl-twin energy --param beta_deg --values=-2,2 --mean 6 --json
+"""
+
+
+def add_arguments(p) -> None:
+    add_config(p)
+    p.add_argument("--param", metavar="NAME", help="parameter to vary (as in furl-twin sweep)")
+    p.add_argument("--values", metavar="LIST", help="its values: a,b,c or start:stop:step")
+    p.add_argument("--wind", metavar="MIN:MAX:STEP", help="wind speeds in m/s (default 4:25:0.25; MIN acts as cut-in)")
+    p.add_argument("--method", choices=("transient", "continuation"), default="continuation",
+                   help="how the steady states are found (default continuation)")
+    p.add_argument("--threshold-deg", type=finite_float("--threshold-deg", 0.0, 180.0, lo_open=True), default=10.0,
+                   metavar="DEG", help="furl above rest that counts as furled (default 10)")
+    p.add_argument("--mean", default="6", metavar="LIST", help="annual mean wind speeds in m/s (default 6)")
+    p.add_argument("--k", type=finite_float("--k", 0.5, 10.0), default=2.0,
+                   help="Weibull shape (default 2 = Rayleigh)")
+    p.add_argument("--cut-out", type=finite_float("--cut-out", 1.0, 80.0), default=25.0, metavar="MPS",
+                   help="cut-out wind speed of both turbines (default 25 m/s)")
+    add_parallel(p)
+    add_out_json(p)
+
+
+def run(args) -> int:
+    from furl_twin.analysis import cases as C
+    from furl_twin.analysis.energy import aep, power_curves
+    from furl_twin.analysis.figures import power_figure
+    from furl_twin.analysis.parallel import make_executor
+    from furl_twin.analysis.progress import bar, interruptible
+    from furl_twin.analysis.sweep import sweep
+    from furl_twin.io.config import load_config
+
+    spec = load_config(args.config)
+    grid = C.parse_wind(args.wind)
+    means = C.parse_range(args.mean, "--mean")
+    values = C.parse_range(args.values, "--values") if args.values is not None else None
+    cases = C.make_cases(spec, args.param, values, spec_loader(args.config))
+    odir = out_dir(args.out)
+    ex = make_executor(args.workers, args.scheduler,
+                       default_in_process=args.method == "continuation" or len(cases) == 1)
+    try:
+        with interruptible() as stop, bar(f"energy ({args.method})", not args.no_progress) as progress:
+            res = sweep(cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=False, executor=ex,
+                        progress=progress, stop=stop)
+    finally:
+        ex.close()
+    pcs = power_curves(res.curves, cases, grid, res.dt)
+    rows = []
+    for pc in pcs:
+        for m in means:
+            rows.append({"param": pc.param, "value": pc.value, "v_enter": pc.v_enter, "v_exit": pc.v_exit,
+                         **aep(pc, float(m), args.k, args.cut_out)})
+    files = []
+    if odir is not None:
+        import csv
+
+        with open(odir / "energy.csv", "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        with open(odir / "power_curves.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(("param", "value", "direction", "wind_mps", "power_w"))
+            for pc in pcs:
+                for name, ws, ps in (("up", pc.wind_up, pc.power_up), ("down", pc.wind_down, pc.power_down),
+                                     ("ideal", pc.wind_up, pc.power_ideal)):
+                    for a, b in zip(ws, ps):
+                        w.writerow([pc.param or "", "" if pc.value is None else f"{pc.value:g}", name, f"{a:g}",
+                                    f"{b:.6g}"])
+        files += [odir / "energy.csv", odir / "power_curves.csv"]
+        files.append(power_figure(pcs, odir / "power_curves.png", f"{spec.values['name']}: power with furling"))
+    if args.json:
+        print_json({
+            "config": spec.source,
+            "method": args.method,
+            "site": {"mean_mps": [float(m) for m in means], "k": args.k, "cut_out_mps": args.cut_out},
+            "rows": rows,
+            "power_curves": [{"param": pc.param, "value": pc.value,
+                              "up": [[float(a), float(b)] for a, b in zip(pc.wind_up, pc.power_up)],
+                              "down": [[float(a), float(b)] for a, b in zip(pc.wind_down, pc.power_down)],
+                              "ideal": [[float(a), float(b)] for a, b in zip(pc.wind_up, pc.power_ideal)]}
+                             for pc in pcs],
+            "interrupted": res.interrupted,
+            "files": [str(f) for f in files],
+        })
+    else:
+        print(f"furl-twin energy: {spec.values['name']}, {args.method}, Weibull k = {args.k:g}, "
+              f"cut-out {args.cut_out:g} m/s")
+        print(f"  {'case':<20} {'mean':>5} {'v_enter':>8} {'v_exit':>7} {'ideal kWh':>10} {'AEP kWh':>9} "
+              f"{'loss %':>7} {'hyst. kWh':>9}")
+        for r in rows:
+            label = "design point" if r["param"] is None else f"{r['param']} = {r['value']:g}"
+            print(f"  {label:<20} {r['mean_mps']:>5.1f} {fmt(r['v_enter']):>8} {fmt(r['v_exit']):>7} "
+                  f"{r['aep_ideal_kwh']:>10.0f} {r['aep_kwh']:>9.0f} {r['loss_vs_ideal_pct']:>7.2f} "
+                  f"{r['hysteresis_cost_kwh']:>9.1f}")
+        for f in files:
+            print(f"  wrote {f}")
+    return 130 if res.interrupted else 0

@@ -1,0 +1,93 @@
+"""`furl-twin roadmap`: the paper's Table 4 for this turbine (Markdown, CSV, figures, JSON rows)."""
+from __future__ import annotations
+
+from furl_twin.cli._analysis_args import (add_out_json, add_parallel, finite_float, fmt, out_dir, print_json,
+                                          spec_loader)
+from furl_twin.cli.common import add_config
+
+NAME = "roadmap"
+ORDER = 31
+HELP = "design roadmap (the paper's Table 4): how each parameter moves v_enter, v_exit and the transition"
+DESCRIPTION = """\
+Sweeps every design parameter of the paper's Table 3 over its range (MT 7..14 kg, beta -6..4 deg,
+gamma 5..21 deg, L1 -0.13..0.05 m, L2 0.03..0.15 m, L3 0.5..1.2 m, L4 0.1..0.3 m, L5 0.05..0.2 m)
+and reports per parameter: v_enter and v_exit and their slopes (m/s per kg, per m, per degree),
+the hysteresis range and the character of the transition (jump or gradual, trapped in furl).
+
+examples:
+  furl-twin roadmap --out out/roadmap
+  furl-twin roadmap --method continuation --json
+  furl-twin roadmap --range MT=6:16:1 --range L3=0.8:1.4:0.1 --only MT,L3
+"""
+
+
+def add_arguments(p) -> None:
+    add_config(p)
+    p.add_argument("--method", choices=("transient", "continuation"), default="transient",
+                   help="transient (settle at each speed, default) or continuation (equilibrium branches)")
+    p.add_argument("--wind", metavar="MIN:MAX:STEP", help="wind speeds in m/s, MAX included (default 4:25:0.25)")
+    p.add_argument("--threshold-deg", type=finite_float("--threshold-deg", 0.0, 180.0, lo_open=True), default=10.0,
+                   metavar="DEG", help="furl above rest that counts as furled (default 10)")
+    p.add_argument("--range", action="append", metavar="NAME=LIST",
+                   help="values of one parameter instead of the paper's (repeatable; may add a parameter)")
+    p.add_argument("--only", metavar="NAMES", help="comma-separated subset of the parameters")
+    add_parallel(p)
+    add_out_json(p)
+
+
+def run(args) -> int:
+    from furl_twin.analysis import cases as C
+    from furl_twin.analysis import roadmap as R
+    from furl_twin.analysis.figures import roadmap_figure, sweep_figure
+    from furl_twin.analysis.parallel import make_executor
+    from furl_twin.analysis.progress import bar, interruptible
+    from furl_twin.analysis.results import write_curves_csv
+    from furl_twin.io.config import load_config
+
+    spec = load_config(args.config)
+    grid = C.parse_wind(args.wind)
+    ranges = R.parse_ranges(args.range, spec)
+    if args.only:
+        names = [s.strip() for s in args.only.split(",") if s.strip()]
+        unknown = [n for n in names if n not in ranges]
+        if unknown:
+            raise C.AnalysisError(f"--only: {', '.join(unknown)} not in the roadmap ({', '.join(ranges)}); "
+                                  "add one with --range NAME=LIST")
+        ranges = {n: ranges[n] for n in names}
+    odir = out_dir(args.out)
+    ex = make_executor(args.workers, args.scheduler, default_in_process=args.method == "continuation")
+    try:
+        with interruptible() as stop, bar(f"roadmap ({args.method})", not args.no_progress) as progress:
+            rm = R.roadmap(spec, ranges, grid, method=args.method, threshold_deg=args.threshold_deg,
+                           spec_loader=spec_loader(args.config), executor=ex, progress=progress, stop=stop)
+    finally:
+        ex.close()
+    title = f"Design roadmap of {spec.values['name']} ({args.method})"
+    md = R.markdown(rm, title)
+    files = []
+    if odir is not None:
+        (odir / "roadmap.md").write_text(md)
+        R.write_csv(rm, odir / "roadmap.csv")
+        write_curves_csv(odir / "roadmap_curves.csv", rm.result.curves)
+        files += [odir / "roadmap.md", odir / "roadmap.csv", odir / "roadmap_curves.csv"]
+        files.append(roadmap_figure(rm.rows, odir / "roadmap.png", title))
+        for row in rm.rows:
+            cs = [c for c in rm.result.curves if c.param == row.param]
+            files.append(sweep_figure(cs, odir / f"roadmap_{row.param}.png", f"{title}: {row.param}"))
+    if args.json:
+        d = rm.to_json()
+        d["config"] = spec.source
+        d["files"] = [str(f) for f in files]
+        print_json(d)
+    else:
+        print(f"furl-twin roadmap: {spec.values['name']}, {args.method}, {len(rm.cases)} cases "
+              f"({rm.result.wall_time_s:.1f} s, {rm.result.executor})")
+        print(f"  {'param':<10} {'dv_enter':>9} {'dv_exit':>9} {'hyst. min..max':>15}  transition")
+        for r in rm.rows:
+            hy = f"{fmt(r.hysteresis_min)}..{fmt(r.hysteresis_max)}"
+            print(f"  {r.param:<10} {fmt(r.dv_enter_dparam, '+.3f'):>9} {fmt(r.dv_exit_dparam, '+.3f'):>9} "
+                  f"{hy:>15}  {r.transition}")
+        print("  slopes in m/s per unit of the parameter (kg, m, deg)")
+        for f in files:
+            print(f"  wrote {f}")
+    return 130 if rm.result.interrupted else 0
