@@ -2,9 +2,9 @@
 
 A `Case` is one turbine of a study: the base spec plus per-turbine value overrides (how the
 physics core's batch API varies a parameter). Parameters the kernel reads from its parameter row
-(schema fields with `live=True`) share one spec, so every value of a sweep runs in one batch;
-fields baked into the tables at load time (rotor radius, blade and vane polar settings) need a
-spec of their own, built by `spec_loader`.
+share one spec, so every value of a sweep runs in one batch; fields that feed the tables built at
+load time (schema `tables=True`: rotor radius, blade and vane polar settings) need a spec of
+their own, built by `spec_loader`.
 """
 from __future__ import annotations
 
@@ -49,6 +49,8 @@ def parse_range(text: str, what: str) -> np.ndarray:
                 raise AnalysisError(f"{what}: {s!r} gives {n} values (at most 100000)")
             return np.round(start + step * np.arange(n), 12)
         vals = np.array([float(p) for p in s.split(",")])
+    except AnalysisError:
+        raise
     except ValueError:
         raise AnalysisError(f"{what}: {s!r} is not a list a,b,c or a range start:stop:step of numbers") from None
     if not np.all(np.isfinite(vals)):
@@ -118,7 +120,7 @@ def make_cases(spec: TurbineSpec, param: str | None, values: Sequence[float] | N
         val = int(v) if f.kind == "int" else float(v)
         if f.kind == "int" and float(v) != int(v):
             raise AnalysisError(f"--values: {param} takes whole numbers, got {v:g}")
-        if f.live:
+        if not f.tables:
             try:
                 schema.validate_values({**spec.values, param: val})
             except ConfigError as e:

@@ -56,8 +56,7 @@ def run(args) -> int:
     spec = load_config(args.config)
     changes = _changes(args.set)
     if changes:
-        spec = spec.with_values(**changes) if all(C.numeric_field(k).live for k in changes) \
-            else load_config(args.config, **changes)
+        spec = load_config(args.config, **changes)
     odir = out_dir(args.out)
     if args.wind:
         from furl_twin.io.wind_spec import parse_wind_spec
