@@ -161,7 +161,7 @@ FIELDS: tuple[Field, ...] = (
     _f("static_ratio", "friction", "-", "Static (sticking) / sliding friction ratio (Karnopp stick-slip law).", 1.0, lo=1.0, hi=5.0),
     _f("stick_rate", "friction", "rad/s", "Rate below which a joint with dry friction is treated as sticking.", 1e-3, lo=1e-6, hi=0.1),
     # --- generator -----------------------------------------------------------------------------
-    _f("generator_model", "generator", "-", "'none' or 'table' (torque vs speed table file).", "none", kind="choice", choices=("none", "table"), live=False, tables=True),
+    _f("generator_model", "generator", "-", "'none' or 'table' (torque vs speed table file).", "none", kind="choice", choices=("none", "table"), live=False),
     _f("generator_table", "generator", "-", "Generator torque-speed table (OpenFAST spd_trq.dat format) relative to the config.", None, kind="path", live=False, tables=True),
     # --- environment ---------------------------------------------------------------------------
     _f("rho", "environment", "kg/m³", "Air density.", 1.225, lo=0.5, hi=1.6),

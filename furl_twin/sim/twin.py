@@ -44,7 +44,7 @@ class TurbineSpec:
         for name, value in changes.items():
             if schema.field(name).tables and value != self.values.get(name):
                 raise ConfigError(f"{name}: feeds the start-up tables; rebuild the spec "
-                                  "(furl_twin.io.config.build_spec or load_config(path, {name}=...))")
+                                  f"(furl_twin.io.config.build_spec or load_config(path, {name}=...))")
         return replace(self, values=schema.validate_values({**self.values, **changes}))
 
 
