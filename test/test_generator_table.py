@@ -10,8 +10,9 @@ from furl_twin.io.generator_table import GeneratorTableError, read_speed_torque_
 from furl_twin.model.generator import none as gen_none
 from furl_twin.model.generator import table as gen_table
 from furl_twin.model.generator.table import TableGeneratorParams
+from paths import SWRT
 
-SPD_TRQ = Path("/work/shared/reference/swrt/SWRT_YFree_VS_EDG01/spd_trq.dat")
+SPD_TRQ = SWRT / "SWRT_YFree_VS_EDG01" / "spd_trq.dat"
 RPM = math.pi / 30.0
 
 

@@ -18,9 +18,10 @@ from furl_twin.io.airfoil import (
     write_blade_table,
 )
 from furl_twin.model.polar import Polar
+from paths import SWRT
 
 AIRFOILS = Path(__file__).resolve().parents[1] / "config" / "airfoils"
-SWRT = Path("/work/shared/reference/swrt")
+
 needs_swrt = pytest.mark.skipif(not SWRT.is_dir(), reason="OpenFAST SWRT reference files not present")
 
 

@@ -18,8 +18,9 @@ import pytest
 
 from furl_twin.io.airfoil import read_openfast_rotor
 from furl_twin.model.rotor import bem_solve
+from paths import SWRT
 
-SWRT = Path("/work/shared/reference/swrt")
+
 pytestmark = pytest.mark.skipif(not SWRT.is_dir(), reason="OpenFAST SWRT reference files not present")
 
 
