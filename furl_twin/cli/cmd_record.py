@@ -19,6 +19,7 @@ def add_arguments(p) -> None:
     p.add_argument("--split-size", type=positive_float("--split-size"), metavar="MB", help="new file after MB megabytes")
     p.add_argument("--split-duration", type=positive_float("--split-duration"), metavar="S", help="new file after S seconds")
     p.add_argument("--sim-time", action="store_true", help="log times from /clock (use_sim_time)")
+    p.add_argument("--json", action="store_true", help="print the messages recorded per topic as JSON at exit")
     add_ros_args(p)
 
 
@@ -45,5 +46,8 @@ def run(args) -> int:
     from furl_twin.ros.entry import run_graph
     from furl_twin.ros.recorder import RecorderNode
 
+    from furl_twin.cli.cmd_sim import print_status
+
     ov = overrides(args)
-    return run_graph("furl-twin record", lambda: [RecorderNode(parameter_overrides=ov)], ros_argv("furl-twin", args))
+    return run_graph("furl-twin record", lambda: [RecorderNode(parameter_overrides=ov)], ros_argv("furl-twin", args),
+                     multi_threaded=False, on_done=print_status if args.json else None)

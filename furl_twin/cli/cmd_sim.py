@@ -37,6 +37,7 @@ def add_arguments(p) -> None:
     p.add_argument("--duration", type=positive_float("--duration"), metavar="SECONDS",
                    help="stop after this much simulated time (default: run until Ctrl-C)")
     add_fleet(p)
+    p.add_argument("--json", action="store_true", help="print the node's counters as one JSON object at exit")
     add_ros_args(p)
 
 
@@ -63,9 +64,21 @@ def overrides(args) -> list:
     return out
 
 
+def print_status(nodes) -> None:
+    """`--json`: one object with the node's counters and the process's peak memory."""
+    import json
+    import resource
+
+    for n in nodes:
+        if hasattr(n, "status"):
+            s = dict(n.status(), max_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+            print(json.dumps(s, allow_nan=False, default=str), flush=True)
+
+
 def run(args) -> int:
     from furl_twin.ros.entry import run_graph
     from furl_twin.ros.sim_node import SimNode
 
     ov = overrides(args)
-    return run_graph("furl-twin sim", lambda: [SimNode(parameter_overrides=ov)], ros_argv("furl-twin", args))
+    return run_graph("furl-twin sim", lambda: [SimNode(parameter_overrides=ov)], ros_argv("furl-twin", args),
+                     multi_threaded=False, on_done=print_status if args.json else None)

@@ -19,6 +19,7 @@ def add_arguments(p) -> None:
     p.add_argument("--time-offset", type=float, metavar="S", help="read the source at t + S")
     p.add_argument("--sim-time", action="store_true", help="follow /clock (use_sim_time)")
     add_fleet(p)
+    p.add_argument("--json", action="store_true", help="print the samples published as JSON at exit")
     add_ros_args(p)
 
 
@@ -46,4 +47,7 @@ def run(args) -> int:
     from furl_twin.ros.wind_node import WindNode
 
     ov = overrides(args)
-    return run_graph("furl-twin wind", lambda: [WindNode(parameter_overrides=ov)], ros_argv("furl-twin", args))
+    from furl_twin.cli.cmd_sim import print_status
+
+    return run_graph("furl-twin wind", lambda: [WindNode(parameter_overrides=ov)], ros_argv("furl-twin", args),
+                     multi_threaded=False, on_done=print_status if args.json else None)

@@ -20,11 +20,15 @@ def _err(prog: str, text: str) -> int:
 
 
 def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | None = None, *,
-              duration_s: float | None = None, threads: int | None = None,
+              duration_s: float | None = None, multi_threaded: bool = True, threads: int | None = None,
               on_done: Callable[[list], None] | None = None) -> int:
-    """Run the nodes `make_nodes()` builds until stopped; returns the process exit code."""
+    """Run the nodes `make_nodes()` builds until stopped; returns the process exit code.
+
+    One node alone runs on a single-threaded executor (rclpy dispatches callbacks about a third
+    faster that way; the sim steps in its own thread anyway); `furl-twin up` asks for the
+    multi-threaded one."""
     import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 
     from furl_twin.ros.recorder import RecorderNode
     from furl_twin.ros.sim_node import SimNode
@@ -46,7 +50,7 @@ def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | N
             if name.startswith("Invalid") or name.startswith("Parameter"):
                 return _err(prog, f"parameter: {str(e).splitlines()[0]}")
             raise
-        executor = MultiThreadedExecutor(num_threads=threads)
+        executor = MultiThreadedExecutor(num_threads=threads) if multi_threaded else SingleThreadedExecutor()
         for n in nodes:
             executor.add_node(n)
         sims = [n for n in nodes if isinstance(n, SimNode)]
@@ -67,6 +71,7 @@ def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | N
         for n in nodes:
             if isinstance(n, SimNode):
                 n.stop()
+        _drain(nodes)
         for n in nodes:
             if isinstance(n, RecorderNode):
                 try:
@@ -84,22 +89,40 @@ def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | N
     return code
 
 
+def _drain(nodes: list, timeout_s: float = 1.0) -> None:
+    """Give reliable subscribers up to `timeout_s` to acknowledge what was published last, so the
+    final messages are not lost with the process."""
+    from rclpy.duration import Duration
+
+    end = time.monotonic() + timeout_s
+    for n in nodes:
+        for o in getattr(n, "outlets", lambda: [])():
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            try:
+                o.pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:  # the context may already be shut down by the signal: nothing to wait for
+                return
+
+
 def sim_main(argv: Sequence[str] | None = None) -> int:
     """`ros2 run furl_twin sim [--ros-args ...]`: the simulator node alone."""
     from furl_twin.ros.sim_node import SimNode
 
-    return run_graph("sim", lambda: [SimNode()], sys.argv if argv is None else argv)
+    return run_graph("sim", lambda: [SimNode()], sys.argv if argv is None else argv, multi_threaded=False)
 
 
 def wind_main(argv: Sequence[str] | None = None) -> int:
     """`ros2 run furl_twin wind [--ros-args ...]`: the wind node alone."""
     from furl_twin.ros.wind_node import WindNode
 
-    return run_graph("wind", lambda: [WindNode()], sys.argv if argv is None else argv)
+    return run_graph("wind", lambda: [WindNode()], sys.argv if argv is None else argv, multi_threaded=False)
 
 
 def recorder_main(argv: Sequence[str] | None = None) -> int:
     """`ros2 run furl_twin recorder [--ros-args ...]`: the recorder node alone."""
     from furl_twin.ros.recorder import RecorderNode
 
-    return run_graph("recorder", lambda: [RecorderNode()], sys.argv if argv is None else argv)
+    return run_graph("recorder", lambda: [RecorderNode()], sys.argv if argv is None else argv,
+                     multi_threaded=False)

@@ -87,8 +87,14 @@ class Outlet:
     recorded from the publisher side (the same bytes, no loopback through DDS).
     """
 
-    def __init__(self, node, msg_cls, msgtype: str, topic: str, qos, tap=None):
-        self.pub = node.create_publisher(msg_cls, topic, qos)
+    def __init__(self, node, msg_cls, msgtype: str, topic: str, qos, tap=None, quiet: bool = False):
+        """`quiet`: no QoS event handlers (rclpy's default logs incompatible subscribers). A fleet
+        has hundreds of publishers and each handler is a waitable the executor would rebuild its
+        wait set with on every wake-up, stalling the step thread for milliseconds."""
+        from rclpy.event_handler import PublisherEventCallbacks
+
+        events = PublisherEventCallbacks(use_default_callbacks=False) if quiet else None
+        self.pub = node.create_publisher(msg_cls, topic, qos, event_callbacks=events)
         self.topic = self.pub.topic_name
         self.msgtype = msgtype
         self.qos = qos

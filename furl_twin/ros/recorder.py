@@ -208,6 +208,11 @@ class RecorderNode(Node):
                 self.writer.flush()
                 self._dirty = False
 
+    def status(self) -> dict:
+        """Messages recorded per topic, and where."""
+        with self._lock:
+            return {"bag": str(self.path), "messages": sum(self.counts.values()), "topics": dict(self.counts)}
+
     @property
     def subscribed(self) -> list[str]:
         return sorted(self._subs)

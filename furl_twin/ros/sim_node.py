@@ -124,6 +124,8 @@ class _Stats:
     slips: int = 0
     lateness: deque = field(default_factory=lambda: deque(maxlen=4096))
     work: deque = field(default_factory=lambda: deque(maxlen=4096))  # s per tick, realtime
+    jitter: deque = field(default_factory=lambda: deque(maxlen=1 << 17))  # |start period - nominal| s, realtime
+    overruns_after_1s: int = 0
     faults: int = 0
     lockstep_timeouts: int = 0
 
@@ -179,6 +181,8 @@ class SimNode(Node):
         self._sources = self._make_sources(own["wind_spec"]) if own["wind_spec"] else None
         self.wind_spec = own["wind_spec"]
         self._stats = _Stats()
+        self._last_start: float | None = None
+        self._run_start = 0.0
         self._period = _Period()
         self._last_period = {"achieved_rate_hz": None, "overruns": 0, "faults": 0}
         self._diag_ticks = max(1, int(round(self.diag_period * self.rate_hz)))
@@ -202,16 +206,17 @@ class SimNode(Node):
         def topic(i: int, name: str) -> str:
             return name if self.n == 1 else f"{self.ns[i]}/{name}"
 
+        quiet = self.n > 1
         qos_diag = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self._pub_js = [M.Outlet(self, JointState, M.JOINT_STATE, topic(i, "joint_states"), self.qos_out, tap)
+        self._pub_js = [M.Outlet(self, JointState, M.JOINT_STATE, topic(i, "joint_states"), self.qos_out, tap, quiet)
                         for i in range(self.n)]
-        self._pub_th = [M.Outlet(self, WrenchStamped, M.WRENCH_STAMPED, topic(i, "rotor/thrust"), self.qos_out, tap)
+        self._pub_th = [M.Outlet(self, WrenchStamped, M.WRENCH_STAMPED, topic(i, "rotor/thrust"), self.qos_out, tap, quiet)
                         for i in range(self.n)]
-        self._pub_diag = [M.Outlet(self, DiagnosticArray, M.DIAGNOSTIC_ARRAY, topic(i, "diagnostics"), qos_diag, tap)
+        self._pub_diag = [M.Outlet(self, DiagnosticArray, M.DIAGNOSTIC_ARRAY, topic(i, "diagnostics"), qos_diag, tap, quiet)
                           for i in range(self.n)]
         self._pub_clock = (M.Outlet(self, Clock, M.CLOCK, "/clock",
                                     QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
-                                               reliability=ReliabilityPolicy.RELIABLE), tap)
+                                               reliability=ReliabilityPolicy.RELIABLE), tap, quiet)
                            if self.mode == "fast" else None)
         self._wind_link = wind_link
         if wind_link is not None and wind_link.n != self.n:
@@ -402,6 +407,7 @@ class SimNode(Node):
         n_steps = self._n_steps()
         clock = self.get_clock()
         anchor_mono, anchor_ros, k_anchor = time.monotonic(), clock.now().nanoseconds, 0
+        self._run_start = anchor_mono
         self._period.start = anchor_mono
         next_paused_diag = 0.0
         while not self._stop.is_set():
@@ -411,6 +417,7 @@ class SimNode(Node):
                     now = time.monotonic()
                     if not self._paused:  # resumed: the schedule starts again from now
                         anchor_mono, anchor_ros, k_anchor = now, clock.now().nanoseconds, self.k
+                        self._last_start = None
                     elif now >= next_paused_diag:
                         for i in range(self.n):
                             self._publish_diagnostic(i, clock.now().nanoseconds, self._sim_time(self.k))
@@ -433,6 +440,9 @@ class SimNode(Node):
                 if self._paused:
                     continue
                 self._stats.lateness.append(late)
+                if self._last_start is not None:
+                    self._stats.jitter.append(abs(now - self._last_start - self.period))
+                self._last_start = now
                 if not self._tick(k, stamp, n_steps):
                     break
             done = time.monotonic()
@@ -440,6 +450,8 @@ class SimNode(Node):
             if done > due + self.period:
                 self._stats.overruns += 1
                 self._period.overruns += 1
+                if due - self._run_start >= 1.0:
+                    self._stats.overruns_after_1s += 1
 
     def _step(self, wind: np.ndarray) -> None:
         """Advance one interval holding `wind`; undo a step whose result is not finite (lock held).
@@ -626,7 +638,11 @@ class SimNode(Node):
         with self._cond:
             late = np.array(self._stats.lateness) if self._stats.lateness else np.zeros(1)
             work = np.array(self._stats.work) if self._stats.work else np.zeros(1)
-            return {"work_p99_ms": float(np.percentile(work, 99) * 1e3), "work_max_ms": float(work.max() * 1e3),"ticks": self._stats.ticks, "overruns": self._stats.overruns, "slips": self._stats.slips,
+            jit = np.array(self._stats.jitter) if self._stats.jitter else np.zeros(1)
+            return {"work_p99_ms": float(np.percentile(work, 99) * 1e3), "work_max_ms": float(work.max() * 1e3),
+                    "period_jitter_p99_ms": float(np.percentile(jit, 99) * 1e3),
+                    "period_jitter_max_ms": float(jit.max() * 1e3), "overruns_after_1s": self._stats.overruns_after_1s,
+                    "mode": self.mode, "rate_hz": self.rate_hz,"ticks": self._stats.ticks, "overruns": self._stats.overruns, "slips": self._stats.slips,
                     "faults": self._stats.faults, "lockstep_timeouts": self._stats.lockstep_timeouts,
                     "sim_time_s": self._sim_time(self.k), "lateness_p99_ms": float(np.percentile(late, 99) * 1e3),
                     "first_publish_s": self.first_publish_s, "turbines": self.n}

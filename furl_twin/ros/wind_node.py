@@ -5,7 +5,7 @@ length, e.g. a log, instead of holding its last value), `time_offset_s` (the sou
 t + time_offset_s), `fleet` / `fleet_offset_s` (/turbine_001/wind ... from `WindSource.variant(i)`).
 
 Time: with `use_sim_time` false, t is the time since the node started and a timer publishes at
-`rate_hz`. With `use_sim_time` true the node follows /clock: for every /clock tick T it publishes
+`rate_hz`, stamped on the exact grid start + k/rate_hz (the sample of the tick nearest the call). With `use_sim_time` true the node follows /clock: for every /clock tick T it publishes
 one sample stamped T holding the source's value at its own grid time floor(T·rate_hz)/rate_hz,
 so a sim in fast lockstep mode gets exactly the wind an offline run at the same rate samples.
 """
@@ -48,6 +48,8 @@ NODE_PARAMS = {
     "fleet": (1, _d(_I, "Publish /turbine_001/wind ... for this many turbines (1: just /wind)", 1, 999)),
     "fleet_offset_s": (0.0, _d(_D, "Turbine i reads the spec shifted by i times this (turbulent: own realisation) [s]",
                                -1e6, 1e6)),
+    "wait_subscribers": (0, _d(_I, "Without use_sim_time: publish only once every wind topic has this many subscribers "
+                                   "(the source's time starts then)", 0, 1000)),
 }
 
 
@@ -67,12 +69,16 @@ class WindNode(Node):
         self.loop = bool(own["loop"])
         self.time_offset_s = float(own["time_offset_s"])
         self.n = int(own["fleet"])
+        self.wait_subscribers = int(own["wait_subscribers"])
+        self._waiting = self.wait_subscribers > 0
+        self.first_stamp: int | None = None
+        self.last_stamp: int | None = None
         base = parse_wind_spec(self.spec, variant_offset_s=float(own["fleet_offset_s"]))
         self.sources = [base.variant(i) for i in range(self.n)]
         self.duration = base.duration
         topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self._pubs = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, t, qos, tap) for t in topics]
+        self._pubs = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, t, qos, tap, self.n > 1) for t in topics]
         self._pack = M.vector3_packer([FRAME] * self.n)
         self._lock = threading.Lock()
         self.published = 0
@@ -86,6 +92,7 @@ class WindNode(Node):
                 QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         elif not linked:
             self._t0 = self.get_clock().now().nanoseconds
+            self._last_k = -1
             self._timer = self.create_timer(1.0 / self.rate_hz, self._on_timer)
         self.get_logger().info(f"{base.describe()} at {self.rate_hz:g} Hz on {len(topics)} topic(s)"
                                f"{' driven by the sim' if linked else ' following /clock' if self.sim_time else ''}")
@@ -114,7 +121,16 @@ class WindNode(Node):
         for i, p in enumerate(self._pubs):
             p.send(rows[i].tobytes(), stamp_ns)
         self.published += 1
+        if self.first_stamp is None:
+            self.first_stamp = stamp_ns
+        self.last_stamp = stamp_ns
         return v
+
+    def status(self) -> dict:
+        """Samples published (each on every wind topic) and their first and last stamps."""
+        with self._lock:
+            return {"published": self.published, "topics": len(self._pubs), "first_stamp_ns": self.first_stamp,
+                    "last_stamp_ns": self.last_stamp}
 
     def sample(self, t: float, stamp_ns: int) -> np.ndarray:
         """(n, 2) wind at node time t, published stamped stamp_ns (the linked sim's tick)."""
@@ -122,8 +138,18 @@ class WindNode(Node):
             return self._publish(stamp_ns, t)
 
     def _on_timer(self) -> None:
-        now = self.get_clock().now().nanoseconds
-        self._publish(now, (now - self._t0) * 1e-9)
+        """Publish the sample of the grid tick nearest now (stamps on the exact 1/rate_hz grid)."""
+        if self._waiting:
+            if any(p.get_subscription_count() < self.wait_subscribers for p in self._pubs):
+                return
+            self._waiting = False
+            self._t0 = self.get_clock().now().nanoseconds
+        k = round((self.get_clock().now().nanoseconds - self._t0) * self.rate_hz / 1e9)
+        if k <= self._last_k:
+            return
+        self._last_k = k
+        with self._lock:
+            self._publish(self._t0 + int(round(k * 1e9 / self.rate_hz)), k / self.rate_hz)
 
     def _on_clock(self, msg: Clock) -> None:
         stamp = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
