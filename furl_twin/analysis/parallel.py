@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import signal
 import time
-from concurrent.futures import FIRST_COMPLETED, wait
 from typing import Any, Callable, Sequence
 
 from furl_twin.analysis.cases import AnalysisError
@@ -127,9 +126,12 @@ class DaskCluster:
                 if stop.is_set:
                     self._client.cancel(list(pending))
                     return
-                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                done = [f for f in pending if f.done()]
                 for f in done:
+                    pending.discard(f)
                     on_done(futures[f], f.result())
+                if not done:
+                    time.sleep(0.02)
         finally:
             if pending:
                 self._client.cancel(list(pending))
