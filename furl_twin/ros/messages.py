@@ -22,7 +22,8 @@ JOINT_NAMES = ("yaw", "furl", "rotor")
 
 
 class RowPacker:
-    """Fixed-layout CDR messages for n publishers: per-row templates, value slots filled per call.
+    """Fixed-layout CDR messages for n publishers: per-row templates whose value slots are written
+    in place through `view` and `stamp`.
 
     `templates` are one message (mapping with ROS field names) per row; they must serialize to the
     same length with the same slot offsets (e.g. frame ids of equal length).
@@ -35,14 +36,10 @@ class RowPacker:
             raise ValueError(f"{msgtype}: templates differ in layout")
         self.rows = np.stack([np.frombuffer(b, dtype=np.uint8) for b, _, _ in layouts]).copy()
 
-    def fill(self, **columns: np.ndarray) -> np.ndarray:
-        """Write value columns (slot name with '.' as '__', e.g. header__stamp__sec) into all rows."""
-        for key, values in columns.items():
-            off, dtype, count = self.slots[key.replace("__", ".")]
-            size = np.dtype(dtype).itemsize * count
-            view = self.rows[:, off:off + size].view(dtype)
-            view[...] = np.asarray(values, dtype=dtype).reshape(view.shape)
-        return self.rows
+    def view(self, slot: str) -> np.ndarray:
+        """A writable (n, count) view of one value slot of every row."""
+        off, dtype, count = self.slots[slot]
+        return self.rows[:, off:off + np.dtype(dtype).itemsize * count].view(dtype)
 
     def stamp(self, stamp_ns: int, slot: str = "header.stamp") -> None:
         sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
@@ -69,15 +66,13 @@ def clock_bytes(stamp_ns: int) -> bytes:
     return cdr.encode(CLOCK, {"clock": cdr.stamp_of(stamp_ns)})
 
 
-def rotor_frame_force(force_n: np.ndarray, axis_n: np.ndarray) -> np.ndarray:
-    """Rotor force (n, 3) from nacelle-frame components to frame `rotor`: x along the shaft
-    downwind, y = ẑ × x normalised (left), z = x × y."""
-    a = np.asarray(axis_n, dtype=float)
+def rotor_frames(axis_n: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) axes of frame `rotor` in the nacelle frame, one per row: x along the shaft
+    downwind, y = ẑ × x normalised (left), z = x × y; `frames @ f_N` gives rotor-frame components."""
+    a = np.asarray(axis_n, dtype=float).reshape(-1, 3)
     lat = np.cross(np.array([0.0, 0.0, 1.0]), a)
     lat /= np.linalg.norm(lat, axis=-1, keepdims=True)
-    up = np.cross(a, lat)
-    f = np.asarray(force_n, dtype=float)
-    return np.stack([np.sum(f * a, axis=-1), np.sum(f * lat, axis=-1), np.sum(f * up, axis=-1)], axis=-1)
+    return np.ascontiguousarray(np.stack([a, lat, np.cross(a, lat)], axis=1))
 
 
 class Outlet:

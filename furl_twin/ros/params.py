@@ -122,16 +122,19 @@ def declare_turbine(node, values: dict[str, Any]) -> list[str]:
     return names
 
 
-def coerce_numbers(params: list[Parameter]) -> list[Parameter]:
-    """Integers given for float fields become doubles (`ros2 param set ... MT 9` means 9.0)."""
-    out = []
-    for p in params:
-        f = schema.BY_NAME.get(p.name)
-        if f is not None and f.kind == "float" and p.type_ == Parameter.Type.INTEGER:
-            out.append(Parameter(p.name, Parameter.Type.DOUBLE, float(p.value)))
-        else:
-            out.append(p)
-    return out
+def number_coercer(node):
+    """A pre-set callback: an integer given for a double parameter becomes that double
+    (`ros2 param set /furl_twin_sim MT 9` means 9.0)."""
+    def coerce(params: list[Parameter]) -> list[Parameter]:
+        out = []
+        for p in params:
+            d = node._descriptors.get(p.name)
+            if d is not None and d.type == ParameterType.PARAMETER_DOUBLE and p.type_ == Parameter.Type.INTEGER:
+                out.append(Parameter(p.name, Parameter.Type.DOUBLE, float(p.value)))
+            else:
+                out.append(p)
+        return out
+    return coerce
 
 
 def changes_of(params: list[Parameter], turbine_names: set[str]) -> dict[str, Any]:

@@ -22,6 +22,7 @@ whose result is not finite is undone (ERROR), so the node never publishes NaN.
 """
 from __future__ import annotations
 
+import gc
 import math
 import sys
 import threading
@@ -59,6 +60,11 @@ LOCKSTEP_RETRY_S = 0.05
 SWITCH_INTERVAL_S = 0.0005
 COL = {name: i for i, name in enumerate(OUT_NAMES)}
 OK, WARN, ERROR = 0, 1, 2  # DiagnosticStatus levels
+#: output columns of the JointState position, velocity and effort of joints yaw, furl, rotor
+JS_COLS = tuple([COL[a], COL[b], COL[c]] for a, b, c in (("yaw", "furl", "rotor_angle"),
+                                                         ("yaw_rate", "furl_rate", "rotor_speed"),
+                                                         ("yaw_moment", "furl_moment", "rotor_torque")))
+FORCE_COLS = [COL["force_x"], COL["force_y"], COL["force_z"]]
 
 
 def fleet_namespace(i: int) -> str:
@@ -231,9 +237,13 @@ class SimNode(Node):
         frames = ["rotor"] * self.n if self.n == 1 else [f"{ns[1:]}/rotor" for ns in self.ns]
         self._pk_js = M.joint_state_packer(self.n)
         self._pk_th = M.wrench_packer(frames)
+        self._js_views = [self._pk_js.view(name) for name in ("position", "velocity", "effort")]
+        self._th_view = self._pk_th.view("wrench")
+        self._th_view[...] = 0.0
+        self._update_rotor_frames()
 
         RP.check_unknown(self)
-        self.add_pre_set_parameters_callback(RP.coerce_numbers)
+        self.add_pre_set_parameters_callback(RP.number_coercer(self))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self._thread = threading.Thread(target=self._run, name="furl_twin_sim_step", daemon=True)
@@ -256,8 +266,10 @@ class SimNode(Node):
         """Start stepping (call once the node is added to an executor).
 
         Shortens the interpreter's thread switch interval (process-wide) so the step thread gets
-        the GIL back within ~0.5 ms when an executor thread holds it."""
+        the GIL back within ~0.5 ms when an executor thread holds it, and freezes the objects made
+        so far out of the cyclic collector, whose full passes otherwise stall a tick by ~50 ms."""
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
+        gc.freeze()  # what exists now (modules, tables, nodes) is never traversed again by the collector
         self._started_at = time.monotonic()
         self._thread.start()
 
@@ -483,23 +495,24 @@ class SimNode(Node):
             self._fresh = False
         self._wind_used = wind
         d = self._out_row
-        c = COL
-        pos = np.stack([d[:, c["yaw"]], d[:, c["furl"]], d[:, c["rotor_angle"]]], axis=1)
-        vel = np.stack([d[:, c["yaw_rate"]], d[:, c["furl_rate"]], d[:, c["rotor_speed"]]], axis=1)
-        eff = np.stack([d[:, c["yaw_moment"]], d[:, c["furl_moment"]], d[:, c["rotor_torque"]]], axis=1)
+        js = self._pk_js.rows
+        th = self._pk_th.rows
         self._pk_js.stamp(stamp_ns)
-        js = self._pk_js.fill(position=pos, velocity=vel, effort=eff)
-        axis = self.twin.params[:, P.RAX:P.RAX + 3]
-        force = M.rotor_frame_force(np.stack([d[:, c["force_x"]], d[:, c["force_y"]], d[:, c["force_z"]]], axis=1), axis)
-        torque = np.zeros((self.n, 3))
-        torque[:, 0] = d[:, c["rotor_torque"]]
         self._pk_th.stamp(stamp_ns)
-        th = self._pk_th.fill(wrench=np.hstack([force, torque]))
+        for view, cols in zip(self._js_views, JS_COLS):
+            view[...] = d[:, cols]
+        # rotor force from nacelle-frame components to frame `rotor` (rows: its axes in N)
+        np.einsum("nij,nj->ni", self._rotor_frames, d[:, FORCE_COLS], out=self._th_view[:, :3])
+        self._th_view[:, 3] = d[:, COL["rotor_torque"]]
         for i in range(self.n):
             self._pub_js[i].send(js[i].tobytes(), stamp_ns)
             self._pub_th[i].send(th[i].tobytes(), stamp_ns)
         if self.first_publish_s is None:
             self.first_publish_s = time.monotonic() - self._started_at
+
+    def _update_rotor_frames(self) -> None:
+        """Axes of frame `rotor` in N per turbine (they move only when a geometry parameter does)."""
+        self._rotor_frames = M.rotor_frames(self.twin.params[:, P.RAX:P.RAX + 3])
 
     # ================================================================= diagnostics
     def _wind_status(self, i: int, t_sim: float) -> tuple[int, str, str, float | None]:
@@ -617,6 +630,7 @@ class SimNode(Node):
                 if changes:
                     self._check_step(changes)
                     self.twin.set_params(changes)
+                    self._update_rotor_frames()
                 if new_sources is not None:
                     self._sources = new_sources or None
                     self.wind_spec = own["wind_spec"]

@@ -80,6 +80,8 @@ class WindNode(Node):
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._pubs = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, t, qos, tap, self.n > 1) for t in topics]
         self._pack = M.vector3_packer([FRAME] * self.n)
+        self._vec = self._pack.view("vector")
+        self._vec[...] = 0.0
         self._lock = threading.Lock()
         self.published = 0
         self._last_clock: int | None = None
@@ -117,7 +119,8 @@ class WindNode(Node):
     def _publish(self, stamp_ns: int, t: float) -> np.ndarray:
         v = self.velocity(t)
         self._pack.stamp(stamp_ns)
-        rows = self._pack.fill(vector=np.column_stack([v, np.zeros(self.n)]))
+        self._vec[:, :2] = v
+        rows = self._pack.rows
         for i, p in enumerate(self._pubs):
             p.send(rows[i].tobytes(), stamp_ns)
         self.published += 1
