@@ -108,3 +108,18 @@ def test_errors_are_one_line(env, args, words):
     assert "Traceback" not in out
     for w in words:
         assert w in errors[0], out
+
+
+@pytest.mark.parametrize("ros_args, source", [
+    (["--params-file", "config/swrt.yaml"], "swrt (parameters)"),
+    (["-p", "config:=config/swrt.yaml", "-p", "MT:=80.0"], "swrt (config/swrt.yaml)"),
+])
+def test_sim_takes_a_params_file_or_a_config(env, ros_args, source):
+    tmp, e = env
+    p = Proc(["sim", "--fast", "--duration", "0.5", "--wind", "constant:8", "--json", "--ros-args", *ros_args], e,
+             tmp / "params.log")
+    code = p.wait(timeout=60)
+    out = p.output()
+    assert code == 0, out
+    assert source in out
+    assert json.loads([ln for ln in out.splitlines() if ln.startswith("{")][-1])["ticks"] == 50
