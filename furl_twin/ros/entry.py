@@ -63,6 +63,10 @@ def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | N
                 break
             if end is not None and time.monotonic() >= end:
                 break
+        failed = [s.error for s in sims if s.error]
+        if failed:  # not the user's doing: a bug, reported as such
+            print(f"{prog}: internal error: {failed[0]}", file=sys.stderr)
+            code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
     except FurlTwinError as e:

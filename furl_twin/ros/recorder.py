@@ -183,7 +183,12 @@ class RecorderNode(Node):
             with self._lock:
                 if self._closed:
                     return
-                self.writer.add_topic(topic, msgtype, offered_profiles(infos), msgdef=definition, type_hash=digest)
+                try:
+                    self.writer.add_topic(topic, msgtype, offered_profiles(infos), msgdef=definition, type_hash=digest)
+                except BagError as e:
+                    self._skipped.add(topic)
+                    self.get_logger().warn(f"not recording {topic}: {e}")
+                    continue
                 self.counts[topic] = 0
             self._subs[topic] = self.create_subscription(cls, topic, self._callback(topic), subscription_qos(infos),
                                                          raw=True, callback_group=self._group)

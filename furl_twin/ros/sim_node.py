@@ -37,6 +37,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -199,6 +200,7 @@ class SimNode(Node):
         self.k = 0
         self._stop = threading.Event()
         self.finished = threading.Event()
+        self.error: str | None = None
         self._started_at = time.monotonic()
         self.first_publish_s: float | None = None
 
@@ -228,9 +230,11 @@ class SimNode(Node):
         if wind_link is not None and wind_link.n != self.n:
             raise ConfigError(f"wind node serves {wind_link.n} turbine(s), the sim has {self.n}")
         self._wind_group = MutuallyExclusiveCallbackGroup()
+        sub_events = SubscriptionEventCallbacks(use_default_callbacks=False) if quiet else None
         self._subs = [] if wind_link is not None else [
             self.create_subscription(Vector3Stamped, topic(i, "wind"), self._wind_cb(i), qos_wind,
-                                     callback_group=self._wind_group) for i in range(self.n)]
+                                     callback_group=self._wind_group, event_callbacks=sub_events)
+            for i in range(self.n)]
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
 
@@ -361,8 +365,9 @@ class SimNode(Node):
                 self._loop_fast()
             else:
                 self._loop_realtime()
-        except Exception as e:  # the step thread must not die silently: say why and stop
-            self.get_logger().fatal(f"stepping stopped: {type(e).__name__}: {e}")
+        except Exception as e:  # the step thread must not die silently: say why and stop the process
+            self.error = f"stepping stopped: {type(e).__name__}: {e}"
+            self.get_logger().fatal(self.error)
         finally:
             self.finished.set()
 
