@@ -8,7 +8,7 @@ import pytest
 
 from furl_twin.analysis import cases as C
 from furl_twin.analysis.cases import AnalysisError
-from furl_twin.analysis.parallel import DaskCluster, InProcess, LocalProcesses, make_executor, split
+from furl_twin.analysis.parallel import DaskCluster, InProcess, LocalProcesses, cpu_count, make_executor, split
 from furl_twin.analysis.sweep import sweep
 from furl_twin.cli.main import main
 from furl_twin.io.config import load_config
@@ -75,7 +75,10 @@ def test_split_balances_cost():
 
 def test_executor_choice_and_errors():
     assert isinstance(make_executor(1), InProcess)
-    assert isinstance(make_executor(None, default_in_process=True), InProcess)
+    assert isinstance(make_executor(None, work=100), InProcess)
+    big = make_executor(None, work=10**6)
+    assert isinstance(big, LocalProcesses if cpu_count() > 1 else InProcess)
+    big.close()
     with pytest.raises(AnalysisError, match="--scheduler"):
         make_executor(None, "localhost:1")
     with pytest.raises(AnalysisError, match="cannot connect"):

@@ -18,7 +18,7 @@ against an aligned, never-furling rotor in the same wind.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np

@@ -140,13 +140,23 @@ class DaskCluster:
         self._client.close()
 
 
-def make_executor(workers: int | None = None, scheduler: str | None = None, default_in_process: bool = False):
-    """The executor of `--workers N` / `--scheduler ADDRESS` (None: local processes unless told otherwise)."""
+# steady states (wind speeds x cases x 2) above which a transient study starts local worker processes
+# by default: below it the in-process batch finishes before a pool of spawned workers is ready
+# (bench/bench_analysis.py: ~0.2 ms per steady state in-process, ~1.5 s to start two workers)
+PROCESS_MIN_STATES = 50_000
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None, work: int = 0):
+    """The executor of `--workers N` / `--scheduler ADDRESS`.
+
+    Without either: local processes (one per core) when the study has at least PROCESS_MIN_STATES
+    steady states to find by time integration (`work`), else the in-process batch.
+    """
     if scheduler:
         return DaskCluster(scheduler)
     if workers is not None and workers < 1:
         raise AnalysisError(f"--workers: {workers} must be >= 1")
-    if workers == 1 or (workers is None and (default_in_process or cpu_count() == 1)):
+    if workers == 1 or (workers is None and (work < PROCESS_MIN_STATES or cpu_count() == 1)):
         return InProcess()
     return LocalProcesses(workers)
 

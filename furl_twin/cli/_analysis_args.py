@@ -39,7 +39,8 @@ def positive_int(name: str):
 
 def add_parallel(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=positive_int("--workers"), default=None, metavar="N",
-                   help="local worker processes (default: one per core when there are several cases; 1 = in this process)")
+                   help="local worker processes (default: one per core for big transient studies, else in this process; "
+                        "1 = in this process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="run the cases on this Dask distributed scheduler instead")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -54,7 +54,7 @@ def run(args) -> int:
     cases = C.make_cases(spec, args.param, values, spec_loader(args.config))
     odir = out_dir(args.out)
     ex = make_executor(args.workers, args.scheduler,
-                       default_in_process=args.method == "continuation" or len(cases) == 1)
+                       work=0 if args.method == "continuation" else 2 * len(cases) * grid.size)
     try:
         with interruptible() as stop, bar(f"energy ({args.method})", not args.no_progress) as progress:
             res = sweep(cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=False, executor=ex,

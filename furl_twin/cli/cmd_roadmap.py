@@ -55,7 +55,8 @@ def run(args) -> int:
                                   "add one with --range NAME=LIST")
         ranges = {n: ranges[n] for n in names}
     odir = out_dir(args.out)
-    ex = make_executor(args.workers, args.scheduler, default_in_process=args.method == "continuation")
+    work = 0 if args.method == "continuation" else 2 * grid.size * sum(len(v) for v in ranges.values())
+    ex = make_executor(args.workers, args.scheduler, work=work)
     try:
         with interruptible() as stop, bar(f"roadmap ({args.method})", not args.no_progress) as progress:
             rm = R.roadmap(spec, ranges, grid, method=args.method, threshold_deg=args.threshold_deg,

@@ -56,8 +56,8 @@ def run(args) -> int:
     values = C.parse_range(args.values, "--values") if args.values is not None else None
     cases = C.make_cases(spec, args.param, values, spec_loader(args.config))
     odir = out_dir(args.out)
-    in_proc = args.method == "continuation" or len(cases) == 1
-    ex = make_executor(args.workers, args.scheduler, default_in_process=in_proc)
+    work = 0 if args.method == "continuation" else len(cases) * grid.size * (2 if args.no_tc else 3)
+    ex = make_executor(args.workers, args.scheduler, work=work)
     try:
         with interruptible() as stop, bar(f"sweep ({args.method})", not args.no_progress) as progress:
             res = sweep(cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=not args.no_tc,
