@@ -45,7 +45,6 @@ class SweepResult:
     interrupted: bool = False
     executor: str = "in-process"
     dt: float = 0.0
-    notes: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
         return {

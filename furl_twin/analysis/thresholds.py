@@ -12,7 +12,8 @@ Transition character: "jump" when the up path has a discontinuity of at least JU
 (on a grid: one step raising the furl by at least max(JUMP_DEG, JUMP_SLOPE × step), so a steep but
 continuous rise on a coarse grid is not taken for a jump), else "gradual"; ", trapped" when the
 down path is still furled at the lowest wind speed; "none" when the up path never passes the
-threshold.
+threshold; "incomplete" when the study was stopped before the curve was finished (thresholds
+found on its finished part are kept).
 """
 from __future__ import annotations
 
@@ -52,7 +53,8 @@ def analyse_grid(curve: Curve) -> Curve:
                 curve.trapped = bool(curve.complete)
     grid_step = float(np.median(np.abs(np.diff(up.wind)))) if len(up) > 1 else 0.25
     jump_limit = max(JUMP_DEG, JUMP_SLOPE * grid_step)
-    curve.transition = _character(curve.v_enter is not None, curve.jump_deg >= jump_limit, curve.trapped)
+    curve.transition = _character(curve.v_enter is not None, curve.jump_deg >= jump_limit, curve.trapped,
+                                  curve.complete)
     return curve
 
 
@@ -71,7 +73,8 @@ def analyse_path(curve: Curve, up_path, down_path) -> Curve:
             curve.v_exit = _crossing(w, e, rising=False)
         else:
             curve.trapped = bool(down_path.complete)
-    curve.transition = _character(curve.v_enter is not None, curve.jump_deg >= JUMP_DEG, curve.trapped)
+    curve.transition = _character(curve.v_enter is not None, curve.jump_deg >= JUMP_DEG, curve.trapped,
+                                  curve.complete)
     return curve
 
 
@@ -92,7 +95,9 @@ def _crossing(w: np.ndarray, e: np.ndarray, rising: bool) -> float | None:
     return float(w0 + (w1 - w0) * (0.0 - e0) / (e1 - e0))
 
 
-def _character(furls: bool, jump: bool, trapped: bool) -> str:
+def _character(furls: bool, jump: bool, trapped: bool, complete: bool = True) -> str:
+    if not complete:
+        return "incomplete"
     if not furls:
         return "none"
     return ("jump" if jump else "gradual") + (", trapped" if trapped else "")
