@@ -168,7 +168,8 @@ class Twin:
         w = np.ascontiguousarray(w)
         nsub = max(1, int(math.ceil(interval / self.dt - 1e-9)))
         out = np.empty((self.n, w.shape[0], integrator.NOUT))
-        par = self.n >= 4 if parallel is None else parallel
+        # threads pay off only for enough work (thread start-up dominates short advances)
+        par = (self.n >= 4 and w.shape[0] * self.n >= 50_000) if parallel is None else parallel
         fn = integrator.advance_parallel if par else integrator.advance_serial
         fn(self.x, w, float(interval), nsub, self.params, self._T, out)
         t = self.t + interval * np.arange(1, w.shape[0] + 1)
