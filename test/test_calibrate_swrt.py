@@ -36,7 +36,7 @@ def test_both_cases_together_improve_both_held_out_parts(tmp_path, capsys):
     for p in per:
         assert p["after"]["yaw"]["rmse_deg"] < 0.8 * p["before"]["yaw"]["rmse_deg"], p["bag"]
         assert p["after"]["furl"]["rmse_deg"] <= p["before"]["furl"]["rmse_deg"] + 0.01, p["bag"]
-    # the twin's yaw needs more inertia and damping than the imported deck gives (docs/validation_compare.md)
+    # the twin's yaw needs more inertia and damping than the imported deck gives (docs/validation.md)
     assert res["params"]["J_gy"]["fitted"] > 1.5 * res["params"]["J_gy"]["initial"]
     assert res["params"]["yaw_viscous"]["fitted"] > 50.0
     # the calibrated config compares better over the two whole runs together

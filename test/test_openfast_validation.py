@@ -2,7 +2,7 @@
 OpenFAST as FAST v7 is (the issue's yardstick), and the two rotor yaw terms the kernel adds for it
 must equal what BEM and the shaft torque give independently.
 
-Bounds (see docs/validation_openfast.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
+Bounds (see docs/validation.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
 cases; the twin measures 1.7° (EDG01) and 4.3° (EDC01), so yaw RMSE <= 1.15 × FAST v7's allows the
 EDC01 level (2 % above FAST v7) and nothing worse, and EDG01 is held to 2.5°. Furl: the tail stays
 within 0.4° of its down-stop in OpenFAST; the twin is held to FAST v7's furl RMSE (0.69° EDG01,
