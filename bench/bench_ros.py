@@ -3,7 +3,8 @@
     python bench/bench_ros.py            # the full set: 60 s each (about 4 minutes)
     python bench/bench_ros.py --seconds 10 --only sim,fleet
 
-- sim: `furl-twin sim` at 1000 Hz in its own process, seen from this one over DDS: achieved rate,
+- sim: `furl-twin sim` at 1000 Hz in its own process, seen from this one over DDS (and again with
+  `realtime_priority:=10`, SCHED_FIFO for the step thread, when allowed): achieved rate,
   period jitter (measured in the sim: |tick start interval - 1 ms|, and at the receiver), overruns
   (all, and after the first second), resident memory, and the time from process start to the first
   /joint_states message.
@@ -83,7 +84,7 @@ def _load() -> list[float]:
     return [round(x, 2) for x in os.getloadavg()]
 
 
-def bench_sim(tmp: Path, seconds: float, rate: float = 1000.0) -> dict:
+def bench_sim(tmp: Path, seconds: float, rate: float = 1000.0, priority: int = 0) -> dict:
     from sensor_msgs.msg import JointState
 
     env = isolated_env(tmp / "sim", pick_domain_id())
@@ -92,8 +93,8 @@ def bench_sim(tmp: Path, seconds: float, rate: float = 1000.0) -> dict:
     js = probe.collect(JointState, "/joint_states", depth=5000)
     load0 = _load()
     t0 = time.monotonic()
-    sim = Proc(["sim", "--wind", "sine:10,3,50", "--rate", str(rate), "--duration", str(seconds), "--json"],
-               env, tmp / "sim.log")
+    sim = Proc(["sim", "--wind", "sine:10,3,50", "--rate", str(rate), "--duration", str(seconds), "--json",
+                "--ros-args", "-p", f"realtime_priority:={priority}"], env, tmp / f"sim_{priority}.log")
     mem = MemorySampler(sim.p.pid)
     probe.wait_until(lambda: len(js) > 0, timeout=60)
     first = js[0][0] - t0 if js else None
@@ -107,7 +108,7 @@ def bench_sim(tmp: Path, seconds: float, rate: float = 1000.0) -> dict:
     sel = arrival >= start
     recv_period = np.diff(arrival[sel])
     return {
-        "exit_code": code, "rate_hz": rate, "seconds": seconds,
+        "exit_code": code, "rate_hz": rate, "seconds": seconds, "realtime_priority": priority,
         "achieved_rate_hz": (len(stamps) - 1) / ((stamps[-1] - stamps[0]) * 1e-9) if len(stamps) > 1 else None,
         "achieved_rate_wall_hz": (len(arrival) - 1) / (arrival[-1] - arrival[0]) if len(arrival) > 1 else None,
         "received": int(len(js)), "ticks": status["ticks"],
@@ -176,7 +177,8 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0, help="length of each run (default 60 s)")
     ap.add_argument("--recorder-seconds", type=float, default=None, help="length of the recorder run (default --seconds)")
     ap.add_argument("--keep", default=None, help="make the temp folder in this folder (and look at it afterwards)")
-    ap.add_argument("--only", default="sim,recorder,fleet", help="comma-separated subset of sim, recorder, fleet")
+    ap.add_argument("--only", default="sim,sim_fifo,recorder,fleet",
+                    help="comma-separated subset of sim, sim_fifo (the sim under SCHED_FIFO: needs root), recorder, fleet")
     a = ap.parse_args()
     parts = [p.strip() for p in a.only.split(",") if p.strip()]
     out = {"machine": {"cpus": os.cpu_count(), "load_at_start": _load()}}
@@ -184,6 +186,8 @@ def main() -> int:
         tmp = Path(d)
         if "sim" in parts:
             out["sim_1000hz"] = bench_sim(tmp, a.seconds)
+        if "sim_fifo" in parts:
+            out["sim_1000hz_fifo"] = bench_sim(tmp, a.seconds, priority=10)
         if "recorder" in parts:
             out["recorder_1000hz_3_topics"] = bench_recorder(tmp, a.recorder_seconds or a.seconds)
         if "fleet" in parts:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import sys
 import threading
 import time
@@ -47,7 +48,6 @@ from std_srvs.srv import SetBool, Trigger
 from furl_twin import schema
 from furl_twin.errors import ConfigError, FurlTwinError, ParameterError
 from furl_twin.model import params as P
-from furl_twin.model.frames import heading_to_met_dir, wrap_angle
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.sim.runner import initial_outputs
@@ -66,6 +66,11 @@ JS_COLS = tuple([COL[a], COL[b], COL[c]] for a, b, c in (("yaw", "furl", "rotor_
                                                          ("yaw_rate", "furl_rate", "rotor_speed"),
                                                          ("yaw_moment", "furl_moment", "rotor_torque")))
 FORCE_COLS = [COL["force_x"], COL["force_y"], COL["force_z"]]
+
+
+def _wrap(a: float) -> float:
+    """Radians wrapped to [−π, π) (display only: the diagnostics' degrees)."""
+    return (float(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def fleet_namespace(i: int) -> str:
@@ -108,6 +113,11 @@ NODE_PARAMS: dict[str, tuple[Any, ParameterDescriptor]] = {
     "lockstep": (True, _desc(_B, "fast mode: step only with the /wind sample stamped at the current sim time")),
     "lockstep_timeout_s": (2.0, _desc(_D, "fast mode: longest wait for that sample before holding the last wind "
                                           "(WARN) [s]", lo=0.001, hi=3600.0, read_only=False)),
+    "busy_wait_s": (0.0, _desc(_D, "realtime mode: spin instead of sleeping for the last this-many seconds before "
+                                  "each tick (costs CPU; removes wake-up latency, e.g. of a virtual machine) [s]",
+                               lo=0.0, hi=0.01)),
+    "realtime_priority": (0, _desc(_I, "realtime mode: SCHED_FIFO priority of the step thread (needs root or "
+                                       "CAP_SYS_NICE); 0 keeps the normal scheduler", lo=0, hi=99)),
     "diagnostics_period_s": (1.0, _desc(_D, "Period of /diagnostics [s] (sim time in fast mode)", lo=0.01, hi=3600.0)),
 }
 
@@ -124,14 +134,29 @@ class _Wind:
     order: deque = field(default_factory=lambda: deque(maxlen=256))
 
 
+class _Ring:
+    """The last `size` values of a float series, in a preallocated array (no per-tick allocation)."""
+
+    def __init__(self, size: int):
+        self.buf = np.zeros(size)
+        self.n = 0
+
+    def add(self, x: float) -> None:
+        self.buf[self.n % len(self.buf)] = x
+        self.n += 1
+
+    def values(self) -> np.ndarray:
+        return self.buf[:min(self.n, len(self.buf))] if self.n else np.zeros(1)
+
+
 @dataclass
 class _Stats:
     ticks: int = 0
     overruns: int = 0
     slips: int = 0
-    lateness: deque = field(default_factory=lambda: deque(maxlen=4096))
-    work: deque = field(default_factory=lambda: deque(maxlen=4096))  # s per tick, realtime
-    jitter: deque = field(default_factory=lambda: deque(maxlen=1 << 17))  # |start period - nominal| s, realtime
+    lateness: _Ring = field(default_factory=lambda: _Ring(4096))  # tick start - due, s (realtime)
+    work: _Ring = field(default_factory=lambda: _Ring(4096))  # s per tick (realtime)
+    jitter: _Ring = field(default_factory=lambda: _Ring(1 << 17))  # |start interval - period|, s (realtime)
     overruns_after_1s: int = 0
     faults: int = 0
     lockstep_timeouts: int = 0
@@ -172,6 +197,8 @@ class SimNode(Node):
         self.lockstep_timeout_s = float(own["lockstep_timeout_s"])
         self.wind_max_age_s = float(own["wind_max_age_s"])
         self.diag_period = float(own["diagnostics_period_s"])
+        self.realtime_priority = int(own["realtime_priority"])
+        self.busy_wait_s = float(own["busy_wait_s"])
 
         from furl_twin.io.config import build_spec
 
@@ -191,8 +218,11 @@ class SimNode(Node):
         self._last_start: float | None = None
         self._run_start = 0.0
         self._period = _Period()
-        self._last_period = {"achieved_rate_hz": None, "overruns": 0, "faults": 0}
+        self._last_period = {"achieved_rate_hz": None, "overruns": 0, "faults": 0, "lateness_p99_ms": "",
+                             "lateness_max_ms": ""}
         self._diag_ticks = max(1, int(round(self.diag_period * self.rate_hz)))
+        self._diag_pending: deque = deque()
+        self._diag_cost = 1e-3  # s per status, a running estimate
         self._paused = False
         self._fresh = True  # the state was (re)set: compute its loads before publishing
         self._out_row: np.ndarray | None = None  # (n, NOUT) state and loads at the current tick
@@ -364,12 +394,24 @@ class SimNode(Node):
             if self.mode == "fast":
                 self._loop_fast()
             else:
+                self._set_priority()
                 self._loop_realtime()
         except Exception as e:  # the step thread must not die silently: say why and stop the process
             self.error = f"stepping stopped: {type(e).__name__}: {e}"
             self.get_logger().fatal(self.error)
         finally:
             self.finished.set()
+
+    def _set_priority(self) -> None:
+        """Run the step thread under SCHED_FIFO when asked: the OS then wakes it on time and does
+        not preempt it for ordinary processes (its duty is a few percent of a core)."""
+        if self.realtime_priority <= 0:
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
+        except (OSError, AttributeError) as e:
+            self.get_logger().warn(f"realtime_priority {self.realtime_priority}: not granted ({e}); "
+                                   "stepping with the normal scheduler")
 
     def _n_steps(self) -> int | None:
         return int(round(self.duration_s * self.rate_hz)) if self.duration_s > 0 else None
@@ -395,12 +437,14 @@ class SimNode(Node):
             time.sleep(0.01)
 
     def _tick(self, k: int, stamp: int, n_steps: int | None) -> bool:
-        """Tick k at stamp: take the wind, publish the state, then advance; False once the run is done."""
+        """Tick k at stamp: take the wind, publish the state, then advance; False once the run is done.
+
+        Diagnostics due at this tick are queued; `_flush_diagnostics` publishes them (in real time:
+        in the slack before the next tick, so they never delay the state)."""
         wind = self._wind_for(k, stamp)
         self._publish_state(stamp, wind)
         t = self._sim_time(k)
-        for i in self._diag_due(k):
-            self._publish_diagnostic(i, stamp, t)
+        self._diag_pending.extend((i, stamp, t) for i in self._diag_due(k))
         if n_steps is not None and k >= n_steps:
             return False
         self._step(wind)
@@ -417,7 +461,9 @@ class SimNode(Node):
                     break
                 stamp = self._stamp_ns(self.k)
                 self._publish_clock(stamp)
-                if not self._tick(self.k, stamp, n_steps):
+                go_on = self._tick(self.k, stamp, n_steps)
+                self._flush_diagnostics(None)
+                if not go_on:
                     break
 
     def _loop_realtime(self) -> None:
@@ -444,9 +490,10 @@ class SimNode(Node):
             due = anchor_mono + (k - k_anchor) * self.period
             now = time.monotonic()
             if due > now:
-                if self._stop.wait(due - now):
+                if due - now > self.busy_wait_s and self._stop.wait(due - now - self.busy_wait_s):
                     break
-                now = time.monotonic()
+                while (now := time.monotonic()) < due:  # the last busy_wait_s: spin, do not sleep
+                    pass
             late = now - due
             if late > MAX_LAG_S:  # too far behind to catch up: start the schedule again from now
                 anchor_mono, anchor_ros, k_anchor = now, clock.now().nanoseconds, k
@@ -456,19 +503,22 @@ class SimNode(Node):
             with self._cond:
                 if self._paused:
                     continue
-                self._stats.lateness.append(late)
+                self._stats.lateness.add(late)
                 if self._last_start is not None:
-                    self._stats.jitter.append(abs(now - self._last_start - self.period))
+                    self._stats.jitter.add(abs(now - self._last_start - self.period))
                 self._last_start = now
-                if not self._tick(k, stamp, n_steps):
-                    break
+                go_on = self._tick(k, stamp, n_steps)
             done = time.monotonic()
-            self._stats.work.append(done - now)
+            self._stats.work.add(done - now)
             if done > due + self.period:
                 self._stats.overruns += 1
                 self._period.overruns += 1
                 if due - self._run_start >= 1.0:
                     self._stats.overruns_after_1s += 1
+            self._flush_diagnostics(due + self.period - self.busy_wait_s)
+            if not go_on:
+                self._flush_diagnostics(None)
+                break
 
     def _step(self, wind: np.ndarray) -> None:
         """Advance one interval holding `wind`; undo a step whose result is not finite (lock held).
@@ -535,6 +585,19 @@ class SimNode(Node):
                     f"{math.hypot(*w.xy):.2f} m/s", age)
         return OK, "/wind", "/wind fresh", age
 
+    def _flush_diagnostics(self, before: float | None) -> None:
+        """Publish queued statuses; with `before` (monotonic) only while one more fits before it,
+        unless the queue holds more than two periods' worth (then they go out regardless)."""
+        while self._diag_pending:
+            if before is not None and len(self._diag_pending) <= 2 * self.n:
+                if before - time.monotonic() < 1.2 * self._diag_cost:
+                    return
+            t0 = time.monotonic()
+            with self._cond:
+                i, stamp, t = self._diag_pending.popleft()
+                self._publish_diagnostic(i, stamp, t)
+            self._diag_cost = 0.8 * self._diag_cost + 0.2 * (time.monotonic() - t0)
+
     def _diag_due(self, k: int) -> range:
         """Turbines whose /diagnostics are due at tick k: one period's worth spread over its ticks,
         so a fleet publishes a few per tick instead of all at once (lock held)."""
@@ -547,15 +610,16 @@ class SimNode(Node):
         """Close the diagnostics period: keep its figures for the statuses, start a new one."""
         p, now = self._period, time.monotonic()
         span = now - p.start
+        late = self._stats.lateness.values()
         self._last_period = {
             "achieved_rate_hz": (p.ticks / span) if (self.mode == "realtime" and span > 0 and p.start) else None,
-            "overruns": p.overruns, "faults": p.faults}
+            "overruns": p.overruns, "faults": p.faults,
+            "lateness_p99_ms": f"{np.percentile(late, 99) * 1e3:.3f}", "lateness_max_ms": f"{late.max() * 1e3:.3f}"}
         self._period = _Period(start=now)
 
     def _publish_diagnostic(self, i: int, stamp_ns: int, t_sim: float) -> None:
         """Publish turbine i's status (lock held)."""
         s, lp = self._stats, self._last_period
-        late = np.array(s.lateness) if s.lateness else np.zeros(1)
         d = self._out_row if self._out_row is not None else np.zeros((self.n, len(OUT_NAMES)))
         level, source, text, age = self._wind_status(i, t_sim)
         notes = [text]
@@ -578,16 +642,16 @@ class SimNode(Node):
             "achieved_rate_hz": "" if achieved is None else f"{achieved:.3f}",
             "sim_time_s": f"{t_sim:.6f}", "ticks": str(s.ticks), "paused": str(self._paused).lower(),
             "overruns": str(s.overruns), "overruns_last_period": str(lp["overruns"]), "slips": str(s.slips),
-            "lateness_p99_ms": f"{np.percentile(late, 99) * 1e3:.3f}", "lateness_max_ms": f"{late.max() * 1e3:.3f}",
+            "lateness_p99_ms": lp["lateness_p99_ms"], "lateness_max_ms": lp["lateness_max_ms"],
             "wind_source": source, "wind_age_s": "" if age is None else f"{age:.3f}",
             "wind_speed_mps": f"{math.hypot(*wxy):.3f}",
-            "wind_direction_deg": f"{float(heading_to_met_dir(math.atan2(wxy[1], wxy[0]))):.2f}",
+            "wind_direction_deg": f"{(270.0 - math.degrees(math.atan2(wxy[1], wxy[0]))) % 360.0:.2f}",
             "wind_messages": str(self._winds[i].received), "wind_rejected": str(self._winds[i].rejected),
             "lockstep_timeouts": str(s.lockstep_timeouts),
             "stop_contact": "lower" if contact < 0 else "upper" if contact > 0 else "none",
-            "yaw_deg": f"{math.degrees(float(wrap_angle(d[i, COL['yaw']]))):.3f}",
+            "yaw_deg": f"{math.degrees(_wrap(d[i, COL['yaw']])):.3f}",
             "furl_deg": f"{math.degrees(d[i, COL['furl']]):.3f}",
-            "yaw_error_deg": f"{math.degrees(float(wrap_angle(d[i, COL['yaw_error']]))):.3f}",
+            "yaw_error_deg": f"{math.degrees(_wrap(d[i, COL['yaw_error']])):.3f}",
             "integrator": "RK4", "physics_dt_s": f"{self.twin.dt:.6g}",
             "substeps": str(max(1, int(math.ceil(self.period / self.twin.dt - 1e-9)))),
             "integrator_faults": str(s.faults),
@@ -655,9 +719,7 @@ class SimNode(Node):
     def status(self) -> dict[str, Any]:
         """Counters for benchmarks and `furl-twin up`'s summary."""
         with self._cond:
-            late = np.array(self._stats.lateness) if self._stats.lateness else np.zeros(1)
-            work = np.array(self._stats.work) if self._stats.work else np.zeros(1)
-            jit = np.array(self._stats.jitter) if self._stats.jitter else np.zeros(1)
+            late, work, jit = self._stats.lateness.values(), self._stats.work.values(), self._stats.jitter.values()
             return {"work_p99_ms": float(np.percentile(work, 99) * 1e3), "work_max_ms": float(work.max() * 1e3),
                     "period_jitter_p99_ms": float(np.percentile(jit, 99) * 1e3),
                     "period_jitter_max_ms": float(jit.max() * 1e3), "overruns_after_1s": self._stats.overruns_after_1s,
