@@ -1,0 +1,43 @@
+"""`furl-twin run`: the JSON contract, the bag (read back by rosbags) and the CSV."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "furl_twin", "run", *args], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_json_bag_and_csv(tmp_path):
+    bag, csv = tmp_path / "r.mcap", tmp_path / "r.csv"
+    r = _run("--wind", "constant:14,250", "--duration", "60", "--out", str(bag), "--csv", str(csv), "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    for k in ("sim_time_s", "wall_time_s", "realtime_factor", "max_furl_deg", "max_abs_yaw_error_deg"):
+        assert isinstance(s[k], float)
+    assert set(s["final"]) >= {"yaw_deg", "furl_deg", "yaw_error_deg"}
+    assert s["sim_time_s"] == 60.0 and s["max_furl_deg"] > 20.0  # 14 m/s furls the paper turbine
+    heading = math.degrees(math.atan2(math.sin(math.radians(270 - 250)), math.cos(math.radians(270 - 250))))
+    assert abs(s["final"]["yaw_deg"] - s["final"]["yaw_error_deg"] - heading) < 1e-6
+    with AnyReader([bag]) as reader:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        assert topics == {"/joint_states": "sensor_msgs/msg/JointState", "/wind": "geometry_msgs/msg/Vector3Stamped",
+                          "/rotor/thrust": "geometry_msgs/msg/WrenchStamped"}
+        joints = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                  if c.topic == "/joint_states"]
+    assert len(joints) == 6001 and list(joints[0].name) == ["yaw", "furl", "rotor"]
+    data = np.genfromtxt(csv, delimiter=",", names=True)
+    assert data.size == 6001
+    np.testing.assert_allclose(np.degrees(joints[-1].position[1]), data["furl_deg"][-1], atol=1e-6)
+    assert abs(data["furl_deg"][-1] - s["final"]["furl_deg"]) < 1e-6
+    again = _run("--duration", "1", "--out", str(bag))
+    assert again.returncode == 2 and "never overwrites" in again.stderr
