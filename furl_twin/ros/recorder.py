@@ -37,7 +37,7 @@ from furl_twin.ros import params as RP
 
 NODE_NAME = "furl_twin_recorder"
 TWIN_TOPICS = re.compile(r"^(/turbine_\d{3})?/(joint_states|rotor/thrust|wind|diagnostics)$|^/clock$")
-DEPTH = 1000
+DEPTH = 2000  # messages a subscription holds while the recorder catches up (2 s at 1 kHz)
 INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unset one
 
 

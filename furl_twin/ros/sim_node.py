@@ -236,7 +236,7 @@ class SimNode(Node):
 
         # ------------------------------------------------------------- topics and services
         self.ns = [""] if self.n == 1 else [fleet_namespace(i) for i in range(self.n)]
-        depth = max(10, int(self.rate_hz))
+        depth = max(10, int(2 * self.rate_hz))  # two seconds: a subscriber may stall that long and lose nothing
         self.qos_out = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                                   reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
         qos_wind = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)

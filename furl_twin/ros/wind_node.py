@@ -77,7 +77,8 @@ class WindNode(Node):
         self.sources = [base.variant(i) for i in range(self.n)]
         self.duration = base.duration
         topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(100, int(2 * self.rate_hz)),
+                         reliability=ReliabilityPolicy.RELIABLE)  # two seconds of history
         self._pubs = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, t, qos, tap, self.n > 1) for t in topics]
         self._pack = M.vector3_packer([FRAME] * self.n)
         self._vec = self._pack.view("vector")
