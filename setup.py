@@ -16,6 +16,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/airfoils", glob("config/airfoils/*")),
+        ("share/" + package_name + "/config/swrt", glob("config/swrt/*")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
     ],

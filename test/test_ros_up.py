@@ -123,3 +123,20 @@ def test_sim_takes_a_params_file_or_a_config(env, ros_args, source):
     assert code == 0, out
     assert source in out
     assert json.loads([ln for ln in out.splitlines() if ln.startswith("{")][-1])["ticks"] == 50
+
+
+def test_up_streams_the_twin_to_rerun(env):
+    from rerun.chunk import RrdReader
+
+    rrd = env[0] / "up.rrd"
+    s = up(env, "rerun", "--fast", "--duration", "5", "--rate", "50", "--rerun", str(rrd))
+    assert s["rerun"] == str(rrd.resolve())
+    yaw, n = [], 0
+    for chunk in RrdReader(str(rrd)).stream():
+        if chunk.entity_path == "/plots/yaw/twin" and not chunk.is_static:
+            d = chunk.to_record_batch().to_pydict()
+            yaw += [v[0] for v in d["Scalars:scalars"] if v is not None]
+            n += chunk.num_rows
+    assert n == 251  # one row per published joint state: t = 0 and 250 steps
+    o = offline(5.0, 50.0, parse_wind_spec(SPEC))
+    assert yaw[-1] == pytest.approx(np.degrees(o.yaw[-1, 0]), abs=1e-6)

@@ -31,6 +31,9 @@ def add_arguments(p) -> None:
     p.add_argument("--fast", action="store_true", help="as fast as possible in lockstep on /clock")
     add_fleet(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
+                   help="stream the (first) turbine to Rerun as it runs: 'spawn' (default), 'serve', a "
+                        "rerun+http:// URL, or a FILE.rrd written as it goes")
     add_ros_args(p)
 
 
@@ -53,13 +56,20 @@ def build(args):
     wind_ov = [Parameter("spec", value=args.wind), Parameter("rate_hz", value=float(args.rate)),
                Parameter("fleet", value=fleet), Parameter("fleet_offset_s", value=offset)]
     recorder = {}
+    live = RerunTap(args.rerun) if getattr(args, "rerun", None) else None
+    args._rerun_tap = live
 
     def tap(outlet, data, time_ns):
-        recorder["node"].record_local(outlet, data, time_ns)
+        if "node" in recorder:
+            recorder["node"].record_local(outlet, data, time_ns)
+        if live is not None:
+            live(outlet, data, time_ns)
 
-    kw = {"tap": tap} if args.record else {}
+    kw = {"tap": tap} if (args.record or live is not None) else {}
     wind = WindNode(parameter_overrides=wind_ov, linked=True, **kw)
     sim = SimNode(parameter_overrides=sim_ov, wind_link=wind, **kw)
+    if live is not None:
+        live.attach(sim)
     nodes = [sim, wind]
     if args.record:
         local = [o.topic for o in sim.outlets() + wind.outlets()]
@@ -68,6 +78,49 @@ def build(args):
             Parameter("use_sim_time", value=bool(args.fast))], local_topics=local)
         nodes.append(recorder["node"])
     return nodes
+
+
+class RerunTap:
+    """Streams the first turbine's published joint states, wind and thrust to Rerun (`up --rerun`)."""
+
+    def __init__(self, target: str):
+        self.target = target
+        self.stream = None
+        self.wind = None
+        self.thrust = None
+        self.prefix = ""
+
+    def attach(self, sim) -> None:
+        from furl_twin.io.rerun_export import RerunStream
+
+        self.prefix = "/turbine_001/" if sim.n > 1 else "/"
+        self.stream = RerunStream(sim.twin.values[0], self.target, title="furl-twin up")
+
+    def __call__(self, outlet, data, time_ns: int) -> None:
+        import numpy as np
+
+        from furl_twin.io.bag import cdr
+
+        if self.stream is None:
+            return
+        topic = outlet.topic
+        if topic == self.prefix + "wind":
+            v = cdr.decode(outlet.msgtype, data)["vector"]
+            self.wind = np.array([v["x"], v["y"]])
+        elif topic == self.prefix + "rotor/thrust":
+            f = cdr.decode(outlet.msgtype, data)["wrench"]["force"]
+            self.thrust = np.array([f["x"], f["y"], f["z"]])
+        elif topic == self.prefix + "joint_states":
+            m = cdr.decode(outlet.msgtype, data)
+            pos, vel = list(m["position"]), list(m["velocity"])
+            wind = self.wind if self.wind is not None else np.zeros(2)
+            self.stream.log(time_ns * 1e-9, pos[0], pos[1], wind, thrust=self.thrust,
+                            rotor_speed=vel[2] if len(vel) > 2 else None)
+
+    def close(self) -> None:
+        if self.stream is not None:
+            self.stream.close()
+            self.stream = None
 
 
 def run(args) -> int:
@@ -100,6 +153,10 @@ def run(args) -> int:
             "cpu_s": cpu, "cpu_percent_per_turbine": 100.0 * cpu / wall / sim.n if wall > 0 else math.nan,
             "max_rss_mb": r1.ru_maxrss / 1024.0,
         })
+        live = getattr(args, "_rerun_tap", None)
+        if live is not None:
+            live.close()
+            summary["rerun"] = str(Path(live.target).resolve()) if live.target.endswith(".rrd") else live.target
         for n in nodes:
             if isinstance(n, RecorderNode):
                 summary["bag"] = str(n.path)

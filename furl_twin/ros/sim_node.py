@@ -682,7 +682,7 @@ class SimNode(Node):
         """Refuse changes the running physics step cannot resolve (stiffer stops need a restart)."""
         for v in self.twin.values:
             new = schema.validate_values({**v, **changes})
-            need = self.twin._stable_dt(new)
+            need = self.twin.stable_dt(new)
             if need < self.twin.dt * (1.0 - 1e-12):
                 names = ", ".join(sorted(changes))
                 raise ParameterError(f"{names}: needs a physics step of {need * 1e3:.3g} ms, below the running "

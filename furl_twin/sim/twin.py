@@ -101,7 +101,7 @@ class Twin:
         self._grids = (float(spec.vane_alpha[0]), da, float(spec.vane_alpha.size),
                        float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size), float(spec.gen_speed.size))
         self.params = np.empty((self.n, P.NP))
-        self.dt = min(self._stable_dt(v) for v in self.values)
+        self.dt = min(self.stable_dt(v) for v in self.values)
         for j, v in enumerate(self.values):
             self.params[j] = P.pack(v, geometry.from_values(v), self.dt, self._grids)
         self.x = np.zeros((self.n, L.NX))
@@ -109,7 +109,7 @@ class Twin:
         self.reset()
 
     # ------------------------------------------------------------------ set-up
-    def _stable_dt(self, v: dict) -> float:
+    def stable_dt(self, v: dict) -> float:
         """The configured step, reduced so the stiffest stop and its damper stay well resolved."""
         g = geometry.from_values(v)
         j2 = v["MT"] * g.tail_radius() ** 2 + v["J_ot"]
