@@ -48,11 +48,13 @@ def _batch(config: str, n: int, duration: float, repeat: int) -> dict:
     t = np.arange(int(duration * 100)) / 100.0
     w = parse_wind_spec("sine:12,3,50").velocity(t)
     best = None
+    tw = Twin(spec, n=n, overrides=overrides)
+    tw.warm_up()
+    buf = tw.output_buffer(t.size)
     for _ in range(repeat):
-        tw = Twin(spec, n=n, overrides=overrides)
-        tw.warm_up()
+        tw.reset()
         t0 = time.perf_counter()
-        tw.advance(w, 0.01)
+        tw.advance(w, 0.01, out=buf)
         el = time.perf_counter() - t0
         best = el if best is None else min(best, el)
     return {"config": os.path.basename(config), "turbines": n, "sim_time_s": duration, "wall_time_s": best,

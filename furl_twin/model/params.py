@@ -15,7 +15,7 @@ _NAMES = (
     "RHO G MT JOT JGY R TSR ASHIFT THRUST_AXIS THRUST_SCALE JROT GEAR VANE_AREA VANE_SCALE "
     "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
     "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT "
-    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N GEN_N"
+    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N GEN_N YAW_ARM2"
 ).split()
 for _i, _n in enumerate(_NAMES):
     globals()[_n] = _i
@@ -63,6 +63,10 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
     p[VANE_A0:GEN_N + 1] = grids
+    # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
+    ex, ey = g.rotor_axis[1], -g.rotor_axis[0]
+    re = g.rotor_center[0] * ex + g.rotor_center[1] * ey
+    p[YAW_ARM2] = re * re + 0.25 * v["R"] ** 2 * (ex * ex + ey * ey)
     k = g.furl_axis
     p[RC:RC + 3], p[RAX:RAX + 3], p[HINGE:HINGE + 3], p[K:K + 3] = g.rotor_center, g.rotor_axis, g.hinge, k
     for base, vec in ((T_PAR, g.tail_cm - g.hinge), (V_PAR, g.vane_ac - g.hinge), (C_PAR, g.vane_chord), (S_PAR, g.vane_span)):

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q = range(7)
-NROWS = 7
+VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
+NROWS = 8  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 
 def stack(rows: dict[int, np.ndarray]) -> np.ndarray:

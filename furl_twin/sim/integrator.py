@@ -34,7 +34,7 @@ def _rk4(x, wx, wy, p, T, h, k1, k2, k3, k4, xt, aux):
         x[4] = k1[5]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=True, error_model="numpy")
 def _advance_one(x, wind, interval, nsub, p, T, out, j):
     k1 = np.empty(NX)
     k2 = np.empty(NX)
@@ -54,18 +54,20 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
             out[j, s, NX + i] = aux[i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=True, error_model="numpy")
 def advance_serial(x, wind, interval, nsub, params, T, out):
     """Advance every turbine j of x (n, NX) through wind (steps, n, 2); fill out (n, steps, NOUT)."""
     for j in range(x.shape[0]):
         _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def advance_parallel(x, wind, interval, nsub, params, T, out):
-    """As advance_serial, turbines spread over the cores."""
-    for j in prange(x.shape[0]):
-        _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
+@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
+def advance_parallel(x, wind, interval, nsub, params, T, out, threads):
+    """As advance_serial, turbines dealt round-robin to `threads` threads (neighbours in a sweep cost alike)."""
+    nt = min(threads, x.shape[0])
+    for t in prange(nt):
+        for j in range(t, x.shape[0], nt):
+            _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
 
 @njit(cache=True, error_model="numpy")

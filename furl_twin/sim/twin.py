@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
+from numba import get_num_threads
 
 from furl_twin import schema
 from furl_twin.errors import ConfigError, ParameterError
@@ -71,6 +72,12 @@ class Outputs:
         return self.data[:, :, i]
 
 
+def _ctv(spec: TurbineSpec) -> np.ndarray:
+    """2 C_T − λ dC_T/dλ on the TSR grid: ∂T/∂V at constant rotor speed is ½ρπR²V times this."""
+    ct = np.asarray(spec.rotor_ct, dtype=float)
+    return 2.0 * ct - np.asarray(spec.rotor_tsr) * np.gradient(ct, spec.rotor_tsr)
+
+
 def _uniform_step(x: np.ndarray, what: str) -> float:
     d = np.diff(x)
     if x.size < 2 or not np.allclose(d, d[0], rtol=1e-9, atol=1e-12):
@@ -97,7 +104,7 @@ class Twin:
         dtsr = _uniform_step(spec.rotor_tsr, "rotor tables")
         self._T = tables.stack({tables.VANE_CL: spec.vane_cl, tables.VANE_CD: spec.vane_cd, tables.CT: spec.rotor_ct,
                                 tables.CQ: spec.rotor_cq, tables.AIND: spec.rotor_a, tables.GEN_W: spec.gen_speed,
-                                tables.GEN_Q: spec.gen_torque})
+                                tables.GEN_Q: spec.gen_torque, tables.CTV: _ctv(spec)})
         self._grids = (float(spec.vane_alpha[0]), da, float(spec.vane_alpha.size),
                        float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size), float(spec.gen_speed.size))
         self.params = np.empty((self.n, P.NP))
@@ -156,8 +163,15 @@ class Twin:
             self.params[j] = row
 
     # ------------------------------------------------------------------ stepping
-    def advance(self, wind_xy: np.ndarray, interval: float, parallel: bool | None = None) -> Outputs:
-        """Integrate len(wind_xy) intervals; wind_xy (steps, 2) for all turbines or (steps, n, 2)."""
+    def output_buffer(self, steps: int) -> np.ndarray:
+        """A reusable buffer for `advance(..., out=)` (n, steps, columns): no allocation per call."""
+        return np.empty((self.n, int(steps), integrator.NOUT))
+
+    def advance(self, wind_xy: np.ndarray, interval: float, parallel: bool | None = None,
+                out: np.ndarray | None = None) -> Outputs:
+        """Integrate len(wind_xy) intervals; wind_xy (steps, 2) for all turbines or (steps, n, 2).
+
+        `out`: optional buffer from `output_buffer(steps)`, filled and viewed by the result."""
         w = np.asarray(wind_xy, dtype=float)
         if w.ndim == 2:
             w = np.broadcast_to(w[:, None, :], (w.shape[0], self.n, 2))
@@ -167,11 +181,16 @@ class Twin:
             raise ValueError("wind_xy contains non-finite values")
         w = np.ascontiguousarray(w)
         nsub = max(1, int(math.ceil(interval / self.dt - 1e-9)))
-        out = np.empty((self.n, w.shape[0], integrator.NOUT))
+        if out is None:
+            out = np.empty((self.n, w.shape[0], integrator.NOUT))
+        elif out.shape != (self.n, w.shape[0], integrator.NOUT) or out.dtype != np.float64 or not out.flags.c_contiguous:
+            raise ValueError(f"out must be a float64 C-contiguous buffer of shape {(self.n, w.shape[0], integrator.NOUT)}")
         # threads pay off only for enough work (thread start-up dominates short advances)
         par = (self.n >= 4 and w.shape[0] * self.n >= 50_000) if parallel is None else parallel
-        fn = integrator.advance_parallel if par else integrator.advance_serial
-        fn(self.x, w, float(interval), nsub, self.params, self._T, out)
+        if par:
+            integrator.advance_parallel(self.x, w, float(interval), nsub, self.params, self._T, out, get_num_threads())
+        else:
+            integrator.advance_serial(self.x, w, float(interval), nsub, self.params, self._T, out)
         t = self.t + interval * np.arange(1, w.shape[0] + 1)
         self.t = float(t[-1]) if t.size else self.t
         return Outputs(t=t, data=out.transpose(1, 0, 2), wind=w)

@@ -27,7 +27,7 @@ from numba import njit
 from furl_twin.model import params as P
 from furl_twin.model.rotor import fixed_tsr, free_speed
 from furl_twin.model.vane import polar_vane
-from furl_twin.model.tables import CT, GEN_Q, GEN_W, lookup, lookup_xy
+from furl_twin.model.tables import CTV, GEN_Q, GEN_W, lookup, lookup_xy
 from furl_twin.model.wake import parabolic
 
 NAME = "lagrange"
@@ -165,15 +165,11 @@ def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
     m = az * (gen if p[P.ROTOR_MODEL] == 1.0 else torque)
     vn = abs(v_axial)
     if vn > 1e-6 and thd != 0.0:
-        t0, dtt, nt = p[P.TSR0], p[P.DTSR], int(p[P.TSR_N])
         lam = p[P.TSR] if p[P.ROTOR_MODEL] == 0.0 else abs(omega) * radius / vn
-        c0 = lookup(T, CT, t0, dtt, nt, lam)
-        slope = (lookup(T, CT, t0, dtt, nt, lam + dtt) - lookup(T, CT, t0, dtt, nt, lam - dtt)) / (2.0 * dtt)
-        dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * (2.0 * c0 - lam * slope)
+        ctv = lookup(T, CTV, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]), lam)
+        dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * ctv
         if dtdv > 0.0:
-            ex, ey = ay, -ax
-            re = p[P.RC] * ex + p[P.RC + 1] * ey
-            m -= dtdv * (re * re + 0.25 * radius * radius * (ex * ex + ey * ey)) * thd
+            m -= dtdv * p[P.YAW_ARM2] * thd
     return m
 
 
