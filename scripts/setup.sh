@@ -7,6 +7,11 @@ PY="${PYTHON:-python3}"
 if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
-"$VENV/bin/python" -m pip install --quiet --upgrade pip
-"$VENV/bin/python" -m pip install --quiet -e '.[dev]'
+LOG="$VENV/install.log"
+echo "installing furl_twin and its dependencies into $VENV (log: $LOG) ..."
+if ! { "$VENV/bin/python" -m pip install --upgrade pip && "$VENV/bin/python" -m pip install -e '.[dev]'; } > "$LOG" 2>&1; then
+  tail -n 30 "$LOG" >&2
+  echo "setup failed; the whole log is $LOG" >&2
+  exit 1
+fi
 echo "furl_twin installed in $VENV"
