@@ -17,6 +17,17 @@ def _plt():
     return plt
 
 
+def _save(fig, path: str | Path, dpi: int = 110, suptitle: str | None = None) -> Path:
+    """Title, lay out, write and close a figure; the written path."""
+    if suptitle is not None:
+        fig.suptitle(suptitle)
+    fig.tight_layout()
+    p = Path(path)
+    fig.savefig(p, dpi=dpi)
+    _plt().close(fig)
+    return p
+
+
 def _label(param: str | None, value: float | None) -> str:
     if param is None:
         return "design point"
@@ -64,12 +75,7 @@ def sweep_figure(curves, path: str | Path, title: str = "") -> Path:
     ax[0, 1].legend(fontsize=8, loc="best")
     if any(c.unstable.size for c in curves):
         fig.text(0.01, 0.005, "dots: unstable equilibria; x: not settled", fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    p = Path(path)
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, path, dpi=110, suptitle=title)
 
 
 def tc_figure(curves, path: str | Path, title: str = "") -> Path | None:
@@ -98,12 +104,7 @@ def tc_figure(curves, path: str | Path, title: str = "") -> Path | None:
         ins.set_xlabel(withtc[0].param, fontsize=7)
         ins.set_ylabel("v_enter", fontsize=7)
         ins.tick_params(labelsize=7)
-    fig.suptitle(title)
-    fig.tight_layout()
-    p = Path(path)
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, path, dpi=110, suptitle=title)
 
 
 def thresholds_figure(curves, path: str | Path, title: str = "") -> Path | None:
@@ -124,11 +125,7 @@ def thresholds_figure(curves, path: str | Path, title: str = "") -> Path | None:
     ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title(title)
-    fig.tight_layout()
-    p = Path(path)
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, path, dpi=110)
 
 
 def roadmap_figure(rows, path: str | Path, title: str = "") -> Path:
@@ -154,12 +151,7 @@ def roadmap_figure(rows, path: str | Path, title: str = "") -> Path:
         a.axis("off")
     axs[0, 0].set_ylabel("wind speed (m/s)")
     axs[0, 0].legend(fontsize=7)
-    fig.suptitle(title)
-    fig.tight_layout()
-    p = Path(path)
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    return p
+    return _save(fig, path, dpi=100, suptitle=title)
 
 
 def timelines_figure(runs, path: str | Path, title: str = "") -> Path:
@@ -177,12 +169,7 @@ def timelines_figure(runs, path: str | Path, title: str = "") -> Path:
         a.grid(alpha=0.3)
     axs[0, 0].legend(fontsize=7, loc="upper left")
     axs[-1, 0].set_xlabel("time (s)")
-    fig.suptitle(title)
-    fig.tight_layout()
-    p = Path(path)
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    return p
+    return _save(fig, path, dpi=100, suptitle=title)
 
 
 def oscillation_figure(osc, modes, path: str | Path, title: str = "") -> Path:
@@ -202,12 +189,7 @@ def oscillation_figure(osc, modes, path: str | Path, title: str = "") -> Path:
         a.set_ylabel(f"{name} oscillation period (s)")
         a.grid(alpha=0.3)
     ax[0].legend(fontsize=7)
-    fig.suptitle(title)
-    fig.tight_layout()
-    p = Path(path)
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    return p
+    return _save(fig, path, dpi=100, suptitle=title)
 
 
 def power_figure(curves_power: Sequence, path: str | Path, title: str = "") -> Path:
@@ -226,8 +208,4 @@ def power_figure(curves_power: Sequence, path: str | Path, title: str = "") -> P
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title(title)
-    fig.tight_layout()
-    p = Path(path)
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, path, dpi=110)
