@@ -635,13 +635,10 @@ def twin_samples(c: Comparison) -> dict[str, np.ndarray]:
         parts = [np.interp(t[c.run.seg_of == i], out.t, out.data[:, 0, k]) for i, out in enumerate(c.run.outputs or [])]
         cols[name] = np.concatenate(parts)
     from furl_twin.model import geometry as geom
+    from furl_twin.model.frames import rotor_frame
 
-    a = geom.from_values(c.spec.values).rotor_axis
-    lat = np.cross([0.0, 0.0, 1.0], a)
-    lat /= np.linalg.norm(lat)
-    up = np.cross(a, lat)
     f = np.column_stack([cols.pop("force_x"), cols.pop("force_y"), cols.pop("force_z")])
-    cols["thrust"] = np.column_stack([f @ a, f @ lat, f @ up])
+    cols["thrust"] = f @ rotor_frame(geom.from_values(c.spec.values).rotor_axis).T
     cols["yaw"] = twin_yaw_unwrapped(c.measured, c.segments, c.run)
     cols["furl"] = c.run.furl[0]
     return cols

@@ -2,39 +2,10 @@
 from __future__ import annotations
 
 import argparse
-import json
-import math
 from pathlib import Path
 
 from furl_twin.analysis.cases import AnalysisError
-
-
-def finite_float(name: str, lo: float | None = None, hi: float | None = None, lo_open: bool = False):
-    def conv(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        if lo is not None and (v < lo or (lo_open and v == lo)):
-            raise argparse.ArgumentTypeError(f"{name} must be {'>' if lo_open else '>='} {lo:g}, got {text!r}")
-        if hi is not None and v > hi:
-            raise argparse.ArgumentTypeError(f"{name} must be <= {hi:g}, got {text!r}")
-        return v
-    return conv
-
-
-def positive_int(name: str):
-    def conv(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a whole number, got {text!r}") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {text!r}")
-        return v
-    return conv
+from furl_twin.cli.common import positive_int
 
 
 def add_parallel(p: argparse.ArgumentParser) -> None:
@@ -69,26 +40,3 @@ def spec_loader(config: str | None):
     from furl_twin.io.config import load_config
 
     return lambda changes: load_config(config, **changes)
-
-
-def print_json(obj) -> None:
-    print(json.dumps(obj, indent=None, allow_nan=False, default=_default))
-
-
-def _default(o):
-    try:
-        import numpy as np
-
-        if isinstance(o, np.generic):
-            return o.item()
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-    except ImportError:
-        pass
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def fmt(x, spec: str = ".2f", none: str = "—") -> str:
-    return none if x is None else format(x, spec)

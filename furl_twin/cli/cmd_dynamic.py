@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import math
 
-from furl_twin.cli._analysis_args import add_out_json, finite_float, fmt, out_dir, positive_int, print_json
-from furl_twin.cli.common import add_config
+from furl_twin.cli._analysis_args import add_out_json, out_dir
+from furl_twin.cli.common import add_config, finite_float, fmt, positive_int, print_json
 
 NAME = "dynamic"
 ORDER = 32

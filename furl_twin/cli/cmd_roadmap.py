@@ -1,9 +1,8 @@
 """`furl-twin roadmap`: the paper's Table 4 for this turbine (Markdown, CSV, figures, JSON rows)."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import (add_out_json, add_parallel, finite_float, fmt, out_dir, print_json,
-                                          spec_loader)
-from furl_twin.cli.common import add_config
+from furl_twin.cli._analysis_args import add_out_json, add_parallel, out_dir, spec_loader
+from furl_twin.cli.common import add_config, finite_float, fmt, print_json
 
 NAME = "roadmap"
 ORDER = 31

@@ -64,13 +64,11 @@ def write_bag(path: str, out, axis: np.ndarray, j: int = 0) -> None:
 
 
 def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
-    """Rotor force in frame `rotor` (x along the shaft downwind, y left, z normal), from its N components."""
-    a = np.asarray(axis, dtype=float)
-    lat = np.cross([0.0, 0.0, 1.0], a)
-    lat /= np.linalg.norm(lat)
-    up = np.cross(a, lat)
+    """Rotor force of turbine j in frame `rotor` (see frames.rotor_frame), from its N components."""
+    from furl_twin.model.frames import rotor_frame
+
     f = np.column_stack([out.force_x[:, j], out.force_y[:, j], out.force_z[:, j]])
-    return np.column_stack([f @ a, f @ lat, f @ up])
+    return f @ rotor_frame(axis).T
 
 
 def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -> str:

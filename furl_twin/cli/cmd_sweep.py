@@ -1,9 +1,8 @@
 """`furl-twin sweep`: steady yaw and furl against wind speed, up and down; v_enter, v_exit, T_c."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import (add_out_json, add_parallel, finite_float, fmt, out_dir, print_json,
-                                          spec_loader)
-from furl_twin.cli.common import add_config
+from furl_twin.cli._analysis_args import add_out_json, add_parallel, out_dir, spec_loader
+from furl_twin.cli.common import add_config, finite_float, fmt, print_json
 
 NAME = "sweep"
 ORDER = 30

@@ -65,6 +65,15 @@ def yaw_error(yaw, wind_xy):
     return wrap_angle(np.asarray(yaw) - np.arctan2(w[..., 1], w[..., 0]))
 
 
+def rotor_frame(axis) -> np.ndarray:
+    """Axes of frame `rotor` in N as rows (…, 3, 3): x along the shaft downwind, y = ẑ × x
+    normalised (left), z = x × y. `rotor_frame(a) @ f_N` gives rotor-frame components."""
+    a = np.asarray(axis, dtype=float)
+    lat = np.cross(np.array([0.0, 0.0, 1.0]), a)
+    lat = lat / np.linalg.norm(lat, axis=-1, keepdims=True)
+    return np.stack([a, lat, np.cross(a, lat)], axis=-2)
+
+
 def rot_x(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])

@@ -15,7 +15,7 @@ _NAMES = (
     "RHO G MT JOT JGY R TSR ASHIFT THRUST_AXIS THRUST_SCALE JROT GEAR VANE_AREA VANE_SCALE "
     "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
     "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT "
-    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N GEN_N YAW_ARM2"
+    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N YAW_ARM2"
 ).split()
 for _i, _n in enumerate(_NAMES):
     globals()[_n] = _i
@@ -37,9 +37,9 @@ def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return par, perp, np.cross(k, perp)
 
 
-def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 0.0)) -> np.ndarray:
+def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0)) -> np.ndarray:
     """One parameter row from validated values `v`, geometry `g` and the table grids
-    (vane alpha0, dalpha, n, tsr0, dtsr, n, generator points)."""
+    (vane alpha0, dalpha, n, tsr0, dtsr, n)."""
     p = np.zeros(NP)
     d = math.radians
     p[RHO], p[G], p[MT], p[JOT], p[JGY] = v["rho"], v["g"], v["MT"], v["J_ot"], v["J_gy"]
@@ -62,7 +62,7 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[GEN_MODEL] = GENERATOR_MODELS[v["generator_model"]]
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
-    p[VANE_A0:GEN_N + 1] = grids
+    p[VANE_A0:TSR_N + 1] = grids
     # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
     ex, ey = g.rotor_axis[1], -g.rotor_axis[0]
     re = g.rotor_center[0] * ex + g.rotor_center[1] * ey

@@ -13,7 +13,8 @@ NROWS = 8  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρ
 
 
 def stack(rows: dict[int, np.ndarray]) -> np.ndarray:
-    """One (NROWS, M) array from {row: curve}; shorter curves are padded with their last value."""
+    """One (NROWS, M) array from {row: curve}; shorter curves are padded with their last value
+    (so a padded increasing row still searches correctly: generator.table.outputs takes whole rows)."""
     m = max(max((len(v) for v in rows.values()), default=1), 1)
     out = np.zeros((NROWS, m))
     for r, v in rows.items():
@@ -36,26 +37,6 @@ def lookup(T, row, x0, dx, n, x):
     i = int(u)
     f = u - i
     return T[row, i] * (1.0 - f) + T[row, i + 1] * f
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
-def lookup_xy(T, xrow, yrow, n, x):
-    """Linear interpolation of row `yrow` against the increasing abscissae in row `xrow` (clamped)."""
-    if n == 0:
-        return 0.0
-    if x <= T[xrow, 0]:
-        return T[yrow, 0]
-    if x >= T[xrow, n - 1]:
-        return T[yrow, n - 1]
-    lo, hi = 0, n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if T[xrow, mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    f = (x - T[xrow, lo]) / (T[xrow, hi] - T[xrow, lo])
-    return T[yrow, lo] * (1.0 - f) + T[yrow, hi] * f
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

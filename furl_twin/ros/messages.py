@@ -12,6 +12,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from furl_twin.io.bag import cdr
+from furl_twin.model.frames import rotor_frame
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
@@ -67,12 +68,8 @@ def clock_bytes(stamp_ns: int) -> bytes:
 
 
 def rotor_frames(axis_n: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) axes of frame `rotor` in the nacelle frame, one per row: x along the shaft
-    downwind, y = ẑ × x normalised (left), z = x × y; `frames @ f_N` gives rotor-frame components."""
-    a = np.asarray(axis_n, dtype=float).reshape(-1, 3)
-    lat = np.cross(np.array([0.0, 0.0, 1.0]), a)
-    lat /= np.linalg.norm(lat, axis=-1, keepdims=True)
-    return np.ascontiguousarray(np.stack([a, lat, np.cross(a, lat)], axis=1))
+    """(n, 3, 3) axes of frame `rotor` in the nacelle frame, one turbine per row (frames.rotor_frame)."""
+    return np.ascontiguousarray(rotor_frame(np.asarray(axis_n, dtype=float).reshape(-1, 3)))
 
 
 class Outlet:

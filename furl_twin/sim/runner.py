@@ -54,11 +54,8 @@ def sample_times(duration: float, rate_hz: float) -> np.ndarray:
 
 def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
     """The t = 0 sample: the state and the loads before any step."""
-    from furl_twin.sim.integrator import NOUT
-
-    dx, aux = twin.derivatives(twin.x, np.broadcast_to(wind0, (twin.n, 2)))
+    _, aux = twin.derivatives(twin.x, np.broadcast_to(wind0, (twin.n, 2)))
     data = np.concatenate([twin.x, aux], axis=1)[None, :, :]
-    assert data.shape[2] == NOUT
     return Outputs(t=np.array([twin.t]), data=data, wind=np.broadcast_to(wind0, (1, twin.n, 2)).copy())
 
 

@@ -106,7 +106,7 @@ class Twin:
                                 tables.CQ: spec.rotor_cq, tables.AIND: spec.rotor_a, tables.GEN_W: spec.gen_speed,
                                 tables.GEN_Q: spec.gen_torque, tables.CTV: _ctv(spec)})
         self._grids = (float(spec.vane_alpha[0]), da, float(spec.vane_alpha.size),
-                       float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size), float(spec.gen_speed.size))
+                       float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size))
         self.params = np.empty((self.n, P.NP))
         self.dt = min(self.stable_dt(v) for v in self.values)
         for j, v in enumerate(self.values):

@@ -442,21 +442,8 @@ def _salvage_into(out: Salvage, buf: memoryview, pos: int, size: int) -> None:
             if op == OP_HEADER:
                 out.profile, p = _read_str(buf, a)
                 out.library, _ = _read_str(buf, p)
-            elif op == OP_SCHEMA:
-                (sid,) = _U16.unpack_from(buf, a)
-                name, p = _read_str(buf, a + 2)
-                enc, p = _read_str(buf, p)
-                (n,) = _U32.unpack_from(buf, p)
-                out.schemas[sid] = Schema(sid, name, enc, bytes(buf[p + 4 : p + 4 + n]))
-            elif op == OP_CHANNEL:
-                cid, sid = struct.unpack_from("<HH", buf, a)
-                topic, p = _read_str(buf, a + 4)
-                enc, p = _read_str(buf, p)
-                meta, _ = _read_map(buf, p)
-                out.channels[cid] = Channel(cid, sid, topic, enc, meta)
-            elif op == OP_MESSAGE:
-                cid, seq, log, pub = _MSG_FIELDS.unpack_from(buf, a)
-                out.messages.append((cid, seq, log, pub, bytes(buf[a + 22 : b])))
+            elif op in (OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
+                _salvage_record(out, out.messages, op, buf, a, b)
             elif op == OP_CHUNK:
                 _salvage_chunk(out, buf, a, b)
             elif op == OP_METADATA:
@@ -484,21 +471,26 @@ def _salvage_chunk(out: Salvage, buf: memoryview, a: int, b: int) -> None:
     if len(data) != usize or (crc and zlib.crc32(data) != crc):
         raise ValueError("chunk checksum or size mismatch")
     inner = memoryview(data)
-    found = []
+    found: list = []
     for op, x, y in _records(inner, 0, len(data)):
-        if op == OP_MESSAGE:
-            cid, seq, log, pub = _MSG_FIELDS.unpack_from(inner, x)
-            found.append((cid, seq, log, pub, bytes(inner[x + 22 : y])))
-        elif op == OP_SCHEMA:
-            (sid,) = _U16.unpack_from(inner, x)
-            name, q = _read_str(inner, x + 2)
-            enc, q = _read_str(inner, q)
-            (n,) = _U32.unpack_from(inner, q)
-            out.schemas[sid] = Schema(sid, name, enc, bytes(inner[q + 4 : q + 4 + n]))
-        elif op == OP_CHANNEL:
-            cid, sid = struct.unpack_from("<HH", inner, x)
-            topic, q = _read_str(inner, x + 4)
-            enc, q = _read_str(inner, q)
-            meta, _ = _read_map(inner, q)
-            out.channels[cid] = Channel(cid, sid, topic, enc, meta)
+        _salvage_record(out, found, op, inner, x, y)
     out.messages.extend(found)
+
+
+def _salvage_record(out: Salvage, messages: list, op: int, buf: memoryview, a: int, b: int) -> None:
+    """A schema, channel or message record (at file level or inside a chunk) into `out` / `messages`."""
+    if op == OP_MESSAGE:
+        cid, seq, log, pub = _MSG_FIELDS.unpack_from(buf, a)
+        messages.append((cid, seq, log, pub, bytes(buf[a + 22 : b])))
+    elif op == OP_SCHEMA:
+        (sid,) = _U16.unpack_from(buf, a)
+        name, p = _read_str(buf, a + 2)
+        enc, p = _read_str(buf, p)
+        (n,) = _U32.unpack_from(buf, p)
+        out.schemas[sid] = Schema(sid, name, enc, bytes(buf[p + 4 : p + 4 + n]))
+    elif op == OP_CHANNEL:
+        cid, sid = struct.unpack_from("<HH", buf, a)
+        topic, p = _read_str(buf, a + 4)
+        enc, p = _read_str(buf, p)
+        meta, _ = _read_map(buf, p)
+        out.channels[cid] = Channel(cid, sid, topic, enc, meta)

@@ -25,9 +25,10 @@ import numpy as np
 from numba import njit
 
 from furl_twin.model import params as P
+from furl_twin.model.generator import table as gen_table
 from furl_twin.model.rotor import fixed_tsr, free_speed
 from furl_twin.model.vane import polar_vane
-from furl_twin.model.tables import CTV, GEN_Q, GEN_W, lookup, lookup_xy
+from furl_twin.model.tables import CTV, GEN_Q, GEN_W, lookup
 from furl_twin.model.wake import parabolic
 
 NAME = "lagrange"
@@ -201,9 +202,7 @@ def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     gen = 0.0
     if p[P.GEN_MODEL] == 1.0:
         gear = p[P.GEAR]
-        wg = gear * om
-        if wg >= T[GEN_W, 0]:
-            gen = gear * lookup_xy(T, GEN_W, GEN_Q, int(p[P.GEN_N]), wg)
+        gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q], 1.0)[0]
     if p[P.ROTOR_MODEL] == 0.0:
         thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
             speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
