@@ -151,3 +151,19 @@ def test_coulomb_friction_sticks_and_holds():
     tw.set_state(furl=math.radians(30.0))
     out = tw.advance(_calm(2000), 0.01)
     assert out.furl[-1, 0] < math.radians(5.0)  # weak friction: it slides down
+
+
+@pytest.mark.parametrize("friction,tol_deg", [({}, 0.05), ({"furl_coulomb": 2.0, "static_ratio": 1.3}, 0.5)])
+def test_default_step_converges(friction, tol_deg):
+    """The default 10 ms step against 1.25 ms; dry friction converges only to first order around its events."""
+    def trace(dt):
+        tw = Twin(spec(dt=dt, yaw_viscous=2.0, furl_viscous=2.0, **friction))
+        t = np.arange(12000) * 0.01
+        w = np.column_stack([10.0 + 3.5 * np.sin(2 * np.pi * t / 50.0), np.zeros_like(t)])
+        o = tw.advance(w, 0.01)
+        return o.yaw[:, 0], o.furl[:, 0], tw.dt
+    y1, f1, dt1 = trace(0.01)
+    y2, f2, _ = trace(0.00125)
+    assert dt1 == pytest.approx(0.01)
+    assert max(np.max(np.abs(y1 - y2)), np.max(np.abs(f1 - f2))) < math.radians(tol_deg)
+    assert np.max(f2) > math.radians(40.0)  # it furls: the stops and the friction are exercised
