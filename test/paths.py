@@ -1,11 +1,11 @@
-"""Where the tests find the workplace's reference data: shared/ beside the repository (CI's
-layout), else /work/shared."""
+"""The one place that names the reference data's paths: `reference/` inside the repository
+(origins and licences in `reference/README.md`)."""
 from __future__ import annotations
 
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-_beside = REPO.parent / "shared"
-SHARED = _beside if _beside.is_dir() else Path("/work/shared")
-SWRT = SHARED / "reference" / "swrt"
-ROSBAG2 = SHARED / "reference" / "rosbag2"
+REFERENCE = REPO / "reference"
+SWRT = REFERENCE / "swrt"
+ROSBAG2 = REFERENCE / "rosbag2"
+OPENFAST_V5_FURLING = SWRT / "openfast_v5_furling"
