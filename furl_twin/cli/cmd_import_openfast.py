@@ -17,6 +17,9 @@ example: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/
 def add_arguments(p) -> None:
     p.add_argument("fst", metavar="FST", help="OpenFAST main input file (.fst)")
     p.add_argument("-o", "--output", metavar="YAML", required=True, help="config file to write")
+    p.add_argument("--rotor-aero", choices=("cos2", "skewed_bem"), default="cos2",
+                   help="rotor aerodynamics of the config: 'cos2' (default: aligned BEM, cos² law, the skewed-wake "
+                        "moment as the paper's a_shift) or 'skewed_bem' (BEM over azimuth with the deck's skew model)")
 
 
 def run(args) -> int:
@@ -29,7 +32,9 @@ def run(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise ArgError(f"-o {args.output}: the config must be a .yaml or .yml file")
-    imp = import_openfast(args.fst, out, command=f"furl-twin import-openfast {args.fst} -o {args.output}")
+    extra = f" --rotor-aero {args.rotor_aero}" if args.rotor_aero != "cos2" else ""
+    imp = import_openfast(args.fst, out, command=f"furl-twin import-openfast {args.fst} -o {args.output}{extra}",
+                          rotor_aero=args.rotor_aero)
     load_config(out)
     print(f"furl-twin import-openfast: wrote {out} ({len(imp.values)} values) and {out.parent / out.stem}/ "
           f"({len(imp.data_files)} files)")

@@ -29,6 +29,10 @@ from furl_twin.sim.twin import TurbineSpec
 NODE_KEYS = ("furl_twin_sim", "/**", "/furl_twin_sim")
 PATH_FIELDS = ("blade_file", "vane_polar", "generator_table")
 TSR_GRID = np.linspace(0.0, 20.0, 401)
+# skewed-BEM hub-load tables (rotor_aero 'skewed_bem'): tip-speed ratio × skew, bilinear in the kernel
+SKEW_TSR_GRID = np.linspace(0.0, 20.0, 81)
+SKEW_GRID = np.radians(np.arange(0.0, 88.0, 3.0))
+SKEW_AZIMUTH_POINTS = 16
 ALPHA_GRID = np.linspace(-math.pi, math.pi, 1441)
 
 
@@ -131,10 +135,18 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
         gspd, gtrq = gen.speed, gen.torque
     else:
         gspd, gtrq = np.zeros(0), np.zeros(0)
+    skew = {}
+    if values["rotor_aero"] == "skewed_bem":
+        from furl_twin.model.rotor import skew_bem
+
+        st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, math.radians(values["pitch_deg"]), options,
+                                          skew_factor=values["skew_redistribution_factor"], n_azimuth=SKEW_AZIMUTH_POINTS)
+        skew = {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_coef": st.coef}
     return TurbineSpec(values=values, rotor_tsr=np.asarray(tables.tsr), rotor_ct=np.asarray(tables.ct),
                        rotor_cq=np.asarray(tables.cq), rotor_a=np.asarray(tables.a_mean),
                        vane_alpha=ALPHA_GRID, vane_cl=cl, vane_cd=cd,
-                       gen_speed=np.asarray(gspd, dtype=float), gen_torque=np.asarray(gtrq, dtype=float), source=source)
+                       gen_speed=np.asarray(gspd, dtype=float), gen_torque=np.asarray(gtrq, dtype=float), source=source,
+                       **skew)
 
 
 def dump_values(values: dict[str, Any], comments: dict[str, str] | None = None, header: str = "") -> str:

@@ -297,8 +297,13 @@ def _fmt(x: float) -> float:
     return float(f"{x:.7g}")
 
 
-def import_deck(fst_path, data_dir: str) -> ImportedDeck:
-    """Map the deck at `fst_path` onto the schema; files are referenced as `data_dir/<name>`."""
+def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2") -> ImportedDeck:
+    """Map the deck at `fst_path` onto the schema; files are referenced as `data_dir/<name>`.
+
+    rotor_aero 'cos2' (default) maps AeroDyn's skewed-wake model onto the paper's centre shift
+    a_shift; 'skewed_bem' uses the twin's skewed BEM with the deck's SkewRedistr settings."""
+    if rotor_aero not in ("cos2", "skewed_bem"):
+        raise OpenFastError(f"rotor_aero {rotor_aero!r} must be 'cos2' or 'skewed_bem'")
     d = read_deck(fst_path)
     ed, fu, ad, tf, sd, fst = d.ed, d.furl, d.ad, d.tfin, d.sd, d.fst
     v: dict[str, Any] = {}
@@ -425,11 +430,23 @@ def import_deck(fst_path, data_dir: str) -> ImportedDeck:
     c["blade_file"] = f"{d.ad_blade.path.name}: r = HubRad + BlSpn, chord, twist; airfoils copied"
     skew_key = "Skew_Mod" if ad.has("Skew_Mod") else "SkewMod"
     skew_mod = int(ad.num(skew_key)) if ad.has(skew_key) else 0
-    v["a_shift"] = AERODYN_SKEW_A if skew_mod == 1 else 0.0
-    c["a_shift"] = (f"{skew_key} = {skew_mod} ({adn}): " +
-                    ("AeroDyn's skewed-wake (Pitt/Peters) yaw moment as the paper's shift, measured on OpenFAST's "
-                     "SWRT run (hub yaw moment 52 N·m at −16.9° yaw, 967 N thrust); not in the deck"
-                     if skew_mod == 1 else "no skewed-wake model, so no shift of the thrust centre"))
+    if rotor_aero == "skewed_bem":
+        v["rotor_aero"] = "skewed_bem"
+        c["rotor_aero"] = f"BEM over azimuth in skewed inflow, as AeroDyn ({adn}, {skew_key} = {skew_mod})"
+        redistr = ad.num_or_default("SkewRedistr_Mod", 1.0)[0] if ad.has("SkewRedistr_Mod") else 1.0
+        k, given = (ad.num_or_default("SkewRedistrFactor", 15.0 * math.pi / 32.0) if ad.has("SkewRedistrFactor")
+                    else (15.0 * math.pi / 32.0, False))
+        on = skew_mod == 1 and redistr == 1.0
+        v["skew_redistribution_factor"] = _fmt(k) if on else 0.0
+        c["skew_redistribution_factor"] = (f"{skew_key} = {skew_mod}, SkewRedistr_Mod = {redistr:g}, SkewRedistrFactor "
+                                           f"{'= ' + format(k, 'g') if given else 'default 15π/32'} ({adn})"
+                                           + ("" if on else ": redistribution off"))
+    else:
+        v["a_shift"] = AERODYN_SKEW_A if skew_mod == 1 else 0.0
+        c["a_shift"] = (f"{skew_key} = {skew_mod} ({adn}): " +
+                        ("AeroDyn's skewed-wake (Pitt/Peters) yaw moment as the paper's shift, measured on OpenFAST's "
+                         "SWRT run (hub yaw moment 52 N·m at −16.9° yaw, 967 N thrust); not in the deck"
+                         if skew_mod == 1 else "no skewed-wake model, so no shift of the thrust centre"))
     v["thrust_scale"] = 1.0
     c["thrust_scale"] = "no calibration: BEM as computed"
     bem_opts = {k: ad.flag(k) for k in ("TipLoss", "HubLoss", "TanInd", "AIDrag", "TIDrag")}
@@ -590,10 +607,10 @@ def write_imported(imp: ImportedDeck, yaml_path, header: str = "") -> Path:
     return yaml_path
 
 
-def import_openfast(fst_path, yaml_path, command: str = "") -> ImportedDeck:
+def import_openfast(fst_path, yaml_path, command: str = "", rotor_aero: str = "cos2") -> ImportedDeck:
     """Import the deck at `fst_path` and write `yaml_path` plus its data folder."""
     yaml_path = Path(yaml_path)
-    imp = import_deck(fst_path, yaml_path.stem)
+    imp = import_deck(fst_path, yaml_path.stem, rotor_aero=rotor_aero)
     lines = [
         f"{imp.values['name'].upper()} imported from the OpenFAST deck {imp.source}",
         f"by: {command}" if command else "by furl-twin import-openfast",

@@ -15,7 +15,8 @@ _NAMES = (
     "RHO G MT JOT JGY R TSR ASHIFT THRUST_AXIS THRUST_SCALE JROT GEAR VANE_AREA VANE_SCALE "
     "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
     "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT "
-    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N YAW_ARM2"
+    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N YAW_ARM2 "
+    "ROTOR_AERO SK_TSR0 SK_DTSR SK_TSR_N SK_CHI0 SK_DCHI SK_CHI_N"
 ).split()
 for _i, _n in enumerate(_NAMES):
     globals()[_n] = _i
@@ -28,6 +29,7 @@ NP = len(_NAMES) + 3 * len(_VEC)
 ROTOR_MODELS = {"fixed_tsr": 0, "free_speed": 1}
 WAKE_MODELS = {"none": 0, "parabolic": 1}
 GENERATOR_MODELS = {"none": 0, "table": 1}
+ROTOR_AERO_MODELS = {"cos2": 0, "skewed_bem": 1}
 
 
 def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -37,9 +39,10 @@ def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return par, perp, np.cross(k, perp)
 
 
-def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0)) -> np.ndarray:
+def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0),
+         skew_grids: tuple[float, ...] = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)) -> np.ndarray:
     """One parameter row from validated values `v`, geometry `g` and the table grids
-    (vane alpha0, dalpha, n, tsr0, dtsr, n)."""
+    (vane alpha0, dalpha, n, tsr0, dtsr, n) and skewed-BEM grids (tsr0, dtsr, n, skew0, dskew, n)."""
     p = np.zeros(NP)
     d = math.radians
     p[RHO], p[G], p[MT], p[JOT], p[JGY] = v["rho"], v["g"], v["MT"], v["J_ot"], v["J_gy"]
@@ -63,6 +66,8 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
     p[VANE_A0:TSR_N + 1] = grids
+    p[ROTOR_AERO] = ROTOR_AERO_MODELS[v["rotor_aero"]]
+    p[SK_TSR0:SK_CHI_N + 1] = skew_grids
     # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
     ex, ey = g.rotor_axis[1], -g.rotor_axis[0]
     re = g.rotor_center[0] * ex + g.rotor_center[1] * ey

@@ -9,7 +9,10 @@ import numpy as np
 from numba import njit
 
 VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
-NROWS = 8  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
+# skewed-BEM hub-load coefficients (furl_twin.model.rotor.skew_bem), each a (skew, tsr) grid
+# flattened row by row: entry j·n_tsr + i is skew j, tip-speed ratio i
+SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A = range(8, 15)
+NROWS = 15  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 
 def stack(rows: dict[int, np.ndarray]) -> np.ndarray:
@@ -54,3 +57,26 @@ def fast_atan2(y, x):
     if x < 0.0:
         a = 3.141592653589793 - a
     return -a if y < 0.0 else a
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def lookup2(T, row, x0, dx, nx, y0, dy, ny, x, y):
+    """Bilinear interpolation of the (ny, nx) grid stored flat in row `row` (clamped at the edges)."""
+    u = (x - x0) / dx
+    if u < 0.0:
+        u = 0.0
+    elif u > nx - 1:
+        u = nx - 1.0
+    v = (y - y0) / dy
+    if v < 0.0:
+        v = 0.0
+    elif v > ny - 1:
+        v = ny - 1.0
+    i = min(int(u), nx - 2)
+    j = min(int(v), ny - 2)
+    fu = u - i
+    fv = v - j
+    k = j * nx + i
+    lo = T[row, k] * (1.0 - fu) + T[row, k + 1] * fu
+    hi = T[row, k + nx] * (1.0 - fu) + T[row, k + nx + 1] * fu
+    return lo * (1.0 - fv) + hi * fv

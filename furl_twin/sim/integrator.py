@@ -17,17 +17,17 @@ NOUT = NX + NAUX
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _rk4(x, wx, wy, p, T, h, k1, k2, k3, k4, xt, aux):
-    evaluate(x, wx, wy, p, T, k1, aux, False)
+def _rk4(x, wx, wy, wz, p, T, h, k1, k2, k3, k4, xt, aux):
+    evaluate(x, wx, wy, wz, p, T, k1, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    evaluate(xt, wx, wy, p, T, k2, aux, False)
+    evaluate(xt, wx, wy, wz, p, T, k2, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    evaluate(xt, wx, wy, p, T, k3, aux, False)
+    evaluate(xt, wx, wy, wz, p, T, k3, aux, False)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    evaluate(xt, wx, wy, p, T, k4, aux, False)
+    evaluate(xt, wx, wy, wz, p, T, k4, aux, False)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     if p[P.ROTOR_MODEL] == 0.0:
@@ -44,10 +44,10 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
     aux = np.empty(NAUX)
     h = interval / nsub
     for s in range(wind.shape[0]):
-        wx, wy = wind[s, j, 0], wind[s, j, 1]
+        wx, wy, wz = wind[s, j, 0], wind[s, j, 1], wind[s, j, 2]
         for _ in range(nsub):
-            _rk4(x, wx, wy, p, T, h, k1, k2, k3, k4, xt, aux)
-        evaluate(x, wx, wy, p, T, k1, aux, True)
+            _rk4(x, wx, wy, wz, p, T, h, k1, k2, k3, k4, xt, aux)
+        evaluate(x, wx, wy, wz, p, T, k1, aux, True)
         for i in range(NX):
             out[j, s, i] = x[i]
         for i in range(NAUX):
@@ -56,7 +56,7 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def advance_serial(x, wind, interval, nsub, params, T, out):
-    """Advance every turbine j of x (n, NX) through wind (steps, n, 2); fill out (n, steps, NOUT)."""
+    """Advance every turbine j of x (n, NX) through wind (steps, n, 3); fill out (n, steps, NOUT)."""
     for j in range(x.shape[0]):
         _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
@@ -72,10 +72,10 @@ def advance_parallel(x, wind, interval, nsub, params, T, out, threads):
 
 @njit(cache=True, error_model="numpy")
 def derivatives(x, wind, params, T):
-    """Time derivatives (n, NX) and loads (n, NAUX) of states x (n, NX) in wind (n, 2)."""
+    """Time derivatives (n, NX) and loads (n, NAUX) of states x (n, NX) in wind (n, 3)."""
     n = x.shape[0]
     dx = np.empty((n, NX))
     aux = np.empty((n, NAUX))
     for j in range(n):
-        evaluate(x[j], wind[j, 0], wind[j, 1], params[j], T, dx[j], aux[j])
+        evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], params[j], T, dx[j], aux[j])
     return dx, aux

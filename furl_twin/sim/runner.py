@@ -53,10 +53,26 @@ def sample_times(duration: float, rate_hz: float) -> np.ndarray:
 
 
 def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
-    """The t = 0 sample: the state and the loads before any step."""
-    _, aux = twin.derivatives(twin.x, np.broadcast_to(wind0, (twin.n, 2)))
+    """The t = 0 sample: the state and the loads before any step (wind0: 2 or 3 components)."""
+    w = np.zeros(3)
+    w[:np.size(wind0)] = np.ravel(wind0)
+    _, aux = twin.derivatives(twin.x, np.broadcast_to(w, (twin.n, 3)))
     data = np.concatenate([twin.x, aux], axis=1)[None, :, :]
-    return Outputs(t=np.array([twin.t]), data=data, wind=np.broadcast_to(wind0, (1, twin.n, 2)).copy())
+    return Outputs(t=np.array([twin.t]), data=data, wind=np.broadcast_to(w[:2], (1, twin.n, 2)).copy(),
+                   wind_z=np.full((1, twin.n), w[2]))
+
+
+def sample_wind(wind, t: np.ndarray) -> np.ndarray:
+    """(len(t), 3) ENU wind of a source at times t: its vertical component where it has one
+    (`velocity3`), else zero."""
+    if t.size == 0:
+        return np.zeros((0, 3))
+    v3 = getattr(wind, "velocity3", None)
+    if v3 is not None:
+        return np.asarray(v3(t), dtype=float).reshape(t.size, 3)
+    out = np.zeros((t.size, 3))
+    out[:, :2] = np.asarray(wind.velocity(t), dtype=float).reshape(t.size, 2)
+    return out
 
 
 def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: float = 600.0) -> Run:
@@ -67,13 +83,13 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     t = sample_times(duration, rate_hz)
     twin.warm_up()
     t0 = time.perf_counter()
-    w_all = np.asarray(wind.velocity(t), dtype=float) if t.size else np.zeros((0, 2))
-    first = initial_outputs(twin, w_all[0] if t.size else np.zeros(2))
+    w_all = sample_wind(wind, t)
+    first = initial_outputs(twin, w_all[0] if t.size else np.zeros(3))
     parts = [first]
     step = max(1, int(chunk_s * rate_hz))
     for i in range(0, t.size, step):
         parts.append(twin.advance(w_all[i:i + step], 1.0 / rate_hz))
     wall = time.perf_counter() - t0
     out = Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
-                  wind=np.concatenate([p.wind for p in parts]))
+                  wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
     return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt)

@@ -24,6 +24,8 @@ class TurbineSpec:
     """Everything the model needs: validated values and the tables built from the config's files.
 
     `rotor` holds non-dimensional BEM tables on a uniform tip-speed-ratio grid (tsr, ct, cq, a);
+    `skew_*` the skewed-BEM hub-load tables for rotor_aero 'skewed_bem' (skew_bem.SkewTables: tsr and
+    skew grids, coef[c, skew, tsr]), empty otherwise;
     `vane` the vane polar on a uniform angle grid over [−π, π] (alpha, cl, cd); `generator` the
     generator-side (speed rad/s, torque N·m) table or empty arrays.
     """
@@ -39,6 +41,9 @@ class TurbineSpec:
     gen_speed: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gen_torque: np.ndarray = field(default_factory=lambda: np.zeros(0))
     source: str = ""
+    skew_tsr: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    skew_chi: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    skew_coef: np.ndarray = field(default_factory=lambda: np.zeros((7, 0, 0)))
 
     def with_values(self, **changes) -> "TurbineSpec":
         """A copy with some values changed (validated); fields that feed the tables need a rebuilt spec."""
@@ -62,7 +67,8 @@ class Outputs:
 
     t: np.ndarray  # (steps,) s
     data: np.ndarray  # (steps, n, NOUT)
-    wind: np.ndarray  # (steps, n, 2) ENU m/s held over each interval
+    wind: np.ndarray  # (steps, n, 2) horizontal ENU m/s held over each interval
+    wind_z: np.ndarray | None = None  # (steps, n) vertical m/s (up) held over each interval
 
     def __getattr__(self, name: str) -> np.ndarray:
         try:
@@ -70,6 +76,18 @@ class Outputs:
         except ValueError:
             raise AttributeError(name) from None
         return self.data[:, :, i]
+
+
+def _wind3(wind, n: int) -> np.ndarray | None:
+    """(steps, n, 3) C-contiguous wind from (steps, 2|3) or (steps, n, 2|3); None if misshapen."""
+    w = np.asarray(wind, dtype=float)
+    if w.ndim == 2 and w.shape[1] in (2, 3):
+        w = w[:, None, :]
+    if w.ndim != 3 or w.shape[1] not in (1, n) or w.shape[2] not in (2, 3):
+        return None
+    out = np.zeros((w.shape[0], n, 3))
+    out[..., :w.shape[2]] = w
+    return out
 
 
 def _ctv(spec: TurbineSpec) -> np.ndarray:
@@ -102,15 +120,26 @@ class Twin:
                        for j in range(self.n)]
         da = _uniform_step(spec.vane_alpha, "vane polar")
         dtsr = _uniform_step(spec.rotor_tsr, "rotor tables")
-        self._T = tables.stack({tables.VANE_CL: spec.vane_cl, tables.VANE_CD: spec.vane_cd, tables.CT: spec.rotor_ct,
-                                tables.CQ: spec.rotor_cq, tables.AIND: spec.rotor_a, tables.GEN_W: spec.gen_speed,
-                                tables.GEN_Q: spec.gen_torque, tables.CTV: _ctv(spec)})
+        rows = {tables.VANE_CL: spec.vane_cl, tables.VANE_CD: spec.vane_cd, tables.CT: spec.rotor_ct,
+                tables.CQ: spec.rotor_cq, tables.AIND: spec.rotor_a, tables.GEN_W: spec.gen_speed,
+                tables.GEN_Q: spec.gen_torque, tables.CTV: _ctv(spec)}
+        self._skew_grids = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)
+        if spec.skew_tsr.size:
+            for k, row in enumerate((tables.SK_FX, tables.SK_F1, tables.SK_F2, tables.SK_MX, tables.SK_M1,
+                                     tables.SK_M2, tables.SK_A)):
+                rows[row] = np.ascontiguousarray(spec.skew_coef[k]).ravel()
+            self._skew_grids = (float(spec.skew_tsr[0]), _uniform_step(spec.skew_tsr, "skewed rotor tables"),
+                                float(spec.skew_tsr.size), float(spec.skew_chi[0]),
+                                _uniform_step(spec.skew_chi, "skewed rotor tables"), float(spec.skew_chi.size))
+        elif spec.values.get("rotor_aero") == "skewed_bem":
+            raise ConfigError("rotor.rotor_aero: 'skewed_bem' needs the skewed rotor tables (build the spec with io.config)")
+        self._T = tables.stack(rows)
         self._grids = (float(spec.vane_alpha[0]), da, float(spec.vane_alpha.size),
                        float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size))
         self.params = np.empty((self.n, P.NP))
         self.dt = min(self.stable_dt(v) for v in self.values)
         for j, v in enumerate(self.values):
-            self.params[j] = P.pack(v, geometry.from_values(v), self.dt, self._grids)
+            self.params[j] = P.pack(v, geometry.from_values(v), self.dt, self._grids, self._skew_grids)
         self.x = np.zeros((self.n, L.NX))
         self.t = 0.0
         self.reset()
@@ -157,7 +186,7 @@ class Twin:
                 g = geometry.from_values(v)
             except ConfigError as e:
                 raise ParameterError(str(e)) from None
-            new[j] = (v, P.pack(v, g, self.dt, self._grids))
+            new[j] = (v, P.pack(v, g, self.dt, self._grids, self._skew_grids))
         for j, (v, row) in new.items():
             self.values[j] = v
             self.params[j] = row
@@ -169,17 +198,15 @@ class Twin:
 
     def advance(self, wind_xy: np.ndarray, interval: float, parallel: bool | None = None,
                 out: np.ndarray | None = None) -> Outputs:
-        """Integrate len(wind_xy) intervals; wind_xy (steps, 2) for all turbines or (steps, n, 2).
+        """Integrate len(wind_xy) intervals; wind_xy (steps, k) for all turbines or (steps, n, k),
+        k = 2 (horizontal ENU wind) or 3 (with the vertical component, up).
 
         `out`: optional buffer from `output_buffer(steps)`, filled and viewed by the result."""
-        w = np.asarray(wind_xy, dtype=float)
-        if w.ndim == 2:
-            w = np.broadcast_to(w[:, None, :], (w.shape[0], self.n, 2))
-        if w.ndim != 3 or w.shape[1:] != (self.n, 2):
-            raise ValueError(f"wind_xy must be (steps, 2) or (steps, {self.n}, 2), got {np.shape(wind_xy)}")
+        w = _wind3(wind_xy, self.n)
+        if w is None:
+            raise ValueError(f"wind_xy must be (steps, 2|3) or (steps, {self.n}, 2|3), got {np.shape(wind_xy)}")
         if not np.all(np.isfinite(w)):
             raise ValueError("wind_xy contains non-finite values")
-        w = np.ascontiguousarray(w)
         nsub = max(1, int(math.ceil(interval / self.dt - 1e-9)))
         if out is None:
             out = np.empty((self.n, w.shape[0], integrator.NOUT))
@@ -193,19 +220,24 @@ class Twin:
             integrator.advance_serial(self.x, w, float(interval), nsub, self.params, self._T, out)
         t = self.t + interval * np.arange(1, w.shape[0] + 1)
         self.t = float(t[-1]) if t.size else self.t
-        return Outputs(t=t, data=out.transpose(1, 0, 2), wind=w)
+        return Outputs(t=t, data=out.transpose(1, 0, 2), wind=w[..., :2], wind_z=w[..., 2])
 
     def warm_up(self) -> None:
         """Load (or compile) the numba kernels now, leaving state and time untouched."""
         x, t = self.x.copy(), self.t
-        self.advance(np.zeros((1, 2)), self.dt)
-        self.derivatives(self.x, np.zeros((self.n, 2)))
+        self.advance(np.zeros((1, 3)), self.dt)
+        self.derivatives(self.x, np.zeros((self.n, 3)))
         self.x[:], self.t = x, t
 
     def derivatives(self, x: np.ndarray, wind_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """State derivatives and loads of states x (n, NX) in wind (n, 2), without stepping."""
+        """State derivatives and loads of states x (n, NX) in wind (n, 2|3), without stepping."""
         x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(self.n, L.NX))
-        w = np.ascontiguousarray(np.asarray(wind_xy, dtype=float).reshape(self.n, 2))
+        w = np.asarray(wind_xy, dtype=float).reshape(self.n, -1)
+        if w.shape[1] not in (2, 3):
+            raise ValueError(f"wind_xy must be (n, 2|3), got {np.shape(wind_xy)}")
+        if w.shape[1] == 2:
+            w = np.concatenate([w, np.zeros((self.n, 1))], axis=1)
+        w = np.ascontiguousarray(w)
         return integrator.derivatives(x, w, self.params, self._T)
 
     def energy(self, x: np.ndarray | None = None) -> np.ndarray:

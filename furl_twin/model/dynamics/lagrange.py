@@ -26,7 +26,7 @@ from numba import njit
 
 from furl_twin.model import params as P
 from furl_twin.model.generator import table as gen_table
-from furl_twin.model.rotor import fixed_tsr, free_speed
+from furl_twin.model.rotor import fixed_tsr, free_speed, skewed
 from furl_twin.model.vane import polar_vane
 from furl_twin.model.tables import CTV, GEN_Q, GEN_W, lookup
 from furl_twin.model.wake import parabolic
@@ -175,8 +175,8 @@ def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def evaluate(x, wx, wy, p, T, dx, aux, full=True):
-    """Time derivative dx of state x in world wind (wx, wy); fills aux with the loads.
+def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
+    """Time derivative dx of state x in world wind (wx, wy, wz); fills aux with the loads.
 
     T holds the vane polar, rotor tables and generator table (furl_twin.model.tables); their grids
     are in the parameter row p. With full=False (RK4 stages) aux is not written.
@@ -195,7 +195,7 @@ def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     # ---- rotor
     rcx, rcy, rcz = _v(p, P.RC)
     ax, ay, az = _v(p, P.RAX)
-    v_axial = wnx * ax + wny * ay
+    v_axial = wnx * ax + wny * ay + wz * az
     lat_n = math.sqrt(ax * ax + ay * ay)
     latx, laty = -ay / lat_n, ax / lat_n
     radius = p[P.R]
@@ -203,22 +203,28 @@ def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     if p[P.GEN_MODEL] == 1.0:
         gear = p[P.GEAR]
         gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q], 1.0)[0]
-    if p[P.ROTOR_MODEL] == 0.0:
-        thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
-            speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
-            T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
+    if p[P.ROTOR_AERO] == 1.0:
+        thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = skewed.loads(wnx, wny, wz, om, gen, p, T)
+        # yaw moment: the hub force at the apex and the in-plane moments; the shaft torque acts on
+        # the rotor, its generator reaction on the nacelle (in rotor_yaw_terms)
+        q_rot = rcx * fy - rcy * fx + mz + rotor_yaw_terms(p, T, v_axial, om_now, thd, gen, torque)
     else:
-        thrust, torque, a_ind, om_now, omd = free_speed.loads(
-            speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
-            T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
-    if p[P.THRUST_AXIS] == 1.0:
-        fx, fy, fz = thrust * ax, thrust * ay, thrust * az
-    else:
-        fx, fy, fz = thrust * ux, thrust * uy, 0.0
-    shift = -p[P.ASHIFT] * radius * uy  # a·R·sin(yaw error)
-    acx = rcx - p[P.AC_OFF] * ax + shift * latx
-    acy = rcy - p[P.AC_OFF] * ay + shift * laty
-    q_rot = acx * fy - acy * fx + rotor_yaw_terms(p, T, v_axial, om_now, thd, gen, torque)
+        if p[P.ROTOR_MODEL] == 0.0:
+            thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
+                speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
+                T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
+        else:
+            thrust, torque, a_ind, om_now, omd = free_speed.loads(
+                speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
+                T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
+        if p[P.THRUST_AXIS] == 1.0:
+            fx, fy, fz = thrust * ax, thrust * ay, thrust * az
+        else:
+            fx, fy, fz = thrust * ux, thrust * uy, 0.0
+        shift = -p[P.ASHIFT] * radius * uy  # a·R·sin(yaw error)
+        acx = rcx - p[P.AC_OFF] * ax + shift * latx
+        acy = rcy - p[P.AC_OFF] * ay + shift * laty
+        q_rot = acx * fy - acy * fx + rotor_yaw_terms(p, T, v_axial, om_now, thd, gen, torque)
     # ---- tail
     cp, sp = math.cos(psi), math.sin(psi)
     hx, hy, hz = _v(p, P.HINGE)
@@ -235,7 +241,7 @@ def evaluate(x, wx, wy, p, T, dx, aux, full=True):
     # relative wind at the vane: wake-reduced wind minus the vane's velocity
     rux = (1.0 - b) * wnx - (thd * -vy + psd * dvx)
     ruy = (1.0 - b) * wny - (thd * vx + psd * dvy)
-    ruz = -(psd * dvz)
+    ruz = (1.0 - b) * wz - psd * dvz
     fvx, fvy, fvz, alpha = polar_vane.force(rux, ruy, ruz, cx, cy, cz, sx, sy, sz, p[P.RHO], p[P.VANE_AREA],
                                             p[P.VANE_SCALE], T, p[P.VANE_A0], p[P.VANE_DA], int(p[P.VANE_N]))
     q_vane_th = vx * fvy - vy * fvx

@@ -1,0 +1,372 @@
+"""Blade-element momentum in skewed inflow, resolved over azimuth: the whole hub load of a rotor
+whose axis is not aligned with the wind (yaw, shaft tilt, upflow).
+
+Frames. x̂ is the shaft axis pointing downwind, the rotor turns positively about x̂ (OpenFAST's
+convention; clockwise seen from upwind). The wind relative to the hub, V = V_n x̂ + V_ip ê₁ with
+V_ip ≥ 0, has skew χ₀ = angle(V, x̂); ê₁ is the direction of its in-plane part and ê₂ = x̂ × ê₁.
+A blade at angle β from ê₁ (towards ê₂) points along ẑ_b = cos β ê₁ + sin β ê₂ and moves along
+t̂ = x̂ × ẑ_b. At radius r its element sees V_x = V_n normal to the disk and
+V_y = Ωr − V·t̂ = Ωr + V_ip sin β in the plane (AeroDyn's BEM_Mod = 1: the radial part is
+dropped). Each element is solved with the aligned rotor's BEM (furl_twin.model.rotor.bem: Ning's
+guaranteed-convergence residual, Prandtl losses, Buhl) at its own V_x, V_y, then AeroDyn's
+skewed-wake correction (Skew_Mod = 1, Pitt/Peters redistribution, SkewRedistr_Mod = 1) moves the
+axial induction towards the downwind side of the disk:
+
+    χ = (0.6 a + 1) χ₀,   a ← a [1 + K tan(χ/2) (r/R) cos β],   K = 15π/32 by default,
+
+(cos β = ẑ_b·ê₁ is sin ψ of AeroDyn's skew azimuth, AeroDyn `ApplySkewedWakeCorrection`), and the
+inflow angle, angle of attack and loads are recomputed with the corrected induction (AeroDyn does
+not iterate again). With BEM_Mod = 1 AeroDyn's momentum balance itself has no skew term, so
+`SkewMomCorr` changes nothing there and is not modelled. Loads per element: normal
+f_n = q c (c_l cos φ + c_d sin φ) along x̂, tangential f_t = q c (c_l sin φ − c_d cos φ) along t̂,
+q = ½ρW². The hub load is B times the azimuth mean, integrated over r (trapezoidal, as bem.py):
+
+    F = B ∫⟨f_n x̂ + f_t t̂⟩ dr,    M_apex = B ∫⟨r ẑ_b × (f_n x̂ + f_t t̂)⟩ dr = B ∫⟨r f_t x̂ − r f_n t̂⟩ dr
+
+(the 3P ripple averages out; quasi-steady). Non-dimensional with the total speed |V|:
+C_F = F/(½ρπR²|V|²), C_M = M/(½ρπR³|V|²), λ = ΩR/|V|, in the frame (x̂, ê₁, ê₂): thrust C_Fx,
+in-plane forces C_F1, C_F2, torque C_Mx, in-plane moments C_M1, C_M2; and the disk-mean induction.
+At χ₀ = 0 they reduce to the aligned tables (C_Fx = C_T, C_Mx = C_Q, the rest zero). Pure numpy
+and numba, no I/O.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from furl_twin.errors import ModelError
+from furl_twin.model.rotor.bem import BemOptions, Blade, _check_inputs
+
+DEFAULT_SKEW_FACTOR = 15.0 * math.pi / 32.0
+N_COEF = 7
+FX, F1, F2, MX, M1, M2, AMEAN = range(N_COEF)
+COEF_NAMES = ("fx", "f1", "f2", "mx", "m1", "m2", "a_mean")
+_EPS = 1e-6
+_TWO_THIRDS = 2.0 / 3.0
+
+
+@njit(cache=True)
+def _loss(tip_loss, hub_loss, nb, r, tip, hub, s_abs):
+    f = 1.0
+    if tip_loss:
+        x = 0.5 * nb * (tip - r) / (r * s_abs) if s_abs > 0.0 else 1e300
+        e = math.exp(-x)
+        f *= 2.0 / math.pi * math.acos(min(1.0, e))
+    if hub_loss and hub > 0.0:
+        x = 0.5 * nb * (r - hub) / (hub * s_abs) if s_abs > 0.0 else 1e300
+        e = math.exp(-x)
+        f *= 2.0 / math.pi * math.acos(min(1.0, e))
+    return f
+
+
+@njit(cache=True)
+def _interp(alpha, al, y):
+    """y at α on the uniform grid al (al[0] = −π, step al[1] − al[0]), linear."""
+    u = (alpha - al[0]) / (al[1] - al[0])
+    n = y.shape[0]
+    if u <= 0.0:
+        return y[0]
+    if u >= n - 1:
+        return y[n - 1]
+    i = int(u)
+    f = u - i
+    return y[i] * (1.0 - f) + y[i + 1] * f
+
+
+@njit(cache=True)
+def _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    """(residual, a, a′, F) of one element at inflow angle φ (bem._Station.state, compiled)."""
+    s, c = math.sin(phi), math.cos(phi)
+    alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
+    cl = _interp(alpha, al, cl_t)
+    cd = _interp(alpha, al, cd_t)
+    cn = cl * c + (cd * s if opts[3] else 0.0)
+    ctn = cl * s - (cd * c if opts[4] else 0.0)
+    F = _loss(opts[0], opts[1], nb, r, tip, hub, abs(s))
+    k = sigma * cn / (4.0 * F * s * s)
+    g = sigma * ctn / (4.0 * F * s) if opts[2] else 0.0
+    tang = c - g
+    if phi > 0.0 and k <= _TWO_THIRDS:
+        a = k / (1.0 + k) if abs(1.0 + k) > 1e-12 else 0.0
+        res = lam * s * (1.0 + k) - tang
+    elif phi > 0.0:
+        g1 = 2.0 * F * k - (10.0 / 9.0 - F)
+        g2 = 2.0 * F * k - F * (4.0 / 3.0 - F)
+        g3 = 2.0 * F * k - (25.0 / 9.0 - 2.0 * F)
+        if abs(g3) < 1e-6:
+            a = 1.0 - 0.5 / math.sqrt(g2)
+        else:
+            a = (g1 - math.sqrt(g2)) / g3
+        res = lam * s / (1.0 - a) - tang
+    else:
+        one_k = 1.0 - k
+        res = lam * s * one_k - tang
+        a = k / (k - 1.0) if abs(one_k) > 1e-12 else 0.0
+    ap = 0.0
+    if opts[2] and lam > 0.0 and abs(c) > 1e-12 and abs(tang) > 1e-15:
+        kp = g / c
+        ap = kp / (1.0 - kp)
+    return res, a, ap, F
+
+
+@njit(cache=True)
+def _res(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    return _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)[0]
+
+
+@njit(cache=True)
+def _brent(a, b, fa, fb, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    c, fc = a, fa
+    d = e = b - a
+    for _ in range(200):
+        if fb * fc > 0.0:
+            c, fc = a, fa
+            d = e = b - a
+        if abs(fc) < abs(fb):
+            a, b, c = b, c, b
+            fa, fb, fc = fb, fc, fb
+        tol = 2.0 * 1e-16 * abs(b) + 0.5e-12
+        m = 0.5 * (c - b)
+        if abs(m) <= tol or fb == 0.0:
+            return b
+        if abs(e) >= tol and abs(fa) > abs(fb):
+            s = fb / fa
+            if a == c:
+                p, q = 2.0 * m * s, 1.0 - s
+            else:
+                q, rr = fa / fc, fb / fc
+                p = s * (2.0 * m * q * (q - rr) - (b - a) * (rr - 1.0))
+                q = (q - 1.0) * (rr - 1.0) * (s - 1.0)
+            if p > 0.0:
+                q = -q
+            else:
+                p = -p
+            if 2.0 * p < min(3.0 * m * q - abs(tol * q), abs(e * q)):
+                e, d = d, p / q
+            else:
+                d = e = m
+        else:
+            d = e = m
+        a, fa = b, fb
+        b += d if abs(d) > tol else (tol if m > 0.0 else -tol)
+        fb = _res(b, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    return b
+
+
+@njit(cache=True)
+def _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    """φ of one element by bem._solve_phi's bracket order; NaN when no bracket exists."""
+    half = 0.5 * math.pi
+    flo = _res(_EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fhi = _res(half, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    if flo * fhi <= 0.0:
+        return _brent(_EPS, half, flo, fhi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fpi = _res(math.pi - _EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fm = _res(-0.25 * math.pi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fe = _res(-_EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    brake = fm < 0.0 < fe
+    if lam >= 1.0 and brake:
+        return _brent(-0.25 * math.pi, -_EPS, fm, fe, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    if fhi * fpi <= 0.0:
+        return _brent(half, math.pi - _EPS, fhi, fpi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    if brake:
+        return _brent(-0.25 * math.pi, -_EPS, fm, fe, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    return math.nan
+
+
+@njit(cache=True)
+def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b):
+    """(f_n, f_t, F·a) per unit span for ½ρ = 1 of one element with local V_x > 0, V_y (see module)."""
+    unloaded = (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12))
+    a = 0.0
+    ap = 0.0
+    fl = 0.0
+    if not unloaded and vy >= 0.0:
+        lam = vy / vx
+        phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+        if phi == phi:
+            _, a, ap, F = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+            fl = F
+            if skew_k != 0.0 and chi0 > 0.0:
+                chi = (0.6 * a + 1.0) * chi0
+                tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
+                a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
+    ux, uy = vx * (1.0 - a), vy * (1.0 + ap)
+    phi = math.atan2(ux, uy)
+    w2 = ux * ux + uy * uy
+    alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
+    cl = _interp(alpha, al, cl_t)
+    cd = _interp(alpha, al, cd_t)
+    s, c = math.sin(phi), math.cos(phi)
+    q = w2 * chord
+    if unloaded:
+        return 0.0, 0.0, 0.0
+    return q * (cl * c + cd * s), q * (cl * s - cd * c), fl * a
+
+
+@njit(cache=True)
+def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, nal, opts, nb, tip, hub, skew_k, naz, out):
+    """Hub-load coefficients (FX … AMEAN) at tip-speed ratio λ and skew χ₀ for |V| = 1."""
+    vn, vip = math.cos(chi0), math.sin(chi0)
+    ns = rs.shape[0]
+    acc = np.zeros(N_COEF)
+    for ia in range(naz):
+        beta = 2.0 * math.pi * (ia + 0.5) / naz
+        cb, sb = math.cos(beta), math.sin(beta)
+        fx_r = np.zeros(ns)
+        ft_r = np.zeros(ns)
+        a_r = np.zeros(ns)
+        for i in range(ns):
+            r = rs[i]
+            vy = lam * r / tip + vip * sb
+            m = nal[i]
+            fn, ft, a = _element(vn, vy, r, chords[i], sigmas[i], thetas[i], al[i, :m], cl[i, :m], cd[i, :m],
+                                 opts, nb, tip, hub, skew_k, chi0, cb)
+            fx_r[i] = fn
+            ft_r[i] = ft
+            a_r[i] = a
+        fxi = 0.0
+        fti = 0.0
+        mti = 0.0
+        mni = 0.0
+        ai = 0.0
+        for i in range(ns - 1):
+            h = 0.5 * (rs[i + 1] - rs[i])
+            fxi += h * (fx_r[i] + fx_r[i + 1])
+            fti += h * (ft_r[i] + ft_r[i + 1])
+            mti += h * (ft_r[i] * rs[i] + ft_r[i + 1] * rs[i + 1])
+            mni += h * (fx_r[i] * rs[i] + fx_r[i + 1] * rs[i + 1])
+            ai += h * (a_r[i] * rs[i] + a_r[i + 1] * rs[i + 1])
+        # t̂ = cos β ê₂ − sin β ê₁ ; moment −r f_n t̂
+        acc[FX] += fxi
+        acc[F1] += -fti * sb
+        acc[F2] += fti * cb
+        acc[MX] += mti
+        acc[M1] += mni * sb
+        acc[M2] += -mni * cb
+        acc[AMEAN] += ai
+    qa = math.pi * tip * tip  # ½ρπR²|V|² for ½ρ = 1 and |V| = 1
+    scale = nb / naz / qa
+    out[FX] = acc[FX] * scale
+    out[F1] = acc[F1] * scale
+    out[F2] = acc[F2] * scale
+    out[MX] = acc[MX] * scale / tip
+    out[M1] = acc[M1] * scale / tip
+    out[M2] = acc[M2] * scale / tip
+    out[AMEAN] = acc[AMEAN] / naz * 2.0 / (rs[ns - 1] ** 2 - rs[0] ** 2)
+
+
+@njit(cache=True, parallel=True)
+def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, nal, opts, nb, tip, hub, skew_k, naz):
+    out = np.empty((N_COEF, chi.shape[0], tsr.shape[0]))
+    for k in prange(chi.shape[0] * tsr.shape[0]):
+        j = k // tsr.shape[0]
+        i = k % tsr.shape[0]
+        buf = np.empty(N_COEF)
+        _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, nal, opts, nb, tip, hub, skew_k, naz, buf)
+        for c in range(N_COEF):
+            out[c, j, i] = buf[c]
+    return out
+
+
+POLAR_GRID = np.linspace(-math.pi, math.pi, 2881)  # 0.125° steps: O(1) lookups in the element solve
+
+
+def _packed(blade: Blade, pitch: float, options: BemOptions):
+    n = blade.r.size
+    m = POLAR_GRID.size
+    al = np.tile(POLAR_GRID, (n, 1))
+    cl = np.array([np.interp(POLAR_GRID, p.alpha, p.cl) for p in blade.polars])
+    cd = np.array([np.interp(POLAR_GRID, p.alpha, p.cd) for p in blade.polars])
+    nal = np.full(n, m, dtype=np.int64)
+    sig = blade.n_blades * blade.chord / (2.0 * math.pi * blade.r)
+    opts = np.array([options.tip_loss, options.hub_loss, options.tangential_induction,
+                     options.axial_drag, options.tangential_drag], dtype=np.bool_)
+    return (blade.r, blade.chord, sig, blade.twist + pitch, al, cl, cd, nal, opts,
+            int(blade.n_blades), blade.tip_radius, blade.hub_radius)
+
+
+@dataclass(frozen=True)
+class SkewTables:
+    """Hub-load coefficients over tip-speed ratio × skew: `coef[c, j, i]` at skew[j], tsr[i], for
+    c in FX, F1, F2, MX, M1, M2, AMEAN (module docstring); both grids uniform."""
+
+    tsr: np.ndarray
+    skew: np.ndarray
+    coef: np.ndarray
+    pitch: float
+    skew_factor: float
+    n_azimuth: int
+
+    def lookup(self, tsr: float, skew: float) -> np.ndarray:
+        """Bilinear interpolation of the seven coefficients (clamped to the grids)."""
+        out = np.empty(N_COEF)
+        for c in range(N_COEF):
+            row = np.array([np.interp(tsr, self.tsr, self.coef[c, j]) for j in range(self.skew.size)])
+            out[c] = np.interp(skew, self.skew, row)
+        return out
+
+
+def _check_grid(grid, what: str, lo: float, hi: float) -> np.ndarray:
+    g = np.ascontiguousarray(grid, dtype=np.float64)
+    if g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)):
+        raise ModelError(f"skewed rotor tables: {what} grid must be a 1-D array of at least 2 finite values")
+    d = np.diff(g)
+    if np.any(d <= 0.0) or not np.allclose(d, d[0], rtol=1e-9, atol=1e-12) or g[0] < lo or g[-1] > hi:
+        raise ModelError(f"skewed rotor tables: {what} grid must be uniform, increasing, within [{lo:g}, {hi:g}]")
+    return g
+
+
+def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
+                        skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24) -> SkewTables:
+    """SkewTables of `blade` at `pitch` (rad) on uniform grids of λ ≥ 0 and χ₀ in [0, π/2) rad.
+    skew_factor: K of the Pitt/Peters redistribution (0 turns it off)."""
+    options = BemOptions() if options is None else options
+    _check_inputs(blade, float(pitch), 1.0)
+    tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
+    chi = _check_grid(skew_grid, "skew", 0.0, 0.5 * math.pi - 1e-3)
+    if not (math.isfinite(skew_factor) and 0.0 <= skew_factor <= 5.0):
+        raise ModelError(f"skewed rotor tables: skew factor {skew_factor!r} must be in [0, 5]")
+    if int(n_azimuth) != n_azimuth or not 4 <= n_azimuth <= 720:
+        raise ModelError(f"skewed rotor tables: n_azimuth {n_azimuth!r} must be a whole number in [4, 720]")
+    coef = _table(tsr, chi, *_packed(blade, float(pitch), options), float(skew_factor), int(n_azimuth))
+    if not np.all(np.isfinite(coef)):
+        raise ModelError("skewed rotor tables: BEM gave non-finite loads (check the blade and polars)")
+    return SkewTables(tsr, chi, coef, float(pitch), float(skew_factor), int(n_azimuth))
+
+
+def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, rho: float = 1.225,
+              options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
+              n_azimuth: int = 72) -> dict[str, float | np.ndarray]:
+    """Dimensional hub loads by direct azimuth integration, for wind `wind` (3,) m/s in the shaft
+    frame (x downwind along the shaft) and rotor speed Ω ≥ 0 about +x.
+
+    Returns force (3,) N and moment about the apex (3,) N·m in the same frame, the skew χ₀ (rad),
+    λ and the coefficients; the check on the tables and on OpenFAST's hub loads."""
+    options = BemOptions() if options is None else options
+    v = np.asarray(wind, dtype=float)
+    speed = float(np.linalg.norm(v))
+    if v.shape != (3,) or not math.isfinite(speed) or speed <= 0.0 or v[0] <= 0.0:
+        raise ModelError(f"hub loads: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
+    _check_inputs(blade, float(pitch), float(rho))
+    ip = v.copy()
+    ip[0] = 0.0
+    vip = float(np.linalg.norm(ip))
+    e1 = ip / vip if vip > 1e-12 * speed else np.array([0.0, 1.0, 0.0])
+    e2 = np.cross([1.0, 0.0, 0.0], e1)
+    chi0 = math.atan2(vip, float(v[0]))
+    lam = float(omega) * blade.tip_radius / speed
+    c = np.empty(N_COEF)
+    _rotor_point(lam, chi0, *_packed(blade, float(pitch), options), float(skew_factor), int(n_azimuth), c)
+    q = 0.5 * rho * math.pi * blade.tip_radius ** 2 * speed ** 2
+    x = np.array([1.0, 0.0, 0.0])
+    force = q * (c[FX] * x + c[F1] * e1 + c[F2] * e2)
+    moment = q * blade.tip_radius * (c[MX] * x + c[M1] * e1 + c[M2] * e2)
+    return {"force": force, "moment": moment, "skew": chi0, "tsr": lam, "coef": c}
