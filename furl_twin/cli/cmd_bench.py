@@ -20,20 +20,21 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _single(config: str, wind_spec: str, duration: float, repeat: int) -> dict:
+def _single(config: str, wind_spec: str, duration: float, repeat: int, **overrides) -> dict:
     from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
 
-    spec = load_config(config)
+    spec = load_config(config, **overrides)
     wind = parse_wind_spec(wind_spec)
     best = None
     for _ in range(repeat):
         tw = Twin(spec)
         r = run(tw, wind, duration, rate_hz=100.0)
         best = r.wall_time_s if best is None else min(best, r.wall_time_s)
-    return {"config": os.path.basename(config), "wind": wind_spec, "sim_time_s": duration, "wall_time_s": best,
+    name = os.path.basename(config) + "".join(f" {k}={v}" for k, v in overrides.items())
+    return {"config": name, "wind": wind_spec, "sim_time_s": duration, "wall_time_s": best,
             "realtime_factor": duration / best, "physics_dt_s": tw.dt, "output_rate_hz": 100.0}
 
 
@@ -69,6 +70,7 @@ def measure(duration: float = 600.0, batch: int = 100, repeat: int = 3) -> dict:
     out = {"single": [_single(str(d / "paper.yaml"), "sine:10,3,50", duration, repeat)]}
     if (d / "swrt.yaml").exists():
         out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat))
+        out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat, rotor_aero="skewed_bem"))
     out["batch"] = _batch(str(d / "paper.yaml"), batch, 60.0, repeat)
     out["targets"] = {"single_realtime_factor": 2000.0, "batch_twin_seconds_per_wall_second": 20000.0}
     return out
