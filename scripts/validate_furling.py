@@ -84,8 +84,38 @@ def score(spec) -> dict:
     """Steady and ramp results of one config beside OpenFAST's."""
     steady = {v: (openfast_steady(v), twin_steady(spec, v)) for v in SPEEDS}
     of_r, tw_r = openfast_ramp(), twin_ramp(spec)
-    return {"steady": steady, "ramp": (of_r, tw_r),
+    return {"steady": steady, "ramp": (of_r, tw_r), "moments": moments_at_openfast(spec),
             "cross": (crossings(of_r["t"], of_r["v"], of_r["furl"]), crossings(tw_r["t"], tw_r["v"], tw_r["furl"]))}
+
+
+def moments_at_openfast(spec) -> dict[int, dict[str, float]]:
+    """The twin's yaw moments (N·m) at each OpenFAST steady state (its yaw, furl, rotor speed, wind):
+    in equilibrium the rotor's must cancel the fin's, so −fin is what OpenFAST's rotor makes there."""
+    from furl_twin.sim.twin import OUT_NAMES, Twin
+
+    tw = Twin(spec)
+    out = {}
+    for v in SPEEDS:
+        of = openfast_steady(v)
+        x = np.array([[math.radians(of["yaw"]), math.radians(of["furl"]), 0.0, 0.0, of["rpm"] / RPM, 0.0]])
+        _, aux = tw.derivatives(x, np.array([[float(v), 0.0, 0.0]]))
+        a = dict(zip(OUT_NAMES[6:], aux[0]))
+        out[v] = {"fin": float(a["yaw_moment_vane"]), "rotor": float(a["yaw_moment_rotor"]),
+                  "rotor_needed": -float(a["yaw_moment_vane"]), "thrust": float(a["thrust"]),
+                  "torque": float(a["rotor_torque"]), "generator": float(a["generator_torque"])}
+    return out
+
+
+def md_moments(results: dict[str, dict]) -> str:
+    names = list(results)
+    first = results[names[0]]["moments"]
+    lines = ["| wind (m/s) | fin at OpenFAST's state | rotor needed | " + " | ".join(f"{n}: rotor / aero torque" for n in names) + " |",
+             "|" + "---|" * (3 + len(names))]
+    for v in SPEEDS:
+        cells = [f"{first[v]['fin']:+.0f}", f"{first[v]['rotor_needed']:+.0f}"]
+        cells += [f"{results[n]['moments'][v]['rotor']:+.0f} / {results[n]['moments'][v]['torque']:+.0f}" for n in names]
+        lines.append(f"| {v} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def md_steady(results: dict[str, dict]) -> str:
@@ -179,6 +209,8 @@ def main(argv=None) -> int:
     print(md_steady(results))
     print("\n## Ramp 6 -> 26 -> 6 m/s: wind speed where furl crosses each threshold\n")
     print(md_ramp(results))
+    print("\n## Yaw moments (N·m) at OpenFAST's steady states: what its rotor must make, what the twin's makes\n")
+    print(md_moments(results))
     print(f"\nfigure: {figs / 'openfast_furling.png'}")
     return 0
 
