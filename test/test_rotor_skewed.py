@@ -56,7 +56,7 @@ def test_skew_lowers_thrust_and_shifts_it_upwind(swrt):
 def test_tables_match_direct_integration_between_grid_points(swrt):
     spec, blade, opt, pitch = swrt
     tsr, chi = spec.skew_tsr, spec.skew_chi
-    st = skew_bem.SkewTables(tsr, chi, spec.skew_coef, pitch, spec.values["skew_redistribution_factor"], 16)
+    st = skew_bem.SkewTables(tsr, chi, spec.skew_coef[:skew_bem.N_COEF], pitch, spec.values["skew_redistribution_factor"], 16)
     for lam, skew_deg in ((5.6, 19.5), (7.3, 28.5), (8.1, 37.0)):
         wind = 10.0 * np.array([math.cos(math.radians(skew_deg)), 0.0, math.sin(math.radians(skew_deg))])
         direct = skew_bem.hub_loads(blade, wind, lam * 10.0 / blade.tip_radius, pitch, rho=1.0, options=opt, n_azimuth=72)
@@ -111,7 +111,7 @@ def test_kernel_uses_the_tables(swrt):
     axis = np.asarray(geometry.from_values(spec.values).rotor_axis)
     wn = np.array([math.cos(yaw) * v, -math.sin(yaw) * v, 0.0])
     chi = math.acos(wn @ axis / v)
-    st = skew_bem.SkewTables(spec.skew_tsr, spec.skew_chi, spec.skew_coef, pitch, 1.47, 16)
+    st = skew_bem.SkewTables(spec.skew_tsr, spec.skew_chi, spec.skew_coef[:skew_bem.N_COEF], pitch, 1.47, 16)
     coef = st.lookup(rpm / RPM * blade.tip_radius / v, chi)
     q = 0.5 * spec.values["rho"] * math.pi * blade.tip_radius ** 2 * v * v
     assert a["thrust"] == pytest.approx(q * coef[skew_bem.FX], rel=1e-6)
@@ -150,4 +150,4 @@ def test_import_chooses_skewed_bem_from_the_deck(tmp_path):
     spec = load_config(out)
     assert spec.values["rotor_aero"] == "skewed_bem"
     assert spec.values["skew_redistribution_factor"] == pytest.approx(15 * math.pi / 32, rel=1e-6)
-    assert spec.skew_coef.shape == (skew_bem.N_COEF, spec.skew_chi.size, spec.skew_tsr.size)
+    assert spec.skew_coef.shape == (skew_bem.N_COEF + 2, spec.skew_chi.size, spec.skew_tsr.size)

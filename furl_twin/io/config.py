@@ -141,7 +141,10 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
 
         st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, math.radians(values["pitch_deg"]), options,
                                           skew_factor=values["skew_redistribution_factor"], n_azimuth=SKEW_AZIMUTH_POINTS)
-        skew = {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_coef": st.coef}
+        st0 = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, math.radians(values["pitch_deg"]), options,
+                                           skew_factor=0.0, n_azimuth=SKEW_AZIMUTH_POINTS)
+        coef = np.concatenate([st.coef, st0.coef[[skew_bem.M1, skew_bem.M2]]])
+        skew = {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_coef": coef}
     return TurbineSpec(values=values, rotor_tsr=np.asarray(tables.tsr), rotor_ct=np.asarray(tables.ct),
                        rotor_cq=np.asarray(tables.cq), rotor_a=np.asarray(tables.a_mean),
                        vane_alpha=ALPHA_GRID, vane_cl=cl, vane_cd=cd,

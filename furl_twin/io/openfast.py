@@ -607,6 +607,13 @@ def write_imported(imp: ImportedDeck, yaml_path, header: str = "") -> Path:
     return yaml_path
 
 
+def rewrite_imported(imp: ImportedDeck, yaml_path, values: dict[str, Any], comments: dict[str, str]) -> Path:
+    """Add or change values (with their comments) of an imported config and write it again."""
+    imp.values.update(values)
+    imp.comments.update(comments)
+    return write_imported(imp, yaml_path, header=imp.derived.get("header", ""))
+
+
 def import_openfast(fst_path, yaml_path, command: str = "", rotor_aero: str = "cos2") -> ImportedDeck:
     """Import the deck at `fst_path` and write `yaml_path` plus its data folder."""
     yaml_path = Path(yaml_path)
@@ -619,7 +626,8 @@ def import_openfast(fst_path, yaml_path, command: str = "", rotor_aero: str = "c
         "BEM switches of the deck: " + ", ".join(f"{k}={val}" for k, val in imp.derived["bem_options"].items()),
     ]
     lines += [f"Note: {n}" for n in imp.notes]
-    write_imported(imp, yaml_path, header="\n".join(lines))
+    imp.derived["header"] = "\n".join(lines)
+    write_imported(imp, yaml_path, header=imp.derived["header"])
     return imp
 
 
@@ -839,7 +847,7 @@ class Replay:
 
 def replay(spec, series: OutputSeries, wind_xy: np.ndarray | None = None) -> Replay:
     """Run the twin of `spec` from the case's first sample (yaw, furl, their rates, rotor speed)
-    through its time grid, with the case's hub wind (or `wind_xy` sampled on the same grid)
+    through its time grid, with the case's hub wind, vertical part included (or `wind_xy` sampled on the same grid)
     averaged over each output interval; returns the traces at the case's sample times."""
     from furl_twin.sim.twin import Twin
 
@@ -850,6 +858,8 @@ def replay(spec, series: OutputSeries, wind_xy: np.ndarray | None = None) -> Rep
     w = series.wind_xy if wind_xy is None else np.asarray(wind_xy, dtype=float)
     if w.shape != (t.size, 2):
         raise OpenFastError(f"replay: wind must have shape ({t.size}, 2), got {w.shape}")
+    if wind_xy is None and series.wind_z is not None:
+        w = np.column_stack([w, series.wind_z])  # the hub wind's vertical part (upflow) too
     twin = Twin(spec)
     rs = series.rotor_speed[0] if series.rotor_speed is not None else twin.values[0]["rpm0"] * math.pi / 30.0
     twin.set_state(yaw=series.yaw[0], furl=series.furl[0], yaw_rate=series.yaw_rate[0],
@@ -862,7 +872,7 @@ def replay(spec, series: OutputSeries, wind_xy: np.ndarray | None = None) -> Rep
     thrust0 = float(aux0[0, OUT_NAMES.index("thrust") - 6])
     return Replay(t=t.copy(), yaw=np.r_[x0[0, 0], out.yaw[:, 0]], furl=np.r_[x0[0, 1], out.furl[:, 0]],
                   rotor_speed=np.r_[x0[0, 4], out.rotor_speed[:, 0]], thrust=np.r_[thrust0, out.thrust[:, 0]],
-                  wind_xy=w.copy())
+                  wind_xy=w[:, :2].copy())
 
 
 def trace_metrics(reference: np.ndarray, model: np.ndarray, scale: float = 180.0 / math.pi) -> dict[str, float]:

@@ -12,7 +12,9 @@ VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
 # skewed-BEM hub-load coefficients (furl_twin.model.rotor.skew_bem), each a (skew, tsr) grid
 # flattened row by row: entry j·n_tsr + i is skew j, tip-speed ratio i
 SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A = range(8, 15)
-NROWS = 15  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
+# the in-plane moments without the skewed-wake redistribution (K = 0): the blade-asymmetry part alone
+SK_M1_ASYM, SK_M2_ASYM = 15, 16
+NROWS = 17  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 
 def stack(rows: dict[int, np.ndarray]) -> np.ndarray:

@@ -25,7 +25,7 @@ class TurbineSpec:
 
     `rotor` holds non-dimensional BEM tables on a uniform tip-speed-ratio grid (tsr, ct, cq, a);
     `skew_*` the skewed-BEM hub-load tables for rotor_aero 'skewed_bem' (skew_bem.SkewTables: tsr and
-    skew grids, coef[c, skew, tsr]), empty otherwise;
+    skew grids, coef[c, skew, tsr], then the K = 0 in-plane moments M1, M2), empty otherwise;
     `vane` the vane polar on a uniform angle grid over [−π, π] (alpha, cl, cd); `generator` the
     generator-side (speed rad/s, torque N·m) table or empty arrays.
     """
@@ -43,7 +43,7 @@ class TurbineSpec:
     source: str = ""
     skew_tsr: np.ndarray = field(default_factory=lambda: np.zeros(0))
     skew_chi: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    skew_coef: np.ndarray = field(default_factory=lambda: np.zeros((7, 0, 0)))
+    skew_coef: np.ndarray = field(default_factory=lambda: np.zeros((9, 0, 0)))
 
     def with_values(self, **changes) -> "TurbineSpec":
         """A copy with some values changed (validated); fields that feed the tables need a rebuilt spec."""
@@ -126,7 +126,7 @@ class Twin:
         self._skew_grids = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)
         if spec.skew_tsr.size:
             for k, row in enumerate((tables.SK_FX, tables.SK_F1, tables.SK_F2, tables.SK_MX, tables.SK_M1,
-                                     tables.SK_M2, tables.SK_A)):
+                                     tables.SK_M2, tables.SK_A, tables.SK_M1_ASYM, tables.SK_M2_ASYM)):
                 rows[row] = np.ascontiguousarray(spec.skew_coef[k]).ravel()
             self._skew_grids = (float(spec.skew_tsr[0]), _uniform_step(spec.skew_tsr, "skewed rotor tables"),
                                 float(spec.skew_tsr.size), float(spec.skew_chi[0]),

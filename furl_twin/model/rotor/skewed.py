@@ -16,7 +16,7 @@ import math
 from numba import njit
 
 from furl_twin.model import params as P
-from furl_twin.model.tables import SK_F1, SK_F2, SK_FX, SK_M1, SK_M2, SK_MX, SK_A, lookup2
+from furl_twin.model.tables import SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, lookup2
 
 NAME = "skewed_bem"
 FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor")
@@ -66,6 +66,8 @@ def loads(vx, vy, vz, omega, gen_torque, p, T):
     cm1 = lookup2(T, SK_M1, t0, dt, n, c0, dc, m, lam, chi)
     cm2 = lookup2(T, SK_M2, t0, dt, n, c0, dc, m, lam, chi)
     a_ind = lookup2(T, SK_A, t0, dt, n, c0, dc, m, lam, chi)
+    cm1a = lookup2(T, SK_M1_ASYM, t0, dt, n, c0, dc, m, lam, chi)
+    cm2a = lookup2(T, SK_M2_ASYM, t0, dt, n, c0, dc, m, lam, chi)
     # a wind from behind mirrors the axial parts; the in-plane parts keep their frame
     thrust = sgn * q * cfx
     torque = sgn * q * radius * cmx
@@ -76,6 +78,9 @@ def loads(vx, vy, vz, omega, gen_torque, p, T):
     fz = thrust * az + f1 * e1z + f2 * e2z
     mx = m1 * e1x + m2 * e2x
     my = m1 * e1y + m2 * e2y
-    mz = m1 * e1z + m2 * e2z
+    # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
+    m1a, m2a = q * radius * cm1a, q * radius * cm2a
+    mz_asym = m1a * e1z + m2a * e2z
+    mz = p[P.SK_GAIN_WAKE] * (m1 * e1z + m2 * e2z - mz_asym) + p[P.SK_GAIN_ASYM] * mz_asym
     omd = 0.0 if p[P.ROTOR_MODEL] == 0.0 else (torque - gen_torque) / p[P.JROT]
     return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz

@@ -1,0 +1,112 @@
+"""Fit the skewed-BEM rotor's yaw-moment gains to an OpenFAST run's own hub loads.
+
+A rigid, quasi-steady BEM rotor in skewed inflow makes two in-plane hub moments: the skewed-wake
+(Pitt/Peters) redistribution and the advancing/retreating blade asymmetry. A flexible rotor with
+unsteady aerodynamics (OpenFAST: ElastoDyn blade modes, UA) transmits only part of each to the
+nacelle. AeroDyn writes its hub loads (`RtAeroMyh`, `RtAeroMzh`, rotating with the hub); turned into
+the non-rotating shaft frame with the rotor azimuth (integrated `RotSpeed`, phase from blade 1
+passing the tower at the `TipClrnc1` minima) and averaged over one revolution, their yaw part is
+fitted by least squares as
+
+    cos(tilt) · M_z,shaft(OpenFAST)  ≈  g_wake · W  +  g_asym · A
+
+over the quasi-steady samples (|yaw rate| below a bound), where W and A are the twin's two parts at
+OpenFAST's state (yaw, furl, rotor speed, 3-D hub wind), taken from the kernel itself
+(`Twin.derivatives` with the gains (1, 0) and (0, 1)). The gains go into the config as
+`skew_yaw_gain_wake` and `skew_yaw_gain_asymmetry`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from furl_twin.errors import FurlTwinError
+
+RPM = 30.0 / math.pi
+
+
+class HubMomentFitError(FurlTwinError):
+    """The OpenFAST output cannot pin the gains (missing channels, too few quasi-steady samples)."""
+
+
+NEEDED = ("RotSpeed", "TipClrnc1", "RtAeroMyh", "RtAeroMzh", "NacYawP", "TailFurlP", "Wind1VelX", "Wind1VelY")
+
+
+@dataclass(frozen=True)
+class HubMomentFit:
+    """Fitted gains, the samples they came from and how well they fit (N·m)."""
+
+    gain_wake: float
+    gain_asymmetry: float
+    samples: int
+    rms_before: float
+    rms_after: float
+    sources: tuple[str, ...]
+
+
+def shaft_frame_moments(out) -> dict[str, np.ndarray]:
+    """AeroDyn's hub moments of one OpenFAST output in the non-rotating shaft frame, averaged
+    over one revolution: {'t', 'my', 'mz', 'yaw_rate'} (s, N·m, N·m, rad/s)."""
+    for name in NEEDED:
+        if not out.has(name):
+            raise HubMomentFitError(f"{out.path}: hub-moment fit needs channel {name} (has: {', '.join(list(out.channels)[:30])})")
+    t = out.t
+    om = out.si("RotSpeed", "rate")
+    az = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t))])
+    tc = out.channels[[k for k in out.channels if k.lower() == "tipclrnc1"][0]]
+    idx = [i for i in range(1, t.size - 1) if tc[i] < tc[i - 1] and tc[i] <= tc[i + 1] and tc[i] < np.median(tc)]
+    if len(idx) < 3:
+        raise HubMomentFitError(f"{out.path}: fewer than 3 tower passages of blade 1 in TipClrnc1; cannot place the azimuth")
+    psi = az + float(np.angle(np.mean(np.exp(1j * (math.pi - az[idx])))))  # blade 1 down at the minima
+    myh, mzh = out.si("RtAeroMyh", "moment"), out.si("RtAeroMzh", "moment")
+    my = np.cos(psi) * myh - np.sin(psi) * mzh
+    mz = np.sin(psi) * myh + np.cos(psi) * mzh
+    dt = float(np.median(np.diff(t)))
+    n = max(1, int(round(2.0 * math.pi / max(float(np.median(om)), 1e-6) / dt)))
+    kernel = np.ones(n) / n
+    yaw = out.si("NacYawP", "angle")
+    return {"t": t, "my": np.convolve(my, kernel, mode="same"), "mz": np.convolve(mz, kernel, mode="same"),
+            "yaw_rate": np.gradient(yaw, t), "n": n}
+
+
+def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float = 0.25) -> HubMomentFit:
+    """Least-squares gains of the twin's two in-plane yaw moments against OpenFAST's (module docstring)."""
+    from furl_twin.io.openfast import output_series
+    from furl_twin.sim.twin import OUT_NAMES, Twin
+
+    if spec.values.get("rotor_aero") != "skewed_bem":
+        raise HubMomentFitError("hub-moment fit: the config's rotor_aero must be 'skewed_bem'")
+    iq = OUT_NAMES.index("yaw_moment_rotor") - 6
+    twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga))
+             for gw, ga in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))]
+    tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
+    rows, target = [], []
+    for out in outputs:
+        hm = shaft_frame_moments(out)
+        s = output_series(out)
+        t = hm["t"]
+        half = hm["n"] // 2 + 1
+        step = max(1, int(round(every_s / float(np.median(np.diff(t))))))
+        wz = s.wind_z if s.wind_z is not None else np.zeros_like(t)
+        for i in range(half, t.size - half, step):
+            if abs(math.degrees(hm["yaw_rate"][i])) > max_yaw_rate_deg_s:
+                continue
+            x = np.array([[s.yaw[i], s.furl[i], 0.0, s.furl_rate[i], s.rotor_speed[i], 0.0]])
+            w = np.array([[s.wind_xy[i, 0], s.wind_xy[i, 1], wz[i]]])
+            q = [float(tw.derivatives(x, w)[1][0, iq]) for tw in twins]
+            rows.append((q[1] - q[0], q[2] - q[0]))
+            target.append(math.cos(tilt) * hm["mz"][i])
+    if len(rows) < 4:
+        raise HubMomentFitError(f"hub-moment fit: only {len(rows)} quasi-steady samples (|yaw rate| < "
+                            f"{max_yaw_rate_deg_s:g} deg/s); need at least 4")
+    a, y = np.asarray(rows), np.asarray(target)
+    gains, *_ = np.linalg.lstsq(a, y, rcond=None)
+    if not np.all(np.isfinite(gains)) or np.any(gains < 0.0) or np.any(gains > 2.0):
+        raise HubMomentFitError(f"hub-moment fit: gains {gains[0]:.3g}, {gains[1]:.3g} fall outside [0, 2]; "
+                            "the run does not pin them (too little skew or yaw variation)")
+    before = float(np.sqrt(np.mean((a.sum(axis=1) - y) ** 2)))
+    after = float(np.sqrt(np.mean((a @ gains - y) ** 2)))
+    return HubMomentFit(float(gains[0]), float(gains[1]), len(rows), before, after,
+                        tuple(str(o.path.name) for o in outputs))
