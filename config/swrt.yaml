@@ -1,5 +1,5 @@
-# SWRT imported from the OpenFAST deck ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst
-# by: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml
+# SWRT imported from the OpenFAST deck reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst
+# by: furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml
 # Data files (blade table, airfoils, fin polar, generator table) are in swrt/.
 # Frames and signs are OpenFAST's: NacYaw and TailFurl compare directly with yaw0/furl0 and the twin's traces.
 # BEM switches of the deck: TipLoss=True, HubLoss=False, TanInd=True, AIDrag=False, TIDrag=False
@@ -39,7 +39,10 @@ furl_twin_sim:
     R: 2.9  # [m] TipRad (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     R_hub: 0.303  # [m] HubRad (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     pitch_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat); PCMode = 0 (SWRT_YFree_VS_EDG01_ServoDyn.dat) keeps it fixed
-    a_shift: 0.06  # Skew_Mod = 1 (SWRT_YFree_VS_EDG01_AeroDyn.dat): AeroDyn's skewed-wake (Pitt/Peters) yaw moment as the paper's shift, measured on OpenFAST's SWRT run (hub yaw moment 52 N·m at −16.9° yaw, 967 N thrust); not in the deck
+    rotor_aero: skewed_bem  # BEM over azimuth in skewed inflow, as AeroDyn (SWRT_YFree_VS_EDG01_AeroDyn.dat, Skew_Mod = 1)
+    skew_redistribution_factor: 1.472622  # Skew_Mod = 1, SkewRedistr_Mod = 1, SkewRedistrFactor default 15π/32 (SWRT_YFree_VS_EDG01_AeroDyn.dat)
+    skew_yaw_gain_wake: 0.3987  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 58 -> 8 N·m)
+    skew_yaw_gain_asymmetry: 0.6825  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 58 -> 8 N·m)
     thrust_direction: axis  # BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)
     thrust_scale: 1.0  # no calibration: BEM as computed
     J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)

@@ -16,7 +16,7 @@ _spec = importlib.util.spec_from_file_location("validate_furling", REPO / "scrip
 vf = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(vf)
 
-UNMET = "issue 8: quasi-steady rigid-rotor BEM keeps a skewed-wake moment OpenFAST's flexible rotor loses above 14 m/s"
+UNMET = "issue 8: above 19 m/s the twin's rotor still makes ~60 N·m less misaligning yaw moment than OpenFAST's"
 
 
 @pytest.fixture(scope="module")
@@ -37,13 +37,13 @@ def _steady_close(spec, v):
     assert abs(tw["rpm"] / of["rpm"] - 1.0) <= 0.05, (v, tw, of)
 
 
-@pytest.mark.parametrize("v", [8, 12])
-def test_steady_below_furling(spec, v):
+@pytest.mark.parametrize("v", [8, 12, 16])
+def test_steady_up_to_furling(spec, v):
     _steady_close(spec, v)
 
 
 @pytest.mark.xfail(strict=True, reason=UNMET)
-@pytest.mark.parametrize("v", [16, 20, 24])
+@pytest.mark.parametrize("v", [20, 24])
 def test_steady_furling(spec, v):
     _steady_close(spec, v)
 

@@ -49,8 +49,10 @@ def one(path: Path, key: str) -> float:
 
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory):
+    from furl_twin.analysis.hub_moments import import_fitted
+
     out = tmp_path_factory.mktemp("imp") / "swrt.yaml"
-    imp = import_openfast(FST, out)
+    imp, _ = import_fitted(FST, out, [FST.with_suffix(".outb")])
     return imp, out
 
 
@@ -184,8 +186,8 @@ def test_signs_are_openfasts(imported):
 
 
 def test_edc01_deck_is_the_same_turbine(tmp_path, imported):
-    other = import_deck(SWRT / "SWRT_YFree_VS_EDC01" / "SWRT_YFree_VS_EDC01.fst", "swrt").values
-    assert other == imported[0].values
+    other = import_deck(SWRT / "SWRT_YFree_VS_EDC01" / "SWRT_YFree_VS_EDC01.fst", "swrt", rotor_aero="skewed_bem").values
+    assert other == import_deck(FST, "swrt", rotor_aero="skewed_bem").values
 
 
 def _copy_deck(tmp_path: Path) -> Path:

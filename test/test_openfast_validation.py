@@ -58,7 +58,7 @@ def test_wnd_file_through_the_wind_spec_gives_the_same_replay(spec):
     wind = parse_wind_spec(f"log:{SWRT / 'SWRT' / 'Wind' / CASES['EDC01'][1]}")
     w = np.asarray(wind.velocity(of.t))
     assert w == pytest.approx(of.wind_xy, abs=1e-3)
-    a, b = replay(spec, of), replay(spec, of, w)
+    a, b = replay(spec, of), replay(spec, of, np.column_stack([w, of.wind_z]))
     assert np.degrees(np.abs(a.yaw - b.yaw)).max() < 0.01
 
 

@@ -110,3 +110,22 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
     after = float(np.sqrt(np.mean((a @ gains - y) ** 2)))
     return HubMomentFit(float(gains[0]), float(gains[1]), len(rows), before, after,
                         tuple(str(o.path.name) for o in outputs))
+
+
+def import_fitted(fst_path, yaml_path, outputs, command: str = ""):
+    """`import-openfast --rotor-aero skewed_bem --fit-hub-moments OUTB…`: import the deck, fit the two
+    yaw gains to the outputs' hub loads, write them (with where they came from) into the config.
+    Returns (ImportedDeck, HubMomentFit)."""
+    from furl_twin.io.config import load_config
+    from furl_twin.io.openfast import import_openfast, read_output, rewrite_imported
+
+    imp = import_openfast(fst_path, yaml_path, command=command, rotor_aero="skewed_bem")
+    fit = fit_yaw_gains(load_config(yaml_path), [read_output(p) for p in outputs])
+    note = (f"fitted to AeroDyn's hub yaw moment in {', '.join(fit.sources)} ({fit.samples} quasi-steady samples; "
+            f"rms {fit.rms_before:.0f} -> {fit.rms_after:.0f} N·m)")
+    rewrite_imported(imp, yaml_path, {"skew_yaw_gain_wake": round(fit.gain_wake, 4),
+                                      "skew_yaw_gain_asymmetry": round(fit.gain_asymmetry, 4)},
+                     {"skew_yaw_gain_wake": "skewed-wake part: " + note,
+                      "skew_yaw_gain_asymmetry": "blade-asymmetry part: " + note})
+    load_config(yaml_path)
+    return imp, fit

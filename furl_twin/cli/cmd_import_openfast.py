@@ -17,12 +17,15 @@ example: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/
 def add_arguments(p) -> None:
     p.add_argument("fst", metavar="FST", help="OpenFAST main input file (.fst)")
     p.add_argument("-o", "--output", metavar="YAML", required=True, help="config file to write")
-    p.add_argument("--rotor-aero", choices=("cos2", "skewed_bem"), default="cos2",
-                   help="rotor aerodynamics of the config: 'cos2' (default: aligned BEM, cos² law, the skewed-wake "
-                        "moment as the paper's a_shift) or 'skewed_bem' (BEM over azimuth with the deck's skew model)")
+    p.add_argument("--rotor-aero", choices=("auto", "cos2", "skewed_bem"), default="auto",
+                   help="rotor aerodynamics of the config: 'skewed_bem' (BEM over azimuth in skewed inflow with AeroDyn's "
+                        "skewed-wake model), 'cos2' (aligned BEM, cos² law, the skewed-wake moment as the paper's "
+                        "a_shift) or 'auto' (default: skewed_bem where the deck's AeroDyn has Skew_Mod = 1)")
     p.add_argument("--fit-hub-moments", nargs="+", metavar="OUTB", default=None,
-                   help="with --rotor-aero skewed_bem: fit the rotor's two in-plane yaw-moment gains to these OpenFAST "
-                        "results' own hub loads (RtAeroMyh/Mzh, TipClrnc1 for the azimuth) and write them to the config")
+                   help="skewed_bem: fit the rotor's two in-plane yaw-moment gains to these OpenFAST results' own hub "
+                        "loads (RtAeroMyh/Mzh, TipClrnc1 for the azimuth); default: the deck's own .outb beside the "
+                        ".fst if there is one, else the gains stay 1 (rigid quasi-steady rotor)")
+    p.add_argument("--no-fit", action="store_true", help="skewed_bem: keep the gains at 1, even if the deck has an .outb")
 
 
 def run(args) -> int:
@@ -30,33 +33,34 @@ def run(args) -> int:
 
     from furl_twin.cli.common import ArgError
     from furl_twin.io.config import load_config
-    from furl_twin.io.openfast import import_openfast
+    from furl_twin.io.openfast import default_rotor_aero, import_openfast, own_output
 
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise ArgError(f"-o {args.output}: the config must be a .yaml or .yml file")
-    if args.fit_hub_moments and args.rotor_aero != "skewed_bem":
-        raise ArgError("--fit-hub-moments: needs --rotor-aero skewed_bem")
-    extra = f" --rotor-aero {args.rotor_aero}" if args.rotor_aero != "cos2" else ""
-    if args.fit_hub_moments:
-        extra += " --fit-hub-moments " + " ".join(args.fit_hub_moments)
+    aero = default_rotor_aero(args.fst) if args.rotor_aero == "auto" else args.rotor_aero
+    if args.fit_hub_moments and aero != "skewed_bem":
+        raise ArgError("--fit-hub-moments: needs rotor aerodynamics 'skewed_bem' (--rotor-aero skewed_bem)")
+    fit_from = None if args.no_fit or aero != "skewed_bem" else (args.fit_hub_moments or
+                                                                 ([str(own_output(args.fst))] if own_output(args.fst) else None))
+    extra = f" --rotor-aero {args.rotor_aero}" if args.rotor_aero != "auto" else ""
+    extra += " --fit-hub-moments " + " ".join(args.fit_hub_moments) if args.fit_hub_moments else ""
+    extra += " --no-fit" if args.no_fit else ""
     command = f"furl-twin import-openfast {args.fst} -o {args.output}{extra}"
-    imp = import_openfast(args.fst, out, command=command, rotor_aero=args.rotor_aero)
-    spec = load_config(out)
-    if args.fit_hub_moments:
-        from furl_twin.analysis.hub_moments import fit_yaw_gains
-        from furl_twin.io.openfast import read_output, rewrite_imported
+    if fit_from:
+        args.fit_hub_moments = fit_from
+        from furl_twin.analysis.hub_moments import import_fitted
 
-        fit = fit_yaw_gains(spec, [read_output(p) for p in args.fit_hub_moments])
-        note = (f"fitted to AeroDyn's hub yaw moment in {', '.join(fit.sources)} ({fit.samples} quasi-steady samples; "
-                f"rms {fit.rms_before:.0f} -> {fit.rms_after:.0f} N·m)")
-        rewrite_imported(imp, out, {"skew_yaw_gain_wake": round(fit.gain_wake, 4),
-                                    "skew_yaw_gain_asymmetry": round(fit.gain_asymmetry, 4)},
-                         {"skew_yaw_gain_wake": "skewed-wake part: " + note,
-                          "skew_yaw_gain_asymmetry": "blade-asymmetry part: " + note})
-        load_config(out)
+        imp, fit = import_fitted(args.fst, out, args.fit_hub_moments, command=command)
         print(f"furl-twin import-openfast: hub yaw-moment gains wake {fit.gain_wake:.3f}, asymmetry "
-              f"{fit.gain_asymmetry:.3f} ({note})")
+              f"{fit.gain_asymmetry:.3f} from {fit.samples} samples of {', '.join(fit.sources)} "
+              f"(rms {fit.rms_before:.0f} -> {fit.rms_after:.0f} N·m)")
+    else:
+        imp = import_openfast(args.fst, out, command=command, rotor_aero=aero)
+        load_config(out)
+        if aero == "skewed_bem":
+            print("  note: skewed_bem with its yaw-moment gains at 1 (rigid quasi-steady rotor); "
+                  "--fit-hub-moments OUTB fits them to an OpenFAST run")
     print(f"furl-twin import-openfast: wrote {out} ({len(imp.values)} values) and {out.parent / out.stem}/ "
           f"({len(imp.data_files)} files)")
     for n in imp.notes:

@@ -607,6 +607,20 @@ def write_imported(imp: ImportedDeck, yaml_path, header: str = "") -> Path:
     return yaml_path
 
 
+def default_rotor_aero(fst_path) -> str:
+    """The rotor model an import chooses for a deck: 'skewed_bem' where AeroDyn's skew model is on
+    (Skew_Mod / SkewMod = 1), else 'cos2'."""
+    ad = read_deck(fst_path).ad
+    key = "Skew_Mod" if ad.has("Skew_Mod") else "SkewMod"
+    return "skewed_bem" if ad.has(key) and int(ad.num(key)) == 1 else "cos2"
+
+
+def own_output(fst_path) -> Path | None:
+    """The deck's own OpenFAST result beside it (same stem, .outb), as OpenFAST's r-test keeps it."""
+    p = Path(fst_path).with_suffix(".outb")
+    return p if p.is_file() else None
+
+
 def rewrite_imported(imp: ImportedDeck, yaml_path, values: dict[str, Any], comments: dict[str, str]) -> Path:
     """Add or change values (with their comments) of an imported config and write it again."""
     imp.values.update(values)
@@ -615,8 +629,11 @@ def rewrite_imported(imp: ImportedDeck, yaml_path, values: dict[str, Any], comme
 
 
 def import_openfast(fst_path, yaml_path, command: str = "", rotor_aero: str = "cos2") -> ImportedDeck:
-    """Import the deck at `fst_path` and write `yaml_path` plus its data folder."""
+    """Import the deck at `fst_path` and write `yaml_path` plus its data folder ('auto': the deck's
+    own choice, default_rotor_aero)."""
     yaml_path = Path(yaml_path)
+    if rotor_aero == "auto":
+        rotor_aero = default_rotor_aero(fst_path)
     imp = import_deck(fst_path, yaml_path.stem, rotor_aero=rotor_aero)
     lines = [
         f"{imp.values['name'].upper()} imported from the OpenFAST deck {imp.source}",
@@ -847,7 +864,8 @@ class Replay:
 
 def replay(spec, series: OutputSeries, wind_xy: np.ndarray | None = None) -> Replay:
     """Run the twin of `spec` from the case's first sample (yaw, furl, their rates, rotor speed)
-    through its time grid, with the case's hub wind, vertical part included (or `wind_xy` sampled on the same grid)
+    through its time grid, with the case's hub wind, vertical part included (or `wind_xy`, (N, 2) or
+    (N, 3), sampled on the same grid)
     averaged over each output interval; returns the traces at the case's sample times."""
     from furl_twin.sim.twin import Twin
 
@@ -855,11 +873,12 @@ def replay(spec, series: OutputSeries, wind_xy: np.ndarray | None = None) -> Rep
     dt = np.diff(t)
     if dt.size == 0 or not np.allclose(dt, dt[0], rtol=1e-6, atol=1e-9):
         raise OpenFastError("replay: the OpenFAST output must be on a uniform time grid")
-    w = series.wind_xy if wind_xy is None else np.asarray(wind_xy, dtype=float)
-    if w.shape != (t.size, 2):
-        raise OpenFastError(f"replay: wind must have shape ({t.size}, 2), got {w.shape}")
-    if wind_xy is None and series.wind_z is not None:
-        w = np.column_stack([w, series.wind_z])  # the hub wind's vertical part (upflow) too
+    if wind_xy is None:
+        w = series.wind_xy if series.wind_z is None else np.column_stack([series.wind_xy, series.wind_z])
+    else:
+        w = np.asarray(wind_xy, dtype=float)
+    if w.ndim != 2 or w.shape[0] != t.size or w.shape[1] not in (2, 3):
+        raise OpenFastError(f"replay: wind must have shape ({t.size}, 2) or ({t.size}, 3), got {w.shape}")
     twin = Twin(spec)
     rs = series.rotor_speed[0] if series.rotor_speed is not None else twin.values[0]["rpm0"] * math.pi / 30.0
     twin.set_state(yaw=series.yaw[0], furl=series.furl[0], yaw_rate=series.yaw_rate[0],
