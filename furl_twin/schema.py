@@ -128,6 +128,8 @@ FIELDS: tuple[Field, ...] = (
        1.0, lo=0.0, hi=2.0),
     _f("skew_yaw_gain_asymmetry", "rotor", "-", "rotor_aero 'skewed_bem': gain on the yaw part of the in-plane hub moment of the advancing/retreating blade asymmetry (1 = quasi-steady rigid-blade BEM; fitted as skew_yaw_gain_wake).",
        1.0, lo=0.0, hi=2.0),
+    _f("skew_inplane_force_gain", "rotor", "-", "rotor_aero 'skewed_bem': gain on the rotor's in-plane (side and vertical) hub force (1 = quasi-steady rigid-blade BEM; fitted as skew_yaw_gain_wake, to the hub's in-plane side force).",
+       1.0, lo=0.0, hi=3.0),
     _f("a_shift", "rotor", "-", "Paper's a: lateral shift of the rotor's aerodynamic centre, a·R·sin(yaw error) (0.5 = flat plate).", 0.15, lo=0.0, hi=0.5),
     _f("thrust_direction", "rotor", "-", "Direction of the rotor force: 'wind' (reproduces the paper's L4 results) or 'axis' (the paper's Eq. 24, normal to the rotor plane).",
        "wind", kind="choice", choices=("wind", "axis")),

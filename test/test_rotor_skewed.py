@@ -151,3 +151,18 @@ def test_import_chooses_skewed_bem_from_the_deck(tmp_path):
     assert spec.values["rotor_aero"] == "skewed_bem"
     assert spec.values["skew_redistribution_factor"] == pytest.approx(15 * math.pi / 32, rel=1e-6)
     assert spec.skew_coef.shape == (skew_bem.N_COEF + 2, spec.skew_chi.size, spec.skew_tsr.size)
+
+
+def test_hub_moment_fit_on_openfast_loads(swrt):
+    """The yaw gains and the side-force gain fitted to EDG01's own hub loads: the fit explains
+    AeroDyn's yaw moment far better than the rigid quasi-steady rotor; a run without the azimuth
+    channel is refused in one line."""
+    from furl_twin.analysis.hub_moments import HubMomentFitError, fit_yaw_gains
+    from furl_twin.io.openfast import read_output
+
+    fit = fit_yaw_gains(swrt[0], [read_output(SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")])
+    assert fit.samples >= 20
+    assert 0.2 < fit.gain_wake < 0.7 and 0.3 < fit.gain_asymmetry < 1.0 and 1.1 < fit.gain_force < 1.7
+    assert fit.rms_after < 0.3 * fit.rms_before
+    with pytest.raises(HubMomentFitError, match="TipClrnc1"):
+        fit_yaw_gains(swrt[0], [read_output(SWRT / "SWRT_YFree_VS_EDC01" / "SWRT_YFree_VS_EDC01.outb")])

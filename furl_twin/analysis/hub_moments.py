@@ -13,7 +13,9 @@ fitted by least squares as
 over the quasi-steady samples (|yaw rate| below a bound), where W and A are the twin's two parts at
 OpenFAST's state (yaw, furl, rotor speed, 3-D hub wind), taken from the kernel itself
 (`Twin.derivatives` with the gains (1, 0) and (0, 1)). The gains go into the config as
-`skew_yaw_gain_wake` and `skew_yaw_gain_asymmetry`.
+`skew_yaw_gain_wake` and `skew_yaw_gain_asymmetry`. The rotor's in-plane side force (along the
+shaft frame's lateral axis, which carries it into yaw over the overhang) is fitted the same way as
+one gain, `skew_inplane_force_gain`, from `RtAeroFyh`/`RtAeroFzh`.
 """
 from __future__ import annotations
 
@@ -31,7 +33,7 @@ class HubMomentFitError(FurlTwinError):
     """The OpenFAST output cannot pin the gains (missing channels, too few quasi-steady samples)."""
 
 
-NEEDED = ("RotSpeed", "TipClrnc1", "RtAeroMyh", "RtAeroMzh", "NacYawP", "TailFurlP", "Wind1VelX", "Wind1VelY")
+NEEDED = ("RotSpeed", "TipClrnc1", "RtAeroFyh", "RtAeroFzh", "RtAeroMyh", "RtAeroMzh", "NacYawP", "TailFurlP", "Wind1VelX", "Wind1VelY")
 
 
 @dataclass(frozen=True)
@@ -40,6 +42,7 @@ class HubMomentFit:
 
     gain_wake: float
     gain_asymmetry: float
+    gain_force: float
     samples: int
     rms_before: float
     rms_after: float
@@ -48,7 +51,7 @@ class HubMomentFit:
 
 def shaft_frame_moments(out) -> dict[str, np.ndarray]:
     """AeroDyn's hub moments of one OpenFAST output in the non-rotating shaft frame, averaged
-    over one revolution: {'t', 'my', 'mz', 'yaw_rate'} (s, N·m, N·m, rad/s)."""
+    over one revolution: {'t', 'my', 'mz', 'fy', 'yaw_rate'} (s, N·m, N·m, N, rad/s)."""
     for name in NEEDED:
         if not out.has(name):
             raise HubMomentFitError(f"{out.path}: hub-moment fit needs channel {name} (has: {', '.join(list(out.channels)[:30])})")
@@ -63,11 +66,13 @@ def shaft_frame_moments(out) -> dict[str, np.ndarray]:
     myh, mzh = out.si("RtAeroMyh", "moment"), out.si("RtAeroMzh", "moment")
     my = np.cos(psi) * myh - np.sin(psi) * mzh
     mz = np.sin(psi) * myh + np.cos(psi) * mzh
+    fy = np.cos(psi) * out.si("RtAeroFyh", "force") - np.sin(psi) * out.si("RtAeroFzh", "force")
     dt = float(np.median(np.diff(t)))
     n = max(1, int(round(2.0 * math.pi / max(float(np.median(om)), 1e-6) / dt)))
     kernel = np.ones(n) / n
     yaw = out.si("NacYawP", "angle")
     return {"t": t, "my": np.convolve(my, kernel, mode="same"), "mz": np.convolve(mz, kernel, mode="same"),
+            "fy": np.convolve(fy, kernel, mode="same"),
             "yaw_rate": np.gradient(yaw, t), "n": n}
 
 
@@ -79,10 +84,11 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
     if spec.values.get("rotor_aero") != "skewed_bem":
         raise HubMomentFitError("hub-moment fit: the config's rotor_aero must be 'skewed_bem'")
     iq = OUT_NAMES.index("yaw_moment_rotor") - 6
-    twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga))
+    ifx, ify = OUT_NAMES.index("force_x") - 6, OUT_NAMES.index("force_y") - 6
+    twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=1.0))
              for gw, ga in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))]
     tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
-    rows, target = [], []
+    rows, target, side, side_of = [], [], [], []
     for out in outputs:
         hm = shaft_frame_moments(out)
         s = output_series(out)
@@ -95,9 +101,12 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
                 continue
             x = np.array([[s.yaw[i], s.furl[i], 0.0, s.furl_rate[i], s.rotor_speed[i], 0.0]])
             w = np.array([[s.wind_xy[i, 0], s.wind_xy[i, 1], wz[i]]])
-            q = [float(tw.derivatives(x, w)[1][0, iq]) for tw in twins]
+            aux = [tw.derivatives(x, w)[1][0] for tw in twins]
+            q = [float(a[iq]) for a in aux]
             rows.append((q[1] - q[0], q[2] - q[0]))
             target.append(math.cos(tilt) * hm["mz"][i])
+            side.append(float(aux[0][ify]))  # nacelle-lateral = shaft-lateral (the shaft tilts about it)
+            side_of.append(hm["fy"][i])
     if len(rows) < 4:
         raise HubMomentFitError(f"hub-moment fit: only {len(rows)} quasi-steady samples (|yaw rate| < "
                             f"{max_yaw_rate_deg_s:g} deg/s); need at least 4")
@@ -108,7 +117,11 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
                             "the run does not pin them (too little skew or yaw variation)")
     before = float(np.sqrt(np.mean((a.sum(axis=1) - y) ** 2)))
     after = float(np.sqrt(np.mean((a @ gains - y) ** 2)))
-    return HubMomentFit(float(gains[0]), float(gains[1]), len(rows), before, after,
+    fs, fo = np.asarray(side), np.asarray(side_of)
+    gain_force = float(fs @ fo / (fs @ fs)) if fs @ fs > 0.0 else 1.0
+    if not (math.isfinite(gain_force) and 0.0 <= gain_force <= 3.0):
+        raise HubMomentFitError(f"hub-moment fit: side-force gain {gain_force:.3g} falls outside [0, 3]")
+    return HubMomentFit(float(gains[0]), float(gains[1]), gain_force, len(rows), before, after,
                         tuple(str(o.path.name) for o in outputs))
 
 
@@ -124,8 +137,10 @@ def import_fitted(fst_path, yaml_path, outputs, command: str = ""):
     note = (f"fitted to AeroDyn's hub yaw moment in {', '.join(fit.sources)} ({fit.samples} quasi-steady samples; "
             f"rms {fit.rms_before:.0f} -> {fit.rms_after:.0f} N·m)")
     rewrite_imported(imp, yaml_path, {"skew_yaw_gain_wake": round(fit.gain_wake, 4),
-                                      "skew_yaw_gain_asymmetry": round(fit.gain_asymmetry, 4)},
+                                      "skew_yaw_gain_asymmetry": round(fit.gain_asymmetry, 4),
+                                      "skew_inplane_force_gain": round(fit.gain_force, 4)},
                      {"skew_yaw_gain_wake": "skewed-wake part: " + note,
-                      "skew_yaw_gain_asymmetry": "blade-asymmetry part: " + note})
+                      "skew_yaw_gain_asymmetry": "blade-asymmetry part: " + note,
+                      "skew_inplane_force_gain": f"side force fitted to AeroDyn's in-plane hub force in {', '.join(fit.sources)}"})
     load_config(yaml_path)
     return imp, fit

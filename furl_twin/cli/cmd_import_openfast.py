@@ -53,7 +53,7 @@ def run(args) -> int:
 
         imp, fit = import_fitted(args.fst, out, args.fit_hub_moments, command=command)
         print(f"furl-twin import-openfast: hub yaw-moment gains wake {fit.gain_wake:.3f}, asymmetry "
-              f"{fit.gain_asymmetry:.3f} from {fit.samples} samples of {', '.join(fit.sources)} "
+              f"{fit.gain_asymmetry:.3f}, side force {fit.gain_force:.3f} from {fit.samples} samples of {', '.join(fit.sources)} "
               f"(rms {fit.rms_before:.0f} -> {fit.rms_after:.0f} N·m)")
     else:
         imp = import_openfast(args.fst, out, command=command, rotor_aero=aero)

@@ -16,7 +16,7 @@ _NAMES = (
     "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
     "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT "
     "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N YAW_ARM2 "
-    "ROTOR_AERO SK_TSR0 SK_DTSR SK_TSR_N SK_CHI0 SK_DCHI SK_CHI_N SK_GAIN_WAKE SK_GAIN_ASYM"
+    "ROTOR_AERO SK_TSR0 SK_DTSR SK_TSR_N SK_CHI0 SK_DCHI SK_CHI_N SK_GAIN_WAKE SK_GAIN_ASYM SK_GAIN_FORCE YAW_ARM2_DISK"
 ).split()
 for _i, _n in enumerate(_NAMES):
     globals()[_n] = _i
@@ -69,10 +69,13 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[ROTOR_AERO] = ROTOR_AERO_MODELS[v["rotor_aero"]]
     p[SK_TSR0:SK_CHI_N + 1] = skew_grids
     p[SK_GAIN_WAKE], p[SK_GAIN_ASYM] = v["skew_yaw_gain_wake"], v["skew_yaw_gain_asymmetry"]
+    p[SK_GAIN_FORCE] = v["skew_inplane_force_gain"]
     # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
     ex, ey = g.rotor_axis[1], -g.rotor_axis[0]
     re = g.rotor_center[0] * ex + g.rotor_center[1] * ey
     p[YAW_ARM2] = re * re + 0.25 * v["R"] ** 2 * (ex * ex + ey * ey)
+    # the disk's own turning part alone: the skewed BEM sees the apex's translation in its inflow
+    p[YAW_ARM2_DISK] = 0.25 * v["R"] ** 2 * (ex * ex + ey * ey)
     k = g.furl_axis
     p[RC:RC + 3], p[RAX:RAX + 3], p[HINGE:HINGE + 3], p[K:K + 3] = g.rotor_center, g.rotor_axis, g.hinge, k
     for base, vec in ((T_PAR, g.tail_cm - g.hinge), (V_PAR, g.vane_ac - g.hinge), (C_PAR, g.vane_chord), (S_PAR, g.vane_span)):

@@ -170,7 +170,7 @@ def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
         ctv = lookup(T, CTV, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]), lam)
         dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * ctv
         if dtdv > 0.0:
-            m -= dtdv * p[P.YAW_ARM2] * thd
+            m -= dtdv * (p[P.YAW_ARM2_DISK] if p[P.ROTOR_AERO] == 1.0 else p[P.YAW_ARM2]) * thd
     return m
 
 
@@ -204,7 +204,9 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
         gear = p[P.GEAR]
         gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q], 1.0)[0]
     if p[P.ROTOR_AERO] == 1.0:
-        thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = skewed.loads(wnx, wny, wz, om, gen, p, T)
+        # inflow relative to the hub: the apex moves with the yaw rate, θ̇ ẑ × r_c
+        thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = skewed.loads(
+            wnx + thd * rcy, wny - thd * rcx, wz, om, gen, p, T)
         # yaw moment: the hub force at the apex and the in-plane moments; the shaft torque acts on
         # the rotor, its generator reaction on the nacelle (in rotor_yaw_terms)
         q_rot = rcx * fy - rcy * fx + mz + rotor_yaw_terms(p, T, v_axial, om_now, thd, gen, torque)

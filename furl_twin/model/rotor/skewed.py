@@ -71,7 +71,7 @@ def loads(vx, vy, vz, omega, gen_torque, p, T):
     # a wind from behind mirrors the axial parts; the in-plane parts keep their frame
     thrust = sgn * q * cfx
     torque = sgn * q * radius * cmx
-    f1, f2 = q * cf1, q * cf2
+    f1, f2 = q * cf1 * p[P.SK_GAIN_FORCE], q * cf2 * p[P.SK_GAIN_FORCE]
     m1, m2 = q * radius * cm1, q * radius * cm2
     fx = thrust * ax + f1 * e1x + f2 * e2x
     fy = thrust * ay + f1 * e1y + f2 * e2y
