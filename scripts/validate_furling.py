@@ -4,8 +4,10 @@ Replays the wind files of reference/swrt/openfast_v5_furling through `log:` exac
 (`furl-twin run --config ... --wind log:Steady_20mps.wnd`), from OpenFAST's initial state (rotor
 188 rpm, yaw 0, furl 0), and compares with OpenFAST's traces: steady means over 90-120 s, and the
 wind speeds at which furl first / last crosses 5, 10 and 20 deg on the ramp (after 20 s). Each
-config given is scored; by default config/swrt.yaml (rotor_aero cos2) and the same deck imported
-with `--rotor-aero skewed_bem`. Prints markdown tables; writes docs/figures/openfast_furling.png.
+config given is scored; by default config/swrt.yaml (skewed_bem with gains fitted to EDG01's hub
+loads), the same deck imported with `--rotor-aero cos2` (the paper's law, a_shift) and with
+`--no-fit` (rigid quasi-steady skewed BEM). Prints markdown tables; writes
+docs/figures/openfast_furling.png.
 
     python scripts/validate_furling.py [--config A.yaml --config B.yaml] [--figures DIR]
 """
@@ -179,29 +181,31 @@ def plot(results: dict[str, dict], path: Path) -> None:
     plt.close(fig)
 
 
-def skewed_import(folder: Path) -> Path:
-    """config/swrt.yaml's deck imported with --rotor-aero skewed_bem into `folder`."""
+def other_imports(folder: Path) -> list[Path]:
+    """config/swrt.yaml's deck imported into `folder` with cos2 and with the rigid skewed BEM."""
     from furl_twin.io.openfast import import_openfast
 
-    out = folder / "swrt_skewed_bem.yaml"
-    import_openfast(DECK, out, rotor_aero="skewed_bem")
+    out = []
+    for name, aero in (("swrt_cos2", "cos2"), ("swrt_rigid_skewed_bem", "skewed_bem")):
+        out.append(folder / f"{name}.yaml")
+        import_openfast(DECK, out[-1], rotor_aero=aero)
     return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", action="append", help="config to score (repeatable; default: cos2 and skewed_bem SWRT)")
+    ap.add_argument("--config", action="append", help="config to score (repeatable; default: config/swrt.yaml, cos2, rigid skewed_bem)")
     ap.add_argument("--figures", default=str(REPO / "docs" / "figures"))
     args = ap.parse_args(argv)
     sys.path.insert(0, str(REPO))
     from furl_twin.io.config import load_config
 
     with tempfile.TemporaryDirectory() as tmp:
-        configs = args.config or [str(REPO / "config" / "swrt.yaml"), str(skewed_import(Path(tmp)))]
+        configs = args.config or [str(REPO / "config" / "swrt.yaml")] + [str(p) for p in other_imports(Path(tmp))]
         results = {}
         for c in configs:
             spec = load_config(c)
-            results[f"{Path(c).stem} ({spec.values['rotor_aero']})"] = score(spec)
+            results[Path(c).stem] = score(spec)
     figs = Path(args.figures)
     figs.mkdir(parents=True, exist_ok=True)
     plot(results, figs / "openfast_furling.png")
