@@ -70,7 +70,7 @@ def measure(duration: float = 600.0, batch: int = 100, repeat: int = 3) -> dict:
     out = {"single": [_single(str(d / "paper.yaml"), "sine:10,3,50", duration, repeat)]}
     if (d / "swrt.yaml").exists():
         out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat))
-        out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat, rotor_aero="skewed_bem"))
+        out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat, rotor_aero="cos2"))
     out["batch"] = _batch(str(d / "paper.yaml"), batch, 60.0, repeat)
     out["targets"] = {"single_realtime_factor": 2000.0, "batch_twin_seconds_per_wall_second": 20000.0}
     return out

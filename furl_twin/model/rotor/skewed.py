@@ -16,7 +16,7 @@ import math
 from numba import njit
 
 from furl_twin.model import params as P
-from furl_twin.model.tables import SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, lookup2
+from furl_twin.model.tables import SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, at2, cell2, fast_atan2
 
 NAME = "skewed_bem"
 FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor")
@@ -43,7 +43,7 @@ def loads(vx, vy, vz, omega, gen_torque, p, T):
         e1x, e1y = e1x / nn, e1y / nn
     e2x, e2y, e2z = ay * e1z - az * e1y, az * e1x - ax * e1z, ax * e1y - ay * e1x
     sgn = 1.0 if vn >= 0.0 else -1.0
-    chi = math.atan2(vip, abs(vn))
+    chi = fast_atan2(vip, abs(vn))
     if p[P.ROTOR_MODEL] == 0.0:
         om = p[P.TSR] * abs(vn) / radius
     else:
@@ -59,15 +59,16 @@ def loads(vx, vy, vz, omega, gen_torque, p, T):
         vt = abs(om) * radius / tmax
         lam = tmax
         q = 0.5 * p[P.RHO] * math.pi * radius * radius * vt * vt * scale
-    cfx = lookup2(T, SK_FX, t0, dt, n, c0, dc, m, lam, chi)
-    cf1 = lookup2(T, SK_F1, t0, dt, n, c0, dc, m, lam, chi)
-    cf2 = lookup2(T, SK_F2, t0, dt, n, c0, dc, m, lam, chi)
-    cmx = lookup2(T, SK_MX, t0, dt, n, c0, dc, m, lam, chi)
-    cm1 = lookup2(T, SK_M1, t0, dt, n, c0, dc, m, lam, chi)
-    cm2 = lookup2(T, SK_M2, t0, dt, n, c0, dc, m, lam, chi)
-    a_ind = lookup2(T, SK_A, t0, dt, n, c0, dc, m, lam, chi)
-    cm1a = lookup2(T, SK_M1_ASYM, t0, dt, n, c0, dc, m, lam, chi)
-    cm2a = lookup2(T, SK_M2_ASYM, t0, dt, n, c0, dc, m, lam, chi)
+    k, fu, fv = cell2(t0, dt, n, c0, dc, m, lam, chi)
+    cfx = at2(T, SK_FX, n, k, fu, fv)
+    cf1 = at2(T, SK_F1, n, k, fu, fv)
+    cf2 = at2(T, SK_F2, n, k, fu, fv)
+    cmx = at2(T, SK_MX, n, k, fu, fv)
+    cm1 = at2(T, SK_M1, n, k, fu, fv)
+    cm2 = at2(T, SK_M2, n, k, fu, fv)
+    a_ind = at2(T, SK_A, n, k, fu, fv)
+    cm1a = at2(T, SK_M1_ASYM, n, k, fu, fv)
+    cm2a = at2(T, SK_M2_ASYM, n, k, fu, fv)
     # a wind from behind mirrors the axial parts; the in-plane parts keep their frame
     thrust = sgn * q * cfx
     torque = sgn * q * radius * cmx
