@@ -267,13 +267,20 @@ class Bag:
 
     def read_wind(self, topic: str = "/wind", time: str = "header") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t_s, vx, vy)`` horizontal wind (ENU m/s) from Vector3Stamped or TwistStamped (linear x/y)."""
+        t, vx, vy, _ = self.read_wind3(topic, time)
+        return t, vx, vy
+
+    def read_wind3(
+        self, topic: str = "/wind", time: str = "header"
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(t_s, vx, vy, vz)`` wind (ENU m/s, z up) from Vector3Stamped or TwistStamped (linear)."""
         msgtype, t, data = self._decoded(topic, (VECTOR3_STAMPED, TWIST_STAMPED), time)
         if isinstance(data, tuple):
             v = data[1]["vector" if msgtype == VECTOR3_STAMPED else "twist"]
-            return t, v[:, 0].copy(), v[:, 1].copy()
+            return t, v[:, 0].copy(), v[:, 1].copy(), v[:, 2].copy()
         key, sub = ("vector", None) if msgtype == VECTOR3_STAMPED else ("twist", "linear")
         vecs = [m[key] if sub is None else m[key][sub] for m in data]
-        return t, np.array([v["x"] for v in vecs], dtype=float), np.array([v["y"] for v in vecs], dtype=float)
+        return (t, *(np.array([v[a] for v in vecs], dtype=float) for a in "xyz"))
 
     def read_thrust(
         self, topic: str = "/rotor/thrust", time: str = "header"

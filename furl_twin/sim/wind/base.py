@@ -1,7 +1,8 @@
 """The WindSource interface every wind in furl_twin implements, and the shared checks.
 
 A source maps time (s, any array shape) to the horizontal wind velocity (vx, vy) in world ENU m/s,
-vectorised and deterministic (same t, same bits). Directions at the edges are meteorological
+vectorised and deterministic (same t, same bits); `velocity3(t)` adds the vertical component
+(z up, 0 unless the source has one: a log with a vertical column). Directions at the edges are meteorological
 degrees (where the wind comes from, clockwise from north): heading φ_w = 270° − DIR
 (`furl_twin.model.frames`), so DIR = 270° blows towards +x.
 
@@ -80,6 +81,13 @@ class WindSource:
             ta = ta + self.time_offset_s
         return self._velocity(ta)
 
+    def velocity3(self, t) -> np.ndarray:
+        """ENU wind velocity (m/s, z up) at times `t` (s): shape `np.shape(t) + (3,)`."""
+        ta = np.asarray(t, dtype=np.float64)
+        if self.time_offset_s:
+            ta = ta + self.time_offset_s
+        return self._velocity3(ta)
+
     def speed_direction(self, t) -> tuple[np.ndarray, np.ndarray]:
         """(horizontal speed m/s, meteorological direction in [0, 360) deg) at times `t`."""
         v = self.velocity(t)
@@ -106,6 +114,13 @@ class WindSource:
 
     def _velocity(self, t: np.ndarray) -> np.ndarray:
         raise NotImplementedError
+
+    def _velocity3(self, t: np.ndarray) -> np.ndarray:
+        """Horizontal wind with z = 0; sources with a vertical component override this."""
+        v = self._velocity(t)
+        out = np.zeros(v.shape[:-1] + (3,))
+        out[..., :2] = v
+        return out
 
     def _describe(self) -> str:
         raise NotImplementedError

@@ -100,25 +100,32 @@ class UpDown(FixedDirectionSource):
 
 
 class Tabulated(WindSource):
-    """Wind from a table (t, vx, vy): linear interpolation of the velocity components, the end
-    values held outside the table, or (loop=True) the table repeated with period t[-1] − t[0].
+    """Wind from a table (t, vx, vy[, vz]): linear interpolation of the velocity components, the
+    end values held outside the table, or (loop=True) the table repeated with period t[-1] − t[0].
 
     Interpolating components (not speed and direction) keeps a 359° -> 1° turn short.
-    `duration` is the last time in the table.
+    `duration` is the last time in the table. `vz` (vertical, z up) is optional: without it
+    `velocity3` gives z = 0. `epoch_s`: the absolute time (Unix s, UTC) of t = 0 when the log
+    has one (timestamped logs, bags), else None. `report`: what the reader found (missing
+    values, gaps), or None.
     """
 
-    def __init__(self, t, vx, vy, *, loop: bool = False, label: str = "table",
-                 variant_offset_s: float = 0.0):
+    def __init__(self, t, vx, vy, vz=None, *, loop: bool = False, label: str = "table",
+                 variant_offset_s: float = 0.0, epoch_s: float | None = None, report=None):
         super().__init__(variant_offset_s=variant_offset_s)
         t = np.array(t, dtype=np.float64).ravel()
         vx = np.array(vx, dtype=np.float64).ravel()
         vy = np.array(vy, dtype=np.float64).ravel()
+        columns = [("t", t), ("vx", vx), ("vy", vy)]
+        if vz is not None:
+            vz = np.array(vz, dtype=np.float64).ravel()
+            columns.append(("vz", vz))
         if t.size == 0:
             raise WindError(f"{label}: wind table is empty")
-        if not (t.size == vx.size == vy.size):
-            raise WindError(f"{label}: t, vx, vy must have the same length, got "
-                            f"{t.size}, {vx.size}, {vy.size}")
-        for name, a in (("t", t), ("vx", vx), ("vy", vy)):
+        if any(a.size != t.size for _, a in columns):
+            raise WindError(f"{label}: {', '.join(n for n, _ in columns)} must have the same length, got "
+                            f"{', '.join(str(a.size) for _, a in columns)}")
+        for name, a in columns:
             if not np.all(np.isfinite(a)):
                 raise WindError(f"{label}: {name} has a non-finite value at index "
                                 f"{int(np.flatnonzero(~np.isfinite(a))[0])}")
@@ -127,23 +134,42 @@ class Tabulated(WindSource):
             raise WindError(f"{label}: time must increase strictly, t[{i}] = {t[i]:g} after {t[i - 1]:g}")
         if loop and t.size < 2:
             raise WindError(f"{label}: a looped table needs at least 2 samples")
-        self.t, self.vx, self.vy = t, vx, vy
-        for a in (self.t, self.vx, self.vy):
+        self.t, self.vx, self.vy, self.vz = t, vx, vy, vz
+        for _, a in columns:
             a.setflags(write=False)
         self.loop = bool(loop)
         self.label = label
         self.duration = float(t[-1])
+        self.epoch_s = None if epoch_s is None else float(epoch_s)
+        self.report = report
 
-    def _velocity(self, t):
+    def _table_time(self, t):
         if self.loop:
             t0 = self.t[0]
             t = t0 + np.mod(t - t0, self.t[-1] - t0)
+        return t
+
+    def _velocity(self, t):
+        t = self._table_time(t)
         out = np.empty(t.shape + (2,))
         out[..., 0] = np.interp(t, self.t, self.vx)
         out[..., 1] = np.interp(t, self.t, self.vy)
         return out
 
+    def _velocity3(self, t):
+        t = self._table_time(t)
+        out = np.zeros(t.shape + (3,))
+        out[..., 0] = np.interp(t, self.t, self.vx)
+        out[..., 1] = np.interp(t, self.t, self.vy)
+        if self.vz is not None:
+            out[..., 2] = np.interp(t, self.t, self.vz)
+        return out
+
     def _describe(self):
         how = "looped" if self.loop else "ends held"
-        return (f"log {self.label} ({self.t.size} samples, {fmt(self.t[0])}..{fmt(self.t[-1])} s, "
-                f"{how})")
+        text = f"log {self.label} ({self.t.size} samples, {fmt(self.t[0])}..{fmt(self.t[-1])} s, {how}"
+        if self.vz is not None:
+            text += ", with vertical wind"
+        if self.report is not None:
+            text += f"; {self.report.summary()}"
+        return text + ")"
