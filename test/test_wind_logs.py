@@ -1,6 +1,4 @@
 """Wind log readers: CSV, OpenFAST uniform wind (pinned against OpenFAST's own output)."""
-from pathlib import Path
-
 import numpy as np
 import pytest
 import weio
@@ -9,14 +7,8 @@ from furl_twin.errors import WindError
 from furl_twin.io.windlog import load_wind_log, read_csv_wind, read_openfast_wind
 
 
-def _shared() -> Path:
-    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
-    beside = Path(__file__).resolve().parents[2] / "shared"
-    return beside if beside.is_dir() else Path("/work/shared")
+from paths import ROSBAG2, SWRT
 
-
-SHARED = _shared()
-SWRT = SHARED / "reference" / "swrt"
 CASES = [("SWRT_YFree_VS_EDC01", "EDC_01NR.wnd"), ("SWRT_YFree_VS_EDG01", "EOG_01_R.wnd")]
 
 
@@ -52,7 +44,6 @@ def test_csv_direction_wraps_through_north_the_short_way(tmp_path):
 @pytest.mark.parametrize("text, expected", [
     ("time_s,speed_mps\n0,5\n2,6\n1,7\n", "w.csv:4: time must increase strictly"),
     ("time_s,speed_mps\n0,5\n0,6\n", "w.csv:3: time must increase strictly"),
-    ("time_s,speed_mps\n0,5\n1,nan\n", "w.csv:3: speed_mps (column 2) must be finite"),
     ("time_s,speed_mps,direction_deg\n0,5,inf\n", "w.csv:2: direction_deg (column 3) must be finite"),
     ("time_s,speed_mps\n0,-5\n", "w.csv:2: speed_mps (column 2) must be >= 0"),
     ("time_s,speed_mps\n0,abc\n", "w.csv:2: speed_mps (column 2) must be a number, got 'abc'"),
@@ -93,6 +84,9 @@ def test_wnd_reader_reproduces_openfast_wind1vel(case, wnd):
     v = src.velocity(t)
     np.testing.assert_allclose(v[:, 0], df["Wind1VelX_[m/s]"].to_numpy(), atol=1e-3)
     np.testing.assert_allclose(v[:, 1], df["Wind1VelY_[m/s]"].to_numpy(), atol=1e-3)
+    v3 = src.velocity3(t)
+    np.testing.assert_array_equal(v3[:, :2], v)
+    np.testing.assert_allclose(v3[:, 2], df["Wind1VelZ_[m/s]"].to_numpy(), atol=1e-3)
 
 
 def test_wnd_direction_sign_is_pinned():
@@ -114,6 +108,9 @@ def test_wnd_gust_column_and_upflow(tmp_path):
     up = np.deg2rad(30.0)
     h = np.cos(up) * 10.0 - np.sin(up) * 1.0
     np.testing.assert_allclose(src.velocity(10.0), [0.0, -h], atol=1e-12)    # δ = 90: towards −Y
+    w = np.sin(up) * 10.0 + np.cos(up) * 1.0
+    np.testing.assert_allclose(src.velocity3(10.0), [0.0, -h, w], atol=1e-12)
+    np.testing.assert_allclose(src.velocity3(0.0), [12.0, 0.0, 0.0], atol=1e-12)
 
 
 @pytest.mark.parametrize("text, expected", [
@@ -166,9 +163,9 @@ def test_bag_errors_are_wind_errors(tmp_path):
         parse_wind_spec(f"log:{tmp_path / 'missing.mcap'}")
     # a real rosbag2 bag without a wind topic: the message lists what it has
     with pytest.raises(WindError, match=r"has no topic /wind \(topics: .*/topic"):
-        parse_wind_spec(f"log:{SHARED}/reference/rosbag2/talker")
+        parse_wind_spec(f"log:{ROSBAG2}/talker")
     with pytest.raises(WindError, match="has no topic /wind"):
-        parse_wind_spec(f"log:{SHARED}/reference/rosbag2/topics_and_services/topics_and_services.db3")
+        parse_wind_spec(f"log:{ROSBAG2}/topics_and_services/topics_and_services.db3")
 
 
 def test_bag_twist_stamped_out_of_order_and_repeated_stamps(tmp_path):

@@ -115,9 +115,9 @@ def test_non_string_spec():
 
 def test_log_errors_name_the_file(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "w.txt").write_text("1 2\n")
-    with pytest.raises(WindError, match=r"w\.txt: unknown kind '\.txt'"):
-        parse_wind_spec("log:w.txt")
+    (tmp_path / "w.xyz").write_text("1 2\n")
+    with pytest.raises(WindError, match=r"w\.xyz: unknown kind '\.xyz'"):
+        parse_wind_spec("log:w.xyz")
     (tmp_path / "w.csv").write_text("time_s,speed_mps\n0,5\n")
     with pytest.raises(WindError, match="only for bags"):
         parse_wind_spec("log:w.csv#/wind")

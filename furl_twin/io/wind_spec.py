@@ -5,9 +5,11 @@ contract forms without changing them; every bad spec is one WindError line namin
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 from furl_twin.errors import WindError
+from furl_twin.io.fieldlog import LOG_OPTIONS_HELP, LogOptions
 from furl_twin.io.windlog import load_wind_log
 from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Turbulent, UpDown,
                                 WindSource)
@@ -28,9 +30,14 @@ from, clockwise from north; default 270 = from the west, blowing towards +x/east
   turbulent:V_MEAN,TI[,SEED[,DIR_DEG]][,hub=M][,window=S][,dt=S]
                                        IEC Kaimal turbulence (u and v), TI a fraction in [0, 0.5],
                                        SEED an integer (default 0): same seed, same wind
-  log:PATH[#/TOPIC]                    CSV time_s,speed_mps[,direction_deg]; OpenFAST uniform
-                                       wind .wnd/.hh; bag .mcap/.db3/rosbag2 dir (topic /wind)
-examples: constant:8  sine:10,2,50  updown:4,16,300  gust:12  turbulent:10,0.15,3  log:run.csv"""
+  log:PATH[#/TOPIC][?KEY=VALUE&...]    field log: TOA5 or CSV/SCADA text with a header (columns,
+                                       time stamps, units found from it); OpenFAST uniform wind
+                                       .wnd/.hh; bag .mcap/.db3/rosbag2 dir (topic /wind)
+{log_help}
+examples: constant:8  sine:10,2,50  updown:4,16,300  gust:12  turbulent:10,0.15,3  log:run.csv""".format(
+    log_help=textwrap.fill(LOG_OPTIONS_HELP + "; e.g. 'log:met.dat?speed=WS_80m_Avg&dir=WD_78m&tz=+01:00&gaps=hold' "
+                           "(quoted: & is the shell's)", width=100, initial_indent=" " * 39,
+                           subsequent_indent=" " * 39, break_on_hyphens=False))
 
 _KINDS = {
     "constant": (("V",), ("DIR_DEG",), ()),
@@ -115,9 +122,34 @@ def _build(kind: str, fields: dict[str, str], options: dict[str, str], *,
                      window_s=options.get("window"), dt_s=options.get("dt", 0.05))
 
 
-def _log(body: str, *, variant_offset_s: float) -> WindSource:
-    """`PATH[#/TOPIC]`, PATH relative to the current directory; errors name the file."""
+def _query(text: str) -> dict[str, str]:
+    """`key=value&key=value` -> dict (keys lower case); each key once."""
+    items: dict[str, str] = {}
+    for part in text.split("&"):
+        if not part.strip():
+            continue
+        key, sep, value = part.partition("=")
+        key = key.strip().lower()
+        if not sep:
+            raise WindError(f"log option {part.strip()!r} must be key=value ({LOG_OPTIONS_HELP})")
+        if key in items:
+            raise WindError(f"log option {key!r} given twice")
+        items[key] = value.strip()
+    return items
+
+
+def _log(body: str, *, variant_offset_s: float, window: dict[str, str]) -> WindSource:
+    """`PATH[#/TOPIC][?OPTIONS]`, PATH relative to the current directory; errors name the file."""
     text = body.strip()
+    items: dict[str, str] = {}
+    head, sep, tail = text.rpartition("?")
+    if sep and "=" in tail:
+        text, items = head.strip(), _query(tail)
+    for key, value in window.items():
+        if key in items:
+            raise WindError(f"{key}= given both in the spec and as --{key}")
+        items[key] = value
+    options = LogOptions.from_query(items) if items else None
     topic = None
     head, sep, tail = text.rpartition("#")
     if sep and tail.startswith("/"):
@@ -125,18 +157,20 @@ def _log(body: str, *, variant_offset_s: float) -> WindSource:
     path = Path(text).expanduser()
     if not path.is_absolute():
         path = Path.cwd() / path
-    source = load_wind_log(path, topic)
+    source = load_wind_log(path, topic, options)
     source.variant_offset_s = variant_offset_s
     return source
 
 
 def parse_wind_spec(spec: str, *, duration_s: float | None = None,
-                    variant_offset_s: float = 0.0) -> WindSource:
+                    variant_offset_s: float = 0.0, t_from: str | None = None,
+                    t_to: str | None = None) -> WindSource:
     """Build the WindSource a spec names (grammar: WIND_SPEC_HELP).
 
     duration_s: the run length, so a turbulent window covers it (periodic window of at least
     max(1 h, duration_s)). variant_offset_s: the per-index time shift of `variant(i)` for every
-    kind except turbulent (which draws a new realisation per index instead).
+    kind except turbulent (which draws a new realisation per index instead). t_from, t_to: the
+    commands' --from/--to (a log's `from=`/`to=`: seconds or time stamps); only for `log:`.
     """
     if not isinstance(spec, str):
         raise WindError(f"wind spec must be a string like 'constant:10', got {spec!r}")
@@ -148,11 +182,14 @@ def parse_wind_spec(spec: str, *, duration_s: float | None = None,
                         f"(kinds: {', '.join(_KINDS)})")
     if kind not in _KINDS:
         raise WindError(f"wind spec {spec!r}: unknown kind {kind!r}; expected one of {', '.join(_KINDS)}")
-    if kind == "log" and body.strip().partition("#")[0].strip():
-        return _log(body, variant_offset_s=variant_offset_s)
+    window = {k: str(v).strip() for k, v in (("from", t_from), ("to", t_to)) if v is not None and str(v).strip()}
+    if window and kind != "log":
+        raise WindError(f"wind spec {spec!r}: --from/--to window a log; {kind} has no time stamps to window")
+    if kind == "log" and body.strip().partition("#")[0].partition("?")[0].strip():
+        return _log(body, variant_offset_s=variant_offset_s, window=window)
     try:
         if kind == "log":
-            raise WindError(f"PATH is missing; form {_form(kind)}[#/TOPIC]")
+            raise WindError(f"PATH is missing; form {_form(kind)}[#/TOPIC][?OPTIONS]")
         fields, options = _split(kind, body)
         return _build(kind, fields, options, duration_s=duration_s, variant_offset_s=variant_offset_s)
     except WindError as e:

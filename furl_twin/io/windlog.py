@@ -1,23 +1,27 @@
-"""Wind logs -> `Tabulated` wind sources: CSV, OpenFAST/AeroDyn uniform wind (.wnd/.hh), bags.
+"""Wind logs -> `Tabulated` wind sources: field logs (TOA5, CSV/SCADA text), OpenFAST uniform wind, bags.
 
-CSV
-    optional `#` comment lines, then a header naming `time_s`, `speed_mps` and optionally
-    `direction_deg` (meteorological, where the wind comes from, clockwise from north; default
-    270), in any order; other columns are ignored. Time in s, strictly increasing, used as given.
+Field logs (.csv, .tsv, .txt, .dat, or any file whose first line is a TOA5 environment line)
+    read by `furl_twin.io.fieldlog` (streamed in chunks; columns, time stamps, units, direction
+    conventions, missing values and gaps: docs/wind_logs.md). The plain `time_s,speed_mps[,direction_deg]`
+    CSV is its simplest case: time in s used as given, direction default 270.
 OpenFAST uniform wind (InflowWind WindType = 2)
     comment lines start with `!`, `#` or `%`; 8 or 9 columns (space, tab or comma separated):
     time, horizontal speed V, direction δ, vertical speed V_z, horizontal shear, vertical power-law
     shear, linear vertical shear, gust speed V_g, [upflow angle α]. At the hub (the reference
     point) the shears vanish and InflowWind gives V_h = cos α (V + V_g) − sin α V_z along
-    (cos δ, −sin δ) of its inertial X, Y: δ > 0 turns the wind from +X towards −Y. With X = east,
-    Y = north (the twin's ENU) the meteorological direction is DIR = 270° + δ. Pinned against
-    OpenFAST's own Wind1VelX/Y output in test/test_wind_logs.py.
+    (cos δ, −sin δ) of its inertial X, Y (δ > 0 turns the wind from +X towards −Y), and the
+    vertical W = sin α (V + V_g) + cos α V_z. With X = east, Y = north (the twin's ENU) the
+    meteorological direction is DIR = 270° + δ. Pinned against OpenFAST's own Wind1VelX/Y/Z
+    output in test/test_wind_logs.py.
 Bag (MCAP / rosbag2 .db3 / rosbag2 directory)
-    the wind topic (default /wind) read by `furl_twin.io.bag.open_bag(path).read_wind(topic)`;
-    time is made relative to the first wind message.
+    the wind topic (default /wind), x, y and z, read by `furl_twin.io.bag.open_bag(path).read_wind3(topic)`;
+    time is made relative to the first wind message, whose absolute time is the source's `epoch_s`.
 
-Rows are turned into (vx, vy) and the components are interpolated linearly (a 359° -> 1° turn
-stays short). Every problem is one WindError line naming `file:line` and the column.
+`from=`/`to=` (the commands' --from/--to) window every kind: seconds on the log's time axis (the
+time column of a log in seconds; since the first sample of a time-stamped log or a bag) or, for
+time-stamped logs and bags, an absolute time stamp; the window's start becomes t = 0. Rows are
+turned into (vx, vy[, vz]) and the components are interpolated linearly (a 359° -> 1° turn stays
+short). Every problem is one WindError line naming `file:line` and the column.
 """
 from __future__ import annotations
 
@@ -27,10 +31,11 @@ from pathlib import Path
 import numpy as np
 
 from furl_twin.errors import FurlTwinError, WindError
+from furl_twin.io.fieldlog import LogOptions, parse_instant, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
 from furl_twin.sim.wind import Tabulated
 
-CSV_COLUMNS = ("time_s", "speed_mps", "direction_deg")
+FIELD_SUFFIXES = (".csv", ".tsv", ".txt", ".dat")
 OPENFAST_SUFFIXES = (".wnd", ".hh")
 BAG_SUFFIXES = (".mcap", ".db3")
 DEFAULT_WIND_TOPIC = "/wind"
@@ -72,69 +77,53 @@ def _to_table(path: Path, lines: list[int], t, speed, direction_deg) -> tuple[np
     return t, speed * np.cos(heading), speed * np.sin(heading)
 
 
-def _csv_row(fields: list[str], where: str, ncol: int, cols: tuple, labels: tuple) -> tuple[float, ...]:
-    """One data row -> (time, speed, direction), or the WindError naming its first bad column."""
-    if len(fields) != ncol:
-        raise WindError(f"{where}: expected {ncol} columns, got {len(fields)}")
-    it, is_, id_ = cols
-    t = _number(fields[it], where, labels[0])
-    speed = _number(fields[is_], where, labels[1])
-    if speed < 0.0:
-        raise WindError(f"{where}: {labels[1]} must be >= 0, got {speed:g}")
-    direction = DEFAULT_DIRECTION_DEG if id_ is None else _number(fields[id_], where, labels[2])
-    return t, speed, direction
-
-
-def read_csv_wind(path) -> Tabulated:
-    """Wind from a CSV `time_s,speed_mps[,direction_deg]` (see module doc)."""
+def read_csv_wind(path, options: LogOptions | None = None) -> Tabulated:
+    """Wind from a field log: TOA5 or delimited text with a header (see module doc)."""
     path = Path(path)
-    header, data, line_of = None, [], []
-    for lineno, raw in enumerate(_read_lines(path), start=1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        if header is None:
-            header = [f.strip() for f in line.split(",")]
-            header_line = lineno
-            continue
-        data.append(line)
-        line_of.append(lineno)
-    if header is None:
-        raise WindError(f"{path}: empty, expected a header time_s,speed_mps[,direction_deg]")
-    index = {}
-    for k, name in enumerate(header):
-        if name in index:
-            raise WindError(f"{path}:{header_line}: column {name!r} appears twice in the header")
-        index[name] = k
-    for name in CSV_COLUMNS[:2]:
-        if name not in index:
-            raise WindError(f"{path}:{header_line}: header lacks column {name!r} "
-                            f"(expected time_s,speed_mps[,direction_deg], got {','.join(header)!r})")
-    if not data:
-        raise WindError(f"{path}: no data rows after the header")
-    cols = (index["time_s"], index["speed_mps"], index.get("direction_deg"))
-    labels = tuple(f"{n} (column {c + 1})" if c is not None else n for n, c in zip(CSV_COLUMNS, cols))
-    ncol = len(header)
-    try:  # fast path: numpy's C parser; any doubt falls back to the row-by-row check
-        table = np.loadtxt(data, delimiter=",", comments=None, ndmin=2, dtype=np.float64)
-        ok = table.shape == (len(data), ncol)
-    except ValueError:
-        ok = False
-    if ok:
-        t, speed = table[:, cols[0]], table[:, cols[1]]
-        direction = table[:, cols[2]] if cols[2] is not None else np.full(t.shape, DEFAULT_DIRECTION_DEG)
-        bad = ~(np.isfinite(t) & np.isfinite(speed) & np.isfinite(direction) & (speed >= 0.0))
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            _csv_row(data[i].split(","), f"{path}:{line_of[i]}", ncol, cols, labels)
-    else:
-        rows = [_csv_row(line.split(","), f"{path}:{n}", ncol, cols, labels) for line, n in zip(data, line_of)]
-        t, speed, direction = (np.array(c, dtype=np.float64) for c in zip(*rows))
-    tt, vx, vy = _to_table(path, line_of, t, speed, direction)
-    return Tabulated(tt, vx, vy, label=path.name)
+    t, vx, vy, vz, epoch, report = read_field_log(path, options)
+    return Tabulated(t, vx, vy, vz, label=path.name, epoch_s=epoch, report=report)
 
 
-def read_openfast_wind(path) -> Tabulated:
+def _window(path: Path, t, columns: list, opts: LogOptions | None, epoch: float | None):
+    """Rows of an in-memory table inside from=/to=, time shifted so the window starts at t = 0."""
+    if opts is None or (opts.t_from is None and opts.t_to is None):
+        return t, columns, epoch
+    bounds = []
+    for name, text in (("from", opts.t_from), ("to", opts.t_to)):
+        if text is None:
+            bounds.append(None)
+            continue
+        try:
+            v = float(text)
+            if not math.isfinite(v):
+                raise ValueError
+        except ValueError:
+            if epoch is None:
+                raise WindError(f"--{name} {text}: {path.name}'s time is in seconds; give --{name} in seconds") from None
+            v = parse_instant(text, opts, f"--{name} {text}") / 1e6 - epoch
+        bounds.append(v)
+    lo, hi = bounds
+    keep = np.ones(t.shape, dtype=bool)
+    if lo is not None:
+        keep &= t >= lo
+    if hi is not None:
+        keep &= t <= hi
+    if not keep.any():
+        raise WindError(f"{path}: no samples in the window --from {opts.t_from} --to {opts.t_to} "
+                        f"(the log covers {t[0]:g}..{t[-1]:g} s)")
+    shift = lo if lo is not None else 0.0
+    new_epoch = None if epoch is None else epoch + shift
+    return t[keep] - shift, [None if c is None else c[keep] for c in columns], new_epoch
+
+
+def _only_window(path: Path, options: LogOptions | None, kind: str) -> None:
+    extra = [k for k in (options.given if options else ()) if k not in ("from", "to")]
+    if extra:
+        raise WindError(f"wind log {path}: option {extra[0]}= is for field logs (CSV, TOA5); {kind} takes only "
+                        f"from= and to=")
+
+
+def read_openfast_wind(path, options: LogOptions | None = None) -> Tabulated:
     """Wind from an OpenFAST/AeroDyn uniform (hub-height) wind file `.wnd`/`.hh` (see module doc)."""
     path = Path(path)
     names = ("time", "wind speed", "wind direction", "vertical speed", "horizontal shear",
@@ -156,11 +145,14 @@ def read_openfast_wind(path) -> Tabulated:
         line_of.append(lineno)
     if not data:
         raise WindError(f"{path}: no data rows (comment lines start with '!')")
+    _only_window(path, options, "OpenFAST wind")
     a = np.asarray(data)
     upflow = np.deg2rad(a[:, 8])
     horizontal = np.cos(upflow) * (a[:, 1] + a[:, 7]) - np.sin(upflow) * a[:, 3]
+    vertical = np.sin(upflow) * (a[:, 1] + a[:, 7]) + np.cos(upflow) * a[:, 3]
     t, vx, vy = _to_table(path, line_of, a[:, 0], horizontal, DEFAULT_DIRECTION_DEG + a[:, 2])
-    return Tabulated(t, vx, vy, label=path.name)
+    t, (vx, vy, vz), _ = _window(path, t, [vx, vy, vertical], options, None)
+    return Tabulated(t, vx, vy, vz, label=path.name)
 
 
 def is_bag_path(path) -> bool:
@@ -169,46 +161,60 @@ def is_bag_path(path) -> bool:
     return path.suffix.lower() in BAG_SUFFIXES or (path.is_dir() and (path / "metadata.yaml").is_file())
 
 
-def read_bag_wind(path, topic: str = DEFAULT_WIND_TOPIC) -> Tabulated:
-    """Wind from a bag's wind topic (Vector3Stamped or TwistStamped, ENU m/s, header stamps).
+def read_bag_wind(path, topic: str = DEFAULT_WIND_TOPIC, options: LogOptions | None = None) -> Tabulated:
+    """Wind from a bag's wind topic (Vector3Stamped or TwistStamped, ENU m/s, z up, header stamps).
 
-    Time is made relative to the first wind message, so a recorded run replays from t = 0;
-    messages are put in stamp order and, of messages with the same stamp, the last one is kept.
+    Time is made relative to the first wind message (its absolute time: `epoch_s`), so a recorded
+    run replays from t = 0; messages are put in stamp order and, of messages with the same stamp,
+    the last one is kept.
     """
     path = Path(path)
     if not path.exists():
         raise WindError(f"wind log {path}: file not found")
     from furl_twin.io.bag import open_bag
 
+    _only_window(path, options, "a bag")
     try:
         with open_bag(path) as bag:
-            t, vx, vy = bag.read_wind(topic)
+            t, vx, vy, vz = bag.read_wind3(topic)
     except FurlTwinError as e:
         raise WindError(str(e)) from None
     t = np.asarray(t, dtype=np.float64)
     if t.size == 0:
         raise WindError(f"wind log {path}: topic {topic} has no messages")
     order = np.argsort(t, kind="stable")
-    t, vx, vy = t[order], np.asarray(vx, dtype=np.float64)[order], np.asarray(vy, dtype=np.float64)[order]
+    t = t[order]
+    vx, vy, vz = (np.asarray(c, dtype=np.float64)[order] for c in (vx, vy, vz))
     keep = np.append(np.diff(t) > 0.0, True)
-    return Tabulated(t[keep] - t[0], vx[keep], vy[keep], label=f"{path.name}#{topic}")
+    epoch = float(t[0])
+    t, (vx, vy, vz), epoch = _window(path, t[keep] - epoch, [vx[keep], vy[keep], vz[keep]], options, epoch)
+    return Tabulated(t, vx, vy, vz, label=f"{path.name}#{topic}", epoch_s=epoch)
 
 
-def load_wind_log(path, topic: str | None = None) -> Tabulated:
-    """Read any supported wind log, chosen by its name: .csv, .wnd/.hh, .mcap/.db3 or a rosbag2 dir."""
+def _is_toa5(path: Path) -> bool:
+    try:
+        with open(path, "rb") as f:
+            head = f.read(8)
+    except OSError:
+        return False
+    return head.lstrip(b"\xef\xbb\xbf").startswith((b'"TOA5"', b"TOA5,"))
+
+
+def load_wind_log(path, topic: str | None = None, options: LogOptions | None = None) -> Tabulated:
+    """Read any supported wind log, chosen by its name (a TOA5 file also by its first line)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if is_bag_path(path):
-        return read_bag_wind(path, topic or DEFAULT_WIND_TOPIC)
+        return read_bag_wind(path, topic or DEFAULT_WIND_TOPIC, options)
     if topic is not None:
         raise WindError(f"wind log {path}: a '#topic' suffix is only for bags (.mcap, .db3, rosbag2 directory)")
     if not path.exists():
         raise WindError(f"wind log {path}: file not found")
-    if suffix == ".csv":
-        return read_csv_wind(path)
-    if suffix in OPENFAST_SUFFIXES:
-        return read_openfast_wind(path)
     if path.is_dir():
         raise WindError(f"wind log {path}: directory without metadata.yaml, not a rosbag2 bag")
-    raise WindError(f"wind log {path}: unknown kind {suffix or '(no extension)'!r}; expected .csv, "
-                    f".wnd/.hh (OpenFAST), .mcap/.db3 or a rosbag2 directory")
+    if suffix in FIELD_SUFFIXES or _is_toa5(path):
+        return read_csv_wind(path, options)
+    if suffix in OPENFAST_SUFFIXES:
+        return read_openfast_wind(path, options)
+    raise WindError(f"wind log {path}: unknown kind {suffix or '(no extension)'!r}; expected a field log "
+                    f"(.csv, .tsv, .txt, .dat, TOA5), .wnd/.hh (OpenFAST), .mcap/.db3 or a rosbag2 directory")

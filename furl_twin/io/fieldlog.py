@@ -1,0 +1,858 @@
+"""Field wind logs as loggers write them: Campbell Scientific TOA5 and delimited text with a header.
+
+Read in chunks of CHUNK_ROWS rows with numpy, so memory grows with the rows kept (the window), not
+with the file, and a bad row is reported (file:line, column, reason) when the reader reaches it.
+The options (`LogOptions`, from the `log:PATH?key=value&...` query of a wind spec) and every rule
+are described once, in docs/wind_logs.md; `LOG_OPTIONS_HELP` is their one-paragraph summary.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from itertools import islice
+from pathlib import Path
+
+import numpy as np
+
+from furl_twin.errors import WindError
+from furl_twin.model.frames import met_dir_to_heading
+
+CHUNK_ROWS = 1 << 16
+DEFAULT_SENTINELS = (-9999.0, 9999.0)
+MISSING_TOKENS = frozenset({"", "nan", "na", "n/a", "null", "none"})
+GAP_FACTOR = 5.0        # as furl_twin.analysis.compare: a gap is longer than 5 median intervals
+MISSING_FACTOR = 1.5    # an interval longer than 1.5 median intervals has missing samples
+POLICIES = ("interpolate", "hold", "stop")
+SPEED_UNITS = {
+    "m/s": 1.0, "mps": 1.0, "m s-1": 1.0, "m s^-1": 1.0, "ms-1": 1.0, "meters/second": 1.0,
+    "meter/second": 1.0, "metres/second": 1.0,
+    "km/h": 1.0 / 3.6, "kmh": 1.0 / 3.6, "kph": 1.0 / 3.6, "km/hr": 1.0 / 3.6,
+    "mph": 0.44704, "mi/h": 0.44704, "miles/hour": 0.44704,
+    "kn": 1852.0 / 3600.0, "kt": 1852.0 / 3600.0, "kts": 1852.0 / 3600.0, "knot": 1852.0 / 3600.0,
+    "knots": 1852.0 / 3600.0,
+}
+_NAME_SUFFIX_UNITS = {"mps": "m/s", "ms": "m/s", "kmh": "km/h", "kph": "km/h", "mph": "mph", "kn": "kn",
+                      "kt": "kn", "kts": "kn", "knots": "kn"}
+OPTION_KEYS = ("time", "speed", "dir", "u", "v", "w", "units", "tz", "time_format", "dir_convention",
+               "dir_offset", "missing", "gaps", "max_gap", "sep", "from", "to")
+LOG_OPTIONS_HELP = ("log options (log:PATH?key=value&...; docs/wind_logs.md): time=, speed=, dir=, u=, v=, w= "
+                    "(columns by name); units=m/s|km/h|mph|kn; tz=UTC|+01:00|Europe/Paris; time_format=STRPTIME; "
+                    "dir_convention=from|towards; dir_offset=DEG; missing=-9999,9999; gaps=interpolate|hold|stop; "
+                    "max_gap=S; sep=,|;|tab; from=, to= (timestamp or s)")
+
+# column names recognised automatically (lower case, units and separators stripped)
+_TIME_NAMES = re.compile(r"^(time_s|time|timestamp|tmstamp|datetime|date_time|datetimeutc|date_time_utc|"
+                         r"time_utc|utc|t)$")
+_SPEED_NAMES = re.compile(r"^(speed_mps|speed|wind_speed|windspeed|wspd|ws|ws_.*|wspd_.*|wind_?speed_.*|"
+                          r"speed_.*)$")
+_DIR_NAMES = re.compile(r"^(direction_deg|direction|dir|wind_dir|wind_direction|winddir|wdir|wd|wd_.*|wdir_.*|"
+                        r"wind_?dir(ection)?_.*|dir_.*|direction_.*)$")
+_U_NAMES = re.compile(r"^(u|ux|u_x|vx|vx_mps|u_mps|u_e|ue|u_east)$")
+_V_NAMES = re.compile(r"^(v|uy|u_y|vy|vy_mps|v_mps|v_n|vn|v_north)$")
+_W_NAMES = re.compile(r"^(w|uz|u_z|vz|vz_mps|w_mps|w_up)$")
+_STAT_SUFFIX = re.compile(r"_(std|stdev|sd|max|min|sigma|var|tot)$")
+
+
+@dataclass
+class LogOptions:
+    """What a `log:` query may say (docs/wind_logs.md); every field is the query's text or None."""
+
+    time: str | None = None
+    speed: str | None = None
+    dir: str | None = None
+    u: str | None = None
+    v: str | None = None
+    w: str | None = None
+    units: str | None = None
+    tz: str | None = None
+    time_format: str | None = None
+    dir_convention: str = "from"
+    dir_offset: float = 0.0
+    missing: tuple[float, ...] = DEFAULT_SENTINELS
+    gaps: str = "interpolate"
+    max_gap: float | None = None
+    sep: str | None = None
+    t_from: str | None = None
+    t_to: str | None = None
+    given: tuple[str, ...] = ()
+
+    @classmethod
+    def from_query(cls, items: dict[str, str]) -> "LogOptions":
+        """Options from `key=value` pairs (keys in OPTION_KEYS); each bad value is one WindError."""
+        o = cls(given=tuple(items))
+        for key, value in items.items():
+            if key not in OPTION_KEYS:
+                raise WindError(f"unknown log option {key!r} (options: {', '.join(OPTION_KEYS)})")
+            if value == "":
+                raise WindError(f"log option {key}= needs a value")
+            if key in ("time", "speed", "dir", "u", "v", "w", "tz", "time_format"):
+                setattr(o, key, value)
+            elif key == "units":
+                o.units = _unit_name(value, "units=")
+            elif key == "dir_convention":
+                if value.lower() not in ("from", "towards"):
+                    raise WindError(f"dir_convention must be 'from' (meteorological) or 'towards', got {value!r}")
+                o.dir_convention = value.lower()
+            elif key == "dir_offset":
+                o.dir_offset = _option_number("dir_offset", value)
+            elif key == "missing":
+                o.missing = tuple(_option_number("missing", x) for x in value.split(",") if x.strip())
+            elif key == "gaps":
+                if value.lower() not in POLICIES:
+                    raise WindError(f"gaps must be one of {', '.join(POLICIES)}, got {value!r}")
+                o.gaps = value.lower()
+            elif key == "max_gap":
+                o.max_gap = _option_number("max_gap", value)
+                if o.max_gap <= 0.0:
+                    raise WindError(f"max_gap must be > 0 s, got {value!r}")
+            elif key == "sep":
+                seps = {",": ",", ";": ";", "tab": "\t", "\\t": "\t", "|": "|"}
+                if value.lower() not in seps:
+                    raise WindError(f"sep must be one of , ; tab |, got {value!r}")
+                o.sep = seps[value.lower()]
+            else:
+                setattr(o, "t_from" if key == "from" else "t_to", value)
+        if (o.u is None) != (o.v is None):
+            raise WindError("u= and v= go together (the two horizontal components)")
+        if o.u is not None and (o.speed is not None or o.dir is not None):
+            raise WindError("give either speed= (and dir=) or u=&v=, not both")
+        return o
+
+
+def _option_number(name: str, text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise WindError(f"log option {name}= must be a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise WindError(f"log option {name}= must be finite, got {text!r}")
+    return v
+
+
+def _unit_name(text: str, where: str) -> str:
+    key = text.strip().lower()
+    if key not in SPEED_UNITS:
+        raise WindError(f"{where} unknown speed unit {text!r}; expected m/s, km/h, mph or kn (knots)")
+    return key
+
+
+# ------------------------------------------------------------------------------- report
+@dataclass
+class Span:
+    """Missing wind between two good samples (or at an end): times in s on the source's axis."""
+
+    start_s: float
+    end_s: float
+    line: int
+    rows: int
+
+    @property
+    def length_s(self) -> float:
+        return self.end_s - self.start_s
+
+
+@dataclass
+class LogReport:
+    """What the reader found and did: rows kept, missing values, missing spans and gaps (spans
+    longer than max_gap), the policy, the columns and units used."""
+
+    path: str
+    rows: int = 0
+    missing_values: int = 0
+    missing_by_column: dict[str, int] = field(default_factory=dict)
+    spans: list[Span] = field(default_factory=list)
+    max_gap_s: float = math.nan
+    median_dt_s: float = math.nan
+    policy: str = "interpolate"
+    columns: dict[str, str] = field(default_factory=dict)
+    units: str = "m/s"
+    epoch_s: float | None = None
+
+    @property
+    def gaps(self) -> list[Span]:
+        return [s for s in self.spans if s.length_s > self.max_gap_s]
+
+    def longest(self) -> Span | None:
+        return max(self.spans, key=lambda s: s.length_s) if self.spans else None
+
+    def where(self, s: Span) -> str:
+        """`line N, t = A..B s` and the absolute times when the log has them."""
+        text = f"line {s.line}, {s.start_s:.6g}..{s.end_s:.6g} s"
+        if self.epoch_s is not None:
+            text += f" ({_iso(self.epoch_s + s.start_s)} .. {_iso(self.epoch_s + s.end_s)})"
+        return text
+
+    def summary(self) -> str:
+        text = f"{self.rows} rows, {self.missing_values} missing values, {len(self.spans)} missing spans"
+        gaps = self.gaps
+        if self.spans:
+            lg = self.longest()
+            text += f" (longest {lg.length_s:.4g} s at {self.where(lg)})"
+        return text + f", {len(gaps)} gaps > {self.max_gap_s:.4g} s, gaps={self.policy}"
+
+    def as_dict(self) -> dict:
+        lg = self.longest()
+        return {"path": self.path, "rows": self.rows, "missing_values": self.missing_values,
+                "missing_by_column": dict(self.missing_by_column), "missing_spans": len(self.spans),
+                "gaps": [{"start_s": s.start_s, "end_s": s.end_s, "length_s": s.length_s, "line": s.line}
+                         for s in self.gaps],
+                "longest_s": lg.length_s if lg else 0.0, "longest_line": lg.line if lg else None,
+                "max_gap_s": self.max_gap_s, "median_dt_s": self.median_dt_s, "policy": self.policy,
+                "columns": dict(self.columns), "units": self.units, "epoch_s": self.epoch_s}
+
+
+def _iso(epoch_s: float) -> str:
+    return datetime.fromtimestamp(epoch_s, tz=timezone.utc).isoformat(timespec="milliseconds").replace("+00:00", "Z")
+
+
+# ------------------------------------------------------------------------------- header
+@dataclass
+class _Layout:
+    """Where the data is: format, delimiter, column names, units, the header's last line."""
+
+    kind: str
+    sep: str
+    names: list[str]
+    units: list[str]
+    header_line: int
+
+
+def _clean(text: str) -> str:
+    return text.strip().strip('"').strip()
+
+
+def _key(name: str) -> str:
+    """A column name reduced for matching: lower case, units in brackets dropped, separators as '_'."""
+    base = re.sub(r"[\[(].*?[\])]", "", name).strip().lower()
+    return re.sub(r"[\s.\-/]+", "_", base).strip("_")
+
+
+def _unit_of_name(name: str) -> str:
+    m = re.search(r"[\[(]\s*([^\])]+?)\s*[\])]", name)
+    if m:
+        return m.group(1)
+    m = re.search(r"_(mps|ms|kmh|kph|mph|kn|kt|kts|knots)$", name.strip().lower())
+    return _NAME_SUFFIX_UNITS[m.group(1)] if m else ""
+
+
+def _sniff_sep(header: str) -> str:
+    counts = {s: header.count(s) for s in (",", ";", "\t", "|")}
+    sep = max(counts, key=counts.get)
+    return sep if counts[sep] else ","
+
+
+class _Lines:
+    """A text file's lines, streamed, numbered from 1; decoding errors are WindErrors."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        try:
+            self.f = open(path, encoding="utf-8-sig", newline="")
+        except FileNotFoundError:
+            raise WindError(f"wind log {path}: file not found") from None
+        except IsADirectoryError:
+            raise WindError(f"wind log {path}: is a directory, expected a file") from None
+        except OSError as e:
+            raise WindError(f"wind log {path}: cannot read ({e.strerror})") from None
+        self.lineno = 0
+
+    def chunk(self, n: int) -> list[str]:
+        try:
+            lines = list(islice(self.f, n))
+        except UnicodeDecodeError as e:
+            raise WindError(f"wind log {self.path}: not a text file ({e.reason} after line {self.lineno})") from None
+        return lines
+
+    def next(self) -> str | None:
+        lines = self.chunk(1)
+        if not lines:
+            return None
+        self.lineno += 1
+        return lines[0].rstrip("\r\n")
+
+    def close(self) -> None:
+        self.f.close()
+
+
+def _read_layout(src: _Lines, opts: LogOptions) -> _Layout:
+    path = src.path
+    line = src.next()
+    while line is not None and (not line.strip() or line.lstrip().startswith("#")):
+        line = src.next()
+    if line is None:
+        raise WindError(f"{path}: empty, expected a header (e.g. time_s,speed_mps[,direction_deg]) or a TOA5 file")
+    names_at = src.lineno
+    if _clean(line.split(",")[0]) == "TOA5":
+        names_at = src.lineno + 1
+        names_line, units_line, proc_line = src.next(), src.next(), src.next()
+        if proc_line is None:
+            raise WindError(f"{path}: TOA5 file ends inside its 4-line header (environment, names, units, processing)")
+        sep = ","
+        names = [_clean(x) for x in names_line.split(sep)]
+        units = [_clean(x) for x in units_line.split(sep)]
+        if len(units) != len(names):
+            raise WindError(f"{path}:3: TOA5 units row has {len(units)} fields, the names row {len(names)}")
+        kind = "TOA5"
+    else:
+        sep = opts.sep or _sniff_sep(line)
+        names = [_clean(x) for x in line.split(sep)]
+        units = [_unit_of_name(n) for n in names]
+        kind = "text"
+    seen: dict[str, int] = {}
+    for name in names:
+        if name in seen:
+            raise WindError(f"{path}:{names_at}: column {name!r} appears twice in the header")
+        seen[name] = 1
+    return _Layout(kind, sep, names, units, names_at)
+
+
+def _choose(layout: _Layout, opts: LogOptions, path: Path) -> dict[str, int]:
+    """Column index per role (time, speed, dir | u, v; w), by name or automatically."""
+    names = layout.names
+    where = f"{path}:{layout.header_line}"
+    got = ",".join(names)
+
+    def named(role: str, name: str) -> int:
+        if name in names:
+            return names.index(name)
+        low = [n.lower() for n in names]
+        if name.lower() in low:
+            return low.index(name.lower())
+        raise WindError(f"{where}: {role}={name}: no such column (columns: {got})")
+
+    def auto(pattern, exclude=()) -> list[int]:
+        found = [k for k, n in enumerate(names) if k not in exclude and pattern.match(_key(n))]
+        if len(found) > 1:
+            plain = [k for k in found if not _STAT_SUFFIX.search(_key(names[k]))]
+            found = plain or found
+        if len(found) > 1:
+            avg = [k for k in found if _key(names[k]).endswith("_avg")]
+            found = avg if len(avg) == 1 else found
+        return found
+
+    def one(role: str, pattern, exclude=()) -> int | None:
+        found = auto(pattern, exclude)
+        if len(found) > 1:
+            raise WindError(f"{where}: more than one {role} column ({', '.join(names[k] for k in found)}); "
+                            f"choose one with {role}=NAME in log:PATH?{role}=NAME")
+        return found[0] if found else None
+
+    cols: dict[str, int] = {}
+    cols["time"] = named("time", opts.time) if opts.time else one("time", _TIME_NAMES)
+    if cols["time"] is None:
+        raise WindError(f"{where}: header lacks column 'time_s' (or a TIMESTAMP column; name it with "
+                        f"time=NAME; got {got!r})")
+    taken = {cols["time"]}
+    if opts.u is not None:
+        cols["u"], cols["v"] = named("u", opts.u), named("v", opts.v)
+    elif opts.speed is not None:
+        cols["speed"] = named("speed", opts.speed)
+    else:
+        speed = one("speed", _SPEED_NAMES, taken)
+        u = auto(_U_NAMES, taken)
+        v = auto(_V_NAMES, taken)
+        if speed is not None and (u or v):
+            raise WindError(f"{where}: both a speed column ({names[speed]}) and components "
+                            f"({', '.join(names[k] for k in u + v)}); choose with speed=NAME or u=NAME&v=NAME")
+        if speed is not None:
+            cols["speed"] = speed
+        elif len(u) == 1 and len(v) == 1:
+            cols["u"], cols["v"] = u[0], v[0]
+        elif len(u) > 1 or len(v) > 1:
+            raise WindError(f"{where}: more than one component column ({', '.join(names[k] for k in u + v)}); "
+                            f"choose with u=NAME&v=NAME")
+        else:
+            raise WindError(f"{where}: header lacks column 'speed_mps' (or another wind speed column, e.g. "
+                            f"WS_80m_Avg, or components Ux, Uy; name it with speed=NAME or u=NAME&v=NAME; "
+                            f"got {got!r})")
+    taken |= {cols[k] for k in ("speed", "u", "v") if k in cols}
+    if "speed" in cols:
+        if opts.dir is not None:
+            cols["dir"] = named("dir", opts.dir)
+        else:
+            d = one("dir", _DIR_NAMES, taken)
+            if d is not None:
+                cols["dir"] = d
+    elif opts.dir is not None:
+        raise WindError("dir= is for a speed column; components u, v carry the direction")
+    taken |= {cols["dir"]} if "dir" in cols else set()
+    if opts.w is not None:
+        cols["w"] = named("w", opts.w)
+    else:
+        w = auto(_W_NAMES, taken)
+        if len(w) == 1:
+            cols["w"] = w[0]
+    return cols
+
+
+# ------------------------------------------------------------------------------- time stamps
+_ISO = re.compile(r"^(\d{4})[-/](\d{1,2})[-/](\d{1,2})(?:[T ](\d{1,2}):(\d{2})(?::(\d{2}(?:\.\d*)?))?)?"
+                  r"\s*(Z|[+-]\d{2}(?::?\d{2})?)?$")
+_DMY = re.compile(r"^(\d{1,2})[/.\-](\d{1,2})[/.\-](\d{4})(?:[T ]+(\d{1,2}):(\d{2})(?::(\d{2}(?:\.\d*)?))?)?"
+                  r"\s*(Z|[+-]\d{2}(?::?\d{2})?)?$")
+
+
+def _zone_offset_s(text: str) -> float:
+    if text == "Z":
+        return 0.0
+    sign = -1.0 if text[0] == "-" else 1.0
+    digits = text[1:].replace(":", "")
+    return sign * (int(digits[:2]) * 3600 + (int(digits[2:4]) * 60 if len(digits) > 2 else 0))
+
+
+class _Zone:
+    """The `tz=` of naive stamps: UTC (default), a fixed offset, or an IANA name (DST-aware)."""
+
+    def __init__(self, text: str | None):
+        self.text = text or "UTC"
+        self.fixed: float | None = None
+        self.zone = None
+        t = self.text.strip()
+        if t.upper() in ("UTC", "Z", "GMT"):
+            self.fixed = 0.0
+        elif re.fullmatch(r"[+-]\d{2}(:?\d{2})?", t):
+            self.fixed = _zone_offset_s(t)
+        elif re.fullmatch(r"UTC[+-]\d{1,2}", t.upper()):
+            self.fixed = float(int(t[3:]) * 3600)
+        else:
+            from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
+
+            try:
+                self.zone = ZoneInfo(t)
+            except (ZoneInfoNotFoundError, ValueError):
+                raise WindError(f"tz={t}: unknown time zone; expected UTC, +HH:MM or a name like Europe/Paris") from None
+
+    def offsets(self, local_s: np.ndarray) -> np.ndarray:
+        """UTC offset (s) of each naive local time (epoch-like seconds read as if UTC)."""
+        if self.fixed is not None:
+            return np.full(local_s.shape, self.fixed)
+        hours = np.floor(local_s / 3600.0)
+        uniq, inv = np.unique(hours, return_inverse=True)
+        off = np.array([datetime.fromtimestamp(h * 3600.0, tz=timezone.utc).replace(tzinfo=None)
+                        .replace(tzinfo=self.zone).utcoffset().total_seconds() for h in uniq])
+        return off[inv]
+
+
+class _Stamps:
+    """Parses a column of time stamps to UTC epoch microseconds; the format is fixed by the first value."""
+
+    def __init__(self, first: str, opts: LogOptions, where: str, column: str):
+        self.zone = _Zone(opts.tz)
+        self.fmt = opts.time_format
+        self.column = column
+        self.order = None
+        if self.fmt is None:
+            if _ISO.match(first):
+                self.order = "ymd"
+            elif _DMY.match(first):
+                self.order = "dmy"
+            else:
+                raise WindError(f"{where}: {column}: time {first!r} is neither seconds nor a time stamp "
+                                f"(ISO 8601, dd/mm/yyyy hh:mm:ss); give its format with time_format=%d.%m.%Y %H:%M")
+        self._has_zone = None
+
+    def parse(self, values: list[str], lines: np.ndarray, path: Path) -> np.ndarray:
+        """int64 UTC microseconds per value; the first bad value is a WindError naming its line."""
+        if self.fmt is None:
+            fast = self._fast(values)
+            if fast is not None:
+                return fast
+        out = np.empty(len(values), dtype=np.int64)
+        local = np.zeros(len(values), dtype=bool)
+        for k, text in enumerate(values):
+            us, naive = self._one(text, f"{path}:{lines[k]}")
+            out[k] = us
+            local[k] = naive
+        if local.any():
+            secs = out[local] / 1e6
+            out[local] -= np.rint(self.zone.offsets(secs) * 1e6).astype(np.int64)
+        return out
+
+    def _fast(self, values: list[str]) -> np.ndarray | None:
+        """numpy's C parser for zero-padded stamps of one zone style; None: take the slow path."""
+        a = np.asarray(values, dtype=str)
+        a = np.strings.strip(a)
+        zone = np.zeros(a.shape)
+        if self.order == "dmy":
+            if np.any(np.strings.str_len(a) < 10):
+                return None
+            a = np.strings.add(np.strings.add(np.strings.add(np.strings.slice(a, 6, 10), "-"),
+                                              np.strings.add(np.strings.add(np.strings.slice(a, 3, 5), "-"),
+                                                             np.strings.slice(a, 0, 2))),
+                               np.strings.slice(a, 10, None))
+        naive = True
+        last = np.strings.slice(a, -1, None)
+        if np.all(last == "Z"):
+            a = np.strings.slice(a, 0, -1)
+            naive = False
+        else:
+            t6 = np.strings.slice(a, -6, None)
+            sign = np.strings.slice(t6, 0, 1)
+            if np.all(((sign == "+") | (sign == "-")) & (np.strings.slice(t6, 3, 4) == ":")):
+                try:
+                    hh = np.strings.slice(t6, 1, 3).astype(np.int64)
+                    mm = np.strings.slice(t6, 4, 6).astype(np.int64)
+                except ValueError:
+                    return None
+                zone = np.where(sign == "-", -1.0, 1.0) * (hh * 3600 + mm * 60)
+                a = np.strings.slice(a, 0, -6)
+                naive = False
+        try:
+            us = np.array(a, dtype="datetime64[us]").astype(np.int64)
+        except ValueError:
+            return None
+        if naive:
+            zone = self.zone.offsets(us / 1e6)
+        return us - np.rint(zone * 1e6).astype(np.int64)
+
+    def _one(self, text: str, where: str) -> tuple[int, bool]:
+        text = text.strip()
+        if self.fmt is not None:
+            try:
+                d = datetime.strptime(text, self.fmt)
+            except ValueError:
+                raise WindError(f"{where}: {self.column}: time {text!r} does not match time_format={self.fmt}") from None
+            naive = d.tzinfo is None
+            base = d.replace(tzinfo=timezone.utc) if naive else d
+            return int(round(base.timestamp() * 1e6)), naive
+        m = (_ISO if self.order == "ymd" else _DMY).match(text)
+        if not m:
+            form = "yyyy-mm-dd hh:mm:ss" if self.order == "ymd" else "dd/mm/yyyy hh:mm:ss"
+            raise WindError(f"{where}: {self.column}: time stamp {text!r} is not like the first one ({form})")
+        g = m.groups()
+        y, mo, d = (int(g[0]), int(g[1]), int(g[2])) if self.order == "ymd" else (int(g[2]), int(g[1]), int(g[0]))
+        try:
+            day = datetime(y, mo, d, tzinfo=timezone.utc)
+        except ValueError as e:
+            raise WindError(f"{where}: {self.column}: time stamp {text!r}: {e}") from None
+        h, mi, s = int(g[3] or 0), int(g[4] or 0), float(g[5] or 0.0)
+        if h > 24 or mi > 59 or s >= 61.0:
+            raise WindError(f"{where}: {self.column}: time stamp {text!r}: clock out of range")
+        us = int(round((day.timestamp() + h * 3600 + mi * 60 + s) * 1e6))
+        if g[6]:
+            return us - int(round(_zone_offset_s(g[6]) * 1e6)), False
+        return us, True
+
+
+def parse_instant(text: str, opts: LogOptions, what: str) -> int:
+    """A --from/--to stamp (ISO 8601 or dd/mm/yyyy hh:mm:ss, `tz=` if naive) in UTC microseconds."""
+    stamps = _Stamps(text.strip(), opts, what, "time")
+    return int(stamps.parse([text], np.array([0]), Path(what))[0])
+
+
+# ------------------------------------------------------------------------------- numbers
+def _numbers(lines: list[str], k: list[int], layout: _Layout, first_line: int, lines_no: np.ndarray,
+             path: Path, labels: list[str]) -> np.ndarray:
+    """(n, len(k)) floats of columns k; missing tokens -> NaN; the first bad cell is a WindError."""
+    try:
+        a = np.loadtxt(lines, delimiter=layout.sep, quotechar='"', usecols=k, ndmin=2, dtype=np.float64,
+                       comments=None)
+        if a.shape == (len(lines), len(k)):
+            return a
+    except ValueError:
+        pass
+    out = np.empty((len(lines), len(k)))
+    for i, line in enumerate(lines):
+        fields = line.split(layout.sep)
+        for j, c in enumerate(k):
+            text = _clean(fields[c])
+            if text.lower() in MISSING_TOKENS:
+                out[i, j] = np.nan
+                continue
+            try:
+                out[i, j] = float(text)
+            except ValueError:
+                raise WindError(f"{path}:{lines_no[i]}: {labels[j]} must be a number, got {text!r}") from None
+    return out
+
+
+# ------------------------------------------------------------------------------- reading
+@dataclass
+class _Window:
+    """--from/--to: seconds on the log's axis (float) or absolute UTC microseconds (int)."""
+
+    lo: float | int | None = None
+    hi: float | int | None = None
+
+    @classmethod
+    def parse(cls, opts: LogOptions, absolute: bool) -> "_Window":
+        w = cls()
+        for name, text in (("from", opts.t_from), ("to", opts.t_to)):
+            if text is None:
+                continue
+            try:
+                value: float | int = float(text)
+                if not math.isfinite(value):
+                    raise ValueError
+            except ValueError:
+                if not absolute:
+                    raise WindError(f"--{name} {text}: this log's time is in seconds; give --{name} in seconds") from None
+                value = parse_instant(text, opts, f"--{name} {text}")
+            setattr(w, "lo" if name == "from" else "hi", value)
+        return w
+
+
+def read_field_log(path, opts: LogOptions | None = None, *, chunk_rows: int = CHUNK_ROWS):
+    """(t, vx, vy, vz or None, epoch_s or None, report) of a TOA5 or delimited text log (module doc)."""
+    path = Path(path)
+    opts = opts or LogOptions()
+    src = _Lines(path)
+    try:
+        return _read(src, opts, chunk_rows)
+    finally:
+        src.close()
+
+
+def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
+    path = src.path
+    layout = _read_layout(src, opts)
+    cols = _choose(layout, opts, path)
+    names, ncol = layout.names, len(layout.names)
+    roles = [r for r in ("speed", "dir", "u", "v", "w") if r in cols]
+    vk = [cols[r] for r in roles]
+    labels = [f"{names[c]} (column {c + 1})" for c in vk]
+    tcol = cols["time"]
+    tlabel = f"{names[tcol]} (column {tcol + 1})"
+    unit = opts.units or _speed_unit(layout, cols, path)
+    scale = SPEED_UNITS[unit]
+    sentinels = np.array(opts.missing, dtype=np.float64)
+    stamps: _Stamps | None = None
+    numeric_time: bool | None = None
+    window: _Window | None = None
+    t_parts, v_parts, l_parts = [], [], []
+    last_t = None
+    last_line = 0
+    first_abs = None
+    done = False
+    while not done:
+        raw = src.chunk(chunk_rows)
+        if not raw:
+            break
+        start = src.lineno + 1
+        src.lineno += len(raw)
+        lines, nos = [], []
+        for i, line in enumerate(raw):
+            s = line.rstrip("\r\n")
+            if not s.strip() or (layout.kind == "text" and s.lstrip().startswith("#")):
+                continue
+            lines.append(s)
+            nos.append(start + i)
+        if not lines:
+            continue
+        nos = np.asarray(nos, dtype=np.int64)
+        counts = np.fromiter((s.count(layout.sep) for s in lines), dtype=np.int64, count=len(lines))
+        bad = np.flatnonzero(counts != ncol - 1)
+        if bad.size:
+            i = int(bad[0])
+            raise WindError(f"{path}:{nos[i]}: expected {ncol} columns, got {counts[i] + 1}")
+        times = [_clean(s.split(layout.sep, tcol + 1)[tcol]) for s in lines]
+        if numeric_time is None:
+            numeric_time = _is_number(times[0])
+            if not numeric_time:
+                stamps = _Stamps(times[0], opts, f"{path}:{nos[0]}", tlabel)
+            window = _Window.parse(opts, absolute=not numeric_time)
+        if numeric_time:
+            t = _numbers(lines, [tcol], layout, start, nos, path, [tlabel])[:, 0]
+            badt = np.flatnonzero(~np.isfinite(t))
+            if badt.size:
+                i = int(badt[0])
+                raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {times[i]!r}")
+        else:
+            t = stamps.parse(times, nos, path)
+            if first_abs is None:
+                first_abs = int(t[0])
+                for side in ("lo", "hi"):
+                    val = getattr(window, side)
+                    if isinstance(val, float):
+                        setattr(window, side, first_abs + int(round(val * 1e6)))
+        prev = np.concatenate([[last_t], t[:-1]]) if last_t is not None else t[:-1]
+        cur = t if last_t is not None else t[1:]
+        back = np.flatnonzero(cur <= prev)
+        if back.size:
+            i = int(back[0]) + (0 if last_t is not None else 1)
+            unit_t = 1e-6 if not numeric_time else 1.0
+            raise WindError(f"{path}:{nos[i]}: time must increase strictly, got {_show_t(t[i], unit_t)} "
+                            f"after {_show_t(prev[i - (0 if last_t is not None else 1)], unit_t)}")
+        last_t = t[-1]
+        values = _numbers(lines, vk, layout, start, nos, path, labels)
+        keep = np.ones(t.shape, dtype=bool)
+        if window.lo is not None:
+            keep &= t >= window.lo
+        if window.hi is not None:
+            over = t > window.hi
+            keep &= ~over
+            done = bool(over.any())
+        if not keep.all():
+            t, values, nos = t[keep], values[keep], nos[keep]
+        if t.size:
+            t_parts.append(t)
+            v_parts.append(values)
+            l_parts.append(nos.astype(np.int32))
+        last_line = int(nos[-1]) if nos.size else last_line
+    if numeric_time is None:
+        raise WindError(f"{path}: no data rows after the header")
+    if not t_parts:
+        raise WindError(f"{path}: no rows in the window --from {opts.t_from} --to {opts.t_to}")
+    t = np.concatenate(t_parts)
+    del t_parts
+    values = np.concatenate(v_parts)
+    del v_parts
+    line_of = np.concatenate(l_parts)
+    del l_parts
+    if numeric_time:
+        epoch = None
+        origin = window.lo if window.lo is not None else 0.0
+        ts = t - origin if origin else t
+    else:
+        origin = window.lo if window.lo is not None else int(t[0])
+        epoch = origin / 1e6
+        ts = (t - origin) / 1e6
+    del t
+    report = LogReport(path=str(path), policy=opts.gaps, epoch_s=epoch, units=unit,
+                       columns={r: names[cols[r]] for r in ["time"] + roles})
+    return _finish(path, ts, values, line_of, roles, labels, scale, sentinels, opts, report)
+
+
+def _show_t(v, unit: float) -> str:
+    return _iso(v * unit) if unit != 1.0 else f"{v:g}"
+
+
+def _is_number(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False
+
+
+def _speed_unit(layout: _Layout, cols: dict[str, int], path: Path) -> str:
+    """The unit of the speed (or component) columns from the header, m/s when it says none."""
+    found = set()
+    for role in ("speed", "u", "v", "w"):
+        if role in cols:
+            text = layout.units[cols[role]].strip()
+            if not text:
+                continue
+            key = text.lower()
+            if key not in SPEED_UNITS:
+                raise WindError(f"{path}: column {layout.names[cols[role]]}: unknown speed unit {text!r} in the "
+                                f"header; give it with units=m/s|km/h|mph|kn")
+            found.add(_canonical(key))
+    if len(found) > 1:
+        raise WindError(f"{path}: the wind columns have different units ({', '.join(sorted(found))}); "
+                        f"convert the file or choose columns of one unit")
+    return found.pop() if found else "m/s"
+
+
+def _canonical(key: str) -> str:
+    f = SPEED_UNITS[key]
+    return {1.0: "m/s", 1.0 / 3.6: "km/h", 0.44704: "mph"}.get(f, "kn")
+
+
+def _finish(path, ts, values, line_of, roles, labels, scale, sentinels, opts, report):
+    """Missing values and spans: report, apply the policy; then ENU components."""
+    if sentinels.size:
+        values[np.isin(values, sentinels)] = np.nan
+    missing = ~np.isfinite(values)
+    if np.isinf(values).any():
+        i, j = np.argwhere(np.isinf(values))[0]
+        raise WindError(f"{path}:{line_of[i]}: {labels[j]} must be finite, got {values[i, j]:g}")
+    report.rows = int(ts.size)
+    report.missing_by_column = {labels[j].split(" (")[0]: int(missing[:, j].sum()) for j in range(len(roles))
+                                if missing[:, j].any()}
+    row_missing = missing.any(axis=1)
+    report.missing_values = int(row_missing.sum())
+    if "speed" in roles:
+        js = roles.index("speed")
+        neg = np.flatnonzero(values[:, js] < 0.0)
+        if neg.size:
+            i = int(neg[0])
+            raise WindError(f"{path}:{line_of[i]}: {labels[js]} must be >= 0, got {values[i, js]:g}")
+    median = float(np.median(np.diff(ts))) if ts.size > 1 else math.nan
+    report.median_dt_s = median
+    report.max_gap_s = opts.max_gap if opts.max_gap is not None else (GAP_FACTOR * median if ts.size > 1 else math.inf)
+    good = np.flatnonzero(~row_missing)
+    if good.size == 0:
+        raise WindError(f"{path}: no row with every wind value present ({report.missing_values} rows missing)")
+    report.spans = _spans(ts, good, line_of, median)
+    if opts.gaps == "stop" and report.spans:
+        s = report.spans[0]
+        raise WindError(f"{path}:{s.line}: missing wind ({s.rows} rows, {s.length_s:.4g} s; "
+                        f"{len(report.spans)} missing spans in all) and gaps=stop; choose gaps=interpolate or hold")
+    if opts.gaps == "interpolate" and report.gaps:
+        gaps = report.gaps
+        s, lg = gaps[0], max(gaps, key=lambda g: g.length_s)
+        raise WindError(f"{path}:{s.line}: gap of {s.length_s:.4g} s in the wind ({report.where(s)}) is longer than "
+                        f"max_gap={report.max_gap_s:.4g} s ({len(gaps)} such gaps, longest {lg.length_s:.4g} s at "
+                        f"line {lg.line}); nothing is interpolated across it: choose gaps=hold, a larger max_gap=, "
+                        f"or a --from/--to window without it")
+    t = ts[good]
+    vals = values[good]
+    del values
+    if opts.gaps == "hold":
+        t, vals = _hold(t, vals, report.spans, median)
+    hx, hy = _horizontal(vals, roles, scale, opts)
+    vz = vals[:, roles.index("w")] * scale if "w" in roles else None
+    return t, hx, hy, vz, report.epoch_s, report
+
+
+def _spans(ts, good, line_of, median) -> list[Span]:
+    """Missing stretches: between good rows with missing rows or a long interval, and at the ends."""
+    spans = []
+    if good[0] > 0:
+        spans.append(Span(float(ts[0]), float(ts[good[0]]), int(line_of[0]), int(good[0])))
+    if good.size > 1:
+        rows = np.diff(good) - 1
+        d = np.diff(ts[good])
+        lim = MISSING_FACTOR * median if math.isfinite(median) else math.inf
+        for k in np.flatnonzero((rows > 0) | (d > lim)):
+            i0, i1 = good[k], good[k + 1]
+            line = int(line_of[i0 + 1]) if rows[k] > 0 else int(line_of[i1])
+            spans.append(Span(float(ts[i0]), float(ts[i1]), line, int(rows[k])))
+    if good[-1] < ts.size - 1:
+        spans.append(Span(float(ts[good[-1]]), float(ts[-1]), int(line_of[good[-1] + 1]), int(ts.size - 1 - good[-1])))
+    return spans
+
+
+def _hold(t, vals, spans, median):
+    """The last good value held across every inner span, until one median interval before the next."""
+    inner = [s for s in spans if s.start_s >= t[0] and s.end_s <= t[-1]]
+    if not inner:
+        return t, vals
+    step = median if math.isfinite(median) else 0.0
+    a = np.array([s.start_s for s in inner])
+    at = np.array([s.end_s for s in inner]) - step
+    ok = at > a
+    idx = np.searchsorted(t, a[ok])
+    return np.insert(t, idx + 1, at[ok]), np.insert(vals, idx + 1, vals[idx], axis=0)
+
+
+def _horizontal(vals, roles, scale, opts: LogOptions):
+    """(vx, vy) ENU m/s from speed[, dir] or components u, v; dir_offset turns the wind clockwise."""
+    if "speed" in roles:
+        speed = vals[:, roles.index("speed")] * scale
+        if "dir" in roles:
+            d = vals[:, roles.index("dir")] + opts.dir_offset
+            if opts.dir_convention == "towards":
+                d = d + 180.0
+        else:
+            d = np.full(speed.shape, 270.0 + opts.dir_offset)
+        h = met_dir_to_heading(d)
+        return speed * np.cos(h), speed * np.sin(h)
+    u = vals[:, roles.index("u")] * scale
+    v = vals[:, roles.index("v")] * scale
+    if opts.dir_offset:
+        a = -math.radians(opts.dir_offset)
+        c, s = math.cos(a), math.sin(a)
+        return c * u - s * v, s * u + c * v
+    return u, v
+
+
+def epoch_text(epoch_s: float | None) -> str | None:
+    """An absolute time as ISO 8601 UTC, or None."""
+    return None if epoch_s is None else _iso(epoch_s)
+
+
+__all__ = ["LogOptions", "LogReport", "Span", "read_field_log", "parse_instant", "LOG_OPTIONS_HELP",
+           "CHUNK_ROWS", "epoch_text"]
