@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from furl_twin.cli.common import add_config, add_wind, positive_float, print_json
+from furl_twin.cli.common import add_config, add_wind, add_window, positive_float, print_json
 from furl_twin.model import params as P
 
 NAME = "run"
@@ -17,11 +17,13 @@ HELP = "run the twin offline and print a summary"
 def add_arguments(p) -> None:
     add_config(p)
     add_wind(p)
+    add_window(p)
     p.add_argument("--duration", type=positive_float("--duration"), default=300.0, metavar="SECONDS",
                    help="simulated time (default 300 s)")
     p.add_argument("--rate", type=positive_float("--rate"), default=100.0, metavar="HZ",
                    help="output (and wind sampling) rate (default 100 Hz)")
-    p.add_argument("--out", metavar="FILE.mcap", help="write the run as an MCAP bag (project bag layout)")
+    p.add_argument("--out", metavar="FILE.mcap", help="write the run as an MCAP bag (project bag layout; a log "
+                   "wind with absolute times, e.g. a time-stamped log or a bag, keeps them: t = 0 is its start)")
     p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
@@ -54,13 +56,20 @@ def write_csv(path: str, out, j: int = 0) -> None:
     np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
 
 
-def write_bag(path: str, out, axis: np.ndarray, j: int = 0) -> None:
+def write_bag(path: str, out, axis: np.ndarray, j: int = 0, start_time_ns: int = 0) -> None:
+    """Turbine j's run as a bag stamped start_time_ns + t."""
     from furl_twin.io.bag import write_run_bag
 
     rotor = out.rotor_speed[:, j]
     write_run_bag(path, out.t, out.wind[:, j], out.yaw[:, j], out.furl[:, j], out.yaw_rate[:, j], out.furl_rate[:, j],
                   out.yaw_moment[:, j], out.furl_moment[:, j], thrust_xyz=thrust_in_rotor_frame(out, axis, j),
-                  rotor_angle=out.rotor_angle[:, j], rotor_speed=rotor)
+                  rotor_angle=out.rotor_angle[:, j], rotor_speed=rotor, start_time_ns=start_time_ns)
+
+
+def start_time_ns(wind) -> int:
+    """The bag's stamp of t = 0: a log wind's absolute start (`epoch_s`), else 0."""
+    epoch = getattr(wind, "epoch_s", None)
+    return 0 if epoch is None else int(round(epoch * 1e9))
 
 
 def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
@@ -90,18 +99,25 @@ def run(args) -> int:
     from furl_twin.sim.twin import Twin
 
     spec = load_config(args.config)
-    wind = parse_wind_spec(args.wind, duration_s=args.duration)
+    wind = parse_wind_spec(args.wind, duration_s=args.duration, t_from=args.t_from, t_to=args.t_to)
     twin = Twin(spec)
     r = run_twin(twin, wind, args.duration, rate_hz=args.rate)
     s = r.summary()
     s["config"] = spec.source
     s["wind"] = args.wind
+    report = getattr(wind, "report", None)
+    if report is not None:
+        s["wind_log"] = report.as_dict()
+    if getattr(wind, "epoch_s", None) is not None:
+        from furl_twin.io.fieldlog import epoch_text
+
+        s["wind_start"] = epoch_text(wind.epoch_s)
     if args.out:
         if Path(args.out).exists():
             from furl_twin.errors import BagError
 
             raise BagError(f"--out {args.out}: file exists (furl-twin never overwrites a bag)")
-        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3])
+        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start_time_ns(wind))
         s["bag"] = str(Path(args.out).resolve())
     if args.csv:
         write_csv(args.csv, r.out)
@@ -117,6 +133,10 @@ def run(args) -> int:
         print(f"  final: yaw {f['yaw_deg']:.2f} deg, furl {f['furl_deg']:.2f} deg, yaw error {f['yaw_error_deg']:.2f} deg,"
               f" wind {f['wind_speed_mps']:.2f} m/s")
         print(f"  max furl {s['max_furl_deg']:.2f} deg, max |yaw error| {s['max_abs_yaw_error_deg']:.2f} deg")
+        if report is not None:
+            print(f"  wind log: {report.summary()}")
+        if "wind_start" in s:
+            print(f"  wind starts at {s['wind_start']} (the bag's t = 0)")
         if args.out:
             print(f"  bag: {s['bag']}")
         if args.csv:

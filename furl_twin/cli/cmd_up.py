@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from furl_twin.cli.cmd_sim import add_fleet, add_ros_args, ros_argv
-from furl_twin.cli.common import add_config, add_wind, positive_float
+from furl_twin.cli.common import add_config, add_wind, add_window, positive_float
 
 NAME = "up"
 ORDER = 39
@@ -23,6 +23,7 @@ runs as fast as possible in lockstep on /clock. --fleet N runs N twins as one ba
 def add_arguments(p) -> None:
     add_config(p)
     add_wind(p)
+    add_window(p)
     p.add_argument("--duration", type=positive_float("--duration"), metavar="SECONDS",
                    help="simulated time to run (default: until Ctrl-C)")
     p.add_argument("--record", metavar="PATH", help="record the twin's topics into this bag (.mcap file or directory)")
@@ -55,6 +56,9 @@ def build(args):
         sim_ov.append(Parameter("duration_s", value=float(args.duration)))
     wind_ov = [Parameter("spec", value=args.wind), Parameter("rate_hz", value=float(args.rate)),
                Parameter("fleet", value=fleet), Parameter("fleet_offset_s", value=offset)]
+    for name, value in (("from", getattr(args, "t_from", None)), ("to", getattr(args, "t_to", None))):
+        if value is not None:
+            wind_ov.append(Parameter(name, value=str(value)))
     recorder = {}
     live = RerunTap(args.rerun) if getattr(args, "rerun", None) else None
     args._rerun_tap = live

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from furl_twin.cli.cmd_sim import add_fleet, add_ros_args, ros_argv
-from furl_twin.cli.common import add_wind, positive_float
+from furl_twin.cli.common import add_wind, add_window, positive_float
 
 NAME = "wind"
 ORDER = 41
@@ -14,6 +14,7 @@ with it, so a sim in --fast mode replays deterministically."""
 
 def add_arguments(p) -> None:
     add_wind(p)
+    add_window(p)
     p.add_argument("--rate", type=positive_float("--rate"), metavar="HZ", help="publish rate (default 100 Hz)")
     p.add_argument("--loop", action="store_true", help="repeat a finite source (a log) instead of holding its end")
     p.add_argument("--time-offset", type=float, metavar="S", help="read the source at t + S")
@@ -27,6 +28,9 @@ def overrides(args) -> list:
     from rclpy.parameter import Parameter
 
     out = [Parameter("spec", value=args.wind)]
+    for name, value in (("from", args.t_from), ("to", args.t_to)):
+        if value is not None:
+            out.append(Parameter(name, value=str(value)))
     if args.rate:
         out.append(Parameter("rate_hz", value=float(args.rate)))
     if args.loop:

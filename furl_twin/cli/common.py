@@ -58,6 +58,14 @@ def add_wind(p: argparse.ArgumentParser, default: str | None = "sine:12,3,50") -
                    help=WIND_SPEC_HELP + (f" (default {default})" if default else ""))
 
 
+def add_window(p: argparse.ArgumentParser) -> None:
+    """--from/--to: the window of a `log:` wind (its `from=`/`to=`)."""
+    p.add_argument("--from", dest="t_from", metavar="WHEN",
+                   help="start a log: wind here: seconds on the log's time axis or a time stamp "
+                        "(2024-03-14T10:00:00, 14/03/2024 10:00:00; the log's tz=); becomes t = 0")
+    p.add_argument("--to", dest="t_to", metavar="WHEN", help="end a log: wind here (seconds or a time stamp)")
+
+
 def print_json(obj) -> None:
     print(json.dumps(obj, indent=None, allow_nan=False, default=_default))
 

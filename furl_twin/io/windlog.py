@@ -188,7 +188,7 @@ def read_bag_wind(path, topic: str = DEFAULT_WIND_TOPIC, options: LogOptions | N
     keep = np.append(np.diff(t) > 0.0, True)
     epoch = float(t[0])
     t, (vx, vy, vz), epoch = _window(path, t[keep] - epoch, [vx[keep], vy[keep], vz[keep]], options, epoch)
-    return Tabulated(t, vx, vy, vz, label=f"{path.name}#{topic}", epoch_s=epoch)
+    return Tabulated(t, vx, vy, vz if np.any(vz) else None, label=f"{path.name}#{topic}", epoch_s=epoch)
 
 
 def _is_toa5(path: Path) -> bool:

@@ -1,6 +1,7 @@
 """`furl_twin_wind`: publishes /wind (geometry_msgs/Vector3Stamped, ENU m/s, frame `world`) from a WIND SPEC.
 
-Parameters: `spec` (any WIND SPEC of the CLI), `rate_hz`, `loop` (repeat a source of finite
+Parameters: `spec` (any WIND SPEC of the CLI, a log's options in its `?key=value&...` query),
+`from` / `to` (a log's window, strings: seconds or time stamps, as the CLI's --from/--to), `rate_hz`, `loop` (repeat a source of finite
 length, e.g. a log, instead of holding its last value), `time_offset_s` (the source is read at
 t + time_offset_s), `fleet` / `fleet_offset_s` (/turbine_001/wind ... from `WindSource.variant(i)`).
 
@@ -42,6 +43,8 @@ _D, _I, _S, _B = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGE
                   ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BOOL)
 NODE_PARAMS = {
     "spec": ("sine:10,3,50", _d(_S, "WIND SPEC: constant:V[,DIR] sine:V0,DV,T ramp:... updown:... gust:V turbulent:V,TI[,SEED] log:PATH")),
+    "from": ("", _d(_S, "Start of a log: wind (seconds on its time axis or a time stamp); empty: its start")),
+    "to": ("", _d(_S, "End of a log: wind (seconds on its time axis or a time stamp); empty: its end")),
     "rate_hz": (100.0, _d(_D, "Publish rate (sample grid with use_sim_time) [Hz]", 0.1, 10000.0)),
     "loop": (False, _d(_B, "Repeat a source of finite length (a log) instead of holding its last value")),
     "time_offset_s": (0.0, _d(_D, "Read the source at t + time_offset_s [s]", -1e9, 1e9)),
@@ -73,7 +76,8 @@ class WindNode(Node):
         self._waiting = self.wait_subscribers > 0
         self.first_stamp: int | None = None
         self.last_stamp: int | None = None
-        base = parse_wind_spec(self.spec, variant_offset_s=float(own["fleet_offset_s"]))
+        base = parse_wind_spec(self.spec, variant_offset_s=float(own["fleet_offset_s"]),
+                               t_from=own["from"] or None, t_to=own["to"] or None)
         self.sources = [base.variant(i) for i in range(self.n)]
         self.duration = base.duration
         topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
