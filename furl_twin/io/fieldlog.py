@@ -7,6 +7,7 @@ are described once, in docs/wind_logs.md; `LOG_OPTIONS_HELP` is their one-paragr
 """
 from __future__ import annotations
 
+import bisect
 import math
 import re
 from dataclasses import dataclass, field
@@ -19,7 +20,7 @@ import numpy as np
 from furl_twin.errors import WindError
 from furl_twin.model.frames import met_dir_to_heading
 
-CHUNK_ROWS = 1 << 16
+CHUNK_ROWS = 1 << 14
 DEFAULT_SENTINELS = (-9999.0, 9999.0)
 MISSING_TOKENS = frozenset({"", "nan", "na", "n/a", "null", "none"})
 GAP_FACTOR = 5.0        # as furl_twin.analysis.compare: a gap is longer than 5 median intervals
@@ -249,7 +250,7 @@ class _Lines:
     def __init__(self, path: Path):
         self.path = path
         try:
-            self.f = open(path, encoding="utf-8-sig", newline="")
+            self.f = open(path, encoding="utf-8-sig")
         except FileNotFoundError:
             raise WindError(f"wind log {path}: file not found") from None
         except IsADirectoryError:
@@ -462,7 +463,7 @@ class _Stamps:
         out = np.empty(len(values), dtype=np.int64)
         local = np.zeros(len(values), dtype=bool)
         for k, text in enumerate(values):
-            us, naive = self._one(text, f"{path}:{lines[k]}")
+            us, naive = self._one(str(text), f"{path}:{lines[k]}")
             out[k] = us
             local[k] = naive
         if local.any():
@@ -543,8 +544,8 @@ def parse_instant(text: str, opts: LogOptions, what: str) -> int:
 
 
 # ------------------------------------------------------------------------------- numbers
-def _numbers(lines: list[str], k: list[int], layout: _Layout, first_line: int, lines_no: np.ndarray,
-             path: Path, labels: list[str]) -> np.ndarray:
+def _numbers(lines: list[str], k: list[int], layout: _Layout, lines_no: np.ndarray, path: Path,
+             labels: list[str]) -> np.ndarray:
     """(n, len(k)) floats of columns k; missing tokens -> NaN; the first bad cell is a WindError."""
     try:
         a = np.loadtxt(lines, delimiter=layout.sep, quotechar='"', usecols=k, ndmin=2, dtype=np.float64,
@@ -605,6 +606,28 @@ def read_field_log(path, opts: LogOptions | None = None, *, chunk_rows: int = CH
         src.close()
 
 
+class _LineMap:
+    """The file line of every kept data row, stored per chunk (an array only where lines were skipped)."""
+
+    def __init__(self):
+        self.starts: list[int] = []
+        self.chunks: list[int | np.ndarray] = []
+        self.n = 0
+
+    def add(self, nos: np.ndarray) -> None:
+        if not nos.size:
+            return
+        contiguous = int(nos[-1] - nos[0]) == nos.size - 1
+        self.starts.append(self.n)
+        self.chunks.append(int(nos[0]) if contiguous else nos.astype(np.int32))
+        self.n += int(nos.size)
+
+    def __call__(self, i: int) -> int:
+        k = bisect.bisect_right(self.starts, int(i)) - 1
+        c = self.chunks[k]
+        return c + int(i) - self.starts[k] if isinstance(c, int) else int(c[int(i) - self.starts[k]])
+
+
 def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
     path = src.path
     layout = _read_layout(src, opts)
@@ -621,10 +644,11 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
     stamps: _Stamps | None = None
     numeric_time: bool | None = None
     window: _Window | None = None
-    t_parts, v_parts, l_parts = [], [], []
+    parts: dict[str, list[np.ndarray]] = {"t": [], "vx": [], "vy": [], "vz": []}
+    line_of = _LineMap()
+    missing_by = np.zeros(len(roles), dtype=np.int64)
     last_t = None
-    last_line = 0
-    first_abs = None
+    origin = None
     done = False
     while not done:
         raw = src.chunk(chunk_rows)
@@ -632,51 +656,56 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
             break
         start = src.lineno + 1
         src.lineno += len(raw)
-        lines, nos = [], []
-        for i, line in enumerate(raw):
-            s = line.rstrip("\r\n")
-            if not s.strip() or (layout.kind == "text" and s.lstrip().startswith("#")):
-                continue
-            lines.append(s)
-            nos.append(start + i)
+        a = np.array(raw, dtype=str)
+        body = np.strings.strip(a)
+        keep = np.strings.str_len(body) > 0
+        if layout.kind == "text":
+            keep &= ~np.strings.startswith(body, "#")
+        nos = start + np.flatnonzero(keep)
+        if not keep.all():
+            a = a[keep]
+            lines = [raw[i] for i in np.flatnonzero(keep)]
+        else:
+            lines = raw
+        del body, keep
         if not lines:
             continue
-        nos = np.asarray(nos, dtype=np.int64)
-        counts = np.fromiter((s.count(layout.sep) for s in lines), dtype=np.int64, count=len(lines))
+        counts = np.strings.count(a, layout.sep)
         bad = np.flatnonzero(counts != ncol - 1)
         if bad.size:
             i = int(bad[0])
             raise WindError(f"{path}:{nos[i]}: expected {ncol} columns, got {counts[i] + 1}")
-        times = [_clean(s.split(layout.sep, tcol + 1)[tcol]) for s in lines]
+        lo = np.zeros(a.shape, dtype=np.int64)
+        for _ in range(tcol):
+            lo = np.strings.find(a, layout.sep, lo) + 1
+        hi = np.strings.find(a, layout.sep, lo)
+        hi = np.where(hi < 0, np.strings.str_len(a), hi)
+        times = np.strings.strip(np.strings.slice(a, lo, hi), '" \t\r\n')
+        del a, lo, hi
         if numeric_time is None:
-            numeric_time = _is_number(times[0])
+            numeric_time = _is_number(str(times[0]))
             if not numeric_time:
-                stamps = _Stamps(times[0], opts, f"{path}:{nos[0]}", tlabel)
+                stamps = _Stamps(str(times[0]), opts, f"{path}:{nos[0]}", tlabel)
             window = _Window.parse(opts, absolute=not numeric_time)
         if numeric_time:
-            t = _numbers(lines, [tcol], layout, start, nos, path, [tlabel])[:, 0]
+            t = _numbers(lines, [tcol], layout, nos, path, [tlabel])[:, 0]
             badt = np.flatnonzero(~np.isfinite(t))
             if badt.size:
                 i = int(badt[0])
-                raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {times[i]!r}")
+                raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {str(times[i])!r}")
         else:
             t = stamps.parse(times, nos, path)
-            if first_abs is None:
-                first_abs = int(t[0])
+        if origin is None:
+            if not numeric_time:
                 for side in ("lo", "hi"):
                     val = getattr(window, side)
                     if isinstance(val, float):
-                        setattr(window, side, first_abs + int(round(val * 1e6)))
-        prev = np.concatenate([[last_t], t[:-1]]) if last_t is not None else t[:-1]
-        cur = t if last_t is not None else t[1:]
-        back = np.flatnonzero(cur <= prev)
-        if back.size:
-            i = int(back[0]) + (0 if last_t is not None else 1)
-            unit_t = 1e-6 if not numeric_time else 1.0
-            raise WindError(f"{path}:{nos[i]}: time must increase strictly, got {_show_t(t[i], unit_t)} "
-                            f"after {_show_t(prev[i - (0 if last_t is not None else 1)], unit_t)}")
+                        setattr(window, side, int(t[0]) + int(round(val * 1e6)))
+            origin = window.lo if window.lo is not None else (0.0 if numeric_time else int(t[0]))
+        _check_order(path, t, last_t, nos, numeric_time)
         last_t = t[-1]
-        values = _numbers(lines, vk, layout, start, nos, path, labels)
+        if window.lo is not None and t[-1] < window.lo:
+            continue
         keep = np.ones(t.shape, dtype=bool)
         if window.lo is not None:
             keep &= t >= window.lo
@@ -685,34 +714,64 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
             keep &= ~over
             done = bool(over.any())
         if not keep.all():
-            t, values, nos = t[keep], values[keep], nos[keep]
-        if t.size:
-            t_parts.append(t)
-            v_parts.append(values)
-            l_parts.append(nos.astype(np.int32))
-        last_line = int(nos[-1]) if nos.size else last_line
+            t, lines, nos = t[keep], [ln for ln, k in zip(lines, keep) if k], nos[keep]
+        if not t.size:
+            continue
+        values = _numbers(lines, vk, layout, nos, path, labels)
+        _check_values(path, values, sentinels, nos, roles, labels)
+        missing_by += np.isnan(values).sum(axis=0)
+        parts["t"].append((t - origin) if numeric_time else (t - origin) / 1e6)
+        vx, vy = _horizontal(values, roles, scale, opts)
+        parts["vx"].append(vx)
+        parts["vy"].append(vy)
+        if "w" in roles:
+            parts["vz"].append(values[:, roles.index("w")] * scale)
+        line_of.add(nos)
     if numeric_time is None:
         raise WindError(f"{path}: no data rows after the header")
-    if not t_parts:
+    if not parts["t"]:
         raise WindError(f"{path}: no rows in the window --from {opts.t_from} --to {opts.t_to}")
-    t = np.concatenate(t_parts)
-    del t_parts
-    values = np.concatenate(v_parts)
-    del v_parts
-    line_of = np.concatenate(l_parts)
-    del l_parts
-    if numeric_time:
-        epoch = None
-        origin = window.lo if window.lo is not None else 0.0
-        ts = t - origin if origin else t
-    else:
-        origin = window.lo if window.lo is not None else int(t[0])
-        epoch = origin / 1e6
-        ts = (t - origin) / 1e6
-    del t
+    table = {k: _join(parts[k]) if parts[k] else None for k in ("t", "vx", "vy", "vz")}
+    epoch = None if numeric_time else origin / 1e6
     report = LogReport(path=str(path), policy=opts.gaps, epoch_s=epoch, units=unit,
-                       columns={r: names[cols[r]] for r in ["time"] + roles})
-    return _finish(path, ts, values, line_of, roles, labels, scale, sentinels, opts, report)
+                       columns={r: names[cols[r]] for r in ["time"] + roles},
+                       missing_by_column={names[c]: int(m) for c, m in zip(vk, missing_by) if m})
+    return _finish(path, table, line_of, opts, report)
+
+
+def _join(chunks: list[np.ndarray]) -> np.ndarray:
+    """One array of the chunks, which are released (one column at a time bounds the peak)."""
+    out = np.concatenate(chunks)
+    chunks.clear()
+    return out
+
+
+def _check_order(path: Path, t: np.ndarray, last_t, nos: np.ndarray, numeric_time: bool) -> None:
+    prev = np.concatenate([[last_t], t[:-1]]) if last_t is not None else t[:-1]
+    cur = t if last_t is not None else t[1:]
+    back = np.flatnonzero(cur <= prev)
+    if back.size:
+        k = int(back[0])
+        i = k if last_t is not None else k + 1
+        unit = 1.0 if numeric_time else 1e-6
+        raise WindError(f"{path}:{nos[i]}: time must increase strictly, got {_show_t(t[i], unit)} "
+                        f"after {_show_t(prev[k], unit)}")
+
+
+def _check_values(path: Path, values: np.ndarray, sentinels: np.ndarray, nos: np.ndarray, roles, labels) -> None:
+    """Sentinels -> NaN in place; an infinite value or a negative speed is a WindError at its line."""
+    if sentinels.size:
+        values[np.isin(values, sentinels)] = np.nan
+    inf = np.argwhere(np.isinf(values))
+    if inf.size:
+        i, j = inf[0]
+        raise WindError(f"{path}:{nos[i]}: {labels[j]} must be finite, got {values[i, j]:g}")
+    if "speed" in roles:
+        j = roles.index("speed")
+        neg = np.flatnonzero(values[:, j] < 0.0)
+        if neg.size:
+            i = int(neg[0])
+            raise WindError(f"{path}:{nos[i]}: {labels[j]} must be >= 0, got {values[i, j]:g}")
 
 
 def _show_t(v, unit: float) -> str:
@@ -750,32 +809,24 @@ def _canonical(key: str) -> str:
     return {1.0: "m/s", 1.0 / 3.6: "km/h", 0.44704: "mph"}.get(f, "kn")
 
 
-def _finish(path, ts, values, line_of, roles, labels, scale, sentinels, opts, report):
-    """Missing values and spans: report, apply the policy; then ENU components."""
-    if sentinels.size:
-        values[np.isin(values, sentinels)] = np.nan
-    missing = ~np.isfinite(values)
-    if np.isinf(values).any():
-        i, j = np.argwhere(np.isinf(values))[0]
-        raise WindError(f"{path}:{line_of[i]}: {labels[j]} must be finite, got {values[i, j]:g}")
+def _finish(path, table: dict, line_of, opts: LogOptions, report: LogReport):
+    """Missing values and spans: report them, apply the policy; (t, vx, vy, vz, epoch_s, report).
+
+    `table` {t, vx, vy, vz} is emptied as it goes, so a filtered column replaces its original."""
+    ts = table["t"]
+    bad = np.isnan(table["vx"]) | np.isnan(table["vy"])
+    if table["vz"] is not None:
+        bad |= np.isnan(table["vz"])
     report.rows = int(ts.size)
-    report.missing_by_column = {labels[j].split(" (")[0]: int(missing[:, j].sum()) for j in range(len(roles))
-                                if missing[:, j].any()}
-    row_missing = missing.any(axis=1)
-    report.missing_values = int(row_missing.sum())
-    if "speed" in roles:
-        js = roles.index("speed")
-        neg = np.flatnonzero(values[:, js] < 0.0)
-        if neg.size:
-            i = int(neg[0])
-            raise WindError(f"{path}:{line_of[i]}: {labels[js]} must be >= 0, got {values[i, js]:g}")
-    median = float(np.median(np.diff(ts))) if ts.size > 1 else math.nan
+    report.missing_values = int(bad.sum())
+    d = np.diff(ts)
+    median = float(np.median(d)) if ts.size > 1 else math.nan
     report.median_dt_s = median
     report.max_gap_s = opts.max_gap if opts.max_gap is not None else (GAP_FACTOR * median if ts.size > 1 else math.inf)
-    good = np.flatnonzero(~row_missing)
-    if good.size == 0:
+    if report.missing_values == ts.size:
         raise WindError(f"{path}: no row with every wind value present ({report.missing_values} rows missing)")
-    report.spans = _spans(ts, good, line_of, median)
+    report.spans = _spans(ts, bad, line_of, d, median)
+    del d
     if opts.gaps == "stop" and report.spans:
         s = report.spans[0]
         raise WindError(f"{path}:{s.line}: missing wind ({s.rows} rows, {s.length_s:.4g} s; "
@@ -787,45 +838,51 @@ def _finish(path, ts, values, line_of, roles, labels, scale, sentinels, opts, re
                         f"max_gap={report.max_gap_s:.4g} s ({len(gaps)} such gaps, longest {lg.length_s:.4g} s at "
                         f"line {lg.line}); nothing is interpolated across it: choose gaps=hold, a larger max_gap=, "
                         f"or a --from/--to window without it")
-    t = ts[good]
-    vals = values[good]
-    del values
+    del ts
+    if report.missing_values:
+        good = ~bad
+        for k, c in table.items():
+            if c is not None:
+                table[k] = None
+                table[k] = c[good]
+                del c
+    del bad
+    ts, vx, vy, vz = table.pop("t"), table.pop("vx"), table.pop("vy"), table.pop("vz")
     if opts.gaps == "hold":
-        t, vals = _hold(t, vals, report.spans, median)
-    hx, hy = _horizontal(vals, roles, scale, opts)
-    vz = vals[:, roles.index("w")] * scale if "w" in roles else None
-    return t, hx, hy, vz, report.epoch_s, report
+        ts, (vx, vy, vz) = _hold(ts, [vx, vy, vz], report.spans, median)
+    return ts, vx, vy, vz, report.epoch_s, report
 
 
-def _spans(ts, good, line_of, median) -> list[Span]:
-    """Missing stretches: between good rows with missing rows or a long interval, and at the ends."""
+def _spans(ts, bad, line_of, d: np.ndarray, median: float) -> list[Span]:
+    """Missing stretches: each run of rows with a missing value (from the good row before it to the
+    good row after it, or the log's end) and each long interval between two good rows; `d` = diff(ts)."""
+    lim = MISSING_FACTOR * median if math.isfinite(median) else math.inf
+    n = ts.size
     spans = []
-    if good[0] > 0:
-        spans.append(Span(float(ts[0]), float(ts[good[0]]), int(line_of[0]), int(good[0])))
-    if good.size > 1:
-        rows = np.diff(good) - 1
-        d = np.diff(ts[good])
-        lim = MISSING_FACTOR * median if math.isfinite(median) else math.inf
-        for k in np.flatnonzero((rows > 0) | (d > lim)):
-            i0, i1 = good[k], good[k + 1]
-            line = int(line_of[i0 + 1]) if rows[k] > 0 else int(line_of[i1])
-            spans.append(Span(float(ts[i0]), float(ts[i1]), line, int(rows[k])))
-    if good[-1] < ts.size - 1:
-        spans.append(Span(float(ts[good[-1]]), float(ts[-1]), int(line_of[good[-1] + 1]), int(ts.size - 1 - good[-1])))
-    return spans
+    rows = np.flatnonzero(bad)
+    if rows.size:
+        cut = np.flatnonzero(np.diff(rows) > 1)
+        for r0, r1 in zip(np.r_[rows[0], rows[cut + 1]], np.r_[rows[cut], rows[-1]]):
+            start = ts[r0 - 1] if r0 > 0 else ts[r0]
+            end = ts[r1 + 1] if r1 + 1 < n else ts[r1]
+            spans.append(Span(float(start), float(end), line_of(r0), int(r1 - r0 + 1)))
+    for i in np.flatnonzero(d > lim):
+        if not (bad[i] or bad[i + 1]):
+            spans.append(Span(float(ts[i]), float(ts[i + 1]), line_of(i + 1), 0))
+    return sorted(spans, key=lambda s: s.start_s)
 
 
-def _hold(t, vals, spans, median):
+def _hold(t, columns, spans, median):
     """The last good value held across every inner span, until one median interval before the next."""
     inner = [s for s in spans if s.start_s >= t[0] and s.end_s <= t[-1]]
     if not inner:
-        return t, vals
+        return t, columns
     step = median if math.isfinite(median) else 0.0
     a = np.array([s.start_s for s in inner])
     at = np.array([s.end_s for s in inner]) - step
     ok = at > a
     idx = np.searchsorted(t, a[ok])
-    return np.insert(t, idx + 1, at[ok]), np.insert(vals, idx + 1, vals[idx], axis=0)
+    return np.insert(t, idx + 1, at[ok]), [None if c is None else np.insert(c, idx + 1, c[idx]) for c in columns]
 
 
 def _horizontal(vals, roles, scale, opts: LogOptions):

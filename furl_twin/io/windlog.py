@@ -81,7 +81,7 @@ def read_csv_wind(path, options: LogOptions | None = None) -> Tabulated:
     """Wind from a field log: TOA5 or delimited text with a header (see module doc)."""
     path = Path(path)
     t, vx, vy, vz, epoch, report = read_field_log(path, options)
-    return Tabulated(t, vx, vy, vz, label=path.name, epoch_s=epoch, report=report)
+    return Tabulated(t, vx, vy, vz, label=path.name, epoch_s=epoch, report=report, copy=False)
 
 
 def _window(path: Path, t, columns: list, opts: LogOptions | None, epoch: float | None):

@@ -99,6 +99,10 @@ class UpDown(FixedDirectionSource):
                 f"{fmt(self.leg_s)} s each way then hold, {self._from()}")
 
 
+def _column(a, copy: bool) -> np.ndarray:
+    return (np.array(a, dtype=np.float64) if copy else np.asarray(a, dtype=np.float64)).ravel()
+
+
 class Tabulated(WindSource):
     """Wind from a table (t, vx, vy[, vz]): linear interpolation of the velocity components, the
     end values held outside the table, or (loop=True) the table repeated with period t[-1] − t[0].
@@ -107,18 +111,17 @@ class Tabulated(WindSource):
     `duration` is the last time in the table. `vz` (vertical, z up) is optional: without it
     `velocity3` gives z = 0. `epoch_s`: the absolute time (Unix s, UTC) of t = 0 when the log
     has one (timestamped logs, bags), else None. `report`: what the reader found (missing
-    values, gaps), or None.
+    values, gaps), or None. `copy=False`: keep the caller's float64 arrays (made read-only)
+    instead of copying them (a reader handing over a long log).
     """
 
     def __init__(self, t, vx, vy, vz=None, *, loop: bool = False, label: str = "table",
-                 variant_offset_s: float = 0.0, epoch_s: float | None = None, report=None):
+                 variant_offset_s: float = 0.0, epoch_s: float | None = None, report=None, copy: bool = True):
         super().__init__(variant_offset_s=variant_offset_s)
-        t = np.array(t, dtype=np.float64).ravel()
-        vx = np.array(vx, dtype=np.float64).ravel()
-        vy = np.array(vy, dtype=np.float64).ravel()
+        t, vx, vy = (_column(a, copy) for a in (t, vx, vy))
         columns = [("t", t), ("vx", vx), ("vy", vy)]
         if vz is not None:
-            vz = np.array(vz, dtype=np.float64).ravel()
+            vz = _column(vz, copy)
             columns.append(("vz", vz))
         if t.size == 0:
             raise WindError(f"{label}: wind table is empty")

@@ -1,0 +1,101 @@
+#!/usr/bin/env python3
+"""Benchmark of streaming a day of 20 Hz field wind log (1 728 000 rows) through `log:`.
+
+    python bench/bench_wind_log.py [--rows 1728000] [--keep DIR] [--json]
+
+Writes a TOA5-style CSV (ISO time stamps, speed, direction, a vertical component, a few `NAN`
+cells) with `write_day_log`, then reads it in a fresh process as `furl-twin run --wind log:...`
+does (`parse_wind_spec`), whole and as a 10-minute window, and prints the wall time and the peak
+resident memory (ru_maxrss) of each, and the memory of the same process before reading (figures in
+docs/wind_logs.md).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+START = "2024-03-14T00:00:00"
+
+
+def write_day_log(path: Path, rows: int = 1_728_000, rate_hz: float = 20.0, block: int = 1 << 17) -> None:
+    """A 20 Hz log of `rows` rows: `TIMESTAMP,WS_Avg,WD,Uz` with ISO stamps; every 100 000th speed `NAN`."""
+    import numpy as np
+
+    with open(path, "w", encoding="utf-8") as f:
+        f.write("TIMESTAMP,WS_Avg,WD,Uz\n")
+        step_us = int(round(1e6 / rate_hz))
+        for i0 in range(0, rows, block):
+            k = np.arange(i0, min(rows, i0 + block))
+            stamps = (np.datetime64(START, "us") + k * step_us).astype("datetime64[ms]").astype(str)
+            t = k / rate_hz
+            speed = np.char.mod("%.2f", np.round(10.0 + 3.0 * np.sin(2 * np.pi * t / 600.0), 2))
+            speed[k % 100_000 == 7] = "NAN"
+            direction = np.char.mod("%.1f", np.round(270.0 + 20.0 * np.sin(2 * np.pi * t / 3600.0), 1))
+            uz = np.char.mod("%.2f", np.round(0.3 * np.sin(2 * np.pi * t / 7.0), 2))
+            line = np.strings.add(np.strings.add(np.strings.add(np.strings.add(stamps, ","), speed), ","), direction)
+            line = np.strings.add(np.strings.add(np.strings.add(line, ","), uz), "\n")
+            f.write("".join(line.tolist()))
+
+
+_READ = """
+import json, resource, sys, time
+sys.path.insert(0, {root!r})
+from furl_twin.io.wind_spec import parse_wind_spec
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+t0 = time.perf_counter()
+src = parse_wind_spec({spec!r})
+wall = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({{"wall_s": wall, "peak_rss_mb": peak / 1024, "rss_before_mb": before / 1024,
+                  "samples": int(src.t.size), "table_mb": (src.t.nbytes + src.vx.nbytes + src.vy.nbytes
+                  + (src.vz.nbytes if src.vz is not None else 0)) / 2**20}}))
+"""
+
+
+def measure(spec: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", _READ.format(root=str(ROOT), spec=spec)], check=True,
+                         capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    return json.loads(out.stdout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", type=int, default=1_728_000)
+    ap.add_argument("--keep", metavar="DIR", help="write the log here and keep it (default: a temporary folder)")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    folder = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="furl_twin_windlog_"))
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "day_20hz.csv"
+    t0 = time.perf_counter()
+    if not path.exists():
+        write_day_log(path, a.rows)
+    made = time.perf_counter() - t0
+    result = {"rows": a.rows, "file_mb": path.stat().st_size / 2**20, "write_s": made,
+              "whole": measure(f"log:{path}"),
+              "window_10min": measure(f"log:{path}?from=2024-03-14T12:00:00Z&to=2024-03-14T12:10:00Z")}
+    if not a.keep:
+        path.unlink()
+        folder.rmdir()
+    if a.json:
+        print(json.dumps(result))
+    else:
+        print(f"{a.rows} rows, {result['file_mb']:.0f} MB file")
+        for name in ("whole", "window_10min"):
+            r = result[name]
+            print(f"  {name}: {r['wall_s']:.2f} s, peak RSS {r['peak_rss_mb']:.0f} MB (before reading "
+                  f"{r['rss_before_mb']:.0f} MB), {r['samples']} samples, table {r['table_mb']:.1f} MB")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
