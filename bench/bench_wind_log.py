@@ -3,8 +3,8 @@
 
     python bench/bench_wind_log.py [--rows 1728000] [--keep DIR] [--json]
 
-Writes a TOA5-style CSV (ISO time stamps, speed, direction, a vertical component, a few `NAN`
-cells) with `write_day_log`, then reads it in a fresh process as `furl-twin run --wind log:...`
+Writes a logger-style CSV (ISO time stamps, speed, direction, a vertical component, a `NAN` cell
+every hour) with `write_day_log`, then reads it in a fresh process as `furl-twin run --wind log:...`
 does (`parse_wind_spec`), whole and as a 10-minute window, and prints the wall time and the peak
 resident memory (ru_maxrss) of each, and the memory of the same process before reading (figures in
 docs/wind_logs.md).
@@ -26,24 +26,33 @@ sys.path.insert(0, str(ROOT))
 START = "2024-03-14T00:00:00"
 
 
-def write_day_log(path: Path, rows: int = 1_728_000, rate_hz: float = 20.0, block: int = 1 << 17) -> None:
-    """A 20 Hz log of `rows` rows: `TIMESTAMP,WS_Avg,WD,Uz` with ISO stamps; every 100 000th speed `NAN`."""
+def write_day_log(path: Path, rows: int = 1_728_000, rate_hz: float = 20.0) -> None:
+    """Up to a day at `rate_hz`: `TIMESTAMP,WS_Avg,WD,Uz` with ISO stamps from 2024-03-14T00:00:00, a
+    speed of period 600 s, a direction of 3600 s, an up-wind of 7 s, and speed `NAN` in row 7 of
+    every hour (the signals repeat hourly, so one hour is formatted and its stamps' hour replaced)."""
     import numpy as np
 
+    per_hour = int(round(3600 * rate_hz))
+    if rows > 24 * per_hour:
+        raise ValueError(f"at most a day ({24 * per_hour} rows)")
+    k = np.arange(per_hour)
+    t = k / rate_hz
+    stamps = (np.datetime64(START, "us") + np.rint(t * 1e6).astype(np.int64)).astype("datetime64[ms]").astype(str)
+    speed = np.round(10.0 + 3.0 * np.sin(2 * np.pi * t / 600.0), 2).astype(str)
+    speed[7] = "NAN"
+    direction = np.round(270.0 + 20.0 * np.sin(2 * np.pi * t / 3600.0), 1).astype(str)
+    uz = np.round(0.3 * np.sin(2 * np.pi * t / 7.0), 2).astype(str)
+    line = stamps
+    for col in (speed, direction, uz):
+        line = np.strings.add(np.strings.add(line, ","), col)
+    line = np.strings.add(line, "\n")
+    ends = np.cumsum(np.strings.str_len(line))
+    hour = "".join(line.tolist())
     with open(path, "w", encoding="utf-8") as f:
         f.write("TIMESTAMP,WS_Avg,WD,Uz\n")
-        step_us = int(round(1e6 / rate_hz))
-        for i0 in range(0, rows, block):
-            k = np.arange(i0, min(rows, i0 + block))
-            stamps = (np.datetime64(START, "us") + k * step_us).astype("datetime64[ms]").astype(str)
-            t = k / rate_hz
-            speed = np.char.mod("%.2f", np.round(10.0 + 3.0 * np.sin(2 * np.pi * t / 600.0), 2))
-            speed[k % 100_000 == 7] = "NAN"
-            direction = np.char.mod("%.1f", np.round(270.0 + 20.0 * np.sin(2 * np.pi * t / 3600.0), 1))
-            uz = np.char.mod("%.2f", np.round(0.3 * np.sin(2 * np.pi * t / 7.0), 2))
-            line = np.strings.add(np.strings.add(np.strings.add(np.strings.add(stamps, ","), speed), ","), direction)
-            line = np.strings.add(np.strings.add(np.strings.add(line, ","), uz), "\n")
-            f.write("".join(line.tolist()))
+        for h in range(0, rows, per_hour):
+            n = min(per_hour, rows - h)
+            f.write(hour[:int(ends[n - 1])].replace("T00:", f"T{h // per_hour:02d}:"))
 
 
 _READ = """

@@ -88,8 +88,11 @@ class LogOptions:
                 raise WindError(f"unknown log option {key!r} (options: {', '.join(OPTION_KEYS)})")
             if value == "":
                 raise WindError(f"log option {key}= needs a value")
-            if key in ("time", "speed", "dir", "u", "v", "w", "tz", "time_format"):
+            if key in ("time", "speed", "dir", "u", "v", "w", "time_format"):
                 setattr(o, key, value)
+            elif key == "tz":
+                _Zone(value)
+                o.tz = value
             elif key == "units":
                 o.units = _unit_name(value, "units=")
             elif key == "dir_convention":
