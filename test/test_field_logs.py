@@ -365,3 +365,29 @@ def test_a_day_at_20_hz_streams_with_bounded_memory(tmp_path):
     assert part["samples"] == 12001 - 1                                         # 12:00:00.35 is NAN
     grew = part["peak_rss_mb"] - part["rss_before_mb"]
     assert grew < 40.0, f"{grew:.0f} MB for a 10-minute window"
+
+
+def test_wind_node_replays_a_field_log_with_the_same_options(tmp_path):
+    """The wind node builds its source with the same parser: spec options, and from/to parameters."""
+    rclpy = pytest.importorskip("rclpy")
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from furl_twin.ros.wind_node import WindNode
+
+    spec = f"log:{BAGS / 'scada_gap.csv'}?tz=Europe/Paris&gaps=hold"
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        node = WindNode(context=ctx, linked=True, parameter_overrides=[
+            Parameter("spec", value=spec), Parameter("from", value="14/03/2024 11:01:00"), Parameter("to", value="510")])
+        try:
+            src = parse_wind_spec(spec, t_from="14/03/2024 11:01:00", t_to="510")
+            assert src.epoch_s == EPOCH + 60.0 and src.duration == 450.0
+            for t in (0.0, 12.3, 250.0, 439.9):
+                np.testing.assert_array_equal(node.velocity(t)[0], src.velocity(t))
+            np.testing.assert_array_equal(node.sample(12.3, 1)[0], src.velocity(12.3))
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
