@@ -136,7 +136,7 @@ def run(args) -> int:
         if report is not None:
             print(f"  wind log: {report.summary()}")
         if "wind_start" in s:
-            print(f"  wind starts at {s['wind_start']} (the bag's t = 0)")
+            print(f"  wind starts at {s['wind_start']}" + (" (the bag's t = 0)" if args.out else ""))
         if args.out:
             print(f"  bag: {s['bag']}")
         if args.csv:

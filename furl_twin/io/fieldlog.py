@@ -503,6 +503,9 @@ class _Stamps:
                 zone = np.where(sign == "-", -1.0, 1.0) * (hh * 3600 + mm * 60)
                 a = np.strings.slice(a, 0, -6)
                 naive = False
+        clock = np.strings.slice(a, 10, None)
+        if any(np.any(np.strings.find(clock, c) >= 0) for c in "+-Z"):
+            return None                      # a zone of another style (or a mix): the exact path
         try:
             us = np.array(a, dtype="datetime64[us]").astype(np.int64)
         except ValueError:
