@@ -389,5 +389,13 @@ def test_wind_node_replays_a_field_log_with_the_same_options(tmp_path):
             np.testing.assert_array_equal(node.sample(12.3, 1)[0], src.velocity(12.3))
         finally:
             node.destroy_node()
+        sonic = f"log:{BAGS / 'met_mast_toa5.dat'}?tz=+01:00"
+        node = WindNode(context=ctx, linked=True, parameter_overrides=[Parameter("spec", value=sonic)])
+        try:
+            src = parse_wind_spec(sonic)
+            np.testing.assert_array_equal(node.velocity3(1.7)[0], src.velocity3(1.7))
+            assert abs(node.velocity3(1.7)[0, 2]) > 0.25                         # published as /wind's z
+        finally:
+            node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)

@@ -708,7 +708,7 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
                     if isinstance(val, float):
                         setattr(window, side, int(t[0]) + int(round(val * 1e6)))
             origin = window.lo if window.lo is not None else (0.0 if numeric_time else int(t[0]))
-        _check_order(path, t, last_t, nos, numeric_time)
+        _check_order(path, t, last_t, nos, numeric_time, tlabel)
         last_t = t[-1]
         if window.lo is not None and t[-1] < window.lo:
             continue
@@ -752,7 +752,7 @@ def _join(chunks: list[np.ndarray]) -> np.ndarray:
     return out
 
 
-def _check_order(path: Path, t: np.ndarray, last_t, nos: np.ndarray, numeric_time: bool) -> None:
+def _check_order(path: Path, t: np.ndarray, last_t, nos: np.ndarray, numeric_time: bool, label: str) -> None:
     prev = np.concatenate([[last_t], t[:-1]]) if last_t is not None else t[:-1]
     cur = t if last_t is not None else t[1:]
     back = np.flatnonzero(cur <= prev)
@@ -761,7 +761,7 @@ def _check_order(path: Path, t: np.ndarray, last_t, nos: np.ndarray, numeric_tim
         i = k if last_t is not None else k + 1
         unit = 1.0 if numeric_time else 1e-6
         raise WindError(f"{path}:{nos[i]}: time must increase strictly, got {_show_t(t[i], unit)} "
-                        f"after {_show_t(prev[k], unit)}")
+                        f"after {_show_t(prev[k], unit)} ({label})")
 
 
 def _check_values(path: Path, values: np.ndarray, sentinels: np.ndarray, nos: np.ndarray, roles, labels) -> None:

@@ -1,5 +1,7 @@
 """`furl_twin_wind`: publishes /wind (geometry_msgs/Vector3Stamped, ENU m/s, frame `world`) from a WIND SPEC.
 
+z is the source's vertical wind (`WindSource.velocity3`: a log's vertical column, else 0).
+
 Parameters: `spec` (any WIND SPEC of the CLI, a log's options in its `?key=value&...` query),
 `from` / `to` (a log's window, strings: seconds or time stamps, as the CLI's --from/--to), `rate_hz`, `loop` (repeat a source of finite
 length, e.g. a log, instead of holding its last value), `time_offset_s` (the source is read at
@@ -121,10 +123,16 @@ class WindNode(Node):
         ts = self._source_time(t)
         return np.stack([np.asarray(s.velocity(ts), dtype=float).reshape(2) for s in self.sources])
 
+    def velocity3(self, t: float) -> np.ndarray:
+        """(n, 3) ENU wind (z up: a log's vertical wind, else 0) of every turbine at node time t (s)."""
+        ts = self._source_time(t)
+        return np.stack([np.asarray(s.velocity3(ts), dtype=float).reshape(3) for s in self.sources])
+
     def _publish(self, stamp_ns: int, t: float) -> np.ndarray:
-        v = self.velocity(t)
+        v3 = self.velocity3(t)
+        v = v3[:, :2]
         self._pack.stamp(stamp_ns)
-        self._vec[:, :2] = v
+        self._vec[...] = v3
         rows = self._pack.rows
         for i, p in enumerate(self._pubs):
             p.send(rows[i].tobytes(), stamp_ns)
