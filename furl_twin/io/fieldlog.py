@@ -39,13 +39,13 @@ _NAME_SUFFIX_UNITS = {"mps": "m/s", "ms": "m/s", "kmh": "km/h", "kph": "km/h", "
 OPTION_KEYS = ("time", "speed", "dir", "u", "v", "w", "units", "tz", "time_format", "dir_convention",
                "dir_offset", "missing", "gaps", "max_gap", "sep", "from", "to")
 LOG_OPTIONS_HELP = ("log options (log:PATH?key=value&...; docs/wind_logs.md): time=, speed=, dir=, u=, v=, w= "
-                    "(columns by name); units=m/s|km/h|mph|kn; tz=UTC|+01:00|Europe/Paris; time_format=STRPTIME; "
-                    "dir_convention=from|towards; dir_offset=DEG; missing=-9999,9999; gaps=interpolate|hold|stop; "
+                    "(columns by name); units=m/s|km/h|mph|kn; tz=UTC|+01:00|Europe/Paris; time_format=STRPTIME "
+                    "(or unix); dir_convention=from|towards; dir_offset=DEG; missing=-9999,9999; gaps=interpolate|hold|stop; "
                     "max_gap=S; sep=,|;|tab; from=, to= (timestamp or s)")
 
 # column names recognised automatically (lower case, units and separators stripped)
 _TIME_NAMES = re.compile(r"^(time_s|time|timestamp|tmstamp|datetime|date_time|datetimeutc|date_time_utc|"
-                         r"time_utc|utc|t)$")
+                         r"time_utc|utc|epoch|unix_?time|t)$")
 _SPEED_NAMES = re.compile(r"^(speed_mps|speed|wind_speed|windspeed|wspd|ws|ws_.*|wspd_.*|wind_?speed_.*|"
                           r"speed_.*)$")
 _DIR_NAMES = re.compile(r"^(direction_deg|direction|dir|wind_dir|wind_direction|winddir|wdir|wd|wd_.*|wdir_.*|"
@@ -58,7 +58,7 @@ _STAT_SUFFIX = re.compile(r"_(std|stdev|sd|max|min|sigma|var|tot)$")
 
 @dataclass
 class LogOptions:
-    """What a `log:` query may say (docs/wind_logs.md); every field is the query's text or None."""
+    """What a `log:` query may say (docs/wind_logs.md), parsed; None: found from the file or the default."""
 
     time: str | None = None
     speed: str | None = None
@@ -545,6 +545,8 @@ class _Stamps:
 
 def parse_instant(text: str, opts: LogOptions, what: str) -> int:
     """A --from/--to stamp (ISO 8601 or dd/mm/yyyy hh:mm:ss, `tz=` if naive) in UTC microseconds."""
+    if (opts.time_format or "").lower() == "unix":
+        opts = LogOptions(tz=opts.tz)
     stamps = _Stamps(text.strip(), opts, what, "time")
     return int(stamps.parse([text], np.array([0]), Path(what))[0])
 
@@ -649,6 +651,7 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
     sentinels = np.array(opts.missing, dtype=np.float64)
     stamps: _Stamps | None = None
     numeric_time: bool | None = None
+    unix = (opts.time_format or "").lower() == "unix"
     window: _Window | None = None
     parts: dict[str, list[np.ndarray]] = {"t": [], "vx": [], "vy": [], "vz": []}
     line_of = _LineMap()
@@ -689,16 +692,18 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
         times = np.strings.strip(np.strings.slice(a, lo, hi), '" \t\r\n')
         del a, lo, hi
         if numeric_time is None:
-            numeric_time = _is_number(str(times[0]))
-            if not numeric_time:
+            numeric_time = _is_number(str(times[0])) and not unix
+            if not (numeric_time or unix):
                 stamps = _Stamps(str(times[0]), opts, f"{path}:{nos[0]}", tlabel)
             window = _Window.parse(opts, absolute=not numeric_time)
-        if numeric_time:
+        if numeric_time or unix:
             t = _numbers(lines, [tcol], layout, nos, path, [tlabel])[:, 0]
             badt = np.flatnonzero(~np.isfinite(t))
             if badt.size:
                 i = int(badt[0])
                 raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {str(times[i])!r}")
+            if unix:
+                t = np.rint(t * 1e6).astype(np.int64)
         else:
             t = stamps.parse(times, nos, path)
         if origin is None:
