@@ -85,6 +85,10 @@ def _variants():
                         "time=when&time_format=%m/%d/%Y %H:%M:%S.%f", EPOCH)
     v["unix_seconds"] = ("a.csv", "epoch,WS,WD", [f"{EPOCH + t:.1f},{a:.2f},{b:.1f}" for t, (a, b) in zip(T, sd)],
                          "time=epoch&time_format=unix", EPOCH)
+    v["date_and_time"] = ("a.csv", "Date;Time;WS;WD", [f"{s.replace(' ', ';')};{a:.2f};{b:.1f}" for s, (a, b) in
+                                                       zip(_stamps("dmy"), sd)], "", EPOCH)
+    v["date_plus_time"] = ("a.csv", "Day,Clock,WS,WD", [f"{s.replace(' ', ',')},{a:.2f},{b:.1f}" for s, (a, b) in
+                                                      zip(_stamps("iso"), sd)], "time=Day+Clock", EPOCH)
     v["kmh_in_name"] = ("a.csv", "time_s,WS [km/h],WD [deg]", [f"{t:g},{3.6 * a:.6f},{b:.1f}" for t, (a, b) in zip(T, sd)],
                         "", None)
     v["kmh_suffix"] = ("a.csv", "time_s,speed_kmh,direction_deg",

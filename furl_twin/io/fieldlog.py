@@ -344,11 +344,18 @@ def _choose(layout: _Layout, opts: LogOptions, path: Path) -> dict[str, int]:
         return found[0] if found else None
 
     cols: dict[str, int] = {}
-    cols["time"] = named("time", opts.time) if opts.time else one("time", _TIME_NAMES)
+    if opts.time and "+" in opts.time and opts.time not in names:
+        date, _, clock = opts.time.partition("+")
+        cols["date"], cols["time"] = named("time", date.strip()), named("time", clock.strip())
+    else:
+        cols["time"] = named("time", opts.time) if opts.time else one("time", _TIME_NAMES)
+        dates = [k for k, n in enumerate(names) if _key(n) == "date" and k != cols["time"]]
+        if opts.time is None and cols["time"] is not None and _key(names[cols["time"]]) == "time" and len(dates) == 1:
+            cols["date"] = dates[0]
     if cols["time"] is None:
         raise WindError(f"{where}: header lacks column 'time_s' (or a TIMESTAMP column; name it with "
                         f"time=NAME; got {got!r})")
-    taken = {cols["time"]}
+    taken = {cols["time"], cols.get("date")}
     if opts.u is not None:
         cols["u"], cols["v"] = named("u", opts.u), named("v", opts.v)
     elif opts.speed is not None:
@@ -646,6 +653,9 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
     labels = [f"{names[c]} (column {c + 1})" for c in vk]
     tcol = cols["time"]
     tlabel = f"{names[tcol]} (column {tcol + 1})"
+    dcol = cols.get("date")
+    if dcol is not None:
+        tlabel = f"{names[dcol]} + {tlabel} (columns {dcol + 1}, {tcol + 1})"
     unit = opts.units or _speed_unit(layout, cols, path)
     scale = SPEED_UNITS[unit]
     sentinels = np.array(opts.missing, dtype=np.float64)
@@ -684,13 +694,10 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
         if bad.size:
             i = int(bad[0])
             raise WindError(f"{path}:{nos[i]}: expected {ncol} columns, got {counts[i] + 1}")
-        lo = np.zeros(a.shape, dtype=np.int64)
-        for _ in range(tcol):
-            lo = np.strings.find(a, layout.sep, lo) + 1
-        hi = np.strings.find(a, layout.sep, lo)
-        hi = np.where(hi < 0, np.strings.str_len(a), hi)
-        times = np.strings.strip(np.strings.slice(a, lo, hi), '" \t\r\n')
-        del a, lo, hi
+        times = _field(a, layout.sep, tcol)
+        if dcol is not None:
+            times = np.strings.add(np.strings.add(_field(a, layout.sep, dcol), " "), times)
+        del a
         if numeric_time is None:
             numeric_time = _is_number(str(times[0])) and not unix
             if not (numeric_time or unix):
@@ -745,9 +752,19 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
     table = {k: _join(parts[k]) if parts[k] else None for k in ("t", "vx", "vy", "vz")}
     epoch = None if numeric_time else origin / 1e6
     report = LogReport(path=str(path), policy=opts.gaps, epoch_s=epoch, units=unit,
-                       columns={r: names[cols[r]] for r in ["time"] + roles},
+                       columns={r: names[cols[r]] for r in ["date", "time"] + roles if r in cols},
                        missing_by_column={names[c]: int(m) for c, m in zip(vk, missing_by) if m})
     return _finish(path, table, line_of, opts, report)
+
+
+def _field(a: np.ndarray, sep: str, k: int) -> np.ndarray:
+    """Field k of every line (quotes and blanks stripped), vectorised."""
+    lo = np.zeros(a.shape, dtype=np.int64)
+    for _ in range(k):
+        lo = np.strings.find(a, sep, lo) + 1
+    hi = np.strings.find(a, sep, lo)
+    hi = np.where(hi < 0, np.strings.str_len(a), hi)
+    return np.strings.strip(np.strings.slice(a, lo, hi), '" \t\r\n')
 
 
 def _join(chunks: list[np.ndarray]) -> np.ndarray:
