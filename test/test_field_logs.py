@@ -258,6 +258,15 @@ def test_run_bag_keeps_the_logs_absolute_time(tmp_path, capsys):
     assert replay.epoch_s == pytest.approx(EPOCH + 7.0)
 
 
+def test_one_row_log_runs_with_json(tmp_path, capsys):
+    from furl_twin.cli.main import main
+
+    p = _write(tmp_path, "one.csv", "TIMESTAMP,WS", ["2024-03-14T10:00:00Z,7.5"])
+    assert main(["run", "--wind", f"log:{p}", "--duration", "1", "--rate", "10", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["wind_log"]["max_gap_s"] is None and s["final"]["wind_speed_mps"] == 7.5
+
+
 def test_bag_vertical_wind(tmp_path):
     from furl_twin.io.bag import BagWriter, cdr
 

@@ -182,7 +182,7 @@ class LogReport:
         return max(self.spans, key=lambda s: s.length_s) if self.spans else None
 
     def where(self, s: Span) -> str:
-        """`line N, t = A..B s` and the absolute times when the log has them."""
+        """`line N, A..B s` and the absolute times when the log has them."""
         text = f"line {s.line}, {s.start_s:.6g}..{s.end_s:.6g} s"
         if self.epoch_s is not None:
             text += f" ({_iso(self.epoch_s + s.start_s)} .. {_iso(self.epoch_s + s.end_s)})"
@@ -203,8 +203,12 @@ class LogReport:
                 "gaps": [{"start_s": s.start_s, "end_s": s.end_s, "length_s": s.length_s, "line": s.line}
                          for s in self.gaps],
                 "longest_s": lg.length_s if lg else 0.0, "longest_line": lg.line if lg else None,
-                "max_gap_s": self.max_gap_s, "median_dt_s": self.median_dt_s, "policy": self.policy,
+                "max_gap_s": _finite(self.max_gap_s), "median_dt_s": _finite(self.median_dt_s), "policy": self.policy,
                 "columns": dict(self.columns), "units": self.units, "epoch_s": self.epoch_s}
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
 
 
 def _iso(epoch_s: float) -> str:
