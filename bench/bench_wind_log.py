@@ -6,8 +6,8 @@
 Writes a logger-style CSV (ISO time stamps, speed, direction, a vertical component, a `NAN` cell
 every hour) with `write_day_log`, then reads it in a fresh process as `furl-twin run --wind log:...`
 does (`parse_wind_spec`), whole and as a 10-minute window, and prints the wall time and the peak
-resident memory (ru_maxrss) of each, and the memory of the same process before reading (figures in
-docs/wind_logs.md).
+resident memory of each (Linux: VmHWM of /proc/self/status, reset by clear_refs after the imports,
+so it is the read's own peak), and the resident memory before reading (figures in docs/wind_logs.md).
 """
 from __future__ import annotations
 
@@ -56,15 +56,23 @@ def write_day_log(path: Path, rows: int = 1_728_000, rate_hz: float = 20.0) -> N
 
 
 _READ = """
-import json, resource, sys, time
+import json, sys, time
 sys.path.insert(0, {root!r})
 from furl_twin.io.wind_spec import parse_wind_spec
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+def status(key):
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith(key + ":")) / 1024
+
+
+with open("/proc/self/clear_refs", "w") as f:   # the high-water mark restarts from what is resident now
+    f.write("5")
+before = status("VmRSS")
 t0 = time.perf_counter()
 src = parse_wind_spec({spec!r})
 wall = time.perf_counter() - t0
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({{"wall_s": wall, "peak_rss_mb": peak / 1024, "rss_before_mb": before / 1024,
+print(json.dumps({{"wall_s": wall, "peak_rss_mb": status("VmHWM"), "rss_before_mb": before,
                   "samples": int(src.t.size), "table_mb": (src.t.nbytes + src.vx.nbytes + src.vy.nbytes
                   + (src.vz.nbytes if src.vz is not None else 0)) / 2**20}}))
 """
