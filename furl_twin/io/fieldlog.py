@@ -391,7 +391,7 @@ def _choose(layout: _Layout, opts: LogOptions, path: Path) -> dict[str, int]:
             if d is not None:
                 cols["dir"] = d
     elif opts.dir is not None:
-        raise WindError("dir= is for a speed column; components u, v carry the direction")
+        raise WindError(f"{where}: dir= is for a speed column; components u, v carry the direction")
     taken |= {cols["dir"]} if "dir" in cols else set()
     if opts.w is not None:
         cols["w"] = named("w", opts.w)
@@ -466,7 +466,6 @@ class _Stamps:
             else:
                 raise WindError(f"{where}: {column}: time {first!r} is neither seconds nor a time stamp "
                                 f"(ISO 8601, dd/mm/yyyy hh:mm:ss); give its format with time_format=%d.%m.%Y %H:%M")
-        self._has_zone = None
 
     def parse(self, values: list[str], lines: np.ndarray, path: Path) -> np.ndarray:
         """int64 UTC microseconds per value; the first bad value is a WindError naming its line."""
@@ -558,8 +557,12 @@ def parse_instant(text: str, opts: LogOptions, what: str) -> int:
     """A --from/--to stamp (ISO 8601 or dd/mm/yyyy hh:mm:ss, `tz=` if naive) in UTC microseconds."""
     if (opts.time_format or "").lower() == "unix":
         opts = LogOptions(tz=opts.tz)
-    stamps = _Stamps(text.strip(), opts, what, "time")
-    return int(stamps.parse([text], np.array([0]), Path(what))[0])
+    try:
+        stamps = _Stamps(text.strip(), opts, what, "time")
+        return int(stamps.parse([text], np.array([0]), Path(what))[0])
+    except WindError:
+        form = f"time_format={opts.time_format}" if opts.time_format else "2024-03-14T10:00:00 or 14/03/2024 10:00:00"
+        raise WindError(f"{what}: neither seconds nor a time stamp ({form})") from None
 
 
 # ------------------------------------------------------------------------------- numbers

@@ -142,14 +142,17 @@ def _log(body: str, *, variant_offset_s: float, window: dict[str, str]) -> WindS
     """`PATH[#/TOPIC][?OPTIONS]`, PATH relative to the current directory; errors name the file."""
     text = body.strip()
     items: dict[str, str] = {}
-    head, sep, tail = text.rpartition("?")
-    if sep and "=" in tail:
-        text, items = head.strip(), _query(tail)
-    for key, value in window.items():
-        if key in items:
-            raise WindError(f"{key}= given both in the spec and as --{key}")
-        items[key] = value
-    options = LogOptions.from_query(items) if items else None
+    try:
+        head, sep, tail = text.rpartition("?")
+        if sep and "=" in tail:
+            text, items = head.strip(), _query(tail)
+        for key, value in window.items():
+            if key in items:
+                raise WindError(f"{key}= given both in the spec and as --{key}")
+            items[key] = value
+        options = LogOptions.from_query(items) if items else None
+    except WindError as e:
+        raise WindError(f"wind spec 'log:{body.strip()}': {e}") from None
     topic = None
     head, sep, tail = text.rpartition("#")
     if sep and tail.startswith("/"):
