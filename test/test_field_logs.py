@@ -83,6 +83,8 @@ def _variants():
                        [f"{s}\t{a:.2f}\t{b:.1f}" for s, (a, b) in zip(_stamps("dotted"), sd)], "", EPOCH)
     v["time_format"] = ("a.csv", "when,speed,dir", [f"{s},{a:.2f},{b:.1f}" for s, (a, b) in zip(_stamps("us"), sd)],
                         "time=when&time_format=%m/%d/%Y %H:%M:%S.%f", EPOCH)
+    v["dmy_unpadded"] = ("a.csv", "Date/Time,WS,WD", [f"{s.lstrip('0').replace('/03/', '/3/')},{a:.2f},{b:.1f}"
+                                                      for s, (a, b) in zip(_stamps("dmy"), sd)], "", EPOCH)
     v["unix_seconds"] = ("a.csv", "epoch,WS,WD", [f"{EPOCH + t:.1f},{a:.2f},{b:.1f}" for t, (a, b) in zip(T, sd)],
                          "time=epoch&time_format=unix", EPOCH)
     v["date_and_time"] = ("a.csv", "Date;Time;WS;WD", [f"{s.replace(' ', ';')};{a:.2f};{b:.1f}" for s, (a, b) in

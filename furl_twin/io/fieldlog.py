@@ -490,8 +490,9 @@ class _Stamps:
         a = np.strings.strip(a)
         zone = np.zeros(a.shape)
         if self.order == "dmy":
-            if np.any(np.strings.str_len(a) < 10):
-                return None
+            s2, s5 = np.strings.slice(a, 2, 3), np.strings.slice(a, 5, 6)
+            if np.any(np.strings.str_len(a) < 10) or not np.all(np.isin(s2, list("/.-")) & np.isin(s5, list("/.-"))):
+                return None                  # not zero-padded: the exact path
             a = np.strings.add(np.strings.add(np.strings.add(np.strings.slice(a, 6, 10), "-"),
                                               np.strings.add(np.strings.add(np.strings.slice(a, 3, 5), "-"),
                                                              np.strings.slice(a, 0, 2))),
