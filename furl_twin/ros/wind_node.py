@@ -1,6 +1,9 @@
 """`furl_twin_wind`: publishes /wind (geometry_msgs/Vector3Stamped, ENU m/s, frame `world`) from a WIND SPEC.
 
-Parameters: `spec` (any WIND SPEC of the CLI), `rate_hz`, `loop` (repeat a source of finite
+z is the source's vertical wind (`WindSource.velocity3`: a log's vertical column, else 0).
+
+Parameters: `spec` (any WIND SPEC of the CLI, a log's options in its `?key=value&...` query),
+`from` / `to` (a log's window, strings: seconds or time stamps, as the CLI's --from/--to), `rate_hz`, `loop` (repeat a source of finite
 length, e.g. a log, instead of holding its last value), `time_offset_s` (the source is read at
 t + time_offset_s), `fleet` / `fleet_offset_s` (/turbine_001/wind ... from `WindSource.variant(i)`).
 
@@ -42,6 +45,8 @@ _D, _I, _S, _B = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGE
                   ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BOOL)
 NODE_PARAMS = {
     "spec": ("sine:10,3,50", _d(_S, "WIND SPEC: constant:V[,DIR] sine:V0,DV,T ramp:... updown:... gust:V turbulent:V,TI[,SEED] log:PATH")),
+    "from": ("", _d(_S, "Start of a log: wind (seconds on its time axis or a time stamp); empty: its start")),
+    "to": ("", _d(_S, "End of a log: wind (seconds on its time axis or a time stamp); empty: its end")),
     "rate_hz": (100.0, _d(_D, "Publish rate (sample grid with use_sim_time) [Hz]", 0.1, 10000.0)),
     "loop": (False, _d(_B, "Repeat a source of finite length (a log) instead of holding its last value")),
     "time_offset_s": (0.0, _d(_D, "Read the source at t + time_offset_s [s]", -1e9, 1e9)),
@@ -73,7 +78,8 @@ class WindNode(Node):
         self._waiting = self.wait_subscribers > 0
         self.first_stamp: int | None = None
         self.last_stamp: int | None = None
-        base = parse_wind_spec(self.spec, variant_offset_s=float(own["fleet_offset_s"]))
+        base = parse_wind_spec(self.spec, variant_offset_s=float(own["fleet_offset_s"]),
+                               t_from=own["from"] or None, t_to=own["to"] or None)
         self.sources = [base.variant(i) for i in range(self.n)]
         self.duration = base.duration
         topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
@@ -117,10 +123,16 @@ class WindNode(Node):
         ts = self._source_time(t)
         return np.stack([np.asarray(s.velocity(ts), dtype=float).reshape(2) for s in self.sources])
 
+    def velocity3(self, t: float) -> np.ndarray:
+        """(n, 3) ENU wind (z up: a log's vertical wind, else 0) of every turbine at node time t (s)."""
+        ts = self._source_time(t)
+        return np.stack([np.asarray(s.velocity3(ts), dtype=float).reshape(3) for s in self.sources])
+
     def _publish(self, stamp_ns: int, t: float) -> np.ndarray:
-        v = self.velocity(t)
+        v3 = self.velocity3(t)
+        v = v3[:, :2]
         self._pack.stamp(stamp_ns)
-        self._vec[:, :2] = v
+        self._vec[...] = v3
         rows = self._pack.rows
         for i, p in enumerate(self._pubs):
             p.send(rows[i].tobytes(), stamp_ns)
