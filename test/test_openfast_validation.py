@@ -56,9 +56,10 @@ def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
 def test_wnd_file_through_the_wind_spec_gives_the_same_replay(spec):
     of = _case("EDC01")
     wind = parse_wind_spec(f"log:{SWRT / 'SWRT' / 'Wind' / CASES['EDC01'][1]}")
-    w = np.asarray(wind.velocity(of.t))
-    assert w == pytest.approx(of.wind_xy, abs=1e-3)
-    a, b = replay(spec, of), replay(spec, of, np.column_stack([w, of.wind_z]))
+    w = np.asarray(wind.velocity3(of.t))
+    assert w[:, :2] == pytest.approx(of.wind_xy, abs=1e-3)
+    assert w[:, 2] == pytest.approx(of.wind_z, abs=1e-3)
+    a, b = replay(spec, of), replay(spec, of, w)
     assert np.degrees(np.abs(a.yaw - b.yaw)).max() < 0.01
 
 
