@@ -1,6 +1,6 @@
 """Benchmark of the design analysis on config/paper.yaml (targets of issue 3).
 
-    /work/venv/bin/python bench/bench_analysis.py [--repeat N] [--json]
+    .venv/bin/python bench/bench_analysis.py [--repeat N] [--json]
 
 Targets: one design-point sweep <= 5 s; the full roadmap (8 parameters x >= 7 values, up and
 down, 0.25 m/s) <= 60 s with the transient method and <= 10 s with continuation, on 2 cores.

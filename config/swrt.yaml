@@ -1,5 +1,5 @@
-# SWRT imported from the OpenFAST deck ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst
-# by: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml
+# SWRT imported from the OpenFAST deck reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst
+# by: furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml
 # Data files (blade table, airfoils, fin polar, generator table) are in swrt/.
 # Frames and signs are OpenFAST's: NacYaw and TailFurl compare directly with yaw0/furl0 and the twin's traces.
 # BEM switches of the deck: TipLoss=True, HubLoss=False, TanInd=True, AIDrag=False, TIDrag=False

@@ -24,13 +24,15 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "test"))
+
+from paths import SWRT  # noqa: E402  (the repository's reference/swrt)
 
 FIELD_DURATION_S = 600.0
 FIELD_RATE_HZ = 10.0
 FIELD_SEED = 2024
 FIELD_TI = 0.15
 FIELD_START_NS = 1710410400 * 1_000_000_000  # 2024-03-14 10:00:00 UTC
-SWRT = ROOT.parent / "shared" / "reference" / "swrt"  # ../shared/reference/swrt
 SWRT_CASES = {"swrt_edg01.mcap": "SWRT_YFree_VS_EDG01", "swrt_edc01.mcap": "SWRT_YFree_VS_EDC01"}
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Validate config/swrt.yaml against OpenFAST's SWRT runs and FAST v7, and check it physically.
 
-    python scripts/validate_openfast.py [--shared DIR] [--figures DIR] [--config PATH]
+    python scripts/validate_openfast.py [--swrt DIR] [--figures DIR] [--config PATH]
 
 1. Replays OpenFAST's EDG01 (IEC gust) and EDC01 (direction change) through the twin from the
    .outb's state at its first sample (5 s), with the .outb's hub wind (the .wnd read through the
@@ -24,21 +24,16 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "test"))
 
 from furl_twin.io.config import load_config  # noqa: E402
 from furl_twin.io.openfast import (on_grid, output_series, read_output, replay,  # noqa: E402
                                    trace_metrics)
+from paths import SWRT  # noqa: E402  (the repository's reference/swrt)
 
 CASES = (("EDG01", "Test15", "extreme operating gust"), ("EDC01", "Test16", "extreme direction change"))
 D = 180.0 / math.pi
 RPM = 30.0 / math.pi
-
-
-def find_shared(given: str | None) -> Path:
-    for c in ([Path(given)] if given else []) + [REPO.parent / "shared", Path("/work/shared")]:
-        if (c / "reference" / "swrt").is_dir():
-            return c / "reference" / "swrt"
-    raise SystemExit("validate_openfast: cannot find shared/reference/swrt (use --shared)")
 
 
 def case_files(swrt: Path, case: str, test: str) -> tuple[Path, Path]:
@@ -258,11 +253,11 @@ def md_steady(sweep: dict, ramp: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--shared", help="the shared/ folder (default: beside the repo, or /work/shared)")
+    ap.add_argument("--swrt", default=str(SWRT), help="the SWRT reference folder (default: reference/swrt)")
     ap.add_argument("--config", default=str(REPO / "config" / "swrt.yaml"))
     ap.add_argument("--figures", default=str(REPO / "docs" / "figures"))
     args = ap.parse_args(argv)
-    swrt = find_shared(args.shared)
+    swrt = Path(args.swrt)
     spec = load_config(args.config)
     figs = Path(args.figures)
     figs.mkdir(parents=True, exist_ok=True)

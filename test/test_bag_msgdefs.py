@@ -16,13 +16,9 @@ from furl_twin.errors import BagError
 from furl_twin.io.bag import msgdefs, qos
 from furl_twin.io.bag._msgdefs_data import DEFINITIONS
 
-def _shared() -> Path:
-    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
-    beside = Path(__file__).resolve().parents[2] / "shared"
-    return beside if beside.is_dir() else Path("/work/shared")
+from paths import ROSBAG2
 
-
-REF = _shared() / "reference/rosbag2/topics_and_services/topics_and_services.mcap"
+REF = ROSBAG2 / "topics_and_services" / "topics_and_services.mcap"
 
 
 def _reference_schemas() -> dict[str, str]:

@@ -12,13 +12,9 @@ from rclpy.serialization import serialize_message
 from furl_twin.errors import BagError, FurlTwinError
 from furl_twin.io.bag import BagWriter, open_bag, write_run_bag
 
-def _shared() -> Path:
-    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
-    beside = Path(__file__).resolve().parents[2] / "shared"
-    return beside if beside.is_dir() else Path("/work/shared")
+from paths import ROSBAG2
 
-
-REF = _shared() / "reference/rosbag2"
+REF = ROSBAG2
 TS = REF / "topics_and_services"
 REF_FORMS = [TS / "topics_and_services.mcap", TS / "topics_and_services.db3", REF / "talker"]
 TS_TOPICS = {

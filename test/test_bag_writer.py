@@ -16,13 +16,9 @@ from furl_twin.errors import BagError
 from furl_twin.io.bag import DEFAULT_QOS_YAML, BagWriter, msgdefs, open_bag, write_run_bag
 from furl_twin.io.bag._mcapfile import salvage
 
-def _shared() -> Path:
-    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
-    beside = Path(__file__).resolve().parents[2] / "shared"
-    return beside if beside.is_dir() else Path("/work/shared")
+from paths import ROSBAG2
 
-
-REF_DIR = _shared() / "reference/rosbag2"
+REF_DIR = ROSBAG2
 REF_MCAP = REF_DIR / "topics_and_services" / "topics_and_services.mcap"
 
 

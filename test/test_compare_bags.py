@@ -12,10 +12,11 @@ from furl_twin.analysis import compare as C
 from furl_twin.cli.main import main
 from furl_twin.io.bag import BagWriter, cdr, open_bag
 from furl_twin.io.config import load_config
+from paths import ROSBAG2
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "config" / "paper.yaml")
-REF = ROOT.parent / "shared" / "reference" / "rosbag2"
+REF = ROSBAG2
 JOINT_KEYS = {"rmse_deg", "bias_deg", "max_abs_deg", "corr", "lag_s"}
 START_NS = 1_700_000_000_000_000_000
 EXACT_DEG = 1e-3  # epoch stamps read as float seconds carry ~0.2 µs: a replay is exact to ~1e-4 deg

@@ -16,7 +16,6 @@ SPD_TRQ = SWRT / "SWRT_YFree_VS_EDG01" / "spd_trq.dat"
 RPM = math.pi / 30.0
 
 
-@pytest.mark.skipif(not SPD_TRQ.is_file(), reason="OpenFAST SWRT spd_trq.dat not present")
 def test_swrt_table_reads_and_interpolates():
     p = read_speed_torque_table(SPD_TRQ, efficiency=0.83)
     assert p.speed.size == 53 and p.speed.dtype == np.float64 and p.speed.flags.c_contiguous

@@ -19,16 +19,13 @@ from furl_twin.model import geometry
 from furl_twin.model.dynamics import lagrange as L
 from furl_twin.sim.twin import Twin
 
-REPO = Path(__file__).resolve().parents[1]
-_beside = REPO.parent / "shared"
-SWRT = (_beside if _beside.is_dir() else Path("/work/shared")) / "reference" / "swrt"
+from paths import REPO, SWRT
+
 FST = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.fst"
 ED = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01_ElastoDyn.dat"
 FURL = SWRT / "SWRT" / "SWRT_ED_Furl.dat"
 TFIN = SWRT / "SWRT" / "SWRT_AeroDyn_TFin.dat"
 SD = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01_ServoDyn.dat"
-
-pytestmark = pytest.mark.skipif(not FST.is_file(), reason="shared/reference/swrt not found")
 
 
 def deck(path: Path, key: str) -> list[float]:

@@ -12,15 +12,12 @@ import pytest
 from furl_twin.io.bag import open_bag
 from furl_twin.io.openfast import OpenFastError, output_series, output_to_bag, read_output
 
-REPO = Path(__file__).resolve().parents[1]
-_beside = REPO.parent / "shared"
-SWRT = (_beside if _beside.is_dir() else Path("/work/shared")) / "reference" / "swrt"
+from paths import REPO, SWRT
+
 EDG = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb"
 EDC = SWRT / "SWRT_YFree_VS_EDC01" / "SWRT_YFree_VS_EDC01.outb"
 T15 = SWRT / "SWRT" / "FAST7_results" / "Test15.out"
 T16 = SWRT / "SWRT" / "FAST7_results" / "Test16.out"
-
-pytestmark = pytest.mark.skipif(not EDG.is_file(), reason="shared/reference/swrt not found")
 
 
 def test_outb_channels_converted_by_their_units():

@@ -22,12 +22,9 @@ from furl_twin.io.openfast import on_grid, output_series, read_output, replay, t
 from furl_twin.io.wind_spec import parse_wind_spec
 from furl_twin.sim.twin import OUT_NAMES, Twin
 
-REPO = Path(__file__).resolve().parents[1]
-_beside = REPO.parent / "shared"
-SWRT = (_beside if _beside.is_dir() else Path("/work/shared")) / "reference" / "swrt"
-CASES = {"EDG01": ("Test15", "EOG_01_R.wnd"), "EDC01": ("Test16", "EDC_01NR.wnd")}
+from paths import REPO, SWRT
 
-pytestmark = pytest.mark.skipif(not (SWRT / "SWRT").is_dir(), reason="shared/reference/swrt not found")
+CASES = {"EDG01": ("Test15", "EOG_01_R.wnd"), "EDC01": ("Test16", "EDC_01NR.wnd")}
 
 
 @pytest.fixture(scope="module")

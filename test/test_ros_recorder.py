@@ -18,9 +18,10 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from furl_twin.io.bag import is_complete_mcap, open_bag, recover  # noqa: E402
 from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from paths import ROSBAG2  # noqa: E402
 
 RATE = 200.0
-REFERENCE = Path("/work/shared/reference/rosbag2/topics_and_services/topics_and_services.mcap")
+REFERENCE = ROSBAG2 / "topics_and_services" / "topics_and_services.mcap"
 
 
 def stamp_ns(msg) -> int:

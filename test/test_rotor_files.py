@@ -22,8 +22,6 @@ from paths import SWRT
 
 AIRFOILS = Path(__file__).resolve().parents[1] / "config" / "airfoils"
 
-needs_swrt = pytest.mark.skipif(not SWRT.is_dir(), reason="OpenFAST SWRT reference files not present")
-
 
 def _one_line(exc):
     msg = str(exc.value)
@@ -83,7 +81,6 @@ def test_missing_airfoil_file(tmp_path):
     _one_line(e)
 
 
-@needs_swrt
 def test_aerodyn_blade_file_matches_the_converted_table():
     ad = SWRT / "SWRT" / "SWRT_AeroDyn_blade.dat"
     rows = read_aerodyn_blade_rows(ad)
@@ -103,7 +100,6 @@ def test_aerodyn_blade_file_matches_the_converted_table():
     _one_line(e)
 
 
-@needs_swrt
 def test_openfast_rotor_reads_switches_pitch_and_geometry():
     d = SWRT / "SWRT_YFree_VS_EDG01"
     rot = read_openfast_rotor(d / "SWRT_YFree_VS_EDG01_AeroDyn.dat", d / "SWRT_YFree_VS_EDG01_ElastoDyn.dat")

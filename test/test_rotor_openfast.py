@@ -21,9 +21,6 @@ from furl_twin.model.rotor import bem_solve
 from paths import SWRT
 
 
-pytestmark = pytest.mark.skipif(not SWRT.is_dir(), reason="OpenFAST SWRT reference files not present")
-
-
 def _case(name):
     weio = pytest.importorskip("weio")
     d = SWRT / name

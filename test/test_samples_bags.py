@@ -13,11 +13,11 @@ import pytest
 from furl_twin.cli.main import main
 from furl_twin.io.bag import open_bag
 from furl_twin.io.windlog import read_bag_wind, read_csv_wind
+from paths import SWRT
 
 ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"
 SAMPLES = ("field_wind.csv", "field_wind.mcap", "paper_field.mcap", "swrt_edg01.mcap", "swrt_edc01.mcap")
-SWRT = ROOT.parent / "shared" / "reference" / "swrt"
 
 
 def test_samples_are_small_and_described():

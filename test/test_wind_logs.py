@@ -9,14 +9,8 @@ from furl_twin.errors import WindError
 from furl_twin.io.windlog import load_wind_log, read_csv_wind, read_openfast_wind
 
 
-def _shared() -> Path:
-    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
-    beside = Path(__file__).resolve().parents[2] / "shared"
-    return beside if beside.is_dir() else Path("/work/shared")
+from paths import ROSBAG2, SWRT
 
-
-SHARED = _shared()
-SWRT = SHARED / "reference" / "swrt"
 CASES = [("SWRT_YFree_VS_EDC01", "EDC_01NR.wnd"), ("SWRT_YFree_VS_EDG01", "EOG_01_R.wnd")]
 
 
@@ -166,9 +160,9 @@ def test_bag_errors_are_wind_errors(tmp_path):
         parse_wind_spec(f"log:{tmp_path / 'missing.mcap'}")
     # a real rosbag2 bag without a wind topic: the message lists what it has
     with pytest.raises(WindError, match=r"has no topic /wind \(topics: .*/topic"):
-        parse_wind_spec(f"log:{SHARED}/reference/rosbag2/talker")
+        parse_wind_spec(f"log:{ROSBAG2}/talker")
     with pytest.raises(WindError, match="has no topic /wind"):
-        parse_wind_spec(f"log:{SHARED}/reference/rosbag2/topics_and_services/topics_and_services.db3")
+        parse_wind_spec(f"log:{ROSBAG2}/topics_and_services/topics_and_services.db3")
 
 
 def test_bag_twist_stamped_out_of_order_and_repeated_stamps(tmp_path):

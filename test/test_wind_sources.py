@@ -11,13 +11,9 @@ from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabu
                                 UpDown, eog_shape, iec_v_gust)
 
 
-def _shared() -> Path:
-    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
-    beside = Path(__file__).resolve().parents[2] / "shared"
-    return beside if beside.is_dir() else Path("/work/shared")
+from paths import SWRT
 
-
-EOG_WND = _shared() / "reference" / "swrt" / "SWRT" / "Wind" / "EOG_01_R.wnd"
+EOG_WND = SWRT / "SWRT" / "Wind" / "EOG_01_R.wnd"
 
 
 @pytest.mark.parametrize("direction, expected", [

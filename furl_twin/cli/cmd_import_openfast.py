@@ -11,7 +11,7 @@ saying where it came from. The data files the config needs (blade table, airfoil
 polar, generator table) go to a folder named like the YAML, beside it (YAML config/swrt.yaml ->
 config/swrt/).
 
-example: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml"""
+example: furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o out/swrt.yaml"""
 
 
 def add_arguments(p) -> None:
