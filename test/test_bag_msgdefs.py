@@ -52,6 +52,7 @@ def _ros_class(msgtype: str):
     return getattr(importlib.import_module(f"{pkg}.{ns}"), name)
 
 
+@pytest.mark.ros
 def test_hashes_equal_what_a_live_ros_graph_reports():
     """A real rclpy publisher of each type advertises exactly the bundled RIHS01 hash."""
     import rclpy

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 pytest.importorskip("rclpy")
+pytestmark = pytest.mark.ros
 
 from sensor_msgs.msg import JointState  # noqa: E402
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
+pytestmark = pytest.mark.ros
 
 from rosbags.highlevel import AnyReader  # noqa: E402
 

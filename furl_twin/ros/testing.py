@@ -21,7 +21,10 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def pick_domain_id() -> int:
-    """A ROS domain id in [1, 100] for this run (random, so parallel runs rarely share one)."""
+    """The exported ROS_DOMAIN_ID if there is one, else a random id in [1, 100] (parallel runs rarely share one)."""
+    given = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if given.isdigit():
+        return int(given)
     return random.Random(os.getpid() ^ time.time_ns()).randint(1, 100)
 
 
