@@ -10,8 +10,11 @@ import importlib
 import pkgutil
 import sys
 
-from furl_twin import __version__
+from furl_twin import __version__, signals
 from furl_twin.errors import FurlTwinError
+
+#: commands that run ROS nodes: SIGINT/SIGTERM stop them cleanly from the first line on (furl_twin.signals)
+NODE_COMMANDS = ("sim", "wind", "record", "up")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,7 +44,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _command(argv: list[str]) -> str | None:
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    installed = _command(argv) in NODE_COMMANDS and signals.install()
+    try:
+        return _main(argv)
+    finally:
+        if installed:
+            signals.restore()
+
+
+def _main(argv: list[str]) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):

@@ -1,8 +1,9 @@
 """Process entry points: `ros2 run furl_twin sim|wind|recorder`, and the runner `furl-twin` uses.
 
 `run_graph` starts rclpy, builds nodes, spins them (multi-threaded executor), starts the sims'
-step threads, and on SIGINT/SIGTERM, the end of `duration_s`, or the sims finishing, stops the
-sims, closes the recorders' bags and shuts down cleanly. A bad config, wind spec, bag path or
+step threads, and on SIGINT/SIGTERM (at any moment, start-up included: `furl_twin.signals`), the
+end of `duration_s`, or the sims finishing, stops the sims, closes the recorders' bags and shuts
+down cleanly with exit code 0. A bad config, wind spec, bag path or
 parameter is one line on stderr and exit code 2, never a traceback.
 """
 from __future__ import annotations
@@ -11,6 +12,7 @@ import sys
 import time
 from typing import Callable, Sequence
 
+from furl_twin import signals
 from furl_twin.errors import FurlTwinError
 
 
@@ -26,21 +28,34 @@ def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | N
 
     One node alone runs on a single-threaded executor (rclpy dispatches callbacks about a third
     faster that way; the sim steps in its own thread anyway); `furl-twin up` asks for the
-    multi-threaded one."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
-
-    from furl_twin.ros.recorder import RecorderNode
-    from furl_twin.ros.sim_node import SimNode
-
+    multi-threaded one. rclpy's own signal handlers are not installed (they shut the context down
+    under the running nodes): SIGINT/SIGTERM go through `furl_twin.signals`, so the context
+    stays valid until every node is stopped, every bag closed and every node destroyed."""
+    installed = signals.install()
     try:
-        rclpy.init(args=list(args) if args is not None else None)
-    except Exception as e:  # rcl's own argument errors (bad --ros-args, unreadable params file)
-        return _err(prog, f"ROS arguments: {str(e).splitlines()[0]}")
+        return _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done)
+    finally:
+        if installed:
+            signals.restore()
+
+
+def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done) -> int:
+    rclpy = None
     nodes: list = []
     executor = None
     code = 0
     try:
+        import rclpy
+        from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+
+        from furl_twin.ros.recorder import RecorderNode
+        from furl_twin.ros.sim_node import SimNode
+
+        try:
+            rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
+        except Exception as e:  # rcl's own argument errors (bad --ros-args, unreadable params file)
+            return _err(prog, f"ROS arguments: {str(e).splitlines()[0]}")
         try:
             nodes = make_nodes()
         except FurlTwinError as e:
@@ -54,42 +69,58 @@ def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | N
         for n in nodes:
             executor.add_node(n)
         sims = [n for n in nodes if isinstance(n, SimNode)]
+        signals.running()
+        if signals.requested.is_set():
+            return 0
         for s in sims:
             s.start()
         end = None if not duration_s else time.monotonic() + duration_s
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-            if sims and all(s.finished.is_set() for s in sims):
-                break
-            if end is not None and time.monotonic() >= end:
-                break
+        try:
+            while rclpy.ok() and not signals.requested.is_set():
+                executor.spin_once(timeout_sec=0.05)
+                if sims and all(s.finished.is_set() for s in sims):
+                    break
+                if end is not None and time.monotonic() >= end:
+                    break
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
         failed = [s.error for s in sims if s.error]
         if failed:  # not the user's doing: a bug, reported as such
             print(f"{prog}: internal error: {failed[0]}", file=sys.stderr)
             code = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        code = 0
     except FurlTwinError as e:
         code = _err(prog, str(e))
     finally:
-        for n in nodes:
-            if isinstance(n, SimNode):
-                n.stop()
-        _drain(nodes)
-        for n in nodes:
-            if isinstance(n, RecorderNode):
-                try:
-                    n.close()
-                except FurlTwinError as e:
-                    code = _err(prog, str(e))
-        if on_done is not None and nodes:
-            on_done(nodes)
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        for n in nodes:
-            n.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        signals.stopping()
+        code = _clean_up(prog, rclpy, nodes, executor, on_done, code)
+    return code
+
+
+def _clean_up(prog: str, rclpy, nodes: list, executor, on_done, code: int) -> int:
+    """Stop the sims, let the last messages reach their subscribers, close every bag of this
+    process (also of a recorder whose graph was still being built), destroy the nodes, shut down."""
+    if rclpy is None:
+        return code
+    from furl_twin.ros.recorder import RecorderNode
+    from furl_twin.ros.sim_node import SimNode
+
+    for n in nodes:
+        if isinstance(n, SimNode):
+            n.stop()
+    _drain(nodes)
+    for r in RecorderNode.open_recorders():
+        try:
+            r.close()
+        except FurlTwinError as e:
+            code = _err(prog, str(e))
+    if on_done is not None and nodes:
+        on_done(nodes)
+    if executor is not None:
+        executor.shutdown(timeout_sec=1.0)
+    for n in nodes:
+        n.destroy_node()
+    if rclpy.ok():
+        rclpy.shutdown()
     return code
 
 
@@ -112,21 +143,26 @@ def _drain(nodes: list, timeout_s: float = 1.0) -> None:
 
 def sim_main(argv: Sequence[str] | None = None) -> int:
     """`ros2 run furl_twin sim [--ros-args ...]`: the simulator node alone."""
-    from furl_twin.ros.sim_node import SimNode
+    def make() -> list:
+        from furl_twin.ros.sim_node import SimNode
+        return [SimNode()]
 
-    return run_graph("sim", lambda: [SimNode()], sys.argv if argv is None else argv, multi_threaded=False)
+    return run_graph("sim", make, sys.argv if argv is None else argv, multi_threaded=False)
 
 
 def wind_main(argv: Sequence[str] | None = None) -> int:
     """`ros2 run furl_twin wind [--ros-args ...]`: the wind node alone."""
-    from furl_twin.ros.wind_node import WindNode
+    def make() -> list:
+        from furl_twin.ros.wind_node import WindNode
+        return [WindNode()]
 
-    return run_graph("wind", lambda: [WindNode()], sys.argv if argv is None else argv, multi_threaded=False)
+    return run_graph("wind", make, sys.argv if argv is None else argv, multi_threaded=False)
 
 
 def recorder_main(argv: Sequence[str] | None = None) -> int:
     """`ros2 run furl_twin recorder [--ros-args ...]`: the recorder node alone."""
-    from furl_twin.ros.recorder import RecorderNode
+    def make() -> list:
+        from furl_twin.ros.recorder import RecorderNode
+        return [RecorderNode()]
 
-    return run_graph("recorder", lambda: [RecorderNode()], sys.argv if argv is None else argv,
-                     multi_threaded=False)
+    return run_graph("recorder", make, sys.argv if argv is None else argv, multi_threaded=False)

@@ -91,9 +91,16 @@ class Outlet:
         self.msgtype = msgtype
         self.qos = qos
         self.tap = tap
+        self._context = node.context
 
     def send(self, data: bytes, time_ns: int) -> None:
-        self.pub.publish(data)
+        """Publish (and tap) `data`; after the context is shut down, a message is dropped silently."""
+        try:
+            self.pub.publish(data)
+        except Exception:
+            if self._context.ok():
+                raise
+            return
         if self.tap is not None:
             self.tap(self, data, time_ns)
 

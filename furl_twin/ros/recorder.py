@@ -31,6 +31,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from furl_twin import signals
 from furl_twin.errors import BagError
 from furl_twin.io.bag import BagWriter, msgdefs
 from furl_twin.ros import params as RP
@@ -39,6 +40,7 @@ NODE_NAME = "furl_twin_recorder"
 TWIN_TOPICS = re.compile(r"^(/turbine_\d{3})?/(joint_states|rotor/thrust|wind|diagnostics)$|^/clock$")
 DEPTH = 2000  # messages a subscription holds while the recorder catches up (2 s at 1 kHz)
 INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unset one
+_OPEN: list = []  # recorders of this process whose bag is not closed yet
 
 
 def _d(kind, text, lo=None, hi=None) -> ParameterDescriptor:
@@ -124,18 +126,24 @@ class RecorderNode(Node):
         path = Path(own["path"]).expanduser() if own["path"] else default_bag_path()
         split_size = int(own["split_size_mb"] * 1e6) or None
         split_s = own["split_duration_s"] or None
-        self.writer = BagWriter(path, compression=None if own["compression"] == "none" else "zstd",
-                                flush_period_s=own["flush_period_s"], split_size_bytes=split_size,
-                                split_duration_s=split_s)
-        self.path = self.writer.path
         self._lock = threading.Lock()
+        self._closed = False
+        self.counts: dict[str, int] = {}
+        signals.hold()  # from here a stop signal lets start-up finish, and the clean-up closes the bag
+        try:
+            self.writer = BagWriter(path, compression=None if own["compression"] == "none" else "zstd",
+                                    flush_period_s=own["flush_period_s"], split_size_bytes=split_size,
+                                    split_duration_s=split_s)
+        except BaseException:
+            signals.release()
+            raise
+        _OPEN.append(self)
+        self.path = self.writer.path
         self._group = MutuallyExclusiveCallbackGroup()
         self._subs: dict[str, object] = {}
         self._skipped: set[str] = set()
         self._local: set[str] = set(local_topics or ())
-        self.counts: dict[str, int] = {}
         self._dirty = False
-        self._closed = False
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # flushing and discovery run on wall time, even in sim time
         self.create_timer(own["flush_period_s"] / 2, self._flush, callback_group=self._group, clock=steady)
         self.create_timer(own["discovery_period_s"], self._discover, callback_group=self._group, clock=steady)
@@ -222,14 +230,24 @@ class RecorderNode(Node):
     def subscribed(self) -> list[str]:
         return sorted(self._subs)
 
+    @staticmethod
+    def open_recorders() -> list:
+        """Recorders of this process whose bag is still open (also one whose node is half built)."""
+        return list(_OPEN)
+
     def close(self) -> None:
         """Finish the bag (summary, footer, metadata.yaml); later messages are dropped."""
         with self._lock:
             if self._closed:
                 return
             self._closed = True
-            self.writer.close()
-        self.get_logger().info(f"wrote {sum(self.counts.values())} messages to {self.path}")
+            if self in _OPEN:
+                _OPEN.remove(self)
+            try:
+                self.writer.close()
+            finally:
+                signals.release()
+        self.get_logger().info(f"wrote {sum(self.counts.values())} messages to {self.writer.path}")
 
     def destroy_node(self):
         self.close()

@@ -397,6 +397,8 @@ class SimNode(Node):
                 self._set_priority()
                 self._loop_realtime()
         except Exception as e:  # the step thread must not die silently: say why and stop the process
+            if self._stop.is_set() and not self.context.ok():
+                return  # the process is shutting down under the last tick
             self.error = f"stepping stopped: {type(e).__name__}: {e}"
             self.get_logger().fatal(self.error)
         finally:
