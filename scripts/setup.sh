@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Create .venv (or $FURL_TWIN_VENV) and install furl_twin with every dependency, ROS 2 wheels included.
+# Create .venv (or $FURL_TWIN_VENV), install furl_twin with every dependency (ROS 2 wheels included),
+# and compile the numba kernels into their cache.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV="${FURL_TWIN_VENV:-.venv}"
@@ -15,3 +16,5 @@ if ! { "$VENV/bin/python" -m pip install --upgrade pip && "$VENV/bin/python" -m 
   exit 1
 fi
 echo "furl_twin installed in $VENV"
+# compile and cache the numba kernels now (about 20 s once), so the first run or node starts at once
+"$VENV/bin/furl-twin" compile

@@ -40,4 +40,24 @@ def test_json_bag_and_csv(tmp_path):
     np.testing.assert_allclose(np.degrees(joints[-1].position[1]), data["furl_deg"][-1], atol=1e-6)
     assert abs(data["furl_deg"][-1] - s["final"]["furl_deg"]) < 1e-6
     again = _run("--duration", "1", "--out", str(bag))
-    assert again.returncode == 2 and "never overwrites" in again.stderr
+    assert again.returncode == 2 and "refusing to overwrite" in again.stderr and again.stderr.count("\n") == 1
+    assert bag.stat().st_size > 0
+
+
+def test_force_start_time_and_symlinks(tmp_path):
+    bag = tmp_path / "r.mcap"
+    assert _run("--duration", "1", "--out", str(bag)).returncode == 0
+    r = _run("--duration", "2", "--out", str(bag), "--force", "--start-time", "2024-03-14T10:00:00Z", "--json")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert isinstance(s["compile_time_s"], float) and s["compile_time_s"] >= 0.0
+    with AnyReader([bag]) as reader:
+        stamps = [m.header.stamp.sec for m in (reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()
+                                                if c.topic == "/joint_states")]
+    assert len(stamps) == 201 and stamps[0] == 1710410400  # 2024-03-14 10:00:00 UTC, replaced by --force
+    link = tmp_path / "link.mcap"
+    link.symlink_to(tmp_path / "elsewhere.mcap")
+    r = _run("--duration", "1", "--out", str(link), "--force")
+    assert r.returncode == 2 and "symbolic link" in r.stderr and not (tmp_path / "elsewhere.mcap").exists()
+    r = _run("--duration", "1", "--out", str(tmp_path / "x.mcap"), "--start-time", "yesterday")
+    assert r.returncode == 2 and "ISO 8601" in r.stderr and "Traceback" not in r.stderr

@@ -44,10 +44,14 @@ def runs(tmp_path_factory):
         for p in (killed, split):
             assert p.wait_for_output("recording /rotor/thrust", timeout=40), p.output() + sim.output()
         assert probe.wait_until(lambda: len(seen) > 10, timeout=20), sim.output()
-        time.sleep(3.0)
+        # three seconds of recording: at least three split files and 3 s of ticks seen
+        n0 = len(seen)
+        assert probe.wait_until(lambda: len(list(split_bag.glob("*.mcap"))) >= 3 and len(seen) >= n0 + 3 * RATE,
+                                timeout=60), split.output()
         t_kill = time.time_ns()
         killed.kill()
-        time.sleep(0.6)
+        n_kill = len(seen)  # the other one records on for 0.6 s of ticks
+        assert probe.wait_until(lambda: len(seen) >= n_kill + 0.6 * RATE, timeout=30), sim.output()
         split.signal(signal.SIGTERM)
         split_code = split.wait(timeout=20)
         again = Proc(["record", "-o", str(killed_bag)], env, tmp / "again.log")

@@ -58,7 +58,7 @@ def graph(tmp_path_factory):
 def test_topics_rate_and_content(graph):
     js, th, diag, probe = graph["js"], graph["th"], graph["diag"], graph["probe"]
     n0 = len(js)
-    time.sleep(2.0)
+    assert probe.wait_until(lambda: len(js) >= n0 + 2 * RATE, timeout=30)  # two seconds of ticks
     with probe.lock:
         window = js[n0:]
         thrusts = list(th)
@@ -133,9 +133,9 @@ def test_reset_and_pause(graph):
     assert np.all(np.diff([stamp_ns(m) for m in after]) == int(1e9 / RATE))  # time does not jump
     res = probe.call(SetBool, "/furl_twin_sim/pause", SetBool.Request(data=True))
     assert res.success and "paused" in res.message
-    time.sleep(0.2)
+    assert probe.wait_until(lambda: time.monotonic() - js[-1][0] > 0.2, timeout=5)  # what was in flight is in
     n = len(js)
-    time.sleep(0.5)
+    time.sleep(0.5)  # a stretch of paused time
     assert len(js) == n  # nothing while paused
     res = probe.call(SetBool, "/furl_twin_sim/pause", SetBool.Request(data=False))
     assert res.success

@@ -1,5 +1,4 @@
 """Deterministic wind sources: values, directions, shapes, variants, speed."""
-import timeit
 from pathlib import Path
 
 import numpy as np
@@ -194,7 +193,9 @@ def test_variant_time_offset_and_identity():
     Tabulated(np.arange(0, 601.0), np.linspace(3, 12, 601), np.zeros(601), loop=True),
     Turbulent(10, 0.15, 2),
 ])
-def test_velocity_600k_samples_under_50_ms(source):
+def test_velocity_of_600k_samples_in_one_call(source):
+    """Vectorised over any number of samples (the speed: bench/bench_io.py)."""
     t = np.arange(600_000) * 1e-3
-    best = min(timeit.repeat(lambda: source.velocity(t), number=1, repeat=5))
-    assert best < 0.05, f"{type(source).__name__}: {best * 1e3:.1f} ms"
+    v = source.velocity(t)
+    assert v.shape == (t.size, 2) and np.all(np.isfinite(v))
+    np.testing.assert_array_equal(v[::100_000], source.velocity(t[::100_000]))

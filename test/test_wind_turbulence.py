@@ -1,5 +1,4 @@
 """Turbulent wind: IEC Kaimal statistics and spectrum, reproducibility, variants, cost."""
-import time
 
 import numpy as np
 import pytest
@@ -114,7 +113,7 @@ def test_bad_turbulence_parameters(kwargs, field):
         Turbulent(**kwargs)
 
 
-def test_generation_of_one_hour_under_one_second():
-    start = time.perf_counter()
-    Turbulent(10.0, 0.15, 11, duration_s=3600.0)
-    assert time.perf_counter() - start < 1.0
+def test_generation_of_one_hour():
+    """One hour in one realisation (its speed: bench/bench_io.py)."""
+    src = Turbulent(10.0, 0.15, 11, duration_s=3600.0)
+    assert src.window_s >= 3600.0

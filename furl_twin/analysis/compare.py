@@ -629,7 +629,7 @@ def twin_samples(c: Comparison) -> dict[str, np.ndarray]:
     from furl_twin.sim.twin import OUT_NAMES
 
     names = ("yaw_rate", "furl_rate", "rotor_speed", "rotor_angle", "force_x", "force_y", "force_z",
-             "yaw_moment", "furl_moment", "wake_deficit")
+             "yaw_moment", "furl_moment", "rotor_torque", "wake_deficit")
     for name in names:
         k = OUT_NAMES.index(name)
         parts = [np.interp(t[c.run.seg_of == i], out.t, out.data[:, 0, k]) for i, out in enumerate(c.run.outputs or [])]
@@ -815,9 +815,10 @@ def write_bag(c: Comparison, path: Path) -> Path:
     twin_js = cdr.joint_state_rows(stamps, ["yaw", "furl", "rotor"],
                                    np.column_stack([np.atleast_1d(wrap_angle(tw["yaw"])), tw["furl"], tw["rotor_angle"]]),
                                    np.column_stack([tw["yaw_rate"], tw["furl_rate"], tw["rotor_speed"]]),
-                                   np.column_stack([tw["yaw_moment"], tw["furl_moment"], nan]))
+                                   np.column_stack([tw["yaw_moment"], tw["furl_moment"], tw["rotor_torque"]]))
     wind = cdr.vector3_stamped_rows(stamps, np.column_stack([c.wind_at_samples, np.zeros(t.size)]), "world")
-    twin_th = cdr.wrench_stamped_rows(stamps, tw["thrust"], None, "rotor")
+    # the layout of furl_twin.io.bag.layout: torque (Q_aero, 0, 0) about the rotor axis
+    twin_th = cdr.wrench_stamped_rows(stamps, tw["thrust"], np.column_stack([tw["rotor_torque"], np.zeros((t.size, 2))]), "rotor")
     topics = [("/joint_states", "sensor_msgs/msg/JointState", meas_js), ("/twin/joint_states", "sensor_msgs/msg/JointState", twin_js),
               ("/wind", "geometry_msgs/msg/Vector3Stamped", wind), ("/twin/rotor/thrust", "geometry_msgs/msg/WrenchStamped", twin_th)]
     if m.thrust is not None and m.thrust_t is not None and m.thrust_t.size > 1:

@@ -6,6 +6,7 @@ from furl_twin.cli.common import add_config, print_json
 NAME = "calibrate"
 ORDER = 41
 HELP = "fit uncertain parameters to a bag by least squares (training part), report a held-out part"
+OUTPUTS = {"output": "file", "plot": "file"}
 DESCRIPTION = """Fit parameters of the config (e.g. a_shift, friction, stop stiffness, vane_cl_alpha,
 wake_depth, thrust_scale) to a bag by least squares on the compare residuals (scipy.optimize,
 bounded), on the first --train-fraction of the bag, and report the fit on the rest (held out).
@@ -33,7 +34,6 @@ def add_arguments(p) -> None:
                    help=f"leading fraction of each bag used for the fit (default {DEFAULT_TRAIN_FRACTION})")
     p.add_argument("--max-evals", type=int, default=DEFAULT_MAX_EVALS, metavar="N",
                    help=f"most residual evaluations of the optimizer (default {DEFAULT_MAX_EVALS})")
-    p.add_argument("--force", action="store_true", help="replace OUT.yaml if it exists")
     p.add_argument("--plot", metavar="FILE.png", help="also draw measured, initial and calibrated twin traces")
     add_bag_topics(p)
 
@@ -50,8 +50,6 @@ def run(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise ArgError(f"-o {args.output}: the calibrated config must be a .yaml file")
-    if out.exists() and not args.force:
-        raise ArgError(f"-o {args.output}: file exists (use --force to replace it)")
     if not math.isfinite(args.train_fraction):
         raise ArgError(f"--train-fraction must be a number in [0.05, 0.95], got {args.train_fraction!r}")
     if args.plot and not args.plot.lower().endswith(".png"):

@@ -6,6 +6,7 @@ from furl_twin.cli.common import add_config, positive_float, print_json
 NAME = "compare"
 ORDER = 40
 HELP = "compare the twin with a bag recorded on a turbine (report, figures, side-by-side bag and .rrd)"
+OUTPUTS = {"out": "dir"}
 DESCRIPTION = """Replay a bag's measured wind through the twin, starting from the bag's measured yaw and furl,
 and compare the joints: RMSE, bias (twin - measured), max |error|, correlation and time lag per
 joint, furl events (onsets and returns matched, with timing errors) and the hysteresis loop.
@@ -75,7 +76,9 @@ def run(args) -> int:
             raise ArgError(f"--{name.replace('_', '-')} must be a finite number of degrees, got {v!r}")
     c = C.compare(m, spec, max_lag_s=args.max_lag, match_window_s=args.match_window, furl_on_deg=args.furl_on_deg,
                   furl_off_deg=args.furl_off_deg)
-    out = args.out or C.default_out_dir(args.bag)
+    from furl_twin.cli.common import check_output
+
+    out = args.out or check_output(C.default_out_dir(args.bag), "--out", args.force, directory=True)
     C.write_outputs(c, out, bag=not args.no_bag, rrd=not args.no_rrd)
     s = c.summary
     if args.json:

@@ -8,6 +8,7 @@ from furl_twin import schema
 NAME = "config-docs"
 ORDER = 95
 HELP = "write the config reference (docs/config.md) from the schema"
+OUTPUTS = {"output": "file"}
 
 
 def render() -> str:

@@ -4,6 +4,7 @@ from __future__ import annotations
 NAME = "import-openfast"
 ORDER = 60
 HELP = "turn an OpenFAST furling-turbine deck (.fst) into a furl_twin config"
+OUTPUTS = {"output": "file"}
 DESCRIPTION = """Read an OpenFAST deck (.fst and the ElastoDyn, furl, AeroDyn, tail fin, blade, airfoil,
 ServoDyn, spd_trq.dat and InflowWind files it names) and write a furl_twin config (geometry
 parametrization 'points', OpenFAST's NacYaw/TailFurl zero and sign) with a comment per value
@@ -22,13 +23,14 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from pathlib import Path
 
-    from furl_twin.cli.common import ArgError
+    from furl_twin.cli.common import ArgError, check_output
     from furl_twin.io.config import load_config
     from furl_twin.io.openfast import import_openfast
 
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise ArgError(f"-o {args.output}: the config must be a .yaml or .yml file")
+    check_output(out.parent / out.stem, "data folder", args.force, directory=True)
     imp = import_openfast(args.fst, out, command=f"furl-twin import-openfast {args.fst} -o {args.output}")
     load_config(out)
     print(f"furl-twin import-openfast: wrote {out} ({len(imp.values)} values) and {out.parent / out.stem}/ "

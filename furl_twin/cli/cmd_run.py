@@ -2,16 +2,18 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from furl_twin.cli.common import add_config, add_wind, positive_float, print_json
+from furl_twin.cli.common import add_config, add_start_time, add_wind, positive_float, print_json, replace_existing
 from furl_twin.model import params as P
 
 NAME = "run"
 ORDER = 10
 HELP = "run the twin offline and print a summary"
+OUTPUTS = {"out": "file", "csv": "file", "rerun": "rrd"}
 
 
 def add_arguments(p) -> None:
@@ -22,6 +24,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rate", type=positive_float("--rate"), default=100.0, metavar="HZ",
                    help="output (and wind sampling) rate (default 100 Hz)")
     p.add_argument("--out", metavar="FILE.mcap", help="write the run as an MCAP bag (project bag layout)")
+    add_start_time(p)
     p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
@@ -54,21 +57,25 @@ def write_csv(path: str, out, j: int = 0) -> None:
     np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
 
 
-def write_bag(path: str, out, axis: np.ndarray, j: int = 0) -> None:
-    from furl_twin.io.bag import write_run_bag
+def write_bag(path: str, out, axis: np.ndarray, j: int = 0, start_time_ns: int = 0) -> None:
+    """Turbine j's run as a bag: the values the live sim node publishes (furl_twin.io.bag.layout)."""
+    from furl_twin.io.bag import layout, write_run_bag
+    from furl_twin.model.frames import rotor_frame
 
-    rotor = out.rotor_speed[:, j]
-    write_run_bag(path, out.t, out.wind[:, j], out.yaw[:, j], out.furl[:, j], out.yaw_rate[:, j], out.furl_rate[:, j],
-                  out.yaw_moment[:, j], out.furl_moment[:, j], thrust_xyz=thrust_in_rotor_frame(out, axis, j),
-                  rotor_angle=out.rotor_angle[:, j], rotor_speed=rotor)
+    d = out.data[:, j]
+    pos, vel, eff = layout.joint_state_values(d)
+    force, torque = layout.wrench_values(d, rotor_frame(axis))
+    write_run_bag(path, out.t, out.wind[:, j], pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1], eff[:, 0], eff[:, 1],
+                  thrust_xyz=force, rotor_angle=pos[:, 2], rotor_speed=vel[:, 2], rotor_effort=eff[:, 2],
+                  thrust_torque=torque, start_time_ns=start_time_ns)
 
 
 def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
     """Rotor force of turbine j in frame `rotor` (see frames.rotor_frame), from its N components."""
+    from furl_twin.io.bag import layout
     from furl_twin.model.frames import rotor_frame
 
-    f = np.column_stack([out.force_x[:, j], out.force_y[:, j], out.force_z[:, j]])
-    return f @ rotor_frame(axis).T
+    return layout.wrench_values(out.data[:, j], rotor_frame(axis))[0]
 
 
 def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -> str:
@@ -86,9 +93,12 @@ def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -
 def run(args) -> int:
     from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.sim import kernels
     from furl_twin.sim.runner import run as run_twin
     from furl_twin.sim.twin import Twin
 
+    if not kernels.cached():
+        print(f"furl-twin run: {kernels.COMPILE_NOTICE} ...", file=sys.stderr, flush=True)
     spec = load_config(args.config)
     wind = parse_wind_spec(args.wind, duration_s=args.duration)
     twin = Twin(spec)
@@ -97,11 +107,9 @@ def run(args) -> int:
     s["config"] = spec.source
     s["wind"] = args.wind
     if args.out:
-        if Path(args.out).exists():
-            from furl_twin.errors import BagError
-
-            raise BagError(f"--out {args.out}: file exists (furl-twin never overwrites a bag)")
-        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3])
+        if args.force:
+            replace_existing(args.out)
+        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=args.start_time)
         s["bag"] = str(Path(args.out).resolve())
     if args.csv:
         write_csv(args.csv, r.out)
@@ -113,7 +121,8 @@ def run(args) -> int:
     else:
         f = s["final"]
         print(f"furl-twin run: {spec.values['name']} in {args.wind} for {s['sim_time_s']:.1f} s "
-              f"({s['realtime_factor']:.0f}x real time, physics step {twin.dt * 1e3:.2f} ms)")
+              f"({s['realtime_factor']:.0f}x real time, physics step {twin.dt * 1e3:.2f} ms; "
+              f"kernels loaded in {s['compile_time_s']:.1f} s before)")
         print(f"  final: yaw {f['yaw_deg']:.2f} deg, furl {f['furl_deg']:.2f} deg, yaw error {f['yaw_error_deg']:.2f} deg,"
               f" wind {f['wind_speed_mps']:.2f} m/s")
         print(f"  max furl {s['max_furl_deg']:.2f} deg, max |yaw error| {s['max_abs_yaw_error_deg']:.2f} deg")

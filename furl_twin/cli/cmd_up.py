@@ -14,6 +14,7 @@ from furl_twin.cli.common import add_config, add_wind, positive_float
 NAME = "up"
 ORDER = 39
 HELP = "run the whole twin graph (sim + wind + recorder) in one process"
+OUTPUTS = {"rerun": "rrd"}
 DESCRIPTION = """Run the whole graph in one process: furl_twin_sim, furl_twin_wind publishing the wind spec
 on /wind, and with --record a furl_twin_recorder writing the bag. Real time by default; --fast
 runs as fast as possible in lockstep on /clock. --fleet N runs N twins as one batch in namespaces

@@ -6,6 +6,7 @@ from furl_twin.cli.common import add_config, positive_float
 NAME = "urdf"
 ORDER = 45
 HELP = "write the URDF of a turbine config (for robot_state_publisher, RViz, Foxglove)"
+OUTPUTS = {"out": "file"}
 
 
 def add_arguments(p) -> None:

@@ -6,6 +6,7 @@ from furl_twin.cli.common import add_config
 NAME = "view"
 ORDER = 42
 HELP = "turn a bag into a Rerun recording (.rrd) with a 3D turbine and time series; open or serve it"
+OUTPUTS = {"output": "file", "screenshot": "file"}
 DESCRIPTION = """Write a Rerun recording of a bag of the project layout (bare .mcap, .db3 or rosbag2 folder):
 a 3D view of the turbine built from the config (tower, nacelle on its yaw, rotor disk with the
 thrust arrow, tail folding about the furl axis, the wind arrow, the near-wake region while the vane
@@ -117,9 +118,9 @@ def run(args) -> int:
     import subprocess
     from pathlib import Path
 
-    from furl_twin.cli.common import ArgError
+    from furl_twin.cli.common import ArgError, check_output
 
-    out = Path(args.output) if args.output else default_rrd(args.bag)
+    out = Path(args.output) if args.output else check_output(default_rrd(args.bag), "--output", args.force)
     if out.suffix != ".rrd":
         raise ArgError(f"-o {out}: the recording must end in .rrd")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":

@@ -46,6 +46,70 @@ def positive_float(name: str):
     return finite_float(name, 0.0, lo_open=True)
 
 
+def check_output(path, option: str, force: bool = False, directory: bool = False) -> Path:
+    """An output the command may write: never through a symbolic link; an existing file (for
+    `directory`, a folder that is not empty) only with --force."""
+    p = Path(path).expanduser()
+    if p.is_symlink():
+        raise ArgError(f"{option} {path}: is a symbolic link; refusing to write through it")
+    if directory:
+        if p.exists() and not p.is_dir():
+            raise ArgError(f"{option} {path}: exists and is not a directory")
+        if p.is_dir() and not force and any(p.iterdir()):
+            raise ArgError(f"{option} {path}: folder exists and is not empty; refusing to overwrite it (use --force)")
+    elif p.is_dir():
+        raise ArgError(f"{option} {path}: is a directory")
+    elif p.exists() and not force:
+        raise ArgError(f"{option} {path}: exists; refusing to overwrite it (use --force)")
+    return p
+
+
+def check_outputs(args, outputs: dict) -> None:
+    """`check_output` for every output option of a command that is given (OUTPUTS: dest -> kind,
+    kind 'file', 'dir', or 'rrd' for a Rerun target that is a file only when it ends in .rrd)."""
+    for dest, kind in outputs.items():
+        value = getattr(args, dest, None)
+        if not value or (kind == "rrd" and not str(value).endswith(".rrd")):
+            continue
+        check_output(value, "--" + dest.replace("_", "-"), getattr(args, "force", False), directory=kind == "dir")
+
+
+START_TIME_HELP = ("stamp of the bag's first sample: an ISO 8601 time (2024-03-14T10:00:00Z; without a zone: "
+                   "UTC) or 'now' (default: 0, i.e. 1970-01-01T00:00:00Z, the sim time an `up --fast` run "
+                   "stamps; viewers then show a 1970 timeline)")
+
+
+def start_time_ns(text: str) -> int:
+    """argparse type of --start-time: 'now' or an ISO 8601 time, as ns since the Unix epoch."""
+    import time
+    from datetime import datetime, timezone
+
+    if text.strip().lower() == "now":
+        return time.time_ns()
+    try:
+        t = datetime.fromisoformat(text.strip().replace("Z", "+00:00").replace("z", "+00:00"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--start-time must be an ISO 8601 time (e.g. 2024-03-14T10:00:00Z) "
+                                         f"or 'now', got {text!r}") from None
+    if t.tzinfo is None:
+        t = t.replace(tzinfo=timezone.utc)
+    ns = int(round(t.timestamp() * 1e6)) * 1000
+    if ns < 0:
+        raise argparse.ArgumentTypeError(f"--start-time must not be before 1970-01-01, got {text!r}")
+    return ns
+
+
+def add_start_time(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--start-time", type=start_time_ns, default=0, metavar="TIME", help=START_TIME_HELP)
+
+
+def replace_existing(path) -> None:
+    """Remove an existing output file before writing it anew (the command was given --force)."""
+    p = Path(path)
+    if p.is_file() and not p.is_symlink():
+        p.unlink()
+
+
 def add_config(p: argparse.ArgumentParser, required: bool = False) -> None:
     p.add_argument("--config", metavar="PATH", required=required,
                    help="turbine config YAML (default: the paper turbine, config/paper.yaml)")

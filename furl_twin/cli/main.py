@@ -1,16 +1,21 @@
 """`furl-twin`: one command, subcommands discovered from furl_twin/cli/cmd_*.py.
 
-Each cmd_<name>.py module defines NAME, HELP, add_arguments(parser) and run(args) -> int. Any
-FurlTwinError (bad config, wind, bag, parameter, argument) becomes one line on stderr and exit 2.
+Each cmd_<name>.py module defines NAME, HELP, add_arguments(parser) and run(args) -> int, and
+OUTPUTS (option dest -> 'file', 'dir' or 'rrd') if it writes files: those get `--force` and are
+checked before the command runs (never through a symbolic link, never over an existing file
+without --force). Any FurlTwinError (bad config, wind, bag, parameter, argument) becomes one line
+on stderr and exit 2.
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import pkgutil
+import re
 import sys
 
 from furl_twin import __version__, signals
+from furl_twin.cli.common import check_outputs
 from furl_twin.errors import FurlTwinError
 
 #: commands that run ROS nodes: SIGINT/SIGTERM stop them cleanly from the first line on (furl_twin.signals)
@@ -32,6 +37,38 @@ def _commands():
     return sorted(mods, key=lambda m: getattr(m, "ORDER", 50))
 
 
+def value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """The long options of `parser` and its subcommands that take exactly one value."""
+    out = set()
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for sp in a.choices.values():
+                out |= value_options(sp)
+        elif a.nargs is None and a.option_strings:
+            out |= {o for o in a.option_strings if o.startswith("--")}
+    return out
+
+
+def attach_negative_values(argv: list[str], options: set[str]) -> list[str]:
+    """`--values -2,2` as `--values=-2,2`: argparse takes a value that starts with '-' and is not a
+    plain number for an option; for options that take one value, a number (list) is meant. Nothing
+    after `--ros-args` or `--` is touched."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok in ("--ros-args", "--"):
+            return out + argv[i:]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if tok in options and re.match(r"-(\d|\.\d|inf|nan)", nxt, re.IGNORECASE):
+            out.append(f"{tok}={nxt}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="furl-twin", description="Digital twin of a small wind turbine's furling system.")
     p.add_argument("--version", action="version", version=f"furl-twin {__version__}")
@@ -40,7 +77,10 @@ def build_parser() -> argparse.ArgumentParser:
         sp = sub.add_parser(m.NAME, help=m.HELP, description=getattr(m, "DESCRIPTION", m.HELP),
                             formatter_class=argparse.RawTextHelpFormatter)
         m.add_arguments(sp)
-        sp.set_defaults(_run=m.run)
+        outputs = getattr(m, "OUTPUTS", None)
+        if outputs:
+            sp.add_argument("--force", action="store_true", help="overwrite existing output files")
+        sp.set_defaults(_run=m.run, _outputs=outputs or {})
     return p
 
 
@@ -60,11 +100,12 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(attach_negative_values(argv, value_options(parser)))
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
     try:
+        check_outputs(args, args._outputs)
         return int(args._run(args) or 0)
     except FurlTwinError as e:
         print(f"furl-twin {args.command}: error: {e}", file=sys.stderr)

@@ -47,6 +47,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from furl_twin import schema
 from furl_twin.errors import ConfigError, FurlTwinError, ParameterError
+from furl_twin.io.bag import layout
 from furl_twin.model import params as P
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
@@ -61,11 +62,6 @@ LOCKSTEP_RETRY_S = 0.05
 SWITCH_INTERVAL_S = 0.0005
 COL = {name: i for i, name in enumerate(OUT_NAMES)}
 OK, WARN, ERROR = 0, 1, 2  # DiagnosticStatus levels
-#: output columns of the JointState position, velocity and effort of joints yaw, furl, rotor
-JS_COLS = tuple([COL[a], COL[b], COL[c]] for a, b, c in (("yaw", "furl", "rotor_angle"),
-                                                         ("yaw_rate", "furl_rate", "rotor_speed"),
-                                                         ("yaw_moment", "furl_moment", "rotor_torque")))
-FORCE_COLS = [COL["force_x"], COL["force_y"], COL["force_z"]]
 
 
 def _wrap(a: float) -> float:
@@ -201,7 +197,10 @@ class SimNode(Node):
         self.busy_wait_s = float(own["busy_wait_s"])
 
         from furl_twin.io.config import build_spec
+        from furl_twin.sim import kernels
 
+        if not kernels.cached():
+            self.get_logger().info(kernels.COMPILE_NOTICE)
         values, self.config_source = RP.initial_values(own["config"], RP.overrides_of(self))
         self.spec = build_spec(values, source=self.config_source)
         self.twin = Twin(self.spec, n=self.n)
@@ -556,11 +555,8 @@ class SimNode(Node):
         th = self._pk_th.rows
         self._pk_js.stamp(stamp_ns)
         self._pk_th.stamp(stamp_ns)
-        for view, cols in zip(self._js_views, JS_COLS):
-            view[...] = d[:, cols]
-        # rotor force from nacelle-frame components to frame `rotor` (rows: its axes in N)
-        np.einsum("nij,nj->ni", self._rotor_frames, d[:, FORCE_COLS], out=self._th_view[:, :3])
-        self._th_view[:, 3] = d[:, COL["rotor_torque"]]
+        layout.fill_joint_state(d, *self._js_views)
+        layout.fill_wrench(d, self._rotor_frames, self._th_view[:, :3], self._th_view[:, 3:])
         for i in range(self.n):
             self._pub_js[i].send(js[i].tobytes(), stamp_ns)
             self._pub_th[i].send(th[i].tobytes(), stamp_ns)

@@ -80,6 +80,22 @@ class Proc:
             time.sleep(0.05)
         return False
 
+    def wait_signal_handlers(self, timeout: float = 20.0) -> bool:
+        """Wait until the process catches SIGTERM (Linux: /proc/PID/status SigCgt), i.e. its first
+        line ran and `furl_twin.signals` is installed; False if it exits or the time runs out."""
+        bit = 1 << (signal.SIGTERM - 1)
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and self.p.poll() is None:
+            try:
+                with open(f"/proc/{self.p.pid}/status") as f:
+                    caught = next((int(line.split()[1], 16) for line in f if line.startswith("SigCgt:")), 0)
+            except OSError:
+                caught = 0
+            if caught & bit:
+                return True
+            time.sleep(0.002)
+        return False
+
     def signal(self, sig: int) -> None:
         if self.p.poll() is None:
             self.p.send_signal(sig)

@@ -19,6 +19,7 @@ class Run:
     wall_time_s: float
     rate_hz: float
     physics_dt_s: float
+    compile_time_s: float = 0.0  # loading (numba cache) or compiling the kernels, before wall_time_s
 
     def summary(self, j: int = 0) -> dict:
         """The `furl-twin run --json` object (angles in degrees) for turbine j."""
@@ -30,6 +31,7 @@ class Run:
             "sim_time_s": sim,
             "wall_time_s": self.wall_time_s,
             "realtime_factor": sim / self.wall_time_s if self.wall_time_s > 0 else math.inf,
+            "compile_time_s": self.compile_time_s,
             "final": {
                 "yaw_deg": float(np.degrees(wrap_angle(o.yaw[-1, j]))),
                 "furl_deg": float(furl[-1]),
@@ -54,7 +56,7 @@ def sample_times(duration: float, rate_hz: float) -> np.ndarray:
 
 def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
     """The t = 0 sample: the state and the loads before any step."""
-    _, aux = twin.derivatives(twin.x, np.broadcast_to(wind0, (twin.n, 2)))
+    _, aux = twin.derivatives(twin.x, np.array(np.broadcast_to(wind0, (twin.n, 2))))  # writable: the warmed kernel
     data = np.concatenate([twin.x, aux], axis=1)[None, :, :]
     return Outputs(t=np.array([twin.t]), data=data, wind=np.broadcast_to(wind0, (1, twin.n, 2)).copy())
 
@@ -63,8 +65,10 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     """Advance `twin` through `duration` s of `wind` (a WindSource: velocity(t) -> (…, 2)) sampled at rate_hz.
 
     Wind is sampled at the start of each output interval and held over it (see Twin.advance).
+    `wall_time_s` is the run itself; loading or compiling the kernels is `compile_time_s`.
     """
     t = sample_times(duration, rate_hz)
+    tc = time.perf_counter()
     twin.warm_up()
     t0 = time.perf_counter()
     w_all = np.asarray(wind.velocity(t), dtype=float) if t.size else np.zeros((0, 2))
@@ -76,4 +80,4 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     wall = time.perf_counter() - t0
     out = Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                   wind=np.concatenate([p.wind for p in parts]))
-    return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt)
+    return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt, compile_time_s=t0 - tc)

@@ -508,6 +508,7 @@ def write_run_bag(
     start_time_ns: int = 0,
     *,
     rotor_effort: Any = None,
+    thrust_torque: Any = None,
     **writer_options: Any,
 ) -> Path:
     """Write a run in the project bag layout from numpy arrays; returns the bag path.
@@ -515,7 +516,7 @@ def write_run_bag(
     ``/joint_states`` (joints ``yaw``, ``furl`` and, when ``rotor_angle`` or ``rotor_speed`` is
     given, ``rotor``: rad, rad/s, N·m; a missing rotor column is NaN), ``/wind`` (Vector3Stamped,
     frame ``world``, from ``wind_xy`` (N, 2) m/s) and ``/rotor/thrust`` (WrenchStamped, frame
-    ``rotor``, force ``thrust_xyz`` (N, 3) N). Header stamps and log times are
+    ``rotor``, force ``thrust_xyz`` (N, 3) N, torque ``thrust_torque`` (N, 3) N·m or zero). Header stamps and log times are
     ``start_time_ns + round(t_s * 1e9)``. ``writer_options`` go to :class:`BagWriter`.
     """
     t = _column("t_s", t_s, None)
@@ -541,7 +542,10 @@ def write_run_bag(
         eff.append(nan if rotor_effort is None else _column("rotor_effort", rotor_effort, n))
     js = cdr.joint_state_rows(stamps, names, np.column_stack(pos), np.column_stack(vel), np.column_stack(eff))
     wv = cdr.vector3_stamped_rows(stamps, np.column_stack([wind, np.zeros(n)]), "world")
-    th = cdr.wrench_stamped_rows(stamps, thrust, None, "rotor")
+    torque = None if thrust_torque is None else np.asarray(thrust_torque, dtype=np.float64)
+    if torque is not None and torque.shape != (n, 3):
+        raise BagError(f"write_run_bag thrust_torque must have shape ({n}, 3), got {torque.shape}")
+    th = cdr.wrench_stamped_rows(stamps, thrust, torque, "rotor")
     with BagWriter(path, **writer_options) as w:
         w.add_topic(JOINT_STATES, "sensor_msgs/msg/JointState")
         w.add_topic(WIND, "geometry_msgs/msg/Vector3Stamped")

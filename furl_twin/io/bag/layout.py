@@ -1,0 +1,56 @@
+"""The twin's outputs as the values of its bag topics: one mapping for every writer.
+
+The live sim node (one row per turbine, every tick) and the offline `furl-twin run --out` (one row
+per sample) both call `fill_joint_state` and `fill_wrench`, so their bags carry the same numbers
+with the same meaning:
+
+- /joint_states, joints yaw, furl, rotor: position yaw, furl, rotor angle (rad); velocity their
+  rates (rad/s); effort the yaw and furl moments and the rotor's aerodynamic torque (N·m);
+- /rotor/thrust, frame `rotor` (furl_twin.model.frames.rotor_frame): force the rotor's
+  aerodynamic force (N), torque (Q_aero, 0, 0) (N·m) about the rotor axis.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from furl_twin.sim.twin import OUT_NAMES
+
+JOINTS = ("yaw", "furl", "rotor")
+_COL = {name: i for i, name in enumerate(OUT_NAMES)}
+POSITION = [_COL["yaw"], _COL["furl"], _COL["rotor_angle"]]
+VELOCITY = [_COL["yaw_rate"], _COL["furl_rate"], _COL["rotor_speed"]]
+EFFORT = [_COL["yaw_moment"], _COL["furl_moment"], _COL["rotor_torque"]]
+FORCE = [_COL["force_x"], _COL["force_y"], _COL["force_z"]]
+TORQUE = _COL["rotor_torque"]
+
+
+def fill_joint_state(data: np.ndarray, position: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> None:
+    """Write the JointState values of output rows `data` (..., NOUT) into (..., 3) arrays."""
+    position[...] = data[..., POSITION]
+    velocity[...] = data[..., VELOCITY]
+    effort[...] = data[..., EFFORT]
+
+
+def fill_wrench(data: np.ndarray, rotor_axes: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
+    """Write the WrenchStamped values of output rows `data` (..., NOUT) into (..., 3) arrays.
+
+    `rotor_axes` (..., 3, 3) or (3, 3): the axes of frame `rotor` in the nacelle frame, as rows."""
+    np.einsum("...ij,...j->...i", rotor_axes, data[..., FORCE], out=force)
+    torque[..., 0] = data[..., TORQUE]
+    torque[..., 1:] = 0.0
+
+
+def joint_state_values(data: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(position, velocity, effort), each (..., 3), of output rows `data`."""
+    shape = data.shape[:-1] + (3,)
+    pos, vel, eff = np.empty(shape), np.empty(shape), np.empty(shape)
+    fill_joint_state(data, pos, vel, eff)
+    return pos, vel, eff
+
+
+def wrench_values(data: np.ndarray, rotor_axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(force, torque), each (..., 3), in frame `rotor`, of output rows `data`."""
+    shape = data.shape[:-1] + (3,)
+    force, torque = np.empty(shape), np.empty(shape)
+    fill_wrench(data, rotor_axes, force, torque)
+    return force, torque

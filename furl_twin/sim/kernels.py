@@ -1,0 +1,41 @@
+"""Whether the numba kernels are compiled and cached, and loading them ahead of time.
+
+The first start after an install or an edit of the physics compiles the kernels (about 20 s on a
+2-core machine); numba caches them (furl_twin/model/_kernel_cache.py keeps that cache honest), so
+later starts only load them (about 1 s). `scripts/setup.sh` and `furl-twin compile` do the
+compiling at install time; a start that still has to compile says so (`COMPILE_NOTICE`).
+"""
+from __future__ import annotations
+
+import time
+
+COMPILE_NOTICE = ("compiling the numba kernels (first start after an install or a physics change: "
+                  "about 20 s; cached for later starts)")
+
+
+def cached() -> bool:
+    """True when numba's cache holds usable machine code for the integrator's entry points."""
+    from furl_twin.sim import integrator
+
+    try:
+        return all(bool(d._cache._cache_file._load_index()) for d in (integrator.advance_serial, integrator.derivatives))
+    except Exception:  # another numba version's internals: assume it must compile
+        return False
+
+
+def load(spec, batch: bool = True) -> float:
+    """Load (or compile) every kernel a twin of `spec` uses: one turbine, and with `batch` the
+    threaded batch kernel the sweeps use. Returns the seconds it took."""
+    import numpy as np
+
+    from furl_twin.sim.runner import initial_outputs
+    from furl_twin.sim.twin import Twin
+
+    t0 = time.perf_counter()
+    one = Twin(spec)
+    one.warm_up()
+    initial_outputs(one, np.array([8.0, 0.0]))  # the sim node's and the runner's first sample
+    if batch:
+        many = Twin(spec, n=4)
+        many.advance(np.zeros((2, 4, 2)), many.dt, parallel=True)
+    return time.perf_counter() - t0
