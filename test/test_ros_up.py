@@ -141,3 +141,47 @@ def test_up_streams_the_twin_to_rerun(env):
     assert n == 251  # one row per published joint state: t = 0 and 250 steps
     o = offline(5.0, 50.0, parse_wind_spec(SPEC))
     assert yaw[-1] == pytest.approx(np.degrees(o.yaw[-1, 0]), abs=1e-6)
+
+
+def _fields(got):
+    js, th = got["/joint_states"], got["/rotor/thrust"]
+    return (np.array([[*m.position, *m.velocity, *m.effort] for m in js]),
+            np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z,
+                       m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z] for m in th]))
+
+
+def test_offline_and_live_bags_carry_the_same_fields(env):
+    """`run --out` writes what the live sim node publishes: every JointState field (the rotor's
+    effort too) and the wrench's torque, with no NaN."""
+    from furl_twin.cli.main import main
+
+    live, off = env[0] / "live.mcap", env[0] / "offline.mcap"
+    up(env, "layout", "--duration", "2", "--rate", "100", "--record", str(live))
+    assert main(["run", "--wind", SPEC, "--duration", "2", "--rate", "100", "--out", str(off)]) == 0
+    (js_live, th_live), (js_off, th_off) = _fields(read(live)), _fields(read(off))
+    assert js_live.shape == js_off.shape == (201, 9) and th_live.shape == th_off.shape == (201, 6)
+    assert np.all(np.isfinite(js_off)) and np.all(np.isfinite(th_off))
+    assert np.all(th_off[1:, 3] > 0) and np.array_equal(th_off[:, 3], js_off[:, 8])  # Q_aero, both places
+    np.testing.assert_allclose(js_off, js_live, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(th_off, th_live, rtol=1e-9, atol=1e-9)
+
+
+def test_sim_with_its_own_wind_publishes_wind(env):
+    """`sim --wind SPEC` (wind_spec) plus `record`: the bag has /wind, the wind each tick held."""
+    tmp, e = env
+    bag = tmp / "own_wind.mcap"
+    rec = Proc(["record", "-o", str(bag)], e, tmp / "own_rec.log")
+    sim = Proc(["sim", "--wind", "sine:10,3,50", "--duration", "2", "--ros-args", "-p", "wait_subscribers:=1"], e,
+               tmp / "own_sim.log")
+    try:
+        assert sim.wait(timeout=60) == 0, sim.output()
+    finally:
+        rec.stop()
+        sim.stop()
+    got = read(bag)
+    js, wind = got["/joint_states"], got["/wind"]
+    assert len(wind) == len(js) == 201 and np.array_equal(stamps(wind), stamps(js))
+    t = np.arange(201) / 100.0
+    ref = parse_wind_spec("sine:10,3,50").velocity(t)
+    np.testing.assert_allclose([[m.vector.x, m.vector.y] for m in wind], ref, atol=1e-9)
+    assert wind[0].header.frame_id == "world"

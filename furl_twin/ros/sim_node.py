@@ -17,7 +17,9 @@ Modes (parameter `mode`, fixed at start):
 Per tick k (sim time t_k = k/rate_hz): take the wind, publish the state at t_k, advance one
 interval holding that wind (as the offline runner does). Wind from /wind is held with its age:
 older than `wind_max_age_s` it is stale (WARN, the last value is kept); before the first message
-the air is calm (WARN). Non-finite or implausible wind messages are refused and counted; a step
+the air is calm (WARN). With `wind_spec` the sim makes its own wind and publishes it on /wind
+(stamped with the tick, as the wind node does), so a bag of it has the whole layout; /wind is
+then not an input. Non-finite or implausible wind messages are refused and counted; a step
 whose result is not finite is undone (ERROR), so the node never publishes NaN.
 """
 from __future__ import annotations
@@ -264,6 +266,13 @@ class SimNode(Node):
             self.create_subscription(Vector3Stamped, topic(i, "wind"), self._wind_cb(i), qos_wind,
                                      callback_group=self._wind_group, event_callbacks=sub_events)
             for i in range(self.n)]
+        self._topic, self._tap = topic, tap
+        self._pub_wind: list = []  # /wind of the sim's own wind (wind_spec), made when first needed
+        self._pk_wind = M.vector3_packer(["world"] * self.n)
+        self._wind_vec = self._pk_wind.view("vector")
+        self._wind_vec[...] = 0.0
+        if self._sources is not None:
+            self._ensure_wind_outlets()
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
 
@@ -321,8 +330,25 @@ class SimNode(Node):
         base = parse_wind_spec(spec, duration_s=self.duration_s or None, variant_offset_s=self.fleet_offset_s)
         return [base.variant(i) for i in range(self.n)]
 
+    def _ensure_wind_outlets(self) -> None:
+        """Publishers of /wind for the sim's own wind (not with an in-process wind node, which publishes it)."""
+        if self._pub_wind or self._wind_link is not None:
+            return
+        self._pub_wind = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, self._topic(i, "wind"), self.qos_out,
+                                   self._tap, self.n > 1) for i in range(self.n)]
+
+    def _publish_own_wind(self, stamp_ns: int, wind: np.ndarray) -> None:
+        """Publish the own wind held over the tick at stamp_ns on /wind, as a wind node would (lock held)."""
+        self._pk_wind.stamp(stamp_ns)
+        self._wind_vec[:, :2] = wind
+        rows = self._pk_wind.rows
+        for i, o in enumerate(self._pub_wind):
+            o.send(rows[i].tobytes(), stamp_ns)
+
     def _wind_cb(self, i: int):
         def cb(msg: Vector3Stamped) -> None:
+            if self._sources is not None:
+                return  # making its own wind (and publishing it on /wind): the topic is not an input now
             x, y = msg.vector.x, msg.vector.y
             w = self._winds[i]
             with self._cond:
@@ -421,9 +447,12 @@ class SimNode(Node):
         """Wait (bounded) for `wait_subscribers` on every output and, in fast lockstep, for the wind source."""
         deadline = time.monotonic() + self.start_timeout_s
         outputs = self._pub_js + self._pub_th + ([self._pub_clock] if self._pub_clock else [])
+        own = 1 if self._subs else 0  # the sim's own /wind subscription matches its /wind publisher
 
         def ready() -> bool:
             if any(p.get_subscription_count() < self.wait_subscribers for p in outputs):
+                return False
+            if any(p.get_subscription_count() < self.wait_subscribers + own for p in self._pub_wind):
                 return False
             if self.mode == "fast" and self._sources is None and self._wind_link is None and self.lockstep:
                 if any(s.get_publisher_count() < 1 for s in self._subs) or self._pub_clock.get_subscription_count() < 1:
@@ -444,6 +473,8 @@ class SimNode(Node):
         in the slack before the next tick, so they never delay the state)."""
         wind = self._wind_for(k, stamp)
         self._publish_state(stamp, wind)
+        if self._sources is not None and self._pub_wind:
+            self._publish_own_wind(stamp, wind)
         t = self._sim_time(k)
         self._diag_pending.extend((i, stamp, t) for i in self._diag_due(k))
         if n_steps is not None and k >= n_steps:
@@ -699,6 +730,8 @@ class SimNode(Node):
                     self.twin.set_params(changes)
                     self._update_rotor_frames()
                 if new_sources is not None:
+                    if new_sources:
+                        self._ensure_wind_outlets()
                     self._sources = new_sources or None
                     self.wind_spec = own["wind_spec"]
                 if "wind_max_age_s" in own:
@@ -712,7 +745,8 @@ class SimNode(Node):
     # ================================================================= introspection
     def outlets(self) -> list:
         """Every topic this node publishes (messages.Outlet)."""
-        return self._pub_js + self._pub_th + self._pub_diag + ([self._pub_clock] if self._pub_clock else [])
+        return (self._pub_js + self._pub_th + self._pub_diag + self._pub_wind
+                + ([self._pub_clock] if self._pub_clock else []))
 
     def status(self) -> dict[str, Any]:
         """Counters for benchmarks and `furl-twin up`'s summary."""
