@@ -49,6 +49,7 @@ def spec8():
     return load_config(None, MT=8.0)
 
 
+@pytest.mark.slow
 def test_sine_study_furls_and_returns(spec8):
     res = D.sine_study(spec8, 10.0, [0.5, 2.0], 50.0, duration=100.0)
     small, big = res["runs"]

@@ -25,6 +25,7 @@ def _row(rm, name):
     return next(r for r in rm.rows if r.param == name)
 
 
+@pytest.mark.slow
 def test_every_value_has_hysteresis(rm):
     assert [r.param for r in rm.rows] == list(PAPER_RANGES)
     for r in rm.rows:

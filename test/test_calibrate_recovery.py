@@ -35,6 +35,7 @@ def perturbed_bag(tmp_path_factory):
     return bag
 
 
+@pytest.mark.slow
 def test_recovers_perturbed_parameters_within_5_percent(perturbed_bag, tmp_path, capsys):
     out = tmp_path / "fitted.yaml"
     assert main(["calibrate", str(perturbed_bag), "--config", PAPER, "--params", "a,thrust_scale,furl_coulomb,wake_depth",

@@ -29,6 +29,7 @@ def test_each_case_alone_improves_its_held_out_part(bag, tmp_path, capsys):
     assert res["train"]["cost_after"] < res["train"]["cost_before"]
 
 
+@pytest.mark.slow
 def test_both_cases_together_improve_both_held_out_parts(tmp_path, capsys):
     res = _calibrate(BAGS, tmp_path, capsys)
     per = res["held_out"]["bags"]

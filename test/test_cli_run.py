@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from rosbags.highlevel import AnyReader
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -17,6 +18,7 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "furl_twin", "run", *args], capture_output=True, text=True, cwd=ROOT)
 
 
+@pytest.mark.slow
 def test_json_bag_and_csv(tmp_path):
     bag, csv = tmp_path / "r.mcap", tmp_path / "r.csv"
     r = _run("--wind", "constant:14,250", "--duration", "60", "--out", str(bag), "--csv", str(csv), "--json")

@@ -126,6 +126,7 @@ def test_sim_takes_a_params_file_or_a_config(env, ros_args, source):
     assert json.loads([ln for ln in out.splitlines() if ln.startswith("{")][-1])["ticks"] == 50
 
 
+@pytest.mark.slow
 def test_up_streams_the_twin_to_rerun(env):
     from rerun.chunk import RrdReader
 

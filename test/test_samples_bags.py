@@ -100,6 +100,7 @@ def _documented_commands() -> list[str]:
     return [ln.strip() for ln in block.group(1).splitlines() if ln.strip().startswith("furl-twin ")]
 
 
+@pytest.mark.slow
 def test_documented_examples_run(tmp_path, monkeypatch, capsys):
     cmds = _documented_commands()
     used = " ".join(cmds)
