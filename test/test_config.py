@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from furl_twin.errors import ConfigError
@@ -72,3 +73,28 @@ def test_config_reference_is_generated_from_the_schema():
     from furl_twin.cli.cmd_config_docs import render
 
     assert (ROOT / "docs" / "config.md").read_text() == render()
+
+
+def test_rotor_tables_cache_gives_the_solved_tables(tmp_path, monkeypatch):
+    """build_spec keeps the BEM tables on disk; what it reads back is what the solver gives."""
+    import math
+
+    from furl_twin.io import airfoil
+    from furl_twin.io.config import TSR_GRID
+    from furl_twin.model.rotor import bem
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    first = load_config()
+    assert len(list((tmp_path / "furl_twin" / "rotor_tables").glob("*.pickle"))) == 1
+    again = load_config()
+    v = first.values
+    blade = airfoil.read_blade_table(v["blade_file"], n_blades=v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
+    opts = bem.BemOptions(tip_loss=v["bem_tip_loss"], hub_loss=v["bem_hub_loss"],
+                          tangential_induction=v["bem_tangential_induction"], axial_drag=v["bem_axial_drag"],
+                          tangential_drag=v["bem_tangential_drag"])
+    solved = bem.rotor_tables(blade, TSR_GRID, pitch=math.radians(v["pitch_deg"]), rho=v["rho"], options=opts)
+    for spec in (first, again):
+        assert np.array_equal(spec.rotor_ct, solved.ct) and np.array_equal(spec.rotor_cq, solved.cq)
+    pitched = load_config(pitch_deg=v["pitch_deg"] + 2.0)
+    assert len(list((tmp_path / "furl_twin" / "rotor_tables").glob("*.pickle"))) == 2
+    assert not np.array_equal(pitched.rotor_ct, first.rotor_ct)

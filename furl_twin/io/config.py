@@ -101,6 +101,43 @@ def load_config(path: str | Path | None = None, **overrides: Any) -> TurbineSpec
     return build_spec(values, source=str(p))
 
 
+def _cached_rotor_tables(blade, pitch: float, rho: float, options):
+    """bem.rotor_tables on TSR_GRID, kept on disk ($XDG_CACHE_HOME/furl_twin, else ~/.cache): the
+    BEM solve is a second of a node's start. The key is every input and the model's source, so a
+    changed blade, polar, option or physics file is solved anew; any cache trouble just solves."""
+    import hashlib
+    import os
+    import pickle
+
+    from furl_twin.model import _kernel_cache
+    from furl_twin.model.rotor import bem
+
+    def solve():
+        return bem.rotor_tables(blade, TSR_GRID, pitch=pitch, rho=rho, options=options)
+
+    try:
+        h = hashlib.sha256(pickle.dumps((blade, np.asarray(TSR_GRID), float(pitch), float(rho), options), protocol=4))
+        for f in _kernel_cache._sources():
+            h.update(f.read_bytes())
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "furl_twin" / "rotor_tables"
+        path = base / f"{h.hexdigest()}.pickle"
+        if path.is_file():
+            with path.open("rb") as fh:
+                return pickle.load(fh)
+    except Exception:  # unpicklable input, unreadable cache: solve without it
+        return solve()
+    tables = solve()
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        with tmp.open("wb") as fh:
+            pickle.dump(tables, fh, protocol=4)
+        os.replace(tmp, path)
+    except OSError:
+        pass  # read-only home: solve again next time
+    return tables
+
+
 def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
     """Tables for validated values: BEM rotor tables, vane polar, generator table."""
     from furl_twin.io import airfoil
@@ -116,7 +153,7 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
     options = bem.BemOptions(tip_loss=values["bem_tip_loss"], hub_loss=values["bem_hub_loss"],
                              tangential_induction=values["bem_tangential_induction"],
                              axial_drag=values["bem_axial_drag"], tangential_drag=values["bem_tangential_drag"])
-    tables = bem.rotor_tables(blade, TSR_GRID, pitch=math.radians(values["pitch_deg"]), rho=values["rho"], options=options)
+    tables = _cached_rotor_tables(blade, math.radians(values["pitch_deg"]), values["rho"], options)
     if values["vane_polar"] == "flat_plate":
         vp = polar_mod.flat_plate_polar(lift_slope=values["vane_cl_alpha"], stall_angle=math.radians(values["vane_stall_deg"]),
                                         cd_max=values["vane_cd_max"], cd0=values["vane_cd0"])
