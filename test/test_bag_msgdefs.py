@@ -15,7 +15,6 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from furl_twin.errors import BagError
 from furl_twin.io.bag import msgdefs, qos
 from furl_twin.io.bag._msgdefs_data import DEFINITIONS
-
 from paths import ROSBAG2
 
 REF = ROSBAG2 / "topics_and_services" / "topics_and_services.mcap"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +10,6 @@ from rclpy.serialization import serialize_message
 
 from furl_twin.errors import BagError, FurlTwinError
 from furl_twin.io.bag import BagWriter, open_bag, write_run_bag
-
 from paths import ROSBAG2
 
 REF = ROSBAG2

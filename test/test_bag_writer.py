@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +14,6 @@ from rosbags.highlevel import AnyReader
 from furl_twin.errors import BagError
 from furl_twin.io.bag import DEFAULT_QOS_YAML, BagWriter, msgdefs, open_bag, write_run_bag
 from furl_twin.io.bag._mcapfile import salvage
-
 from paths import ROSBAG2
 
 REF_DIR = ROSBAG2

@@ -1,6 +1,5 @@
 """Generator torque–speed table: the SWRT spd_trq.dat, interpolation, ends, power, errors."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest

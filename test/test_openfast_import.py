@@ -18,7 +18,6 @@ from furl_twin.io.openfast import OpenFastError, import_deck, import_openfast
 from furl_twin.model import geometry
 from furl_twin.model.dynamics import lagrange as L
 from furl_twin.sim.twin import Twin
-
 from paths import REPO, SWRT
 
 FST = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.fst"

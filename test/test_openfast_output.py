@@ -4,14 +4,12 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from furl_twin.io.bag import open_bag
 from furl_twin.io.openfast import OpenFastError, output_series, output_to_bag, read_output
-
 from paths import REPO, SWRT
 
 EDG = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb"

@@ -12,7 +12,6 @@ moments moves the yaw by 10-40° (see the doc), far outside these bounds.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +20,6 @@ from furl_twin.io.config import load_config
 from furl_twin.io.openfast import on_grid, output_series, read_output, replay, trace_metrics
 from furl_twin.io.wind_spec import parse_wind_spec
 from furl_twin.sim.twin import OUT_NAMES, Twin
-
 from paths import REPO, SWRT
 
 CASES = {"EDG01": ("Test15", "EOG_01_R.wnd"), "EDC01": ("Test16", "EDC_01NR.wnd")}

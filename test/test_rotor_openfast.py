@@ -11,7 +11,6 @@ momentum correction, shear and blade flexibility, which this steady aligned BEM 
 Tolerance: 5 % on every instant, 4 % on the mean.
 """
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -1,5 +1,4 @@
 """Wind log readers: CSV, OpenFAST uniform wind (pinned against OpenFAST's own output)."""
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -7,8 +6,6 @@ import weio
 
 from furl_twin.errors import WindError
 from furl_twin.io.windlog import load_wind_log, read_csv_wind, read_openfast_wind
-
-
 from paths import ROSBAG2, SWRT
 
 CASES = [("SWRT_YFree_VS_EDC01", "EDC_01NR.wnd"), ("SWRT_YFree_VS_EDG01", "EOG_01_R.wnd")]

@@ -1,5 +1,4 @@
 """Deterministic wind sources: values, directions, shapes, variants, speed."""
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,8 +7,6 @@ from furl_twin.errors import FurlTwinError, WindError
 from furl_twin.io.windlog import read_openfast_wind
 from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,
                                 UpDown, eog_shape, iec_v_gust)
-
-
 from paths import SWRT
 
 EOG_WND = SWRT / "SWRT" / "Wind" / "EOG_01_R.wnd"
