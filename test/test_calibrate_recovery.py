@@ -69,7 +69,7 @@ def test_text_output_and_refusing_to_overwrite(perturbed_bag, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "thrust_scale: 1 ->" in text and "held-out" in text
     assert main(args) == 2
-    assert "file exists" in capsys.readouterr().err
+    assert "refusing to overwrite" in capsys.readouterr().err
     assert main(args + ["--force"]) == 0
 
 

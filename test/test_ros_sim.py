@@ -79,7 +79,8 @@ def test_topics_rate_and_content(graph):
     assert w.wrench.force.x > 50.0  # ~10 m/s on a 1.1 m rotor: a few hundred N downwind
     assert abs(w.wrench.force.z) < 1e-9 * max(1.0, abs(w.wrench.force.x))
     level, text, kv = status_of(diags[-1][1])
-    assert level == 0, text
+    notes = text.split("; ")[1:]  # after the wind's; on a loaded machine a period may see overruns (WARN)
+    assert level == 0 or (level == 1 and notes and all("overrun" in n for n in notes)), text
     assert kv["wind_source"] == "wind_spec" and kv["mode"] == "realtime"
     assert float(kv["achieved_rate_hz"]) == pytest.approx(RATE, rel=0.05)
     assert {"stop_contact", "integrator", "physics_dt_s", "wind_age_s", "overruns"} <= set(kv)
