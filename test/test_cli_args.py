@@ -55,13 +55,17 @@ def test_check_output(tmp_path):
     with pytest.raises(ArgError, match="symbolic link"):
         check_output(link, "--csv", force=True)
     d = tmp_path / "out"
-    assert check_output(d, "--out", directory=True) == d
+    assert check_output(d, "--out", directory=True, names=("sweep_*",)) == d
     d.mkdir()
-    check_output(d, "--out", directory=True)  # an empty folder is fine
-    (d / "t.csv").write_text("x")
-    with pytest.raises(ArgError, match="not empty"):
-        check_output(d, "--out", directory=True)
-    check_output(d, "--out", force=True, directory=True)
+    (d / "notes.txt").write_text("x")
+    check_output(d, "--out", directory=True, names=("sweep_*",))  # other files are not the command's
+    (d / "sweep_curves.csv").write_text("x")
+    with pytest.raises(ArgError, match="sweep_curves.csv of an earlier run; refusing to overwrite"):
+        check_output(d, "--out", directory=True, names=("sweep_*",))
+    check_output(d, "--out", force=True, directory=True, names=("sweep_*",))
+    (d / "sweep_tc.png").symlink_to(tmp_path / "elsewhere.png")
+    with pytest.raises(ArgError, match="symbolic link"):
+        check_output(d, "--out", force=True, directory=True, names=("sweep_*",))
     with pytest.raises(ArgError, match="not a directory"):
         check_output(f, "--out", force=True, directory=True)
 
@@ -75,11 +79,11 @@ def test_commands_refuse_existing_outputs(tmp_path, capsys, argv):
     f, d = tmp_path / "exists.txt", tmp_path / "full"
     f.write_text("keep")
     d.mkdir()
-    (d / "keep.csv").write_text("keep")
+    (d / "sweep_summary.csv").write_text("keep")
     code = M.main([a.format(f=f, d=d) for a in argv])
     err = capsys.readouterr().err
     assert code == 2 and "refusing to overwrite" in err and err.count("\n") == 1
-    assert f.read_text() == "keep" and (d / "keep.csv").read_text() == "keep"
+    assert f.read_text() == "keep" and (d / "sweep_summary.csv").read_text() == "keep"
 
 
 def test_urdf_force_replaces(tmp_path):

@@ -229,7 +229,7 @@ def test_furl_thresholds_options(run_bag, tmp_path, capsys):
                  "--furl-on-deg", "50", "--furl-off-deg", "40"]) == 0
     e = json.loads(capsys.readouterr().out)["events"]
     assert e["threshold_on_deg"] == 50 and e["threshold_off_deg"] == 40
-    assert main(["compare", str(run_bag), "--config", PAPER, "--out", str(tmp_path), "--furl-on-deg", "30",
+    assert main(["compare", str(run_bag), "--config", PAPER, "--out", str(tmp_path), "--force", "--furl-on-deg", "30",
                  "--furl-off-deg", "35"]) == 2
     assert "must be below the onset threshold" in capsys.readouterr().err
     assert math.isfinite(e["threshold_on_deg"])

@@ -6,7 +6,7 @@ from furl_twin.cli.common import add_config, positive_float, print_json
 NAME = "compare"
 ORDER = 40
 HELP = "compare the twin with a bag recorded on a turbine (report, figures, side-by-side bag and .rrd)"
-OUTPUTS = {"out": "dir"}
+OUTPUTS = {"out": "dir:compare*,report.md"}
 DESCRIPTION = """Replay a bag's measured wind through the twin, starting from the bag's measured yaw and furl,
 and compare the joints: RMSE, bias (twin - measured), max |error|, correlation and time lag per
 joint, furl events (onsets and returns matched, with timing errors) and the hysteresis loop.
@@ -78,7 +78,8 @@ def run(args) -> int:
                   furl_off_deg=args.furl_off_deg)
     from furl_twin.cli.common import check_output
 
-    out = args.out or check_output(C.default_out_dir(args.bag), "--out", args.force, directory=True)
+    out = args.out or check_output(C.default_out_dir(args.bag), "--out", args.force, directory=True,
+                                   names=tuple(OUTPUTS["out"][4:].split(",")))
     C.write_outputs(c, out, bag=not args.no_bag, rrd=not args.no_rrd)
     s = c.summary
     if args.json:

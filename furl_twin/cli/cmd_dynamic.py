@@ -9,7 +9,7 @@ from furl_twin.cli.common import add_config, finite_float, fmt, positive_int, pr
 NAME = "dynamic"
 ORDER = 32
 HELP = "dynamic response: sinusoidal-wind study (onset/return times, oscillations) or statistics in any wind"
-OUTPUTS = {"out": "dir"}
+OUTPUTS = {"out": "dir:dynamic_*"}
 DESCRIPTION = """\
 Without --wind: the paper's study (Figs. 13-14): wind v0 + dv sin(2 pi t / period) for each
 amplitude dv, all in one batch; furl events (onset and return times, entering and returning

@@ -7,7 +7,7 @@ from furl_twin.cli.common import add_config, finite_float, fmt, print_json
 NAME = "energy"
 ORDER = 33
 HELP = "power curve with furling (up and down) and annual energy for a Weibull site, against an ideal rotor"
-OUTPUTS = {"out": "dir"}
+OUTPUTS = {"out": "dir:energy.csv,power_curves*"}
 DESCRIPTION = """\
 Power curves of the steady states on the way up and on the way down (rotor power at the yaw
 misalignment), and the annual energy production for a Weibull site with the hysteresis counted,

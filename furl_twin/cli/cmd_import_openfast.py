@@ -30,7 +30,7 @@ def run(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise ArgError(f"-o {args.output}: the config must be a .yaml or .yml file")
-    check_output(out.parent / out.stem, "data folder", args.force, directory=True)
+    check_output(out.parent / out.stem, "data folder", args.force, directory=True)  # all of it is the import's
     imp = import_openfast(args.fst, out, command=f"furl-twin import-openfast {args.fst} -o {args.output}")
     load_config(out)
     print(f"furl-twin import-openfast: wrote {out} ({len(imp.values)} values) and {out.parent / out.stem}/ "

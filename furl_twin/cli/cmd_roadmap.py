@@ -7,7 +7,7 @@ from furl_twin.cli.common import add_config, finite_float, fmt, print_json
 NAME = "roadmap"
 ORDER = 31
 HELP = "design roadmap (the paper's Table 4): how each parameter moves v_enter, v_exit and the transition"
-OUTPUTS = {"out": "dir"}
+OUTPUTS = {"out": "dir:roadmap*"}
 DESCRIPTION = """\
 Sweeps every design parameter of the paper's Table 3 over its range (MT 7..14 kg, beta -6..4 deg,
 gamma 5..21 deg, L1 -0.13..0.05 m, L2 0.03..0.15 m, L3 0.5..1.2 m, L4 0.1..0.3 m, L5 0.05..0.2 m)

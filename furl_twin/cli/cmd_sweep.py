@@ -7,7 +7,7 @@ from furl_twin.cli.common import add_config, finite_float, fmt, print_json
 NAME = "sweep"
 ORDER = 30
 HELP = "steady-state hysteresis sweep (v_enter, v_exit, T_c) over wind speed and a parameter"
-OUTPUTS = {"out": "dir"}
+OUTPUTS = {"out": "dir:sweep_*"}
 DESCRIPTION = """\
 Steady yaw error and furl angle against wind speed, for increasing then decreasing wind, at the
 design point or for each value of one parameter; v_enter, v_exit, hysteresis and the

@@ -46,17 +46,22 @@ def positive_float(name: str):
     return finite_float(name, 0.0, lo_open=True)
 
 
-def check_output(path, option: str, force: bool = False, directory: bool = False) -> Path:
-    """An output the command may write: never through a symbolic link; an existing file (for
-    `directory`, a folder that is not empty) only with --force."""
+def check_output(path, option: str, force: bool = False, directory: bool = False, names: tuple = ("*",)) -> Path:
+    """An output the command may write: never through a symbolic link; an existing file only with
+    --force. For a `directory`, the files in it that match `names` (globs: what the command writes
+    there) are the existing outputs; other files are left alone."""
     p = Path(path).expanduser()
     if p.is_symlink():
         raise ArgError(f"{option} {path}: is a symbolic link; refusing to write through it")
     if directory:
         if p.exists() and not p.is_dir():
             raise ArgError(f"{option} {path}: exists and is not a directory")
-        if p.is_dir() and not force and any(p.iterdir()):
-            raise ArgError(f"{option} {path}: folder exists and is not empty; refusing to overwrite it (use --force)")
+        mine = sorted({f.name for n in names for f in p.glob(n)}) if p.is_dir() else []
+        links = [n for n in mine if (p / n).is_symlink()]
+        if links:
+            raise ArgError(f"{option} {path}: {links[0]} is a symbolic link; refusing to write through it")
+        if mine and not force:
+            raise ArgError(f"{option} {path}: holds {mine[0]} of an earlier run; refusing to overwrite it (use --force)")
     elif p.is_dir():
         raise ArgError(f"{option} {path}: is a directory")
     elif p.exists() and not force:
@@ -66,12 +71,15 @@ def check_output(path, option: str, force: bool = False, directory: bool = False
 
 def check_outputs(args, outputs: dict) -> None:
     """`check_output` for every output option of a command that is given (OUTPUTS: dest -> kind,
-    kind 'file', 'dir', or 'rrd' for a Rerun target that is a file only when it ends in .rrd)."""
+    kind 'file', 'rrd' for a Rerun target that is a file only when it ends in .rrd, or
+    'dir:GLOB,GLOB' for a folder the command writes those files into)."""
     for dest, kind in outputs.items():
         value = getattr(args, dest, None)
         if not value or (kind == "rrd" and not str(value).endswith(".rrd")):
             continue
-        check_output(value, "--" + dest.replace("_", "-"), getattr(args, "force", False), directory=kind == "dir")
+        names = tuple(kind[4:].split(",")) if kind.startswith("dir:") else ("*",)
+        check_output(value, "--" + dest.replace("_", "-"), getattr(args, "force", False),
+                     directory=kind.startswith("dir"), names=names)
 
 
 START_TIME_HELP = ("stamp of the bag's first sample: an ISO 8601 time (2024-03-14T10:00:00Z; without a zone: "

@@ -1,7 +1,7 @@
 """`furl-twin`: one command, subcommands discovered from furl_twin/cli/cmd_*.py.
 
 Each cmd_<name>.py module defines NAME, HELP, add_arguments(parser) and run(args) -> int, and
-OUTPUTS (option dest -> 'file', 'dir' or 'rrd') if it writes files: those get `--force` and are
+OUTPUTS (option dest -> 'file', 'dir:GLOBS' or 'rrd') if it writes files: those get `--force` and are
 checked before the command runs (never through a symbolic link, never over an existing file
 without --force). Any FurlTwinError (bad config, wind, bag, parameter, argument) becomes one line
 on stderr and exit 2.
