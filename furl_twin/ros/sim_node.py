@@ -94,7 +94,8 @@ NODE_PARAMS: dict[str, tuple[Any, ParameterDescriptor]] = {
     "rate_hz": (100.0, _desc(_D, "Step and publish rate [Hz]", lo=1.0, hi=1000.0)),
     "mode": ("realtime", _desc(_S, "'realtime': wall-clock paced, drift-free; 'fast': as fast as possible, publishing /clock",
                                constraints="one of realtime, fast")),
-    "wind_spec": ("", _desc(_S, "WIND SPEC (e.g. sine:10,3,50); when set the sim makes its own wind and ignores /wind",
+    "wind_spec": ("", _desc(_S, "WIND SPEC (e.g. sine:10,3,50); when set the sim makes its own wind, publishes it on /wind "
+                                "and does not listen to /wind",
                             read_only=False)),
     "wind_max_age_s": (1.0, _desc(_D, "Age after which the held /wind is stale (WARN; the last value is kept) [s]",
                                   lo=0.001, hi=3600.0, read_only=False)),
