@@ -45,7 +45,7 @@ def test_both_cases_together_improve_both_held_out_parts(tmp_path, capsys):
     mse = {SWRT: 0.0, cal: 0.0}
     for bag in BAGS:
         for config in (SWRT, cal):
-            assert main(["compare", bag, "--config", config, "--out", str(tmp_path / "c"), "--json", "--no-rrd",
-                         "--no-bag"]) == 0
+            assert main(["compare", bag, "--config", config, "--out", str(tmp_path / "c"), "--force", "--json",
+                         "--no-rrd", "--no-bag"]) == 0
             mse[config] += json.loads(capsys.readouterr().out)["yaw"]["rmse_deg"] ** 2
     assert mse[cal] < 0.5 * mse[SWRT]

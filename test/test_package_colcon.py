@@ -37,6 +37,12 @@ def workspace(tmp_path_factory):
     r = subprocess.run([str(COLCON), "build", "--base-paths", "src"], cwd=ws, env=env, capture_output=True,
                        text=True, timeout=180)
     assert r.returncode == 0, r.stdout + r.stderr
+    prefix = ws / "install" / "furl_twin"
+    site = next((prefix / "lib").glob("python3*/site-packages"))
+    # the documented step after a build: `ros2 run furl_twin furl-twin compile` caches the installed kernels
+    r = subprocess.run([str(prefix / "lib" / "furl_twin" / "furl-twin"), "compile"], cwd=ws, capture_output=True,
+                       text=True, timeout=300, env=dict(env, AMENT_PREFIX_PATH=str(prefix), PYTHONPATH=str(site)))
+    assert r.returncode == 0 and str(site) in r.stdout, r.stdout + r.stderr
     return ws, env
 
 
@@ -70,4 +76,5 @@ def test_installed_sim_publishes(workspace, tmp_path):
     assert ok, log
     assert code == 0, log
     assert str(prefix / "share" / "furl_twin" / "config" / "paper.yaml") in log  # the installed config, not the repo's
+    assert "compiling the numba kernels" not in log  # cached by the compile step
     assert list(js[-1][1].name) == ["yaw", "furl", "rotor"]
