@@ -55,6 +55,12 @@ def graph(tmp_path_factory):
         assert codes == (0, 0), (own.output()[-2000:], listen.output()[-2000:])
 
 
+def ok_but_for_overruns(level: int, text: str) -> bool:
+    """Status OK, or WARN only for overruns (a loaded machine: the notes after the wind's all say so)."""
+    notes = text.split("; ")[1:]
+    return level == 0 or (level == 1 and bool(notes) and all("overrun" in n for n in notes))
+
+
 def test_topics_rate_and_content(graph):
     js, th, diag, probe = graph["js"], graph["th"], graph["diag"], graph["probe"]
     n0 = len(js)
@@ -79,8 +85,7 @@ def test_topics_rate_and_content(graph):
     assert w.wrench.force.x > 50.0  # ~10 m/s on a 1.1 m rotor: a few hundred N downwind
     assert abs(w.wrench.force.z) < 1e-9 * max(1.0, abs(w.wrench.force.x))
     level, text, kv = status_of(diags[-1][1])
-    notes = text.split("; ")[1:]  # after the wind's; on a loaded machine a period may see overruns (WARN)
-    assert level == 0 or (level == 1 and notes and all("overrun" in n for n in notes)), text
+    assert ok_but_for_overruns(level, text), text
     assert kv["wind_source"] == "wind_spec" and kv["mode"] == "realtime"
     assert float(kv["achieved_rate_hz"]) == pytest.approx(RATE, rel=0.05)
     assert {"stop_contact", "integrator", "physics_dt_s", "wind_age_s", "overruns"} <= set(kv)
@@ -159,7 +164,7 @@ def test_calm_then_wind_then_stale(graph):
     t_stop = time.monotonic()
     assert probe.wait_until(lambda: ldiag[-1][0] > t_stop - 0.05, timeout=3)
     level, text, kv = status_of([m for t, m in ldiag if t <= t_stop + 0.2][-1])
-    assert kv["wind_source"] == "/wind" and level == 0, text
+    assert kv["wind_source"] == "/wind" and ok_but_for_overruns(level, text), text
     assert float(kv["wind_speed_mps"]) == pytest.approx(10.0)
     assert probe.wait_until(lambda: status_of(ldiag[-1][1])[2]["wind_source"] == "/wind stale", timeout=3)
     level, text, kv = status_of(ldiag[-1][1])
