@@ -15,14 +15,9 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from furl_twin.errors import BagError
 from furl_twin.io.bag import msgdefs, qos
 from furl_twin.io.bag._msgdefs_data import DEFINITIONS
+from paths import ROSBAG2
 
-def _shared() -> Path:
-    """shared/ beside the repository (CI's layout), else the workplace's /work/shared."""
-    beside = Path(__file__).resolve().parents[2] / "shared"
-    return beside if beside.is_dir() else Path("/work/shared")
-
-
-REF = _shared() / "reference/rosbag2/topics_and_services/topics_and_services.mcap"
+REF = ROSBAG2 / "topics_and_services" / "topics_and_services.mcap"
 
 
 def _reference_schemas() -> dict[str, str]:
@@ -56,6 +51,7 @@ def _ros_class(msgtype: str):
     return getattr(importlib.import_module(f"{pkg}.{ns}"), name)
 
 
+@pytest.mark.ros
 def test_hashes_equal_what_a_live_ros_graph_reports():
     """A real rclpy publisher of each type advertises exactly the bundled RIHS01 hash."""
     import rclpy

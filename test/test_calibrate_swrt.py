@@ -35,6 +35,7 @@ def test_each_case_alone_improves_its_held_out_part(bag, tmp_path, capsys):
     assert res["train"]["cost_after"] < res["train"]["cost_before"]
 
 
+@pytest.mark.slow
 def test_both_cases_together_improve_both_held_out_parts(tmp_path, capsys):
     res = _calibrate(BAGS, tmp_path, capsys)
     per = res["held_out"]["bags"]
@@ -50,7 +51,7 @@ def test_both_cases_together_improve_both_held_out_parts(tmp_path, capsys):
     mse = {SWRT: 0.0, cal: 0.0}
     for bag in BAGS:
         for config in (SWRT, cal):
-            assert main(["compare", bag, "--config", config, "--out", str(tmp_path / "c"), "--json", "--no-rrd",
-                         "--no-bag"]) == 0
+            assert main(["compare", bag, "--config", config, "--out", str(tmp_path / "c"), "--force", "--json",
+                         "--no-rrd", "--no-bag"]) == 0
             mse[config] += json.loads(capsys.readouterr().out)["yaw"]["rmse_deg"] ** 2
     assert mse[cal] < 0.5 * mse[SWRT]

@@ -12,10 +12,11 @@ from furl_twin.analysis import compare as C
 from furl_twin.cli.main import main
 from furl_twin.io.bag import BagWriter, cdr, open_bag
 from furl_twin.io.config import load_config
+from paths import ROSBAG2
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "config" / "paper.yaml")
-REF = ROOT.parent / "shared" / "reference" / "rosbag2"
+REF = ROSBAG2
 JOINT_KEYS = {"rmse_deg", "bias_deg", "max_abs_deg", "corr", "lag_s"}
 START_NS = 1_700_000_000_000_000_000
 EXACT_DEG = 1e-3  # epoch stamps read as float seconds carry ~0.2 µs: a replay is exact to ~1e-4 deg
@@ -228,7 +229,7 @@ def test_furl_thresholds_options(run_bag, tmp_path, capsys):
                  "--furl-on-deg", "50", "--furl-off-deg", "40"]) == 0
     e = json.loads(capsys.readouterr().out)["events"]
     assert e["threshold_on_deg"] == 50 and e["threshold_off_deg"] == 40
-    assert main(["compare", str(run_bag), "--config", PAPER, "--out", str(tmp_path), "--furl-on-deg", "30",
+    assert main(["compare", str(run_bag), "--config", PAPER, "--out", str(tmp_path), "--force", "--furl-on-deg", "30",
                  "--furl-off-deg", "35"]) == 2
     assert "must be below the onset threshold" in capsys.readouterr().err
     assert math.isfinite(e["threshold_on_deg"])

@@ -1,6 +1,5 @@
 """Generator torque–speed table: the SWRT spd_trq.dat, interpolation, ends, power, errors."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +15,6 @@ SPD_TRQ = SWRT / "SWRT_YFree_VS_EDG01" / "spd_trq.dat"
 RPM = math.pi / 30.0
 
 
-@pytest.mark.skipif(not SPD_TRQ.is_file(), reason="OpenFAST SWRT spd_trq.dat not present")
 def test_swrt_table_reads_and_interpolates():
     p = read_speed_torque_table(SPD_TRQ, efficiency=0.83)
     assert p.speed.size == 53 and p.speed.dtype == np.float64 and p.speed.flags.c_contiguous

@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 pytest.importorskip("rclpy")
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 from mcap.reader import make_reader  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
@@ -18,9 +19,10 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from furl_twin.io.bag import is_complete_mcap, open_bag, recover  # noqa: E402
 from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from paths import ROSBAG2  # noqa: E402
 
 RATE = 200.0
-REFERENCE = Path("/work/shared/reference/rosbag2/topics_and_services/topics_and_services.mcap")
+REFERENCE = ROSBAG2 / "topics_and_services" / "topics_and_services.mcap"
 
 
 def stamp_ns(msg) -> int:
@@ -42,10 +44,14 @@ def runs(tmp_path_factory):
         for p in (killed, split):
             assert p.wait_for_output("recording /rotor/thrust", timeout=40), p.output() + sim.output()
         assert probe.wait_until(lambda: len(seen) > 10, timeout=20), sim.output()
-        time.sleep(3.0)
+        # three seconds of recording: at least three split files and 3 s of ticks seen
+        n0 = len(seen)
+        assert probe.wait_until(lambda: len(list(split_bag.glob("*.mcap"))) >= 3 and len(seen) >= n0 + 3 * RATE,
+                                timeout=60), split.output()
         t_kill = time.time_ns()
         killed.kill()
-        time.sleep(0.6)
+        n_kill = len(seen)  # the other one records on for 0.6 s of ticks
+        assert probe.wait_until(lambda: len(seen) >= n_kill + 0.6 * RATE, timeout=30), sim.output()
         split.signal(signal.SIGTERM)
         split_code = split.wait(timeout=20)
         again = Proc(["record", "-o", str(killed_bag)], env, tmp / "again.log")

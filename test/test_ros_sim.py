@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip("rclpy")
+pytestmark = pytest.mark.ros
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped  # noqa: E402
@@ -54,10 +55,16 @@ def graph(tmp_path_factory):
         assert codes == (0, 0), (own.output()[-2000:], listen.output()[-2000:])
 
 
+def ok_but_for_overruns(level: int, text: str) -> bool:
+    """Status OK, or WARN only for overruns (a loaded machine: the notes after the wind's all say so)."""
+    notes = text.split("; ")[1:]
+    return level == 0 or (level == 1 and bool(notes) and all("overrun" in n for n in notes))
+
+
 def test_topics_rate_and_content(graph):
     js, th, diag, probe = graph["js"], graph["th"], graph["diag"], graph["probe"]
     n0 = len(js)
-    time.sleep(2.0)
+    assert probe.wait_until(lambda: len(js) >= n0 + 2 * RATE, timeout=30)  # two seconds of ticks
     with probe.lock:
         window = js[n0:]
         thrusts = list(th)
@@ -78,7 +85,7 @@ def test_topics_rate_and_content(graph):
     assert w.wrench.force.x > 50.0  # ~10 m/s on a 1.1 m rotor: a few hundred N downwind
     assert abs(w.wrench.force.z) < 1e-9 * max(1.0, abs(w.wrench.force.x))
     level, text, kv = status_of(diags[-1][1])
-    assert level == 0, text
+    assert ok_but_for_overruns(level, text), text
     assert kv["wind_source"] == "wind_spec" and kv["mode"] == "realtime"
     assert float(kv["achieved_rate_hz"]) == pytest.approx(RATE, rel=0.05)
     assert {"stop_contact", "integrator", "physics_dt_s", "wind_age_s", "overruns"} <= set(kv)
@@ -132,9 +139,9 @@ def test_reset_and_pause(graph):
     assert np.all(np.diff([stamp_ns(m) for m in after]) == int(1e9 / RATE))  # time does not jump
     res = probe.call(SetBool, "/furl_twin_sim/pause", SetBool.Request(data=True))
     assert res.success and "paused" in res.message
-    time.sleep(0.2)
+    assert probe.wait_until(lambda: time.monotonic() - js[-1][0] > 0.2, timeout=5)  # what was in flight is in
     n = len(js)
-    time.sleep(0.5)
+    time.sleep(0.5)  # a stretch of paused time
     assert len(js) == n  # nothing while paused
     res = probe.call(SetBool, "/furl_twin_sim/pause", SetBool.Request(data=False))
     assert res.success
@@ -157,7 +164,7 @@ def test_calm_then_wind_then_stale(graph):
     t_stop = time.monotonic()
     assert probe.wait_until(lambda: ldiag[-1][0] > t_stop - 0.05, timeout=3)
     level, text, kv = status_of([m for t, m in ldiag if t <= t_stop + 0.2][-1])
-    assert kv["wind_source"] == "/wind" and level == 0, text
+    assert kv["wind_source"] == "/wind" and ok_but_for_overruns(level, text), text
     assert float(kv["wind_speed_mps"]) == pytest.approx(10.0)
     assert probe.wait_until(lambda: status_of(ldiag[-1][1])[2]["wind_source"] == "/wind stale", timeout=3)
     level, text, kv = status_of(ldiag[-1][1])

@@ -11,7 +11,6 @@ momentum correction, shear and blade flexibility, which this steady aligned BEM 
 Tolerance: 5 % on every instant, 4 % on the mean.
 """
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,9 +18,6 @@ import pytest
 from furl_twin.io.airfoil import read_openfast_rotor
 from furl_twin.model.rotor import bem_solve
 from paths import SWRT
-
-
-pytestmark = pytest.mark.skipif(not SWRT.is_dir(), reason="OpenFAST SWRT reference files not present")
 
 
 def _case(name):

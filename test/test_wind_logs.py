@@ -5,8 +5,6 @@ import weio
 
 from furl_twin.errors import WindError
 from furl_twin.io.windlog import load_wind_log, read_csv_wind, read_openfast_wind
-
-
 from paths import ROSBAG2, SWRT
 
 CASES = [("SWRT_YFree_VS_EDC01", "EDC_01NR.wnd"), ("SWRT_YFree_VS_EDG01", "EOG_01_R.wnd")]

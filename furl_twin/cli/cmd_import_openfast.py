@@ -4,6 +4,7 @@ from __future__ import annotations
 NAME = "import-openfast"
 ORDER = 60
 HELP = "turn an OpenFAST furling-turbine deck (.fst) into a furl_twin config"
+OUTPUTS = {"output": "file"}
 DESCRIPTION = """Read an OpenFAST deck (.fst and the ElastoDyn, furl, AeroDyn, tail fin, blade, airfoil,
 ServoDyn, spd_trq.dat and InflowWind files it names) and write a furl_twin config (geometry
 parametrization 'points', OpenFAST's NacYaw/TailFurl zero and sign) with a comment per value
@@ -11,7 +12,7 @@ saying where it came from. The data files the config needs (blade table, airfoil
 polar, generator table) go to a folder named like the YAML, beside it (YAML config/swrt.yaml ->
 config/swrt/).
 
-example: furl-twin import-openfast ../shared/reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml"""
+example: furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o out/swrt.yaml"""
 
 
 def add_arguments(p) -> None:
@@ -31,13 +32,14 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from pathlib import Path
 
-    from furl_twin.cli.common import ArgError
+    from furl_twin.cli.common import ArgError, check_output
     from furl_twin.io.config import load_config
     from furl_twin.io.openfast import default_rotor_aero, import_openfast, own_output
 
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise ArgError(f"-o {args.output}: the config must be a .yaml or .yml file")
+    check_output(out.parent / out.stem, "data folder", args.force, directory=True)  # all of it is the import's
     aero = default_rotor_aero(args.fst) if args.rotor_aero == "auto" else args.rotor_aero
     if args.fit_hub_moments and aero != "skewed_bem":
         raise ArgError("--fit-hub-moments: needs rotor aerodynamics 'skewed_bem' (--rotor-aero skewed_bem)")

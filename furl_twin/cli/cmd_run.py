@@ -2,16 +2,19 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from furl_twin.cli.common import add_config, add_wind, add_window, positive_float, print_json
+from furl_twin.cli import common
+from furl_twin.cli.common import add_config, add_wind, add_window, positive_float, print_json, replace_existing
 from furl_twin.model import params as P
 
 NAME = "run"
 ORDER = 10
 HELP = "run the twin offline and print a summary"
+OUTPUTS = {"out": "file", "csv": "file", "rerun": "rrd"}
 
 
 def add_arguments(p) -> None:
@@ -24,6 +27,8 @@ def add_arguments(p) -> None:
                    help="output (and wind sampling) rate (default 100 Hz)")
     p.add_argument("--out", metavar="FILE.mcap", help="write the run as an MCAP bag (project bag layout; a log "
                    "wind with absolute times, e.g. a time-stamped log or a bag, keeps them: t = 0 is its start)")
+    p.add_argument("--start-time", type=common.start_time_ns, default=None, metavar="TIME",
+                   help=common.START_TIME_HELP.replace("(default: 0,", "(default: a time-stamped wind log's start, else 0,"))
     p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
@@ -57,27 +62,31 @@ def write_csv(path: str, out, j: int = 0) -> None:
 
 
 def write_bag(path: str, out, axis: np.ndarray, j: int = 0, start_time_ns: int = 0) -> None:
-    """Turbine j's run as a bag stamped start_time_ns + t."""
-    from furl_twin.io.bag import write_run_bag
+    """Turbine j's run as a bag: the values the live sim node publishes (furl_twin.io.bag.layout)."""
+    from furl_twin.io.bag import layout, write_run_bag
+    from furl_twin.model.frames import rotor_frame
 
-    rotor = out.rotor_speed[:, j]
-    write_run_bag(path, out.t, out.wind[:, j], out.yaw[:, j], out.furl[:, j], out.yaw_rate[:, j], out.furl_rate[:, j],
-                  out.yaw_moment[:, j], out.furl_moment[:, j], thrust_xyz=thrust_in_rotor_frame(out, axis, j),
-                  rotor_angle=out.rotor_angle[:, j], rotor_speed=rotor, start_time_ns=start_time_ns)
+    d = out.data[:, j]
+    pos, vel, eff = layout.joint_state_values(d)
+    force, torque = layout.wrench_values(d, rotor_frame(axis))
+    write_run_bag(path, out.t, out.wind[:, j], pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1], eff[:, 0], eff[:, 1],
+                  thrust_xyz=force, rotor_angle=pos[:, 2], rotor_speed=vel[:, 2], rotor_effort=eff[:, 2],
+                  thrust_torque=torque, start_time_ns=start_time_ns)
 
 
-def start_time_ns(wind) -> int:
-    """The bag's stamp of t = 0: a log wind's absolute start (`epoch_s`), else 0."""
+def log_start_ns(wind) -> int:
+    """The bag's stamp of t = 0 when --start-time is not given: a log wind's absolute start
+    (`epoch_s`), else 0."""
     epoch = getattr(wind, "epoch_s", None)
     return 0 if epoch is None else int(round(epoch * 1e9))
 
 
 def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
     """Rotor force of turbine j in frame `rotor` (see frames.rotor_frame), from its N components."""
+    from furl_twin.io.bag import layout
     from furl_twin.model.frames import rotor_frame
 
-    f = np.column_stack([out.force_x[:, j], out.force_y[:, j], out.force_z[:, j]])
-    return f @ rotor_frame(axis).T
+    return layout.wrench_values(out.data[:, j], rotor_frame(axis))[0]
 
 
 def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -> str:
@@ -95,9 +104,12 @@ def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -
 def run(args) -> int:
     from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.sim import kernels
     from furl_twin.sim.runner import run as run_twin
     from furl_twin.sim.twin import Twin
 
+    if not kernels.cached():
+        print(f"furl-twin run: {kernels.COMPILE_NOTICE} ...", file=sys.stderr, flush=True)
     spec = load_config(args.config)
     wind = parse_wind_spec(args.wind, duration_s=args.duration, t_from=args.t_from, t_to=args.t_to)
     twin = Twin(spec)
@@ -113,11 +125,10 @@ def run(args) -> int:
 
         s["wind_start"] = epoch_text(wind.epoch_s)
     if args.out:
-        if Path(args.out).exists():
-            from furl_twin.errors import BagError
-
-            raise BagError(f"--out {args.out}: file exists (furl-twin never overwrites a bag)")
-        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start_time_ns(wind))
+        if args.force:
+            replace_existing(args.out)
+        start = args.start_time if args.start_time is not None else log_start_ns(wind)
+        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start)
         s["bag"] = str(Path(args.out).resolve())
     if args.csv:
         write_csv(args.csv, r.out)
@@ -129,7 +140,8 @@ def run(args) -> int:
     else:
         f = s["final"]
         print(f"furl-twin run: {spec.values['name']} in {args.wind} for {s['sim_time_s']:.1f} s "
-              f"({s['realtime_factor']:.0f}x real time, physics step {twin.dt * 1e3:.2f} ms)")
+              f"({s['realtime_factor']:.0f}x real time, physics step {twin.dt * 1e3:.2f} ms; "
+              f"kernels loaded in {s['compile_time_s']:.1f} s before)")
         print(f"  final: yaw {f['yaw_deg']:.2f} deg, furl {f['furl_deg']:.2f} deg, yaw error {f['yaw_error_deg']:.2f} deg,"
               f" wind {f['wind_speed_mps']:.2f} m/s")
         print(f"  max furl {s['max_furl_deg']:.2f} deg, max |yaw error| {s['max_abs_yaw_error_deg']:.2f} deg")

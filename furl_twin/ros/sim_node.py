@@ -17,7 +17,9 @@ Modes (parameter `mode`, fixed at start):
 Per tick k (sim time t_k = k/rate_hz): take the wind, publish the state at t_k, advance one
 interval holding that wind (as the offline runner does). Wind from /wind is held with its age:
 older than `wind_max_age_s` it is stale (WARN, the last value is kept); before the first message
-the air is calm (WARN). Non-finite or implausible wind messages are refused and counted; a step
+the air is calm (WARN). With `wind_spec` the sim makes its own wind and publishes it on /wind
+(stamped with the tick, as the wind node does), so a bag of it has the whole layout; /wind is
+then not an input. Non-finite or implausible wind messages are refused and counted; a step
 whose result is not finite is undone (ERROR), so the node never publishes NaN.
 """
 from __future__ import annotations
@@ -47,6 +49,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from furl_twin import schema
 from furl_twin.errors import ConfigError, FurlTwinError, ParameterError
+from furl_twin.io.bag import layout
 from furl_twin.model import params as P
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
@@ -61,11 +64,6 @@ LOCKSTEP_RETRY_S = 0.05
 SWITCH_INTERVAL_S = 0.0005
 COL = {name: i for i, name in enumerate(OUT_NAMES)}
 OK, WARN, ERROR = 0, 1, 2  # DiagnosticStatus levels
-#: output columns of the JointState position, velocity and effort of joints yaw, furl, rotor
-JS_COLS = tuple([COL[a], COL[b], COL[c]] for a, b, c in (("yaw", "furl", "rotor_angle"),
-                                                         ("yaw_rate", "furl_rate", "rotor_speed"),
-                                                         ("yaw_moment", "furl_moment", "rotor_torque")))
-FORCE_COLS = [COL["force_x"], COL["force_y"], COL["force_z"]]
 
 
 def _wrap(a: float) -> float:
@@ -96,7 +94,8 @@ NODE_PARAMS: dict[str, tuple[Any, ParameterDescriptor]] = {
     "rate_hz": (100.0, _desc(_D, "Step and publish rate [Hz]", lo=1.0, hi=1000.0)),
     "mode": ("realtime", _desc(_S, "'realtime': wall-clock paced, drift-free; 'fast': as fast as possible, publishing /clock",
                                constraints="one of realtime, fast")),
-    "wind_spec": ("", _desc(_S, "WIND SPEC (e.g. sine:10,3,50); when set the sim makes its own wind and ignores /wind",
+    "wind_spec": ("", _desc(_S, "WIND SPEC (e.g. sine:10,3,50); when set the sim makes its own wind, publishes it on /wind "
+                                "and does not listen to /wind",
                             read_only=False)),
     "wind_max_age_s": (1.0, _desc(_D, "Age after which the held /wind is stale (WARN; the last value is kept) [s]",
                                   lo=0.001, hi=3600.0, read_only=False)),
@@ -201,7 +200,10 @@ class SimNode(Node):
         self.busy_wait_s = float(own["busy_wait_s"])
 
         from furl_twin.io.config import build_spec
+        from furl_twin.sim import kernels
 
+        if not kernels.cached():
+            self.get_logger().info(kernels.COMPILE_NOTICE)
         values, self.config_source = RP.initial_values(own["config"], RP.overrides_of(self))
         self.spec = build_spec(values, source=self.config_source)
         self.twin = Twin(self.spec, n=self.n)
@@ -265,6 +267,13 @@ class SimNode(Node):
             self.create_subscription(Vector3Stamped, topic(i, "wind"), self._wind_cb(i), qos_wind,
                                      callback_group=self._wind_group, event_callbacks=sub_events)
             for i in range(self.n)]
+        self._topic, self._tap = topic, tap
+        self._pub_wind: list = []  # /wind of the sim's own wind (wind_spec), made when first needed
+        self._pk_wind = M.vector3_packer(["world"] * self.n)
+        self._wind_vec = self._pk_wind.view("vector")
+        self._wind_vec[...] = 0.0
+        if self._sources is not None:
+            self._ensure_wind_outlets()
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
 
@@ -322,8 +331,25 @@ class SimNode(Node):
         base = parse_wind_spec(spec, duration_s=self.duration_s or None, variant_offset_s=self.fleet_offset_s)
         return [base.variant(i) for i in range(self.n)]
 
+    def _ensure_wind_outlets(self) -> None:
+        """Publishers of /wind for the sim's own wind (not with an in-process wind node, which publishes it)."""
+        if self._pub_wind or self._wind_link is not None:
+            return
+        self._pub_wind = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, self._topic(i, "wind"), self.qos_out,
+                                   self._tap, self.n > 1) for i in range(self.n)]
+
+    def _publish_own_wind(self, stamp_ns: int, wind: np.ndarray) -> None:
+        """Publish the own wind held over the tick at stamp_ns on /wind, as a wind node would (lock held)."""
+        self._pk_wind.stamp(stamp_ns)
+        self._wind_vec[:, :2] = wind
+        rows = self._pk_wind.rows
+        for i, o in enumerate(self._pub_wind):
+            o.send(rows[i].tobytes(), stamp_ns)
+
     def _wind_cb(self, i: int):
         def cb(msg: Vector3Stamped) -> None:
+            if self._sources is not None:
+                return  # making its own wind (and publishing it on /wind): the topic is not an input now
             x, y = msg.vector.x, msg.vector.y
             w = self._winds[i]
             with self._cond:
@@ -397,6 +423,8 @@ class SimNode(Node):
                 self._set_priority()
                 self._loop_realtime()
         except Exception as e:  # the step thread must not die silently: say why and stop the process
+            if self._stop.is_set() and not self.context.ok():
+                return  # the process is shutting down under the last tick
             self.error = f"stepping stopped: {type(e).__name__}: {e}"
             self.get_logger().fatal(self.error)
         finally:
@@ -420,9 +448,12 @@ class SimNode(Node):
         """Wait (bounded) for `wait_subscribers` on every output and, in fast lockstep, for the wind source."""
         deadline = time.monotonic() + self.start_timeout_s
         outputs = self._pub_js + self._pub_th + ([self._pub_clock] if self._pub_clock else [])
+        own = 1 if self._subs else 0  # the sim's own /wind subscription matches its /wind publisher
 
         def ready() -> bool:
             if any(p.get_subscription_count() < self.wait_subscribers for p in outputs):
+                return False
+            if any(p.get_subscription_count() < self.wait_subscribers + own for p in self._pub_wind):
                 return False
             if self.mode == "fast" and self._sources is None and self._wind_link is None and self.lockstep:
                 if any(s.get_publisher_count() < 1 for s in self._subs) or self._pub_clock.get_subscription_count() < 1:
@@ -443,6 +474,8 @@ class SimNode(Node):
         in the slack before the next tick, so they never delay the state)."""
         wind = self._wind_for(k, stamp)
         self._publish_state(stamp, wind)
+        if self._sources is not None and self._pub_wind:
+            self._publish_own_wind(stamp, wind)
         t = self._sim_time(k)
         self._diag_pending.extend((i, stamp, t) for i in self._diag_due(k))
         if n_steps is not None and k >= n_steps:
@@ -554,11 +587,8 @@ class SimNode(Node):
         th = self._pk_th.rows
         self._pk_js.stamp(stamp_ns)
         self._pk_th.stamp(stamp_ns)
-        for view, cols in zip(self._js_views, JS_COLS):
-            view[...] = d[:, cols]
-        # rotor force from nacelle-frame components to frame `rotor` (rows: its axes in N)
-        np.einsum("nij,nj->ni", self._rotor_frames, d[:, FORCE_COLS], out=self._th_view[:, :3])
-        self._th_view[:, 3] = d[:, COL["rotor_torque"]]
+        layout.fill_joint_state(d, *self._js_views)
+        layout.fill_wrench(d, self._rotor_frames, self._th_view[:, :3], self._th_view[:, 3:])
         for i in range(self.n):
             self._pub_js[i].send(js[i].tobytes(), stamp_ns)
             self._pub_th[i].send(th[i].tobytes(), stamp_ns)
@@ -701,6 +731,8 @@ class SimNode(Node):
                     self.twin.set_params(changes)
                     self._update_rotor_frames()
                 if new_sources is not None:
+                    if new_sources:
+                        self._ensure_wind_outlets()
                     self._sources = new_sources or None
                     self.wind_spec = own["wind_spec"]
                 if "wind_max_age_s" in own:
@@ -714,7 +746,8 @@ class SimNode(Node):
     # ================================================================= introspection
     def outlets(self) -> list:
         """Every topic this node publishes (messages.Outlet)."""
-        return self._pub_js + self._pub_th + self._pub_diag + ([self._pub_clock] if self._pub_clock else [])
+        return (self._pub_js + self._pub_th + self._pub_diag + self._pub_wind
+                + ([self._pub_clock] if self._pub_clock else []))
 
     def status(self) -> dict[str, Any]:
         """Counters for benchmarks and `furl-twin up`'s summary."""

@@ -21,7 +21,10 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def pick_domain_id() -> int:
-    """A ROS domain id in [1, 100] for this run (random, so parallel runs rarely share one)."""
+    """The exported ROS_DOMAIN_ID if there is one, else a random id in [1, 100] (parallel runs rarely share one)."""
+    given = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if given.isdigit():
+        return int(given)
     return random.Random(os.getpid() ^ time.time_ns()).randint(1, 100)
 
 
@@ -75,6 +78,22 @@ class Proc:
             if self.p.poll() is not None:
                 return text in self.output()
             time.sleep(0.05)
+        return False
+
+    def wait_signal_handlers(self, timeout: float = 20.0) -> bool:
+        """Wait until the process catches SIGTERM (Linux: /proc/PID/status SigCgt), i.e. its first
+        line ran and `furl_twin.signals` is installed; False if it exits or the time runs out."""
+        bit = 1 << (signal.SIGTERM - 1)
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and self.p.poll() is None:
+            try:
+                with open(f"/proc/{self.p.pid}/status") as f:
+                    caught = next((int(line.split()[1], 16) for line in f if line.startswith("SigCgt:")), 0)
+            except OSError:
+                caught = 0
+            if caught & bit:
+                return True
+            time.sleep(0.002)
         return False
 
     def signal(self, sig: int) -> None:
