@@ -20,13 +20,22 @@ from furl_twin.ros.testing import Proc, isolated_env, pick_domain_id  # noqa: E4
 from furl_twin.sim.runner import run  # noqa: E402
 from furl_twin.sim.twin import Twin  # noqa: E402
 
-SPEC = "sine:11,4,6"
+from paths import SWRT  # noqa: E402
+
+# a sine, and a wind file with 8° upflow: its vertical wind must cross DDS to the kernel too
+SPECS = ["sine:11,4,6", f"log:{SWRT / 'SWRT' / 'Wind' / 'EOG_01_R.wnd'}"]
 RATE = 100.0
 DURATION = 12.0
 
 
+@pytest.fixture(scope="module", params=SPECS, ids=["sine", "wnd_upflow"])
+def spec(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def replay(tmp_path_factory):
+def replay(tmp_path_factory, spec):
+    SPEC = spec
     tmp = tmp_path_factory.mktemp("replay")
     env = isolated_env(tmp, pick_domain_id())
     bag = tmp / "replay.mcap"
@@ -45,9 +54,9 @@ def replay(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def offline():
+def offline(spec):
     twin = Twin(load_config())
-    return run(twin, parse_wind_spec(SPEC), DURATION, rate_hz=RATE).out
+    return run(twin, parse_wind_spec(spec), DURATION, rate_hz=RATE).out
 
 
 def read_rosbags(bag):
@@ -72,9 +81,12 @@ def test_replay_matches_offline_run(replay, offline):
     assert np.max(np.abs(furl - offline.furl[:, 0])) <= 1e-9
     assert np.ptp(offline.yaw[:, 0]) > 0.05  # the wind moved the turbine: the comparison means something
     # the wind the sim held over each interval is the one the bag recorded at its start
-    wind = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: (m.vector.x, m.vector.y) for _, m, _ in got["/wind"]}
+    wind = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: (m.vector.x, m.vector.y, m.vector.z)
+            for _, m, _ in got["/wind"]}
     w = np.array([wind[s] for s in stamps[:-1]])
-    assert np.max(np.abs(w - offline.wind[1:, 0])) <= 1e-12
+    assert np.max(np.abs(w[:, :2] - offline.wind[1:, 0])) <= 1e-12
+    assert np.max(np.abs(w[:, 2] - offline.wind_z[1:, 0])) <= 1e-12
+    assert np.max(np.abs(offline.wind_z)) > 1.0 or np.all(offline.wind_z == 0.0)  # the upflow file has ~1.7 m/s
     # sim time: log times come from /clock, which the bag holds too
     clock = [m.clock.sec * 10**9 + m.clock.nanosec for _, m, _ in got["/clock"]]
     assert sorted(set(clock)) == stamps.tolist()

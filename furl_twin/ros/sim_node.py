@@ -125,11 +125,11 @@ NODE_PARAMS: dict[str, tuple[Any, ParameterDescriptor]] = {
 class _Wind:
     """Wind state of one turbine as the sim holds it."""
 
-    xy: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    xy: np.ndarray = field(default_factory=lambda: np.zeros(3))  # ENU m/s, z the vertical wind
     received: int = 0
     rejected: int = 0
     last_rx: float | None = None  # monotonic (realtime) or sim time (fast) of the last accepted message
-    samples: dict[int, np.ndarray] = field(default_factory=dict)  # stamp ns -> xy (fast lockstep)
+    samples: dict[int, np.ndarray] = field(default_factory=dict)  # stamp ns -> wind (fast lockstep)
     order: deque = field(default_factory=lambda: deque(maxlen=256))
 
 
@@ -228,7 +228,7 @@ class SimNode(Node):
         self._paused = False
         self._fresh = True  # the state was (re)set: compute its loads before publishing
         self._out_row: np.ndarray | None = None  # (n, NOUT) state and loads at the current tick
-        self._wind_used = np.zeros((self.n, 2))
+        self._wind_used = np.zeros((self.n, 3))
         self.k = 0
         self._stop = threading.Event()
         self.finished = threading.Event()
@@ -298,7 +298,7 @@ class SimNode(Node):
     def _warm_up(self) -> None:
         """Load the compiled kernels (numba cache) now, so the first ticks are on time."""
         x, t = self.twin.x.copy(), self.twin.t
-        w = np.zeros((self.n, 2))
+        w = np.zeros((self.n, 3))
         w[:, 0] = 8.0
         initial_outputs(self.twin, w)
         self.twin.advance(w[None], self.period, parallel=False)
@@ -341,7 +341,7 @@ class SimNode(Node):
     def _publish_own_wind(self, stamp_ns: int, wind: np.ndarray) -> None:
         """Publish the own wind held over the tick at stamp_ns on /wind, as a wind node would (lock held)."""
         self._pk_wind.stamp(stamp_ns)
-        self._wind_vec[:, :2] = wind
+        self._wind_vec[...] = wind
         rows = self._pk_wind.rows
         for i, o in enumerate(self._pub_wind):
             o.send(rows[i].tobytes(), stamp_ns)
@@ -350,13 +350,13 @@ class SimNode(Node):
         def cb(msg: Vector3Stamped) -> None:
             if self._sources is not None:
                 return  # making its own wind (and publishing it on /wind): the topic is not an input now
-            x, y = msg.vector.x, msg.vector.y
+            x, y, z = msg.vector.x, msg.vector.y, msg.vector.z
             w = self._winds[i]
             with self._cond:
-                if not (math.isfinite(x) and math.isfinite(y)) or math.hypot(x, y) > WIND_LIMIT_MPS:
+                if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)) or math.hypot(x, y, z) > WIND_LIMIT_MPS:
                     w.rejected += 1
                     return
-                xy = np.array([x, y])
+                xy = np.array([x, y, z])
                 w.xy = xy
                 w.received += 1
                 if self.mode == "fast":
@@ -378,10 +378,10 @@ class SimNode(Node):
         return int(round(k * 1e9 / self.rate_hz))
 
     def _wind_for(self, k: int, stamp_ns: int) -> np.ndarray:
-        """The wind (n, 2) to hold over interval k, which starts at stamp_ns (lock held)."""
+        """The wind (n, 3) to hold over interval k, which starts at stamp_ns (lock held)."""
         t = self._sim_time(k)
         if self._sources is not None:
-            return np.stack([np.asarray(s.velocity(t), dtype=float).reshape(2) for s in self._sources])
+            return np.stack([np.asarray(s.velocity3(t), dtype=float).reshape(3) for s in self._sources])
         if self._wind_link is not None:
             xy = self._wind_link.sample(t, stamp_ns)
             for w, v in zip(self._winds, xy):
@@ -612,7 +612,7 @@ class SimNode(Node):
         if age > self.wind_max_age_s:
             return (WARN, "/wind stale",
                     f"/wind stale: last message {age:.2f} s ago (limit {self.wind_max_age_s:g} s), holding "
-                    f"{math.hypot(*w.xy):.2f} m/s", age)
+                    f"{math.hypot(*w.xy[:2]):.2f} m/s", age)
         return OK, "/wind", "/wind fresh", age
 
     def _flush_diagnostics(self, before: float | None) -> None:
@@ -674,7 +674,7 @@ class SimNode(Node):
             "overruns": str(s.overruns), "overruns_last_period": str(lp["overruns"]), "slips": str(s.slips),
             "lateness_p99_ms": lp["lateness_p99_ms"], "lateness_max_ms": lp["lateness_max_ms"],
             "wind_source": source, "wind_age_s": "" if age is None else f"{age:.3f}",
-            "wind_speed_mps": f"{math.hypot(*wxy):.3f}",
+            "wind_speed_mps": f"{math.hypot(wxy[0], wxy[1]):.3f}",
             "wind_direction_deg": f"{(270.0 - math.degrees(math.atan2(wxy[1], wxy[0]))) % 360.0:.2f}",
             "wind_messages": str(self._winds[i].received), "wind_rejected": str(self._winds[i].rejected),
             "lockstep_timeouts": str(s.lockstep_timeouts),

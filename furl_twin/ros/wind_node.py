@@ -130,7 +130,6 @@ class WindNode(Node):
 
     def _publish(self, stamp_ns: int, t: float) -> np.ndarray:
         v3 = self.velocity3(t)
-        v = v3[:, :2]
         self._pack.stamp(stamp_ns)
         self._vec[...] = v3
         rows = self._pack.rows
@@ -140,7 +139,7 @@ class WindNode(Node):
         if self.first_stamp is None:
             self.first_stamp = stamp_ns
         self.last_stamp = stamp_ns
-        return v
+        return v3
 
     def status(self) -> dict:
         """Samples published (each on every wind topic) and their first and last stamps."""
@@ -149,7 +148,7 @@ class WindNode(Node):
                     "last_stamp_ns": self.last_stamp}
 
     def sample(self, t: float, stamp_ns: int) -> np.ndarray:
-        """(n, 2) wind at node time t, published stamped stamp_ns (the linked sim's tick)."""
+        """(n, 3) wind (z up) at node time t, published stamped stamp_ns (the linked sim's tick)."""
         with self._lock:
             return self._publish(stamp_ns, t)
 

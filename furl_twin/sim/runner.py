@@ -55,13 +55,14 @@ def sample_times(duration: float, rate_hz: float) -> np.ndarray:
 
 
 def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
-    """The t = 0 sample: the state and the loads before any step (wind0: 2 or 3 components)."""
-    w = np.zeros(3)
-    w[:np.size(wind0)] = np.ravel(wind0)
-    _, aux = twin.derivatives(twin.x, np.array(np.broadcast_to(w, (twin.n, 3))))  # writable: the warmed kernel
+    """The t = 0 sample: the state and the loads before any step (wind0: (k,) for every turbine or
+    (n, k), k = 2 or 3 components)."""
+    w0 = np.asarray(wind0, dtype=float)
+    w = np.zeros((twin.n, 3))
+    w[:, :w0.shape[-1]] = w0  # writable and contiguous: the warmed kernel's signature
+    _, aux = twin.derivatives(twin.x, w)
     data = np.concatenate([twin.x, aux], axis=1)[None, :, :]
-    return Outputs(t=np.array([twin.t]), data=data, wind=np.broadcast_to(w[:2], (1, twin.n, 2)).copy(),
-                   wind_z=np.full((1, twin.n), w[2]))
+    return Outputs(t=np.array([twin.t]), data=data, wind=w[None, :, :2].copy(), wind_z=w[None, :, 2].copy())
 
 
 def sample_wind(wind, t: np.ndarray) -> np.ndarray:
