@@ -9,9 +9,8 @@
    against OpenFAST; scores FAST v7 (Test15/Test16.out) against OpenFAST the same way.
 2. Splits OpenFAST's rotor yaw moment at the initial steady state (hub loads turned into the
    non-rotating frame with the azimuth from the tip-clearance minima) and sets the twin's beside it.
-3. Steady winds 4..24 m/s and a slow up/down ramp: no OpenFAST results exist for them, so the twin
-   is checked against itself (quasi-static ramp = steady curve, trends with wind speed).
-Writes docs/figures/openfast_*.png and prints Markdown tables.
+Steady and ramped winds that furl the SWRT are scripts/validate_furling.py's (OpenFAST v5 runs).
+Writes docs/figures/openfast_edg01.png, openfast_edc01.png and prints Markdown tables.
 """
 from __future__ import annotations
 
@@ -60,85 +59,49 @@ def score_case(spec, swrt: Path, case: str, test: str) -> dict:
 
 
 def hub_yaw_moment_split(swrt: Path, spec) -> dict:
-    """OpenFAST's rotor yaw moment at EDG01's first sample, by source (N·m), and the twin's."""
+    """OpenFAST's rotor yaw moment over EDG01's first revolution, by source (N·m), and the twin's
+    at the same state (hub loads in the non-rotating shaft frame: furl_twin.analysis.hub_moments)."""
+    from furl_twin.analysis.hub_moments import shaft_frame_moments
     from furl_twin.sim.twin import OUT_NAMES, Twin
 
     raw = read_output(case_files(swrt, "EDG01", "Test15")[0])
-    c, t = raw.channels, raw.t
-    om = c["RotSpeed"] / RPM
-    az = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t))])
-    tc = c["TipClrnc1"]
-    idx = [i for i in range(1, t.size - 1) if tc[i] < tc[i - 1] and tc[i] <= tc[i + 1] and tc[i] < np.median(tc)]
-    phase = float(np.angle(np.mean(np.exp(1j * (math.pi - az[idx])))))  # blade 1 down at the minima
-    psi = az + phase
-    cs, sn = np.cos(psi), np.sin(psi)
-    fys = cs * c["RtAeroFyh"] - sn * c["RtAeroFzh"]
-    fzs = sn * c["RtAeroFyh"] + cs * c["RtAeroFzh"]
-    mzs = sn * c["RtAeroMyh"] + cs * c["RtAeroMzh"]
+    c = raw.channels
+    hm = shaft_frame_moments(raw)
+    i = hm["n"] // 2 + 1  # the mean over the first whole revolution
     v = spec.values
     tilt = math.radians(v["shaft_tilt_deg"])
     rx, ry = v["rotor_x"], v["rotor_y"]
-    n = int(round(2 * math.pi / om[0] / (t[1] - t[0])))  # one revolution from the first sample
-    sl = slice(0, n)
     of = {
-        "thrust x lateral offset": float(np.mean(-ry * c["RtAeroFxh"][sl] * math.cos(tilt))),
-        "in-plane side force x overhang": float(np.mean(rx * fys[sl] - ry * fzs[sl] * math.sin(-tilt))),
-        "skewed-wake hub moment": float(np.mean(mzs[sl] * math.cos(tilt))),
-        "shaft torque on the tilted shaft": float(np.mean(c["RtAeroMxh"][sl] * math.sin(tilt))),
+        "thrust x lateral offset": float(-ry * np.mean(c["RtAeroFxh"][:hm["n"]]) * math.cos(tilt)),
+        "in-plane side force x overhang": float(rx * hm["fy"][i]),
+        "in-plane hub moment (skewed wake, blade asymmetry)": float(hm["mz"][i] * math.cos(tilt)),
+        "shaft torque on the tilted shaft": float(np.mean(c["RtAeroMxh"][:hm["n"]]) * math.sin(tilt)),
     }
     of["total"] = sum(of.values())
-    twin = Twin(spec)
-    x = np.array([[math.radians(c["NacYawP"][0]), math.radians(c["TailFurlP"][0]), 0.0, 0.0, om[0], 0.0]])
-    w = np.array([[c["Wind1VelX"][0], c["Wind1VelY"][0]]])
-    _, aux = twin.derivatives(x, w)
-    a = dict(zip(OUT_NAMES[6:], aux[0]))
-    twin0 = Twin(spec.with_values(a_shift=0.0))
-    _, aux0 = twin0.derivatives(x, w)
-    a0 = dict(zip(OUT_NAMES[6:], aux0[0]))
+    s0 = output_series(raw)
+    x = np.array([[s0.yaw[0], s0.furl[0], 0.0, 0.0, s0.rotor_speed[0], 0.0]])
+    w = np.array([[s0.wind_xy[0, 0], s0.wind_xy[0, 1], 0.0 if s0.wind_z is None else s0.wind_z[0]]])
+
+    def rotor(**changes):
+        _, aux = Twin(spec.with_values(**changes) if changes else spec).derivatives(x, w)
+        return dict(zip(OUT_NAMES[6:], aux[0]))
+
+    a = rotor()
+    total = float(a["yaw_moment_rotor"])
     gen_tilt = float(a["generator_torque"] * math.sin(tilt))
+    skewed = v["rotor_aero"] == "skewed_bem"
+    inplane = total - float(rotor(**({"skew_yaw_gain_wake": 0.0, "skew_yaw_gain_asymmetry": 0.0} if skewed
+                                     else {"a_shift": 0.0}))["yaw_moment_rotor"])
+    side = total - float(rotor(skew_inplane_force_gain=0.0)["yaw_moment_rotor"]) if skewed else 0.0
     tw = {
-        "thrust x lateral offset": float(a0["yaw_moment_rotor"] - gen_tilt),
-        "in-plane side force x overhang": 0.0,
-        "skewed-wake hub moment": float(a["yaw_moment_rotor"] - a0["yaw_moment_rotor"]),
+        "thrust x lateral offset": total - gen_tilt - inplane - side,
+        "in-plane side force x overhang": side,
+        "in-plane hub moment (skewed wake, blade asymmetry)": inplane,
         "shaft torque on the tilted shaft": gen_tilt,
     }
     tw["total"] = sum(tw.values())
     return {"openfast": of, "twin": tw, "twin_vane": float(a["yaw_moment_vane"]), "aero_thrust": float(c["RtAeroFxh"][0]),
             "twin_thrust": float(a["thrust"]), "yaw_deg": float(c["NacYawP"][0])}
-
-
-def steady_sweep(spec, speeds: np.ndarray, duration: float = 120.0, rate: float = 50.0) -> dict:
-    """Twin at constant winds (batch of turbines): mean of the last 20 s."""
-    from furl_twin.sim.twin import Twin
-
-    n = speeds.size
-    twin = Twin(spec, n=n)
-    twin.set_state(yaw=0.0, furl=math.radians(spec.values["furl_lower_deg"]))
-    steps = int(duration * rate)
-    w = np.zeros((steps, n, 2))
-    w[:, :, 0] = speeds[None, :]
-    out = twin.advance(w, 1.0 / rate)
-    last = slice(steps - int(20 * rate), steps)
-    return {"v": speeds, "yaw_err": np.degrees(out.yaw_error[last].mean(axis=0)),
-            "yaw_err_std": np.degrees(out.yaw_error[last].std(axis=0)),
-            "furl": np.degrees(out.furl[last].mean(axis=0)), "rpm": out.rotor_speed[last].mean(axis=0) * RPM,
-            "thrust": out.thrust[last].mean(axis=0)}
-
-
-def slow_ramp(spec, v_lo: float, v_hi: float, duration: float, rate: float = 20.0) -> dict:
-    """updown:v_lo,v_hi,duration through the wind spec (up over `duration`, then down)."""
-    from furl_twin.io.wind_spec import parse_wind_spec
-    from furl_twin.sim.runner import run
-    from furl_twin.sim.twin import Twin
-
-    twin = Twin(spec)
-    twin.set_state(yaw=0.0, furl=math.radians(spec.values["furl_lower_deg"]))
-    twin.advance(np.tile([v_lo, 0.0], (int(60.0 * rate), 1)), 1.0 / rate)  # settle at v_lo first
-    wind = parse_wind_spec(f"updown:{v_lo:g},{v_hi:g},{duration:g}")
-    r = run(twin, wind, 2.0 * duration, rate_hz=rate)
-    o = r.out
-    return {"t": o.t, "v": o.wind_speed[:, 0], "yaw_err": np.degrees(o.yaw_error[:, 0]), "furl": np.degrees(o.furl[:, 0]),
-            "rpm": o.rotor_speed[:, 0] * RPM}
 
 
 # ------------------------------------------------------------------------------------- figures
@@ -177,35 +140,6 @@ def plot_case(res: dict, case: str, title: str, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_steady(sweep: dict, ramp: dict, cases: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    up = np.arange(ramp["t"].size) <= ramp["t"].size // 2
-    for a, key, lab in ((ax[0], "yaw_err", "yaw error (deg)"), (ax[1], "furl", "furl (deg)"), (ax[2], "rpm", "rotor speed (rpm)")):
-        a.plot(ramp["v"][up], ramp[key][up], color="tab:green", lw=0.8, label="twin, slow ramp up")
-        a.plot(ramp["v"][~up], ramp[key][~up], color="tab:red", lw=0.8, label="twin, slow ramp down")
-        a.plot(sweep["v"], sweep[key], "o-", color="tab:blue", ms=4, label="twin, steady winds")
-        a.set_ylabel(lab)
-        a.grid(alpha=0.3)
-    of = cases["EDG01"]["of"]
-    f7 = cases["EDG01"]["fast7"]
-    v0 = float(np.hypot(*of.wind_xy[0]))
-    for a, key, sc in ((ax[0], "yaw", D), (ax[1], "furl", D), (ax[2], "rotor_speed", RPM)):
-        a.plot([v0], [getattr(of, key)[0] * sc], "ks", ms=8, label="OpenFAST at 5 s (steady)")
-        a.plot([v0], [getattr(f7, key)[0] * sc], "D", color="tab:orange", ms=7, label="FAST v7 at 5 s (steady)")
-    ax[0].legend(fontsize=8)
-    ax[0].set_title("SWRT in steady and slowly ramped winds (twin only: no OpenFAST runs exist for these)")
-    ax[2].set_xlabel("wind speed (m/s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-# ------------------------------------------------------------------------------------- tables
 def md_table(cases: dict) -> str:
     rows = ["| case | quantity | who vs OpenFAST | RMSE | max abs | bias | corr |", "|---|---|---|---|---|---|---|"]
     for case, res in cases.items():
@@ -228,29 +162,6 @@ def md_split(split: dict) -> str:
     return "\n".join(rows)
 
 
-def ramp_vs_steady(sweep: dict, ramp: dict) -> dict:
-    """Largest gap between the slow ramp (up and down) and the steady curve, degrees."""
-    out = {}
-    for key in ("yaw_err", "furl"):
-        ref = np.interp(ramp["v"], sweep["v"], sweep[key])
-        out[key] = float(np.abs(ramp[key] - ref).max())
-    return out
-
-
-def md_steady(sweep: dict, ramp: dict) -> str:
-    rows = ["| wind (m/s) | yaw error (deg) | furl (deg) | rotor (rpm) | thrust (N) | ramp-up yaw error | ramp-down yaw error |",
-            "|---|---|---|---|---|---|---|"]
-    half = ramp["t"].size // 2
-    for i, v in enumerate(sweep["v"]):
-        if v % 2.0:
-            continue
-        iu = int(np.argmin(np.abs(ramp["v"][:half] - v)))
-        idn = half + int(np.argmin(np.abs(ramp["v"][half:] - v)))
-        rows.append(f"| {v:.0f} | {sweep['yaw_err'][i]:+.1f} | {sweep['furl'][i]:.2f} | {sweep['rpm'][i]:.0f} | "
-                    f"{sweep['thrust'][i]:.0f} | {ramp['yaw_err'][iu]:+.1f} | {ramp['yaw_err'][idn]:+.1f} |")
-    return "\n".join(rows)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--swrt", default=str(SWRT), help="the SWRT reference folder (default: reference/swrt)")
@@ -266,20 +177,11 @@ def main(argv=None) -> int:
         cases[case] = score_case(spec, swrt, case, test)
         plot_case(cases[case], case, title, figs / f"openfast_{case.lower()}.png")
     split = hub_yaw_moment_split(swrt, spec)
-    speeds = np.arange(4.0, 24.01, 0.5)
-    sweep = steady_sweep(spec, speeds)
-    ramp = slow_ramp(spec, 4.0, 24.0, 600.0)
-    plot_steady(sweep, ramp, cases, figs / "openfast_steady_ramp.png")
     print("## Twin and FAST v7 against OpenFAST (5-20 s, OpenFAST's 0.008 s grid)\n")
     print(md_table(cases))
     print("\n## Rotor yaw moment at EDG01's initial steady state\n")
     print(md_split(split))
-    print("\n## Steady winds and a slow ramp (twin only)\n")
-    print(md_steady(sweep, ramp))
-    gap = ramp_vs_steady(sweep, ramp)
-    print(f"\nslow ramp (4 -> 24 -> 4 m/s over 2 x 600 s) vs steady curve: largest gap {gap['yaw_err']:.2f} deg yaw error, "
-          f"{gap['furl']:.2f} deg furl")
-    print(f"\nfigures: {', '.join(sorted(p.name for p in figs.glob('openfast_*.png')))}")
+    print(f"\nfigures: {', '.join('openfast_' + c.lower() + '.png' for c, _, _ in CASES)}")
     return 0
 
 

@@ -69,7 +69,8 @@ def write_bag(path: str, out, axis: np.ndarray, j: int = 0, start_time_ns: int =
     d = out.data[:, j]
     pos, vel, eff = layout.joint_state_values(d)
     force, torque = layout.wrench_values(d, rotor_frame(axis))
-    write_run_bag(path, out.t, out.wind[:, j], pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1], eff[:, 0], eff[:, 1],
+    wind = out.wind[:, j] if out.wind_z is None else np.column_stack([out.wind[:, j], out.wind_z[:, j]])
+    write_run_bag(path, out.t, wind, pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1], eff[:, 0], eff[:, 1],
                   thrust_xyz=force, rotor_angle=pos[:, 2], rotor_speed=vel[:, 2], rotor_effort=eff[:, 2],
                   thrust_torque=torque, start_time_ns=start_time_ns)
 

@@ -844,7 +844,8 @@ def output_to_bag(path, bag_path, start_time_ns: int = 0) -> Path:
     bag = Path(bag_path)
     if bag.exists():
         raise OpenFastError(f"bag {bag}: already exists (remove it or choose another name)")
-    write_run_bag(bag, s.t, s.wind_xy, s.yaw, s.furl, s.yaw_rate, s.furl_rate, nan, nan, thrust,
+    wind = s.wind_xy if s.wind_z is None else np.column_stack([s.wind_xy, s.wind_z])
+    write_run_bag(bag, s.t, wind, s.yaw, s.furl, s.yaw_rate, s.furl_rate, nan, nan, thrust,
                   rotor_speed=s.rotor_speed, start_time_ns=start_time_ns)
     return bag
 

@@ -515,7 +515,7 @@ def write_run_bag(
 
     ``/joint_states`` (joints ``yaw``, ``furl`` and, when ``rotor_angle`` or ``rotor_speed`` is
     given, ``rotor``: rad, rad/s, N·m; a missing rotor column is NaN), ``/wind`` (Vector3Stamped,
-    frame ``world``, from ``wind_xy`` (N, 2) m/s) and ``/rotor/thrust`` (WrenchStamped, frame
+    frame ``world``, from ``wind_xy`` (N, 2) m/s, or (N, 3) with the vertical wind as z) and ``/rotor/thrust`` (WrenchStamped, frame
     ``rotor``, force ``thrust_xyz`` (N, 3) N, torque ``thrust_torque`` (N, 3) N·m or zero). Header stamps and log times are
     ``start_time_ns + round(t_s * 1e9)``. ``writer_options`` go to :class:`BagWriter`.
     """
@@ -526,8 +526,8 @@ def write_run_bag(
     stamps = int(start_time_ns) + np.rint(t * 1e9).astype(np.int64)
     wind = np.asarray(wind_xy, dtype=np.float64)
     thrust = np.asarray(thrust_xyz, dtype=np.float64)
-    if wind.shape != (n, 2):
-        raise BagError(f"write_run_bag wind_xy must have shape ({n}, 2), got {wind.shape}")
+    if wind.shape not in ((n, 2), (n, 3)):
+        raise BagError(f"write_run_bag wind_xy must have shape ({n}, 2) or ({n}, 3), got {wind.shape}")
     if thrust.shape != (n, 3):
         raise BagError(f"write_run_bag thrust_xyz must have shape ({n}, 3), got {thrust.shape}")
     names = ["yaw", "furl"]
@@ -541,7 +541,7 @@ def write_run_bag(
         vel.append(nan if rotor_speed is None else _column("rotor_speed", rotor_speed, n))
         eff.append(nan if rotor_effort is None else _column("rotor_effort", rotor_effort, n))
     js = cdr.joint_state_rows(stamps, names, np.column_stack(pos), np.column_stack(vel), np.column_stack(eff))
-    wv = cdr.vector3_stamped_rows(stamps, np.column_stack([wind, np.zeros(n)]), "world")
+    wv = cdr.vector3_stamped_rows(stamps, wind if wind.shape[1] == 3 else np.column_stack([wind, np.zeros(n)]), "world")
     torque = None if thrust_torque is None else np.asarray(thrust_torque, dtype=np.float64)
     if torque is not None and torque.shape != (n, 3):
         raise BagError(f"write_run_bag thrust_torque must have shape ({n}, 3), got {torque.shape}")
