@@ -252,7 +252,7 @@ def test_bad_arguments(tmp_path):
         BagWriter(tmp_path / "k.mcap", flush_period_s=-1)
     a = run_arrays(5)
     with pytest.raises(BagError, match="wind_xy must have shape"):
-        write_run_bag(tmp_path / "w.mcap", **{**a, "wind_xy": np.zeros((5, 3))})
+        write_run_bag(tmp_path / "w.mcap", **{**a, "wind_xy": np.zeros((5, 4))})
     with pytest.raises(BagError, match="yaw must be of length 5"):
         write_run_bag(tmp_path / "w.mcap", **{**a, "yaw": np.zeros(4)})
     with pytest.raises(BagError, match="must not decrease"):

@@ -22,15 +22,9 @@ def _calibrate(bags, tmp_path, capsys) -> dict:
 
 @pytest.mark.parametrize("bag", BAGS, ids=["EDG01", "EDC01"])
 def test_each_case_alone_improves_its_held_out_part(bag, tmp_path, capsys):
-    """EDC01's held-out part improves; EDG01's is already under 1° with the imported deck
-    (docs/validation.md §3), so there the fit may only trade a little of it for its training part."""
     res = _calibrate([bag], tmp_path, capsys)
     h = res["held_out"]
-    if "edc01" in bag:
-        assert h["after"]["yaw"]["rmse_deg"] < 0.8 * h["before"]["yaw"]["rmse_deg"]
-    else:
-        assert h["before"]["yaw"]["rmse_deg"] < 1.0
-        assert h["after"]["yaw"]["rmse_deg"] < h["before"]["yaw"]["rmse_deg"] + 0.35
+    assert h["after"]["yaw"]["rmse_deg"] < 0.8 * h["before"]["yaw"]["rmse_deg"]
     assert h["after"]["furl"]["rmse_deg"] <= h["before"]["furl"]["rmse_deg"] + 0.01
     assert res["train"]["cost_after"] < res["train"]["cost_before"]
 

@@ -129,6 +129,7 @@ class Measured:
     quality: dict[str, TopicQuality]
     topics: dict[str, str]
     twin: dict[str, np.ndarray] | None = None  # a comparison bag's /twin/joint_states (t, yaw, furl, rotor_speed[, thrust_t, thrust])
+    wind_z: np.ndarray | None = None  # (k,) vertical wind m/s (up), the /wind z
 
     @property
     def duration_s(self) -> float:
@@ -164,7 +165,7 @@ def load_measured(path: str | Path, *, wind_topic: str = "/wind", joints_topic: 
             (tj, pos, vel, _), tsrc = _stamp_choice(bag, bag.read_joint_states, joints_topic,
                                                     joints=(yaw_joint, furl_joint))
             has_rotor = False
-        (tw, vx, vy), wsrc = _stamp_choice(bag, bag.read_wind, wind_topic)
+        (tw, vx, vy, vz), wsrc = _stamp_choice(bag, bag.read_wind3, wind_topic)
         thrust = None
         if thrust_topic in topics:
             (tt, force, _), thsrc = _stamp_choice(bag, bag.read_thrust, thrust_topic)
@@ -191,7 +192,7 @@ def load_measured(path: str | Path, *, wind_topic: str = "/wind", joints_topic: 
     starts = [float(np.nanmin(tj)), float(np.nanmin(tw))]
     start = min(starts)
     tj_c, jv_c, qj = clean_series(joints_topic, tj - start, jv, need=(0, 1), max_gap_s=max_gap_s, time_source=tsrc)
-    tw_c, wv_c, qw = clean_series(wind_topic, tw - start, np.column_stack([vx, vy]), max_gap_s=max_gap_s, time_source=wsrc)
+    tw_c, wv_c, qw = clean_series(wind_topic, tw - start, np.column_stack([vx, vy, vz]), max_gap_s=max_gap_s, time_source=wsrc)
     quality = {"joints": qj, "wind": qw}
     th_t = th = None
     if thrust is not None:
@@ -211,8 +212,8 @@ def load_measured(path: str | Path, *, wind_topic: str = "/wind", joints_topic: 
     if tw_c.size < 2:
         raise CompareError(f"bag {path}: topic {wind_topic} has {tw_c.size} usable samples (need >= 2)")
     return Measured(path=str(path), start_s=start, t=tj_c, yaw=jv_c[:, 0], furl=jv_c[:, 1], yaw_rate=jv_c[:, 2],
-                    furl_rate=jv_c[:, 3], rotor_speed=jv_c[:, 4], wind_t=tw_c, wind_xy=wv_c, thrust_t=th_t,
-                    thrust=th, quality=quality, topics=topics, twin=twin_d)
+                    furl_rate=jv_c[:, 3], rotor_speed=jv_c[:, 4], wind_t=tw_c, wind_xy=wv_c[:, :2].copy(), thrust_t=th_t,
+                    thrust=th, quality=quality, topics=topics, twin=twin_d, wind_z=wv_c[:, 2].copy())
 
 
 # ---------------------------------------------------------------------------------- driving the twin
@@ -223,7 +224,7 @@ class Segment:
     start: float
     end: float
     step: float
-    wind: np.ndarray  # (n, 2) held over interval i = [start + i step, start + (i + 1) step]
+    wind: np.ndarray  # (n, 3) ENU m/s held over interval i = [start + i step, start + (i + 1) step]
     idx: np.ndarray  # indices into Measured.t compared in this segment
     yaw0: float
     furl0: float
@@ -283,7 +284,9 @@ def plan_segments(m: Measured, *, t_from: float | None = None, t_to: float | Non
         t0, t1 = float(m.t[i0]), float(m.t[i1 - 1])
         n = max(1, int(math.ceil((t1 - t0) / h - 1e-9)))
         ends = np.minimum(t0 + h * (np.arange(n) + 1.0), m.wind_t[-1])
-        wind = np.column_stack([np.interp(ends, m.wind_t, m.wind_xy[:, 0]), np.interp(ends, m.wind_t, m.wind_xy[:, 1])])
+        wz = m.wind_z if m.wind_z is not None else np.zeros(m.wind_t.size)
+        wind = np.column_stack([np.interp(ends, m.wind_t, m.wind_xy[:, 0]), np.interp(ends, m.wind_t, m.wind_xy[:, 1]),
+                                np.interp(ends, m.wind_t, wz)])
         tt = m.t[i0:i1]
         rot = m.rotor_speed[i0]
         segs.append(Segment(start=t0, end=t1, step=h, wind=wind, idx=np.arange(i0, i1),
@@ -323,7 +326,7 @@ def run_twin(spec: TurbineSpec, m: Measured, segments: Sequence[Segment], overri
                        rotor_speed=seg.rotor_speed0)
         if seg.rotor_speed0 is None and spec.values.get("rotor_model") == "free_speed":
             # no measured rotor speed: start the free rotor at its operating tip-speed ratio
-            v0 = float(np.hypot(*seg.wind[0]))
+            v0 = float(np.hypot(seg.wind[0, 0], seg.wind[0, 1]))
             twin.set_state(rotor_speed=spec.values["tsr"] * v0 / spec.values["R"])
         first = initial_outputs(twin, seg.wind[0])
         out = twin.advance(seg.wind, seg.step)
@@ -541,7 +544,7 @@ class Comparison:
     skipped: list[tuple[float, float]]
     run: TwinRun
     summary: dict[str, Any]
-    wind_at_samples: np.ndarray  # (N, 2) wind at the compared samples
+    wind_at_samples: np.ndarray  # (N, 3) wind (ENU, z up) at the compared samples
     speed_smoothed: np.ndarray
     events_measured: list
     events_twin: list
@@ -588,7 +591,9 @@ def compare(m: Measured, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_MAX_LA
     events = match_events(ev_m, ev_t, match_window_s)
     events = {"threshold_on_deg": math.degrees(on), "threshold_off_deg": math.degrees(off),
               "match_window_s": match_window_s, **events}
-    wind = np.column_stack([np.interp(t, m.wind_t, m.wind_xy[:, 0]), np.interp(t, m.wind_t, m.wind_xy[:, 1])])
+    wz = m.wind_z if m.wind_z is not None else np.zeros(m.wind_t.size)
+    wind = np.column_stack([np.interp(t, m.wind_t, m.wind_xy[:, 0]), np.interp(t, m.wind_t, m.wind_xy[:, 1]),
+                            np.interp(t, m.wind_t, wz)])
     speed_s = smoothed_speed(t, np.hypot(wind[:, 0], wind[:, 1]), run.seg_of)
     duration = float(sum(s.end - s.start for s in segments))
     summary.update({
@@ -816,7 +821,7 @@ def write_bag(c: Comparison, path: Path) -> Path:
                                    np.column_stack([np.atleast_1d(wrap_angle(tw["yaw"])), tw["furl"], tw["rotor_angle"]]),
                                    np.column_stack([tw["yaw_rate"], tw["furl_rate"], tw["rotor_speed"]]),
                                    np.column_stack([tw["yaw_moment"], tw["furl_moment"], tw["rotor_torque"]]))
-    wind = cdr.vector3_stamped_rows(stamps, np.column_stack([c.wind_at_samples, np.zeros(t.size)]), "world")
+    wind = cdr.vector3_stamped_rows(stamps, np.ascontiguousarray(c.wind_at_samples), "world")
     # the layout of furl_twin.io.bag.layout: torque (Q_aero, 0, 0) about the rotor axis
     twin_th = cdr.wrench_stamped_rows(stamps, tw["thrust"], np.column_stack([tw["rotor_torque"], np.zeros((t.size, 2))]), "rotor")
     topics = [("/joint_states", "sensor_msgs/msg/JointState", meas_js), ("/twin/joint_states", "sensor_msgs/msg/JointState", twin_js),
