@@ -46,14 +46,18 @@ class Field:
         if self.kind in ("float", "int"):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ConfigError(f"{where}: expected a number in {self.unit}, got {value!r}")
+            try:
+                number = float(value)
+            except OverflowError:
+                raise ConfigError(f"{where}: value of {len(str(abs(value)))} digits is out of range {self.range_text()}") from None
+            if not math.isfinite(number):
+                raise ConfigError(f"{where}: value {number!r} is not finite")
             if self.kind == "int":
-                if float(value) != int(value):
+                if number != int(number):
                     raise ConfigError(f"{where}: expected a whole number, got {value!r}")
-                value = int(value)
+                value = int(number)
             else:
-                value = float(value)
-            if not math.isfinite(value):
-                raise ConfigError(f"{where}: value {value!r} is not finite")
+                value = number
             if (self.lo is not None and value < self.lo) or (self.hi is not None and value > self.hi):
                 raise ConfigError(f"{where}: value {value:g} {self.unit} is out of range {self.range_text()}")
             return value

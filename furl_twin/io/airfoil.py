@@ -30,6 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from furl_twin.errors import FurlTwinError, ModelError
+from furl_twin.io.textfile import read_text
 from furl_twin.model.polar import Polar, viterna_extrapolate
 from furl_twin.model.rotor.bem import BemOptions, Blade
 
@@ -56,10 +57,13 @@ class AirfoilTable:
 
 
 def _read_text(path: Path, err: type[FurlTwinError], what: str) -> list[str]:
-    try:
-        return path.read_text(encoding="utf-8", errors="replace").splitlines()
-    except OSError as e:
-        raise err(f"{path}: cannot read {what} ({e.strerror or e})") from None
+    return read_text(path, err, what).splitlines()
+
+
+def _shape(toks: list[str]) -> str:
+    """What a refused line looks like, without quoting it (error messages never echo file contents)."""
+    words = sum(1 for t in toks if not _is_number(t))
+    return f"{len(toks)} field(s), {words} not a number"
 
 
 def _tokens(line: str) -> list[str]:
@@ -109,7 +113,7 @@ def read_airfoil_tables(path) -> list[AirfoilTable]:
         for ln, s in body:
             nums = _numbers(_tokens(s))
             if nums is None or len(nums) < 3:
-                raise AirfoilFileError(f"{path}:{ln}: expected 'alpha_deg cl cd [cm]' numbers, got {s[:40]!r}")
+                raise AirfoilFileError(f"{path}:{ln}: expected 'alpha_deg cl cd [cm]' numbers, got {_shape(_tokens(s))}")
             rows.append(nums)
         if not rows:
             raise AirfoilFileError(f"{path}: no polar rows found")
@@ -136,7 +140,7 @@ def read_airfoil_tables(path) -> list[AirfoilTable]:
                 rln, rs = body[k + 1 + j]
                 nums = _numbers(_tokens(rs))
                 if nums is None or len(nums) < 3:
-                    raise AirfoilFileError(f"{path}:{rln}: expected 'alpha_deg cl cd [cm]' numbers, got {rs[:40]!r}")
+                    raise AirfoilFileError(f"{path}:{rln}: expected 'alpha_deg cl cd [cm]' numbers, got {_shape(_tokens(rs))}")
                 rows.append(nums)
             tables.append(_table(path, rows, re_val, user_prop, ln))
             re_val, user_prop = math.nan, 0.0
@@ -224,7 +228,7 @@ def read_aerodyn_blade_rows(path) -> dict[str, np.ndarray]:
         nums = _numbers(_tokens(lines[start + j]))
         if nums is None or len(nums) < 7:
             raise BladeFileError(f"{path}:{start + j + 1}: expected at least 7 numbers "
-                                 f"(BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord BlAFID), got {lines[start + j].strip()[:50]!r}")
+                                 f"(BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord BlAFID), got {_shape(_tokens(lines[start + j]))}")
         rows.append(nums)
     width = min(len(r) for r in rows)
     arr = np.array([r[:width] for r in rows], dtype=float)
@@ -290,23 +294,27 @@ def read_blade_table(path, n_blades: int, tip_radius: float | None = None, hub_r
         t = _tokens(s)
         if t and t[0].lower() == "airfoil" and not header_seen:
             if len(t) < 3 or not t[1].isdigit():
-                raise BladeFileError(f"{path}:{ln}: expected 'airfoil <id> <file> [re=<Reynolds>]', got {s[:60]!r}")
+                raise BladeFileError(f"{path}:{ln}: expected 'airfoil <id> <file> [re=<Reynolds>]', got {_shape(t)}")
             re_val = None
             for extra in t[3:]:
                 if not extra.lower().startswith("re=") or not _is_number(extra[3:]):
-                    raise BladeFileError(f"{path}:{ln}: unknown airfoil option {extra!r} (only re=<Reynolds number>)")
+                    raise BladeFileError(f"{path}:{ln}: unknown airfoil option (only re=<Reynolds number>)")
                 re_val = float(extra[3:])
+            if Path(t[2]).is_absolute() or ".." in Path(t[2]).parts:
+                raise BladeFileError(f"{path}:{ln}: airfoil {t[1]}: the file must lie in the blade table's folder "
+                                     "(no absolute path, no '..')")
             files[int(t[1])] = (t[2], re_val)
             continue
         if not header_seen:
             names = [x.lower() for x in t]
             if names[:4] not in (["r", "chord", "twist_deg", "airfoil"], ["r_m", "chord_m", "twist_deg", "airfoil"]):
-                raise BladeFileError(f"{path}:{ln}: expected the column header 'r_m chord_m twist_deg airfoil', got {s[:60]!r}")
+                raise BladeFileError(f"{path}:{ln}: expected the column header 'r_m chord_m twist_deg airfoil', got {_shape(t)} "
+                                     "(not a blade table?)")
             header_seen = True
             continue
         nums = _numbers(t)
         if nums is None or len(nums) != 4:
-            raise BladeFileError(f"{path}:{ln}: expected 4 numbers 'r_m chord_m twist_deg airfoil', got {s[:60]!r}")
+            raise BladeFileError(f"{path}:{ln}: expected 4 numbers 'r_m chord_m twist_deg airfoil', got {_shape(t)}")
         if nums[3] != int(nums[3]) or int(nums[3]) not in files:
             raise BladeFileError(f"{path}:{ln}: airfoil id {nums[3]:g} is not declared by an 'airfoil' line")
         rows.append(nums)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from furl_twin.errors import FurlTwinError, ModelError
+from furl_twin.io.textfile import read_text
 from furl_twin.model.generator.table import TableGeneratorParams
 
 
@@ -22,10 +23,7 @@ class GeneratorTableError(FurlTwinError, ValueError):
 def read_speed_torque_table(path, efficiency: float = 1.0) -> TableGeneratorParams:
     """The table at `path` as generator speed (rad/s) and torque (N·m) arrays."""
     path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
-    except OSError as e:
-        raise GeneratorTableError(f"{path}: cannot read generator table ({e.strerror or e})") from None
+    lines = read_text(path, GeneratorTableError, "generator table").splitlines()
     rpm, trq = [], []
     for ln, text in enumerate(lines[1:], 2):
         s = text.strip()
@@ -35,9 +33,11 @@ def read_speed_torque_table(path, efficiency: float = 1.0) -> TableGeneratorPara
         try:
             vals = [float(t) for t in toks[:2]]
         except ValueError:
-            raise GeneratorTableError(f"{path}:{ln}: expected 'rpm torque_Nm' numbers, got {s[:40]!r}") from None
+            raise GeneratorTableError(f"{path}:{ln}: expected 'rpm torque_Nm' numbers, got {len(toks)} field(s) "
+                                     "that are not all numbers") from None
         if len(vals) < 2 or not all(math.isfinite(v) for v in vals):
-            raise GeneratorTableError(f"{path}:{ln}: expected two finite numbers 'rpm torque_Nm', got {s[:40]!r}")
+            raise GeneratorTableError(f"{path}:{ln}: expected two finite numbers 'rpm torque_Nm', got {len(vals)} number(s)"
+                                     + ("" if len(vals) < 2 else " not all finite"))
         if rpm and vals[0] <= rpm[-1]:
             raise GeneratorTableError(f"{path}:{ln}: rpm must increase, but {vals[0]:g} follows {rpm[-1]:g}")
         rpm.append(vals[0])
