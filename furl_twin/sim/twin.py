@@ -103,6 +103,40 @@ def _uniform_step(x: np.ndarray, what: str) -> float:
     return float(d[0])
 
 
+MIN_DT = schema.BY_NAME["dt"].lo  # s: the smallest physics step the twin integrates
+RK4_MARGIN = 0.5  # fraction of RK4's stability limit the physics step may use
+
+
+def _rk4_radius_table(n: int = 721) -> tuple[np.ndarray, np.ndarray]:
+    """RK4's stability limit |z| along rays z = r e^{iθ}, θ over [π/2, π] (first r with |R(z)| > 1)."""
+    theta = np.linspace(0.5 * math.pi, math.pi, n)
+    r = np.linspace(0.0, 3.0, 6001)[1:]
+    z = r[None, :] * np.exp(1j * theta)[:, None]
+    bad = np.abs(1.0 + z + z * z / 2.0 + z ** 3 / 6.0 + z ** 4 / 24.0) > 1.0 + 1e-9
+    first = np.where(bad.any(axis=1), bad.argmax(axis=1), r.size)
+    return theta, r[np.maximum(first - 1, 0)]
+
+
+_RK4_THETA, _RK4_RADIUS = _rk4_radius_table()
+
+
+def _rk4_limits(m_inv: np.ndarray, damping: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+    """Largest h for which RK4 is stable on q'' = -M⁻¹(C q' + K q), for stacks (k, 2, 2) of the three
+    matrices: every eigenvalue λ times h inside RK4's stability region |1 + z + z²/2 + z³/6 + z⁴/24| <= 1
+    (inf where nothing limits it)."""
+    k = m_inv.shape[0]
+    a = np.zeros((k, 4, 4))
+    a[:, 0, 2] = a[:, 1, 3] = 1.0
+    a[:, 2:, :2] = -m_inv @ stiffness
+    a[:, 2:, 2:] = -m_inv @ damping
+    lam = np.linalg.eigvals(a)
+    size = np.abs(lam)
+    theta = np.angle(np.minimum(lam.real, 0.0) + 1j * np.abs(lam.imag))
+    with np.errstate(divide="ignore"):
+        h = np.where(size > 1e-12, np.interp(theta, _RK4_THETA, _RK4_RADIUS) / np.maximum(size, 1e-300), np.inf)
+    return h.min(axis=1)
+
+
 class Twin:
     """A batch of `n` turbines of one spec; per-turbine value overrides allowed (sweeps, fleets)."""
 
@@ -137,21 +171,66 @@ class Twin:
         self._grids = (float(spec.vane_alpha[0]), da, float(spec.vane_alpha.size),
                        float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size))
         self.params = np.empty((self.n, P.NP))
-        self.dt = min(self.stable_dt(v) for v in self.values)
         for j, v in enumerate(self.values):
-            self.params[j] = P.pack(v, geometry.from_values(v), self.dt, self._grids, self._skew_grids)
+            self.params[j] = P.pack(v, geometry.from_values(v), v["dt"], self._grids, self._skew_grids)
+        self.dt = min(self.check_envelope(v, self.params[j]) for j, v in enumerate(self.values))
+        self.params[:, P.DT] = self.dt
         self.x = np.zeros((self.n, L.NX))
         self.t = 0.0
         self.reset()
 
     # ------------------------------------------------------------------ set-up
-    def stable_dt(self, v: dict) -> float:
-        """The configured step, reduced so the stiffest stop and its damper stay well resolved."""
+    def stable_dt(self, v: dict, row: np.ndarray | None = None) -> float:
+        """The configured step, reduced so the stiffest stop and its damper stay well resolved and the
+        linearised yaw/furl dynamics (viscous friction, stop springs and dampers against the coupled
+        inertias) stay inside RK4's stability region with a margin (RK4_MARGIN)."""
         g = geometry.from_values(v)
         j2 = v["MT"] * g.tail_radius() ** 2 + v["J_ot"]
         k = max(v["k_lower"], v["k_upper"], 1e-9)
         c = max(v["c_lower"], v["c_upper"], v["furl_viscous"], 1e-9)
-        return min(v["dt"], 0.5 / math.sqrt(k / j2), 1.5 * j2 / c)
+        limits = self._stability_limits(v, g, row)
+        return min(v["dt"], 0.5 / math.sqrt(k / j2), 1.5 * j2 / c, RK4_MARGIN * min(limits.values()))
+
+    def _stability_limits(self, v: dict, g, row: np.ndarray | None = None) -> dict[str, float]:
+        """Largest stable RK4 step (s) of the yaw damping alone, the furl damping and stops alone, and both,
+        over the furl range and at either stop."""
+        if row is None:
+            row = P.pack(v, g, v["dt"], self._grids, self._skew_grids)
+        m_inv = []
+        for deg in np.linspace(v["furl_lower_deg"], v["furl_upper_deg"], 5):
+            j1, j2, j3 = L.mass_terms(row, math.radians(deg))[:3]
+            m_inv.append(np.linalg.inv(np.array([[j1, j3], [j3, j2]])))
+        b1, b2 = v["yaw_viscous"], v["furl_viscous"]
+        cases = {"yaw": [((b1, 0.0), 0.0)],
+                 "furl": [((0.0, b2 + v["c_lower"]), v["k_lower"]), ((0.0, b2 + v["c_upper"]), v["k_upper"])],
+                 "both": [((b1, b2 + v["c_lower"]), v["k_lower"]), ((b1, b2 + v["c_upper"]), v["k_upper"])]}
+        flat = [(name, c, kk) for name, rows in cases.items() for c, kk in rows]
+        mi = np.array([m for m in m_inv for _ in flat])
+        damp = np.array([np.diag(c) for _ in m_inv for _, c, _ in flat])
+        stiff = np.array([np.diag((0.0, kk)) for _ in m_inv for _, _, kk in flat])
+        h = _rk4_limits(mi, damp, stiff).reshape(len(m_inv), len(flat)).min(axis=0)
+        out = {name: math.inf for name in cases}
+        for (name, _, _), hk in zip(flat, h):
+            out[name] = min(out[name], float(hk))
+        return out
+
+    def check_envelope(self, v: dict, row: np.ndarray | None = None) -> float:
+        """The stable step for values `v` (`row`: their packed parameters, if at hand), or a ConfigError
+        naming what needs a step below MIN_DT."""
+        need = self.stable_dt(v, row)
+        if need >= MIN_DT:
+            return need
+        lim = self._stability_limits(v, geometry.from_values(v))
+        furl = (f"furl_viscous = {v['furl_viscous']:g} N·m·s/rad with stop dampers {v['c_lower']:g}/{v['c_upper']:g} "
+                f"N·m·s/rad and stop springs {v['k_lower']:g}/{v['k_upper']:g} N·m/rad")
+        if lim["yaw"] * RK4_MARGIN < MIN_DT:
+            where, what = "friction.yaw_viscous", f"yaw_viscous = {v['yaw_viscous']:g} N·m·s/rad"
+        elif lim["both"] * RK4_MARGIN < MIN_DT and lim["furl"] * RK4_MARGIN >= MIN_DT:
+            where, what = "friction.yaw_viscous", f"yaw_viscous = {v['yaw_viscous']:g} N·m·s/rad together with {furl}"
+        else:
+            where, what = "friction.furl_viscous", furl
+        raise ConfigError(f"{where}: {what} needs a physics step of {need:.3g} s, below the smallest the twin "
+                          f"integrates ({MIN_DT:g} s); lower it")
 
     def reset(self) -> None:
         """Back to the configured initial state at t = 0."""
@@ -180,13 +259,20 @@ class Twin:
                 raise ParameterError(str(e)) from None
             if not f.live:
                 raise ParameterError(f"{name}: cannot be changed while the twin runs (restart with a new config)")
+        if not changes:
+            return
         for j in targets:
             try:
                 v = schema.validate_values({**self.values[j], **changes})
                 g = geometry.from_values(v)
+                row = P.pack(v, g, self.dt, self._grids, self._skew_grids)
+                need = self.check_envelope(v, row)
             except ConfigError as e:
                 raise ParameterError(str(e)) from None
-            new[j] = (v, P.pack(v, g, self.dt, self._grids, self._skew_grids))
+            if need < self.dt * (1.0 - 1e-12):
+                raise ParameterError(f"{', '.join(sorted(changes))}: needs a physics step of {need * 1e3:.3g} ms, below the "
+                                     f"running {self.dt * 1e3:.3g} ms (restart the twin with the new value in its config)")
+            new[j] = (v, row)
         for j, (v, row) in new.items():
             self.values[j] = v
             self.params[j] = row

@@ -1,0 +1,128 @@
+"""The physical envelope: values the model cannot integrate at the configured step make the twin take a
+smaller stable one or are refused with the reason; live changes (`Twin.set_params`) follow the same rule."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from furl_twin.cli.main import main
+from furl_twin.errors import ConfigError, ParameterError
+from furl_twin.io.config import load_config
+from furl_twin.sim.twin import MIN_DT, Twin
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = {"paper": ROOT / "config" / "paper.yaml", "swrt": ROOT / "config" / "swrt.yaml"}
+HOSTILE = [{"yaw_viscous": 25000.0}, {"furl_viscous": 1e5}, {"yaw_viscous": 1e5, "furl_viscous": 1e4}]
+
+
+@pytest.fixture(scope="module", params=sorted(CONFIGS))
+def spec(request):
+    return load_config(CONFIGS[request.param])
+
+
+def _physical(twin: Twin, out) -> None:
+    """Finite, furl within the stops plus 10 deg of penetration, rates bounded."""
+    v = twin.values[0]
+    assert np.all(np.isfinite(out.data))
+    furl = np.degrees(out.furl[:, 0])
+    assert furl.min() > v["furl_lower_deg"] - 10.0 and furl.max() < v["furl_upper_deg"] + 10.0
+    assert np.abs(out.yaw_rate).max() < 5.0 and np.abs(out.furl_rate).max() < 20.0
+
+
+def _gusty(n: int, h: float) -> np.ndarray:
+    t = np.arange(n) * h
+    return np.column_stack([13.0 + 5.0 * np.sin(2 * np.pi * t / 8.0), 3.0 * np.cos(2 * np.pi * t / 11.0)])
+
+
+@pytest.mark.parametrize("changes", HOSTILE, ids=lambda c: ",".join(f"{k}={v:g}" for k, v in c.items()))
+def test_hostile_damping_runs_offline_to_a_physical_result(spec, changes):
+    twin = Twin(spec.with_values(**changes))
+    assert MIN_DT <= twin.dt < spec.values["dt"]
+    _physical(twin, twin.advance(_gusty(400, 0.05), 0.05))
+
+
+def test_the_unchanged_configs_keep_their_step(spec):
+    assert Twin(spec).dt == pytest.approx(min(spec.values["dt"], Twin(spec).stable_dt(spec.values)))
+    assert Twin(spec).dt == spec.values["dt"]
+
+
+@pytest.mark.parametrize("changes,field", [({"furl_viscous": 1e6}, "friction.furl_viscous"),
+                                           ({"yaw_viscous": 1e6}, "friction.yaw_viscous")])
+def test_beyond_the_smallest_step_is_refused_with_the_reason(changes, field):
+    spec = load_config(CONFIGS["paper"])
+    with pytest.raises(ConfigError, match=rf"^{field}: .* needs a physics step of .* below the smallest the twin integrates") as e:
+        Twin(spec.with_values(**changes))
+    assert "\n" not in str(e.value)
+
+
+def test_live_changes_follow_the_same_rule(spec):
+    twin = Twin(spec)
+    w = _gusty(100, 0.05)
+    twin.advance(w, 0.05)
+    before = twin.params.copy()
+    for changes in HOSTILE:
+        need = Twin(spec.with_values(**changes)).dt
+        if need < twin.dt:
+            with pytest.raises(ParameterError, match="needs a physics step of"):
+                twin.set_params(changes)
+            np.testing.assert_array_equal(twin.params, before)
+        else:
+            twin.set_params(changes)
+            twin.set_params({k: spec.values[k] for k in changes})
+    fine = Twin(spec.with_values(dt=MIN_DT * 2))
+    for changes in HOSTILE:  # a twin already running at a small enough step takes them live
+        fine.set_params(changes)
+        _physical(fine, fine.advance(w[:20], 0.05))
+
+
+@pytest.mark.parametrize("name", ["", " ", "MT ", "no_such", "dt"])
+def test_empty_unknown_and_fixed_names_are_refused(spec, name):
+    twin = Twin(spec)
+    with pytest.raises(ParameterError):
+        twin.set_params({name: 1.0})
+
+
+def test_random_live_storm_keeps_the_twin_physical(spec):
+    """300 random live changes of every live number, hostile values among them: each is taken or refused
+    with one line, and the twin stays physical throughout."""
+    from furl_twin import schema
+
+    rng = np.random.default_rng(7)
+    twin = Twin(spec)
+    names = [n for n in schema.LIVE_NAMES if schema.BY_NAME[n].kind == "float" and schema.applies(schema.BY_NAME[n], spec.values["parametrization"])]
+    taken = refused = 0
+    w = _gusty(2, 0.05)
+    for _ in range(300):
+        f = schema.BY_NAME[str(rng.choice(names))]
+        lo = -1e6 if f.lo is None else f.lo
+        hi = 1e6 if f.hi is None else f.hi
+        value = float(rng.choice([lo, hi, rng.uniform(lo, hi), math.nan, math.inf, -1.0, 1e300, 25000.0, 1e5]))
+        try:
+            twin.set_params({f.name: value})
+            taken += 1
+        except ParameterError as e:
+            assert "\n" not in str(e)
+            refused += 1
+        out = twin.advance(w, 0.05)  # stops move live too: bounded, not within today's stops
+        assert np.all(np.isfinite(out.data))
+        assert np.abs(out.furl).max() < 4.0 and np.abs(out.yaw_rate).max() < 50.0 and np.abs(out.furl_rate).max() < 50.0
+    assert taken > 30 and refused > 30
+
+
+def test_cli_run_offline_hostile_values(tmp_path, capsys):
+    text = CONFIGS["paper"].read_text()
+    (tmp_path / "airfoils").symlink_to(ROOT / "config" / "airfoils")
+    ok = tmp_path / "yaw.yaml"
+    ok.write_text(text.replace("yaw_viscous: 2.0", "yaw_viscous: 25000"))
+    assert main(["run", "--config", str(ok), "--wind", "sine:12,3,10", "--duration", "20", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert math.isfinite(s["final"]["yaw_deg"]) and abs(s["final"]["yaw_deg"]) < 360.0
+    bad = tmp_path / "furl.yaml"
+    bad.write_text(text.replace("furl_viscous: 2.0", "furl_viscous: 1.0e6"))
+    assert main(["run", "--config", str(bad), "--duration", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "friction.furl_viscous" in err and "physics step" in err
