@@ -129,6 +129,7 @@ class Measured:
     quality: dict[str, TopicQuality]
     topics: dict[str, str]
     twin: dict[str, np.ndarray] | None = None  # a comparison bag's /twin/joint_states (t, yaw, furl, rotor_speed[, thrust_t, thrust])
+    recovered: list[dict[str, Any]] = field(default_factory=list)  # files salvaged because they were cut short (Bag.recovered_info)
 
     @property
     def duration_s(self) -> float:
@@ -151,6 +152,7 @@ def load_measured(path: str | Path, *, wind_topic: str = "/wind", joints_topic: 
 
     bag = open_bag(path)
     try:
+        recovered = bag.recovered_info()
         topics = bag.topics()
         for need in (joints_topic, wind_topic):
             if need not in topics:
@@ -212,7 +214,17 @@ def load_measured(path: str | Path, *, wind_topic: str = "/wind", joints_topic: 
         raise CompareError(f"bag {path}: topic {wind_topic} has {tw_c.size} usable samples (need >= 2)")
     return Measured(path=str(path), start_s=start, t=tj_c, yaw=jv_c[:, 0], furl=jv_c[:, 1], yaw_rate=jv_c[:, 2],
                     furl_rate=jv_c[:, 3], rotor_speed=jv_c[:, 4], wind_t=tw_c, wind_xy=wv_c, thrust_t=th_t,
-                    thrust=th, quality=quality, topics=topics, twin=twin_d)
+                    thrust=th, quality=quality, topics=topics, twin=twin_d, recovered=recovered)
+
+
+def recovered_text(m: Measured) -> str:
+    """One line saying that (and how much of) a bag was salvaged, or '' for a whole bag."""
+    if not m.recovered:
+        return ""
+    parts = [f"{Path(r['file']).name}: {r['messages']} messages up to {r['until_s']:.1f} s from the bag's start "
+             f"({r['bytes_read']} of {r['file_bytes']} bytes readable; {r['reason']})" for r in m.recovered]
+    return (f"bag {m.path} was cut short (its writer did not close it) and was salvaged: " + "; ".join(parts)
+            + f"; the record used ends at {m.duration_s:.1f} s")
 
 
 # ---------------------------------------------------------------------------------- driving the twin
@@ -603,6 +615,7 @@ def compare(m: Measured, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_MAX_LA
         "twin_step_s": segments[0].step,
         "bag": m.path,
         "config": spec.source,
+        "recovered": [dict(r) for r in m.recovered],
     })
     return Comparison(measured=m, spec=spec, segments=segments, skipped=skipped, run=run, summary=summary,
                       wind_at_samples=wind, speed_smoothed=speed_s, events_measured=ev_m, events_twin=ev_t,
@@ -853,8 +866,10 @@ def report_markdown(c: Comparison, files: dict[str, str]) -> str:
     lines = [f"# Twin vs measured: {Path(m.path).name}", "",
              f"- bag: `{m.path}`", f"- config: `{c.spec.source}` ({c.spec.values.get('name', '')})",
              f"- compared: {s['n_samples']} joint samples over {s['duration_s']:.1f} s in {len(c.segments)} segment(s); "
-             f"twin step {s['twin_step_s'] * 1e3:.1f} ms, started from the measured yaw/furl of each segment", "",
-             "## Joints", "", "| joint | RMSE [deg] | bias [deg] | max abs [deg] | corr | lag [s] |", "|---|---|---|---|---|---|"]
+             f"twin step {s['twin_step_s'] * 1e3:.1f} ms, started from the measured yaw/furl of each segment", ""]
+    if m.recovered:
+        lines += ["## Bag cut short", "", f"**{recovered_text(m)}.** Only what was recovered is compared.", ""]
+    lines += ["## Joints", "", "| joint | RMSE [deg] | bias [deg] | max abs [deg] | corr | lag [s] |", "|---|---|---|---|---|---|"]
     for j in JOINTS:
         r = s[j]
         lines.append(f"| {j} | {_fmt(r['rmse_deg'])} | {_fmt(r['bias_deg'])} | {_fmt(r['max_abs_deg'])} | "

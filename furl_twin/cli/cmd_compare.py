@@ -41,6 +41,17 @@ def load(args):
                          furl_joint=args.furl_joint, thrust_topic=args.thrust_topic, max_gap_s=args.max_gap)
 
 
+def warn_recovered(m) -> None:
+    """Say on stderr that the bag was salvaged, how much and up to when (stdout may carry --json)."""
+    import sys
+
+    from furl_twin.analysis.compare import recovered_text
+
+    text = recovered_text(m)
+    if text:
+        print(f"furl-twin: warning: {text}", file=sys.stderr)
+
+
 def add_arguments(p) -> None:
     p.add_argument("bag", metavar="BAG", help="bag: .mcap, .db3 or rosbag2 folder")
     add_config(p, required=True)
@@ -67,6 +78,7 @@ def run(args) -> int:
 
     spec = load_config(args.config)
     m = load(args)
+    warn_recovered(m)
     for name in ("furl_on_deg", "furl_off_deg"):
         v = getattr(args, name)
         if v is not None and not math.isfinite(v):
@@ -94,5 +106,8 @@ def run(args) -> int:
     for k, q in bad.items():
         print(f"  data {q['topic']}: {q['out_of_order']} out of order, {q['duplicates']} repeated stamps, "
               f"{q['missing_values']} missing values, {q['missing_samples']} missing samples, {len(q['gaps'])} gaps")
+    if s["recovered"]:
+        got = ", ".join(f"{r['messages']} messages up to {r['until_s']:.1f} s" for r in s["recovered"])
+        print(f"  salvaged: {got} (the bag was cut short)")
     print(f"  report: {s['outputs']['report']}")
     return 0

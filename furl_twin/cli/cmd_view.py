@@ -60,12 +60,13 @@ def write_view(args, out) -> dict:
     """Read the bag and write the recording; returns what was drawn."""
     import numpy as np
 
-    from furl_twin.cli.cmd_compare import load
+    from furl_twin.cli.cmd_compare import load, warn_recovered
     from furl_twin.io import rerun_export as rx
     from furl_twin.io.config import load_config
 
     spec = load_config(args.config)
     m = load(args)
+    warn_recovered(m)
     rot = m.rotor_speed if np.isfinite(m.rotor_speed).any() else None
     traces = {"measured": rx.JointTrace(m.t, m.yaw, m.furl, rot, m.thrust_t, m.thrust)}
     if m.twin is not None:
@@ -74,7 +75,8 @@ def write_view(args, out) -> dict:
                                        tw["rotor_speed"] if np.isfinite(tw["rotor_speed"]).any() else None,
                                        tw.get("thrust_t"), tw.get("thrust"))
     rx.write_recording(out, spec.values, rx.WindTrace(m.wind_t, m.wind_xy), traces, title=f"{m.path}")
-    return {"rrd": str(out), "traces": list(traces), "samples": int(m.t.size), "duration_s": m.duration_s}
+    return {"rrd": str(out), "traces": list(traces), "samples": int(m.t.size), "duration_s": m.duration_s,
+            "recovered": m.recovered}
 
 
 def screenshot(rrd, png, at_s: float) -> None:
@@ -125,7 +127,9 @@ def run(args) -> int:
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise ArgError(f"--screenshot {args.screenshot}: the screenshot must be a .png file")
     info = write_view(args, out)
-    print(f"furl-twin view: wrote {out} ({', '.join(info['traces'])}, {info['samples']} samples, {info['duration_s']:.1f} s)")
+    salvaged = " of a bag cut short, salvaged" if info["recovered"] else ""
+    print(f"furl-twin view: wrote {out} ({', '.join(info['traces'])}, {info['samples']} samples, "
+          f"{info['duration_s']:.1f} s{salvaged})")
     if args.screenshot:
         screenshot(out, args.screenshot, args.at)
         print(f"  screenshot at {args.at:g} s: {args.screenshot}")

@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 import zstandard
 
+from furl_twin.errors import BagError
+
 MAGIC = b"\x89MCAP0\r\n"
 
 OP_HEADER = 0x01
@@ -406,16 +408,49 @@ def _records(buf: memoryview, pos: int, end: int) -> Iterator[tuple[int, int, in
         pos = body + length
 
 
-def _decompress(compression: str, data: bytes | memoryview, size: int) -> bytes:
+MAX_CHUNK_BYTES = 512 * 1024 * 1024  # largest decompressed chunk any reader accepts
+
+
+class ChunkBomb(ValueError):
+    """A chunk whose declared or actual decompressed size is beyond what may be read."""
+
+
+def decompress_chunk(compression: str, data: bytes | memoryview, size: int) -> bytes:
+    """A chunk's records, decompressed to at most its declared `size` (<= MAX_CHUNK_BYTES) bytes.
+
+    A chunk that declares more than MAX_CHUNK_BYTES, or whose data inflates beyond what it declares,
+    raises ChunkBomb before the excess is produced; damaged data raises ValueError."""
+    if size > MAX_CHUNK_BYTES:
+        raise ChunkBomb(f"a chunk declares {size} decompressed bytes, more than the {MAX_CHUNK_BYTES} allowed")
     if compression == "":
         return bytes(data)
     if compression == "zstd":
-        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-    if compression == "lz4":
+        try:
+            with zstandard.ZstdDecompressor().stream_reader(bytes(data), read_across_frames=True) as r:
+                out = r.read(size + 1)
+                while len(out) <= size:
+                    more = r.read(size + 1 - len(out))
+                    if not more:
+                        break
+                    out += more
+        except zstandard.ZstdError as exc:
+            raise ValueError(f"damaged zstd chunk: {exc}") from None
+    elif compression == "lz4":
         import lz4.frame
 
-        return lz4.frame.decompress(bytes(data))
-    raise ValueError(f"unknown chunk compression {compression!r}")
+        try:
+            out = lz4.frame.LZ4FrameDecompressor().decompress(bytes(data), max_length=size + 1)
+        except RuntimeError as exc:
+            raise ValueError(f"damaged lz4 chunk: {exc}") from None
+    else:
+        raise ValueError(f"unknown chunk compression {compression[:20]!r}")
+    if len(out) > size:
+        raise ChunkBomb(f"a {compression} chunk of {len(data)} bytes inflates beyond the {size} bytes it declares")
+    return out
+
+
+def _decompress(compression: str, data: bytes | memoryview, size: int) -> bytes:
+    return decompress_chunk(compression, data, size)
 
 
 def salvage(path: Path) -> Salvage:
@@ -426,12 +461,17 @@ def salvage(path: Path) -> Salvage:
         if size < len(MAGIC) or f.seek(0) != 0 or f.read(len(MAGIC)) != MAGIC:
             out.reason = "no MCAP magic at the start"
             return out
+        refused = ""
         with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
             buf = memoryview(mm)
             try:
                 _salvage_into(out, buf, len(MAGIC), size)
+            except (ChunkBomb, MemoryError, OverflowError) as exc:
+                refused = str(exc) or type(exc).__name__
             finally:
                 buf.release()
+    if refused:
+        raise BagError(f"{path}: {refused}")
     return out
 
 
@@ -457,6 +497,8 @@ def _salvage_into(out: Salvage, buf: memoryview, pos: int, size: int) -> None:
             out.stopped_at = b
     except _Truncated:
         out.reason = f"truncated record at byte {out.stopped_at}"
+    except ChunkBomb:
+        raise
     except (struct.error, ValueError, zstandard.ZstdError, UnicodeDecodeError) as exc:
         out.reason = f"damaged record at byte {out.stopped_at}: {exc}"
 
@@ -467,7 +509,7 @@ def _salvage_chunk(out: Salvage, buf: memoryview, a: int, b: int) -> None:
     (csize,) = _U64.unpack_from(buf, p)
     if p + 8 + csize > b:
         raise _Truncated
-    data = _decompress(compression, buf[p + 8 : p + 8 + csize], usize)
+    data = _decompress(compression, bytes(buf[p + 8 : p + 8 + csize]), usize)
     if len(data) != usize or (crc and zlib.crc32(data) != crc):
         raise ValueError("chunk checksum or size mismatch")
     inner = memoryview(data)

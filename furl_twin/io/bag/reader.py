@@ -23,13 +23,23 @@ import yaml
 
 from furl_twin.errors import BagError
 from furl_twin.io.bag import cdr
-from furl_twin.io.bag.recover import is_complete_mcap, mcap_files, recover
+from furl_twin.io.bag._mcapfile import decompress_chunk
+from furl_twin.io.bag.recover import RecoveryReport, is_complete_mcap, mcap_files, recover
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
 TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
 _STORAGE_SUFFIXES = (".mcap", ".db3")
+MAX_TOPIC_BYTES = 4 * 1024**3  # largest total of message bytes one topic read may collect
+
+
+def _bound_rosbags_decompression() -> None:
+    """Make rosbags' MCAP reader decompress chunks no further than their declared size (and a cap)."""
+    from rosbags.rosbag2 import storage_mcap
+
+    for name in ("zstd", "lz4"):
+        storage_mcap.DECOMPRESSORS[name] = lambda data, size, _name=name: decompress_chunk(_name, data, size)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -52,8 +62,10 @@ class Bag:
     """An open bag; get one from :func:`open_bag` and close it (or use ``with``)."""
 
     def __init__(self, path: Path, storage: list[Path], *, whole_dir: bool = False) -> None:
+        _bound_rosbags_decompression()
         self.path = path
         self.recovered: list[Path] = []
+        self.recovery: dict[Path, RecoveryReport] = {}
         self.skipped: list[Path] = []
         self._tmp: Path | None = None
         self._readers: list[Any] = []
@@ -88,8 +100,25 @@ class Bag:
         if self._tmp is None:
             self._tmp = Path(tempfile.mkdtemp(prefix="furl_twin_bag_"))
         out = self._tmp / f"{len(self.recovered)}_{f.name}"
-        recover(f, out)
+        self.recovery[f] = recover(f, out)
         self.recovered.append(f)
+        return out
+
+    def recovered_info(self) -> list[dict[str, Any]]:
+        """What was salvaged from each cut-short file: messages, their log-time span (s), the last log time
+        as seconds from the bag's first message (`until_s`), bytes read of the file's, and why it stopped."""
+        starts = [r.start_time for r in self._readers if r.message_count]
+        first = min(starts) / 1e9 if starts else 0.0
+        out = []
+        for f in self.recovered:
+            r = self.recovery[f]
+            span = (r.end_time_ns - r.start_time_ns) / 1e9 if r.message_count else 0.0
+            out.append({"file": str(f), "messages": r.message_count, "covers_s": span,
+                        "until_s": r.end_time_ns / 1e9 - first if r.message_count else 0.0,
+                        "start_log_time_s": r.start_time_ns / 1e9 if r.message_count else None,
+                        "end_log_time_s": r.end_time_ns / 1e9 if r.message_count else None,
+                        "bytes_read": r.bytes_read, "file_bytes": r.file_bytes,
+                        "reason": "; ".join(r.notes) or "no summary"})
         return out
 
     # ------------------------------------------------------------------ basics
@@ -141,11 +170,16 @@ class Bag:
         self._require(topic)
         times: list[int] = []
         raws: list[bytes] = []
+        total = 0
         try:
             for reader in self._readers:
                 conns = [c for c in reader.connections if c.topic == topic]
                 if conns:
                     for _, ts, data in reader.messages(connections=conns):
+                        total += len(data)
+                        if total > MAX_TOPIC_BYTES:
+                            raise BagError(f"bag {self.path}: topic {topic} holds more than {MAX_TOPIC_BYTES} bytes of "
+                                           "messages, more than one read may collect")
                         times.append(ts)
                         raws.append(data)
         except BagError:

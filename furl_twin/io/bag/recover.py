@@ -26,6 +26,10 @@ class RecoveryReport:
     topics: dict[str, int] = field(default_factory=dict)
     complete: bool = True
     notes: list[str] = field(default_factory=list)
+    start_time_ns: int = 0  # log-time span of the messages written
+    end_time_ns: int = 0
+    bytes_read: int = 0  # bytes of the input scanned up to where the salvage stopped
+    file_bytes: int = 0  # bytes of the input
 
 
 def is_complete_mcap(path: Path) -> bool:
@@ -65,17 +69,20 @@ def recover(path_in: str | Path, path_out: str | Path, **writer_options: object)
     files = mcap_files(src) if src.is_dir() else [src]
     if not files:
         raise BagError(f"bag folder {src} holds no .mcap file to recover")
-    found, unusable = [], []
+    found, unusable, read_bytes = [], [], []
     for f in files:
         s = salvage(f)
         if not s.profile and not s.messages and s.reason:
             unusable.append(f"{f.name}: not an MCAP file ({s.reason})")
         else:
             found.append((f, s))
+        report_bytes = (s.stopped_at if not s.complete else f.stat().st_size, f.stat().st_size)
+        read_bytes.append(report_bytes)
     if not found:
         raise BagError(f"{files[0] if len(files) == 1 else src} is not an MCAP file ({unusable[0].split('(', 1)[1]}")
     options = {"flush_period_s": None, **writer_options}
-    report = RecoveryReport(Path(path_out), 0, notes=unusable)
+    report = RecoveryReport(Path(path_out), 0, notes=unusable, bytes_read=sum(b for b, _ in read_bytes),
+                            file_bytes=sum(t for _, t in read_bytes))
     if unusable:
         report.complete = False
     with BagWriter(path_out, **options) as w:  # type: ignore[arg-type]
@@ -113,4 +120,6 @@ def recover(path_in: str | Path, path_out: str | Path, **writer_options: object)
             w.write_raw(topic, data, log, pub)
             report.topics[topic] = report.topics.get(topic, 0) + 1
         report.message_count = len(messages)
+        if messages:
+            report.start_time_ns, report.end_time_ns = messages[0][0], messages[-1][0]
     return report
