@@ -13,7 +13,8 @@ is in it) and time series of wind speed and direction, yaw misalignment, furl, t
 speed. A bag written by `furl-twin compare` shows measured and twin side by side.
 
 Without -o the .rrd goes next to the bag (<bag>.rrd). --spawn opens it in the Rerun viewer;
---serve hosts it for a browser (web viewer) and a native viewer until Ctrl-C.
+--serve hosts it for a browser (web viewer) and a native viewer until Ctrl-C or SIGTERM, on this
+machine only unless --bind names another address; the Rerun server ends with this command.
 
 example: furl-twin view bags/paper_field.mcap --config config/paper.yaml --spawn"""
 
@@ -28,6 +29,8 @@ def add_arguments(p) -> None:
     g.add_argument("--serve", action="store_true", help="serve the recording (web viewer + gRPC) until Ctrl-C")
     p.add_argument("--web-port", type=int, default=9090, metavar="PORT", help="web viewer port for --serve (default 9090)")
     p.add_argument("--grpc-port", type=int, default=9876, metavar="PORT", help="gRPC port for --serve (default 9876)")
+    p.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                   help="address --serve listens on (default 127.0.0.1, this machine only; 0.0.0.0 or :: for every interface)")
     p.add_argument("--screenshot", metavar="FILE.png",
                    help="also save a screenshot of the view from a headless Rerun viewer (needs Vulkan, e.g. Mesa lavapipe)")
     p.add_argument("--at", type=float, default=0.0, metavar="S", help="time of the screenshot, s from the start (default 0)")
@@ -54,6 +57,23 @@ def rerun_executable() -> str:
     if not exe:
         raise RerunError("the Rerun viewer executable 'rerun' is not installed (pip install rerun-sdk)")
     return exe
+
+
+def rerun_binary() -> str:
+    """The Rerun CLI binary itself, not the pip wrapper script that runs it as its own child (so that
+    signals and the parent-death signal reach the server)."""
+    import os
+    from pathlib import Path
+
+    try:
+        import rerun_cli
+
+        exe = Path(rerun_cli.__file__).parent / "rerun"
+        if exe.is_file() and os.access(exe, os.X_OK):
+            return str(exe)
+    except ImportError:
+        pass
+    return rerun_executable()
 
 
 def write_view(args, out) -> dict:
@@ -126,6 +146,7 @@ def run(args) -> int:
         raise ArgError(f"-o {out}: the recording must end in .rrd")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise ArgError(f"--screenshot {args.screenshot}: the screenshot must be a .png file")
+    bind = bind_address(args.bind)
     info = write_view(args, out)
     salvaged = " of a bag cut short, salvaged" if info["recovered"] else ""
     print(f"furl-twin view: wrote {out} ({', '.join(info['traces'])}, {info['samples']} samples, "
@@ -138,16 +159,65 @@ def run(args) -> int:
                          stderr=subprocess.DEVNULL)
         print("  opened in the Rerun viewer")
     elif args.serve:
-        print(f"  serving: open http://localhost:{args.web_port} (Ctrl-C stops)", flush=True)
-        server = subprocess.Popen([rerun_executable(), "--serve-web", "--web-viewer-port", str(args.web_port),
-                                   "--port", str(args.grpc_port), str(out)])
-        try:
-            return server.wait()
-        finally:
-            if server.poll() is None:  # Ctrl-C: the Rerun server does not stop on SIGINT, so end it
-                server.terminate()
-                try:
-                    server.wait(timeout=5)
-                except subprocess.TimeoutExpired:
-                    server.kill()
+        return serve(out, bind, args.web_port, args.grpc_port)
     return 0
+
+
+def bind_address(text: str) -> str:
+    """An IP address for --bind, or ArgError."""
+    import ipaddress
+
+    from furl_twin.cli.common import ArgError
+
+    try:
+        return str(ipaddress.ip_address(text))
+    except ValueError:
+        raise ArgError(f"--bind {text!r}: expected an IP address such as 127.0.0.1, 0.0.0.0 or ::") from None
+
+
+def _die_with_parent() -> None:
+    """In the child before exec (Linux): get SIGTERM when the parent dies, however it dies."""
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def serve(rrd, bind: str, web_port: int, grpc_port: int) -> int:
+    """Host `rrd` with the Rerun CLI's web viewer and gRPC server on `bind` until Ctrl-C or SIGTERM.
+
+    The server runs in its own process group, ended (SIGTERM, then SIGKILL) when this returns or
+    is interrupted, and on Linux also when this process dies without cleaning up."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    host = "localhost" if bind in ("127.0.0.1", "::1") else bind
+    print(f"  serving on {bind}: open http://{host}:{web_port} (Ctrl-C stops)", flush=True)
+    cmd = [rerun_binary(), "--serve-web", "--bind", bind, "--web-viewer-port", str(web_port),
+           "--port", str(grpc_port), str(rrd)]
+    server = subprocess.Popen(cmd, start_new_session=True,
+                              preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+
+    def _stop(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, _stop)
+    try:
+        return server.wait()
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        if server.poll() is None:  # the Rerun server does not stop on SIGINT, so end its group
+            for sig, wait in ((signal.SIGTERM, 5), (signal.SIGKILL, 5)):
+                try:
+                    os.killpg(server.pid, sig)
+                    server.wait(timeout=wait)
+                    break
+                except ProcessLookupError:
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
