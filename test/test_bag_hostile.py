@@ -250,3 +250,12 @@ def test_bag_recover_command_writes_a_complete_copy(cut_bag, tmp_path, capsys):
     r = subprocess.run([sys.executable, "-m", "furl_twin", "bag", "recover", str(cut), str(tmp_path / "y.mcap")],
                        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=120)
     assert r.returncode == 0 and "was cut short" in r.stdout and "/joint_states" in r.stdout
+
+
+def test_calibrate_names_a_salvaged_bag(cut_bag, tmp_path, capsys):
+    _, cut = cut_bag
+    assert main(["calibrate", str(cut), "--config", PAPER, "--params", "a", "--max-evals", "3",
+                 "-o", str(tmp_path / "fit.yaml"), "--json"]) == 0
+    cap = capsys.readouterr()
+    (r,) = json.loads(cap.out)["recovered"]
+    assert r["file"] == str(cut) and r["messages"] > 0 and "was cut short" in cap.err

@@ -63,7 +63,12 @@ def run(args) -> int:
     bags = [load_measured(b, wind_topic=args.wind_topic, joints_topic=args.joints_topic, yaw_joint=args.yaw_joint,
                           furl_joint=args.furl_joint, thrust_topic=args.thrust_topic, max_gap_s=args.max_gap)
             for b in args.bag]
+    from furl_twin.cli.cmd_compare import warn_recovered
+
+    for m in bags:
+        warn_recovered(m)
     res = K.calibrate(bags, spec, params, train_fraction=args.train_fraction, max_evals=args.max_evals)
+    res["recovered"] = [r for m in bags for r in m.recovered]
     res["output"] = str(K.write_config(args.config, out, res).resolve())
     if args.plot:
         res["plot"] = str(K.plot_fit(bags, spec, params, res, args.plot).resolve())
