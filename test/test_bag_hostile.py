@@ -259,3 +259,32 @@ def test_calibrate_names_a_salvaged_bag(cut_bag, tmp_path, capsys):
     cap = capsys.readouterr()
     (r,) = json.loads(cap.out)["recovered"]
     assert r["file"] == str(cut) and r["messages"] > 0 and "was cut short" in cap.err
+
+
+@pytest.mark.parametrize("text", ["[" * 100_000, "a: " + "{b: " * 3000 + "1" + "}" * 3000, "x: " + "9" * 5000])
+def test_hostile_metadata_and_qos_yaml(tmp_path, text):
+    from furl_twin.io.bag import qos
+
+    folder = tmp_path / "bag"
+    folder.mkdir()
+    (folder / "metadata.yaml").write_text(text)
+    with pytest.raises(BagError):
+        open_bag(folder)
+    with pytest.raises(BagError):
+        qos.normalize(text)
+
+
+def test_every_cut_is_reported(tmp_path, good_bag):
+    """20 cuts through a bag (5 % apart, the last one dropping only the footer's magic): each is read as
+    salvaged, keeping more of the bag the later the cut, and the whole bag once only the summary is lost."""
+    got = []
+    for k in range(1, 21):
+        cut = tmp_path / f"cut{k}.mcap"
+        cut.write_bytes(good_bag[:len(good_bag) * k // 20 - (1 if k == 20 else 0)])
+        with open_bag(cut) as b:
+            (info,) = b.recovered_info()
+            assert b.recovered == [cut] and info["bytes_read"] <= info["file_bytes"] == cut.stat().st_size
+            got.append((info["messages"], info["until_s"]))
+    messages = [m for m, _ in got]
+    assert messages == sorted(messages) and messages[0] < messages[-1] == 3 * 120
+    assert got[-1][1] == pytest.approx(119 * 0.05)

@@ -100,6 +100,8 @@ def normalize(qos: str | Mapping[str, Any] | Sequence[Mapping[str, Any]] | None)
             qos = yaml.safe_load(qos)
         except yaml.YAMLError as exc:
             raise BagError(f"offered_qos_profiles is not YAML: {str(exc).splitlines()[0]}") from None
+        except (RecursionError, ValueError, OverflowError):
+            raise BagError("offered_qos_profiles is not usable YAML (nested too deeply or a number out of range)") from None
         if qos is None:
             return []
     if isinstance(qos, Mapping):
@@ -109,7 +111,7 @@ def normalize(qos: str | Mapping[str, Any] | Sequence[Mapping[str, Any]] | None)
     out = []
     for item in qos:
         if not isinstance(item, Mapping):
-            raise BagError(f"a QoS profile must be a mapping, not {item!r}")
+            raise BagError(f"a QoS profile must be a mapping, not {type(item).__name__}")
         missing = [k for k in _ORDER if k not in item]
         if missing:
             raise BagError(f"QoS profile lacks {', '.join(missing)}")

@@ -333,7 +333,7 @@ def _storage_of_dir(folder: Path) -> tuple[list[Path], bool]:
         info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
         listed = [folder / Path(p).name for p in info["relative_file_paths"]]
         compression = str(info.get("compression_mode", "") or "").lower()
-    except (yaml.YAMLError, KeyError, TypeError, OSError, UnicodeDecodeError) as exc:
+    except (yaml.YAMLError, KeyError, TypeError, OSError, UnicodeDecodeError, RecursionError, ValueError) as exc:
         raise BagError(f"bag {folder}: metadata.yaml is not rosbag2 metadata: {_one_line(exc)}") from None
     if compression not in ("", "none"):
         return listed, True
