@@ -118,7 +118,7 @@ class Bag:
                         "start_log_time_s": r.start_time_ns / 1e9 if r.message_count else None,
                         "end_log_time_s": r.end_time_ns / 1e9 if r.message_count else None,
                         "bytes_read": r.bytes_read, "file_bytes": r.file_bytes,
-                        "reason": "; ".join(r.notes) or "no summary"})
+                        "reason": "; ".join(n.removeprefix(f"{f.name}: ") for n in r.notes) or "no summary"})
         return out
 
     # ------------------------------------------------------------------ basics
