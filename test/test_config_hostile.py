@@ -157,3 +157,46 @@ def test_cli_one_line_exit_2_for_hostile_configs(folder):
                            capture_output=True, text=True, cwd=ROOT, env=env, timeout=120)
         assert r.returncode == 2, r.stderr
         assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+# ------------------------------------------------------------------ any bytes: only the project's errors
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def _only_project_errors(fn, *args) -> None:
+    try:
+        fn(*args)
+    except FurlTwinError as e:
+        assert "\n" not in str(e)
+
+
+@_SETTINGS
+@given(data=st.binary(max_size=2048))
+def test_random_bytes_as_config_raise_only_config_errors(folder, data):
+    _only_project_errors(load_config, _cfg(folder, data=data))
+
+
+@_SETTINGS
+@given(edits=st.lists(st.tuples(st.integers(min_value=0), st.sampled_from(list(b"{}[]:-&*!|>'\"#%@`,?\n\t .0e9"))),
+                      min_size=1, max_size=8))
+def test_mutated_configs_raise_only_config_errors(folder, edits):
+    data = bytearray(TEXT.encode())
+    for pos, byte in edits:
+        data[pos % len(data)] = byte
+    _only_project_errors(read_values, _cfg(folder, data=bytes(data)))
+
+
+@_SETTINGS
+@given(data=st.binary(max_size=2048))
+def test_random_bytes_as_tables_raise_only_table_errors(tmp_path, data):
+    from furl_twin.io.airfoil import read_airfoil, read_blade_table
+    from furl_twin.io.generator_table import read_speed_torque_table
+
+    p = tmp_path / "t.dat"
+    p.write_bytes(data)
+    _only_project_errors(read_airfoil, p)
+    _only_project_errors(read_blade_table, p, 3)
+    _only_project_errors(read_speed_torque_table, p)

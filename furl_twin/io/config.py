@@ -106,8 +106,9 @@ _StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, li
 
 def parse_yaml(text: str, where: str | Path) -> Any:
     """YAML text read strictly (see _StrictLoader); every problem is one ConfigError line."""
-    loader = _StrictLoader(text, str(where))
+    loader = None
     try:
+        loader = _StrictLoader(text, str(where))
         return loader.get_single_data()
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
@@ -122,7 +123,8 @@ def parse_yaml(text: str, where: str | Path) -> Any:
         why = "an integer with too many digits" if "digits" in str(e) else " ".join(str(e).split())[:120]
         raise ConfigError(f"config {where}: a value cannot be read ({why})") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def read_values(path: str | Path) -> dict[str, Any]:
