@@ -9,8 +9,11 @@ flat parameter names from furl_twin.schema under the node key:
         ...
 
 (`/**` also works as the node key.) Unknown keys, wrong types, non-finite and out-of-range
-values are refused with one line naming the field. Files named in the config (blade table,
-vane polar, generator table) are resolved relative to the config file.
+values are refused with one line naming the field, and so are duplicate keys, nesting deeper than
+MAX_NESTING, files that are not UTF-8 text; YAML 1.2 numbers (`1e5`, `1.0e5`) are numbers, as for
+rcl's params-file parser. Files named in the config (blade table, vane polar, generator table) are
+resolved relative to the config file and must lie in its folder, the shipped config folder or a
+folder the user allows (`data_path`, FURL_TWIN_DATA_PATH) unless `allow_outside`.
 """
 from __future__ import annotations
 
