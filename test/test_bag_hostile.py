@@ -288,3 +288,25 @@ def test_every_cut_is_reported(tmp_path, good_bag):
     messages = [m for m, _ in got]
     assert messages == sorted(messages) and messages[0] < messages[-1] == 3 * 120
     assert got[-1][1] == pytest.approx(119 * 0.05)
+
+
+def test_compare_out_on_a_full_disk_is_one_line(cut_bag, tmp_path, capsys, monkeypatch):
+    """The disk fills while compare writes its report: one line, exit 2, the figures written before intact."""
+    import errno
+
+    full, _ = cut_bag
+    real = Path.write_text
+
+    def no_space(self, *a, **k):
+        if self.name == "report.md":
+            raise OSError(errno.ENOSPC, "No space left on device", str(self))
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(Path, "write_text", no_space)
+    out = tmp_path / "c"
+    assert main(["compare", str(full), "--config", PAPER, "--out", str(out), "--no-rrd", "--no-bag"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "cannot write report.md (No space left on device)" in err
+    from PIL import Image
+
+    assert Image.open(out / "compare_traces.png").size[0] > 100

@@ -922,14 +922,24 @@ def report_markdown(c: Comparison, files: dict[str, str]) -> str:
 
 def write_outputs(c: Comparison, out_dir: str | Path, *, figures: bool = True, bag: bool = True,
                   rrd: bool = True) -> dict[str, str]:
-    """Report (Markdown + PNGs), the side-by-side bag and .rrd, and the JSON summary in out_dir."""
-    import json
+    """Report (Markdown + PNGs), the side-by-side bag and .rrd, and the JSON summary in out_dir.
 
+    A full or read-only disk is one CompareError line; the files written before it stay intact."""
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise CompareError(f"--out {out}: cannot create the folder ({e.strerror})") from None
+    try:
+        return _write_outputs(c, out, figures, bag, rrd)
+    except OSError as e:  # a full or read-only disk: the files written before stay as they are
+        raise CompareError(f"--out {out}: cannot write {Path(e.filename).name if e.filename else 'the outputs'} "
+                           f"({e.strerror or e})") from None
+
+
+def _write_outputs(c: Comparison, out: Path, figures: bool, bag: bool, rrd: bool) -> dict[str, str]:
+    import json
+
     files: dict[str, str] = {}
     if figures:
         plot_traces(c, out / "compare_traces.png")
