@@ -403,7 +403,7 @@ def test_wind_node_replays_a_field_log_with_the_same_options(tmp_path):
             assert src.epoch_s == EPOCH + 60.0 and src.duration == 450.0
             for t in (0.0, 12.3, 250.0, 439.9):
                 np.testing.assert_array_equal(node.velocity(t)[0], src.velocity(t))
-            np.testing.assert_array_equal(node.sample(12.3, 1)[0], src.velocity(12.3))
+            np.testing.assert_array_equal(node.sample(12.3, 1)[0], src.velocity3(12.3))
         finally:
             node.destroy_node()
         sonic = f"log:{BAGS / 'met_mast_toa5.dat'}?tz=+01:00"
