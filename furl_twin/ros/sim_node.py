@@ -55,11 +55,12 @@ from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.sim.runner import initial_outputs
 from furl_twin.sim.twin import OUT_NAMES, Twin
+from furl_twin.sim.wind.base import MAX_WIND_MPS
 
 NODE_NAME = "furl_twin_sim"
 MODES = ("realtime", "fast")
 MAX_LAG_S = 0.5
-WIND_LIMIT_MPS = 100.0
+WIND_LIMIT_MPS = MAX_WIND_MPS
 LOCKSTEP_RETRY_S = 0.05
 SWITCH_INTERVAL_S = 0.0005
 COL = {name: i for i, name in enumerate(OUT_NAMES)}

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from furl_twin.errors import ModelError
+
 from furl_twin.model.frames import wrap_angle
 from furl_twin.sim.twin import Outputs, Twin
 
@@ -48,10 +50,20 @@ class Run:
         }
 
 
+#: Most output samples one offline run keeps in memory (each turbine: NOUT float64 per sample).
+MAX_RUN_SAMPLES = 10_000_000
+
+
 def sample_times(duration: float, rate_hz: float) -> np.ndarray:
-    """Interval start times 0, 1/rate, … covering `duration`."""
-    n = int(round(duration * rate_hz))
-    return np.arange(n) / rate_hz
+    """Interval start times 0, 1/rate, … covering `duration` (at least one interval, at most
+    MAX_RUN_SAMPLES: a ModelError names the duration and the rate otherwise)."""
+    n = duration * rate_hz
+    if not (math.isfinite(n) and n >= 0.5):
+        raise ModelError(f"duration {duration:g} s at rate {rate_hz:g} Hz gives no output interval (need duration x rate >= 1)")
+    if n > MAX_RUN_SAMPLES:
+        raise ModelError(f"duration {duration:g} s at rate {rate_hz:g} Hz is {n:.3g} samples, more than {MAX_RUN_SAMPLES} "
+                         "an offline run keeps in memory (lower the rate or run it in parts)")
+    return np.arange(int(round(n))) / rate_hz
 
 
 def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
@@ -95,6 +107,11 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     for i in range(0, t.size, step):
         parts.append(twin.advance(w_all[i:i + step], 1.0 / rate_hz))
     wall = time.perf_counter() - t0
+    bad = [p for p in parts if not np.all(np.isfinite(p.data))]
+    if bad:
+        k = int(np.argmax(~np.all(np.isfinite(bad[0].data), axis=(1, 2))))
+        raise ModelError(f"the twin's state became non-finite at t = {bad[0].t[k]:g} s (a parameter or wind outside "
+                         "what the model integrates at its step; see docs/reliability.md)")
     out = Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                   wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
     return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt, compile_time_s=t0 - tc)

@@ -22,6 +22,10 @@ from furl_twin.errors import WindError
 from furl_twin.model.frames import heading_to_met_dir, met_dir_to_heading
 
 
+#: Largest wind speed any source gives or a node accepts (m/s): beyond it the model has no meaning.
+MAX_WIND_MPS = 100.0
+
+
 def check_number(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=False,
                  unit: str = "", hint: str = "") -> float:
     """Return `value` as a finite float in the given range, else raise a one-line WindError."""

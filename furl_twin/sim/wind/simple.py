@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FixedDirectionSource, WindSource, check_number, fmt
+from furl_twin.sim.wind.base import MAX_WIND_MPS, FixedDirectionSource, WindSource, check_number, fmt
 
 
 class Constant(FixedDirectionSource):
@@ -17,7 +17,7 @@ class Constant(FixedDirectionSource):
 
     def __init__(self, speed_mps: float, direction_deg: float = 270.0, *, variant_offset_s: float = 0.0):
         super().__init__(direction_deg, variant_offset_s=variant_offset_s)
-        self.speed_mps = check_number("V", speed_mps, lo=0.0, unit="m/s")
+        self.speed_mps = check_number("V", speed_mps, lo=0.0, hi=MAX_WIND_MPS, unit="m/s")
 
     def _speed(self, t):
         return np.full(t.shape, self.speed_mps)
@@ -34,9 +34,10 @@ class Sine(FixedDirectionSource):
     def __init__(self, v0_mps: float, dv_mps: float, period_s: float, direction_deg: float = 270.0,
                  *, variant_offset_s: float = 0.0):
         super().__init__(direction_deg, variant_offset_s=variant_offset_s)
-        self.v0_mps = check_number("V0", v0_mps, lo=0.0, unit="m/s")
-        self.dv_mps = check_number("DV", dv_mps, lo=-self.v0_mps, hi=self.v0_mps, unit="m/s",
-                                   hint=" (|DV| <= V0 keeps the speed >= 0)")
+        self.v0_mps = check_number("V0", v0_mps, lo=0.0, hi=MAX_WIND_MPS, unit="m/s")
+        self.dv_mps = check_number("DV", dv_mps, lo=-min(self.v0_mps, MAX_WIND_MPS - self.v0_mps),
+                                   hi=min(self.v0_mps, MAX_WIND_MPS - self.v0_mps), unit="m/s",
+                                   hint=f" (|DV| <= V0 keeps the speed >= 0, V0 + |DV| <= {MAX_WIND_MPS:g} m/s)")
         self.period_s = check_number("PERIOD_S", period_s, lo=0.0, lo_open=True, unit="s")
         self._omega = 2.0 * np.pi / self.period_s
 
@@ -57,8 +58,8 @@ class Ramp(FixedDirectionSource):
     def __init__(self, v_start_mps: float, v_end_mps: float, duration_s: float,
                  direction_deg: float = 270.0, *, variant_offset_s: float = 0.0):
         super().__init__(direction_deg, variant_offset_s=variant_offset_s)
-        self.v_start_mps = check_number("V_START", v_start_mps, lo=0.0, unit="m/s")
-        self.v_end_mps = check_number("V_END", v_end_mps, lo=0.0, unit="m/s")
+        self.v_start_mps = check_number("V_START", v_start_mps, lo=0.0, hi=MAX_WIND_MPS, unit="m/s")
+        self.v_end_mps = check_number("V_END", v_end_mps, lo=0.0, hi=MAX_WIND_MPS, unit="m/s")
         self.duration = check_number("DURATION_S", duration_s, lo=0.0, lo_open=True, unit="s")
 
     def _speed(self, t):
@@ -82,9 +83,9 @@ class UpDown(FixedDirectionSource):
     def __init__(self, v_low_mps: float, v_high_mps: float, duration_s: float,
                  direction_deg: float = 270.0, *, variant_offset_s: float = 0.0):
         super().__init__(direction_deg, variant_offset_s=variant_offset_s)
-        self.v_low_mps = check_number("V_LOW", v_low_mps, lo=0.0, unit="m/s")
-        self.v_high_mps = check_number("V_HIGH", v_high_mps, lo=self.v_low_mps, unit="m/s",
-                                       hint=" (V_HIGH >= V_LOW)")
+        self.v_low_mps = check_number("V_LOW", v_low_mps, lo=0.0, hi=MAX_WIND_MPS, unit="m/s")
+        self.v_high_mps = check_number("V_HIGH", v_high_mps, lo=self.v_low_mps, hi=MAX_WIND_MPS, unit="m/s",
+                                       hint=" (V_LOW <= V_HIGH <= the model's largest wind)")
         self.leg_s = check_number("DURATION_S", duration_s, lo=0.0, lo_open=True, unit="s")
         self.duration = 2.0 * self.leg_s
 

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import WindSource, _check_index, check_number, fmt, unit_heading
+from furl_twin.sim.wind.base import MAX_WIND_MPS, WindSource, _check_index, check_number, fmt, unit_heading
 from furl_twin.sim.wind.gust import turbulence_scale_m
 
 #: Largest sample step of the generated series (s).
@@ -29,6 +29,9 @@ MAX_DT_S = 0.05
 MIN_WINDOW_S = 3600.0
 #: Largest turbulence intensity accepted (fraction).
 MAX_TI = 0.5
+#: Smallest sample step (s) and most samples of one generated series (bounded work and memory).
+MIN_DT_S = 1e-3
+MAX_SAMPLES = 2**24
 
 
 def kaimal_spectrum(f, sigma: float, length_scale_m: float, v_mean: float):
@@ -49,7 +52,7 @@ class Turbulent(WindSource):
                  window_s: float | None = None, dt_s: float = MAX_DT_S,
                  spawn_key: tuple[int, ...] = ()):
         super().__init__()
-        self.v_mean_mps = check_number("V_MEAN", v_mean_mps, lo=0.0, lo_open=True, unit="m/s")
+        self.v_mean_mps = check_number("V_MEAN", v_mean_mps, lo=0.0, hi=MAX_WIND_MPS, lo_open=True, unit="m/s")
         self.ti = check_number("TI", ti, lo=0.0, hi=MAX_TI,
                                hint=" (a fraction: 0.15 means 15 %)")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -58,13 +61,16 @@ class Turbulent(WindSource):
         self.spawn_key = tuple(int(k) for k in spawn_key)
         self.direction_deg = float(np.mod(check_number("DIR_DEG", direction_deg, unit="deg"), 360.0))
         self.hub_height_m = check_number("hub", hub_height_m, lo=0.0, lo_open=True, unit="m")
-        self.dt_s = check_number("dt", dt_s, lo=0.0, hi=MAX_DT_S, lo_open=True, unit="s")
+        self.dt_s = check_number("dt", dt_s, lo=MIN_DT_S, hi=MAX_DT_S, unit="s")
         if duration_s is not None:
             duration_s = check_number("duration", duration_s, lo=0.0, lo_open=True, unit="s")
         self.duration = duration_s
         if window_s is None:
             window_s = max(MIN_WINDOW_S, duration_s or 0.0)
         window_s = check_number("window", window_s, lo=0.0, lo_open=True, unit="s")
+        if window_s / self.dt_s > MAX_SAMPLES:
+            raise WindError(f"window: {window_s:g} s at dt {self.dt_s:g} s is {window_s / self.dt_s:.3g} samples, more than "
+                            f"{MAX_SAMPLES} (give a shorter window= or duration, or a larger dt=)")
         n = max(4, 2 * math.ceil(window_s / (2.0 * self.dt_s)))
         self.window_s = n * self.dt_s
         self.n_samples = n
