@@ -43,7 +43,7 @@ furl_twin_sim:
     skew_redistribution_factor: 1.472622  # Skew_Mod = 1, SkewRedistr_Mod = 1, SkewRedistrFactor default 15π/32 (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     skew_yaw_gain_wake: 0.3987  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 58 -> 8 N·m)
     skew_yaw_gain_asymmetry: 0.6825  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 58 -> 8 N·m)
-    skew_inplane_force_gain: 1.384  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
+    skew_inplane_force_gain: 1.3839  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
     thrust_direction: axis  # BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)
     thrust_scale: 1.0  # no calibration: BEM as computed
     J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)
