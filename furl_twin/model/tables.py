@@ -86,26 +86,3 @@ def at2(T, row, nx, k, fu, fv):
     lo = T[row, k] * (1.0 - fu) + T[row, k + 1] * fu
     hi = T[row, k + nx] * (1.0 - fu) + T[row, k + nx + 1] * fu
     return lo * (1.0 - fv) + hi * fv
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
-def lookup2(T, row, x0, dx, nx, y0, dy, ny, x, y):
-    """Bilinear interpolation of the (ny, nx) grid stored flat in row `row` (clamped at the edges)."""
-    u = (x - x0) / dx
-    if u < 0.0:
-        u = 0.0
-    elif u > nx - 1:
-        u = nx - 1.0
-    v = (y - y0) / dy
-    if v < 0.0:
-        v = 0.0
-    elif v > ny - 1:
-        v = ny - 1.0
-    i = min(int(u), nx - 2)
-    j = min(int(v), ny - 2)
-    fu = u - i
-    fv = v - j
-    k = j * nx + i
-    lo = T[row, k] * (1.0 - fu) + T[row, k + 1] * fu
-    hi = T[row, k + nx] * (1.0 - fu) + T[row, k + nx + 1] * fu
-    return lo * (1.0 - fv) + hi * fv

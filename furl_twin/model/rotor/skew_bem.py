@@ -38,6 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from furl_twin.errors import ModelError
+from furl_twin.model.polar import interp_uniform
 from furl_twin.model.rotor.bem import BemOptions, Blade, _check_inputs
 
 DEFAULT_SKEW_FACTOR = 15.0 * math.pi / 32.0
@@ -62,18 +63,13 @@ def _loss(tip_loss, hub_loss, nb, r, tip, hub, s_abs):
     return f
 
 
+_interp_u = njit(cache=True)(interp_uniform)
+
+
 @njit(cache=True)
 def _interp(alpha, al, y):
-    """y at α on the uniform grid al (al[0] = −π, step al[1] − al[0]), linear."""
-    u = (alpha - al[0]) / (al[1] - al[0])
-    n = y.shape[0]
-    if u <= 0.0:
-        return y[0]
-    if u >= n - 1:
-        return y[n - 1]
-    i = int(u)
-    f = u - i
-    return y[i] * (1.0 - f) + y[i + 1] * f
+    """y at α on the uniform grid al (POLAR_GRID)."""
+    return _interp_u(alpha, al[0], al[1] - al[0], y)
 
 
 @njit(cache=True)
