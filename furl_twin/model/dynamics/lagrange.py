@@ -8,11 +8,16 @@ axis:
     [J1 J3] [θ̈]   [Q_θ − J1′ψ̇θ̇ − J3′ψ̇²     − b1θ̇ − friction]
     [J3 J2] [ψ̈] = [Q_ψ + ½J1′θ̇² − dV/dψ     − b2ψ̇ − friction + stops]
 Generalized forces come from virtual work, Q_q = Σ F·∂r/∂q, so no moment sign can go wrong.
+The wind is 3-D (z up): its vertical part reaches the vane's relative wind (and the skewed rotor).
 Two rotor terms act on θ besides the thrust at the aerodynamic centre (`rotor_yaw_terms`): the
 disk's own axial motion under yaw rate, −(∂T/∂V)|_Ω·((r_c·ê)² + ¼R²|ê|²)·θ̇ with ê = â × ẑ (the
 rotor's counterpart of the vane's relative wind; ∂T/∂V from the BEM tables), and, with a tilted
 shaft, the reaction of the torque that holds the rotor, Q_gen·(â·ẑ) (rotation positive about the
 downwind shaft axis, as in OpenFAST; Q_aero for 'fixed_tsr').
+With rotor_aero 'skewed_bem' (furl_twin.model.rotor.skewed) the rotor instead gives its whole hub
+load from the wind relative to the apex (3-D, the apex's yaw-rate motion included): the force acts
+at the apex, the in-plane moments on the nacelle; the damping term keeps only the disk's turning
+part ¼R²|ê|², since the apex's translation is already in the inflow.
 Dry friction follows Karnopp's stick-slip law: a joint slower than `stick_rate` sticks (its
 rate relaxes to zero with time constant STICK_TAU) while the moment needed to hold it stays
 below static_ratio × the sliding moment; otherwise it slides against the sliding moment.
