@@ -166,3 +166,11 @@ def test_hub_moment_fit_on_openfast_loads(swrt):
     assert fit.rms_after < 0.3 * fit.rms_before
     with pytest.raises(HubMomentFitError, match="TipClrnc1"):
         fit_yaw_gains(swrt[0], [read_output(SWRT / "SWRT_YFree_VS_EDC01" / "SWRT_YFree_VS_EDC01.outb")])
+
+
+def test_skewed_component_fields_are_schema_fields():
+    from furl_twin import schema
+    from furl_twin.model.rotor import skewed
+
+    assert skewed.NAME in schema.BY_NAME["rotor_aero"].choices
+    assert all(f in schema.BY_NAME for f in skewed.FIELDS)

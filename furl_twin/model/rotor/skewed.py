@@ -19,7 +19,8 @@ from furl_twin.model import params as P
 from furl_twin.model.tables import SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, at2, cell2, fast_atan2
 
 NAME = "skewed_bem"
-FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor")
+FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor", "skew_yaw_gain_wake",
+          "skew_yaw_gain_asymmetry", "skew_inplane_force_gain")
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
