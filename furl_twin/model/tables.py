@@ -9,12 +9,14 @@ import numpy as np
 from numba import njit
 
 VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
-# skewed-BEM hub-load coefficients (furl_twin.model.rotor.skew_bem), each a (skew, tsr) grid
-# flattened row by row: entry j·n_tsr + i is skew j, tip-speed ratio i
-SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A = range(8, 15)
-# the in-plane moments without the skewed-wake redistribution (K = 0): the blade-asymmetry part alone
-SK_M1_ASYM, SK_M2_ASYM = 15, 16
-NROWS = 17  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
+# skewed-BEM hub-load coefficients (furl_twin.model.rotor.skew_bem) in one row, interleaved so that
+# one grid node's coefficients sit together: entry (j·n_tsr + i)·SK_N + c is skew j, tip-speed
+# ratio i, coefficient c (the in-plane moments M1_ASYM, M2_ASYM are those without the skewed-wake
+# redistribution, K = 0: the blade-asymmetry part alone)
+SKEW = 8
+SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM = range(9)
+SK_N = 9
+NROWS = 9  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 
 def stack(rows: dict[int, np.ndarray]) -> np.ndarray:
@@ -63,7 +65,7 @@ def fast_atan2(y, x):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def cell2(x0, dx, nx, y0, dy, ny, x, y):
-    """(flat index, fu, fv) of (x, y) on a (ny, nx) grid (clamped): read rows with `at2`, so several
+    """(flat index, fu, fv) of (x, y) on a (ny, nx) grid (clamped): read curves with `at2`, so several
     curves on the same grid share one index computation."""
     u = (x - x0) / dx
     if u < 0.0:
@@ -81,8 +83,9 @@ def cell2(x0, dx, nx, y0, dy, ny, x, y):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def at2(T, row, nx, k, fu, fv):
-    """Row `row` of T at the cell (k, fu, fv) of `cell2`."""
-    lo = T[row, k] * (1.0 - fu) + T[row, k + 1] * fu
-    hi = T[row, k + nx] * (1.0 - fu) + T[row, k + nx + 1] * fu
+def at2(T, row, nx, k, fu, fv, c, stride):
+    """Curve c of the `stride` curves interleaved in row `row` of T, at the cell (k, fu, fv) of `cell2`."""
+    a, b = k * stride + c, (k + nx) * stride + c
+    lo = T[row, a] * (1.0 - fu) + T[row, a + stride] * fu
+    hi = T[row, b] * (1.0 - fu) + T[row, b + stride] * fu
     return lo * (1.0 - fv) + hi * fv

@@ -159,9 +159,8 @@ class Twin:
                 tables.GEN_Q: spec.gen_torque, tables.CTV: _ctv(spec)}
         self._skew_grids = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)
         if spec.skew_tsr.size:
-            for k, row in enumerate((tables.SK_FX, tables.SK_F1, tables.SK_F2, tables.SK_MX, tables.SK_M1,
-                                     tables.SK_M2, tables.SK_A, tables.SK_M1_ASYM, tables.SK_M2_ASYM)):
-                rows[row] = np.ascontiguousarray(spec.skew_coef[k]).ravel()
+            # (coef, skew, tsr) -> one row, each grid node's tables.SK_N coefficients together
+            rows[tables.SKEW] = np.ascontiguousarray(np.moveaxis(spec.skew_coef[:tables.SK_N], 0, -1)).ravel()
             self._skew_grids = (float(spec.skew_tsr[0]), _uniform_step(spec.skew_tsr, "skewed rotor tables"),
                                 float(spec.skew_tsr.size), float(spec.skew_chi[0]),
                                 _uniform_step(spec.skew_chi, "skewed rotor tables"), float(spec.skew_chi.size))

@@ -16,7 +16,8 @@ import math
 from numba import njit
 
 from furl_twin.model import params as P
-from furl_twin.model.tables import SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, at2, cell2, fast_atan2
+from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW,
+                                    at2, cell2, fast_atan2)
 
 NAME = "skewed_bem"
 FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor", "skew_yaw_gain_wake",
@@ -61,15 +62,15 @@ def loads(vx, vy, vz, omega, gen_torque, p, T):
         lam = tmax
         q = 0.5 * p[P.RHO] * math.pi * radius * radius * vt * vt * scale
     k, fu, fv = cell2(t0, dt, n, c0, dc, m, lam, chi)
-    cfx = at2(T, SK_FX, n, k, fu, fv)
-    cf1 = at2(T, SK_F1, n, k, fu, fv)
-    cf2 = at2(T, SK_F2, n, k, fu, fv)
-    cmx = at2(T, SK_MX, n, k, fu, fv)
-    cm1 = at2(T, SK_M1, n, k, fu, fv)
-    cm2 = at2(T, SK_M2, n, k, fu, fv)
-    a_ind = at2(T, SK_A, n, k, fu, fv)
-    cm1a = at2(T, SK_M1_ASYM, n, k, fu, fv)
-    cm2a = at2(T, SK_M2_ASYM, n, k, fu, fv)
+    cfx = at2(T, SKEW, n, k, fu, fv, SK_FX, SK_N)
+    cf1 = at2(T, SKEW, n, k, fu, fv, SK_F1, SK_N)
+    cf2 = at2(T, SKEW, n, k, fu, fv, SK_F2, SK_N)
+    cmx = at2(T, SKEW, n, k, fu, fv, SK_MX, SK_N)
+    cm1 = at2(T, SKEW, n, k, fu, fv, SK_M1, SK_N)
+    cm2 = at2(T, SKEW, n, k, fu, fv, SK_M2, SK_N)
+    a_ind = at2(T, SKEW, n, k, fu, fv, SK_A, SK_N)
+    cm1a = at2(T, SKEW, n, k, fu, fv, SK_M1_ASYM, SK_N)
+    cm2a = at2(T, SKEW, n, k, fu, fv, SK_M2_ASYM, SK_N)
     # a wind from behind mirrors the axial parts; the in-plane parts keep their frame
     thrust = sgn * q * cfx
     torque = sgn * q * radius * cmx
