@@ -206,41 +206,55 @@ def load_config(path: str | Path | None = None, *, data_path: Sequence[str | Pat
     return build_spec(values, source=str(p))
 
 
-def _cached_rotor_tables(blade, pitch: float, rho: float, options):
-    """bem.rotor_tables on TSR_GRID, kept on disk ($XDG_CACHE_HOME/furl_twin, else ~/.cache): the
-    BEM solve is a second of a node's start. The key is every input and the model's source, so a
-    changed blade, polar, option or physics file is solved anew; any cache trouble just solves."""
+def _disk_cached(kind: str, key, solve):
+    """solve(), kept on disk ($XDG_CACHE_HOME/furl_twin/<kind>, else ~/.cache): a rotor table solve
+    is a second of a node's start. The key is every input and the model's source, so a changed
+    blade, polar, option or physics file is solved anew; any cache trouble just solves."""
     import hashlib
     import os
     import pickle
 
     from furl_twin.model import _kernel_cache
-    from furl_twin.model.rotor import bem
-
-    def solve():
-        return bem.rotor_tables(blade, TSR_GRID, pitch=pitch, rho=rho, options=options)
 
     try:
-        h = hashlib.sha256(pickle.dumps((blade, np.asarray(TSR_GRID), float(pitch), float(rho), options), protocol=4))
+        h = hashlib.sha256(pickle.dumps(key, protocol=4))
         for f in _kernel_cache._sources():
             h.update(f.read_bytes())
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "furl_twin" / "rotor_tables"
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "furl_twin" / kind
         path = base / f"{h.hexdigest()}.pickle"
         if path.is_file():
             with path.open("rb") as fh:
                 return pickle.load(fh)
     except Exception:  # unpicklable input, unreadable cache: solve without it
         return solve()
-    tables = solve()
+    result = solve()
     try:
         base.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         with tmp.open("wb") as fh:
-            pickle.dump(tables, fh, protocol=4)
+            pickle.dump(result, fh, protocol=4)
         os.replace(tmp, path)
     except OSError:
         pass  # read-only home: solve again next time
-    return tables
+    return result
+
+
+def _cached_rotor_tables(blade, pitch: float, rho: float, options):
+    """bem.rotor_tables on TSR_GRID, through the disk cache."""
+    from furl_twin.model.rotor import bem
+
+    return _disk_cached("rotor_tables", (blade, np.asarray(TSR_GRID), float(pitch), float(rho), options),
+                        lambda: bem.rotor_tables(blade, TSR_GRID, pitch=pitch, rho=rho, options=options))
+
+
+def _cached_skew_tables(blade, pitch: float, options, skew_factor: float):
+    """skew_bem.skewed_rotor_tables on SKEW_TSR_GRID × SKEW_GRID, through the disk cache."""
+    from furl_twin.model.rotor import skew_bem
+
+    key = (blade, np.asarray(SKEW_TSR_GRID), np.asarray(SKEW_GRID), float(pitch), options, float(skew_factor),
+           SKEW_AZIMUTH_POINTS)
+    return _disk_cached("skew_tables", key, lambda: skew_bem.skewed_rotor_tables(
+        blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=skew_factor, n_azimuth=SKEW_AZIMUTH_POINTS))
 
 
 def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
@@ -275,14 +289,8 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
         gspd, gtrq = np.zeros(0), np.zeros(0)
     skew = {}
     if values["rotor_aero"] == "skewed_bem":
-        from furl_twin.model.rotor import skew_bem
-
-        st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, math.radians(values["pitch_deg"]), options,
-                                          skew_factor=values["skew_redistribution_factor"], n_azimuth=SKEW_AZIMUTH_POINTS)
-        st0 = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, math.radians(values["pitch_deg"]), options,
-                                           skew_factor=0.0, n_azimuth=SKEW_AZIMUTH_POINTS)
-        coef = np.concatenate([st.coef, st0.coef[[skew_bem.M1, skew_bem.M2]]])
-        skew = {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_coef": coef}
+        st = _cached_skew_tables(blade, math.radians(values["pitch_deg"]), options, values["skew_redistribution_factor"])
+        skew = {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_coef": np.concatenate([st.coef, st.asym])}
     return TurbineSpec(values=values, rotor_tsr=np.asarray(tables.tsr), rotor_ct=np.asarray(tables.ct),
                        rotor_cq=np.asarray(tables.cq), rotor_a=np.asarray(tables.a_mean),
                        vane_alpha=ALPHA_GRID, vane_cl=cl, vane_cd=cd,

@@ -78,20 +78,12 @@ def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
 
 
 def sample_wind(wind, t: np.ndarray) -> np.ndarray:
-    """(len(t), 3) ENU wind of a source at times t: its vertical component where it has one
-    (`velocity3`), else zero."""
-    if t.size == 0:
-        return np.zeros((0, 3))
-    v3 = getattr(wind, "velocity3", None)
-    if v3 is not None:
-        return np.asarray(v3(t), dtype=float).reshape(t.size, 3)
-    out = np.zeros((t.size, 3))
-    out[:, :2] = np.asarray(wind.velocity(t), dtype=float).reshape(t.size, 2)
-    return out
+    """(len(t), 3) ENU wind (z up) of a WindSource at times t."""
+    return np.asarray(wind.velocity3(t), dtype=float).reshape(t.size, 3)
 
 
 def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: float = 600.0) -> Run:
-    """Advance `twin` through `duration` s of `wind` (a WindSource: velocity(t) -> (…, 2)) sampled at rate_hz.
+    """Advance `twin` through `duration` s of `wind` (a WindSource: velocity3(t) -> (…, 3)) sampled at rate_hz.
 
     Wind is sampled at the start of each output interval and held over it (see Twin.advance).
     `wall_time_s` is the run itself; loading or compiling the kernels is `compile_time_s`.

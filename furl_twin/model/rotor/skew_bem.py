@@ -45,6 +45,9 @@ DEFAULT_SKEW_FACTOR = 15.0 * math.pi / 32.0
 N_COEF = 7
 FX, F1, F2, MX, M1, M2, AMEAN = range(N_COEF)
 COEF_NAMES = ("fx", "f1", "f2", "mx", "m1", "m2", "a_mean")
+# the in-plane moments of the same solve without the redistribution (the blade-asymmetry part alone)
+M1_ASYM, M2_ASYM = N_COEF, N_COEF + 1
+N_ALL = N_COEF + 2
 _EPS = 1e-6
 _TWO_THIRDS = 2.0 / 3.0
 
@@ -178,60 +181,69 @@ def _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
 
 
 @njit(cache=True)
-def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b):
-    """(f_n, f_t, F·a) per unit span for ½ρ = 1 of one element with local V_x > 0, V_y (see module)."""
-    unloaded = (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12))
-    a = 0.0
-    ap = 0.0
-    fl = 0.0
-    if not unloaded and vy >= 0.0:
-        lam = vy / vx
-        phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-        if phi == phi:
-            _, a, ap, F = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-            fl = F
-            if skew_k != 0.0 and chi0 > 0.0:
-                chi = (0.6 * a + 1.0) * chi0
-                tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
-                a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
+def _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t):
+    """(f_n, f_t) per unit span for ½ρ = 1 with inductions a, a′."""
     ux, uy = vx * (1.0 - a), vy * (1.0 + ap)
     phi = math.atan2(ux, uy)
-    w2 = ux * ux + uy * uy
+    q = (ux * ux + uy * uy) * chord
     alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
     cl = _interp(alpha, al, cl_t)
     cd = _interp(alpha, al, cd_t)
     s, c = math.sin(phi), math.cos(phi)
-    q = w2 * chord
-    if unloaded:
-        return 0.0, 0.0, 0.0
-    return q * (cl * c + cd * s), q * (cl * s - cd * c), fl * a
+    return q * (cl * c + cd * s), q * (cl * s - cd * c)
 
 
 @njit(cache=True)
-def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, nal, opts, nb, tip, hub, skew_k, naz, out):
-    """Hub-load coefficients (FX … AMEAN) at tip-speed ratio λ and skew χ₀ for |V| = 1."""
+def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b):
+    """(f_n, f_t, F·a, f_n⁰, f_t⁰) per unit span for ½ρ = 1 of one element with local V_x > 0, V_y
+    (see module); f⁰: the same solve without the skewed-wake redistribution."""
+    if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    a = 0.0
+    ap = 0.0
+    fl = 0.0
+    if vy >= 0.0:
+        lam = vy / vx
+        phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+        if phi == phi:
+            _, a, ap, fl = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fn0, ft0 = _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t)
+    if skew_k == 0.0 or chi0 <= 0.0 or a == 0.0:
+        return fn0, ft0, fl * a, fn0, ft0
+    chi = (0.6 * a + 1.0) * chi0
+    tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
+    a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
+    fn, ft = _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t)
+    return fn, ft, fl * a, fn0, ft0
+
+
+@njit(cache=True)
+def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out):
+    """Hub-load coefficients (FX … AMEAN, M1_ASYM, M2_ASYM) at tip-speed ratio λ and skew χ₀ for |V| = 1."""
     vn, vip = math.cos(chi0), math.sin(chi0)
     ns = rs.shape[0]
-    acc = np.zeros(N_COEF)
+    acc = np.zeros(N_ALL)
     for ia in range(naz):
         beta = 2.0 * math.pi * (ia + 0.5) / naz
         cb, sb = math.cos(beta), math.sin(beta)
         fx_r = np.zeros(ns)
         ft_r = np.zeros(ns)
         a_r = np.zeros(ns)
+        f0_r = np.zeros(ns)
         for i in range(ns):
             r = rs[i]
             vy = lam * r / tip + vip * sb
-            m = nal[i]
-            fn, ft, a = _element(vn, vy, r, chords[i], sigmas[i], thetas[i], al[i, :m], cl[i, :m], cd[i, :m],
-                                 opts, nb, tip, hub, skew_k, chi0, cb)
+            fn, ft, a, fn0, _ = _element(vn, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
+                                         opts, nb, tip, hub, skew_k, chi0, cb)
             fx_r[i] = fn
             ft_r[i] = ft
             a_r[i] = a
+            f0_r[i] = fn0
         fxi = 0.0
         fti = 0.0
         mti = 0.0
         mni = 0.0
+        mn0 = 0.0
         ai = 0.0
         for i in range(ns - 1):
             h = 0.5 * (rs[i + 1] - rs[i])
@@ -239,6 +251,7 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, nal, opts, n
             fti += h * (ft_r[i] + ft_r[i + 1])
             mti += h * (ft_r[i] * rs[i] + ft_r[i + 1] * rs[i + 1])
             mni += h * (fx_r[i] * rs[i] + fx_r[i + 1] * rs[i + 1])
+            mn0 += h * (f0_r[i] * rs[i] + f0_r[i + 1] * rs[i + 1])
             ai += h * (a_r[i] * rs[i] + a_r[i + 1] * rs[i + 1])
         # t̂ = cos β ê₂ − sin β ê₁ ; moment −r f_n t̂
         acc[FX] += fxi
@@ -248,6 +261,8 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, nal, opts, n
         acc[M1] += mni * sb
         acc[M2] += -mni * cb
         acc[AMEAN] += ai
+        acc[M1_ASYM] += mn0 * sb
+        acc[M2_ASYM] += -mn0 * cb
     qa = math.pi * tip * tip  # ½ρπR²|V|² for ½ρ = 1 and |V| = 1
     scale = nb / naz / qa
     out[FX] = acc[FX] * scale
@@ -257,17 +272,19 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, nal, opts, n
     out[M1] = acc[M1] * scale / tip
     out[M2] = acc[M2] * scale / tip
     out[AMEAN] = acc[AMEAN] / naz * 2.0 / (rs[ns - 1] ** 2 - rs[0] ** 2)
+    out[M1_ASYM] = acc[M1_ASYM] * scale / tip
+    out[M2_ASYM] = acc[M2_ASYM] * scale / tip
 
 
 @njit(cache=True, parallel=True)
-def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, nal, opts, nb, tip, hub, skew_k, naz):
-    out = np.empty((N_COEF, chi.shape[0], tsr.shape[0]))
+def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz):
+    out = np.empty((N_ALL, chi.shape[0], tsr.shape[0]))
     for k in prange(chi.shape[0] * tsr.shape[0]):
         j = k // tsr.shape[0]
         i = k % tsr.shape[0]
-        buf = np.empty(N_COEF)
-        _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, nal, opts, nb, tip, hub, skew_k, naz, buf)
-        for c in range(N_COEF):
+        buf = np.empty(N_ALL)
+        _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, buf)
+        for c in range(N_ALL):
             out[c, j, i] = buf[c]
     return out
 
@@ -276,23 +293,20 @@ POLAR_GRID = np.linspace(-math.pi, math.pi, 2881)  # 0.125° steps: O(1) lookups
 
 
 def _packed(blade: Blade, pitch: float, options: BemOptions):
-    n = blade.r.size
-    m = POLAR_GRID.size
-    al = np.tile(POLAR_GRID, (n, 1))
     cl = np.array([np.interp(POLAR_GRID, p.alpha, p.cl) for p in blade.polars])
     cd = np.array([np.interp(POLAR_GRID, p.alpha, p.cd) for p in blade.polars])
-    nal = np.full(n, m, dtype=np.int64)
     sig = blade.n_blades * blade.chord / (2.0 * math.pi * blade.r)
     opts = np.array([options.tip_loss, options.hub_loss, options.tangential_induction,
                      options.axial_drag, options.tangential_drag], dtype=np.bool_)
-    return (blade.r, blade.chord, sig, blade.twist + pitch, al, cl, cd, nal, opts,
+    return (blade.r, blade.chord, sig, blade.twist + pitch, POLAR_GRID, cl, cd, opts,
             int(blade.n_blades), blade.tip_radius, blade.hub_radius)
 
 
 @dataclass(frozen=True)
 class SkewTables:
     """Hub-load coefficients over tip-speed ratio × skew: `coef[c, j, i]` at skew[j], tsr[i], for
-    c in FX, F1, F2, MX, M1, M2, AMEAN (module docstring); both grids uniform."""
+    c in FX, F1, F2, MX, M1, M2, AMEAN (module docstring); `asym[c, j, i]` the in-plane moments
+    M1, M2 of the same solve without the redistribution; both grids uniform."""
 
     tsr: np.ndarray
     skew: np.ndarray
@@ -300,6 +314,7 @@ class SkewTables:
     pitch: float
     skew_factor: float
     n_azimuth: int
+    asym: np.ndarray | None = None
 
     def lookup(self, tsr: float, skew: float) -> np.ndarray:
         """Bilinear interpolation of the seven coefficients (clamped to the grids)."""
@@ -335,7 +350,8 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
     coef = _table(tsr, chi, *_packed(blade, float(pitch), options), float(skew_factor), int(n_azimuth))
     if not np.all(np.isfinite(coef)):
         raise ModelError("skewed rotor tables: BEM gave non-finite loads (check the blade and polars)")
-    return SkewTables(tsr, chi, coef, float(pitch), float(skew_factor), int(n_azimuth))
+    return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
+                      np.ascontiguousarray(coef[N_COEF:]))
 
 
 def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, rho: float = 1.225,
@@ -359,10 +375,10 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
     e2 = np.cross([1.0, 0.0, 0.0], e1)
     chi0 = math.atan2(vip, float(v[0]))
     lam = float(omega) * blade.tip_radius / speed
-    c = np.empty(N_COEF)
+    c = np.empty(N_ALL)
     _rotor_point(lam, chi0, *_packed(blade, float(pitch), options), float(skew_factor), int(n_azimuth), c)
     q = 0.5 * rho * math.pi * blade.tip_radius ** 2 * speed ** 2
     x = np.array([1.0, 0.0, 0.0])
     force = q * (c[FX] * x + c[F1] * e1 + c[F2] * e2)
     moment = q * blade.tip_radius * (c[MX] * x + c[M1] * e1 + c[M2] * e2)
-    return {"force": force, "moment": moment, "skew": chi0, "tsr": lam, "coef": c}
+    return {"force": force, "moment": moment, "skew": chi0, "tsr": lam, "coef": c[:N_COEF], "asym": c[N_COEF:]}
