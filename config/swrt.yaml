@@ -41,9 +41,15 @@ furl_twin_sim:
     pitch_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat); PCMode = 0 (SWRT_YFree_VS_EDG01_ServoDyn.dat) keeps it fixed
     rotor_aero: skewed_bem  # BEM over azimuth in skewed inflow, as AeroDyn (SWRT_YFree_VS_EDG01_AeroDyn.dat, Skew_Mod = 1)
     skew_redistribution_factor: 1.472622  # Skew_Mod = 1, SkewRedistr_Mod = 1, SkewRedistrFactor default 15π/32 (SWRT_YFree_VS_EDG01_AeroDyn.dat)
-    skew_yaw_gain_wake: 0.3987  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 58 -> 8 N·m)
-    skew_yaw_gain_asymmetry: 0.6825  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 58 -> 8 N·m)
-    skew_inplane_force_gain: 1.3839  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
+    skew_yaw_gain_wake: 0.6222  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 23 -> 8 N·m)
+    skew_yaw_gain_asymmetry: 0.805  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 23 -> 8 N·m)
+    skew_inplane_force_gain: 1.2588  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
+    blade_flap: spring_hinge  # FlapDOF1 = True (SWRT_YFree_VS_EDG01_ElastoDyn.dat): the first flap mode as a spring-hinged blade
+    blade_flap_inertia: 33.69921  # [kg·m²] ∫m r² dr about the apex, BMassDen (SWRT_Blade.dat), BldNodes elements
+    blade_flap_frequency: 2.833998  # [Hz] first flap mode at rest: ∫EI φ''² / ∫m φ², BldFl1Sh, FlpStff (SWRT_Blade.dat)
+    blade_flap_centrifugal: 1.318455  # K_cf/M of the same mode shape (SWRT_Blade.dat)
+    blade_lock_number: 2.683034  # 8πρ∫c r³ dr / inertia: BlChord (SWRT_AeroDyn_blade.dat), AirDens
+    blade_flap_damping_ratio: 0.03  # BldFlDmp(1) (SWRT_Blade.dat) / 100
     thrust_direction: axis  # BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)
     thrust_scale: 1.0  # no calibration: BEM as computed
     J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)

@@ -79,6 +79,7 @@ def shaft_frame_moments(out) -> dict[str, np.ndarray]:
 def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float = 0.25) -> HubMomentFit:
     """Least-squares gains of the twin's two in-plane yaw moments against OpenFAST's (module docstring)."""
     from furl_twin.io.openfast import output_series
+    from furl_twin.model import params as P
     from furl_twin.sim.twin import OUT_NAMES, Twin
 
     if spec.values.get("rotor_aero") != "skewed_bem":
@@ -87,8 +88,15 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
     ifx, ify = OUT_NAMES.index("force_x") - 6, OUT_NAMES.index("force_y") - 6
     twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=1.0))
              for gw, ga in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))]
+    rcx, rcy = twins[0].params[0, P.RC], twins[0].params[0, P.RC + 1]
+
+    def hub_mz(a) -> float:
+        """The in-plane hub moment's yaw part: the rotor's yaw moment less its hub force's (flapping
+        blades tilt the thrust with the moments, so the force part changes with the gains too)."""
+        return float(a[iq]) - (rcx * float(a[ify]) - rcy * float(a[ifx]))
+
     tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
-    rows, target, side, side_of = [], [], [], []
+    rows, target, side_of, states = [], [], [], []
     for out in outputs:
         hm = shaft_frame_moments(out)
         s = output_series(out)
@@ -102,10 +110,10 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
             x = np.array([[s.yaw[i], s.furl[i], 0.0, s.furl_rate[i], s.rotor_speed[i], 0.0]])
             w = np.array([[s.wind_xy[i, 0], s.wind_xy[i, 1], wz[i]]])
             aux = [tw.derivatives(x, w)[1][0] for tw in twins]
-            q = [float(a[iq]) for a in aux]
+            q = [hub_mz(a) for a in aux]
             rows.append((q[1] - q[0], q[2] - q[0]))
             target.append(math.cos(tilt) * hm["mz"][i])
-            side.append(float(aux[0][ify]))  # nacelle-lateral = shaft-lateral (the shaft tilts about it)
+            states.append((x, w))
             side_of.append(hm["fy"][i])
     if len(rows) < 4:
         raise HubMomentFitError(f"hub-moment fit: only {len(rows)} quasi-steady samples (|yaw rate| < "
@@ -117,7 +125,14 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
                             "the run does not pin them (too little skew or yaw variation)")
     before = float(np.sqrt(np.mean((a.sum(axis=1) - y) ** 2)))
     after = float(np.sqrt(np.mean((a @ gains - y) ** 2)))
-    fs, fo = np.asarray(side), np.asarray(side_of)
+    # side force (nacelle-lateral = shaft-lateral: the shaft tilts about it) = the thrust's tilt with
+    # the fitted moments + gain × the rigid in-plane force
+    gw, ga = float(gains[0]), float(gains[1])
+    base, unit = (Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=g))
+                  for g in (0.0, 1.0))
+    f0 = np.array([base.derivatives(x, w)[1][0][ify] for x, w in states])
+    fs = np.array([unit.derivatives(x, w)[1][0][ify] for x, w in states]) - f0
+    fo = np.asarray(side_of) - f0
     gain_force = float(fs @ fo / (fs @ fs)) if fs @ fs > 0.0 else 1.0
     if not (math.isfinite(gain_force) and 0.0 <= gain_force <= 3.0):
         raise HubMomentFitError(f"hub-moment fit: side-force gain {gain_force:.3g} falls outside [0, 3]")
@@ -125,14 +140,14 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
                         tuple(str(o.path.name) for o in outputs))
 
 
-def import_fitted(fst_path, yaml_path, outputs, command: str = ""):
+def import_fitted(fst_path, yaml_path, outputs, command: str = "", blade_flap: str = "auto"):
     """`import-openfast --rotor-aero skewed_bem --fit-hub-moments OUTB…`: import the deck, fit the two
     yaw gains to the outputs' hub loads, write them (with where they came from) into the config.
     Returns (ImportedDeck, HubMomentFit)."""
     from furl_twin.io.config import load_config
     from furl_twin.io.openfast import import_openfast, read_output, rewrite_imported
 
-    imp = import_openfast(fst_path, yaml_path, command=command, rotor_aero="skewed_bem")
+    imp = import_openfast(fst_path, yaml_path, command=command, rotor_aero="skewed_bem", blade_flap=blade_flap)
     fit = fit_yaw_gains(load_config(yaml_path), [read_output(p) for p in outputs])
     note = (f"fitted to AeroDyn's hub yaw moment in {', '.join(fit.sources)} ({fit.samples} quasi-steady samples; "
             f"rms {fit.rms_before:.0f} -> {fit.rms_after:.0f} N·m)")

@@ -26,6 +26,10 @@ def add_arguments(p) -> None:
                    help="skewed_bem: fit the rotor's two in-plane yaw-moment gains to these OpenFAST results' own hub "
                         "loads (RtAeroMyh/Mzh, TipClrnc1 for the azimuth); default: the deck's own .outb beside the "
                         ".fst if there is one, else the gains stay 1 (rigid quasi-steady rotor)")
+    p.add_argument("--blade-flap", choices=("auto", "rigid", "spring_hinge"), default="auto",
+                   help="skewed_bem: 'spring_hinge' lets the blades flap (the deck's first flap mode as a spring-hinged "
+                        "blade: 1P flapping tilts the thrust, turns the hub moments, damps yaw), 'rigid' keeps them rigid, "
+                        "'auto' (default): spring_hinge where ElastoDyn's FlapDOF1 is True")
     p.add_argument("--no-fit", action="store_true", help="skewed_bem: keep the gains at 1, even if the deck has an .outb")
 
 
@@ -48,17 +52,18 @@ def run(args) -> int:
     extra = f" --rotor-aero {args.rotor_aero}" if args.rotor_aero != "auto" else ""
     extra += " --fit-hub-moments " + " ".join(args.fit_hub_moments) if args.fit_hub_moments else ""
     extra += " --no-fit" if args.no_fit else ""
+    extra += f" --blade-flap {args.blade_flap}" if args.blade_flap != "auto" else ""
     command = f"furl-twin import-openfast {args.fst} -o {args.output}{extra}"
     if fit_from:
         args.fit_hub_moments = fit_from
         from furl_twin.analysis.hub_moments import import_fitted
 
-        imp, fit = import_fitted(args.fst, out, args.fit_hub_moments, command=command)
+        imp, fit = import_fitted(args.fst, out, args.fit_hub_moments, command=command, blade_flap=args.blade_flap)
         print(f"furl-twin import-openfast: hub yaw-moment gains wake {fit.gain_wake:.3f}, asymmetry "
               f"{fit.gain_asymmetry:.3f}, side force {fit.gain_force:.3f} from {fit.samples} samples of {', '.join(fit.sources)} "
               f"(rms {fit.rms_before:.0f} -> {fit.rms_after:.0f} N·m)")
     else:
-        imp = import_openfast(args.fst, out, command=command, rotor_aero=aero)
+        imp = import_openfast(args.fst, out, command=command, rotor_aero=aero, blade_flap=args.blade_flap)
         load_config(out)
         if aero == "skewed_bem":
             print("  note: skewed_bem with its yaw-moment gains at 1 (rigid quasi-steady rotor); "

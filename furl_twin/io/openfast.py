@@ -278,6 +278,54 @@ def blade_mass(blade_struct: _File, tip_radius: float, hub_radius: float, n_node
     return BladeMass(float(m_el.sum()), float((m_el * r).sum()), float((m_el * r * r).sum()))
 
 
+@dataclass(frozen=True)
+class BladeFlap:
+    """The blade's first flap mode as a spring-hinged rigid blade (the schema's blade_flap_* fields)."""
+
+    inertia: float  # kg·m², ∫m r² dr about the apex
+    frequency: float  # Hz, at rest
+    centrifugal: float  # K_cf/M of the mode
+    lock_number: float  # 8πρ∫c r³ dr / inertia
+    damping_ratio: float  # of critical, at rest
+
+
+def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n_nodes: int,
+               chord_r: np.ndarray, chord: np.ndarray, rho: float) -> BladeFlap:
+    """ElastoDyn's first flap mode (BldFl1Sh polynomial, BMassDen, FlpStff with AdjBlMs, AdjFlSt,
+    FlStTunr(1)) integrated over BldNodes equal elements as ElastoDyn does: generalized mass ∫m φ²,
+    elastic stiffness ∫EI φ''², centrifugal stiffness ∫N φ'² with the tension N(r) = ∫_r m s ds;
+    and the AeroDyn chord (chord at radius chord_r from the apex) for the Lock number."""
+    prop = np.asarray(blade_struct._raw("BldProp"), dtype=float)
+    _need(prop.ndim == 2 and prop.shape[1] >= 5, blade_struct, "BldProp must have BlFract, PitchAxis, StrcTwst, BMassDen, FlpStff columns")
+    frac, dens, ei = prop[:, 0], prop[:, 3], prop[:, 4]
+    _need(bool(np.all(ei > 0)), blade_struct, "FlpStff must be > 0")
+    coef = [blade_struct.num(f"BldFl1Sh({k})") for k in range(2, 7)]
+    _need(abs(sum(coef) - 1.0) < 1e-3, blade_struct, f"BldFl1Sh(2..6) must sum to 1 (they sum to {sum(coef):.4g})")
+
+    def adj(key):
+        return blade_struct.num(key) if blade_struct.has(key) else 1.0
+
+    length = tip_radius - hub_radius
+    dr = length / n_nodes
+    x = (np.arange(n_nodes) + 0.5) / n_nodes
+    m_el = adj("AdjBlMs") * np.interp(x, frac, dens) * dr
+    ei_el = adj("AdjFlSt") * np.interp(x, frac, ei)
+    phi = sum(c * x ** (k + 2) for k, c in enumerate(coef))
+    d1 = sum((k + 2) * c * x ** (k + 1) for k, c in enumerate(coef)) / length
+    d2 = sum((k + 2) * (k + 1) * c * x ** k for k, c in enumerate(coef)) / length ** 2
+    r = hub_radius + x * length
+    mass = float((m_el * phi * phi).sum())
+    k_el = adj("FlStTunr(1)") * float((ei_el * d2 * d2).sum() * dr)
+    tension = np.cumsum((m_el * r)[::-1])[::-1] - 0.5 * m_el * r
+    k_cf = float((tension * d1 * d1).sum() * dr)
+    inertia = float((m_el * r * r).sum())
+    c_el = np.interp(r, chord_r, chord)
+    lock = 8.0 * math.pi * rho * float((c_el * r ** 3).sum() * dr) / inertia
+    zeta = blade_struct.num("BldFlDmp(1)") / 100.0
+    _need(mass > 0.0 and inertia > 0.0, blade_struct, "the blade has no mass")
+    return BladeFlap(inertia, math.sqrt(k_el / mass) / (2.0 * math.pi), k_cf / mass, lock, zeta)
+
+
 # ------------------------------------------------------------------------------------- import
 @dataclass
 class ImportedDeck:
@@ -297,13 +345,15 @@ def _fmt(x: float) -> float:
     return float(f"{x:.7g}")
 
 
-def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2") -> ImportedDeck:
+def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: str = "auto") -> ImportedDeck:
     """Map the deck at `fst_path` onto the schema; files are referenced as `data_dir/<name>`.
 
     rotor_aero 'cos2' (default) maps AeroDyn's skewed-wake model onto the paper's centre shift
     a_shift; 'skewed_bem' uses the twin's skewed BEM with the deck's SkewRedistr settings."""
     if rotor_aero not in ("cos2", "skewed_bem"):
         raise OpenFastError(f"rotor_aero {rotor_aero!r} must be 'cos2' or 'skewed_bem'")
+    if blade_flap not in ("auto", "rigid", "spring_hinge"):
+        raise OpenFastError(f"blade_flap {blade_flap!r} must be 'auto', 'rigid' or 'spring_hinge'")
     d = read_deck(fst_path)
     ed, fu, ad, tf, sd, fst = d.ed, d.furl, d.ad, d.tfin, d.sd, d.fst
     v: dict[str, Any] = {}
@@ -535,6 +585,24 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2") -> ImportedDe
     rho, given = d.ad.num_or_default("AirDens", rho_fst) if d.ad.has("AirDens") else (rho_fst, False)
     v["rho"] = rho
     c["rho"] = f"AirDens ({adn})" if given else f"AirDens ({fst.path.name}; AeroDyn says default)"
+    if rotor_aero == "skewed_bem":
+        flap_dof = ed.flag("FlapDOF1")
+        flap = ("spring_hinge" if flap_dof else "rigid") if blade_flap == "auto" else blade_flap
+        v["blade_flap"] = flap
+        c["blade_flap"] = (f"FlapDOF1 = {flap_dof} ({edn}): " + ("the first flap mode as a spring-hinged blade"
+                           if flap == "spring_hinge" else "rigid blades")) + ("" if blade_flap == "auto" else " (--blade-flap)")
+        if flap == "spring_hinge":
+            rows = _blade_rows(d)
+            bf = blade_flap_mode(d.blade_struct, tip, hub, n_nodes, hub + rows[:, 0], rows[:, 5], rho)
+            bsn = d.blade_struct.path.name
+            v["blade_flap_inertia"], v["blade_flap_frequency"] = _fmt(bf.inertia), _fmt(bf.frequency)
+            v["blade_flap_centrifugal"], v["blade_lock_number"] = _fmt(bf.centrifugal), _fmt(bf.lock_number)
+            v["blade_flap_damping_ratio"] = _fmt(bf.damping_ratio)
+            c["blade_flap_inertia"] = f"∫m r² dr about the apex, BMassDen ({bsn}), BldNodes elements"
+            c["blade_flap_frequency"] = f"first flap mode at rest: ∫EI φ''² / ∫m φ², BldFl1Sh, FlpStff ({bsn})"
+            c["blade_flap_centrifugal"] = f"K_cf/M of the same mode shape ({bsn})"
+            c["blade_lock_number"] = f"8πρ∫c r³ dr / inertia: BlChord ({d.ad_blade.path.name}), AirDens"
+            c["blade_flap_damping_ratio"] = f"BldFlDmp(1) ({bsn}) / 100"
     v["g"] = fst.num("Gravity")
     c["g"] = f"Gravity ({fst.path.name})"
     v["yaw0_deg"] = ed.num("NacYaw")
@@ -628,13 +696,14 @@ def rewrite_imported(imp: ImportedDeck, yaml_path, values: dict[str, Any], comme
     return write_imported(imp, yaml_path, header=imp.derived.get("header", ""))
 
 
-def import_openfast(fst_path, yaml_path, command: str = "", rotor_aero: str = "cos2") -> ImportedDeck:
+def import_openfast(fst_path, yaml_path, command: str = "", rotor_aero: str = "cos2",
+                    blade_flap: str = "auto") -> ImportedDeck:
     """Import the deck at `fst_path` and write `yaml_path` plus its data folder ('auto': the deck's
     own choice, default_rotor_aero)."""
     yaml_path = Path(yaml_path)
     if rotor_aero == "auto":
         rotor_aero = default_rotor_aero(fst_path)
-    imp = import_deck(fst_path, yaml_path.stem, rotor_aero=rotor_aero)
+    imp = import_deck(fst_path, yaml_path.stem, rotor_aero=rotor_aero, blade_flap=blade_flap)
     lines = [
         f"{imp.values['name'].upper()} imported from the OpenFAST deck {imp.source}",
         f"by: {command}" if command else "by furl-twin import-openfast",

@@ -16,7 +16,8 @@ _NAMES = (
     "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
     "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT "
     "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N YAW_ARM2 "
-    "ROTOR_AERO SK_TSR0 SK_DTSR SK_TSR_N SK_CHI0 SK_DCHI SK_CHI_N SK_GAIN_WAKE SK_GAIN_ASYM SK_GAIN_FORCE YAW_ARM2_DISK"
+    "ROTOR_AERO SK_TSR0 SK_DTSR SK_TSR_N SK_CHI0 SK_DCHI SK_CHI_N SK_GAIN_WAKE SK_GAIN_ASYM SK_GAIN_FORCE YAW_ARM2_DISK "
+    "FLAP_MODEL FLAP_IB FLAP_W0SQ FLAP_CF FLAP_DAMP FLAP_CS NBLADES"
 ).split()
 for _i, _n in enumerate(_NAMES):
     globals()[_n] = _i
@@ -30,6 +31,7 @@ ROTOR_MODELS = {"fixed_tsr": 0, "free_speed": 1}
 WAKE_MODELS = {"none": 0, "parabolic": 1}
 GENERATOR_MODELS = {"none": 0, "table": 1}
 ROTOR_AERO_MODELS = {"cos2": 0, "skewed_bem": 1}
+BLADE_FLAP_MODELS = {"rigid": 0, "spring_hinge": 1}
 
 
 def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -70,6 +72,12 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[SK_TSR0:SK_CHI_N + 1] = skew_grids
     p[SK_GAIN_WAKE], p[SK_GAIN_ASYM] = v["skew_yaw_gain_wake"], v["skew_yaw_gain_asymmetry"]
     p[SK_GAIN_FORCE] = v["skew_inplane_force_gain"]
+    p[FLAP_MODEL] = BLADE_FLAP_MODELS[v["blade_flap"]]
+    p[FLAP_IB], p[FLAP_CF] = v["blade_flap_inertia"], v["blade_flap_centrifugal"]
+    p[FLAP_W0SQ] = (2.0 * math.pi * v["blade_flap_frequency"]) ** 2
+    p[FLAP_DAMP] = v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0
+    p[FLAP_CS] = 2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"]
+    p[NBLADES] = v["n_blades"]
     # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
     ex, ey = g.rotor_axis[1], -g.rotor_axis[0]
     re = g.rotor_center[0] * ex + g.rotor_center[1] * ey

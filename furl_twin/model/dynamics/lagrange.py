@@ -163,17 +163,26 @@ def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
+def thrust_slope(p, T, v_axial, omega):
+    """∂T/∂V (N·s/m) of the aligned rotor at this axial wind and rotor speed (0 if it would be < 0)."""
+    radius = p[P.R]
+    vn = abs(v_axial)
+    if vn <= 1e-6:
+        return 0.0
+    lam = p[P.TSR] if p[P.ROTOR_MODEL] == 0.0 else abs(omega) * radius / vn
+    ctv = lookup(T, CTV, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]), lam)
+    dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * ctv
+    return dtdv if dtdv > 0.0 else 0.0
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
 def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
     """Yaw moment of the rotor's own yaw motion (aerodynamic damping) and of the shaft-torque
     reaction on a tilted shaft (see the module docstring)."""
-    ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
-    radius = p[P.R]
+    az = p[P.RAX + 2]
     m = az * (gen if p[P.ROTOR_MODEL] == 1.0 else torque)
-    vn = abs(v_axial)
-    if vn > 1e-6 and thd != 0.0:
-        lam = p[P.TSR] if p[P.ROTOR_MODEL] == 0.0 else abs(omega) * radius / vn
-        ctv = lookup(T, CTV, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]), lam)
-        dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * ctv
+    if thd != 0.0:
+        dtdv = thrust_slope(p, T, v_axial, omega)
         if dtdv > 0.0:
             m -= dtdv * (p[P.YAW_ARM2_DISK] if p[P.ROTOR_AERO] == 1.0 else p[P.YAW_ARM2]) * thd
     return m
@@ -210,11 +219,15 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
         gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q], 1.0)[0]
     if p[P.ROTOR_AERO] == 1.0:
         # inflow relative to the hub: the apex moves with the yaw rate, θ̇ ẑ × r_c
+        flapping = p[P.FLAP_MODEL] == 1.0
+        c_disk = thrust_slope(p, T, v_axial, om) * p[P.YAW_ARM2_DISK] if flapping else 0.0
         thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = skewed.loads(
-            wnx + thd * rcy, wny - thd * rcx, wz, om, gen, p, T)
+            wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, c_disk, p, T)
         # yaw moment: the hub force at the apex and the in-plane moments; the shaft torque acts on
-        # the rotor, its generator reaction on the nacelle (in rotor_yaw_terms)
-        q_rot = rcx * fy - rcy * fx + mz + rotor_yaw_terms(p, T, v_axial, om_now, thd, gen, torque)
+        # the rotor, its generator reaction on the nacelle (in rotor_yaw_terms); flapping blades
+        # carry the disk's yaw damping in their loads
+        q_rot = rcx * fy - rcy * fx + mz + rotor_yaw_terms(p, T, v_axial, om_now, 0.0 if flapping else thd,
+                                                            gen, torque)
     else:
         if p[P.ROTOR_MODEL] == 0.0:
             thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(

@@ -21,13 +21,15 @@ from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM
 
 NAME = "skewed_bem"
 FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor", "skew_yaw_gain_wake",
-          "skew_yaw_gain_asymmetry", "skew_inplane_force_gain")
+          "skew_yaw_gain_asymmetry", "skew_inplane_force_gain", "blade_flap", "blade_flap_inertia",
+          "blade_flap_frequency", "blade_flap_centrifugal", "blade_lock_number", "blade_flap_damping_ratio")
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def loads(vx, vy, vz, omega, gen_torque, p, T):
+def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     """(thrust N, torque N·m, induction, Ω rad/s, dΩ/dt, force (3) N, moment (3) N·m about the apex,
-    without the shaft torque) for wind (vx, vy, vz) m/s in the nacelle frame."""
+    without the shaft torque) for wind (vx, vy, vz) m/s in the nacelle frame. yaw_rate (rad/s) and
+    yaw_damping (N·m·s/rad, the disk's aerodynamic yaw damping) are used by the flapping blades only."""
     ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
     radius = p[P.R]
     vn = vx * ax + vy * ay + vz * az
@@ -81,9 +83,64 @@ def loads(vx, vy, vz, omega, gen_torque, p, T):
     fz = thrust * az + f1 * e1z + f2 * e2z
     mx = m1 * e1x + m2 * e2x
     my = m1 * e1y + m2 * e2y
-    # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     m1a, m2a = q * radius * cm1a, q * radius * cm2a
+    omd = 0.0 if p[P.ROTOR_MODEL] == 0.0 else (torque - gen_torque) / p[P.JROT]
+    if p[P.FLAP_MODEL] == 1.0 and om != 0.0:
+        gw, ga = p[P.SK_GAIN_WAKE], p[P.SK_GAIN_ASYM]
+        m1, m2 = gw * (m1 - m1a) + ga * m1a, gw * (m2 - m2a) + ga * m2a
+        fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate,
+                                      yaw_damping, p)
+        return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
+    # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
     mz = p[P.SK_GAIN_WAKE] * (m1 * e1z + m2 * e2z - mz_asym) + p[P.SK_GAIN_ASYM] * mz_asym
-    omd = 0.0 if p[P.ROTOR_MODEL] == 0.0 else (torque - gen_torque) / p[P.JROT]
     return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, yaw_damping, p):
+    """Hub force and in-plane moment (nacelle frame) of blades that flap on a spring hinge at the
+    apex, from the rigid-blade loads (thrust, in-plane forces f1, f2 and moments m1, m2 along
+    ê₁, ê₂) and the nacelle's yaw rate.
+
+    Quasi-steady 1P harmonic balance of I_b(β̈ + Ω²β) + K_β β = M_aero(ψ) − C β̇ − 2Ω I_b (ω·ẑ_b),
+    ψ counted in the sense of rotation, K_β = I_b(κ − 1)Ω² + I_b ω₀² (κ: centrifugal stiffening,
+    ω₀: the flap frequency at rest), C = γ I_b Ω/8 + 2ζ I_b ω₀ (Lock number γ; structural damping
+    ζ of critical at rest, as ElastoDyn's), ω = θ̇ ẑ. The rigid moment
+    M enters as a 1P flap moment, per blade (2/B) ŝ × M, ŝ the spin axis; the disk's own aerodynamic
+    yaw damping (−c θ̇ ẑ_ip) with it. The tip-path plane tilt β (β(ψ) = β·ẑ_b(ψ)) is
+    (K F + C Ω ŝ × F)/(K² + C²Ω²); the hub takes the spring moment −(B/2) K ŝ × β, and the thrust
+    follows the tip-path plane: −T β in the plane (half from the blades' slope, half from the
+    inflow angle that the flap rate turns)."""
+    ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
+    s = 1.0 if omega > 0.0 else -1.0
+    sx, sy, sz = s * ax, s * ay, s * az
+    w = abs(omega)
+    ib = p[P.FLAP_IB]
+    kb = ib * ((p[P.FLAP_CF] - 1.0) * w * w + p[P.FLAP_W0SQ])
+    cd = (p[P.FLAP_DAMP] * w + p[P.FLAP_CS]) * w
+    nb = p[P.NBLADES]
+    # rigid in-plane moment with the disk's yaw damping; ẑ_ip = ẑ − (ẑ·â)â
+    zx, zy, zz = -az * ax, -az * ay, 1.0 - az * az
+    mx = m1 * e1x + m2 * e2x - yaw_damping * yaw_rate * zx
+    my = m1 * e1y + m2 * e2y - yaw_damping * yaw_rate * zy
+    mz = m1 * e1z + m2 * e2z - yaw_damping * yaw_rate * zz
+    # generalized 1P flap forcing (a vector in the disk plane)
+    g = 2.0 / nb
+    gyro = 2.0 * w * ib * yaw_rate
+    fgx = g * (sy * mz - sz * my) - gyro * zx
+    fgy = g * (sz * mx - sx * mz) - gyro * zy
+    fgz = g * (sx * my - sy * mx) - gyro * zz
+    den = kb * kb + cd * cd
+    bx = (kb * fgx + cd * (sy * fgz - sz * fgy)) / den
+    by = (kb * fgy + cd * (sz * fgx - sx * fgz)) / den
+    bz = (kb * fgz + cd * (sx * fgy - sy * fgx)) / den
+    h = -0.5 * nb * kb
+    tx = h * (sy * bz - sz * by)
+    ty = h * (sz * bx - sx * bz)
+    tz = h * (sx * by - sy * bx)
+    tilt = -thrust
+    fx = thrust * ax + f1 * e1x + f2 * e2x + tilt * bx
+    fy = thrust * ay + f1 * e1y + f2 * e2y + tilt * by
+    fz = thrust * az + f1 * e1z + f2 * e2z + tilt * bz
+    return fx, fy, fz, tx, ty, tz
