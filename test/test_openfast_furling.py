@@ -16,7 +16,9 @@ _spec = importlib.util.spec_from_file_location("validate_furling", REPO / "scrip
 vf = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(vf)
 
-UNMET = "issue 8: above 19 m/s the twin's rotor still makes ~60 N·m less misaligning yaw moment than OpenFAST's"
+UNMET_SPEED = ("issue 8: on the unloaded branch (above 19 m/s) the twin's rotor makes 170-230 N·m less aerodynamic "
+               "torque than OpenFAST's at OpenFAST's state, so it runs 6-8 % slow")
+UNMET_24 = "issue 8: at 24 m/s the flapping rotor yaws 2.2 deg too far (35 N·m more misaligning moment than OpenFAST's)"
 
 
 @pytest.fixture(scope="module")
@@ -30,22 +32,35 @@ def ramp(spec):
     return vf.crossings(of["t"], of["v"], of["furl"]), vf.crossings(tw["t"], tw["v"], tw["furl"])
 
 
-def _steady_close(spec, v):
-    of, tw = vf.openfast_steady(v), vf.twin_steady(spec, v)
+def _steady(spec, v):
+    return vf.openfast_steady(v), vf.twin_steady(spec, v)
+
+
+@pytest.mark.parametrize("v", [8, 12, 16, 20])
+def test_steady_yaw_and_furl(spec, v):
+    of, tw = _steady(spec, v)
     assert abs(tw["yaw"] - of["yaw"]) <= 1.5, (v, tw, of)
     assert abs(tw["furl"] - of["furl"]) <= 2.0, (v, tw, of)
-    assert abs(tw["rpm"] / of["rpm"] - 1.0) <= 0.05, (v, tw, of)
+
+
+@pytest.mark.xfail(strict=True, reason=UNMET_24)
+def test_steady_yaw_and_furl_24(spec):
+    of, tw = _steady(spec, 24)
+    assert abs(tw["yaw"] - of["yaw"]) <= 1.5, (tw, of)
+    assert abs(tw["furl"] - of["furl"]) <= 2.0, (tw, of)
 
 
 @pytest.mark.parametrize("v", [8, 12, 16])
-def test_steady_up_to_furling(spec, v):
-    _steady_close(spec, v)
+def test_steady_rotor_speed(spec, v):
+    of, tw = _steady(spec, v)
+    assert abs(tw["rpm"] / of["rpm"] - 1.0) <= 0.05, (v, tw, of)
 
 
-@pytest.mark.xfail(strict=True, reason=UNMET)
+@pytest.mark.xfail(strict=True, reason=UNMET_SPEED)
 @pytest.mark.parametrize("v", [20, 24])
-def test_steady_furling(spec, v):
-    _steady_close(spec, v)
+def test_steady_rotor_speed_unloaded(spec, v):
+    of, tw = _steady(spec, v)
+    assert abs(tw["rpm"] / of["rpm"] - 1.0) <= 0.05, (v, tw, of)
 
 
 def test_openfast_ramp_crossings_as_its_readme_says(ramp):
@@ -54,10 +69,18 @@ def test_openfast_ramp_crossings_as_its_readme_says(ramp):
     assert of[10.0][0] == pytest.approx(18.36, abs=0.01) and of[20.0][1] == pytest.approx(22.46, abs=0.01)
 
 
-@pytest.mark.xfail(strict=True, reason=UNMET)
-@pytest.mark.parametrize("threshold", [5.0, 10.0, 20.0])
-def test_ramp_crossings(ramp, threshold):
+def _crossings_close(ramp, threshold):
     of, tw = ramp
     for k in (0, 1):
         assert not math.isnan(tw[threshold][k])
-        assert abs(tw[threshold][k] - of[threshold][k]) <= 0.5
+        assert abs(tw[threshold][k] - of[threshold][k]) <= 0.5, (threshold, k, tw[threshold], of[threshold])
+
+
+@pytest.mark.parametrize("threshold", [5.0, 10.0])
+def test_ramp_crossings(ramp, threshold):
+    _crossings_close(ramp, threshold)
+
+
+@pytest.mark.xfail(strict=True, reason=UNMET_24)
+def test_ramp_crossings_20(ramp):
+    _crossings_close(ramp, 20.0)

@@ -154,16 +154,23 @@ def test_import_chooses_skewed_bem_from_the_deck(tmp_path):
 
 
 def test_hub_moment_fit_on_openfast_loads(swrt):
-    """The yaw gains and the side-force gain fitted to EDG01's own hub loads: the fit explains
-    AeroDyn's yaw moment far better than the rigid quasi-steady rotor; a run without the azimuth
-    channel is refused in one line."""
+    """The yaw gains and the side-force gain fitted to EDG01's own hub loads. Without any gain the
+    flapping blades already explain most of what separates AeroDyn's hub yaw moment from the rigid
+    quasi-steady rotor's (rms 58 -> 23 N·m); the fit takes it to 8 N·m with gains nearer 1 than the
+    rigid rotor needs. A run without the azimuth channel is refused in one line."""
     from furl_twin.analysis.hub_moments import HubMomentFitError, fit_yaw_gains
     from furl_twin.io.openfast import read_output
 
-    fit = fit_yaw_gains(swrt[0], [read_output(SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")])
-    assert fit.samples >= 20
-    assert 0.2 < fit.gain_wake < 0.7 and 0.3 < fit.gain_asymmetry < 1.0 and 1.1 < fit.gain_force < 1.7
-    assert fit.rms_after < 0.3 * fit.rms_before
+    outb = [read_output(SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")]
+    assert swrt[0].values["blade_flap"] == "spring_hinge"
+    fit = fit_yaw_gains(swrt[0], outb)
+    rigid = fit_yaw_gains(swrt[0].with_values(blade_flap="rigid"), outb)
+    assert fit.samples >= 20 and rigid.samples == fit.samples
+    assert rigid.rms_before > 50.0 and fit.rms_before < 0.45 * rigid.rms_before
+    assert fit.rms_after < 0.4 * fit.rms_before and rigid.rms_after < 0.2 * rigid.rms_before
+    assert 0.2 < rigid.gain_wake < 0.7 and 0.3 < rigid.gain_asymmetry < 1.0 and 1.1 < rigid.gain_force < 1.7
+    assert rigid.gain_wake < fit.gain_wake < 1.0 and rigid.gain_asymmetry < fit.gain_asymmetry < 1.0
+    assert 1.0 < fit.gain_force < rigid.gain_force
     with pytest.raises(HubMomentFitError, match="TipClrnc1"):
         fit_yaw_gains(swrt[0], [read_output(SWRT / "SWRT_YFree_VS_EDC01" / "SWRT_YFree_VS_EDC01.outb")])
 

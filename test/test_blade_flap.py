@@ -1,0 +1,127 @@
+"""The flapping-blade rotor (blade_flap 'spring_hinge', furl_twin.model.rotor.skewed.flap): limits
+and signs that pin the 1P harmonic balance, and its derivation from the SWRT deck."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from furl_twin.io.config import load_config
+from furl_twin.model import params as P
+from furl_twin.model.rotor import skewed
+from furl_twin.sim.twin import OUT_NAMES, Twin
+from paths import REPO
+
+IQ = OUT_NAMES.index("yaw_moment_rotor") - 6
+
+
+@pytest.fixture(scope="module")
+def flap_spec():
+    return load_config(REPO / "config" / "swrt.yaml")
+
+
+def _row(spec, **kw):
+    return Twin(spec.with_values(**kw)).params[0].copy()
+
+
+def _hub(p, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, damping=0.0):
+    e1 = np.array([0.0, 1.0, 0.0])
+    a = p[P.RAX:P.RAX + 3]
+    e2 = np.cross(a, e1)
+    out = skewed.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, damping, p)
+    return np.array(out[:3]), np.array(out[3:]), a, e1, e2
+
+
+def test_stiff_blades_pass_the_rigid_loads_unchanged(flap_spec):
+    """A blade far stiffer than its aerodynamic damping transmits the rigid moment as it is, and
+    the thrust barely tilts."""
+    p = _row(flap_spec, blade_flap_frequency=100.0, blade_lock_number=0.0, blade_flap_damping_ratio=0.0)
+    f, m, a, e1, e2 = _hub(p)
+    np.testing.assert_allclose(m, 30.0 * e1 - 50.0 * e2, atol=1e-3)
+    np.testing.assert_allclose(f, 1000.0 * a, atol=0.05)
+
+
+def test_undamped_flap_keeps_the_moment_and_tilts_the_thrust_against_it(flap_spec):
+    """Without damping the hub still takes the whole moment (the spring carries it), and the tip-path
+    plane tilts by β = (2/B)(ŝ × M)/K, so the in-plane force is −T β."""
+    p = _row(flap_spec, blade_lock_number=0.0, blade_flap_damping_ratio=0.0)
+    om = 30.0
+    f, m, a, e1, e2 = _hub(p, omega=om)
+    np.testing.assert_allclose(m, 30.0 * e1 - 50.0 * e2, atol=1e-9)
+    k = p[P.FLAP_IB] * ((p[P.FLAP_CF] - 1.0) * om * om + p[P.FLAP_W0SQ])
+    beta = (2.0 / p[P.NBLADES]) * np.cross(a, 30.0 * e1 - 50.0 * e2) / k
+    np.testing.assert_allclose(f - 1000.0 * a, -1000.0 * beta, atol=1e-9)
+
+
+def test_damping_turns_the_moment_in_the_sense_of_rotation_and_shrinks_it(flap_spec):
+    """With damping δ = CΩ/K the moment turns by atan δ about the spin axis and shrinks by
+    1/√(1 + δ²): the flapping disk lags its forcing by the phase of a damped oscillator."""
+    p = _row(flap_spec, blade_flap_damping_ratio=0.0)
+    om = 40.0
+    f, m, a, e1, e2 = _hub(p, omega=om)
+    k = p[P.FLAP_IB] * ((p[P.FLAP_CF] - 1.0) * om * om + p[P.FLAP_W0SQ])
+    delta = p[P.FLAP_DAMP] * om * om / k
+    m0 = 30.0 * e1 - 50.0 * e2
+    expect = (m0 + delta * np.cross(a, m0)) / (1.0 + delta * delta)
+    np.testing.assert_allclose(m, expect, atol=1e-9)
+    assert 0.2 < delta < 2.0
+    # reversed rotation turns it the other way
+    _, mr, *_ = _hub(p, omega=-om)
+    np.testing.assert_allclose(mr, (m0 - delta * np.cross(a, m0)) / (1.0 + delta * delta), atol=1e-9)
+
+
+def test_yaw_rate_makes_yaw_damping_of_the_gyroscopic_flapping(flap_spec):
+    """A yaw rate θ̇ flaps the blades gyroscopically; through the aerodynamic damping the hub takes
+    a yaw moment −B I_b Ω δ/(1 + δ²) |ẑ_ip|² θ̇ that opposes it (zero for rigid blades, whose
+    gyroscopic moment has no yaw part)."""
+    p = _row(flap_spec, blade_flap_damping_ratio=0.0)
+    om, rate = 30.0, 0.1
+    _, m, a, *_ = _hub(p, m1=0.0, m2=0.0, thrust=0.0, omega=om, yaw_rate=rate)
+    k = p[P.FLAP_IB] * ((p[P.FLAP_CF] - 1.0) * om * om + p[P.FLAP_W0SQ])
+    delta = p[P.FLAP_DAMP] * om * om / k
+    zip2 = 1.0 - a[2] ** 2
+    assert m[2] == pytest.approx(-p[P.NBLADES] * p[P.FLAP_IB] * om * delta / (1 + delta ** 2) * zip2 * rate, rel=1e-9)
+    assert m[2] < 0.0
+
+
+def test_the_twin_damps_yaw_more_with_flapping_blades(flap_spec):
+    """In the whole twin at 12 m/s: the rotor's yaw moment falls with yaw rate, more steeply with
+    flapping blades than with rigid ones."""
+    x = np.array([[math.radians(-17.0), math.radians(2.7), 0.0, 0.0, 24.6, 0.0]])
+    w = np.array([[12.0, 0.0, 0.0]])
+    slopes = {}
+    for flap in ("rigid", "spring_hinge"):
+        tw = Twin(flap_spec.with_values(blade_flap=flap))
+        q = []
+        for rate in (-0.05, 0.05):
+            x[0, 2] = rate
+            q.append(tw.derivatives(x, w)[1][0][IQ])
+        slopes[flap] = (q[1] - q[0]) / 0.1
+    assert slopes["rigid"] < 0.0 and slopes["spring_hinge"] < 2.0 * slopes["rigid"]
+
+
+def test_deck_flap_mode_as_elastodyn_reports_it(flap_spec):
+    """From SWRT_Blade.dat: the first flap mode at 2.83 Hz at rest, 1.2-1.6 per rev in operation;
+    the blade's flap inertia about the apex; the Lock number from the chord at AirDens = 1."""
+    v = flap_spec.values
+    assert v["blade_flap"] == "spring_hinge"
+    assert v["blade_flap_frequency"] == pytest.approx(2.83, abs=0.01)
+    assert v["blade_flap_inertia"] == pytest.approx(4.192 * (2.9 ** 3 - 0.303 ** 3) / 3.0, rel=0.02)
+    assert 2.0 < v["blade_lock_number"] < 3.5
+    assert v["blade_flap_damping_ratio"] == pytest.approx(0.03)
+    for rpm in (235.0, 530.0):
+        om = rpm * math.pi / 30.0
+        nu = math.sqrt(v["blade_flap_centrifugal"] + (2 * math.pi * v["blade_flap_frequency"] / om) ** 2)
+        assert 1.1 < nu < 1.6
+
+
+def test_rigid_choice_and_import_flag(tmp_path):
+    """`--blade-flap rigid` keeps rigid blades; the default follows ElastoDyn's FlapDOF1."""
+    from furl_twin.cli.main import main
+
+    fst = REPO / "reference" / "swrt" / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.fst"
+    out = tmp_path / "rigid.yaml"
+    assert main(["import-openfast", str(fst), "-o", str(out), "--blade-flap", "rigid", "--no-fit"]) == 0
+    spec = load_config(out)
+    assert spec.values["blade_flap"] == "rigid" and spec.values["blade_flap_inertia"] == 1.0
