@@ -4,9 +4,9 @@ Replays the wind files of reference/swrt/openfast_v5_furling through `log:` exac
 (`furl-twin run --config ... --wind log:Steady_20mps.wnd`), from OpenFAST's initial state (rotor
 188 rpm, yaw 0, furl 0), and compares with OpenFAST's traces: steady means over 90-120 s, and the
 wind speeds at which furl first / last crosses 5, 10 and 20 deg on the ramp (after 20 s). Each
-config given is scored; by default config/swrt.yaml (skewed_bem with gains fitted to EDG01's hub
-loads), the same deck imported with `--rotor-aero cos2` (the paper's law, a_shift) and with
-`--no-fit` (rigid quasi-steady skewed BEM). Prints markdown tables; writes
+config given is scored; by default config/swrt.yaml (skewed_bem, flapping blades, gains fitted to
+EDG01's hub loads) and the same deck imported with rigid blades (`--blade-flap rigid`, fitted), with
+flapping blades and no fit (`--no-fit`), and with `--rotor-aero cos2` (the paper's law, a_shift). Prints markdown tables; writes
 docs/figures/openfast_furling.png.
 
     python scripts/validate_furling.py [--config A.yaml --config B.yaml] [--figures DIR]
@@ -182,19 +182,21 @@ def plot(results: dict[str, dict], path: Path) -> None:
 
 
 def other_imports(folder: Path) -> list[Path]:
-    """config/swrt.yaml's deck imported into `folder` with cos2 and with the rigid skewed BEM."""
-    from furl_twin.io.openfast import import_openfast
+    """config/swrt.yaml's deck imported into `folder` three other ways: rigid blades (gains fitted to
+    EDG01 as the shipped config's), flapping blades without the fitted gains, and the cos2 law."""
+    from furl_twin.analysis.hub_moments import import_fitted
+    from furl_twin.io.openfast import import_openfast, own_output
 
-    out = []
-    for name, aero in (("swrt_cos2", "cos2"), ("swrt_rigid_skewed_bem", "skewed_bem")):
-        out.append(folder / f"{name}.yaml")
-        import_openfast(DECK, out[-1], rotor_aero=aero)
-    return out
+    rigid, no_fit, cos2 = folder / "swrt_rigid_blades.yaml", folder / "swrt_flap_no_fit.yaml", folder / "swrt_cos2.yaml"
+    import_fitted(DECK, rigid, [own_output(DECK)], blade_flap="rigid")
+    import_openfast(DECK, no_fit, rotor_aero="skewed_bem", blade_flap="spring_hinge")
+    import_openfast(DECK, cos2, rotor_aero="cos2")
+    return [rigid, no_fit, cos2]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", action="append", help="config to score (repeatable; default: config/swrt.yaml, cos2, rigid skewed_bem)")
+    ap.add_argument("--config", action="append", help="config to score (repeatable; default: config/swrt.yaml and three other imports of its deck)")
     ap.add_argument("--figures", default=str(REPO / "docs" / "figures"))
     args = ap.parse_args(argv)
     sys.path.insert(0, str(REPO))
