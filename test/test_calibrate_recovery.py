@@ -103,9 +103,9 @@ def test_explicit_bounds_and_a_table_parameter_rebuild_the_spec(perturbed_bag):
     ps = K.parse_params("yaw_coulomb=0:5,vane_cl_alpha", spec.values)
     assert (ps[0].lower, ps[0].upper, ps[0].table) == (0.0, 5.0, False)
     assert ps[1].table and ps[1].lower == pytest.approx(0.75) and ps[1].upper == pytest.approx(7.0)
-    from furl_twin.analysis.compare import load_measured
+    from furl_twin.analysis.trace import MeasuredTrace
 
-    m = load_measured(perturbed_bag)
+    m = MeasuredTrace.from_bag(perturbed_bag)
     part = K._part(m, "train", None, 60.0)
     ev = K.Evaluator(spec, m, part, ps)
     r = ev.residuals([{"yaw_coulomb": 0.0, "vane_cl_alpha": 3.0}, {"yaw_coulomb": 0.0, "vane_cl_alpha": 4.5}])

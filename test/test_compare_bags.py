@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from furl_twin.analysis import compare as C
+from furl_twin.analysis.trace import MeasuredTrace
 from furl_twin.cli.main import main
 from furl_twin.io.bag import BagWriter, cdr, open_bag
 from furl_twin.io.config import load_config
@@ -82,7 +83,7 @@ def _write(path: Path, a: dict, *, keep=None, order=None, wind_keep=None, twist=
 
 
 def _compare(bag, spec, **kw):
-    m = C.load_measured(bag, **kw)
+    m = MeasuredTrace.from_bag(bag, **kw)
     return m, C.compare(m, spec)
 
 

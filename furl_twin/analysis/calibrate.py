@@ -25,8 +25,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from furl_twin import schema
-from furl_twin.analysis.compare import (CompareError, Measured, Segment, TwinRun, metrics_for, plan_segments,
-                                        run_twin, twin_yaw_unwrapped)
+from furl_twin.analysis.metrics import metrics_for
+from furl_twin.analysis.replay import Segment, TwinRun, plan_segments, run_twin, twin_yaw_unwrapped
+from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.errors import ConfigError
 from furl_twin.sim.twin import TurbineSpec
 
@@ -116,7 +117,7 @@ class Part:
     t_to: float
 
 
-def _part(m: Measured, name: str, t_from: float | None, t_to: float | None) -> Part:
+def _part(m: MeasuredTrace, name: str, t_from: float | None, t_to: float | None) -> Part:
     segs, _ = plan_segments(m, t_from=t_from, t_to=t_to)
     return Part(name=name, segments=segs, t_from=segs[0].start, t_to=segs[-1].end)
 
@@ -124,7 +125,7 @@ def _part(m: Measured, name: str, t_from: float | None, t_to: float | None) -> P
 class Evaluator:
     """Residuals of many parameter sets on one part, batching sets that share the model's tables."""
 
-    def __init__(self, spec: TurbineSpec, m: Measured, part: Part, params: Sequence[FitParam]):
+    def __init__(self, spec: TurbineSpec, m: MeasuredTrace, part: Part, params: Sequence[FitParam]):
         self.spec, self.m, self.part, self.params = spec, m, part, list(params)
         self.sigma_yaw = self.sigma_furl = 1.0
         self.scale = 1.0
@@ -179,7 +180,7 @@ class Evaluator:
         return metrics_for(self.m, self.part.segments, run, j)
 
 
-def calibrate(bags: Measured | Sequence[Measured], spec: TurbineSpec, params: Sequence[FitParam], *,
+def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, params: Sequence[FitParam], *,
               train_fraction: float = DEFAULT_TRAIN_FRACTION, max_evals: int = DEFAULT_MAX_EVALS,
               fd_step: float = FD_STEP) -> dict[str, Any]:
     """Fit `params` on the training part of each bag; report both parts before and after (the `--json` object).
@@ -189,7 +190,7 @@ def calibrate(bags: Measured | Sequence[Measured], spec: TurbineSpec, params: Se
     """
     from scipy.optimize import least_squares
 
-    bags = [bags] if isinstance(bags, Measured) else list(bags)
+    bags = [bags] if isinstance(bags, MeasuredTrace) else list(bags)
     if not bags:
         raise CalibrationError("calibrate needs at least one bag")
     if not 0.05 <= train_fraction <= 0.95:
@@ -345,7 +346,7 @@ def write_config(config_path: str | Path, out_path: str | Path, result: dict[str
     return out
 
 
-def plot_fit(bags: Sequence[Measured], spec: TurbineSpec, params: Sequence[FitParam], result: dict[str, Any],
+def plot_fit(bags: Sequence[MeasuredTrace], spec: TurbineSpec, params: Sequence[FitParam], result: dict[str, Any],
              path: str | Path) -> Path:
     """Measured, initial and calibrated twin (yaw and furl) over each bag; the held-out part shaded."""
     import matplotlib

@@ -43,7 +43,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from furl_twin.analysis import calibrate as K
-    from furl_twin.analysis.compare import load_measured
+    from furl_twin.analysis.trace import MeasuredTrace
     from furl_twin.cli.common import ArgError
     from furl_twin.io.config import load_config
 
@@ -58,7 +58,7 @@ def run(args) -> int:
         raise ArgError(f"--max-evals must be at least 2, got {args.max_evals}")
     spec = load_config(args.config)
     params = K.parse_params(args.params, spec.values)
-    bags = [load_measured(b, wind_topic=args.wind_topic, joints_topic=args.joints_topic, yaw_joint=args.yaw_joint,
+    bags = [MeasuredTrace.from_bag(b, wind_topic=args.wind_topic, joints_topic=args.joints_topic, yaw_joint=args.yaw_joint,
                           furl_joint=args.furl_joint, thrust_topic=args.thrust_topic, max_gap_s=args.max_gap)
             for b in args.bag]
     from furl_twin.cli.cmd_compare import warn_recovered

@@ -25,20 +25,24 @@ example: furl-twin compare bags/swrt_edc01.mcap --config config/swrt.yaml --json
 
 def add_bag_topics(p) -> None:
     """Topic and joint options shared by compare, calibrate and view."""
-    p.add_argument("--wind-topic", default="/wind", metavar="TOPIC", help="wind topic (default /wind)")
-    p.add_argument("--joints-topic", default="/joint_states", metavar="TOPIC", help="joint states topic (default /joint_states)")
-    p.add_argument("--yaw-joint", default="yaw", metavar="NAME", help="yaw joint name (default yaw)")
-    p.add_argument("--furl-joint", default="furl", metavar="NAME", help="furl joint name (default furl)")
-    p.add_argument("--thrust-topic", default="/rotor/thrust", metavar="TOPIC",
-                   help="rotor thrust topic, used when present (default /rotor/thrust)")
+    from furl_twin.io.bag import layout as L
+
+    yaw, furl = L.MEASURED_JOINTS
+    p.add_argument("--wind-topic", default=L.WIND, metavar="TOPIC", help=f"wind topic (default {L.WIND})")
+    p.add_argument("--joints-topic", default=L.JOINT_STATES, metavar="TOPIC",
+                   help=f"joint states topic (default {L.JOINT_STATES})")
+    p.add_argument("--yaw-joint", default=yaw, metavar="NAME", help=f"yaw joint name (default {yaw})")
+    p.add_argument("--furl-joint", default=furl, metavar="NAME", help=f"furl joint name (default {furl})")
+    p.add_argument("--thrust-topic", default=L.THRUST, metavar="TOPIC",
+                   help=f"rotor thrust topic, used when present (default {L.THRUST})")
     p.add_argument("--max-gap", type=positive_float("--max-gap"), metavar="S",
                    help="longest interval between samples still treated as continuous (default 5 median intervals)")
 
 
 def load(args):
-    from furl_twin.analysis.compare import load_measured
+    from furl_twin.analysis.trace import MeasuredTrace
 
-    return load_measured(args.bag, wind_topic=args.wind_topic, joints_topic=args.joints_topic, yaw_joint=args.yaw_joint,
+    return MeasuredTrace.from_bag(args.bag, wind_topic=args.wind_topic, joints_topic=args.joints_topic, yaw_joint=args.yaw_joint,
                          furl_joint=args.furl_joint, thrust_topic=args.thrust_topic, max_gap_s=args.max_gap)
 
 
@@ -46,7 +50,7 @@ def warn_recovered(m) -> None:
     """Say on stderr that the bag was salvaged, how much and up to when (stdout may carry --json)."""
     import sys
 
-    from furl_twin.analysis.compare import recovered_text
+    from furl_twin.analysis.trace import recovered_text
 
     text = recovered_text(m)
     if text:
@@ -75,6 +79,8 @@ def run(args) -> int:
     import math
 
     from furl_twin.analysis import compare as C
+    from furl_twin.analysis import report as R
+    from furl_twin.io.bag import layout as L
     from furl_twin.io.config import load_config
 
     spec = load_config(args.config)
@@ -90,19 +96,19 @@ def run(args) -> int:
                   furl_off_deg=args.furl_off_deg)
     from furl_twin.cli.common import check_output
 
-    out = args.out or check_output(C.default_out_dir(args.bag), "--out", args.force, directory=True,
+    out = args.out or check_output(R.default_out_dir(args.bag), "--out", args.force, directory=True,
                                    names=tuple(OUTPUTS["out"][4:].split(",")))
-    C.write_outputs(c, out, bag=not args.no_bag, rrd=not args.no_rrd)
+    R.write_outputs(c, out, bag=not args.no_bag, rrd=not args.no_rrd)
     s = c.summary
     if args.json:
         print_json(s)
         return 0
     print(f"furl-twin compare: {args.bag} vs {spec.values['name']}: {s['n_samples']} samples over {s['duration_s']:.1f} s "
           f"in {len(s['segments'])} segment(s)")
-    for j in ("yaw", "furl"):
+    for j in L.MEASURED_JOINTS:
         r = s[j]
-        print(f"  {j:4s}: RMSE {C._fmt(r['rmse_deg'])} deg, bias {C._fmt(r['bias_deg'])} deg, max {C._fmt(r['max_abs_deg'])} deg, "
-              f"corr {C._fmt(r['corr'], '.3f')}, lag {C._fmt(r['lag_s'], '.3f')} s")
+        print(f"  {j:4s}: RMSE {R.fmt(r['rmse_deg'])} deg, bias {R.fmt(r['bias_deg'])} deg, max {R.fmt(r['max_abs_deg'])} deg, "
+              f"corr {R.fmt(r['corr'], '.3f')}, lag {R.fmt(r['lag_s'], '.3f')} s")
     e = s["events"]
     print(f"  furl events: measured {e['measured']}, twin {e['twin']}, matched {e['matched']}"
           + (f", onset error mean {e['onset_error_s']['mean']:.2f} s" if e["onset_error_s"] else ""))

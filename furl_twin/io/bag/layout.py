@@ -1,4 +1,5 @@
-"""The twin's outputs as the values of its bag topics: one mapping for every writer.
+"""The project's bag layout, declared once: topics, message types, frames, joint order, and the
+twin's outputs as the values of its topics (one mapping for every writer and reader).
 
 The live sim node (one row per turbine, every tick) and the offline `furl-twin run --out` (one row
 per sample) both call `fill_joint_state` and `fill_wrench`, so their bags carry the same numbers
@@ -7,7 +8,11 @@ with the same meaning:
 - /joint_states, joints yaw, furl, rotor: position yaw, furl, rotor angle (rad); velocity their
   rates (rad/s); effort the yaw and furl moments and the rotor's aerodynamic torque (N·m);
 - /rotor/thrust, frame `rotor` (furl_twin.model.frames.rotor_frame): force the rotor's
-  aerodynamic force (N), torque (Q_aero, 0, 0) (N·m) about the rotor axis.
+  aerodynamic force (N), torque (Q_aero, 0, 0) (N·m) about the rotor axis;
+- /wind, frame `world`: the wind (ENU m/s, z up) the twin was driven by.
+
+A fleet puts each turbine's topics under its namespace (/turbine_NNN/joint_states); `furl-twin
+compare` writes the twin's beside the measured ones under TWIN_PREFIX (/twin/joint_states).
 """
 from __future__ import annotations
 
@@ -15,7 +20,33 @@ import numpy as np
 
 from furl_twin.sim.twin import OUT_NAMES
 
+JOINT_STATES = "/joint_states"
+WIND = "/wind"
+THRUST = "/rotor/thrust"
+TWIN_PREFIX = "/twin"
+
+JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
+VECTOR3_STAMPED_TYPE = "geometry_msgs/msg/Vector3Stamped"
+TWIST_STAMPED_TYPE = "geometry_msgs/msg/TwistStamped"  # wind as readers also accept it (linear part)
+WRENCH_STAMPED_TYPE = "geometry_msgs/msg/WrenchStamped"
+TOPIC_TYPES = {JOINT_STATES: JOINT_STATE_TYPE, WIND: VECTOR3_STAMPED_TYPE, THRUST: WRENCH_STAMPED_TYPE}
+
+WIND_FRAME = "world"
+THRUST_FRAME = "rotor"
+
 JOINTS = ("yaw", "furl", "rotor")
+MEASURED_JOINTS = JOINTS[:2]  # the joints a measured bag must carry; rotor is optional
+
+
+def relative(topic: str) -> str:
+    """A layout topic as a name relative to a node's namespace ("/rotor/thrust" -> "rotor/thrust")."""
+    return topic.lstrip("/")
+
+
+def twin_topic(topic: str) -> str:
+    """The twin's copy of a measured topic in a comparison bag ("/joint_states" -> "/twin/joint_states")."""
+    return TWIN_PREFIX + topic
+
 _COL = {name: i for i, name in enumerate(OUT_NAMES)}
 POSITION = [_COL["yaw"], _COL["furl"], _COL["rotor_angle"]]
 VELOCITY = [_COL["yaw_rate"], _COL["furl_rate"], _COL["rotor_speed"]]
