@@ -5,8 +5,10 @@
 
 1. Replays OpenFAST's EDG01 (IEC gust) and EDC01 (direction change) through the twin from the
    .outb's state at its first sample (5 s), with the .outb's hub wind (the .wnd read through the
-   wind spec `log:` gives the same to 1e-4 m/s), and scores yaw, furl, rotor speed and thrust
-   against OpenFAST; scores FAST v7 (Test15/Test16.out) against OpenFAST the same way.
+   wind spec `log:` gives the same to 1e-3 m/s), and scores yaw, furl, rotor speed and thrust
+   against OpenFAST; scores FAST v7 (Test15/Test16.out) against OpenFAST the same way. Replay and
+   metrics are `furl-twin compare`'s (furl_twin.analysis.replay, .metrics): wind held over each
+   interval at its value at the interval's end, angle errors wrapped.
 2. Splits OpenFAST's rotor yaw moment at the initial steady state (hub loads turned into the
    non-rotating frame with the azimuth from the tip-clearance minima) and sets the twin's beside it.
 Steady and ramped winds that furl the SWRT are scripts/validate_furling.py's (OpenFAST v5 runs).
@@ -25,9 +27,11 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "test"))
 
+from furl_twin.analysis.metrics import against, trace_metrics  # noqa: E402
+from furl_twin.analysis.replay import replay  # noqa: E402
+from furl_twin.analysis.trace import MeasuredTrace  # noqa: E402
 from furl_twin.io.config import load_config  # noqa: E402
-from furl_twin.io.openfast import (on_grid, output_series, read_output, replay,  # noqa: E402
-                                   trace_metrics)
+from furl_twin.io.openfast import output_series, read_output  # noqa: E402
 from paths import SWRT  # noqa: E402  (the repository's reference/swrt)
 
 CASES = (("EDG01", "Test15", "extreme operating gust"), ("EDC01", "Test16", "extreme direction change"))
@@ -40,21 +44,29 @@ def case_files(swrt: Path, case: str, test: str) -> tuple[Path, Path]:
             swrt / "SWRT" / "FAST7_results" / f"{test}.out")
 
 
+def scaled(m: dict, scale: float) -> dict:
+    """Metrics in the units of the tables: error statistics times `scale`, correlation as is."""
+    return {**m, **{k: m[k] * scale for k in ("rmse", "max_abs", "bias")}}
+
+
 def score_case(spec, swrt: Path, case: str, test: str) -> dict:
-    """Twin and FAST v7 against OpenFAST for one case (degrees, rpm, N)."""
+    """Twin and FAST v7 against OpenFAST for one case (degrees, rpm, N), on OpenFAST's samples."""
     outb, f7 = case_files(swrt, case, test)
+    of = MeasuredTrace.from_openfast(outb)
+    rp = replay(spec, of)
+    tw = rp.samples()
+    t_abs = of.start_s + of.t[rp.run.idx]
+    fast7 = MeasuredTrace.from_openfast(f7).at(t_abs)
     raw = read_output(outb)
-    of = output_series(raw)
-    tw = replay(spec, of)
-    fast7 = on_grid(output_series(read_output(f7)), of.t)
-    aero = raw.si("RtAeroFxh", "force") if raw.has("RtAeroFxh") else None
-    res = {"of": of, "twin": tw, "fast7": fast7, "aero_thrust": aero}
-    for who, s in (("twin", tw), ("fast7", fast7)):
-        res[who + "_yaw"] = trace_metrics(of.yaw, s.yaw)
-        res[who + "_furl"] = trace_metrics(of.furl, s.furl)
-        res[who + "_rpm"] = trace_metrics(of.rotor_speed, s.rotor_speed, scale=RPM)
-    if aero is not None:
-        res["twin_thrust"] = trace_metrics(aero, tw.thrust, scale=1.0)
+    res = {"t": t_abs, "of": of, "idx": rp.run.idx, "twin": tw, "fast7": fast7}
+    for who, model in (("twin", None), ("fast7", fast7)):
+        m = against(rp, model)
+        res[who + "_yaw"], res[who + "_furl"], res[who + "_rpm"] = (scaled(m["yaw"], D), scaled(m["furl"], D),
+                                                                    scaled(m["rotor_speed"], RPM))
+    if raw.has("RtAeroFxh"):
+        aero = np.interp(t_abs, raw.t, raw.si("RtAeroFxh", "force"))
+        res["twin_thrust"] = trace_metrics(of.t[rp.run.idx], aero, tw["thrust"][:, 0], rp.run.seg_of,
+                                           rp.segments[0].step, angle=False)
     return res
 
 
@@ -111,13 +123,14 @@ def plot_case(res: dict, case: str, title: str, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    of, tw, f7 = res["of"], res["twin"], res["fast7"]
-    t = of.t
+    of, tw, f7, idx = res["of"], res["twin"], res["fast7"], res["idx"]
+    t = res["t"]
+    wind = np.column_stack([np.interp(of.t[idx], of.wind_t, of.wind[:, k]) for k in range(2)])
     fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-    spd = np.hypot(of.wind_xy[:, 0], of.wind_xy[:, 1])
+    spd = np.hypot(wind[:, 0], wind[:, 1])
     ax[0].plot(t, spd, "k", label="hub wind speed (m/s)")
     ax0b = ax[0].twinx()
-    ax0b.plot(t, np.degrees(np.arctan2(of.wind_xy[:, 1], of.wind_xy[:, 0])), "tab:purple", ls="--",
+    ax0b.plot(t, np.degrees(np.arctan2(wind[:, 1], wind[:, 0])), "tab:purple", ls="--",
               label="wind heading (deg)")
     ax0b.set_ylabel("wind heading (deg)", color="tab:purple")
     ax0b.set_ylim(-10.0, 60.0)
@@ -125,11 +138,12 @@ def plot_case(res: dict, case: str, title: str, path: Path) -> None:
     ax[0].ticklabel_format(axis="y", useOffset=False)
     ax[0].set_ylim(min(spd.min(), spd.mean() - 1.0) - 0.5, max(spd.max(), spd.mean() + 1.0) + 0.5)
     ax[0].set_title(f"SWRT {case} ({title}): twin (config/swrt.yaml) vs OpenFAST and FAST v7")
+    measured = {"yaw": np.unwrap(of.yaw)[idx], "furl": of.furl[idx], "rotor_speed": of.rotor_speed[idx]}
     for a, key, lab, sc in ((ax[1], "yaw", "yaw NacYaw (deg)", D), (ax[2], "furl", "furl TailFurl (deg)", D),
                             (ax[3], "rotor_speed", "rotor speed (rpm)", RPM)):
-        a.plot(t, getattr(of, key) * sc, "k", lw=2, label="OpenFAST")
-        a.plot(t, getattr(f7, key) * sc, "tab:orange", lw=1.2, label="FAST v7")
-        a.plot(t, getattr(tw, key) * sc, "tab:blue", lw=1.2, label="twin")
+        a.plot(t, measured[key] * sc, "k", lw=2, label="OpenFAST")
+        a.plot(t, f7[key] * sc, "tab:orange", lw=1.2, label="FAST v7")
+        a.plot(t, tw[key] * sc, "tab:blue", lw=1.2, label="twin")
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
     m = res["twin_yaw"], res["fast7_yaw"]

@@ -16,8 +16,12 @@ import math
 import numpy as np
 import pytest
 
+from dataclasses import replace
+
+from furl_twin.analysis.metrics import against
+from furl_twin.analysis.replay import replay
+from furl_twin.analysis.trace import MeasuredTrace
 from furl_twin.io.config import load_config
-from furl_twin.io.openfast import on_grid, output_series, read_output, replay, trace_metrics
 from furl_twin.io.wind_spec import parse_wind_spec
 from furl_twin.sim.twin import OUT_NAMES, Twin
 from paths import REPO, SWRT
@@ -31,16 +35,21 @@ def spec():
 
 
 def _case(case):
-    return output_series(read_output(SWRT / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb"))
+    return MeasuredTrace.from_openfast(SWRT / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb")
+
+
+def _deg(m):
+    return {k: math.degrees(m[k]) if k in ("rmse", "bias", "max_abs") else m[k] for k in m}
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
     of = _case(case)
-    f7 = on_grid(output_series(read_output(SWRT / "SWRT" / "FAST7_results" / f"{CASES[case][0]}.out")), of.t)
-    tw = replay(spec, of)
-    yaw, yaw7 = trace_metrics(of.yaw, tw.yaw), trace_metrics(of.yaw, f7.yaw)
-    furl, furl7 = trace_metrics(of.furl, tw.furl), trace_metrics(of.furl, f7.furl)
+    rp = replay(spec, of)
+    f7 = MeasuredTrace.from_openfast(SWRT / "SWRT" / "FAST7_results" / f"{CASES[case][0]}.out")
+    tw, fast7 = against(rp), against(rp, f7.at(of.start_s + of.t[rp.run.idx]))
+    yaw, yaw7 = _deg(tw["yaw"]), _deg(fast7["yaw"])
+    furl, furl7 = _deg(tw["furl"]), _deg(fast7["furl"])
     assert yaw["rmse"] <= 1.15 * yaw7["rmse"], (yaw, yaw7)
     assert yaw["corr"] > 0.9
     assert furl["rmse"] <= furl7["rmse"] and furl["max_abs"] < 0.3, (furl, furl7)
@@ -51,11 +60,10 @@ def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
 def test_wnd_file_through_the_wind_spec_gives_the_same_replay(spec):
     of = _case("EDC01")
     wind = parse_wind_spec(f"log:{SWRT / 'SWRT' / 'Wind' / CASES['EDC01'][1]}")
-    w = np.asarray(wind.velocity3(of.t))
-    assert w[:, :2] == pytest.approx(of.wind_xy, abs=1e-3)
-    assert w[:, 2] == pytest.approx(of.wind_z, abs=1e-3)
-    a, b = replay(spec, of), replay(spec, of, w)
-    assert np.degrees(np.abs(a.yaw - b.yaw)).max() < 0.01
+    w = np.asarray(wind.velocity3(of.start_s + of.wind_t))
+    assert w == pytest.approx(of.wind, abs=1e-3)
+    a, b = replay(spec, of), replay(spec, replace(of, wind=w))
+    assert np.degrees(np.abs(a.run.yaw - b.run.yaw)).max() < 0.01
 
 
 def _yaw_moment(twin, x, w):

@@ -15,7 +15,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from furl_twin.analysis.replay import Segment, TwinRun, twin_yaw_unwrapped
+from furl_twin.analysis.replay import Replay, Segment, TwinRun, twin_yaw_unwrapped
 from furl_twin.analysis.trace import MeasuredTrace, finite_or_none
 from furl_twin.model.frames import wrap_angle
 
@@ -229,3 +229,17 @@ def metrics_for(m: MeasuredTrace, segments: Sequence[Segment], run: TwinRun, j: 
     yaw_t = twin_yaw_unwrapped(m, segments, run, j)
     return {"yaw": joint_metrics(t, yaw_m, yaw_t, run.seg_of, step, max_lag_s),
             "furl": joint_metrics(t, m.furl[run.idx], run.furl[j], run.seg_of, step, max_lag_s)}
+
+
+def against(rp: Replay, model: dict[str, np.ndarray] | None = None,
+            max_lag_s: float = DEFAULT_MAX_LAG_S) -> dict[str, dict[str, float]]:
+    """`trace_metrics` of yaw, furl (rad) and rotor speed (rad/s) on the replay's compared samples
+    against its measured trace: of the twin (`model` None) or of `model` (those names at those
+    samples, e.g. another code's trace through `MeasuredTrace.at`)."""
+    m, run = rp.trace, rp.run
+    model = rp.samples() if model is None else model
+    t = m.t[run.idx]
+    meas = {"yaw": np.unwrap(m.yaw)[run.idx], "furl": m.furl[run.idx], "rotor_speed": m.rotor_speed[run.idx]}
+    return {k: trace_metrics(t, v, model[k], run.seg_of, rp.segments[0].step, angle=k != "rotor_speed",
+                             max_lag_s=max_lag_s) for k, v in meas.items()}
+
