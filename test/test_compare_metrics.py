@@ -90,3 +90,37 @@ def test_smoothed_speed_and_hysteresis_speeds():
     h = M.hysteresis(t, vs, [(20.0, 60.0), (None, 80.0)])
     assert h["v_enter_mps"] == pytest.approx(9.0) and h["v_exit_mps"] == pytest.approx(0.5 * (11.0 + 12.0))
     assert (h["n_onsets"], h["n_returns"]) == (1, 2)
+
+
+def test_trace_metrics_by_hand_in_the_quantitys_own_units():
+    t = np.arange(4.0)
+    seg = np.zeros(4, dtype=int)
+    meas = np.array([0.0, 1.0, 2.0, 3.0])
+    twin = meas + np.array([1.0, -1.0, 1.0, 3.0])
+    r = M.trace_metrics(t, meas, twin, seg, 1.0, angle=False)
+    assert r["rmse"] == pytest.approx(math.sqrt(3.0))  # (1 + 1 + 1 + 9) / 4
+    assert r["bias"] == pytest.approx(1.0) and r["max_abs"] == pytest.approx(3.0)
+    assert r["corr"] == pytest.approx(np.corrcoef(meas, twin)[0, 1])
+
+
+def test_angle_errors_are_wrapped_and_other_quantities_are_not():
+    t = np.arange(3.0)
+    seg = np.zeros(3, dtype=int)
+    meas = np.radians([179.0, -179.0, 10.0])
+    twin = np.radians([-179.0, 179.0, 190.0])  # +2°, −2° across the ±180° line; 180° apart
+    a = M.trace_metrics(t, meas, twin, seg, 1.0, angle=True)
+    assert np.degrees(a["max_abs"]) == pytest.approx(180.0)
+    assert np.degrees(a["bias"]) == pytest.approx((2.0 - 2.0 + 180.0) / 3.0)  # π wraps to +π, not −π
+    assert np.degrees(a["rmse"]) == pytest.approx(math.sqrt((4.0 + 4.0 + 180.0 ** 2) / 3.0))
+    u = M.trace_metrics(t, meas, twin, seg, 1.0, angle=False)
+    assert np.degrees(u["max_abs"]) == pytest.approx(358.0)
+    small = np.radians([0.1, -0.2, 0.3])
+    w, nw = (M.trace_metrics(t, small, 2 * small, seg, 1.0, angle=k) for k in (True, False))
+    assert w == pytest.approx(nw, rel=1e-12)  # within ±180° the wrap changes nothing but rounding
+
+
+def test_no_samples_give_nan_metrics_and_null_json():
+    e = np.zeros(0)
+    r = M.trace_metrics(e, e, e, np.zeros(0, dtype=int), 0.1)
+    assert all(math.isnan(r[k]) for k in ("rmse", "bias", "max_abs", "corr", "lag_s"))
+    assert set(M.joint_metrics(e, e, e, np.zeros(0, dtype=int), 0.1).values()) == {None}
