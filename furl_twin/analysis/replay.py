@@ -18,6 +18,7 @@ from typing import Sequence
 import numpy as np
 
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
+from furl_twin.io.bag import layout
 from furl_twin.sim.twin import OUT_NAMES, Outputs, Twin, TurbineSpec
 
 MIN_STEP_S = 0.002
@@ -166,13 +167,11 @@ def twin_samples(spec: TurbineSpec, m: MeasuredTrace, segments: Sequence[Segment
 
     t = m.t[run.idx]
     cols = {}
-    names = ("yaw_rate", "furl_rate", "rotor_speed", "rotor_angle", "force_x", "force_y", "force_z",
-             "yaw_moment", "furl_moment", "rotor_torque", "wake_deficit")
-    for name in names:
+    for name in dict.fromkeys(layout.POSITION[2:] + layout.VELOCITY + layout.EFFORT + layout.FORCE):
         k = OUT_NAMES.index(name)
         parts = [np.interp(t[run.seg_of == i], out.t, out.data[:, 0, k]) for i, out in enumerate(run.outputs or [])]
         cols[name] = np.concatenate(parts)
-    f = np.column_stack([cols.pop("force_x"), cols.pop("force_y"), cols.pop("force_z")])
+    f = np.column_stack([cols.pop(name) for name in layout.FORCE])
     cols["thrust"] = f @ rotor_frame(geom.from_values(spec.values).rotor_axis).T
     cols["yaw"] = twin_yaw_unwrapped(m, segments, run)
     cols["furl"] = run.furl[0]

@@ -43,13 +43,12 @@ def write_bag(c: Comparison, path: Path) -> Path:
     meas_js = cdr.joint_state_rows(stamps, list(MEASURED_JOINTS), np.column_stack([m.yaw[run.idx], m.furl[run.idx]]),
                                    np.column_stack([m.yaw_rate[run.idx], m.furl_rate[run.idx]]),
                                    np.column_stack([nan, nan]))
-    twin_js = cdr.joint_state_rows(stamps, list(L.JOINTS),
-                                   np.column_stack([np.atleast_1d(wrap_angle(tw["yaw"])), tw["furl"], tw["rotor_angle"]]),
-                                   np.column_stack([tw["yaw_rate"], tw["furl_rate"], tw["rotor_speed"]]),
-                                   np.column_stack([tw["yaw_moment"], tw["furl_moment"], tw["rotor_torque"]]))
+    # the twin's fields as furl_twin.io.bag.layout maps them (its yaw wrapped, as a yaw sensor reports it)
+    position = [np.atleast_1d(wrap_angle(tw[L.POSITION[0]]))] + [tw[n] for n in L.POSITION[1:]]
+    twin_js = cdr.joint_state_rows(stamps, list(L.JOINTS), np.column_stack(position),
+                                   np.column_stack([tw[n] for n in L.VELOCITY]), np.column_stack([tw[n] for n in L.EFFORT]))
     wind = cdr.vector3_stamped_rows(stamps, np.ascontiguousarray(c.wind_at_samples), L.WIND_FRAME)
-    # the layout of furl_twin.io.bag.layout: torque (Q_aero, 0, 0) about the rotor axis
-    twin_th = cdr.wrench_stamped_rows(stamps, tw["thrust"], np.column_stack([tw["rotor_torque"], np.zeros((t.size, 2))]),
+    twin_th = cdr.wrench_stamped_rows(stamps, tw["thrust"], np.column_stack([tw[L.TORQUE_X], np.zeros((t.size, 2))]),
                                       L.THRUST_FRAME)
     topics = [(L.JOINT_STATES, meas_js), (L.twin_topic(L.JOINT_STATES), twin_js), (L.WIND, wind),
               (L.twin_topic(L.THRUST), twin_th)]

@@ -7,15 +7,17 @@
   :mod:`~furl_twin.io.bag.msgdefs` holds their rosbag2 definitions and type hashes,
   :mod:`~furl_twin.io.bag.qos` their offered-QoS text.
 
-Topic layout: ``/joint_states`` (sensor_msgs/msg/JointState, joints ``yaw``, ``furl``, optional
-``rotor``), ``/wind`` (geometry_msgs/msg/Vector3Stamped, ENU m/s, frame ``world``; readers also take
-TwistStamped) and ``/rotor/thrust`` (geometry_msgs/msg/WrenchStamped, frame ``rotor``).
+Topic layout (declared in :mod:`~furl_twin.io.bag.layout`): ``/joint_states``
+(sensor_msgs/msg/JointState, joints ``yaw``, ``furl``, optional ``rotor``), ``/wind``
+(geometry_msgs/msg/Vector3Stamped, ENU m/s, frame ``world``; readers also take TwistStamped) and
+``/rotor/thrust`` (geometry_msgs/msg/WrenchStamped, frame ``rotor``).
 """
 
 from furl_twin.io.bag.qos import DEFAULT_QOS_YAML
 from furl_twin.io.bag.reader import Bag, open_bag
 from furl_twin.io.bag.recover import RecoveryReport, is_complete_mcap, recover
-from furl_twin.io.bag.writer import JOINT_STATES, THRUST, WIND, BagWriter, write_run_bag
+from furl_twin.io.bag.layout import JOINT_STATES, THRUST, WIND
+from furl_twin.io.bag.writer import BagWriter, write_run_bag
 
 __all__ = [
     "DEFAULT_QOS_YAML",

@@ -16,9 +16,9 @@ compare` writes the twin's beside the measured ones under TWIN_PREFIX (/twin/joi
 """
 from __future__ import annotations
 
-import numpy as np
+import functools
 
-from furl_twin.sim.twin import OUT_NAMES
+import numpy as np
 
 JOINT_STATES = "/joint_states"
 WIND = "/wind"
@@ -47,27 +47,38 @@ def twin_topic(topic: str) -> str:
     """The twin's copy of a measured topic in a comparison bag ("/joint_states" -> "/twin/joint_states")."""
     return TWIN_PREFIX + topic
 
-_COL = {name: i for i, name in enumerate(OUT_NAMES)}
-POSITION = [_COL["yaw"], _COL["furl"], _COL["rotor_angle"]]
-VELOCITY = [_COL["yaw_rate"], _COL["furl_rate"], _COL["rotor_speed"]]
-EFFORT = [_COL["yaw_moment"], _COL["furl_moment"], _COL["rotor_torque"]]
-FORCE = [_COL["force_x"], _COL["force_y"], _COL["force_z"]]
-TORQUE = _COL["rotor_torque"]
+POSITION = ("yaw", "furl", "rotor_angle")  # the outputs (OUT_NAMES) in each JointState field, in JOINTS order
+VELOCITY = ("yaw_rate", "furl_rate", "rotor_speed")
+EFFORT = ("yaw_moment", "furl_moment", "rotor_torque")
+FORCE = ("force_x", "force_y", "force_z")  # nacelle frame; turned into frame rotor
+TORQUE_X = "rotor_torque"
+
+
+@functools.cache
+def _columns() -> tuple[list[int], list[int], list[int], list[int], int]:
+    """Output column numbers of the fields (the sim is imported on first use: readers need none of it)."""
+    from furl_twin.sim.twin import OUT_NAMES
+
+    col = {name: i for i, name in enumerate(OUT_NAMES)}
+    return ([col[n] for n in POSITION], [col[n] for n in VELOCITY], [col[n] for n in EFFORT],
+            [col[n] for n in FORCE], col[TORQUE_X])
 
 
 def fill_joint_state(data: np.ndarray, position: np.ndarray, velocity: np.ndarray, effort: np.ndarray) -> None:
     """Write the JointState values of output rows `data` (..., NOUT) into (..., 3) arrays."""
-    position[...] = data[..., POSITION]
-    velocity[...] = data[..., VELOCITY]
-    effort[...] = data[..., EFFORT]
+    pos, vel, eff, _, _ = _columns()
+    position[...] = data[..., pos]
+    velocity[...] = data[..., vel]
+    effort[...] = data[..., eff]
 
 
 def fill_wrench(data: np.ndarray, rotor_axes: np.ndarray, force: np.ndarray, torque: np.ndarray) -> None:
     """Write the WrenchStamped values of output rows `data` (..., NOUT) into (..., 3) arrays.
 
     `rotor_axes` (..., 3, 3) or (3, 3): the axes of frame `rotor` in the nacelle frame, as rows."""
-    np.einsum("...ij,...j->...i", rotor_axes, data[..., FORCE], out=force)
-    torque[..., 0] = data[..., TORQUE]
+    _, _, _, f, q = _columns()
+    np.einsum("...ij,...j->...i", rotor_axes, data[..., f], out=force)
+    torque[..., 0] = data[..., q]
     torque[..., 1:] = 0.0
 
 

@@ -22,14 +22,14 @@ import numpy as np
 import yaml
 
 from furl_twin.errors import BagError
-from furl_twin.io.bag import cdr
+from furl_twin.io.bag import cdr, layout
 from furl_twin.io.bag._mcapfile import decompress_chunk
 from furl_twin.io.bag.recover import RecoveryReport, is_complete_mcap, mcap_files, recover
 
-JOINT_STATE = "sensor_msgs/msg/JointState"
-VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
-TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
-WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
+JOINT_STATE = layout.JOINT_STATE_TYPE
+VECTOR3_STAMPED = layout.VECTOR3_STAMPED_TYPE
+TWIST_STAMPED = layout.TWIST_STAMPED_TYPE
+WRENCH_STAMPED = layout.WRENCH_STAMPED_TYPE
 _STORAGE_SUFFIXES = (".mcap", ".db3")
 MAX_TOPIC_BYTES = 4 * 1024**3  # largest total of message bytes one topic read may collect
 
@@ -252,7 +252,7 @@ class Bag:
         return msgtype, ns.astype(np.int64) / 1e9, (first, cols)
 
     def read_joint_states(
-        self, topic: str = "/joint_states", joints: Sequence[str] = ("yaw", "furl"), time: str = "header"
+        self, topic: str = layout.JOINT_STATES, joints: Sequence[str] = layout.MEASURED_JOINTS, time: str = "header"
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(t_s, positions, velocities, efforts)``, each value array ``(N, len(joints))``.
 
@@ -299,13 +299,13 @@ class Bag:
             f"(joints: {', '.join(names) or 'none'})"
         )
 
-    def read_wind(self, topic: str = "/wind", time: str = "header") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def read_wind(self, topic: str = layout.WIND, time: str = "header") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t_s, vx, vy)`` horizontal wind (ENU m/s) from Vector3Stamped or TwistStamped (linear x/y)."""
         t, vx, vy, _ = self.read_wind3(topic, time)
         return t, vx, vy
 
     def read_wind3(
-        self, topic: str = "/wind", time: str = "header"
+        self, topic: str = layout.WIND, time: str = "header"
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(t_s, vx, vy, vz)`` wind (ENU m/s, z up) from Vector3Stamped or TwistStamped (linear)."""
         msgtype, t, data = self._decoded(topic, (VECTOR3_STAMPED, TWIST_STAMPED), time)
@@ -317,7 +317,7 @@ class Bag:
         return (t, *(np.array([v[a] for v in vecs], dtype=float) for a in "xyz"))
 
     def read_thrust(
-        self, topic: str = "/rotor/thrust", time: str = "header"
+        self, topic: str = layout.THRUST, time: str = "header"
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t_s, force, torque)`` from WrenchStamped, force and torque ``(N, 3)`` in the message frame."""
         _, t, data = self._decoded(topic, (WRENCH_STAMPED,), time)

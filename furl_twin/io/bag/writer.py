@@ -32,7 +32,7 @@ import numpy as np
 
 from furl_twin import __version__
 from furl_twin.errors import BagError
-from furl_twin.io.bag import cdr, msgdefs, qos
+from furl_twin.io.bag import cdr, layout, msgdefs, qos
 from furl_twin.io.bag._mcapfile import Channel, McapFile, Schema
 from furl_twin.io.bag.yamlout import dump
 
@@ -41,10 +41,6 @@ DEFAULT_CHUNK_SIZE = 786432
 METADATA_VERSION = 9
 ROS_DISTRO = "kilted"
 _NO_START = 2**63 - 1
-
-JOINT_STATES = "/joint_states"
-WIND = "/wind"
-THRUST = "/rotor/thrust"
 
 
 @dataclass
@@ -530,25 +526,26 @@ def write_run_bag(
         raise BagError(f"write_run_bag wind_xy must have shape ({n}, 2) or ({n}, 3), got {wind.shape}")
     if thrust.shape != (n, 3):
         raise BagError(f"write_run_bag thrust_xyz must have shape ({n}, 3), got {thrust.shape}")
-    names = ["yaw", "furl"]
+    names = list(layout.MEASURED_JOINTS)
     pos = [_column("yaw", yaw, n), _column("furl", furl, n)]
     vel = [_column("yaw_rate", yaw_rate, n), _column("furl_rate", furl_rate, n)]
     eff = [_column("yaw_effort", yaw_effort, n), _column("furl_effort", furl_effort, n)]
     if rotor_angle is not None or rotor_speed is not None or rotor_effort is not None:
         nan = np.full(n, np.nan)
-        names.append("rotor")
+        names.append(layout.JOINTS[2])
         pos.append(nan if rotor_angle is None else _column("rotor_angle", rotor_angle, n))
         vel.append(nan if rotor_speed is None else _column("rotor_speed", rotor_speed, n))
         eff.append(nan if rotor_effort is None else _column("rotor_effort", rotor_effort, n))
     js = cdr.joint_state_rows(stamps, names, np.column_stack(pos), np.column_stack(vel), np.column_stack(eff))
-    wv = cdr.vector3_stamped_rows(stamps, wind if wind.shape[1] == 3 else np.column_stack([wind, np.zeros(n)]), "world")
+    wv = cdr.vector3_stamped_rows(stamps, wind if wind.shape[1] == 3 else np.column_stack([wind, np.zeros(n)]),
+                                  layout.WIND_FRAME)
     torque = None if thrust_torque is None else np.asarray(thrust_torque, dtype=np.float64)
     if torque is not None and torque.shape != (n, 3):
         raise BagError(f"write_run_bag thrust_torque must have shape ({n}, 3), got {torque.shape}")
-    th = cdr.wrench_stamped_rows(stamps, thrust, torque, "rotor")
+    th = cdr.wrench_stamped_rows(stamps, thrust, torque, layout.THRUST_FRAME)
     with BagWriter(path, **writer_options) as w:
-        w.add_topic(JOINT_STATES, "sensor_msgs/msg/JointState")
-        w.add_topic(WIND, "geometry_msgs/msg/Vector3Stamped")
-        w.add_topic(THRUST, "geometry_msgs/msg/WrenchStamped")
-        w.write_rows([JOINT_STATES, WIND, THRUST], stamps, [js, wv, th])
+        topics = [layout.JOINT_STATES, layout.WIND, layout.THRUST]
+        for topic in topics:
+            w.add_topic(topic, layout.TOPIC_TYPES[topic])
+        w.write_rows(topics, stamps, [js, wv, th])
     return Path(path)
