@@ -77,15 +77,15 @@ def write_field_csv(path: Path, t, speed, direction) -> None:
 
 
 def write_field_bag(path: Path, t, speed, direction) -> None:
-    from furl_twin.io.bag import BagWriter, cdr
+    from furl_twin.io.bag import BagWriter, cdr, layout
     from furl_twin.model.frames import wind_velocity
 
     stamps = FIELD_START_NS + np.rint(t * 1e9).astype(np.int64)
     xy = wind_velocity(speed, direction)
-    rows = cdr.vector3_stamped_rows(stamps, np.column_stack([xy, np.zeros(t.size)]), "world")
+    rows = cdr.vector3_stamped_rows(stamps, np.column_stack([xy, np.zeros(t.size)]), layout.WIND_FRAME)
     with BagWriter(path) as w:
-        w.add_topic("/wind", "geometry_msgs/msg/Vector3Stamped")
-        w.write_rows(["/wind"], stamps, [rows])
+        w.add_topic(layout.WIND, layout.TOPIC_TYPES[layout.WIND])
+        w.write_rows([layout.WIND], stamps, [rows])
 
 
 def furl_twin(*args: str) -> None:

@@ -29,6 +29,7 @@ from furl_twin.analysis.metrics import metrics_for
 from furl_twin.analysis.replay import Segment, TwinRun, plan_segments, run_twin, twin_yaw_unwrapped
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.errors import ConfigError
+from furl_twin.io.bag.layout import MEASURED_JOINTS
 from furl_twin.sim.twin import TurbineSpec
 
 ALIASES = {"a": "a_shift", "lift_slope": "vane_cl_alpha", "wake": "wake_depth"}
@@ -296,7 +297,7 @@ def _combined(metrics: list[dict[str, Any]], weights: list[int]) -> dict[str, An
         return metrics[0]
     w = np.asarray(weights, dtype=float)
     out: dict[str, Any] = {}
-    for j in ("yaw", "furl"):
+    for j in MEASURED_JOINTS:
         rows = [m[j] for m in metrics]
         r = {"rmse_deg": math.sqrt(float(np.sum(w * np.array([x["rmse_deg"] for x in rows]) ** 2) / w.sum())),
              "max_abs_deg": max(x["max_abs_deg"] for x in rows)}

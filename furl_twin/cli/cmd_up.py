@@ -104,18 +104,18 @@ class RerunTap:
     def __call__(self, outlet, data, time_ns: int) -> None:
         import numpy as np
 
-        from furl_twin.io.bag import cdr
+        from furl_twin.io.bag import cdr, layout
 
         if self.stream is None:
             return
         topic = outlet.topic
-        if topic == self.prefix + "wind":
+        if topic == self.prefix + layout.relative(layout.WIND):
             v = cdr.decode(outlet.msgtype, data)["vector"]
             self.wind = np.array([v["x"], v["y"]])
-        elif topic == self.prefix + "rotor/thrust":
+        elif topic == self.prefix + layout.relative(layout.THRUST):
             f = cdr.decode(outlet.msgtype, data)["wrench"]["force"]
             self.thrust = np.array([f["x"], f["y"], f["z"]])
-        elif topic == self.prefix + "joint_states":
+        elif topic == self.prefix + layout.relative(layout.JOINT_STATES):
             m = cdr.decode(outlet.msgtype, data)
             pos, vel = list(m["position"]), list(m["velocity"])
             wind = self.wind if self.wind is not None else np.zeros(2)

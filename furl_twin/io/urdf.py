@@ -23,10 +23,10 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from furl_twin.errors import ConfigError
+from furl_twin.io.bag.layout import JOINTS
 from furl_twin.model import geometry
 
 DEFAULT_TOWER_HEIGHT_M = 18.0
-JOINTS = ("yaw", "furl", "rotor")
 
 
 def _f(x: float) -> str:
@@ -110,7 +110,7 @@ def urdf_text(values: dict[str, Any], *, robot_name: str | None = None,
     parts.append('  <link name="base_link">\n'
                  + _cylinder_between(np.zeros(3), np.array([0.0, 0.0, tower_height_m]), tower_r, "tower")
                  + '  </link>\n')
-    parts.append(f'  <joint name="yaw" type="continuous"><parent link="base_link"/><child link="nacelle"/>'
+    parts.append(f'  <joint name="{JOINTS[0]}" type="continuous"><parent link="base_link"/><child link="nacelle"/>'
                  f'{_origin((0.0, 0.0, tower_height_m))}<axis xyz="0 0 1"/></joint>\n')
     # nacelle: a body from the rotor centre to the furl hinge, around the yaw axis
     back = np.array([max(float(g.hinge[0]), 0.1 * R), g.rotor_center[1], g.rotor_center[2]])
@@ -123,7 +123,7 @@ def urdf_text(values: dict[str, Any], *, robot_name: str | None = None,
     # non-spinning rotor frame at the rotor centre, and the spinning hub on the `rotor` joint
     parts.append(f'  <joint name="rotor_mount" type="fixed"><parent link="nacelle"/><child link="rotor"/>'
                  f'{_origin(g.rotor_center, rotor_rot)}</joint>\n  <link name="rotor"/>\n')
-    parts.append('  <joint name="rotor" type="continuous"><parent link="rotor"/><child link="hub"/>'
+    parts.append(f'  <joint name="{JOINTS[2]}" type="continuous"><parent link="rotor"/><child link="hub"/>'
                  '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/></joint>\n')
     hub = ['  <link name="hub">\n',
            _cylinder_between(np.array([-hub_len, 0.0, 0.0]), np.array([hub_len * 0.5, 0.0, 0.0]),
@@ -139,7 +139,7 @@ def urdf_text(values: dict[str, Any], *, robot_name: str | None = None,
     hub.append('  </link>\n')
     parts.append("".join(hub))
     # tail on the furl hinge: boom from the hinge to the vane, vane as a plate along chord and span
-    parts.append(f'  <joint name="furl" type="revolute"><parent link="nacelle"/><child link="tail"/>'
+    parts.append(f'  <joint name="{JOINTS[1]}" type="revolute"><parent link="nacelle"/><child link="tail"/>'
                  f'{_origin(g.hinge)}<axis xyz="{_vec(g.furl_axis)}"/>'
                  f'<limit lower="{_f(lower)}" upper="{_f(upper)}" effort="1e6" velocity="100"/></joint>\n')
     cm = g.tail_cm - g.hinge

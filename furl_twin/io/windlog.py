@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from furl_twin.errors import FurlTwinError, WindError
+from furl_twin.io.bag import layout
 from furl_twin.io.fieldlog import LogOptions, parse_instant, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
 from furl_twin.sim.wind import Tabulated
@@ -38,7 +39,7 @@ from furl_twin.sim.wind import Tabulated
 FIELD_SUFFIXES = (".csv", ".tsv", ".txt", ".dat")
 OPENFAST_SUFFIXES = (".wnd", ".hh")
 BAG_SUFFIXES = (".mcap", ".db3")
-DEFAULT_WIND_TOPIC = "/wind"
+DEFAULT_WIND_TOPIC = layout.WIND
 DEFAULT_DIRECTION_DEG = 270.0
 
 

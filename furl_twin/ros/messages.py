@@ -11,15 +11,15 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from furl_twin.io.bag import cdr
+from furl_twin.io.bag import cdr, layout
 from furl_twin.model.frames import rotor_frame
 
-JOINT_STATE = "sensor_msgs/msg/JointState"
-VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
-WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
+JOINT_STATE = layout.JOINT_STATE_TYPE
+VECTOR3_STAMPED = layout.VECTOR3_STAMPED_TYPE
+WRENCH_STAMPED = layout.WRENCH_STAMPED_TYPE
 CLOCK = "rosgraph_msgs/msg/Clock"
 DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
-JOINT_NAMES = ("yaw", "furl", "rotor")
+JOINT_NAMES = layout.JOINTS
 
 
 class RowPacker:

@@ -33,11 +33,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from furl_twin import signals
 from furl_twin.errors import BagError
-from furl_twin.io.bag import BagWriter, msgdefs
+from furl_twin.io.bag import BagWriter, layout, msgdefs
 from furl_twin.ros import params as RP
 
 NODE_NAME = "furl_twin_recorder"
-TWIN_TOPICS = re.compile(r"^(/turbine_\d{3})?/(joint_states|rotor/thrust|wind|diagnostics)$|^/clock$")
+_OWN = "|".join(re.escape(layout.relative(t)) for t in (layout.JOINT_STATES, layout.THRUST, layout.WIND))
+TWIN_TOPICS = re.compile(rf"^(/turbine_\d{{3}})?/({_OWN}|diagnostics)$|^/clock$")
 DEPTH = 2000  # messages a subscription holds while the recorder catches up (2 s at 1 kHz)
 INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unset one
 _OPEN: list = []  # recorders of this process whose bag is not closed yet

@@ -247,11 +247,13 @@ class SimNode(Node):
         def topic(i: int, name: str) -> str:
             return name if self.n == 1 else f"{self.ns[i]}/{name}"
 
+        js_name, th_name, wind_name = (layout.relative(t) for t in (layout.JOINT_STATES, layout.THRUST, layout.WIND))
+
         quiet = self.n > 1
         qos_diag = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self._pub_js = [M.Outlet(self, JointState, M.JOINT_STATE, topic(i, "joint_states"), self.qos_out, tap, quiet)
+        self._pub_js = [M.Outlet(self, JointState, M.JOINT_STATE, topic(i, js_name), self.qos_out, tap, quiet)
                         for i in range(self.n)]
-        self._pub_th = [M.Outlet(self, WrenchStamped, M.WRENCH_STAMPED, topic(i, "rotor/thrust"), self.qos_out, tap, quiet)
+        self._pub_th = [M.Outlet(self, WrenchStamped, M.WRENCH_STAMPED, topic(i, th_name), self.qos_out, tap, quiet)
                         for i in range(self.n)]
         self._pub_diag = [M.Outlet(self, DiagnosticArray, M.DIAGNOSTIC_ARRAY, topic(i, "diagnostics"), qos_diag, tap, quiet)
                           for i in range(self.n)]
@@ -265,12 +267,12 @@ class SimNode(Node):
         self._wind_group = MutuallyExclusiveCallbackGroup()
         sub_events = SubscriptionEventCallbacks(use_default_callbacks=False) if quiet else None
         self._subs = [] if wind_link is not None else [
-            self.create_subscription(Vector3Stamped, topic(i, "wind"), self._wind_cb(i), qos_wind,
+            self.create_subscription(Vector3Stamped, topic(i, wind_name), self._wind_cb(i), qos_wind,
                                      callback_group=self._wind_group, event_callbacks=sub_events)
             for i in range(self.n)]
         self._topic, self._tap = topic, tap
         self._pub_wind: list = []  # /wind of the sim's own wind (wind_spec), made when first needed
-        self._pk_wind = M.vector3_packer(["world"] * self.n)
+        self._pk_wind = M.vector3_packer([layout.WIND_FRAME] * self.n)
         self._wind_vec = self._pk_wind.view("vector")
         self._wind_vec[...] = 0.0
         if self._sources is not None:
@@ -278,7 +280,7 @@ class SimNode(Node):
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.create_service(SetBool, "~/pause", self._on_pause)
 
-        frames = ["rotor"] * self.n if self.n == 1 else [f"{ns[1:]}/rotor" for ns in self.ns]
+        frames = [layout.THRUST_FRAME] * self.n if self.n == 1 else [f"{ns[1:]}/{layout.THRUST_FRAME}" for ns in self.ns]
         self._pk_js = M.joint_state_packer(self.n)
         self._pk_th = M.wrench_packer(frames)
         self._js_views = [self._pk_js.view(name) for name in ("position", "velocity", "effort")]
@@ -336,7 +338,8 @@ class SimNode(Node):
         """Publishers of /wind for the sim's own wind (not with an in-process wind node, which publishes it)."""
         if self._pub_wind or self._wind_link is not None:
             return
-        self._pub_wind = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, self._topic(i, "wind"), self.qos_out,
+        name = layout.relative(layout.WIND)
+        self._pub_wind = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, self._topic(i, name), self.qos_out,
                                    self._tap, self.n > 1) for i in range(self.n)]
 
     def _publish_own_wind(self, stamp_ns: int, wind: np.ndarray) -> None:

@@ -24,12 +24,13 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from furl_twin.io.bag import layout
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.ros.sim_node import fleet_namespace
 
 NODE_NAME = "furl_twin_wind"
-FRAME = "world"
+FRAME = layout.WIND_FRAME
 
 
 def _d(kind, text, lo=None, hi=None) -> ParameterDescriptor:
@@ -82,7 +83,8 @@ class WindNode(Node):
                                t_from=own["from"] or None, t_to=own["to"] or None)
         self.sources = [base.variant(i) for i in range(self.n)]
         self.duration = base.duration
-        topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
+        name = layout.relative(layout.WIND)
+        topics = [name] if self.n == 1 else [f"{fleet_namespace(i)}/{name}" for i in range(self.n)]
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(100, int(2 * self.rate_hz)),
                          reliability=ReliabilityPolicy.RELIABLE)  # two seconds of history
         self._pubs = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, t, qos, tap, self.n > 1) for t in topics]
