@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from furl_twin.analysis.compare import compare
+from furl_twin.analysis.replay import replay
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.io.config import load_config
 from furl_twin.io.openfast import OpenFastError, read_output
@@ -68,8 +69,13 @@ def test_at_interpolates_on_absolute_times_and_refuses_to_extrapolate(edc01):
     got = edc01.at(t)
     assert got["furl"][0] == pytest.approx(0.5 * (edc01.furl[0] + edc01.furl[1]))
     assert got["yaw"][1] == pytest.approx(np.unwrap(edc01.yaw)[125])
-    with pytest.raises(CompareError, match="not 4"):
+    with pytest.raises(CompareError, match="^OpenFAST output .*EDC01.outb: covers 5..20 s, not 4..6 s$"):
         edc01.at(np.array([4.0, 6.0]))
+
+
+def test_a_window_too_short_to_replay_names_the_output(swrt, edc01):
+    with pytest.raises(CompareError, match="^OpenFAST output .*EDC01.outb: no stretch of at least 1 s"):
+        replay(swrt, edc01, t_from=2.0, t_to=2.5)
 
 
 def test_a_missing_or_wrong_output_file_is_one_line(tmp_path):

@@ -102,7 +102,7 @@ def plan_segments(m: MeasuredTrace, *, t_from: float | None = None, t_to: float 
                             furl_rate0=_rate0(tt, m.furl[i0:i1], float(m.furl_rate[i0])),
                             rotor_speed0=float(rot) if math.isfinite(rot) else None))
     if not segs:
-        raise CompareError(f"bag {m.path}: no stretch of at least {min_segment_s:g} s with both wind and joint samples "
+        raise CompareError(f"{m.label}: no stretch of at least {min_segment_s:g} s with both wind and joint samples "
                            f"between {lo:.3f} s and {hi:.3f} s")
     return segs, skipped
 

@@ -127,6 +127,11 @@ class MeasuredTrace:
         return float(self.t[-1] - self.t[0]) if self.t.size > 1 else 0.0
 
     @property
+    def label(self) -> str:
+        """What and where it is, for messages: "bag PATH", "OpenFAST output PATH"."""
+        return f"bag {self.path}" if self.source == "bag" else f"{self.source} output {self.path}"
+
+    @property
     def wind_xy(self) -> np.ndarray:
         """Horizontal wind (k, 2) ENU m/s."""
         return self.wind[:, :2]
@@ -138,7 +143,8 @@ class MeasuredTrace:
 
     @classmethod
     def from_bag(cls, path: str | Path, *, wind_topic: str = layout.WIND, joints_topic: str = layout.JOINT_STATES,
-                 yaw_joint: str = "yaw", furl_joint: str = "furl", thrust_topic: str = layout.THRUST,
+                 yaw_joint: str = layout.MEASURED_JOINTS[0], furl_joint: str = layout.MEASURED_JOINTS[1],
+                 thrust_topic: str = layout.THRUST,
                  max_gap_s: float | None = None, twin_topic: str = layout.twin_topic(layout.JOINT_STATES)) -> MeasuredTrace:
         """Read and clean a bag of the project's layout (any form `open_bag` opens)."""
         return _from_bag(path, wind_topic, joints_topic, yaw_joint, furl_joint, thrust_topic, max_gap_s, twin_topic)
@@ -154,7 +160,7 @@ class MeasuredTrace:
         (e.g. FAST v7 on OpenFAST's samples); nothing is extrapolated."""
         t = np.asarray(t_abs, dtype=float) - self.start_s
         if t[0] < self.t[0] - 1e-9 or t[-1] > self.t[-1] + 1e-9:
-            raise CompareError(f"{self.path}: covers {self.start_s + self.t[0]:g}..{self.start_s + self.t[-1]:g} s, "
+            raise CompareError(f"{self.label}: covers {self.start_s + self.t[0]:g}..{self.start_s + self.t[-1]:g} s, "
                                f"not {t_abs[0]:g}..{t_abs[-1]:g} s")
         return {name: np.interp(t, self.t, v) for name, v in (
             ("yaw", np.unwrap(self.yaw)), ("furl", self.furl), ("yaw_rate", self.yaw_rate),
