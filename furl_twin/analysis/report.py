@@ -9,7 +9,6 @@ from furl_twin.analysis.compare import Comparison, CompareError
 from furl_twin.analysis.replay import MIN_SEGMENT_S, twin_samples
 from furl_twin.analysis.trace import recovered_text
 from furl_twin.io.bag import layout as L
-from furl_twin.io.bag.layout import MEASURED_JOINTS
 from furl_twin.model.frames import wrap_angle
 
 REPORT_FILES = ("report.md", "compare_traces.png", "compare_hysteresis.png", "compare_xcorr.png",
@@ -40,7 +39,7 @@ def write_bag(c: Comparison, path: Path) -> Path:
     stamps = int(round(m.start_s * 1e9)) + np.rint(t * 1e9).astype(np.int64)
     tw = twin_samples(c.spec, c.measured, c.segments, c.run)
     nan = np.full(t.size, np.nan)
-    meas_js = cdr.joint_state_rows(stamps, list(MEASURED_JOINTS), np.column_stack([m.yaw[run.idx], m.furl[run.idx]]),
+    meas_js = cdr.joint_state_rows(stamps, list(L.MEASURED_JOINTS), np.column_stack([m.yaw[run.idx], m.furl[run.idx]]),
                                    np.column_stack([m.yaw_rate[run.idx], m.furl_rate[run.idx]]),
                                    np.column_stack([nan, nan]))
     # the twin's fields as furl_twin.io.bag.layout maps them (its yaw wrapped, as a yaw sensor reports it)
@@ -89,7 +88,7 @@ def report_markdown(c: Comparison, files: dict[str, str]) -> str:
     if m.recovered:
         lines += ["## Bag cut short", "", f"**{recovered_text(m)}.** Only what was recovered is compared.", ""]
     lines += ["## Joints", "", "| joint | RMSE [deg] | bias [deg] | max abs [deg] | corr | lag [s] |", "|---|---|---|---|---|---|"]
-    for j in MEASURED_JOINTS:
+    for j in L.MEASURED_JOINTS:
         r = s[j]
         lines.append(f"| {j} | {fmt(r['rmse_deg'])} | {fmt(r['bias_deg'])} | {fmt(r['max_abs_deg'])} | "
                      f"{fmt(r['corr'], '.3f')} | {fmt(r['lag_s'], '.3f')} |")
