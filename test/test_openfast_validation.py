@@ -3,8 +3,9 @@ OpenFAST as FAST v7 is (the issue's yardstick), and the two rotor yaw terms the 
 must equal what BEM and the shaft torque give independently.
 
 Bounds (see docs/validation.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
-cases; the twin measures 1.7° (EDG01) and 4.3° (EDC01), so yaw RMSE <= 1.15 × FAST v7's allows the
-EDC01 level (2 % above FAST v7) and nothing worse, and EDG01 is held to 2.5°. Furl: the tail stays
+cases; the twin measures 2.3° (EDG01) and 3.7° (EDC01) through compare's replay and metrics, so yaw
+RMSE <= 1.15 × FAST v7's allows the EDC01 level of the cos² rotor (4.3°, 2 % above FAST v7) and
+nothing worse, and EDG01 is held to 2.5°. Furl: the tail stays
 within 0.4° of its down-stop in OpenFAST; the twin is held to FAST v7's furl RMSE (0.69° EDG01,
 0.09° EDC01) and a 0.3° worst error. A sign error in the geometry, the fin frame or the rotor
 moments moves the yaw by 10-40° (see the doc), far outside these bounds.
