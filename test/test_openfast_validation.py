@@ -3,7 +3,8 @@ OpenFAST as FAST v7 is (the issue's yardstick), and the two rotor yaw terms the 
 must equal what BEM and the shaft torque give independently.
 
 Bounds (see docs/validation.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
-cases; the twin (flapping blades) measures 0.9° (EDG01) and 3.2° (EDC01), held to 1.15 × FAST v7's,
+cases; the twin (flapping blades) measures 0.9° (EDG01) and 3.2° (EDC01) through compare's replay
+and metrics, held to 1.15 × FAST v7's,
 and EDG01 to 1.5°. Furl: the tail stays within 0.4° of its down-stop in OpenFAST; the twin is held
 to FAST v7's furl RMSE (0.69° EDG01, 0.09° EDC01) and a 0.3° worst error, which EDC01 does not meet
 yet (a strict xfail). A sign error in the geometry, the fin frame or the rotor
@@ -16,8 +17,12 @@ import math
 import numpy as np
 import pytest
 
+from dataclasses import replace
+
+from furl_twin.analysis.metrics import against
+from furl_twin.analysis.replay import replay
+from furl_twin.analysis.trace import MeasuredTrace
 from furl_twin.io.config import load_config
-from furl_twin.io.openfast import on_grid, output_series, read_output, replay, trace_metrics
 from furl_twin.io.wind_spec import parse_wind_spec
 from furl_twin.sim.twin import OUT_NAMES, Twin
 from paths import REPO, SWRT
@@ -31,16 +36,21 @@ def spec():
 
 
 def _case(case):
-    return output_series(read_output(SWRT / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb"))
+    return MeasuredTrace.from_openfast(SWRT / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb")
+
+
+def _deg(m):
+    return {k: math.degrees(m[k]) if k in ("rmse", "bias", "max_abs") else m[k] for k in m}
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
     of = _case(case)
-    f7 = on_grid(output_series(read_output(SWRT / "SWRT" / "FAST7_results" / f"{CASES[case][0]}.out")), of.t)
-    tw = replay(spec, of)
-    yaw, yaw7 = trace_metrics(of.yaw, tw.yaw), trace_metrics(of.yaw, f7.yaw)
-    furl, furl7 = trace_metrics(of.furl, tw.furl), trace_metrics(of.furl, f7.furl)
+    rp = replay(spec, of)
+    f7 = MeasuredTrace.from_openfast(SWRT / "SWRT" / "FAST7_results" / f"{CASES[case][0]}.out")
+    tw, fast7 = against(rp), against(rp, f7.at(of.start_s + of.t[rp.run.idx]))
+    yaw, yaw7 = _deg(tw["yaw"]), _deg(fast7["yaw"])
+    furl, furl7 = _deg(tw["furl"]), _deg(fast7["furl"])
     assert yaw["rmse"] <= 1.15 * yaw7["rmse"], (yaw, yaw7)
     assert yaw["corr"] > 0.9
     if case == "EDG01":
@@ -52,19 +62,19 @@ def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
                                        "to 7 deg and the tail lifts 1.6 deg off its stop (OpenFAST's stays)")
 def test_edc01_furl_as_close_as_fast7(spec):
     of = _case("EDC01")
-    f7 = on_grid(output_series(read_output(SWRT / "SWRT" / "FAST7_results" / "Test16.out")), of.t)
-    furl, furl7 = trace_metrics(of.furl, replay(spec, of).furl), trace_metrics(of.furl, f7.furl)
+    rp = replay(spec, of)
+    f7 = MeasuredTrace.from_openfast(SWRT / "SWRT" / "FAST7_results" / "Test16.out")
+    furl, furl7 = _deg(against(rp)["furl"]), _deg(against(rp, f7.at(of.start_s + of.t[rp.run.idx]))["furl"])
     assert furl["rmse"] <= furl7["rmse"] and furl["max_abs"] < 0.3, (furl, furl7)
 
 
 def test_wnd_file_through_the_wind_spec_gives_the_same_replay(spec):
     of = _case("EDC01")
     wind = parse_wind_spec(f"log:{SWRT / 'SWRT' / 'Wind' / CASES['EDC01'][1]}")
-    w = np.asarray(wind.velocity3(of.t))
-    assert w[:, :2] == pytest.approx(of.wind_xy, abs=1e-3)
-    assert w[:, 2] == pytest.approx(of.wind_z, abs=1e-3)
-    a, b = replay(spec, of), replay(spec, of, w)
-    assert np.degrees(np.abs(a.yaw - b.yaw)).max() < 0.01
+    w = np.asarray(wind.velocity3(of.start_s + of.wind_t))
+    assert w == pytest.approx(of.wind, abs=1e-3)
+    a, b = replay(spec, of), replay(spec, replace(of, wind=w))
+    assert np.degrees(np.abs(a.run.yaw - b.run.yaw)).max() < 0.01
 
 
 def _yaw_moment(twin, x, w):
