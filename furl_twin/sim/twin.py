@@ -105,6 +105,9 @@ def _uniform_step(x: np.ndarray, what: str) -> float:
 
 MIN_DT = schema.BY_NAME["dt"].lo  # s: the smallest physics step the twin integrates
 RK4_MARGIN = 0.5  # fraction of RK4's stability limit the physics step may use
+VANE_WIND_REF = 30.0  # m/s: the wind at which the envelope resolves the vane's aerodynamic damping
+RK4_REAL_LIMIT = 2.785  # RK4's stability limit h·|λ| on the negative real axis
+TIP_SPEED_REF = 200.0  # m/s: the fastest tip at which the envelope resolves the flapping blades' yaw damping
 
 
 def _rk4_radius_table(n: int = 721) -> tuple[np.ndarray, np.ndarray]:
@@ -199,7 +202,7 @@ class Twin:
         for deg in np.linspace(v["furl_lower_deg"], v["furl_upper_deg"], 5):
             j1, j2, j3 = L.mass_terms(row, math.radians(deg))[:3]
             m_inv.append(np.linalg.inv(np.array([[j1, j3], [j3, j2]])))
-        b1, b2 = v["yaw_viscous"], v["furl_viscous"]
+        b1, b2 = v["yaw_viscous"] + self._flap_yaw_damping(v, g), v["furl_viscous"]
         cases = {"yaw": [((b1, 0.0), 0.0)],
                  "furl": [((0.0, b2 + v["c_lower"]), v["k_lower"]), ((0.0, b2 + v["c_upper"]), v["k_upper"])],
                  "both": [((b1, b2 + v["c_lower"]), v["k_lower"]), ((b1, b2 + v["c_upper"]), v["k_upper"])]}
@@ -211,7 +214,53 @@ class Twin:
         out = {name: math.inf for name in cases}
         for (name, _, _), hk in zip(flat, h):
             out[name] = min(out[name], float(hk))
+        out["vane"] = float(_rk4_limits(np.array(m_inv), self._vane_damping(v, g), np.zeros((len(m_inv), 2, 2))).min())
+        c_rot = self._rotor_speed_damping(v)
+        out["rotor"] = RK4_REAL_LIMIT * v["J_rot"] / c_rot if c_rot > 0.0 else math.inf
         return out
+
+    def _rotor_speed_damping(self, v: dict) -> float:
+        """Largest |∂(Q_aero − Q_gen)/∂Ω| (N·m·s/rad) of a free rotor at winds up to VANE_WIND_REF: the
+        aligned rotor's ½ρπR⁴V·max|dC_Q/dλ| and the generator table's steepest slope × gear ratio²."""
+        if v["rotor_model"] != "free_speed":
+            return 0.0
+        sp = self.spec
+        aero = 0.0
+        if sp.rotor_tsr.size > 1:
+            slope = np.abs(np.gradient(sp.rotor_cq, sp.rotor_tsr)).max()
+            aero = 0.5 * v["rho"] * math.pi * v["R"] ** 4 * VANE_WIND_REF * v["thrust_scale"] * float(slope)
+        gen = 0.0
+        if v["generator_model"] == "table" and sp.gen_speed.size > 1:
+            gen = float(np.abs(np.diff(sp.gen_torque) / np.diff(sp.gen_speed)).max()) * v["gear_ratio"] ** 2
+        return aero + gen
+
+    @staticmethod
+    def _flap_yaw_damping(v: dict, g) -> float:
+        """Largest yaw damping (N·m·s/rad) of flapping blades up to a tip speed of TIP_SPEED_REF:
+        B I_b Ω δ/(1 + δ²)|ẑ_ip|² (furl_twin.model.rotor.skewed.flap), 0 for rigid blades."""
+        if v["rotor_aero"] != "skewed_bem" or v["blade_flap"] != "spring_hinge":
+            return 0.0
+        ib, w0 = v["blade_flap_inertia"], 2.0 * math.pi * v["blade_flap_frequency"]
+        om = np.linspace(0.0, TIP_SPEED_REF / v["R"], 65)[1:]
+        k = (v["blade_flap_centrifugal"] - 1.0) * om * om + w0 * w0
+        d = (v["blade_lock_number"] / 8.0 * om + 2.0 * v["blade_flap_damping_ratio"] * w0) * om
+        delta = d / k
+        zip2 = 1.0 - float(g.rotor_axis[2]) ** 2
+        return float(np.max(v["n_blades"] * ib * om * delta / (1.0 + delta * delta))) * zip2
+
+    @staticmethod
+    def _vane_damping(v: dict, g) -> np.ndarray:
+        """The vane's aerodynamic damping matrix on (yaw, furl) at VANE_WIND_REF, at the five furl angles of
+        _stability_limits: ½ρVA·2π·(u_i·u_j), u the vane centre's velocity per unit yaw and furl rate
+        (a flat plate's lift slope on the whole rate-induced velocity: an upper bound)."""
+        q = 0.5 * v["rho"] * VANE_WIND_REF * v["vane_area"] * v.get("vane_lift_scale", 1.0) * 2.0 * math.pi
+        z = np.array([0.0, 0.0, 1.0])
+        out = []
+        for deg in np.linspace(v["furl_lower_deg"], v["furl_upper_deg"], 5):
+            ac = g.tail_at(math.radians(deg))[1]
+            u = np.array([np.cross(z, ac), np.cross(g.furl_axis, ac - g.hinge)])
+            out.append(q * (u @ u.T))
+        return np.array(out)
 
     def check_envelope(self, v: dict, row: np.ndarray | None = None) -> float:
         """The stable step for values `v` (`row`: their packed parameters, if at hand), or a ConfigError
@@ -222,7 +271,16 @@ class Twin:
         lim = self._stability_limits(v, geometry.from_values(v))
         furl = (f"furl_viscous = {v['furl_viscous']:g} N·m·s/rad with stop dampers {v['c_lower']:g}/{v['c_upper']:g} "
                 f"N·m·s/rad and stop springs {v['k_lower']:g}/{v['k_upper']:g} N·m/rad")
-        if lim["yaw"] * RK4_MARGIN < MIN_DT:
+        if lim["rotor"] * RK4_MARGIN < MIN_DT:
+            where, what = "rotor.J_rot", (f"J_rot = {v['J_rot']:g} kg·m² against the rotor's and generator's torque "
+                                          f"slopes ({self._rotor_speed_damping(v):.3g} N·m·s/rad)")
+        elif lim["vane"] * RK4_MARGIN < MIN_DT:
+            where, what = "vane.vane_area", (f"a vane of {v['vane_area']:g} m² this far from the axes (its aerodynamic "
+                                             f"damping at {VANE_WIND_REF:g} m/s against the tail's inertia)")
+        elif lim["yaw"] * RK4_MARGIN < MIN_DT and self._flap_yaw_damping(v, geometry.from_values(v)) > v["yaw_viscous"]:
+            where, what = "rotor.blade_flap_inertia", (f"flapping blades of {v['blade_flap_inertia']:g} kg·m² (their yaw "
+                                                       f"damping up to a {TIP_SPEED_REF:g} m/s tip speed)")
+        elif lim["yaw"] * RK4_MARGIN < MIN_DT:
             where, what = "friction.yaw_viscous", f"yaw_viscous = {v['yaw_viscous']:g} N·m·s/rad"
         elif lim["both"] * RK4_MARGIN < MIN_DT and lim["furl"] * RK4_MARGIN >= MIN_DT:
             where, what = "friction.yaw_viscous", f"yaw_viscous = {v['yaw_viscous']:g} N·m·s/rad together with {furl}"
