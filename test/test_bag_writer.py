@@ -7,13 +7,17 @@ import time
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader as Rosbag2Reader
 
 from furl_twin.errors import BagError
 from furl_twin.io.bag import DEFAULT_QOS_YAML, BagWriter, msgdefs, open_bag, write_run_bag
 from furl_twin.io.bag._mcapfile import salvage
+from furl_twin.io.bag.yamlout import dump
 from paths import ROSBAG2
 
 REF_DIR = ROSBAG2
@@ -340,3 +344,64 @@ def test_directory_bag_without_split(tmp_path):
     assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "plain_dir_0.mcap"]
     with AnyReader([bag]) as r:
         assert r.message_count == 60
+
+
+_YAML_SCALARS = (
+    st.none() | st.booleans() | st.integers(-(2**63), 2**64) | st.floats(allow_nan=False)
+    | st.text(max_size=12) | st.sampled_from([".5", "yes", "no", "~", "null", ".inf", "-.nan", "1e3", "0x1f", "", " a", "a: b", "- x", "#c"])
+)
+_YAML_VALUES = st.recursive(
+    _YAML_SCALARS,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(min_size=1, max_size=8), inner, max_size=4),
+    max_leaves=20,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.dictionaries(st.text(min_size=1, max_size=8), _YAML_VALUES, max_size=5))
+def test_metadata_yaml_reads_back_equal(value):
+    """What the emitter writes, yaml.safe_load gives back: strings that look like numbers stay strings."""
+    assert yaml.safe_load(dump(value) + "\n") == value
+
+
+def test_metadata_yaml_non_finite_floats_stay_floats():
+    back = yaml.safe_load(dump({"a": float("inf"), "b": -float("inf"), "c": float("nan"), "d": 0.5}))
+    assert back["a"] == float("inf") and back["b"] == -float("inf") and back["c"] != back["c"] and back["d"] == 0.5
+
+
+def test_metadata_yaml_as_rosbag2_writes_it(tmp_path):
+    """Field order and types as rosbag2's own metadata; rosbags opens the directory and reads it back."""
+    bag = tmp_path / "odd"
+    custom = {"note": ".5", "flag": "yes", "limit": "inf", "empty": ""}
+    write_run_bag(bag, **run_arrays(20), custom_data=custom)
+    text = (bag / "metadata.yaml").read_text(encoding="utf-8")
+    ours = yaml.safe_load(text)["rosbag2_bagfile_information"]
+    for ref_text, in_order in _reference_metadata_texts():
+        ref = yaml.safe_load(ref_text)
+        ref = ref.get("rosbag2_bagfile_information", ref)
+        common = [k for k in ref if k in ours]
+        if in_order:
+            assert common == [k for k in ours if k in ref]
+        for key in common:
+            if ref[key] is not None:
+                assert type(ours[key]) is type(ref[key]), key
+    assert ours["custom_data"] == custom
+    entry = ours["topics_with_message_count"][0]
+    assert list(entry) == ["topic_metadata", "message_count"]
+    assert list(entry["topic_metadata"]) == ["name", "type", "serialization_format", "offered_qos_profiles",
+                                             "type_description_hash"]
+    assert isinstance(entry["topic_metadata"]["offered_qos_profiles"][0]["depth"], int)
+    with Rosbag2Reader(bag) as r:
+        assert r.message_count == 60 and r.ros_distro == "kilted"
+        assert {c.topic: c.msgtype for c in r.connections} == {
+            "/joint_states": "sensor_msgs/msg/JointState", "/wind": "geometry_msgs/msg/Vector3Stamped",
+            "/rotor/thrust": "geometry_msgs/msg/WrenchStamped"}
+        assert {c.topic: c.msgcount for c in r.connections} == {"/joint_states": 20, "/wind": 20, "/rotor/thrust": 20}
+
+
+def _reference_metadata_texts():
+    """rosbag2's metadata texts: the talker's (an old Python-era file, keys sorted) and the C++ recorder's."""
+    texts = [((REF_DIR / "talker" / "metadata.yaml").read_text(encoding="utf-8"), False)]
+    with open(REF_MCAP, "rb") as f:
+        texts += [(m.metadata["serialized_metadata"], True) for m in make_reader(f).iter_metadata()]
+    return texts

@@ -1,68 +1,35 @@
-"""A small YAML emitter laid out like yaml-cpp's, so bag metadata text looks as rosbag2 writes it.
+"""Bag metadata YAML through PyYAML, laid out as rosbag2 (yaml-cpp) writes it.
 
-Block style only: two-space indentation, sequences under a key indented with ``- ``, empty
-sequences as ``[]``, empty maps as ``{}``, None as ``~``, and strings double-quoted only where a
-plain scalar would read back as something else.
+Block style, two-space indentation with sequences indented under their key, keys in the order
+given, None as ``~``; PyYAML quotes whatever would read back as something else (``'.5'``, ``'yes'``)
+and writes ``.inf``/``.nan`` as YAML floats (non-ASCII as escapes, which round-trip), so :func:`yaml.safe_load` returns what went in.
 """
 
 from __future__ import annotations
 
-import json
-import re
-from collections.abc import Mapping, Sequence
 from typing import Any
 
-_PLAIN = re.compile(r"^[A-Za-z_/.][A-Za-z0-9_/.\-]*$")
-_RESERVED = {"true", "false", "yes", "no", "on", "off", "null", "y", "n", "~", ".inf", ".nan"}
+import yaml
 
 
-def scalar(value: Any) -> str:
-    """One scalar as yaml-cpp would print it."""
-    if value is None:
-        return "~"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)
-    text = str(value)
-    if _PLAIN.match(text) and text.lower() not in _RESERVED:
-        return text
-    return json.dumps(text, ensure_ascii=False)
+class _Dumper(yaml.SafeDumper):
+    """SafeDumper that indents block sequences under their key (yaml-cpp's layout)."""
+
+    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
+        super().increase_indent(flow, False)
 
 
-def _lines(value: Any, indent: int) -> list[str]:
-    pad = " " * indent
-    if isinstance(value, Mapping):
-        if not value:
-            return [pad + "{}"]
-        out = []
-        for key, item in value.items():
-            if isinstance(item, (Mapping, list, tuple)) and item:
-                out.append(f"{pad}{scalar(key)}:")
-                out.extend(_lines(item, indent + 2))
-            elif isinstance(item, (Mapping, list, tuple)):
-                out.append(f"{pad}{scalar(key)}:")
-                out.append(pad + "  " + ("{}" if isinstance(item, Mapping) else "[]"))
-            else:
-                out.append(f"{pad}{scalar(key)}: {scalar(item)}")
-        return out
-    if isinstance(value, Sequence) and not isinstance(value, str):
-        if not value:
-            return [pad + "[]"]
-        out = []
-        for item in value:
-            sub = _lines(item, indent + 2)
-            if isinstance(item, (Mapping, list, tuple)) and item:
-                out.append(pad + "- " + sub[0][indent + 2 :])
-                out.extend(sub[1:])
-            else:
-                out.append(pad + "- " + sub[0].lstrip())
-        return out
-    return [pad + scalar(value)]
+def _none(dumper: yaml.SafeDumper, _value: None) -> yaml.ScalarNode:
+    return dumper.represent_scalar("tag:yaml.org,2002:null", "~")
+
+
+_Dumper.add_representer(type(None), _none)
+_Dumper.add_representer(tuple, yaml.SafeDumper.represent_list)
 
 
 def dump(value: Any) -> str:
-    """Block YAML text of ``value`` (no trailing newline, as yaml-cpp's ``Dump``)."""
-    return "\n".join(_lines(value, 0))
+    """Block YAML text of a mapping or sequence ``value`` (no trailing newline, as yaml-cpp's ``Dump``)."""
+    text = yaml.dump(
+        value, Dumper=_Dumper, default_flow_style=False, sort_keys=False, allow_unicode=False, width=2**31 - 1
+    )
+    return text[:-1] if text.endswith("\n") else text
