@@ -1,4 +1,4 @@
-"""The bundled message definitions and type hashes equal what the installed ROS packages say."""
+"""The bundled message definitions and rosbags' type hashes equal what the installed ROS packages say."""
 
 from __future__ import annotations
 
@@ -44,6 +44,23 @@ def test_bundle_covers_the_layout_types():
 def test_bundle_equals_installed_packages(msgtype):
     assert msgdefs.schema_text(msgtype) == msgdefs.full_text_from_share(msgtype)
     assert msgdefs.type_hash(msgtype) == msgdefs.type_hash_from_share(msgtype)
+
+
+#: The RIHS01 hashes the project bundled by hand before they came from rosbags' Kilted store.
+_BUNDLED_BEFORE = {
+    "sensor_msgs/msg/JointState": "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e",
+    "geometry_msgs/msg/Vector3Stamped": "RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a",
+    "geometry_msgs/msg/WrenchStamped": "RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77",
+    "geometry_msgs/msg/TwistStamped": "RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64",
+    "rosgraph_msgs/msg/Clock": "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
+    "diagnostic_msgs/msg/DiagnosticArray": "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e",
+    "std_msgs/msg/String": "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18",
+    "rcl_interfaces/msg/Log": "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac",
+}
+
+
+def test_rosbags_hashes_equal_the_former_bundle():
+    assert {t: msgdefs.type_hash(t) for t in msgdefs.BUNDLED_TYPES} == _BUNDLED_BEFORE
 
 
 def _ros_class(msgtype: str):
