@@ -1,4 +1,4 @@
-"""The pure-Python CDR codec against rclpy's own serialization, both ways, and its vectorised helpers."""
+"""The CDR codec (rosbags for single messages, the row packer for trajectories) against rclpy and rosbags."""
 
 from __future__ import annotations
 
@@ -234,7 +234,7 @@ def test_bad_input_is_a_bag_error():
         cdr.decode("sensor_msgs/msg/JointState", cdr.encode("sensor_msgs/msg/JointState", SAMPLES["sensor_msgs/msg/JointState"][2])[:30])
     with pytest.raises(BagError, match="encapsulation"):
         cdr.decode("std_msgs/msg/String", b"\x00\x00\x00\x00\x01\x00\x00\x00\x00")
-    with pytest.raises(BagError, match="no fast CDR"):
+    with pytest.raises(BagError, match="no CDR codec"):
         cdr.encode("nav_msgs/msg/Odometry", {})
     with pytest.raises(BagError, match="columns"):
         cdr.joint_state_rows(np.zeros(2, dtype=np.int64), ["yaw"], np.zeros((2, 2)))
@@ -250,3 +250,74 @@ def test_rclpy_message_objects_encode_directly(msgtype, i):
     msg = SAMPLES[msgtype][i]
     obj = from_dict(_ros_class(msgtype), msg)
     assert cdr.decode(msgtype, cdr.encode(msgtype, obj)) == cdr.decode(msgtype, cdr.encode(msgtype, msg))
+
+
+_STAMPS = st.integers(-(2**31) * 10**9, (2**31 - 1) * 10**9)
+_F64 = st.floats(allow_nan=True, allow_infinity=True, width=64)
+_FRAME = st.text(max_size=9)
+
+
+def _rosbags_bytes(msgtype, msg):
+    """rosbags' own serialization of a message given as the codec's dicts."""
+    from furl_twin.io.bag import msgdefs
+
+    store = msgdefs.typestore()
+    return bytes(store.serialize_cdr(cdr.to_message(store, msgtype, msg), msgtype))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(0, 4).flatmap(lambda k: st.tuples(
+        st.lists(st.text(max_size=6), min_size=k, max_size=k),
+        st.lists(st.tuples(_STAMPS, st.lists(_F64, min_size=3 * k, max_size=3 * k)), min_size=1, max_size=40),
+        st.sampled_from([(1, 1, 1), (1, 0, 1), (0, 0, 0), (1, 1, 0)]),
+    )),
+    _FRAME,
+)
+def test_joint_state_rows_equal_rosbags_bytes(case, frame):
+    """The row packer writes, message for message, exactly rosbags' bytes (any joints, values, stamps)."""
+    names, msgs, present = case
+    k, n = len(names), len(msgs)
+    stamps = np.array([m[0] for m in msgs], dtype=np.int64)
+    vals = np.array([m[1] for m in msgs], dtype=np.float64).reshape(n, 3, k)
+    fields = [vals[:, j] if present[j] else None for j in range(3)]
+    rows = cdr.joint_state_rows(stamps, names, *fields, frame_id=frame)
+    for i in range(n):
+        msg = {"header": cdr.header_of(int(stamps[i]), frame), "name": names,
+               **{f: (vals[i, j] if present[j] else []) for j, f in enumerate(("position", "velocity", "effort"))}}
+        assert rows[i].tobytes() == _rosbags_bytes("sensor_msgs/msg/JointState", msg)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(_STAMPS, st.lists(_F64, min_size=6, max_size=6)), min_size=1, max_size=40), _FRAME)
+def test_vector_rows_equal_rosbags_bytes(msgs, frame):
+    stamps = np.array([m[0] for m in msgs], dtype=np.int64)
+    v = np.array([m[1] for m in msgs], dtype=np.float64).reshape(len(msgs), 6)
+    xyz = lambda a: {"x": a[0], "y": a[1], "z": a[2]}  # noqa: E731
+    made = [
+        (cdr.vector3_stamped_rows(stamps, v[:, :3], frame), "geometry_msgs/msg/Vector3Stamped",
+         lambda r: {"vector": xyz(r[:3])}),
+        (cdr.wrench_stamped_rows(stamps, v[:, :3], v[:, 3:], frame), "geometry_msgs/msg/WrenchStamped",
+         lambda r: {"wrench": {"force": xyz(r[:3]), "torque": xyz(r[3:])}}),
+        (cdr.twist_stamped_rows(stamps, v[:, :3], v[:, 3:], frame), "geometry_msgs/msg/TwistStamped",
+         lambda r: {"twist": {"linear": xyz(r[:3]), "angular": xyz(r[3:])}}),
+    ]
+    for rows, msgtype, body in made:
+        for i in range(len(msgs)):
+            msg = {"header": cdr.header_of(int(stamps[i]), frame), **body(v[i])}
+            assert rows[i].tobytes() == _rosbags_bytes(msgtype, msg)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(_STAMPS, st.lists(st.floats(allow_nan=False, width=64), min_size=2, max_size=2)),
+                min_size=1, max_size=30))
+def test_decode_rows_of_rosbags_bytes(msgs):
+    """decode_rows reads rosbags' serialization of many messages back to the values that went in."""
+    raws = [_rosbags_bytes("sensor_msgs/msg/JointState", {"header": cdr.header_of(t), "name": ["yaw", "furl"],
+                                                          "position": p, "velocity": p, "effort": []})
+            for t, p in msgs]
+    first, cols = cdr.decode_rows("sensor_msgs/msg/JointState", raws)
+    assert first["name"] == ["yaw", "furl"]
+    assert np.array_equal(cols["position"], np.array([p for _, p in msgs]))
+    sec, nanosec = cdr.split_stamps(np.array([t for t, _ in msgs]))
+    assert np.array_equal(cols["header.stamp.sec"][:, 0], sec) and np.array_equal(cols["header.stamp.nanosec"][:, 0], nanosec)

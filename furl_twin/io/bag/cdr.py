@@ -1,14 +1,18 @@
-"""Fast pure-Python CDR (XCDR1, little endian, as rmw_fastrtps writes it) for the project's message types.
+"""CDR (XCDR1, little endian, as rmw_fastrtps writes it) for the project's message types.
 
 Messages are plain mappings (or objects with attributes) using the ROS field names, e.g.
 ``{"header": {"stamp": {"sec": 1, "nanosec": 0}, "frame_id": "world"}, "vector": {"x": 1.0, ...}}``;
-decoders return the same nesting as dicts (float arrays as lists). Alignment is relative to the end
-of the 4-byte encapsulation header; an empty sequence is not aligned for its elements (as Fast-CDR).
+decoders return the same nesting as dicts (float arrays as lists).
 
-Besides the scalar :func:`encode` / :func:`decode`, the ``*_rows`` helpers encode whole trajectories
-at once into an ``(N, L)`` uint8 array (one fixed-length message per row) and :func:`decode_rows`
-turns a list of same-layout messages back into numpy columns; both rest on the field offsets that
-the encoder records while writing a template message.
+Single messages (:func:`encode` / :func:`decode`) go through rosbags' type store: this module
+only maps between the project's dicts and rosbags' message classes (:func:`to_message`,
+:func:`to_dict`, any store, so bags' own definitions work too). Whole trajectories go through the
+row packer: the ``*_rows`` helpers encode them at once into an ``(N, L)`` uint8 array (one
+fixed-length message per row) and :func:`decode_rows` turns a list of same-layout messages back
+into numpy columns; both rest on the field offsets that :class:`_Builder` records while writing a
+template message (alignment relative to the end of the 4-byte encapsulation header; an empty
+sequence is not aligned for its elements, as Fast-CDR). ``test/test_bag_cdr.py`` holds the rows
+to rosbags' bytes.
 """
 
 from __future__ import annotations
@@ -19,12 +23,15 @@ from typing import Any
 
 import numpy as np
 
+from rosbags.interfaces import Nodetype
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
 from furl_twin.errors import BagError
+from furl_twin.io.bag import msgdefs
 
 ENCAPSULATION = b"\x00\x01\x00\x00"
 
 _U32 = struct.Struct("<I")
-_U8 = struct.Struct("<B")
 _TIME = struct.Struct("<iI")
 
 
@@ -74,11 +81,6 @@ class _Builder:
             start = len(self.buf) - 8
             self.slots[slot + ".sec"] = (start, "<i4", 1)
             self.slots[slot + ".nanosec"] = (start + 4, "<u4", 1)
-
-    def u8(self, value: int, slot: str | None = None) -> None:
-        self.buf += _U8.pack(int(value))
-        if self.slots is not None:
-            self._mark(slot, "u1", 1, 1)
 
     def u32(self, value: int, slot: str | None = None) -> None:
         self.align(4)
@@ -159,218 +161,149 @@ def _enc_twist_stamped(b: _Builder, msg: Any) -> None:
     b.vec(_vector3(_get(t, "linear", {})) + _vector3(_get(t, "angular", {})), "twist")
 
 
-def _enc_clock(b: _Builder, msg: Any) -> None:
-    b.time(_get(msg, "clock", {}) or {}, "clock")
-
-
-def _enc_string(b: _Builder, msg: Any) -> None:
-    b.string(str(_get(msg, "data", "") or ""))
-
-
-def _enc_diagnostic_array(b: _Builder, msg: Any) -> None:
-    _header(b, msg)
-    status = list(_get(msg, "status", ()) or ())
-    b.u32(len(status))
-    for s in status:
-        level = _get(s, "level", 0)
-        b.u8(level[0] if isinstance(level, (bytes, bytearray)) else int(level))
-        b.string(str(_get(s, "name", "") or ""))
-        b.string(str(_get(s, "message", "") or ""))
-        b.string(str(_get(s, "hardware_id", "") or ""))
-        values = list(_get(s, "values", ()) or ())
-        b.u32(len(values))
-        for kv in values:
-            b.string(str(_get(kv, "key", "") or ""))
-            b.string(str(_get(kv, "value", "") or ""))
-
-
-def _enc_log(b: _Builder, msg: Any) -> None:
-    b.time(_get(msg, "stamp", {}) or {}, "stamp")
-    b.u8(int(_get(msg, "level", 0)))
-    for field in ("name", "msg", "file", "function"):
-        b.string(str(_get(msg, field, "") or ""))
-    b.u32(int(_get(msg, "line", 0)))
-
-
 _ENCODERS: dict[str, Callable[[_Builder, Any], None]] = {
     "sensor_msgs/msg/JointState": _enc_joint_state,
     "geometry_msgs/msg/Vector3Stamped": _enc_vector3_stamped,
     "geometry_msgs/msg/WrenchStamped": _enc_wrench_stamped,
     "geometry_msgs/msg/TwistStamped": _enc_twist_stamped,
-    "rosgraph_msgs/msg/Clock": _enc_clock,
-    "std_msgs/msg/String": _enc_string,
-    "diagnostic_msgs/msg/DiagnosticArray": _enc_diagnostic_array,
-    "rcl_interfaces/msg/Log": _enc_log,
 }
 
-FAST_TYPES = frozenset(_ENCODERS)
+#: The types :func:`encode` and :func:`decode` take (the bundled ones, see ``msgdefs``).
+FAST_TYPES = frozenset(msgdefs.BUNDLED_TYPES)
+
+#: Python value of a missing base field, per ROS primitive type.
+_ZERO: dict[str, Any] = {"bool": False, "string": ""}
+_FLOATS = frozenset(("float32", "float64"))
+
+
+def _base(typ: str, value: Any) -> Any:
+    if value is None:
+        return _ZERO.get(typ, 0.0 if typ in _FLOATS else 0)
+    if typ == "string":
+        return str(value)
+    if typ == "bool":
+        return bool(value)
+    if typ in _FLOATS:
+        return float(value)
+    if isinstance(value, (bytes, bytearray)):
+        return value[0] if value else 0
+    return int(value)
+
+
+def _field(store: Any, node: int, desc: Any, value: Any) -> Any:
+    if node == Nodetype.BASE:
+        return _base(desc[0], value)
+    if node == Nodetype.NAME:
+        return to_message(store, desc, {} if value is None else value)
+    (sub_node, sub_desc), count = desc
+    items = [] if value is None else value
+    if sub_node == Nodetype.BASE and sub_desc[0] != "string":
+        typ = sub_desc[0]
+        dtype = {"bool": np.bool_, "byte": np.uint8, "char": np.uint8}.get(typ) or np.dtype(typ)
+        arr = np.frombuffer(bytes(items), dtype=np.uint8) if isinstance(items, (bytes, bytearray)) else np.asarray(items)
+        if node == Nodetype.ARRAY and arr.size == 0:
+            arr = np.zeros(count)
+        return np.ascontiguousarray(arr, dtype=dtype).reshape(-1)
+    out = [_field(store, sub_node, sub_desc, item) for item in items]
+    if node == Nodetype.ARRAY and not out:
+        out = [_field(store, sub_node, sub_desc, None) for _ in range(count)]
+    return out
+
+
+def to_message(store: Any, msgtype: str, msg: Any) -> Any:
+    """rosbags message object of ``msgtype`` from a mapping or attribute object (missing fields: zero)."""
+    _, fields = store.fielddefs[msgtype]
+    values = {name: _field(store, node, desc, _get(msg, name)) for name, (node, desc) in fields}
+    return store.types[msgtype](**values)
+
+
+def to_dict(store: Any, msgtype: str, obj: Any) -> dict[str, Any]:
+    """Nested dicts (arrays as lists) of a rosbags message object of ``msgtype``."""
+    _, fields = store.fielddefs[msgtype]
+    out: dict[str, Any] = {}
+    for name, (node, desc) in fields:
+        value = getattr(obj, name)
+        if node == Nodetype.NAME:
+            out[name] = to_dict(store, desc, value)
+        elif node == Nodetype.BASE:
+            out[name] = value
+        elif isinstance(value, np.ndarray):
+            out[name] = value.tolist()
+        elif desc[0][0] == Nodetype.NAME:
+            out[name] = [to_dict(store, desc[0][1], v) for v in value]
+        else:
+            out[name] = list(value)
+    return out
+
+
+def encode_with(store: Any, msgtype: str, msg: Any) -> bytes:
+    """CDR bytes of ``msg`` of ``msgtype`` by rosbags ``store`` (``msg``: mapping or attribute object)."""
+    try:
+        return bytes(store.serialize_cdr(to_message(store, msgtype, msg), msgtype))
+    except Exception as exc:  # rosbags and numpy raise several types on a value that does not fit
+        raise BagError(f"cannot encode {msgtype} message: {_one_line(exc)}") from None
+
+
+def decode_with(store: Any, msgtype: str, data: bytes | memoryview) -> Any:
+    """rosbags message object of ``msgtype`` from little-endian CDR ``data``; BagError when it is not one.
+
+    Bytes after the message are allowed: rclpy's serialized buffers and DDS samples carry up to a
+    few words of padding there, which ``Typestore.deserialize_cdr`` refuses beyond three bytes.
+    """
+    if len(data) < 4 or data[1] != 1:
+        raise BagError("not a little-endian CDR message (bad encapsulation header)")
+    try:
+        msgdef = store.get_msgdef(msgtype)
+        message, _ = msgdef.deserialize_cdr_le(bytes(data)[4:], 0, msgdef.cls, store)
+    except Exception as exc:  # struct.error, UnicodeDecodeError, ValueError ... on a cut or bad message
+        raise BagError(f"truncated or corrupt {msgtype} message ({len(data)} bytes): {_one_line(exc)}") from None
+    return message
+
+
+def store_from_definition(msgtype: str, text: str, where: str) -> Any:
+    """A rosbags type store holding ``msgtype`` as the ``ros2msg`` definition ``text`` gives it."""
+    store = get_typestore(Stores.EMPTY)
+    try:
+        store.register(get_types_from_msg(text, msgtype))
+        store.fielddefs[msgtype]
+    except Exception as exc:  # the parser raises several types on a bad definition
+        raise BagError(f"{where}: cannot parse the definition of {msgtype}: {_one_line(exc)}") from None
+    return store
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text[:200] or type(exc).__name__
+
+
+def _fast(msgtype: str) -> None:
+    if msgtype not in FAST_TYPES:
+        raise BagError(f"no CDR codec for {msgtype!r} (have: {', '.join(sorted(FAST_TYPES))})")
 
 
 def encode(msgtype: str, msg: Any) -> bytes:
     """CDR bytes of ``msg`` (mapping or attribute object with ROS field names) of type ``msgtype``."""
-    try:
-        enc = _ENCODERS[msgtype]
-    except KeyError:
-        raise BagError(f"no fast CDR encoder for {msgtype!r} (have: {', '.join(sorted(_ENCODERS))})") from None
-    b = _Builder()
-    try:
-        enc(b, msg)
-    except (TypeError, ValueError, struct.error) as exc:
-        raise BagError(f"cannot encode {msgtype} message: {exc}") from None
-    return bytes(b.buf)
+    _fast(msgtype)
+    return encode_with(msgdefs.typestore(), msgtype, msg)
 
 
 def layout(msgtype: str, msg: Any) -> tuple[bytes, dict[str, tuple[int, str, int]], list[tuple[int, int]]]:
     """Template bytes of ``msg`` plus its value slots ``{name: (offset, dtype, count)}`` and structure ranges."""
+    try:
+        enc = _ENCODERS[msgtype]
+    except KeyError:
+        raise BagError(f"no row layout for {msgtype!r} (have: {', '.join(sorted(_ENCODERS))})") from None
     b = _Builder(record=True)
-    _ENCODERS[msgtype](b, msg)
+    enc(b, msg)
     assert b.slots is not None and b.fixed is not None
     return bytes(b.buf), b.slots, b.fixed
 
 
-class _Cursor:
-    """Sequential CDR reader over one message."""
-
-    __slots__ = ("data", "pos")
-
-    def __init__(self, data: bytes | memoryview) -> None:
-        if len(data) < 4 or data[1] != 1:
-            raise BagError("not a little-endian CDR message (bad encapsulation header)")
-        self.data = data
-        self.pos = 4
-
-    def align(self, n: int) -> None:
-        self.pos += (4 - self.pos) % n
-
-    def u8(self) -> int:
-        v = self.data[self.pos]
-        self.pos += 1
-        return v
-
-    def u32(self) -> int:
-        self.align(4)
-        (v,) = _U32.unpack_from(self.data, self.pos)
-        self.pos += 4
-        return v
-
-    def time(self) -> dict[str, int]:
-        self.align(4)
-        sec, nanosec = _TIME.unpack_from(self.data, self.pos)
-        self.pos += 8
-        return {"sec": sec, "nanosec": nanosec}
-
-    def string(self) -> str:
-        n = self.u32()
-        if n == 0:
-            return ""
-        s = bytes(self.data[self.pos : self.pos + n - 1]).decode("utf-8", errors="replace")
-        self.pos += n
-        return s
-
-    def strings(self) -> list[str]:
-        return [self.string() for _ in range(self.u32())]
-
-    def f64s(self) -> list[float]:
-        n = self.u32()
-        if not n:
-            return []
-        self.align(8)
-        values = list(struct.unpack_from(f"<{n}d", self.data, self.pos))
-        self.pos += 8 * n
-        return values
-
-    def vec(self, n: int) -> tuple[float, ...]:
-        self.align(8)
-        values = struct.unpack_from(f"<{n}d", self.data, self.pos)
-        self.pos += 8 * n
-        return values
-
-
-def _xyz(v: Sequence[float]) -> dict[str, float]:
-    return {"x": v[0], "y": v[1], "z": v[2]}
-
-
-def _dec_header(c: _Cursor) -> dict[str, Any]:
-    return {"stamp": c.time(), "frame_id": c.string()}
-
-
-def _dec_joint_state(c: _Cursor) -> dict[str, Any]:
-    return {
-        "header": _dec_header(c),
-        "name": c.strings(),
-        "position": c.f64s(),
-        "velocity": c.f64s(),
-        "effort": c.f64s(),
-    }
-
-
-def _dec_vector3_stamped(c: _Cursor) -> dict[str, Any]:
-    return {"header": _dec_header(c), "vector": _xyz(c.vec(3))}
-
-
-def _dec_wrench_stamped(c: _Cursor) -> dict[str, Any]:
-    h = _dec_header(c)
-    v = c.vec(6)
-    return {"header": h, "wrench": {"force": _xyz(v[:3]), "torque": _xyz(v[3:])}}
-
-
-def _dec_twist_stamped(c: _Cursor) -> dict[str, Any]:
-    h = _dec_header(c)
-    v = c.vec(6)
-    return {"header": h, "twist": {"linear": _xyz(v[:3]), "angular": _xyz(v[3:])}}
-
-
-def _dec_clock(c: _Cursor) -> dict[str, Any]:
-    return {"clock": c.time()}
-
-
-def _dec_string(c: _Cursor) -> dict[str, Any]:
-    return {"data": c.string()}
-
-
-def _dec_diagnostic_array(c: _Cursor) -> dict[str, Any]:
-    h = _dec_header(c)
-    status = []
-    for _ in range(c.u32()):
-        level = c.u8()
-        name, message, hardware_id = c.string(), c.string(), c.string()
-        values = [{"key": c.string(), "value": c.string()} for _ in range(c.u32())]
-        status.append(
-            {"level": level, "name": name, "message": message, "hardware_id": hardware_id, "values": values}
-        )
-    return {"header": h, "status": status}
-
-
-def _dec_log(c: _Cursor) -> dict[str, Any]:
-    out: dict[str, Any] = {"stamp": c.time(), "level": c.u8()}
-    for field in ("name", "msg", "file", "function"):
-        out[field] = c.string()
-    out["line"] = c.u32()
-    return out
-
-
-_DECODERS: dict[str, Callable[[_Cursor], dict[str, Any]]] = {
-    "sensor_msgs/msg/JointState": _dec_joint_state,
-    "geometry_msgs/msg/Vector3Stamped": _dec_vector3_stamped,
-    "geometry_msgs/msg/WrenchStamped": _dec_wrench_stamped,
-    "geometry_msgs/msg/TwistStamped": _dec_twist_stamped,
-    "rosgraph_msgs/msg/Clock": _dec_clock,
-    "std_msgs/msg/String": _dec_string,
-    "diagnostic_msgs/msg/DiagnosticArray": _dec_diagnostic_array,
-    "rcl_interfaces/msg/Log": _dec_log,
-}
-
-
 def decode(msgtype: str, data: bytes | memoryview) -> dict[str, Any]:
     """Decode CDR ``data`` of ``msgtype`` into nested dicts; raises BagError on a short or bad message."""
-    try:
-        dec = _DECODERS[msgtype]
-    except KeyError:
-        raise BagError(f"no fast CDR decoder for {msgtype!r} (have: {', '.join(sorted(_DECODERS))})") from None
-    try:
-        return dec(_Cursor(data))
-    except (struct.error, IndexError) as exc:
-        raise BagError(f"truncated or corrupt {msgtype} message ({len(data)} bytes): {exc}") from None
+    _fast(msgtype)
+    store = msgdefs.typestore()
+    return to_dict(store, msgtype, decode_with(store, msgtype, data))
 
 
 # ---------------------------------------------------------------- whole trajectories at once

@@ -194,35 +194,31 @@ class Bag:
         return log, raws
 
     def messages(self, topic: str) -> Iterator[tuple[int, Any]]:
-        """``(log_time_ns, message)`` on ``topic``: dicts for the project types, else mcap_ros2 objects."""
+        """``(log_time_ns, message)`` on ``topic``: dicts for the project types, else rosbags message objects."""
         msgtype = self._require(topic)
         log, raws = self._collect(topic)
         if msgtype in cdr.FAST_TYPES:
             decode = lambda data: cdr.decode(msgtype, data)  # noqa: E731
         else:
-            decode = self._dynamic_decoder(topic, msgtype)
+            decode = self._bag_decoder(topic, msgtype)
         for t, data in zip(log.tolist(), raws):
             yield t, decode(data)
 
-    def _dynamic_decoder(self, topic: str, msgtype: str) -> Any:
-        from mcap_ros2._dynamic import generate_dynamic
-
+    def _bag_decoder(self, topic: str, msgtype: str) -> Any:
+        """A decoder for a type the bag defines itself: rosbags' store built from the bag's schema text."""
         text = next(
             (c.msgdef.data for r in self._readers for c in r.connections if c.topic == topic and c.msgdef.data),
             "",
         )
         if not text:
             raise BagError(f"bag {self.path} topic {topic} ({msgtype}) carries no message definition to decode it")
-        try:
-            decoder = generate_dynamic(msgtype, text)[msgtype]
-        except Exception as exc:
-            raise BagError(f"bag {self.path}: cannot parse the definition of {msgtype}: {_one_line(exc)}") from None
+        store = cdr.store_from_definition(msgtype, text, f"bag {self.path}")
 
         def decode(data: bytes) -> Any:
             try:
-                return decoder(data)
-            except Exception as exc:
-                raise BagError(f"bag {self.path}: corrupt {msgtype} message on {topic}: {_one_line(exc)}") from None
+                return cdr.decode_with(store, msgtype, data)
+            except BagError as exc:
+                raise BagError(f"bag {self.path} topic {topic}: {exc}") from None
 
         return decode
 

@@ -59,7 +59,7 @@ class _Topic:
     schema_encoding: str = "ros2msg"
     sequence: int = 0
     count: int = 0
-    encoder: Any = None
+    store: Any = None
 
     @property
     def metadata(self) -> dict[str, str]:
@@ -384,17 +384,12 @@ class BagWriter:
         if msgtype in cdr.FAST_TYPES:
             data = cdr.encode(msgtype, msg)
         else:
-            if t.encoder is None:
-                from mcap_ros2._dynamic import serialize_dynamic
-
-                try:
-                    t.encoder = serialize_dynamic(msgtype, t.msgdef)[msgtype]
-                except Exception as exc:  # the parser raises several types on a bad definition
-                    raise BagError(f"cannot build an encoder for {msgtype}: {exc}") from None
+            if t.store is None:
+                t.store = cdr.store_from_definition(msgtype, t.msgdef, f"topic {topic}")
             try:
-                data = t.encoder(msg)
-            except Exception as exc:
-                raise BagError(f"cannot encode {msgtype} message on {topic}: {exc}") from None
+                data = cdr.encode_with(t.store, msgtype, msg)
+            except BagError as exc:
+                raise BagError(f"{exc} (topic {topic})") from None
         self.write_raw(topic, data, time_ns, publish_time_ns)
 
     @_locked
