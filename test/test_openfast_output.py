@@ -43,7 +43,7 @@ def test_fast7_text_output_gives_the_same_wind_as_openfast():
         for j in range(2):
             assert np.interp(ref.t, f7.t, f7.wind_xy[:, j]) == pytest.approx(ref.wind_xy[:, j], abs=6e-3)
     f7 = read_output(T16)
-    assert f7.units["TFrlBrM"].startswith("(kN")  # the non-UTF-8 kN·m unit still reads
+    assert f7.units["TFrlBrM"].startswith("kN")  # the non-UTF-8 kN·m unit still reads
     assert output_series(f7).furl_moment[0] == pytest.approx(-84.93, abs=0.01)
 
 
@@ -56,7 +56,7 @@ def test_text_output_units_and_errors(tmp_path):
     assert s.yaw == pytest.approx([0.1, 0.2]) and s.furl == pytest.approx(np.radians([3.0, 4.0]))
     assert s.rotor_speed == pytest.approx([20.0, 21.0]) and s.thrust == pytest.approx([500.0, 600.0])
     p.write_text(p.read_text().replace("(rad)", "(mm)"))
-    with pytest.raises(OpenFastError, match=r"channel NacYaw has unit '\(mm\)', not a unit of angle"):
+    with pytest.raises(OpenFastError, match=r"channel NacYaw has unit 'mm', not a unit of angle"):
         output_series(read_output(p))
     q = tmp_path / "nowind.out"
     q.write_text("Time\tNacYaw\n(s)\t(deg)\n0\t1\n1\t2\n")
@@ -68,7 +68,7 @@ def test_text_output_units_and_errors(tmp_path):
     r.write_bytes(b"\x00\x01not an outb")
     with pytest.raises(OpenFastError, match="cannot read it"):
         read_output(r)
-    with pytest.raises(OpenFastError, match="no channel header"):
+    with pytest.raises(OpenFastError, match="cannot read it .*header"):
         (tmp_path / "empty.out").write_text("nothing here\n")
         read_output(tmp_path / "empty.out")
 

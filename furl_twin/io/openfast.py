@@ -32,20 +32,23 @@ Deck import (`import_deck`, `write_imported`)
     * TFinIndMod = 0 (the fin sees the free wind) -> wake_model 'none'; 1 -> 'parabolic'.
 
 Results (`read_output`, `output_series`, `output_to_bag`)
-    .outb (weio) and text .out (OpenFAST and FAST v7 alike, read here: FAST v7's unit row is not
-    UTF-8). Units come from the file's unit row and are converted to SI. Wind: OpenFAST's inertial
+    .outb and text .out (OpenFAST and FAST v7 alike; FAST v7's unit row is not UTF-8) through
+    weio's FASTOutputFile, any weio failure one OpenFastError line (`weio_call`). Units come from
+    the file's unit row (as weio gives them: no parentheses) and are converted to SI. Wind: OpenFAST's inertial
     X, Y (X downwind at zero wind direction, Y left) are the twin's world x (east), y (north); from
     Wind1VelX/Y, uWind/vWind, or FAST v7's TotWindV/HorWndDir/VerWndDir (HorWndDir is FAST's
     counter-clockwise direction the wind blows to).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 import shutil
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -68,17 +71,30 @@ def _clean(v: Any) -> Any:
     return v.strip().strip('"').strip("'") if isinstance(v, str) else v
 
 
+def weio_call(read: Callable[[], Any], where: str, err: type[FurlTwinError] | None = None) -> Any:
+    """Run a weio reader: any exception it raises becomes one ``err`` line naming ``where`` and the reason.
+
+    weio prints warnings (duplicate labels ...) on stdout, which is the CLI's output (``--json``):
+    they go to stderr instead.
+    """
+    err = OpenFastError if err is None else err
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            return read()
+    except Exception as e:  # weio raises many kinds on malformed files  # noqa: BLE001
+        text = " ".join(str(e).split())
+        if text.startswith("FAST Out File") and ": " in text:  # "FAST Out File PATH: ('reason',)"
+            text = text.split(": ", 1)[1].strip("(),'\"")
+        raise err(f"{where}: cannot read it ({(text or type(e).__name__)[:160]})") from None
+
+
 def read_input(path: Path, what: str):
     """One OpenFAST input file through weio, or a one-line OpenFastError."""
     import weio
 
     if not path.is_file():
         raise OpenFastError(f"{what} {path}: no such file")
-    try:
-        return weio.read(str(path))
-    except Exception as e:  # weio raises many kinds on malformed files
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise OpenFastError(f"{what} {path}: cannot read it ({msg[:160]})") from None
+    return weio_call(lambda: weio.read(str(path)), f"{what} {path}")
 
 
 class _File:
@@ -697,61 +713,28 @@ class OpenFastOutput:
         return self.channels[key] * dim[1]
 
 
-def _read_text_output(path: Path) -> OpenFastOutput:
+def _read_fast_output(path: Path) -> OpenFastOutput:
+    """A text .out or binary .outb through weio's FASTOutputFile: channel names, units, float columns."""
+    from weio.fast_output_file import FASTOutputFile
+
+    f = weio_call(lambda: FASTOutputFile(str(path)), f"OpenFAST output {path}")
+    names = [str(n) for n in (f.channels or [])]
+    units = [str(u) for u in (f.units or [])]
     try:
-        raw = path.read_bytes().decode("latin-1")
-    except OSError as e:
-        raise OpenFastError(f"OpenFAST output {path}: cannot read it ({e.strerror or e})") from None
-    lines = raw.splitlines()
-    head = None
-    for i, ln in enumerate(lines[:200]):
-        toks = ln.split()
-        if toks and toks[0].lower() == "time" and i + 1 < len(lines) and lines[i + 1].strip().startswith("("):
-            head = i
-            break
-    if head is None:
-        raise OpenFastError(f"OpenFAST output {path}: no channel header (a 'Time ...' line followed by a '(s) ...' unit line)")
-    names = lines[head].split()
-    units = lines[head + 1].split()
+        data = np.asarray(f.data, dtype=float)
+    except (TypeError, ValueError):
+        raise OpenFastError(f"OpenFAST output {path}: non-numeric values in the data rows") from None
+    if not names or data.ndim != 2 or data.shape[1] != len(names):
+        raise OpenFastError(f"OpenFAST output {path}: {data.shape[-1] if data.ndim == 2 else 0} data columns "
+                            f"for {len(names)} channels")
     if len(units) != len(names):
-        raise OpenFastError(f"OpenFAST output {path}:{head + 2}: {len(units)} units for {len(names)} channels")
-    rows = []
-    for j, ln in enumerate(lines[head + 2:], head + 3):
-        toks = ln.split()
-        if not toks:
-            continue
-        try:
-            vals = [float(x) for x in toks]
-        except ValueError:
-            raise OpenFastError(f"OpenFAST output {path}:{j}: non-numeric row {ln.strip()[:40]!r}") from None
-        if len(vals) != len(names):
-            raise OpenFastError(f"OpenFAST output {path}:{j}: {len(vals)} values for {len(names)} channels")
-        rows.append(vals)
-    if len(rows) < 2:
+        raise OpenFastError(f"OpenFAST output {path}: {len(units)} units for {len(names)} channels")
+    if len(set(names)) != len(names):
+        raise OpenFastError(f"OpenFAST output {path}: a channel name appears twice")
+    if data.shape[0] < 2:
         raise OpenFastError(f"OpenFAST output {path}: fewer than 2 data rows")
-    data = np.array(rows)
-    ch = {n: data[:, i] for i, n in enumerate(names)}
+    ch = {n: data[:, i].copy() for i, n in enumerate(names)}
     return OpenFastOutput(path, ch[names[0]], ch, dict(zip(names, units)))
-
-
-def _read_binary_output(path: Path) -> OpenFastOutput:
-    import weio
-
-    try:
-        df = weio.read(str(path)).toDataFrame()
-    except Exception as e:
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise OpenFastError(f"OpenFAST output {path}: cannot read it ({msg[:160]})") from None
-    ch, units = {}, {}
-    for col in df.columns:
-        m = re.match(r"^(.*?)_\[(.*)\]$", str(col))
-        name, unit = (m.group(1), m.group(2)) if m else (str(col), "")
-        ch[name] = df[col].to_numpy(dtype=float)
-        units[name] = unit
-    if not ch:
-        raise OpenFastError(f"OpenFAST output {path}: no channels")
-    first = next(iter(ch))
-    return OpenFastOutput(path, ch[first], ch, units)
 
 
 def read_output(path) -> OpenFastOutput:
@@ -759,12 +742,9 @@ def read_output(path) -> OpenFastOutput:
     p = Path(path)
     if not p.is_file():
         raise OpenFastError(f"OpenFAST output {path}: no such file")
-    if p.suffix.lower() == ".outb":
-        out = _read_binary_output(p)
-    elif p.suffix.lower() == ".out":
-        out = _read_text_output(p)
-    else:
+    if p.suffix.lower() not in (".outb", ".out"):
         raise OpenFastError(f"OpenFAST output {path}: expected a .outb or .out file")
+    out = _read_fast_output(p)
     if not np.all(np.isfinite(out.t)) or np.any(np.diff(out.t) <= 0):
         raise OpenFastError(f"OpenFAST output {path}: time must be finite and increasing")
     return out
