@@ -93,14 +93,23 @@ def scratch():
         yield Path(d)
 
 
+def _head(path: Path, n_lines: int = 60) -> bytes:
+    """The first lines of a long file: a smaller valid source, so each example stays quick."""
+    return b"".join(path.read_bytes().splitlines(keepends=True)[:n_lines])
+
+
+#: reader, scratch file name, bytes of a valid file of its kind
 READERS = {
-    "out": (lambda p: read_output(p), "x.out", SWRT / "SWRT" / "FAST7_results" / "Test15.out"),
-    "outb": (lambda p: read_output(p), "x.outb", SWRT / EDG01 / f"{EDG01}.outb"),
-    "wnd": (lambda p: read_openfast_wind(p), "x.wnd", SWRT / "SWRT" / "Wind" / "EOG_01_R.wnd"),
-    "airfoil": (lambda p: read_airfoil(p), "x.dat", SWRT / "SWRT" / "Airfoils" / "SH3052Mod_AllRe_Hanley.dat"),
-    "airfoil_tables": (lambda p: read_airfoil_tables(p), "x.dat", SWRT / "SWRT" / "Airfoils" / "TailPlate.dat"),
-    "aerodyn_blade": (lambda p: read_aerodyn_blade_rows(p), "x.dat", SWRT / "SWRT" / "SWRT_AeroDyn_blade.dat"),
-    "blade_table": (lambda p: read_blade_table(p, 3), "x.txt", REPO / "config" / "swrt" / "blade.dat"),
+    "out": (lambda p: read_output(p), "x.out", _head(SWRT / "SWRT" / "FAST7_results" / "Test15.out")),
+    "outb": (lambda p: read_output(p), "x.outb", (SWRT / EDG01 / f"{EDG01}.outb").read_bytes()),
+    "wnd": (lambda p: read_openfast_wind(p), "x.wnd", (SWRT / "SWRT" / "Wind" / "EOG_01_R.wnd").read_bytes()),
+    "airfoil": (lambda p: read_airfoil(p), "x.dat",
+                (SWRT / "SWRT" / "Airfoils" / "SH3052Mod_AllRe_Hanley.dat").read_bytes()),
+    "airfoil_tables": (lambda p: read_airfoil_tables(p), "x.dat",
+                       (SWRT / "SWRT" / "Airfoils" / "TailPlate.dat").read_bytes()),
+    "aerodyn_blade": (lambda p: read_aerodyn_blade_rows(p), "x.dat",
+                      (SWRT / "SWRT" / "SWRT_AeroDyn_blade.dat").read_bytes()),
+    "blade_table": (lambda p: read_blade_table(p, 3), "x.txt", (REPO / "config" / "swrt" / "blade.dat").read_bytes()),
 }
 
 
@@ -117,7 +126,7 @@ def test_random_bytes(scratch, kind, data):
 @given(mutations=st.lists(_MUTATION, min_size=1, max_size=4))
 def test_mutated_valid_file(scratch, kind, mutations):
     read, name, source = READERS[kind]
-    only_project_errors(read, _Scratch(scratch, name).write(mutate(source.read_bytes(), mutations)))
+    only_project_errors(read, _Scratch(scratch, name).write(mutate(source, mutations)))
 
 
 _DECK_FILES = [
@@ -170,9 +179,16 @@ def test_openfast_rotor_with_a_mutated_file(swrt_copy, which, mutations):
         target.write_bytes(original)
 
 
-def test_the_valid_files_read(swrt_copy):
+def test_the_valid_files_read(swrt_copy, scratch):
     """The unmutated sources read without error (so the mutations above start from valid files)."""
-    for kind, (read, _, source) in READERS.items():
-        read(source)
+    for read, name, source in READERS.values():
+        read(_Scratch(scratch, name).write(source))
     import_deck(swrt_copy / EDG01 / f"{EDG01}.fst", "x")
     read_openfast_rotor(swrt_copy / EDG01 / f"{EDG01}_AeroDyn.dat", swrt_copy / EDG01 / f"{EDG01}_ElastoDyn.dat")
+
+
+def test_weio_says_nothing_on_stdout(capsys):
+    """weio's warnings (duplicate labels in every multi-table airfoil file) stay off the CLI's stdout."""
+    read_airfoil_tables(SWRT / "SWRT" / "Airfoils" / "SH3052Mod_AllRe_Hanley.dat")
+    read_output(SWRT / EDG01 / f"{EDG01}.outb")
+    assert capsys.readouterr().out == ""

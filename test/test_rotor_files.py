@@ -63,8 +63,8 @@ def test_plain_column_polar_is_extended_by_viterna(tmp_path):
 @pytest.mark.parametrize("text, match", [
     ("0 0.1 0.01\n5 0.5\n", "expected 'alpha_deg cl cd"),
     ("0 0.1 0.01\n-5 0.5 0.02\n", "alpha must increase"),
-    ("     3   NumAlf\n0 0.1 0.01\n", "ends after 1 of NumAlf = 3"),
-    ("  x   NumAlf\n", "NumAlf must be a number"),
+    ("     3   NumAlf\n0 0.1 0.01\n", "cannot read it .*Not enough lines in table"),  # weio's reason
+    ("  x   NumAlf\n", "cannot read it"),
     ("-200 0 0.1\n0 0.1 0.01\n", "beyond -180..180"),
 ])
 def test_bad_airfoil_files_give_one_line_errors(tmp_path, text, match):

@@ -31,6 +31,7 @@ import numpy as np
 
 from furl_twin.errors import FurlTwinError, ModelError
 from furl_twin.io.textfile import read_text
+from furl_twin.io.weiofile import entry, read_fast_input, weio_call
 from furl_twin.model.polar import Polar, viterna_extrapolate
 from furl_twin.model.rotor.bem import BemOptions, Blade
 
@@ -117,59 +118,55 @@ def read_airfoil_tables(path) -> list[AirfoilTable]:
             rows.append(nums)
         if not rows:
             raise AirfoilFileError(f"{path}: no polar rows found")
-        return [_table(path, rows, math.nan, 0.0, body[0][0])]
+        return [_table(path, rows, math.nan, 0.0, f"table at line {body[0][0]}")]
+    f = weio_call(lambda: _fast_input_file(path), f"{path}", AirfoilFileError)
     re_val, user_prop = math.nan, 0.0
-    k = 0
-    while k < len(body):
-        ln, s = body[k]
-        t = _tokens(s)
-        key = t[1].lower() if len(t) >= 2 else ""
-        if key == "re":
-            re_val = _key_number(path, ln, t, "Re") * 1e6
-        elif key == "userprop":
-            user_prop = _key_number(path, ln, t, "UserProp")
-        elif key == "numalf":
-            n = _key_number(path, ln, t, "NumAlf")
-            if n != int(n) or n < 2:
-                raise AirfoilFileError(f"{path}:{ln}: NumAlf {t[0]!r} must be a whole number >= 2")
-            n = int(n)
-            rows = []
-            for j in range(n):
-                if k + 1 + j >= len(body):
-                    raise AirfoilFileError(f"{path}: table at line {ln} ends after {j} of NumAlf = {n} rows")
-                rln, rs = body[k + 1 + j]
-                nums = _numbers(_tokens(rs))
-                if nums is None or len(nums) < 3:
-                    raise AirfoilFileError(f"{path}:{rln}: expected 'alpha_deg cl cd [cm]' numbers, got {_shape(_tokens(rs))}")
-                rows.append(nums)
-            tables.append(_table(path, rows, re_val, user_prop, ln))
+    for item in f.data:
+        label = str(item.get("label", "")).lower()
+        if label == "re":
+            re_val = _key_number(path, item["value"], "Re") * 1e6
+        elif label == "userprop":
+            user_prop = _key_number(path, item["value"], "UserProp")
+        elif label == "afcoeff":
+            where = f"table {len(tables) + 1}"
+            try:
+                arr = np.asarray(item["value"], dtype=float)
+            except (TypeError, ValueError):
+                raise AirfoilFileError(f"{path}: {where} has values that are not numbers") from None
+            if arr.ndim != 2 or arr.shape[0] < 2 or arr.shape[1] < 3:
+                raise AirfoilFileError(f"{path}: {where} must have >= 2 rows of 'alpha_deg cl cd [cm]', "
+                                       f"got shape {arr.shape}")
+            tables.append(_table(path, arr.tolist(), re_val, user_prop, where))
             re_val, user_prop = math.nan, 0.0
-            k += n
-        k += 1
     return tables
 
 
-def _key_number(path: Path, ln: int, toks: list[str], key: str) -> float:
-    try:
-        v = float(toks[0])
-    except ValueError:
-        raise AirfoilFileError(f"{path}:{ln}: {key} must be a number, got {toks[0]!r}") from None
+def _fast_input_file(path: Path):
+    from weio.fast_input_file import FASTInputFile
+
+    return FASTInputFile(str(path))
+
+
+def _key_number(path: Path, value, key: str) -> float:
+    if isinstance(value, bool) or not _is_number(str(value)):
+        raise AirfoilFileError(f"{path}: {key} must be a number")
+    v = float(value)
     if not math.isfinite(v):
-        raise AirfoilFileError(f"{path}:{ln}: {key} must be finite, got {toks[0]!r}")
+        raise AirfoilFileError(f"{path}: {key} must be finite")
     return v
 
 
-def _table(path: Path, rows: list[list[float]], re_val: float, user_prop: float, ln: int) -> AirfoilTable:
+def _table(path: Path, rows: list[list[float]], re_val: float, user_prop: float, where: str) -> AirfoilTable:
     width = min(len(r) for r in rows)
     arr = np.array([r[:width] for r in rows], dtype=float)
     if not np.all(np.isfinite(arr)):
-        raise AirfoilFileError(f"{path}: table at line {ln} has non-finite values")
+        raise AirfoilFileError(f"{path}: {where} has non-finite values")
     a = arr[:, 0]
     if np.any(np.diff(a) <= 0.0):
         i = int(np.argmax(np.diff(a) <= 0.0))
-        raise AirfoilFileError(f"{path}: table at line {ln}: alpha must increase, but {a[i]:g} deg is followed by {a[i + 1]:g} deg")
+        raise AirfoilFileError(f"{path}: {where}: alpha must increase, but {a[i]:g} deg is followed by {a[i + 1]:g} deg")
     if a[0] < -180.0 - 1e-9 or a[-1] > 180.0 + 1e-9:
-        raise AirfoilFileError(f"{path}: table at line {ln}: alpha {a[0]:g}..{a[-1]:g} deg goes beyond -180..180 deg")
+        raise AirfoilFileError(f"{path}: {where}: alpha {a[0]:g}..{a[-1]:g} deg goes beyond -180..180 deg")
     cm = arr[:, 3].copy() if width >= 4 else None
     return AirfoilTable(re_val, user_prop, a.copy(), arr[:, 1].copy(), arr[:, 2].copy(), cm)
 
@@ -207,31 +204,27 @@ def read_airfoil(path, reynolds: float | None = None, *, extrapolate: bool = Tru
 
 
 def read_aerodyn_blade_rows(path) -> dict[str, np.ndarray]:
-    """The node table of an AeroDyn v15 blade file: BlSpn, BlCrvAC, BlSwpAC (m), BlCrvAng,
-    BlTwist (rad), BlChord (m), BlAFID (int); plus BlCb, BlCenBn, BlCenBt when present."""
+    """The node table of an AeroDyn v15 blade file (read by weio): BlSpn, BlCrvAC, BlSwpAC (m),
+    BlCrvAng, BlTwist (rad), BlChord (m), BlAFID (int); plus BlCb, BlCenBn, BlCenBt when present."""
     path = Path(path)
-    lines = _read_text(path, BladeFileError, "AeroDyn blade file")
-    n_nodes, start = None, None
-    for i, ln in enumerate(lines):
-        t = _tokens(ln)
-        if len(t) >= 2 and t[1].lower() == "numblnds":
-            if not _is_number(t[0]) or float(t[0]) != int(float(t[0])) or int(float(t[0])) < 2:
-                raise BladeFileError(f"{path}:{i + 1}: NumBlNds {t[0]!r} must be a whole number >= 2")
-            n_nodes, start = int(float(t[0])), i + 3  # two header lines (names, units)
-            break
-    if n_nodes is None:
-        raise BladeFileError(f"{path}: no NumBlNds line (not an AeroDyn v15 blade file?)")
-    rows = []
-    for j in range(n_nodes):
-        if start + j >= len(lines):
-            raise BladeFileError(f"{path}: blade table ends after {j} of NumBlNds = {n_nodes} rows")
-        nums = _numbers(_tokens(lines[start + j]))
-        if nums is None or len(nums) < 7:
-            raise BladeFileError(f"{path}:{start + j + 1}: expected at least 7 numbers "
-                                 f"(BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord BlAFID), got {_shape(_tokens(lines[start + j]))}")
-        rows.append(nums)
-    width = min(len(r) for r in rows)
-    arr = np.array([r[:width] for r in rows], dtype=float)
+    f = read_fast_input(path, BladeFileError, "AeroDyn blade file")
+    try:
+        n_nodes, table = entry(f, "NumBlNds"), entry(f, "BldAeroNodes")
+    except KeyError:
+        raise BladeFileError(f"{path}: no NumBlNds node table (not an AeroDyn v15 blade file?)") from None
+    n_nodes = _whole(n_nodes)
+    if n_nodes is None or n_nodes < 2:
+        raise BladeFileError(f"{path}: NumBlNds must be a whole number >= 2")
+    try:
+        arr = np.asarray(table, dtype=float)
+    except (TypeError, ValueError):
+        raise BladeFileError(f"{path}: blade table has values that are not numbers") from None
+    if arr.ndim != 2 or arr.shape[0] != n_nodes:
+        raise BladeFileError(f"{path}: blade table has {arr.shape[0] if arr.ndim == 2 else 0} of NumBlNds = {n_nodes} rows")
+    width = arr.shape[1]
+    if width < 7:
+        raise BladeFileError(f"{path}: expected at least 7 columns (BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord "
+                             f"BlAFID), got {width}")
     if not np.all(np.isfinite(arr)):
         raise BladeFileError(f"{path}: blade table has non-finite values")
     out = {"BlSpn": arr[:, 0], "BlCrvAC": arr[:, 1], "BlSwpAC": arr[:, 2], "BlCrvAng": np.radians(arr[:, 3]),
@@ -242,6 +235,14 @@ def read_aerodyn_blade_rows(path) -> dict[str, np.ndarray]:
         if width > 7 + j:
             out[nm] = arr[:, 7 + j]
     return out
+
+
+def _whole(value) -> int | None:
+    """``value`` as an int when it is a finite whole number (weio gives ints, floats or strings)."""
+    if isinstance(value, bool) or not _is_number(str(value)):
+        return None
+    v = float(value)
+    return int(v) if math.isfinite(v) and v == int(v) else None
 
 
 def _polars_for(path: Path, ids: np.ndarray, airfoils: Sequence, base: Path) -> tuple[Polar, ...]:
@@ -352,30 +353,24 @@ def write_blade_table(path, r, chord, twist, airfoil_ids, airfoil_files: dict[in
         raise BladeFileError(f"{path}: cannot write blade table ({e.strerror or e})") from None
 
 
-def _keyed(path: Path, lines: list[str]) -> dict[str, tuple[int, str]]:
-    """{keyword lower-case: (line index, value token)} of an OpenFAST 'value Keyword - text' file."""
-    out = {}
-    for i, ln in enumerate(lines):
-        t = _tokens(ln)
-        if len(t) >= 2 and not ln.lstrip().startswith(("---", "===")):
-            out.setdefault(t[1].lower(), (i, t[0]))
-    return out
-
-
-def _get(path: Path, kv: dict, key: str, kind: str):
-    if key.lower() not in kv:
-        raise BladeFileError(f"{path}: missing {key}")
-    i, v = kv[key.lower()]
+def _get(path: Path, f, key: str, kind: str):
+    """``key`` of a weio input file as a bool, str or finite float, else a BladeFileError naming it."""
+    try:
+        v = entry(f, key)
+    except KeyError:
+        raise BladeFileError(f"{path}: missing {key}") from None
+    if isinstance(v, str):
+        v = v.strip().strip('"').strip("'")
     if kind == "bool":
-        if v.lower() in ("true", "t"):
-            return True
-        if v.lower() in ("false", "f"):
-            return False
-        raise BladeFileError(f"{path}:{i + 1}: {key} must be True or False, got {v!r}")
+        if isinstance(v, bool):
+            return v
+        if isinstance(v, str) and v.lower() in ("true", "t", "false", "f"):
+            return v.lower() in ("true", "t")
+        raise BladeFileError(f"{path}: {key} must be True or False")
     if kind == "str":
-        return v
-    if not _is_number(v) or not math.isfinite(float(v)):
-        raise BladeFileError(f"{path}:{i + 1}: {key} must be a number, got {v!r}")
+        return str(v)
+    if isinstance(v, bool) or not _is_number(str(v)) or not math.isfinite(float(v)):
+        raise BladeFileError(f"{path}: {key} must be a number")
     return float(v)
 
 
@@ -395,21 +390,19 @@ def read_openfast_rotor(aerodyn_file, elastodyn_file) -> OpenFastRotor:
     """Blade (from ADBlFile(1) and AFNames), BEM switches (TipLoss, HubLoss, TanInd, AIDrag,
     TIDrag), and NumBl, TipRad, HubRad, BlPitch(1), PreCone(1), ShftTilt from ElastoDyn."""
     ad, ed = Path(aerodyn_file), Path(elastodyn_file)
-    ad_lines = _read_text(ad, BladeFileError, "AeroDyn input file")
-    ed_lines = _read_text(ed, BladeFileError, "ElastoDyn input file")
-    akv, ekv = _keyed(ad, ad_lines), _keyed(ed, ed_lines)
+    akv = read_fast_input(ad, BladeFileError, "AeroDyn input file")
+    ekv = read_fast_input(ed, BladeFileError, "ElastoDyn input file")
     n_af = _get(ad, akv, "NumAFfiles", "num")
     if n_af != int(n_af) or n_af < 1:
         raise BladeFileError(f"{ad}: NumAFfiles {n_af:g} must be a whole number >= 1")
-    i0, first = akv.get("afnames", (None, None))
-    if i0 is None:
-        raise BladeFileError(f"{ad}: missing AFNames")
-    names = [first]
-    for j in range(1, int(n_af)):
-        t = _tokens(ad_lines[i0 + j]) if i0 + j < len(ad_lines) else []
-        if not t:
-            raise BladeFileError(f"{ad}:{i0 + j + 1}: expected airfoil file name {j + 1} of NumAFfiles = {int(n_af)}")
-        names.append(t[0])
+    try:
+        listed = entry(akv, "AFNames")
+    except KeyError:
+        raise BladeFileError(f"{ad}: missing AFNames") from None
+    listed = [listed] if isinstance(listed, str) else list(listed) if isinstance(listed, (list, tuple)) else []
+    names = [str(nm).strip().strip('"').strip("'") for nm in listed]
+    if len(names) != int(n_af) or not all(names):
+        raise BladeFileError(f"{ad}: AFNames lists {len(names)} file names, NumAFfiles is {int(n_af)}")
     pitch = math.radians(_get(ed, ekv, "BlPitch(1)", "num"))
     options = BemOptions(tip_loss=_get(ad, akv, "TipLoss", "bool"), hub_loss=_get(ad, akv, "HubLoss", "bool"),
                          tangential_induction=_get(ad, akv, "TanInd", "bool"),

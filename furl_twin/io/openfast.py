@@ -33,7 +33,7 @@ Deck import (`import_deck`, `write_imported`)
 
 Results (`read_output`, `output_series`, `output_to_bag`)
     .outb and text .out (OpenFAST and FAST v7 alike; FAST v7's unit row is not UTF-8) through
-    weio's FASTOutputFile, any weio failure one OpenFastError line (`weio_call`). Units come from
+    weio's FASTOutputFile, any weio failure one OpenFastError line (`io/weiofile.py`). Units come from
     the file's unit row (as weio gives them: no parentheses) and are converted to SI. Wind: OpenFAST's inertial
     X, Y (X downwind at zero wind direction, Y left) are the twin's world x (east), y (north); from
     Wind1VelX/Y, uWind/vWind, or FAST v7's TotWindV/HorWndDir/VerWndDir (HorWndDir is FAST's
@@ -41,18 +41,17 @@ Results (`read_output`, `output_series`, `output_to_bag`)
 """
 from __future__ import annotations
 
-import contextlib
 import math
 import re
 import shutil
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from furl_twin.errors import FurlTwinError
+from furl_twin.io.weiofile import weio_call
 
 
 AERODYN_SKEW_A = 0.06
@@ -71,30 +70,13 @@ def _clean(v: Any) -> Any:
     return v.strip().strip('"').strip("'") if isinstance(v, str) else v
 
 
-def weio_call(read: Callable[[], Any], where: str, err: type[FurlTwinError] | None = None) -> Any:
-    """Run a weio reader: any exception it raises becomes one ``err`` line naming ``where`` and the reason.
-
-    weio prints warnings (duplicate labels ...) on stdout, which is the CLI's output (``--json``):
-    they go to stderr instead.
-    """
-    err = OpenFastError if err is None else err
-    try:
-        with contextlib.redirect_stdout(sys.stderr):
-            return read()
-    except Exception as e:  # weio raises many kinds on malformed files  # noqa: BLE001
-        text = " ".join(str(e).split())
-        if text.startswith("FAST Out File") and ": " in text:  # "FAST Out File PATH: ('reason',)"
-            text = text.split(": ", 1)[1].strip("(),'\"")
-        raise err(f"{where}: cannot read it ({(text or type(e).__name__)[:160]})") from None
-
-
 def read_input(path: Path, what: str):
     """One OpenFAST input file through weio, or a one-line OpenFastError."""
     import weio
 
     if not path.is_file():
         raise OpenFastError(f"{what} {path}: no such file")
-    return weio_call(lambda: weio.read(str(path)), f"{what} {path}")
+    return weio_call(lambda: weio.read(str(path)), f"{what} {path}", OpenFastError)
 
 
 class _File:
@@ -717,7 +699,7 @@ def _read_fast_output(path: Path) -> OpenFastOutput:
     """A text .out or binary .outb through weio's FASTOutputFile: channel names, units, float columns."""
     from weio.fast_output_file import FASTOutputFile
 
-    f = weio_call(lambda: FASTOutputFile(str(path)), f"OpenFAST output {path}")
+    f = weio_call(lambda: FASTOutputFile(str(path)), f"OpenFAST output {path}", OpenFastError)
     names = [str(n) for n in (f.channels or [])]
     units = [str(u) for u in (f.units or [])]
     try:
