@@ -12,7 +12,8 @@ OpenFAST uniform wind (InflowWind WindType = 2)
     (cos δ, −sin δ) of its inertial X, Y (δ > 0 turns the wind from +X towards −Y), and the
     vertical W = sin α (V + V_g) + cos α V_z. With X = east, Y = north (the twin's ENU) the
     meteorological direction is DIR = 270° + δ. Pinned against OpenFAST's own Wind1VelX/Y/Z
-    output in test/test_wind_logs.py.
+    output in test/test_wind_logs.py. Read here, not by weio: its FASTWndFile takes neither
+    commas nor `#`/`%` comments, passes bad cells on as strings and does not name the upflow column.
 Bag (MCAP / rosbag2 .db3 / rosbag2 directory)
     the wind topic (default /wind), x, y and z, read by `furl_twin.io.bag.open_bag(path).read_wind3(topic)`;
     time is made relative to the first wind message, whose absolute time is the source's `epoch_s`.

@@ -3,8 +3,9 @@
 - :class:`BagWriter` / :func:`write_run_bag` write (see :mod:`furl_twin.io.bag.writer`);
 - :func:`open_bag` reads ``.mcap``, ``.db3``, bag directories and split bags into numpy arrays;
 - :func:`recover` repairs a bag whose writer was killed;
-- :mod:`~furl_twin.io.bag.cdr` encodes/decodes the project's message types,
-  :mod:`~furl_twin.io.bag.msgdefs` holds their rosbag2 definitions and type hashes,
+- :mod:`~furl_twin.io.bag.cdr` encodes/decodes the project's message types (rosbags for single
+  messages, a numpy row packer for trajectories),
+  :mod:`~furl_twin.io.bag.msgdefs` holds their rosbag2 definitions and type hashes (rosbags),
   :mod:`~furl_twin.io.bag.qos` their offered-QoS text.
 
 Topic layout: ``/joint_states`` (sensor_msgs/msg/JointState, joints ``yaw``, ``furl``, optional
