@@ -22,7 +22,6 @@ import json
 import os
 import re
 import sys
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -50,10 +49,22 @@ _PRIMITIVES = frozenset(
 _DELIMITER = "=" * 80 + "\n"
 
 
-@lru_cache(maxsize=1)
+def _build_typestore() -> Any:
+    store = get_typestore(Stores.ROS2_KILTED)
+    for msgtype in BUNDLED_TYPES:
+        store.get_msgdef(msgtype)  # generates the type's (de)serializers now
+    return store
+
+
+#: rosbags' type store of ROS 2 Kilted with the bundled types' codecs generated, built when this
+#: module is imported (0.1-0.3 s): a real-time node's first /diagnostics or /clock message must not
+#: pay for it inside its loop, and every bag read or written needs the store anyway (hashes, CDR).
+_TYPESTORE = _build_typestore()
+
+
 def typestore() -> Any:
-    """rosbags' type store of ROS 2 Kilted (built once, on first use)."""
-    return get_typestore(Stores.ROS2_KILTED)
+    """rosbags' type store of ROS 2 Kilted (``Stores.ROS2_KILTED``)."""
+    return _TYPESTORE
 
 
 def schema_text(msgtype: str) -> str:
