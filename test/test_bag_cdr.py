@@ -321,3 +321,14 @@ def test_decode_rows_of_rosbags_bytes(msgs):
     assert np.array_equal(cols["position"], np.array([p for _, p in msgs]))
     sec, nanosec = cdr.split_stamps(np.array([t for t, _ in msgs]))
     assert np.array_equal(cols["header.stamp.sec"][:, 0], sec) and np.array_equal(cols["header.stamp.nanosec"][:, 0], nanosec)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from(sorted(cdr.FAST_TYPES)), st.binary(max_size=96), st.booleans())
+def test_decode_of_any_bytes_is_a_dict_or_a_bag_error(msgtype, data, le_header):
+    """rosbags' decoder behind cdr.decode raises only BagError, whatever the bytes."""
+    raw = (b"\x00\x01\x00\x00" + data) if le_header else data
+    try:
+        assert isinstance(cdr.decode(msgtype, raw), dict)
+    except BagError as e:
+        assert "\n" not in str(e)
