@@ -220,7 +220,8 @@ def read_aerodyn_blade_rows(path) -> dict[str, np.ndarray]:
     except (TypeError, ValueError):
         raise BladeFileError(f"{path}: blade table has values that are not numbers") from None
     if arr.ndim != 2 or arr.shape[0] != n_nodes:
-        raise BladeFileError(f"{path}: blade table has {arr.shape[0] if arr.ndim == 2 else 0} of NumBlNds = {n_nodes} rows")
+        rows = arr.shape[0] if arr.ndim == 2 else 0
+        raise BladeFileError(f"{path}: blade table has {rows} of NumBlNds = {n_nodes} rows")
     width = arr.shape[1]
     if width < 7:
         raise BladeFileError(f"{path}: expected at least 7 columns (BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord "

@@ -200,7 +200,8 @@ def _field(store: Any, node: int, desc: Any, value: Any) -> Any:
     if sub_node == Nodetype.BASE and sub_desc[0] != "string":
         typ = sub_desc[0]
         dtype = {"bool": np.bool_, "byte": np.uint8, "char": np.uint8}.get(typ) or np.dtype(typ)
-        arr = np.frombuffer(bytes(items), dtype=np.uint8) if isinstance(items, (bytes, bytearray)) else np.asarray(items)
+        raw = isinstance(items, (bytes, bytearray))
+        arr = np.frombuffer(bytes(items), dtype=np.uint8) if raw else np.asarray(items)
         if node == Nodetype.ARRAY and arr.size == 0:
             arr = np.zeros(count)
         return np.ascontiguousarray(arr, dtype=dtype).reshape(-1)

@@ -1,8 +1,9 @@
 """Bag metadata YAML through PyYAML, laid out as rosbag2 (yaml-cpp) writes it.
 
 Block style, two-space indentation with sequences indented under their key, keys in the order
-given, None as ``~``; PyYAML quotes whatever would read back as something else (``'.5'``, ``'yes'``)
-and writes ``.inf``/``.nan`` as YAML floats (non-ASCII as escapes, which round-trip), so :func:`yaml.safe_load` returns what went in.
+given, None as ``~``; PyYAML quotes whatever would read back as something else (``'.5'``,
+``'yes'``), writes ``.inf``/``.nan`` as YAML floats and non-ASCII as escapes (PyYAML's literal
+output of some, e.g. U+0085, does not read back), so :func:`yaml.safe_load` returns what went in.
 """
 
 from __future__ import annotations
