@@ -317,6 +317,8 @@ def read_blade_table(path, n_blades: int, tip_radius: float | None = None, hub_r
         nums = _numbers(t)
         if nums is None or len(nums) != 4:
             raise BladeFileError(f"{path}:{ln}: expected 4 numbers 'r_m chord_m twist_deg airfoil', got {_shape(t)}")
+        if not all(math.isfinite(x) for x in nums):
+            raise BladeFileError(f"{path}:{ln}: a value is not finite")
         if nums[3] != int(nums[3]) or int(nums[3]) not in files:
             raise BladeFileError(f"{path}:{ln}: airfoil id {nums[3]:g} is not declared by an 'airfoil' line")
         rows.append(nums)
