@@ -23,3 +23,7 @@ class ParameterError(ConfigError):
 
 class ModelError(FurlTwinError):
     """The model cannot be built or stepped with these inputs (e.g. a broken geometry)."""
+
+
+class OutputError(FurlTwinError):
+    """An output cannot be written: a full or read-only disk, a file-size limit, no permission."""

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from furl_twin.cli import common
-from furl_twin.cli.common import add_config, add_wind, add_window, positive_float, print_json, replace_existing
+from furl_twin.cli.common import (add_config, add_wind, add_window, positive_float, print_json, replace_existing,
+                                  writing)
 from furl_twin.model import params as P
 
 NAME = "run"
@@ -132,7 +133,8 @@ def run(args) -> int:
         write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start)
         s["bag"] = str(Path(args.out).resolve())
     if args.csv:
-        write_csv(args.csv, r.out)
+        with writing({"--csv": args.csv}):  # the bag of --out, written first, stays complete
+            write_csv(args.csv, r.out)
         s["csv"] = str(Path(args.csv).resolve())
     if args.rerun:
         s["rerun"] = stream_rerun(args.rerun, spec.values, r.out, twin.params[0, P.RAX:P.RAX + 3], f"furl-twin run {args.wind}")

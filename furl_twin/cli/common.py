@@ -2,11 +2,15 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
 import math
+import os
+from collections.abc import Iterator
 from pathlib import Path
 
-from furl_twin.errors import FurlTwinError
+from furl_twin.errors import FurlTwinError, OutputError
 
 
 class ArgError(FurlTwinError):
@@ -80,6 +84,64 @@ def check_outputs(args, outputs: dict) -> None:
         names = tuple(kind[4:].split(",")) if kind.startswith("dir:") else ("*",)
         check_output(value, "--" + dest.replace("_", "-"), getattr(args, "force", False),
                      directory=kind.startswith("dir"), names=names)
+
+
+# errno values that mean "this output cannot be written", whatever file the failing call names
+WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS})
+
+
+def _under(name, root: Path) -> bool:
+    try:
+        p = Path(os.fsdecode(name)).expanduser().resolve()
+    except (OSError, RuntimeError, TypeError, ValueError):
+        return False
+    return p == root or root in p.parents
+
+
+def write_failure(outputs: dict[str, str], exc: OSError) -> OutputError | None:
+    """The one-line error for an OSError raised while writing `outputs` (option -> path), or None if
+    it is not about them. The option is the one whose path (a file, or a folder and what is in it)
+    the error names; an error naming no file (a write() on a full disk) is the given outputs'."""
+    given = {opt: Path(path).expanduser().resolve() for opt, path in outputs.items() if path}
+    if not given:
+        return None
+    names = [n for n in (exc.filename, exc.filename2) if n is not None]
+    hit = next((opt for opt, root in given.items() for n in names if _under(n, root)), None)
+    if hit is None and (names or exc.errno not in WRITE_ERRNOS):
+        return None
+    reason = exc.strerror or str(exc)
+    if hit is None:
+        which = " or ".join(f"{opt} {outputs[opt]}" for opt in given)
+        return OutputError(f"{which}: cannot write ({reason})")
+    root, shown = given[hit], outputs[hit]
+    inner = Path(os.fsdecode(names[0])).expanduser().resolve() if names else root
+    part = f" {inner.relative_to(root)}" if inner != root and root in inner.parents else ""
+    return OutputError(f"{hit} {shown}: cannot write{part} ({reason})")
+
+
+@contextlib.contextmanager
+def writing(outputs: dict[str, str]) -> Iterator[None]:
+    """Run a block that writes these outputs (option -> path): an OSError about them (a full or
+    read-only disk, a file-size limit, no permission) becomes one OutputError line naming the
+    option, the file and the reason. Files closed before the failure stay as written."""
+    try:
+        yield
+    except OSError as exc:
+        err = write_failure(outputs, exc)
+        if err is None:
+            raise
+        raise err from None
+
+
+def given_outputs(args, outputs: dict) -> dict[str, str]:
+    """The output options of a command's OUTPUTS that were given, as option -> path (an 'rrd'
+    target only when it is a file)."""
+    out = {}
+    for dest, kind in outputs.items():
+        value = getattr(args, dest, None)
+        if value and not (kind == "rrd" and not str(value).endswith(".rrd")):
+            out["--" + dest.replace("_", "-")] = str(value)
+    return out
 
 
 START_TIME_HELP = ("stamp of the bag's first sample: an ISO 8601 time (2024-03-14T10:00:00Z; without a zone: "

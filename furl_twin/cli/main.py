@@ -4,7 +4,8 @@ Each cmd_<name>.py module defines NAME, HELP, add_arguments(parser) and run(args
 OUTPUTS (option dest -> 'file', 'dir:GLOBS' or 'rrd') if it writes files: those get `--force` and are
 checked before the command runs (never through a symbolic link, never over an existing file
 without --force). Any FurlTwinError (bad config, wind, bag, parameter, argument) becomes one line
-on stderr and exit 2.
+on stderr and exit 2, and so does an OSError writing one of the OUTPUTS given (a full or read-only
+disk: `common.writing`).
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import re
 import sys
 
 from furl_twin import __version__, signals
-from furl_twin.cli.common import check_outputs
+from furl_twin.cli.common import check_outputs, given_outputs, writing
 from furl_twin.errors import FurlTwinError
 
 #: commands that run ROS nodes: SIGINT/SIGTERM stop them cleanly from the first line on (furl_twin.signals)
@@ -106,7 +107,8 @@ def _main(argv: list[str]) -> int:
         return 2
     try:
         check_outputs(args, args._outputs)
-        return int(args._run(args) or 0)
+        with writing(given_outputs(args, args._outputs)):
+            return int(args._run(args) or 0)
     except FurlTwinError as e:
         print(f"furl-twin {args.command}: error: {e}", file=sys.stderr)
         return 2

@@ -12,6 +12,7 @@ corrupt record, which is what is left of a file whose writer was killed.
 
 from __future__ import annotations
 
+import contextlib
 import mmap
 import os
 import struct
@@ -347,9 +348,11 @@ class McapFile:
         self.closed = True
 
     def abandon(self) -> None:
-        """Close the file handle without a summary (used when writing failed)."""
+        """Close the file handle without a summary (used when writing failed). The buffered bytes
+        may fail to be written too (a full disk): the handle is released all the same."""
         if not self.closed:
-            self._f.close()
+            with contextlib.suppress(OSError):
+                self._f.close()
             self.closed = True
 
 
