@@ -64,6 +64,12 @@ CASES = {
     "view": (["view", "bags/paper_field.mcap", "-o", "{d}/v.rrd"], "--output {d}/v.rrd: cannot write", 3000),
     "sweep": (["sweep", "--param", "MT", "--values", "13", "--wind", "8:10:1", "--no-progress", "--out", "{d}/s"],
               "--out {d}/s: cannot write", 100),
+    "roadmap": (["roadmap", "--method", "continuation", "--only", "MT", "--range", "MT=12:13:1", "--wind", "6:12:2",
+                 "--no-progress", "--out", "{d}/rm"], "--out {d}/rm: cannot write", 100),
+    "energy": (["energy", "--param", "MT", "--values", "13", "--mean", "6", "--wind", "4:12:2", "--no-progress",
+                "--out", "{d}/e"], "--out {d}/e: cannot write", 100),
+    "calibrate": (["calibrate", "bags/paper_field.mcap", "--config", "config/paper.yaml", "--params", "thrust_scale",
+                   "--max-evals", "3", "-o", "{d}/c.yaml"], "--output {d}/c.yaml: cannot write", 100),
     "dynamic": (["dynamic", "--dv", "1", "--duration", "20", "--no-progress", "--out", "{d}/dy"],
                 "--out {d}/dy: cannot write", 100),
 }

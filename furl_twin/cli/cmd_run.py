@@ -122,6 +122,10 @@ def run(args) -> int:
     report = getattr(wind, "report", None)
     if report is not None:
         s["wind_log"] = report.as_dict()
+    if hasattr(report, "recovered"):  # a log:BAG wind: the salvaged files of a bag cut short, [] if whole
+        s["recovered"] = report.recovered
+        if report.recovered:
+            print(f"furl-twin run: {report.salvaged_text()}", file=sys.stderr, flush=True)
     if getattr(wind, "epoch_s", None) is not None:
         from furl_twin.io.fieldlog import epoch_text
 

@@ -26,6 +26,7 @@ short). Every problem is one WindError line naming `file:line` and the column.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -177,6 +178,7 @@ def read_bag_wind(path, topic: str = DEFAULT_WIND_TOPIC, options: LogOptions | N
     try:
         with open_bag(path) as bag:
             t, vx, vy, vz = bag.read_wind3(topic)
+            recovered = bag.recovered_info()
     except FurlTwinError as e:
         raise WindError(str(e)) from None
     t = np.asarray(t, dtype=np.float64)
@@ -187,8 +189,44 @@ def read_bag_wind(path, topic: str = DEFAULT_WIND_TOPIC, options: LogOptions | N
     vx, vy, vz = (np.asarray(c, dtype=np.float64)[order] for c in (vx, vy, vz))
     keep = np.append(np.diff(t) > 0.0, True)
     epoch = float(t[0])
+    messages = int(t.size)
     t, (vx, vy, vz), epoch = _window(path, t[keep] - epoch, [vx[keep], vy[keep], vz[keep]], options, epoch)
-    return Tabulated(t, vx, vy, vz if np.any(vz) else None, label=f"{path.name}#{topic}", epoch_s=epoch)
+    report = BagWindReport(str(path), topic, messages, float(t[-1]), recovered)
+    return Tabulated(t, vx, vy, vz if np.any(vz) else None, label=f"{path.name}#{topic}", epoch_s=epoch,
+                     report=report)
+
+
+@dataclass
+class BagWindReport:
+    """What a `log:BAG` wind read: its topic's messages, how long the wind lasts and, for a bag
+    that was cut short (its writer did not close it), what was salvaged (`Bag.recovered_info()`:
+    messages, up to what time, bytes readable, why it stopped; `[]` for a whole bag)."""
+
+    path: str
+    topic: str
+    messages: int
+    duration_s: float
+    recovered: list[dict] = field(default_factory=list)
+
+    def salvaged_text(self) -> str:
+        """One line naming the salvaged bag and how much of it was recovered, or '' for a whole bag."""
+        if not self.recovered:
+            return ""
+        parts = [f"{Path(r['file']).name}: {r['messages']} messages up to {r['until_s']:.1f} s from the bag's start "
+                 f"({r['bytes_read']} of {r['file_bytes']} bytes readable; {r['reason']})" for r in self.recovered]
+        return (f"wind log bag {self.path} was cut short (its writer did not close it) and was salvaged: "
+                + "; ".join(parts) + f"; the wind used ends at {self.duration_s:.1f} s")
+
+    def summary(self) -> str:
+        text = f"{self.messages} messages on {self.topic}"
+        if self.recovered:
+            until = max(r["until_s"] for r in self.recovered)
+            text += f", from a bag cut short and salvaged (up to {until:.1f} s)"
+        return text
+
+    def as_dict(self) -> dict:
+        return {"path": self.path, "topic": self.topic, "messages": self.messages, "duration_s": self.duration_s,
+                "recovered": [dict(r) for r in self.recovered]}
 
 
 def _is_toa5(path: Path) -> bool:
