@@ -35,6 +35,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
                    help="stream the run to Rerun: 'spawn' (default: start a viewer), 'serve' (host it until Ctrl-C), "
                         "a rerun+http://HOST:PORT/proxy URL, or FILE.rrd")
+    common.add_rerun_serve(p)
 
 
 def write_csv(path: str, out, j: int = 0) -> None:
@@ -91,11 +92,12 @@ def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
     return layout.wrench_values(out.data[:, j], rotor_frame(axis))[0]
 
 
-def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -> str:
-    """Send the run to Rerun (`--rerun`); 'serve' keeps serving until Ctrl-C."""
+def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str, serve: dict | None = None) -> str:
+    """Send the run to Rerun (`--rerun`); 'serve' keeps serving (on `serve`'s bind and port) until
+    Ctrl-C or SIGTERM, and its server ends with this process."""
     from furl_twin.io.rerun_export import RerunStream
 
-    with RerunStream(values, target, title=title) as rs:
+    with RerunStream(values, target, title=title, **(serve or {})) as rs:
         rs.log_arrays(out.t, out.yaw[:, 0], out.furl[:, 0], out.wind[:, 0], thrust_in_rotor_frame(out, axis),
                       out.rotor_speed[:, 0])
         if target == "serve":
@@ -112,6 +114,7 @@ def run(args) -> int:
 
     if not kernels.cached():
         print(f"furl-twin run: {kernels.COMPILE_NOTICE} ...", file=sys.stderr, flush=True)
+    serve = common.rerun_serve_options(args) if args.rerun == "serve" else None
     spec = load_config(args.config)
     wind = parse_wind_spec(args.wind, duration_s=args.duration, t_from=args.t_from, t_to=args.t_to)
     twin = Twin(spec)
@@ -141,7 +144,8 @@ def run(args) -> int:
             write_csv(args.csv, r.out)
         s["csv"] = str(Path(args.csv).resolve())
     if args.rerun:
-        s["rerun"] = stream_rerun(args.rerun, spec.values, r.out, twin.params[0, P.RAX:P.RAX + 3], f"furl-twin run {args.wind}")
+        s["rerun"] = stream_rerun(args.rerun, spec.values, r.out, twin.params[0, P.RAX:P.RAX + 3], f"furl-twin run {args.wind}",
+                                  serve=serve)
     if args.json:
         print_json(s)
     else:

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from furl_twin.cli.cmd_sim import add_fleet, add_ros_args, ros_argv
-from furl_twin.cli.common import add_config, add_wind, add_window, positive_float
+from furl_twin.cli.common import add_config, add_rerun_serve, add_wind, add_window, positive_float, rerun_serve_options
 
 NAME = "up"
 ORDER = 39
@@ -36,6 +36,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
                    help="stream the (first) turbine to Rerun as it runs: 'spawn' (default), 'serve', a "
                         "rerun+http:// URL, or a FILE.rrd written as it goes")
+    add_rerun_serve(p)
     add_ros_args(p)
 
 
@@ -61,7 +62,7 @@ def build(args):
         if value is not None:
             wind_ov.append(Parameter(name, value=str(value)))
     recorder = {}
-    live = RerunTap(args.rerun) if getattr(args, "rerun", None) else None
+    live = RerunTap(args.rerun, getattr(args, "_rerun_serve", None)) if getattr(args, "rerun", None) else None
     args._rerun_tap = live
 
     def tap(outlet, data, time_ns):
@@ -88,8 +89,10 @@ def build(args):
 class RerunTap:
     """Streams the first turbine's published joint states, wind and thrust to Rerun (`up --rerun`)."""
 
-    def __init__(self, target: str):
+    def __init__(self, target: str, serve: dict | None = None):
+        """`serve`: RerunStream's bind and port for the target 'serve'."""
         self.target = target
+        self.serve = serve or {}
         self.stream = None
         self.wind = None
         self.thrust = None
@@ -99,7 +102,7 @@ class RerunTap:
         from furl_twin.io.rerun_export import RerunStream
 
         self.prefix = "/turbine_001/" if sim.n > 1 else "/"
-        self.stream = RerunStream(sim.twin.values[0], self.target, title="furl-twin up")
+        self.stream = RerunStream(sim.twin.values[0], self.target, title="furl-twin up", **self.serve)
 
     def __call__(self, outlet, data, time_ns: int) -> None:
         import numpy as np
@@ -137,6 +140,7 @@ def run(args) -> int:
         from furl_twin.cli.common import ArgError
 
         raise ArgError(f"--fleet {args.fleet}: must be in [1, 999]")
+    args._rerun_serve = rerun_serve_options(args) if args.rerun == "serve" else None
     summary = {}
     t0 = time.monotonic()
     r0 = resource.getrusage(resource.RUSAGE_SELF)

@@ -1,7 +1,7 @@
 """`furl-twin view BAG`: a bag as a Rerun recording (3D turbine and time series)."""
 from __future__ import annotations
 
-from furl_twin.cli.common import add_config
+from furl_twin.cli.common import add_config, bind_address
 
 NAME = "view"
 ORDER = 42
@@ -46,37 +46,6 @@ def default_rrd(bag: str):
     return p.with_suffix(".rrd") if p.suffix in (".mcap", ".db3") else p.parent / f"{p.name}.rrd"
 
 
-def rerun_executable() -> str:
-    import shutil
-    import sys
-    from pathlib import Path
-
-    from furl_twin.io.rerun_export import RerunError
-
-    here = Path(sys.executable).parent / "rerun"
-    exe = str(here) if here.exists() else shutil.which("rerun")
-    if not exe:
-        raise RerunError("the Rerun viewer executable 'rerun' is not installed (pip install rerun-sdk)")
-    return exe
-
-
-def rerun_binary() -> str:
-    """The Rerun CLI binary itself, not the pip wrapper script that runs it as its own child (so that
-    signals and the parent-death signal reach the server)."""
-    import os
-    from pathlib import Path
-
-    try:
-        import rerun_cli
-
-        exe = Path(rerun_cli.__file__).parent / "rerun"
-        if exe.is_file() and os.access(exe, os.X_OK):
-            return str(exe)
-    except ImportError:
-        pass
-    return rerun_executable()
-
-
 def write_view(args, out) -> dict:
     """Read the bag and write the recording; returns what was drawn."""
     import numpy as np
@@ -108,6 +77,7 @@ def screenshot(rrd, png, at_s: float) -> None:
     from pathlib import Path
 
     from furl_twin.io.rerun_export import TIMELINE, RerunError
+    from furl_twin.io.rerun_server import rerun_executable
 
     try:
         from rerun.experimental import ViewerClient
@@ -141,6 +111,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from furl_twin.cli.common import ArgError, check_output
+    from furl_twin.io.rerun_server import rerun_executable
 
     out = Path(args.output) if args.output else check_output(default_rrd(args.bag), "--output", args.force)
     if out.suffix != ".rrd":
@@ -164,61 +135,16 @@ def run(args) -> int:
     return 0
 
 
-def bind_address(text: str) -> str:
-    """An IP address for --bind, or ArgError."""
-    import ipaddress
-
-    from furl_twin.cli.common import ArgError
-
-    try:
-        return str(ipaddress.ip_address(text))
-    except ValueError:
-        raise ArgError(f"--bind {text!r}: expected an IP address such as 127.0.0.1, 0.0.0.0 or ::") from None
-
-
-def _die_with_parent() -> None:
-    """In the child before exec (Linux): get SIGTERM when the parent dies, however it dies."""
-    import ctypes
-    import signal
-
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
 def serve(rrd, bind: str, web_port: int, grpc_port: int) -> int:
-    """Host `rrd` with the Rerun CLI's web viewer and gRPC server on `bind` until Ctrl-C or SIGTERM.
-
-    The server runs in its own process group, ended (SIGTERM, then SIGKILL) when this returns or
-    is interrupted, and on Linux also when this process dies without cleaning up."""
-    import os
-    import signal
-    import subprocess
-    import sys
+    """Host `rrd` with the Rerun CLI's web viewer and gRPC server on `bind` until Ctrl-C or SIGTERM;
+    the server (`io.rerun_server.RerunServer`) ends with this command, however it ends."""
+    from furl_twin.io.rerun_server import RerunServer, sigterm_interrupts
 
     host = "localhost" if bind in ("127.0.0.1", "::1") else bind
     print(f"  serving on {bind}: open http://{host}:{web_port} (Ctrl-C stops)", flush=True)
-    cmd = [rerun_binary(), "--serve-web", "--bind", bind, "--web-viewer-port", str(web_port),
-           "--port", str(grpc_port), str(rrd)]
-    server = subprocess.Popen(cmd, start_new_session=True,
-                              preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
-
-    def _stop(signum, frame):
-        raise KeyboardInterrupt
-
-    old = signal.signal(signal.SIGTERM, _stop)
+    server = RerunServer.web(rrd, bind, web_port, grpc_port)
     try:
-        return server.wait()
+        with sigterm_interrupts():
+            return server.wait()
     finally:
-        signal.signal(signal.SIGTERM, old)
-        if server.poll() is None:  # the Rerun server does not stop on SIGINT, so end its group
-            for sig, wait in ((signal.SIGTERM, 5), (signal.SIGKILL, 5)):
-                try:
-                    os.killpg(server.pid, sig)
-                    server.wait(timeout=wait)
-                    break
-                except ProcessLookupError:
-                    break
-                except subprocess.TimeoutExpired:
-                    continue
+        server.stop()

@@ -144,6 +144,31 @@ def given_outputs(args, outputs: dict) -> dict[str, str]:
     return out
 
 
+def bind_address(text: str) -> str:
+    """An IP address for --bind, or ArgError."""
+    import ipaddress
+
+    try:
+        return str(ipaddress.ip_address(text))
+    except ValueError:
+        raise ArgError(f"--bind {text!r}: expected an IP address such as 127.0.0.1, 0.0.0.0 or ::") from None
+
+
+def add_rerun_serve(p: argparse.ArgumentParser) -> None:
+    """--bind and --grpc-port of `--rerun serve` (the Rerun gRPC server; loopback by default)."""
+    p.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                   help="address --rerun serve listens on (default 127.0.0.1, this machine only; 0.0.0.0 or :: for "
+                        "every interface)")
+    p.add_argument("--grpc-port", type=int, default=9876, metavar="PORT", help="gRPC port of --rerun serve (default 9876)")
+
+
+def rerun_serve_options(args) -> dict:
+    """RerunStream's `bind`/`port` from --bind/--grpc-port (checked: an IP address, a port number)."""
+    if not 0 < args.grpc_port < 65536:
+        raise ArgError(f"--grpc-port {args.grpc_port}: must be in [1, 65535]")
+    return {"bind": bind_address(args.bind), "port": args.grpc_port}
+
+
 START_TIME_HELP = ("stamp of the bag's first sample: an ISO 8601 time (2024-03-14T10:00:00Z; without a zone: "
                    "UTC) or 'now' (default: 0, i.e. 1970-01-01T00:00:00Z, the sim time an `up --fast` run "
                    "stamps; viewers then show a 1970 timeline)")

@@ -412,16 +412,18 @@ class RerunStream:
     """Live view of one twin: `log(t, yaw, furl, wind_xy, thrust, rotor_speed)` per sample.
 
     `sink` is `spawn` (start a viewer), a `rerun+http://…/proxy` URL (connect to a viewer),
-    `serve` (serve gRPC on `port`; a viewer connects to it), or a path ending `.rrd` (written as
-    it goes). Samples are buffered and sent every `batch` samples (and on `flush`/`close`).
+    `serve` (a gRPC server on `bind`:`port`, default loopback:9876, that viewers connect to: the
+    Rerun CLI in its own process, ended with this stream or its process, `io.rerun_server`), or a
+    path ending `.rrd` (written as it goes). Samples are buffered and sent every `batch` samples (and on `flush`/`close`).
     `thrust` is N along the shaft (a number) or the force in frame `rotor` (3 numbers).
     """
 
     def __init__(self, values: dict, sink: str, *, name: str = "twin", application_id: str = "furl_twin",
-                 title: str = "furl_twin live", batch: int = 10, port: int | None = None):
+                 title: str = "furl_twin live", batch: int = 10, port: int | None = None, bind: str = "127.0.0.1"):
         self.name = name
         self.batch = max(1, int(batch))
         self.url: str | None = None
+        self.server = None
         rec = _open_stream(application_id)
         self.rec = rec
         sink = str(sink)
@@ -434,16 +436,23 @@ class RerunStream:
                 rec.save(sink)
             elif sink == "spawn":
                 rec.spawn()
-            elif sink == "serve":
-                self.url = rec.serve_grpc(grpc_port=port)
+            elif sink == "serve":  # not rec.serve_grpc: it listens on every interface
+                from furl_twin.io.rerun_server import RerunServer
+
+                self.server = RerunServer.grpc(bind, 9876 if port is None else port)
+                self.server.wait_listening()
+                rec.connect_grpc(self.server.url)
+                self.url = self.server.url
             elif sink.startswith("rerun+http") or sink.startswith("rerun://"):
                 rec.connect_grpc(sink)
                 self.url = sink
             else:
                 raise RerunError(f"--rerun {sink!r}: expected 'spawn', 'serve', a rerun+http://…/proxy URL or a path ending .rrd")
         except RerunError:
+            self._stop_server()
             raise
         except Exception as e:
+            self._stop_server()
             raise RerunError(f"--rerun {sink}: {e}") from None
         self.scene = TurbineScene(rec, values, names=[name], title=title)
         rec.send_blueprint(self.scene.blueprint("following"), make_active=True, make_default=True)
@@ -494,24 +503,36 @@ class RerunStream:
                                 wind)
 
     def serve_until_interrupted(self) -> None:
-        """Keep a `serve` sink alive (viewers connect to self.url) until Ctrl-C."""
+        """Keep a `serve` sink alive (viewers connect to self.url) until Ctrl-C or SIGTERM (or the
+        server ends); `close` then ends the server."""
         import sys
-        import time
+
+        from furl_twin.io.rerun_server import sigterm_interrupts
 
         self.flush()
         self.rec.flush()
-        print(f"serving the recording at {self.url} (connect: rerun --connect {self.url}); Ctrl-C stops", file=sys.stderr)
-        while True:
-            time.sleep(0.5)
+        where = f" on {self.server.bind}" if self.server is not None else ""
+        print(f"serving the recording{where} at {self.url} (connect: rerun --connect {self.url}); Ctrl-C stops",
+              file=sys.stderr, flush=True)
+        if self.server is not None:
+            with sigterm_interrupts():
+                self.server.wait()
+
+    def _stop_server(self) -> None:
+        if self.server is not None:
+            self.server.stop()
 
     def close(self) -> None:
         """Send what is left and finish the recording (an .rrd gets its footer)."""
         if self.closed:
             return
         self.closed = True
-        self.flush()
-        self.rec.flush()
-        self.rec.disconnect()
+        try:
+            self.flush()
+            self.rec.flush()
+            self.rec.disconnect()
+        finally:
+            self._stop_server()
 
     def __enter__(self) -> "RerunStream":
         return self
