@@ -75,21 +75,23 @@ def test_run_bad_bind_or_port_is_refused(args, words, capsys):
 
 
 @pytest.mark.ros
-def test_up_serves_on_loopback_and_ends_with_sigterm(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_up_serves_on_loopback_and_ends_with_its_parent(tmp_path, sig):
     pytest.importorskip("rclpy")
     from furl_twin.ros.testing import isolated_env, pick_domain_id
 
     port = _free_port()
     env = {**isolated_env(tmp_path, pick_domain_id()), "RERUN_ANALYTICS": "0"}
-    cmd = [sys.executable, "-m", "furl_twin", "up", "--wind", "constant:8", "--rerun", "serve", "--grpc-port", str(port)]
+    cmd = [sys.executable, "-m", "furl_twin", "up", "--wind", "constant:8", "--rerun", "serve",
+           "--grpc-port", str(port)]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True, cwd=ROOT)
     kids: set[int] = set()
     try:
         kids, found = _wait_serving(proc, {port})
         assert found == {port: {"127.0.0.1"}}, found
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(sig)
         proc.wait(timeout=30)
-        assert _gone(kids), "the Rerun server outlived up --rerun serve after SIGTERM"
+        assert _gone(kids), f"the Rerun server outlived up --rerun serve after {sig.name}"
     finally:
         _cleanup(proc, kids)
