@@ -73,6 +73,35 @@ def test_mutated_logs_raise_only_wind_errors(tmp_path, kind, edits, cut):
     _only_wind_errors(tmp_path, name, options, bytes(data))
 
 
+KEYS = ["time", "speed", "dir", "w", "u", "v", "tz", "gaps", "max_gap", "units", "speed_units", "missing", "from",
+        "to", "sep", "decimal", "dayfirst", "format", "convention", "bogus", ""]
+
+
+@_SETTINGS
+@given(kind=st.sampled_from(sorted(VALID)),
+       options=st.lists(st.tuples(st.sampled_from(KEYS), st.text(max_size=12)), min_size=1, max_size=4))
+def test_random_options_raise_only_wind_errors(tmp_path, kind, options):
+    """The `?key=value&...` of a valid log: known and unknown keys with any text as the value."""
+    name, _, valid = VALID[kind]
+    query = "&".join(f"{k}={v}" for k, v in options)
+    _only_wind_errors(tmp_path, name, "?" + query, valid)
+
+
+@pytest.mark.parametrize("spec, window", [
+    (f"log:{BAGS / 'field_wind.csv'}?time=0\n0", None),  # found by the test above: the value was echoed
+    (f"log:{BAGS}/field\nwind.csv", None),
+    (f"log:{BAGS / 'field_wind.csv'}", "0\r5"),
+])
+def test_control_characters_in_a_log_spec_are_refused_on_one_line(spec, window):
+    with pytest.raises(FurlTwinError) as e:
+        parse_wind_spec(spec, t_from=window)
+    assert "control character" in str(e.value) and "\n" not in str(e.value) and "\r" not in str(e.value)
+
+
+def test_a_log_spec_with_surrounding_white_space_is_still_read():
+    assert parse_wind_spec(f" log:{BAGS / 'field_wind.csv'} \n").duration == pytest.approx(600.0, abs=0.2)
+
+
 def test_a_bad_cell_late_in_a_large_log_is_reported_with_its_line(tmp_path):
     """Streaming: a non-number in the last row of a 200 000-row CSV is refused naming that line
     (bench/bench_wind_log.py --bad-last measures the 10-million-row case)."""

@@ -140,6 +140,9 @@ def _query(text: str) -> dict[str, str]:
 
 def _log(body: str, *, variant_offset_s: float, window: dict[str, str]) -> WindSource:
     """`PATH[#/TOPIC][?OPTIONS]`, PATH relative to the current directory; errors name the file."""
+    bad = next((c for c in body.strip() + "".join(window.values()) if ord(c) < 32 or ord(c) == 127), None)
+    if bad is not None:  # a newline in a path or a value would break the one-line error that names it
+        raise WindError(f"wind spec {'log:' + body.strip()!r}: contains the control character {bad!r}")
     text = body.strip()
     items: dict[str, str] = {}
     try:
