@@ -53,6 +53,7 @@ def error_line(p: subprocess.CompletedProcess, command: str) -> str:
 
 CASES = {
     "run --out": (["run", "--duration", "60", "--out", "{d}/r.mcap"], "r.mcap", 20000),
+    "run --rerun": (["run", "--duration", "60", "--rerun", "{d}/r.rrd"], "r.rrd", 3000),
     "run --csv": (["run", "--duration", "60", "--csv", "{d}/r.csv"], "--csv {d}/r.csv: cannot write", 20000),
     "import-openfast-output": (["import-openfast-output", str(EDG / "SWRT_YFree_VS_EDG01.outb"), "-o", "{d}/o.mcap"],
                                "o.mcap", 20000),
@@ -61,7 +62,7 @@ CASES = {
     "bag recover": (["bag", "recover", "bags/paper_field.mcap", "{d}/rec.mcap"], "rec.mcap", 20000),
     "config-docs": (["config-docs", "-o", "{d}/c.md"], "--output {d}/c.md: cannot write", 2000),
     "urdf": (["urdf", "-o", "{d}/u.urdf"], "u.urdf: cannot write", 1000),
-    "view": (["view", "bags/paper_field.mcap", "-o", "{d}/v.rrd"], "--output {d}/v.rrd: cannot write", 3000),
+    "view": (["view", "bags/paper_field.mcap", "-o", "{d}/v.rrd"], "v.rrd: cannot write", 3000),
     "sweep": (["sweep", "--param", "MT", "--values", "13", "--wind", "8:10:1", "--no-progress", "--out", "{d}/s"],
               "--out {d}/s: cannot write", 100),
     "roadmap": (["roadmap", "--method", "continuation", "--only", "MT", "--range", "MT=12:13:1", "--wind", "6:12:2",
@@ -80,7 +81,9 @@ def test_a_file_size_limit_is_one_line_exit_2(name, tmp_path):
     args, words, nbytes = CASES[name]
     p = limited([a.format(d=tmp_path) for a in args], nbytes)
     line = error_line(p, args[0])
-    assert words.format(d=tmp_path) in line and "File too large" in line, line
+    # Rerun's flush may name no reason (it logs the OS's itself, on its own line)
+    reasons = ("File too large", "file writer stopped") if name in ("view", "run --rerun") else ("File too large",)
+    assert words.format(d=tmp_path) in line and any(r in line for r in reasons), line
 
 
 def test_a_bag_cut_by_the_disk_is_salvaged(tmp_path):

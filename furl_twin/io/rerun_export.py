@@ -403,9 +403,20 @@ def write_recording(path: str | Path, values: dict, wind: WindTrace | None, trac
         scene.send_wind(wind)
     for name, tr in traces.items():
         scene.send_turbine(name, tr, wind, max_gap)
-    rec.flush()
-    rec.disconnect()
+    _finish(rec, out)
     return out
+
+
+def _finish(rec, out) -> None:
+    """Flush and disconnect `rec`; a file sink that failed (a full or read-only disk) is one
+    RerunError naming the file (Rerun logs the OS's reason itself; its flush says only that its
+    file-writer thread stopped)."""
+    try:
+        rec.flush()
+        rec.disconnect()
+    except RuntimeError as e:
+        raise RerunError(f"{out}: cannot write the recording (Rerun's file writer stopped: {e}; a full or "
+                         f"read-only disk?)") from None
 
 
 class RerunStream:
@@ -427,6 +438,7 @@ class RerunStream:
         rec = _open_stream(application_id)
         self.rec = rec
         sink = str(sink)
+        self.sink = sink
         self.scene_ready = False
         try:
             if sink.endswith(".rrd"):
@@ -529,8 +541,7 @@ class RerunStream:
         self.closed = True
         try:
             self.flush()
-            self.rec.flush()
-            self.rec.disconnect()
+            _finish(self.rec, self.sink)
         finally:
             self._stop_server()
 
