@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from furl_twin.cli import common
-from furl_twin.cli.common import add_config, add_wind, add_window, positive_float, print_json, replace_existing
+from furl_twin.cli.common import (add_config, add_wind, add_window, positive_float, print_json, replace_existing,
+                                  writing)
 from furl_twin.model import params as P
 
 NAME = "run"
@@ -34,6 +35,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
                    help="stream the run to Rerun: 'spawn' (default: start a viewer), 'serve' (host it until Ctrl-C), "
                         "a rerun+http://HOST:PORT/proxy URL, or FILE.rrd")
+    common.add_rerun_serve(p)
 
 
 def write_csv(path: str, out, j: int = 0) -> None:
@@ -90,11 +92,12 @@ def thrust_in_rotor_frame(out, axis: np.ndarray, j: int = 0) -> np.ndarray:
     return layout.wrench_values(out.data[:, j], rotor_frame(axis))[0]
 
 
-def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str) -> str:
-    """Send the run to Rerun (`--rerun`); 'serve' keeps serving until Ctrl-C."""
+def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str, serve: dict | None = None) -> str:
+    """Send the run to Rerun (`--rerun`); 'serve' keeps serving (on `serve`'s bind and port) until
+    Ctrl-C or SIGTERM, and its server ends with this process."""
     from furl_twin.io.rerun_export import RerunStream
 
-    with RerunStream(values, target, title=title) as rs:
+    with RerunStream(values, target, title=title, **(serve or {})) as rs:
         rs.log_arrays(out.t, out.yaw[:, 0], out.furl[:, 0], out.wind[:, 0], thrust_in_rotor_frame(out, axis),
                       out.rotor_speed[:, 0])
         if target == "serve":
@@ -111,6 +114,7 @@ def run(args) -> int:
 
     if not kernels.cached():
         print(f"furl-twin run: {kernels.COMPILE_NOTICE} ...", file=sys.stderr, flush=True)
+    serve = common.rerun_serve_options(args) if args.rerun == "serve" else None
     spec = load_config(args.config)
     wind = parse_wind_spec(args.wind, duration_s=args.duration, t_from=args.t_from, t_to=args.t_to)
     twin = Twin(spec)
@@ -121,6 +125,10 @@ def run(args) -> int:
     report = getattr(wind, "report", None)
     if report is not None:
         s["wind_log"] = report.as_dict()
+    if hasattr(report, "recovered"):  # a log:BAG wind: the salvaged files of a bag cut short, [] if whole
+        s["recovered"] = report.recovered
+        if report.recovered:
+            print(f"furl-twin run: {report.salvaged_text()}", file=sys.stderr, flush=True)
     if getattr(wind, "epoch_s", None) is not None:
         from furl_twin.io.fieldlog import epoch_text
 
@@ -132,10 +140,12 @@ def run(args) -> int:
         write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start)
         s["bag"] = str(Path(args.out).resolve())
     if args.csv:
-        write_csv(args.csv, r.out)
+        with writing({"--csv": args.csv}):  # the bag of --out, written first, stays complete
+            write_csv(args.csv, r.out)
         s["csv"] = str(Path(args.csv).resolve())
     if args.rerun:
-        s["rerun"] = stream_rerun(args.rerun, spec.values, r.out, twin.params[0, P.RAX:P.RAX + 3], f"furl-twin run {args.wind}")
+        s["rerun"] = stream_rerun(args.rerun, spec.values, r.out, twin.params[0, P.RAX:P.RAX + 3], f"furl-twin run {args.wind}",
+                                  serve=serve)
     if args.json:
         print_json(s)
     else:
