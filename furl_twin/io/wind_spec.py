@@ -14,6 +14,7 @@ from furl_twin.io.windlog import load_wind_log
 from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Turbulent, UpDown,
                                 WindSource)
 from furl_twin.sim.wind.base import check_number
+from furl_twin.sim.wind.turbulent import MAX_DT_S, MIN_WINDOW_S
 
 WIND_SPEC_HELP = """\
 wind spec (KIND:FIELDS; speeds m/s, times s; DIR_DEG is meteorological: where the wind comes
@@ -197,3 +198,27 @@ def parse_wind_spec(spec: str, *, duration_s: float | None = None,
         return _build(kind, fields, options, duration_s=duration_s, variant_offset_s=variant_offset_s)
     except WindError as e:
         raise WindError(f"wind spec {spec!r}: {e}") from None
+
+
+def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
+    """About how many float64 values building a spec's source holds at its peak, before building it
+    (a memory budget's estimate): a turbulent window's samples times the synthesis's eight work
+    arrays, a log's size in bytes divided by 8 (a sample takes more than 8 bytes of a file), 0 for
+    the analytic kinds. A spec that does not parse estimates 0: building it refuses it with the reason."""
+    if not isinstance(spec, str):
+        return 0.0
+    kind, _, body = spec.strip().partition(":")
+    kind = kind.strip().lower()
+    try:
+        if kind == "turbulent":
+            _, options = _split(kind, body)
+            dt = float(options.get("dt", MAX_DT_S))
+            window = float(options.get("window", max(MIN_WINDOW_S, duration_s or 0.0)))
+            return 8.0 * 2.0 * window / dt if dt > 0 and window > 0 else 0.0
+        if kind == "log":
+            path = Path(body.strip().partition("#")[0].partition("?")[0].strip()).expanduser()
+            files = [path] if path.is_file() else list(path.rglob("*")) if path.is_dir() else []
+            return sum(f.stat().st_size for f in files if f.is_file()) / 8.0
+    except (WindError, ValueError, OSError, OverflowError):
+        return 0.0
+    return 0.0

@@ -15,6 +15,7 @@ from __future__ import annotations
 import difflib
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +29,8 @@ _BIG = sys.float_info.max
 
 
 def descriptor(f: schema.Field) -> ParameterDescriptor:
-    """The ROS descriptor of a schema field (type, description with unit, range, read-only)."""
+    """The ROS descriptor of a field (type, description with unit, range, read-only): the one builder
+    for the turbine's fields (furl_twin.schema) and the nodes' own (`node_field`)."""
     unit = f" [{f.unit}]" if f.unit not in ("-", "") else ""
     d = ParameterDescriptor(name=f.name, description=f"{f.section}: {f.description}{unit}",
                             read_only=not f.live)
@@ -44,11 +46,23 @@ def descriptor(f: schema.Field) -> ParameterDescriptor:
         d.additional_constraints = f"range {f.range_text()}"
     elif f.kind == "bool":
         d.type = ParameterType.PARAMETER_BOOL
+    elif f.kind == "strings":
+        d.type = ParameterType.PARAMETER_STRING_ARRAY
     else:
         d.type = ParameterType.PARAMETER_STRING
         if f.kind == "choice":
             d.additional_constraints = f.range_text()
     return d
+
+
+_KINDS = {float: "float", int: "int", bool: "bool", str: "str", list: "strings"}
+
+
+def node_field(node: str, name: str, default: Any, description: str, *, unit: str = "", lo=None, hi=None,
+               live: bool = False, choices: tuple[str, ...] = ()) -> schema.Field:
+    """A node's own parameter as a schema.Field (section: the node's name), kind from the default's type."""
+    kind = "choice" if choices else _KINDS[type(default)]
+    return schema.Field(name, node, unit, description, default, lo, hi, kind=kind, choices=choices, live=live)
 
 
 def fields_for(values: dict[str, Any]) -> list[schema.Field]:
@@ -57,14 +71,34 @@ def fields_for(values: dict[str, Any]) -> list[schema.Field]:
     return [f for f in schema.FIELDS if schema.applies(f, par)]
 
 
+#: Parameters rclpy declares on every node itself (an override of them is not unknown).
+RCLPY_OWN = frozenset({"use_sim_time", "start_type_description_service"})
+NODE_OPTIONS = {"automatically_declare_parameters_from_overrides": True}  # so the overrides are public parameters
+
+
+def given(node) -> dict[str, Any]:
+    """Every parameter given to the node (command line, params file, constructor), {name: value}.
+
+    The nodes are made with NODE_OPTIONS, so rclpy declares each override as a parameter; they are
+    read once, through public APIs, before the node declares its own."""
+    if not hasattr(node, "_furl_given"):
+        node._furl_given = {name: p.value for name, p in node.get_parameters_by_prefix("").items()}
+    return node._furl_given
+
+
+def _declare(node, name: str, value: Any, d: ParameterDescriptor):
+    """Declare `name` with this descriptor, replacing rclpy's untyped declaration of an override."""
+    given(node)
+    if node.has_parameter(name):
+        node.undeclare_parameter(name)
+    if value is None:
+        return node.declare_parameter(name, Parameter.Type(d.type), d, ignore_override=True)
+    return node.declare_parameter(name, value, d, ignore_override=True)
+
+
 def overrides_of(node) -> dict[str, Any]:
     """Schema values given to the node on the command line or in a params file."""
-    given = getattr(node, "_parameter_overrides", {})
-    out = {}
-    for name, p in given.items():
-        if name in schema.BY_NAME:
-            out[name] = p.value
-    return out
+    return {name: v for name, v in given(node).items() if name in schema.BY_NAME}
 
 
 def initial_values(config: str, given: dict[str, Any]) -> tuple[dict[str, Any], str]:
@@ -112,13 +146,9 @@ def declare_turbine(node, values: dict[str, Any]) -> list[str]:
     """Declare the turbine parameters on `node` with these values; returns their names."""
     names = []
     for f in fields_for(values):
-        d = descriptor(f)
-        v = ros_value(f, values.get(f.name))
-        if v is None:
-            node.declare_parameter(f.name, Parameter.Type(d.type), d, ignore_override=True)
-        else:
-            node.declare_parameter(f.name, v, d, ignore_override=True)
+        _declare(node, f.name, ros_value(f, values.get(f.name)), descriptor(f))
         names.append(f.name)
+    node._furl_turbine = set(names)
     return names
 
 
@@ -128,7 +158,7 @@ def number_coercer(node):
     def coerce(params: list[Parameter]) -> list[Parameter]:
         out = []
         for p in params:
-            d = node._descriptors.get(p.name)
+            d = node.describe_parameter(p.name) if node.has_parameter(p.name) else None
             if d is not None and d.type == ParameterType.PARAMETER_DOUBLE and p.type_ == Parameter.Type.INTEGER:
                 out.append(Parameter(p.name, Parameter.Type.DOUBLE, float(p.value)))
             else:
@@ -151,49 +181,58 @@ def changes_of(params: list[Parameter], turbine_names: set[str]) -> dict[str, An
     return changes
 
 
-def declare_own(node, table: dict[str, tuple[Any, ParameterDescriptor]], fixed: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Declare a node's own parameters {name: (default, descriptor)}; returns their values.
+def declare_own(node, fields: dict[str, schema.Field], fixed: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Declare a node's own parameters ({name: `node_field`}); returns their values.
 
-    Values given on the command line are checked against the descriptor here, so a bad one is one
+    Values given on the command line are checked against the field here, so a bad one is one
     ConfigError line (integers are accepted for doubles); `fixed` values ignore any override.
     """
     fixed = fixed or {}
-    given = getattr(node, "_parameter_overrides", {})
+    have = given(node)
     out = {}
-    for name, (default, d) in table.items():
-        value = fixed.get(name, given[name].value if name in given else default)
-        value = _check_own(name, value, default, d)
-        out[name] = node.declare_parameter(name, value, d, ignore_override=True).value
+    for f in fields.values():
+        value = fixed.get(f.name, have.get(f.name, f.default))
+        value = check_own(f, value)
+        out[f.name] = _declare(node, f.name, value, descriptor(f)).value
+    node._furl_declared = set(out)
     return out
 
 
-def _check_own(name: str, value: Any, default: Any, d: ParameterDescriptor) -> Any:
-    kind = type(default)
+def check_own(f: schema.Field, value: Any) -> Any:
+    """A value for a node's own field, coerced (an integer for a double) or a ConfigError naming it."""
+    kind = type(f.default)
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
+    if kind is list and isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value):
+        return list(value)
     if type(value) is not kind:
-        raise ConfigError(f"parameter {name}: expected a {kind.__name__}, got {value!r}")
-    if kind is float:
-        if not math.isfinite(value):
-            raise ConfigError(f"parameter {name}: value {value!r} is not finite")
-        for r in d.floating_point_range:
-            if not r.from_value <= value <= r.to_value:
-                raise ConfigError(f"parameter {name}: value {value:g} is out of range [{r.from_value:g}, {r.to_value:g}]")
-    if kind is int:
-        for r in d.integer_range:
-            if not r.from_value <= value <= r.to_value:
-                raise ConfigError(f"parameter {name}: value {value} is out of range [{r.from_value}, {r.to_value}]")
+        raise ConfigError(f"parameter {f.name}: expected a {kind.__name__}, got {value!r}")
+    if kind is float and not math.isfinite(value):
+        raise ConfigError(f"parameter {f.name}: value {value!r} is not finite")
+    if kind in (float, int) and ((f.lo is not None and value < f.lo) or (f.hi is not None and value > f.hi)):
+        raise ConfigError(f"parameter {f.name}: value {value:g} is out of range {f.range_text()}")
+    if f.kind == "choice" and value not in f.choices:
+        raise ConfigError(f"parameter {f.name}: {value!r} is not {f.range_text()}")
     return value
 
 
 def check_unknown(node) -> None:
     """Refuse parameters given to the node that it does not have (a typo would be silently ignored)."""
-    given = getattr(node, "_parameter_overrides", {})
-    unknown = sorted(n for n in given if not node.has_parameter(n))
+    mine = getattr(node, "_furl_declared", set()) | getattr(node, "_furl_turbine", set()) | RCLPY_OWN
+    unknown = sorted(n for n in given(node) if n not in mine)
     if unknown:
-        known = sorted(node._parameters)
+        known = sorted(set(node.list_parameters([], 0).names) - set(unknown))
         hints = []
         for u in unknown:
             near = difflib.get_close_matches(u, known, n=1, cutoff=0.6)
             hints.append(f"{u!r}" + (f" (did you mean {near[0]}?)" if near else ""))
         raise ConfigError(f"node {node.get_name()}: unknown parameter {', '.join(hints)}")
+
+
+def revert(node, name: str, refused: Any, keep: Any, wait_s: float = 2.0) -> None:
+    """Set parameter `name` back to `keep` after a change to `refused` failed off the callback: first
+    wait (bounded) until rclpy has stored the refused value, so the revert is not overwritten by it."""
+    deadline = time.monotonic() + wait_s
+    while node.get_parameter(name).value != refused and time.monotonic() < deadline:
+        time.sleep(0.005)
+    node.set_parameters([Parameter(name, value=keep)])

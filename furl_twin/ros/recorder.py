@@ -25,7 +25,6 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -43,25 +42,21 @@ INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unse
 _OPEN: list = []  # recorders of this process whose bag is not closed yet
 
 
-def _d(kind, text, lo=None, hi=None) -> ParameterDescriptor:
-    d = ParameterDescriptor(type=kind, description=text, read_only=True)
-    if lo is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-    return d
+def _p(name, default, text, **kw):
+    return RP.node_field(NODE_NAME, name, default, text, **kw)
 
 
-_D, _S, _SA = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_STRING_ARRAY
-NODE_PARAMS = {
-    "path": ("", _d(_S, "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
-                        "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder")),
-    "topics": ([""], _d(_SA, "Topics to record; empty: all of the twin's (any fleet namespace) and /clock")),
-    "split_size_mb": (0.0, _d(_D, "Start a new file after this many MB (0: never; needs a directory path)", 0.0, 1e7)),
-    "split_duration_s": (0.0, _d(_D, "Start a new file after this much time (0: never; needs a directory path) [s]",
-                                 0.0, 1e9)),
-    "flush_period_s": (0.5, _d(_D, "Hand the open chunk to the OS at least this often [s]", 0.01, 1.0)),
-    "discovery_period_s": (0.5, _d(_D, "How often to look for new topics on the graph [s]", 0.01, 60.0)),
-    "compression": ("zstd", _d(_S, "Chunk compression: zstd or none")),
-}
+NODE_PARAMS = {f.name: f for f in (
+    _p("path", "", "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
+                   "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder"),
+    _p("topics", [""], "Topics to record; empty: all of the twin's (any fleet namespace) and /clock"),
+    _p("split_size_mb", 0.0, "Start a new file after this many MB (0: never; needs a directory path)", lo=0.0, hi=1e7),
+    _p("split_duration_s", 0.0, "Start a new file after this much time (0: never; needs a directory path)", unit="s",
+       lo=0.0, hi=1e9),
+    _p("flush_period_s", 0.5, "Hand the open chunk to the OS at least this often", unit="s", lo=0.01, hi=1.0),
+    _p("discovery_period_s", 0.5, "How often to look for new topics on the graph", unit="s", lo=0.01, hi=60.0),
+    _p("compression", "zstd", "Chunk compression: zstd or none"),
+)}
 
 
 def default_bag_path() -> Path:
@@ -113,7 +108,8 @@ class RecorderNode(Node):
                  parameter_overrides: list | None = None, context=None, local_topics=None):
         """`local_topics`: topics published in this process and recorded through `record_local`
         (never subscribed)."""
-        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides)
+        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides,
+                         **RP.NODE_OPTIONS)
         own = RP.declare_own(self, NODE_PARAMS)
         RP.check_unknown(self)
         topics = [t for t in own["topics"] if t]

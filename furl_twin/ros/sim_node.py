@@ -1,75 +1,68 @@
 """`furl_twin_sim`: steps the twin (one turbine or a fleet batch) and publishes its state.
 
-Thin: the physics is `Twin.advance`, the wind sources come from furl_twin.io.wind_spec, the wire
-bytes from furl_twin.ros.messages. Stepping runs in its own thread so the executor keeps serving
-/wind, parameters and services while the twin runs on an absolute schedule.
+Glue: the physics is `Twin.advance`, the schedule `furl_twin.sim.schedule.FixedRate`, the held
+wind `furl_twin.sim.windhold.WindHold`, the physical check `furl_twin.sim.envelope.Envelope`,
+the statuses `furl_twin.ros.diagnostics.Diagnostics`, a live wind source `furl_twin.ros.wind_swap`
+and the wire bytes furl_twin.ros.messages. Stepping runs in its own thread so the executor keeps
+serving /wind, parameters and services while the twin runs on an absolute schedule.
 
 Modes (parameter `mode`, fixed at start):
-- `realtime`: tick k is due at start + k/rate_hz on the monotonic clock (never accumulated, so no
-  drift); a tick that finishes after the next one is due is an overrun (counted, reported in
-  /diagnostics) and late ticks run at once so sim time keeps up with wall time; more than
-  `MAX_LAG_S` behind, the schedule is re-anchored (counted as a slip). Stamps: the tick's due time.
+- `realtime`: tick k is due at start + k/rate_hz on the monotonic clock (FixedRate: no drift,
+  overruns counted, late ticks run at once, more than `MAX_LAG_S` behind re-anchors: a slip).
+  Stamps: the tick's due time.
 - `fast`: as fast as possible; sim time starts at 0 and is published on /clock. With `lockstep`
   (default) and no `wind_spec`, each step waits for the /wind sample stamped with the current sim
   time (the wind node answers every /clock tick), so a replay is deterministic and equals an
   offline `furl-twin run` of the same wind and rate.
 
 Per tick k (sim time t_k = k/rate_hz): take the wind, publish the state at t_k, advance one
-interval holding that wind (as the offline runner does). Wind from /wind is held with its age:
-older than `wind_max_age_s` it is stale (WARN, the last value is kept); before the first message
-the air is calm (WARN). With `wind_spec` the sim makes its own wind and publishes it on /wind
-(stamped with the tick, as the wind node does), so a bag of it has the whole layout; /wind is
-then not an input. Non-finite or implausible wind messages are refused and counted; a step
-whose result is not finite is undone (ERROR), so the node never publishes NaN.
+interval holding that wind (as the offline runner does). A step whose result leaves the physical
+envelope (not finite, furl beyond the stops plus penetration, rates beyond their bounds) is
+rolled back (ERROR on /diagnostics, counted), so the node never publishes an unphysical value.
+Live changes: turbine parameters through `Twin.set_params` (the offline rule), a new `wind_spec`
+built off the callback within a memory and time budget (refused changes keep the old source).
 """
 from __future__ import annotations
 
 import gc
-import math
 import os
 import sys
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from furl_twin import schema
 from furl_twin.errors import ConfigError, FurlTwinError, ParameterError
 from furl_twin.io.bag import layout
 from furl_twin.model import params as P
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
+from furl_twin.ros.diagnostics import Diagnostics
+from furl_twin.ros.wind_swap import WindSwap
+from furl_twin.sim.envelope import Envelope
 from furl_twin.sim.runner import initial_outputs
+from furl_twin.sim.schedule import FixedRate
 from furl_twin.sim.twin import OUT_NAMES, Twin
-from furl_twin.sim.wind.base import MAX_WIND_MPS
+from furl_twin.sim.windhold import OK, WindHold
 
 NODE_NAME = "furl_twin_sim"
 MODES = ("realtime", "fast")
 MAX_LAG_S = 0.5
-WIND_LIMIT_MPS = MAX_WIND_MPS
 LOCKSTEP_RETRY_S = 0.05
 SWITCH_INTERVAL_S = 0.0005
-COL = {name: i for i, name in enumerate(OUT_NAMES)}
-OK, WARN, ERROR = 0, 1, 2  # DiagnosticStatus levels
-
-
-def _wrap(a: float) -> float:
-    """Radians wrapped to [−π, π) (display only: the diagnostics' degrees)."""
-    return (float(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def fleet_namespace(i: int) -> str:
@@ -77,99 +70,39 @@ def fleet_namespace(i: int) -> str:
     return f"/turbine_{i + 1:03d}"
 
 
-def _desc(kind: int, text: str, *, lo=None, hi=None, read_only=True, constraints: str = "") -> ParameterDescriptor:
-    d = ParameterDescriptor(type=kind, description=text, read_only=read_only, additional_constraints=constraints)
-    if kind == ParameterType.PARAMETER_DOUBLE and lo is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-    if kind == ParameterType.PARAMETER_INTEGER and lo is not None:
-        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-    return d
+def _p(name: str, default: Any, text: str, **kw):
+    return RP.node_field(NODE_NAME, name, default, text, **kw)
 
 
-_D, _I, _S, _B = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER,
-                  ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BOOL)
-
-#: The node's own parameters (the turbine's come from furl_twin.schema): name -> (default, descriptor).
-NODE_PARAMS: dict[str, tuple[Any, ParameterDescriptor]] = {
-    "config": ("", _desc(_S, "Turbine config file (a ROS 2 params file); empty: the shipped paper turbine")),
-    "rate_hz": (100.0, _desc(_D, "Step and publish rate [Hz]", lo=1.0, hi=1000.0)),
-    "mode": ("realtime", _desc(_S, "'realtime': wall-clock paced, drift-free; 'fast': as fast as possible, publishing /clock",
-                               constraints="one of realtime, fast")),
-    "wind_spec": ("", _desc(_S, "WIND SPEC (e.g. sine:10,3,50); when set the sim makes its own wind, publishes it on /wind "
-                                "and does not listen to /wind",
-                            read_only=False)),
-    "wind_max_age_s": (1.0, _desc(_D, "Age after which the held /wind is stale (WARN; the last value is kept) [s]",
-                                  lo=0.001, hi=3600.0, read_only=False)),
-    "duration_s": (0.0, _desc(_D, "Stop after this much simulated time; 0 runs until stopped [s]", lo=0.0, hi=1e9)),
-    "fleet": (1, _desc(_I, "Number of turbines stepped as one batch, in namespaces /turbine_001 ... (1: no namespace)",
-                       lo=1, hi=999)),
-    "fleet_offset_s": (0.0, _desc(_D, "Fleet wind: turbine i sees the wind spec shifted by i times this (turbulent: its own "
-                                      "realisation per turbine) [s]", lo=-1e6, hi=1e6)),
-    "wait_subscribers": (0, _desc(_I, "Before the first step wait until every output topic has this many subscribers",
-                                  lo=0, hi=1000)),
-    "start_timeout_s": (10.0, _desc(_D, "Longest wait at start for those subscribers and (fast lockstep) the /wind "
-                                        "publisher [s]",
-                                    lo=0.0, hi=3600.0)),
-    "lockstep": (True, _desc(_B, "fast mode: step only with the /wind sample stamped at the current sim time")),
-    "lockstep_timeout_s": (2.0, _desc(_D, "fast mode: longest wait for that sample before holding the last wind "
-                                          "(WARN) [s]", lo=0.001, hi=3600.0, read_only=False)),
-    "busy_wait_s": (0.0, _desc(_D, "realtime mode: spin instead of sleeping for the last this-many seconds before "
-                                  "each tick (costs CPU; removes wake-up latency, e.g. of a virtual machine) [s]",
-                               lo=0.0, hi=0.01)),
-    "realtime_priority": (0, _desc(_I, "realtime mode: SCHED_FIFO priority of the step thread (needs root or "
-                                       "CAP_SYS_NICE); 0 keeps the normal scheduler", lo=0, hi=99)),
-    "diagnostics_period_s": (1.0, _desc(_D, "Period of /diagnostics [s] (sim time in fast mode)", lo=0.01, hi=3600.0)),
-}
-
-
-@dataclass
-class _Wind:
-    """Wind state of one turbine as the sim holds it."""
-
-    xy: np.ndarray = field(default_factory=lambda: np.zeros(3))  # ENU m/s, z the vertical wind
-    received: int = 0
-    rejected: int = 0
-    last_rx: float | None = None  # monotonic (realtime) or sim time (fast) of the last accepted message
-    samples: dict[int, np.ndarray] = field(default_factory=dict)  # stamp ns -> wind (fast lockstep)
-    order: deque = field(default_factory=lambda: deque(maxlen=256))
-
-
-class _Ring:
-    """The last `size` values of a float series, in a preallocated array (no per-tick allocation)."""
-
-    def __init__(self, size: int):
-        self.buf = np.zeros(size)
-        self.n = 0
-
-    def add(self, x: float) -> None:
-        self.buf[self.n % len(self.buf)] = x
-        self.n += 1
-
-    def values(self) -> np.ndarray:
-        return self.buf[:min(self.n, len(self.buf))] if self.n else np.zeros(1)
-
-
-@dataclass
-class _Stats:
-    ticks: int = 0
-    overruns: int = 0
-    slips: int = 0
-    lateness: _Ring = field(default_factory=lambda: _Ring(4096))  # tick start - due, s (realtime)
-    work: _Ring = field(default_factory=lambda: _Ring(4096))  # s per tick (realtime)
-    jitter: _Ring = field(default_factory=lambda: _Ring(1 << 17))  # |start interval - period|, s (realtime)
-    overruns_after_1s: int = 0
-    faults: int = 0
-    lockstep_timeouts: int = 0
-
-
-@dataclass
-class _Period:
-    """Counters of the current diagnostics period."""
-
-    start: float = 0.0
-    ticks: int = 0
-    overruns: int = 0
-    faults: int = 0
+#: The node's own parameters (the turbine's come from furl_twin.schema).
+NODE_PARAMS = {f.name: f for f in (
+    _p("config", "", "Turbine config file (a ROS 2 params file); empty: the shipped paper turbine"),
+    _p("rate_hz", 100.0, "Step and publish rate", unit="Hz", lo=1.0, hi=1000.0),
+    _p("mode", "realtime", "'realtime': wall-clock paced, drift-free; 'fast': as fast as possible, publishing /clock",
+       choices=MODES),
+    _p("wind_spec", "", "WIND SPEC (e.g. sine:10,3,50); when set the sim makes its own wind, publishes it on /wind "
+                        "and does not listen to /wind (a live change is built off the callback within a budget)",
+       live=True),
+    _p("wind_max_age_s", 1.0, "Age after which the held /wind is stale (WARN; the last value is kept)", unit="s",
+       lo=0.001, hi=3600.0, live=True),
+    _p("duration_s", 0.0, "Stop after this much simulated time; 0 runs until stopped", unit="s", lo=0.0, hi=1e9),
+    _p("fleet", 1, "Number of turbines stepped as one batch, in namespaces /turbine_001 ... (1: no namespace)",
+       lo=1, hi=999),
+    _p("fleet_offset_s", 0.0, "Fleet wind: turbine i sees the wind spec shifted by i times this (turbulent: its own "
+                              "realisation per turbine)", unit="s", lo=-1e6, hi=1e6),
+    _p("wait_subscribers", 0, "Before the first step wait until every output topic has this many subscribers",
+       lo=0, hi=1000),
+    _p("start_timeout_s", 10.0, "Longest wait at start for those subscribers and (fast lockstep) the /wind publisher",
+       unit="s", lo=0.0, hi=3600.0),
+    _p("lockstep", True, "fast mode: step only with the /wind sample stamped at the current sim time"),
+    _p("lockstep_timeout_s", 2.0, "fast mode: longest wait for that sample before holding the last wind (WARN)",
+       unit="s", lo=0.001, hi=3600.0, live=True),
+    _p("busy_wait_s", 0.0, "realtime mode: spin instead of sleeping for the last this-many seconds before each tick "
+                           "(costs CPU; removes wake-up latency, e.g. of a virtual machine)", unit="s", lo=0.0, hi=0.01),
+    _p("realtime_priority", 0, "realtime mode: SCHED_FIFO priority of the step thread (needs root or CAP_SYS_NICE); "
+                               "0 keeps the normal scheduler", lo=0, hi=99),
+    _p("diagnostics_period_s", 1.0, "Period of /diagnostics (sim time in fast mode)", unit="s", lo=0.01, hi=3600.0),
+)}
 
 
 class SimNode(Node):
@@ -181,11 +114,10 @@ class SimNode(Node):
         """`wind_link`: an in-process WindNode that supplies (and publishes) the wind at each tick
         instead of /wind subscriptions; `tap(outlet, bytes, time_ns)`: also receives every message
         published (furl-twin up records through it)."""
-        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides)
+        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides,
+                         **RP.NODE_OPTIONS)
         own = RP.declare_own(self, NODE_PARAMS, fixed={} if fleet is None else {"fleet": int(fleet)})
         self.mode = own["mode"]
-        if self.mode not in MODES:
-            raise ConfigError(f"parameter mode: {self.mode!r} is not one of {', '.join(MODES)}")
         self.rate_hz = float(own["rate_hz"])
         self.period = 1.0 / self.rate_hz
         self.n = int(own["fleet"])
@@ -195,12 +127,11 @@ class SimNode(Node):
         self.start_timeout_s = float(own["start_timeout_s"])
         self.lockstep = bool(own["lockstep"])
         self.lockstep_timeout_s = float(own["lockstep_timeout_s"])
-        self.wind_max_age_s = float(own["wind_max_age_s"])
-        self.diag_period = float(own["diagnostics_period_s"])
         self.realtime_priority = int(own["realtime_priority"])
         self.busy_wait_s = float(own["busy_wait_s"])
 
         from furl_twin.io.config import build_spec
+        from furl_twin.io.wind_spec import estimate_values
         from furl_twin.sim import kernels
 
         if not kernels.cached():
@@ -211,19 +142,18 @@ class SimNode(Node):
         self._warm_up()
         self.turbine_names = set(RP.declare_turbine(self, self.twin.values[0]))
         self.turbine_label = str(values.get("name", "turbine"))
+        self.envelope = Envelope(self.twin.values)
 
         self._lock = threading.RLock()
         self._cond = threading.Condition(self._lock)
-        self._winds = [_Wind() for _ in range(self.n)]
+        self.hold = WindHold(self.n, max_age_s=own["wind_max_age_s"])
         self._sources = self._make_sources(own["wind_spec"]) if own["wind_spec"] else None
         self.wind_spec = own["wind_spec"]
-        self._stats = _Stats()
-        self._last_start: float | None = None
-        self._run_start = 0.0
-        self._period = _Period()
-        self._last_period = {"achieved_rate_hz": None, "overruns": 0, "faults": 0, "lateness_p99_ms": "",
-                             "lateness_max_ms": ""}
-        self._diag_ticks = max(1, int(round(self.diag_period * self.rate_hz)))
+        self._swap = WindSwap(self._make_sources, lambda spec: self.n * estimate_values(spec, duration_s=self.duration_s or None),
+                              self._wind_built)
+        self.diag = Diagnostics(self.n, self.rate_hz, float(own["diagnostics_period_s"]),
+                                realtime=self.mode == "realtime", clock=time.monotonic)
+        self.schedule: FixedRate | None = None
         self._diag_pending: deque = deque()
         self._diag_cost = 1e-3  # s per status, a running estimate
         self._paused = False
@@ -326,11 +256,25 @@ class SimNode(Node):
             self._thread.join(timeout=5.0)
 
     # ================================================================= wind
-    def _make_sources(self, spec: str):
+    def _make_sources(self, spec: str) -> list:
         from furl_twin.io.wind_spec import parse_wind_spec
 
         base = parse_wind_spec(spec, duration_s=self.duration_s or None, variant_offset_s=self.fleet_offset_s)
         return [base.variant(i) for i in range(self.n)]
+
+    def _wind_built(self, spec: str, sources, reason: str | None) -> None:
+        """WindSwap's answer (its worker thread): take the new source, or keep the old one and revert."""
+        if sources is not None:
+            with self._cond:
+                self._ensure_wind_outlets()
+                self._sources = sources
+                self.wind_spec = spec
+            self.get_logger().info(f"wind_spec {spec!r}: new wind source in use")
+            return
+        with self._cond:
+            self.diag.event(f"refused live change: {reason}; kept wind {self.wind_spec or 'from /wind'}")
+        self.get_logger().error(f"{reason}; keeping wind {self.wind_spec or 'from /wind'}")
+        RP.revert(self, "wind_spec", spec, self.wind_spec)
 
     def _ensure_wind_outlets(self) -> None:
         """Publishers of /wind for the sim's own wind (not with an in-process wind node, which publishes it)."""
@@ -351,25 +295,14 @@ class SimNode(Node):
         def cb(msg: Vector3Stamped) -> None:
             if self._sources is not None:
                 return  # making its own wind (and publishing it on /wind): the topic is not an input now
-            x, y, z = msg.vector.x, msg.vector.y, msg.vector.z
-            w = self._winds[i]
+            v = msg.vector
             with self._cond:
-                if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)) or math.hypot(x, y, z) > WIND_LIMIT_MPS:
-                    w.rejected += 1
-                    return
-                xy = np.array([x, y, z])
-                w.xy = xy
-                w.received += 1
                 if self.mode == "fast":
                     stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                    w.last_rx = stamp * 1e-9
-                    if len(w.order) == w.order.maxlen:
-                        w.samples.pop(w.order[0], None)
-                    w.order.append(stamp)
-                    w.samples[stamp] = xy
-                    self._cond.notify_all()
+                    if self.hold.offer(i, v.x, v.y, v.z, stamp * 1e-9, stamp):
+                        self._cond.notify_all()
                 else:
-                    w.last_rx = time.monotonic()
+                    self.hold.offer(i, v.x, v.y, v.z, time.monotonic())
         return cb
 
     def _sim_time(self, k: int) -> float:
@@ -378,6 +311,10 @@ class SimNode(Node):
     def _stamp_ns(self, k: int) -> int:
         return int(round(k * 1e9 / self.rate_hz))
 
+    def _now(self, t_sim: float) -> float:
+        """The clock wind ages are measured on: sim time (fast) or the monotonic clock (realtime)."""
+        return t_sim if self.mode == "fast" else time.monotonic()
+
     def _wind_for(self, k: int, stamp_ns: int) -> np.ndarray:
         """The wind (n, 3) to hold over interval k, which starts at stamp_ns (lock held)."""
         t = self._sim_time(k)
@@ -385,14 +322,11 @@ class SimNode(Node):
             return np.stack([np.asarray(s.velocity3(t), dtype=float).reshape(3) for s in self._sources])
         if self._wind_link is not None:
             xy = self._wind_link.sample(t, stamp_ns)
-            for w, v in zip(self._winds, xy):
-                w.xy = v
-                w.received += 1
-                w.last_rx = t if self.mode == "fast" else time.monotonic()
+            self.hold.set_all(xy, self._now(t))
             return xy
         if self.mode == "fast" and self.lockstep and any(s.get_publisher_count() for s in self._subs):
             self._await_lockstep(k)
-        return np.stack([w.xy for w in self._winds])
+        return self.hold.held()
 
     def _await_lockstep(self, k: int) -> None:
         """Wait until every turbine has its /wind sample stamped t_k; re-announce the tick if slow."""
@@ -400,14 +334,12 @@ class SimNode(Node):
         deadline = time.monotonic() + self.lockstep_timeout_s
         retry = time.monotonic() + LOCKSTEP_RETRY_S
         while not self._stop.is_set():
-            missing = [w for w in self._winds if stamp not in w.samples]
-            if not missing:
-                for w in self._winds:
-                    w.xy = w.samples[stamp]
+            if self.hold.has(stamp):
+                self.hold.take(stamp)
                 return
             now = time.monotonic()
             if now >= deadline:
-                self._stats.lockstep_timeouts += 1
+                self.diag.lockstep_timeouts += 1
                 return
             if now >= retry:
                 self._publish_clock(stamp)
@@ -478,7 +410,8 @@ class SimNode(Node):
         if self._sources is not None and self._pub_wind:
             self._publish_own_wind(stamp, wind)
         t = self._sim_time(k)
-        self._diag_pending.extend((i, stamp, t) for i in self._diag_due(k))
+        late = self.schedule.lateness.values() if self.schedule is not None else np.zeros(1)
+        self._diag_pending.extend((i, stamp, t) for i in self.diag.due(k, late))
         if n_steps is not None and k >= n_steps:
             return False
         self._step(wind)
@@ -503,9 +436,9 @@ class SimNode(Node):
     def _loop_realtime(self) -> None:
         n_steps = self._n_steps()
         clock = self.get_clock()
-        anchor_mono, anchor_ros, k_anchor = time.monotonic(), clock.now().nanoseconds, 0
-        self._run_start = anchor_mono
-        self._period.start = anchor_mono
+        sched = self.schedule = FixedRate(self.rate_hz, max_lag_s=MAX_LAG_S, clock=time.monotonic,
+                                          stamp_clock=lambda: clock.now().nanoseconds)
+        self.diag.period.start = sched.anchor_s
         next_paused_diag = 0.0
         while not self._stop.is_set():
             with self._cond:
@@ -513,49 +446,30 @@ class SimNode(Node):
                     self._cond.wait(timeout=0.1)
                     now = time.monotonic()
                     if not self._paused:  # resumed: the schedule starts again from now
-                        anchor_mono, anchor_ros, k_anchor = now, clock.now().nanoseconds, self.k
-                        self._last_start = None
+                        sched.anchor(self.k)
                     elif now >= next_paused_diag:
                         for i in range(self.n):
                             self._publish_diagnostic(i, clock.now().nanoseconds, self._sim_time(self.k))
-                        next_paused_diag = now + self.diag_period
+                        next_paused_diag = now + self.diag.period_s
                     continue
                 k = self.k
-            due = anchor_mono + (k - k_anchor) * self.period
-            now = time.monotonic()
-            if due > now:
-                if due - now > self.busy_wait_s and self._stop.wait(due - now - self.busy_wait_s):
-                    break
-                while (now := time.monotonic()) < due:  # the last busy_wait_s: spin, do not sleep
-                    pass
-            late = now - due
-            if late > MAX_LAG_S:  # too far behind to catch up: start the schedule again from now
-                anchor_mono, anchor_ros, k_anchor = now, clock.now().nanoseconds, k
-                due, late = now, 0.0
-                self._stats.slips += 1
-            stamp = anchor_ros + int(round((k - k_anchor) * 1e9 / self.rate_hz))
+            if not sched.wait(k, self._stop, self.busy_wait_s):
+                break
             with self._cond:
                 if self._paused:
                     continue
-                self._stats.lateness.add(late)
-                if self._last_start is not None:
-                    self._stats.jitter.add(abs(now - self._last_start - self.period))
-                self._last_start = now
-                go_on = self._tick(k, stamp, n_steps)
-            done = time.monotonic()
-            self._stats.work.add(done - now)
-            if done > due + self.period:
-                self._stats.overruns += 1
-                self._period.overruns += 1
-                if due - self._run_start >= 1.0:
-                    self._stats.overruns_after_1s += 1
-            self._flush_diagnostics(due + self.period - self.busy_wait_s)
+                started = sched.begin(k)
+                go_on = self._tick(k, sched.stamp_ns(k), n_steps)
+            if sched.end(k, started):
+                self.diag.overrun()
+            self._flush_diagnostics(sched.due(k) + self.period - self.busy_wait_s)
             if not go_on:
                 self._flush_diagnostics(None)
                 break
 
     def _step(self, wind: np.ndarray) -> None:
-        """Advance one interval holding `wind`; undo a step whose result is not finite (lock held).
+        """Advance one interval holding `wind`; roll back a step whose result leaves the physical
+        envelope (lock held), so no unphysical value is ever published.
 
         Serial kernel: for a single interval numba's thread pool costs more than it saves (100
         turbines: 0.3 ms serial against 10 ms parallel per 20 ms tick on the shared 2-core machine)."""
@@ -563,15 +477,18 @@ class SimNode(Node):
         t0 = self.twin.t
         out = self.twin.advance(wind[None], self.period, parallel=False)
         row = out.data[0]
-        if not np.all(np.isfinite(row)):
+        inside = self.envelope.inside(row)
+        if not inside.all():
             self.twin.x[:] = x0
             self.twin.t = t0
-            self._stats.faults += 1
-            self._period.faults += 1
+            j = int(np.argmin(inside))
+            self.diag.rollback(nonfinite=not np.all(np.isfinite(row)))
+            self.get_logger().error(f"turbine {j + 1}: step to t = {t0 + self.period:.6g} s left the physical envelope "
+                                    f"({self.envelope.describe(row[j])}); rolled back",
+                                    throttle_duration_sec=1.0)
             return
         self._out_row = row
-        self._stats.ticks += 1
-        self._period.ticks += 1
+        self.diag.tick()
 
     def _publish_clock(self, stamp_ns: int) -> None:
         if self._pub_clock is not None:
@@ -601,21 +518,6 @@ class SimNode(Node):
         self._rotor_frames = M.rotor_frames(self.twin.params[:, P.RAX:P.RAX + 3])
 
     # ================================================================= diagnostics
-    def _wind_status(self, i: int, t_sim: float) -> tuple[int, str, str, float | None]:
-        """(level, source, text, age) of turbine i's wind (lock held)."""
-        if self._sources is not None:
-            return OK, "wind_spec", f"own wind {self.wind_spec}", 0.0
-        w = self._winds[i]
-        if w.last_rx is None:
-            return WARN, "calm", "no /wind received yet: calm air", None
-        age = (t_sim - w.last_rx) if self.mode == "fast" else (time.monotonic() - w.last_rx)
-        age = max(0.0, age)
-        if age > self.wind_max_age_s:
-            return (WARN, "/wind stale",
-                    f"/wind stale: last message {age:.2f} s ago (limit {self.wind_max_age_s:g} s), holding "
-                    f"{math.hypot(*w.xy[:2]):.2f} m/s", age)
-        return OK, "/wind", "/wind fresh", age
-
     def _flush_diagnostics(self, before: float | None) -> None:
         """Publish queued statuses; with `before` (monotonic) only while one more fits before it,
         unless the queue holds more than two periods' worth (then they go out regardless)."""
@@ -629,66 +531,23 @@ class SimNode(Node):
                 self._publish_diagnostic(i, stamp, t)
             self._diag_cost = 0.8 * self._diag_cost + 0.2 * (time.monotonic() - t0)
 
-    def _diag_due(self, k: int) -> range:
-        """Turbines whose /diagnostics are due at tick k: one period's worth spread over its ticks,
-        so a fleet publishes a few per tick instead of all at once (lock held)."""
-        per = self._diag_ticks
-        if k % per == 0:
-            self._roll_period()
-        return range(k % per, self.n, per)
-
-    def _roll_period(self) -> None:
-        """Close the diagnostics period: keep its figures for the statuses, start a new one."""
-        p, now = self._period, time.monotonic()
-        span = now - p.start
-        late = self._stats.lateness.values()
-        self._last_period = {
-            "achieved_rate_hz": (p.ticks / span) if (self.mode == "realtime" and span > 0 and p.start) else None,
-            "overruns": p.overruns, "faults": p.faults,
-            "lateness_p99_ms": f"{np.percentile(late, 99) * 1e3:.3f}", "lateness_max_ms": f"{late.max() * 1e3:.3f}"}
-        self._period = _Period(start=now)
-
     def _publish_diagnostic(self, i: int, stamp_ns: int, t_sim: float) -> None:
         """Publish turbine i's status (lock held)."""
-        s, lp = self._stats, self._last_period
         d = self._out_row if self._out_row is not None else np.zeros((self.n, len(OUT_NAMES)))
-        level, source, text, age = self._wind_status(i, t_sim)
-        notes = [text]
-        if self._paused:
-            notes.insert(0, "paused")
-        if lp["faults"]:
-            level = ERROR
-            notes.append(f"{lp['faults']} step(s) gave non-finite values and were undone")
-        if lp["overruns"]:
-            level = max(level, WARN)
-            notes.append(f"{lp['overruns']} overrun(s) in the last period")
-        if s.lockstep_timeouts and self.mode == "fast":
-            level = max(level, WARN)
-            notes.append(f"{s.lockstep_timeouts} lockstep timeout(s): held the last wind")
-        wxy = self._wind_used[i]
-        contact = float(d[i, COL["stop_contact"]])
-        achieved = lp["achieved_rate_hz"]
-        kv = {
-            "mode": self.mode, "rate_hz": f"{self.rate_hz:g}",
-            "achieved_rate_hz": "" if achieved is None else f"{achieved:.3f}",
-            "sim_time_s": f"{t_sim:.6f}", "ticks": str(s.ticks), "paused": str(self._paused).lower(),
-            "overruns": str(s.overruns), "overruns_last_period": str(lp["overruns"]), "slips": str(s.slips),
-            "lateness_p99_ms": lp["lateness_p99_ms"], "lateness_max_ms": lp["lateness_max_ms"],
-            "wind_source": source, "wind_age_s": "" if age is None else f"{age:.3f}",
-            "wind_speed_mps": f"{math.hypot(wxy[0], wxy[1]):.3f}",
-            "wind_direction_deg": f"{(270.0 - math.degrees(math.atan2(wxy[1], wxy[0]))) % 360.0:.2f}",
-            "wind_messages": str(self._winds[i].received), "wind_rejected": str(self._winds[i].rejected),
-            "lockstep_timeouts": str(s.lockstep_timeouts),
-            "stop_contact": "lower" if contact < 0 else "upper" if contact > 0 else "none",
-            "yaw_deg": f"{math.degrees(_wrap(d[i, COL['yaw']])):.3f}",
-            "furl_deg": f"{math.degrees(d[i, COL['furl']]):.3f}",
-            "yaw_error_deg": f"{math.degrees(_wrap(d[i, COL['yaw_error']])):.3f}",
-            "integrator": "RK4", "physics_dt_s": f"{self.twin.dt:.6g}",
-            "substeps": str(max(1, int(math.ceil(self.period / self.twin.dt - 1e-9)))),
-            "integrator_faults": str(s.faults),
-        }
+        if self._sources is not None:
+            wind = (OK, "wind_spec", f"own wind {self.wind_spec}", 0.0)
+        else:
+            wind = self.hold.status(i, self._now(t_sim))
+        sched = self.schedule
+        extra = {"mode": self.mode, "rate_hz": f"{self.rate_hz:g}",
+                 "overruns": str(sched.overruns if sched else 0), "slips": str(sched.slips if sched else 0),
+                 "wind_messages": str(self.hold.winds[i].received), "wind_rejected": str(self.hold.winds[i].rejected),
+                 "integrator": "RK4", "physics_dt_s": f"{self.twin.dt:.6g}",
+                 "substeps": str(max(1, int(np.ceil(self.period / self.twin.dt - 1e-9))))}
+        level, message, kv = self.diag.status(wind, row=d[i], wind_used=self._wind_used[i], t_sim=t_sim,
+                                              paused=self._paused, fast=self.mode == "fast", extra=extra)
         status = {"level": level, "name": f"{self.get_fully_qualified_name()}{self.ns[i]}: twin",
-                  "message": "; ".join(notes), "hardware_id": f"{self.turbine_label}{self.ns[i]}", "values": kv}
+                  "message": message, "hardware_id": f"{self.turbine_label}{self.ns[i]}", "values": kv}
         self._pub_diag[i].send(M.diagnostics_bytes(stamp_ns, [status]), stamp_ns)
 
     # ================================================================= services and parameters
@@ -709,37 +568,29 @@ class SimNode(Node):
         response.message = ("paused" if self._paused else "running") + (" (unchanged)" if was == self._paused else "")
         return response
 
-    def _check_step(self, changes: dict[str, Any]) -> None:
-        """Refuse changes the running physics step cannot resolve (stiffer stops need a restart)."""
-        for v in self.twin.values:
-            new = schema.validate_values({**v, **changes})
-            need = self.twin.stable_dt(new)
-            if need < self.twin.dt * (1.0 - 1e-12):
-                names = ", ".join(sorted(changes))
-                raise ParameterError(f"{names}: needs a physics step of {need * 1e3:.3g} ms, below the running "
-                                     f"{self.twin.dt * 1e3:.3g} ms (restart the node with the new value in its config)")
-
     def _on_set_parameters(self, params) -> SetParametersResult:
+        """Live changes: turbine values through `Twin.set_params` (the offline rule, all or none), a
+        new wind source through WindSwap (answered now, built off this callback)."""
         try:
             changes = RP.changes_of(params, self.turbine_names)
             own = {p.name: p.value for p in params if p.name in NODE_PARAMS}
-            new_sources = None
-            if "wind_spec" in own:
-                new_sources = self._make_sources(own["wind_spec"]) if own["wind_spec"] else False
+            spec = own.get("wind_spec", self.wind_spec)
+            if spec != self.wind_spec and self._swap.busy:
+                raise ParameterError(f"wind_spec {spec!r}: another wind source is still being built; try again")
             with self._cond:
                 if changes:
-                    self._check_step(changes)
                     self.twin.set_params(changes)
+                    self.envelope.refresh(self.twin.values)
                     self._update_rotor_frames()
-                if new_sources is not None:
-                    if new_sources:
-                        self._ensure_wind_outlets()
-                    self._sources = new_sources or None
-                    self.wind_spec = own["wind_spec"]
                 if "wind_max_age_s" in own:
-                    self.wind_max_age_s = float(own["wind_max_age_s"])
+                    self.hold.max_age_s = float(own["wind_max_age_s"])
                 if "lockstep_timeout_s" in own:
                     self.lockstep_timeout_s = float(own["lockstep_timeout_s"])
+                if spec != self.wind_spec and not spec:
+                    self._sources = None
+                    self.wind_spec = ""
+            if spec != self.wind_spec:
+                self._swap.request(spec)
         except FurlTwinError as e:
             return SetParametersResult(successful=False, reason=str(e))
         return SetParametersResult(successful=True)
@@ -753,11 +604,10 @@ class SimNode(Node):
     def status(self) -> dict[str, Any]:
         """Counters for benchmarks and `furl-twin up`'s summary."""
         with self._cond:
-            late, work, jit = self._stats.lateness.values(), self._stats.work.values(), self._stats.jitter.values()
-            return {"work_p99_ms": float(np.percentile(work, 99) * 1e3), "work_max_ms": float(work.max() * 1e3),
-                    "period_jitter_p99_ms": float(np.percentile(jit, 99) * 1e3),
-                    "period_jitter_max_ms": float(jit.max() * 1e3), "overruns_after_1s": self._stats.overruns_after_1s,
-                    "mode": self.mode, "rate_hz": self.rate_hz,"ticks": self._stats.ticks, "overruns": self._stats.overruns, "slips": self._stats.slips,
-                    "faults": self._stats.faults, "lockstep_timeouts": self._stats.lockstep_timeouts,
-                    "sim_time_s": self._sim_time(self.k), "lateness_p99_ms": float(np.percentile(late, 99) * 1e3),
-                    "first_publish_s": self.first_publish_s, "turbines": self.n}
+            sched = self.schedule or FixedRate(self.rate_hz)
+            c = self.diag.counters()
+            return {**sched.percentiles(), "overruns_after_1s": sched.overruns_after_1s,
+                    "mode": self.mode, "rate_hz": self.rate_hz, "ticks": c["ticks"], "overruns": sched.overruns,
+                    "slips": sched.slips, "faults": c["faults"], "envelope_rollbacks": c["rollbacks"],
+                    "refused_changes": c["refused_changes"], "lockstep_timeouts": c["lockstep_timeouts"],
+                    "sim_time_s": self._sim_time(self.k), "first_publish_s": self.first_publish_s, "turbines": self.n}

@@ -6,6 +6,9 @@ Parameters: `spec` (any WIND SPEC of the CLI, a log's options in its `?key=value
 `from` / `to` (a log's window, strings: seconds or time stamps, as the CLI's --from/--to), `rate_hz`, `loop` (repeat a source of finite
 length, e.g. a log, instead of holding its last value), `time_offset_s` (the source is read at
 t + time_offset_s), `fleet` / `fleet_offset_s` (/turbine_001/wind ... from `WindSource.variant(i)`).
+`spec` may change live: the new source is built off the parameter callback within a memory and
+time budget (`furl_twin.ros.wind_swap`); a refused one keeps the old source, is logged, reported
+on `diagnostics` (WARN) and the parameter reverts.
 
 Time: with `use_sim_time` false, t is the time since the node started and a timer publishes at
 `rate_hz`, stamped on the exact grid start + k/rate_hz (the sample of the tick nearest the call). With `use_sim_time` true the node follows /clock: for every /clock tick T it publishes
@@ -18,44 +21,42 @@ import math
 import threading
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from furl_twin.errors import FurlTwinError, ParameterError
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.ros.sim_node import fleet_namespace
+from furl_twin.ros.wind_swap import WindSwap
 
 NODE_NAME = "furl_twin_wind"
 FRAME = "world"
 
 
-def _d(kind, text, lo=None, hi=None) -> ParameterDescriptor:
-    d = ParameterDescriptor(type=kind, description=text, read_only=True)
-    if lo is not None and kind == ParameterType.PARAMETER_DOUBLE:
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-    if lo is not None and kind == ParameterType.PARAMETER_INTEGER:
-        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-    return d
+def _p(name, default, text, **kw):
+    return RP.node_field(NODE_NAME, name, default, text, **kw)
 
 
-_D, _I, _S, _B = (ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_INTEGER,
-                  ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_BOOL)
-NODE_PARAMS = {
-    "spec": ("sine:10,3,50", _d(_S, "WIND SPEC: constant:V[,DIR] sine:V0,DV,T ramp:... updown:... gust:V turbulent:V,TI[,SEED] log:PATH")),
-    "from": ("", _d(_S, "Start of a log: wind (seconds on its time axis or a time stamp); empty: its start")),
-    "to": ("", _d(_S, "End of a log: wind (seconds on its time axis or a time stamp); empty: its end")),
-    "rate_hz": (100.0, _d(_D, "Publish rate (sample grid with use_sim_time) [Hz]", 0.1, 10000.0)),
-    "loop": (False, _d(_B, "Repeat a source of finite length (a log) instead of holding its last value")),
-    "time_offset_s": (0.0, _d(_D, "Read the source at t + time_offset_s [s]", -1e9, 1e9)),
-    "fleet": (1, _d(_I, "Publish /turbine_001/wind ... for this many turbines (1: just /wind)", 1, 999)),
-    "fleet_offset_s": (0.0, _d(_D, "Turbine i reads the spec shifted by i times this (turbulent: own realisation) [s]",
-                               -1e6, 1e6)),
-    "wait_subscribers": (0, _d(_I, "Without use_sim_time: publish only once every wind topic has this many subscribers "
-                                   "(the source's time starts then)", 0, 1000)),
-}
+NODE_PARAMS = {f.name: f for f in (
+    _p("spec", "sine:10,3,50", "WIND SPEC: constant:V[,DIR] sine:V0,DV,T ramp:... updown:... gust:V "
+                               "turbulent:V,TI[,SEED] log:PATH (a live change is built off the callback within a budget)",
+       live=True),
+    _p("from", "", "Start of a log: wind (seconds on its time axis or a time stamp); empty: its start"),
+    _p("to", "", "End of a log: wind (seconds on its time axis or a time stamp); empty: its end"),
+    _p("rate_hz", 100.0, "Publish rate (sample grid with use_sim_time)", unit="Hz", lo=0.1, hi=10000.0),
+    _p("loop", False, "Repeat a source of finite length (a log) instead of holding its last value"),
+    _p("time_offset_s", 0.0, "Read the source at t + time_offset_s", unit="s", lo=-1e9, hi=1e9),
+    _p("fleet", 1, "Publish /turbine_001/wind ... for this many turbines (1: just /wind)", lo=1, hi=999),
+    _p("fleet_offset_s", 0.0, "Turbine i reads the spec shifted by i times this (turbulent: own realisation)",
+       unit="s", lo=-1e6, hi=1e6),
+    _p("wait_subscribers", 0, "Without use_sim_time: publish only once every wind topic has this many subscribers "
+                              "(the source's time starts then)", lo=0, hi=1000),
+)}
 
 
 class WindNode(Node):
@@ -65,10 +66,13 @@ class WindNode(Node):
                  parameter_overrides: list | None = None, context=None, linked: bool = False, tap=None):
         """`linked`: an in-process sim drives the node through `sample` (no timer, no /clock);
         `tap(outlet, bytes, time_ns)` also receives every message published."""
-        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides)
-        from furl_twin.io.wind_spec import parse_wind_spec
+        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides,
+                         **RP.NODE_OPTIONS)
+        from furl_twin.io.wind_spec import estimate_values
 
         own = RP.declare_own(self, NODE_PARAMS)
+        self._window = {"t_from": own["from"] or None, "t_to": own["to"] or None}
+        self.fleet_offset_s = float(own["fleet_offset_s"])
         self.spec = own["spec"]
         self.rate_hz = float(own["rate_hz"])
         self.loop = bool(own["loop"])
@@ -78,14 +82,16 @@ class WindNode(Node):
         self._waiting = self.wait_subscribers > 0
         self.first_stamp: int | None = None
         self.last_stamp: int | None = None
-        base = parse_wind_spec(self.spec, variant_offset_s=float(own["fleet_offset_s"]),
-                               t_from=own["from"] or None, t_to=own["to"] or None)
-        self.sources = [base.variant(i) for i in range(self.n)]
+        base, self.sources = self._make_sources(self.spec)
         self.duration = base.duration
+        self._swap = WindSwap(self._make_sources, lambda spec: self.n * estimate_values(spec), self._built)
         topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(100, int(2 * self.rate_hz)),
                          reliability=ReliabilityPolicy.RELIABLE)  # two seconds of history
         self._pubs = [M.Outlet(self, Vector3Stamped, M.VECTOR3_STAMPED, t, qos, tap, self.n > 1) for t in topics]
+        self._tap = tap
+        self._pub_diag = None  # diagnostics, made at the first refused live change
+        self.refused_changes = 0
         self._pack = M.vector3_packer([FRAME] * self.n)
         self._vec = self._pack.view("vector")
         self._vec[...] = 0.0
@@ -93,6 +99,7 @@ class WindNode(Node):
         self.published = 0
         self._last_clock: int | None = None
         RP.check_unknown(self)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.linked = linked
         if self.sim_time and not linked:
@@ -108,7 +115,48 @@ class WindNode(Node):
 
     def outlets(self) -> list:
         """Every topic this node publishes (messages.Outlet)."""
-        return list(self._pubs)
+        return list(self._pubs) + ([self._pub_diag] if self._pub_diag else [])
+
+    def _make_sources(self, spec: str):
+        """(base source, one per turbine) of a spec."""
+        from furl_twin.io.wind_spec import parse_wind_spec
+
+        base = parse_wind_spec(spec, variant_offset_s=self.fleet_offset_s, **self._window)
+        return base, [base.variant(i) for i in range(self.n)]
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        """A new `spec`: answered now, built off this callback by WindSwap (refused: the old source stays)."""
+        for p in params:
+            if p.name == "spec" and p.value != self.spec:
+                try:
+                    if self._swap.busy:
+                        raise ParameterError(f"spec {p.value!r}: another wind source is still being built; try again")
+                    self._swap.request(p.value)
+                except FurlTwinError as e:
+                    return SetParametersResult(successful=False, reason=str(e))
+        return SetParametersResult(successful=True)
+
+    def _built(self, spec: str, made, reason: str | None) -> None:
+        """WindSwap's answer: publish the new source from the next sample, or keep the old one, say
+        why (log line and a WARN status on diagnostics) and revert the parameter."""
+        if made is not None:
+            base, sources = made
+            with self._lock:
+                self.sources, self.duration, self.spec = sources, base.duration, spec
+            self.get_logger().info(f"spec {spec!r}: now {base.describe()}")
+            return
+        self.refused_changes += 1
+        text = f"refused live change: {reason}; kept {self.spec}"
+        self.get_logger().error(text)
+        if self._pub_diag is None:
+            self._pub_diag = M.Outlet(self, DiagnosticArray, M.DIAGNOSTIC_ARRAY, "diagnostics",
+                                      QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                                                 reliability=ReliabilityPolicy.RELIABLE), self._tap, True)
+        stamp = self.get_clock().now().nanoseconds
+        self._pub_diag.send(M.diagnostics_bytes(stamp, [{
+            "level": 1, "name": f"{self.get_fully_qualified_name()}: wind source", "message": text,
+            "hardware_id": "wind", "values": {"spec": self.spec, "refused_changes": str(self.refused_changes)}}]), stamp)
+        RP.revert(self, "spec", spec, self.spec)
 
     def _source_time(self, t: float) -> float:
         t = t + self.time_offset_s

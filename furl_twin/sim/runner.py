@@ -10,6 +10,7 @@ import numpy as np
 from furl_twin.errors import ModelError
 
 from furl_twin.model.frames import wrap_angle
+from furl_twin.sim.envelope import Envelope
 from furl_twin.sim.twin import Outputs, Twin
 
 
@@ -22,6 +23,7 @@ class Run:
     rate_hz: float
     physics_dt_s: float
     compile_time_s: float = 0.0  # loading (numba cache) or compiling the kernels, before wall_time_s
+    envelope_violations: int = 0  # samples outside the physical envelope (furl_twin.sim.envelope), as the node counts them
 
     def summary(self, j: int = 0) -> dict:
         """The `furl-twin run --json` object (angles in degrees) for turbine j."""
@@ -47,6 +49,7 @@ class Run:
             "samples": int(o.t.size),
             "rate_hz": self.rate_hz,
             "physics_dt_s": self.physics_dt_s,
+            "envelope_violations": self.envelope_violations,
         }
 
 
@@ -106,4 +109,6 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
                          "what the model integrates at its step; see docs/reliability.md)")
     out = Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                   wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
-    return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt, compile_time_s=t0 - tc)
+    outside = Envelope(twin.values).count_outside(out.data)
+    return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt, compile_time_s=t0 - tc,
+               envelope_violations=outside)
