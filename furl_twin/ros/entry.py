@@ -4,7 +4,8 @@
 step threads, and on SIGINT/SIGTERM (at any moment, start-up included: `furl_twin.signals`), the
 end of `duration_s`, or the sims finishing, stops the sims, closes the recorders' bags and shuts
 down cleanly with exit code 0. A bad config, wind spec, bag path or
-parameter is one line on stderr and exit code 2, never a traceback.
+parameter, and a bag that can no longer be written (disk full, read-only), is one line on stderr
+and exit code 2, never a traceback.
 """
 from __future__ import annotations
 
@@ -69,6 +70,7 @@ def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_d
         for n in nodes:
             executor.add_node(n)
         sims = [n for n in nodes if isinstance(n, SimNode)]
+        recorders = [n for n in nodes if isinstance(n, RecorderNode)]
         signals.running()
         if signals.requested.is_set():
             return 0
@@ -82,8 +84,13 @@ def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_d
                     break
                 if end is not None and time.monotonic() >= end:
                     break
+                if any(r.failed for r in recorders):
+                    break
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
+        lost = [r.failed for r in recorders if r.failed]
+        if lost:  # the disk is full or read-only: the user's to fix, one line
+            code = _err(prog, lost[0])
         failed = [s.error for s in sims if s.error]
         if failed:  # not the user's doing: a bug, reported as such
             print(f"{prog}: internal error: {failed[0]}", file=sys.stderr)

@@ -10,7 +10,8 @@ time: the publisher's source timestamp.
 Durability: the open chunk is flushed to the OS every `flush_period_s` (and by the writer itself
 as messages arrive), so a recorder killed by SIGKILL loses at most that last period (read the file
 with `open_bag` or repair it with `furl-twin`'s bag recovery). SIGINT/SIGTERM close the file
-completely. Split by size (`split_size_mb`) or duration (`split_duration_s`) needs a bag directory
+completely. A write that fails (disk full, read-only folder, file size limit) stops recording
+with one line (`failed`; exit 2), and what was written before stays readable. Split by size (`split_size_mb`) or duration (`split_duration_s`) needs a bag directory
 path; an existing path is never overwritten.
 
 Default topics (parameter `topics` empty): all of the twin's, in the root namespace or any fleet
@@ -124,6 +125,7 @@ class RecorderNode(Node):
         split_s = own["split_duration_s"] or None
         self._lock = threading.Lock()
         self._closed = False
+        self.failed: str | None = None  # why recording stopped early (a write failed)
         self.counts: dict[str, int] = {}
         signals.hold()  # from here a stop signal lets start-up finish, and the clean-up closes the bag
         try:
@@ -158,11 +160,15 @@ class RecorderNode(Node):
         with self._lock:
             if self._closed:
                 return
-            if topic not in self.counts:
-                self.writer.add_topic(topic, outlet.msgtype, [profile_of(outlet.qos)])
-                self.counts[topic] = 0
-                self._local.add(topic)
-            self.writer.write_raw(topic, data, time_ns, time_ns)
+            try:
+                if topic not in self.counts:
+                    self.writer.add_topic(topic, outlet.msgtype, [profile_of(outlet.qos)])
+                    self.counts[topic] = 0
+                    self._local.add(topic)
+                self.writer.write_raw(topic, data, time_ns, time_ns)
+            except BagError as e:
+                self._fail(e)
+                return
             self.counts[topic] += 1
             self._dirty = True
 
@@ -206,7 +212,11 @@ class RecorderNode(Node):
             with self._lock:
                 if self._closed:
                     return
-                self.writer.write_raw(topic, data, log, info["source_timestamp"])
+                try:
+                    self.writer.write_raw(topic, data, log, info["source_timestamp"])
+                except BagError as e:
+                    self._fail(e)
+                    return
                 self.counts[topic] += 1
                 self._dirty = True
         return cb
@@ -214,8 +224,29 @@ class RecorderNode(Node):
     def _flush(self) -> None:
         with self._lock:
             if self._dirty and not self._closed:
-                self.writer.flush()
+                try:
+                    self.writer.flush()
+                except BagError as e:
+                    self._fail(e)
+                    return
                 self._dirty = False
+
+    def _fail(self, e: BagError) -> None:
+        """A write failed (disk full, read-only folder, file size limit): stop recording and keep what
+        was written (the chunks flushed before stay readable; the bag is finished if the disk still
+        lets it); `failed` says so in one line, which ends `furl-twin up`/`record` with exit 2 (lock held)."""
+        self.failed = (f"recording stopped: {e}; the {sum(self.counts.values())} messages recorded before are in "
+                       f"{self.path} (read it as it is, or repair it with `furl-twin bag recover`)")
+        self._closed = True
+        if self in _OPEN:
+            _OPEN.remove(self)
+        try:
+            self.writer.close()
+        except (BagError, OSError):  # the writer's abandon() may meet the same error closing the file
+            pass  # the disk refuses the summary too: the bag stays cut short, readable up to its last chunk
+        finally:
+            signals.release()
+        self.get_logger().error(self.failed)
 
     def status(self) -> dict:
         """Messages recorded per topic, and where."""
