@@ -117,6 +117,8 @@ def test_live_parameter_storm_keeps_up_alive_physical_and_on_rate(tmp_path):
         with probe.lock:
             msgs = [m for _, m in js]
             statuses = [m for _, m in diag]
+        rotor = np.array([m.position[2] for m in msgs[n0:]])
+        assert np.ptp(rotor) > 0.0  # the twin steps (a state stuck in rollbacks would hold still)
         pos = np.array([m.position[:2] for m in msgs])
         vel = np.array([m.velocity[:2] for m in msgs])
         assert np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))
@@ -126,8 +128,11 @@ def test_live_parameter_storm_keeps_up_alive_physical_and_on_rate(tmp_path):
         stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in msgs])
         assert np.all(np.diff(stamps) > 0)  # one schedule, never reset by the storm
         assert statuses, "no /diagnostics"
+        last = {kv.key: kv.value for kv in statuses[-1].status[0].values}
+        assert int(last["refused_changes"]) > 0  # the wind specs that failed off the callback, reported
         print(f"storm: {CALLS} calls in {storm_s:.1f} s, {taken} taken, {refused} refused; "
-              f"{rate:.1f} Hz afterwards; {len(msgs)} joint states checked")
+              f"{rate:.1f} Hz afterwards; {len(msgs)} joint states checked; rollbacks {last['envelope_rollbacks']}, "
+              f"refused off the callback {last['refused_changes']}")
     finally:
         code = proc.stop()
         probe.close()

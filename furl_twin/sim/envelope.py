@@ -35,6 +35,12 @@ class Envelope:
         self.furl_lo = np.radians([v["furl_lower_deg"] - PENETRATION_DEG for v in values])
         self.furl_hi = np.radians([v["furl_upper_deg"] + PENETRATION_DEG for v in values])
 
+    @staticmethod
+    def furl_allowed(v: dict, furl_rad: float) -> bool:
+        """Whether a furl angle lies within the stops of values `v` plus the penetration margin."""
+        return (math.radians(v["furl_lower_deg"] - PENETRATION_DEG) <= furl_rad
+                <= math.radians(v["furl_upper_deg"] + PENETRATION_DEG))
+
     def inside(self, data: np.ndarray) -> np.ndarray:
         """Per sample (and turbine) of outputs `data` (..., n, NOUT): True where every bound holds."""
         d = np.asarray(data)

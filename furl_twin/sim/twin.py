@@ -17,6 +17,7 @@ from furl_twin.errors import ConfigError, ParameterError
 from furl_twin.model import geometry, params as P, tables
 from furl_twin.model.dynamics import lagrange as L
 from furl_twin.sim import integrator
+from furl_twin.sim.envelope import PENETRATION_DEG, Envelope
 
 
 @dataclass(frozen=True)
@@ -248,7 +249,9 @@ class Twin:
                 self.x[sel, col] = val
 
     def set_params(self, changes: dict[str, Any], index: int | None = None) -> None:
-        """Change parameters while running; refuses (ParameterError) and keeps the old values if any is bad."""
+        """Change parameters while running; refuses (ParameterError) and keeps the old values if any is bad:
+        invalid values, values needing a shorter physics step than the running one, and stops that would
+        leave the furl now beyond them by more than the envelope's penetration margin."""
         targets = range(self.n) if index is None else [index]
         new = {}
         for name in changes:
@@ -271,6 +274,10 @@ class Twin:
             if need < self.dt * (1.0 - 1e-12):
                 raise ParameterError(f"{', '.join(sorted(changes))}: needs a physics step of {need * 1e3:.3g} ms, below the "
                                      f"running {self.dt * 1e3:.3g} ms (restart the twin with the new value in its config)")
+            if not Envelope.furl_allowed(v, float(self.x[j, 1])):
+                raise ParameterError(f"{', '.join(sorted(changes))}: the furl now, {math.degrees(self.x[j, 1]):.3g} deg, "
+                                     f"would lie beyond the new stops [{v['furl_lower_deg']:g}, {v['furl_upper_deg']:g}] deg "
+                                     f"by more than the {PENETRATION_DEG:g} deg a stop may be penetrated")
             new[j] = (v, row)
         for j, (v, row) in new.items():
             self.values[j] = v
