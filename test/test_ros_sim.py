@@ -174,3 +174,33 @@ def test_calm_then_wind_then_stale(graph):
     assert probe.wait_until(lambda: len(ljs) > n + 10, timeout=3)  # keeps running on the held wind
     assert all(math.isfinite(v) for _, m in ljs for v in [*m.position, *m.velocity, *m.effort])
     assert ljs[-1][1].velocity[2] > 0
+
+
+def test_live_wind_spec_is_built_off_the_callback(graph):
+    """A new wind_spec: a good one is taken (the callback answers at once, the source follows); one
+    over the memory budget is refused at once; one that fails to build reverts and is reported."""
+    probe, diag = graph["probe"], graph["diag"]
+    node = "/furl_twin_sim"
+
+    def last_status():
+        return status_of(diag[-1][1])
+
+    t0 = time.monotonic()
+    (r,) = probe.set_parameters(node, {"wind_spec": "constant:7"})
+    assert r.successful, r.reason
+    assert time.monotonic() - t0 < 2.0
+    assert probe.wait_until(lambda: "own wind constant:7" in last_status()[1], timeout=5)
+    (r,) = probe.set_parameters(node, {"wind_spec": "turbulent:10,0.15,dt=1e-9"})
+    assert not r.successful and "MiB" in r.reason
+    (r,) = probe.set_parameters(node, {"wind_spec": "log:/nonexistent/wind.csv"})
+    assert r.successful  # taken for building; the build fails off the callback
+    assert probe.wait_until(lambda: probe.get_parameters(node, ["wind_spec"]) == ["constant:7"], timeout=5)
+    assert probe.wait_until(lambda: "refused live change" in last_status()[1], timeout=5)
+    level, text, kv = last_status()
+    assert level >= 1 and "/nonexistent/wind.csv" in text and int(kv["refused_changes"]) >= 1
+    (r,) = probe.set_parameters(node, {"wind_spec": "sine:10,3,50"})
+    assert r.successful, r.reason
+    assert probe.wait_until(lambda: "own wind sine:10,3,50" in last_status()[1], timeout=5)
+    js = graph["js"]
+    n = len(js)
+    assert probe.wait_until(lambda: len(js) > n + 50, timeout=5)  # kept publishing throughout
