@@ -276,3 +276,22 @@ def test_wind_estimates():
         parse_wind_spec("turbulent:10,0.15,dt=abc")
     log = ROOT / "bags"
     assert estimate_values(f"log:{log}") > 0
+
+
+def test_stops_moved_past_the_furl_now_are_refused_offline_and_live(paper):
+    """Twin.set_params (the node's rule too): new stops may not leave the present furl beyond them
+    by more than the envelope's penetration margin; the values stay as they were."""
+    twin = Twin(paper)
+    twin.set_state(furl=math.radians(40.0))
+    with pytest.raises(ParameterError, match=r"furl_upper_deg: the furl now, 40 deg, would lie beyond the new stops"):
+        twin.set_params({"furl_upper_deg": 20.0})
+    assert twin.values[0]["furl_upper_deg"] == paper.values["furl_upper_deg"]
+    twin.set_params({"furl_upper_deg": 35.0})  # within the margin: taken
+    assert twin.values[0]["furl_upper_deg"] == 35.0
+
+
+def test_nodes_use_no_private_rclpy_parameter_api():
+    private = ("_parameter_overrides", "._descriptors", "._parameters")
+    for path in sorted((ROOT / "furl_twin" / "ros").glob("*.py")):
+        text = path.read_text()
+        assert not [p for p in private if p in text], path.name
