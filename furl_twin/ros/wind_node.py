@@ -84,7 +84,8 @@ class WindNode(Node):
         self.last_stamp: int | None = None
         base, self.sources = self._make_sources(self.spec)
         self.duration = base.duration
-        self._swap = WindSwap(self._make_sources, lambda spec: self.n * estimate_values(spec), self._built)
+        self._swap = WindSwap(self._make_sources, lambda spec: self.n * estimate_values(spec), self._built,
+                              name="spec")
         topics = ["wind"] if self.n == 1 else [f"{fleet_namespace(i)}/wind" for i in range(self.n)]
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(100, int(2 * self.rate_hz)),
                          reliability=ReliabilityPolicy.RELIABLE)  # two seconds of history

@@ -26,7 +26,9 @@ class WindSwap:
 
     def __init__(self, build: Callable[[str], Any], estimate: Callable[[str], float],
                  on_done: Callable[[str, Any, str | None], None], *, memory_bytes: float = MEMORY_BUDGET_BYTES,
-                 time_s: float = TIME_BUDGET_S):
+                 time_s: float = TIME_BUDGET_S, name: str = "wind_spec"):
+        """`name`: the parameter the messages name."""
+        self.name = name
         self.build = build
         self.estimate = estimate
         self.on_done = on_done
@@ -48,11 +50,11 @@ class WindSwap:
         """Start building `spec`, or raise ParameterError at once (over budget, or a build running)."""
         need = 8.0 * float(self.estimate(spec))
         if need > self.memory_bytes:
-            raise ParameterError(f"wind_spec {spec!r}: building it needs about {need / 2**20:.3g} MiB, more than the "
+            raise ParameterError(f"{self.name} {spec!r}: building it needs about {need / 2**20:.3g} MiB, more than the "
                                  f"{self.memory_bytes / 2**20:.3g} MiB a live change may take (set it at start instead)")
         with self._lock:
             if any(t is not None and t.is_alive() for t in (self._worker, self._builder)):
-                raise ParameterError(f"wind_spec {spec!r}: another wind source is still being built; try again")
+                raise ParameterError(f"{self.name} {spec!r}: another wind source is still being built; try again")
             self._worker = threading.Thread(target=self._run, args=(spec,), name="furl_twin_wind_swap", daemon=True)
             self._worker.start()
 
@@ -73,9 +75,9 @@ class WindSwap:
             except FurlTwinError as e:
                 box["error"] = str(e)
             except MemoryError:
-                box["error"] = f"wind_spec {spec!r}: out of memory while building it"
+                box["error"] = f"{self.name} {spec!r}: out of memory while building it"
             except Exception as e:  # a bug or a library's error on hostile input: refused, not fatal
-                box["error"] = f"wind_spec {spec!r}: {type(e).__name__}: {e}"
+                box["error"] = f"{self.name} {spec!r}: {type(e).__name__}: {e}"
 
         t0 = time.monotonic()
         builder = threading.Thread(target=build, name="furl_twin_wind_build", daemon=True)
@@ -85,7 +87,7 @@ class WindSwap:
         builder.join(self.time_s)
         if builder.is_alive():
             self.failed += 1
-            self.on_done(spec, None, f"wind_spec {spec!r}: building it took longer than the {self.time_s:g} s a live "
+            self.on_done(spec, None, f"{self.name} {spec!r}: building it took longer than the {self.time_s:g} s a live "
                                      "change may take (abandoned)")
         elif "error" in box:
             self.failed += 1
