@@ -44,12 +44,11 @@ class Envelope:
     def inside(self, data: np.ndarray) -> np.ndarray:
         """Per sample (and turbine) of outputs `data` (..., n, NOUT): True where every bound holds."""
         d = np.asarray(data)
-        ok = np.all(np.isfinite(d), axis=-1)
-        with np.errstate(invalid="ignore"):
-            ok &= (d[..., FURL] >= self.furl_lo) & (d[..., FURL] <= self.furl_hi)
-            ok &= np.abs(d[..., YAW_RATE]) <= MAX_YAW_RATE
-            ok &= np.abs(d[..., FURL_RATE]) <= MAX_FURL_RATE
-            ok &= np.abs(d[..., YAW]) <= MAX_YAW_RAD
+        furl = d[..., FURL]
+        ok = np.isfinite(d).all(axis=-1)  # comparisons with NaN are False, without a warning
+        ok &= (furl >= self.furl_lo) & (furl <= self.furl_hi)
+        ok &= (np.abs(d[..., YAW_RATE]) <= MAX_YAW_RATE) & (np.abs(d[..., FURL_RATE]) <= MAX_FURL_RATE)
+        ok &= np.abs(d[..., YAW]) <= MAX_YAW_RAD
         return ok
 
     def count_outside(self, data: np.ndarray) -> int:
