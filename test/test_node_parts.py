@@ -295,3 +295,27 @@ def test_nodes_use_no_private_rclpy_parameter_api():
     for path in sorted((ROOT / "furl_twin" / "ros").glob("*.py")):
         text = path.read_text()
         assert not [p for p in private if p in text], path.name
+
+
+def test_diagnostics_go_out_in_the_slack_before_the_next_tick():
+    clock = FakeClock(10.0)
+    d = Diagnostics(4, 100.0, 0.02, realtime=True, clock=clock)  # 2 ticks a period: 2 statuses a tick
+    sent = []
+
+    def send(i, stamp, t):
+        clock.t += 0.001  # each status costs 1 ms
+        sent.append(i)
+
+    d.queue(0, 0, 0.0, np.zeros(1))
+    assert [i for i, _, _ in d.pending] == [0, 2]
+    d.flush(clock.t + 0.0015, send)  # room for one (1.2 x the cost estimate) before the next tick
+    assert sent == [0] and len(d.pending) == 1
+    d.flush(clock.t + 0.0005, send)  # no room: kept for later
+    assert sent == [0]
+    for k in range(1, 6):  # more than two periods' worth (8) queued: the excess goes out regardless
+        d.queue(k, k, k / 100.0, np.zeros(1))
+    assert len(d.pending) == 11
+    d.flush(clock.t, send)
+    assert len(d.pending) == 8 and sent == [0, 2, 1, 3]
+    d.flush(None, send)  # no deadline (fast mode): all of them
+    assert not d.pending and len(sent) == 12

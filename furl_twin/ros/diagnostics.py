@@ -55,6 +55,8 @@ class Diagnostics:
         self.lockstep_timeouts = 0
         self.refused_changes = 0
         self.events: deque = deque(maxlen=4)  # [text, periods left]
+        self.pending: deque = deque()  # (turbine, stamp ns, sim time) of statuses due, not yet sent
+        self.cost = 1e-3  # s to send one status, a running estimate
 
     # ------------------------------------------------------------------ counting
     def tick(self) -> None:
@@ -80,6 +82,20 @@ class Diagnostics:
         if k % per == 0:
             self.roll(lateness)
         return range(k % per, self.n, per)
+
+    def queue(self, k: int, stamp_ns: int, t_sim: float, lateness: np.ndarray) -> None:
+        """Queue the statuses due at tick k (stamped stamp_ns, sim time t_sim)."""
+        self.pending.extend((i, stamp_ns, t_sim) for i in self.due(k, lateness))
+
+    def flush(self, before: float | None, send: Callable[[int, int, float], None]) -> None:
+        """`send(turbine, stamp, t)` the queued statuses; with `before` (clock s) only while one more
+        fits before it, unless the queue holds more than two periods' worth (then all go out)."""
+        while self.pending:
+            if before is not None and len(self.pending) <= 2 * self.n and before - self.clock() < 1.2 * self.cost:
+                return
+            t0 = self.clock()
+            send(*self.pending.popleft())
+            self.cost = 0.8 * self.cost + 0.2 * (self.clock() - t0)
 
     def roll(self, lateness: np.ndarray) -> None:
         """Close the period: keep its figures for the statuses, start a new one."""

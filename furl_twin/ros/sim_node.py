@@ -29,7 +29,6 @@ import os
 import sys
 import threading
 import time
-from collections import deque
 from typing import Any
 
 import numpy as np
@@ -154,8 +153,6 @@ class SimNode(Node):
         self.diag = Diagnostics(self.n, self.rate_hz, float(own["diagnostics_period_s"]),
                                 realtime=self.mode == "realtime", clock=time.monotonic)
         self.schedule: FixedRate | None = None
-        self._diag_pending: deque = deque()
-        self._diag_cost = 1e-3  # s per status, a running estimate
         self._paused = False
         self._fresh = True  # the state was (re)set: compute its loads before publishing
         self._out_row: np.ndarray | None = None  # (n, NOUT) state and loads at the current tick
@@ -410,8 +407,7 @@ class SimNode(Node):
         if self._sources is not None and self._pub_wind:
             self._publish_own_wind(stamp, wind)
         t = self._sim_time(k)
-        late = self.schedule.lateness.values() if self.schedule is not None else np.zeros(1)
-        self._diag_pending.extend((i, stamp, t) for i in self.diag.due(k, late))
+        self.diag.queue(k, stamp, t, self.schedule.lateness.values() if self.schedule is not None else np.zeros(1))
         if n_steps is not None and k >= n_steps:
             return False
         self._step(wind)
@@ -519,17 +515,11 @@ class SimNode(Node):
 
     # ================================================================= diagnostics
     def _flush_diagnostics(self, before: float | None) -> None:
-        """Publish queued statuses; with `before` (monotonic) only while one more fits before it,
-        unless the queue holds more than two periods' worth (then they go out regardless)."""
-        while self._diag_pending:
-            if before is not None and len(self._diag_pending) <= 2 * self.n:
-                if before - time.monotonic() < 1.2 * self._diag_cost:
-                    return
-            t0 = time.monotonic()
+        """Publish queued statuses (in real time: in the slack before `before`, monotonic s)."""
+        def send(i: int, stamp: int, t: float) -> None:
             with self._cond:
-                i, stamp, t = self._diag_pending.popleft()
                 self._publish_diagnostic(i, stamp, t)
-            self._diag_cost = 0.8 * self._diag_cost + 0.2 * (time.monotonic() - t0)
+        self.diag.flush(before, send)
 
     def _publish_diagnostic(self, i: int, stamp_ns: int, t_sim: float) -> None:
         """Publish turbine i's status (lock held)."""
