@@ -87,6 +87,13 @@ def test_live_parameter_storm_keeps_up_alive_physical_and_on_rate(tmp_path):
     proc = Proc(["up", "--wind", "sine:10,3,50", "--rate", str(RATE)], env, tmp_path / "up.log")
     try:
         assert probe.wait_until(lambda: len(js) > 100, timeout=60), proc.output()[-3000:]
+        named = [(SIM, {"": 1.0}, "not declared"), (SIM, {"yaw_viscous": 25000.0}, "physics step"),
+                 (SIM, {"furl_viscous": 1e5}, "physics step"), (SIM, {"MT": 1e300}, "range"),
+                 (SIM, {"wind_spec": "turbulent:10,0.15,dt=1e-9"}, "MiB"),
+                 (WIND, {"spec": "turbulent:10,0.15,window=1e9"}, "MiB")]
+        for node, params, word in named:  # the hostile calls on the shipped turbine, first
+            (r,) = probe.set_parameters(node, params)
+            assert not r.successful and word in r.reason, (params, r.reason)
         rng = random.Random(20261217)
         taken = refused = 0
         reasons: dict[str, str] = {}

@@ -23,7 +23,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.parameter import Parameter
 
 from furl_twin import schema
-from furl_twin.errors import ConfigError
+from furl_twin.errors import ConfigError, ParameterError
 
 _BIG = sys.float_info.max
 
@@ -236,3 +236,24 @@ def revert(node, name: str, refused: Any, keep: Any, wait_s: float = 2.0) -> Non
     while node.get_parameter(name).value != refused and time.monotonic() < deadline:
         time.sleep(0.005)
     node.set_parameters([Parameter(name, value=keep)])
+
+
+def check_declared(node, params) -> None:
+    """Refuse (ParameterError) a set request naming a parameter the node does not have: rclpy lets
+    an empty name through (its undeclared-name check tests the names' truth), and would declare it."""
+    for p in params:
+        if not p.name.strip() or not node.has_parameter(p.name):
+            raise ParameterError(f"parameter {p.name!r}: not declared on {node.get_name()} (an empty or unknown name)")
+
+
+def declared_only(node):
+    """An on-set callback for a node with no live parameters of its own: refuses undeclared names."""
+    from rcl_interfaces.msg import SetParametersResult
+
+    def callback(params) -> SetParametersResult:
+        try:
+            check_declared(node, params)
+        except ParameterError as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        return SetParametersResult(successful=True)
+    return callback

@@ -113,6 +113,7 @@ class RecorderNode(Node):
                          **RP.NODE_OPTIONS)
         own = RP.declare_own(self, NODE_PARAMS)
         RP.check_unknown(self)
+        self.add_on_set_parameters_callback(RP.declared_only(self))
         topics = [t for t in own["topics"] if t]
         for t in topics:
             if not t.startswith("/"):

@@ -562,6 +562,7 @@ class SimNode(Node):
         """Live changes: turbine values through `Twin.set_params` (the offline rule, all or none), a
         new wind source through WindSwap (answered now, built off this callback)."""
         try:
+            RP.check_declared(self, params)
             changes = RP.changes_of(params, self.turbine_names)
             own = {p.name: p.value for p in params if p.name in NODE_PARAMS}
             spec = own.get("wind_spec", self.wind_spec)

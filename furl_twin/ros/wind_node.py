@@ -127,6 +127,10 @@ class WindNode(Node):
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         """A new `spec`: answered now, built off this callback by WindSwap (refused: the old source stays)."""
+        try:
+            RP.check_declared(self, params)
+        except FurlTwinError as e:
+            return SetParametersResult(successful=False, reason=str(e))
         for p in params:
             if p.name == "spec" and p.value != self.spec:
                 try:
