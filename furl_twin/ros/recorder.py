@@ -265,6 +265,8 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         """Finish the bag (summary, footer, metadata.yaml); later messages are dropped."""
+        if getattr(self, "writer", None) is None:
+            return  # a node whose bag could not be opened (rclpy destroys it at shutdown): nothing to finish
         with self._lock:
             if self._closed:
                 return
