@@ -319,3 +319,22 @@ def test_diagnostics_go_out_in_the_slack_before_the_next_tick():
     assert len(d.pending) == 8 and sent == [0, 2, 1, 3]
     d.flush(None, send)  # no deadline (fast mode): all of them
     assert not d.pending and len(sent) == 12
+
+
+def test_lockstep_waits_for_the_stamp_re_announcing_and_times_out():
+    clock = FakeClock(0.0)
+    h = WindHold(1, max_age_s=1.0)
+    announced = []
+
+    def wait(seconds):  # the sample for stamp 50 arrives at t = 0.12 s
+        clock.t += seconds
+        if clock.t >= 0.12 and not h.has(50):
+            h.offer(0, 6.0, 0.0, 0.0, now=clock.t, stamp_ns=50)
+
+    kw = dict(timeout_s=1.0, retry_s=0.05, clock=clock, stopped=lambda: False, announce=lambda: announced.append(clock.t))
+    assert h.await_stamp(50, wait, **kw)
+    assert h.held()[0, 0] == 6.0 and announced == pytest.approx([0.05, 0.10])
+    clock.t = 10.0
+    assert not h.await_stamp(60, lambda s: setattr(clock, "t", clock.t + s), **kw)  # never comes
+    assert clock.t == pytest.approx(11.0) and h.held()[0, 0] == 6.0  # the last wind is held
+    assert not h.await_stamp(70, wait, **{**kw, "stopped": lambda: True})

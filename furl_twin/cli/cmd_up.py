@@ -155,6 +155,7 @@ def run(args) -> int:
             "lateness_p99_ms": st["lateness_p99_ms"], "tick_work_p99_ms": st["work_p99_ms"],
             "tick_work_max_ms": st["work_max_ms"], "integrator_faults": st["faults"],
             "lockstep_timeouts": st["lockstep_timeouts"], "first_publish_s": st["first_publish_s"],
+            "envelope_rollbacks": st["envelope_rollbacks"], "refused_changes": st["refused_changes"],
             "cpu_s": cpu, "cpu_percent_per_turbine": 100.0 * cpu / wall / sim.n if wall > 0 else math.nan,
             "max_rss_mb": r1.ru_maxrss / 1024.0,
         })

@@ -326,22 +326,12 @@ class SimNode(Node):
         return self.hold.held()
 
     def _await_lockstep(self, k: int) -> None:
-        """Wait until every turbine has its /wind sample stamped t_k; re-announce the tick if slow."""
+        """Hold every turbine's /wind sample stamped t_k, re-announcing the tick if slow (lock held)."""
         stamp = self._stamp_ns(k)
-        deadline = time.monotonic() + self.lockstep_timeout_s
-        retry = time.monotonic() + LOCKSTEP_RETRY_S
-        while not self._stop.is_set():
-            if self.hold.has(stamp):
-                self.hold.take(stamp)
-                return
-            now = time.monotonic()
-            if now >= deadline:
-                self.diag.lockstep_timeouts += 1
-                return
-            if now >= retry:
-                self._publish_clock(stamp)
-                retry = now + LOCKSTEP_RETRY_S
-            self._cond.wait(timeout=min(deadline, retry) - now)
+        if not self.hold.await_stamp(stamp, self._cond.wait, timeout_s=self.lockstep_timeout_s,
+                                     retry_s=LOCKSTEP_RETRY_S, clock=time.monotonic, stopped=self._stop.is_set,
+                                     announce=lambda: self._publish_clock(stamp)) and not self._stop.is_set():
+            self.diag.lockstep_timeouts += 1
 
     # ================================================================= stepping
     def _run(self) -> None:

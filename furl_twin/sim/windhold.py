@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -71,6 +72,28 @@ class WindHold:
         """Hold the samples stamped `stamp_ns` (after `has`)."""
         for w in self.winds:
             w.xy = w.samples[stamp_ns]
+
+    def await_stamp(self, stamp_ns: int, wait: Callable[[float], object], *, timeout_s: float, retry_s: float,
+                    clock: Callable[[], float], stopped: Callable[[], bool], announce: Callable[[], None]) -> bool:
+        """Wait until every turbine has its sample stamped `stamp_ns`, then hold it (lockstep).
+
+        `wait(seconds)` blocks until a sample may have come (a Condition's wait, its lock held);
+        `announce()` runs every `retry_s` meanwhile (the sim re-publishes the tick's /clock). False
+        after `timeout_s` on `clock` (the last wind stays held) or once `stopped()`."""
+        deadline = clock() + timeout_s
+        retry = clock() + retry_s
+        while not stopped():
+            if self.has(stamp_ns):
+                self.take(stamp_ns)
+                return True
+            now = clock()
+            if now >= deadline:
+                return False
+            if now >= retry:
+                announce()
+                retry = now + retry_s
+            wait(min(deadline, retry) - now)
+        return False
 
     def held(self) -> np.ndarray:
         """(n, 3) wind to hold now."""
