@@ -144,3 +144,38 @@ def test_live_parameter_storm_keeps_up_alive_physical_and_on_rate(tmp_path):
         code = proc.stop()
         probe.close()
     assert code == 0, proc.output()[-3000:]
+
+
+def test_wind_node_live_spec_swaps_refuses_and_reverts(tmp_path):
+    """The wind node alone (its own timer): a live `spec` is built off the callback; over the budget
+    it is refused at once; a failed build keeps the old source, reverts and says so on diagnostics."""
+    from geometry_msgs.msg import Vector3Stamped
+
+    env = isolated_env(tmp_path, pick_domain_id())
+    apply_env(env)
+    probe = Probe("furl_twin_wind_probe")
+    wind = probe.collect(Vector3Stamped, "/wind")
+    diag = probe.collect(DiagnosticArray, "/diagnostics")
+    proc = Proc(["wind", "--wind", "constant:5", "--rate", "50"], env, tmp_path / "wind.log")
+    try:
+        assert probe.wait_until(lambda: len(wind) > 5, timeout=60), proc.output()[-3000:]
+        (r,) = probe.set_parameters(WIND, {"spec": "constant:7"})
+        assert r.successful, r.reason
+        assert probe.wait_until(lambda: abs(wind[-1][1].vector.x - 7.0) < 1e-9, timeout=5)
+        (r,) = probe.set_parameters(WIND, {"spec": "turbulent:10,0.15,dt=1e-9"})
+        assert not r.successful and "MiB" in r.reason, r.reason
+        (r,) = probe.set_parameters(WIND, {"": "x"})
+        assert not r.successful and "not declared" in r.reason
+        (r,) = probe.set_parameters(WIND, {"spec": "log:/nonexistent/wind.csv"})
+        assert r.successful, r.reason
+        assert probe.wait_until(lambda: probe.get_parameters(WIND, ["spec"]) == ["constant:7"], timeout=5)
+        assert probe.wait_until(lambda: len(diag) > 0, timeout=5)
+        st = diag[-1][1].status[0]
+        assert st.level[0] == 1 and "refused live change" in st.message and "/nonexistent/wind.csv" in st.message
+        n = len(wind)
+        assert probe.wait_until(lambda: len(wind) > n + 10, timeout=5)
+        assert abs(wind[-1][1].vector.x - 7.0) < 1e-9  # the old source runs on
+    finally:
+        code = proc.stop()
+        probe.close()
+    assert code == 0, proc.output()[-3000:]
