@@ -10,7 +10,8 @@ time: the publisher's source timestamp.
 Durability: the open chunk is flushed to the OS every `flush_period_s` (and by the writer itself
 as messages arrive), so a recorder killed by SIGKILL loses at most that last period (read the file
 with `open_bag` or repair it with `furl-twin`'s bag recovery). SIGINT/SIGTERM close the file
-completely. Split by size (`split_size_mb`) or duration (`split_duration_s`) needs a bag directory
+completely. A write that fails (disk full, read-only folder, file size limit) stops recording
+with one line (`failed`; exit 2), and what was written before stays readable. Split by size (`split_size_mb`) or duration (`split_duration_s`) needs a bag directory
 path; an existing path is never overwritten.
 
 Default topics (parameter `topics` empty): all of the twin's, in the root namespace or any fleet
@@ -25,7 +26,6 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -44,25 +44,21 @@ INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unse
 _OPEN: list = []  # recorders of this process whose bag is not closed yet
 
 
-def _d(kind, text, lo=None, hi=None) -> ParameterDescriptor:
-    d = ParameterDescriptor(type=kind, description=text, read_only=True)
-    if lo is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-    return d
+def _p(name, default, text, **kw):
+    return RP.node_field(NODE_NAME, name, default, text, **kw)
 
 
-_D, _S, _SA = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_STRING_ARRAY
-NODE_PARAMS = {
-    "path": ("", _d(_S, "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
-                        "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder")),
-    "topics": ([""], _d(_SA, "Topics to record; empty: all of the twin's (any fleet namespace) and /clock")),
-    "split_size_mb": (0.0, _d(_D, "Start a new file after this many MB (0: never; needs a directory path)", 0.0, 1e7)),
-    "split_duration_s": (0.0, _d(_D, "Start a new file after this much time (0: never; needs a directory path) [s]",
-                                 0.0, 1e9)),
-    "flush_period_s": (0.5, _d(_D, "Hand the open chunk to the OS at least this often [s]", 0.01, 1.0)),
-    "discovery_period_s": (0.5, _d(_D, "How often to look for new topics on the graph [s]", 0.01, 60.0)),
-    "compression": ("zstd", _d(_S, "Chunk compression: zstd or none")),
-}
+NODE_PARAMS = {f.name: f for f in (
+    _p("path", "", "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
+                   "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder"),
+    _p("topics", [""], "Topics to record; empty: all of the twin's (any fleet namespace) and /clock"),
+    _p("split_size_mb", 0.0, "Start a new file after this many MB (0: never; needs a directory path)", lo=0.0, hi=1e7),
+    _p("split_duration_s", 0.0, "Start a new file after this much time (0: never; needs a directory path)", unit="s",
+       lo=0.0, hi=1e9),
+    _p("flush_period_s", 0.5, "Hand the open chunk to the OS at least this often", unit="s", lo=0.01, hi=1.0),
+    _p("discovery_period_s", 0.5, "How often to look for new topics on the graph", unit="s", lo=0.01, hi=60.0),
+    _p("compression", "zstd", "Chunk compression: zstd or none"),
+)}
 
 
 def default_bag_path() -> Path:
@@ -114,9 +110,11 @@ class RecorderNode(Node):
                  parameter_overrides: list | None = None, context=None, local_topics=None):
         """`local_topics`: topics published in this process and recorded through `record_local`
         (never subscribed)."""
-        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides)
+        super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides,
+                         **RP.NODE_OPTIONS)
         own = RP.declare_own(self, NODE_PARAMS)
         RP.check_unknown(self)
+        self.add_on_set_parameters_callback(RP.declared_only(self))
         topics = [t for t in own["topics"] if t]
         for t in topics:
             if not t.startswith("/"):
@@ -129,6 +127,7 @@ class RecorderNode(Node):
         split_s = own["split_duration_s"] or None
         self._lock = threading.Lock()
         self._closed = False
+        self.failed: str | None = None  # why recording stopped early (a write failed)
         self.counts: dict[str, int] = {}
         signals.hold()  # from here a stop signal lets start-up finish, and the clean-up closes the bag
         try:
@@ -163,11 +162,15 @@ class RecorderNode(Node):
         with self._lock:
             if self._closed:
                 return
-            if topic not in self.counts:
-                self.writer.add_topic(topic, outlet.msgtype, [profile_of(outlet.qos)])
-                self.counts[topic] = 0
-                self._local.add(topic)
-            self.writer.write_raw(topic, data, time_ns, time_ns)
+            try:
+                if topic not in self.counts:
+                    self.writer.add_topic(topic, outlet.msgtype, [profile_of(outlet.qos)])
+                    self.counts[topic] = 0
+                    self._local.add(topic)
+                self.writer.write_raw(topic, data, time_ns, time_ns)
+            except BagError as e:
+                self._fail(e)
+                return
             self.counts[topic] += 1
             self._dirty = True
 
@@ -211,7 +214,11 @@ class RecorderNode(Node):
             with self._lock:
                 if self._closed:
                     return
-                self.writer.write_raw(topic, data, log, info["source_timestamp"])
+                try:
+                    self.writer.write_raw(topic, data, log, info["source_timestamp"])
+                except BagError as e:
+                    self._fail(e)
+                    return
                 self.counts[topic] += 1
                 self._dirty = True
         return cb
@@ -219,8 +226,29 @@ class RecorderNode(Node):
     def _flush(self) -> None:
         with self._lock:
             if self._dirty and not self._closed:
-                self.writer.flush()
+                try:
+                    self.writer.flush()
+                except BagError as e:
+                    self._fail(e)
+                    return
                 self._dirty = False
+
+    def _fail(self, e: BagError) -> None:
+        """A write failed (disk full, read-only folder, file size limit): stop recording and keep what
+        was written (the chunks flushed before stay readable; the bag is finished if the disk still
+        lets it); `failed` says so in one line, which ends `furl-twin up`/`record` with exit 2 (lock held)."""
+        self.failed = (f"recording stopped: {e}; the {sum(self.counts.values())} messages recorded before are in "
+                       f"{self.path} (read it as it is, or repair it with `furl-twin bag recover`)")
+        self._closed = True
+        if self in _OPEN:
+            _OPEN.remove(self)
+        try:
+            self.writer.close()
+        except (BagError, OSError):  # the writer's abandon() may meet the same error closing the file
+            pass  # the disk refuses the summary too: the bag stays cut short, readable up to its last chunk
+        finally:
+            signals.release()
+        self.get_logger().error(self.failed)
 
     def status(self) -> dict:
         """Messages recorded per topic, and where."""
@@ -238,6 +266,8 @@ class RecorderNode(Node):
 
     def close(self) -> None:
         """Finish the bag (summary, footer, metadata.yaml); later messages are dropped."""
+        if getattr(self, "writer", None) is None:
+            return  # a node whose bag could not be opened (rclpy destroys it at shutdown): nothing to finish
         with self._lock:
             if self._closed:
                 return
