@@ -156,6 +156,8 @@ def run(args) -> int:
         print(f"  final: yaw {f['yaw_deg']:.2f} deg, furl {f['furl_deg']:.2f} deg, yaw error {f['yaw_error_deg']:.2f} deg,"
               f" wind {f['wind_speed_mps']:.2f} m/s")
         print(f"  max furl {s['max_furl_deg']:.2f} deg, max |yaw error| {s['max_abs_yaw_error_deg']:.2f} deg")
+        if s.get("envelope_violations"):
+            print(f"  outside the physical envelope: {s['envelope_violations']} sample(s) (docs/reliability.md)")
         if report is not None:
             print(f"  wind log: {report.summary()}")
         if "wind_start" in s:
