@@ -83,8 +83,10 @@ def bomb(request, tmp_path_factory):
 
 
 def _rss_of(code: str) -> tuple[int, str]:
-    """Run code in a fresh interpreter; (peak RSS MB, its stderr)."""
-    wrapper = code + "\nimport resource, sys\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024, file=sys.stdout)\n"
+    """Run code in a fresh interpreter; (peak RSS MB, its stderr). The peak is the process's own
+    VmHWM: getrusage's ru_maxrss keeps the forking parent's peak across exec (Linux)."""
+    wrapper = code + ("\nimport sys\nhwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM:')][0]"
+                      "\nprint(int(hwm.split()[1]) // 1024, file=sys.stdout)\n")
     r = subprocess.run([sys.executable, "-c", wrapper], capture_output=True, text=True, timeout=120,
                        env={**os.environ, "PYTHONPATH": str(ROOT)})
     return int(r.stdout.strip().splitlines()[-1]), r.stderr
