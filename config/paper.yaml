@@ -10,6 +10,7 @@ furl_twin_sim:
     # --- turbine
     name: paper
     J_gy: 4.0          # [kg m^2] not given; 3-blade 1.1 m rotor (~2.5 kg m^2 about the yaw axis at L4 = 0.22 m) + nacelle. Does not change steady states.
+    hub_height: 18.0   # [m] not given; a small turbine on an 18 m mast (the IEC gust and Kaimal turbulence scale: gust:/turbulent: hub=)
     # --- geometry (paper Table 3; signs restored as in MODEL_NOTES.md)
     parametrization: paper
     L1: -0.11          # [m] furl axis on the rotor's side of the yaw axis

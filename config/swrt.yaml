@@ -8,6 +8,7 @@ furl_twin_sim:
     # --- turbine
     name: swrt  # from the .fst name SWRT_YFree_VS_EDG01.fst
     J_gy: 149.6976  # [kg·m²] NacYIner 39.81 + hub 40.25 (HubMass at apex+HubCM, HubIner·sin²tilt) + blades 69.63 (3×10.85 kg at the apex, rotor inertia about the tilted shaft); tail excluded
+    hub_height: 34.61888  # [m] TowerHt + rotor apex z = 34 + 0.61888 (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     # --- geometry
     parametrization: points  # OpenFAST points and axes in the nacelle frame
     dL4: 0.0  # [m] aerodynamic centre at the apex (no precone: the rotor plane passes through it)

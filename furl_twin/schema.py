@@ -82,6 +82,8 @@ FIELDS: tuple[Field, ...] = (
     # --- turbine -----------------------------------------------------------------------------
     _f("name", "turbine", "-", "Short name of the turbine.", "turbine", kind="str", live=False),
     _f("J_gy", "turbine", "kg·m²", "Inertia of the turbine (nacelle, generator, rotor) about the yaw axis.", lo=1e-3, hi=1e5),
+    _f("hub_height", "turbine", "m", "Rotor centre height above the ground (OpenFAST TowerHt + the apex height): the default `hub=` of the gust: and turbulent: winds (IEC turbulence scale) in run, up and sim.",
+       18.0, lo=0.5, hi=200.0, live=False),
     # --- geometry ----------------------------------------------------------------------------
     _f("parametrization", "geometry", "-", "How the geometry is given: the paper's lengths and angles, or points and axes in the nacelle frame (OpenFAST style).",
        "paper", kind="choice", choices=("paper", "points"), live=False),

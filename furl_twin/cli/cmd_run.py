@@ -107,7 +107,7 @@ def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str, s
 
 def run(args) -> int:
     from furl_twin.io.config import load_config
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
     from furl_twin.sim import kernels
     from furl_twin.sim.runner import run as run_twin
     from furl_twin.sim.twin import Twin
@@ -116,7 +116,8 @@ def run(args) -> int:
         print(f"furl-twin run: {kernels.COMPILE_NOTICE} ...", file=sys.stderr, flush=True)
     serve = common.rerun_serve_options(args) if args.rerun == "serve" else None
     spec = load_config(args.config)
-    wind = parse_wind_spec(args.wind, duration_s=args.duration, t_from=args.t_from, t_to=args.t_to)
+    wind = parse_wind_spec(args.wind, duration_s=args.duration, t_from=args.t_from, t_to=args.t_to,
+                           turbine=turbine_defaults(spec.values))
     twin = Twin(spec)
     r = run_twin(twin, wind, args.duration, rate_hz=args.rate)
     s = r.summary()

@@ -44,6 +44,8 @@ def build(args):
     """The nodes of the graph for these arguments (sim first)."""
     from rclpy.parameter import Parameter
 
+    from furl_twin.io.wind_spec import turbine_defaults
+    from furl_twin.ros import params as RP
     from furl_twin.ros.recorder import RecorderNode
     from furl_twin.ros.sim_node import SimNode
     from furl_twin.ros.wind_node import WindNode
@@ -58,6 +60,8 @@ def build(args):
         sim_ov.append(Parameter("duration_s", value=float(args.duration)))
     wind_ov = [Parameter("spec", value=args.wind), Parameter("rate_hz", value=float(args.rate)),
                Parameter("fleet", value=fleet), Parameter("fleet_offset_s", value=offset)]
+    config = str(Path(args.config).expanduser().resolve()) if args.config else ""
+    wind_ov += [Parameter(key, value=value) for key, value in turbine_defaults(RP.initial_values(config, {})[0]).items()]
     for name, value in (("from", getattr(args, "t_from", None)), ("to", getattr(args, "t_to", None))):
         if value is not None:
             wind_ov.append(Parameter(name, value=str(value)))

@@ -399,6 +399,8 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
     c["rotor_x"] = f"rotor apex: OverHang·cos(ShftTilt) = {overhang:g}·cos({ed.num('ShftTilt'):g}°) ({edn})"
     c["rotor_y"] = f"rotor apex: Yaw2Shft ({fun})"
     c["rotor_z"] = f"rotor apex: Twr2Shft + OverHang·sin(ShftTilt) = {twr2shft:g} + {overhang:g}·sin({ed.num('ShftTilt'):g}°) ({edn})"
+    v["hub_height"] = _fmt(ed.num("TowerHt") + apex[2])
+    c["hub_height"] = f"TowerHt + rotor apex z = {ed.num('TowerHt'):g} + {_fmt(apex[2]):g} ({edn})"
     v["shaft_tilt_deg"] = ed.num("ShftTilt")
     c["shaft_tilt_deg"] = f"ShftTilt ({edn}); < 0 lifts the upwind end"
     v["dL4"] = 0.0

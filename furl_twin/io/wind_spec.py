@@ -345,6 +345,12 @@ def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
 _COL = 39  # the help's second column
 
 
+def turbine_options(key: str, kinds: Mapping[str, WindKind] | None = None) -> str:
+    """The spec options whose default is this TURBINE_KEYS value, e.g. 'gust: hub=, turbulent: hub='."""
+    kinds = KINDS if kinds is None else kinds
+    return ", ".join(f"{k.name}: {a.name}=" for k in kinds.values() for a in k.args() if a.turbine == key)
+
+
 def spec_help(kinds: Mapping[str, WindKind] | None = None) -> str:
     """The `--wind` help of every command: each kind's usage, help line and option defaults."""
     kinds = KINDS if kinds is None else kinds

@@ -255,9 +255,10 @@ class SimNode(Node):
 
     # ================================================================= wind
     def _make_sources(self, spec: str) -> list:
-        from furl_twin.io.wind_spec import parse_wind_spec
+        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
 
-        base = parse_wind_spec(spec, duration_s=self.duration_s or None, variant_offset_s=self.fleet_offset_s)
+        base = parse_wind_spec(spec, duration_s=self.duration_s or None, variant_offset_s=self.fleet_offset_s,
+                               turbine=turbine_defaults(self.twin.values[0]))
         return [base.variant(i) for i in range(self.n)]
 
     def _wind_built(self, spec: str, sources, reason: str | None) -> None:

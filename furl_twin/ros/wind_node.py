@@ -3,7 +3,8 @@
 z is the source's vertical wind (`WindSource.velocity3`: a log's vertical column, else 0).
 
 Parameters: `spec` (any WIND SPEC of the CLI, a log's options in its `?key=value&...` query),
-`from` / `to` (a log's window, strings: seconds or time stamps, as the CLI's --from/--to), `rate_hz`, `loop` (repeat a source of finite
+`rotor_diameter_m` / `hub_height_m` (the turbine's, for a gust's and a turbulence's defaults; `up` sets
+them from the config), `from` / `to` (a log's window, strings: seconds or time stamps, as the CLI's --from/--to), `rate_hz`, `loop` (repeat a source of finite
 length, e.g. a log, instead of holding its last value), `time_offset_s` (the source is read at
 t + time_offset_s), `fleet` / `fleet_offset_s` (/turbine_001/wind ... from `WindSource.variant(i)`).
 `spec` may change live: the new source is built off the parameter callback within a memory and
@@ -30,6 +31,7 @@ from rosgraph_msgs.msg import Clock
 
 from furl_twin.errors import FurlTwinError, ParameterError
 from furl_twin.io.bag import layout
+from furl_twin.io.wind_spec import SPEC_SUMMARY, TURBINE_KEYS, turbine_options
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.ros.sim_node import fleet_namespace
@@ -44,8 +46,7 @@ def _p(name, default, text, **kw):
 
 
 NODE_PARAMS = {f.name: f for f in (
-    _p("spec", "sine:10,3,50", "WIND SPEC: constant:V[,DIR] sine:V0,DV,T ramp:... updown:... gust:V "
-                               "turbulent:V,TI[,SEED] log:PATH (a live change is built off the callback within a budget)",
+    _p("spec", "sine:10,3,50", SPEC_SUMMARY + " (furl-twin run --help; a live change is built off the callback within a budget)",
        live=True),
     _p("from", "", "Start of a log: wind (seconds on its time axis or a time stamp); empty: its start"),
     _p("to", "", "End of a log: wind (seconds on its time axis or a time stamp); empty: its end"),
@@ -55,6 +56,8 @@ NODE_PARAMS = {f.name: f for f in (
     _p("fleet", 1, "Publish /turbine_001/wind ... for this many turbines (1: just /wind)", lo=1, hi=999),
     _p("fleet_offset_s", 0.0, "Turbine i reads the spec shifted by i times this (turbulent: own realisation)",
        unit="s", lo=-1e6, hi=1e6),
+    *(_p(key, default, f"The turbine's {text}: the default of {turbine_options(key)}",
+         unit=unit, lo=0.01, hi=1000.0) for key, (unit, default, text) in TURBINE_KEYS.items()),
     _p("wait_subscribers", 0, "Without use_sim_time: publish only once every wind topic has this many subscribers "
                               "(the source's time starts then)", lo=0, hi=1000),
 )}
@@ -80,6 +83,7 @@ class WindNode(Node):
         self.time_offset_s = float(own["time_offset_s"])
         self.n = int(own["fleet"])
         self.wait_subscribers = int(own["wait_subscribers"])
+        self._turbine = {key: float(own[key]) for key in TURBINE_KEYS}
         self._waiting = self.wait_subscribers > 0
         self.first_stamp: int | None = None
         self.last_stamp: int | None = None
@@ -124,7 +128,7 @@ class WindNode(Node):
         """(base source, one per turbine) of a spec."""
         from furl_twin.io.wind_spec import parse_wind_spec
 
-        base = parse_wind_spec(spec, variant_offset_s=self.fleet_offset_s, **self._window)
+        base = parse_wind_spec(spec, variant_offset_s=self.fleet_offset_s, turbine=self._turbine, **self._window)
         return base, [base.variant(i) for i in range(self.n)]
 
     def _on_set_parameters(self, params) -> SetParametersResult:
