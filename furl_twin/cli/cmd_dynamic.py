@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from furl_twin.cli._analysis_args import add_out_json, out_dir
-from furl_twin.cli.common import add_config, finite_float, fmt, positive_int, print_json
+from furl_twin.cli.common import add_config, add_wind, finite_float, fmt, positive_int, print_json
 
 NAME = "dynamic"
 ORDER = 32
@@ -31,7 +31,7 @@ def add_arguments(p) -> None:
     p.add_argument("--dv", default="1:3.5:0.5", metavar="LIST", help="amplitudes, a,b,c or start:stop:step (default 1:3.5:0.5)")
     p.add_argument("--period", type=finite_float("--period", 0.0, 3600.0, lo_open=True), default=50.0, metavar="S",
                    help="period of the sine (default 50 s)")
-    p.add_argument("--wind", metavar="SPEC", help="instead of the sine study: statistics in this wind spec")
+    add_wind(p, None, lead="instead of the sine study: statistics in this wind spec")
     p.add_argument("--duration", type=finite_float("--duration", 0.0, 1e6, lo_open=True), default=None, metavar="S",
                    help="simulated time (default: 3 periods; with --wind 600 s or the log's length)")
     p.add_argument("--seeds", type=positive_int("--seeds"), default=1, metavar="N",
@@ -60,9 +60,9 @@ def run(args) -> int:
         spec = load_config(args.config, **changes)
     odir = out_dir(args.out)
     if args.wind:
-        from furl_twin.io.wind_spec import parse_wind_spec
+        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
 
-        src = parse_wind_spec(args.wind, duration_s=args.duration, variant_offset_s=0.0)
+        src = parse_wind_spec(args.wind, duration_s=args.duration, variant_offset_s=0.0, turbine=turbine_defaults(spec.values))
         duration = args.duration or (src.duration if src.duration else 600.0)
         with interruptible() as stop, bar("dynamic (wind)", not args.no_progress) as progress:
             res = D.wind_study(spec, src, duration, args.seeds, args.threshold_deg, args.rate,

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from furl_twin.cli.common import add_config, positive_float
+from furl_twin.cli.common import add_config, add_wind, positive_float
 
 NAME = "sim"
 ORDER = 40
@@ -31,7 +31,7 @@ def ros_argv(prog: str, args) -> list[str]:
 
 def add_arguments(p) -> None:
     add_config(p)
-    p.add_argument("--wind", metavar="SPEC", help="make the wind itself from this WIND SPEC (default: listen to /wind)")
+    add_wind(p, None, lead="make the wind itself from this WIND SPEC (default: listen to /wind)")
     p.add_argument("--rate", type=positive_float("--rate"), metavar="HZ", help="step and publish rate (default 100 Hz)")
     p.add_argument("--fast", action="store_true", help="as fast as possible, publishing /clock (default: real time)")
     p.add_argument("--duration", type=positive_float("--duration"), metavar="SECONDS",
