@@ -123,6 +123,9 @@ def test_gust_defaults_follow_the_turbine():
     paper = turbine_defaults(load_config(REPO / "config" / "paper.yaml").values)
     assert paper == {"rotor_diameter_m": 2.2, "hub_height_m": 18.0}  # the former constants: same bits
     assert _sha(parse_wind_spec("gust:12", turbine=paper).velocity(T)) == RECORD["accepted"]["gust:12"]["velocity_sha256"]
+    for spec in ("gust:12,200", "turbulent:10,0.15,3"):
+        src = parse_wind_spec(spec, turbine=paper, variant_offset_s=3.0)
+        assert _sha(src.velocity(T)) == RECORD["accepted"][spec]["velocity_sha256"], spec
     swrt = turbine_defaults(load_config(REPO / "config" / "swrt.yaml").values)
     assert swrt == {"rotor_diameter_m": 5.8, "hub_height_m": 34.61888}
     g = parse_wind_spec("gust:12", turbine=swrt)
