@@ -38,7 +38,6 @@ def test_ends_and_motoring():
     assert gen_table.outputs(45.0, s, t, e)[0] == pytest.approx(-4.0)  # held above the last point
     q, pw = gen_table.outputs(30.0, s, t, e)
     assert pw == pytest.approx(q * 30.0 / 0.8)  # motoring draws more than the shaft power
-    assert gen_none.outputs(25.0, *gen_none.NoGeneratorParams().arrays()) == (0.0, 0.0)
     assert gen_table.NAME == "table" and gen_none.NAME == "none"
 
 

@@ -1,6 +1,7 @@
 """Frames and signs (furl_twin/model/frames.py) and the geometry parametrizations."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -43,10 +44,29 @@ def test_geometry_refuses_impossible_axes():
 
 
 def test_registry_names_are_the_schema_choices():
-    for kind, fld in (("rotor", "rotor_model"), ("wake", "wake_model"), ("generator", "generator_model")):
-        assert set(registry.REGISTRY[kind]) == set(schema.BY_NAME[fld].choices) == set(registry.CODES[kind])
-        for name, mod in registry.REGISTRY[kind].items():
-            assert mod.NAME == name
-            assert all(f in schema.BY_NAME for f in mod.FIELDS)
+    for choice in ("rotor_model", "rotor_aero", "blade_flap", "wake_model", "generator_model"):
+        assert choice in registry.MODEL_FIELDS
+        assert set(registry.BY_CHOICE[choice]) == set(schema.BY_NAME[choice].choices)
+        for name, comp in registry.BY_CHOICE[choice].items():
+            assert comp.name == name and comp.choice == choice
+            assert all(f in schema.BY_NAME for f in comp.fields)
     with pytest.raises(ConfigError, match="unknown"):
-        registry.component("rotor", "magic")
+        registry.component("rotor_model", "magic")
+
+
+def test_params_pack_takes_the_registry_codes():
+    from furl_twin.io.config import load_config
+    from furl_twin.model import params as P
+
+    spec = load_config("config/swrt.yaml")
+    row = P.pack(spec.values, geometry.from_values(spec.values), 0.01)
+    for choice, slot in P.MODEL_SLOTS.items():
+        assert row[slot] == registry.code(choice, spec.values[choice])
+    assert registry.code("rotor_model", "free_speed") == 1 and registry.code("blade_flap", "spring_hinge") == 1
+
+
+def test_a_schema_choice_without_a_registered_model_is_refused(monkeypatch):
+    f = schema.BY_NAME["wake_model"]
+    monkeypatch.setitem(schema.BY_NAME, "wake_model", dataclasses.replace(f, choices=f.choices + ("toy",)))
+    with pytest.raises(ConfigError, match="wake_model: schema choices"):
+        registry.check_schema()

@@ -1,7 +1,8 @@
 """Layout of the per-turbine parameter vector the numba kernel reads.
 
 `pack(values, geometry, dt)` turns validated config values (furl_twin.schema) and the geometry into
-one float64 row; a batch of turbines is a 2-D array of such rows. Each name below is an index.
+one float64 row; a batch of turbines is a 2-D array of such rows. Each name below is an index, a
+plain module-level int that numba compiles in as a constant.
 """
 from __future__ import annotations
 
@@ -11,27 +12,20 @@ import numpy as np
 
 from furl_twin.model.geometry import Geometry
 
-_NAMES = (
-    "RHO G MT JOT JGY R TSR ASHIFT THRUST_AXIS THRUST_SCALE JROT GEAR VANE_AREA VANE_SCALE "
-    "WAKE_DEPTH WAKE_WIDTH PSI_LO PSI_UP K_LO K_UP C_LO C_UP PSI_LO_D PSI_UP_D PRELOAD "
-    "B1 B2 MC1 MC2 STATIC STICK ROTOR_MODEL WAKE_MODEL GEN_MODEL AC_OFF DT "
-    "VANE_A0 VANE_DA VANE_N TSR0 DTSR TSR_N YAW_ARM2 "
-    "ROTOR_AERO SK_TSR0 SK_DTSR SK_TSR_N SK_CHI0 SK_DCHI SK_CHI_N SK_GAIN_WAKE SK_GAIN_ASYM SK_GAIN_FORCE YAW_ARM2_DISK "
-    "FLAP_MODEL FLAP_IB FLAP_W0SQ FLAP_CF FLAP_DAMP FLAP_CS NBLADES"
-).split()
-for _i, _n in enumerate(_NAMES):
-    globals()[_n] = _i
-_VEC = ("RC", "RAX", "HINGE", "K", "T_PAR", "T_PERP", "T_KX", "V_PAR", "V_PERP", "V_KX",
-        "C_PAR", "C_PERP", "C_KX", "S_PAR", "S_PERP", "S_KX")
-for _j, _n in enumerate(_VEC):
-    globals()[_n] = len(_NAMES) + 3 * _j
-NP = len(_NAMES) + 3 * len(_VEC)
-
-ROTOR_MODELS = {"fixed_tsr": 0, "free_speed": 1}
-WAKE_MODELS = {"none": 0, "parabolic": 1}
-GENERATOR_MODELS = {"none": 0, "table": 1}
-ROTOR_AERO_MODELS = {"cos2": 0, "skewed_bem": 1}
-BLADE_FLAP_MODELS = {"rigid": 0, "spring_hinge": 1}
+# scalar slots, in row order
+(RHO, G, MT, JOT, JGY, R, TSR, ASHIFT, THRUST_AXIS, THRUST_SCALE, JROT, GEAR, VANE_AREA, VANE_SCALE,
+ WAKE_DEPTH, WAKE_WIDTH, PSI_LO, PSI_UP, K_LO, K_UP, C_LO, C_UP, PSI_LO_D, PSI_UP_D, PRELOAD,
+ B1, B2, MC1, MC2, STATIC, STICK, ROTOR_MODEL, WAKE_MODEL, GEN_MODEL, AC_OFF, DT,
+ VANE_A0, VANE_DA, VANE_N, TSR0, DTSR, TSR_N, YAW_ARM2,
+ ROTOR_AERO, SK_TSR0, SK_DTSR, SK_TSR_N, SK_CHI0, SK_DCHI, SK_CHI_N, SK_GAIN_WAKE, SK_GAIN_ASYM, SK_GAIN_FORCE,
+ YAW_ARM2_DISK, FLAP_MODEL, FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, NBLADES) = range(61)
+# 3-vectors after them: a point or axis, or a tail vector split as par, perp, k × perp (9 slots)
+(RC, RAX, HINGE, K, T_PAR, T_PERP, T_KX, V_PAR, V_PERP, V_KX,
+ C_PAR, C_PERP, C_KX, S_PAR, S_PERP, S_KX) = range(NBLADES + 1, NBLADES + 1 + 3 * 16, 3)
+NP = S_KX + 3
+#: the slot carrying the kernel code of each model choice (furl_twin.model.registry)
+MODEL_SLOTS = {"rotor_model": ROTOR_MODEL, "rotor_aero": ROTOR_AERO, "blade_flap": FLAP_MODEL,
+               "wake_model": WAKE_MODEL, "generator_model": GEN_MODEL}
 
 
 def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -45,6 +39,8 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
          skew_grids: tuple[float, ...] = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)) -> np.ndarray:
     """One parameter row from validated values `v`, geometry `g` and the table grids
     (vane alpha0, dalpha, n, tsr0, dtsr, n) and skewed-BEM grids (tsr0, dtsr, n, skew0, dskew, n)."""
+    from furl_twin.model import registry  # the registry imports the kernel, which imports this module
+
     p = np.zeros(NP)
     d = math.radians
     p[RHO], p[G], p[MT], p[JOT], p[JGY] = v["rho"], v["g"], v["MT"], v["J_ot"], v["J_gy"]
@@ -62,17 +58,14 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[PRELOAD] = v["furl_preload"]
     p[B1], p[B2], p[MC1], p[MC2] = v["yaw_viscous"], v["furl_viscous"], v["yaw_coulomb"], v["furl_coulomb"]
     p[STATIC], p[STICK] = v["static_ratio"], v["stick_rate"]
-    p[ROTOR_MODEL] = ROTOR_MODELS[v["rotor_model"]]
-    p[WAKE_MODEL] = WAKE_MODELS[v["wake_model"]]
-    p[GEN_MODEL] = GENERATOR_MODELS[v["generator_model"]]
+    for choice, slot in MODEL_SLOTS.items():
+        p[slot] = registry.code(choice, v[choice])
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
     p[VANE_A0:TSR_N + 1] = grids
-    p[ROTOR_AERO] = ROTOR_AERO_MODELS[v["rotor_aero"]]
     p[SK_TSR0:SK_CHI_N + 1] = skew_grids
     p[SK_GAIN_WAKE], p[SK_GAIN_ASYM] = v["skew_yaw_gain_wake"], v["skew_yaw_gain_asymmetry"]
     p[SK_GAIN_FORCE] = v["skew_inplane_force_gain"]
-    p[FLAP_MODEL] = BLADE_FLAP_MODELS[v["blade_flap"]]
     p[FLAP_IB], p[FLAP_CF] = v["blade_flap_inertia"], v["blade_flap_centrifugal"]
     p[FLAP_W0SQ] = (2.0 * math.pi * v["blade_flap_frequency"]) ** 2
     p[FLAP_DAMP] = v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0

@@ -1,51 +1,71 @@
-"""Physics components by kind and name: the config's *_model fields choose from here.
+"""Physics components by config choice and name: the one place the models are listed.
 
-Every component module has the same small contract: NAME, FIELDS (the schema fields it reads:
-its parameters) and one numba function computing its outputs from its inputs (rotor: `loads`,
-vane: `force`, wake: `deficit`, generator: `outputs`, dynamics: `evaluate`). The kernel dispatches
-on the integer codes of furl_twin.model.params, which this registry ties to the names.
+Each component file declares itself (a `Component`: the config choice that selects it, its name,
+its kernel code, its schema fields, the output columns it fills); this list is what the config's model choices are checked
+against (`check_schema`, run at import) and what `params.pack` takes the kernel codes from. The
+kernel dispatches on those codes through each module's `CODE`.
 """
 from __future__ import annotations
 
-from types import ModuleType
-
+from furl_twin import schema
 from furl_twin.errors import ConfigError
-from furl_twin.model import params as P
+from furl_twin.model.component import Component
 from furl_twin.model.dynamics import lagrange
 from furl_twin.model.generator import none as gen_none, table as gen_table
-from furl_twin.model.rotor import fixed_tsr, free_speed
+from furl_twin.model.rotor import cos2, fixed_tsr, free_speed, skewed
 from furl_twin.model.vane import polar_vane
 from furl_twin.model.wake import none as wake_none, parabolic
 
-REGISTRY: dict[str, dict[str, ModuleType]] = {
-    "dynamics": {lagrange.NAME: lagrange},
-    "rotor": {fixed_tsr.NAME: fixed_tsr, free_speed.NAME: free_speed},
-    "vane": {polar_vane.NAME: polar_vane},
-    "wake": {parabolic.NAME: parabolic, wake_none.NAME: wake_none},
-    "generator": {gen_none.NAME: gen_none, gen_table.NAME: gen_table},
-}
-CODES: dict[str, dict[str, int]] = {
-    "rotor": P.ROTOR_MODELS,
-    "wake": P.WAKE_MODELS,
-    "generator": P.GENERATOR_MODELS,
-}
+COMPONENTS: tuple[Component, ...] = (
+    fixed_tsr.COMPONENT,
+    free_speed.COMPONENT,
+    cos2.COMPONENT,
+    skewed.COMPONENT,
+    skewed.RIGID,
+    skewed.SPRING_HINGE,
+    polar_vane.COMPONENT,
+    parabolic.COMPONENT,
+    wake_none.COMPONENT,
+    gen_none.COMPONENT,
+    gen_table.COMPONENT,
+)
+BY_CHOICE: dict[str, dict[str, Component]] = {}
+for _c in COMPONENTS:
+    BY_CHOICE.setdefault(_c.choice, {})[_c.name] = _c
+#: the choice fields whose value is a component name (vane_polar names a polar: one vane model)
+MODEL_FIELDS: tuple[str, ...] = tuple(c for c in BY_CHOICE if schema.BY_NAME[c].kind == "choice")
 
 
-def component(kind: str, name: str) -> ModuleType:
-    """The module implementing component `name` of `kind`."""
+def component(choice: str, name: str) -> Component:
+    """The component that config field `choice` selects with value `name`."""
     try:
-        return REGISTRY[kind][name]
+        return BY_CHOICE[choice][name]
     except KeyError:
-        known = ", ".join(REGISTRY.get(kind, {})) or "none"
-        raise ConfigError(f"{kind} model {name!r} is unknown (known: {known})") from None
+        known = ", ".join(BY_CHOICE.get(choice, {})) or "none"
+        raise ConfigError(f"{choice}: model {name!r} is unknown (known: {known})") from None
 
 
-def chosen(values: dict) -> dict[str, ModuleType]:
-    """The component modules a validated config selects."""
-    return {
-        "dynamics": lagrange,
-        "rotor": component("rotor", values["rotor_model"]),
-        "vane": polar_vane,
-        "wake": component("wake", values["wake_model"]),
-        "generator": component("generator", values["generator_model"]),
-    }
+def code(choice: str, name: str) -> int:
+    """The kernel code of the model `name` of config field `choice`."""
+    return component(choice, name).code
+
+
+def check_schema() -> None:
+    """Each model field's schema choices are the registered names, codes unique per field."""
+    for choice in MODEL_FIELDS:
+        names = set(BY_CHOICE[choice])
+        listed = set(schema.BY_NAME[choice].choices)
+        if names != listed:
+            raise ConfigError(f"{choice}: schema choices {sorted(listed)} differ from the registered models {sorted(names)}")
+        codes = [c.code for c in BY_CHOICE[choice].values()]
+        if len(set(codes)) != len(codes):
+            raise ConfigError(f"{choice}: two models share a kernel code ({sorted(codes)})")
+    for c in COMPONENTS:
+        for f in c.fields:
+            schema.field(f)
+        for o in c.outputs:
+            if o not in lagrange.OUT_NAMES:
+                raise ConfigError(f"{c.choice} {c.name!r}: output {o!r} is not an output column")
+
+
+check_schema()

@@ -55,11 +55,7 @@ class TurbineSpec:
         return replace(self, values=schema.validate_values({**self.values, **changes}))
 
 
-OUT_NAMES = ("yaw", "furl", "yaw_rate", "furl_rate", "rotor_speed", "rotor_angle",
-             "thrust", "rotor_torque", "yaw_moment", "furl_moment", "yaw_error", "vane_speed",
-             "wake_deficit", "stop_contact", "vane_alpha", "omega_aero", "force_x", "force_y", "force_z",
-             "power", "generator_torque", "wind_speed", "yaw_moment_rotor", "yaw_moment_vane",
-             "yaw_friction", "furl_friction")
+OUT_NAMES = L.OUT_NAMES  # state then loads, declared once in the kernel module
 
 
 @dataclass

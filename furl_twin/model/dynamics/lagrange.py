@@ -37,11 +37,25 @@ from furl_twin.model.tables import CTV, GEN_Q, GEN_W, lookup
 from furl_twin.model.wake import parabolic
 
 NAME = "lagrange"
-NX = 6
-# auxiliary outputs of one evaluation
-A_THRUST, A_TORQUE, A_QTH, A_QPSI, A_ERR, A_UVANE, A_WAKE, A_CONTACT, A_ALPHA, A_OMEGA = range(10)
-A_FX, A_FY, A_FZ, A_POWER, A_GEN, A_SPEED, A_QTH_ROTOR, A_QTH_VANE, A_FRIC_Y, A_FRIC_F = range(10, 20)
-NAUX = 20
+# the output columns, declared once: the state, then the loads of one evaluation (aux); bags, CSVs,
+# the node and the analyses read them by these names (furl_twin.sim.twin.OUT_NAMES)
+STATE_NAMES = ("yaw", "furl", "yaw_rate", "furl_rate", "rotor_speed", "rotor_angle")
+AUX_NAMES = ("thrust", "rotor_torque", "yaw_moment", "furl_moment", "yaw_error", "vane_speed",
+             "wake_deficit", "stop_contact", "vane_alpha", "omega_aero", "force_x", "force_y", "force_z",
+             "power", "generator_torque", "wind_speed", "yaw_moment_rotor", "yaw_moment_vane",
+             "yaw_friction", "furl_friction")
+OUT_NAMES = STATE_NAMES + AUX_NAMES
+NX = len(STATE_NAMES)
+NAUX = len(AUX_NAMES)
+# the kernel's aux indices, by name (numba reads them as compile-time constants)
+A_THRUST, A_TORQUE, A_QTH, A_QPSI, A_ERR = (AUX_NAMES.index(n) for n in (
+    "thrust", "rotor_torque", "yaw_moment", "furl_moment", "yaw_error"))
+A_UVANE, A_WAKE, A_CONTACT, A_ALPHA, A_OMEGA = (AUX_NAMES.index(n) for n in (
+    "vane_speed", "wake_deficit", "stop_contact", "vane_alpha", "omega_aero"))
+A_FX, A_FY, A_FZ, A_POWER, A_GEN = (AUX_NAMES.index(n) for n in (
+    "force_x", "force_y", "force_z", "power", "generator_torque"))
+A_SPEED, A_QTH_ROTOR, A_QTH_VANE, A_FRIC_Y, A_FRIC_F = (AUX_NAMES.index(n) for n in (
+    "wind_speed", "yaw_moment_rotor", "yaw_moment_vane", "yaw_friction", "furl_friction"))
 # a sticking joint's rate relaxes to zero with this time constant (s): part of the model, not of the step
 STICK_TAU = 0.02
 
@@ -169,7 +183,7 @@ def thrust_slope(p, T, v_axial, omega):
     vn = abs(v_axial)
     if vn <= 1e-6:
         return 0.0
-    lam = p[P.TSR] if p[P.ROTOR_MODEL] == 0.0 else abs(omega) * radius / vn
+    lam = p[P.TSR] if p[P.ROTOR_MODEL] == fixed_tsr.CODE else abs(omega) * radius / vn
     ctv = lookup(T, CTV, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]), lam)
     dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * ctv
     return dtdv if dtdv > 0.0 else 0.0
@@ -180,11 +194,11 @@ def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
     """Yaw moment of the rotor's own yaw motion (aerodynamic damping) and of the shaft-torque
     reaction on a tilted shaft (see the module docstring)."""
     az = p[P.RAX + 2]
-    m = az * (gen if p[P.ROTOR_MODEL] == 1.0 else torque)
+    m = az * (gen if p[P.ROTOR_MODEL] == free_speed.CODE else torque)
     if thd != 0.0:
         dtdv = thrust_slope(p, T, v_axial, omega)
         if dtdv > 0.0:
-            m -= dtdv * (p[P.YAW_ARM2_DISK] if p[P.ROTOR_AERO] == 1.0 else p[P.YAW_ARM2]) * thd
+            m -= dtdv * (p[P.YAW_ARM2_DISK] if p[P.ROTOR_AERO] == skewed.CODE else p[P.YAW_ARM2]) * thd
     return m
 
 
@@ -213,13 +227,13 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     lat_n = math.sqrt(ax * ax + ay * ay)
     latx, laty = -ay / lat_n, ax / lat_n
     radius = p[P.R]
-    gen = 0.0
-    if p[P.GEN_MODEL] == 1.0:
+    gen = 0.0  # generator_model 'none' (furl_twin.model.generator.none)
+    if p[P.GEN_MODEL] == gen_table.CODE:
         gear = p[P.GEAR]
         gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q], 1.0)[0]
-    if p[P.ROTOR_AERO] == 1.0:
+    if p[P.ROTOR_AERO] == skewed.CODE:
         # inflow relative to the hub: the apex moves with the yaw rate, θ̇ ẑ × r_c
-        flapping = p[P.FLAP_MODEL] == 1.0
+        flapping = p[P.FLAP_MODEL] == skewed.FLAP_SPRING_HINGE
         c_disk = thrust_slope(p, T, v_axial, om) * p[P.YAW_ARM2_DISK] if flapping else 0.0
         thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = skewed.loads(
             wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, c_disk, p, T)
@@ -229,7 +243,7 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
         q_rot = rcx * fy - rcy * fx + mz + rotor_yaw_terms(p, T, v_axial, om_now, 0.0 if flapping else thd,
                                                             gen, torque)
     else:
-        if p[P.ROTOR_MODEL] == 0.0:
+        if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
             thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
                 speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
                 T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
@@ -253,10 +267,10 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     dvx, dvy, dvz = _drot(p, P.V_PAR, cp, sp)
     cx, cy, cz = _rot(p, P.C_PAR, cp, sp)
     sx, sy, sz = _rot(p, P.S_PAR, cp, sp)
-    if p[P.WAKE_MODEL] == 1.0:
+    if p[P.WAKE_MODEL] == parabolic.CODE:
         b = parabolic.deficit(vx, vy, vz, rcx, rcy, rcz, latx, laty, ux, uy, radius, a_ind,
                               p[P.WAKE_DEPTH], p[P.WAKE_WIDTH])
-    else:
+    else:  # wake_model 'none' (furl_twin.model.wake.none)
         b = 0.0
     # relative wind at the vane: wake-reduced wind minus the vane's velocity
     rux = (1.0 - b) * wnx - (thd * -vy + psd * dvx)

@@ -1,25 +1,11 @@
-"""No generator: the rotor turns freely (zero torque, zero power)."""
-from __future__ import annotations
+"""No generator: the rotor turns freely (zero torque).
 
-from dataclasses import dataclass
-
-import numpy as np
-from numba import njit
+As for the wake model 'none' (furl_twin.model.wake.none), the kernel writes the zero itself and
+calls nothing, so that the compiled kernel, and its results to the last bit, stay as they were.
+"""
+from furl_twin.model.component import Component
 
 NAME = "none"
+CODE = 0
 FIELDS = ()
-
-
-@dataclass(frozen=True)
-class NoGeneratorParams:
-    """No parameters."""
-
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """(speed, torque, efficiency) with the types every model's `outputs` takes; unused here."""
-        return np.zeros(2), np.zeros(2), 1.0
-
-
-@njit(cache=True)
-def outputs(omega_gen, speed, torque, efficiency):
-    """(0 torque, 0 power) whatever the speed."""
-    return 0.0, 0.0
+COMPONENT = Component("generator_model", NAME, CODE, FIELDS, ("generator_torque",))

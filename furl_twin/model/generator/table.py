@@ -16,9 +16,12 @@ import numpy as np
 from numba import njit
 
 from furl_twin.errors import ModelError
+from furl_twin.model.component import Component
 
 NAME = "table"
+CODE = 1
 FIELDS = ("generator_table", "gear_ratio")
+COMPONENT = Component("generator_model", NAME, CODE, FIELDS, ("generator_torque",))
 
 
 @dataclass(frozen=True)

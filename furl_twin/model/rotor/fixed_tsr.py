@@ -9,10 +9,13 @@ import math
 
 from numba import njit
 
+from furl_twin.model.component import Component
 from furl_twin.model.tables import AIND, CQ, CT, lookup
 
 NAME = "fixed_tsr"
+CODE = 0
 FIELDS = ("tsr", "R", "a_shift", "thrust_direction", "thrust_scale")
+COMPONENT = Component("rotor_model", NAME, CODE, FIELDS)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -10,10 +10,13 @@ import math
 
 from numba import njit
 
+from furl_twin.model.component import Component
 from furl_twin.model.tables import AIND, CQ, CT, lookup
 
 NAME = "free_speed"
+CODE = 1
 FIELDS = ("R", "J_rot", "gear_ratio", "a_shift", "thrust_direction", "thrust_scale")
+COMPONENT = Component("rotor_model", NAME, CODE, FIELDS)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

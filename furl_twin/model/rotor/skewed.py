@@ -16,13 +16,23 @@ import math
 from numba import njit
 
 from furl_twin.model import params as P
+from furl_twin.model.component import Component
+from furl_twin.model.rotor import fixed_tsr
 from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW,
                                     at2, cell2, fast_atan2)
 
 NAME = "skewed_bem"
+CODE = 1
 FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor", "skew_yaw_gain_wake",
-          "skew_yaw_gain_asymmetry", "skew_inplane_force_gain", "blade_flap", "blade_flap_inertia",
-          "blade_flap_frequency", "blade_flap_centrifugal", "blade_lock_number", "blade_flap_damping_ratio")
+          "skew_yaw_gain_asymmetry", "skew_inplane_force_gain", "blade_flap")
+COMPONENT = Component("rotor_aero", NAME, CODE, FIELDS)
+# how the blades answer the 1P loads of the skewed rotor (`flap` below): not at all, or on a spring hinge
+FLAP_RIGID = 0
+FLAP_SPRING_HINGE = 1
+RIGID = Component("blade_flap", "rigid", FLAP_RIGID)
+SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
+                         ("blade_flap_inertia", "blade_flap_frequency", "blade_flap_centrifugal",
+                          "blade_lock_number", "blade_flap_damping_ratio"))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -48,7 +58,7 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     e2x, e2y, e2z = ay * e1z - az * e1y, az * e1x - ax * e1z, ax * e1y - ay * e1x
     sgn = 1.0 if vn >= 0.0 else -1.0
     chi = fast_atan2(vip, abs(vn))
-    if p[P.ROTOR_MODEL] == 0.0:
+    if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
         om = p[P.TSR] * abs(vn) / radius
     else:
         om = omega
@@ -84,8 +94,8 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     mx = m1 * e1x + m2 * e2x
     my = m1 * e1y + m2 * e2y
     m1a, m2a = q * radius * cm1a, q * radius * cm2a
-    omd = 0.0 if p[P.ROTOR_MODEL] == 0.0 else (torque - gen_torque) / p[P.JROT]
-    if p[P.FLAP_MODEL] == 1.0 and om != 0.0:
+    omd = 0.0 if p[P.ROTOR_MODEL] == fixed_tsr.CODE else (torque - gen_torque) / p[P.JROT]
+    if p[P.FLAP_MODEL] == FLAP_SPRING_HINGE and om != 0.0:
         gw, ga = p[P.SK_GAIN_WAKE], p[P.SK_GAIN_ASYM]
         m1, m2 = gw * (m1 - m1a) + ga * m1a, gw * (m2 - m2a) + ga * m2a
         fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate,

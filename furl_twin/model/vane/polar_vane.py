@@ -11,10 +11,13 @@ import math
 
 from numba import njit
 
+from furl_twin.model.component import Component
 from furl_twin.model.tables import VANE_CD, VANE_CL, fast_atan2, lookup
 
 NAME = "polar"
+CODE = 0
 FIELDS = ("vane_area", "vane_polar", "vane_cl_alpha", "vane_stall_deg", "vane_cd_max", "vane_cd0", "vane_lift_scale")
+COMPONENT = Component("vane_polar", NAME, CODE, FIELDS, ("vane_alpha", "vane_speed"))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -1,10 +1,12 @@
-"""No wake: the vane sees the free stream."""
-from numba import njit
+"""No wake: the vane sees the free stream (the kernel's deficit is b = 0 for this model).
+
+A deficit function returning 0 would be the uniform contract, but calling it changes how the
+compiler contracts the kernel's floating-point sums (results move in the 15th digit), so the
+kernel writes the zero itself.
+"""
+from furl_twin.model.component import Component
 
 NAME = "none"
+CODE = 0
 FIELDS = ()
-
-
-@njit(cache=True)
-def deficit(vx, vy, vz, rcx, rcy, rcz, lat_x, lat_y, ux, uy, radius, a_ind, depth, width):
-    return 0.0
+COMPONENT = Component("wake_model", NAME, CODE, FIELDS, ("wake_deficit",))

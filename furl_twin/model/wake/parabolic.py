@@ -10,8 +10,12 @@ import math
 
 from numba import njit
 
+from furl_twin.model.component import Component
+
 NAME = "parabolic"
+CODE = 1
 FIELDS = ("wake_depth", "wake_width")
+COMPONENT = Component("wake_model", NAME, CODE, FIELDS, ("wake_deficit",))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
