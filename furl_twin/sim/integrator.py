@@ -2,15 +2,15 @@
 
 Wind is held constant over each output interval (zero-order hold, as a node holding its last
 `/wind` message does), and each interval is split into `nsub` equal RK4 substeps. Outputs are the
-state and the loads at the end of each interval.
+state and the loads at the end of each interval. The integrator knows states and derivatives only:
+the kernel's `constrain` sets any state that a model ties to the others after each step.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
 
-from furl_twin.model import params as P
-from furl_twin.model.dynamics.lagrange import NAUX, NX, evaluate
+from furl_twin.model.dynamics.lagrange import NAUX, NX, constrain, evaluate
 
 # output columns: state then aux
 NOUT = NX + NAUX
@@ -30,8 +30,7 @@ def _rk4(x, wx, wy, wz, p, T, h, k1, k2, k3, k4, xt, aux):
     evaluate(xt, wx, wy, wz, p, T, k4, aux, False)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    if p[P.ROTOR_MODEL] == 0.0:
-        x[4] = k1[5]
+    constrain(x, k1, p)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

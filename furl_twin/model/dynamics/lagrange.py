@@ -203,6 +203,14 @@ def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
+def constrain(x, dx, p):
+    """After a step from x with first-stage derivative dx: a 'fixed_tsr' rotor's speed is not a DOF
+    but its speed at the step's start (the azimuth rate dx[5] the rotor model gave)."""
+    if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
+        x[4] = dx[5]
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
 def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     """Time derivative dx of state x in world wind (wx, wy, wz); fills aux with the loads.
 
