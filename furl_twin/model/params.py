@@ -12,16 +12,17 @@ import numpy as np
 
 from furl_twin.model.geometry import Geometry
 
-# scalar slots, in row order
+# scalar slots, in row order (a new one: append it and raise NSCALAR)
+NSCALAR = 61
 (RHO, G, MT, JOT, JGY, R, TSR, ASHIFT, THRUST_AXIS, THRUST_SCALE, JROT, GEAR, VANE_AREA, VANE_SCALE,
  WAKE_DEPTH, WAKE_WIDTH, PSI_LO, PSI_UP, K_LO, K_UP, C_LO, C_UP, PSI_LO_D, PSI_UP_D, PRELOAD,
  B1, B2, MC1, MC2, STATIC, STICK, ROTOR_MODEL, WAKE_MODEL, GEN_MODEL, AC_OFF, DT,
  VANE_A0, VANE_DA, VANE_N, TSR0, DTSR, TSR_N, YAW_ARM2,
  ROTOR_AERO, SK_TSR0, SK_DTSR, SK_TSR_N, SK_CHI0, SK_DCHI, SK_CHI_N, SK_GAIN_WAKE, SK_GAIN_ASYM, SK_GAIN_FORCE,
- YAW_ARM2_DISK, FLAP_MODEL, FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, NBLADES) = range(61)
-# 3-vectors after them: a point or axis, or a tail vector split as par, perp, k × perp (9 slots)
+ YAW_ARM2_DISK, FLAP_MODEL, FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, NBLADES) = range(NSCALAR)
+# 3-vectors after them, 3 slots each: points and axes; each tail vector split as par, perp, k × perp
 (RC, RAX, HINGE, K, T_PAR, T_PERP, T_KX, V_PAR, V_PERP, V_KX,
- C_PAR, C_PERP, C_KX, S_PAR, S_PERP, S_KX) = range(NBLADES + 1, NBLADES + 1 + 3 * 16, 3)
+ C_PAR, C_PERP, C_KX, S_PAR, S_PERP, S_KX) = range(NSCALAR, NSCALAR + 3 * 16, 3)
 NP = S_KX + 3
 #: the slot carrying the kernel code of each model choice (furl_twin.model.registry)
 MODEL_SLOTS = {"rotor_model": ROTOR_MODEL, "rotor_aero": ROTOR_AERO, "blade_flap": FLAP_MODEL,
