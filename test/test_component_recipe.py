@@ -7,6 +7,7 @@ model in a fresh interpreter: the vane sees the toy's constant deficit, the regi
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -42,6 +43,7 @@ def _edit(path, old, new):
 def test_a_toy_wake_model_added_by_the_recipe_runs(tmp_path):
     pkg = tmp_path / "furl_twin"
     shutil.copytree(REPO / "furl_twin", pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(REPO / "config", tmp_path / "config")  # the copy finds its shipped configs beside it
     # 1. one new file
     (pkg / "model" / "wake" / "toy.py").write_text(TOY)
     # 2. one line where the components are listed
@@ -64,17 +66,19 @@ def test_a_toy_wake_model_added_by_the_recipe_runs(tmp_path):
         from furl_twin.io.config import load_config
         from furl_twin.model import registry
         from furl_twin.sim.twin import OUT_NAMES, Twin
-        twin = Twin(load_config({str(REPO / "config" / "paper.yaml")!r}, wake_model="toy"))
+        twin = Twin(load_config({str(tmp_path / "config" / "paper.yaml")!r}, wake_model="toy"))
         out = twin.advance(np.full((20, 1, 2), [8.0, 0.0]), 0.05)
         wake = out.data[:, 0, OUT_NAMES.index("wake_deficit")]
+        import furl_twin
+        print(furl_twin.__file__)
         print(json.dumps({{"wake": wake.tolist(), "code": registry.code("wake_model", "toy"),
                           "furl_finite": bool(np.all(np.isfinite(out.data)))}}))
     """)
-    env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(tmp_path), "HOME": str(tmp_path),
-           "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     r = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True,
                        timeout=540)
     assert r.returncode == 0, r.stderr[-2000:]
+    assert str(tmp_path) in r.stdout.strip().splitlines()[-2]  # the copy ran, not the installed package
     got = json.loads(r.stdout.strip().splitlines()[-1])
     assert got["code"] == 2 and got["furl_finite"]
     assert got["wake"] == [0.25] * 20
