@@ -16,36 +16,34 @@ RPM = math.pi / 30.0
 
 
 def test_swrt_table_reads_and_interpolates():
-    p = read_speed_torque_table(SPD_TRQ, efficiency=0.83)
+    p = read_speed_torque_table(SPD_TRQ)
     assert p.speed.size == 53 and p.speed.dtype == np.float64 and p.speed.flags.c_contiguous
     assert p.speed[-2] == pytest.approx(504.75 * RPM) and p.speed[-1] == pytest.approx(1000 * RPM)
-    speed, torque, eff = p.arrays()
-    q, pw = gen_table.outputs(225.0 * RPM, speed, torque, eff)
+    speed, torque = p.arrays()
+    q, pw = gen_table.outputs(225.0 * RPM, speed, torque)
     assert q == pytest.approx(0.5 * (239.8 + 254.5))
-    assert pw == pytest.approx(q * 225.0 * RPM * 0.83)
-    assert gen_table.outputs(330.0 * RPM, speed, torque, eff)[0] == pytest.approx(326.2)  # peak
-    assert gen_table.outputs(45.0 * RPM, speed, torque, eff)[0] == pytest.approx(0.5 * 4.17)
-    assert gen_table.outputs(600.0 * RPM, speed, torque, eff)[0] == 0.0  # past the runaway point
-    assert gen_table.outputs(-5.0, speed, torque, eff) == (0.0, 0.0)
+    assert pw == pytest.approx(q * 225.0 * RPM)  # the shaft power
+    assert gen_table.outputs(330.0 * RPM, speed, torque)[0] == pytest.approx(326.2)  # peak
+    assert gen_table.outputs(45.0 * RPM, speed, torque)[0] == pytest.approx(0.5 * 4.17)
+    assert gen_table.outputs(600.0 * RPM, speed, torque)[0] == 0.0  # past the runaway point
+    assert gen_table.outputs(-5.0, speed, torque) == (0.0, 0.0)
 
 
 def test_ends_and_motoring():
-    p = TableGeneratorParams(np.array([10.0, 20.0, 30.0]), np.array([5.0, 10.0, -4.0]), 0.8)
-    s, t, e = p.arrays()
-    assert gen_table.outputs(9.99, s, t, e) == (0.0, 0.0)  # zero below the first point
-    assert gen_table.outputs(10.0, s, t, e)[0] == pytest.approx(5.0)
-    assert gen_table.outputs(15.0, s, t, e)[0] == pytest.approx(7.5)
-    assert gen_table.outputs(45.0, s, t, e)[0] == pytest.approx(-4.0)  # held above the last point
-    q, pw = gen_table.outputs(30.0, s, t, e)
-    assert pw == pytest.approx(q * 30.0 / 0.8)  # motoring draws more than the shaft power
+    p = TableGeneratorParams(np.array([10.0, 20.0, 30.0]), np.array([5.0, 10.0, -4.0]))
+    s, t = p.arrays()
+    assert gen_table.outputs(9.99, s, t) == (0.0, 0.0)  # zero below the first point
+    assert gen_table.outputs(10.0, s, t)[0] == pytest.approx(5.0)
+    assert gen_table.outputs(15.0, s, t)[0] == pytest.approx(7.5)
+    assert gen_table.outputs(45.0, s, t)[0] == pytest.approx(-4.0)  # held above the last point
+    q, pw = gen_table.outputs(30.0, s, t)
+    assert q < 0.0 and pw == pytest.approx(q * 30.0)  # motoring: negative torque, negative power
     assert gen_table.NAME == "table" and gen_none.NAME == "none"
 
 
 def test_bad_parameters():
     with pytest.raises(ModelError, match="increase strictly"):
         TableGeneratorParams(np.array([0.0, 2.0, 1.0]), np.zeros(3))
-    with pytest.raises(ModelError, match="efficiency"):
-        TableGeneratorParams(np.array([0.0, 1.0]), np.zeros(2), 1.5)
 
 
 @pytest.mark.parametrize("body, match", [

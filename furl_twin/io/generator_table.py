@@ -20,7 +20,7 @@ class GeneratorTableError(FurlTwinError, ValueError):
     """A generator torque–speed table cannot be read or used."""
 
 
-def read_speed_torque_table(path, efficiency: float = 1.0) -> TableGeneratorParams:
+def read_speed_torque_table(path) -> TableGeneratorParams:
     """The table at `path` as generator speed (rad/s) and torque (N·m) arrays."""
     path = Path(path)
     lines = read_text(path, GeneratorTableError, "generator table").splitlines()
@@ -45,6 +45,6 @@ def read_speed_torque_table(path, efficiency: float = 1.0) -> TableGeneratorPara
     if len(rpm) < 2:
         raise GeneratorTableError(f"{path}: needs a title line and at least 2 'rpm torque' rows, found {len(rpm)}")
     try:
-        return TableGeneratorParams(np.array(rpm) * (math.pi / 30.0), np.array(trq), efficiency)
+        return TableGeneratorParams(np.array(rpm) * (math.pi / 30.0), np.array(trq))
     except ModelError as e:
         raise GeneratorTableError(f"{path}: {e}") from None

@@ -238,7 +238,7 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     gen = 0.0  # generator_model 'none' (furl_twin.model.generator.none)
     if p[P.GEN_MODEL] == gen_table.CODE:
         gear = p[P.GEAR]
-        gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q], 1.0)[0]
+        gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q])[0]
     if p[P.ROTOR_AERO] == skewed.CODE:
         # inflow relative to the hub: the apex moves with the yaw rate, θ̇ ẑ × r_c
         flapping = p[P.FLAP_MODEL] == skewed.FLAP_SPRING_HINGE

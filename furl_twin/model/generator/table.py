@@ -5,11 +5,11 @@ speed), and held at the last value above the last point (OpenFAST clamps the spe
 table). The SWRT table (ServoDyn VSContrl = 3 with GBRatio = 1, which that routine requires)
 is in generator = rotor rpm and N·m. OpenFAST's routine also low-pass filters the speed
 (0.7/0.3 recursive filter every 5 steps) and lags the torque by 0.05 s; this steady lookup
-leaves both out. Electrical power: T·ω·η when generating, T·ω/η when motoring.
+leaves both out. Power is the shaft power T·ω: no config names an electrical efficiency, and the
+twin's outputs carry the rotor's aerodynamic power.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,11 +27,10 @@ COMPONENT = Component("generator_model", NAME, CODE, FIELDS, ("generator_torque"
 @dataclass(frozen=True)
 class TableGeneratorParams:
     """speed (rad/s, generator shaft, strictly increasing, >= 0), torque (N·m, resisting the
-    rotation when > 0), efficiency η in (0, 1]."""
+    rotation when > 0)."""
 
     speed: np.ndarray
     torque: np.ndarray
-    efficiency: float = 1.0
 
     def __post_init__(self) -> None:
         s = np.ascontiguousarray(self.speed, dtype=np.float64)
@@ -42,21 +41,17 @@ class TableGeneratorParams:
             raise ModelError("generator table: speed and torque must be finite")
         if s[0] < 0.0 or np.any(np.diff(s) <= 0.0):
             raise ModelError("generator table: speeds must start at >= 0 and increase strictly")
-        eff = float(self.efficiency)
-        if not (math.isfinite(eff) and 0.0 < eff <= 1.0):
-            raise ModelError(f"generator table: efficiency {self.efficiency!r} must be in (0, 1]")
         object.__setattr__(self, "speed", s)
         object.__setattr__(self, "torque", t)
-        object.__setattr__(self, "efficiency", eff)
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """(speed, torque, efficiency) as the kernel passes them to `outputs`."""
-        return self.speed, self.torque, self.efficiency
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(speed, torque) as the kernel passes them to `outputs`."""
+        return self.speed, self.torque
 
 
 @njit(cache=True)
-def outputs(omega_gen, speed, torque, efficiency):
-    """(generator torque N·m, electrical power W) at generator speed omega_gen (rad/s)."""
+def outputs(omega_gen, speed, torque):
+    """(generator torque N·m, shaft power W) at generator speed omega_gen (rad/s)."""
     n = speed.shape[0]
     if omega_gen < speed[0]:
         return 0.0, 0.0
@@ -72,7 +67,4 @@ def outputs(omega_gen, speed, torque, efficiency):
                 hi = mid
         f = (omega_gen - speed[lo]) / (speed[hi] - speed[lo])
         q = torque[lo] + f * (torque[hi] - torque[lo])
-    p = q * omega_gen
-    if p > 0.0:
-        return q, p * efficiency
-    return q, p / efficiency
+    return q, q * omega_gen
