@@ -1,7 +1,7 @@
-"""Generator models: torque (and electrical power) from generator speed.
+"""Generator models: torque (and shaft power) from generator speed.
 
-Each module has NAME, FIELDS (the config fields it reads), a parameters dataclass and one
-numba function `outputs(omega_gen, speed, torque, efficiency) -> (torque N·m, electrical power W)`
-with the same signature in every module, so the kernel can switch on GEN_MODEL. Speeds and
-torques are on the generator (high-speed) shaft; the kernel applies the gear ratio.
+Each module declares itself (NAME, CODE, FIELDS, COMPONENT: furl_twin.model.component); a model
+that computes has one numba function `outputs(omega_gen, speed, torque) -> (torque N·m, power W)`,
+which the kernel calls for its GEN_MODEL code ('none' is a declaration: the kernel writes zero).
+Speeds and torques are on the generator (high-speed) shaft; the kernel applies the gear ratio.
 """
