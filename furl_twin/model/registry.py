@@ -1,9 +1,9 @@
 """Physics components by config choice and name: the one place the models are listed.
 
 Each component file declares itself (a `Component`: the config choice that selects it, its name,
-its kernel code, its schema fields, the output columns it fills); this list is what the config's model choices are checked
-against (`check_schema`, run at import) and what `params.pack` takes the kernel codes from. The
-kernel dispatches on those codes through each module's `CODE`.
+its kernel code, its schema fields, the output columns it fills). This list is what the config's
+model choices are checked against (`check_schema`, run at import) and what `params.pack` takes the
+kernel codes from; the kernel dispatches on the same codes through each module's `CODE`.
 """
 from __future__ import annotations
 
