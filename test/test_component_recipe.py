@@ -1,4 +1,5 @@
-"""The recipe of docs/architecture.md, "Add a physics model", followed for a toy wake model.
+"""The recipe of docs/architecture.md, "Recipe: add a vane, wake, rotor-aerodynamics or generator model",
+followed for a toy wake model.
 
 The test copies the package, makes exactly the recipe's edits (a new component file, one line in
 the registry, the schema choice, one dispatch branch in the kernel) and runs a twin with the new
