@@ -67,11 +67,12 @@ def overrides(args) -> list:
 def print_status(nodes) -> None:
     """`--json`: one object with the node's counters and the process's peak memory."""
     import json
-    import resource
+
+    from furl_twin.cli.common import peak_rss_mb
 
     for n in nodes:
         if hasattr(n, "status"):
-            s = dict(n.status(), max_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+            s = dict(n.status(), max_rss_mb=peak_rss_mb())
             print(json.dumps(s, allow_nan=False, default=str), flush=True)
 
 

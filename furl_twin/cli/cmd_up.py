@@ -9,7 +9,8 @@ import time
 from pathlib import Path
 
 from furl_twin.cli.cmd_sim import add_fleet, add_ros_args, ros_argv
-from furl_twin.cli.common import add_config, add_rerun_serve, add_wind, add_window, positive_float, rerun_serve_options
+from furl_twin.cli.common import (add_config, add_rerun_serve, add_wind, add_window, peak_rss_mb, positive_float,
+                                   rerun_serve_options)
 
 NAME = "up"
 ORDER = 39
@@ -165,7 +166,7 @@ def run(args) -> int:
             "lockstep_timeouts": st["lockstep_timeouts"], "first_publish_s": st["first_publish_s"],
             "envelope_rollbacks": st["envelope_rollbacks"], "refused_changes": st["refused_changes"],
             "cpu_s": cpu, "cpu_percent_per_turbine": 100.0 * cpu / wall / sim.n if wall > 0 else math.nan,
-            "max_rss_mb": r1.ru_maxrss / 1024.0,
+            "max_rss_mb": peak_rss_mb(),
         })
         live = getattr(args, "_rerun_tap", None)
         if live is not None:

@@ -247,3 +247,18 @@ def _default(o):
 def fmt(x, spec: str = ".2f", none: str = "—") -> str:
     """A number for a text table, or `none` for a missing one."""
     return none if x is None else format(x, spec)
+
+
+def peak_rss_mb() -> float:
+    """This process's peak resident memory (MB): /proc's VmHWM where there is one, because
+    getrusage's ru_maxrss keeps the peak of the process that forked it across exec (Linux)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

@@ -52,7 +52,7 @@ def config_dir() -> Path:
         from ament_index_python.packages import get_package_share_directory
 
         return Path(get_package_share_directory("furl_twin")) / "config"
-    except (ImportError, LookupError, ValueError):
+    except (ImportError, LookupError, ValueError, OSError):  # OSError: no AMENT_PREFIX_PATH
         pass
     return Path(sys.prefix) / "share" / "furl_twin" / "config"
 
