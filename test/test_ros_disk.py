@@ -47,10 +47,12 @@ def test_file_size_limit_mid_run_is_one_line_and_the_bag_stays_readable(tmp_path
     """RLIMIT_FSIZE (EFBIG, as a quota or a full small disk) hits while recording."""
     env = isolated_env(tmp_path, pick_domain_id())
     bag = tmp_path / "big.mcap"
+    # the limit leaves room for the first chunks: in --fast mode half a second of wall time between
+    # flushes can be a few thousand messages on a loaded machine (a 120 KB limit then cut the first chunk)
     p = subprocess.run([sys.executable, "-m", "furl_twin", *UP, "--record", str(bag)], env=env, cwd=REPO,
-                       capture_output=True, text=True, timeout=240, preexec_fn=_limit_file_size(120_000))
+                       capture_output=True, text=True, timeout=240, preexec_fn=_limit_file_size(400_000))
     line = _one_line_exit_2(p, "recording stopped", "File too large", str(bag))
-    assert bag.stat().st_size <= 120_000
+    assert bag.stat().st_size <= 400_000
     n = _readable_from_the_start(bag)
     print(f"EFBIG: {line}; {n} joint states readable")
 
