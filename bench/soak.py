@@ -31,20 +31,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench_ros import _proc_mb  # noqa: E402  (bench/ is the script's folder)
 from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 STAMPED = ("/joint_states", "/wind", "/rotor/thrust")
-
-
-def _rss_mb(pid: int) -> float | None:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    except OSError:
-        return None
-    return None
 
 
 class Sampler:
@@ -60,7 +51,7 @@ class Sampler:
     def _run(self) -> None:
         t0 = time.monotonic()
         while not self._stop.wait(self.period):
-            mb = _rss_mb(self.pid)
+            mb = _proc_mb(self.pid, "VmRSS")
             if mb is None:
                 return
             self.samples.append((time.monotonic() - t0, mb, os.getloadavg()[0]))

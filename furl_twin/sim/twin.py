@@ -250,7 +250,7 @@ class Twin:
         """The vane's aerodynamic damping matrix on (yaw, furl) at VANE_WIND_REF, at the five furl angles of
         _stability_limits: ½ρVA·2π·(u_i·u_j), u the vane centre's velocity per unit yaw and furl rate
         (a flat plate's lift slope on the whole rate-induced velocity: an upper bound)."""
-        q = 0.5 * v["rho"] * VANE_WIND_REF * v["vane_area"] * v.get("vane_lift_scale", 1.0) * 2.0 * math.pi
+        q = 0.5 * v["rho"] * VANE_WIND_REF * v["vane_area"] * v["vane_lift_scale"] * 2.0 * math.pi
         z = np.array([0.0, 0.0, 1.0])
         out = []
         for deg in np.linspace(v["furl_lower_deg"], v["furl_upper_deg"], 5):
