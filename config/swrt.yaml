@@ -51,7 +51,6 @@ furl_twin_sim:
     blade_flap_centrifugal: 1.318455  # K_cf/M of the same mode shape (SWRT_Blade.dat)
     blade_lock_number: 2.683034  # 8πρ∫c r³ dr / inertia: BlChord (SWRT_AeroDyn_blade.dat), AirDens
     blade_flap_damping_ratio: 0.03  # BldFlDmp(1) (SWRT_Blade.dat) / 100
-    thrust_direction: axis  # BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)
     thrust_scale: 1.0  # no calibration: BEM as computed
     J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)
     gear_ratio: 1.0  # GBRatio (SWRT_YFree_VS_EDG01_ElastoDyn.dat)

@@ -8,77 +8,16 @@ parameter descriptors (`furl_twin.ros`), live parameter changes (`Twin.set_param
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import replace
 from typing import Any
 
 from furl_twin.errors import ConfigError
+from furl_twin.fields import REQUIRED, Field, make
+from furl_twin.model import registry
 
-REQUIRED = object()
+_f = make
 
-
-@dataclass(frozen=True)
-class Field:
-    """One configurable value: where it lives, its unit, its range and what it means."""
-
-    name: str
-    section: str
-    unit: str
-    description: str
-    default: Any = REQUIRED
-    lo: float | None = None
-    hi: float | None = None
-    kind: str = "float"  # float | int | bool | str | choice | path
-    choices: tuple[str, ...] = ()
-    live: bool = True  # may be changed while the twin runs
-    only_for: str | None = None  # "paper" / "points": applies only to that geometry parametrization
-    tables: bool = False  # feeds the tables built at start-up (BEM, polars, generator): one value per spec
-
-    def range_text(self) -> str:
-        if self.kind == "choice":
-            return "one of " + ", ".join(self.choices)
-        lo = "-inf" if self.lo is None else f"{self.lo:g}"
-        hi = "inf" if self.hi is None else f"{self.hi:g}"
-        return f"[{lo}, {hi}]"
-
-    def check(self, value: Any) -> Any:
-        """Return the value coerced to this field's kind, or raise ConfigError naming the field."""
-        where = f"{self.section}.{self.name}"
-        if self.kind in ("float", "int"):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(f"{where}: expected a number in {self.unit}, got {value!r}")
-            try:
-                number = float(value)
-            except OverflowError:
-                raise ConfigError(f"{where}: value of {len(str(abs(value)))} digits is out of range {self.range_text()}") from None
-            if not math.isfinite(number):
-                raise ConfigError(f"{where}: value {number!r} is not finite")
-            if self.kind == "int":
-                if number != int(number):
-                    raise ConfigError(f"{where}: expected a whole number, got {value!r}")
-                value = int(number)
-            else:
-                value = number
-            if (self.lo is not None and value < self.lo) or (self.hi is not None and value > self.hi):
-                raise ConfigError(f"{where}: value {value:g} {self.unit} is out of range {self.range_text()}")
-            return value
-        if self.kind == "bool":
-            if not isinstance(value, bool):
-                raise ConfigError(f"{where}: expected true or false, got {value!r}")
-            return value
-        if self.kind == "choice":
-            if value not in self.choices:
-                raise ConfigError(f"{where}: {value!r} is not {self.range_text()}")
-            return value
-        if not isinstance(value, str) or not value:
-            raise ConfigError(f"{where}: expected a non-empty string, got {value!r}")
-        return value
-
-
-def _f(name, section, unit, description, default=REQUIRED, lo=None, hi=None, **kw) -> Field:
-    return Field(name, section, unit, description, default, lo, hi, **kw)
-
-
-FIELDS: tuple[Field, ...] = (
+_TURBINE: tuple[Field, ...] = (
     # --- turbine -----------------------------------------------------------------------------
     _f("name", "turbine", "-", "Short name of the turbine.", "turbine", kind="str", live=False),
     _f("J_gy", "turbine", "kg·m²", "Inertia of the turbine (nacelle, generator, rotor) about the yaw axis.", lo=1e-3, hi=1e5),
@@ -118,37 +57,16 @@ FIELDS: tuple[Field, ...] = (
     _f("MT", "tail", "kg", "Tail (boom + vane) mass.", lo=0.1, hi=1000.0),
     _f("J_ot", "tail", "kg·m²", "Tail inertia about an axis through its centre of mass parallel to the furl axis.", lo=0.0, hi=1e4),
     # --- rotor ---------------------------------------------------------------------------------
-    _f("rotor_model", "rotor", "-", "Rotor speed model: 'fixed_tsr' (the paper: rotor at its operating tip-speed ratio) or 'free_speed' (rotor speed a DOF driven by aero and generator torque).",
-       "fixed_tsr", kind="choice", choices=("fixed_tsr", "free_speed"), live=False),
+    _f("rotor_model", "rotor", "-", "Rotor speed model",
+       "fixed_tsr", kind="choice", live=False),
     _f("blade_file", "rotor", "-", "Blade table (r, chord, twist, airfoil) relative to the config file.", kind="path", live=False, tables=True),
     _f("n_blades", "rotor", "-", "Number of blades.", 3, lo=1, hi=10, kind="int", live=False, tables=True),
     _f("R", "rotor", "m", "Rotor (tip) radius.", lo=0.1, hi=20.0, live=False, tables=True),
     _f("R_hub", "rotor", "m", "Hub radius (blade root).", lo=0.0, hi=5.0, live=False, tables=True),
     _f("pitch_deg", "rotor", "deg", "Blade pitch.", 0.0, lo=-30.0, hi=90.0, live=False, tables=True),
-    _f("tsr", "rotor", "-", "Operating tip-speed ratio for rotor_model 'fixed_tsr'.", 6.0, lo=0.5, hi=20.0),
-    _f("rotor_aero", "rotor", "-", "Rotor aerodynamics: 'cos2' (the paper: aligned-rotor BEM tables, thrust scaled by cos² of the yaw error, centre shifted by a_shift) or 'skewed_bem' (BEM resolved over azimuth in skewed inflow with AeroDyn's skewed-wake correction: thrust, in-plane forces, torque and moments from yaw, shaft tilt and upflow).",
-       "cos2", kind="choice", choices=("cos2", "skewed_bem"), live=False, tables=True),
-    _f("skew_redistribution_factor", "rotor", "-", "K of the Pitt/Peters skewed-wake redistribution a·[1 + K tan(χ/2)(r/R) cos β] for rotor_aero 'skewed_bem' (AeroDyn SkewRedistrFactor; 15π/32 by default; 0 turns it off).",
-       15.0 * math.pi / 32.0, lo=0.0, hi=5.0, live=False, tables=True),
-    _f("skew_yaw_gain_wake", "rotor", "-", "rotor_aero 'skewed_bem': gain on the yaw part of the in-plane hub moment that the skewed-wake redistribution makes (1 = quasi-steady rigid-blade BEM; import-openfast --fit-hub-moments fits it to an OpenFAST run).",
-       1.0, lo=0.0, hi=2.0),
-    _f("skew_yaw_gain_asymmetry", "rotor", "-", "rotor_aero 'skewed_bem': gain on the yaw part of the in-plane hub moment of the advancing/retreating blade asymmetry (1 = quasi-steady rigid-blade BEM; fitted as skew_yaw_gain_wake).",
-       1.0, lo=0.0, hi=2.0),
-    _f("skew_inplane_force_gain", "rotor", "-", "rotor_aero 'skewed_bem': gain on the rotor's in-plane (side and vertical) hub force (1 = quasi-steady rigid-blade BEM; fitted as skew_yaw_gain_wake, to the hub's in-plane side force).",
-       1.0, lo=0.0, hi=3.0),
-    _f("blade_flap", "rotor", "-", "rotor_aero 'skewed_bem': how the blades answer the rotor's 1P loads. 'rigid': they do not flap (the hub takes the rigid-blade BEM loads). 'spring_hinge': each blade flaps as a rigid body on a spring hinge at the apex whose rotating frequency is the blade's first flap mode (centrifugal stiffening included); the 1P flapping (harmonic balance with the aerodynamic damping of the Lock number and the gyroscopic forcing of the yaw rate) tilts the thrust, turns and scales the in-plane hub moments, and damps yaw.",
-       "rigid", kind="choice", choices=("rigid", "spring_hinge"), live=False),
-    _f("blade_flap_inertia", "rotor", "kg·m²", "blade_flap 'spring_hinge': one blade's flap inertia about the apex, ∫m r² dr.", 1.0, lo=1e-4, hi=1e6),
-    _f("blade_flap_frequency", "rotor", "Hz", "blade_flap 'spring_hinge': the blade's first flap natural frequency at rest (ElastoDyn mode 1: ∫EI φ''² / ∫m φ²).", 1.0, lo=0.01, hi=100.0),
-    _f("blade_flap_centrifugal", "rotor", "-", "blade_flap 'spring_hinge': centrifugal stiffening of the first flap mode, K_cf/M (rotating frequency² = this·Ω² + frequency at rest²; 1 for a hinge at the apex).", 1.0, lo=1.0, hi=3.0),
-    _f("blade_lock_number", "rotor", "-", "blade_flap 'spring_hinge': Lock number γ = 8πρ∫c r³ dr / inertia (lift slope 2π); the flap's aerodynamic damping is γ·inertia·Ω/8.", 1.0, lo=0.0, hi=50.0),
-    _f("blade_flap_damping_ratio", "rotor", "-", "blade_flap 'spring_hinge': structural damping of the first flap mode, fraction of critical at rest (ElastoDyn BldFlDmp(1)/100).", 0.0, lo=0.0, hi=1.0),
-    _f("a_shift", "rotor", "-", "Paper's a: lateral shift of the rotor's aerodynamic centre, a·R·sin(yaw error) (0.5 = flat plate).", 0.15, lo=0.0, hi=0.5),
-    _f("thrust_direction", "rotor", "-", "Direction of the rotor force: 'wind' (reproduces the paper's L4 results) or 'axis' (the paper's Eq. 24, normal to the rotor plane).",
-       "wind", kind="choice", choices=("wind", "axis")),
+    _f("rotor_aero", "rotor", "-", "Rotor aerodynamics",
+       "cos2", kind="choice", live=False, tables=True),
     _f("thrust_scale", "rotor", "-", "Calibration factor on the BEM thrust (and torque).", 1.0, lo=0.1, hi=3.0),
-    _f("J_rot", "rotor", "kg·m²", "Rotor + generator inertia about the shaft (low-speed side), for 'free_speed'.", 1.0, lo=1e-3, hi=1e6),
-    _f("gear_ratio", "rotor", "-", "Generator speed / rotor speed.", 1.0, lo=0.01, hi=200.0),
     _f("bem_tip_loss", "rotor", "-", "BEM: Prandtl tip loss (AeroDyn TipLoss).", True, kind="bool", live=False, tables=True),
     _f("bem_hub_loss", "rotor", "-", "BEM: Prandtl hub loss (AeroDyn HubLoss).", True, kind="bool", live=False, tables=True),
     _f("bem_tangential_induction", "rotor", "-", "BEM: tangential induction (AeroDyn TanInd).", True, kind="bool", live=False, tables=True),
@@ -163,9 +81,7 @@ FIELDS: tuple[Field, ...] = (
     _f("vane_cd0", "vane", "-", "Vane drag coefficient at zero incidence (flat_plate polar).", 0.02, lo=0.0, hi=0.5, live=False, tables=True),
     _f("vane_lift_scale", "vane", "-", "Calibration factor on the vane force.", 1.0, lo=0.1, hi=3.0),
     # --- wake ----------------------------------------------------------------------------------
-    _f("wake_model", "wake", "-", "Rotor near wake at the vane: 'parabolic' (paper Eqs. 37-45) or 'none'.", "parabolic", kind="choice", choices=("parabolic", "none"), live=False),
-    _f("wake_depth", "wake", "-", "Centre-line deficit K as a multiple of 2·a (a: the rotor's mean axial induction from BEM); K is capped at 0.95.", 1.0, lo=0.0, hi=2.0),
-    _f("wake_width", "wake", "-", "Wake half-width as a multiple of the projected rotor radius.", 1.0, lo=0.2, hi=2.0),
+    _f("wake_model", "wake", "-", "Rotor near wake at the vane", "parabolic", kind="choice", live=False),
     # --- stops ---------------------------------------------------------------------------------
     _f("furl_lower_deg", "stops", "deg", "Lower furl stop (spring engages below it).", 0.0, lo=-180.0, hi=180.0),
     _f("furl_upper_deg", "stops", "deg", "Upper furl stop (spring engages above it).", lo=-180.0, hi=180.0),
@@ -184,8 +100,7 @@ FIELDS: tuple[Field, ...] = (
     _f("static_ratio", "friction", "-", "Static (sticking) / sliding friction ratio (Karnopp stick-slip law).", 1.0, lo=1.0, hi=5.0),
     _f("stick_rate", "friction", "rad/s", "Rate below which a joint with dry friction is treated as sticking.", 1e-3, lo=1e-6, hi=0.1),
     # --- generator -----------------------------------------------------------------------------
-    _f("generator_model", "generator", "-", "'none' or 'table' (torque vs speed table file).", "none", kind="choice", choices=("none", "table"), live=False),
-    _f("generator_table", "generator", "-", "Generator torque-speed table (OpenFAST spd_trq.dat format) relative to the config.", None, kind="path", live=False, tables=True),
+    _f("generator_model", "generator", "-", "Generator torque on the shaft", "none", kind="choice", live=False),
     # --- environment ---------------------------------------------------------------------------
     _f("rho", "environment", "kg/m³", "Air density.", 1.225, lo=0.5, hi=1.6),
     _f("g", "environment", "m/s²", "Gravity.", 9.81, lo=9.7, hi=9.9),
@@ -197,6 +112,31 @@ FIELDS: tuple[Field, ...] = (
     _f("dt", "integrator", "s", "Largest physics step (RK4); the twin picks a smaller one if the stops or the tail pendulum need it.", 0.01, lo=1e-5, hi=0.05, live=False),
 )
 
+
+
+def _model_choice(f: Field) -> Field:
+    """A model choice field with its registered models as choices, each described in its help."""
+    models = list(registry.BY_CHOICE[f.name].values())
+    listed = [f"'{c.name}' ({c.summary})" if c.summary else f"'{c.name}'" for c in models]
+    text = listed[0] if len(listed) == 1 else ", ".join(listed[:-1]) + " or " + listed[-1]
+    return replace(f, choices=tuple(c.name for c in models), description=f"{f.description}: {text}.")
+
+
+def _with_models(fields: tuple[Field, ...]) -> tuple[Field, ...]:
+    """The fields, each model choice followed by its models' own fields (recursively)."""
+    out: list[Field] = []
+    for f in fields:
+        if f.name in registry.MODEL_FIELDS:
+            out.append(_model_choice(f))
+            for c in registry.BY_CHOICE[f.name].values():
+                out.extend(_with_models(c.fields))
+        else:
+            out.append(f)
+    return tuple(out)
+
+
+#: the turbine's fields and, after each model choice, the chosen models' own fields
+FIELDS: tuple[Field, ...] = _with_models(_TURBINE)
 BY_NAME: dict[str, Field] = {f.name: f for f in FIELDS}
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(f.section for f in FIELDS))
 LIVE_NAMES: tuple[str, ...] = tuple(f.name for f in FIELDS if f.live and f.kind in ("float", "int", "choice"))
@@ -214,11 +154,15 @@ def applies(f: Field, parametrization: str) -> bool:
     return f.only_for is None or f.only_for == parametrization
 
 
-def validate_values(values: dict[str, Any]) -> dict[str, Any]:
+def validate_values(values: dict[str, Any], given: Any = None) -> dict[str, Any]:
     """Check a flat {name: value} mapping against the table and fill defaults.
 
-    Unknown names, missing required values and fields of the other geometry parametrization are
-    refused; the result has every applicable field.
+    Unknown names, missing required values, fields of the other geometry parametrization and the
+    own fields of models that are not chosen are refused; the result has every applicable field
+    (a model's own fields keep their defaults while another model is chosen). `given` names the
+    values whose model must be chosen (default: all of `values`): the changed names when `values`
+    merges changes over a validated mapping or over a file (whose own fields `check_models`
+    checks against the file's own choices).
     """
     for name in values:
         field(name)
@@ -236,7 +180,35 @@ def validate_values(values: dict[str, Any]) -> dict[str, Any]:
         else:
             out[f.name] = f.default
     check_combination(out)
+    check_models({**values, **{c: out[c] for c in registry.MODEL_FIELDS}}, values.keys() if given is None else given)
     return out
+
+
+def model_active(v: dict[str, Any], choice: str, name: str) -> bool:
+    """Whether model `name` of `choice` is the one chosen in `v` (a missing choice takes its
+    default) and its own choice field applies: blade_flap only counts under rotor_aero 'skewed_bem'."""
+    return v.get(choice, BY_NAME[choice].default) == name and field_active(v, choice)
+
+
+def field_active(v: dict[str, Any], name: str) -> bool:
+    """Whether field `name` matters with the models chosen in `v`."""
+    owners = registry.OWNERS.get(name)
+    return owners is None or any(model_active(v, c, m) for c, m in owners)
+
+
+def check_models(values: dict[str, Any], given=None) -> None:
+    """Refuse a model's own field set (in `given`, default all of `values`) while `values` choose
+    another model: a value that would have no effect is a mistake, not a setting."""
+    names = values if given is None else given
+    for c in registry.MODEL_FIELDS:
+        if name_in(values, c):
+            BY_NAME[c].check(values[c])  # an unknown model is that choice's error, not its fields'
+    for f in FIELDS:
+        if f.name in names and name_in(values, f.name) and not field_active(values, f.name):
+            owners = " or ".join(f"{c} {m!r}" for c, m in registry.OWNERS[f.name])
+            now = ", ".join(f"{c} is {values.get(c, BY_NAME[c].default)!r}"
+                            for c in dict.fromkeys(c for c, _ in registry.OWNERS[f.name]))
+            raise ConfigError(f"{f.section}.{f.name}: applies only with {owners} ({now}); remove it or choose that model")
 
 
 def name_in(values: dict[str, Any], name: str) -> bool:

@@ -25,7 +25,7 @@ from furl_twin.model.component import Component
 NAME = "toy"
 CODE = 2
 FIELDS = ()
-COMPONENT = Component("wake_model", NAME, CODE, FIELDS, ("wake_deficit",))
+COMPONENT = Component("wake_model", NAME, CODE, "a quarter of the wind taken away", FIELDS, ("wake_deficit",))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -51,9 +51,7 @@ def test_a_toy_wake_model_added_by_the_recipe_runs(tmp_path):
     _edit(pkg / "model" / "registry.py", "    wake_none.COMPONENT,\n", "    wake_none.COMPONENT,\n    toy.COMPONENT,\n")
     _edit(pkg / "model" / "registry.py", "from furl_twin.model.wake import none as wake_none, parabolic\n",
           "from furl_twin.model.wake import none as wake_none, parabolic, toy\n")
-    # 3. the name among the config field's choices
-    _edit(pkg / "schema.py", 'choices=("parabolic", "none"), live=False)', 'choices=("parabolic", "none", "toy"), live=False)')
-    # 4. the kernel's dispatch branch
+    # 3. the kernel's dispatch branch
     _edit(pkg / "model" / "dynamics" / "lagrange.py", "from furl_twin.model.wake import parabolic\n",
           "from furl_twin.model.wake import parabolic, toy\n")
     _edit(pkg / "model" / "dynamics" / "lagrange.py", "    else:  # wake_model 'none' (furl_twin.model.wake.none)\n",

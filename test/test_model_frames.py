@@ -49,7 +49,7 @@ def test_registry_names_are_the_schema_choices():
         assert set(registry.BY_CHOICE[choice]) == set(schema.BY_NAME[choice].choices)
         for name, comp in registry.BY_CHOICE[choice].items():
             assert comp.name == name and comp.choice == choice
-            assert all(f in schema.BY_NAME for f in comp.fields)
+            assert all(schema.BY_NAME[f.name].unit == f.unit for f in comp.fields)  # its own fields, in the schema
     with pytest.raises(ConfigError, match="unknown"):
         registry.component("rotor_model", "magic")
 
@@ -65,8 +65,20 @@ def test_params_pack_takes_the_registry_codes():
     assert registry.code("rotor_model", "free_speed") == 1 and registry.code("blade_flap", "spring_hinge") == 1
 
 
-def test_a_schema_choice_without_a_registered_model_is_refused(monkeypatch):
-    f = schema.BY_NAME["wake_model"]
-    monkeypatch.setitem(schema.BY_NAME, "wake_model", dataclasses.replace(f, choices=f.choices + ("toy",)))
-    with pytest.raises(ConfigError, match="wake_model: schema choices"):
-        registry.check_schema()
+def test_the_registry_refuses_shared_codes_and_twice_declared_fields(monkeypatch):
+    from furl_twin.model.component import Component
+    from furl_twin.model.dynamics.lagrange import OUT_NAMES
+
+    registry.check(OUT_NAMES)
+    wake = dict(registry.BY_CHOICE["wake_model"])
+    monkeypatch.setitem(registry.BY_CHOICE, "wake_model", {**wake, "toy": Component("wake_model", "toy", 1)})
+    with pytest.raises(ConfigError, match="wake_model: two models share a kernel code"):
+        registry.check(OUT_NAMES)
+    monkeypatch.setitem(registry.BY_CHOICE, "wake_model", wake)
+    depth = schema.BY_NAME["wake_depth"]
+    monkeypatch.setattr(registry, "COMPONENTS", registry.COMPONENTS + (Component("wake_model", "toy", 2, "", (depth,)),))
+    with pytest.raises(ConfigError, match="field 'wake_depth' is already declared by wake_model 'parabolic'"):
+        registry.check(OUT_NAMES)
+    monkeypatch.setattr(registry, "COMPONENTS", registry.COMPONENTS[:-1] + (Component("wake_model", "toy", 2, "", (), ("bogus",)),))
+    with pytest.raises(ConfigError, match="output 'bogus' is not an output column"):
+        registry.check(OUT_NAMES)

@@ -123,7 +123,7 @@ def test_rotor_and_masses_value_by_value(imported):
     v = read_values(imported[1])
     assert v["n_blades"] == 3 and v["R"] == one(ED, "TipRad") and v["R_hub"] == one(ED, "HubRad")
     assert v["pitch_deg"] == one(ED, "BlPitch(1)") == 11.44
-    assert v["rotor_model"] == "free_speed" and v["thrust_direction"] == "axis"
+    assert v["rotor_model"] == "free_speed" and "thrust_direction" not in v  # skewed_bem: the loads are BEM's own
     assert v["gear_ratio"] == one(ED, "GBRatio")
     # blade: 4.192 kg/m to 90 % span, then linear to 3.848 kg/m; r = HubRad + span
     hub, tip = one(ED, "HubRad"), one(ED, "TipRad")
@@ -175,7 +175,7 @@ def test_signs_are_openfasts(imported):
     twin = Twin(spec)
     pot = [L.mass_terms(twin.params[0], math.radians(a))[6] for a in (3.0, 30.0, 85.0)]
     assert pot[0] < pot[1] < pot[2]
-    spec0 = spec.with_values(vane_area=0.01, a_shift=0.0)
+    spec0 = spec.with_values(vane_area=0.01)
     t0 = Twin(spec0)
     dx, _ = t0.derivatives(np.array([[0.0, math.radians(2.7), 0.0, 0.0, 23.0, 0.0]]), np.array([[11.9, 0.0]]))
     assert dx[0, 2] < 0.0

@@ -146,7 +146,8 @@ class Evaluator:
 
             if len(self._specs) > 8:
                 self._specs.clear()
-            self._specs[key] = build_spec(schema.validate_values({**self.spec.values, **dict(key)}), source=self.spec.source)
+            self._specs[key] = build_spec(schema.validate_values({**self.spec.values, **dict(key)}, given=dict(key)),
+                                          source=self.spec.source)
         return self._specs[key]
 
     def runs(self, sets: Sequence[dict[str, float]]) -> list[tuple[TwinRun, int]]:

@@ -122,7 +122,7 @@ def make_cases(spec: TurbineSpec, param: str | None, values: Sequence[float] | N
             raise AnalysisError(f"--values: {param} takes whole numbers, got {v:g}")
         if not f.tables:
             try:
-                schema.validate_values({**spec.values, param: val})
+                schema.validate_values({**spec.values, param: val}, given=(param,))
             except ConfigError as e:
                 raise AnalysisError(f"--values: {e}") from None
             cases.append(Case(param, float(val), spec, {param: val}))

@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from furl_twin import schema
+from furl_twin.model import registry
 
 NAME = "config-docs"
 ORDER = 95
@@ -15,7 +16,9 @@ def render() -> str:
     lines = ["# Config reference", "",
              "Generated from `furl_twin/schema.py` by `furl-twin config-docs -o docs/config.md`; do not edit by hand.",
              "A config is a ROS 2 parameter file: these names sit flat under `furl_twin_sim: ros__parameters:`.",
-             "`live`: can be changed while the twin runs (ROS parameter or `Twin.set_params`).", ""]
+             "`live`: can be changed while the twin runs (ROS parameter or `Twin.set_params`).",
+             "A model's own fields follow the choice that selects it and are declared in the model's file "
+             "(docs/architecture.md); set while another model is chosen, they are refused.", ""]
     for section in schema.SECTIONS:
         lines += [f"## {section}", "", "| name | unit | default | range | live | description |", "|---|---|---|---|---|---|"]
         for f in schema.FIELDS:
@@ -24,6 +27,8 @@ def render() -> str:
             default = "required" if f.default is schema.REQUIRED else ("—" if f.default is None else f"`{f.default}`")
             rng = f.range_text() if f.kind in ("float", "int", "choice") else ""
             only = f" (geometry `{f.only_for}` only)" if f.only_for else ""
+            if f.name in registry.OWNERS:
+                only += " (only with " + " or ".join(f"{c} `{m}`" for c, m in registry.OWNERS[f.name]) + ")"
             lines.append(f"| `{f.name}` | {f.unit} | {default} | {rng} | {'yes' if f.live else 'no'} | {f.description}{only} |")
         lines.append("")
     return "\n".join(lines)

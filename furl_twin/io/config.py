@@ -201,8 +201,10 @@ def load_config(path: str | Path | None = None, *, data_path: Sequence[str | Pat
     folder or one of FURL_TWIN_DATA_PATH, unless `allow_outside`."""
     p = Path(path) if path is not None else default_config_path()
     raw = read_values(p)
+    schema.check_models(raw)  # the file's model fields against the file's own model choices
     raw.update(overrides)
-    values = schema.validate_values(resolve_paths(raw, p.parent, data_path=data_path, allow_outside=allow_outside))
+    values = schema.validate_values(resolve_paths(raw, p.parent, data_path=data_path, allow_outside=allow_outside),
+                                    given=overrides)
     return build_spec(values, source=str(p))
 
 

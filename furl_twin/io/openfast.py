@@ -470,8 +470,6 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
     c["rotor_model"] = f"GenDOF = {ed.flag('GenDOF')} ({edn}): rotor speed is a DOF"
     if not ed.flag("GenDOF"):
         notes.append("GenDOF is False in the deck (fixed rotor speed); the twin still lets the rotor speed vary")
-    v["thrust_direction"] = "axis"
-    c["thrust_direction"] = "BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)"
     v["n_blades"], v["R"], v["R_hub"] = nbl, tip, hub
     c["n_blades"], c["R"], c["R_hub"] = f"NumBl ({edn})", f"TipRad ({edn})", f"HubRad ({edn})"
     v["pitch_deg"] = pitches[0]
@@ -492,6 +490,8 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
                                            f"{'= ' + format(k, 'g') if given else 'default 15π/32'} ({adn})"
                                            + ("" if on else ": redistribution off"))
     else:
+        v["thrust_direction"] = "axis"
+        c["thrust_direction"] = "BEM loads are normal to the rotor plane (AeroDyn RotThrust is along the shaft)"
         v["a_shift"] = AERODYN_SKEW_A if skew_mod == 1 else 0.0
         c["a_shift"] = (f"{skew_key} = {skew_mod} ({adn}): " +
                         ("AeroDyn's skewed-wake (Pitt/Peters) yaw moment as the paper's shift, measured on OpenFAST's "

@@ -1,13 +1,12 @@
 """Physics components by config choice and name: the one place the models are listed.
 
 Each component file declares itself (a `Component`: the config choice that selects it, its name,
-its kernel code, its schema fields, the output columns it fills). This list is what the config's
-model choices are checked against (`check_schema`, run at import) and what `params.pack` takes the
-kernel codes from; the kernel dispatches on the same codes through each module's `CODE`.
+its kernel code, a summary, its own config fields, the output columns it fills). From this list
+furl_twin.schema takes each model choice's names, help text and the models' own fields, and
+`params.pack` the kernel codes; the kernel dispatches on the same codes through each module's `CODE`.
 """
 from __future__ import annotations
 
-from furl_twin import schema
 from furl_twin.errors import ConfigError
 from furl_twin.model.component import Component
 from furl_twin.model.dynamics import lagrange
@@ -32,8 +31,13 @@ COMPONENTS: tuple[Component, ...] = (
 BY_CHOICE: dict[str, dict[str, Component]] = {}
 for _c in COMPONENTS:
     BY_CHOICE.setdefault(_c.choice, {})[_c.name] = _c
-#: the choice fields whose value is a component name (vane_polar names a polar: one vane model)
-MODEL_FIELDS: tuple[str, ...] = tuple(c for c in BY_CHOICE if schema.BY_NAME[c].kind == "choice")
+#: the config fields whose value names a model (vane_polar names a polar file for the one vane model)
+MODEL_FIELDS: tuple[str, ...] = tuple(c for c in BY_CHOICE if c != polar_vane.COMPONENT.choice)
+#: each model's own field -> the (choice, name) of the models it belongs to
+OWNERS: dict[str, tuple[tuple[str, str], ...]] = {}
+for _c in COMPONENTS:
+    for _f in _c.fields:
+        OWNERS[_f.name] = OWNERS.get(_f.name, ()) + ((_c.choice, _c.name),)
 
 
 def component(choice: str, name: str) -> Component:
@@ -50,22 +54,21 @@ def code(choice: str, name: str) -> int:
     return component(choice, name).code
 
 
-def check_schema() -> None:
-    """Each model field's schema choices are the registered names, codes unique per field."""
-    for choice in MODEL_FIELDS:
-        names = set(BY_CHOICE[choice])
-        listed = set(schema.BY_NAME[choice].choices)
-        if names != listed:
-            raise ConfigError(f"{choice}: schema choices {sorted(listed)} differ from the registered models {sorted(names)}")
-        codes = [c.code for c in BY_CHOICE[choice].values()]
+def check(out_names: tuple[str, ...]) -> None:
+    """Kernel codes unique per choice, names and own fields unique, outputs among the kernel's columns."""
+    seen: dict[str, str] = {}
+    for choice, models in BY_CHOICE.items():
+        codes = [c.code for c in models.values()]
         if len(set(codes)) != len(codes):
             raise ConfigError(f"{choice}: two models share a kernel code ({sorted(codes)})")
     for c in COMPONENTS:
         for f in c.fields:
-            schema.field(f)
+            other = seen.setdefault(f.name, f"{c.choice} {c.name!r}")
+            if other != f"{c.choice} {c.name!r}":
+                raise ConfigError(f"{c.choice} {c.name!r}: field {f.name!r} is already declared by {other}")
         for o in c.outputs:
-            if o not in lagrange.OUT_NAMES:
+            if o not in out_names:
                 raise ConfigError(f"{c.choice} {c.name!r}: output {o!r} is not an output column")
 
 
-check_schema()
+check(lagrange.OUT_NAMES)

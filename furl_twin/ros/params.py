@@ -128,7 +128,8 @@ def initial_values(config: str, given: dict[str, Any]) -> tuple[dict[str, Any], 
     if "parametrization" in given and base.get("parametrization", "paper") != given["parametrization"]:
         merged = {k: v for k, v in merged.items()
                   if k in given or schema.applies(schema.BY_NAME[k], given["parametrization"])}
-    return schema.validate_values(merged), source
+    schema.check_models(base)
+    return schema.validate_values(merged, given=given), source
 
 
 def ros_value(f: schema.Field, value: Any) -> Any:

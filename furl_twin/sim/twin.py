@@ -52,7 +52,7 @@ class TurbineSpec:
             if schema.field(name).tables and value != self.values.get(name):
                 raise ConfigError(f"{name}: feeds the start-up tables; rebuild the spec "
                                   f"(furl_twin.io.config.build_spec or load_config(path, {name}=...))")
-        return replace(self, values=schema.validate_values({**self.values, **changes}))
+        return replace(self, values=schema.validate_values({**self.values, **changes}, given=changes))
 
 
 OUT_NAMES = L.OUT_NAMES  # state then loads, declared once in the kernel module
@@ -150,7 +150,8 @@ class Twin:
                 if schema.field(name).tables and o[name] != spec.values.get(name):
                     raise ConfigError(f"{name}: feeds the start-up tables, so it cannot differ within one batch "
                                       "(build a spec per value: furl_twin.io.config.build_spec or load_config)")
-        self.values = [schema.validate_values({**spec.values, **(overrides[j] if overrides else {})})
+        self.values = [schema.validate_values({**spec.values, **(overrides[j] if overrides else {})},
+                                              given=overrides[j] if overrides else ())
                        for j in range(self.n)]
         da = _uniform_step(spec.vane_alpha, "vane polar")
         dtsr = _uniform_step(spec.rotor_tsr, "rotor tables")
@@ -319,7 +320,7 @@ class Twin:
             return
         for j in targets:
             try:
-                v = schema.validate_values({**self.values[j], **changes})
+                v = schema.validate_values({**self.values[j], **changes}, given=changes)
                 g = geometry.from_values(v)
                 row = P.pack(v, g, self.dt, self._grids, self._skew_grids)
                 need = self.check_envelope(v, row)

@@ -8,4 +8,4 @@ from furl_twin.model.component import Component
 NAME = "none"
 CODE = 0
 FIELDS = ()
-COMPONENT = Component("generator_model", NAME, CODE, FIELDS, ("generator_torque",))
+COMPONENT = Component("generator_model", NAME, CODE, 'the rotor turns freely (zero torque)', FIELDS, ("generator_torque",))

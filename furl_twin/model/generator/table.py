@@ -16,12 +16,16 @@ import numpy as np
 from numba import njit
 
 from furl_twin.errors import ModelError
+from furl_twin.fields import make
 from furl_twin.model.component import Component
 
 NAME = "table"
 CODE = 1
-FIELDS = ("generator_table", "gear_ratio")
-COMPONENT = Component("generator_model", NAME, CODE, FIELDS, ("generator_torque",))
+FIELDS = (
+    make("generator_table", "generator", "-", "Generator torque-speed table (OpenFAST spd_trq.dat format) relative to the config.", None, kind="path", live=False, tables=True),
+    make("gear_ratio", "rotor", "-", "Generator speed / rotor speed.", 1.0, lo=0.01, hi=200.0),
+)
+COMPONENT = Component("generator_model", NAME, CODE, 'torque vs speed table file', FIELDS, ("generator_torque",))
 
 
 @dataclass(frozen=True)

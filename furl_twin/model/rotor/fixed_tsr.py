@@ -9,13 +9,16 @@ import math
 
 from numba import njit
 
+from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.tables import AIND, CQ, CT, lookup
 
 NAME = "fixed_tsr"
 CODE = 0
-FIELDS = ("tsr", "R", "a_shift", "thrust_direction", "thrust_scale")
-COMPONENT = Component("rotor_model", NAME, CODE, FIELDS)
+FIELDS = (
+    make("tsr", "rotor", "-", "Operating tip-speed ratio for rotor_model 'fixed_tsr'.", 6.0, lo=0.5, hi=20.0),
+)
+COMPONENT = Component("rotor_model", NAME, CODE, "the paper's policy: the rotor at its operating tip-speed ratio", FIELDS)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -10,13 +10,16 @@ import math
 
 from numba import njit
 
+from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.tables import AIND, CQ, CT, lookup
 
 NAME = "free_speed"
 CODE = 1
-FIELDS = ("R", "J_rot", "gear_ratio", "a_shift", "thrust_direction", "thrust_scale")
-COMPONENT = Component("rotor_model", NAME, CODE, FIELDS)
+FIELDS = (
+    make("J_rot", "rotor", "kg·m²", "Rotor + generator inertia about the shaft (low-speed side), for 'free_speed'.", 1.0, lo=1e-3, hi=1e6),
+)
+COMPONENT = Component("rotor_model", NAME, CODE, 'rotor speed a DOF driven by aerodynamic and generator torque', FIELDS)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

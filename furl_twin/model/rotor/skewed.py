@@ -16,6 +16,7 @@ import math
 from numba import njit
 
 from furl_twin.model import params as P
+from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.rotor import fixed_tsr
 from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW,
@@ -23,16 +24,34 @@ from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM
 
 NAME = "skewed_bem"
 CODE = 1
-FIELDS = ("R", "J_rot", "gear_ratio", "thrust_scale", "skew_redistribution_factor", "skew_yaw_gain_wake",
-          "skew_yaw_gain_asymmetry", "skew_inplane_force_gain", "blade_flap")
-COMPONENT = Component("rotor_aero", NAME, CODE, FIELDS)
+FIELDS = (
+    make("skew_redistribution_factor", "rotor", "-", "K of the Pitt/Peters skewed-wake redistribution a·[1 + K tan(χ/2)(r/R) cos β] for rotor_aero 'skewed_bem' (AeroDyn SkewRedistrFactor; 15π/32 by default; 0 turns it off).",
+       15.0 * math.pi / 32.0, lo=0.0, hi=5.0, live=False, tables=True),
+    make("skew_yaw_gain_wake", "rotor", "-", "rotor_aero 'skewed_bem': gain on the yaw part of the in-plane hub moment that the skewed-wake redistribution makes (1 = quasi-steady rigid-blade BEM; import-openfast --fit-hub-moments fits it to an OpenFAST run).",
+       1.0, lo=0.0, hi=2.0),
+    make("skew_yaw_gain_asymmetry", "rotor", "-", "rotor_aero 'skewed_bem': gain on the yaw part of the in-plane hub moment of the advancing/retreating blade asymmetry (1 = quasi-steady rigid-blade BEM; fitted as skew_yaw_gain_wake).",
+       1.0, lo=0.0, hi=2.0),
+    make("skew_inplane_force_gain", "rotor", "-", "rotor_aero 'skewed_bem': gain on the rotor's in-plane (side and vertical) hub force (1 = quasi-steady rigid-blade BEM; fitted as skew_yaw_gain_wake, to the hub's in-plane side force).",
+       1.0, lo=0.0, hi=3.0),
+    make("blade_flap", "rotor", "-", "rotor_aero 'skewed_bem': how the blades answer the rotor's 1P loads",
+       "rigid", kind="choice", live=False),
+)
+COMPONENT = Component("rotor_aero", NAME, CODE, "BEM resolved over azimuth in skewed inflow with AeroDyn's skewed-wake correction: thrust, in-plane forces, torque and moments from yaw, shaft tilt and upflow", FIELDS)
 # how the blades answer the 1P loads of the skewed rotor (`flap` below): not at all, or on a spring hinge
 FLAP_RIGID = 0
 FLAP_SPRING_HINGE = 1
-RIGID = Component("blade_flap", "rigid", FLAP_RIGID)
+RIGID = Component("blade_flap", "rigid", FLAP_RIGID, "they do not flap: the hub takes the rigid-blade BEM loads")
 SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
-                         ("blade_flap_inertia", "blade_flap_frequency", "blade_flap_centrifugal",
-                          "blade_lock_number", "blade_flap_damping_ratio"))
+                         "each blade flaps as a rigid body on a spring hinge at the apex, at the rotating frequency of "
+                         "the blade's first flap mode with its centrifugal stiffening; the 1P flapping, a harmonic "
+                         "balance with the Lock number's aerodynamic damping and the yaw rate's gyroscopic forcing, "
+                         "tilts the thrust, turns and scales the in-plane hub moments, and damps yaw", (
+        make("blade_flap_inertia", "rotor", "kg·m²", "blade_flap 'spring_hinge': one blade's flap inertia about the apex, ∫m r² dr.", 1.0, lo=1e-4, hi=1e6),
+        make("blade_flap_frequency", "rotor", "Hz", "blade_flap 'spring_hinge': the blade's first flap natural frequency at rest (ElastoDyn mode 1: ∫EI φ''² / ∫m φ²).", 1.0, lo=0.01, hi=100.0),
+        make("blade_flap_centrifugal", "rotor", "-", "blade_flap 'spring_hinge': centrifugal stiffening of the first flap mode, K_cf/M (rotating frequency² = this·Ω² + frequency at rest²; 1 for a hinge at the apex).", 1.0, lo=1.0, hi=3.0),
+        make("blade_lock_number", "rotor", "-", "blade_flap 'spring_hinge': Lock number γ = 8πρ∫c r³ dr / inertia (lift slope 2π); the flap's aerodynamic damping is γ·inertia·Ω/8.", 1.0, lo=0.0, hi=50.0),
+        make("blade_flap_damping_ratio", "rotor", "-", "blade_flap 'spring_hinge': structural damping of the first flap mode, fraction of critical at rest (ElastoDyn BldFlDmp(1)/100).", 0.0, lo=0.0, hi=1.0),
+                         ))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

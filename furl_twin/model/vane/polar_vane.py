@@ -16,8 +16,9 @@ from furl_twin.model.tables import VANE_CD, VANE_CL, fast_atan2, lookup
 
 NAME = "polar"
 CODE = 0
-FIELDS = ("vane_area", "vane_polar", "vane_cl_alpha", "vane_stall_deg", "vane_cd_max", "vane_cd0", "vane_lift_scale")
-COMPONENT = Component("vane_polar", NAME, CODE, FIELDS, ("vane_alpha", "vane_speed"))
+# the one vane model: its fields are the config's vane section (furl_twin.schema)
+COMPONENT = Component("vane_polar", NAME, CODE, "lift and drag from the vane polar at the relative wind", (),
+                      ("vane_alpha", "vane_speed"))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -10,12 +10,16 @@ import math
 
 from numba import njit
 
+from furl_twin.fields import make
 from furl_twin.model.component import Component
 
 NAME = "parabolic"
 CODE = 1
-FIELDS = ("wake_depth", "wake_width")
-COMPONENT = Component("wake_model", NAME, CODE, FIELDS, ("wake_deficit",))
+FIELDS = (
+    make("wake_depth", "wake", "-", "Centre-line deficit K as a multiple of 2·a (a: the rotor's mean axial induction from BEM); K is capped at 0.95.", 1.0, lo=0.0, hi=2.0),
+    make("wake_width", "wake", "-", "Wake half-width as a multiple of the projected rotor radius.", 1.0, lo=0.2, hi=2.0),
+)
+COMPONENT = Component("wake_model", NAME, CODE, 'paper Eqs. 37-45', FIELDS, ("wake_deficit",))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
