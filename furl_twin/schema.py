@@ -73,6 +73,7 @@ _TURBINE: tuple[Field, ...] = (
     _f("bem_axial_drag", "rotor", "-", "BEM: drag in the axial induction (AeroDyn AIDrag).", True, kind="bool", live=False, tables=True),
     _f("bem_tangential_drag", "rotor", "-", "BEM: drag in the tangential induction (AeroDyn TIDrag).", True, kind="bool", live=False, tables=True),
     # --- vane ----------------------------------------------------------------------------------
+    _f("vane_model", "vane", "-", "Tail vane aerodynamics", "polar", kind="choice", live=False),
     _f("vane_area", "vane", "m²", "Vane planform area A_t.", lo=0.01, hi=20.0),
     _f("vane_polar", "vane", "-", "'flat_plate' (from cl_alpha, stall and cd_max) or a polar file path relative to the config.", "flat_plate", kind="str", live=False, tables=True),
     _f("vane_cl_alpha", "vane", "1/rad", "Vane lift slope below stall (flat_plate polar; 2π thin airfoil, ≈ 3 for a low aspect ratio plate).", 3.0, lo=0.1, hi=7.0, live=False, tables=True),

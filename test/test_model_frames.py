@@ -69,16 +69,16 @@ def test_the_registry_refuses_shared_codes_and_twice_declared_fields(monkeypatch
     from furl_twin.model.component import Component
     from furl_twin.model.dynamics.lagrange import OUT_NAMES
 
-    registry.check(OUT_NAMES)
+    registry.check(OUT_NAMES, P.NARGS)
     wake = dict(registry.BY_CHOICE["wake_model"])
     monkeypatch.setitem(registry.BY_CHOICE, "wake_model", {**wake, "toy": Component("wake_model", "toy", 1)})
     with pytest.raises(ConfigError, match="wake_model: two models share a kernel code"):
-        registry.check(OUT_NAMES)
+        registry.check(OUT_NAMES, P.NARGS)
     monkeypatch.setitem(registry.BY_CHOICE, "wake_model", wake)
     depth = schema.BY_NAME["wake_depth"]
     monkeypatch.setattr(registry, "COMPONENTS", registry.COMPONENTS + (Component("wake_model", "toy", 2, "", (depth,)),))
     with pytest.raises(ConfigError, match="field 'wake_depth' is already declared by wake_model 'parabolic'"):
-        registry.check(OUT_NAMES)
+        registry.check(OUT_NAMES, P.NARGS)
     monkeypatch.setattr(registry, "COMPONENTS", registry.COMPONENTS[:-1] + (Component("wake_model", "toy", 2, "", (), ("bogus",)),))
     with pytest.raises(ConfigError, match="output 'bogus' is not an output column"):
-        registry.check(OUT_NAMES)
+        registry.check(OUT_NAMES, P.NARGS)

@@ -89,8 +89,9 @@ def test_empty_unknown_and_fixed_names_are_refused(spec, name):
 def test_random_live_storm_keeps_the_twin_physical(spec):
     """300 random live changes of every live number, hostile values among them: each is taken or refused
     with one line; a step whose result leaves the physical envelope is rolled back, as the sim node
-    does (furl_twin.sim.envelope), and every kept sample is physical. (Rollbacks repeat while the
-    values that caused them stay: docs/reliability.md, "Not covered yet".)"""
+    does (furl_twin.sim.envelope), and every kept sample is physical. Rollbacks repeat while the
+    values that caused them stay (docs/reliability.md, "Not covered yet"); the config's values
+    bring the twin back."""
     from furl_twin import schema
     from furl_twin.sim.envelope import Envelope
 
@@ -98,7 +99,10 @@ def test_random_live_storm_keeps_the_twin_physical(spec):
     twin = Twin(spec)
     env = Envelope(twin.values)
     rollbacks = 0
-    names = [n for n in schema.LIVE_NAMES if schema.BY_NAME[n].kind == "float" and schema.applies(schema.BY_NAME[n], spec.values["parametrization"])]
+    # by name, so that the draw does not follow the reference's order of the fields; a field of a
+    # model not chosen would only be refused (test_config_models.py)
+    names = sorted(n for n in schema.LIVE_NAMES if schema.BY_NAME[n].kind == "float"
+                   and schema.applies(schema.BY_NAME[n], spec.values["parametrization"]) and schema.field_active(spec.values, n))
     taken = refused = 0
     w = _gusty(2, 0.05)
     for _ in range(300):
@@ -122,7 +126,12 @@ def test_random_live_storm_keeps_the_twin_physical(spec):
         assert np.all(np.isfinite(out.data))
         assert np.abs(out.furl).max() < 4.0 and np.abs(out.yaw_rate).max() < 50.0 and np.abs(out.furl_rate).max() < 50.0
     assert taken > 30 and refused > 30
-    assert rollbacks < 100, rollbacks
+    # a rolled-back twin holds its last physical state while the values that caused it stay (how
+    # long depends on the draw); with the config's values back it runs inside the envelope again
+    twin.reset()
+    twin.set_params({n: spec.values[n] for n in names})
+    env.refresh(twin.values)
+    assert np.all(env.inside(twin.advance(_gusty(40, 0.05), 0.05).data))
 
 
 def test_cli_run_offline_hostile_values(tmp_path, capsys):

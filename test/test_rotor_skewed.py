@@ -180,4 +180,4 @@ def test_skewed_component_fields_are_schema_fields():
     from furl_twin.model.rotor import skewed
 
     assert skewed.NAME in schema.BY_NAME["rotor_aero"].choices
-    assert all(f in schema.BY_NAME for f in skewed.FIELDS)
+    assert all(f.name in schema.BY_NAME for f in skewed.FIELDS)

@@ -13,20 +13,29 @@ import numpy as np
 from furl_twin.model.geometry import Geometry
 
 # scalar slots, in row order (a new one: append it and raise NSCALAR)
-NSCALAR = 61
-(RHO, G, MT, JOT, JGY, R, TSR, ASHIFT, THRUST_AXIS, THRUST_SCALE, JROT, GEAR, VANE_AREA, VANE_SCALE,
- WAKE_DEPTH, WAKE_WIDTH, PSI_LO, PSI_UP, K_LO, K_UP, C_LO, C_UP, PSI_LO_D, PSI_UP_D, PRELOAD,
+NSCALAR = 47
+(RHO, G, MT, JOT, JGY, R, THRUST_SCALE, VANE_AREA, VANE_SCALE,
+ PSI_LO, PSI_UP, K_LO, K_UP, C_LO, C_UP, PSI_LO_D, PSI_UP_D, PRELOAD,
  B1, B2, MC1, MC2, STATIC, STICK, ROTOR_MODEL, WAKE_MODEL, GEN_MODEL, AC_OFF, DT,
  VANE_A0, VANE_DA, VANE_N, TSR0, DTSR, TSR_N, YAW_ARM2,
- ROTOR_AERO, SK_TSR0, SK_DTSR, SK_TSR_N, SK_CHI0, SK_DCHI, SK_CHI_N, SK_GAIN_WAKE, SK_GAIN_ASYM, SK_GAIN_FORCE,
- YAW_ARM2_DISK, FLAP_MODEL, FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, NBLADES) = range(NSCALAR)
+ ROTOR_AERO, SK_TSR0, SK_DTSR, SK_TSR_N, SK_CHI0, SK_DCHI, SK_CHI_N,
+ YAW_ARM2_DISK, FLAP_MODEL, NBLADES, VANE_MODEL) = range(NSCALAR)
+# then, per model choice, NARGS slots for the chosen model's own parameters (Component.args: its
+# numeric fields in declared order unless it packs its own); each model reads them at its
+# choice's base, e.g. the parabolic wake its wake_depth at WAKE_ARGS + 0
+NARGS = 8
+(ROTOR_MODEL_ARGS, ROTOR_AERO_ARGS, FLAP_ARGS, WAKE_ARGS, GEN_ARGS, VANE_ARGS) = range(NSCALAR, NSCALAR + 6 * NARGS, NARGS)
+NMODEL = NSCALAR + 6 * NARGS
 # 3-vectors after them, 3 slots each: points and axes; each tail vector split as par, perp, k × perp
 (RC, RAX, HINGE, K, T_PAR, T_PERP, T_KX, V_PAR, V_PERP, V_KX,
- C_PAR, C_PERP, C_KX, S_PAR, S_PERP, S_KX) = range(NSCALAR, NSCALAR + 3 * 16, 3)
+ C_PAR, C_PERP, C_KX, S_PAR, S_PERP, S_KX) = range(NMODEL, NMODEL + 3 * 16, 3)
 NP = S_KX + 3
-#: the slot carrying the kernel code of each model choice (furl_twin.model.registry)
+#: per model choice: the slot carrying the chosen model's kernel code (furl_twin.model.registry)
+#: and the base of its own parameters
 MODEL_SLOTS = {"rotor_model": ROTOR_MODEL, "rotor_aero": ROTOR_AERO, "blade_flap": FLAP_MODEL,
-               "wake_model": WAKE_MODEL, "generator_model": GEN_MODEL}
+               "wake_model": WAKE_MODEL, "generator_model": GEN_MODEL, "vane_model": VANE_MODEL}
+ARGS = {"rotor_model": ROTOR_MODEL_ARGS, "rotor_aero": ROTOR_AERO_ARGS, "blade_flap": FLAP_ARGS,
+        "wake_model": WAKE_ARGS, "generator_model": GEN_ARGS, "vane_model": VANE_ARGS}
 
 
 def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -40,16 +49,14 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
          skew_grids: tuple[float, ...] = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)) -> np.ndarray:
     """One parameter row from validated values `v`, geometry `g` and the table grids
     (vane alpha0, dalpha, n, tsr0, dtsr, n) and skewed-BEM grids (tsr0, dtsr, n, skew0, dskew, n)."""
-    from furl_twin.model import registry  # the registry imports the kernel, which imports this module
+    from furl_twin.model import registry  # the registry imports the models, which import this module
 
     p = np.zeros(NP)
     d = math.radians
     p[RHO], p[G], p[MT], p[JOT], p[JGY] = v["rho"], v["g"], v["MT"], v["J_ot"], v["J_gy"]
-    p[R], p[TSR], p[ASHIFT] = v["R"], v["tsr"], v["a_shift"]
-    p[THRUST_AXIS] = 1.0 if v["thrust_direction"] == "axis" else 0.0
-    p[THRUST_SCALE], p[JROT], p[GEAR] = v["thrust_scale"], v["J_rot"], v["gear_ratio"]
+    p[R] = v["R"]
+    p[THRUST_SCALE] = v["thrust_scale"]
     p[VANE_AREA], p[VANE_SCALE] = v["vane_area"], v["vane_lift_scale"]
-    p[WAKE_DEPTH], p[WAKE_WIDTH] = v["wake_depth"], v["wake_width"]
     p[PSI_LO], p[PSI_UP] = d(v["furl_lower_deg"]), d(v["furl_upper_deg"])
     p[K_LO], p[K_UP], p[C_LO], p[C_UP] = v["k_lower"], v["k_upper"], v["c_lower"], v["c_upper"]
     lo_d = v["furl_lower_damper_deg"]
@@ -60,17 +67,14 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[B1], p[B2], p[MC1], p[MC2] = v["yaw_viscous"], v["furl_viscous"], v["yaw_coulomb"], v["furl_coulomb"]
     p[STATIC], p[STICK] = v["static_ratio"], v["stick_rate"]
     for choice, slot in MODEL_SLOTS.items():
-        p[slot] = registry.code(choice, v[choice])
+        model = registry.component(choice, v[choice])
+        p[slot] = model.code
+        args = model.args(v)
+        p[ARGS[choice]:ARGS[choice] + len(args)] = args
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
     p[VANE_A0:TSR_N + 1] = grids
     p[SK_TSR0:SK_CHI_N + 1] = skew_grids
-    p[SK_GAIN_WAKE], p[SK_GAIN_ASYM] = v["skew_yaw_gain_wake"], v["skew_yaw_gain_asymmetry"]
-    p[SK_GAIN_FORCE] = v["skew_inplane_force_gain"]
-    p[FLAP_IB], p[FLAP_CF] = v["blade_flap_inertia"], v["blade_flap_centrifugal"]
-    p[FLAP_W0SQ] = (2.0 * math.pi * v["blade_flap_frequency"]) ** 2
-    p[FLAP_DAMP] = v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0
-    p[FLAP_CS] = 2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"]
     p[NBLADES] = v["n_blades"]
     # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
     ex, ey = g.rotor_axis[1], -g.rotor_axis[0]

@@ -1,38 +1,47 @@
 """Physics components by config choice and name: the one place the models are listed.
 
-Each component file declares itself (a `Component`: the config choice that selects it, its name,
-its kernel code, a summary, its own config fields, the output columns it fills). From this list
-furl_twin.schema takes each model choice's names, help text and the models' own fields, and
-`params.pack` the kernel codes; the kernel dispatches on the same codes through each module's `CODE`.
+Each module listed in MODULES declares its models (COMPONENT, or COMPONENTS for several): the
+config choice that selects each, its name, its kernel code, a summary, its own config fields, the
+output columns it fills, what it packs into the kernel's parameter row. From this list
+furl_twin.schema takes each model choice's names, help text and the models' own fields,
+`params.pack` the kernel codes and parameters, and furl_twin.model.dispatch the kernel's calls of
+each kind's contract function.
 """
 from __future__ import annotations
 
+from importlib import import_module
+from types import ModuleType
+
 from furl_twin.errors import ConfigError
 from furl_twin.model.component import Component
-from furl_twin.model.dynamics import lagrange
-from furl_twin.model.generator import none as gen_none, table as gen_table
-from furl_twin.model.rotor import cos2, fixed_tsr, free_speed, skewed
-from furl_twin.model.vane import polar_vane
-from furl_twin.model.wake import none as wake_none, parabolic
 
-COMPONENTS: tuple[Component, ...] = (
-    fixed_tsr.COMPONENT,
-    free_speed.COMPONENT,
-    cos2.COMPONENT,
-    skewed.COMPONENT,
-    skewed.RIGID,
-    skewed.SPRING_HINGE,
-    polar_vane.COMPONENT,
-    parabolic.COMPONENT,
-    wake_none.COMPONENT,
-    gen_none.COMPONENT,
-    gen_table.COMPONENT,
+#: every physics model's module, under furl_twin.model: a new model is one new file and one line here
+MODULES: tuple[str, ...] = (
+    "rotor.fixed_tsr",
+    "rotor.free_speed",
+    "rotor.cos2",
+    "rotor.skewed",
+    "vane.polar_vane",
+    "wake.parabolic",
+    "wake.none",
+    "generator.none",
+    "generator.table",
 )
+
+
+def _declared(module: ModuleType) -> tuple[Component, ...]:
+    return tuple(getattr(module, "COMPONENTS", None) or (module.COMPONENT,))
+
+
+_MODULES = [import_module(f"furl_twin.model.{m}") for m in MODULES]
+COMPONENTS: tuple[Component, ...] = tuple(c for m in _MODULES for c in _declared(m))
+#: the module that implements each (choice, name)
+MODULE_OF: dict[tuple[str, str], ModuleType] = {(c.choice, c.name): m for m in _MODULES for c in _declared(m)}
 BY_CHOICE: dict[str, dict[str, Component]] = {}
 for _c in COMPONENTS:
     BY_CHOICE.setdefault(_c.choice, {})[_c.name] = _c
-#: the config fields whose value names a model (vane_polar names a polar file for the one vane model)
-MODEL_FIELDS: tuple[str, ...] = tuple(c for c in BY_CHOICE if c != polar_vane.COMPONENT.choice)
+#: the config fields whose value names a model
+MODEL_FIELDS: tuple[str, ...] = tuple(BY_CHOICE)
 #: each model's own field -> the (choice, name) of the models it belongs to
 OWNERS: dict[str, tuple[tuple[str, str], ...]] = {}
 for _c in COMPONENTS:
@@ -54,21 +63,22 @@ def code(choice: str, name: str) -> int:
     return component(choice, name).code
 
 
-def check(out_names: tuple[str, ...]) -> None:
-    """Kernel codes unique per choice, names and own fields unique, outputs among the kernel's columns."""
+def check(out_names: tuple[str, ...], nargs: int) -> None:
+    """Kernel codes unique per choice, own fields declared once and packed within `nargs` slots,
+    outputs among the kernel's columns."""
     seen: dict[str, str] = {}
     for choice, models in BY_CHOICE.items():
         codes = [c.code for c in models.values()]
         if len(set(codes)) != len(codes):
             raise ConfigError(f"{choice}: two models share a kernel code ({sorted(codes)})")
     for c in COMPONENTS:
+        who = f"{c.choice} {c.name!r}"
         for f in c.fields:
-            other = seen.setdefault(f.name, f"{c.choice} {c.name!r}")
-            if other != f"{c.choice} {c.name!r}":
-                raise ConfigError(f"{c.choice} {c.name!r}: field {f.name!r} is already declared by {other}")
+            other = seen.setdefault(f.name, who)
+            if other != who:
+                raise ConfigError(f"{who}: field {f.name!r} is already declared by {other}")
+        if c.pack is None and len(c.fields) > nargs:
+            raise ConfigError(f"{who}: {len(c.fields)} own fields, more than the {nargs} parameter slots of a model")
         for o in c.outputs:
             if o not in out_names:
-                raise ConfigError(f"{c.choice} {c.name!r}: output {o!r} is not an output column")
-
-
-check(lagrange.OUT_NAMES)
+                raise ConfigError(f"{who}: output {o!r} is not an output column")

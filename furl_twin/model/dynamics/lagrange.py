@@ -9,8 +9,10 @@ axis:
     [J3 J2] [ψ̈] = [Q_ψ + ½J1′θ̇² − dV/dψ     − b2ψ̇ − friction + stops]
 Generalized forces come from virtual work, Q_q = Σ F·∂r/∂q, so no moment sign can go wrong.
 The wind is 3-D (z up): its vertical part reaches the vane's relative wind (and the skewed rotor).
-Two rotor terms act on θ besides the thrust at the aerodynamic centre (`rotor_yaw_terms`): the
-disk's own axial motion under yaw rate, −(∂T/∂V)|_Ω·((r_c·ê)² + ¼R²|ê|²)·θ̇ with ê = â × ẑ (the
+The loads of each model kind come through its contract function (furl_twin.model.dispatch): the
+generator torque, the rotor's hub loads and yaw moment, the wake deficit at the vane, the vane's
+force. With the paper's rotor_aero 'cos2' two rotor terms act on θ besides the thrust at the
+aerodynamic centre (furl_twin.model.rotor.disk): the disk's own axial motion under yaw rate, −(∂T/∂V)|_Ω·((r_c·ê)² + ¼R²|ê|²)·θ̇ with ê = â × ẑ (the
 rotor's counterpart of the vane's relative wind; ∂T/∂V from the BEM tables), and, with a tilted
 shaft, the reaction of the torque that holds the rotor, Q_gen·(â·ẑ) (rotation positive about the
 downwind shaft axis, as in OpenFAST; Q_aero for 'fixed_tsr').
@@ -29,12 +31,8 @@ import math
 import numpy as np
 from numba import njit
 
-from furl_twin.model import params as P
-from furl_twin.model.generator import table as gen_table
-from furl_twin.model.rotor import fixed_tsr, free_speed, skewed
-from furl_twin.model.vane import polar_vane
-from furl_twin.model.tables import CTV, GEN_Q, GEN_W, lookup
-from furl_twin.model.wake import parabolic
+from furl_twin.model import dispatch, params as P, registry
+from furl_twin.model.rotor import fixed_tsr
 
 NAME = "lagrange"
 # the output columns, declared once: the state, then the loads of one evaluation (aux); bags, CSVs,
@@ -56,6 +54,7 @@ A_FX, A_FY, A_FZ, A_POWER, A_GEN = (AUX_NAMES.index(n) for n in (
     "force_x", "force_y", "force_z", "power", "generator_torque"))
 A_SPEED, A_QTH_ROTOR, A_QTH_VANE, A_FRIC_Y, A_FRIC_F = (AUX_NAMES.index(n) for n in (
     "wind_speed", "yaw_moment_rotor", "yaw_moment_vane", "yaw_friction", "furl_friction"))
+registry.check(OUT_NAMES, P.NARGS)
 # a sticking joint's rate relaxes to zero with this time constant (s): part of the model, not of the step
 STICK_TAU = 0.02
 
@@ -177,32 +176,6 @@ def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def thrust_slope(p, T, v_axial, omega):
-    """∂T/∂V (N·s/m) of the aligned rotor at this axial wind and rotor speed (0 if it would be < 0)."""
-    radius = p[P.R]
-    vn = abs(v_axial)
-    if vn <= 1e-6:
-        return 0.0
-    lam = p[P.TSR] if p[P.ROTOR_MODEL] == fixed_tsr.CODE else abs(omega) * radius / vn
-    ctv = lookup(T, CTV, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]), lam)
-    dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * ctv
-    return dtdv if dtdv > 0.0 else 0.0
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
-def rotor_yaw_terms(p, T, v_axial, omega, thd, gen, torque):
-    """Yaw moment of the rotor's own yaw motion (aerodynamic damping) and of the shaft-torque
-    reaction on a tilted shaft (see the module docstring)."""
-    az = p[P.RAX + 2]
-    m = az * (gen if p[P.ROTOR_MODEL] == free_speed.CODE else torque)
-    if thd != 0.0:
-        dtdv = thrust_slope(p, T, v_axial, omega)
-        if dtdv > 0.0:
-            m -= dtdv * (p[P.YAW_ARM2_DISK] if p[P.ROTOR_AERO] == skewed.CODE else p[P.YAW_ARM2]) * thd
-    return m
-
-
-@njit(cache=True, fastmath=True, error_model="numpy")
 def constrain(x, dx, p):
     """After a step from x with first-stage derivative dx: a 'fixed_tsr' rotor's speed is not a DOF
     but its speed at the step's start (the azimuth rate dx[5] the rotor model gave)."""
@@ -226,8 +199,6 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
         ux, uy = wnx / speed, wny / speed
     else:
         ux, uy = 1.0, 0.0
-    # yaw error θ − φ_w: the wind's angle in N is −err
-    cos_err = ux
     # ---- rotor
     rcx, rcy, rcz = _v(p, P.RC)
     ax, ay, az = _v(p, P.RAX)
@@ -235,38 +206,9 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     lat_n = math.sqrt(ax * ax + ay * ay)
     latx, laty = -ay / lat_n, ax / lat_n
     radius = p[P.R]
-    gen = 0.0  # generator_model 'none' (furl_twin.model.generator.none)
-    if p[P.GEN_MODEL] == gen_table.CODE:
-        gear = p[P.GEAR]
-        gen = gear * gen_table.outputs(gear * om, T[GEN_W], T[GEN_Q])[0]
-    if p[P.ROTOR_AERO] == skewed.CODE:
-        # inflow relative to the hub: the apex moves with the yaw rate, θ̇ ẑ × r_c
-        flapping = p[P.FLAP_MODEL] == skewed.FLAP_SPRING_HINGE
-        c_disk = thrust_slope(p, T, v_axial, om) * p[P.YAW_ARM2_DISK] if flapping else 0.0
-        thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = skewed.loads(
-            wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, c_disk, p, T)
-        # yaw moment: the hub force at the apex and the in-plane moments; the shaft torque acts on
-        # the rotor, its generator reaction on the nacelle (in rotor_yaw_terms); flapping blades
-        # carry the disk's yaw damping in their loads
-        q_rot = rcx * fy - rcy * fx + mz + rotor_yaw_terms(p, T, v_axial, om_now, 0.0 if flapping else thd,
-                                                            gen, torque)
-    else:
-        if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
-            thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
-                speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
-                T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
-        else:
-            thrust, torque, a_ind, om_now, omd = free_speed.loads(
-                speed, v_axial, cos_err, om, radius, p[P.TSR], p[P.RHO], p[P.THRUST_SCALE], p[P.JROT], gen,
-                T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
-        if p[P.THRUST_AXIS] == 1.0:
-            fx, fy, fz = thrust * ax, thrust * ay, thrust * az
-        else:
-            fx, fy, fz = thrust * ux, thrust * uy, 0.0
-        shift = -p[P.ASHIFT] * radius * uy  # a·R·sin(yaw error)
-        acx = rcx - p[P.AC_OFF] * ax + shift * latx
-        acy = rcy - p[P.AC_OFF] * ay + shift * laty
-        q_rot = acx * fy - acy * fx + rotor_yaw_terms(p, T, v_axial, om_now, thd, gen, torque)
+    gen = dispatch.generator_torque(p[P.GEN_MODEL], p, T, om)
+    thrust, torque, a_ind, om_now, omd, fx, fy, fz, q_rot = dispatch.hub_loads(
+        p[P.ROTOR_AERO], p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius)
     # ---- tail
     cp, sp = math.cos(psi), math.sin(psi)
     hx, hy, hz = _v(p, P.HINGE)
@@ -275,17 +217,12 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     dvx, dvy, dvz = _drot(p, P.V_PAR, cp, sp)
     cx, cy, cz = _rot(p, P.C_PAR, cp, sp)
     sx, sy, sz = _rot(p, P.S_PAR, cp, sp)
-    if p[P.WAKE_MODEL] == parabolic.CODE:
-        b = parabolic.deficit(vx, vy, vz, rcx, rcy, rcz, latx, laty, ux, uy, radius, a_ind,
-                              p[P.WAKE_DEPTH], p[P.WAKE_WIDTH])
-    else:  # wake_model 'none' (furl_twin.model.wake.none)
-        b = 0.0
+    b = dispatch.wake_deficit(p[P.WAKE_MODEL], p, vx, vy, vz, rcx, rcy, rcz, latx, laty, ux, uy, radius, a_ind)
     # relative wind at the vane: wake-reduced wind minus the vane's velocity
     rux = (1.0 - b) * wnx - (thd * -vy + psd * dvx)
     ruy = (1.0 - b) * wny - (thd * vx + psd * dvy)
     ruz = (1.0 - b) * wz - psd * dvz
-    fvx, fvy, fvz, alpha = polar_vane.force(rux, ruy, ruz, cx, cy, cz, sx, sy, sz, p[P.RHO], p[P.VANE_AREA],
-                                            p[P.VANE_SCALE], T, p[P.VANE_A0], p[P.VANE_DA], int(p[P.VANE_N]))
+    fvx, fvy, fvz, alpha = dispatch.vane_force(p[P.VANE_MODEL], p, T, rux, ruy, ruz, cx, cy, cz, sx, sy, sz)
     q_vane_th = vx * fvy - vy * fvx
     q_vane_psi = dvx * fvx + dvy * fvy + dvz * fvz
     # ---- dynamics

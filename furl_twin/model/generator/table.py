@@ -17,7 +17,9 @@ from numba import njit
 
 from furl_twin.errors import ModelError
 from furl_twin.fields import make
+from furl_twin.model import params as P
 from furl_twin.model.component import Component
+from furl_twin.model.tables import GEN_Q, GEN_W
 
 NAME = "table"
 CODE = 1
@@ -25,7 +27,9 @@ FIELDS = (
     make("generator_table", "generator", "-", "Generator torque-speed table (OpenFAST spd_trq.dat format) relative to the config.", None, kind="path", live=False, tables=True),
     make("gear_ratio", "rotor", "-", "Generator speed / rotor speed.", 1.0, lo=0.01, hi=200.0),
 )
-COMPONENT = Component("generator_model", NAME, CODE, 'torque vs speed table file', FIELDS, ("generator_torque",))
+GEAR = P.GEN_ARGS  # gear_ratio (the table itself is a row of the kernel's tables)
+COMPONENT = Component("generator_model", NAME, CODE, 'torque vs speed table file', FIELDS, ("generator_torque",),
+                      lambda v: (v["gear_ratio"],))
 
 
 @dataclass(frozen=True)
@@ -72,3 +76,11 @@ def outputs(omega_gen, speed, torque):
         f = (omega_gen - speed[lo]) / (speed[hi] - speed[lo])
         q = torque[lo] + f * (torque[hi] - torque[lo])
     return q, q * omega_gen
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def generator_torque(p, T, omega):
+    """The generator contract (furl_twin.model.dispatch): torque on the rotor shaft (N·m) at rotor
+    speed omega (rad/s), through the gear ratio, from the table rows of the kernel's tables."""
+    gear = p[GEAR]
+    return gear * outputs(gear * omega, T[GEN_W], T[GEN_Q])[0]

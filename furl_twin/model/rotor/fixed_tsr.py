@@ -10,6 +10,7 @@ import math
 from numba import njit
 
 from furl_twin.fields import make
+from furl_twin.model import params as P
 from furl_twin.model.component import Component
 from furl_twin.model.tables import AIND, CQ, CT, lookup
 
@@ -18,6 +19,7 @@ CODE = 0
 FIELDS = (
     make("tsr", "rotor", "-", "Operating tip-speed ratio for rotor_model 'fixed_tsr'.", 6.0, lo=0.5, hi=20.0),
 )
+TSR = P.ROTOR_MODEL_ARGS  # where the kernel reads tsr
 COMPONENT = Component("rotor_model", NAME, CODE, "the paper's policy: the rotor at its operating tip-speed ratio", FIELDS)
 
 

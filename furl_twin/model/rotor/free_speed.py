@@ -11,6 +11,7 @@ import math
 from numba import njit
 
 from furl_twin.fields import make
+from furl_twin.model import params as P
 from furl_twin.model.component import Component
 from furl_twin.model.tables import AIND, CQ, CT, lookup
 
@@ -19,6 +20,7 @@ CODE = 1
 FIELDS = (
     make("J_rot", "rotor", "kg·m²", "Rotor + generator inertia about the shaft (low-speed side), for 'free_speed'.", 1.0, lo=1e-3, hi=1e6),
 )
+J_ROT = P.ROTOR_MODEL_ARGS  # where the kernel reads J_rot
 COMPONENT = Component("rotor_model", NAME, CODE, 'rotor speed a DOF driven by aerodynamic and generator torque', FIELDS)
 
 

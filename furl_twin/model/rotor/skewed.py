@@ -18,7 +18,7 @@ from numba import njit
 from furl_twin.model import params as P
 from furl_twin.fields import make
 from furl_twin.model.component import Component
-from furl_twin.model.rotor import fixed_tsr
+from furl_twin.model.rotor import disk, fixed_tsr, free_speed
 from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW,
                                     at2, cell2, fast_atan2)
 
@@ -36,7 +36,12 @@ FIELDS = (
     make("blade_flap", "rotor", "-", "rotor_aero 'skewed_bem': how the blades answer the rotor's 1P loads",
        "rigid", kind="choice", live=False),
 )
-COMPONENT = Component("rotor_aero", NAME, CODE, "BEM resolved over azimuth in skewed inflow with AeroDyn's skewed-wake correction: thrust, in-plane forces, torque and moments from yaw, shaft tilt and upflow", FIELDS)
+# where the kernel reads the gains (the redistribution factor and blade_flap feed the tables and the code slot)
+GAIN_WAKE, GAIN_ASYM, GAIN_FORCE = P.ROTOR_AERO_ARGS, P.ROTOR_AERO_ARGS + 1, P.ROTOR_AERO_ARGS + 2
+COMPONENT = Component("rotor_aero", NAME, CODE,
+                      "BEM resolved over azimuth in skewed inflow with AeroDyn's skewed-wake correction: thrust, "
+                      "in-plane forces, torque and moments from yaw, shaft tilt and upflow", FIELDS, (),
+                      lambda v: (v["skew_yaw_gain_wake"], v["skew_yaw_gain_asymmetry"], v["skew_inplane_force_gain"]))
 # how the blades answer the 1P loads of the skewed rotor (`flap` below): not at all, or on a spring hinge
 FLAP_RIGID = 0
 FLAP_SPRING_HINGE = 1
@@ -51,7 +56,29 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
         make("blade_flap_centrifugal", "rotor", "-", "blade_flap 'spring_hinge': centrifugal stiffening of the first flap mode, K_cf/M (rotating frequency² = this·Ω² + frequency at rest²; 1 for a hinge at the apex).", 1.0, lo=1.0, hi=3.0),
         make("blade_lock_number", "rotor", "-", "blade_flap 'spring_hinge': Lock number γ = 8πρ∫c r³ dr / inertia (lift slope 2π); the flap's aerodynamic damping is γ·inertia·Ω/8.", 1.0, lo=0.0, hi=50.0),
         make("blade_flap_damping_ratio", "rotor", "-", "blade_flap 'spring_hinge': structural damping of the first flap mode, fraction of critical at rest (ElastoDyn BldFlDmp(1)/100).", 0.0, lo=0.0, hi=1.0),
-                         ))
+                         ), (), lambda v: (
+                             v["blade_flap_inertia"], v["blade_flap_centrifugal"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2,
+                             v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0,
+                             2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"]))
+# where `flap` reads them: inertia I_b, centrifugal K_cf/M, ω₀², Lock damping γI_b/8, structural 2ζI_bω₀
+FLAP_IB, FLAP_CF, FLAP_W0SQ, FLAP_DAMP, FLAP_CS = range(P.FLAP_ARGS, P.FLAP_ARGS + 5)
+COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius):
+    """The rotor-aerodynamics contract (furl_twin.model.dispatch; arguments and results as
+    cos2.hub_loads): `loads` in the wind relative to the hub, whose apex moves with the yaw rate
+    (θ̇ ẑ × r_c); the hub force acts at the apex, the in-plane moments on the nacelle, the shaft
+    torque's generator reaction too (disk.yaw_terms). The disk's yaw damping keeps only its turning
+    part ¼R²|ê|² (the apex's translation is in the inflow); flapping blades carry it in their loads."""
+    flapping = p[P.FLAP_MODEL] == FLAP_SPRING_HINGE
+    c_disk = disk.thrust_slope(p, T, v_axial, om) * p[P.YAW_ARM2_DISK] if flapping else 0.0
+    thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = loads(
+        wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, c_disk, p, T)
+    q_rot = rcx * fy - rcy * fx + mz + disk.yaw_terms(p, T, v_axial, om_now, 0.0 if flapping else thd, gen, torque,
+                                                      P.YAW_ARM2_DISK)
+    return thrust, torque, a_ind, om_now, omd, fx, fy, fz, q_rot
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -78,7 +105,7 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     sgn = 1.0 if vn >= 0.0 else -1.0
     chi = fast_atan2(vip, abs(vn))
     if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
-        om = p[P.TSR] * abs(vn) / radius
+        om = p[fixed_tsr.TSR] * abs(vn) / radius
     else:
         om = omega
     t0, dt, n = p[P.SK_TSR0], p[P.SK_DTSR], int(p[P.SK_TSR_N])
@@ -105,7 +132,7 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     # a wind from behind mirrors the axial parts; the in-plane parts keep their frame
     thrust = sgn * q * cfx
     torque = sgn * q * radius * cmx
-    f1, f2 = q * cf1 * p[P.SK_GAIN_FORCE], q * cf2 * p[P.SK_GAIN_FORCE]
+    f1, f2 = q * cf1 * p[GAIN_FORCE], q * cf2 * p[GAIN_FORCE]
     m1, m2 = q * radius * cm1, q * radius * cm2
     fx = thrust * ax + f1 * e1x + f2 * e2x
     fy = thrust * ay + f1 * e1y + f2 * e2y
@@ -113,16 +140,16 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     mx = m1 * e1x + m2 * e2x
     my = m1 * e1y + m2 * e2y
     m1a, m2a = q * radius * cm1a, q * radius * cm2a
-    omd = 0.0 if p[P.ROTOR_MODEL] == fixed_tsr.CODE else (torque - gen_torque) / p[P.JROT]
+    omd = 0.0 if p[P.ROTOR_MODEL] == fixed_tsr.CODE else (torque - gen_torque) / p[free_speed.J_ROT]
     if p[P.FLAP_MODEL] == FLAP_SPRING_HINGE and om != 0.0:
-        gw, ga = p[P.SK_GAIN_WAKE], p[P.SK_GAIN_ASYM]
+        gw, ga = p[GAIN_WAKE], p[GAIN_ASYM]
         m1, m2 = gw * (m1 - m1a) + ga * m1a, gw * (m2 - m2a) + ga * m2a
         fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate,
                                       yaw_damping, p)
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
     # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
-    mz = p[P.SK_GAIN_WAKE] * (m1 * e1z + m2 * e2z - mz_asym) + p[P.SK_GAIN_ASYM] * mz_asym
+    mz = p[GAIN_WAKE] * (m1 * e1z + m2 * e2z - mz_asym) + p[GAIN_ASYM] * mz_asym
     return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
 
 
@@ -145,9 +172,9 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     s = 1.0 if omega > 0.0 else -1.0
     sx, sy, sz = s * ax, s * ay, s * az
     w = abs(omega)
-    ib = p[P.FLAP_IB]
-    kb = ib * ((p[P.FLAP_CF] - 1.0) * w * w + p[P.FLAP_W0SQ])
-    cd = (p[P.FLAP_DAMP] * w + p[P.FLAP_CS]) * w
+    ib = p[FLAP_IB]
+    kb = ib * ((p[FLAP_CF] - 1.0) * w * w + p[FLAP_W0SQ])
+    cd = (p[FLAP_DAMP] * w + p[FLAP_CS]) * w
     nb = p[P.NBLADES]
     # rigid in-plane moment with the disk's yaw damping; ẑ_ip = ẑ − (ẑ·â)â
     zx, zy, zz = -az * ax, -az * ay, 1.0 - az * az

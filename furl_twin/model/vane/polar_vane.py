@@ -11,13 +11,14 @@ import math
 
 from numba import njit
 
+from furl_twin.model import params as P
 from furl_twin.model.component import Component
 from furl_twin.model.tables import VANE_CD, VANE_CL, fast_atan2, lookup
 
 NAME = "polar"
 CODE = 0
-# the one vane model: its fields are the config's vane section (furl_twin.schema)
-COMPONENT = Component("vane_polar", NAME, CODE, "lift and drag from the vane polar at the relative wind", (),
+# its fields are the config's vane section (furl_twin.schema): the polar feeds the kernel's tables
+COMPONENT = Component("vane_model", NAME, CODE, "lift and drag from the vane polar at the relative wind", (),
                       ("vane_alpha", "vane_speed"))
 
 
@@ -34,3 +35,10 @@ def force(ux, uy, uz, cx, cy, cz, sx, sy, sz, rho, area, scale, T, a0, da, n):
     q = 0.5 * rho * area * scale * umag
     lx, ly, lz = sy * pz - sz * py, sz * px - sx * pz, sx * py - sy * px
     return q * (cl * lx + cd * px), q * (cl * ly + cd * py), q * (cl * lz + cd * pz), alpha
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def vane_force(p, T, ux, uy, uz, cx, cy, cz, sx, sy, sz):
+    """The vane contract (furl_twin.model.dispatch): `force` with the turbine's vane and its polar."""
+    return force(ux, uy, uz, cx, cy, cz, sx, sy, sz, p[P.RHO], p[P.VANE_AREA], p[P.VANE_SCALE], T,
+                 p[P.VANE_A0], p[P.VANE_DA], int(p[P.VANE_N]))

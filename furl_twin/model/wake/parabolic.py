@@ -11,6 +11,7 @@ import math
 from numba import njit
 
 from furl_twin.fields import make
+from furl_twin.model import params as P
 from furl_twin.model.component import Component
 
 NAME = "parabolic"
@@ -19,6 +20,7 @@ FIELDS = (
     make("wake_depth", "wake", "-", "Centre-line deficit K as a multiple of 2·a (a: the rotor's mean axial induction from BEM); K is capped at 0.95.", 1.0, lo=0.0, hi=2.0),
     make("wake_width", "wake", "-", "Wake half-width as a multiple of the projected rotor radius.", 1.0, lo=0.2, hi=2.0),
 )
+DEPTH, WIDTH = P.WAKE_ARGS, P.WAKE_ARGS + 1  # wake_depth, wake_width
 COMPONENT = Component("wake_model", NAME, CODE, 'paper Eqs. 37-45', FIELDS, ("wake_deficit",))
 
 
@@ -43,3 +45,9 @@ def deficit(vx, vy, vz, rcx, rcy, rcz, lat_x, lat_y, ux, uy, radius, a_ind, dept
     if k < 0.0:
         k = 0.0
     return k * (1.0 - e)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def wake_deficit(p, vx, vy, vz, rcx, rcy, rcz, lat_x, lat_y, ux, uy, radius, a_ind):
+    """The wake contract (furl_twin.model.dispatch): `deficit` with this model's own parameters."""
+    return deficit(vx, vy, vz, rcx, rcy, rcz, lat_x, lat_y, ux, uy, radius, a_ind, p[DEPTH], p[WIDTH])
