@@ -1,10 +1,16 @@
-"""Test set-up shared by every test: keep ROS 2 and Rerun on this machine and in temp folders."""
+"""Test set-up shared by every test: keep ROS 2 and Rerun on this machine and in temp folders, and the
+two shipped turbines (config/paper.yaml, config/swrt.yaml) built once per session through the public
+loader, read-only: a test that changes a value takes `spec.with_values(...)` (a copy)."""
 from __future__ import annotations
 
 import os
 import sys
 import tempfile
+from dataclasses import fields
 from pathlib import Path
+
+import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -15,3 +21,43 @@ for var in ("ROS_HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME"):
     os.environ.setdefault(var, os.path.join(_tmp, var.lower()))
     os.makedirs(os.environ[var], exist_ok=True)
 os.environ.setdefault("RERUN_ANALYTICS", "0")
+
+from paths import PAPER_CONFIG, SWRT_CONFIG  # noqa: E402  (after sys.path names test/)
+
+
+def _snapshot(spec) -> dict:
+    """Every field of a spec, copied: what the session's turbine must still hold at its end."""
+    return {f.name: (dict(getattr(spec, f.name)) if f.name == "values" else np.array(getattr(spec, f.name), copy=True))
+            for f in fields(spec)}
+
+
+def _shared(path: Path):
+    """A turbine loaded once; its tables are made read-only, and at the session's end its values must
+    be what was loaded (a test that changed the shared turbine fails there, naming the field)."""
+    from furl_twin.io.config import load_config
+
+    spec = load_config(path)
+    before = _snapshot(spec)
+    for f in fields(spec):
+        value = getattr(spec, f.name)
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+    yield spec
+    after = _snapshot(spec)
+    old, new = before.pop("values"), after.pop("values")
+    changed = sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+    changed += [k for k in before if not np.array_equal(after[k], before[k])]
+    assert not changed, f"{path.name}: a test changed the shared turbine's {changed}; use spec.with_values(...)"
+
+
+@pytest.fixture(scope="session")
+def paper_spec():
+    """config/paper.yaml as load_config builds it (the paper's turbine), shared by the whole session."""
+    yield from _shared(PAPER_CONFIG)
+
+
+@pytest.fixture(scope="session")
+def swrt_spec():
+    """config/swrt.yaml as load_config builds it (the SWRT of OpenFAST's furling cases), shared by the session."""
+    yield from _shared(SWRT_CONFIG)
+

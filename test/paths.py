@@ -1,5 +1,5 @@
-"""The one place that names the reference data's paths: `reference/` inside the repository
-(origins and licences in `reference/README.md`)."""
+"""The one place that names the test data's paths: `reference/` inside the repository (origins and
+licences in `reference/README.md`) and the two shipped turbine configs."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,3 +11,6 @@ ROSBAG2 = REFERENCE / "rosbag2"
 OPENFAST_V5_FURLING = SWRT / "openfast_v5_furling"
 COMPARE = REFERENCE / "compare"
 WIND_SPECS = REFERENCE / "wind_specs"
+CONFIG = REPO / "config"
+PAPER_CONFIG = CONFIG / "paper.yaml"
+SWRT_CONFIG = CONFIG / "swrt.yaml"

@@ -386,6 +386,19 @@ class Twin:
         w = np.ascontiguousarray(w)
         return integrator.derivatives(x, w, self.params, self._T)
 
+    def loads(self, x: np.ndarray, wind_xy: np.ndarray) -> dict[str, np.ndarray]:
+        """The loads of `derivatives` by output name (the load columns of OUT_NAMES), one value per turbine."""
+        aux = self.derivatives(x, wind_xy)[1]
+        return {name: aux[:, i] for i, name in enumerate(L.AUX_NAMES)}
+
+    def mass_terms(self, furl: float, index: int = 0) -> dict[str, float]:
+        """The yaw/furl mass terms of turbine `index` at furl angle `furl` (rad) by name: the inertias
+        (kg·m²) about the yaw axis, the furl axis and their coupling, the tail's potential energy (J) and
+        its gravity moment dV/dψ (N·m), as the equations of motion use them."""
+        j1, j2, j3, _, _, dvdpsi, pot = L.mass_terms(self.params[index], float(furl))
+        return {"yaw_inertia": j1, "furl_inertia": j2, "coupling_inertia": j3, "potential": pot,
+                "gravity_moment": dvdpsi}
+
     def energy(self, x: np.ndarray | None = None) -> np.ndarray:
         """Kinetic + potential energy of the yaw/furl system (J) per turbine."""
         x = self.x if x is None else np.asarray(x).reshape(self.n, L.NX)
