@@ -19,10 +19,15 @@ def flat_plate(alpha: np.ndarray, slope: float = 3.0, stall: float = 0.35) -> tu
     return cl, cd
 
 
-def spec(ct: float = 0.8, a: float = 0.3, **values) -> TurbineSpec:
+def spec(ct: float = 0.8, a: float = 0.3, rotor: bool = True, vane: bool = True, **values) -> TurbineSpec:
+    """The paper-like turbine with `values` changed; `rotor=False` zeroes its thrust and torque
+    coefficients and `vane=False` its vane polar: the aerodynamics off, which the config's bounds on
+    thrust_scale and vane_area (> 0) do not allow (the wake's induction `a` stays)."""
     v = schema.validate_values({**PAPER_LIKE, **values})
     alpha = np.linspace(-math.pi, math.pi, 1441)
-    cl, cd = flat_plate(alpha)
+    cl, cd = flat_plate(alpha) if vane else (np.zeros_like(alpha), np.zeros_like(alpha))
     tsr = np.linspace(0.0, 20.0, 201)
-    return TurbineSpec(values=v, rotor_tsr=tsr, rotor_ct=np.full_like(tsr, ct), rotor_cq=np.full_like(tsr, 0.05),
-                       rotor_a=np.full_like(tsr, a), vane_alpha=alpha, vane_cl=cl, vane_cd=cd)
+    on = 1.0 if rotor else 0.0
+    return TurbineSpec(values=v, rotor_tsr=tsr, rotor_ct=np.full_like(tsr, ct * on),
+                       rotor_cq=np.full_like(tsr, 0.05 * on), rotor_a=np.full_like(tsr, a), vane_alpha=alpha,
+                       vane_cl=cl, vane_cd=cd)

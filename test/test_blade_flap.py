@@ -1,5 +1,7 @@
 """The flapping-blade rotor (blade_flap 'spring_hinge', furl_twin.model.rotor.skewed.flap): limits
-and signs that pin the 1P harmonic balance, and its derivation from the SWRT deck."""
+and signs that pin the 1P harmonic balance, and its derivation from the SWRT deck. The closed forms
+take the config's values (blade_flap_*, n_blades, the geometry's rotor axis); skewed.flap itself takes
+the packed row of its contract, built by the params module's pack."""
 from __future__ import annotations
 
 import math
@@ -8,103 +10,108 @@ import numpy as np
 import pytest
 
 from furl_twin.io.config import load_config
-from furl_twin.model import params as P
+from furl_twin.model import geometry, params as P
 from furl_twin.model.rotor import skewed
-from furl_twin.sim.twin import OUT_NAMES, Twin
+from furl_twin.sim.twin import Twin
 from paths import REPO
 
-IQ = OUT_NAMES.index("yaw_moment_rotor") - 6
+
+def _blade(spec, **kw):
+    """The values with `kw` changed, and the parameter row skewed.flap reads them from."""
+    v = spec.with_values(**kw).values
+    return v, P.pack(v, geometry.from_values(v), v["dt"])
 
 
-@pytest.fixture(scope="module")
-def flap_spec():
-    return load_config(REPO / "config" / "swrt.yaml")
+def _stiffness(v, om):
+    """K_β = I_b((κ − 1)Ω² + ω₀²) of the module docstring, from the config's values."""
+    return v["blade_flap_inertia"] * ((v["blade_flap_centrifugal"] - 1.0) * om * om
+                                      + (2.0 * math.pi * v["blade_flap_frequency"]) ** 2)
 
 
-def _row(spec, **kw):
-    return Twin(spec.with_values(**kw)).params[0].copy()
+def _delta(v, om):
+    """δ = CΩ/K_β without structural damping: C = γ I_b Ω/8 (Lock number γ)."""
+    return v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0 * om * om / _stiffness(v, om)
 
 
-def _hub(p, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, damping=0.0):
+def _hub(blade, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, damping=0.0):
+    v, p = blade
     e1 = np.array([0.0, 1.0, 0.0])
-    a = p[P.RAX:P.RAX + 3]
+    a = np.asarray(geometry.from_values(v).rotor_axis)
     e2 = np.cross(a, e1)
     out = skewed.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, damping, p)
     return np.array(out[:3]), np.array(out[3:]), a, e1, e2
 
 
-def test_stiff_blades_pass_the_rigid_loads_unchanged(flap_spec):
+def test_stiff_blades_pass_the_rigid_loads_unchanged(swrt_spec):
     """A blade far stiffer than its aerodynamic damping transmits the rigid moment as it is, and
     the thrust barely tilts."""
-    p = _row(flap_spec, blade_flap_frequency=100.0, blade_lock_number=0.0, blade_flap_damping_ratio=0.0)
-    f, m, a, e1, e2 = _hub(p)
+    f, m, a, e1, e2 = _hub(_blade(swrt_spec, blade_flap_frequency=100.0, blade_lock_number=0.0,
+                                  blade_flap_damping_ratio=0.0))
     np.testing.assert_allclose(m, 30.0 * e1 - 50.0 * e2, atol=1e-3)
     np.testing.assert_allclose(f, 1000.0 * a, atol=0.05)
 
 
-def test_undamped_flap_keeps_the_moment_and_tilts_the_thrust_against_it(flap_spec):
+def test_undamped_flap_keeps_the_moment_and_tilts_the_thrust_against_it(swrt_spec):
     """Without damping the hub still takes the whole moment (the spring carries it), and the tip-path
     plane tilts by β = (2/B)(ŝ × M)/K, so the in-plane force is −T β."""
-    p = _row(flap_spec, blade_lock_number=0.0, blade_flap_damping_ratio=0.0)
-    om = 30.0
-    f, m, a, e1, e2 = _hub(p, omega=om)
+    blade = _blade(swrt_spec, blade_lock_number=0.0, blade_flap_damping_ratio=0.0)
+    v, om = blade[0], 30.0
+    f, m, a, e1, e2 = _hub(blade, omega=om)
     np.testing.assert_allclose(m, 30.0 * e1 - 50.0 * e2, atol=1e-9)
-    k = p[P.FLAP_IB] * ((p[P.FLAP_CF] - 1.0) * om * om + p[P.FLAP_W0SQ])
-    beta = (2.0 / p[P.NBLADES]) * np.cross(a, 30.0 * e1 - 50.0 * e2) / k
+    beta = (2.0 / v["n_blades"]) * np.cross(a, 30.0 * e1 - 50.0 * e2) / _stiffness(v, om)
     np.testing.assert_allclose(f - 1000.0 * a, -1000.0 * beta, atol=1e-9)
 
 
-def test_damping_turns_the_moment_in_the_sense_of_rotation_and_shrinks_it(flap_spec):
+def test_damping_turns_the_moment_in_the_sense_of_rotation_and_shrinks_it(swrt_spec):
     """With damping δ = CΩ/K the moment turns by atan δ about the spin axis and shrinks by
     1/√(1 + δ²): the flapping disk lags its forcing by the phase of a damped oscillator."""
-    p = _row(flap_spec, blade_flap_damping_ratio=0.0)
+    blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0)
     om = 40.0
-    f, m, a, e1, e2 = _hub(p, omega=om)
-    k = p[P.FLAP_IB] * ((p[P.FLAP_CF] - 1.0) * om * om + p[P.FLAP_W0SQ])
-    delta = p[P.FLAP_DAMP] * om * om / k
+    f, m, a, e1, e2 = _hub(blade, omega=om)
+    delta = _delta(blade[0], om)
     m0 = 30.0 * e1 - 50.0 * e2
     expect = (m0 + delta * np.cross(a, m0)) / (1.0 + delta * delta)
     np.testing.assert_allclose(m, expect, atol=1e-9)
     assert 0.2 < delta < 2.0
     # reversed rotation turns it the other way
-    _, mr, *_ = _hub(p, omega=-om)
+    _, mr, *_ = _hub(blade, omega=-om)
     np.testing.assert_allclose(mr, (m0 - delta * np.cross(a, m0)) / (1.0 + delta * delta), atol=1e-9)
 
 
-def test_yaw_rate_makes_yaw_damping_of_the_gyroscopic_flapping(flap_spec):
+def test_yaw_rate_makes_yaw_damping_of_the_gyroscopic_flapping(swrt_spec):
     """A yaw rate θ̇ flaps the blades gyroscopically; through the aerodynamic damping the hub takes
     a yaw moment −B I_b Ω δ/(1 + δ²) |ẑ_ip|² θ̇ that opposes it (zero for rigid blades, whose
     gyroscopic moment has no yaw part)."""
-    p = _row(flap_spec, blade_flap_damping_ratio=0.0)
-    om, rate = 30.0, 0.1
-    _, m, a, *_ = _hub(p, m1=0.0, m2=0.0, thrust=0.0, omega=om, yaw_rate=rate)
-    k = p[P.FLAP_IB] * ((p[P.FLAP_CF] - 1.0) * om * om + p[P.FLAP_W0SQ])
-    delta = p[P.FLAP_DAMP] * om * om / k
+    blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0)
+    v, (om, rate) = blade[0], (30.0, 0.1)
+    _, m, a, *_ = _hub(blade, m1=0.0, m2=0.0, thrust=0.0, omega=om, yaw_rate=rate)
+    delta = _delta(v, om)
     zip2 = 1.0 - a[2] ** 2
-    assert m[2] == pytest.approx(-p[P.NBLADES] * p[P.FLAP_IB] * om * delta / (1 + delta ** 2) * zip2 * rate, rel=1e-9)
+    assert m[2] == pytest.approx(-v["n_blades"] * v["blade_flap_inertia"] * om * delta / (1 + delta ** 2) * zip2 * rate,
+                                 rel=1e-9)
     assert m[2] < 0.0
 
 
-def test_the_twin_damps_yaw_more_with_flapping_blades(flap_spec):
+def test_the_twin_damps_yaw_more_with_flapping_blades(swrt_spec):
     """In the whole twin at 12 m/s: the rotor's yaw moment falls with yaw rate, more steeply with
     flapping blades than with rigid ones."""
     x = np.array([[math.radians(-17.0), math.radians(2.7), 0.0, 0.0, 24.6, 0.0]])
     w = np.array([[12.0, 0.0, 0.0]])
     slopes = {}
     for flap in ("rigid", "spring_hinge"):
-        tw = Twin(flap_spec.with_values(blade_flap=flap))
+        tw = Twin(swrt_spec.with_values(blade_flap=flap))
         q = []
         for rate in (-0.05, 0.05):
             x[0, 2] = rate
-            q.append(tw.derivatives(x, w)[1][0][IQ])
+            q.append(tw.loads(x, w)["yaw_moment_rotor"][0])
         slopes[flap] = (q[1] - q[0]) / 0.1
     assert slopes["rigid"] < 0.0 and slopes["spring_hinge"] < 2.0 * slopes["rigid"]
 
 
-def test_deck_flap_mode_as_elastodyn_reports_it(flap_spec):
+def test_deck_flap_mode_as_elastodyn_reports_it(swrt_spec):
     """From SWRT_Blade.dat: the first flap mode at 2.83 Hz at rest, 1.2-1.6 per rev in operation;
     the blade's flap inertia about the apex; the Lock number from the chord at AirDens = 1."""
-    v = flap_spec.values
+    v = swrt_spec.values
     assert v["blade_flap"] == "spring_hinge"
     assert v["blade_flap_frequency"] == pytest.approx(2.83, abs=0.01)
     assert v["blade_flap_inertia"] == pytest.approx(4.192 * (2.9 ** 3 - 0.303 ** 3) / 3.0, rel=0.02)

@@ -54,11 +54,12 @@ def test_registry_names_are_the_schema_choices():
         registry.component("rotor_model", "magic")
 
 
-def test_params_pack_takes_the_registry_codes():
-    from furl_twin.io.config import load_config
+def test_params_pack_takes_the_registry_codes(swrt_spec):
+    """The params module's own contract, so it reads its rows: pack writes each model choice's registry
+    code into that choice's slot (MODEL_SLOTS)."""
     from furl_twin.model import params as P
 
-    spec = load_config("config/swrt.yaml")
+    spec = swrt_spec
     row = P.pack(spec.values, geometry.from_values(spec.values), 0.01)
     for choice, slot in P.MODEL_SLOTS.items():
         assert row[slot] == registry.code(choice, spec.values[choice])

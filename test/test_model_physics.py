@@ -1,4 +1,8 @@
-"""The physical tests of MODEL_NOTES.md that pin the signs, plus step-size convergence."""
+"""The physical tests of MODEL_NOTES.md that pin the signs, plus step-size convergence.
+
+They switch the aerodynamics off through the spec's tables (physics_spec: zero thrust and torque
+coefficients, a zero vane polar), since the config's bounds keep vane_area and thrust_scale above
+zero, and read the loads and mass terms by name (Twin.loads, Twin.mass_terms)."""
 from __future__ import annotations
 
 import math
@@ -6,19 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from furl_twin.model import params as P
-from furl_twin.model.dynamics import lagrange as L
 from furl_twin.sim.twin import Twin
 
 from physics_spec import spec
 
 FAR = dict(furl_lower_deg=-179.0, furl_upper_deg=179.0)
-
-
-def _no_aero(tw: Twin) -> Twin:
-    tw.params[:, P.VANE_AREA] = 0.0
-    tw.params[:, P.THRUST_SCALE] = 0.0
-    return tw
 
 
 def _calm(steps: int) -> np.ndarray:
@@ -30,7 +26,7 @@ def _wind(v: float, steps: int) -> np.ndarray:
 
 
 def test_energy_is_conserved_without_wind_friction_or_stops():
-    tw = _no_aero(Twin(spec(dt=0.001, **FAR)))
+    tw = Twin(spec(dt=0.001, rotor=False, vane=False, **FAR))
     tw.set_state(furl=_gravity_rest(tw) + 0.6, yaw_rate=0.8, furl_rate=-0.5)
     e0 = tw.energy()[0]
     out = tw.advance(_calm(100_000), 0.001)
@@ -43,13 +39,13 @@ def test_energy_is_conserved_without_wind_friction_or_stops():
 def _gravity_rest(tw: Twin) -> float:
     """Furl angle of the lowest tail centre of mass (stops removed)."""
     psis = np.linspace(-math.pi, math.pi, 20001)
-    pot = [L.mass_terms(tw.params[0], s)[6] for s in psis]
+    pot = [tw.mass_terms(s)["potential"] for s in psis]
     return float(psis[int(np.argmin(pot))])
 
 
 def test_locked_yaw_tail_is_a_pendulum_about_the_tilted_axis():
-    tw = _no_aero(Twin(spec(dt=0.001, J_gy=1e5, gamma_deg=18.75, **FAR)))
-    tw.params[:, P.JGY] = 1e12  # locked yaw
+    """J_gy at its bound (1e5 kg·m², against the tail's ~10) all but locks the yaw."""
+    tw = Twin(spec(dt=0.001, J_gy=1e5, gamma_deg=18.75, rotor=False, vane=False, **FAR))
     rest = _gravity_rest(tw)
     tw.set_state(furl=rest + 0.01)
     out = tw.advance(_calm(20_000), 0.001)
@@ -60,6 +56,7 @@ def test_locked_yaw_tail_is_a_pendulum_about_the_tilted_axis():
     j2 = v["MT"] * v["L3"] ** 2 + v["J_ot"]
     expected = 2 * math.pi * math.sqrt(j2 / (v["MT"] * 9.81 * v["L3"] * math.sin(math.radians(18.75))))
     assert period == pytest.approx(expected, rel=2e-3)
+    assert np.max(np.abs(out.yaw[:, 0])) < 1e-4  # the yaw all but locked
 
 
 def test_no_wind_tail_rests_on_lower_stop_never_above():
@@ -73,35 +70,32 @@ def test_no_wind_tail_rests_on_lower_stop_never_above():
 
 
 def test_thrust_with_positive_L5_yaws_out_of_the_wind_and_vane_turns_it_back():
-    tw = Twin(spec(L5=0.11))
-    tw.params[:, P.VANE_AREA] = 0.0
-    dx, aux = tw.derivatives(np.zeros((1, L.NX)), np.array([[10.0, 0.0]]))
-    assert aux[0, L.A_QTH_ROTOR] < 0.0  # clockwise moment
+    tw = Twin(spec(L5=0.11, vane=False))
+    assert tw.loads(np.zeros_like(tw.x), np.array([[10.0, 0.0]]))["yaw_moment_rotor"][0] < 0.0  # clockwise moment
     out = tw.advance(_wind(10.0, 200), 0.01)
     assert out.yaw_error[-1, 0] < math.radians(-5.0)  # the yaw error goes negative
-    tw = Twin(spec(L5=0.11))
-    tw.params[:, P.THRUST_SCALE] = 0.0
-    x = np.zeros((1, L.NX))
+    tw = Twin(spec(L5=0.11, rotor=False))
+    x = np.zeros_like(tw.x)
     x[0, 0] = math.radians(-20.0)  # rotor yawed clockwise out of a wind blowing to +x
-    dx, aux = tw.derivatives(x, np.array([[10.0, 0.0]]))
-    assert aux[0, L.A_QTH_VANE] > 0.0  # vane turns it back (counter-clockwise)
-    assert aux[0, L.A_QPSI] > 0.0  # and folds the tail (psi > 0)
+    loads = tw.loads(x, np.array([[10.0, 0.0]]))
+    assert loads["yaw_moment_vane"][0] > 0.0  # vane turns it back (counter-clockwise)
+    assert loads["furl_moment"][0] > 0.0  # and folds the tail (psi > 0)
 
 
 def test_furling_raises_the_tail():
     tw = Twin(spec())
     for psi in np.radians([1.0, 10.0, 30.0, 60.0, 80.0]):
-        assert L.mass_terms(tw.params[0], psi)[5] > 0.0
+        assert tw.mass_terms(psi)["gravity_moment"] > 0.0
 
 
 def test_steady_state_residuals_vanish():
     tw = Twin(spec(yaw_viscous=20.0, furl_viscous=20.0))
     out = tw.advance(_wind(12.0, 6000), 0.01)
     assert abs(out.yaw_rate[-1, 0]) < 1e-6 and abs(out.furl_rate[-1, 0]) < 1e-6
-    dx, aux = tw.derivatives(tw.x, np.array([[12.0, 0.0]]))
-    dvdpsi = L.mass_terms(tw.params[0], tw.x[0, 1])[5]
-    assert abs(aux[0, L.A_QTH]) < 1e-3
-    assert aux[0, L.A_QPSI] == pytest.approx(dvdpsi, rel=1e-4, abs=1e-3)
+    loads = tw.loads(tw.x, np.array([[12.0, 0.0]]))
+    dvdpsi = tw.mass_terms(tw.x[0, 1])["gravity_moment"]
+    assert abs(loads["yaw_moment"][0]) < 1e-3
+    assert loads["furl_moment"][0] == pytest.approx(dvdpsi, rel=1e-4, abs=1e-3)
     assert out.yaw_error[-1, 0] < math.radians(-30.0)  # it is furled at 12 m/s
 
 
@@ -119,9 +113,9 @@ def test_mirror_symmetry():
 
 def test_tail_rotational_term_tail_fixed_in_space():
     tw = Twin(spec(L1=0.0, L2=0.0, gamma_deg=0.0, beta_deg=0.0, J_gy=3.0, J_ot=2.0, **FAR))
-    x = np.zeros((1, L.NX))
+    x = np.zeros_like(tw.x)
     x[0, 1], x[0, 2], x[0, 3] = 0.4, 0.7, -0.7
-    pot = L.mass_terms(tw.params[0], 0.4)[6]
+    pot = tw.mass_terms(0.4)["potential"]
     assert tw.energy(x)[0] - pot == pytest.approx(0.5 * 3.0 * 0.7 ** 2, rel=1e-12)
 
 
@@ -144,7 +138,7 @@ def test_coulomb_friction_sticks_and_holds():
     tw.set_state(furl=math.radians(30.0))
     out = tw.advance(_calm(500), 0.01)
     # gravity moment at 30 deg is below the static friction: the tail stays where it is
-    g = L.mass_terms(tw.params[0], math.radians(30.0))[5]
+    g = tw.mass_terms(math.radians(30.0))["gravity_moment"]
     assert g < 200.0 * 1.2
     assert out.furl[-1, 0] == pytest.approx(math.radians(30.0), abs=math.radians(0.05))
     tw = Twin(spec(furl_coulomb=5.0, static_ratio=1.2, yaw_viscous=5.0, furl_viscous=5.0))

@@ -16,9 +16,8 @@ from scipy.spatial.transform import Rotation
 from furl_twin.io.config import load_config, read_values
 from furl_twin.io.openfast import OpenFastError, import_deck, import_openfast
 from furl_twin.model import geometry
-from furl_twin.model.dynamics import lagrange as L
 from furl_twin.sim.twin import Twin
-from paths import REPO, SWRT
+from paths import REPO, SWRT, SWRT_CONFIG
 
 FST = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.fst"
 ED = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01_ElastoDyn.dat"
@@ -52,10 +51,15 @@ def imported(tmp_path_factory):
     return imp, out
 
 
-def test_writes_a_loadable_config_with_its_data_folder(imported):
+@pytest.fixture(scope="module")
+def imported_spec(imported):
+    """The imported config as load_config builds it, once for the module."""
+    return load_config(imported[1])
+
+
+def test_writes_a_loadable_config_with_its_data_folder(imported, imported_spec):
     imp, out = imported
-    spec = load_config(out)
-    assert spec.values["parametrization"] == "points"
+    assert imported_spec.values["parametrization"] == "points"
     assert sorted(p.name for p in (out.parent / "swrt").iterdir()) == sorted(imp.data_files)
     assert (out.parent / "swrt" / "spd_trq.dat").read_bytes() == (FST.parent / "spd_trq.dat").read_bytes()
     assert (out.parent / "swrt" / "TailPlate.dat").read_bytes() == (SWRT / "SWRT" / "Airfoils" / "TailPlate.dat").read_bytes()
@@ -68,7 +72,7 @@ def test_writes_a_loadable_config_with_its_data_folder(imported):
 def test_committed_config_is_the_import(imported):
     """config/swrt.yaml and config/swrt/ are what the import command writes today."""
     imp, out = imported
-    committed = REPO / "config" / "swrt.yaml"
+    committed = SWRT_CONFIG
     assert read_values(committed) == read_values(out)
     for name in imp.data_files:
         assert (REPO / "config" / "swrt" / name).read_bytes() == (out.parent / "swrt" / name).read_bytes(), name
@@ -93,7 +97,7 @@ def test_geometry_value_by_value(imported):
     assert v["dL4"] == 0.0
 
 
-def test_tail_inertia_is_tfrliner_less_the_point_mass(imported):
+def test_tail_inertia_is_tfrliner_less_the_point_mass(imported, imported_spec):
     v = read_values(imported[1])
     sk, tl = math.radians(one(FURL, "TFrlSkew")), math.radians(one(FURL, "TFrlTilt"))
     k = np.array([math.cos(tl) * math.cos(sk), math.cos(tl) * math.sin(sk), math.sin(tl)])
@@ -101,18 +105,18 @@ def test_tail_inertia_is_tfrliner_less_the_point_mass(imported):
     dist2 = float(np.linalg.norm(np.cross(k, d)) ** 2)
     assert v["J_ot"] == pytest.approx(one(FURL, "TFrlIner") - one(FURL, "BoomMass") * dist2, rel=1e-6)
     # the model's tail inertia about the furl axis is TFrlIner again (ElastoDyn's definition)
-    twin = Twin(load_config(imported[1]))
-    _, j2, _, _, _, _, _ = L.mass_terms(twin.params[0], 0.0)
+    twin = Twin(imported_spec)
+    j2 = twin.mass_terms(0.0)["furl_inertia"]
     assert j2 == pytest.approx(one(FURL, "TFrlIner"), rel=1e-6)
 
 
-def test_vane_frame_is_aerodyn_euler_construct_zyx(imported):
+def test_vane_frame_is_aerodyn_euler_construct_zyx(imported, imported_spec):
     """Chord and span equal AeroDyn's fin axes: EulerConstructZYX(TFinAngles) = (R_z R_y R_x)ᵀ with
     the file's three angles as the x, y, z rotations (AeroDyn.f90 Init_u)."""
     v = read_values(imported[1])
     a1, a2, a3 = np.radians(deck(TFIN, "TFinAngles"))
     active = Rotation.from_euler("ZYX", [a3, a2, a1]).as_matrix()
-    g = geometry.from_values(load_config(imported[1]).values)
+    g = geometry.from_values(imported_spec.values)
     assert g.vane_chord == pytest.approx(active[:, 0], abs=1e-6)
     assert g.vane_span == pytest.approx(active[:, 2], abs=1e-6)
     # SWRT (0, -8, 8): the chord heads 8° left of x_N and climbs 8° aft; no bank
@@ -168,14 +172,13 @@ def test_blade_table_is_the_aerodyn_blade(imported):
     assert b.twist == pytest.approx(np.radians(rows[:, 4]), abs=1e-6)
 
 
-def test_signs_are_openfasts(imported):
+def test_signs_are_openfasts(imported, imported_spec):
     """Positive TailFurl lifts the tail (towards the up-stop at 85°, gravity brings it back to the
     down-stop at 3°); the rotor left of the yaw axis drives the yaw negative as OpenFAST's −17°."""
-    spec = load_config(imported[1])
-    twin = Twin(spec)
-    pot = [L.mass_terms(twin.params[0], math.radians(a))[6] for a in (3.0, 30.0, 85.0)]
+    twin = Twin(imported_spec)
+    pot = [twin.mass_terms(math.radians(a))["potential"] for a in (3.0, 30.0, 85.0)]
     assert pot[0] < pot[1] < pot[2]
-    spec0 = spec.with_values(vane_area=0.01, a_shift=0.0)
+    spec0 = imported_spec.with_values(vane_area=0.01, a_shift=0.0)
     t0 = Twin(spec0)
     dx, _ = t0.derivatives(np.array([[0.0, math.radians(2.7), 0.0, 0.0, 23.0, 0.0]]), np.array([[11.9, 0.0]]))
     assert dx[0, 2] < 0.0

@@ -22,17 +22,17 @@ from dataclasses import replace
 from furl_twin.analysis.metrics import against
 from furl_twin.analysis.replay import replay
 from furl_twin.analysis.trace import MeasuredTrace
-from furl_twin.io.config import load_config
 from furl_twin.io.wind_spec import parse_wind_spec
-from furl_twin.sim.twin import OUT_NAMES, Twin
+from furl_twin.sim.twin import Twin
 from paths import REPO, SWRT
 
 CASES = {"EDG01": ("Test15", "EOG_01_R.wnd"), "EDC01": ("Test16", "EDC_01NR.wnd")}
 
 
 @pytest.fixture(scope="module")
-def spec():
-    return load_config(REPO / "config" / "swrt.yaml")
+def spec(swrt_spec):
+    """The session's config/swrt.yaml (conftest)."""
+    return swrt_spec
 
 
 def _case(case):
@@ -78,8 +78,7 @@ def test_wnd_file_through_the_wind_spec_gives_the_same_replay(spec):
 
 
 def _yaw_moment(twin, x, w):
-    _, aux = twin.derivatives(x, w)
-    return dict(zip(OUT_NAMES[6:], aux[0]))
+    return {name: value[0] for name, value in twin.loads(x, w).items()}
 
 
 def test_rotor_yaw_damping_matches_a_direct_bem_integral(spec):

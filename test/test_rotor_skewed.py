@@ -12,15 +12,16 @@ from furl_twin.io import airfoil
 from furl_twin.io.config import load_config
 from furl_twin.model import geometry
 from furl_twin.model.rotor import bem, skew_bem
-from furl_twin.sim.twin import OUT_NAMES, Twin
-from paths import REPO, SWRT
+from furl_twin.sim.twin import Twin
+from paths import SWRT
 
 RPM = 30.0 / math.pi
 
 
 @pytest.fixture(scope="module")
-def swrt():
-    spec = load_config(REPO / "config" / "swrt.yaml", rotor_aero="skewed_bem")
+def swrt(swrt_spec):
+    """config/swrt.yaml (rotor_aero 'skewed_bem') with its blade, BEM options and pitch."""
+    spec = swrt_spec
     v = spec.values
     blade = airfoil.read_blade_table(v["blade_file"], n_blades=v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
     opt = bem.BemOptions(tip_loss=v["bem_tip_loss"], hub_loss=v["bem_hub_loss"],
@@ -106,8 +107,7 @@ def test_kernel_uses_the_tables(swrt):
     tw = Twin(spec)
     yaw, rpm, v = math.radians(-20.0), 300.0, 14.0
     x = np.array([[yaw, math.radians(3.0), 0.0, 0.0, rpm / RPM, 0.0]])
-    _, aux = tw.derivatives(x, np.array([[v, 0.0, 0.0]]))
-    a = dict(zip(OUT_NAMES[6:], aux[0]))
+    a = {name: value[0] for name, value in tw.loads(x, np.array([[v, 0.0, 0.0]])).items()}
     axis = np.asarray(geometry.from_values(spec.values).rotor_axis)
     wn = np.array([math.cos(yaw) * v, -math.sin(yaw) * v, 0.0])
     chi = math.acos(wn @ axis / v)
@@ -125,17 +125,14 @@ def test_vertical_wind_reaches_rotor_and_vane(swrt):
     spec = swrt[0]
     tw = Twin(spec)
     x = np.array([[math.radians(-15.0), math.radians(3.0), 0.0, 0.0, 250.0 / RPM, 0.0]])
-    _, flat = tw.derivatives(x, np.array([[12.0, 0.0, 0.0]]))
-    _, up = tw.derivatives(x, np.array([[12.0, 0.0, 12.0 * math.tan(math.radians(8.0))]]))
-    i = OUT_NAMES.index("thrust") - 6
-    j = OUT_NAMES.index("yaw_moment_vane") - 6
-    assert up[0, i] < flat[0, i]  # 8° upflow adds to the 8° shaft tilt: more skew, less thrust
-    assert up[0, j] != flat[0, j]
+    flat = tw.loads(x, np.array([[12.0, 0.0, 0.0]]))
+    up = tw.loads(x, np.array([[12.0, 0.0, 12.0 * math.tan(math.radians(8.0))]]))
+    assert up["thrust"][0] < flat["thrust"][0]  # 8° upflow adds to the 8° shaft tilt: more skew, less thrust
+    assert up["yaw_moment_vane"][0] != flat["yaw_moment_vane"][0]
 
 
-def test_cos2_results_unchanged_by_a_zero_vertical_wind():
-    spec = load_config(REPO / "config" / "swrt.yaml")
-    a, b = Twin(spec), Twin(spec)
+def test_cos2_results_unchanged_by_a_zero_vertical_wind(swrt_spec):
+    a, b = Twin(swrt_spec), Twin(swrt_spec)
     w2 = np.column_stack([np.full(500, 12.0), np.linspace(0.0, 3.0, 500)])
     w3 = np.column_stack([w2, np.zeros(500)])
     oa, ob = a.advance(w2, 0.01), b.advance(w3, 0.01)
