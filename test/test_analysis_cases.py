@@ -30,8 +30,8 @@ def test_bad_wind(text):
         C.parse_wind(text)
 
 
-def test_cases_share_a_spec_unless_the_tables_change():
-    spec = load_config(None)
+def test_cases_share_a_spec_unless_the_tables_change(paper_spec):
+    spec = paper_spec
     live = C.make_cases(spec, "MT", [8.0, 9.0])
     assert all(c.spec is spec for c in live) and live[0].overrides == {"MT": 8.0}
     built = []
@@ -48,8 +48,7 @@ def test_cases_share_a_spec_unless_the_tables_change():
         C.make_cases(spec, "hinge_x", [0.1])
 
 
-def test_common_dt_is_the_smallest_of_the_study():
-    spec = load_config(None)
-    cs = C.make_cases(spec, "k_upper", [2.0e4, 2.0e6])
+def test_common_dt_is_the_smallest_of_the_study(paper_spec):
+    cs = C.make_cases(paper_spec, "k_upper", [2.0e4, 2.0e6])
     dt = C.common_dt(cs)
-    assert dt < spec.values["dt"]
+    assert dt < paper_spec.values["dt"]

@@ -9,7 +9,6 @@ import pytest
 
 from furl_twin.analysis import dynamic as D
 from furl_twin.cli.main import main
-from furl_twin.io.config import load_config
 from furl_twin.io.wind_spec import parse_wind_spec
 
 
@@ -45,8 +44,8 @@ def test_furl_events_and_cycles_on_synthetic_signals():
 
 
 @pytest.fixture(scope="module")
-def spec8():
-    return load_config(None, MT=8.0)
+def spec8(paper_spec):
+    return paper_spec.with_values(MT=8.0)
 
 
 @pytest.mark.slow

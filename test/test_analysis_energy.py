@@ -12,7 +12,6 @@ from furl_twin.analysis import cases as C
 from furl_twin.analysis.energy import aep, furled_probability, power_curves, weibull_pdf, weibull_scale
 from furl_twin.analysis.sweep import sweep
 from furl_twin.cli.main import main
-from furl_twin.io.config import load_config
 
 
 def test_weibull_pdf_normalised_with_the_given_mean():
@@ -52,10 +51,9 @@ def test_hysteresis_probability_matches_a_simulated_wind():
 
 
 @pytest.fixture(scope="module")
-def pcs():
-    spec = load_config(None)
+def pcs(paper_spec):
     grid = C.parse_wind("4:25:0.25")
-    cases = C.make_cases(spec, "beta_deg", [-2.0, 2.0])
+    cases = C.make_cases(paper_spec, "beta_deg", [-2.0, 2.0])
     res = sweep(cases, grid, method="continuation", tc=False)
     return power_curves(res.curves, cases, grid, res.dt)
 

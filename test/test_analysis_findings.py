@@ -13,12 +13,11 @@ import pytest
 
 from furl_twin.analysis.roadmap import PAPER_RANGES, markdown, roadmap
 from furl_twin.cli.main import main
-from furl_twin.io.config import load_config
 
 
 @pytest.fixture(scope="module", params=["transient", "continuation"])
-def rm(request):
-    return roadmap(load_config(None), method=request.param)
+def rm(request, paper_spec):
+    return roadmap(paper_spec, method=request.param)
 
 
 def _row(rm, name):

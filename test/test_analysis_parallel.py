@@ -11,14 +11,13 @@ from furl_twin.analysis.cases import AnalysisError
 from furl_twin.analysis.parallel import DaskCluster, InProcess, LocalProcesses, cpu_count, make_executor, split
 from furl_twin.analysis.sweep import sweep
 from furl_twin.cli.main import main
-from furl_twin.io.config import load_config
 
 GRID = C.parse_wind("9:16:0.5")
 
 
 @pytest.fixture(scope="module")
-def cases():
-    return C.make_cases(load_config(None), "MT", [8.0, 10.0, 13.0])
+def cases(paper_spec):
+    return C.make_cases(paper_spec, "MT", [8.0, 10.0, 13.0])
 
 
 @pytest.fixture(scope="module")

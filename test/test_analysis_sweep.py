@@ -13,19 +13,13 @@ from furl_twin.analysis.steady import Steady
 from furl_twin.analysis.sweep import sweep
 from furl_twin.analysis.transient import Program, run_programs
 from furl_twin.cli.main import main
-from furl_twin.io.config import load_config
 
 GRID = C.parse_wind("6:20:0.25")
 
 
 @pytest.fixture(scope="module")
-def spec():
-    return load_config(None)
-
-
-@pytest.fixture(scope="module")
-def both(spec):
-    cases = C.make_cases(spec, "MT", [8.0, 13.0])
+def both(paper_spec):
+    cases = C.make_cases(paper_spec, "MT", [8.0, 13.0])
     return (sweep(cases, GRID, method="transient", tc=False),
             sweep(cases, GRID, method="continuation", tc=False))
 
@@ -53,7 +47,7 @@ def test_paper_onset_and_hysteresis(both):
         assert c.transition.startswith("jump")
 
 
-def test_continuation_folds_unstable_branch_and_residuals(spec, both):
+def test_continuation_folds_unstable_branch_and_residuals(paper_spec, both):
     _, co = both
     c = co.curves[0]
     kinds = {(f["direction"], f["kind"]) for f in c.folds}
@@ -66,18 +60,18 @@ def test_continuation_folds_unstable_branch_and_residuals(spec, both):
     n = len(c.up)
     u = np.column_stack([c.up.yaw, c.up.furl])
     res = []
-    for fc in (2.0, 2.0 * spec.values["static_ratio"]):
-        st = Steady(spec, [{"MT": 8.0, "furl_coulomb": fc}] * n, slide=np.tile([-1.0, 1.0], (n, 1)))
+    for fc in (2.0, 2.0 * paper_spec.values["static_ratio"]):
+        st = Steady(paper_spec, [{"MT": 8.0, "furl_coulomb": fc}] * n, slide=np.tile([-1.0, 1.0], (n, 1)))
         res.append(np.abs(st.residual(u, c.up.wind)).max(axis=1))
     assert np.minimum(*res).max() < 1e-6
     assert c.up.ok.all()
 
 
-def test_unstable_points_have_a_growing_mode(spec, both):
+def test_unstable_points_have_a_growing_mode(paper_spec, both):
     _, co = both
     c = co.curves[1]
     n = len(c.unstable)
-    st = Steady(spec, [{"MT": 13.0}] * n, slide=np.tile([-1.0, 1.0], (n, 1)))
+    st = Steady(paper_spec, [{"MT": 13.0}] * n, slide=np.tile([-1.0, 1.0], (n, 1)))
     u, w = c.unstable[:, 1:3], c.unstable[:, 0]
     on_curve = np.abs(st.residual(u, w)).max(axis=1) < 1e-6  # the points of the increasing-wind curve
     inner = on_curve & (np.abs(np.degrees(u[:, 1]) - 20.0) < 15.0)  # well away from the folds
@@ -85,40 +79,40 @@ def test_unstable_points_have_a_growing_mode(spec, both):
     assert np.all(st.eigenvalues(u, w)[inner].real.max(axis=1) > 1e-3)
 
 
-def test_dry_friction_is_what_widens_the_hysteresis(spec):
+def test_dry_friction_is_what_widens_the_hysteresis(paper_spec):
     """With the stick-slip law the settled states stay in the stick band: no creep to the frictionless answer."""
-    cases = C.make_cases(spec, "furl_coulomb", [0.0, 2.0])
+    cases = C.make_cases(paper_spec, "furl_coulomb", [0.0, 2.0])
     res = sweep(cases, GRID, tc=False)
     h0, h2 = res.curves[0].hysteresis, res.curves[1].hysteresis
     assert h0 is not None and h2 is not None
     assert h2 >= h0 + 0.5
 
 
-def test_transient_result_does_not_depend_on_the_batch(spec):
+def test_transient_result_does_not_depend_on_the_batch(paper_spec):
     dt = 0.01
     w = np.concatenate([GRID[::4], GRID[::-4]])
-    alone = run_programs(spec, [Program(w, {"MT": 9.0}, 0.0, 0.0, 50.0)], dt)
-    batch = run_programs(spec, [Program(w, {"MT": 7.0}, 0.0, 0.0, 50.0), Program(w, {"MT": 9.0}, 0.0, 0.0, 50.0),
+    alone = run_programs(paper_spec, [Program(w, {"MT": 9.0}, 0.0, 0.0, 50.0)], dt)
+    batch = run_programs(paper_spec, [Program(w, {"MT": 7.0}, 0.0, 0.0, 50.0), Program(w, {"MT": 9.0}, 0.0, 0.0, 50.0),
                                 Program(w[:5], {"MT": 12.0}, 0.0, 0.0, 50.0)], dt)
     assert alone[0].rows == batch[1].rows
 
 
-def test_stop_keeps_what_is_finished(spec):
+def test_stop_keeps_what_is_finished(paper_spec):
     stop = StopFlag()
 
     def progress(done, total):
         if done >= 20:
             stop.set()
 
-    res = sweep(C.make_cases(spec, None, None), GRID, tc=False, progress=progress, stop=stop)
+    res = sweep(C.make_cases(paper_spec, None, None), GRID, tc=False, progress=progress, stop=stop)
     c = res.curves[0]
     assert res.interrupted and not c.complete
     assert 20 <= len(c.up) < GRID.size and len(c.down) == 0
     assert np.all(np.diff(c.up.wind) > 0)
 
 
-def test_tc_near_and_far_from_threshold(spec):
-    res = sweep(C.make_cases(spec, None, None), C.parse_wind("12:20:0.5"), tc=True)
+def test_tc_near_and_far_from_threshold(paper_spec):
+    res = sweep(C.make_cases(paper_spec, None, None), C.parse_wind("12:20:0.5"), tc=True)
     tc = res.curves[0].tc
     assert tc.shape[0] >= 5
     assert tc[0, 1] > tc[-1, 1]  # slower just above the threshold than well above it

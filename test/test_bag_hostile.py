@@ -191,14 +191,13 @@ def test_mutated_bags_raise_only_bag_errors(tmp_path, good_bag, edits, cut):
 
 # ------------------------------------------------------------------ bags cut short are said to be so
 @pytest.fixture(scope="module")
-def cut_bag(tmp_path_factory):
+def cut_bag(tmp_path_factory, paper_spec):
     """A 600 s 20 Hz twin run written as a bag, then cut at 30 % of its bytes (a writer killed)."""
-    from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
 
-    o = run(Twin(load_config(PAPER)), parse_wind_spec("sine:12,3,50"), 600.0, rate_hz=20.0).out
+    o = run(Twin(paper_spec), parse_wind_spec("sine:12,3,50"), 600.0, rate_hz=20.0).out
     d = tmp_path_factory.mktemp("cut")
     full = d / "full.mcap"
     force = np.column_stack([o.force_x[:, 0], o.force_y[:, 0], o.force_z[:, 0]])

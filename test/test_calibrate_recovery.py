@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,19 +13,18 @@ from furl_twin.io.config import load_config, read_values
 from furl_twin.io.wind_spec import parse_wind_spec
 from furl_twin.sim.runner import run
 from furl_twin.sim.twin import Twin
+from paths import PAPER_CONFIG, REPO, SWRT_CONFIG
 
-ROOT = Path(__file__).resolve().parents[1]
-PAPER = str(ROOT / "config" / "paper.yaml")
-FIELD = ROOT / "bags" / "field_wind.csv"
+PAPER = str(PAPER_CONFIG)
+FIELD = REPO / "bags" / "field_wind.csv"
 TRUE = {"a_shift": 0.14, "thrust_scale": 0.9, "furl_coulomb": 2.6, "wake_depth": 0.45}
 
 
 @pytest.fixture(scope="module")
-def perturbed_bag(tmp_path_factory):
+def perturbed_bag(tmp_path_factory, paper_spec):
     """The paper turbine with TRUE values in the 10-minute field wind, recorded at 20 Hz."""
-    spec = load_config(PAPER)
-    assert all(abs(spec.values[k] / v - 1.0) > 0.08 for k, v in TRUE.items())  # really perturbed
-    twin = Twin(spec, 1, [TRUE])
+    assert all(abs(paper_spec.values[k] / v - 1.0) > 0.08 for k, v in TRUE.items())  # really perturbed
+    twin = Twin(paper_spec, 1, [TRUE])
     o = run(twin, parse_wind_spec(f"log:{FIELD}"), 600.0, rate_hz=20.0).out
     bag = tmp_path_factory.mktemp("cal") / "perturbed.mcap"
     force = np.column_stack([o.force_x[:, 0], o.force_y[:, 0], o.force_z[:, 0]])
@@ -36,7 +34,7 @@ def perturbed_bag(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_recovers_perturbed_parameters_within_5_percent(perturbed_bag, tmp_path, capsys):
+def test_recovers_perturbed_parameters_within_5_percent(perturbed_bag, paper_spec, tmp_path, capsys):
     out = tmp_path / "fitted.yaml"
     assert main(["calibrate", str(perturbed_bag), "--config", PAPER, "--params", "a,thrust_scale,furl_coulomb,wake_depth",
                  "-o", str(out), "--json"]) == 0
@@ -55,7 +53,7 @@ def test_recovers_perturbed_parameters_within_5_percent(perturbed_bag, tmp_path,
     for name in TRUE:
         assert v[name] == res["params"][name]["fitted"]
     assert v["MT"] == read_values(PAPER)["MT"]
-    assert load_config(out).values["blade_file"] == load_config(PAPER).values["blade_file"]
+    assert load_config(out).values["blade_file"] == paper_spec.values["blade_file"]
     text = out.read_text()
     assert "calibrated (was 0.11" in text and "perturbed.mcap" in text
     assert res["output"] == str(out.resolve())
@@ -84,7 +82,7 @@ def test_text_output_and_refusing_to_overwrite(perturbed_bag, tmp_path, capsys):
     ("L1", "does not apply"),
 ])
 def test_bad_parameter_lists_are_one_line_errors(params, message, perturbed_bag, tmp_path, capsys):
-    config = ROOT / "config" / "swrt.yaml" if params == "L1" else PAPER
+    config = SWRT_CONFIG if params == "L1" else PAPER
     assert main(["calibrate", str(perturbed_bag), "--config", str(config), "--params", params,
                  "-o", str(tmp_path / "x.yaml")]) == 2
     err = capsys.readouterr().err.strip()
@@ -98,8 +96,8 @@ def test_bad_options_are_refused(perturbed_bag, tmp_path, capsys):
     assert "out of range [0.05, 0.95]" in capsys.readouterr().err
 
 
-def test_explicit_bounds_and_a_table_parameter_rebuild_the_spec(perturbed_bag):
-    spec = load_config(PAPER)
+def test_explicit_bounds_and_a_table_parameter_rebuild_the_spec(perturbed_bag, paper_spec):
+    spec = paper_spec
     ps = K.parse_params("yaw_coulomb=0:5,vane_cl_alpha", spec.values)
     assert (ps[0].lower, ps[0].upper, ps[0].table) == (0.0, 5.0, False)
     assert ps[1].table and ps[1].lower == pytest.approx(0.75) and ps[1].upper == pytest.approx(7.0)

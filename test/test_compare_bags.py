@@ -12,20 +12,13 @@ from furl_twin.analysis import compare as C
 from furl_twin.analysis.trace import MeasuredTrace
 from furl_twin.cli.main import main
 from furl_twin.io.bag import BagWriter, cdr, open_bag
-from furl_twin.io.config import load_config
-from paths import ROSBAG2
+from paths import PAPER_CONFIG, ROSBAG2
 
-ROOT = Path(__file__).resolve().parents[1]
-PAPER = str(ROOT / "config" / "paper.yaml")
+PAPER = str(PAPER_CONFIG)
 REF = ROSBAG2
 JOINT_KEYS = {"rmse_deg", "bias_deg", "max_abs_deg", "corr", "lag_s"}
 START_NS = 1_700_000_000_000_000_000
 EXACT_DEG = 1e-3  # epoch stamps read as float seconds carry ~0.2 µs: a replay is exact to ~1e-4 deg
-
-
-@pytest.fixture(scope="module")
-def spec():
-    return load_config(PAPER)
 
 
 @pytest.fixture(scope="module")
@@ -82,9 +75,9 @@ def _write(path: Path, a: dict, *, keep=None, order=None, wind_keep=None, twist=
     return path
 
 
-def _compare(bag, spec, **kw):
+def _compare(bag, paper_spec, **kw):
     m = MeasuredTrace.from_bag(bag, **kw)
-    return m, C.compare(m, spec)
+    return m, C.compare(m, paper_spec)
 
 
 def test_cli_json_keys_and_an_exact_replay_of_a_twin_bag(run_bag, tmp_path, capsys):
@@ -136,9 +129,9 @@ def test_reference_rosbag2_forms_open_and_the_missing_topic_is_named(form, comma
         assert "/topic [std_msgs/msg/String]" in err
 
 
-def test_bag_directory_split_bag_and_sqlite3_give_the_same_comparison(run_bag, spec, tmp_path):
+def test_bag_directory_split_bag_and_sqlite3_give_the_same_comparison(run_bag, paper_spec, tmp_path):
     a = _arrays(run_bag)
-    base = _compare(_write(tmp_path / "bare.mcap", a), spec)[1].summary
+    base = _compare(_write(tmp_path / "bare.mcap", a), paper_spec)[1].summary
     folder = _write(tmp_path / "folder", a)
     split = _write(tmp_path / "split", a, split_s=30.0)
     assert (folder / "metadata.yaml").exists() and len(list(split.glob("*.mcap"))) >= 4
@@ -156,19 +149,19 @@ def test_bag_directory_split_bag_and_sqlite3_give_the_same_comparison(run_bag, s
     src.close()
     assert list(db3.glob("*.db3"))
     for bag in (folder, split, db3, next(db3.glob("*.db3"))):
-        s = _compare(bag, spec)[1].summary
+        s = _compare(bag, paper_spec)[1].summary
         assert s["n_samples"] == base["n_samples"], bag
         for j in ("yaw", "furl"):
             assert s[j]["rmse_deg"] == pytest.approx(base[j]["rmse_deg"], abs=1e-9), bag
 
 
-def test_twist_stamped_wind_reads_like_vector3_stamped(run_bag, spec, tmp_path):
+def test_twist_stamped_wind_reads_like_vector3_stamped(run_bag, paper_spec, tmp_path):
     a = _arrays(run_bag)
-    m, c = _compare(_write(tmp_path / "twist.mcap", a, twist=True), spec)
+    m, c = _compare(_write(tmp_path / "twist.mcap", a, twist=True), paper_spec)
     assert c.summary["yaw"]["rmse_deg"] < EXACT_DEG and np.allclose(m.wind_xy, a["wind"])
 
 
-def test_defects_are_counted_and_gaps_split_the_record(run_bag, spec, tmp_path):
+def test_defects_are_counted_and_gaps_split_the_record(run_bag, paper_spec, tmp_path):
     a = _arrays(run_bag)
     t = a["t"]
     n = t.size
@@ -180,7 +173,7 @@ def test_defects_are_counted_and_gaps_split_the_record(run_bag, spec, tmp_path):
         order[i], order[i + 1] = order[i + 1], order[i]
     bag = _write(tmp_path / "defects.mcap", a, keep=keep, order=order, wind_keep=wind_keep, nan_yaw=(300, 301, 1200),
                  repeat=(2000,))
-    m, c = _compare(bag, spec)
+    m, c = _compare(bag, paper_spec)
     q = c.summary["data"]["joints"]
     assert q["messages"] == kept.size + 1
     assert q["out_of_order"] == 3 + 1  # the three swaps and the repeated message sent at the end
@@ -198,9 +191,9 @@ def test_defects_are_counted_and_gaps_split_the_record(run_bag, spec, tmp_path):
     assert c.summary["n_samples"] < n
 
 
-def test_unset_header_stamps_fall_back_to_log_times(run_bag, spec, tmp_path):
+def test_unset_header_stamps_fall_back_to_log_times(run_bag, paper_spec, tmp_path):
     a = _arrays(run_bag)
-    m, c = _compare(_write(tmp_path / "nostamp.mcap", a, zero_stamps=True), spec)
+    m, c = _compare(_write(tmp_path / "nostamp.mcap", a, zero_stamps=True), paper_spec)
     assert c.summary["data"]["joints"]["time_source"] == "log" and c.summary["data"]["wind"]["time_source"] == "log"
     assert c.summary["yaw"]["rmse_deg"] < EXACT_DEG and c.summary["n_samples"] == a["t"].size
 

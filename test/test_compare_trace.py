@@ -10,7 +10,6 @@ import pytest
 from furl_twin.analysis.compare import compare
 from furl_twin.analysis.replay import replay
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
-from furl_twin.io.config import load_config
 from furl_twin.io.openfast import OpenFastError, read_output
 from paths import COMPARE, REPO, SWRT
 
@@ -19,8 +18,9 @@ TEST15 = SWRT / "SWRT" / "FAST7_results" / "Test15.out"
 
 
 @pytest.fixture(scope="module")
-def swrt():
-    return load_config(REPO / "config" / "swrt.yaml")
+def swrt(swrt_spec):
+    """The session's config/swrt.yaml (conftest), by this module's name."""
+    return swrt_spec
 
 
 @pytest.fixture(scope="module")

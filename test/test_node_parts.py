@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import ParameterError, WindError
-from furl_twin.io.config import load_config
 from furl_twin.io.wind_spec import estimate_values, parse_wind_spec
 from furl_twin.ros.diagnostics import ERROR, OK, WARN, Diagnostics
 from furl_twin.ros.wind_swap import WindSwap
@@ -39,11 +38,6 @@ class FakeClock:
 
     def __call__(self) -> float:
         return self.t
-
-
-@pytest.fixture(scope="module")
-def paper():
-    return load_config(ROOT / "config" / "paper.yaml")
 
 
 def test_no_rclpy_in_the_node_parts():
@@ -139,8 +133,8 @@ def _row(yaw=0.0, furl=0.0, yaw_rate=0.0, furl_rate=0.0):
     return r
 
 
-def test_envelope_bounds(paper):
-    v = paper.values
+def test_envelope_bounds(paper_spec):
+    v = paper_spec.values
     env = Envelope([v])
     lo, hi = math.radians(v["furl_lower_deg"] - PENETRATION_DEG), math.radians(v["furl_upper_deg"] + PENETRATION_DEG)
     good = [_row(), _row(furl=hi - 1e-6), _row(furl=lo + 1e-6), _row(yaw=50.0, yaw_rate=-MAX_YAW_RATE)]
@@ -155,10 +149,10 @@ def test_envelope_bounds(paper):
     assert env.inside(bad[0][None])[0]
 
 
-def test_offline_run_reports_the_envelope_count(paper):
-    r = runner.run(Twin(paper), parse_wind_spec("sine:10,3,50"), 5.0, 50.0)
+def test_offline_run_reports_the_envelope_count(paper_spec):
+    r = runner.run(Twin(paper_spec), parse_wind_spec("sine:10,3,50"), 5.0, 50.0)
     assert r.summary()["envelope_violations"] == 0 == r.envelope_violations
-    assert Envelope([paper.values]).count_outside(r.out.data) == 0
+    assert Envelope([paper_spec.values]).count_outside(r.out.data) == 0
 
 
 # ---------------------------------------------------------------- Diagnostics
@@ -278,14 +272,14 @@ def test_wind_estimates():
     assert estimate_values(f"log:{log}") > 0
 
 
-def test_stops_moved_past_the_furl_now_are_refused_offline_and_live(paper):
+def test_stops_moved_past_the_furl_now_are_refused_offline_and_live(paper_spec):
     """Twin.set_params (the node's rule too): new stops may not leave the present furl beyond them
     by more than the envelope's penetration margin; the values stay as they were."""
-    twin = Twin(paper)
+    twin = Twin(paper_spec)
     twin.set_state(furl=math.radians(40.0))
     with pytest.raises(ParameterError, match=r"furl_upper_deg: the furl now, 40 deg, would lie beyond the new stops"):
         twin.set_params({"furl_upper_deg": 20.0})
-    assert twin.values[0]["furl_upper_deg"] == paper.values["furl_upper_deg"]
+    assert twin.values[0]["furl_upper_deg"] == paper_spec.values["furl_upper_deg"]
     twin.set_params({"furl_upper_deg": 35.0})  # within the margin: taken
     assert twin.values[0]["furl_upper_deg"] == 35.0
 

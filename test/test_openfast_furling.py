@@ -9,7 +9,6 @@ import math
 
 import pytest
 
-from furl_twin.io.config import load_config
 from paths import REPO
 
 _spec = importlib.util.spec_from_file_location("validate_furling", REPO / "scripts" / "validate_furling.py")
@@ -22,8 +21,9 @@ UNMET_24 = "issue 8: at 24 m/s the flapping rotor yaws 2.2 deg too far (35 N·m 
 
 
 @pytest.fixture(scope="module")
-def spec():
-    return load_config(REPO / "config" / "swrt.yaml")
+def spec(swrt_spec):
+    """The session's config/swrt.yaml (conftest)."""
+    return swrt_spec
 
 
 @pytest.fixture(scope="module")

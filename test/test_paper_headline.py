@@ -2,21 +2,18 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from furl_twin.io.config import load_config
 from furl_twin.sim.twin import Twin
 
-PAPER = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
 WINDS = np.arange(8.0, 17.01, 0.25)
 
 
-def _staircase(mt: float):
+def _staircase(spec, mt: float):
     """Wind stepped up then down, 60 s a step, each from the previous state (the paper's procedure)."""
-    tw = Twin(load_config(PAPER, MT=mt))
+    tw = Twin(spec.with_values(MT=mt))
     rows = {}
     for branch, seq in (("up", WINDS), ("down", WINDS[::-1])):
         r = []
@@ -34,8 +31,8 @@ def _thresholds(rows, thr=10.0):
 
 
 @pytest.fixture(scope="module")
-def mt8():
-    return _staircase(8.0)
+def mt8(paper_spec):
+    return _staircase(paper_spec, 8.0)
 
 
 def test_onset_and_return_at_8kg(mt8):
@@ -53,7 +50,7 @@ def test_yaw_jumps_then_creeps_to_the_stop(mt8):
     assert -75.0 < up[-1, 1] < -62.0  # then the stop at ~68 deg
 
 
-def test_design_point_onset():
-    v_enter, v_exit = _thresholds(_staircase(13.0))
+def test_design_point_onset(paper_spec):
+    v_enter, v_exit = _thresholds(_staircase(paper_spec, 13.0))
     assert 13.25 <= v_enter <= 14.5  # paper: ~14
     assert v_exit < v_enter

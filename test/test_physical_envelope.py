@@ -4,24 +4,21 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from furl_twin.cli.main import main
 from furl_twin.errors import ConfigError, ParameterError
-from furl_twin.io.config import load_config
 from furl_twin.sim.twin import MIN_DT, Twin
-
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = {"paper": ROOT / "config" / "paper.yaml", "swrt": ROOT / "config" / "swrt.yaml"}
+from paths import CONFIG, PAPER_CONFIG
 HOSTILE = [{"yaw_viscous": 25000.0}, {"furl_viscous": 1e5}, {"yaw_viscous": 1e5, "furl_viscous": 1e4}]
 
 
-@pytest.fixture(scope="module", params=sorted(CONFIGS))
+@pytest.fixture(scope="module", params=["paper", "swrt"])
 def spec(request):
-    return load_config(CONFIGS[request.param])
+    """Each shipped turbine: the session's paper_spec and swrt_spec (conftest)."""
+    return request.getfixturevalue(f"{request.param}_spec")
 
 
 def _physical(twin: Twin, out) -> None:
@@ -52,8 +49,8 @@ def test_the_unchanged_configs_keep_their_step(spec):
 
 @pytest.mark.parametrize("changes,field", [({"furl_viscous": 1e6}, "friction.furl_viscous"),
                                            ({"yaw_viscous": 1e6}, "friction.yaw_viscous")])
-def test_beyond_the_smallest_step_is_refused_with_the_reason(changes, field):
-    spec = load_config(CONFIGS["paper"])
+def test_beyond_the_smallest_step_is_refused_with_the_reason(changes, field, paper_spec):
+    spec = paper_spec
     with pytest.raises(ConfigError, match=rf"^{field}: .* needs a physics step of .* below the smallest the twin integrates") as e:
         Twin(spec.with_values(**changes))
     assert "\n" not in str(e.value)
@@ -126,8 +123,8 @@ def test_random_live_storm_keeps_the_twin_physical(spec):
 
 
 def test_cli_run_offline_hostile_values(tmp_path, capsys):
-    text = CONFIGS["paper"].read_text()
-    (tmp_path / "airfoils").symlink_to(ROOT / "config" / "airfoils")
+    text = PAPER_CONFIG.read_text()
+    (tmp_path / "airfoils").symlink_to(CONFIG / "airfoils")
     ok = tmp_path / "yaw.yaml"
     ok.write_text(text.replace("yaw_viscous: 2.0", "yaw_viscous: 25000"))
     assert main(["run", "--config", str(ok), "--wind", "sine:12,3,10", "--duration", "20", "--json"]) == 0

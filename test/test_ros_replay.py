@@ -14,7 +14,6 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 from mcap.reader import make_reader  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from furl_twin.io.config import load_config  # noqa: E402
 from furl_twin.io.wind_spec import parse_wind_spec  # noqa: E402
 from furl_twin.ros.testing import Proc, isolated_env, pick_domain_id  # noqa: E402
 from furl_twin.sim.runner import run  # noqa: E402
@@ -54,8 +53,8 @@ def replay(tmp_path_factory, spec):
 
 
 @pytest.fixture(scope="module")
-def offline(spec):
-    twin = Twin(load_config())
+def offline(spec, paper_spec):
+    twin = Twin(paper_spec)
     return run(twin, parse_wind_spec(spec), DURATION, rate_hz=RATE).out
 
 

@@ -11,7 +11,6 @@ pytestmark = pytest.mark.ros
 
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from furl_twin.io.config import load_config  # noqa: E402
 from furl_twin.io.wind_spec import parse_wind_spec  # noqa: E402
 from furl_twin.ros.testing import Proc, isolated_env, pick_domain_id  # noqa: E402
 from furl_twin.sim.runner import run  # noqa: E402
@@ -47,11 +46,11 @@ def stamps(msgs):
     return np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in msgs])
 
 
-def offline(duration, rate, source):
-    return run(Twin(load_config()), source, duration, rate_hz=rate).out
+def offline(spec, duration, rate, source):
+    return run(Twin(spec), source, duration, rate_hz=rate).out
 
 
-def test_up_realtime_records_the_twin(env):
+def test_up_realtime_records_the_twin(env, paper_spec):
     bag = env[0] / "up.mcap"
     s = up(env, "rt", "--duration", "2", "--rate", "100", "--record", str(bag))
     assert s["ticks"] == 200 and s["sim_time_s"] == pytest.approx(2.0) and s["mode"] == "realtime"
@@ -65,13 +64,13 @@ def test_up_realtime_records_the_twin(env):
     assert len(got["/diagnostics"]) >= 2
     # the in-process wind is the spec sampled at the sim's tick times, so even a real-time run
     # is the offline run
-    ref = offline(2.0, 100.0, parse_wind_spec(SPEC))
+    ref = offline(paper_spec, 2.0, 100.0, parse_wind_spec(SPEC))
     assert np.max(np.abs(np.array([m.position[0] for m in js]) - ref.yaw[:, 0])) <= 1e-9
     assert np.max(np.abs(np.array([m.position[1] for m in js]) - ref.furl[:, 0])) <= 1e-9
     assert np.array_equal(np.array([[m.vector.x, m.vector.y] for m in wind[:-1]]), ref.wind[1:, 0])
 
 
-def test_up_fast_fleet(env):
+def test_up_fast_fleet(env, paper_spec):
     bag = env[0] / "fleet"
     s = up(env, "fleet", "--fast", "--fleet", "3", "--fleet-offset", "2", "--duration", "3", "--rate", "50",
            "--record", str(bag))
@@ -84,7 +83,7 @@ def test_up_fast_fleet(env):
     for i in (0, 2):
         js = got[f"/turbine_{i + 1:03d}/joint_states"]
         assert len(js) == 151
-        ref = offline(3.0, 50.0, base.variant(i))
+        ref = offline(paper_spec, 3.0, 50.0, base.variant(i))
         assert np.max(np.abs(np.array([m.position[0] for m in js]) - ref.yaw[:, 0])) <= 1e-9
     w1 = np.array([m.vector.x for m in got["/turbine_001/wind"]])
     w3 = np.array([m.vector.x for m in got["/turbine_003/wind"]])
@@ -127,7 +126,7 @@ def test_sim_takes_a_params_file_or_a_config(env, ros_args, source):
 
 
 @pytest.mark.slow
-def test_up_streams_the_twin_to_rerun(env):
+def test_up_streams_the_twin_to_rerun(env, paper_spec):
     from rerun.chunk import RrdReader
 
     rrd = env[0] / "up.rrd"
@@ -140,7 +139,7 @@ def test_up_streams_the_twin_to_rerun(env):
             yaw += [v[0] for v in d["Scalars:scalars"] if v is not None]
             n += chunk.num_rows
     assert n == 251  # one row per published joint state: t = 0 and 250 steps
-    o = offline(5.0, 50.0, parse_wind_spec(SPEC))
+    o = offline(paper_spec, 5.0, 50.0, parse_wind_spec(SPEC))
     assert yaw[-1] == pytest.approx(np.degrees(o.yaw[-1, 0]), abs=1e-6)
 
 

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from furl_twin.io.config import load_config
 from furl_twin.sim.twin import Twin
-from paths import REPO
 
 HOSTILE = {"vane_area": 20.0, "dL3": 5.0, "L2": -1.0, "J_ot": 0.0, "furl_preload": 2784.0}
 
@@ -16,8 +14,8 @@ def _gust(n: int = 400) -> np.ndarray:
     return np.column_stack([13.0 + 6.0 * np.sin(t), 3.0 * np.cos(0.5 * t)])
 
 
-def test_large_vane_gets_a_smaller_step_and_stays_finite():
-    spec = load_config(REPO / "config" / "paper.yaml")
+def test_large_vane_gets_a_smaller_step_and_stays_finite(paper_spec):
+    spec = paper_spec
     assert Twin(spec).dt == 0.01
     twin = Twin(spec.with_values(**HOSTILE))
     assert twin.dt < 0.005
@@ -25,12 +23,12 @@ def test_large_vane_gets_a_smaller_step_and_stays_finite():
     assert np.all(np.isfinite(out.data))
 
 
-def test_the_same_change_live_is_refused_at_the_running_step_or_taken_at_a_small_one():
+def test_the_same_change_live_is_refused_at_the_running_step_or_taken_at_a_small_one(paper_spec):
     """Live, a change that needs a smaller step than the running one is refused (Twin.set_params); a
     twin already at a small enough step takes it and stays finite."""
     from furl_twin.errors import ParameterError
 
-    spec = load_config(REPO / "config" / "paper.yaml")
+    spec = paper_spec
     twin = Twin(spec)
     try:
         twin.set_params(HOSTILE)

@@ -99,8 +99,7 @@ def test_view_entities_timelines_and_values_match_the_bag(sample_view):
     assert np.allclose(2 * np.arctan2(np.linalg.norm(qt[:, :3], axis=1), qt[:, 3]), np.abs(pos[:, 1]), atol=1e-5)
 
 
-def test_wake_region_shows_exactly_while_the_model_has_the_vane_in_it(sample_view):
-    from furl_twin.io.config import load_config
+def test_wake_region_shows_exactly_while_the_model_has_the_vane_in_it(sample_view, paper_spec):
     from furl_twin.io.wind_spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
@@ -112,7 +111,7 @@ def test_wake_region_shows_exactly_while_the_model_has_the_vane_in_it(sample_vie
     assert shown.any() and (~shown).any()
     assert np.all(shown[1:] != shown[:-1])  # logged only when it changes
     # the physics of the same run: the wake deficit at the vane
-    o = run(Twin(load_config(PAPER)), parse_wind_spec(f"log:{ROOT / 'bags' / 'field_wind.csv'}"), 600.0, rate_hz=20.0).out
+    o = run(Twin(paper_spec), parse_wind_spec(f"log:{ROOT / 'bags' / 'field_wind.csv'}"), 600.0, rate_hz=20.0).out
     inside = o.wake_deficit[:, 0] > 0.0
     k = np.searchsorted(when, o.t + 1e-6, side="right") - 1
     drawn = np.where(k >= 0, shown[np.maximum(k, 0)], False)
@@ -142,11 +141,10 @@ def test_view_default_output_next_to_the_bag(tmp_path, capsys):
     assert main(["view", str(bag), "-o", str(tmp_path / "x.png")]) == 2
 
 
-def test_rerun_stream_writes_as_it_goes(tmp_path):
-    from furl_twin.io.config import load_config
+def test_rerun_stream_writes_as_it_goes(tmp_path, paper_spec):
     from furl_twin.io.rerun_export import RerunStream
 
-    values = load_config(PAPER).values
+    values = paper_spec.values
     path = tmp_path / "live.rrd"
     t = np.arange(95) * 0.05
     with RerunStream(values, str(path), batch=10) as rs:

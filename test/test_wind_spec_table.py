@@ -8,7 +8,6 @@ import pytest
 from paths import REPO, WIND_SPECS
 
 from furl_twin.errors import WindError
-from furl_twin.io.config import load_config
 from furl_twin.io.wind_spec import (KINDS, SPEC_SUMMARY, TURBINE_KEYS, WIND_SPEC_HELP, Arg, WindKind,
                                     parse_wind_spec, spec_help, spec_markdown, turbine_defaults)
 from furl_twin.sim.wind import ExtremeOperatingGust, Tabulated, iec_v_gust
@@ -119,14 +118,14 @@ def test_docs_carry_the_generated_table():
     assert spec_markdown() in (REPO / "docs" / "wind_logs.md").read_text()
 
 
-def test_gust_defaults_follow_the_turbine():
-    paper = turbine_defaults(load_config(REPO / "config" / "paper.yaml").values)
+def test_gust_defaults_follow_the_turbine(paper_spec, swrt_spec):
+    paper = turbine_defaults(paper_spec.values)
     assert paper == {"rotor_diameter_m": 2.2, "hub_height_m": 18.0}  # the former constants: same bits
     assert _sha(parse_wind_spec("gust:12", turbine=paper).velocity(T)) == RECORD["accepted"]["gust:12"]["velocity_sha256"]
     for spec in ("gust:12,200", "turbulent:10,0.15,3"):
         src = parse_wind_spec(spec, turbine=paper, variant_offset_s=3.0)
         assert _sha(src.velocity(T)) == RECORD["accepted"][spec]["velocity_sha256"], spec
-    swrt = turbine_defaults(load_config(REPO / "config" / "swrt.yaml").values)
+    swrt = turbine_defaults(swrt_spec.values)
     assert swrt == {"rotor_diameter_m": 5.8, "hub_height_m": 34.61888}
     g = parse_wind_spec("gust:12", turbine=swrt)
     assert isinstance(g, ExtremeOperatingGust) and (g.rotor_diameter_m, g.hub_height_m) == (5.8, 34.61888)
