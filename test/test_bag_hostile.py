@@ -19,9 +19,10 @@ from furl_twin.errors import BagError, FurlTwinError
 from furl_twin.io.bag import open_bag, write_run_bag
 from furl_twin.io.bag._mcapfile import MAX_CHUNK_BYTES, Channel, McapFile, Schema, salvage
 from furl_twin.io.bag.msgdefs import schema_text
+from paths import PAPER_CONFIG
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = str(ROOT / "config" / "paper.yaml")
+PAPER = str(PAPER_CONFIG)
 BOMB_BYTES = 3 * 1024**3  # what a bomb chunk would inflate to
 
 

@@ -13,7 +13,7 @@ import pytest
 from furl_twin.cli.main import main
 from furl_twin.io.bag import open_bag
 from furl_twin.io.windlog import read_bag_wind, read_csv_wind
-from paths import SWRT
+from paths import PAPER_CONFIG, SWRT
 
 ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"
@@ -68,7 +68,7 @@ def test_field_wind_bag_holds_the_same_log():
 
 def test_paper_field_is_what_the_twin_does_in_the_field_wind(capsys, tmp_path):
     """Fails when the model or config/paper.yaml changed: then run scripts/make_sample_bags.py --force."""
-    assert main(["compare", str(BAGS / "paper_field.mcap"), "--config", str(ROOT / "config" / "paper.yaml"),
+    assert main(["compare", str(BAGS / "paper_field.mcap"), "--config", str(PAPER_CONFIG),
                  "--out", str(tmp_path), "--json", "--no-rrd", "--no-bag"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert s["yaw"]["rmse_deg"] < 1e-3 and s["furl"]["rmse_deg"] < 1e-3, "stale sample: run scripts/make_sample_bags.py --force"

@@ -12,9 +12,10 @@ import pytest
 
 from furl_twin.cli.main import main
 from furl_twin.io.bag import open_bag
+from paths import PAPER_CONFIG, SWRT_CONFIG
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = str(ROOT / "config" / "paper.yaml")
+PAPER = str(PAPER_CONFIG)
 SAMPLE = ROOT / "bags" / "paper_field.mcap"
 RERUN = str(Path(sys.executable).parent / "rerun") if (Path(sys.executable).parent / "rerun").exists() else shutil.which("rerun")
 
@@ -121,7 +122,7 @@ def test_wake_region_shows_exactly_while_the_model_has_the_vane_in_it(sample_vie
 
 def test_view_of_a_compare_bag_shows_measured_and_twin(tmp_path):
     bag = ROOT / "bags" / "swrt_edc01.mcap"
-    swrt = str(ROOT / "config" / "swrt.yaml")
+    swrt = str(SWRT_CONFIG)
     assert main(["compare", str(bag), "--config", swrt, "--out", str(tmp_path / "c"), "--no-rrd"]) == 0
     assert main(["view", str(tmp_path / "c" / "compare.mcap"), "--config", swrt]) == 0
     rec = read_rrd(tmp_path / "c" / "compare.rrd")
@@ -136,7 +137,7 @@ def test_view_of_a_compare_bag_shows_measured_and_twin(tmp_path):
 def test_view_default_output_next_to_the_bag(tmp_path, capsys):
     bag = tmp_path / "s.mcap"
     shutil.copy(ROOT / "bags" / "swrt_edg01.mcap", bag)
-    assert main(["view", str(bag), "--config", str(ROOT / "config" / "swrt.yaml")]) == 0
+    assert main(["view", str(bag), "--config", str(SWRT_CONFIG)]) == 0
     assert (tmp_path / "s.rrd").stat().st_size > 0 and "wrote" in capsys.readouterr().out
     assert main(["view", str(bag), "-o", str(tmp_path / "x.png")]) == 2
 
@@ -201,7 +202,7 @@ def test_recorder_mcap_opens_in_rerun_and_decodes_joint_state(tmp_path):
 
 def test_view_screenshot_from_a_headless_viewer(tmp_path, capsys):
     png = tmp_path / "shot.png"
-    rc = main(["view", str(ROOT / "bags" / "swrt_edc01.mcap"), "--config", str(ROOT / "config" / "swrt.yaml"),
+    rc = main(["view", str(ROOT / "bags" / "swrt_edc01.mcap"), "--config", str(SWRT_CONFIG),
                "-o", str(tmp_path / "v.rrd"), "--screenshot", str(png), "--at", "8"])
     err = capsys.readouterr().err
     if rc != 0 and "headless viewer failed" in err:

@@ -16,9 +16,10 @@ import pytest
 
 from furl_twin.cli.main import main
 from furl_twin.io.bag import write_run_bag
+from paths import PAPER_CONFIG
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = str(ROOT / "config" / "paper.yaml")
+PAPER = str(PAPER_CONFIG)
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal and /proc are Linux")
 
 
