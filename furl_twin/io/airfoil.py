@@ -141,6 +141,42 @@ def read_airfoil_tables(path) -> list[AirfoilTable]:
     return tables
 
 
+@dataclass(frozen=True)
+class UaParameters:
+    """The unsteady-aerodynamics constants of an airfoil file's first table that fix UnsteadyAero's
+    steady state (furl_twin.analysis.ua_steady): zero-lift angle alpha0 (rad), normal-force slope
+    C_nalpha (1/rad) and zero-lift drag Cd0."""
+
+    alpha0: float
+    c_nalpha: float
+    cd0: float
+
+
+def read_ua_parameters(path) -> UaParameters:
+    """alpha0, C_nalpha and Cd0 of the first table of an AeroDyn airfoil file (the one AeroDyn uses
+    with AFTabMod = 1); an error if that table has no unsteady-aerodynamics data (InclUAdata)."""
+    path = Path(path)
+    _read_text(path, AirfoilFileError, "airfoil file")
+    f = weio_call(lambda: _fast_input_file(path), f"{path}", AirfoilFileError)
+    found: dict[str, object] = {}
+    for item in f.data:
+        label = str(item.get("label", "")).lower()
+        if label == "afcoeff":
+            break  # the first table ends with its coefficients
+        if label in ("incluadata", "alpha0", "c_nalpha", "cd0") and label not in found:
+            found[label] = item["value"]
+    if found.get("incluadata") is not True:
+        raise AirfoilFileError(f"{path}: InclUAdata: the first table has no unsteady-aerodynamics data")
+    for key in ("alpha0", "c_nalpha", "cd0"):
+        if key not in found:
+            raise AirfoilFileError(f"{path}: {key}: missing from the first table's unsteady-aerodynamics data")
+    c_nalpha = _key_number(path, found["c_nalpha"], "C_nalpha")
+    if c_nalpha <= 0.0:
+        raise AirfoilFileError(f"{path}: C_nalpha must be > 0 (got {c_nalpha:g})")
+    return UaParameters(math.radians(_key_number(path, found["alpha0"], "alpha0")), c_nalpha,
+                        _key_number(path, found["cd0"], "Cd0"))
+
+
 def _fast_input_file(path: Path):
     from weio.fast_input_file import FASTInputFile
 

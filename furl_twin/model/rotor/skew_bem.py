@@ -382,3 +382,55 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
     force = q * (c[FX] * x + c[F1] * e1 + c[F2] * e2)
     moment = q * blade.tip_radius * (c[MX] * x + c[M1] * e1 + c[M2] * e2)
     return {"force": force, "moment": moment, "skew": chi0, "tsr": lam, "coef": c[:N_COEF], "asym": c[N_COEF:]}
+
+
+def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0,
+                   options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
+                   n_azimuth: int = 72) -> dict[str, np.ndarray | float]:
+    """The converged state of every element over azimuth, as `hub_loads` solves it: for wind
+    `wind` (3,) m/s in the shaft frame and rotor speed Ω about +x, arrays (n_azimuth, stations) of
+    the angle of attack α (rad), inflow angle φ (rad) and relative speed W (m/s), with the blade
+    angle β (n_azimuth,) from ê₁, the in-plane wind direction ê₁ (3,) and the skew χ₀ (rad). A
+    station that carries no load (at the tip with tip loss) has W = 0. What other load
+    coefficients than the polars (AeroDyn's unsteady airfoil model, `furl_twin.analysis.ua_steady`)
+    would make of the same inflow is computed from these."""
+    options = BemOptions() if options is None else options
+    v = np.asarray(wind, dtype=float)
+    speed = float(np.linalg.norm(v))
+    if v.shape != (3,) or not math.isfinite(speed) or speed <= 0.0 or v[0] <= 0.0:
+        raise ModelError(f"element states: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
+    if int(n_azimuth) != n_azimuth or not 4 <= n_azimuth <= 720:
+        raise ModelError(f"element states: n_azimuth {n_azimuth!r} must be a whole number in [4, 720]")
+    _check_inputs(blade, float(pitch), 1.0)
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options)
+    ip = v.copy()
+    ip[0] = 0.0
+    vip = float(np.linalg.norm(ip))
+    e1 = ip / vip if vip > 1e-12 * speed else np.array([0.0, 1.0, 0.0])
+    chi0 = math.atan2(vip, float(v[0]))
+    vn = float(v[0])
+    beta = 2.0 * math.pi * (np.arange(n_azimuth) + 0.5) / n_azimuth
+    shape = (int(n_azimuth), rs.size)
+    alpha, phi, w = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    for ia, b in enumerate(beta):
+        cb, sb = math.cos(b), math.sin(b)
+        for i, r in enumerate(rs):
+            if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
+                continue
+            vy = float(omega) * r + vip * sb
+            a = ap = 0.0
+            if vy >= 0.0:
+                lam = vy / vn
+                ph = _solve_phi(lam, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub)
+                if ph == ph:
+                    _, a, ap, _ = _state(ph, lam, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub)
+            if skew_factor != 0.0 and chi0 > 0.0 and a != 0.0:
+                chi = (0.6 * a + 1.0) * chi0
+                tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
+                a = a * (1.0 + skew_factor * tc * (r / tip) * cb)
+            ux, uy = vn * (1.0 - a), vy * (1.0 + ap)
+            phi[ia, i] = math.atan2(ux, uy)
+            alpha[ia, i] = (phi[ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+            w[ia, i] = math.hypot(ux, uy)
+    return {"alpha": alpha, "phi": phi, "w": w, "beta": beta, "e1": e1, "skew": chi0, "r": rs.copy(),
+            "chord": blade.chord.copy()}
