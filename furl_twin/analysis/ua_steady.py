@@ -85,7 +85,8 @@ def rotor_loads(blade: Blade, wind, omega: float, pitch: float = 0.0, rho: float
     """Hub force (3,) N and moment about the apex (3,) N·m in the shaft frame (x downwind) of the
     skewed BEM at wind `wind` (3,) m/s and rotor speed Ω, its elements loaded with the polars
     (ua None: `skew_bem.hub_loads`) or with UnsteadyAero's steady state (ua: one UaParameters per
-    station; Mach W/speed_of_sound, inf for none). Also thrust, torque and skew (rad)."""
+    station; Mach W/speed_of_sound, inf for none). Also thrust, torque, skew (rad) and the mean
+    flap moment of one blade about the apex, ∫f_n r dr (N·m)."""
     s = skew_bem.element_states(blade, wind, omega, pitch, options, skew_factor, n_azimuth)
     alpha, phi, w = s["alpha"], s["phi"], s["w"]
     cl = np.empty_like(alpha)
@@ -118,4 +119,4 @@ def rotor_loads(blade: Blade, wind, omega: float, pitch: float = 0.0, rho: float
     force = k * (fn_az.sum() * x + (-ft_az * sb).sum() * e1 + (ft_az * cb).sum() * e2)
     moment = k * (mt_az.sum() * x + (mn_az * sb).sum() * e1 + (-mn_az * cb).sum() * e2)
     return {"force": force, "moment": moment, "thrust": float(force[0]), "torque": float(moment[0]),
-            "skew": float(s["skew"])}
+            "skew": float(s["skew"]), "flap_moment": float(mn_az.mean())}
