@@ -194,9 +194,10 @@ def _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t):
 
 
 @njit(cache=True)
-def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b):
+def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, cl_l, cd_l):
     """(f_n, f_t, F·a, f_n⁰, f_t⁰) per unit span for ½ρ = 1 of one element with local V_x > 0, V_y
-    (see module); f⁰: the same solve without the skewed-wake redistribution."""
+    (see module); f⁰: the same solve without the skewed-wake redistribution. The induction is solved
+    with the polar cl_t, cd_t, the loads taken with cl_l, cd_l (the same polar unless asked)."""
     if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
         return 0.0, 0.0, 0.0, 0.0, 0.0
     a = 0.0
@@ -207,19 +208,20 @@ def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub,
         phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
         if phi == phi:
             _, a, ap, fl = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    fn0, ft0 = _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t)
+    fn0, ft0 = _loads(vx, vy, a, ap, chord, theta, al, cl_l, cd_l)
     if skew_k == 0.0 or chi0 <= 0.0 or a == 0.0:
         return fn0, ft0, fl * a, fn0, ft0
     chi = (0.6 * a + 1.0) * chi0
     tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
     a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
-    fn, ft = _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t)
+    fn, ft = _loads(vx, vy, a, ap, chord, theta, al, cl_l, cd_l)
     return fn, ft, fl * a, fn0, ft0
 
 
 @njit(cache=True)
-def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out):
-    """Hub-load coefficients (FX … AMEAN, M1_ASYM, M2_ASYM) at tip-speed ratio λ and skew χ₀ for |V| = 1."""
+def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out, cl_l, cd_l):
+    """Hub-load coefficients (FX … AMEAN, M1_ASYM, M2_ASYM) at tip-speed ratio λ and skew χ₀ for |V| = 1;
+    the loads with the per-station tables cl_l, cd_l on the polar grid."""
     vn, vip = math.cos(chi0), math.sin(chi0)
     ns = rs.shape[0]
     acc = np.zeros(N_ALL)
@@ -234,7 +236,7 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
             r = rs[i]
             vy = lam * r / tip + vip * sb
             fn, ft, a, fn0, _ = _element(vn, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
-                                         opts, nb, tip, hub, skew_k, chi0, cb)
+                                         opts, nb, tip, hub, skew_k, chi0, cb, cl_l[i], cd_l[i])
             fx_r[i] = fn
             ft_r[i] = ft
             a_r[i] = a
@@ -277,13 +279,14 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
 
 
 @njit(cache=True, parallel=True)
-def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz):
+def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, cl_l, cd_l):
     out = np.empty((N_ALL, chi.shape[0], tsr.shape[0]))
     for k in prange(chi.shape[0] * tsr.shape[0]):
         j = k // tsr.shape[0]
         i = k % tsr.shape[0]
         buf = np.empty(N_ALL)
-        _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, buf)
+        _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, buf,
+                     cl_l, cd_l)
         for c in range(N_ALL):
             out[c, j, i] = buf[c]
     return out
@@ -336,9 +339,12 @@ def _check_grid(grid, what: str, lo: float, hi: float) -> np.ndarray:
 
 
 def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
-                        skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24) -> SkewTables:
+                        skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24,
+                        load_coefficients: tuple[np.ndarray, np.ndarray] | None = None) -> SkewTables:
     """SkewTables of `blade` at `pitch` (rad) on uniform grids of λ ≥ 0 and χ₀ in [0, π/2) rad.
-    skew_factor: K of the Pitt/Peters redistribution (0 turns it off)."""
+    skew_factor: K of the Pitt/Peters redistribution (0 turns it off). load_coefficients: (c_l, c_d),
+    each (stations, POLAR_GRID.size), to load the elements with instead of the polars, the induction
+    still solved with the polars (as AeroDyn with unsteady airfoil aerodynamics); None: the polars."""
     options = BemOptions() if options is None else options
     _check_inputs(blade, float(pitch), 1.0)
     tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
@@ -347,7 +353,14 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
         raise ModelError(f"skewed rotor tables: skew factor {skew_factor!r} must be in [0, 5]")
     if int(n_azimuth) != n_azimuth or not 4 <= n_azimuth <= 720:
         raise ModelError(f"skewed rotor tables: n_azimuth {n_azimuth!r} must be a whole number in [4, 720]")
-    coef = _table(tsr, chi, *_packed(blade, float(pitch), options), float(skew_factor), int(n_azimuth))
+    packed = _packed(blade, float(pitch), options)
+    cl_l, cd_l = packed[5], packed[6]
+    if load_coefficients is not None:
+        cl_l, cd_l = (np.ascontiguousarray(x, dtype=np.float64) for x in load_coefficients)
+        if cl_l.shape != packed[5].shape or cd_l.shape != packed[5].shape or not (
+                np.all(np.isfinite(cl_l)) and np.all(np.isfinite(cd_l))):
+            raise ModelError(f"skewed rotor tables: load coefficients must be finite arrays of shape {packed[5].shape}")
+    coef = _table(tsr, chi, *packed, float(skew_factor), int(n_azimuth), cl_l, cd_l)
     if not np.all(np.isfinite(coef)):
         raise ModelError("skewed rotor tables: BEM gave non-finite loads (check the blade and polars)")
     return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
@@ -376,7 +389,8 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
     chi0 = math.atan2(vip, float(v[0]))
     lam = float(omega) * blade.tip_radius / speed
     c = np.empty(N_ALL)
-    _rotor_point(lam, chi0, *_packed(blade, float(pitch), options), float(skew_factor), int(n_azimuth), c)
+    packed = _packed(blade, float(pitch), options)
+    _rotor_point(lam, chi0, *packed, float(skew_factor), int(n_azimuth), c, packed[5], packed[6])
     q = 0.5 * rho * math.pi * blade.tip_radius ** 2 * speed ** 2
     x = np.array([1.0, 0.0, 0.0])
     force = q * (c[FX] * x + c[F1] * e1 + c[F2] * e2)
