@@ -10,7 +10,12 @@ airfoil tables (what the twin does), with the steady state of AeroDyn's unsteady
 the blades coned by their mean elastic flap angle β₀ = M_flap/(I_b(κΩ² + ω₀²)) (the spring-hinge
 blade of the config: ElastoDyn's deflection as a precone). Prints markdown tables.
 
-    python scripts/rotor_torque_gap.py
+With --twin also the experiment of docs/validation.md: the twin of config/swrt.yaml run in each
+steady wind (as scripts/validate_furling.py) with its skewed-BEM tables loaded with the UA steady
+state (each station at its Mach number at OpenFAST's state of the case; the induction from the
+tables, as AeroDyn), beside OpenFAST. Not the model: the numbers that keep it out of it.
+
+    python scripts/rotor_torque_gap.py [--twin]
 """
 from __future__ import annotations
 
@@ -129,13 +134,56 @@ def rtest_rows(ctx) -> str:
     return "\n".join(lines) + "\n\n" + summary
 
 
+def twin_rows(ctx) -> str:
+    """Steady runs of the twin whose skewed-BEM tables carry the UA steady-state loads."""
+    import dataclasses
+
+    from furl_twin.analysis.ua_steady import steady_coefficients
+    from furl_twin.io.config import SKEW_AZIMUTH_POINTS, SKEW_GRID, SKEW_TSR_GRID, load_config
+    from furl_twin.model.rotor import skew_bem
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    import validate_furling as vf
+
+    v, blade, opt, pitch, ua, frame, a_s = ctx
+    spec = load_config(REPO / "config" / "swrt.yaml")
+    grid = skew_bem.POLAR_GRID
+    lines = ["| wind (m/s) | OpenFAST yaw / furl / rpm | twin with UA loads: yaw / furl / rpm | "
+             "rotor yaw moment at OpenFAST's state: needed / UA loads (N·m) |", "|---|---|---|---|"]
+    for s in SPEEDS:
+        of = vf.openfast_steady(s)
+        st = skew_bem.element_states(blade, shaft_wind(frame, of["yaw"], (float(s), 0.0, 0.0)), of["rpm"] / RPM,
+                                     pitch, opt, v["skew_redistribution_factor"], 24)
+        mach = st["w"].mean(axis=0) / a_s
+        load = np.empty((2, blade.r.size, grid.size))
+        for i, p in enumerate(blade.polars):
+            load[0, i], load[1, i] = steady_coefficients(grid, np.interp(grid, p.alpha, p.cl),
+                                                         np.interp(grid, p.alpha, p.cd), ua[i], mach[i])
+        t = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, opt, v["skew_redistribution_factor"],
+                                         SKEW_AZIMUTH_POINTS, load_coefficients=(load[0], load[1]))
+        sp = dataclasses.replace(spec, skew_coef=np.concatenate([t.coef, t.asym]))
+        tw, m = vf.twin_steady(sp, s), vf.moments_at_openfast(sp)[s]
+        lines.append(f"| {s} | {of['yaw']:.1f} / {of['furl']:.1f} / {of['rpm']:.0f} | {tw['yaw']:.1f} / {tw['furl']:.1f} / "
+                     f"{tw['rpm']:.0f} ({100 * (tw['rpm'] / of['rpm'] - 1):+.1f} %) | "
+                     f"{m['rotor_needed']:+.0f} / {m['rotor']:+.0f} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--twin", action="store_true", help="also run the twin with the UA steady-state loads (≈ 1 min)")
+    args = ap.parse_args(argv)
     sys.path.insert(0, str(REPO))
     ctx = setup()
     print("## At OpenFAST v5's steady states (its yaw and rotor speed)\n")
     print(steady_rows(ctx))
     print("\n## One-revolution means of the r-test runs against AeroDyn's own hub loads\n")
     print(rtest_rows(ctx))
+    if args.twin:
+        print("\n## The twin with UnsteadyAero's steady-state loads in its tables (experiment, not the model)\n")
+        print(twin_rows(ctx))
     return 0
 
 

@@ -138,3 +138,33 @@ def test_aerodyn_torque_lies_between_the_table_and_the_ua_steady_state(swrt):
     q_ua = ua_steady.rotor_loads(*args, ua=ua, speed_of_sound=335.0)["torque"]
     assert q_tab + 3.0 < q_of < q_ua - 3.0
     assert q_ua - q_tab == pytest.approx(23.0, abs=5.0)
+
+
+def test_tables_loaded_with_their_own_polars_are_unchanged(swrt):
+    """`load_coefficients` equal to the polars gives the shipped tables bit for bit; a misshapen set is refused."""
+    v, blade, opt, pitch, _, _ = swrt
+    grid = skew_bem.POLAR_GRID
+    own = (np.array([np.interp(grid, p.alpha, p.cl) for p in blade.polars]),
+           np.array([np.interp(grid, p.alpha, p.cd) for p in blade.polars]))
+    tsr, chi = np.arange(6.0, 9.01, 1.0), np.radians(np.arange(0.0, 31.0, 15.0))
+    k = v["skew_redistribution_factor"]
+    base = skew_bem.skewed_rotor_tables(blade, tsr, chi, pitch, opt, k, 8)
+    same = skew_bem.skewed_rotor_tables(blade, tsr, chi, pitch, opt, k, 8, load_coefficients=own)
+    assert np.array_equal(base.coef, same.coef) and np.array_equal(base.asym, same.asym)
+    with pytest.raises(ModelError, match="load coefficients"):
+        skew_bem.skewed_rotor_tables(blade, tsr, chi, pitch, opt, k, 8, load_coefficients=(own[0][:, :10], own[1]))
+
+
+def test_ua_loads_raise_the_tables_torque_on_the_unloaded_branch(swrt):
+    """Tables loaded with the UA steady state (Mach 0.35 along the blade): at λ = 8 and 30° skew the
+    torque coefficient rises from below zero to above it, the thrust coefficient moves by < 1 %."""
+    v, blade, opt, pitch, ua, _ = swrt
+    grid = skew_bem.POLAR_GRID
+    load = np.array([ua_steady.steady_coefficients(grid, np.interp(grid, p.alpha, p.cl), np.interp(grid, p.alpha, p.cd),
+                                                   ua[i], 0.35) for i, p in enumerate(blade.polars)])
+    tsr, chi = np.array([7.5, 8.0, 8.5]), np.radians([15.0, 30.0, 45.0])
+    k = v["skew_redistribution_factor"]
+    base = skew_bem.skewed_rotor_tables(blade, tsr, chi, pitch, opt, k, 16)
+    uns = skew_bem.skewed_rotor_tables(blade, tsr, chi, pitch, opt, k, 16, load_coefficients=(load[:, 0], load[:, 1]))
+    assert base.coef[skew_bem.MX, 1, 1] < 0.0 < uns.coef[skew_bem.MX, 1, 1]
+    assert uns.coef[skew_bem.FX, 1, 1] == pytest.approx(base.coef[skew_bem.FX, 1, 1], rel=0.01)
