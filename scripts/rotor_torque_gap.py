@@ -90,7 +90,14 @@ def three_ways(ctx, wind, omega: float) -> dict[str, dict]:
 def steady_rows(ctx) -> str:
     import csv
 
-    lines = ["| wind (m/s) | OpenFAST yaw / rpm | skew (deg) | torque: tables / UA steady / coned (N·m) | "
+    from furl_twin.io.config import load_config
+
+    sys.path.insert(0, str(REPO / "scripts"))
+    import validate_furling as vf
+
+    # in OpenFAST's steady state its aerodynamic torque is its generator's (GBoxEff 100 %, GBRatio 1)
+    generator = {s: m["generator"] for s, m in vf.moments_at_openfast(load_config(REPO / "config" / "swrt.yaml")).items()}
+    lines = ["| wind (m/s) | OpenFAST yaw / rpm | skew (deg) | torque: OpenFAST / tables / UA steady / coned (N·m) | "
              "thrust: tables / UA steady (N) | β₀ (deg) |", "|---|---|---|---|---|---|"]
     for s in SPEEDS:
         with (STEADY / f"SWRT_Steady{s:02d}.tsv").open() as fh:
@@ -100,7 +107,8 @@ def steady_rows(ctx) -> str:
         res = three_ways(ctx, shaft_wind(ctx[5], yaw, (float(s), 0.0, 0.0)), rpm / RPM)
         t, u, c = res["table"], res["ua"], res["cone"]
         lines.append(f"| {s} | {yaw:.1f} / {rpm:.0f} | {math.degrees(t['skew']):.1f} | "
-                     f"{t['torque']:+.0f} / {u['torque']:+.0f} / {c['torque']:+.0f} | {t['thrust']:.0f} / {u['thrust']:.0f} | "
+                     f"{generator[s]:+.0f} / {t['torque']:+.0f} / {u['torque']:+.0f} / {c['torque']:+.0f} | "
+                     f"{t['thrust']:.0f} / {u['thrust']:.0f} | "
                      f"{math.degrees(res['beta0']):.2f} |")
     return "\n".join(lines)
 
