@@ -57,11 +57,11 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
         make("blade_lock_number", "rotor", "-", "blade_flap 'spring_hinge': Lock number γ = 8πρ∫c r³ dr / inertia (lift slope 2π); the flap's aerodynamic damping is γ·inertia·Ω/8.", 1.0, lo=0.0, hi=50.0),
         make("blade_flap_damping_ratio", "rotor", "-", "blade_flap 'spring_hinge': structural damping of the first flap mode, fraction of critical at rest (ElastoDyn BldFlDmp(1)/100).", 0.0, lo=0.0, hi=1.0),
                          ), (), lambda v: (
-                             v["blade_flap_inertia"], v["blade_flap_centrifugal"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2,
+                             v["blade_flap_inertia"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2, v["blade_flap_centrifugal"],
                              v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0,
                              2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"]))
-# where `flap` reads them: inertia I_b, centrifugal K_cf/M, ω₀², Lock damping γI_b/8, structural 2ζI_bω₀
-FLAP_IB, FLAP_CF, FLAP_W0SQ, FLAP_DAMP, FLAP_CS = range(P.FLAP_ARGS, P.FLAP_ARGS + 5)
+# where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀
+FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS = range(P.FLAP_ARGS, P.FLAP_ARGS + 5)
 COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
 
 
