@@ -12,10 +12,11 @@ The wind is 3-D (z up): its vertical part reaches the vane's relative wind (and 
 The loads of each model kind come through its contract function (furl_twin.model.dispatch): the
 generator torque, the rotor's hub loads and yaw moment, the wake deficit at the vane, the vane's
 force. With the paper's rotor_aero 'cos2' two rotor terms act on θ besides the thrust at the
-aerodynamic centre (furl_twin.model.rotor.disk): the disk's own axial motion under yaw rate, −(∂T/∂V)|_Ω·((r_c·ê)² + ¼R²|ê|²)·θ̇ with ê = â × ẑ (the
-rotor's counterpart of the vane's relative wind; ∂T/∂V from the BEM tables), and, with a tilted
-shaft, the reaction of the torque that holds the rotor, Q_gen·(â·ẑ) (rotation positive about the
-downwind shaft axis, as in OpenFAST; Q_aero for 'fixed_tsr').
+aerodynamic centre (furl_twin.model.rotor.disk): the disk's own axial motion under yaw rate,
+−(∂T/∂V)|_Ω·((r_c·ê)² + ¼R²|ê|²)·θ̇ with ê = â × ẑ (the rotor's counterpart of the vane's
+relative wind; ∂T/∂V from the BEM tables), and, with a tilted shaft, the reaction of the torque
+that holds the rotor, Q_gen·(â·ẑ) (rotation positive about the downwind shaft axis, as in
+OpenFAST; Q_aero for 'fixed_tsr').
 With rotor_aero 'skewed_bem' (furl_twin.model.rotor.skewed) the rotor instead gives its whole hub
 load from the wind relative to the apex (3-D, the apex's yaw-rate motion included): the force acts
 at the apex, the in-plane moments on the nacelle; the damping term keeps only the disk's turning
