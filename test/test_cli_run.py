@@ -63,3 +63,16 @@ def test_force_start_time_and_symlinks(tmp_path):
     assert r.returncode == 2 and "symbolic link" in r.stderr and not (tmp_path / "elsewhere.mcap").exists()
     r = _run("--duration", "1", "--out", str(tmp_path / "x.mcap"), "--start-time", "yesterday")
     assert r.returncode == 2 and "ISO 8601" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_bench_gives_wall_and_cpu_factors_for_every_case():
+    r = subprocess.run([sys.executable, "-m", "furl_twin", "bench", "--duration", "20", "--batch", "4", "--repeat", "1",
+                        "--json"], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    assert [s["config"] for s in res["single"]] == ["paper.yaml", "swrt.yaml", "swrt.yaml rotor_aero=cos2"]
+    for s in res["single"]:
+        assert s["sim_time_s"] == 20.0 and 0.0 < s["cpu_time_s"]
+        assert s["realtime_factor"] == pytest.approx(20.0 / s["wall_time_s"])
+        assert s["cpu_realtime_factor"] == pytest.approx(20.0 / s["cpu_time_s"])
+    assert res["batch"]["turbines"] == 4 and res["batch"]["twin_seconds_per_wall_second"] > 0.0

@@ -28,14 +28,16 @@ def _single(config: str, wind_spec: str, duration: float, repeat: int, **overrid
 
     spec = load_config(config, **overrides)
     wind = parse_wind_spec(wind_spec)
-    best = None
+    best = cpu = None
     for _ in range(repeat):
         tw = Twin(spec)
         r = run(tw, wind, duration, rate_hz=100.0)
         best = r.wall_time_s if best is None else min(best, r.wall_time_s)
+        cpu = r.cpu_time_s if cpu is None else min(cpu, r.cpu_time_s)
     name = os.path.basename(config) + "".join(f" {k}={v}" for k, v in overrides.items())
     return {"config": name, "wind": wind_spec, "sim_time_s": duration, "wall_time_s": best,
-            "realtime_factor": duration / best, "physics_dt_s": tw.dt, "output_rate_hz": 100.0}
+            "realtime_factor": duration / best, "cpu_time_s": cpu, "cpu_realtime_factor": duration / max(cpu, 1e-9),
+            "physics_dt_s": tw.dt, "output_rate_hz": 100.0}
 
 
 def _batch(config: str, n: int, duration: float, repeat: int) -> dict:
@@ -63,7 +65,9 @@ def _batch(config: str, n: int, duration: float, repeat: int) -> dict:
 
 
 def measure(duration: float = 600.0, batch: int = 100, repeat: int = 3) -> dict:
-    """The figures the issue sets targets for: ≥ 2000× single, ≥ 20 000 twin-s/s for a batch of 100."""
+    """The figures the issues set targets for: ≥ 2000× single (the SWRT ≥ 5000×), ≥ 20 000 twin-s/s for a
+    batch of 100. Single twins also give their factor per CPU second, which a busy VM's stolen time
+    does not lower."""
     from furl_twin.io.config import config_dir
 
     d = config_dir()
@@ -82,7 +86,8 @@ def run(args) -> int:
         print_json(res)
     else:
         for s in res["single"]:
-            print(f"{s['config']:12s} {s['wind']:20s} {s['realtime_factor']:10.0f}x real time (step {s['physics_dt_s'] * 1e3:.2f} ms)")
+            print(f"{s['config']:12s} {s['wind']:20s} {s['realtime_factor']:10.0f}x real time, {s['cpu_realtime_factor']:.0f}x "
+                  f"per CPU second (step {s['physics_dt_s'] * 1e3:.2f} ms)")
         b = res["batch"]
         print(f"batch of {b['turbines']}: {b['twin_seconds_per_wall_second']:.0f} twin-seconds per wall second on {b['cores']} cores")
     return 0

@@ -24,6 +24,7 @@ class Run:
     physics_dt_s: float
     compile_time_s: float = 0.0  # loading (numba cache) or compiling the kernels, before wall_time_s
     envelope_violations: int = 0  # samples outside the physical envelope (furl_twin.sim.envelope), as the node counts them
+    cpu_time_s: float = 0.0  # the process's CPU time over wall_time_s (a VM's stolen time not in it)
 
     def summary(self, j: int = 0) -> dict:
         """The `furl-twin run --json` object (angles in degrees) for turbine j."""
@@ -95,6 +96,7 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     tc = time.perf_counter()
     twin.warm_up()
     t0 = time.perf_counter()
+    c0 = time.process_time()
     w_all = sample_wind(wind, t)
     first = initial_outputs(twin, w_all[0] if t.size else np.zeros(3))
     parts = [first]
@@ -102,6 +104,7 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     for i in range(0, t.size, step):
         parts.append(twin.advance(w_all[i:i + step], 1.0 / rate_hz))
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     bad = [p for p in parts if not np.all(np.isfinite(p.data))]
     if bad:
         k = int(np.argmax(~np.all(np.isfinite(bad[0].data), axis=(1, 2))))
@@ -111,4 +114,4 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
                   wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
     outside = Envelope(twin.values).count_outside(out.data)
     return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt, compile_time_s=t0 - tc,
-               envelope_violations=outside)
+               envelope_violations=outside, cpu_time_s=cpu)
