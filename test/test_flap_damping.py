@@ -57,7 +57,7 @@ def test_frozen_induction_with_a_lift_slope_of_2pi_is_the_lock_number():
     omega = 60.0
     d = flap_damping(blade, np.array([4.0, 0.0, 0.0]), omega, 0.0, RHO, opt, 0.0)
     assert d["lock"] == pytest.approx(math.pi * RHO * omega * np.trapezoid(blade.chord * blade.r ** 3, blade.r))
-    assert d["frozen_ratio"] == pytest.approx(1.0, abs=0.03)
+    assert d["frozen_ratio"] == pytest.approx(1.0, abs=0.005)
     assert 0.3 < d["ratio"] < 0.95
 
 
