@@ -14,6 +14,7 @@ ramp at the two ends of the ratio over its furling winds, EDG01/EDC01 at their s
 """
 from __future__ import annotations
 
+import csv
 import math
 import sys
 from pathlib import Path
@@ -33,7 +34,7 @@ def main(argv=None) -> int:
     import rotor_torque_gap as rtg
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--twin", action="store_true", help="also run the twin with the re-solved damping (≈ 1 min)")
+    ap.add_argument("--twin", action="store_true", help="also run the twin with the re-solved damping (≈ 10 s)")
     args = ap.parse_args(argv)
     v, blade, opt, pitch, _, frame, _ = rtg.setup()
     k = v["skew_redistribution_factor"]
@@ -45,12 +46,11 @@ def main(argv=None) -> int:
                 f"{d['lock']:.1f} | {d['frozen']:.1f} | {d['resolved']:.1f} | {d['frozen_ratio']:.3f} | "
                 f"{d['ratio']:.3f} |"), d["ratio"]
 
-    head = ("| state | λ | skew (deg) | C Lock, config (N·m·s) | πρΩ∫cr³dr | frozen, real polar | induction re-solved | "
-            "frozen / Lock | re-solved / Lock |\n|---|---|---|---|---|---|---|---|---|")
+    head = ("| state | λ | skew (deg) | C Lock, config (N·m·s) | πρΩ∫cr³dr | frozen, real polar | "
+            "induction re-solved | frozen / Lock | re-solved / Lock |\n|---|---|---|---|---|---|---|---|---|")
     print("## OpenFAST v5 steady states\n\n" + head)
     ratios, rtest = [], []
     for s in rtg.SPEEDS:
-        import csv
         with (rtg.STEADY / f"SWRT_Steady{s:02d}.tsv").open() as fh:
             rows = [r for r in csv.DictReader(fh, delimiter="\t") if 90.0 <= float(r["Time"]) <= 120.0]
         yaw = float(np.mean([float(r["NacYaw"]) for r in rows]))
