@@ -7,7 +7,6 @@ parameter descriptors (`furl_twin.ros`), live parameter changes (`Twin.set_param
 """
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 from typing import Any
 

@@ -35,19 +35,14 @@ RPM = 30.0 / math.pi
 def setup():
     """(values, blade, options, pitch, UA constants per station, shaft frame (3, 3), speed of sound)."""
     from furl_twin.analysis.ua_steady import blade_ua_parameters
-    from furl_twin.io import airfoil
-    from furl_twin.io.config import load_config
+    from furl_twin.io.config import load_config, rotor_inputs
     from furl_twin.io.openfast import read_deck
     from furl_twin.model import geometry
-    from furl_twin.model.rotor import bem
 
     spec = load_config(REPO / "config" / "swrt.yaml")
     v = spec.values
     blade_file = Path(v["blade_file"])
-    blade = airfoil.read_blade_table(blade_file, n_blades=v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
-    opt = bem.BemOptions(tip_loss=v["bem_tip_loss"], hub_loss=v["bem_hub_loss"],
-                         tangential_induction=v["bem_tangential_induction"], axial_drag=v["bem_axial_drag"],
-                         tangential_drag=v["bem_tangential_drag"])
+    blade, opt, _ = rotor_inputs(v)
     ua = blade_ua_parameters(blade, blade_file.parent)
     g = geometry.from_values(v)
     xs = np.asarray(g.rotor_axis)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import ConfigError
-from furl_twin.io.config import load_config, read_values
+from furl_twin.io.config import load_config, read_values, rotor_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "config" / "paper.yaml"
@@ -79,7 +79,6 @@ def test_rotor_tables_cache_gives_the_solved_tables(tmp_path, monkeypatch):
     """build_spec keeps the BEM tables on disk; what it reads back is what the solver gives."""
     import math
 
-    from furl_twin.io import airfoil
     from furl_twin.io.config import TSR_GRID
     from furl_twin.model.rotor import bem
 
@@ -88,10 +87,7 @@ def test_rotor_tables_cache_gives_the_solved_tables(tmp_path, monkeypatch):
     assert len(list((tmp_path / "furl_twin" / "rotor_tables").glob("*.pickle"))) == 1
     again = load_config()
     v = first.values
-    blade = airfoil.read_blade_table(v["blade_file"], n_blades=v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
-    opts = bem.BemOptions(tip_loss=v["bem_tip_loss"], hub_loss=v["bem_hub_loss"],
-                          tangential_induction=v["bem_tangential_induction"], axial_drag=v["bem_axial_drag"],
-                          tangential_drag=v["bem_tangential_drag"])
+    blade, opts, _ = rotor_inputs(v)
     solved = bem.rotor_tables(blade, TSR_GRID, pitch=math.radians(v["pitch_deg"]), rho=v["rho"], options=opts)
     for spec in (first, again):
         assert np.array_equal(spec.rotor_ct, solved.ct) and np.array_equal(spec.rotor_cq, solved.cq)

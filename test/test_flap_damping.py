@@ -9,22 +9,17 @@ import pytest
 
 from furl_twin.analysis.flap_damping import flap_damping, lock_damping
 from furl_twin.errors import ModelError
-from furl_twin.io import airfoil
-from furl_twin.io.config import load_config
+from furl_twin.io.config import rotor_inputs
 from furl_twin.model.polar import Polar
 from furl_twin.model.rotor import bem
-from paths import REPO
 
 RHO = 1.225
 
 
 @pytest.fixture(scope="module")
-def swrt():
-    v = load_config(REPO / "config" / "swrt.yaml").values
-    blade = airfoil.read_blade_table(v["blade_file"], n_blades=v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
-    opt = bem.BemOptions(tip_loss=v["bem_tip_loss"], hub_loss=v["bem_hub_loss"],
-                         tangential_induction=v["bem_tangential_induction"], axial_drag=v["bem_axial_drag"],
-                         tangential_drag=v["bem_tangential_drag"])
+def swrt(swrt_spec):
+    v = swrt_spec.values
+    blade, opt, _ = rotor_inputs(v)
     return v, blade, opt, math.radians(v["pitch_deg"])
 
 

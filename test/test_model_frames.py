@@ -1,7 +1,6 @@
 """Frames and signs (furl_twin/model/frames.py) and the geometry parametrizations."""
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 import weio
 
-from furl_twin.io import airfoil
-from furl_twin.io.config import load_config
+from furl_twin.io.config import load_config, rotor_inputs
 from furl_twin.model import geometry
 from furl_twin.model.rotor import bem, skew_bem
 from furl_twin.sim.twin import Twin
@@ -23,10 +22,7 @@ def swrt(swrt_spec):
     """config/swrt.yaml (rotor_aero 'skewed_bem') with its blade, BEM options and pitch."""
     spec = swrt_spec
     v = spec.values
-    blade = airfoil.read_blade_table(v["blade_file"], n_blades=v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
-    opt = bem.BemOptions(tip_loss=v["bem_tip_loss"], hub_loss=v["bem_hub_loss"],
-                         tangential_induction=v["bem_tangential_induction"], axial_drag=v["bem_axial_drag"],
-                         tangential_drag=v["bem_tangential_drag"])
+    blade, opt, _ = rotor_inputs(v)
     return spec, blade, opt, math.radians(v["pitch_deg"])
 
 

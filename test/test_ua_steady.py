@@ -10,10 +10,10 @@ import pytest
 from furl_twin.analysis import ua_steady
 from furl_twin.errors import FurlTwinError, ModelError
 from furl_twin.io import airfoil
-from furl_twin.io.config import load_config
+from furl_twin.io.config import rotor_inputs
 from furl_twin.io.openfast import read_output
 from furl_twin.model import geometry
-from furl_twin.model.rotor import bem, skew_bem
+from furl_twin.model.rotor import skew_bem
 from paths import REPO, SWRT
 
 RPM = 30.0 / math.pi
@@ -21,12 +21,9 @@ SH3052 = REPO / "config" / "swrt" / "SH3052Mod_AllRe_Hanley.dat"
 
 
 @pytest.fixture(scope="module")
-def swrt():
-    v = load_config(REPO / "config" / "swrt.yaml").values
-    blade = airfoil.read_blade_table(v["blade_file"], n_blades=v["n_blades"], tip_radius=v["R"], hub_radius=v["R_hub"])
-    opt = bem.BemOptions(tip_loss=v["bem_tip_loss"], hub_loss=v["bem_hub_loss"],
-                         tangential_induction=v["bem_tangential_induction"], axial_drag=v["bem_axial_drag"],
-                         tangential_drag=v["bem_tangential_drag"])
+def swrt(swrt_spec):
+    v = swrt_spec.values
+    blade, opt, _ = rotor_inputs(v)
     g = geometry.from_values(v)
     xs = np.asarray(g.rotor_axis)
     zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs

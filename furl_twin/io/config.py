@@ -259,22 +259,30 @@ def _cached_skew_tables(blade, pitch: float, options, skew_factor: float):
         blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=skew_factor, n_azimuth=SKEW_AZIMUTH_POINTS))
 
 
-def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
-    """Tables for validated values: BEM rotor tables, vane polar, generator table."""
+def rotor_inputs(values: dict[str, Any]):
+    """(blade, BEM options, pitch rad) of validated values: what every rotor table is solved from."""
     from furl_twin.io import airfoil
-    from furl_twin.model import polar as polar_mod
     from furl_twin.model.rotor import bem
 
-    for k in PATH_FIELDS:
-        v = values.get(k)
-        if isinstance(v, str) and v != "flat_plate" and not Path(v).is_file():
-            raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file {v} not found")
     blade = airfoil.read_blade_table(values["blade_file"], n_blades=values["n_blades"], tip_radius=values["R"],
                                      hub_radius=values["R_hub"])
     options = bem.BemOptions(tip_loss=values["bem_tip_loss"], hub_loss=values["bem_hub_loss"],
                              tangential_induction=values["bem_tangential_induction"],
                              axial_drag=values["bem_axial_drag"], tangential_drag=values["bem_tangential_drag"])
-    tables = _cached_rotor_tables(blade, math.radians(values["pitch_deg"]), values["rho"], options)
+    return blade, options, math.radians(values["pitch_deg"])
+
+
+def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
+    """Tables for validated values: BEM rotor tables, vane polar, generator table."""
+    from furl_twin.io import airfoil
+    from furl_twin.model import polar as polar_mod
+
+    for k in PATH_FIELDS:
+        v = values.get(k)
+        if isinstance(v, str) and v != "flat_plate" and not Path(v).is_file():
+            raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file {v} not found")
+    blade, options, pitch = rotor_inputs(values)
+    tables = _cached_rotor_tables(blade, pitch, values["rho"], options)
     if values["vane_polar"] == "flat_plate":
         vp = polar_mod.flat_plate_polar(lift_slope=values["vane_cl_alpha"], stall_angle=math.radians(values["vane_stall_deg"]),
                                         cd_max=values["vane_cd_max"], cd0=values["vane_cd0"])
@@ -291,7 +299,7 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
         gspd, gtrq = np.zeros(0), np.zeros(0)
     skew = {}
     if values["rotor_aero"] == "skewed_bem":
-        st = _cached_skew_tables(blade, math.radians(values["pitch_deg"]), options, values["skew_redistribution_factor"])
+        st = _cached_skew_tables(blade, pitch, options, values["skew_redistribution_factor"])
         skew = {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_coef": np.concatenate([st.coef, st.asym])}
     return TurbineSpec(values=values, rotor_tsr=np.asarray(tables.tsr), rotor_ct=np.asarray(tables.ct),
                        rotor_cq=np.asarray(tables.cq), rotor_a=np.asarray(tables.a_mean),

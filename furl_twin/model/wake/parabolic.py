@@ -6,8 +6,6 @@ K = wake_depth · 2a (a: the rotor's mean axial induction from BEM), capped at 0
 """
 from __future__ import annotations
 
-import math
-
 from numba import njit
 
 from furl_twin.fields import make
