@@ -45,10 +45,12 @@ def _proc_mb(pid: int, key: str) -> float | None:
 
 
 class MemorySampler:
-    """Samples a process's resident memory every `period` seconds in a background thread."""
+    """Samples a process's resident memory and the load average every `period` seconds in a
+    background thread, (t s, RSS MB, 1-min load) each, until the process is gone."""
 
     def __init__(self, pid: int, period: float = 1.0):
-        self.pid, self.period, self.samples = pid, period, []
+        self.pid, self.period = pid, period
+        self.samples: list[tuple[float, float, float]] = []
         self._stop = threading.Event()
         self._t = threading.Thread(target=self._run, daemon=True)
         self._t.start()
@@ -57,15 +59,16 @@ class MemorySampler:
         t0 = time.monotonic()
         while not self._stop.wait(self.period):
             mb = _proc_mb(self.pid, "VmRSS")
-            if mb is not None:
-                self.samples.append((time.monotonic() - t0, mb))
+            if mb is None:
+                return
+            self.samples.append((time.monotonic() - t0, mb, os.getloadavg()[0]))
 
     def stop(self) -> dict:
         self._stop.set()
         self._t.join()
         if not self.samples:
             return {}
-        t, mb = np.array(self.samples).T
+        t, mb, _ = np.array(self.samples).T
         half = len(mb) // 2
         return {"rss_max_mb": float(mb.max()), "rss_first_half_mean_mb": float(mb[:half].mean()) if half else None,
                 "rss_second_half_mean_mb": float(mb[half:].mean()),

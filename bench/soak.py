@@ -23,7 +23,6 @@ import json
 import os
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -31,34 +30,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench_ros import _proc_mb  # noqa: E402  (bench/ is the script's folder)
+from bench_ros import MemorySampler  # noqa: E402  (bench/ is the script's folder)
 from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 STAMPED = ("/joint_states", "/wind", "/rotor/thrust")
-
-
-class Sampler:
-    """Samples a process's resident memory and the load average every `period` seconds."""
-
-    def __init__(self, pid: int, period: float):
-        self.pid, self.period = pid, period
-        self.samples: list[tuple[float, float, float]] = []
-        self._stop = threading.Event()
-        self._t = threading.Thread(target=self._run, daemon=True)
-        self._t.start()
-
-    def _run(self) -> None:
-        t0 = time.monotonic()
-        while not self._stop.wait(self.period):
-            mb = _proc_mb(self.pid, "VmRSS")
-            if mb is None:
-                return
-            self.samples.append((time.monotonic() - t0, mb, os.getloadavg()[0]))
-
-    def stop(self) -> None:
-        self._stop.set()
-        self._t.join()
 
 
 def _stamp_ns(m) -> int:
@@ -163,7 +139,7 @@ def main() -> int:
         up = Proc(["up", "--wind", a.wind, "--rate", f"{a.rate:g}", "--duration", f"{duration:g}",
                    "--record", str(bag), "--json", "--ros-args", "-p", "furl_twin_wind:loop:=true"],
                   env, tmp / "up.log")
-        sampler = Sampler(up.p.pid, a.period)
+        sampler = MemorySampler(up.p.pid, a.period)
         probe.wait_until(lambda: count[0] > 0, timeout=180)
         publishing_from = time.monotonic() - t0
         try:

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from furl_twin.cli.main import main
-from test_view_serve import _cleanup, _free_port, _gone, _wait_serving
+from test_view_serve import _cleanup, _free_port, _gone, _serves_only_on, _wait_serving
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal and /proc are Linux")
@@ -55,13 +55,7 @@ def test_run_server_ends_when_its_parent_is_killed():
 
 
 def test_run_bind_names_another_address():
-    proc, ports = _start_run("--bind", "0.0.0.0")
-    kids: set[int] = set()
-    try:
-        kids, found = _wait_serving(proc, ports)
-        assert all(addrs == {"0.0.0.0"} for addrs in found.values()), found
-    finally:
-        _cleanup(proc, kids)
+    _serves_only_on(*_start_run("--bind", "0.0.0.0"), "0.0.0.0")
 
 
 @pytest.mark.parametrize("args, words", [

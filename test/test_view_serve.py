@@ -119,14 +119,18 @@ def test_server_ends_when_its_parent_is_killed(bag, tmp_path):
         _cleanup(proc, kids)
 
 
-def test_bind_names_another_address(bag, tmp_path):
-    proc, ports = _start(bag, tmp_path, "--bind", "0.0.0.0")
+def _serves_only_on(proc, ports: set[int], address: str) -> None:
+    """Every server of `proc` (and its children) listens on `address` alone; then they are ended."""
     kids: set[int] = set()
     try:
         kids, found = _wait_serving(proc, ports)
-        assert all(addrs == {"0.0.0.0"} for addrs in found.values()), found
+        assert all(addrs == {address} for addrs in found.values()), found
     finally:
         _cleanup(proc, kids)
+
+
+def test_bind_names_another_address(bag, tmp_path):
+    _serves_only_on(*_start(bag, tmp_path, "--bind", "0.0.0.0"), "0.0.0.0")
 
 
 def test_bad_bind_is_refused(bag, tmp_path, capsys):

@@ -16,6 +16,24 @@ MEASURED_COLOR, TWIN_COLOR, WIND_COLOR = "#1f77b4", "#ff7f0e", "#2ca02c"
 PLOT_POINTS = 20000
 
 
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, ax, path: Path) -> None:
+    """Grid and legend on a one-axes figure, written to `path` and closed."""
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+
+
 def _decimate(n: int) -> slice:
     return slice(None, None, max(1, int(math.ceil(n / PLOT_POINTS))))
 
@@ -35,11 +53,7 @@ def _gap_spans(c: Comparison) -> list[tuple[float, float]]:
 
 
 def plot_traces(c: Comparison, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     m, run = c.measured, c.run
     t = m.t[run.idx]
     d = _decimate(t.size)
@@ -105,11 +119,7 @@ def _min_span(ax, values: np.ndarray, span: float) -> None:
 
 
 def plot_hysteresis(c: Comparison, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     m, run = c.measured, c.run
     t = m.t[run.idx]
     v = c.speed_smoothed
@@ -133,18 +143,11 @@ def plot_hysteresis(c: Comparison, path: Path) -> None:
     ax.set_xlabel(f"wind speed, {HYSTERESIS_WINDOW_S:g} s mean [m/s]")
     ax.set_ylabel("furl angle [deg]")
     ax.set_title("hysteresis: furl vs wind (markers: mean onset / return speed)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, ax, path)
 
 
 def plot_xcorr(c: Comparison, path: Path, max_lag_s: float = DEFAULT_MAX_LAG_S) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     m, run = c.measured, c.run
     t = m.t[run.idx]
     step = c.segments[0].step
@@ -158,7 +161,4 @@ def plot_xcorr(c: Comparison, path: Path, max_lag_s: float = DEFAULT_MAX_LAG_S) 
                 ax.axvline(lag, color=color, lw=0.8, ls=":")
     ax.set_xlabel("lag [s] (> 0: twin late)")
     ax.set_ylabel("normalised cross-correlation")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, ax, path)

@@ -30,10 +30,6 @@ class Component:
     outputs: tuple[str, ...] = ()
     pack: Callable[[dict[str, Any]], tuple[float, ...]] | None = None
 
-    @property
-    def field_names(self) -> tuple[str, ...]:
-        return tuple(f.name for f in self.fields)
-
     def args(self, v: dict[str, Any]) -> tuple[float, ...]:
         """This model's own parameters, as the kernel reads them at its choice's base slot."""
         if self.pack is not None:
