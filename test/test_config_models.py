@@ -44,28 +44,26 @@ def test_a_file_with_another_models_field_is_refused(tmp_path, src, old, new, ms
         load_config(_copy(tmp_path, src, old, new))
 
 
-def test_the_shipped_configs_set_only_fields_of_their_models():
-    for path in (PAPER, SWRT):
-        v = load_config(path).values
+def test_the_shipped_configs_set_only_fields_of_their_models(paper_spec, swrt_spec):
+    for v in (paper_spec.values, swrt_spec.values):
         for name, owners in registry.OWNERS.items():
             assert schema.field_active(v, name) == any(v[c] == m and schema.field_active(v, c) for c, m in owners)
 
 
-def test_an_override_may_switch_the_model_but_not_set_an_unchosen_models_field():
+def test_an_override_may_switch_the_model_but_not_set_an_unchosen_models_field(swrt_spec):
     rigid = load_config(SWRT, blade_flap="rigid")  # the file's flap fields no longer apply: kept, unused
     assert rigid.values["blade_flap"] == "rigid"
     with pytest.raises(ConfigError, match=r"rotor\.blade_flap_inertia: applies only with blade_flap 'spring_hinge'"):
         load_config(SWRT, blade_flap="rigid", blade_flap_inertia=30.0)
     with pytest.raises(ConfigError, match=r"wake\.wake_width: applies only with wake_model 'parabolic'"):
         load_config(PAPER, wake_model="none", wake_width=1.5)
-    spec = load_config(SWRT)
-    assert spec.with_values(blade_flap="rigid").values["blade_flap"] == "rigid"
+    assert swrt_spec.with_values(blade_flap="rigid").values["blade_flap"] == "rigid"
     with pytest.raises(ConfigError, match=r"rotor\.a_shift: applies only with rotor_aero 'cos2'"):
-        spec.with_values(a_shift=0.2)
+        swrt_spec.with_values(a_shift=0.2)
 
 
-def test_a_live_change_of_an_unchosen_models_field_is_refused_and_nothing_changes():
-    twin = Twin(load_config(SWRT))
+def test_a_live_change_of_an_unchosen_models_field_is_refused_and_nothing_changes(swrt_spec):
+    twin = Twin(swrt_spec)
     before = twin.params.copy()
     with pytest.raises(ParameterError, match=r"rotor\.a_shift: applies only with rotor_aero 'cos2'"):
         twin.set_params({"a_shift": 0.2})
