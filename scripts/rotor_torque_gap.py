@@ -6,7 +6,8 @@ For every OpenFAST v5 steady state (reference/swrt/openfast_v5_furling: its yaw 
 the twin's shaft frame) and for one-revolution means of the r-test EDG01/EDC01 runs (where AeroDyn's
 own torque `RtAeroMxh` is known), the skewed BEM of config/swrt.yaml is loaded three ways: with the
 airfoil tables (what the twin does), with the steady state of AeroDyn's unsteady airfoil model
-(UA_Mod = 3, the tables' own constants, Mach W/SpdSound; furl_twin.analysis.ua_steady), and with
+(UA_Mod = 3, the tables' own constants, Mach W/SpdSound; furl_twin.analysis.ua_steady), with the
+same model run in time through the revolution's angle-of-attack cycle (furl_twin.analysis.ua_dynamic), and with
 the blades coned by their mean elastic flap angle β₀ = M_flap/(I_b(κΩ² + ω₀²)) (the spring-hinge
 blade of the config: ElastoDyn's deflection as a precone). Prints markdown tables.
 
@@ -64,6 +65,7 @@ def shaft_wind(frame, yaw_deg: float, wind) -> np.ndarray:
 
 def three_ways(ctx, wind, omega: float) -> dict[str, dict]:
     """The hub loads with the tables, with UnsteadyAero's steady state, and of the coned blade."""
+    from furl_twin.analysis import ua_dynamic
     from furl_twin.analysis.ua_steady import rotor_loads
     from furl_twin.model.rotor.bem import Blade
 
@@ -71,6 +73,7 @@ def three_ways(ctx, wind, omega: float) -> dict[str, dict]:
     k = v["skew_redistribution_factor"]
     base = rotor_loads(blade, wind, omega, pitch, v["rho"], opt, k, 72)
     unsteady = rotor_loads(blade, wind, omega, pitch, v["rho"], opt, k, 72, ua=ua, speed_of_sound=a_s)
+    cycle = ua_dynamic.rotor_loads(blade, wind, omega, ua, a_s, pitch, v["rho"], opt, k, 72)
     # mean flap moment per blade about the apex, from the thrust's first moment
     m_flap = base["flap_moment"]
     beta0 = m_flap / (v["blade_flap_inertia"] * (v["blade_flap_centrifugal"] * omega ** 2
@@ -79,7 +82,7 @@ def three_ways(ctx, wind, omega: float) -> dict[str, dict]:
     coned = Blade(blade.r * c, blade.chord, blade.twist, blade.polars, blade.n_blades, blade.tip_radius * c,
                   blade.hub_radius * c)
     cone = rotor_loads(coned, np.asarray(wind) * np.array([c, 1.0, 1.0]), omega, pitch, v["rho"], opt, k, 72)
-    return {"table": base, "ua": unsteady, "cone": cone, "beta0": beta0}
+    return {"table": base, "ua": unsteady, "cycle": cycle, "cone": cone, "beta0": beta0}
 
 
 def steady_rows(ctx) -> str:
@@ -92,18 +95,21 @@ def steady_rows(ctx) -> str:
 
     # in OpenFAST's steady state its aerodynamic torque is its generator's (GBoxEff 100 %, GBRatio 1)
     generator = {s: m["generator"] for s, m in vf.moments_at_openfast(load_config(REPO / "config" / "swrt.yaml")).items()}
-    lines = ["| wind (m/s) | OpenFAST yaw / rpm | skew (deg) | torque: OpenFAST / tables / UA steady / coned (N·m) | "
-             "thrust: tables / UA steady (N) | β₀ (deg) |", "|---|---|---|---|---|---|"]
+    lines = ["| wind (m/s) | OpenFAST yaw / rpm | skew (deg) | torque: OpenFAST / tables / UA steady / UA cycle / coned (N·m) | "
+             "OpenFAST / UA cycle share of the table → UA steady gap | thrust: tables / UA steady / UA cycle (N) | β₀ (deg) |",
+             "|---|---|---|---|---|---|---|"]
     for s in SPEEDS:
         with (STEADY / f"SWRT_Steady{s:02d}.tsv").open() as fh:
             rows = [r for r in csv.DictReader(fh, delimiter="\t") if 90.0 <= float(r["Time"]) <= 120.0]
         yaw = float(np.mean([float(r["NacYaw"]) for r in rows]))
         rpm = float(np.mean([float(r["RotSpeed"]) for r in rows]))
         res = three_ways(ctx, shaft_wind(ctx[5], yaw, (float(s), 0.0, 0.0)), rpm / RPM)
-        t, u, c = res["table"], res["ua"], res["cone"]
+        t, u, d, c = res["table"], res["ua"], res["cycle"], res["cone"]
+        gap = u["torque"] - t["torque"]
         lines.append(f"| {s} | {yaw:.1f} / {rpm:.0f} | {math.degrees(t['skew']):.1f} | "
-                     f"{generator[s]:+.0f} / {t['torque']:+.0f} / {u['torque']:+.0f} / {c['torque']:+.0f} | "
-                     f"{t['thrust']:.0f} / {u['thrust']:.0f} | "
+                     f"{generator[s]:+.0f} / {t['torque']:+.0f} / {u['torque']:+.0f} / {d['torque']:+.0f} / {c['torque']:+.0f} | "
+                     f"{(generator[s] - t['torque']) / gap:.2f} / {(d['torque'] - t['torque']) / gap:.2f} | "
+                     f"{t['thrust']:.0f} / {u['thrust']:.0f} / {d['thrust']:.0f} | "
                      f"{math.degrees(res['beta0']):.2f} |")
     return "\n".join(lines)
 
@@ -111,9 +117,9 @@ def steady_rows(ctx) -> str:
 def rtest_rows(ctx) -> str:
     from furl_twin.io.openfast import read_output
 
-    lines = ["| case | t (s) | wind (m/s) | rpm | skew (deg) | AeroDyn torque | tables | UA steady | "
-             "AeroDyn thrust | tables | UA steady |", "|---|---|---|---|---|---|---|---|---|---|---|"]
-    gaps = {"table": [], "ua": []}
+    lines = ["| case | t (s) | wind (m/s) | rpm | skew (deg) | AeroDyn torque | tables | UA steady | UA cycle | "
+             "AeroDyn thrust | tables | UA steady |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    gaps = {"table": [], "ua": [], "cycle": []}
     for case in ("EDG01", "EDC01"):
         out = read_output(RTEST / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb")
         c = {k.split("_[")[0]: v for k, v in out.channels.items()}
@@ -131,7 +137,7 @@ def rtest_rows(ctx) -> str:
                 gaps[k].append(res[k]["torque"] - q_of)
             lines.append(f"| {case} | {t0:.0f} | {np.linalg.norm(w):.1f} | {om * RPM:.0f} | "
                          f"{math.degrees(res['table']['skew']):.1f} | {q_of:+.0f} | {res['table']['torque']:+.0f} | "
-                         f"{res['ua']['torque']:+.0f} | {f_of:.0f} | {res['table']['thrust']:.0f} | {res['ua']['thrust']:.0f} |")
+                         f"{res['ua']['torque']:+.0f} | {res['cycle']['torque']:+.0f} | {f_of:.0f} | {res['table']['thrust']:.0f} | {res['ua']['thrust']:.0f} |")
     summary = "  ".join(f"{k}: torque − AeroDyn mean {np.mean(g):+.1f}, rms {np.sqrt(np.mean(np.square(g))):.1f} N·m"
                         for k, g in gaps.items())
     return "\n".join(lines) + "\n\n" + summary

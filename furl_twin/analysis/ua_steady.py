@@ -101,6 +101,13 @@ def rotor_loads(blade: Blade, wind, omega: float, pitch: float = 0.0, rho: float
             raise ModelError(f"rotor loads: speed of sound {speed_of_sound!r} must be > 0")
         for i, u in enumerate(ua):
             cl[:, i], cd[:, i] = steady_coefficients(alpha[:, i], cl[:, i], cd[:, i], u, w[:, i] / speed_of_sound)
+    return integrate_loads(blade, s, cl, cd, rho)
+
+
+def integrate_loads(blade: Blade, s: dict, cl, cd, rho: float = 1.225) -> dict[str, np.ndarray | float]:
+    """Hub force and moment (as `rotor_loads`) of the element states `s` of
+    `skew_bem.element_states` loaded with lift and drag coefficients (n_azimuth, stations)."""
+    alpha, phi, w = s["alpha"], s["phi"], s["w"]
     q = 0.5 * rho * w * w * s["chord"][None, :]
     sp, cp = np.sin(phi), np.cos(phi)
     fn = q * (cl * cp + cd * sp)

@@ -141,29 +141,52 @@ def read_airfoil_tables(path) -> list[AirfoilTable]:
     return tables
 
 
+# AeroDyn's defaults of the dynamic Beddoes-Leishman constants (AirfoilInfo.f90), for "default" entries
+UA_DEFAULTS = {"t_f0": 3.0, "t_v0": 6.0, "t_p": 1.7, "t_vl": 11.0, "b1": 0.14, "b2": 0.53, "b5": 5.0,
+               "a1": 0.3, "a2": 0.7, "a5": 1.0, "st_sh": 0.19, "filtcutoff": 0.5}
+
+
 @dataclass(frozen=True)
 class UaParameters:
-    """The unsteady-aerodynamics constants of an airfoil file's first table that fix UnsteadyAero's
-    steady state (furl_twin.analysis.ua_steady): zero-lift angle alpha0 (rad), normal-force slope
-    C_nalpha (1/rad) and zero-lift drag Cd0."""
+    """The unsteady-aerodynamics constants of an airfoil file's first table: zero-lift angle alpha0
+    (rad), normal-force slope C_nalpha (1/rad) and zero-lift drag Cd0 fix UnsteadyAero's steady
+    state (furl_twin.analysis.ua_steady); the rest its dynamics (furl_twin.analysis.ua_dynamic):
+    time constants in semichords, indicial-response constants, the critical normal forces of
+    leading-edge separation Cn1 > 0 > Cn2 and the filter's reduced cut-off frequency."""
 
     alpha0: float
     c_nalpha: float
     cd0: float
+    t_f0: float = UA_DEFAULTS["t_f0"]
+    t_v0: float = UA_DEFAULTS["t_v0"]
+    t_p: float = UA_DEFAULTS["t_p"]
+    t_vl: float = UA_DEFAULTS["t_vl"]
+    b1: float = UA_DEFAULTS["b1"]
+    b2: float = UA_DEFAULTS["b2"]
+    b5: float = UA_DEFAULTS["b5"]
+    a1: float = UA_DEFAULTS["a1"]
+    a2: float = UA_DEFAULTS["a2"]
+    a5: float = UA_DEFAULTS["a5"]
+    st_sh: float = UA_DEFAULTS["st_sh"]
+    filt_cutoff: float = UA_DEFAULTS["filtcutoff"]
+    cn1: float = math.inf
+    cn2: float = -math.inf
 
 
 def read_ua_parameters(path) -> UaParameters:
-    """alpha0, C_nalpha and Cd0 of the first table of an AeroDyn airfoil file (the one AeroDyn uses
-    with AFTabMod = 1); an error if that table has no unsteady-aerodynamics data (InclUAdata)."""
+    """The unsteady-aerodynamics constants of the first table of an AeroDyn airfoil file (the one
+    AeroDyn uses with AFTabMod = 1), AeroDyn's defaults where it says "default"; an error if that
+    table has no unsteady-aerodynamics data (InclUAdata) or lacks alpha0, C_nalpha or Cd0."""
     path = Path(path)
     _read_text(path, AirfoilFileError, "airfoil file")
     f = weio_call(lambda: _fast_input_file(path), f"{path}", AirfoilFileError)
+    wanted = {"incluadata", "alpha0", "c_nalpha", "cd0", "cn1", "cn2", *UA_DEFAULTS}
     found: dict[str, object] = {}
     for item in f.data:
         label = str(item.get("label", "")).lower()
         if label == "afcoeff":
             break  # the first table ends with its coefficients
-        if label in ("incluadata", "alpha0", "c_nalpha", "cd0") and label not in found:
+        if label in wanted and label not in found:
             found[label] = item["value"]
     if found.get("incluadata") is not True:
         raise AirfoilFileError(f"{path}: InclUAdata: the first table has no unsteady-aerodynamics data")
@@ -173,8 +196,20 @@ def read_ua_parameters(path) -> UaParameters:
     c_nalpha = _key_number(path, found["c_nalpha"], "C_nalpha")
     if c_nalpha <= 0.0:
         raise AirfoilFileError(f"{path}: C_nalpha must be > 0 (got {c_nalpha:g})")
+    dyn = {}
+    for key, default in UA_DEFAULTS.items():
+        value = found.get(key, "default")
+        if isinstance(value, str) and value.strip().strip('"').lower() == "default":
+            dyn[key] = default
+            continue
+        dyn[key] = _key_number(path, value, key)
+        if dyn[key] <= 0.0:
+            raise AirfoilFileError(f"{path}: {key} must be > 0 (got {dyn[key]:g})")
+    cn = {k: _key_number(path, found[k], k.capitalize()) for k in ("cn1", "cn2") if k in found}
     return UaParameters(math.radians(_key_number(path, found["alpha0"], "alpha0")), c_nalpha,
-                        _key_number(path, found["cd0"], "Cd0"))
+                        _key_number(path, found["cd0"], "Cd0"), dyn["t_f0"], dyn["t_v0"], dyn["t_p"],
+                        dyn["t_vl"], dyn["b1"], dyn["b2"], dyn["b5"], dyn["a1"], dyn["a2"], dyn["a5"],
+                        dyn["st_sh"], dyn["filtcutoff"], cn.get("cn1", math.inf), cn.get("cn2", -math.inf))
 
 
 def _fast_input_file(path: Path):

@@ -1,0 +1,122 @@
+"""UnsteadyAero's Kelvin chain through a revolution (furl_twin.analysis.ua_dynamic): its fixed point
+is the closed-form steady state, its lift lags a cycling angle of attack as the shed wake makes it,
+and at OpenFAST's unloaded-branch state the once-per-revolution cycle leaves the rotor torque at the
+steady state's (issue 8, docs/validation.md §2 (f))."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from furl_twin.analysis import ua_dynamic, ua_steady
+from furl_twin.errors import ModelError
+from furl_twin.io import airfoil
+from furl_twin.io.config import rotor_inputs
+from furl_twin.model import geometry
+from paths import REPO
+
+RPM = 30.0 / math.pi
+SH3052 = REPO / "config" / "swrt" / "SH3052Mod_AllRe_Hanley.dat"
+TIP = REPO / "config" / "swrt" / "SH3052Mod_AllRe_Elem15_Hanley.dat"
+
+
+@pytest.fixture(scope="module")
+def foils():
+    return (airfoil.read_airfoil(SH3052), airfoil.read_ua_parameters(SH3052),
+            airfoil.read_airfoil(TIP), airfoil.read_ua_parameters(TIP))
+
+
+def test_reads_the_dynamic_constants_with_aerodyns_defaults(foils):
+    _, ua, _, tip = foils
+    assert (ua.t_f0, ua.t_v0, ua.t_p, ua.t_vl) == (3.0, 6.0, 1.7, 11.0)
+    assert (ua.a1, ua.a2, ua.b1, ua.b2, ua.filt_cutoff) == (0.3, 0.7, 0.14, 0.53, 0.5)
+    assert ua.cn1 == pytest.approx(2.307) and ua.cn2 == pytest.approx(-0.8)
+    assert tip.cn1 == pytest.approx(1.887)
+
+
+def test_a_bad_time_constant_is_refused(tmp_path):
+    bad = tmp_path / "bad.dat"
+    bad.write_text(SH3052.read_text().replace('"Default"     T_f0', "-2            T_f0", 1))
+    with pytest.raises(airfoil.AirfoilFileError, match="t_f0 must be > 0"):
+        airfoil.read_ua_parameters(bad)
+
+
+@pytest.mark.parametrize("mach", [0.05, 0.35])
+def test_constant_inputs_settle_on_the_closed_form_steady_state(foils, mach):
+    """Attached, separated and the unloaded branch's negative angles: the chain's fixed point is
+    `ua_steady.steady_coefficients` (two independent derivations of UnsteadyAero's equations)."""
+    p, ua, ptip, tip = foils
+    alpha = np.radians(np.array([-8.0, -6.0, -3.0, 0.0, 4.0, 9.0, 12.0, 16.0, -6.0, 2.0]))
+    polars = [p] * 8 + [ptip] * 2
+    uas = [ua] * 8 + [tip] * 2
+    w = np.full(alpha.size, mach * 335.0)
+    cl, cd, _ = ua_dynamic.periodic_coefficients(np.tile(alpha, (12, 1)), np.tile(w, (12, 1)), np.full(alpha.size, 0.2),
+                                                 polars, uas, 40.0, 335.0, revolutions=10)
+    for i, a in enumerate(alpha):
+        q = polars[i]
+        l, d = ua_steady.steady_coefficients(a, np.interp(a, q.alpha, q.cl), np.interp(a, q.alpha, q.cd), uas[i], mach)
+        assert cl[:, i] == pytest.approx(float(l), abs=1e-6)
+        assert cd[:, i] == pytest.approx(float(d), abs=1e-6)
+
+
+def _lag(foils, chord):
+    """Phase (rad) by which the normal force's first harmonic trails a ±2° cycle of α about 2°."""
+    p, ua, _, _ = foils
+    naz = 72
+    psi = 2.0 * math.pi * (np.arange(naz) + 0.5) / naz
+    alpha = np.radians(2.0 + 2.0 * np.sin(psi))[:, None]
+    w = np.full((naz, 1), 50.0)
+    cl, cd, _ = ua_dynamic.periodic_coefficients(alpha, w, [chord], [p], [ua], 20.0, 335.0, dt=2e-4)
+    cn = cl[:, 0] * np.cos(alpha[:, 0]) + cd[:, 0] * np.sin(alpha[:, 0])
+    h = np.sum(cn * np.exp(-1j * psi))
+    return -(np.angle(h) - np.angle(np.sum(np.sin(psi) * np.exp(-1j * psi))))
+
+
+def test_the_normal_force_lags_a_cycling_angle_more_at_higher_reduced_frequency(foils):
+    """Reduced frequency k = Ωc/2W: 0.002 (c = 0.01 m) is quasi-steady, 0.1 (c = 0.5 m) lags as
+    the shed wake (Wagner's X₁, X₂) and the pressure lag D_p make it."""
+    slow, fast = _lag(foils, 0.01), _lag(foils, 0.5)
+    assert abs(slow) < 0.02
+    assert 0.05 < fast < 0.5
+
+
+@pytest.fixture(scope="module")
+def swrt(swrt_spec):
+    v = swrt_spec.values
+    blade, opt, _ = rotor_inputs(v)
+    g = geometry.from_values(v)
+    xs = np.asarray(g.rotor_axis)
+    zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs
+    zs /= np.linalg.norm(zs)
+    frame = np.array([xs, np.cross(zs, xs), zs])
+    return v, blade, opt, math.radians(v["pitch_deg"]), ua_steady.blade_ua_parameters(blade, SH3052.parent), frame
+
+
+def test_the_revolutions_cycle_keeps_the_torque_at_the_steady_state(swrt):
+    """OpenFAST's 20 m/s state (yaw −27.67°, 528.5 rpm, skew ≈ 30°): through the revolution the
+    chain's torque stays within 3 % of the table-to-steady-state gap of the steady state's, while
+    OpenFAST's torque (0: unloaded generator) lies 62 % of the way; the 1P dynamics are not it."""
+    v, blade, opt, pitch, ua, frame = swrt
+    th = math.radians(-27.67)
+    wind = frame @ np.array([20.0 * math.cos(th), -20.0 * math.sin(th), 0.0])
+    om = 528.5 / RPM
+    k = v["skew_redistribution_factor"]
+    tab = ua_steady.rotor_loads(blade, wind, om, pitch, v["rho"], opt, k, 36)
+    st = ua_steady.rotor_loads(blade, wind, om, pitch, v["rho"], opt, k, 36, ua=ua, speed_of_sound=335.0)
+    dy = ua_dynamic.rotor_loads(blade, wind, om, ua, 335.0, pitch, v["rho"], opt, k, 36)
+    gap = st["torque"] - tab["torque"]
+    assert gap > 200.0
+    assert abs(dy["torque"] - st["torque"]) < 0.03 * gap
+    assert dy["thrust"] == pytest.approx(st["thrust"], rel=0.01)
+
+
+def test_bad_inputs_are_refused(foils):
+    p, ua, _, _ = foils
+    a = np.zeros((8, 1))
+    with pytest.raises(ModelError, match="rotor speed"):
+        ua_dynamic.periodic_coefficients(a, a + 50.0, [0.2], [p], [ua], 0.0, 335.0)
+    with pytest.raises(ModelError, match="same|one shape"):
+        ua_dynamic.periodic_coefficients(a, np.zeros((7, 1)), [0.2], [p], [ua], 10.0, 335.0)
+    with pytest.raises(ModelError, match="nodes need"):
+        ua_dynamic.periodic_coefficients(a, a + 50.0, [0.2, 0.3], [p], [ua], 10.0, 335.0)
