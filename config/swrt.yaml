@@ -35,6 +35,7 @@ furl_twin_sim:
     J_ot: 78.94611  # [kg·m²] TFrlIner 264.7 − Σ m·d² of boom and fin about the tail-furl axis (d_boom = 1.4629 m) (SWRT_ED_Furl.dat)
     # --- rotor
     rotor_model: free_speed  # GenDOF = True (SWRT_YFree_VS_EDG01_ElastoDyn.dat): rotor speed is a DOF
+    J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)
     blade_file: swrt/blade.dat  # SWRT_AeroDyn_blade.dat: r = HubRad + BlSpn, chord, twist; airfoils copied
     n_blades: 3  # NumBl (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     R: 2.9  # [m] TipRad (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
@@ -42,9 +43,12 @@ furl_twin_sim:
     pitch_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat); PCMode = 0 (SWRT_YFree_VS_EDG01_ServoDyn.dat) keeps it fixed
     rotor_aero: skewed_bem  # BEM over azimuth in skewed inflow, as AeroDyn (SWRT_YFree_VS_EDG01_AeroDyn.dat, Skew_Mod = 1)
     skew_redistribution_factor: 1.472622  # Skew_Mod = 1, SkewRedistr_Mod = 1, SkewRedistrFactor default 15π/32 (SWRT_YFree_VS_EDG01_AeroDyn.dat)
-    skew_yaw_gain_wake: 0.6222  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 23 -> 8 N·m)
-    skew_yaw_gain_asymmetry: 0.805  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 23 -> 8 N·m)
-    skew_inplane_force_gain: 1.2588  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
+    skew_yaw_gain_wake: 0.6605  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
+    skew_yaw_gain_asymmetry: 0.8612  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
+    skew_inplane_force_gain: 1.3042  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
+    skew_airfoil_loads: ua_steady  # UA_Mod = 3, FLookup = True (SWRT_YFree_VS_EDG01_AeroDyn.dat): AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state
+    skew_end_nodes: aerodyn  # AeroDyn's BEMT holds the induction of its tip node (and hub node with HubLoss) at a = 1 (FixedInductions)
+    speed_of_sound: 335.0  # [m/s] SpdSound (SWRT_YFree_VS_EDG01.fst; AeroDyn says default)
     blade_flap: spring_hinge  # FlapDOF1 = True (SWRT_YFree_VS_EDG01_ElastoDyn.dat): the first flap mode as a spring-hinged blade
     blade_flap_inertia: 33.69921  # [kg·m²] ∫m r² dr about the apex, BMassDen (SWRT_Blade.dat), BldNodes elements
     blade_flap_frequency: 2.833998  # [Hz] first flap mode at rest: ∫EI φ''² / ∫m φ², BldFl1Sh, FlpStff (SWRT_Blade.dat)
@@ -52,13 +56,12 @@ furl_twin_sim:
     blade_lock_number: 2.683034  # 8πρ∫c r³ dr / inertia: BlChord (SWRT_AeroDyn_blade.dat), AirDens
     blade_flap_damping_ratio: 0.03  # BldFlDmp(1) (SWRT_Blade.dat) / 100
     thrust_scale: 1.0  # no calibration: BEM as computed
-    J_rot: 109.3076  # [kg·m²] HubIner 7.71 + 3 blades × 33.7 (ElastoDyn second mass moment) + GenIner 0.5 × GBRatio² (SWRT_YFree_VS_EDG01_ElastoDyn.dat, SWRT_Blade.dat)
-    gear_ratio: 1.0  # GBRatio (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     bem_tip_loss: true  # TipLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     bem_hub_loss: false  # HubLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     bem_tangential_induction: true  # TanInd (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     bem_axial_drag: false  # AIDrag (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     bem_tangential_drag: false  # TIDrag (SWRT_YFree_VS_EDG01_AeroDyn.dat)
+    gear_ratio: 1.0  # GBRatio (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     # --- vane
     vane_area: 1.017  # [m²] TFinArea (SWRT_AeroDyn_TFin.dat)
     vane_polar: swrt/TailPlate.dat  # AFNames(1) (TFinAFID), copied (SWRT_YFree_VS_EDG01_AeroDyn.dat)

@@ -14,6 +14,7 @@ from furl_twin.errors import ModelError
 from furl_twin.io import airfoil
 from furl_twin.io.config import rotor_inputs
 from furl_twin.model import geometry
+from furl_twin.model.rotor import unsteady_airfoil
 from paths import REPO
 
 RPM = 30.0 / math.pi
@@ -45,7 +46,7 @@ def test_a_bad_time_constant_is_refused(tmp_path):
 @pytest.mark.parametrize("mach", [0.05, 0.35])
 def test_constant_inputs_settle_on_the_closed_form_steady_state(foils, mach):
     """Attached, separated and the unloaded branch's negative angles: the chain's fixed point is
-    `ua_steady.steady_coefficients` (two independent derivations of UnsteadyAero's equations)."""
+    `unsteady_airfoil.steady_coefficients` (two independent derivations of UnsteadyAero's equations)."""
     p, ua, ptip, tip = foils
     alpha = np.radians(np.array([-8.0, -6.0, -3.0, 0.0, 4.0, 9.0, 12.0, 16.0, -6.0, 2.0]))
     polars = [p] * 8 + [ptip] * 2
@@ -55,7 +56,7 @@ def test_constant_inputs_settle_on_the_closed_form_steady_state(foils, mach):
                                                  polars, uas, 40.0, 335.0, revolutions=10)
     for i, a in enumerate(alpha):
         q = polars[i]
-        l, d = ua_steady.steady_coefficients(a, np.interp(a, q.alpha, q.cl), np.interp(a, q.alpha, q.cd), uas[i], mach)
+        l, d = unsteady_airfoil.steady_coefficients(a, np.interp(a, q.alpha, q.cl), np.interp(a, q.alpha, q.cd), uas[i], mach)
         assert cl[:, i] == pytest.approx(float(l), abs=1e-6)
         assert cd[:, i] == pytest.approx(float(d), abs=1e-6)
 
@@ -90,7 +91,7 @@ def swrt(swrt_spec):
     zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs
     zs /= np.linalg.norm(zs)
     frame = np.array([xs, np.cross(zs, xs), zs])
-    return v, blade, opt, math.radians(v["pitch_deg"]), ua_steady.blade_ua_parameters(blade, SH3052.parent), frame
+    return v, blade, opt, math.radians(v["pitch_deg"]), airfoil.blade_ua_parameters(blade, SH3052.parent), frame
 
 
 def test_the_revolutions_cycle_keeps_the_torque_at_the_steady_state(swrt):

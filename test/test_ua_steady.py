@@ -13,7 +13,7 @@ from furl_twin.io import airfoil
 from furl_twin.io.config import rotor_inputs
 from furl_twin.io.openfast import read_output
 from furl_twin.model import geometry
-from furl_twin.model.rotor import skew_bem
+from furl_twin.model.rotor import skew_bem, unsteady_airfoil
 from paths import REPO, SWRT
 
 RPM = 30.0 / math.pi
@@ -29,7 +29,7 @@ def swrt(swrt_spec):
     zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs
     zs /= np.linalg.norm(zs)
     frame = np.array([xs, np.cross(zs, xs), zs])
-    return v, blade, opt, math.radians(v["pitch_deg"]), ua_steady.blade_ua_parameters(blade, SH3052.parent), frame
+    return v, blade, opt, math.radians(v["pitch_deg"]), airfoil.blade_ua_parameters(blade, SH3052.parent), frame
 
 
 def _shaft_wind(frame, yaw_deg, wind):
@@ -58,11 +58,11 @@ def test_attached_chord_force_gives_the_table_back():
     p = airfoil.read_airfoil(SH3052)
     alpha = np.radians(np.arange(-3.0, 9.0, 0.5))
     cl, cd = np.interp(alpha, p.alpha, p.cl), np.interp(alpha, p.alpha, p.cd)
-    l, d = ua_steady.steady_coefficients(alpha, cl, cd, ua, 0.2)
+    l, d = unsteady_airfoil.steady_coefficients(alpha, cl, cd, ua, 0.2)
     cc = cl * np.sin(alpha) - (cd - ua.cd0) * np.cos(alpha)
     pot = ua.c_nalpha / math.sqrt(1 - 0.04) * (alpha - ua.alpha0) * np.tan(alpha)
     with np.errstate(divide="ignore", invalid="ignore"):
-        held = ~((cc / pot + ua_steady.GONZALEZ_FACTOR) ** 2 < ua_steady.FC_LIMIT)
+        held = ~((cc / pot + unsteady_airfoil.GONZALEZ_FACTOR) ** 2 < unsteady_airfoil.FC_LIMIT)
     assert np.count_nonzero(~held) >= 15
     np.testing.assert_allclose(l[~held], cl[~held], atol=1e-12)
     np.testing.assert_allclose(d[~held], cd[~held], atol=1e-12)
@@ -76,14 +76,14 @@ def test_outer_blade_drag_is_held_at_the_attached_chord_force():
     a = math.radians(-6.0)
     cl, cd = float(np.interp(a, p.alpha, p.cl)), float(np.interp(a, p.alpha, p.cd))
     assert cd == pytest.approx(0.0490, abs=2e-4)
-    l0, d0 = ua_steady.steady_coefficients(a, cl, cd, ua, 0.0)
+    l0, d0 = unsteady_airfoil.steady_coefficients(a, cl, cd, ua, 0.0)
     cn = cl * math.cos(a) + (cd - ua.cd0) * math.sin(a)
     cc = ua.c_nalpha * (a - ua.alpha0) * math.tan(a)
     assert float(d0) == pytest.approx(cn * math.sin(a) - cc * math.cos(a) + ua.cd0, rel=1e-12)
     assert float(d0) == pytest.approx(0.0336, abs=1e-3)
     assert float(l0) == pytest.approx(cl, abs=3e-3)
     # compressibility raises the potential chord force, so at Mach 0.35 less of the drag is removed
-    _, d35 = ua_steady.steady_coefficients(a, cl, cd, ua, 0.35)
+    _, d35 = unsteady_airfoil.steady_coefficients(a, cl, cd, ua, 0.35)
     assert float(d35) == pytest.approx(0.036, abs=1e-3)
     assert float(d0) < float(d35) < cd
 
@@ -91,7 +91,7 @@ def test_outer_blade_drag_is_held_at_the_attached_chord_force():
 def test_mach_one_is_refused():
     ua = airfoil.read_ua_parameters(SH3052)
     with pytest.raises(ModelError, match="Mach"):
-        ua_steady.steady_coefficients(0.0, 1.0, 0.02, ua, 1.0)
+        unsteady_airfoil.steady_coefficients(0.0, 1.0, 0.02, ua, 1.0)
 
 
 def test_table_loads_are_the_skewed_bems_hub_loads(swrt):
@@ -157,7 +157,7 @@ def test_ua_loads_raise_the_tables_torque_on_the_unloaded_branch(swrt):
     torque coefficient rises from below zero to above it, the thrust coefficient moves by < 1 %."""
     v, blade, opt, pitch, ua, _ = swrt
     grid = skew_bem.POLAR_GRID
-    load = np.array([ua_steady.steady_coefficients(grid, np.interp(grid, p.alpha, p.cl), np.interp(grid, p.alpha, p.cd),
+    load = np.array([unsteady_airfoil.steady_coefficients(grid, np.interp(grid, p.alpha, p.cl), np.interp(grid, p.alpha, p.cd),
                                                    ua[i], 0.35) for i, p in enumerate(blade.polars)])
     tsr, chi = np.array([7.5, 8.0, 8.5]), np.radians([15.0, 30.0, 45.0])
     k = v["skew_redistribution_factor"]

@@ -21,11 +21,11 @@ from typing import Sequence
 
 import numpy as np
 
-from furl_twin.analysis.ua_steady import GONZALEZ_FACTOR, FC_LIMIT, integrate_loads
+from furl_twin.analysis.ua_steady import integrate_loads
 from furl_twin.errors import ModelError
-from furl_twin.io.airfoil import UaParameters
 from furl_twin.model.rotor import skew_bem
 from furl_twin.model.rotor.bem import BemOptions, Blade
+from furl_twin.model.rotor.unsteady_airfoil import FC_LIMIT, GONZALEZ_FACTOR, UaParameters
 
 _GRID = skew_bem.POLAR_GRID
 _H = float(_GRID[1] - _GRID[0])
@@ -224,11 +224,11 @@ def periodic_coefficients(alpha, w, chord, polars, ua: Sequence[UaParameters], o
 def rotor_loads(blade: Blade, wind, omega: float, ua: Sequence[UaParameters], speed_of_sound: float,
                 pitch: float = 0.0, rho: float = 1.225, options: BemOptions | None = None,
                 skew_factor: float = skew_bem.DEFAULT_SKEW_FACTOR, n_azimuth: int = 72,
-                dt: float = 1e-3, revolutions: int = 3) -> dict[str, np.ndarray | float]:
+                dt: float = 1e-3, revolutions: int = 3, fixed_end_nodes: bool = False) -> dict[str, np.ndarray | float]:
     """The skewed BEM's hub loads (as `ua_steady.rotor_loads`) with every element loaded by
     UnsteadyAero through the revolution (`periodic_coefficients`), the induction from the tables
     as in AeroDyn."""
-    s = skew_bem.element_states(blade, wind, omega, pitch, options, skew_factor, n_azimuth)
+    s = skew_bem.element_states(blade, wind, omega, pitch, options, skew_factor, n_azimuth, fixed_end_nodes)
     cl, cd, _ = periodic_coefficients(s["alpha"], s["w"], s["chord"], blade.polars, ua, omega, speed_of_sound,
                                       dt, revolutions)
     return integrate_loads(blade, s, cl, cd, rho)

@@ -34,6 +34,7 @@ from furl_twin.io.textfile import read_text
 from furl_twin.io.weiofile import entry, read_fast_input, weio_call
 from furl_twin.model.polar import Polar, viterna_extrapolate
 from furl_twin.model.rotor.bem import BemOptions, Blade
+from furl_twin.model.rotor.unsteady_airfoil import UA_DEFAULTS, UaParameters
 
 
 class AirfoilFileError(FurlTwinError, ValueError):
@@ -141,38 +142,6 @@ def read_airfoil_tables(path) -> list[AirfoilTable]:
     return tables
 
 
-# AeroDyn's defaults of the dynamic Beddoes-Leishman constants (AirfoilInfo.f90), for "default" entries
-UA_DEFAULTS = {"t_f0": 3.0, "t_v0": 6.0, "t_p": 1.7, "t_vl": 11.0, "b1": 0.14, "b2": 0.53, "b5": 5.0,
-               "a1": 0.3, "a2": 0.7, "a5": 1.0, "st_sh": 0.19, "filtcutoff": 0.5}
-
-
-@dataclass(frozen=True)
-class UaParameters:
-    """The unsteady-aerodynamics constants of an airfoil file's first table: zero-lift angle alpha0
-    (rad), normal-force slope C_nalpha (1/rad) and zero-lift drag Cd0 fix UnsteadyAero's steady
-    state (furl_twin.analysis.ua_steady); the rest its dynamics (furl_twin.analysis.ua_dynamic):
-    time constants in semichords, indicial-response constants, the critical normal forces of
-    leading-edge separation Cn1 > 0 > Cn2 and the filter's reduced cut-off frequency."""
-
-    alpha0: float
-    c_nalpha: float
-    cd0: float
-    t_f0: float = UA_DEFAULTS["t_f0"]
-    t_v0: float = UA_DEFAULTS["t_v0"]
-    t_p: float = UA_DEFAULTS["t_p"]
-    t_vl: float = UA_DEFAULTS["t_vl"]
-    b1: float = UA_DEFAULTS["b1"]
-    b2: float = UA_DEFAULTS["b2"]
-    b5: float = UA_DEFAULTS["b5"]
-    a1: float = UA_DEFAULTS["a1"]
-    a2: float = UA_DEFAULTS["a2"]
-    a5: float = UA_DEFAULTS["a5"]
-    st_sh: float = UA_DEFAULTS["st_sh"]
-    filt_cutoff: float = UA_DEFAULTS["filtcutoff"]
-    cn1: float = math.inf
-    cn2: float = -math.inf
-
-
 def read_ua_parameters(path) -> UaParameters:
     """The unsteady-aerodynamics constants of the first table of an AeroDyn airfoil file (the one
     AeroDyn uses with AFTabMod = 1), AeroDyn's defaults where it says "default"; an error if that
@@ -210,6 +179,19 @@ def read_ua_parameters(path) -> UaParameters:
                         _key_number(path, found["cd0"], "Cd0"), dyn["t_f0"], dyn["t_v0"], dyn["t_p"],
                         dyn["t_vl"], dyn["b1"], dyn["b2"], dyn["b5"], dyn["a1"], dyn["a2"], dyn["a5"],
                         dyn["st_sh"], dyn["filtcutoff"], cn.get("cn1", math.inf), cn.get("cn2", -math.inf))
+
+
+def blade_ua_parameters(blade: Blade, folder) -> tuple[UaParameters, ...]:
+    """The UA constants of every station's airfoil, read from the files named by the blade's polars
+    in `folder` (where `furl-twin import-openfast` copies them beside the blade table)."""
+    folder = Path(folder)
+    cache: dict[str, UaParameters] = {}
+    out = []
+    for p in blade.polars:
+        if p.name not in cache:
+            cache[p.name] = read_ua_parameters(folder / p.name)
+        out.append(cache[p.name])
+    return tuple(out)
 
 
 def _fast_input_file(path: Path):

@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 from furl_twin import schema
-from furl_twin.errors import ConfigError
+from furl_twin.errors import ConfigError, FurlTwinError
 from furl_twin.io.textfile import read_text
 from furl_twin.sim.twin import TurbineSpec
 
@@ -40,6 +40,9 @@ TSR_GRID = np.linspace(0.0, 20.0, 401)
 SKEW_TSR_GRID = np.linspace(0.0, 20.0, 81)
 SKEW_GRID = np.radians(np.arange(0.0, 88.0, 3.0))
 SKEW_AZIMUTH_POINTS = 16
+# tip Mach numbers |Ω|R/speed_of_sound of the skewed-BEM tables with skew_airfoil_loads 'ua_steady'
+# (the kernel interpolates linearly between them, clamped; the polars alone need one)
+SKEW_TIP_MACH_GRID = np.linspace(0.0, 0.75, 6)
 ALPHA_GRID = np.linspace(-math.pi, math.pi, 1441)
 
 
@@ -249,14 +252,38 @@ def _cached_rotor_tables(blade, pitch: float, rho: float, options):
                         lambda: bem.rotor_tables(blade, TSR_GRID, pitch=pitch, rho=rho, options=options))
 
 
-def _cached_skew_tables(blade, pitch: float, options, skew_factor: float):
-    """skew_bem.skewed_rotor_tables on SKEW_TSR_GRID × SKEW_GRID, through the disk cache."""
-    from furl_twin.model.rotor import skew_bem
+def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) -> dict[str, np.ndarray]:
+    """skew_bem.skewed_rotor_tables on SKEW_TSR_GRID × SKEW_GRID (× SKEW_TIP_MACH_GRID with the UA
+    steady state), through the disk cache: {"skew_tsr", "skew_chi", "skew_mach", "skew_coef"},
+    skew_coef (9, skew, tsr) or (9, tip Mach, skew, tsr)."""
+    from furl_twin.io import airfoil
+    from furl_twin.model.rotor import skew_bem, unsteady_airfoil
 
-    key = (blade, np.asarray(SKEW_TSR_GRID), np.asarray(SKEW_GRID), float(pitch), options, float(skew_factor),
-           SKEW_AZIMUTH_POINTS)
-    return _disk_cached("skew_tables", key, lambda: skew_bem.skewed_rotor_tables(
-        blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=skew_factor, n_azimuth=SKEW_AZIMUTH_POINTS))
+    factor, fixed = float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn"
+    ua = None
+    if values["skew_airfoil_loads"] == "ua_steady":
+        folder = Path(values["blade_file"]).parent
+        try:
+            ua = airfoil.blade_ua_parameters(blade, folder)
+        except FurlTwinError as e:
+            raise ConfigError(f"rotor.skew_airfoil_loads: 'ua_steady' needs the airfoils' UA constants: {e}") from None
+    mach = SKEW_TIP_MACH_GRID if ua is not None else np.zeros(1)
+    key = (blade, np.asarray(SKEW_TSR_GRID), np.asarray(SKEW_GRID), float(pitch), options, factor,
+           SKEW_AZIMUTH_POINTS, fixed, ua, np.asarray(mach))
+
+    def solve():
+        slabs = []
+        for m in mach:
+            loads = None if ua is None else unsteady_airfoil.station_coefficients(
+                blade.polars, ua, blade.r, blade.tip_radius, float(m), skew_bem.POLAR_GRID)
+            st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=factor,
+                                              n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=loads,
+                                              fixed_end_nodes=fixed)
+            slabs.append(np.concatenate([st.coef, st.asym]))
+        coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
+        return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
+
+    return _disk_cached("skew_tables", key, solve)
 
 
 def rotor_inputs(values: dict[str, Any]):
@@ -299,8 +326,7 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
         gspd, gtrq = np.zeros(0), np.zeros(0)
     skew = {}
     if values["rotor_aero"] == "skewed_bem":
-        st = _cached_skew_tables(blade, pitch, options, values["skew_redistribution_factor"])
-        skew = {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_coef": np.concatenate([st.coef, st.asym])}
+        skew = _cached_skew_tables(values, blade, pitch, options)
     return TurbineSpec(values=values, rotor_tsr=np.asarray(tables.tsr), rotor_ct=np.asarray(tables.ct),
                        rotor_cq=np.asarray(tables.cq), rotor_a=np.asarray(tables.a_mean),
                        vane_alpha=ALPHA_GRID, vane_cl=cl, vane_cd=cd,

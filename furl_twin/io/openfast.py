@@ -586,6 +586,23 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
     v["rho"] = rho
     c["rho"] = f"AirDens ({adn})" if given else f"AirDens ({fst.path.name}; AeroDyn says default)"
     if rotor_aero == "skewed_bem":
+        ua_key = "UA_Mod" if ad.has("UA_Mod") else "UAMod"
+        ua_mod = int(ad.num(ua_key)) if ad.has(ua_key) else 0
+        flookup = ad.flag("FLookup") if ad.has("FLookup") else True
+        v["skew_airfoil_loads"] = "ua_steady" if ua_mod == 3 and flookup else "table"
+        c["skew_airfoil_loads"] = (f"{ua_key} = {ua_mod}, FLookup = {flookup} ({adn}): " + (
+            "AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state"
+            if ua_mod == 3 and flookup else "the polars" if ua_mod == 0 else "that model is not modelled: the polars"))
+        if ua_mod not in (0, 3) or (ua_mod == 3 and not flookup):
+            notes.append(f"{ua_key} = {ua_mod} with FLookup = {flookup}: only UA_Mod 3 with FLookup has a steady state "
+                         "in the twin; the elements take the polars")
+        v["skew_end_nodes"] = "aerodyn"
+        c["skew_end_nodes"] = ("AeroDyn's BEMT holds the induction of its tip node (and hub node with HubLoss) at a = 1 "
+                               "(FixedInductions)")
+        a_fst = fst.num("SpdSound") if fst.has("SpdSound") else 335.0
+        a_s, a_given = d.ad.num_or_default("SpdSound", a_fst) if d.ad.has("SpdSound") else (a_fst, False)
+        v["speed_of_sound"] = _fmt(a_s)
+        c["speed_of_sound"] = f"SpdSound ({adn})" if a_given else f"SpdSound ({fst.path.name}; AeroDyn says default)"
         flap_dof = ed.flag("FlapDOF1")
         flap = ("spring_hinge" if flap_dof else "rigid") if blade_flap == "auto" else blade_flap
         v["blade_flap"] = flap

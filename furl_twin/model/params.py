@@ -13,13 +13,16 @@ import numpy as np
 from furl_twin.model.geometry import Geometry
 
 # scalar slots, in row order (a new one: append it and raise NSCALAR)
-NSCALAR = 47
+NSCALAR = 50
 (RHO, G, MT, JOT, JGY, R, THRUST_SCALE, VANE_AREA, VANE_SCALE,
  PSI_LO, PSI_UP, K_LO, K_UP, C_LO, C_UP, PSI_LO_D, PSI_UP_D, PRELOAD,
  B1, B2, MC1, MC2, STATIC, STICK, ROTOR_MODEL, WAKE_MODEL, GEN_MODEL, AC_OFF, DT,
  VANE_A0, VANE_DA, VANE_N, TSR0, DTSR, TSR_N, YAW_ARM2,
  ROTOR_AERO, SK_TSR0, SK_DTSR, SK_TSR_N, SK_CHI0, SK_DCHI, SK_CHI_N,
- YAW_ARM2_DISK, FLAP_MODEL, NBLADES, VANE_MODEL) = range(NSCALAR)
+ YAW_ARM2_DISK, FLAP_MODEL, NBLADES, VANE_MODEL,
+ SK_MACH_N, SK_MACH_K, SK_MACH_U0) = range(NSCALAR)
+# SK_MACH_*: the skewed-BEM tables' tip-Mach slabs: their number, and u = |Ω|R·K − U0 the slab
+# coordinate (K = 1/(speed of sound · Mach step), U0 = first Mach / step)
 # then, per model choice, NARGS slots for the chosen model's own parameters (Component.args: its
 # numeric fields in declared order unless it packs its own); each model reads them at its
 # choice's base, e.g. the parabolic wake its wake_depth at WAKE_ARGS + 0
@@ -46,9 +49,10 @@ def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0),
-         skew_grids: tuple[float, ...] = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)) -> np.ndarray:
+         skew_grids: tuple[float, ...] = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0, 0.0, 1.0, 1.0)) -> np.ndarray:
     """One parameter row from validated values `v`, geometry `g` and the table grids
-    (vane alpha0, dalpha, n, tsr0, dtsr, n) and skewed-BEM grids (tsr0, dtsr, n, skew0, dskew, n)."""
+    (vane alpha0, dalpha, n, tsr0, dtsr, n) and skewed-BEM grids (tsr0, dtsr, n, skew0, dskew, n,
+    tip Mach0, dMach, n)."""
     from furl_twin.model import registry  # the registry imports the models, which import this module
 
     p = np.zeros(NP)
@@ -74,7 +78,12 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
     p[VANE_A0:TSR_N + 1] = grids
-    p[SK_TSR0:SK_CHI_N + 1] = skew_grids
+    p[SK_TSR0:SK_CHI_N + 1] = skew_grids[:6]
+    m0, dm, nm = (tuple(skew_grids[6:9]) + (0.0, 1.0, 1.0)[len(skew_grids) - 6:])[:3]
+    p[SK_MACH_N] = nm
+    if nm > 1:
+        p[SK_MACH_K] = 1.0 / (v["speed_of_sound"] * dm)
+        p[SK_MACH_U0] = m0 / dm
     p[NBLADES] = v["n_blades"]
     # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
     ex, ey = g.rotor_axis[1], -g.rotor_axis[0]

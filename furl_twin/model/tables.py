@@ -10,9 +10,9 @@ from numba import njit
 
 VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
 # skewed-BEM hub-load coefficients (furl_twin.model.rotor.skew_bem) in one row, interleaved so that
-# one grid node's coefficients sit together: entry (j·n_tsr + i)·SK_N + c is skew j, tip-speed
-# ratio i, coefficient c (the in-plane moments M1_ASYM, M2_ASYM are those without the skewed-wake
-# redistribution, K = 0: the blade-asymmetry part alone)
+# one grid node's coefficients sit together: entry ((m·n_skew + j)·n_tsr + i)·SK_N + c is tip-Mach
+# slab m, skew j, tip-speed ratio i, coefficient c (the in-plane moments M1_ASYM, M2_ASYM are those
+# without the skewed-wake redistribution, K = 0: the blade-asymmetry part alone)
 SKEW = 8
 SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM = range(9)
 SK_N = 9
@@ -89,3 +89,12 @@ def at2(T, row, nx, k, fu, fv, c, stride):
     lo = T[row, a] * (1.0 - fu) + T[row, a + stride] * fu
     hi = T[row, b] * (1.0 - fu) + T[row, b + stride] * fu
     return lo * (1.0 - fv) + hi * fv
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def at2m(T, row, nx, k, k2, fu, fv, fm, c, stride):
+    """`at2` between two stacked grids (cells k and k2, weight fm on the second): the skewed-BEM
+    tables' tip-Mach slabs; one grid (fm = 0) reads once."""
+    if fm == 0.0:
+        return at2(T, row, nx, k, fu, fv, c, stride)
+    return at2(T, row, nx, k, fu, fv, c, stride) * (1.0 - fm) + at2(T, row, nx, k2, fu, fv, c, stride) * fm

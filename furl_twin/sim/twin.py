@@ -45,6 +45,7 @@ class TurbineSpec:
     skew_tsr: np.ndarray = field(default_factory=lambda: np.zeros(0))
     skew_chi: np.ndarray = field(default_factory=lambda: np.zeros(0))
     skew_coef: np.ndarray = field(default_factory=lambda: np.zeros((9, 0, 0)))
+    skew_mach: np.ndarray = field(default_factory=lambda: np.zeros(1))
 
     def with_values(self, **changes) -> "TurbineSpec":
         """A copy with some values changed (validated); fields that feed the tables need a rebuilt spec."""
@@ -162,9 +163,15 @@ class Twin:
         if spec.skew_tsr.size:
             # (coef, skew, tsr) -> one row, each grid node's tables.SK_N coefficients together
             rows[tables.SKEW] = np.ascontiguousarray(np.moveaxis(spec.skew_coef[:tables.SK_N], 0, -1)).ravel()
+            mach = np.atleast_1d(np.asarray(spec.skew_mach, dtype=float))
+            slabs = 1 if spec.skew_coef.ndim == 3 else spec.skew_coef.shape[1]
+            if slabs != max(mach.size, 1):
+                raise ConfigError(f"skewed rotor tables: {slabs} tip-Mach slabs for {mach.size} Mach numbers")
             self._skew_grids = (float(spec.skew_tsr[0]), _uniform_step(spec.skew_tsr, "skewed rotor tables"),
                                 float(spec.skew_tsr.size), float(spec.skew_chi[0]),
-                                _uniform_step(spec.skew_chi, "skewed rotor tables"), float(spec.skew_chi.size))
+                                _uniform_step(spec.skew_chi, "skewed rotor tables"), float(spec.skew_chi.size),
+                                float(mach[0]) if mach.size else 0.0,
+                                _uniform_step(mach, "skewed rotor tables") if slabs > 1 else 1.0, float(slabs))
         elif spec.values.get("rotor_aero") == "skewed_bem":
             raise ConfigError("rotor.rotor_aero: 'skewed_bem' needs the skewed rotor tables (build the spec with io.config)")
         self._T = tables.stack(rows)

@@ -23,7 +23,11 @@ q = ½ρW². The hub load is B times the azimuth mean, integrated over r (trapez
 
     F = B ∫⟨f_n x̂ + f_t t̂⟩ dr,    M_apex = B ∫⟨r ẑ_b × (f_n x̂ + f_t t̂)⟩ dr = B ∫⟨r f_t x̂ − r f_n t̂⟩ dr
 
-(the 3P ripple averages out; quasi-steady). Non-dimensional with the total speed |V|:
+(the 3P ripple averages out; quasi-steady). End nodes: with `fixed_end_nodes` a station where
+Prandtl's loss constant B(R − r)/2r vanishes (the tip station with tip loss, the root with hub
+loss) is solved as AeroDyn's BEMT solves it (`FixedInductions`): a = 1, a′ = 0, so φ = 0 and the
+element carries the lift and drag of α = −θ at W = V_y, with no skewed-wake correction; otherwise
+such a station carries no load. Non-dimensional with the total speed |V|:
 C_F = F/(½ρπR²|V|²), C_M = M/(½ρπR³|V|²), λ = ΩR/|V|, in the frame (x̂, ê₁, ê₂): thrust C_Fx,
 in-plane forces C_F1, C_F2, torque C_Mx, in-plane moments C_M1, C_M2; and the disk-mean induction.
 At χ₀ = 0 they reduce to the aligned tables (C_Fx = C_T, C_Mx = C_Q, the rest zero). Pure numpy
@@ -194,10 +198,15 @@ def _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t):
 
 
 @njit(cache=True)
-def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, cl_l, cd_l):
+def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, cl_l, cd_l,
+             fixed=False):
     """(f_n, f_t, F·a, f_n⁰, f_t⁰) per unit span for ½ρ = 1 of one element with local V_x > 0, V_y
     (see module); f⁰: the same solve without the skewed-wake redistribution. The induction is solved
-    with the polar cl_t, cd_t, the loads taken with cl_l, cd_l (the same polar unless asked)."""
+    with the polar cl_t, cd_t, the loads taken with cl_l, cd_l (the same polar unless asked).
+    fixed: an end node of AeroDyn's BEMT, whose induction is held at a = 1, a′ = 0 (see module)."""
+    if fixed:
+        fn, ft = _loads(vx, vy, 1.0, 0.0, chord, theta, al, cl_l, cd_l)
+        return fn, ft, 0.0, fn, ft
     if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
         return 0.0, 0.0, 0.0, 0.0, 0.0
     a = 0.0
@@ -219,6 +228,13 @@ def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub,
 
 
 @njit(cache=True)
+def _fixed(opts, i, ns):
+    """Whether station i of ns is an end node whose induction AeroDyn holds (opts[5]: that convention
+    chosen): the tip station with tip loss, the root station with hub loss."""
+    return opts[5] and ((opts[0] and i == ns - 1) or (opts[1] and i == 0))
+
+
+@njit(cache=True)
 def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out, cl_l, cd_l):
     """Hub-load coefficients (FX … AMEAN, M1_ASYM, M2_ASYM) at tip-speed ratio λ and skew χ₀ for |V| = 1;
     the loads with the per-station tables cl_l, cd_l on the polar grid."""
@@ -236,7 +252,7 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
             r = rs[i]
             vy = lam * r / tip + vip * sb
             fn, ft, a, fn0, _ = _element(vn, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
-                                         opts, nb, tip, hub, skew_k, chi0, cb, cl_l[i], cd_l[i])
+                                         opts, nb, tip, hub, skew_k, chi0, cb, cl_l[i], cd_l[i], _fixed(opts, i, ns))
             fx_r[i] = fn
             ft_r[i] = ft
             a_r[i] = a
@@ -295,12 +311,12 @@ def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
 POLAR_GRID = np.linspace(-math.pi, math.pi, 2881)  # 0.125° steps: O(1) lookups in the element solve
 
 
-def _packed(blade: Blade, pitch: float, options: BemOptions):
+def _packed(blade: Blade, pitch: float, options: BemOptions, fixed_end_nodes: bool = False):
     cl = np.array([np.interp(POLAR_GRID, p.alpha, p.cl) for p in blade.polars])
     cd = np.array([np.interp(POLAR_GRID, p.alpha, p.cd) for p in blade.polars])
     sig = blade.n_blades * blade.chord / (2.0 * math.pi * blade.r)
     opts = np.array([options.tip_loss, options.hub_loss, options.tangential_induction,
-                     options.axial_drag, options.tangential_drag], dtype=np.bool_)
+                     options.axial_drag, options.tangential_drag, bool(fixed_end_nodes)], dtype=np.bool_)
     return (blade.r, blade.chord, sig, blade.twist + pitch, POLAR_GRID, cl, cd, opts,
             int(blade.n_blades), blade.tip_radius, blade.hub_radius)
 
@@ -340,11 +356,13 @@ def _check_grid(grid, what: str, lo: float, hi: float) -> np.ndarray:
 
 def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
                         skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24,
-                        load_coefficients: tuple[np.ndarray, np.ndarray] | None = None) -> SkewTables:
+                        load_coefficients: tuple[np.ndarray, np.ndarray] | None = None,
+                        fixed_end_nodes: bool = False) -> SkewTables:
     """SkewTables of `blade` at `pitch` (rad) on uniform grids of λ ≥ 0 and χ₀ in [0, π/2) rad.
     skew_factor: K of the Pitt/Peters redistribution (0 turns it off). load_coefficients: (c_l, c_d),
     each (stations, POLAR_GRID.size), to load the elements with instead of the polars, the induction
-    still solved with the polars (as AeroDyn with unsteady airfoil aerodynamics); None: the polars."""
+    still solved with the polars (as AeroDyn with unsteady airfoil aerodynamics); None: the polars.
+    fixed_end_nodes: AeroDyn's end nodes (module docstring)."""
     options = BemOptions() if options is None else options
     _check_inputs(blade, float(pitch), 1.0)
     tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
@@ -353,7 +371,7 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
         raise ModelError(f"skewed rotor tables: skew factor {skew_factor!r} must be in [0, 5]")
     if int(n_azimuth) != n_azimuth or not 4 <= n_azimuth <= 720:
         raise ModelError(f"skewed rotor tables: n_azimuth {n_azimuth!r} must be a whole number in [4, 720]")
-    packed = _packed(blade, float(pitch), options)
+    packed = _packed(blade, float(pitch), options, fixed_end_nodes)
     cl_l, cd_l = packed[5], packed[6]
     if load_coefficients is not None:
         cl_l, cd_l = (np.ascontiguousarray(x, dtype=np.float64) for x in load_coefficients)
@@ -369,7 +387,7 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
 
 def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, rho: float = 1.225,
               options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
-              n_azimuth: int = 72) -> dict[str, float | np.ndarray]:
+              n_azimuth: int = 72, fixed_end_nodes: bool = False) -> dict[str, float | np.ndarray]:
     """Dimensional hub loads by direct azimuth integration, for wind `wind` (3,) m/s in the shaft
     frame (x downwind along the shaft) and rotor speed Ω ≥ 0 about +x.
 
@@ -389,7 +407,7 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
     chi0 = math.atan2(vip, float(v[0]))
     lam = float(omega) * blade.tip_radius / speed
     c = np.empty(N_ALL)
-    packed = _packed(blade, float(pitch), options)
+    packed = _packed(blade, float(pitch), options, fixed_end_nodes)
     _rotor_point(lam, chi0, *packed, float(skew_factor), int(n_azimuth), c, packed[5], packed[6])
     q = 0.5 * rho * math.pi * blade.tip_radius ** 2 * speed ** 2
     x = np.array([1.0, 0.0, 0.0])
@@ -400,7 +418,7 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
 
 def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0,
                    options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
-                   n_azimuth: int = 72) -> dict[str, np.ndarray | float]:
+                   n_azimuth: int = 72, fixed_end_nodes: bool = False) -> dict[str, np.ndarray | float]:
     """The converged state of every element over azimuth, as `hub_loads` solves it: for wind
     `wind` (3,) m/s in the shaft frame and rotor speed Ω about +x, arrays (n_azimuth, stations) of
     the angle of attack α (rad), inflow angle φ (rad) and relative speed W (m/s), with the blade
@@ -416,7 +434,7 @@ def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 
     if int(n_azimuth) != n_azimuth or not 4 <= n_azimuth <= 720:
         raise ModelError(f"element states: n_azimuth {n_azimuth!r} must be a whole number in [4, 720]")
     _check_inputs(blade, float(pitch), 1.0)
-    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options)
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
     ip = v.copy()
     ip[0] = 0.0
     vip = float(np.linalg.norm(ip))
@@ -429,16 +447,19 @@ def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 
     for ia, b in enumerate(beta):
         cb, sb = math.cos(b), math.sin(b)
         for i, r in enumerate(rs):
-            if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
+            fixed = _fixed(opts, i, rs.size)
+            if not fixed and ((opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12))):
                 continue
             vy = float(omega) * r + vip * sb
             a = ap = 0.0
-            if vy >= 0.0:
+            if fixed:
+                a = 1.0
+            elif vy >= 0.0:
                 lam = vy / vn
                 ph = _solve_phi(lam, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub)
                 if ph == ph:
                     _, a, ap, _ = _state(ph, lam, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub)
-            if skew_factor != 0.0 and chi0 > 0.0 and a != 0.0:
+            if not fixed and skew_factor != 0.0 and chi0 > 0.0 and a != 0.0:
                 chi = (0.6 * a + 1.0) * chi0
                 tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
                 a = a * (1.0 + skew_factor * tc * (r / tip) * cb)

@@ -3,7 +3,8 @@
 The wind at the hub, V (nacelle frame, vertical part included), against the shaft axis â
 (downwind, shaft tilt included) gives the skew χ₀ = angle(V, â), the in-plane direction
 ê₁ = (V − (V·â)â)/|…| and ê₂ = â × ê₁; λ = |Ω|R/|V| and χ₀ index the tables of
-furl_twin.model.rotor.skew_bem (bilinear), which return the whole hub load: thrust along â,
+furl_twin.model.rotor.skew_bem (bilinear; with UnsteadyAero's steady state also the tip Mach
+number |Ω|R/a, linear between the tables' slabs), which return the whole hub load: thrust along â,
 in-plane forces along ê₁, ê₂, the shaft torque and the in-plane moments about the apex. A wind
 from behind (V·â < 0) pushes the other way with the same coefficients, as in free_speed. Beyond
 the table's last λ the coefficients are held and scaled with the tip speed, as in free_speed.
@@ -20,7 +21,7 @@ from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.rotor import disk, fixed_tsr, free_speed
 from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW,
-                                    at2, cell2, fast_atan2)
+                                    at2m, cell2, fast_atan2)
 
 NAME = "skewed_bem"
 CODE = 1
@@ -33,6 +34,12 @@ FIELDS = (
        1.0, lo=0.0, hi=2.0),
     make("skew_inplane_force_gain", "rotor", "-", "rotor_aero 'skewed_bem': gain on the rotor's in-plane (side and vertical) hub force (1 = quasi-steady rigid-blade BEM; fitted as skew_yaw_gain_wake, to the hub's in-plane side force).",
        1.0, lo=0.0, hi=3.0),
+    make("skew_airfoil_loads", "rotor", "-", "rotor_aero 'skewed_bem': the lift and drag that load the elements, the induction always solved with the polars (as AeroDyn's BEMT): 'table' the polars; 'ua_steady' the steady state of AeroDyn's unsteady airfoil model (UA_Mod 3 with FLookup, the airfoil files' own UA constants, each station at the Mach number Ωr/speed_of_sound; furl_twin.model.rotor.unsteady_airfoil).",
+       "table", kind="choice", choices=("table", "ua_steady"), live=False, tables=True),
+    make("skew_end_nodes", "rotor", "-", "rotor_aero 'skewed_bem': blade stations where Prandtl's loss vanishes (the tip station with tip loss, the root with hub loss): 'loss' they carry what the loss leaves; 'aerodyn' as AeroDyn's BEMT (FixedInductions) their induction is held at a = 1, a′ = 0, so they carry the lift and drag of α = −θ at the rotational speed.",
+       "loss", kind="choice", choices=("loss", "aerodyn"), live=False, tables=True),
+    make("speed_of_sound", "rotor", "m/s", "rotor_aero 'skewed_bem': speed of sound for the airfoils' Mach number with skew_airfoil_loads 'ua_steady' (AeroDyn SpdSound).",
+       335.0, lo=100.0, hi=2000.0, live=False, tables=True),
     make("blade_flap", "rotor", "-", "rotor_aero 'skewed_bem': how the blades answer the rotor's 1P loads",
        "rigid", kind="choice", live=False),
 )
@@ -120,15 +127,25 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
         lam = tmax
         q = 0.5 * p[P.RHO] * math.pi * radius * radius * vt * vt * scale
     k, fu, fv = cell2(t0, dt, n, c0, dc, m, lam, chi)
-    cfx = at2(T, SKEW, n, k, fu, fv, SK_FX, SK_N)
-    cf1 = at2(T, SKEW, n, k, fu, fv, SK_F1, SK_N)
-    cf2 = at2(T, SKEW, n, k, fu, fv, SK_F2, SK_N)
-    cmx = at2(T, SKEW, n, k, fu, fv, SK_MX, SK_N)
-    cm1 = at2(T, SKEW, n, k, fu, fv, SK_M1, SK_N)
-    cm2 = at2(T, SKEW, n, k, fu, fv, SK_M2, SK_N)
-    a_ind = at2(T, SKEW, n, k, fu, fv, SK_A, SK_N)
-    cm1a = at2(T, SKEW, n, k, fu, fv, SK_M1_ASYM, SK_N)
-    cm2a = at2(T, SKEW, n, k, fu, fv, SK_M2_ASYM, SK_N)
+    k2, fm = k, 0.0
+    nm = int(p[P.SK_MACH_N])
+    if nm > 1:
+        # the tip-Mach slabs (skew_airfoil_loads 'ua_steady'), linear in |Ω|R/speed of sound, clamped
+        um = abs(om) * radius * p[P.SK_MACH_K] - p[P.SK_MACH_U0]
+        um = min(max(um, 0.0), nm - 1.0)
+        mi = min(int(um), nm - 2)
+        fm = um - mi
+        k += mi * n * m
+        k2 = k + n * m
+    cfx = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FX, SK_N)
+    cf1 = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_F1, SK_N)
+    cf2 = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_F2, SK_N)
+    cmx = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_MX, SK_N)
+    cm1 = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_M1, SK_N)
+    cm2 = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_M2, SK_N)
+    a_ind = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_A, SK_N)
+    cm1a = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_M1_ASYM, SK_N)
+    cm2a = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_M2_ASYM, SK_N)
     # a wind from behind mirrors the axial parts; the in-plane parts keep their frame
     thrust = sgn * q * cfx
     torque = sgn * q * radius * cmx
