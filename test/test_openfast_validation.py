@@ -3,7 +3,7 @@ OpenFAST as FAST v7 is (the issue's yardstick), and the two rotor yaw terms the 
 must equal what BEM and the shaft torque give independently.
 
 Bounds (see docs/validation.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
-cases; the twin (flapping blades) measures 0.9° (EDG01) and 3.2° (EDC01) through compare's replay
+cases; the twin (flapping blades) measures 1.1° (EDG01) and 3.2° (EDC01) through compare's replay
 and metrics, held to 1.15 × FAST v7's,
 and EDG01 to 1.5°. Furl: the tail stays within 0.4° of its down-stop in OpenFAST; the twin is held
 to FAST v7's furl RMSE (0.69° EDG01, 0.09° EDC01) and a 0.3° worst error, which EDC01 does not meet
