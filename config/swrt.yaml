@@ -43,11 +43,12 @@ furl_twin_sim:
     pitch_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat); PCMode = 0 (SWRT_YFree_VS_EDG01_ServoDyn.dat) keeps it fixed
     rotor_aero: skewed_bem  # BEM over azimuth in skewed inflow, as AeroDyn (SWRT_YFree_VS_EDG01_AeroDyn.dat, Skew_Mod = 1)
     skew_redistribution_factor: 1.472622  # Skew_Mod = 1, SkewRedistr_Mod = 1, SkewRedistrFactor default 15π/32 (SWRT_YFree_VS_EDG01_AeroDyn.dat)
-    skew_yaw_gain_wake: 0.6605  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
-    skew_yaw_gain_asymmetry: 0.8612  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
+    skew_yaw_gain_wake: 0.6604  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
+    skew_yaw_gain_asymmetry: 0.8613  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
     skew_inplane_force_gain: 1.3042  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
-    skew_airfoil_loads: ua_steady  # UA_Mod = 3, FLookup = True (SWRT_YFree_VS_EDG01_AeroDyn.dat): AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state
+    skew_airfoil_loads: ua_steady  # UA_Mod = 3, FLookup = True (SWRT_YFree_VS_EDG01_AeroDyn.dat): AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state ('ua_cycle' runs it through the revolution: docs/validation.md §2 (h))
     skew_end_nodes: aerodyn  # AeroDyn's BEMT holds the induction of its tip node (and hub node with HubLoss) at a = 1 (FixedInductions)
+    ua_time_step: 0.001  # [s] DT (SWRT_YFree_VS_EDG01.fst; AeroDyn's DTAero says default)
     speed_of_sound: 335.0  # [m/s] SpdSound (SWRT_YFree_VS_EDG01.fst; AeroDyn says default)
     blade_flap: spring_hinge  # FlapDOF1 = True (SWRT_YFree_VS_EDG01_ElastoDyn.dat): the first flap mode as a spring-hinged blade
     blade_flap_inertia: 33.69921  # [kg·m²] ∫m r² dr about the apex, BMassDen (SWRT_Blade.dat), BldNodes elements

@@ -15,7 +15,7 @@ _spec = importlib.util.spec_from_file_location("validate_furling", REPO / "scrip
 vf = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(vf)
 
-UNMET_ONSET = ("issue 8: on the way up the ramp furl passes 10 deg 0.62 m/s after OpenFAST's (target 0.5): "
+UNMET_ONSET = ("issue 8: on the way up the ramp furl passes 10 deg 0.61 m/s after OpenFAST's (target 0.5): "
                "the rotor's misaligning yaw moment is 6-7 % short of what OpenFAST's must be at 12-20 m/s")
 
 

@@ -52,7 +52,7 @@ def test_constant_inputs_settle_on_the_closed_form_steady_state(foils, mach):
     polars = [p] * 8 + [ptip] * 2
     uas = [ua] * 8 + [tip] * 2
     w = np.full(alpha.size, mach * 335.0)
-    cl, cd, _ = ua_dynamic.periodic_coefficients(np.tile(alpha, (12, 1)), np.tile(w, (12, 1)), np.full(alpha.size, 0.2),
+    cl, cd = ua_dynamic.periodic_coefficients(np.tile(alpha, (12, 1)), np.tile(w, (12, 1)), np.full(alpha.size, 0.2),
                                                  polars, uas, 40.0, 335.0, revolutions=10)
     for i, a in enumerate(alpha):
         q = polars[i]
@@ -68,7 +68,7 @@ def _lag(foils, chord):
     psi = 2.0 * math.pi * (np.arange(naz) + 0.5) / naz
     alpha = np.radians(2.0 + 2.0 * np.sin(psi))[:, None]
     w = np.full((naz, 1), 50.0)
-    cl, cd, _ = ua_dynamic.periodic_coefficients(alpha, w, [chord], [p], [ua], 20.0, 335.0, dt=2e-4)
+    cl, cd = ua_dynamic.periodic_coefficients(alpha, w, [chord], [p], [ua], 20.0, 335.0, dt=2e-4)
     cn = cl[:, 0] * np.cos(alpha[:, 0]) + cd[:, 0] * np.sin(alpha[:, 0])
     h = np.sum(cn * np.exp(-1j * psi))
     return -(np.angle(h) - np.angle(np.sum(np.sin(psi) * np.exp(-1j * psi))))

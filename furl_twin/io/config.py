@@ -40,9 +40,12 @@ TSR_GRID = np.linspace(0.0, 20.0, 401)
 SKEW_TSR_GRID = np.linspace(0.0, 20.0, 81)
 SKEW_GRID = np.radians(np.arange(0.0, 88.0, 3.0))
 SKEW_AZIMUTH_POINTS = 16
-# tip Mach numbers |Ω|R/speed_of_sound of the skewed-BEM tables with skew_airfoil_loads 'ua_steady'
-# (the kernel interpolates linearly between them, clamped; the polars alone need one)
-SKEW_TIP_MACH_GRID = np.linspace(0.0, 0.75, 6)
+# tip Mach numbers |Ω|R/speed_of_sound of the skewed-BEM tables with UnsteadyAero's loads (the
+# kernel interpolates linearly between them, clamped; the polars alone need one)
+SKEW_TIP_MACH_GRID = np.linspace(0.05, 0.75, 6)
+# UnsteadyAero through the revolution is run on every SKEW_CYCLE_STRIDE-th λ and skew of the grid and
+# its change to the steady state interpolated in between (smooth in both; 4× faster to build)
+SKEW_CYCLE_STRIDE = 2
 ALPHA_GRID = np.linspace(-math.pi, math.pi, 1441)
 
 
@@ -253,37 +256,54 @@ def _cached_rotor_tables(blade, pitch: float, rho: float, options):
 
 
 def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) -> dict[str, np.ndarray]:
-    """skew_bem.skewed_rotor_tables on SKEW_TSR_GRID × SKEW_GRID (× SKEW_TIP_MACH_GRID with the UA
-    steady state), through the disk cache: {"skew_tsr", "skew_chi", "skew_mach", "skew_coef"},
+    """skew_bem's tables on SKEW_TSR_GRID × SKEW_GRID (× SKEW_TIP_MACH_GRID with UnsteadyAero's
+    loads), through the disk cache: {"skew_tsr", "skew_chi", "skew_mach", "skew_coef"},
     skew_coef (9, skew, tsr) or (9, tip Mach, skew, tsr)."""
     from furl_twin.io import airfoil
+
+    loads = values["skew_airfoil_loads"]
+    ua = None
+    if loads != "table":
+        try:
+            ua = airfoil.blade_ua_parameters(blade, Path(values["blade_file"]).parent)
+        except FurlTwinError as e:
+            raise ConfigError(f"rotor.skew_airfoil_loads: {loads!r} needs the airfoils' UA constants: {e}") from None
+    mach = SKEW_TIP_MACH_GRID if ua is not None else np.zeros(1)
+    extra = (float(values["speed_of_sound"]), float(values["ua_time_step"]), SKEW_CYCLE_STRIDE) if loads == "ua_cycle" else ()
+    key = (blade, np.asarray(SKEW_TSR_GRID), np.asarray(SKEW_GRID), float(pitch), options,
+           float(values["skew_redistribution_factor"]), SKEW_AZIMUTH_POINTS, values["skew_end_nodes"], loads, ua,
+           np.asarray(mach), extra)
+    return _disk_cached("skew_tables", key, lambda: _skew_tables(values, blade, pitch, options, ua, mach))
+
+
+def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarray]:
     from furl_twin.model.rotor import skew_bem, unsteady_airfoil
 
     factor, fixed = float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn"
-    ua = None
-    if values["skew_airfoil_loads"] == "ua_steady":
-        folder = Path(values["blade_file"]).parent
-        try:
-            ua = airfoil.blade_ua_parameters(blade, folder)
-        except FurlTwinError as e:
-            raise ConfigError(f"rotor.skew_airfoil_loads: 'ua_steady' needs the airfoils' UA constants: {e}") from None
-    mach = SKEW_TIP_MACH_GRID if ua is not None else np.zeros(1)
-    key = (blade, np.asarray(SKEW_TSR_GRID), np.asarray(SKEW_GRID), float(pitch), options, factor,
-           SKEW_AZIMUTH_POINTS, fixed, ua, np.asarray(mach))
+    slabs = []
+    for m in mach:
+        coef = None if ua is None else unsteady_airfoil.station_coefficients(
+            blade.polars, ua, blade.r, blade.tip_radius, float(m), skew_bem.POLAR_GRID)
+        st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=factor,
+                                          n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=coef, fixed_end_nodes=fixed)
+        slab = np.concatenate([st.coef, st.asym])
+        if values["skew_airfoil_loads"] == "ua_cycle":
+            k = SKEW_CYCLE_STRIDE
+            sub_t, sub_c = SKEW_TSR_GRID[::k], SKEW_GRID[::k]
+            cy = skew_bem.cycle_rotor_tables(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
+                                             float(values["ua_time_step"]), pitch, options, factor,
+                                             SKEW_AZIMUTH_POINTS, fixed)
+            delta = np.concatenate([cy.coef, cy.asym]) - slab[:, ::k, ::k]
+            slab = slab + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
+        slabs.append(slab)
+    coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
+    return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 
-    def solve():
-        slabs = []
-        for m in mach:
-            loads = None if ua is None else unsteady_airfoil.station_coefficients(
-                blade.polars, ua, blade.r, blade.tip_radius, float(m), skew_bem.POLAR_GRID)
-            st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=factor,
-                                              n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=loads,
-                                              fixed_end_nodes=fixed)
-            slabs.append(np.concatenate([st.coef, st.asym]))
-        coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
-        return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 
-    return _disk_cached("skew_tables", key, solve)
+def _regrid(values: np.ndarray, y, x, y_new, x_new) -> np.ndarray:
+    """Bilinear interpolation of values (..., y, x) onto y_new × x_new (held beyond the ends)."""
+    rows = np.apply_along_axis(lambda v: np.interp(x_new, x, v), -1, values)
+    return np.apply_along_axis(lambda v: np.interp(y_new, y, v), -2, rows)
 
 
 def rotor_inputs(values: dict[str, Any]):

@@ -591,11 +591,16 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
         flookup = ad.flag("FLookup") if ad.has("FLookup") else True
         v["skew_airfoil_loads"] = "ua_steady" if ua_mod == 3 and flookup else "table"
         c["skew_airfoil_loads"] = (f"{ua_key} = {ua_mod}, FLookup = {flookup} ({adn}): " + (
-            "AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state"
+            "AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state ('ua_cycle' "
+            "runs it through the revolution: docs/validation.md §2 (h))"
             if ua_mod == 3 and flookup else "the polars" if ua_mod == 0 else "that model is not modelled: the polars"))
         if ua_mod not in (0, 3) or (ua_mod == 3 and not flookup):
             notes.append(f"{ua_key} = {ua_mod} with FLookup = {flookup}: only UA_Mod 3 with FLookup has a steady state "
                          "in the twin; the elements take the polars")
+        dt_fst = fst.num("DT")
+        dt_aero, dt_given = d.ad.num_or_default("DTAero", dt_fst) if d.ad.has("DTAero") else (dt_fst, False)
+        v["ua_time_step"] = _fmt(dt_aero)
+        c["ua_time_step"] = f"DTAero ({adn})" if dt_given else f"DT ({fst.path.name}; AeroDyn's DTAero says default)"
         v["skew_end_nodes"] = "aerodyn"
         c["skew_end_nodes"] = ("AeroDyn's BEMT holds the induction of its tip node (and hub node with HubLoss) at a = 1 "
                                "(FixedInductions)")

@@ -308,6 +308,116 @@ def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
     return out
 
 
+@njit(cache=True)
+def _inflow(vx, vy, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, fixed):
+    """(u_x, u_y, u_x⁰, u_y⁰, F·a) of one element as `_element` solves it: its inflow with and
+    without the skewed-wake redistribution; zero where it carries no load."""
+    if fixed:
+        return 0.0, vy, 0.0, vy, 0.0
+    if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    a = 0.0
+    ap = 0.0
+    fl = 0.0
+    if vy >= 0.0:
+        lam = vy / vx
+        phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+        if phi == phi:
+            _, a, ap, fl = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    ux0, uy0 = vx * (1.0 - a), vy * (1.0 + ap)
+    if skew_k == 0.0 or chi0 <= 0.0 or a == 0.0:
+        return ux0, uy0, ux0, uy0, fl * a
+    chi = (0.6 * a + 1.0) * chi0
+    tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
+    a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
+    return vx * (1.0 - a), vy * (1.0 + ap), ux0, uy0, fl * a
+
+
+@njit(cache=True, parallel=True)
+def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz):
+    """(α, φ, W) with and without the redistribution, and F·a, each (skew·tsr, n_azimuth, stations),
+    over the tables' grid at |V| = 1 (index j·n_tsr + i for skew j, tip-speed ratio i)."""
+    ns = rs.shape[0]
+    npt = chi.shape[0] * tsr.shape[0]
+    out = np.zeros((7, npt, naz, ns))
+    for k in prange(npt):
+        lam = tsr[k % tsr.shape[0]]
+        chi0 = chi[k // tsr.shape[0]]
+        vn, vip = math.cos(chi0), math.sin(chi0)
+        for ia in range(naz):
+            beta = 2.0 * math.pi * (ia + 0.5) / naz
+            cb, sb = math.cos(beta), math.sin(beta)
+            for i in range(ns):
+                vy = lam * rs[i] / tip + vip * sb
+                ux, uy, ux0, uy0, fa = _inflow(vn, vy, rs[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip,
+                                               hub, skew_k, chi0, cb, _fixed(opts, i, ns))
+                ph, ph0 = math.atan2(ux, uy), math.atan2(ux0, uy0)
+                out[0, k, ia, i] = (ph - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+                out[1, k, ia, i] = ph
+                out[2, k, ia, i] = math.sqrt(ux * ux + uy * uy)
+                out[3, k, ia, i] = (ph0 - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+                out[4, k, ia, i] = ph0
+                out[5, k, ia, i] = math.sqrt(ux0 * ux0 + uy0 * uy0)
+                out[6, k, ia, i] = fa
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _grid_coefficients(phi, w, cl, cd, phi0, w0, cl0, cd0, fa, rs, chords, nb, tip, nchi, ntsr):
+    """The N_ALL coefficients (as `_table`) of the grid's elements loaded with c_l, c_d (and their
+    no-redistribution counterparts cl0, cd0 for M1_ASYM, M2_ASYM), each (points, n_azimuth, stations)."""
+    npt, naz, ns = phi.shape
+    out = np.empty((N_ALL, nchi, ntsr))
+    qa = math.pi * tip * tip
+    scale = nb / naz / qa
+    for k in prange(npt):
+        acc = np.zeros(N_ALL)
+        for ia in range(naz):
+            beta = 2.0 * math.pi * (ia + 0.5) / naz
+            cb, sb = math.cos(beta), math.sin(beta)
+            fxi = fti = mti = mni = mn0 = ai = 0.0
+            for i in range(ns - 1):
+                h = 0.5 * (rs[i + 1] - rs[i])
+                fx = np.empty(2)
+                ft = np.empty(2)
+                f0 = np.empty(2)
+                for e in range(2):
+                    j = i + e
+                    q = w[k, ia, j] * w[k, ia, j] * chords[j]
+                    s, c = math.sin(phi[k, ia, j]), math.cos(phi[k, ia, j])
+                    fx[e] = q * (cl[k, ia, j] * c + cd[k, ia, j] * s)
+                    ft[e] = q * (cl[k, ia, j] * s - cd[k, ia, j] * c)
+                    q0 = w0[k, ia, j] * w0[k, ia, j] * chords[j]
+                    s0, c0 = math.sin(phi0[k, ia, j]), math.cos(phi0[k, ia, j])
+                    f0[e] = q0 * (cl0[k, ia, j] * c0 + cd0[k, ia, j] * s0)
+                fxi += h * (fx[0] + fx[1])
+                fti += h * (ft[0] + ft[1])
+                mti += h * (ft[0] * rs[i] + ft[1] * rs[i + 1])
+                mni += h * (fx[0] * rs[i] + fx[1] * rs[i + 1])
+                mn0 += h * (f0[0] * rs[i] + f0[1] * rs[i + 1])
+                ai += h * (fa[k, ia, i] * rs[i] + fa[k, ia, i + 1] * rs[i + 1])
+            acc[FX] += fxi
+            acc[F1] += -fti * sb
+            acc[F2] += fti * cb
+            acc[MX] += mti
+            acc[M1] += mni * sb
+            acc[M2] += -mni * cb
+            acc[AMEAN] += ai
+            acc[M1_ASYM] += mn0 * sb
+            acc[M2_ASYM] += -mn0 * cb
+        j, i = k // ntsr, k % ntsr
+        out[FX, j, i] = acc[FX] * scale
+        out[F1, j, i] = acc[F1] * scale
+        out[F2, j, i] = acc[F2] * scale
+        out[MX, j, i] = acc[MX] * scale / tip
+        out[M1, j, i] = acc[M1] * scale / tip
+        out[M2, j, i] = acc[M2] * scale / tip
+        out[AMEAN, j, i] = acc[AMEAN] / naz * 2.0 / (rs[ns - 1] ** 2 - rs[0] ** 2)
+        out[M1_ASYM, j, i] = acc[M1_ASYM] * scale / tip
+        out[M2_ASYM, j, i] = acc[M2_ASYM] * scale / tip
+    return out
+
+
 POLAR_GRID = np.linspace(-math.pi, math.pi, 2881)  # 0.125° steps: O(1) lookups in the element solve
 
 
@@ -381,6 +491,53 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
     coef = _table(tsr, chi, *packed, float(skew_factor), int(n_azimuth), cl_l, cd_l)
     if not np.all(np.isfinite(coef)):
         raise ModelError("skewed rotor tables: BEM gave non-finite loads (check the blade and polars)")
+    return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
+                      np.ascontiguousarray(coef[N_COEF:]))
+
+
+def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed_of_sound: float,
+                       dt: float, pitch: float = 0.0, options: BemOptions | None = None,
+                       skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24, fixed_end_nodes: bool = False,
+                       revolutions: int = 2, max_steps_per_sample: int = 100) -> SkewTables:
+    """SkewTables (as `skewed_rotor_tables`) whose elements are loaded by UnsteadyAero run through
+    the revolution (`unsteady_airfoil.cycle`, one UaParameters per station) at tip Mach number
+    |Ω|R/speed_of_sound = tip_mach > 0, at AeroDyn's time step dt (s; at most max_steps_per_sample
+    steps between azimuth samples, which matters below ≈ 0.1 tip Mach only); the induction solved
+    with the polars, as AeroDyn."""
+    from furl_twin.model.rotor import unsteady_airfoil as uam
+
+    options = BemOptions() if options is None else options
+    _check_inputs(blade, float(pitch), 1.0)
+    tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
+    chi = _check_grid(skew_grid, "skew", 0.0, 0.5 * math.pi - 1e-3)
+    if not (math.isfinite(tip_mach) and 0.0 < tip_mach < 1.0) or not (speed_of_sound > 0.0) or not (dt > 0.0):
+        raise ModelError(f"cycle rotor tables: tip Mach {tip_mach!r} must be in (0, 1), speed of sound and dt > 0")
+    if len(ua) != blade.r.size:
+        raise ModelError(f"cycle rotor tables: {len(ua)} UA constant sets for {blade.r.size} stations")
+    packed = _packed(blade, float(pitch), options, fixed_end_nodes)
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = packed
+    st = _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
+                      int(n_azimuth))
+    omega = tip_mach * speed_of_sound / tip
+    period = 2.0 * math.pi / omega
+    per_sample = min(max(1, int(math.ceil(period / (n_azimuth * dt)))), int(max_steps_per_sample))
+    lam = np.tile(tsr, chi.size)
+    scale = np.where(lam > 0.0, omega * tip / np.where(lam > 0.0, lam, 1.0), 0.0)
+    cn_t, cc_t = uam.force_tables(blade.polars, ua, POLAR_GRID)
+    consts = uam.constants(ua)
+    rows = np.arange(rs.size)
+    g0, dg = float(POLAR_GRID[0]), float(POLAR_GRID[1] - POLAR_GRID[0])
+    loads = []
+    for a_i, w_i in ((0, 2), (3, 5)):
+        l_out = np.empty(st[a_i].shape)
+        d_out = np.empty(st[a_i].shape)
+        uam.cycle(st[a_i], st[w_i], scale, rows, chords, cn_t, cc_t, consts, period / (n_azimuth * per_sample),
+                  float(speed_of_sound), per_sample, int(revolutions), g0, dg, POLAR_GRID.size, l_out, d_out)
+        loads.append((l_out, d_out))
+    coef = _grid_coefficients(st[1], st[2], loads[0][0], loads[0][1], st[4], st[5], loads[1][0], loads[1][1], st[6],
+                              rs, chords, nb, tip, chi.size, tsr.size)
+    if not np.all(np.isfinite(coef)):
+        raise ModelError("cycle rotor tables: non-finite loads (check the blade, polars and UA constants)")
     return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
                       np.ascontiguousarray(coef[N_COEF:]))
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from numba import njit, prange
 
 from furl_twin.errors import ModelError
 
@@ -110,3 +111,241 @@ def station_coefficients(polars, ua: Sequence[UaParameters], r, tip_radius: floa
         mach = min(tip_mach * r[i] / tip_radius, 0.99)
         cl[i], cd[i] = steady_coefficients(grid, np.interp(grid, p.alpha, p.cl), np.interp(grid, p.alpha, p.cd), u, mach)
     return cl, cd
+
+
+# ---- UnsteadyAero in time (its discrete Kelvin chain) -------------------------------------------
+# A skewed rotor's elements cycle once per revolution, and UnsteadyAero's states lag them: the
+# shed-wake terms X₁, X₂, the filter on α, the pressure lag D_p, the separation lags D_f, D_fc,
+# the vortex force. `cycle` runs the chain of `UA_Mod = 3` (UnsteadyAero.f90: ComputeKelvinChain,
+# UA_UpdateDiscOtherState's non-Gonzalez σ₁/σ₃/τ_V logic, UA_CalcOutput; no pitching moment, no
+# cut-out above UACutout) through each node's periodic α, W at AeroDyn's time step until periodic.
+# At constant inputs its fixed point is `steady_coefficients`.
+(C_ALPHA0, C_CNA, C_CD0, C_TF0, C_TV0, C_TP, C_TVL, C_B1, C_B2, C_A1, C_A2, C_STSH, C_FILT, C_CN1,
+ C_CN2) = range(15)
+U_MIN = 0.01  # m/s: UnsteadyAero's floor on the relative speed
+MACH_LIMIT = 0.9  # the chain is not run above it (AeroDyn stops at Mach 1)
+
+
+def constants(ua: Sequence[UaParameters]) -> np.ndarray:
+    """The chain's constants, one row per UaParameters (C_* columns)."""
+    return np.array([[u.alpha0, u.c_nalpha, u.cd0, u.t_f0, u.t_v0, u.t_p, u.t_vl, u.b1, u.b2, u.a1, u.a2,
+                      u.st_sh, u.filt_cutoff, u.cn1, u.cn2] for u in ua], dtype=float).reshape(len(ua), 15)
+
+
+def force_tables(polars, ua: Sequence[UaParameters], grid) -> tuple[np.ndarray, np.ndarray]:
+    """Normal and chord force of each polar with its C_d0 removed (UnsteadyAero's lookups), on the
+    uniform α grid (rad): (C_n, C_c), each (len(polars), grid.size)."""
+    grid = np.asarray(grid, dtype=float)
+    cn = np.empty((len(polars), grid.size))
+    cc = np.empty((len(polars), grid.size))
+    for i, (p, u) in enumerate(zip(polars, ua)):
+        cl = np.interp(grid, p.alpha, p.cl)
+        cd = np.interp(grid, p.alpha, p.cd) - u.cd0
+        cn[i] = cl * np.cos(grid) + cd * np.sin(grid)
+        cc[i] = cl * np.sin(grid) - cd * np.cos(grid)
+    return cn, cc
+
+
+@njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _look(tab, row, a, g0, dg, ng):
+    x = (_wrap(a) - g0) / dg
+    i = int(math.floor(x))
+    if i < 0:
+        i = 0
+    elif i > ng - 2:
+        i = ng - 2
+    t = x - i
+    return tab[row, i] * (1.0 - t) + tab[row, i + 1] * t
+
+
+@njit(cache=True)
+def _f_st(cn_t, row, a, alpha0, cnc, g0, dg, ng):
+    """(f, C_n,fs) of the table at α: Get_f_from_Lookup (Minnema/Pierce)."""
+    ae = _wrap(a - alpha0)
+    cn = _look(cn_t, row, a, g0, dg, ng)
+    den = cnc * ae
+    root = cn / den if abs(den) > 1e-12 and cn != 0.0 else 0.0
+    if root < 0.0:
+        root = 0.0
+    f = (2.0 * math.sqrt(root) - 1.0) ** 2
+    if f > 1.0:
+        f = 1.0
+    fs = (cn - cnc * ae * f) / (1.0 - f) if f < 1.0 else 0.0
+    return f, fs
+
+
+@njit(cache=True)
+def _f_c(cc_t, row, a, alpha0, cnc, g0, dg, ng):
+    """Chord-force separation point with Gonzalez's offset: Get_f_c_from_Lookup."""
+    a = _wrap(a)
+    ae = _wrap(a - alpha0)
+    if abs(a) <= 1e-12 or abs(ae) <= 1e-12:
+        return FC_LIMIT
+    den = cnc * ae * math.tan(a)
+    if den == 0.0:
+        return FC_LIMIT
+    fc = (_look(cc_t, row, a, g0, dg, ng) / den + GONZALEZ_FACTOR) ** 2
+    return fc if fc < FC_LIMIT else FC_LIMIT
+
+
+@njit(cache=True)
+def _exp_eqn(dt, tau, y_prev, x, x_prev):
+    e = -dt / tau
+    return y_prev * math.exp(e) + (x - x_prev) * math.exp(0.5 * e)
+
+
+@njit(cache=True)
+def _chain(alpha, w, c, cn_t, cc_t, row, k, h, a_s, per_sample, revolutions, g0, dg, ng, out_cl, out_cd):
+    """One node: α, W (n_azimuth,) over a revolution, linear between samples; `revolutions`
+    revolutions at step h (per_sample steps between samples) from the steady state; the last one's
+    (c_l, c_d) at the samples into out_cl, out_cd."""
+    naz = alpha.shape[0]
+    steps = naz * per_sample
+    alpha0, cna, cd0 = k[C_ALPHA0], k[C_CNA], k[C_CD0]
+    ab = k[C_A1] * k[C_B1] + k[C_A2] * k[C_B2]
+    a_in = alpha[0]
+    u = max(w[0], U_MIN)
+    m = u / a_s
+    cnc = cna / math.sqrt(1.0 - m * m)
+    f0, _ = _f_st(cn_t, row, a_in, alpha0, cnc, g0, dg, ng)
+    s_af, s_kaf, s_kqf, s_qf, s_q = a_in, 0.0, 0.0, 0.0, 0.0
+    s_x1, s_x2, s_kpa, s_kpq, s_dp = 0.0, 0.0, 0.0, 0.0, 0.0
+    s_cnpot = cnc * _wrap(a_in - alpha0)
+    s_f2, s_df, s_dfc, s_fp = f0, 0.0, 0.0, f0
+    s_fpc = _f_c(cc_t, row, a_in, alpha0, cnc, g0, dg, ng)
+    s_cnv, s_cv, s_tau, s_sig1, s_sig3 = 0.0, 0.0, 0.0, 1.0, 1.0
+    total = steps * revolutions
+    for kk in range(1, total + 1):
+        pos = (kk % steps) / per_sample
+        j0 = int(pos) % naz
+        t = pos - int(pos)
+        j1 = (j0 + 1) % naz
+        a_in = alpha[j0] + t * _wrap(alpha[j1] - alpha[j0])
+        u = w[j0] + t * (w[j1] - w[j0])
+        if u < U_MIN:
+            u = U_MIN
+        m = u / a_s
+        bm2 = 1.0 - m * m
+        bm = math.sqrt(bm2)
+        cnc = cna / bm
+        ds = 2.0 * u * h / c
+        lp = math.exp(-2.0 * math.pi * h * max(1.0, u) * k[C_FILT] / math.pi / c)
+        a_f = lp * s_af + (1.0 - lp) * a_in
+        dalpha0 = a_f - alpha0
+        q = (a_f - s_af) / h * c / u
+        q_f = lp * s_qf + (1.0 - lp) * q
+        ka_f = q_f * u / c
+        kq_f = lp * s_kqf + (1.0 - lp) * (q - s_q) / h
+        k_alpha = 1.0 / ((1.0 - m) + 0.5 * cna * m * m * bm * ab)
+        k_q = 1.0 / ((1.0 - m) + cna * m * m * bm * ab)
+        t_i = c / a_s
+        t_alpha, t_q = 0.75 * t_i * k_alpha, 0.75 * t_i * k_q
+        t_f = k[C_TF0] / s_sig1
+        kpa = _exp_eqn(h, t_alpha, s_kpa, ka_f, s_kaf)
+        kpq = _exp_eqn(h, t_q, s_kpq, kq_f, s_kqf)
+        cn_nc = 4.0 * t_alpha * (ka_f - kpa) / m - t_q * (kq_f - kpq) / m
+        d_af = a_f - s_af
+        x1 = _exp_eqn(ds * bm2 * k[C_B1], 1.0, s_x1, k[C_A1] * d_af, 0.0)
+        x2 = _exp_eqn(ds * bm2 * k[C_B2], 1.0, s_x2, k[C_A2] * d_af, 0.0)
+        alpha_e = _wrap(a_f - alpha0) - x1 - x2
+        cn_circ = cnc * alpha_e
+        cc_pot = cn_circ * math.tan(alpha_e + alpha0)
+        cn_pot = cn_circ + cn_nc
+        dp = _exp_eqn(ds, k[C_TP], s_dp, cn_pot, s_cnpot)
+        cn_prime = cn_pot - dp
+        alpha_f = cn_prime / cnc + alpha0
+        fp, _ = _f_st(cn_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
+        df = _exp_eqn(ds, t_f, s_df, fp, s_fp)
+        f2 = min(max(fp - df, 0.0), 1.0)
+        fpc = _f_c(cc_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
+        dfc = _exp_eqn(ds, k[C_TF0], s_dfc, fpc, s_fpc)
+        f2c = max(fpc - dfc, 0.0)
+        _, cn_fs = _f_st(cn_t, row, alpha_e + alpha0, alpha0, cnc, g0, dg, ng)
+        cn_full = cn_nc + cnc * alpha_e * f2 + cn_fs * (1.0 - f2)
+        c_v = cn_circ * (1.0 - (0.5 + 0.5 * math.sqrt(f2)) ** 2)
+        t_v = k[C_TV0] / s_sig3
+        if s_tau > k[C_TVL] and ka_f * dalpha0 > 0.0:
+            cnv = s_cnv * math.exp(-ds / t_v)
+        else:
+            cnv = _exp_eqn(ds, t_v, s_cnv, c_v, s_cv)
+        cnv = max(cnv, 0.0)
+        tau = s_tau
+        cn = cn_full + (cnv if tau > 0.0 else 0.0)
+        cc = cc_pot * (math.sqrt(f2c) - GONZALEZ_FACTOR) + cnv * alpha_e * (1.0 - tau / k[C_TVL])
+        # the other states for the next step (UA_UpdateDiscOtherState, non-Gonzalez branch)
+        lesf = cn_prime > k[C_CN1] or cn_prime < k[C_CN2]
+        tesf = f2 < s_f2
+        vrtx = tau <= k[C_TVL] and tau > 0.0
+        kaf = ka_f * dalpha0
+        if tesf:
+            if kaf < 0.0:
+                sig1 = 2.0
+            elif not lesf:
+                sig1 = 1.0
+            elif s_f2 <= 0.7:
+                sig1 = 2.0
+            else:
+                sig1 = 1.75
+        else:
+            sig1 = 0.5 if not lesf else 1.0
+            if vrtx:
+                sig1 = 0.25
+            if kaf > 0.0:
+                sig1 = 0.75
+        sig3 = 1.0
+        if k[C_TVL] <= tau <= 2.0 * k[C_TVL]:
+            sig3 = 3.0 if tesf else 4.0
+        elif vrtx:
+            sig3 = 2.0 if kaf < 0.0 else 1.0
+        elif kaf < 0.0:
+            sig3 = 4.0
+        if not tesf and kq_f * dalpha0 < 0.0:
+            sig3 = 1.0
+        t_sh = 2.0 * (1.0 - f2) / k[C_STSH]
+        if tau > 0.0 or lesf:
+            tau = tau + ds
+        if tau >= k[C_TVL] + t_sh and tesf:
+            tau = 0.0
+        s_af, s_kaf, s_kqf, s_qf, s_q = a_f, ka_f, kq_f, q_f, q
+        s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot = x1, x2, kpa, kpq, dp, cn_pot
+        s_f2, s_df, s_dfc, s_fp, s_fpc = f2, df, dfc, fp, fpc
+        s_cnv, s_cv, s_tau, s_sig1, s_sig3 = cnv, c_v, tau, sig1, sig3
+        if kk > total - steps and (kk - (total - steps)) % per_sample == 0:
+            j = ((kk - (total - steps)) // per_sample) % naz
+            sa, ca = math.sin(a_in), math.cos(a_in)
+            out_cl[j] = cn * ca + cc * sa
+            out_cd[j] = cn * sa - cc * ca + cd0
+
+
+@njit(cache=True, parallel=True)
+def cycle(alpha, w, scale, rows, chords, cn_t, cc_t, consts, h, a_s, per_sample, revolutions, g0, dg, ng,
+          out_cl, out_cd):
+    """UnsteadyAero's periodic (c_l, c_d) for α, W (points, n_azimuth, nodes): W·scale[point] in
+    m/s, node i on table row rows[i] (cn_t, cc_t, consts) with chord chords[i]; step h s,
+    per_sample steps between samples. A node whose W vanishes, or passes MACH_LIMIT (a wind
+    beyond 100 m/s on a table's edge), keeps its table's coefficients."""
+    npt, naz, ns = alpha.shape
+    for idx in prange(npt * ns):
+        p = idx // ns
+        i = idx % ns
+        r = rows[i]
+        live = scale[p] > 0.0
+        for j in range(naz):
+            if w[p, j, i] <= 0.0 or w[p, j, i] * scale[p] >= MACH_LIMIT * a_s:
+                live = False
+        if live:
+            _chain(alpha[p, :, i], w[p, :, i] * scale[p], chords[i], cn_t, cc_t, r, consts[r], h, a_s, per_sample,
+                   revolutions, g0, dg, ng, out_cl[p, :, i], out_cd[p, :, i])
+        else:
+            for j in range(naz):
+                a = alpha[p, j, i]
+                cn = _look(cn_t, r, a, g0, dg, ng)
+                cc = _look(cc_t, r, a, g0, dg, ng)
+                sa, ca = math.sin(a), math.cos(a)
+                out_cl[p, j, i] = cn * ca + cc * sa
+                out_cd[p, j, i] = cn * sa - cc * ca + consts[r, C_CD0]
