@@ -12,7 +12,7 @@ from furl_twin.io.config import load_config, rotor_inputs
 from furl_twin.model import geometry
 from furl_twin.model.rotor import bem, skew_bem
 from furl_twin.sim.twin import Twin
-from paths import SWRT
+from paths import REPO, SWRT
 
 RPM = 30.0 / math.pi
 
@@ -24,6 +24,13 @@ def swrt(swrt_spec):
     v = spec.values
     blade, opt, _ = rotor_inputs(v)
     return spec, blade, opt, math.radians(v["pitch_deg"])
+
+
+@pytest.fixture(scope="module")
+def polar_spec():
+    """config/swrt.yaml with its elements loaded by the polars alone (one tip-Mach slab, no held tip
+    node): the table machinery against the direct integration of the same polars."""
+    return load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss")
 
 
 def test_zero_skew_is_the_aligned_rotor(swrt):
@@ -50,8 +57,9 @@ def test_skew_lowers_thrust_and_shifts_it_upwind(swrt):
     assert with_k > no_k + 0.005
 
 
-def test_tables_match_direct_integration_between_grid_points(swrt):
-    spec, blade, opt, pitch = swrt
+def test_tables_match_direct_integration_between_grid_points(swrt, polar_spec):
+    _, blade, opt, pitch = swrt
+    spec = polar_spec
     tsr, chi = spec.skew_tsr, spec.skew_chi
     st = skew_bem.SkewTables(tsr, chi, spec.skew_coef[:skew_bem.N_COEF], pitch, spec.values["skew_redistribution_factor"], 16)
     for lam, skew_deg in ((5.6, 19.5), (7.3, 28.5), (8.1, 37.0)):
@@ -97,9 +105,10 @@ def test_thrust_and_torque_against_openfast_hub_loads(swrt):
     assert h["moment"][0] == pytest.approx(np.mean(c["RtAeroMxh"][:n]), rel=0.05)
 
 
-def test_kernel_uses_the_tables(swrt):
+def test_kernel_uses_the_tables(swrt, polar_spec):
     """The twin's thrust and torque at a yawed, tilted state are the tables' at that λ and skew."""
-    spec, blade, opt, pitch = swrt
+    _, blade, opt, pitch = swrt
+    spec = polar_spec
     tw = Twin(spec)
     yaw, rpm, v = math.radians(-20.0), 300.0, 14.0
     x = np.array([[yaw, math.radians(3.0), 0.0, 0.0, rpm / RPM, 0.0]])
@@ -143,7 +152,8 @@ def test_import_chooses_skewed_bem_from_the_deck(tmp_path):
     spec = load_config(out)
     assert spec.values["rotor_aero"] == "skewed_bem"
     assert spec.values["skew_redistribution_factor"] == pytest.approx(15 * math.pi / 32, rel=1e-6)
-    assert spec.skew_coef.shape == (skew_bem.N_COEF + 2, spec.skew_chi.size, spec.skew_tsr.size)
+    assert spec.values["skew_airfoil_loads"] == "ua_steady" and spec.values["skew_end_nodes"] == "aerodyn"
+    assert spec.skew_coef.shape == (skew_bem.N_COEF + 2, spec.skew_mach.size, spec.skew_chi.size, spec.skew_tsr.size)
 
 
 def test_hub_moment_fit_on_openfast_loads(swrt):

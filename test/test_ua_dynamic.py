@@ -121,3 +121,67 @@ def test_bad_inputs_are_refused(foils):
         ua_dynamic.periodic_coefficients(a, np.zeros((7, 1)), [0.2], [p], [ua], 10.0, 335.0)
     with pytest.raises(ModelError, match="nodes need"):
         ua_dynamic.periodic_coefficients(a, a + 50.0, [0.2, 0.3], [p], [ua], 10.0, 335.0)
+
+
+def test_cycle_tables_are_the_direct_cycle_at_their_grid_points(swrt):
+    """skew_bem.cycle_rotor_tables (the grid's inflow scaled to its tip Mach number, the chain in
+    parallel) gives at a grid point the hub loads of ua_dynamic.rotor_loads at the same state."""
+    from furl_twin.model.rotor import skew_bem
+
+    v, blade, opt, pitch, ua, _ = swrt
+    k = v["skew_redistribution_factor"]
+    lam, chi, tip_mach = 6.5, math.radians(24.0), 0.33
+    t = skew_bem.cycle_rotor_tables(blade, [lam, lam + 0.5], [chi, chi + 0.05], ua, tip_mach, 335.0, 1e-3, pitch, opt, k,
+                                    16, True)
+    om = tip_mach * 335.0 / blade.tip_radius
+    speed = om * blade.tip_radius / lam
+    wind = speed * np.array([math.cos(chi), math.sin(chi), 0.0])
+    d = ua_dynamic.rotor_loads(blade, wind, om, ua, 335.0, pitch, 1.0, opt, k, 16, dt=1e-3, revolutions=2,
+                               fixed_end_nodes=True)
+    q = 0.5 * math.pi * blade.tip_radius ** 2 * speed ** 2
+    c = t.coef[:, 0, 0]
+    np.testing.assert_allclose(q * c[[skew_bem.FX, skew_bem.F1, skew_bem.F2]], d["force"], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(q * blade.tip_radius * c[[skew_bem.MX, skew_bem.M1, skew_bem.M2]], d["moment"],
+                               rtol=1e-6, atol=1e-6)
+
+
+def test_the_cycle_turns_the_in_plane_moments_and_leaves_the_torque(swrt):
+    """OpenFAST's 16 m/s state: through the revolution the rigid rotor's in-plane hub moment is
+    25-45 % smaller than at UnsteadyAero's steady state; torque and thrust move by under 2 %."""
+    v, blade, opt, pitch, ua, frame = swrt
+    th = math.radians(-18.92)
+    wind = frame @ np.array([16.0 * math.cos(th), -16.0 * math.sin(th), 0.0])
+    om = 361.7 / RPM
+    args = (blade, wind, om)
+    st = ua_steady.rotor_loads(*args, pitch, v["rho"], opt, v["skew_redistribution_factor"], 36, ua=ua,
+                               speed_of_sound=335.0, fixed_end_nodes=True)
+    dy = ua_dynamic.rotor_loads(*args, ua, 335.0, pitch, v["rho"], opt, v["skew_redistribution_factor"], 36,
+                                fixed_end_nodes=True)
+    ratio = np.linalg.norm(dy["moment"][1:]) / np.linalg.norm(st["moment"][1:])
+    assert 0.55 < ratio < 0.8
+    assert dy["torque"] == pytest.approx(st["torque"], rel=0.02)
+    assert dy["thrust"] == pytest.approx(st["thrust"], rel=0.02)
+
+
+def test_a_ua_cycle_config_builds_its_tables_from_the_stride_grid(monkeypatch, tmp_path):
+    """skew_airfoil_loads 'ua_cycle' (on small grids here): every other grid point is the cycle's
+    own table, the points between carry the steady tables plus the interpolated change."""
+    from furl_twin.io import config as cfg
+    from furl_twin.model.rotor import skew_bem
+
+    monkeypatch.setattr(cfg, "SKEW_TSR_GRID", np.linspace(4.0, 8.0, 5))
+    monkeypatch.setattr(cfg, "SKEW_GRID", np.radians(np.arange(10.0, 40.0, 6.0)))
+    monkeypatch.setattr(cfg, "SKEW_TIP_MACH_GRID", np.array([0.2, 0.4]))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    spec = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_cycle")
+    steady = cfg.load_config(REPO / "config" / "swrt.yaml")
+    assert spec.skew_coef.shape == (skew_bem.N_ALL, 2, 5, 5)
+    v = spec.values
+    blade, opt, pitch = rotor_inputs(v)
+    ua = airfoil.blade_ua_parameters(blade, REPO / "config" / "swrt")
+    own = skew_bem.cycle_rotor_tables(blade, cfg.SKEW_TSR_GRID[::2], cfg.SKEW_GRID[::2], ua, 0.4, 335.0, 1e-3, pitch,
+                                      opt, v["skew_redistribution_factor"], cfg.SKEW_AZIMUTH_POINTS, True)
+    np.testing.assert_allclose(spec.skew_coef[:skew_bem.N_COEF, 1, ::2, ::2], own.coef, rtol=1e-9, atol=1e-12)
+    mid = spec.skew_coef[:, 1, 1, 1] - steady.skew_coef[:, 1, 1, 1]
+    corners = [spec.skew_coef[:, 1, j, i] - steady.skew_coef[:, 1, j, i] for j in (0, 2) for i in (0, 2)]
+    np.testing.assert_allclose(mid, np.mean(corners, axis=0), rtol=1e-9, atol=1e-12)
