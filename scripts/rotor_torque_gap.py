@@ -9,7 +9,8 @@ airfoil tables (what the twin does), with the steady state of AeroDyn's unsteady
 (UA_Mod = 3, the tables' own constants, Mach W/SpdSound; furl_twin.analysis.ua_steady), with the
 same model run in time through the revolution's angle-of-attack cycle (furl_twin.analysis.ua_dynamic), and with
 the blades coned by their mean elastic flap angle β₀ = M_flap/(I_b(κΩ² + ω₀²)) (the spring-hinge
-blade of the config: ElastoDyn's deflection as a precone). Prints markdown tables.
+blade of the config: ElastoDyn's deflection as a precone), and as the twin's model does it now: the
+UA steady state with AeroDyn's tip node held at a = 1 (docs/validation.md §2 (g)). Prints markdown tables.
 
 With --twin also the experiment of docs/validation.md: the twin of config/swrt.yaml run in each
 steady wind (as scripts/validate_furling.py) with its skewed-BEM tables loaded with the UA steady
@@ -74,6 +75,7 @@ def three_ways(ctx, wind, omega: float) -> dict[str, dict]:
     base = rotor_loads(blade, wind, omega, pitch, v["rho"], opt, k, 72)
     unsteady = rotor_loads(blade, wind, omega, pitch, v["rho"], opt, k, 72, ua=ua, speed_of_sound=a_s)
     cycle = ua_dynamic.rotor_loads(blade, wind, omega, ua, a_s, pitch, v["rho"], opt, k, 72)
+    model = rotor_loads(blade, wind, omega, pitch, v["rho"], opt, k, 72, ua=ua, speed_of_sound=a_s, fixed_end_nodes=True)
     # mean flap moment per blade about the apex, from the thrust's first moment
     m_flap = base["flap_moment"]
     beta0 = m_flap / (v["blade_flap_inertia"] * (v["blade_flap_centrifugal"] * omega ** 2
@@ -82,7 +84,7 @@ def three_ways(ctx, wind, omega: float) -> dict[str, dict]:
     coned = Blade(blade.r * c, blade.chord, blade.twist, blade.polars, blade.n_blades, blade.tip_radius * c,
                   blade.hub_radius * c)
     cone = rotor_loads(coned, np.asarray(wind) * np.array([c, 1.0, 1.0]), omega, pitch, v["rho"], opt, k, 72)
-    return {"table": base, "ua": unsteady, "cycle": cycle, "cone": cone, "beta0": beta0}
+    return {"table": base, "ua": unsteady, "cycle": cycle, "model": model, "cone": cone, "beta0": beta0}
 
 
 def steady_rows(ctx) -> str:
@@ -95,8 +97,9 @@ def steady_rows(ctx) -> str:
 
     # in OpenFAST's steady state its aerodynamic torque is its generator's (GBoxEff 100 %, GBRatio 1)
     generator = {s: m["generator"] for s, m in vf.moments_at_openfast(load_config(REPO / "config" / "swrt.yaml")).items()}
-    lines = ["| wind (m/s) | OpenFAST yaw / rpm | skew (deg) | torque: OpenFAST / tables / UA steady / UA cycle / coned (N·m) | "
-             "OpenFAST / UA cycle share of the table → UA steady gap | thrust: tables / UA steady / UA cycle (N) | β₀ (deg) |",
+    lines = ["| wind (m/s) | OpenFAST yaw / rpm | skew (deg) | torque: OpenFAST / tables / UA steady / UA cycle / coned / "
+             "UA steady + tip node (N·m) | OpenFAST / UA cycle share of the table → UA steady gap | "
+             "thrust: tables / UA steady / UA cycle / UA steady + tip node (N) | β₀ (deg) |",
              "|---|---|---|---|---|---|---|"]
     for s in SPEEDS:
         with (STEADY / f"SWRT_Steady{s:02d}.tsv").open() as fh:
@@ -104,12 +107,13 @@ def steady_rows(ctx) -> str:
         yaw = float(np.mean([float(r["NacYaw"]) for r in rows]))
         rpm = float(np.mean([float(r["RotSpeed"]) for r in rows]))
         res = three_ways(ctx, shaft_wind(ctx[5], yaw, (float(s), 0.0, 0.0)), rpm / RPM)
-        t, u, d, c = res["table"], res["ua"], res["cycle"], res["cone"]
+        t, u, d, c, mo = res["table"], res["ua"], res["cycle"], res["cone"], res["model"]
         gap = u["torque"] - t["torque"]
         lines.append(f"| {s} | {yaw:.1f} / {rpm:.0f} | {math.degrees(t['skew']):.1f} | "
-                     f"{generator[s]:+.0f} / {t['torque']:+.0f} / {u['torque']:+.0f} / {d['torque']:+.0f} / {c['torque']:+.0f} | "
+                     f"{generator[s]:+.0f} / {t['torque']:+.0f} / {u['torque']:+.0f} / {d['torque']:+.0f} / {c['torque']:+.0f} / "
+                     f"{mo['torque']:+.0f} | "
                      f"{(generator[s] - t['torque']) / gap:.2f} / {(d['torque'] - t['torque']) / gap:.2f} | "
-                     f"{t['thrust']:.0f} / {u['thrust']:.0f} / {d['thrust']:.0f} | "
+                     f"{t['thrust']:.0f} / {u['thrust']:.0f} / {d['thrust']:.0f} / {mo['thrust']:.0f} | "
                      f"{math.degrees(res['beta0']):.2f} |")
     return "\n".join(lines)
 
@@ -118,8 +122,9 @@ def rtest_rows(ctx) -> str:
     from furl_twin.io.openfast import read_output
 
     lines = ["| case | t (s) | wind (m/s) | rpm | skew (deg) | AeroDyn torque | tables | UA steady | UA cycle | "
-             "AeroDyn thrust | tables | UA steady |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    gaps = {"table": [], "ua": [], "cycle": []}
+             "UA steady + tip node | AeroDyn thrust | tables | UA steady | UA steady + tip node |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    gaps = {"table": [], "ua": [], "cycle": [], "model": []}
     for case in ("EDG01", "EDC01"):
         out = read_output(RTEST / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb")
         c = {k.split("_[")[0]: v for k, v in out.channels.items()}
@@ -137,7 +142,8 @@ def rtest_rows(ctx) -> str:
                 gaps[k].append(res[k]["torque"] - q_of)
             lines.append(f"| {case} | {t0:.0f} | {np.linalg.norm(w):.1f} | {om * RPM:.0f} | "
                          f"{math.degrees(res['table']['skew']):.1f} | {q_of:+.0f} | {res['table']['torque']:+.0f} | "
-                         f"{res['ua']['torque']:+.0f} | {res['cycle']['torque']:+.0f} | {f_of:.0f} | {res['table']['thrust']:.0f} | {res['ua']['thrust']:.0f} |")
+                         f"{res['ua']['torque']:+.0f} | {res['cycle']['torque']:+.0f} | {res['model']['torque']:+.0f} | {f_of:.0f} | "
+                         f"{res['table']['thrust']:.0f} | {res['ua']['thrust']:.0f} | {res['model']['thrust']:.0f} |")
     summary = "  ".join(f"{k}: torque − AeroDyn mean {np.mean(g):+.1f}, rms {np.sqrt(np.mean(np.square(g))):.1f} N·m"
                         for k, g in gaps.items())
     return "\n".join(lines) + "\n\n" + summary
@@ -155,7 +161,8 @@ def twin_rows(ctx) -> str:
     import validate_furling as vf
 
     v, blade, opt, pitch, ua, frame, a_s = ctx
-    spec = load_config(REPO / "config" / "swrt.yaml")
+    # the experiment of (c): the tables' loads before AeroDyn's were built in (one Mach slab, no held tip node)
+    spec = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss")
     grid = skew_bem.POLAR_GRID
     lines = ["| wind (m/s) | OpenFAST yaw / furl / rpm | twin with UA loads: yaw / furl / rpm | "
              "rotor yaw moment at OpenFAST's state: needed / UA loads (N·m) |", "|---|---|---|---|"]
@@ -170,7 +177,7 @@ def twin_rows(ctx) -> str:
                                                          np.interp(grid, p.alpha, p.cd), ua[i], mach[i])
         t = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, opt, v["skew_redistribution_factor"],
                                          SKEW_AZIMUTH_POINTS, load_coefficients=(load[0], load[1]))
-        sp = dataclasses.replace(spec, skew_coef=np.concatenate([t.coef, t.asym]))
+        sp = dataclasses.replace(spec, skew_coef=np.concatenate([t.coef, t.asym]), skew_mach=np.zeros(1))
         tw, m = vf.twin_steady(sp, s), vf.moments_at_openfast(sp)[s]
         lines.append(f"| {s} | {of['yaw']:.1f} / {of['furl']:.1f} / {of['rpm']:.0f} | {tw['yaw']:.1f} / {tw['furl']:.1f} / "
                      f"{tw['rpm']:.0f} ({100 * (tw['rpm'] / of['rpm'] - 1):+.1f} %) | "
