@@ -61,3 +61,20 @@ def swrt_spec():
     """config/swrt.yaml as load_config builds it (the SWRT of OpenFAST's furling cases), shared by the session."""
     yield from _shared(SWRT_CONFIG)
 
+
+
+@pytest.fixture(scope="session")
+def swrt_rotor(swrt_spec):
+    """The SWRT's rotor as the analyses take it: (values, blade, BEM options, pitch rad, the blade
+    stations' UA constants, the shaft frame (3, 3): rows x̂ along the shaft, ŷ lateral, ẑ up)."""
+    from furl_twin.io.airfoil import blade_ua_parameters
+    from furl_twin.io.config import rotor_inputs
+    from furl_twin.model import geometry
+
+    v = swrt_spec.values
+    blade, opt, pitch = rotor_inputs(v)
+    xs = np.asarray(geometry.from_values(v).rotor_axis)
+    zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs
+    zs /= np.linalg.norm(zs)
+    frame = np.array([xs, np.cross(zs, xs), zs])
+    return v, blade, opt, pitch, blade_ua_parameters(blade, Path(v["blade_file"]).parent), frame

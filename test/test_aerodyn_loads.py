@@ -13,10 +13,8 @@ import pytest
 
 from furl_twin.analysis import ua_steady
 from furl_twin.errors import ConfigError
-from furl_twin.io import airfoil
-from furl_twin.io.config import SKEW_TIP_MACH_GRID, load_config, rotor_inputs
+from furl_twin.io.config import SKEW_TIP_MACH_GRID, load_config
 from furl_twin.io.openfast import read_output
-from furl_twin.model import geometry
 from furl_twin.model.rotor import skew_bem
 from paths import REPO, SWRT
 
@@ -27,16 +25,9 @@ _spec.loader.exec_module(vf)
 
 
 @pytest.fixture(scope="module")
-def rotor(swrt_spec):
-    v = swrt_spec.values
-    blade, opt, pitch = rotor_inputs(v)
-    g = geometry.from_values(v)
-    xs = np.asarray(g.rotor_axis)
-    zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs
-    zs /= np.linalg.norm(zs)
-    frame = np.array([xs, np.cross(zs, xs), zs])
-    ua = airfoil.blade_ua_parameters(blade, REPO / "config" / "swrt")
-    return v, blade, opt, pitch, ua, frame
+def rotor(swrt_rotor):
+    """conftest's SWRT rotor (values, blade, options, pitch, UA constants, shaft frame)."""
+    return swrt_rotor
 
 
 def _shaft_wind(frame, yaw_deg, wind):

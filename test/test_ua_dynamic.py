@@ -13,7 +13,6 @@ from furl_twin.analysis import ua_dynamic, ua_steady
 from furl_twin.errors import ModelError
 from furl_twin.io import airfoil
 from furl_twin.io.config import rotor_inputs
-from furl_twin.model import geometry
 from furl_twin.model.rotor import unsteady_airfoil
 from paths import REPO
 
@@ -83,15 +82,9 @@ def test_the_normal_force_lags_a_cycling_angle_more_at_higher_reduced_frequency(
 
 
 @pytest.fixture(scope="module")
-def swrt(swrt_spec):
-    v = swrt_spec.values
-    blade, opt, _ = rotor_inputs(v)
-    g = geometry.from_values(v)
-    xs = np.asarray(g.rotor_axis)
-    zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs
-    zs /= np.linalg.norm(zs)
-    frame = np.array([xs, np.cross(zs, xs), zs])
-    return v, blade, opt, math.radians(v["pitch_deg"]), airfoil.blade_ua_parameters(blade, SH3052.parent), frame
+def swrt(swrt_rotor):
+    """conftest's SWRT rotor (values, blade, options, pitch, UA constants, shaft frame)."""
+    return swrt_rotor
 
 
 def test_the_revolutions_cycle_keeps_the_torque_at_the_steady_state(swrt):

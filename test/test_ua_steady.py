@@ -10,9 +10,7 @@ import pytest
 from furl_twin.analysis import ua_steady
 from furl_twin.errors import FurlTwinError, ModelError
 from furl_twin.io import airfoil
-from furl_twin.io.config import rotor_inputs
 from furl_twin.io.openfast import read_output
-from furl_twin.model import geometry
 from furl_twin.model.rotor import skew_bem, unsteady_airfoil
 from paths import REPO, SWRT
 
@@ -21,15 +19,9 @@ SH3052 = REPO / "config" / "swrt" / "SH3052Mod_AllRe_Hanley.dat"
 
 
 @pytest.fixture(scope="module")
-def swrt(swrt_spec):
-    v = swrt_spec.values
-    blade, opt, _ = rotor_inputs(v)
-    g = geometry.from_values(v)
-    xs = np.asarray(g.rotor_axis)
-    zs = np.array([0.0, 0.0, 1.0]) - xs[2] * xs
-    zs /= np.linalg.norm(zs)
-    frame = np.array([xs, np.cross(zs, xs), zs])
-    return v, blade, opt, math.radians(v["pitch_deg"]), airfoil.blade_ua_parameters(blade, SH3052.parent), frame
+def swrt(swrt_rotor):
+    """conftest's SWRT rotor (values, blade, options, pitch, UA constants, shaft frame)."""
+    return swrt_rotor
 
 
 def _shaft_wind(frame, yaw_deg, wind):

@@ -185,9 +185,8 @@ def _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
 
 
 @njit(cache=True)
-def _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t):
-    """(f_n, f_t) per unit span for ½ρ = 1 with inductions a, a′."""
-    ux, uy = vx * (1.0 - a), vy * (1.0 + ap)
+def _loads(ux, uy, chord, theta, al, cl_t, cd_t):
+    """(f_n, f_t) per unit span for ½ρ = 1 of an element whose inflow is u_x (normal), u_y."""
     phi = math.atan2(ux, uy)
     q = (ux * ux + uy * uy) * chord
     alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
@@ -198,15 +197,12 @@ def _loads(vx, vy, a, ap, chord, theta, al, cl_t, cd_t):
 
 
 @njit(cache=True)
-def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, cl_l, cd_l,
-             fixed=False):
-    """(f_n, f_t, F·a, f_n⁰, f_t⁰) per unit span for ½ρ = 1 of one element with local V_x > 0, V_y
-    (see module); f⁰: the same solve without the skewed-wake redistribution. The induction is solved
-    with the polar cl_t, cd_t, the loads taken with cl_l, cd_l (the same polar unless asked).
-    fixed: an end node of AeroDyn's BEMT, whose induction is held at a = 1, a′ = 0 (see module)."""
+def _inflow(vx, vy, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, fixed):
+    """(u_x, u_y, u_x⁰, u_y⁰, F·a) of one element with local V_x > 0, V_y (see module): its inflow
+    with and without the skewed-wake redistribution, solved with the polar cl_t, cd_t; zero where it
+    carries no load. fixed: an end node of AeroDyn's BEMT, its induction held at a = 1, a′ = 0."""
     if fixed:
-        fn, ft = _loads(vx, vy, 1.0, 0.0, chord, theta, al, cl_l, cd_l)
-        return fn, ft, 0.0, fn, ft
+        return 0.0, vy, 0.0, vy, 0.0
     if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
         return 0.0, 0.0, 0.0, 0.0, 0.0
     a = 0.0
@@ -217,14 +213,72 @@ def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub,
         phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
         if phi == phi:
             _, a, ap, fl = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    fn0, ft0 = _loads(vx, vy, a, ap, chord, theta, al, cl_l, cd_l)
+    ux0, uy0 = vx * (1.0 - a), vy * (1.0 + ap)
     if skew_k == 0.0 or chi0 <= 0.0 or a == 0.0:
-        return fn0, ft0, fl * a, fn0, ft0
+        return ux0, uy0, ux0, uy0, fl * a
     chi = (0.6 * a + 1.0) * chi0
     tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
     a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
-    fn, ft = _loads(vx, vy, a, ap, chord, theta, al, cl_l, cd_l)
-    return fn, ft, fl * a, fn0, ft0
+    return vx * (1.0 - a), vy * (1.0 + ap), ux0, uy0, fl * a
+
+
+@njit(cache=True)
+def _element(vx, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, cl_l, cd_l,
+             fixed=False):
+    """(f_n, f_t, F·a, f_n⁰, f_t⁰) per unit span for ½ρ = 1 of one element (`_inflow`); f⁰: the same
+    solve without the skewed-wake redistribution. The loads are taken with cl_l, cd_l (the polar
+    unless asked)."""
+    ux, uy, ux0, uy0, fa = _inflow(vx, vy, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, fixed)
+    fn, ft = _loads(ux, uy, chord, theta, al, cl_l, cd_l)
+    if ux0 == ux and uy0 == uy:
+        return fn, ft, fa, fn, ft
+    fn0, ft0 = _loads(ux0, uy0, chord, theta, al, cl_l, cd_l)
+    return fn, ft, fa, fn0, ft0
+
+
+@njit(cache=True)
+def _add_azimuth(acc, fx_r, ft_r, f0_r, a_r, rs, cb, sb):
+    """Add one azimuth's blade (per-station f_n, f_t, f_n⁰, F·a) to the hub-load sums, trapezoidal in r."""
+    fxi = 0.0
+    fti = 0.0
+    mti = 0.0
+    mni = 0.0
+    mn0 = 0.0
+    ai = 0.0
+    for i in range(rs.shape[0] - 1):
+        h = 0.5 * (rs[i + 1] - rs[i])
+        fxi += h * (fx_r[i] + fx_r[i + 1])
+        fti += h * (ft_r[i] + ft_r[i + 1])
+        mti += h * (ft_r[i] * rs[i] + ft_r[i + 1] * rs[i + 1])
+        mni += h * (fx_r[i] * rs[i] + fx_r[i + 1] * rs[i + 1])
+        mn0 += h * (f0_r[i] * rs[i] + f0_r[i + 1] * rs[i + 1])
+        ai += h * (a_r[i] * rs[i] + a_r[i + 1] * rs[i + 1])
+    # t̂ = cos β ê₂ − sin β ê₁ ; moment −r f_n t̂
+    acc[FX] += fxi
+    acc[F1] += -fti * sb
+    acc[F2] += fti * cb
+    acc[MX] += mti
+    acc[M1] += mni * sb
+    acc[M2] += -mni * cb
+    acc[AMEAN] += ai
+    acc[M1_ASYM] += mn0 * sb
+    acc[M2_ASYM] += -mn0 * cb
+
+
+@njit(cache=True)
+def _finish(acc, out, nb, naz, tip, rs):
+    """The N_ALL coefficients of the hub-load sums over naz azimuths."""
+    qa = math.pi * tip * tip  # ½ρπR²|V|² for ½ρ = 1 and |V| = 1
+    scale = nb / naz / qa
+    out[FX] = acc[FX] * scale
+    out[F1] = acc[F1] * scale
+    out[F2] = acc[F2] * scale
+    out[MX] = acc[MX] * scale / tip
+    out[M1] = acc[M1] * scale / tip
+    out[M2] = acc[M2] * scale / tip
+    out[AMEAN] = acc[AMEAN] / naz * 2.0 / (rs[rs.shape[0] - 1] ** 2 - rs[0] ** 2)
+    out[M1_ASYM] = acc[M1_ASYM] * scale / tip
+    out[M2_ASYM] = acc[M2_ASYM] * scale / tip
 
 
 @njit(cache=True)
@@ -257,41 +311,8 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
             ft_r[i] = ft
             a_r[i] = a
             f0_r[i] = fn0
-        fxi = 0.0
-        fti = 0.0
-        mti = 0.0
-        mni = 0.0
-        mn0 = 0.0
-        ai = 0.0
-        for i in range(ns - 1):
-            h = 0.5 * (rs[i + 1] - rs[i])
-            fxi += h * (fx_r[i] + fx_r[i + 1])
-            fti += h * (ft_r[i] + ft_r[i + 1])
-            mti += h * (ft_r[i] * rs[i] + ft_r[i + 1] * rs[i + 1])
-            mni += h * (fx_r[i] * rs[i] + fx_r[i + 1] * rs[i + 1])
-            mn0 += h * (f0_r[i] * rs[i] + f0_r[i + 1] * rs[i + 1])
-            ai += h * (a_r[i] * rs[i] + a_r[i + 1] * rs[i + 1])
-        # t̂ = cos β ê₂ − sin β ê₁ ; moment −r f_n t̂
-        acc[FX] += fxi
-        acc[F1] += -fti * sb
-        acc[F2] += fti * cb
-        acc[MX] += mti
-        acc[M1] += mni * sb
-        acc[M2] += -mni * cb
-        acc[AMEAN] += ai
-        acc[M1_ASYM] += mn0 * sb
-        acc[M2_ASYM] += -mn0 * cb
-    qa = math.pi * tip * tip  # ½ρπR²|V|² for ½ρ = 1 and |V| = 1
-    scale = nb / naz / qa
-    out[FX] = acc[FX] * scale
-    out[F1] = acc[F1] * scale
-    out[F2] = acc[F2] * scale
-    out[MX] = acc[MX] * scale / tip
-    out[M1] = acc[M1] * scale / tip
-    out[M2] = acc[M2] * scale / tip
-    out[AMEAN] = acc[AMEAN] / naz * 2.0 / (rs[ns - 1] ** 2 - rs[0] ** 2)
-    out[M1_ASYM] = acc[M1_ASYM] * scale / tip
-    out[M2_ASYM] = acc[M2_ASYM] * scale / tip
+        _add_azimuth(acc, fx_r, ft_r, f0_r, a_r, rs, cb, sb)
+    _finish(acc, out, nb, naz, tip, rs)
 
 
 @njit(cache=True, parallel=True)
@@ -306,31 +327,6 @@ def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
         for c in range(N_ALL):
             out[c, j, i] = buf[c]
     return out
-
-
-@njit(cache=True)
-def _inflow(vx, vy, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b, fixed):
-    """(u_x, u_y, u_x⁰, u_y⁰, F·a) of one element as `_element` solves it: its inflow with and
-    without the skewed-wake redistribution; zero where it carries no load."""
-    if fixed:
-        return 0.0, vy, 0.0, vy, 0.0
-    if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
-        return 0.0, 0.0, 0.0, 0.0, 0.0
-    a = 0.0
-    ap = 0.0
-    fl = 0.0
-    if vy >= 0.0:
-        lam = vy / vx
-        phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-        if phi == phi:
-            _, a, ap, fl = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    ux0, uy0 = vx * (1.0 - a), vy * (1.0 + ap)
-    if skew_k == 0.0 or chi0 <= 0.0 or a == 0.0:
-        return ux0, uy0, ux0, uy0, fl * a
-    chi = (0.6 * a + 1.0) * chi0
-    tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
-    a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
-    return vx * (1.0 - a), vy * (1.0 + ap), ux0, uy0, fl * a
 
 
 @njit(cache=True, parallel=True)
@@ -368,53 +364,25 @@ def _grid_coefficients(phi, w, cl, cd, phi0, w0, cl0, cd0, fa, rs, chords, nb, t
     no-redistribution counterparts cl0, cd0 for M1_ASYM, M2_ASYM), each (points, n_azimuth, stations)."""
     npt, naz, ns = phi.shape
     out = np.empty((N_ALL, nchi, ntsr))
-    qa = math.pi * tip * tip
-    scale = nb / naz / qa
     for k in prange(npt):
         acc = np.zeros(N_ALL)
+        fx_r = np.empty(ns)
+        ft_r = np.empty(ns)
+        f0_r = np.empty(ns)
         for ia in range(naz):
             beta = 2.0 * math.pi * (ia + 0.5) / naz
-            cb, sb = math.cos(beta), math.sin(beta)
-            fxi = fti = mti = mni = mn0 = ai = 0.0
-            for i in range(ns - 1):
-                h = 0.5 * (rs[i + 1] - rs[i])
-                fx = np.empty(2)
-                ft = np.empty(2)
-                f0 = np.empty(2)
-                for e in range(2):
-                    j = i + e
-                    q = w[k, ia, j] * w[k, ia, j] * chords[j]
-                    s, c = math.sin(phi[k, ia, j]), math.cos(phi[k, ia, j])
-                    fx[e] = q * (cl[k, ia, j] * c + cd[k, ia, j] * s)
-                    ft[e] = q * (cl[k, ia, j] * s - cd[k, ia, j] * c)
-                    q0 = w0[k, ia, j] * w0[k, ia, j] * chords[j]
-                    s0, c0 = math.sin(phi0[k, ia, j]), math.cos(phi0[k, ia, j])
-                    f0[e] = q0 * (cl0[k, ia, j] * c0 + cd0[k, ia, j] * s0)
-                fxi += h * (fx[0] + fx[1])
-                fti += h * (ft[0] + ft[1])
-                mti += h * (ft[0] * rs[i] + ft[1] * rs[i + 1])
-                mni += h * (fx[0] * rs[i] + fx[1] * rs[i + 1])
-                mn0 += h * (f0[0] * rs[i] + f0[1] * rs[i + 1])
-                ai += h * (fa[k, ia, i] * rs[i] + fa[k, ia, i + 1] * rs[i + 1])
-            acc[FX] += fxi
-            acc[F1] += -fti * sb
-            acc[F2] += fti * cb
-            acc[MX] += mti
-            acc[M1] += mni * sb
-            acc[M2] += -mni * cb
-            acc[AMEAN] += ai
-            acc[M1_ASYM] += mn0 * sb
-            acc[M2_ASYM] += -mn0 * cb
-        j, i = k // ntsr, k % ntsr
-        out[FX, j, i] = acc[FX] * scale
-        out[F1, j, i] = acc[F1] * scale
-        out[F2, j, i] = acc[F2] * scale
-        out[MX, j, i] = acc[MX] * scale / tip
-        out[M1, j, i] = acc[M1] * scale / tip
-        out[M2, j, i] = acc[M2] * scale / tip
-        out[AMEAN, j, i] = acc[AMEAN] / naz * 2.0 / (rs[ns - 1] ** 2 - rs[0] ** 2)
-        out[M1_ASYM, j, i] = acc[M1_ASYM] * scale / tip
-        out[M2_ASYM, j, i] = acc[M2_ASYM] * scale / tip
+            for i in range(ns):
+                q = w[k, ia, i] * w[k, ia, i] * chords[i]
+                s, c = math.sin(phi[k, ia, i]), math.cos(phi[k, ia, i])
+                fx_r[i] = q * (cl[k, ia, i] * c + cd[k, ia, i] * s)
+                ft_r[i] = q * (cl[k, ia, i] * s - cd[k, ia, i] * c)
+                q0 = w0[k, ia, i] * w0[k, ia, i] * chords[i]
+                s0, c0 = math.sin(phi0[k, ia, i]), math.cos(phi0[k, ia, i])
+                f0_r[i] = q0 * (cl0[k, ia, i] * c0 + cd0[k, ia, i] * s0)
+            _add_azimuth(acc, fx_r, ft_r, f0_r, fa[k, ia], rs, math.cos(beta), math.sin(beta))
+        buf = np.empty(N_ALL)
+        _finish(acc, buf, nb, naz, tip, rs)
+        out[:, k // ntsr, k % ntsr] = buf
     return out
 
 
@@ -604,23 +572,10 @@ def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 
     for ia, b in enumerate(beta):
         cb, sb = math.cos(b), math.sin(b)
         for i, r in enumerate(rs):
-            fixed = _fixed(opts, i, rs.size)
-            if not fixed and ((opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12))):
+            ux, uy, _, _, _ = _inflow(vn, float(omega) * r + vip * sb, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb,
+                                      tip, hub, float(skew_factor), chi0, cb, _fixed(opts, i, rs.size))
+            if ux == 0.0 and uy == 0.0:
                 continue
-            vy = float(omega) * r + vip * sb
-            a = ap = 0.0
-            if fixed:
-                a = 1.0
-            elif vy >= 0.0:
-                lam = vy / vn
-                ph = _solve_phi(lam, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub)
-                if ph == ph:
-                    _, a, ap, _ = _state(ph, lam, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub)
-            if not fixed and skew_factor != 0.0 and chi0 > 0.0 and a != 0.0:
-                chi = (0.6 * a + 1.0) * chi0
-                tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
-                a = a * (1.0 + skew_factor * tc * (r / tip) * cb)
-            ux, uy = vn * (1.0 - a), vy * (1.0 + ap)
             phi[ia, i] = math.atan2(ux, uy)
             alpha[ia, i] = (phi[ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
             w[ia, i] = math.hypot(ux, uy)
