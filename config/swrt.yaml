@@ -1,5 +1,5 @@
 # SWRT imported from the OpenFAST deck reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst
-# by: furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml
+# by: furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o config/swrt.yaml --no-fit
 # Data files (blade table, airfoils, fin polar, generator table) are in swrt/.
 # Frames and signs are OpenFAST's: NacYaw and TailFurl compare directly with yaw0/furl0 and the twin's traces.
 # BEM switches of the deck: TipLoss=True, HubLoss=False, TanInd=True, AIDrag=False, TIDrag=False
@@ -43,10 +43,7 @@ furl_twin_sim:
     pitch_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat); PCMode = 0 (SWRT_YFree_VS_EDG01_ServoDyn.dat) keeps it fixed
     rotor_aero: skewed_bem  # BEM over azimuth in skewed inflow, as AeroDyn (SWRT_YFree_VS_EDG01_AeroDyn.dat, Skew_Mod = 1)
     skew_redistribution_factor: 1.472622  # Skew_Mod = 1, SkewRedistr_Mod = 1, SkewRedistrFactor default 15π/32 (SWRT_YFree_VS_EDG01_AeroDyn.dat)
-    skew_yaw_gain_wake: 0.6604  # skewed-wake part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
-    skew_yaw_gain_asymmetry: 0.8613  # blade-asymmetry part: fitted to AeroDyn's hub yaw moment in SWRT_YFree_VS_EDG01.outb (34 quasi-steady samples; rms 19 -> 8 N·m)
-    skew_inplane_force_gain: 1.3042  # side force fitted to AeroDyn's in-plane hub force in SWRT_YFree_VS_EDG01.outb
-    skew_airfoil_loads: ua_steady  # UA_Mod = 3, FLookup = True (SWRT_YFree_VS_EDG01_AeroDyn.dat): AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state ('ua_cycle' runs it through the revolution: docs/validation.md §2 (h))
+    skew_airfoil_loads: ua_cycle  # UA_Mod = 3, FLookup = True (SWRT_YFree_VS_EDG01_AeroDyn.dat): AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), run through the revolution at DTAero
     skew_end_nodes: aerodyn  # AeroDyn's BEMT holds the induction of its tip node (and hub node with HubLoss) at a = 1 (FixedInductions)
     ua_time_step: 0.001  # [s] DT (SWRT_YFree_VS_EDG01.fst; AeroDyn's DTAero says default)
     speed_of_sound: 335.0  # [m/s] SpdSound (SWRT_YFree_VS_EDG01.fst; AeroDyn says default)
@@ -56,6 +53,7 @@ furl_twin_sim:
     blade_flap_centrifugal: 1.318455  # K_cf/M of the same mode shape (SWRT_Blade.dat)
     blade_lock_number: 2.683034  # 8πρ∫c r³ dr / inertia: BlChord (SWRT_AeroDyn_blade.dat), AirDens
     blade_flap_damping_ratio: 0.03  # BldFlDmp(1) (SWRT_Blade.dat) / 100
+    blade_flap_aero_damping: resolved  # AeroDyn re-solves every element's induction each step, so the flap rate's damping is the skewed BEM's own, not the frozen-induction Lock number's
     thrust_scale: 1.0  # no calibration: BEM as computed
     bem_tip_loss: true  # TipLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     bem_hub_loss: false  # HubLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)

@@ -78,3 +78,26 @@ def test_bad_inputs_are_refused(swrt, wind, omega, du, field):
 def test_lock_damping_scales_with_rotor_speed(swrt):
     _, blade, _, _ = swrt
     assert lock_damping(blade, 20.0, RHO) == pytest.approx(2.0 * lock_damping(blade, 10.0, RHO))
+
+
+def test_the_ratio_table_is_the_resolved_damping_at_its_grid_points(swrt_rotor):
+    """skew_bem.flap_damping_ratios (the tables' row the flapping blades read with
+    blade_flap_aero_damping 'resolved') against flap_damping's ratio at the same λ and skew."""
+    import math
+
+    import numpy as np
+
+    from furl_twin.analysis.flap_damping import flap_damping
+    from furl_twin.model.rotor import skew_bem
+
+    v, blade, opt, pitch, _, _ = swrt_rotor
+    k = v["skew_redistribution_factor"]
+    tsr, chi = np.array([6.0, 7.0]), np.radians([20.0, 26.0])
+    table = skew_bem.flap_damping_ratios(blade, tsr, chi, pitch, opt, k, 36)
+    for j, c in enumerate(chi):
+        for i, lam in enumerate(tsr):
+            speed = 12.0
+            wind = speed * np.array([math.cos(c), math.sin(c), 0.0])
+            ratio = flap_damping(blade, wind, lam * speed / blade.tip_radius, pitch, v["rho"], opt, k, 36, du=0.012)["ratio"]
+            assert table[j, i] == pytest.approx(ratio, rel=1e-6)
+    assert 0.6 < table.min() and table.max() < 0.8

@@ -3,7 +3,7 @@ OpenFAST as FAST v7 is (the issue's yardstick), and the two rotor yaw terms the 
 must equal what BEM and the shaft torque give independently.
 
 Bounds (see docs/validation.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
-cases; the twin (flapping blades) measures 1.1° (EDG01) and 3.2° (EDC01) through compare's replay
+cases; the twin (flapping blades) measures 0.8° (EDG01) and 2.6° (EDC01) through compare's replay
 and metrics, held to 1.15 × FAST v7's,
 and EDG01 to 1.5°. Furl: the tail stays within 0.4° of its down-stop in OpenFAST; the twin is held
 to FAST v7's furl RMSE (0.69° EDG01, 0.09° EDC01) and a 0.3° worst error, which EDC01 does not meet
@@ -59,7 +59,7 @@ def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 8: in EDC01's fast turn the flapping rotor's yaw lags OpenFAST's by up "
-                                       "to 7 deg and the tail lifts 1.6 deg off its stop (OpenFAST's stays)")
+                                       "to 5.6 deg and the tail lifts 0.8 deg off its stop (OpenFAST's stays)")
 def test_edc01_furl_as_close_as_fast7(spec):
     of = _case("EDC01")
     rp = replay(spec, of)
@@ -87,8 +87,13 @@ def test_rotor_yaw_damping_matches_a_direct_bem_integral(spec):
     from furl_twin.io.airfoil import read_blade_table
     from furl_twin.model.rotor import bem
 
+    from furl_twin.io.config import load_config
+
     v = spec.values
-    twin = Twin(spec.with_values(blade_flap="rigid"))  # flapping blades damp yaw more: test_blade_flap.py
+    # flapping blades damp yaw more (test_blade_flap.py); the polars alone, as the BEM below, and the
+    # in-plane moments' own change with the apex motion set aside (the BEM integral is the thrust's)
+    polars = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss")
+    twin = Twin(polars.with_values(blade_flap="rigid", skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0))
     om = 220.7 * math.pi / 30.0
     w = np.array([[11.88, 0.0]])
     m = []

@@ -152,18 +152,22 @@ def test_import_chooses_skewed_bem_from_the_deck(tmp_path):
     spec = load_config(out)
     assert spec.values["rotor_aero"] == "skewed_bem"
     assert spec.values["skew_redistribution_factor"] == pytest.approx(15 * math.pi / 32, rel=1e-6)
-    assert spec.values["skew_airfoil_loads"] == "ua_steady" and spec.values["skew_end_nodes"] == "aerodyn"
-    assert spec.skew_coef.shape == (skew_bem.N_COEF + 2, spec.skew_mach.size, spec.skew_chi.size, spec.skew_tsr.size)
+    assert spec.values["skew_airfoil_loads"] == "ua_cycle" and spec.values["skew_end_nodes"] == "aerodyn"
+    assert spec.skew_coef.shape == (skew_bem.N_ALL + 1, spec.skew_mach.size, spec.skew_chi.size, spec.skew_tsr.size)
 
 
-def test_hub_moment_fit_on_openfast_loads(swrt):
-    """The yaw gains and the side-force gain fitted to EDG01's own hub loads. Without any gain the
-    flapping blades already explain most of what separates AeroDyn's hub yaw moment from the rigid
-    quasi-steady rotor's (rms 58 -> 23 N·m); the fit takes it to 8 N·m with gains nearer 1 than the
-    rigid rotor needs. A run without the azimuth channel is refused in one line."""
+def test_hub_moment_fit_on_openfast_loads():
+    """The yaw gains and the side-force gain fitted to EDG01's own hub loads, on the SWRT with
+    UnsteadyAero's steady state and the Lock number's flap damping (what config/swrt.yaml was before
+    the re-solved damping made the gains unneeded). Without any gain the flapping blades already
+    explain most of what separates AeroDyn's hub yaw moment from the rigid quasi-steady rotor's; the
+    fit takes it to 8 N·m with gains nearer 1 than the rigid rotor needs. A run without the azimuth
+    channel is refused in one line."""
     from furl_twin.analysis.hub_moments import HubMomentFitError, fit_yaw_gains
     from furl_twin.io.openfast import read_output
 
+    spec = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady", blade_flap_aero_damping="lock")
+    swrt = (spec,)
     outb = [read_output(SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")]
     assert swrt[0].values["blade_flap"] == "spring_hinge"
     fit = fit_yaw_gains(swrt[0], outb)

@@ -66,7 +66,7 @@ def run(args) -> int:
         imp = import_openfast(args.fst, out, command=command, rotor_aero=aero, blade_flap=args.blade_flap)
         load_config(out)
         if aero == "skewed_bem":
-            print("  note: skewed_bem with its yaw-moment gains at 1 (rigid quasi-steady rotor); "
+            print("  note: skewed_bem with its in-plane load gains at 1 (the deck's physics alone); "
                   "--fit-hub-moments OUTB fits them to an OpenFAST run")
     print(f"furl-twin import-openfast: wrote {out} ({len(imp.values)} values) and {out.parent / out.stem}/ "
           f"({len(imp.data_files)} files)")

@@ -258,7 +258,8 @@ def _cached_rotor_tables(blade, pitch: float, rho: float, options):
 def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) -> dict[str, np.ndarray]:
     """skew_bem's tables on SKEW_TSR_GRID × SKEW_GRID (× SKEW_TIP_MACH_GRID with UnsteadyAero's
     loads), through the disk cache: {"skew_tsr", "skew_chi", "skew_mach", "skew_coef"},
-    skew_coef (9, skew, tsr) or (9, tip Mach, skew, tsr)."""
+    skew_coef (10, skew, tsr) or (10, tip Mach, skew, tsr): the hub-load coefficients and the flapping
+    blades' damping ratio (skew_bem.flap_damping_ratios)."""
     from furl_twin.io import airfoil
 
     loads = values["skew_airfoil_loads"]
@@ -280,6 +281,8 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
     from furl_twin.model.rotor import skew_bem, unsteady_airfoil
 
     factor, fixed = float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn"
+    ratio = skew_bem.flap_damping_ratios(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, factor,
+                                         SKEW_AZIMUTH_POINTS, fixed)
     slabs = []
     for m in mach:
         coef = None if ua is None else unsteady_airfoil.station_coefficients(
@@ -295,7 +298,7 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
                                              SKEW_AZIMUTH_POINTS, fixed)
             delta = np.concatenate([cy.coef, cy.asym]) - slab[:, ::k, ::k]
             slab = slab + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
-        slabs.append(slab)
+        slabs.append(np.concatenate([slab, ratio[None]]))
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
     return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 

@@ -589,10 +589,9 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
         ua_key = "UA_Mod" if ad.has("UA_Mod") else "UAMod"
         ua_mod = int(ad.num(ua_key)) if ad.has(ua_key) else 0
         flookup = ad.flag("FLookup") if ad.has("FLookup") else True
-        v["skew_airfoil_loads"] = "ua_steady" if ua_mod == 3 and flookup else "table"
+        v["skew_airfoil_loads"] = "ua_cycle" if ua_mod == 3 and flookup else "table"
         c["skew_airfoil_loads"] = (f"{ua_key} = {ua_mod}, FLookup = {flookup} ({adn}): " + (
-            "AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), taken at its steady state ('ua_cycle' "
-            "runs it through the revolution: docs/validation.md §2 (h))"
+            "AeroDyn loads the elements with UnsteadyAero (Minnema/Pierce), run through the revolution at DTAero"
             if ua_mod == 3 and flookup else "the polars" if ua_mod == 0 else "that model is not modelled: the polars"))
         if ua_mod not in (0, 3) or (ua_mod == 3 and not flookup):
             notes.append(f"{ua_key} = {ua_mod} with FLookup = {flookup}: only UA_Mod 3 with FLookup has a steady state "
@@ -620,11 +619,14 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
             v["blade_flap_inertia"], v["blade_flap_frequency"] = _fmt(bf.inertia), _fmt(bf.frequency)
             v["blade_flap_centrifugal"], v["blade_lock_number"] = _fmt(bf.centrifugal), _fmt(bf.lock_number)
             v["blade_flap_damping_ratio"] = _fmt(bf.damping_ratio)
+            v["blade_flap_aero_damping"] = "resolved"
             c["blade_flap_inertia"] = f"∫m r² dr about the apex, BMassDen ({bsn}), BldNodes elements"
             c["blade_flap_frequency"] = f"first flap mode at rest: ∫EI φ''² / ∫m φ², BldFl1Sh, FlpStff ({bsn})"
             c["blade_flap_centrifugal"] = f"K_cf/M of the same mode shape ({bsn})"
             c["blade_lock_number"] = f"8πρ∫c r³ dr / inertia: BlChord ({d.ad_blade.path.name}), AirDens"
             c["blade_flap_damping_ratio"] = f"BldFlDmp(1) ({bsn}) / 100"
+            c["blade_flap_aero_damping"] = ("AeroDyn re-solves every element's induction each step, so the flap rate's "
+                                              "damping is the skewed BEM's own, not the frozen-induction Lock number's")
     v["g"] = fst.num("Gravity")
     c["g"] = f"Gravity ({fst.path.name})"
     v["yaw0_deg"] = ed.num("NacYaw")

@@ -14,8 +14,8 @@ VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
 # slab m, skew j, tip-speed ratio i, coefficient c (the in-plane moments M1_ASYM, M2_ASYM are those
 # without the skewed-wake redistribution, K = 0: the blade-asymmetry part alone)
 SKEW = 8
-SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM = range(9)
-SK_N = 9
+SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM, SK_FLAP = range(10)
+SK_N = 10  # SK_FLAP: the flapping blades' re-solved aerodynamic damping over the Lock number's
 NROWS = 9  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 

@@ -162,7 +162,10 @@ class Twin:
         self._skew_grids = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)
         if spec.skew_tsr.size:
             # (coef, skew, tsr) -> one row, each grid node's tables.SK_N coefficients together
-            rows[tables.SKEW] = np.ascontiguousarray(np.moveaxis(spec.skew_coef[:tables.SK_N], 0, -1)).ravel()
+            coef = spec.skew_coef[:tables.SK_N]
+            if coef.shape[0] == tables.SK_N - 1:  # no flap damping row: the Lock number's
+                coef = np.concatenate([coef, np.ones((1,) + coef.shape[1:])])
+            rows[tables.SKEW] = np.ascontiguousarray(np.moveaxis(coef, 0, -1)).ravel()
             mach = np.atleast_1d(np.asarray(spec.skew_mach, dtype=float))
             slabs = 1 if spec.skew_coef.ndim == 3 else spec.skew_coef.shape[1]
             if slabs != max(mach.size, 1):

@@ -46,6 +46,7 @@ from furl_twin.model.polar import interp_uniform
 from furl_twin.model.rotor.bem import BemOptions, Blade, _check_inputs
 
 DEFAULT_SKEW_FACTOR = 15.0 * math.pi / 32.0
+RATIO_MAX = 1.5  # the flap damping ratio's cap (flap_damping_ratios)
 N_COEF = 7
 FX, F1, F2, MX, M1, M2, AMEAN = range(N_COEF)
 COEF_NAMES = ("fx", "f1", "f2", "mx", "m1", "m2", "a_mean")
@@ -384,6 +385,60 @@ def _grid_coefficients(phi, w, cl, cd, phi0, w0, cl0, cd0, fa, rs, chords, nb, t
         _finish(acc, buf, nb, naz, tip, rs)
         out[:, k // ntsr, k % ntsr] = buf
     return out
+
+
+@njit(cache=True, parallel=True)
+def _grid_flap_ratio(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, du):
+    """The flap damping per blade with every element's induction re-solved, C = ∫⟨∂f_n/∂V_x⟩ r² dr,
+    over the Lock number's πρΩ∫c r³ dr, at each grid point (skew, tsr); |V| = 1, ½ρ = 1."""
+    ns = rs.shape[0]
+    out = np.ones((chi.shape[0], tsr.shape[0]))
+    c3 = 0.0
+    for i in range(ns - 1):
+        c3 += 0.5 * (rs[i + 1] - rs[i]) * (chords[i] * rs[i] ** 3 + chords[i + 1] * rs[i + 1] ** 3)
+    for k in prange(chi.shape[0] * tsr.shape[0]):
+        j, m = k // tsr.shape[0], k % tsr.shape[0]
+        lam, chi0 = tsr[m], chi[j]
+        if lam <= 0.0:
+            continue
+        vn, vip = math.cos(chi0), math.sin(chi0)
+        d = np.zeros(ns)
+        for ia in range(naz):
+            beta = 2.0 * math.pi * (ia + 0.5) / naz
+            cb, sb = math.cos(beta), math.sin(beta)
+            for i in range(ns):
+                vy = lam * rs[i] / tip + vip * sb
+                fixed = _fixed(opts, i, ns)
+                hi = _element(vn + du, vy, rs[i], chords[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub,
+                              skew_k, chi0, cb, cl[i], cd[i], fixed)[0]
+                lo = _element(vn - du, vy, rs[i], chords[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub,
+                              skew_k, chi0, cb, cl[i], cd[i], fixed)[0]
+                d[i] += (hi - lo) / (2.0 * du) / naz
+        c = 0.0
+        for i in range(ns - 1):
+            c += 0.5 * (rs[i + 1] - rs[i]) * (d[i] * rs[i] ** 2 + d[i + 1] * rs[i + 1] ** 2)
+        out[j, m] = c / (2.0 * math.pi * (lam / tip) * c3)
+    return out
+
+
+def flap_damping_ratios(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
+                        skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24, fixed_end_nodes: bool = False,
+                        du: float = 1e-3) -> np.ndarray:
+    """(skew, tsr) table of the blades' aerodynamic flap damping with the induction re-solved, as
+    AeroDyn re-solves it every step, over the Lock number's (frozen induction, lift slope 2π):
+    furl_twin.analysis.flap_damping's `ratio` on the tables' grid (1 where λ = 0), held within
+    [0, RATIO_MAX]: where ±du straddles a jump of the BEM solution (near stall, skew beyond 70°)
+    the difference quotient is not a damping."""
+    options = BemOptions() if options is None else options
+    _check_inputs(blade, float(pitch), 1.0)
+    tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
+    chi = _check_grid(skew_grid, "skew", 0.0, 0.5 * math.pi - 1e-3)
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
+    out = _grid_flap_ratio(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
+                           int(n_azimuth), float(du))
+    if not np.all(np.isfinite(out)):
+        raise ModelError("flap damping ratios: non-finite values (check the blade and polars)")
+    return np.clip(out, 0.0, RATIO_MAX)
 
 
 POLAR_GRID = np.linspace(-math.pi, math.pi, 2881)  # 0.125° steps: O(1) lookups in the element solve

@@ -20,8 +20,8 @@ from furl_twin.model import params as P
 from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.rotor import disk, fixed_tsr, free_speed
-from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW,
-                                    at2m, cell2, fast_atan2)
+from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FLAP, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX,
+                                    SK_N, SKEW, at2m, cell2, fast_atan2)
 
 NAME = "skewed_bem"
 CODE = 1
@@ -65,12 +65,16 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
         make("blade_flap_centrifugal", "rotor", "-", "blade_flap 'spring_hinge': centrifugal stiffening of the first flap mode, K_cf/M (rotating frequency² = this·Ω² + frequency at rest²; 1 for a hinge at the apex).", 1.0, lo=1.0, hi=3.0),
         make("blade_lock_number", "rotor", "-", "blade_flap 'spring_hinge': Lock number γ = 8πρ∫c r³ dr / inertia (lift slope 2π); the flap's aerodynamic damping is γ·inertia·Ω/8.", 1.0, lo=0.0, hi=50.0),
         make("blade_flap_damping_ratio", "rotor", "-", "blade_flap 'spring_hinge': structural damping of the first flap mode, fraction of critical at rest (ElastoDyn BldFlDmp(1)/100).", 0.0, lo=0.0, hi=1.0),
+        make("blade_flap_aero_damping", "rotor", "-", "blade_flap 'spring_hinge': the flap's aerodynamic damping: 'lock' the Lock number's γI_bΩ/8 (induction held, lift slope 2π); 'resolved' that times the skewed BEM's own ratio at the rotor's λ and skew with every element's induction re-solved at the flap rate, as AeroDyn re-solves it each step (skew_bem.flap_damping_ratios, 0.6-0.8 where the SWRT runs).",
+             "lock", kind="choice", choices=("lock", "resolved"), live=False),
                          ), (), lambda v: (
                              v["blade_flap_inertia"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2, v["blade_flap_centrifugal"],
                              v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0,
-                             2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"]))
-# where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀
-FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS = range(P.FLAP_ARGS, P.FLAP_ARGS + 5)
+                             2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"],
+                             1.0 if v["blade_flap_aero_damping"] == "resolved" else 0.0))
+# where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀,
+# whether the Lock damping takes the tables' re-solved ratio
+FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_RESOLVED = range(P.FLAP_ARGS, P.FLAP_ARGS + 6)
 COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
 
 
@@ -163,8 +167,9 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     if p[P.FLAP_MODEL] == FLAP_SPRING_HINGE and om != 0.0:
         gw, ga = p[GAIN_WAKE], p[GAIN_ASYM]
         m1, m2 = gw * (m1 - m1a) + ga * m1a, gw * (m2 - m2a) + ga * m2a
+        ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP, SK_N) if p[FLAP_RESOLVED] != 0.0 else 1.0
         fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate,
-                                      yaw_damping, p)
+                                      yaw_damping, p, ratio)
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
     # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
@@ -173,15 +178,15 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, yaw_damping, p):
+def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, yaw_damping, p, damp_ratio=1.0):
     """Hub force and in-plane moment (nacelle frame) of blades that flap on a spring hinge at the
     apex, from the rigid-blade loads (thrust, in-plane forces f1, f2 and moments m1, m2 along
     ê₁, ê₂) and the nacelle's yaw rate.
 
     Quasi-steady 1P harmonic balance of I_b(β̈ + Ω²β) + K_β β = M_aero(ψ) − C β̇ − 2Ω I_b (ω·ẑ_b),
     ψ counted in the sense of rotation, K_β = I_b(κ − 1)Ω² + I_b ω₀² (κ: centrifugal stiffening,
-    ω₀: the flap frequency at rest), C = γ I_b Ω/8 + 2ζ I_b ω₀ (Lock number γ; structural damping
-    ζ of critical at rest, as ElastoDyn's), ω = θ̇ ẑ. The rigid moment
+    ω₀: the flap frequency at rest), C = r γ I_b Ω/8 + 2ζ I_b ω₀ (Lock number γ, r = damp_ratio its
+    re-solved share; structural damping ζ of critical at rest, as ElastoDyn's), ω = θ̇ ẑ. The rigid moment
     M enters as a 1P flap moment, per blade (2/B) ŝ × M, ŝ the spin axis; the disk's own aerodynamic
     yaw damping (−c θ̇ ẑ_ip) with it. The tip-path plane tilt β (β(ψ) = β·ẑ_b(ψ)) is
     (K F + C Ω ŝ × F)/(K² + C²Ω²); the hub takes the spring moment −(B/2) K ŝ × β, and the thrust
@@ -193,7 +198,7 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     w = abs(omega)
     ib = p[FLAP_IB]
     kb = ib * ((p[FLAP_CF] - 1.0) * w * w + p[FLAP_W0SQ])
-    cd = (p[FLAP_DAMP] * w + p[FLAP_CS]) * w
+    cd = (damp_ratio * p[FLAP_DAMP] * w + p[FLAP_CS]) * w
     nb = p[P.NBLADES]
     # rigid in-plane moment with the disk's yaw damping; ẑ_ip = ẑ − (ẑ·â)â
     zx, zy, zz = -az * ax, -az * ay, 1.0 - az * az
