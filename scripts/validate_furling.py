@@ -4,9 +4,10 @@ Replays the wind files of reference/swrt/openfast_v5_furling through `log:` exac
 (`furl-twin run --config ... --wind log:Steady_20mps.wnd`), from OpenFAST's initial state (rotor
 188 rpm, yaw 0, furl 0), and compares with OpenFAST's traces: steady means over 90-120 s, and the
 wind speeds at which furl first / last crosses 5, 10 and 20 deg on the ramp (after 20 s). Each
-config given is scored; by default config/swrt.yaml (skewed_bem, flapping blades, gains fitted to
-EDG01's hub loads) and the same deck imported with rigid blades (`--blade-flap rigid`, fitted), with
-flapping blades and no fit (`--no-fit`), and with `--rotor-aero cos2` (the paper's law, a_shift). Prints markdown tables; writes
+config given is scored; by default config/swrt.yaml (skewed_bem, flapping blades, AeroDyn's element
+loads, no fitted gain: `--no-fit`) and the same deck imported with rigid blades (`--blade-flap rigid`,
+gains fitted to EDG01's hub loads), with flapping blades and the gains fitted (the import's default
+when the deck has its .outb), and with `--rotor-aero cos2` (the paper's law, a_shift). Prints markdown tables; writes
 docs/figures/openfast_furling.png.
 
     python scripts/validate_furling.py [--config A.yaml --config B.yaml] [--figures DIR]
@@ -182,16 +183,16 @@ def plot(results: dict[str, dict], path: Path) -> None:
 
 
 def other_imports(folder: Path) -> list[Path]:
-    """config/swrt.yaml's deck imported into `folder` three other ways: rigid blades (gains fitted to
-    EDG01 as the shipped config's), flapping blades without the fitted gains, and the cos2 law."""
+    """config/swrt.yaml's deck imported into `folder` three other ways: rigid blades and flapping
+    blades with the gains fitted to EDG01's hub loads, and the cos2 law."""
     from furl_twin.analysis.hub_moments import import_fitted
     from furl_twin.io.openfast import import_openfast, own_output
 
-    rigid, no_fit, cos2 = folder / "swrt_rigid_blades.yaml", folder / "swrt_flap_no_fit.yaml", folder / "swrt_cos2.yaml"
+    rigid, fitted, cos2 = folder / "swrt_rigid_blades.yaml", folder / "swrt_flap_fitted.yaml", folder / "swrt_cos2.yaml"
     import_fitted(DECK, rigid, [own_output(DECK)], blade_flap="rigid")
-    import_openfast(DECK, no_fit, rotor_aero="skewed_bem", blade_flap="spring_hinge")
+    import_fitted(DECK, fitted, [own_output(DECK)], blade_flap="spring_hinge")
     import_openfast(DECK, cos2, rotor_aero="cos2")
-    return [rigid, no_fit, cos2]
+    return [rigid, fitted, cos2]
 
 
 def main(argv=None) -> int:
