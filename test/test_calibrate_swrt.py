@@ -1,8 +1,9 @@
 """Calibration improves the held-out error on OpenFAST's SWRT gust and direction-change runs.
 
-It starts from the rigid-blade import of the SWRT deck (`--blade-flap rigid`), whose yaw lacks the
-damping that flexible blades give: calibration finds it back as effective inertia and damping
-(docs/validation.md §3)."""
+It starts from the rigid-blade import of the SWRT deck (`--blade-flap rigid`) with its elements
+loaded by the polars (what the import wrote before AeroDyn's element loads, docs/validation.md §2
+(g)), whose yaw lacks the damping that flexible blades give: calibration finds it back as effective
+inertia and damping (docs/validation.md §3)."""
 from __future__ import annotations
 
 import json
@@ -20,8 +21,19 @@ PARAMS = "J_gy,yaw_viscous=0:400"
 
 @pytest.fixture(scope="module")
 def rigid(tmp_path_factory) -> str:
+    from furl_twin.analysis.hub_moments import fit_yaw_gains
+    from furl_twin.io.config import load_config
+    from furl_twin.io.openfast import read_output
+
     out = tmp_path_factory.mktemp("rigid") / "swrt_rigid.yaml"
-    assert main(["import-openfast", str(FST), "-o", str(out), "--blade-flap", "rigid"]) == 0
+    assert main(["import-openfast", str(FST), "-o", str(out), "--blade-flap", "rigid", "--no-fit"]) == 0
+    text = out.read_text().replace("skew_airfoil_loads: ua_cycle", "skew_airfoil_loads: table")
+    out.write_text(text.replace("skew_end_nodes: aerodyn", "skew_end_nodes: loss"))
+    fit = fit_yaw_gains(load_config(out), [read_output(FST.with_suffix(".outb"))])
+    gains = (f"    skew_yaw_gain_wake: {fit.gain_wake:.4f}\n    skew_yaw_gain_asymmetry: {fit.gain_asymmetry:.4f}\n"
+             f"    skew_inplane_force_gain: {fit.gain_force:.4f}\n")
+    text = out.read_text()
+    out.write_text(text.replace("    skew_airfoil_loads:", gains + "    skew_airfoil_loads:", 1))
     return str(out)
 
 

@@ -44,10 +44,11 @@ def one(path: Path, key: str) -> float:
 
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory):
-    from furl_twin.analysis.hub_moments import import_fitted
+    """The deck imported as config/swrt.yaml is (`--no-fit`: the deck's physics alone)."""
+    from furl_twin.io.openfast import import_openfast
 
     out = tmp_path_factory.mktemp("imp") / "swrt.yaml"
-    imp, _ = import_fitted(FST, out, [FST.with_suffix(".outb")])
+    imp = import_openfast(FST, out, rotor_aero="skewed_bem")
     return imp, out
 
 
