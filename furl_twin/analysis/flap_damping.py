@@ -67,9 +67,9 @@ def flap_damping(blade: Blade, wind, omega: float, pitch: float = 0.0, rho: floa
             hi = skew_bem._element(vn + du, vy, *args)[0]
             lo = skew_bem._element(vn - du, vy, *args)[0]
             resolved[i] += (hi - lo) / (2.0 * du)
-            ux, uy = _relative(vn, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub,
-                               skew_factor, chi0, cb)
-            if ux is None:
+            ux, uy, _, _, _ = skew_bem._inflow(vn, vy, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub,
+                                               skew_factor, chi0, cb, False)
+            if ux == 0.0 and uy == 0.0:
                 continue
             fh = _normal_force(ux + du, uy, chords[i], thetas[i], al, cl[i], cd[i])
             fl = _normal_force(ux - du, uy, chords[i], thetas[i], al, cl[i], cd[i])
@@ -81,20 +81,3 @@ def flap_damping(blade: Blade, wind, omega: float, pitch: float = 0.0, rho: floa
     return {"resolved": c_res, "frozen": c_frz, "lock": c_lock, "ratio": c_res / c_lock,
             "frozen_ratio": c_frz / c_lock, "tsr": omega * tip / float(np.linalg.norm(v)), "skew": chi0}
 
-
-def _relative(vn, vy, r, chord, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k, chi0, cos_b):
-    """(ux, uy) of the converged element (the skewed-wake redistribution applied, as
-    skew_bem._element), or (None, None) for an element that carries no load."""
-    if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
-        return None, None
-    a = ap = 0.0
-    if vy >= 0.0:
-        lam = vy / vn
-        phi = skew_bem._solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-        if phi == phi:
-            _, a, ap, _ = skew_bem._state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    if skew_k != 0.0 and chi0 > 0.0 and a != 0.0:
-        chi = (0.6 * a + 1.0) * chi0
-        tc = math.tan(0.5 * chi) if chi < 0.5 * math.pi else 1.0
-        a = a * (1.0 + skew_k * tc * (r / tip) * cos_b)
-    return vn * (1.0 - a), vy * (1.0 + ap)
