@@ -285,10 +285,11 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
                                          SKEW_AZIMUTH_POINTS, fixed)
     slabs = []
     for m in mach:
-        coef = None if ua is None else unsteady_airfoil.station_coefficients(
+        station_loads = None if ua is None else unsteady_airfoil.station_coefficients(
             blade.polars, ua, blade.r, blade.tip_radius, float(m), skew_bem.POLAR_GRID)
         st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=factor,
-                                          n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=coef, fixed_end_nodes=fixed)
+                                          n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=station_loads,
+                                          fixed_end_nodes=fixed)
         slab = np.concatenate([st.coef, st.asym])
         if values["skew_airfoil_loads"] == "ua_cycle":
             k = SKEW_CYCLE_STRIDE
