@@ -53,7 +53,11 @@ furl_twin_sim:
     blade_flap_centrifugal: 1.318455  # K_cf/M of the same mode shape (SWRT_Blade.dat)
     blade_lock_number: 2.683034  # 8πρ∫c r³ dr / inertia: BlChord (SWRT_AeroDyn_blade.dat), AirDens
     blade_flap_damping_ratio: 0.03  # BldFlDmp(1) (SWRT_Blade.dat) / 100
-    blade_flap_aero_damping: resolved  # AeroDyn re-solves every element's induction each step, so the flap rate's damping is the skewed BEM's own, not the frozen-induction Lock number's
+    blade_flap_aero_damping: ua  # AeroDyn re-solves every element's induction each step, so the flap rate's damping is the skewed BEM's own, not the frozen-induction Lock number's; its elements are loaded by UnsteadyAero, whose lag acts on it too
+    blade_flap_axis_deg: 11.44  # [deg] BlPitch(1) (SWRT_YFree_VS_EDG01_ElastoDyn.dat) + φ²-mass-weighted StrcTwst (SWRT_Blade.dat): ElastoDyn turns its modes with them
+    blade_flap_shape_damping: 1.078222  # BldFl1Sh φ, BMassDen (SWRT_Blade.dat), BlChord: (∫c r φ²/∫m φ²)/(∫c r³/∫m r²)
+    blade_flap_shape_gyro: 0.9302308  # ∫m r φ·∫c r² φ/(∫m r²·∫c r φ²) of the same shape (SWRT_Blade.dat)
+    blade_flap_shape_load: 0.9761264  # (∫c r² φ)²/(∫c r³·∫c r φ²) of the same shape (SWRT_Blade.dat)
     thrust_scale: 1.0  # no calibration: BEM as computed
     bem_tip_loss: true  # TipLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     bem_hub_loss: false  # HubLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)

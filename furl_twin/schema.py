@@ -226,3 +226,7 @@ def check_combination(v: dict[str, Any]) -> None:
         raise ConfigError("generator.generator_table: missing (required when generator_model is 'table')")
     if v.get("parametrization") == "paper" and v["L3"] + v["dL3"] <= 0.05:
         raise ConfigError(f"geometry.dL3: L3 + dL3 = {v['L3'] + v['dL3']:g} m puts the vane on the furl axis (must be > 0.05 m)")
+    if (v.get("rotor_aero") == "skewed_bem" and v.get("blade_flap") == "spring_hinge"
+            and v.get("blade_flap_aero_damping") == "ua" and v.get("skew_airfoil_loads") != "ua_cycle"):
+        raise ConfigError("rotor.blade_flap_aero_damping: 'ua' needs rotor.skew_airfoil_loads 'ua_cycle' (UnsteadyAero's "
+                          f"constants and time step), not {v.get('skew_airfoil_loads')!r}")

@@ -15,6 +15,7 @@ from furl_twin.analysis import ua_steady
 from furl_twin.errors import ConfigError
 from furl_twin.io.config import SKEW_TIP_MACH_GRID, load_config
 from furl_twin.io.openfast import read_output
+from furl_twin.model import tables
 from furl_twin.model.rotor import skew_bem
 from paths import REPO, SWRT
 
@@ -39,10 +40,10 @@ def _shaft_wind(frame, yaw_deg, wind):
 def test_config_swrt_loads_its_elements_as_aerodyn(swrt_spec):
     v = swrt_spec.values
     assert (v["skew_airfoil_loads"], v["skew_end_nodes"], v["speed_of_sound"]) == ("ua_cycle", "aerodyn", 335.0)
-    assert (v["ua_time_step"], v["blade_flap_aero_damping"]) == (0.001, "resolved")
+    assert (v["ua_time_step"], v["blade_flap_aero_damping"]) == (0.001, "ua")
     # the deck's physics alone: no gain fitted to OpenFAST's output
     assert v["skew_yaw_gain_wake"] == v["skew_yaw_gain_asymmetry"] == v["skew_inplane_force_gain"] == 1.0
-    assert swrt_spec.skew_coef.shape == (skew_bem.N_ALL + 1, SKEW_TIP_MACH_GRID.size, swrt_spec.skew_chi.size,
+    assert swrt_spec.skew_coef.shape == (tables.SK_N, SKEW_TIP_MACH_GRID.size, swrt_spec.skew_chi.size,
                                          swrt_spec.skew_tsr.size)
     assert np.array_equal(swrt_spec.skew_mach, SKEW_TIP_MACH_GRID)
 
@@ -133,7 +134,7 @@ def test_ua_loads_need_the_airfoils_ua_data(tmp_path):
     cfg.write_text((REPO / "config" / "swrt.yaml").read_text())
     with pytest.raises(ConfigError, match=r"rotor\.skew_airfoil_loads: 'ua_cycle' needs the airfoils' UA constants.*InclUAdata"):
         load_config(cfg)
-    assert load_config(cfg, skew_airfoil_loads="table").values["skew_airfoil_loads"] == "table"
+    assert load_config(cfg, skew_airfoil_loads="table", blade_flap_aero_damping="resolved").values["skew_airfoil_loads"] == "table"
 
 
 def test_the_fields_belong_to_the_skewed_rotor(paper_spec):

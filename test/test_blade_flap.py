@@ -16,9 +16,14 @@ from furl_twin.sim.twin import Twin
 from paths import REPO
 
 
+HINGE = {"blade_flap_axis_deg": 0.0, "blade_flap_shape_damping": 1.0, "blade_flap_shape_gyro": 1.0,
+         "blade_flap_shape_load": 1.0}
+
+
 def _blade(spec, **kw):
-    """The values with `kw` changed, and the parameter row skewed.flap reads them from."""
-    v = spec.with_values(**kw).values
+    """The values with `kw` changed (a hinge at the apex, its axis along the shaft, unless `kw` says
+    otherwise), and the parameter row skewed.flap reads them from."""
+    v = spec.with_values(**{**HINGE, **kw}).values
     return v, P.pack(v, geometry.from_values(v), v["dt"])
 
 
@@ -33,12 +38,12 @@ def _delta(v, om):
     return v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0 * om * om / _stiffness(v, om)
 
 
-def _hub(blade, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, damping=0.0):
+def _hub(blade, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, ratio=1.0, lag=0.0):
     v, p = blade
     e1 = np.array([0.0, 1.0, 0.0])
     a = np.asarray(geometry.from_values(v).rotor_axis)
     e2 = np.cross(a, e1)
-    out = skewed.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, damping, p)
+    out = skewed.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, p, ratio, lag)
     return np.array(out[:3]), np.array(out[3:]), a, e1, e2
 
 
@@ -79,17 +84,23 @@ def test_damping_turns_the_moment_in_the_sense_of_rotation_and_shrinks_it(swrt_s
 
 
 def test_yaw_rate_makes_yaw_damping_of_the_gyroscopic_flapping(swrt_spec):
-    """A yaw rate θ̇ flaps the blades gyroscopically; through the aerodynamic damping the hub takes
-    a yaw moment −B I_b Ω δ/(1 + δ²) |ẑ_ip|² θ̇ that opposes it (zero for rigid blades, whose
-    gyroscopic moment has no yaw part)."""
+    """A yaw rate θ̇ moves each element out of the disk at θ̇ r ẑ_ip·ẑ_b and flaps the blades
+    gyroscopically; with the blades' aerodynamic damping C the hub takes the yaw moment
+    −(B/2)(C + 2δΩ I_b)/(1 + δ²) |ẑ_ip|² θ̇ that opposes it: the disk's own damping, turned by the
+    flapping, and the gyroscopic flapping's (a rigid rotor's gyroscopic moment has no yaw part)."""
     blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0)
     v, (om, rate) = blade[0], (30.0, 0.1)
     _, m, a, *_ = _hub(blade, m1=0.0, m2=0.0, thrust=0.0, omega=om, yaw_rate=rate)
     delta = _delta(v, om)
     zip2 = 1.0 - a[2] ** 2
-    assert m[2] == pytest.approx(-v["n_blades"] * v["blade_flap_inertia"] * om * delta / (1 + delta ** 2) * zip2 * rate,
-                                 rel=1e-9)
+    ib, c = v["blade_flap_inertia"], v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0 * om
+    expect = -0.5 * v["n_blades"] * (c + 2.0 * delta * om * ib) / (1 + delta ** 2) * zip2 * rate
+    assert m[2] == pytest.approx(expect, rel=1e-9)
     assert m[2] < 0.0
+    # rigid blades (no flapping) keep the disk's own part alone
+    stiff = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_frequency=100.0)
+    _, ms, *_ = _hub(stiff, m1=0.0, m2=0.0, thrust=0.0, omega=om, yaw_rate=rate)
+    assert ms[2] == pytest.approx(-0.5 * v["n_blades"] * c * zip2 * rate, rel=1e-2)
 
 
 def test_the_twin_damps_yaw_more_with_flapping_blades(swrt_spec):

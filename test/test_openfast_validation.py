@@ -3,11 +3,10 @@ OpenFAST as FAST v7 is (the issue's yardstick), and the two rotor yaw terms the 
 must equal what BEM and the shaft torque give independently.
 
 Bounds (see docs/validation.md): FAST v7 is 4.2-4.3° RMS from OpenFAST in yaw in both
-cases; the twin (flapping blades) measures 0.8° (EDG01) and 2.6° (EDC01) through compare's replay
+cases; the twin (flapping blades) measures 0.4° (EDG01) and 0.9° (EDC01) through compare's replay
 and metrics, held to 1.15 × FAST v7's,
 and EDG01 to 1.5°. Furl: the tail stays within 0.4° of its down-stop in OpenFAST; the twin is held
-to FAST v7's furl RMSE (0.69° EDG01, 0.09° EDC01) and a 0.3° worst error, which EDC01 does not meet
-yet (a strict xfail). A sign error in the geometry, the fin frame or the rotor
+to FAST v7's furl RMSE (0.69° EDG01, 0.09° EDC01) and a 0.3° worst error. A sign error in the geometry, the fin frame or the rotor
 moments moves the yaw by 10-40° (see the doc), far outside these bounds.
 """
 from __future__ import annotations
@@ -58,9 +57,9 @@ def test_twin_is_as_close_to_openfast_as_fast7(spec, case):
         assert furl["rmse"] <= furl7["rmse"] and furl["max_abs"] < 0.3, (furl, furl7)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 8: in EDC01's fast turn the flapping rotor's yaw lags OpenFAST's by up "
-                                       "to 5.6 deg and the tail lifts 0.8 deg off its stop (OpenFAST's stays)")
 def test_edc01_furl_as_close_as_fast7(spec):
+    """In EDC01's fast turn OpenFAST's tail stays on its stop; the twin's follows it only with the
+    rotor's yaw damping right (the flapping blades' UnsteadyAero lag, mode shape and root damper)."""
     of = _case("EDC01")
     rp = replay(spec, of)
     f7 = MeasuredTrace.from_openfast(SWRT / "SWRT" / "FAST7_results" / "Test16.out")
@@ -92,7 +91,8 @@ def test_rotor_yaw_damping_matches_a_direct_bem_integral(spec):
     v = spec.values
     # flapping blades damp yaw more (test_blade_flap.py); the polars alone, as the BEM below, and the
     # in-plane moments' own change with the apex motion set aside (the BEM integral is the thrust's)
-    polars = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss")
+    polars = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss",
+                         blade_flap_aero_damping="resolved")
     twin = Twin(polars.with_values(blade_flap="rigid", skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0))
     om = 220.7 * math.pi / 30.0
     w = np.array([[11.88, 0.0]])

@@ -9,7 +9,7 @@ import pytest
 import weio
 
 from furl_twin.io.config import load_config, rotor_inputs
-from furl_twin.model import geometry
+from furl_twin.model import geometry, tables
 from furl_twin.model.rotor import bem, skew_bem
 from furl_twin.sim.twin import Twin
 from paths import REPO, SWRT
@@ -30,7 +30,8 @@ def swrt(swrt_spec):
 def polar_spec():
     """config/swrt.yaml with its elements loaded by the polars alone (one tip-Mach slab, no held tip
     node): the table machinery against the direct integration of the same polars."""
-    return load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss")
+    return load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss",
+                       blade_flap_aero_damping="resolved")
 
 
 def test_zero_skew_is_the_aligned_rotor(swrt):
@@ -153,7 +154,7 @@ def test_import_chooses_skewed_bem_from_the_deck(tmp_path):
     assert spec.values["rotor_aero"] == "skewed_bem"
     assert spec.values["skew_redistribution_factor"] == pytest.approx(15 * math.pi / 32, rel=1e-6)
     assert spec.values["skew_airfoil_loads"] == "ua_cycle" and spec.values["skew_end_nodes"] == "aerodyn"
-    assert spec.skew_coef.shape == (skew_bem.N_ALL + 1, spec.skew_mach.size, spec.skew_chi.size, spec.skew_tsr.size)
+    assert spec.skew_coef.shape == (tables.SK_N, spec.skew_mach.size, spec.skew_chi.size, spec.skew_tsr.size)
 
 
 def test_hub_moment_fit_on_openfast_loads():

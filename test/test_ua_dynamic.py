@@ -13,6 +13,7 @@ from furl_twin.analysis import ua_dynamic, ua_steady
 from furl_twin.errors import ModelError
 from furl_twin.io import airfoil
 from furl_twin.io.config import rotor_inputs
+from furl_twin.model import tables
 from furl_twin.model.rotor import unsteady_airfoil
 from paths import REPO
 
@@ -167,8 +168,8 @@ def test_a_ua_cycle_config_builds_its_tables_from_the_stride_grid(monkeypatch, t
     monkeypatch.setattr(cfg, "SKEW_TIP_MACH_GRID", np.array([0.2, 0.4]))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     spec = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_cycle")
-    steady = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady")
-    assert spec.skew_coef.shape == (skew_bem.N_ALL + 1, 2, 5, 5)
+    steady = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady", blade_flap_aero_damping="resolved")
+    assert spec.skew_coef.shape == (tables.SK_N, 2, 5, 5)
     v = spec.values
     blade, opt, pitch = rotor_inputs(v)
     ua = airfoil.blade_ua_parameters(blade, REPO / "config" / "swrt")

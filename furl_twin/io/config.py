@@ -258,8 +258,8 @@ def _cached_rotor_tables(blade, pitch: float, rho: float, options):
 def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) -> dict[str, np.ndarray]:
     """skew_bem's tables on SKEW_TSR_GRID × SKEW_GRID (× SKEW_TIP_MACH_GRID with UnsteadyAero's
     loads), through the disk cache: {"skew_tsr", "skew_chi", "skew_mach", "skew_coef"},
-    skew_coef (10, skew, tsr) or (10, tip Mach, skew, tsr): the hub-load coefficients and the flapping
-    blades' damping ratio (skew_bem.flap_damping_ratios)."""
+    skew_coef (12, skew, tsr) or (12, tip Mach, skew, tsr): the hub-load coefficients and the flapping
+    blades' damping ratios (model.tables: SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q)."""
     from furl_twin.io import airfoil
 
     loads = values["skew_airfoil_loads"]
@@ -283,6 +283,7 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
     factor, fixed = float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn"
     ratio = skew_bem.flap_damping_ratios(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, factor,
                                          SKEW_AZIMUTH_POINTS, fixed)
+    flap = np.stack([ratio, ratio, np.zeros_like(ratio)])
     slabs = []
     for m in mach:
         station_loads = None if ua is None else unsteady_airfoil.station_coefficients(
@@ -299,7 +300,15 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
                                              SKEW_AZIMUTH_POINTS, fixed)
             delta = np.concatenate([cy.coef, cy.asym]) - slab[:, ::k, ::k]
             slab = slab + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
-        slabs.append(np.concatenate([slab, ratio[None]]))
+            ua_flap = skew_bem.flap_ua_ratios(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
+                                              float(values["ua_time_step"]), pitch, options, factor,
+                                              SKEW_AZIMUTH_POINTS, fixed)
+            ua_flap[0] -= ratio[::k, ::k]
+            slabs.append(np.concatenate([slab, flap + np.concatenate([[np.zeros_like(ratio)],
+                                                                        _regrid(ua_flap, sub_c, sub_t, SKEW_GRID,
+                                                                                SKEW_TSR_GRID)])]))
+            continue
+        slabs.append(np.concatenate([slab, flap]))
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
     return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 

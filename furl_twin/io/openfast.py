@@ -285,14 +285,22 @@ class BladeFlap:
     centrifugal: float  # K_cf/M of the mode
     lock_number: float  # 8πρ∫c r³ dr / inertia
     damping_ratio: float  # of critical, at rest
+    shape_damping: float = 1.0  # (∫c r φ²/∫m φ²)/(∫c r³/∫m r²)
+    shape_gyro: float = 1.0  # ∫m r φ·∫c r² φ/(∫m r²·∫c r φ²)
+    shape_load: float = 1.0  # (∫c r² φ)²/(∫c r³·∫c r φ²)
+    axis_deg: float = 0.0  # the mode's direction off the shaft axis: BlPitch(1) + mass-weighted StrcTwst
 
 
 def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n_nodes: int,
-               chord_r: np.ndarray, chord: np.ndarray, rho: float) -> BladeFlap:
+               chord_r: np.ndarray, chord: np.ndarray, rho: float, pitch_deg: float = 0.0) -> BladeFlap:
     """ElastoDyn's first flap mode (BldFl1Sh polynomial, BMassDen, FlpStff with AdjBlMs, AdjFlSt,
     FlStTunr(1)) integrated over BldNodes equal elements as ElastoDyn does: generalized mass ∫m φ²,
     elastic stiffness ∫EI φ''², centrifugal stiffness ∫N φ'² with the tension N(r) = ∫_r m s ds;
-    and the AeroDyn chord (chord at radius chord_r from the apex) for the Lock number."""
+    and the AeroDyn chord (chord at radius chord_r from the apex) for the Lock number. The shape's
+    integrals against the hinge's (φ = r) weigh the aerodynamic damping as the Lock number does
+    (c r per unit flap velocity) and the rigid 1P load as c r²; ElastoDyn turns the mode shapes
+    with the blade pitch and the structural twist, so the mode's axis is pitch_deg (BlPitch) plus
+    the φ²-mass-weighted StrcTwst."""
     prop = np.asarray(blade_struct._raw("BldProp"), dtype=float)
     _need(prop.ndim == 2 and prop.shape[1] >= 5, blade_struct, "BldProp must have BlFract, PitchAxis, StrcTwst, BMassDen, FlpStff columns")
     frac, dens, ei = prop[:, 0], prop[:, 3], prop[:, 4]
@@ -321,7 +329,13 @@ def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n
     lock = 8.0 * math.pi * rho * float((c_el * r ** 3).sum() * dr) / inertia
     zeta = blade_struct.num("BldFlDmp(1)") / 100.0
     _need(mass > 0.0 and inertia > 0.0, blade_struct, "the blade has no mass")
-    return BladeFlap(inertia, math.sqrt(k_el / mass) / (2.0 * math.pi), k_cf / mass, lock, zeta)
+    cr = c_el * r
+    c_phi2, c_r3, c_r2phi = float((cr * phi * phi).sum()), float((cr * r * r).sum()), float((cr * r * phi).sum())
+    gyro = float((m_el * r * phi).sum())
+    twist = float((m_el * phi * phi * np.interp(x, frac, prop[:, 2])).sum()) / mass
+    return BladeFlap(inertia, math.sqrt(k_el / mass) / (2.0 * math.pi), k_cf / mass, lock, zeta,
+                     (c_phi2 / mass) / (c_r3 / inertia), gyro * c_r2phi / (inertia * c_phi2),
+                     c_r2phi * c_r2phi / (c_r3 * c_phi2), pitch_deg + twist)
 
 
 # ------------------------------------------------------------------------------------- import
@@ -614,19 +628,29 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
                            if flap == "spring_hinge" else "rigid blades")) + ("" if blade_flap == "auto" else " (--blade-flap)")
         if flap == "spring_hinge":
             rows = _blade_rows(d)
-            bf = blade_flap_mode(d.blade_struct, tip, hub, n_nodes, hub + rows[:, 0], rows[:, 5], rho)
+            bf = blade_flap_mode(d.blade_struct, tip, hub, n_nodes, hub + rows[:, 0], rows[:, 5], rho,
+                                 ed.num("BlPitch(1)"))
             bsn = d.blade_struct.path.name
             v["blade_flap_inertia"], v["blade_flap_frequency"] = _fmt(bf.inertia), _fmt(bf.frequency)
             v["blade_flap_centrifugal"], v["blade_lock_number"] = _fmt(bf.centrifugal), _fmt(bf.lock_number)
             v["blade_flap_damping_ratio"] = _fmt(bf.damping_ratio)
-            v["blade_flap_aero_damping"] = "resolved"
+            v["blade_flap_shape_damping"], v["blade_flap_shape_gyro"] = _fmt(bf.shape_damping), _fmt(bf.shape_gyro)
+            v["blade_flap_shape_load"], v["blade_flap_axis_deg"] = _fmt(bf.shape_load), _fmt(bf.axis_deg)
+            with_ua = v.get("skew_airfoil_loads") == "ua_cycle"
+            v["blade_flap_aero_damping"] = "ua" if with_ua else "resolved"
             c["blade_flap_inertia"] = f"∫m r² dr about the apex, BMassDen ({bsn}), BldNodes elements"
             c["blade_flap_frequency"] = f"first flap mode at rest: ∫EI φ''² / ∫m φ², BldFl1Sh, FlpStff ({bsn})"
             c["blade_flap_centrifugal"] = f"K_cf/M of the same mode shape ({bsn})"
             c["blade_lock_number"] = f"8πρ∫c r³ dr / inertia: BlChord ({d.ad_blade.path.name}), AirDens"
             c["blade_flap_damping_ratio"] = f"BldFlDmp(1) ({bsn}) / 100"
             c["blade_flap_aero_damping"] = ("AeroDyn re-solves every element's induction each step, so the flap rate's "
-                                              "damping is the skewed BEM's own, not the frozen-induction Lock number's")
+                                              "damping is the skewed BEM's own, not the frozen-induction Lock number's"
+                                              + ("; its elements are loaded by UnsteadyAero, whose lag acts on it too"
+                                                 if with_ua else ""))
+            c["blade_flap_shape_damping"] = f"BldFl1Sh φ, BMassDen ({bsn}), BlChord: (∫c r φ²/∫m φ²)/(∫c r³/∫m r²)"
+            c["blade_flap_shape_gyro"] = f"∫m r φ·∫c r² φ/(∫m r²·∫c r φ²) of the same shape ({bsn})"
+            c["blade_flap_shape_load"] = f"(∫c r² φ)²/(∫c r³·∫c r φ²) of the same shape ({bsn})"
+            c["blade_flap_axis_deg"] = f"BlPitch(1) ({edn}) + φ²-mass-weighted StrcTwst ({bsn}): ElastoDyn turns its modes with them"
     v["g"] = fst.num("Gravity")
     c["g"] = f"Gravity ({fst.path.name})"
     v["yaw0_deg"] = ed.num("NacYaw")

@@ -14,8 +14,11 @@ VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
 # slab m, skew j, tip-speed ratio i, coefficient c (the in-plane moments M1_ASYM, M2_ASYM are those
 # without the skewed-wake redistribution, K = 0: the blade-asymmetry part alone)
 SKEW = 8
-SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM, SK_FLAP = range(10)
-SK_N = 10  # SK_FLAP: the flapping blades' re-solved aerodynamic damping over the Lock number's
+SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM, SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q = range(12)
+# SK_FLAP: the flapping blades' re-solved aerodynamic damping over the Lock number's; SK_FLAP_UA, _Q:
+# the same with UnsteadyAero through the revolution, in phase with the flap rate and a quarter
+# period behind it (skew_bem.flap_ua_ratios; SK_FLAP and 0 without UnsteadyAero's cycle)
+SK_N = 12
 NROWS = 9  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 

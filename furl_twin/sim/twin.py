@@ -94,6 +94,20 @@ def _ctv(spec: TurbineSpec) -> np.ndarray:
     return 2.0 * ct - np.asarray(spec.rotor_tsr) * np.gradient(ct, spec.rotor_tsr)
 
 
+def _flap_rows(coef: np.ndarray) -> np.ndarray:
+    """The skewed-BEM coefficients with all tables.SK_N rows: tables built without the flap damping
+    rows get the Lock number's (ratio 1) and, without UnsteadyAero's, the re-solved one in phase and
+    nothing behind it."""
+    have = coef.shape[0]
+    if have == tables.SK_N:
+        return coef
+    if have not in (tables.SK_FLAP, tables.SK_FLAP_UA):
+        raise ConfigError(f"skewed rotor tables: {have} coefficient rows, need {tables.SK_FLAP}-{tables.SK_N}")
+    ones = np.ones((1,) + coef.shape[1:])
+    flap = coef[tables.SK_FLAP:tables.SK_FLAP + 1] if have == tables.SK_FLAP_UA else ones
+    return np.concatenate([coef[:tables.SK_FLAP], flap, flap, 0.0 * ones])
+
+
 def _uniform_step(x: np.ndarray, what: str) -> float:
     d = np.diff(x)
     if x.size < 2 or not np.allclose(d, d[0], rtol=1e-9, atol=1e-12):
@@ -162,9 +176,7 @@ class Twin:
         self._skew_grids = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)
         if spec.skew_tsr.size:
             # (coef, skew, tsr) -> one row, each grid node's tables.SK_N coefficients together
-            coef = spec.skew_coef[:tables.SK_N]
-            if coef.shape[0] == tables.SK_N - 1:  # no flap damping row: the Lock number's
-                coef = np.concatenate([coef, np.ones((1,) + coef.shape[1:])])
+            coef = _flap_rows(spec.skew_coef[:tables.SK_N])
             rows[tables.SKEW] = np.ascontiguousarray(np.moveaxis(coef, 0, -1)).ravel()
             mach = np.atleast_1d(np.asarray(spec.skew_mach, dtype=float))
             slabs = 1 if spec.skew_coef.ndim == 3 else spec.skew_coef.shape[1]
@@ -244,17 +256,21 @@ class Twin:
 
     @staticmethod
     def _flap_yaw_damping(v: dict, g) -> float:
-        """Largest yaw damping (N·m·s/rad) of flapping blades up to a tip speed of TIP_SPEED_REF:
-        B I_b Ω δ/(1 + δ²)|ẑ_ip|² (furl_twin.model.rotor.skewed.flap), 0 for rigid blades."""
+        """Largest yaw damping (N·m·s/rad) of flapping blades up to a tip speed of TIP_SPEED_REF, with
+        the Lock number's aerodynamic damping C: (B/2)C/(1 + δ²) of the disk's own and s_g B I_b Ω δ/(1 + δ²)
+        of the gyroscopic flapping, times |ẑ_ip|² (furl_twin.model.rotor.skewed.flap), 0 for rigid blades."""
         if v["rotor_aero"] != "skewed_bem" or v["blade_flap"] != "spring_hinge":
             return 0.0
         ib, w0 = v["blade_flap_inertia"], 2.0 * math.pi * v["blade_flap_frequency"]
         om = np.linspace(0.0, TIP_SPEED_REF / v["R"], 65)[1:]
-        k = (v["blade_flap_centrifugal"] - 1.0) * om * om + w0 * w0
-        d = (v["blade_lock_number"] / 8.0 * om + 2.0 * v["blade_flap_damping_ratio"] * w0) * om
-        delta = d / k
+        soft = math.sin(math.radians(v["blade_flap_axis_deg"])) ** 2
+        k = (v["blade_flap_centrifugal"] - 1.0 - soft) * om * om + w0 * w0
+        c = v["blade_lock_number"] / 8.0 * om
+        delta = (v["blade_flap_shape_damping"] * c + 2.0 * v["blade_flap_damping_ratio"] * w0) * om / k
         zip2 = 1.0 - float(g.rotor_axis[2]) ** 2
-        return float(np.max(v["n_blades"] * ib * om * delta / (1.0 + delta * delta))) * zip2
+        nb = v["n_blades"]
+        d = (0.5 * nb * c * ib + v["blade_flap_shape_gyro"] * nb * ib * om * delta) / (1.0 + delta * delta)
+        return float(np.max(d)) * zip2
 
     @staticmethod
     def _vane_damping(v: dict, g) -> np.ndarray:

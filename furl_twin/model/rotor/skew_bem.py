@@ -331,9 +331,11 @@ def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
 
 
 @njit(cache=True, parallel=True)
-def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz):
+def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, flap_du=0.0):
     """(α, φ, W) with and without the redistribution, and F·a, each (skew·tsr, n_azimuth, stations),
-    over the tables' grid at |V| = 1 (index j·n_tsr + i for skew j, tip-speed ratio i)."""
+    over the tables' grid at |V| = 1 (index j·n_tsr + i for skew j, tip-speed ratio i); with
+    flap_du the blades flap downwind at the rate β̇ = (flap_du/R) cos β, so each element sees
+    V_x − r β̇."""
     ns = rs.shape[0]
     npt = chi.shape[0] * tsr.shape[0]
     out = np.zeros((7, npt, naz, ns))
@@ -346,8 +348,8 @@ def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip
             cb, sb = math.cos(beta), math.sin(beta)
             for i in range(ns):
                 vy = lam * rs[i] / tip + vip * sb
-                ux, uy, ux0, uy0, fa = _inflow(vn, vy, rs[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip,
-                                               hub, skew_k, chi0, cb, _fixed(opts, i, ns))
+                ux, uy, ux0, uy0, fa = _inflow(vn - flap_du * rs[i] / tip * cb, vy, rs[i], sigmas[i], thetas[i], al,
+                                               cl[i], cd[i], opts, nb, tip, hub, skew_k, chi0, cb, _fixed(opts, i, ns))
                 ph, ph0 = math.atan2(ux, uy), math.atan2(ux0, uy0)
                 out[0, k, ia, i] = (ph - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
                 out[1, k, ia, i] = ph
@@ -527,8 +529,6 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     |Ω|R/speed_of_sound = tip_mach > 0, at AeroDyn's time step dt (s; at most max_steps_per_sample
     steps between azimuth samples, which matters below ≈ 0.1 tip Mach only); the induction solved
     with the polars, as AeroDyn."""
-    from furl_twin.model.rotor import unsteady_airfoil as uam
-
     options = BemOptions() if options is None else options
     _check_inputs(blade, float(pitch), 1.0)
     tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
@@ -541,6 +541,24 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = packed
     st = _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
                       int(n_azimuth))
+    run = _ua_runner(blade, tsr, chi, ua, tip_mach, speed_of_sound, dt, int(n_azimuth), revolutions,
+                     max_steps_per_sample)
+    loads = [run(st[a_i], st[w_i]) for a_i, w_i in ((0, 2), (3, 5))]
+    coef = _grid_coefficients(st[1], st[2], loads[0][0], loads[0][1], st[4], st[5], loads[1][0], loads[1][1], st[6],
+                              rs, chords, nb, tip, chi.size, tsr.size)
+    if not np.all(np.isfinite(coef)):
+        raise ModelError("cycle rotor tables: non-finite loads (check the blade, polars and UA constants)")
+    return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
+                      np.ascontiguousarray(coef[N_COEF:]))
+
+
+def _ua_runner(blade: Blade, tsr, chi, ua, tip_mach: float, speed_of_sound: float, dt: float, n_azimuth: int,
+               revolutions: int, max_steps_per_sample: int):
+    """run(α, W) -> (c_l, c_d): UnsteadyAero through the revolution for grid element histories
+    (skew·tsr, n_azimuth, stations) at |V| = 1, dimensional at tip Mach number tip_mach."""
+    from furl_twin.model.rotor import unsteady_airfoil as uam
+
+    tip = blade.tip_radius
     omega = tip_mach * speed_of_sound / tip
     period = 2.0 * math.pi / omega
     per_sample = min(max(1, int(math.ceil(period / (n_azimuth * dt)))), int(max_steps_per_sample))
@@ -548,21 +566,63 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     scale = np.where(lam > 0.0, omega * tip / np.where(lam > 0.0, lam, 1.0), 0.0)
     cn_t, cc_t = uam.force_tables(blade.polars, ua, POLAR_GRID)
     consts = uam.constants(ua)
-    rows = np.arange(rs.size)
+    rows = np.arange(blade.r.size)
     g0, dg = float(POLAR_GRID[0]), float(POLAR_GRID[1] - POLAR_GRID[0])
-    loads = []
-    for a_i, w_i in ((0, 2), (3, 5)):
-        l_out = np.empty(st[a_i].shape)
-        d_out = np.empty(st[a_i].shape)
-        uam.cycle(st[a_i], st[w_i], scale, rows, chords, cn_t, cc_t, consts, period / (n_azimuth * per_sample),
+
+    def run(alpha, w):
+        l_out = np.empty(alpha.shape)
+        d_out = np.empty(alpha.shape)
+        uam.cycle(alpha, w, scale, rows, blade.chord, cn_t, cc_t, consts, period / (n_azimuth * per_sample),
                   float(speed_of_sound), per_sample, int(revolutions), g0, dg, POLAR_GRID.size, l_out, d_out)
-        loads.append((l_out, d_out))
-    coef = _grid_coefficients(st[1], st[2], loads[0][0], loads[0][1], st[4], st[5], loads[1][0], loads[1][1], st[6],
-                              rs, chords, nb, tip, chi.size, tsr.size)
-    if not np.all(np.isfinite(coef)):
-        raise ModelError("cycle rotor tables: non-finite loads (check the blade, polars and UA constants)")
-    return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
-                      np.ascontiguousarray(coef[N_COEF:]))
+        return l_out, d_out
+
+    return run
+
+
+def flap_ua_ratios(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed_of_sound: float, dt: float,
+                   pitch: float = 0.0, options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
+                   n_azimuth: int = 24, fixed_end_nodes: bool = False, revolutions: int = 2,
+                   max_steps_per_sample: int = 100, du: float = 2e-3) -> np.ndarray:
+    """(2, skew, tsr): the blades' aerodynamic flap damping with the elements loaded by UnsteadyAero
+    through the revolution (as `cycle_rotor_tables`, the induction re-solved at the flap rate), over
+    the Lock number's (as `flap_damping_ratios`). A flap rate β̇ = b cos β (±du/R at |V| = 1) changes
+    the 1P flap moment by −(C cos β + C_q sin β) b: [0] C, the damping in phase with the rate; [1] C_q,
+    the part UnsteadyAero's lag puts a quarter period later, in phase with the flap angle, so ΩC_q acts
+    as an aerodynamic flap stiffness. [0] is held within [0, RATIO_MAX], [1] within ±RATIO_MAX;
+    at λ = 0 they are 1 and 0."""
+    options = BemOptions() if options is None else options
+    _check_inputs(blade, float(pitch), 1.0)
+    tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
+    chi = _check_grid(skew_grid, "skew", 0.0, 0.5 * math.pi - 1e-3)
+    if not (math.isfinite(tip_mach) and 0.0 < tip_mach < 1.0) or not (speed_of_sound > 0.0) or not (dt > 0.0):
+        raise ModelError(f"flap UA ratios: tip Mach {tip_mach!r} must be in (0, 1), speed of sound and dt > 0")
+    if len(ua) != blade.r.size:
+        raise ModelError(f"flap UA ratios: {len(ua)} UA constant sets for {blade.r.size} stations")
+    if not (math.isfinite(du) and 0.0 < du < 0.05):
+        raise ModelError(f"flap UA ratios: du {du!r} must be in (0, 0.05)")
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
+    run = _ua_runner(blade, tsr, chi, ua, tip_mach, speed_of_sound, dt, int(n_azimuth), revolutions,
+                     max_steps_per_sample)
+    moment = []
+    for sign in (1.0, -1.0):
+        st = _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
+                          int(n_azimuth), sign * du)
+        c_l, c_d = run(st[0], st[2])
+        fn = st[2] * st[2] * chords * (c_l * np.cos(st[1]) + c_d * np.sin(st[1]))
+        moment.append(np.trapezoid(fn * rs, rs, axis=-1))
+    dm = (moment[0] - moment[1]) / (2.0 * du / tip)  # per unit flap rate, (points, n_azimuth)
+    beta = 2.0 * math.pi * (np.arange(n_azimuth) + 0.5) / n_azimuth
+    c_in = -2.0 * (dm * np.cos(beta)).mean(axis=1)
+    c_q = -2.0 * (dm * np.sin(beta)).mean(axis=1)
+    lock = 2.0 * math.pi * np.tile(tsr, chi.size) / tip * float(np.trapezoid(chords * rs ** 3, rs))
+    ok = lock > 0.0
+    out = np.zeros((2, chi.size * tsr.size))
+    out[0] = np.where(ok, c_in / np.where(ok, lock, 1.0), 1.0)
+    out[1] = np.where(ok, c_q / np.where(ok, lock, 1.0), 0.0)
+    if not np.all(np.isfinite(out)):
+        raise ModelError("flap UA ratios: non-finite values (check the blade, polars and UA constants)")
+    out = out.reshape(2, chi.size, tsr.size)
+    return np.stack([np.clip(out[0], 0.0, RATIO_MAX), np.clip(out[1], -RATIO_MAX, RATIO_MAX)])
 
 
 def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, rho: float = 1.225,

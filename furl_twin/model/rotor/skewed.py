@@ -20,8 +20,8 @@ from furl_twin.model import params as P
 from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.rotor import disk, fixed_tsr, free_speed
-from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FLAP, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MX,
-                                    SK_N, SKEW, at2m, cell2, fast_atan2)
+from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q, SK_FX, SK_M1, SK_M1_ASYM,
+                                    SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW, at2m, cell2, fast_atan2)
 
 NAME = "skewed_bem"
 CODE = 1
@@ -57,24 +57,34 @@ FLAP_SPRING_HINGE = 1
 RIGID = Component("blade_flap", "rigid", FLAP_RIGID, "they do not flap: the hub takes the rigid-blade BEM loads")
 SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
                          "each blade flaps as a rigid body on a spring hinge at the apex, at the rotating frequency of "
-                         "the blade's first flap mode with its centrifugal stiffening; the 1P flapping, a harmonic "
-                         "balance with the Lock number's aerodynamic damping and the yaw rate's gyroscopic forcing, "
-                         "tilts the thrust, turns and scales the in-plane hub moments, and damps yaw", (
+                         "the blade's first flap mode with its centrifugal stiffening (and the spin softening of a "
+                         "mode pitched into the rotor plane); the 1P flapping, a harmonic balance with the blades' "
+                         "aerodynamic damping (and UnsteadyAero's lag on it) and the yaw rate's gyroscopic forcing, "
+                         "tilts the thrust, turns and scales the in-plane hub moments, and damps yaw; the mode "
+                         "shape's own integrals scale the hinge's terms", (
         make("blade_flap_inertia", "rotor", "kg·m²", "blade_flap 'spring_hinge': one blade's flap inertia about the apex, ∫m r² dr.", 1.0, lo=1e-4, hi=1e6),
         make("blade_flap_frequency", "rotor", "Hz", "blade_flap 'spring_hinge': the blade's first flap natural frequency at rest (ElastoDyn mode 1: ∫EI φ''² / ∫m φ²).", 1.0, lo=0.01, hi=100.0),
         make("blade_flap_centrifugal", "rotor", "-", "blade_flap 'spring_hinge': centrifugal stiffening of the first flap mode, K_cf/M (rotating frequency² = this·Ω² + frequency at rest²; 1 for a hinge at the apex).", 1.0, lo=1.0, hi=3.0),
         make("blade_lock_number", "rotor", "-", "blade_flap 'spring_hinge': Lock number γ = 8πρ∫c r³ dr / inertia (lift slope 2π); the flap's aerodynamic damping is γ·inertia·Ω/8.", 1.0, lo=0.0, hi=50.0),
         make("blade_flap_damping_ratio", "rotor", "-", "blade_flap 'spring_hinge': structural damping of the first flap mode, fraction of critical at rest (ElastoDyn BldFlDmp(1)/100).", 0.0, lo=0.0, hi=1.0),
-        make("blade_flap_aero_damping", "rotor", "-", "blade_flap 'spring_hinge': the flap's aerodynamic damping: 'lock' the Lock number's γI_bΩ/8 (induction held, lift slope 2π); 'resolved' that times the skewed BEM's own ratio at the rotor's λ and skew with every element's induction re-solved at the flap rate, as AeroDyn re-solves it each step (skew_bem.flap_damping_ratios, 0.6-0.8 where the SWRT runs).",
-             "lock", kind="choice", choices=("lock", "resolved"), live=False),
+        make("blade_flap_aero_damping", "rotor", "-", "blade_flap 'spring_hinge': the flap's aerodynamic damping: 'lock' the Lock number's γI_bΩ/8 (induction held, lift slope 2π); 'resolved' that times the skewed BEM's own ratio at the rotor's λ and skew with every element's induction re-solved at the flap rate, as AeroDyn re-solves it each step (skew_bem.flap_damping_ratios, 0.6-0.8 where the SWRT runs); 'ua' the same with the elements loaded by UnsteadyAero through the revolution (needs skew_airfoil_loads 'ua_cycle'), whose lag leaves a damping a few per cent lower and an aerodynamic flap stiffness (skew_bem.flap_ua_ratios).",
+             "lock", kind="choice", choices=("lock", "resolved", "ua"), live=False),
+        make("blade_flap_axis_deg", "rotor", "deg", "blade_flap 'spring_hinge': angle of the flap mode's motion from the shaft axis towards the rotor plane (ElastoDyn: the blade pitch plus the structural twist, which its mode shapes turn with); its in-plane share sin² of it softens the rotating mode by that times Ω².", 0.0, lo=-45.0, hi=45.0),
+        make("blade_flap_shape_damping", "rotor", "-", "blade_flap 'spring_hinge': the mode shape φ's aerodynamic damping per generalized mass against the hinge's, (∫c r φ² dr/∫m φ² dr)/(∫c r³ dr/∫m r² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
+        make("blade_flap_shape_gyro", "rotor", "-", "blade_flap 'spring_hinge': the share of the yaw rate's gyroscopic forcing that the mode passes to the hub against the hinge's, ∫m r φ dr·∫c r² φ dr/(∫m r² dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
+        make("blade_flap_shape_load", "rotor", "-", "blade_flap 'spring_hinge': the same share of the rigid blades' 1P aerodynamic moment, loaded as c r²: ∫c r² φ dr·∫c r² φ dr/(∫c r³ dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
                          ), (), lambda v: (
                              v["blade_flap_inertia"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2, v["blade_flap_centrifugal"],
                              v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0,
                              2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"],
-                             1.0 if v["blade_flap_aero_damping"] == "resolved" else 0.0))
+                             float(("lock", "resolved", "ua").index(v["blade_flap_aero_damping"])),
+                             math.sin(math.radians(v["blade_flap_axis_deg"])) ** 2, v["blade_flap_shape_damping"],
+                             v["blade_flap_shape_gyro"], v["blade_flap_shape_load"]))
 # where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀,
-# whether the Lock damping takes the tables' re-solved ratio
-FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_RESOLVED = range(P.FLAP_ARGS, P.FLAP_ARGS + 6)
+# the aerodynamic damping's source (0 Lock, 1 re-solved, 2 UnsteadyAero), sin² of the mode's axis, the
+# mode shape's damping, gyroscopic and load shares
+(FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_RESOLVED, FLAP_SOFT, FLAP_SD, FLAP_SG,
+ FLAP_SL) = range(P.FLAP_ARGS, P.FLAP_ARGS + 10)
 COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
 
 
@@ -84,21 +94,21 @@ def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy
     cos2.hub_loads): `loads` in the wind relative to the hub, whose apex moves with the yaw rate
     (θ̇ ẑ × r_c); the hub force acts at the apex, the in-plane moments on the nacelle, the shaft
     torque's generator reaction too (disk.yaw_terms). The disk's yaw damping keeps only its turning
-    part ¼R²|ê|² (the apex's translation is in the inflow); flapping blades carry it in their loads."""
+    part ¼R²|ê|² (the apex's translation is in the inflow); flapping blades carry it in their loads
+    (`flap`, from the blades' own flap damping)."""
     flapping = p[P.FLAP_MODEL] == FLAP_SPRING_HINGE
-    c_disk = disk.thrust_slope(p, T, v_axial, om) * p[P.YAW_ARM2_DISK] if flapping else 0.0
     thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = loads(
-        wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, c_disk, p, T)
+        wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, p, T)
     q_rot = rcx * fy - rcy * fx + mz + disk.yaw_terms(p, T, v_axial, om_now, 0.0 if flapping else thd, gen, torque,
                                                       P.YAW_ARM2_DISK)
     return thrust, torque, a_ind, om_now, omd, fx, fy, fz, q_rot
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
+def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
     """(thrust N, torque N·m, induction, Ω rad/s, dΩ/dt, force (3) N, moment (3) N·m about the apex,
-    without the shaft torque) for wind (vx, vy, vz) m/s in the nacelle frame. yaw_rate (rad/s) and
-    yaw_damping (N·m·s/rad, the disk's aerodynamic yaw damping) are used by the flapping blades only."""
+    without the shaft torque) for wind (vx, vy, vz) m/s in the nacelle frame. yaw_rate (rad/s) is
+    used by the flapping blades only."""
     ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
     radius = p[P.R]
     vn = vx * ax + vy * ay + vz * az
@@ -167,9 +177,15 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
     if p[P.FLAP_MODEL] == FLAP_SPRING_HINGE and om != 0.0:
         gw, ga = p[GAIN_WAKE], p[GAIN_ASYM]
         m1, m2 = gw * (m1 - m1a) + ga * m1a, gw * (m2 - m2a) + ga * m2a
-        ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP, SK_N) if p[FLAP_RESOLVED] != 0.0 else 1.0
-        fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate,
-                                      yaw_damping, p, ratio)
+        source = p[FLAP_RESOLVED]
+        ratio, lag = 1.0, 0.0
+        if source == 1.0:
+            ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP, SK_N)
+        elif source == 2.0:
+            ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA, SK_N)
+            lag = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA_Q, SK_N)
+        fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
+                                      ratio, lag)
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
     # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
@@ -178,47 +194,63 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, yaw_damping, p, T):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, yaw_damping, p, damp_ratio=1.0):
+def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, p, damp_ratio=1.0, damp_lag=0.0):
     """Hub force and in-plane moment (nacelle frame) of blades that flap on a spring hinge at the
     apex, from the rigid-blade loads (thrust, in-plane forces f1, f2 and moments m1, m2 along
     ê₁, ê₂) and the nacelle's yaw rate.
 
-    Quasi-steady 1P harmonic balance of I_b(β̈ + Ω²β) + K_β β = M_aero(ψ) − C β̇ − 2Ω I_b (ω·ẑ_b),
-    ψ counted in the sense of rotation, K_β = I_b(κ − 1)Ω² + I_b ω₀² (κ: centrifugal stiffening,
-    ω₀: the flap frequency at rest), C = r γ I_b Ω/8 + 2ζ I_b ω₀ (Lock number γ, r = damp_ratio its
-    re-solved share; structural damping ζ of critical at rest, as ElastoDyn's), ω = θ̇ ẑ. The rigid moment
-    M enters as a 1P flap moment, per blade (2/B) ŝ × M, ŝ the spin axis; the disk's own aerodynamic
-    yaw damping (−c θ̇ ẑ_ip) with it. The tip-path plane tilt β (β(ψ) = β·ẑ_b(ψ)) is
-    (K F + C Ω ŝ × F)/(K² + C²Ω²); the hub takes the spring moment −(B/2) K ŝ × β, and the thrust
-    follows the tip-path plane: −T β in the plane (half from the blades' slope, half from the
-    inflow angle that the flap rate turns)."""
+    Quasi-steady 1P harmonic balance of I_b(β̈ + Ω²β) + K_β β = M_aero(ψ) − C(β̇ − u) − 2Ω I_b (ω·ẑ_b),
+    ψ counted in the sense of rotation, K_β = I_b(κ − 1 − sin²ϑ)Ω² + I_b ω₀² (κ: centrifugal stiffening,
+    ϑ: the mode's axis off the shaft, whose in-plane share spins soft; ω₀: the flap frequency at rest),
+    ω = θ̇ ẑ, u the flap rate the yaw rate gives the blade (θ̇ ẑ_ip·ẑ_b cos). C = C_a + 2ζ I_b ω₀:
+    the aerodynamic C_a = r γ I_b Ω/8 (Lock number γ, r = damp_ratio its re-solved share), and with
+    UnsteadyAero a lagging part r_q γ I_b Ω/8 (r_q = damp_lag) that acts as a stiffness Ω C_q; ζ the
+    structural damping of critical at rest, as ElastoDyn's. The rigid moment M enters as a 1P flap
+    moment, per blade (2/B) ŝ × M, ŝ the spin axis; with it the rigid disk's yaw damping from the same
+    aerodynamics, −(B/2)θ̇(C_a ẑ_ip + C_q ŝ × ẑ_ip). The tip-path plane tilt β (β(ψ) = β·ẑ_b(ψ)) is
+    (K F + C Ω ŝ × F)/(K² + C²Ω²); the hub takes the root's spring and structural damper, the
+    moment −(B/2) ŝ × (K_β β − 2ζI_bω₀Ω ŝ × β) (the aerodynamic damping and lag act on the blade), and the
+    thrust follows the tip-path plane: −T β in the plane (half from the blades' slope, half from the
+    inflow angle that the flap rate turns). For the blade's own mode shape the flap takes shares
+    s_l of M and s_g of the gyroscopic forcing (F = s_l F_M + s_g F_g) and the hub the rest rigidly,
+    its aerodynamic damping per mass scaled by s_d (all 1 for a hinge at the apex)."""
     ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
     s = 1.0 if omega > 0.0 else -1.0
     sx, sy, sz = s * ax, s * ay, s * az
     w = abs(omega)
     ib = p[FLAP_IB]
-    kb = ib * ((p[FLAP_CF] - 1.0) * w * w + p[FLAP_W0SQ])
-    cd = (damp_ratio * p[FLAP_DAMP] * w + p[FLAP_CS]) * w
     nb = p[P.NBLADES]
-    # rigid in-plane moment with the disk's yaw damping; ẑ_ip = ẑ − (ẑ·â)â
+    lock = p[FLAP_DAMP] * w
+    c_a, c_q = damp_ratio * lock, damp_lag * lock
+    k_s = ib * ((p[FLAP_CF] - 1.0 - p[FLAP_SOFT]) * w * w + p[FLAP_W0SQ])
+    kb = k_s + p[FLAP_SD] * c_q * w
+    cd = (p[FLAP_SD] * c_a + p[FLAP_CS]) * w
+    # ẑ_ip = ẑ − (ẑ·â)â and ŝ × ẑ_ip; the rigid in-plane moment with the disk's own yaw damping
     zx, zy, zz = -az * ax, -az * ay, 1.0 - az * az
-    mx = m1 * e1x + m2 * e2x - yaw_damping * yaw_rate * zx
-    my = m1 * e1y + m2 * e2y - yaw_damping * yaw_rate * zy
-    mz = m1 * e1z + m2 * e2z - yaw_damping * yaw_rate * zz
-    # generalized 1P flap forcing (a vector in the disk plane)
+    qx, qy, qz = sy * zz - sz * zy, sz * zx - sx * zz, sx * zy - sy * zx
+    hd = 0.5 * nb * yaw_rate
+    mx = m1 * e1x + m2 * e2x - hd * (c_a * zx + c_q * qx)
+    my = m1 * e1y + m2 * e2y - hd * (c_a * zy + c_q * qy)
+    mz = m1 * e1z + m2 * e2z - hd * (c_a * zz + c_q * qz)
+    # generalized 1P flap forcing (vectors in the disk plane): aerodynamic and gyroscopic
     g = 2.0 / nb
+    lx, ly, lz = g * (sy * mz - sz * my), g * (sz * mx - sx * mz), g * (sx * my - sy * mx)
     gyro = 2.0 * w * ib * yaw_rate
-    fgx = g * (sy * mz - sz * my) - gyro * zx
-    fgy = g * (sz * mx - sx * mz) - gyro * zy
-    fgz = g * (sx * my - sy * mx) - gyro * zz
+    sl, sg = p[FLAP_SL], p[FLAP_SG]
+    fgx, fgy, fgz = sl * lx - sg * gyro * zx, sl * ly - sg * gyro * zy, sl * lz - sg * gyro * zz
     den = kb * kb + cd * cd
     bx = (kb * fgx + cd * (sy * fgz - sz * fgy)) / den
     by = (kb * fgy + cd * (sz * fgx - sx * fgz)) / den
     bz = (kb * fgz + cd * (sx * fgy - sy * fgx)) / den
-    h = -0.5 * nb * kb
-    tx = h * (sy * bz - sz * by)
-    ty = h * (sz * bx - sx * bz)
-    tz = h * (sx * by - sy * bx)
+    # the hub: what the mode does not take, rigidly, and the root's spring and structural damper
+    cs = p[FLAP_CS] * w
+    rx = (1.0 - sl) * lx - (1.0 - sg) * gyro * zx + k_s * bx - cs * (sy * bz - sz * by)
+    ry = (1.0 - sl) * ly - (1.0 - sg) * gyro * zy + k_s * by - cs * (sz * bx - sx * bz)
+    rz = (1.0 - sl) * lz - (1.0 - sg) * gyro * zz + k_s * bz - cs * (sx * by - sy * bx)
+    h = -0.5 * nb
+    tx = h * (sy * rz - sz * ry)
+    ty = h * (sz * rx - sx * rz)
+    tz = h * (sx * ry - sy * rx)
     tilt = -thrust
     fx = thrust * ax + f1 * e1x + f2 * e2x + tilt * bx
     fy = thrust * ay + f1 * e1y + f2 * e2y + tilt * by
