@@ -11,6 +11,8 @@
    interval at its value at the interval's end, angle errors wrapped.
 2. Splits OpenFAST's rotor yaw moment at the initial steady state (hub loads turned into the
    non-rotating frame with the azimuth from the tip-clearance minima) and sets the twin's beside it.
+3. Splits OpenFAST's hub yaw moment and side force through both runs into a static part and one
+   proportional to the yaw rate, and sets the twin's slopes beside them (the rotor's yaw damping).
 Steady and ramped winds that furl the SWRT are scripts/validate_furling.py's (OpenFAST v5 runs).
 Writes docs/figures/openfast_edg01.png, openfast_edc01.png and prints Markdown tables.
 """
@@ -176,6 +178,27 @@ def md_split(split: dict) -> str:
     return "\n".join(rows)
 
 
+def yaw_rate_responses(swrt: Path, spec) -> dict:
+    """The rotor's yaw damping in EDG01 and EDC01, OpenFAST's against the twin's
+    (furl_twin.analysis.hub_moments.yaw_rate_response; EDC01 takes blade 1's azimuth from EDG01,
+    whose first 3 s it shares)."""
+    from furl_twin.analysis.hub_moments import yaw_rate_response
+
+    g = read_output(case_files(swrt, "EDG01", "Test15")[0])
+    c = read_output(case_files(swrt, "EDC01", "Test16")[0])
+    return {"EDG01": yaw_rate_response(spec, g), "EDC01": yaw_rate_response(spec, c, azimuth_from=g)}
+
+
+def md_rate(resp: dict) -> str:
+    rows = ["| case | largest yaw rate (deg/s) | hub yaw moment per yaw rate, OpenFAST / twin (N·m·s/rad) | "
+            "side force per yaw rate, OpenFAST / twin (N·s/rad) | OpenFAST's static moment / twin's |",
+            "|---|---|---|---|---|"]
+    for case, r in resp.items():
+        rows.append(f"| {case} | {math.degrees(r.max_rate):.1f} | −{r.openfast_moment:.0f} / −{r.twin_moment:.0f} | "
+                    f"{r.openfast_force:+.0f} / {r.twin_force:+.0f} | {r.static_scale:.3f} |")
+    return "\n".join(rows)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--swrt", default=str(SWRT), help="the SWRT reference folder (default: reference/swrt)")
@@ -195,6 +218,8 @@ def main(argv=None) -> int:
     print(md_table(cases))
     print("\n## Rotor yaw moment at EDG01's initial steady state\n")
     print(md_split(split))
+    print("\n## The rotor's yaw damping: hub loads against the yaw rate\n")
+    print(md_rate(yaw_rate_responses(swrt, spec)))
     print(f"\nfigures: {', '.join('openfast_' + c.lower() + '.png' for c, _, _ in CASES)}")
     return 0
 

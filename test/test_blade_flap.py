@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from furl_twin.io.config import load_config
+from furl_twin.io.config import load_config, rotor_inputs
 from furl_twin.model import geometry, params as P
 from furl_twin.model.rotor import skewed
 from furl_twin.sim.twin import Twin
@@ -101,6 +101,99 @@ def test_yaw_rate_makes_yaw_damping_of_the_gyroscopic_flapping(swrt_spec):
     stiff = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_frequency=100.0)
     _, ms, *_ = _hub(stiff, m1=0.0, m2=0.0, thrust=0.0, omega=om, yaw_rate=rate)
     assert ms[2] == pytest.approx(-0.5 * v["n_blades"] * c * zip2 * rate, rel=1e-2)
+
+
+def test_the_roots_structural_damper_passes_the_moment_unturned(swrt_spec):
+    """Only the aerodynamic damping turns the moment: a damper in the root carries what it resists
+    to the hub, so with structural damping alone the hub takes the rigid moment as it is, while the
+    tip-path plane lags (the thrust tilts off the undamped direction)."""
+    blade = _blade(swrt_spec, blade_lock_number=0.0, blade_flap_damping_ratio=0.2)
+    f, m, a, e1, e2 = _hub(blade)
+    np.testing.assert_allclose(m, 30.0 * e1 - 50.0 * e2, atol=1e-9)
+    f0, *_ = _hub(_blade(swrt_spec, blade_lock_number=0.0, blade_flap_damping_ratio=0.0))
+    assert np.linalg.norm(f - f0) > 0.01 * np.linalg.norm(f0 - 1000.0 * a)
+
+
+def test_a_mode_pitched_into_the_rotor_plane_spins_soft(swrt_spec):
+    """ElastoDyn turns its flap mode with the blade pitch: its in-plane share sin²ϑ loses that times
+    Ω² of the centrifugal stiffening, K_β = I_b((κ − 1 − sin²ϑ)Ω² + ω₀²) (undamped tilt closed form)."""
+    blade = _blade(swrt_spec, blade_lock_number=0.0, blade_flap_damping_ratio=0.0, blade_flap_axis_deg=11.44)
+    v, om = blade[0], 50.0
+    f, m, a, e1, e2 = _hub(blade, omega=om)
+    k = _stiffness(v, om) - v["blade_flap_inertia"] * math.sin(math.radians(11.44)) ** 2 * om * om
+    beta = (2.0 / v["n_blades"]) * np.cross(a, 30.0 * e1 - 50.0 * e2) / k
+    np.testing.assert_allclose(f - 1000.0 * a, -1000.0 * beta, atol=1e-9)
+    np.testing.assert_allclose(m, 30.0 * e1 - 50.0 * e2, atol=1e-9)
+
+
+def test_unsteadyaeros_lag_acts_as_a_flap_stiffness(swrt_spec):
+    """A damping part C_q a quarter period behind the flap rate is the aerodynamic stiffness Ω C_q:
+    the blade answers as one whose spring is that much stiffer, and the hub takes its real spring's
+    share of that answer."""
+    blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0)
+    v, om, ratio, lag = blade[0], 40.0, 0.7, 0.15
+    f, m, a, e1, e2 = _hub(blade, omega=om, ratio=ratio, lag=lag)
+    k = _stiffness(v, om)
+    ka = lag * v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0 * om * om
+    w0 = math.sqrt((k + ka) / v["blade_flap_inertia"] - (v["blade_flap_centrifugal"] - 1.0) * om * om)
+    stiffer = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_frequency=w0 / (2.0 * math.pi))
+    fs, ms, *_ = _hub(stiffer, omega=om, ratio=ratio)
+    np.testing.assert_allclose(m, ms * k / (k + ka), atol=1e-9)
+    np.testing.assert_allclose(f, fs, atol=1e-9)
+
+
+def test_a_mode_that_takes_no_share_passes_the_rigid_loads(swrt_spec):
+    """Shape shares s_l = s_g = 0: the hub takes the rigid moment, the rigid gyroscopic moment
+    B I_b Ω θ̇ ŝ × ẑ_ip and the disk's own yaw damping −(B/2)C θ̇ ẑ_ip, and the thrust does not tilt."""
+    blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_shape_load=0.1, blade_flap_shape_gyro=0.1)
+    v, p = blade
+    p[skewed.FLAP_SL] = p[skewed.FLAP_SG] = 0.0
+    om, rate = 30.0, 0.1
+    f, m, a, e1, e2 = _hub(blade, omega=om, yaw_rate=rate)
+    z_ip = np.array([0.0, 0.0, 1.0]) - a[2] * a
+    c = v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0 * om
+    expect = (30.0 * e1 - 50.0 * e2 + v["n_blades"] * v["blade_flap_inertia"] * om * rate * np.cross(a, z_ip)
+              - 0.5 * v["n_blades"] * c * rate * z_ip)
+    np.testing.assert_allclose(m, expect, atol=1e-9)
+    np.testing.assert_allclose(f, 1000.0 * a, atol=1e-12)
+
+
+def test_the_deck_modes_shape_shares_and_axis(swrt_spec):
+    """blade_flap_shape_* of config/swrt.yaml against an independent integration of BldFl1Sh over
+    the SWRT blade (BMassDen, the AeroDyn chord): the shape weighs the damping 5-10 % up, the shares
+    it takes of the gyroscopic and aerodynamic forcing a few per cent down; the axis is BlPitch."""
+    from furl_twin.io.openfast import read_deck
+
+    v = swrt_spec.values
+    d = read_deck(REPO / "reference" / "swrt" / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.fst")
+    tip, hub = d.ed.num("TipRad"), d.ed.num("HubRad")
+    x = np.linspace(0.0, 1.0, 4001)
+    r = hub + x * (tip - hub)
+    prop = np.asarray(d.blade_struct._raw("BldProp"), dtype=float)
+    m = np.interp(x, prop[:, 0], prop[:, 3])
+    phi = sum(d.blade_struct.num(f"BldFl1Sh({k})") * x ** k for k in range(2, 7))
+    aero = rotor_inputs(v)[0]
+    c = np.interp(r, aero.r, aero.chord)
+
+    def integral(y):
+        return float(np.trapezoid(y, r))
+
+    s_d = (integral(c * r * phi ** 2) / integral(m * phi ** 2)) / (integral(c * r ** 3) / integral(m * r ** 2))
+    s_g = integral(m * r * phi) * integral(c * r ** 2 * phi) / (integral(m * r ** 2) * integral(c * r * phi ** 2))
+    s_l = integral(c * r ** 2 * phi) ** 2 / (integral(c * r ** 3) * integral(c * r * phi ** 2))
+    assert v["blade_flap_shape_damping"] == pytest.approx(s_d, rel=0.01)
+    assert v["blade_flap_shape_gyro"] == pytest.approx(s_g, rel=0.01)
+    assert v["blade_flap_shape_load"] == pytest.approx(s_l, rel=0.01)
+    assert 1.05 < s_d < 1.1 and 0.9 < s_g < 0.97 and 0.95 < s_l < 1.0
+    assert v["blade_flap_axis_deg"] == pytest.approx(11.44)
+    assert v["blade_flap_aero_damping"] == "ua"
+
+
+def test_ua_flap_damping_needs_unsteadyaeros_cycle(swrt_spec):
+    from furl_twin.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^rotor\.blade_flap_aero_damping: 'ua' needs rotor\.skew_airfoil_loads 'ua_cycle'"):
+        load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table")
 
 
 def test_the_twin_damps_yaw_more_with_flapping_blades(swrt_spec):

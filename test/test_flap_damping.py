@@ -101,3 +101,36 @@ def test_the_ratio_table_is_the_resolved_damping_at_its_grid_points(swrt_rotor):
             ratio = flap_damping(blade, wind, lam * speed / blade.tip_radius, pitch, v["rho"], opt, k, 36, du=0.012)["ratio"]
             assert table[j, i] == pytest.approx(ratio, rel=1e-6)
     assert 0.6 < table.min() and table.max() < 0.8
+
+
+def test_the_ua_rows_are_unsteadyaeros_flap_damping_at_their_grid_points(swrt_rotor):
+    """skew_bem.flap_ua_ratios (the rows blade_flap_aero_damping 'ua' reads) against the direct
+    cycle of furl_twin.analysis.ua_dynamic.flap_damping at the same λ, skew and tip Mach number:
+    UnsteadyAero's lag leaves 1-10 % less damping than the polars' quasi-steady value and a part a
+    quarter period behind the flap rate, a tenth to a quarter of it (a stiffness Ω C_q)."""
+    from furl_twin.analysis.ua_dynamic import flap_damping as ua_flap_damping
+    from furl_twin.model.rotor import skew_bem
+
+    v, blade, opt, pitch, ua, _ = swrt_rotor
+    k, a_s = v["skew_redistribution_factor"], v["speed_of_sound"]
+    for speed, yaw, rpm in ((11.9, 17.0, 225.0), (24.0, 33.5, 597.0)):
+        om, chi = rpm * math.pi / 30.0, math.radians(yaw)
+        lam = om * blade.tip_radius / speed
+        table = skew_bem.flap_ua_ratios(blade, [lam, lam + 0.5], [chi, chi + 0.1], ua, om * blade.tip_radius / a_s, a_s,
+                                        1e-3, pitch, opt, k, 24, True)
+        d = ua_flap_damping(blade, speed * np.array([math.cos(chi), math.sin(chi), 0.0]), om, ua, a_s, pitch, v["rho"],
+                            opt, k, 24, 1e-3, 2, True)
+        assert table[0, 0, 0] == pytest.approx(d["ratio"], rel=0.01)
+        assert table[1, 0, 0] == pytest.approx(d["lag_ratio"], rel=0.05)
+        assert 0.90 * d["quasi_steady"] < d["damping"] < 0.99 * d["quasi_steady"]
+        assert 0.1 < d["lag"] / d["damping"] < 0.3
+
+
+def test_ua_flap_damping_refuses_bad_inputs(swrt_rotor):
+    from furl_twin.model.rotor import skew_bem
+
+    v, blade, opt, pitch, ua, _ = swrt_rotor
+    with pytest.raises(ModelError, match="tip Mach"):
+        skew_bem.flap_ua_ratios(blade, [5.0, 6.0], [0.1, 0.2], ua, 1.2, 335.0, 1e-3)
+    with pytest.raises(ModelError, match="UA constant sets"):
+        skew_bem.flap_ua_ratios(blade, [5.0, 6.0], [0.1, 0.2], ua[:-1], 0.3, 335.0, 1e-3)

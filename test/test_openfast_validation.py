@@ -122,3 +122,20 @@ def test_tilted_shaft_passes_the_generator_torque_into_yaw(spec):
     assert with_gen["generator_torque"] == pytest.approx(240.8, abs=1.0)  # spd_trq.dat at 220.7 rpm
     assert with_gen["yaw_moment_rotor"] - without["yaw_moment_rotor"] == pytest.approx(expected, rel=1e-9)
     assert expected < -30.0  # ShftTilt -8°: the reaction turns the yaw the way the thrust does
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_rotors_yaw_damping_is_openfasts(spec, case):
+    """OpenFAST's hub yaw moment split into a static part and one in proportion to the yaw rate
+    (analysis.hub_moments.yaw_rate_response): the twin's rotor damps yaw as OpenFAST's within 10 %
+    (the quasi-steady spring hinge with the re-solved Lock damping damped 30 % too much), and its static
+    moment at the same states is within 10 % of OpenFAST's."""
+    from furl_twin.analysis.hub_moments import yaw_rate_response
+    from furl_twin.io.openfast import read_output
+
+    out = read_output(SWRT / f"SWRT_YFree_VS_{case}" / f"SWRT_YFree_VS_{case}.outb")
+    ref = None if case == "EDG01" else read_output(SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")
+    r = yaw_rate_response(spec, out, azimuth_from=ref)
+    assert r.max_rate > math.radians(7.0)
+    assert r.twin_moment == pytest.approx(r.openfast_moment, rel=0.10), r
+    assert 0.9 < r.static_scale < 1.1, r

@@ -49,31 +49,115 @@ class HubMomentFit:
     sources: tuple[str, ...]
 
 
-def shaft_frame_moments(out) -> dict[str, np.ndarray]:
-    """AeroDyn's hub moments of one OpenFAST output in the non-rotating shaft frame, averaged
-    over one revolution: {'t', 'my', 'mz', 'fy', 'yaw_rate'} (s, N·m, N·m, N, rad/s)."""
-    for name in NEEDED:
-        if not out.has(name):
-            raise HubMomentFitError(f"{out.path}: hub-moment fit needs channel {name} (has: {', '.join(list(out.channels)[:30])})")
-    t = out.t
-    om = out.si("RotSpeed", "rate")
-    az = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t))])
+def _azimuth_phase(out, t: np.ndarray, az: np.ndarray) -> float:
+    """Phase of blade 1 from the TipClrnc1 minima (blade 1 passing the tower, pointing down)."""
     tc = out.channels[[k for k in out.channels if k.lower() == "tipclrnc1"][0]]
     idx = [i for i in range(1, t.size - 1) if tc[i] < tc[i - 1] and tc[i] <= tc[i + 1] and tc[i] < np.median(tc)]
     if len(idx) < 3:
         raise HubMomentFitError(f"{out.path}: fewer than 3 tower passages of blade 1 in TipClrnc1; cannot place the azimuth")
-    psi = az + float(np.angle(np.mean(np.exp(1j * (math.pi - az[idx])))))  # blade 1 down at the minima
+    return float(np.angle(np.mean(np.exp(1j * (math.pi - az[idx])))))
+
+
+def _integrated_azimuth(out) -> tuple[np.ndarray, np.ndarray]:
+    t = out.t
+    om = out.si("RotSpeed", "rate")
+    return t, np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(t))])
+
+
+def shaft_frame_moments(out, azimuth_from=None) -> dict[str, np.ndarray]:
+    """AeroDyn's hub moments of one OpenFAST output in the non-rotating shaft frame, averaged
+    over one revolution: {'t', 'my', 'mz', 'fy', 'yaw_rate'} (s, N·m, N·m, N, rad/s). An output
+    without TipClrnc1 takes blade 1's azimuth from `azimuth_from`, a run of the same deck that
+    starts at the same time in the same state (its first second of RotSpeed the same)."""
+    source = out if azimuth_from is None else azimuth_from
+    for name in NEEDED:
+        src = source if name == "TipClrnc1" else out
+        if not src.has(name):
+            raise HubMomentFitError(f"{src.path}: hub-moment fit needs channel {name} (has: "
+                                    f"{', '.join(list(src.channels)[:30])})")
+    t, az = _integrated_azimuth(out)
+    if azimuth_from is None:
+        psi = az + _azimuth_phase(out, t, az)
+    else:
+        t_ref, az_ref = _integrated_azimuth(azimuth_from)
+        first = t_ref <= t_ref[0] + 1.0
+        rpm_here = np.interp(t_ref[first], t, out.channels["RotSpeed"])
+        if abs(t_ref[0] - t[0]) > 1e-9 or not np.allclose(rpm_here, azimuth_from.channels["RotSpeed"][first], atol=1e-3):
+            raise HubMomentFitError(f"{out.path}: cannot take the azimuth from {azimuth_from.path}: the runs do not "
+                                    "start at the same time in the same state")
+        psi = az + _azimuth_phase(azimuth_from, t_ref, az_ref)
     myh, mzh = out.si("RtAeroMyh", "moment"), out.si("RtAeroMzh", "moment")
     my = np.cos(psi) * myh - np.sin(psi) * mzh
     mz = np.sin(psi) * myh + np.cos(psi) * mzh
     fy = np.cos(psi) * out.si("RtAeroFyh", "force") - np.sin(psi) * out.si("RtAeroFzh", "force")
     dt = float(np.median(np.diff(t)))
+    om = out.si("RotSpeed", "rate")
     n = max(1, int(round(2.0 * math.pi / max(float(np.median(om)), 1e-6) / dt)))
     kernel = np.ones(n) / n
     yaw = out.si("NacYawP", "angle")
     return {"t": t, "my": np.convolve(my, kernel, mode="same"), "mz": np.convolve(mz, kernel, mode="same"),
             "fy": np.convolve(fy, kernel, mode="same"),
             "yaw_rate": np.gradient(yaw, t), "n": n}
+
+
+@dataclass(frozen=True)
+class YawRateResponse:
+    """How the rotor's hub loads change with the yaw rate, OpenFAST's against the twin's at the same
+    states: slopes of the in-plane hub yaw moment (N·m·s/rad) and side force (N·s/rad)."""
+
+    openfast_moment: float
+    twin_moment: float
+    openfast_force: float
+    twin_force: float
+    static_scale: float  # OpenFAST's hub yaw moment over the twin's at zero yaw rate, fitted with the slope
+    samples: int
+    max_rate: float  # rad/s
+
+
+def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> YawRateResponse:
+    """Split OpenFAST's rotor hub yaw moment and side force into a part the twin makes at the same
+    state at zero yaw rate and a part proportional to the yaw rate (least squares,
+    M_OF ≈ a·M_twin(θ̇ = 0) + D_OF θ̇), beside the twin's own slope M_twin(θ̇) − M_twin(0): the yaw damping
+    of the rotor, which sets how the nacelle follows a direction change."""
+    from furl_twin.io.openfast import output_series
+    from furl_twin.model import params as P
+    from furl_twin.sim.twin import OUT_NAMES, Twin
+
+    if spec.values.get("rotor_aero") != "skewed_bem":
+        raise HubMomentFitError("yaw-rate response: the config's rotor_aero must be 'skewed_bem'")
+    hm = shaft_frame_moments(out, azimuth_from)
+    s = output_series(out)
+    tw = Twin(spec)
+    iq = OUT_NAMES.index("yaw_moment_rotor") - 6
+    ifx, ify = OUT_NAMES.index("force_x") - 6, OUT_NAMES.index("force_y") - 6
+    rcx, rcy = tw.params[0, P.RC], tw.params[0, P.RC + 1]
+    tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
+    t = hm["t"]
+    wz = s.wind_z if s.wind_z is not None else np.zeros_like(t)
+    step = max(1, int(round(every_s / float(np.median(np.diff(t))))))
+    half = hm["n"] // 2 + 1
+    rows = []
+    base = Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0))
+    for i in range(half, t.size - half, step):
+        w = np.array([[s.wind_xy[i, 0], s.wind_xy[i, 1], wz[i]]])
+        loads = []
+        for twin, rate in ((tw, hm["yaw_rate"][i]), (tw, 0.0), (base, 0.0)):
+            x = np.array([[s.yaw[i], s.furl[i], rate, s.furl_rate[i], s.rotor_speed[i], 0.0]])
+            a = twin.derivatives(x, w)[1][0]
+            loads.append((float(a[iq]) - (rcx * float(a[ify]) - rcy * float(a[ifx])), float(a[ify])))
+        # the in-plane hub moment alone: less the shaft torque's part, which AeroDyn's Myh/Mzh leave out
+        torque_part = loads[2][0]
+        rows.append((hm["yaw_rate"][i], math.cos(tilt) * hm["mz"][i], hm["fy"][i], loads[0][0] - torque_part,
+                     loads[1][0] - torque_part, loads[0][1], loads[1][1]))
+    r = np.asarray(rows)
+    if r.shape[0] < 8 or np.ptp(r[:, 0]) < math.radians(2.0):
+        raise HubMomentFitError(f"{out.path}: yaw-rate response needs a run whose yaw rate varies by 2 deg/s or more")
+    fit_m = np.linalg.lstsq(np.c_[r[:, 4], r[:, 0]], r[:, 1], rcond=None)[0]
+    fit_f = np.linalg.lstsq(np.c_[r[:, 6], r[:, 0]], r[:, 2], rcond=None)[0]
+    own_m = float(np.linalg.lstsq(r[:, :1], r[:, 3] - r[:, 4], rcond=None)[0][0])
+    own_f = float(np.linalg.lstsq(r[:, :1], r[:, 5] - r[:, 6], rcond=None)[0][0])
+    return YawRateResponse(float(-fit_m[1]), -own_m, float(fit_f[1]), own_f, float(fit_m[0]), int(r.shape[0]),
+                           float(np.abs(r[:, 0]).max()))
 
 
 def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float = 0.25) -> HubMomentFit:

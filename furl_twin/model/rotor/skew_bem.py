@@ -658,14 +658,16 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
 
 def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0,
                    options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
-                   n_azimuth: int = 72, fixed_end_nodes: bool = False) -> dict[str, np.ndarray | float]:
+                   n_azimuth: int = 72, fixed_end_nodes: bool = False,
+                   flap_rate: float = 0.0) -> dict[str, np.ndarray | float]:
     """The converged state of every element over azimuth, as `hub_loads` solves it: for wind
     `wind` (3,) m/s in the shaft frame and rotor speed Ω about +x, arrays (n_azimuth, stations) of
     the angle of attack α (rad), inflow angle φ (rad) and relative speed W (m/s), with the blade
     angle β (n_azimuth,) from ê₁, the in-plane wind direction ê₁ (3,) and the skew χ₀ (rad). A
     station that carries no load (at the tip with tip loss) has W = 0. What other load
     coefficients than the polars (AeroDyn's unsteady airfoil model, `furl_twin.analysis.ua_steady`)
-    would make of the same inflow is computed from these."""
+    would make of the same inflow is computed from these. With flap_rate b (rad/s) the blades flap
+    downwind at β̇ = b cos β, so each element sees V_x − r β̇ (the induction re-solved)."""
     options = BemOptions() if options is None else options
     v = np.asarray(wind, dtype=float)
     speed = float(np.linalg.norm(v))
@@ -687,8 +689,9 @@ def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 
     for ia, b in enumerate(beta):
         cb, sb = math.cos(b), math.sin(b)
         for i, r in enumerate(rs):
-            ux, uy, _, _, _ = _inflow(vn, float(omega) * r + vip * sb, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb,
-                                      tip, hub, float(skew_factor), chi0, cb, _fixed(opts, i, rs.size))
+            ux, uy, _, _, _ = _inflow(vn - r * float(flap_rate) * cb, float(omega) * r + vip * sb, r, sigmas[i],
+                                      thetas[i], al, cl[i], cd[i], opts, nb, tip, hub, float(skew_factor), chi0, cb,
+                                      _fixed(opts, i, rs.size))
             if ux == 0.0 and uy == 0.0:
                 continue
             phi[ia, i] = math.atan2(ux, uy)
