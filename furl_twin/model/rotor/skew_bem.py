@@ -530,13 +530,7 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     steps between azimuth samples, which matters below ≈ 0.1 tip Mach only); the induction solved
     with the polars, as AeroDyn."""
     options = BemOptions() if options is None else options
-    _check_inputs(blade, float(pitch), 1.0)
-    tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
-    chi = _check_grid(skew_grid, "skew", 0.0, 0.5 * math.pi - 1e-3)
-    if not (math.isfinite(tip_mach) and 0.0 < tip_mach < 1.0) or not (speed_of_sound > 0.0) or not (dt > 0.0):
-        raise ModelError(f"cycle rotor tables: tip Mach {tip_mach!r} must be in (0, 1), speed of sound and dt > 0")
-    if len(ua) != blade.r.size:
-        raise ModelError(f"cycle rotor tables: {len(ua)} UA constant sets for {blade.r.size} stations")
+    tsr, chi = _ua_grid_inputs("cycle rotor tables", blade, pitch, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt)
     packed = _packed(blade, float(pitch), options, fixed_end_nodes)
     rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = packed
     st = _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
@@ -550,6 +544,19 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
         raise ModelError("cycle rotor tables: non-finite loads (check the blade, polars and UA constants)")
     return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
                       np.ascontiguousarray(coef[N_COEF:]))
+
+
+def _ua_grid_inputs(what: str, blade: Blade, pitch: float, tsr_grid, skew_grid, ua, tip_mach: float,
+                    speed_of_sound: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The checked (tsr, skew) grids of an UnsteadyAero table build; `what` names it in the errors."""
+    _check_inputs(blade, float(pitch), 1.0)
+    tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
+    chi = _check_grid(skew_grid, "skew", 0.0, 0.5 * math.pi - 1e-3)
+    if not (math.isfinite(tip_mach) and 0.0 < tip_mach < 1.0) or not (speed_of_sound > 0.0) or not (dt > 0.0):
+        raise ModelError(f"{what}: tip Mach {tip_mach!r} must be in (0, 1), speed of sound and dt > 0")
+    if len(ua) != blade.r.size:
+        raise ModelError(f"{what}: {len(ua)} UA constant sets for {blade.r.size} stations")
+    return tsr, chi
 
 
 def _ua_runner(blade: Blade, tsr, chi, ua, tip_mach: float, speed_of_sound: float, dt: float, n_azimuth: int,
@@ -591,13 +598,7 @@ def flap_ua_ratios(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed
     as an aerodynamic flap stiffness. [0] is held within [0, RATIO_MAX], [1] within ±RATIO_MAX;
     at λ = 0 they are 1 and 0."""
     options = BemOptions() if options is None else options
-    _check_inputs(blade, float(pitch), 1.0)
-    tsr = _check_grid(tsr_grid, "tip-speed ratio", 0.0, 100.0)
-    chi = _check_grid(skew_grid, "skew", 0.0, 0.5 * math.pi - 1e-3)
-    if not (math.isfinite(tip_mach) and 0.0 < tip_mach < 1.0) or not (speed_of_sound > 0.0) or not (dt > 0.0):
-        raise ModelError(f"flap UA ratios: tip Mach {tip_mach!r} must be in (0, 1), speed of sound and dt > 0")
-    if len(ua) != blade.r.size:
-        raise ModelError(f"flap UA ratios: {len(ua)} UA constant sets for {blade.r.size} stations")
+    tsr, chi = _ua_grid_inputs("flap UA ratios", blade, pitch, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt)
     if not (math.isfinite(du) and 0.0 < du < 0.05):
         raise ModelError(f"flap UA ratios: du {du!r} must be in (0, 0.05)")
     rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
