@@ -119,7 +119,7 @@ def test_the_ua_rows_are_unsteadyaeros_flap_damping_at_their_grid_points(swrt_ro
         table = skew_bem.flap_ua_ratios(blade, [lam, lam + 0.5], [chi, chi + 0.1], ua, om * blade.tip_radius / a_s, a_s,
                                         1e-3, pitch, opt, k, 24, True)
         d = ua_flap_damping(blade, speed * np.array([math.cos(chi), math.sin(chi), 0.0]), om, ua, a_s, pitch, v["rho"],
-                            opt, k, 24, 1e-3, 2, True)
+                            opt, k, 24, 1e-3, 2, True, flap_rate=0.02 * speed / blade.tip_radius)
         assert table[0, 0, 0] == pytest.approx(d["ratio"], rel=0.01)
         assert table[1, 0, 0] == pytest.approx(d["lag_ratio"], rel=0.05)
         assert 0.90 * d["quasi_steady"] < d["damping"] < 0.99 * d["quasi_steady"]

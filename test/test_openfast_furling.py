@@ -15,10 +15,9 @@ _spec = importlib.util.spec_from_file_location("validate_furling", REPO / "scrip
 vf = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(vf)
 
-UNMET_20 = ("issue 8: at 20 m/s, half-way through the furling transition, the twin's rotor makes 8 % less "
-            "misaligning yaw moment than OpenFAST's must there (-221 vs -241 N m), so it yaws 2.9 deg and furls "
-            "2.7 deg short (targets 1.5 and 2)")
-UNMET_10_DOWN = "issue 8: on the way down the twin's furl falls through 10 deg 0.59 m/s late (target 0.5), as at 20 m/s"
+UNMET_20 = ("issue 8: at 20 m/s, half-way through the furling transition, the twin's rotor makes 7 % less "
+            "misaligning yaw moment than OpenFAST's must there (-224 vs -241 N m), so it yaws 1.9 deg short "
+            "(target 1.5; its furl, 1.7 deg short, meets its 2 deg)")
 
 
 @pytest.fixture(scope="module")
@@ -37,11 +36,16 @@ def _steady(spec, v):
     return vf.openfast_steady(v), vf.twin_steady(spec, v)
 
 
+@pytest.mark.parametrize("v", [8, 12, 16, 20, 24])
+def test_steady_furl(spec, v):
+    of, tw = _steady(spec, v)
+    assert abs(tw["furl"] - of["furl"]) <= 2.0, (v, tw, of)
+
+
 @pytest.mark.parametrize("v", [8, 12, 16, pytest.param(20, marks=pytest.mark.xfail(strict=True, reason=UNMET_20)), 24])
-def test_steady_yaw_and_furl(spec, v):
+def test_steady_yaw(spec, v):
     of, tw = _steady(spec, v)
     assert abs(tw["yaw"] - of["yaw"]) <= 1.5, (v, tw, of)
-    assert abs(tw["furl"] - of["furl"]) <= 2.0, (v, tw, of)
 
 
 @pytest.mark.parametrize("v", [8, 12, 16, 20, 24])
@@ -58,9 +62,7 @@ def test_openfast_ramp_crossings_as_its_readme_says(ramp):
     assert of[10.0][0] == pytest.approx(18.36, abs=0.01) and of[20.0][1] == pytest.approx(22.46, abs=0.01)
 
 
-@pytest.mark.parametrize("threshold, way", [(5.0, 0), (5.0, 1), (10.0, 0),
-                                            pytest.param(10.0, 1, marks=pytest.mark.xfail(strict=True, reason=UNMET_10_DOWN)),
-                                            (20.0, 0), (20.0, 1)])
+@pytest.mark.parametrize("threshold, way", [(5.0, 0), (5.0, 1), (10.0, 0), (10.0, 1), (20.0, 0), (20.0, 1)])
 def test_ramp_crossings(ramp, threshold, way):
     """Furl crosses each threshold within 0.5 m/s of OpenFAST's wind speed, on the way up (0) and down (1)."""
     of, tw = ramp

@@ -71,7 +71,7 @@ def rotor_loads(blade: Blade, wind, omega: float, ua: Sequence[UaParameters], sp
 def flap_damping(blade: Blade, wind, omega: float, ua: Sequence[UaParameters], speed_of_sound: float,
                  pitch: float = 0.0, rho: float = 1.225, options: BemOptions | None = None,
                  skew_factor: float = skew_bem.DEFAULT_SKEW_FACTOR, n_azimuth: int = 72, dt: float = 1e-3,
-                 revolutions: int = 3, fixed_end_nodes: bool = False, flap_rate: float = 0.01) -> dict[str, float]:
+                 revolutions: int = 3, fixed_end_nodes: bool = False, flap_rate: float = 0.08) -> dict[str, float]:
     """The blades' aerodynamic flap damping with UnsteadyAero through the revolution, from the 1P
     flap moment that a flap rate β̇ = b cos β (b = ±flap_rate rad/s, the induction re-solved) adds:
     ΔM = −(C cos β + C_q sin β) b. {'damping' C, 'lag' C_q (N·m·s/rad per blade; Ω C_q acts as a flap

@@ -589,14 +589,16 @@ def _ua_runner(blade: Blade, tsr, chi, ua, tip_mach: float, speed_of_sound: floa
 def flap_ua_ratios(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed_of_sound: float, dt: float,
                    pitch: float = 0.0, options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
                    n_azimuth: int = 24, fixed_end_nodes: bool = False, revolutions: int = 2,
-                   max_steps_per_sample: int = 100, du: float = 2e-3) -> np.ndarray:
+                   max_steps_per_sample: int = 100, du: float = 2e-2) -> np.ndarray:
     """(2, skew, tsr): the blades' aerodynamic flap damping with the elements loaded by UnsteadyAero
     through the revolution (as `cycle_rotor_tables`, the induction re-solved at the flap rate), over
     the Lock number's (as `flap_damping_ratios`). A flap rate β̇ = b cos β (±du/R at |V| = 1) changes
     the 1P flap moment by −(C cos β + C_q sin β) b: [0] C, the damping in phase with the rate; [1] C_q,
     the part UnsteadyAero's lag puts a quarter period later, in phase with the flap angle, so ΩC_q acts
     as an aerodynamic flap stiffness. [0] is held within [0, RATIO_MAX], [1] within ±RATIO_MAX;
-    at λ = 0 they are 1 and 0."""
+    at λ = 0 they are 1 and 0. UnsteadyAero switches its time constants with the sign of α̇ and
+    near its break points, so a tip plunge much below 1 % of |V| picks up those switches instead of
+    a derivative: du = 0.02 is smooth over the grid and within 1 % of du = 0.05 where both are."""
     options = BemOptions() if options is None else options
     tsr, chi = _ua_grid_inputs("flap UA ratios", blade, pitch, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt)
     if not (math.isfinite(du) and 0.0 < du < 0.05):
