@@ -300,15 +300,14 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
                                              SKEW_AZIMUTH_POINTS, fixed)
             delta = np.concatenate([cy.coef, cy.asym]) - slab[:, ::k, ::k]
             slab = slab + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
+            # UnsteadyAero's flap damping rows: their change to the re-solved ratio, interpolated the same way
             ua_flap = skew_bem.flap_ua_ratios(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
                                               float(values["ua_time_step"]), pitch, options, factor,
-                                              SKEW_AZIMUTH_POINTS, fixed)
-            ua_flap[0] -= ratio[::k, ::k]
-            slabs.append(np.concatenate([slab, flap + np.concatenate([[np.zeros_like(ratio)],
-                                                                        _regrid(ua_flap, sub_c, sub_t, SKEW_GRID,
-                                                                                SKEW_TSR_GRID)])]))
-            continue
-        slabs.append(np.concatenate([slab, flap]))
+                                              SKEW_AZIMUTH_POINTS, fixed) - flap[1:, ::k, ::k]
+            slabs.append(np.concatenate([slab, flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, SKEW_GRID,
+                                                                            SKEW_TSR_GRID)]))
+        else:
+            slabs.append(np.concatenate([slab, flap]))
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
     return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 

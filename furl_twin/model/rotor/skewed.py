@@ -83,7 +83,7 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
 # where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀,
 # the aerodynamic damping's source (0 Lock, 1 re-solved, 2 UnsteadyAero), sin² of the mode's axis, the
 # mode shape's damping, gyroscopic and load shares
-(FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_RESOLVED, FLAP_SOFT, FLAP_SD, FLAP_SG,
+(FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_SOURCE, FLAP_SOFT, FLAP_SD, FLAP_SG,
  FLAP_SL) = range(P.FLAP_ARGS, P.FLAP_ARGS + 10)
 COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
 
@@ -177,7 +177,7 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
     if p[P.FLAP_MODEL] == FLAP_SPRING_HINGE and om != 0.0:
         gw, ga = p[GAIN_WAKE], p[GAIN_ASYM]
         m1, m2 = gw * (m1 - m1a) + ga * m1a, gw * (m2 - m2a) + ga * m2a
-        source = p[FLAP_RESOLVED]
+        source = p[FLAP_SOURCE]
         ratio, lag = 1.0, 0.0
         if source == 1.0:
             ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP, SK_N)
