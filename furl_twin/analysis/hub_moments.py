@@ -114,41 +114,60 @@ class YawRateResponse:
     max_rate: float  # rad/s
 
 
+class _TwinAtOpenFast:
+    """The twin's rotor at the samples of one OpenFAST output (its yaw, furl, furl rate, rotor
+    speed and 3-D hub wind, the yaw rate as given): the in-plane hub yaw moment, the rotor's yaw
+    moment less its hub force's (flapping blades tilt the thrust with the moments, so the force part
+    changes with them), and the side force."""
+
+    def __init__(self, out, hm: dict, every_s: float):
+        from furl_twin.io.openfast import output_series
+        from furl_twin.sim.twin import OUT_NAMES
+
+        self.s = output_series(out)
+        t = hm["t"]
+        self.wz = self.s.wind_z if self.s.wind_z is not None else np.zeros_like(t)
+        half = hm["n"] // 2 + 1
+        self.samples = range(half, t.size - half, max(1, int(round(every_s / float(np.median(np.diff(t)))))))
+        self._iq = OUT_NAMES.index("yaw_moment_rotor") - 6
+        self._ifx, self._ify = OUT_NAMES.index("force_x") - 6, OUT_NAMES.index("force_y") - 6
+
+    def state(self, i: int, rate: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        s = self.s
+        return (np.array([[s.yaw[i], s.furl[i], rate, s.furl_rate[i], s.rotor_speed[i], 0.0]]),
+                np.array([[s.wind_xy[i, 0], s.wind_xy[i, 1], self.wz[i]]]))
+
+    def hub(self, twin, i: int, rate: float = 0.0) -> tuple[float, float]:
+        """(in-plane hub yaw moment N·m, side force N) of `twin` at sample i."""
+        from furl_twin.model import params as P
+
+        a = twin.derivatives(*self.state(i, rate))[1][0]
+        rcx, rcy = twin.params[0, P.RC], twin.params[0, P.RC + 1]
+        return float(a[self._iq]) - (rcx * float(a[self._ify]) - rcy * float(a[self._ifx])), float(a[self._ify])
+
+
 def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> YawRateResponse:
     """Split OpenFAST's rotor hub yaw moment and side force into a part the twin makes at the same
     state at zero yaw rate and a part proportional to the yaw rate (least squares,
     M_OF ≈ a·M_twin(θ̇ = 0) + D_OF θ̇), beside the twin's own slope M_twin(θ̇) − M_twin(0): the yaw damping
     of the rotor, which sets how the nacelle follows a direction change."""
-    from furl_twin.io.openfast import output_series
-    from furl_twin.model import params as P
-    from furl_twin.sim.twin import OUT_NAMES, Twin
+    from furl_twin.sim.twin import Twin
 
     if spec.values.get("rotor_aero") != "skewed_bem":
         raise HubMomentFitError("yaw-rate response: the config's rotor_aero must be 'skewed_bem'")
     hm = shaft_frame_moments(out, azimuth_from)
-    s = output_series(out)
+    at = _TwinAtOpenFast(out, hm, every_s)
     tw = Twin(spec)
-    iq = OUT_NAMES.index("yaw_moment_rotor") - 6
-    ifx, ify = OUT_NAMES.index("force_x") - 6, OUT_NAMES.index("force_y") - 6
-    rcx, rcy = tw.params[0, P.RC], tw.params[0, P.RC + 1]
-    tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
-    t = hm["t"]
-    wz = s.wind_z if s.wind_z is not None else np.zeros_like(t)
-    step = max(1, int(round(every_s / float(np.median(np.diff(t))))))
-    half = hm["n"] // 2 + 1
-    rows = []
     base = Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0))
-    for i in range(half, t.size - half, step):
-        w = np.array([[s.wind_xy[i, 0], s.wind_xy[i, 1], wz[i]]])
-        loads = []
-        for twin, rate in ((tw, hm["yaw_rate"][i]), (tw, 0.0), (base, 0.0)):
-            x = np.array([[s.yaw[i], s.furl[i], rate, s.furl_rate[i], s.rotor_speed[i], 0.0]])
-            a = twin.derivatives(x, w)[1][0]
-            loads.append((float(a[iq]) - (rcx * float(a[ify]) - rcy * float(a[ifx])), float(a[ify])))
+    tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
+    rows = []
+    for i in at.samples:
+        rate = hm["yaw_rate"][i]
+        (m_rate, f_rate), (m_0, f_0) = at.hub(tw, i, rate), at.hub(tw, i)
         # the in-plane hub moment alone: less the shaft torque's part, which AeroDyn's Myh/Mzh leave out
-        torque_part = loads[2][0]
-        rows.append((hm["yaw_rate"][i], math.cos(tilt) * hm["mz"][i], hm["fy"][i], loads[0][0] - torque_part,
-                     loads[1][0] - torque_part, loads[0][1], loads[1][1]))
+        torque_part = at.hub(base, i)[0]
+        rows.append((rate, math.cos(tilt) * hm["mz"][i], hm["fy"][i], m_rate - torque_part, m_0 - torque_part,
+                     f_rate, f_0))
     r = np.asarray(rows)
     if r.shape[0] < 8 or np.ptp(r[:, 0]) < math.radians(2.0):
         raise HubMomentFitError(f"{out.path}: yaw-rate response needs a run whose yaw rate varies by 2 deg/s or more")
@@ -162,42 +181,24 @@ def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> Ya
 
 def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float = 0.25) -> HubMomentFit:
     """Least-squares gains of the twin's two in-plane yaw moments against OpenFAST's (module docstring)."""
-    from furl_twin.io.openfast import output_series
-    from furl_twin.model import params as P
-    from furl_twin.sim.twin import OUT_NAMES, Twin
+    from furl_twin.sim.twin import Twin
 
     if spec.values.get("rotor_aero") != "skewed_bem":
         raise HubMomentFitError("hub-moment fit: the config's rotor_aero must be 'skewed_bem'")
-    iq = OUT_NAMES.index("yaw_moment_rotor") - 6
-    ifx, ify = OUT_NAMES.index("force_x") - 6, OUT_NAMES.index("force_y") - 6
     twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=1.0))
              for gw, ga in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))]
-    rcx, rcy = twins[0].params[0, P.RC], twins[0].params[0, P.RC + 1]
-
-    def hub_mz(a) -> float:
-        """The in-plane hub moment's yaw part: the rotor's yaw moment less its hub force's (flapping
-        blades tilt the thrust with the moments, so the force part changes with the gains too)."""
-        return float(a[iq]) - (rcx * float(a[ify]) - rcy * float(a[ifx]))
-
     tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
     rows, target, side_of, states = [], [], [], []
     for out in outputs:
         hm = shaft_frame_moments(out)
-        s = output_series(out)
-        t = hm["t"]
-        half = hm["n"] // 2 + 1
-        step = max(1, int(round(every_s / float(np.median(np.diff(t))))))
-        wz = s.wind_z if s.wind_z is not None else np.zeros_like(t)
-        for i in range(half, t.size - half, step):
+        at = _TwinAtOpenFast(out, hm, every_s)
+        for i in at.samples:
             if abs(math.degrees(hm["yaw_rate"][i])) > max_yaw_rate_deg_s:
                 continue
-            x = np.array([[s.yaw[i], s.furl[i], 0.0, s.furl_rate[i], s.rotor_speed[i], 0.0]])
-            w = np.array([[s.wind_xy[i, 0], s.wind_xy[i, 1], wz[i]]])
-            aux = [tw.derivatives(x, w)[1][0] for tw in twins]
-            q = [hub_mz(a) for a in aux]
+            q = [at.hub(tw, i)[0] for tw in twins]
             rows.append((q[1] - q[0], q[2] - q[0]))
             target.append(math.cos(tilt) * hm["mz"][i])
-            states.append((x, w))
+            states.append((at, i))
             side_of.append(hm["fy"][i])
     if len(rows) < 4:
         raise HubMomentFitError(f"hub-moment fit: only {len(rows)} quasi-steady samples (|yaw rate| < "
@@ -214,8 +215,8 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
     gw, ga = float(gains[0]), float(gains[1])
     base, unit = (Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=g))
                   for g in (0.0, 1.0))
-    f0 = np.array([base.derivatives(x, w)[1][0][ify] for x, w in states])
-    fs = np.array([unit.derivatives(x, w)[1][0][ify] for x, w in states]) - f0
+    f0 = np.array([at.hub(base, i)[1] for at, i in states])
+    fs = np.array([at.hub(unit, i)[1] for at, i in states]) - f0
     fo = np.asarray(side_of) - f0
     gain_force = float(fs @ fo / (fs @ fs)) if fs @ fs > 0.0 else 1.0
     if not (math.isfinite(gain_force) and 0.0 <= gain_force <= 3.0):
