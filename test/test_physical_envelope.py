@@ -85,17 +85,16 @@ def test_empty_unknown_and_fixed_names_are_refused(spec, name):
 
 def test_random_live_storm_keeps_the_twin_physical(spec):
     """300 random live changes of every live number, hostile values among them: each is taken or refused
-    with one line; a step whose result leaves the physical envelope is rolled back, as the sim node
-    does (furl_twin.sim.envelope), and every kept sample is physical. Rollbacks repeat while the
-    values that caused them stay (docs/reliability.md, "Not covered yet"); the config's values
-    bring the twin back."""
+    with one line; each interval runs through `guarded_step`, the sim node's step, so every kept
+    state is physical and the twin never holds still in repeated rollbacks; the config's values
+    bring it back inside the envelope without any."""
     from furl_twin import schema
     from furl_twin.sim.envelope import Envelope
+    from furl_twin.sim.runner import guarded_step
 
     rng = np.random.default_rng(7)
     twin = Twin(spec)
     env = Envelope(twin.values)
-    rollbacks = 0
     # by name, so that the draw does not follow the reference's order of the fields; a field of a
     # model not chosen would only be refused (test_config_models.py)
     names = sorted(n for n in schema.LIVE_NAMES if schema.BY_NAME[n].kind == "float"
@@ -114,21 +113,51 @@ def test_random_live_storm_keeps_the_twin_physical(spec):
             assert "\n" not in str(e)
             refused += 1
         env.refresh(twin.values)
-        x0, t0 = twin.x.copy(), twin.t
-        out = twin.advance(w, 0.05)  # stops move live too: bounded, not within today's stops
-        if not np.all(env.inside(out.data)):
-            twin.x[:], twin.t = x0, t0
-            rollbacks += 1
-            continue
-        assert np.all(np.isfinite(out.data))
-        assert np.abs(out.furl).max() < 4.0 and np.abs(out.yaw_rate).max() < 50.0 and np.abs(out.furl_rate).max() < 50.0
+        for wind in w:
+            before = twin.x.copy()
+            step = guarded_step(twin, env, wind, 0.05)
+            assert np.all(env.inside(step.row)) and np.array_equal(step.row[:, :5], twin.x[:, :5])
+            assert step.nonfinite.size or not np.array_equal(before, twin.x)  # the twin moves on
     assert taken > 30 and refused > 30
-    # a rolled-back twin holds its last physical state while the values that caused it stay (how
-    # long depends on the draw); with the config's values back it runs inside the envelope again
     twin.reset()
     twin.set_params({n: spec.values[n] for n in names})
     env.refresh(twin.values)
     assert np.all(env.inside(twin.advance(_gusty(40, 0.05), 0.05).data))
+
+
+def test_a_stop_too_soft_for_the_tail_holds_it_at_the_end_of_its_travel(paper_spec):
+    """A lower stop softened live until the tail's weight sinks it far past: each step's result
+    leaves the envelope, and `guarded_step` keeps the tail at the end of the stop's travel (10° past
+    the stop, no rate out of it) while the yaw goes on, instead of holding the whole twin still."""
+    from furl_twin.sim.envelope import PENETRATION_DEG, Envelope
+    from furl_twin.sim.runner import guarded_step
+
+    twin = Twin(paper_spec)
+    twin.set_params({"k_lower": 1.0, "c_lower": 0.0})
+    env = Envelope(twin.values)
+    outside, yaw = 0, []
+    for _ in range(400):
+        step = guarded_step(twin, env, np.array([4.0, 1.0]), 0.02)
+        outside += step.outside.size
+        yaw.append(twin.x[0, 0])
+        assert np.all(env.inside(step.row)) and step.nonfinite.size == 0
+    end = math.radians(paper_spec.values["furl_lower_deg"] - PENETRATION_DEG)
+    assert outside > 100 and twin.x[0, 1] == pytest.approx(end) and twin.x[0, 3] >= 0.0
+    assert np.ptp(yaw) > 0.05 and twin.t == pytest.approx(8.0)
+
+
+def test_a_non_finite_step_keeps_the_state_before_it(paper_spec):
+    from furl_twin.sim.envelope import Envelope
+    from furl_twin.sim.runner import guarded_step
+
+    twin = Twin(paper_spec)
+    env = Envelope(twin.values)
+    twin.set_state(furl_rate=1e200)  # its square overflows
+    before = twin.x.copy()
+    step = guarded_step(twin, env, np.array([10.0, 0.0]), 0.02)
+    assert step.outside.tolist() == [0] == step.nonfinite.tolist()
+    assert np.array_equal(twin.x, before)
+    assert not np.all(np.isfinite(step.stepped))
 
 
 def test_cli_run_offline_hostile_values(tmp_path, capsys):

@@ -51,7 +51,7 @@ from furl_twin.ros import params as RP
 from furl_twin.ros.diagnostics import Diagnostics
 from furl_twin.ros.wind_swap import WindSwap
 from furl_twin.sim.envelope import Envelope
-from furl_twin.sim.runner import initial_outputs
+from furl_twin.sim.runner import guarded_step, initial_outputs
 from furl_twin.sim.schedule import FixedRate
 from furl_twin.sim.twin import OUT_NAMES, Twin
 from furl_twin.sim.windhold import OK, WindHold
@@ -457,26 +457,20 @@ class SimNode(Node):
                 break
 
     def _step(self, wind: np.ndarray) -> None:
-        """Advance one interval holding `wind`; roll back a step whose result leaves the physical
-        envelope (lock held), so no unphysical value is ever published.
+        """Advance one interval holding `wind` (lock held) through `guarded_step`, so that no
+        unphysical value is ever published; a step rolled back is counted and logged.
 
         Serial kernel: for a single interval numba's thread pool costs more than it saves (100
         turbines: 0.3 ms serial against 10 ms parallel per 20 ms tick on the shared 2-core machine)."""
-        x0 = self.twin.x.copy()
-        t0 = self.twin.t
-        out = self.twin.advance(wind[None], self.period, parallel=False)
-        row = out.data[0]
-        inside = self.envelope.inside(row)
-        if not inside.all():
-            self.twin.x[:] = x0
-            self.twin.t = t0
-            j = int(np.argmin(inside))
-            self.diag.rollback(nonfinite=not np.all(np.isfinite(row)))
-            self.get_logger().error(f"turbine {j + 1}: step to t = {t0 + self.period:.6g} s left the physical envelope "
-                                    f"({self.envelope.describe(row[j])}); rolled back",
+        step = guarded_step(self.twin, self.envelope, wind, self.period)
+        if step.outside.size:
+            j = int(step.outside[0])
+            self.diag.rollback(nonfinite=step.nonfinite.size > 0)
+            how = "to the state before it" if j in step.nonfinite else "onto the envelope"
+            self.get_logger().error(f"turbine {j + 1}: step to t = {self.twin.t:.6g} s left the physical envelope "
+                                    f"({self.envelope.describe(step.stepped[j])}); rolled back {how}",
                                     throttle_duration_sec=1.0)
-            return
-        self._out_row = row
+        self._out_row = step.row
         self.diag.tick()
 
     def _publish_clock(self, stamp_ns: int) -> None:

@@ -4,6 +4,10 @@ One checker for the live node (which rolls a step back when its result leaves th
 the offline runner (whose summary counts the samples outside it). Bounds: every value finite,
 furl within the stops plus `PENETRATION_DEG` (a stop is a stiff spring, so a little penetration is
 physical), |yaw rate| <= `MAX_YAW_RATE`, |furl rate| <= `MAX_FURL_RATE`, |yaw| <= `MAX_YAW_RAD`.
+
+The furl band is the stops' travel: at its end the tail meets the frame behind the stop, a hard
+and inelastic contact. `project` applies it, so a live twin whose stop is too soft for the tail's
+weight, preload or swing moves on at the band's end instead of repeating the same rejected step.
 """
 from __future__ import annotations
 
@@ -50,6 +54,18 @@ class Envelope:
         ok &= (np.abs(d[..., YAW_RATE]) <= MAX_YAW_RATE) & (np.abs(d[..., FURL_RATE]) <= MAX_FURL_RATE)
         ok &= np.abs(d[..., YAW]) <= MAX_YAW_RAD
         return ok
+
+    def project(self, x: np.ndarray, index: np.ndarray) -> None:
+        """Bring the finite states x[index] (rows of a twin's state, yaw, furl, yaw rate, furl rate
+        first) onto the envelope in place: the furl held at the band's end with no rate out of it
+        (the inelastic contact with the frame), rates and yaw clamped to their bounds."""
+        lo, hi = self.furl_lo[index], self.furl_hi[index]
+        furl, rate = x[index, FURL], x[index, FURL_RATE]
+        rate = np.where(((furl <= lo) & (rate < 0.0)) | ((furl >= hi) & (rate > 0.0)), 0.0, rate)
+        x[index, FURL] = np.clip(furl, lo, hi)
+        x[index, FURL_RATE] = np.clip(rate, -MAX_FURL_RATE, MAX_FURL_RATE)
+        x[index, YAW_RATE] = np.clip(x[index, YAW_RATE], -MAX_YAW_RATE, MAX_YAW_RATE)
+        x[index, YAW] = np.clip(x[index, YAW], -MAX_YAW_RAD, MAX_YAW_RAD)
 
     def count_outside(self, data: np.ndarray) -> int:
         """Samples of `data` (steps, n, NOUT) with a turbine outside the envelope; added to `violations`."""

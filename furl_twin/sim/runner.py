@@ -81,6 +81,39 @@ def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
     return Outputs(t=np.array([twin.t]), data=data, wind=w[None, :, :2].copy(), wind_z=w[None, :, 2].copy())
 
 
+@dataclass
+class GuardedStep:
+    """One interval of `guarded_step`: the outputs row (n, NOUT) of the state kept, the step's own
+    result (`stepped`), the turbines whose result left the envelope (`outside`) and of those the
+    ones with a value not finite."""
+
+    row: np.ndarray
+    stepped: np.ndarray
+    outside: np.ndarray
+    nonfinite: np.ndarray
+
+
+def guarded_step(twin: Twin, envelope: Envelope, wind: np.ndarray, interval: float) -> GuardedStep:
+    """Advance one interval holding `wind` ((n, k) or (k,)) so that no state outside the physical
+    envelope is kept: a turbine whose result leaves it has its step rolled back, to the state before
+    it if a value is not finite, else onto the envelope (`Envelope.project`: the tail at the end of
+    its stop's travel, rates clamped), and its outputs are those of the state kept. The live node's
+    step; the twin moves on rather than repeat a rejected step."""
+    x0 = twin.x.copy()
+    out = twin.advance(np.asarray(wind, dtype=float)[None], interval, parallel=False)
+    row = out.data[0]
+    inside = envelope.inside(row)
+    if inside.all():
+        return GuardedStep(row, row, np.empty(0, dtype=int), np.empty(0, dtype=int))
+    bad = np.flatnonzero(~inside)
+    finite = np.isfinite(row[bad]).all(axis=-1)
+    twin.x[bad[~finite]] = x0[bad[~finite]]
+    envelope.project(twin.x, bad[finite])
+    kept = row.copy()
+    kept[bad] = initial_outputs(twin, wind).data[0][bad]
+    return GuardedStep(kept, row, bad, bad[~finite])
+
+
 def sample_wind(wind, t: np.ndarray) -> np.ndarray:
     """(len(t), 3) ENU wind (z up) of a WindSource at times t."""
     return np.asarray(wind.velocity3(t), dtype=float).reshape(t.size, 3)
