@@ -96,21 +96,15 @@ def hub_yaw_moment_split(swrt: Path, spec) -> dict:
     x = np.array([[s0.yaw[0], s0.furl[0], 0.0, 0.0, s0.rotor_speed[0], 0.0]])
     w = np.array([[s0.wind_xy[0, 0], s0.wind_xy[0, 1], 0.0 if s0.wind_z is None else s0.wind_z[0]]])
 
-    def rotor(**changes):
-        _, aux = Twin(spec.with_values(**changes) if changes else spec).derivatives(x, w)
-        return dict(zip(OUT_NAMES[6:], aux[0]))
-
-    a = rotor()
+    _, aux = Twin(spec).derivatives(x, w)
+    a = dict(zip(OUT_NAMES[6:], aux[0]))
     total = float(a["yaw_moment_rotor"])
     gen_tilt = float(a["generator_torque"] * math.sin(tilt))
-    skewed = v["rotor_aero"] == "skewed_bem"
-    inplane = total - float(rotor(**({"skew_yaw_gain_wake": 0.0, "skew_yaw_gain_asymmetry": 0.0} if skewed
-                                     else {"a_shift": 0.0}))["yaw_moment_rotor"])
-    side = total - float(rotor(skew_inplane_force_gain=0.0)["yaw_moment_rotor"]) if skewed else 0.0
+    thrust, side = -ry * float(a["force_x"]), rx * float(a["force_y"])  # the hub force at the apex, nacelle frame
     tw = {
-        "thrust x lateral offset": total - gen_tilt - inplane - side,
+        "thrust x lateral offset": thrust,
         "in-plane side force x overhang": side,
-        "in-plane hub moment (skewed wake, blade asymmetry)": inplane,
+        "in-plane hub moment (skewed wake, blade asymmetry)": total - gen_tilt - thrust - side,
         "shaft torque on the tilted shaft": gen_tilt,
     }
     tw["total"] = sum(tw.values())

@@ -17,7 +17,7 @@ from paths import REPO
 
 
 HINGE = {"blade_flap_axis_deg": 0.0, "blade_flap_shape_damping": 1.0, "blade_flap_shape_gyro": 1.0,
-         "blade_flap_shape_load": 1.0}
+         "blade_flap_shape_load": 1.0, "blade_flap_first_moment": 0.0}
 
 
 def _blade(spec, **kw):
@@ -38,12 +38,13 @@ def _delta(v, om):
     return v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0 * om * om / _stiffness(v, om)
 
 
-def _hub(blade, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, ratio=1.0, lag=0.0):
+def _hub(blade, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, ratio=1.0, lag=0.0,
+         mode=(0.0, 0.0, 0.0, 0.0, 0.0)):
     v, p = blade
     e1 = np.array([0.0, 1.0, 0.0])
     a = np.asarray(geometry.from_values(v).rotor_axis)
     e2 = np.cross(a, e1)
-    out = skewed.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, p, ratio, lag)
+    out = skewed.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, p, ratio, lag, mode)
     return np.array(out[:3]), np.array(out[3:]), a, e1, e2
 
 
@@ -126,6 +127,95 @@ def test_a_mode_pitched_into_the_rotor_plane_spins_soft(swrt_spec):
     np.testing.assert_allclose(m, 30.0 * e1 - 50.0 * e2, atol=1e-9)
 
 
+def _pitched_mode_hub(blade, om, mode=(0.0, 0.0, 0.0, 0.0, 0.0)):
+    """Hub force and moment of the pitched mode's loads alone (no rigid moment) and the tip-path
+    tilt the force says (f_ip = −T β)."""
+    f, m, a, e1, e2 = _hub(blade, m1=0.0, m2=0.0, omega=om, mode=mode)
+    return m, -(f - 1000.0 * a) / 1000.0, a
+
+
+@pytest.mark.parametrize("load", ["weight", "tangential"])
+def test_a_pitched_modes_weight_and_tangential_loads_reach_the_hub_as_the_airs_push_back(swrt_spec, load):
+    """A mode pitched by ϑ into the rotor plane is loaded once per revolution by the blade's weight,
+    F = sin ϑ S (g⃗ × ŝ), and by the 1P tangential moment T, F = sin ϑ s_l (2/B)(T × ŝ). A rigid rotor
+    passes neither to the hub (they turn about the shaft and cancel over the blades); a flapping one
+    passes what its flapping makes the air push back, (B/2)CΩβ, β = (KF + CΩ ŝ × F)/(K² + C²Ω²)."""
+    ax = 11.44
+    kw = dict(blade_flap_damping_ratio=0.0, blade_flap_axis_deg=ax, blade_flap_shape_load=1.0)
+    mode = (0.0, 0.0, 0.0, 0.0, 0.0)
+    if load == "weight":
+        kw.update(blade_flap_first_moment=17.3, blade_flap_shape_gravity=0.84)
+    else:
+        kw.update(blade_flap_first_moment=0.0)
+        mode = (0.0, 40.0, -25.0, 0.0, 0.0)
+    blade = _blade(swrt_spec, **kw)
+    v, om = blade[0], 40.0
+    m, beta, a = _pitched_mode_hub(blade, om, mode)
+    s = a  # the spin axis: positive rotor speed
+    e1 = np.array([0.0, 1.0, 0.0])
+    e2 = np.cross(a, e1)
+    if load == "weight":
+        force = math.sin(math.radians(ax)) * 17.3 * 0.84 * np.cross([0.0, 0.0, -v["g"]], s)
+    else:
+        force = math.sin(math.radians(ax)) * (2.0 / v["n_blades"]) * np.cross(40.0 * e1 - 25.0 * e2, s)
+    k = _stiffness(v, om) - v["blade_flap_inertia"] * math.sin(math.radians(ax)) ** 2 * om * om
+    c = v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0 * om * om
+    expect_beta = (k * force + c * np.cross(s, force)) / (k * k + c * c)
+    np.testing.assert_allclose(beta, expect_beta, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(m, 0.5 * v["n_blades"] * c * beta, rtol=1e-9, atol=1e-9)
+    assert np.linalg.norm(m) > 1.0
+    # stiff blades: nothing reaches the hub; an unpitched mode is not loaded at all
+    stiff = _blade(swrt_spec, **{**kw, "blade_flap_frequency": 100.0})
+    assert np.linalg.norm(_pitched_mode_hub(stiff, om, mode)[0]) < 0.02 * np.linalg.norm(m)
+    flat = _blade(swrt_spec, **{**kw, "blade_flap_axis_deg": 0.0})
+    np.testing.assert_allclose(_pitched_mode_hub(flat, om, mode)[0], 0.0, atol=1e-12)
+
+
+def test_coned_blades_add_their_coning_moment_to_the_rigid_one(swrt_spec):
+    """The thrust cones the blades by β₀ = (M̄/B)/(I_bΩ² + K_β), and the coned elements' 1P load adds
+    β₀(C₁ê₁ + C₂ê₂) to the rigid moment before it flaps; blade_flap_coning false leaves it out."""
+    blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_first_moment=0.0)
+    v, om = blade[0], 45.0
+    mean, c1, c2 = 3000.0, 500.0, 2200.0
+    beta0 = mean / v["n_blades"] / (v["blade_flap_inertia"] * om * om + _stiffness(v, om))
+    f, m, *_ = _hub(blade, omega=om, mode=(mean, 0.0, 0.0, c1, c2))
+    fe, me, *_ = _hub(blade, m1=30.0 + beta0 * c1, m2=-50.0 + beta0 * c2, omega=om)
+    np.testing.assert_allclose(m, me, rtol=1e-12)
+    np.testing.assert_allclose(f, fe, rtol=1e-12)
+    assert 0.005 < beta0 < 0.05
+    off = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_first_moment=0.0, blade_flap_coning=False)
+    np.testing.assert_allclose(_hub(off, omega=om, mode=(mean, 0.0, 0.0, c1, c2))[1], _hub(off, omega=om)[1],
+                               rtol=1e-12)
+
+
+def test_coning_moments_are_the_coned_rotors_direct_integration(swrt_spec):
+    """skew_bem.coning_moments (the table rows SK_C1, SK_C2) against the direct azimuth integration
+    of a coned rotor (hub_loads(cone=)); no in-plane wind, no coning moment. The mean flap moment
+    and the 1P tangential moment of the tables are the direct integration's too."""
+    from furl_twin.model.rotor import skew_bem
+
+    v = swrt_spec.values
+    blade, options, pitch = rotor_inputs(v)
+    fixed = v["skew_end_nodes"] == "aerodyn"
+    tsr, chi = np.array([7.0, 8.0]), np.radians([0.0, 30.0])
+    cm = skew_bem.coning_moments(blade, tsr, chi, pitch, options, n_azimuth=16, fixed_end_nodes=fixed)
+    np.testing.assert_allclose(cm[:, 0, :], 0.0, atol=1e-12)
+    lam, x = 8.0, math.radians(30.0)
+    wind = np.array([math.cos(x), math.sin(x), 0.0]) * 20.0
+    omega = lam * 20.0 / blade.tip_radius
+    hub = [skew_bem.hub_loads(blade, wind, omega, pitch, n_azimuth=16, fixed_end_nodes=fixed, cone=c,
+                              options=options) for c in (0.01, -0.01)]
+    direct = (hub[0]["coef"][[skew_bem.M1, skew_bem.M2]] - hub[1]["coef"][[skew_bem.M1, skew_bem.M2]]) / 0.02
+    np.testing.assert_allclose(cm[:, 1, 1], direct, rtol=1e-9)
+    assert abs(cm[1, 1, 1]) > 0.05  # a coned rotor in 30° of skew carries a real 1P moment
+    st = skew_bem.skewed_rotor_tables(blade, tsr, chi, pitch, options, n_azimuth=16, fixed_end_nodes=fixed)
+    np.testing.assert_allclose(st.flap_loads[:, 1, 1], skew_bem.hub_loads(blade, wind, omega, pitch, n_azimuth=16,
+                               fixed_end_nodes=fixed, options=options)["flap_loads"], rtol=1e-9)
+    np.testing.assert_allclose(st.flap_loads[1:, 0, :], 0.0, atol=1e-12)
+    arm = st.flap_loads[0, 0, 1] / st.coef[skew_bem.FX, 0, 1] * blade.tip_radius  # mean flap moment / thrust
+    assert 0.5 * blade.tip_radius < arm < 0.8 * blade.tip_radius
+
+
 def test_unsteadyaeros_lag_acts_as_a_flap_stiffness(swrt_spec):
     """A damping part C_q a quarter period behind the flap rate is the aerodynamic stiffness Ω C_q:
     the blade answers as one whose spring is that much stiffer, and the hub takes its real spring's
@@ -161,7 +251,8 @@ def test_a_mode_that_takes_no_share_passes_the_rigid_loads(swrt_spec):
 def test_the_deck_modes_shape_shares_and_axis(swrt_spec):
     """blade_flap_shape_* of config/swrt.yaml against an independent integration of BldFl1Sh over
     the SWRT blade (BMassDen, the AeroDyn chord): the shape weighs the damping 5-10 % up, the shares
-    it takes of the gyroscopic and aerodynamic forcing a few per cent down; the axis is BlPitch."""
+    it takes of the gyroscopic and aerodynamic forcing a few per cent down, of the weight 16 %; the
+    axis is BlPitch."""
     from furl_twin.io.openfast import read_deck
 
     v = swrt_spec.values
@@ -187,6 +278,11 @@ def test_the_deck_modes_shape_shares_and_axis(swrt_spec):
     assert 1.05 < s_d < 1.1 and 0.9 < s_g < 0.97 and 0.95 < s_l < 1.0
     assert v["blade_flap_axis_deg"] == pytest.approx(11.44)
     assert v["blade_flap_aero_damping"] == "ua"
+    first = integral(m * r)
+    s_w = integral(m * phi) * integral(c * r ** 2 * phi) / (first * integral(c * r * phi ** 2))
+    assert v["blade_flap_first_moment"] == pytest.approx(first, rel=0.01)
+    assert v["blade_flap_shape_gravity"] == pytest.approx(s_w, rel=0.01)
+    assert 17.0 < first < 17.5 and 0.8 < s_w < 0.9 and v["blade_flap_coning"] is True
 
 
 def test_ua_flap_damping_needs_unsteadyaeros_cycle(swrt_spec):

@@ -158,7 +158,9 @@ def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> Ya
     hm = shaft_frame_moments(out, azimuth_from)
     at = _TwinAtOpenFast(out, hm, every_s)
     tw = Twin(spec)
-    base = Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0))
+    # the shaft torque's part alone: rigid blades without the in-plane moments (flapping blades add
+    # in-plane moments of their own, from their coning and their pitched mode, besides the gains')
+    base = Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0, blade_flap="rigid"))
     tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
     rows = []
     for i in at.samples:
@@ -187,6 +189,7 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
         raise HubMomentFitError("hub-moment fit: the config's rotor_aero must be 'skewed_bem'")
     twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=1.0))
              for gw, ga in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))]
+    torque = Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0, blade_flap="rigid"))
     tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
     rows, target, side_of, states = [], [], [], []
     for out in outputs:
@@ -197,7 +200,8 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
                 continue
             q = [at.hub(tw, i)[0] for tw in twins]
             rows.append((q[1] - q[0], q[2] - q[0]))
-            target.append(math.cos(tilt) * hm["mz"][i])
+            # what the gains do not scale: flapping blades' own in-plane moments (coning, pitched mode)
+            target.append(math.cos(tilt) * hm["mz"][i] - (q[0] - at.hub(torque, i)[0]))
             states.append((at, i))
             side_of.append(hm["fy"][i])
     if len(rows) < 4:

@@ -258,8 +258,9 @@ def _cached_rotor_tables(blade, pitch: float, rho: float, options):
 def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) -> dict[str, np.ndarray]:
     """skew_bem's tables on SKEW_TSR_GRID × SKEW_GRID (× SKEW_TIP_MACH_GRID with UnsteadyAero's
     loads), through the disk cache: {"skew_tsr", "skew_chi", "skew_mach", "skew_coef"},
-    skew_coef (12, skew, tsr) or (12, tip Mach, skew, tsr): the hub-load coefficients and the flapping
-    blades' damping ratios (model.tables: SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q)."""
+    skew_coef (SK_N, skew, tsr) or (SK_N, tip Mach, skew, tsr): the hub-load coefficients, the flapping
+    blades' damping ratios (model.tables: SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q) and the loads their
+    mode takes besides (SK_MN, SK_T1, SK_T2, SK_C1, SK_C2)."""
     from furl_twin.io import airfoil
 
     loads = values["skew_airfoil_loads"]
@@ -292,22 +293,26 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
                                           n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=station_loads,
                                           fixed_end_nodes=fixed)
         slab = np.concatenate([st.coef, st.asym])
+        cone = skew_bem.coning_moments(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, factor, SKEW_AZIMUTH_POINTS,
+                                       station_loads, fixed)
         if values["skew_airfoil_loads"] == "ua_cycle":
             k = SKEW_CYCLE_STRIDE
             sub_t, sub_c = SKEW_TSR_GRID[::k], SKEW_GRID[::k]
             cy = skew_bem.cycle_rotor_tables(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
                                              float(values["ua_time_step"]), pitch, options, factor,
                                              SKEW_AZIMUTH_POINTS, fixed)
-            delta = np.concatenate([cy.coef, cy.asym]) - slab[:, ::k, ::k]
+            slab = np.concatenate([slab, st.flap_loads])
+            delta = np.concatenate([cy.coef, cy.asym, cy.flap_loads]) - slab[:, ::k, ::k]
             slab = slab + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
+            slab, loads = slab[:skew_bem.MN], slab[skew_bem.MN:]
             # UnsteadyAero's flap damping rows: their change to the re-solved ratio, interpolated the same way
             ua_flap = skew_bem.flap_ua_ratios(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
                                               float(values["ua_time_step"]), pitch, options, factor,
                                               SKEW_AZIMUTH_POINTS, fixed) - flap[1:, ::k, ::k]
             slabs.append(np.concatenate([slab, flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, SKEW_GRID,
-                                                                            SKEW_TSR_GRID)]))
+                                                                            SKEW_TSR_GRID), loads, cone]))
         else:
-            slabs.append(np.concatenate([slab, flap]))
+            slabs.append(np.concatenate([slab, flap, st.flap_loads, cone]))
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
     return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 

@@ -289,6 +289,8 @@ class BladeFlap:
     shape_gyro: float = 1.0  # ∫m r φ·∫c r² φ/(∫m r²·∫c r φ²)
     shape_load: float = 1.0  # (∫c r² φ)²/(∫c r³·∫c r φ²)
     axis_deg: float = 0.0  # the mode's direction off the shaft axis: BlPitch(1) + mass-weighted StrcTwst
+    first_moment: float = 0.0  # kg·m, ∫m r dr about the apex
+    shape_gravity: float = 1.0  # ∫m φ·∫c r² φ/(∫m r·∫c r φ²)
 
 
 def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n_nodes: int,
@@ -333,9 +335,11 @@ def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n
     c_phi2, c_r3, c_r2phi = float((cr * phi * phi).sum()), float((cr * r * r).sum()), float((cr * r * phi).sum())
     gyro = float((m_el * r * phi).sum())
     twist = float((m_el * phi * phi * np.interp(x, frac, prop[:, 2])).sum()) / mass
+    first = float((m_el * r).sum())
     return BladeFlap(inertia, math.sqrt(k_el / mass) / (2.0 * math.pi), k_cf / mass, lock, zeta,
                      (c_phi2 / mass) / (c_r3 / inertia), gyro * c_r2phi / (inertia * c_phi2),
-                     c_r2phi * c_r2phi / (c_r3 * c_phi2), pitch_deg + twist)
+                     c_r2phi * c_r2phi / (c_r3 * c_phi2), pitch_deg + twist, first,
+                     float((m_el * phi).sum()) * c_r2phi / (first * c_phi2))
 
 
 # ------------------------------------------------------------------------------------- import
@@ -636,6 +640,8 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
             v["blade_flap_damping_ratio"] = _fmt(bf.damping_ratio)
             v["blade_flap_shape_damping"], v["blade_flap_shape_gyro"] = _fmt(bf.shape_damping), _fmt(bf.shape_gyro)
             v["blade_flap_shape_load"], v["blade_flap_axis_deg"] = _fmt(bf.shape_load), _fmt(bf.axis_deg)
+            v["blade_flap_first_moment"], v["blade_flap_shape_gravity"] = _fmt(bf.first_moment), _fmt(bf.shape_gravity)
+            v["blade_flap_coning"] = True
             with_ua = v.get("skew_airfoil_loads") == "ua_cycle"
             v["blade_flap_aero_damping"] = "ua" if with_ua else "resolved"
             c["blade_flap_inertia"] = f"∫m r² dr about the apex, BMassDen ({bsn}), BldNodes elements"
@@ -651,6 +657,10 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
             c["blade_flap_shape_gyro"] = f"∫m r φ·∫c r² φ/(∫m r²·∫c r φ²) of the same shape ({bsn})"
             c["blade_flap_shape_load"] = f"(∫c r² φ)²/(∫c r³·∫c r φ²) of the same shape ({bsn})"
             c["blade_flap_axis_deg"] = f"BlPitch(1) ({edn}) + φ²-mass-weighted StrcTwst ({bsn}): ElastoDyn turns its modes with them"
+            c["blade_flap_first_moment"] = f"∫m r dr about the apex, BMassDen ({bsn}), BldNodes elements"
+            c["blade_flap_shape_gravity"] = f"∫m φ·∫c r² φ/(∫m r·∫c r φ²) of the same shape ({bsn})"
+            c["blade_flap_coning"] = ("ElastoDyn deflects the blades under their thrust and AeroDyn loads the deflected "
+                                      "elements, so a coned blade takes the in-plane wind along it")
     v["g"] = fst.num("Gravity")
     c["g"] = f"Gravity ({fst.path.name})"
     v["yaw0_deg"] = ed.num("NacYaw")

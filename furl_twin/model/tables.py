@@ -18,7 +18,10 @@ SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM, SK_FLAP,
 # SK_FLAP: the flapping blades' re-solved aerodynamic damping over the Lock number's; SK_FLAP_UA, _Q:
 # the same with UnsteadyAero through the revolution, in phase with the flap rate and a quarter
 # period behind it (skew_bem.flap_ua_ratios; SK_FLAP and 0 without UnsteadyAero's cycle)
-SK_N = 12
+# SK_MN, SK_T1, SK_T2: the mean flap moment and the 1P tangential moment (skew_bem MN, T1, T2);
+# SK_C1, SK_C2: the in-plane moments per radian of coning downwind (skew_bem.coning_moments)
+SK_MN, SK_T1, SK_T2, SK_C1, SK_C2 = range(12, 17)
+SK_N = 17
 NROWS = 9  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 

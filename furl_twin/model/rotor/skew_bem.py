@@ -52,7 +52,11 @@ FX, F1, F2, MX, M1, M2, AMEAN = range(N_COEF)
 COEF_NAMES = ("fx", "f1", "f2", "mx", "m1", "m2", "a_mean")
 # the in-plane moments of the same solve without the redistribution (the blade-asymmetry part alone)
 M1_ASYM, M2_ASYM = N_COEF, N_COEF + 1
-N_ALL = N_COEF + 2
+# what a flexible blade's flap mode takes besides: the mean flap moment B⟨∫f_n r dr⟩ (its coning under
+# thrust) and the 1P tangential moment B⟨∫f_t r dr t̂⟩ along ê₁, ê₂ (a mode pitched into the rotor
+# plane is loaded by it), both as moments C_M
+MN, T1, T2 = N_COEF + 2, N_COEF + 3, N_COEF + 4
+N_ALL = N_COEF + 5
 _EPS = 1e-6
 _TWO_THIRDS = 2.0 / 3.0
 
@@ -264,6 +268,9 @@ def _add_azimuth(acc, fx_r, ft_r, f0_r, a_r, rs, cb, sb):
     acc[AMEAN] += ai
     acc[M1_ASYM] += mn0 * sb
     acc[M2_ASYM] += -mn0 * cb
+    acc[MN] += mni
+    acc[T1] += -mti * sb
+    acc[T2] += mti * cb
 
 
 @njit(cache=True)
@@ -280,6 +287,9 @@ def _finish(acc, out, nb, naz, tip, rs):
     out[AMEAN] = acc[AMEAN] / naz * 2.0 / (rs[rs.shape[0] - 1] ** 2 - rs[0] ** 2)
     out[M1_ASYM] = acc[M1_ASYM] * scale / tip
     out[M2_ASYM] = acc[M2_ASYM] * scale / tip
+    out[MN] = acc[MN] * scale / tip
+    out[T1] = acc[T1] * scale / tip
+    out[T2] = acc[T2] * scale / tip
 
 
 @njit(cache=True)
@@ -290,15 +300,18 @@ def _fixed(opts, i, ns):
 
 
 @njit(cache=True)
-def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out, cl_l, cd_l):
-    """Hub-load coefficients (FX … AMEAN, M1_ASYM, M2_ASYM) at tip-speed ratio λ and skew χ₀ for |V| = 1;
-    the loads with the per-station tables cl_l, cd_l on the polar grid."""
+def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out, cl_l, cd_l,
+                 cone=0.0):
+    """Hub-load coefficients (FX … T2) at tip-speed ratio λ and skew χ₀ for |V| = 1; the loads with
+    the per-station tables cl_l, cd_l on the polar grid. cone (rad): the blades coned downwind, so
+    each element's normal also takes −V_ip cos β sin(cone) of the in-plane wind along the blade."""
     vn, vip = math.cos(chi0), math.sin(chi0)
     ns = rs.shape[0]
     acc = np.zeros(N_ALL)
     for ia in range(naz):
         beta = 2.0 * math.pi * (ia + 0.5) / naz
         cb, sb = math.cos(beta), math.sin(beta)
+        vc = vn - vip * cb * math.sin(cone)
         fx_r = np.zeros(ns)
         ft_r = np.zeros(ns)
         a_r = np.zeros(ns)
@@ -306,7 +319,7 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
         for i in range(ns):
             r = rs[i]
             vy = lam * r / tip + vip * sb
-            fn, ft, a, fn0, _ = _element(vn, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
+            fn, ft, a, fn0, _ = _element(vc, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
                                          opts, nb, tip, hub, skew_k, chi0, cb, cl_l[i], cd_l[i], _fixed(opts, i, ns))
             fx_r[i] = fn
             ft_r[i] = ft
@@ -317,14 +330,14 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
 
 
 @njit(cache=True, parallel=True)
-def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, cl_l, cd_l):
+def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, cl_l, cd_l, cone=0.0):
     out = np.empty((N_ALL, chi.shape[0], tsr.shape[0]))
     for k in prange(chi.shape[0] * tsr.shape[0]):
         j = k // tsr.shape[0]
         i = k % tsr.shape[0]
         buf = np.empty(N_ALL)
         _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, buf,
-                     cl_l, cd_l)
+                     cl_l, cd_l, cone)
         for c in range(N_ALL):
             out[c, j, i] = buf[c]
     return out
@@ -460,7 +473,7 @@ def _packed(blade: Blade, pitch: float, options: BemOptions, fixed_end_nodes: bo
 class SkewTables:
     """Hub-load coefficients over tip-speed ratio × skew: `coef[c, j, i]` at skew[j], tsr[i], for
     c in FX, F1, F2, MX, M1, M2, AMEAN (module docstring); `asym[c, j, i]` the in-plane moments
-    M1, M2 of the same solve without the redistribution; both grids uniform."""
+    M1, M2 of the same solve without the redistribution; `flap_loads` MN, T1, T2; both grids uniform."""
 
     tsr: np.ndarray
     skew: np.ndarray
@@ -469,6 +482,7 @@ class SkewTables:
     skew_factor: float
     n_azimuth: int
     asym: np.ndarray | None = None
+    flap_loads: np.ndarray | None = None
 
     def lookup(self, tsr: float, skew: float) -> np.ndarray:
         """Bilinear interpolation of the seven coefficients (clamped to the grids)."""
@@ -492,8 +506,9 @@ def _check_grid(grid, what: str, lo: float, hi: float) -> np.ndarray:
 def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
                         skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24,
                         load_coefficients: tuple[np.ndarray, np.ndarray] | None = None,
-                        fixed_end_nodes: bool = False) -> SkewTables:
-    """SkewTables of `blade` at `pitch` (rad) on uniform grids of λ ≥ 0 and χ₀ in [0, π/2) rad.
+                        fixed_end_nodes: bool = False, cone: float = 0.0) -> SkewTables:
+    """SkewTables of `blade` at `pitch` (rad) on uniform grids of λ ≥ 0 and χ₀ in [0, π/2) rad,
+    the blades coned downwind by `cone` (rad; `_rotor_point`).
     skew_factor: K of the Pitt/Peters redistribution (0 turns it off). load_coefficients: (c_l, c_d),
     each (stations, POLAR_GRID.size), to load the elements with instead of the polars, the induction
     still solved with the polars (as AeroDyn with unsteady airfoil aerodynamics); None: the polars.
@@ -513,11 +528,30 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
         if cl_l.shape != packed[5].shape or cd_l.shape != packed[5].shape or not (
                 np.all(np.isfinite(cl_l)) and np.all(np.isfinite(cd_l))):
             raise ModelError(f"skewed rotor tables: load coefficients must be finite arrays of shape {packed[5].shape}")
-    coef = _table(tsr, chi, *packed, float(skew_factor), int(n_azimuth), cl_l, cd_l)
+    coef = _table(tsr, chi, *packed, float(skew_factor), int(n_azimuth), cl_l, cd_l, float(cone))
     if not np.all(np.isfinite(coef)):
         raise ModelError("skewed rotor tables: BEM gave non-finite loads (check the blade and polars)")
+    return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
+
+
+def _split(coef: np.ndarray, tsr, chi, pitch: float, skew_factor: float, n_azimuth: int) -> SkewTables:
     return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
-                      np.ascontiguousarray(coef[N_COEF:]))
+                      np.ascontiguousarray(coef[N_COEF:MN]), np.ascontiguousarray(coef[MN:]))
+
+
+def coning_moments(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
+                   skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24,
+                   load_coefficients: tuple[np.ndarray, np.ndarray] | None = None, fixed_end_nodes: bool = False,
+                   d_cone: float = 0.01) -> np.ndarray:
+    """(2, skew, tsr): the in-plane moments C_M1, C_M2 per radian of the blades' coning downwind, at
+    each grid point (central difference at ±d_cone rad, every element's induction re-solved): a
+    coned blade's normal takes the in-plane wind along it, −V_ip cos β sin(cone), a 1P load that
+    flexible blades coned by their thrust carry in skewed flow."""
+    if not (math.isfinite(d_cone) and 0.0 < d_cone <= 0.1):
+        raise ModelError(f"coning moments: d_cone {d_cone!r} must be in (0, 0.1] rad")
+    up, down = (skewed_rotor_tables(blade, tsr_grid, skew_grid, pitch, options, skew_factor, n_azimuth,
+                                    load_coefficients, fixed_end_nodes, cone=c) for c in (d_cone, -d_cone))
+    return (np.stack([up.coef[M1], up.coef[M2]]) - np.stack([down.coef[M1], down.coef[M2]])) / (2.0 * d_cone)
 
 
 def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed_of_sound: float,
@@ -542,8 +576,7 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
                               rs, chords, nb, tip, chi.size, tsr.size)
     if not np.all(np.isfinite(coef)):
         raise ModelError("cycle rotor tables: non-finite loads (check the blade, polars and UA constants)")
-    return SkewTables(tsr, chi, np.ascontiguousarray(coef[:N_COEF]), float(pitch), float(skew_factor), int(n_azimuth),
-                      np.ascontiguousarray(coef[N_COEF:]))
+    return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
 
 
 def _ua_grid_inputs(what: str, blade: Blade, pitch: float, tsr_grid, skew_grid, ua, tip_mach: float,
@@ -630,12 +663,14 @@ def flap_ua_ratios(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed
 
 def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, rho: float = 1.225,
               options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
-              n_azimuth: int = 72, fixed_end_nodes: bool = False) -> dict[str, float | np.ndarray]:
+              n_azimuth: int = 72, fixed_end_nodes: bool = False, cone: float = 0.0) -> dict[str, float | np.ndarray]:
     """Dimensional hub loads by direct azimuth integration, for wind `wind` (3,) m/s in the shaft
-    frame (x downwind along the shaft) and rotor speed Ω ≥ 0 about +x.
+    frame (x downwind along the shaft) and rotor speed Ω ≥ 0 about +x, the blades coned downwind
+    by `cone` rad.
 
     Returns force (3,) N and moment about the apex (3,) N·m in the same frame, the skew χ₀ (rad),
-    λ and the coefficients; the check on the tables and on OpenFAST's hub loads."""
+    λ and the coefficients (`asym`: M1_ASYM, M2_ASYM; `flap_loads`: MN, T1, T2); the check on the
+    tables and on OpenFAST's hub loads."""
     options = BemOptions() if options is None else options
     v = np.asarray(wind, dtype=float)
     speed = float(np.linalg.norm(v))
@@ -651,12 +686,13 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
     lam = float(omega) * blade.tip_radius / speed
     c = np.empty(N_ALL)
     packed = _packed(blade, float(pitch), options, fixed_end_nodes)
-    _rotor_point(lam, chi0, *packed, float(skew_factor), int(n_azimuth), c, packed[5], packed[6])
+    _rotor_point(lam, chi0, *packed, float(skew_factor), int(n_azimuth), c, packed[5], packed[6], float(cone))
     q = 0.5 * rho * math.pi * blade.tip_radius ** 2 * speed ** 2
     x = np.array([1.0, 0.0, 0.0])
     force = q * (c[FX] * x + c[F1] * e1 + c[F2] * e2)
     moment = q * blade.tip_radius * (c[MX] * x + c[M1] * e1 + c[M2] * e2)
-    return {"force": force, "moment": moment, "skew": chi0, "tsr": lam, "coef": c[:N_COEF], "asym": c[N_COEF:]}
+    return {"force": force, "moment": moment, "skew": chi0, "tsr": lam, "coef": c[:N_COEF], "asym": c[N_COEF:MN],
+            "flap_loads": c[MN:]}
 
 
 def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0,

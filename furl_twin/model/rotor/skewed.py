@@ -20,8 +20,9 @@ from furl_twin.model import params as P
 from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.rotor import disk, fixed_tsr, free_speed
-from furl_twin.model.tables import (SK_A, SK_F1, SK_F2, SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q, SK_FX, SK_M1, SK_M1_ASYM,
-                                    SK_M2, SK_M2_ASYM, SK_MX, SK_N, SKEW, at2m, cell2, fast_atan2)
+from furl_twin.model.tables import (SK_A, SK_C1, SK_C2, SK_F1, SK_F2, SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q, SK_FX, SK_M1,
+                                    SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MN, SK_MX, SK_N, SK_T1, SK_T2, SKEW, at2m, cell2,
+                                    fast_atan2)
 
 NAME = "skewed_bem"
 CODE = 1
@@ -73,18 +74,24 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
         make("blade_flap_shape_damping", "rotor", "-", "blade_flap 'spring_hinge': the mode shape φ's aerodynamic damping per generalized mass against the hinge's, (∫c r φ² dr/∫m φ² dr)/(∫c r³ dr/∫m r² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
         make("blade_flap_shape_gyro", "rotor", "-", "blade_flap 'spring_hinge': the share of the yaw rate's gyroscopic forcing that the mode passes to the hub against the hinge's, ∫m r φ dr·∫c r² φ dr/(∫m r² dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
         make("blade_flap_shape_load", "rotor", "-", "blade_flap 'spring_hinge': the same share of the rigid blades' 1P aerodynamic moment, loaded as c r²: ∫c r² φ dr·∫c r² φ dr/(∫c r³ dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
+        make("blade_flap_first_moment", "rotor", "kg·m", "blade_flap 'spring_hinge': one blade's first mass moment about the apex, ∫m r dr: with a mode pitched into the rotor plane (blade_flap_axis_deg) the blade's weight loads it once per revolution (0: the weight does not load the flap).", 0.0, lo=0.0, hi=1e6),
+        make("blade_flap_shape_gravity", "rotor", "-", "blade_flap 'spring_hinge': the share of the blade's weight that the mode passes to the hub against the hinge's, ∫m φ dr·∫c r² φ dr/(∫m r dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
+        make("blade_flap_coning", "rotor", "-", "blade_flap 'spring_hinge': the blades' steady coning under their mean flap moment (skew_bem MN over the hinge's static stiffness I_b Ω² + K_β), whose elements then take the in-plane wind along the blade as normal inflow, a 1P load in skewed flow (skew_bem.coning_moments); false: the blades flap about the unconed disk.", True, kind="bool", live=False),
                          ), (), lambda v: (
                              v["blade_flap_inertia"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2, v["blade_flap_centrifugal"],
                              v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0,
                              2.0 * v["blade_flap_damping_ratio"] * v["blade_flap_inertia"] * 2.0 * math.pi * v["blade_flap_frequency"],
                              float(("lock", "resolved", "ua").index(v["blade_flap_aero_damping"])),
                              math.sin(math.radians(v["blade_flap_axis_deg"])) ** 2, v["blade_flap_shape_damping"],
-                             v["blade_flap_shape_gyro"], v["blade_flap_shape_load"]))
+                             v["blade_flap_shape_gyro"], v["blade_flap_shape_load"],
+                             math.sin(math.radians(v["blade_flap_axis_deg"])),
+                             v["blade_flap_first_moment"] * v["blade_flap_shape_gravity"], float(v["blade_flap_coning"])))
 # where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀,
 # the aerodynamic damping's source (0 Lock, 1 re-solved, 2 UnsteadyAero), sin² of the mode's axis, the
-# mode shape's damping, gyroscopic and load shares
+# mode shape's damping, gyroscopic and load shares, sin of the mode's axis, the weight's first moment
+# times its share, coning on (1) or off
 (FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_SOURCE, FLAP_SOFT, FLAP_SD, FLAP_SG,
- FLAP_SL) = range(P.FLAP_ARGS, P.FLAP_ARGS + 10)
+ FLAP_SL, FLAP_SIN, FLAP_GRAV, FLAP_CONE) = range(P.FLAP_ARGS, P.FLAP_ARGS + 13)
 COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
 
 
@@ -184,8 +191,13 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
         elif source == 2.0:
             ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA, SK_N)
             lag = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA_Q, SK_N)
+        mode = (sgn * q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_MN, SK_N),
+                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T1, SK_N),
+                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T2, SK_N),
+                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C1, SK_N),
+                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C2, SK_N))
         fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
-                                      ratio, lag)
+                                      ratio, lag, mode)
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
     # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
@@ -194,7 +206,8 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, p, damp_ratio=1.0, damp_lag=0.0):
+def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, p, damp_ratio=1.0, damp_lag=0.0,
+         mode=(0.0, 0.0, 0.0, 0.0, 0.0)):
     """Hub force and in-plane moment (nacelle frame) of blades that flap on a spring hinge at the
     apex, from the rigid-blade loads (thrust, in-plane forces f1, f2 and moments m1, m2 along
     ê₁, ê₂) and the nacelle's yaw rate.
@@ -213,7 +226,17 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     thrust follows the tip-path plane: −T β in the plane (half from the blades' slope, half from the
     inflow angle that the flap rate turns). For the blade's own mode shape the flap takes shares
     s_l of M and s_g of the gyroscopic forcing (F = s_l F_M + s_g F_g) and the hub the rest rigidly,
-    its aerodynamic damping per mass scaled by s_d (all 1 for a hinge at the apex)."""
+    its aerodynamic damping per mass scaled by s_d (all 1 for a hinge at the apex).
+
+    `mode` = (M̄, T₁, T₂, C₁, C₂) N·m: the rotor's mean flap moment, its 1P tangential moment along
+    ê₁, ê₂ and its in-plane moments per radian of coning (skew_bem MN, T1, T2, coning_moments). The
+    blades cone by β₀ = (M̄/B)/(I_bΩ² + K_β) (with blade_flap_coning) and the rigid moment takes
+    β₀(C₁ê₁ + C₂ê₂). A mode pitched by ϑ into the rotor plane moves along â cos ϑ + t̂ sin ϑ
+    (t̂ = ŝ × ẑ_b, the blade's motion), so the blade's weight and the 1P tangential loads load it:
+    F_w = s sin ϑ S (g⃗ × ŝ) (S the first moment times its share, s the sense of rotation) and
+    F_t = s sin ϑ s_l (2/B)(T × ŝ); a rigid rotor passes neither to the hub (they turn about the shaft
+    and cancel over the blades), so the hub takes the root's spring less them: what the flapping they
+    drive makes the air push back."""
     ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
     s = 1.0 if omega > 0.0 else -1.0
     sx, sy, sz = s * ax, s * ay, s * az
@@ -229,24 +252,38 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     zx, zy, zz = -az * ax, -az * ay, 1.0 - az * az
     qx, qy, qz = sy * zz - sz * zy, sz * zx - sx * zz, sx * zy - sy * zx
     hd = 0.5 * nb * yaw_rate
-    mx = m1 * e1x + m2 * e2x - hd * (c_a * zx + c_q * qx)
-    my = m1 * e1y + m2 * e2y - hd * (c_a * zy + c_q * qy)
-    mz = m1 * e1z + m2 * e2z - hd * (c_a * zz + c_q * qz)
+    cone = p[FLAP_CONE] * mode[0] / (nb * (ib * w * w + k_s))
+    c1, c2 = m1 + cone * mode[3], m2 + cone * mode[4]
+    mx = c1 * e1x + c2 * e2x - hd * (c_a * zx + c_q * qx)
+    my = c1 * e1y + c2 * e2y - hd * (c_a * zy + c_q * qy)
+    mz = c1 * e1z + c2 * e2z - hd * (c_a * zz + c_q * qz)
     # generalized 1P flap forcing (vectors in the disk plane): aerodynamic and gyroscopic
     g = 2.0 / nb
     lx, ly, lz = g * (sy * mz - sz * my), g * (sz * mx - sx * mz), g * (sx * my - sy * mx)
     gyro = 2.0 * w * ib * yaw_rate
     sl, sg = p[FLAP_SL], p[FLAP_SG]
-    fgx, fgy, fgz = sl * lx - sg * gyro * zx, sl * ly - sg * gyro * zy, sl * lz - sg * gyro * zz
+    # the pitched mode's in-plane share: the weight (g⃗ = −g ẑ) and the 1P tangential moment, each × ŝ
+    sw = s * p[FLAP_SIN]
+    gw = sw * p[FLAP_GRAV] * p[P.G]
+    tw = sw * sl * 2.0 / nb
+    tnx = mode[1] * e1x + mode[2] * e2x
+    tny = mode[1] * e1y + mode[2] * e2y
+    tnz = mode[1] * e1z + mode[2] * e2z
+    wx = gw * sy + tw * (tny * sz - tnz * sy)
+    wy = -gw * sx + tw * (tnz * sx - tnx * sz)
+    wz = tw * (tnx * sy - tny * sx)
+    fgx = sl * lx - sg * gyro * zx + wx
+    fgy = sl * ly - sg * gyro * zy + wy
+    fgz = sl * lz - sg * gyro * zz + wz
     den = kb * kb + cd * cd
     bx = (kb * fgx + cd * (sy * fgz - sz * fgy)) / den
     by = (kb * fgy + cd * (sz * fgx - sx * fgz)) / den
     bz = (kb * fgz + cd * (sx * fgy - sy * fgx)) / den
     # the hub: what the mode does not take, rigidly, and the root's spring and structural damper
     cs = p[FLAP_CS] * w
-    rx = (1.0 - sl) * lx - (1.0 - sg) * gyro * zx + k_s * bx - cs * (sy * bz - sz * by)
-    ry = (1.0 - sl) * ly - (1.0 - sg) * gyro * zy + k_s * by - cs * (sz * bx - sx * bz)
-    rz = (1.0 - sl) * lz - (1.0 - sg) * gyro * zz + k_s * bz - cs * (sx * by - sy * bx)
+    rx = (1.0 - sl) * lx - (1.0 - sg) * gyro * zx + k_s * bx - cs * (sy * bz - sz * by) - wx
+    ry = (1.0 - sl) * ly - (1.0 - sg) * gyro * zy + k_s * by - cs * (sz * bx - sx * bz) - wy
+    rz = (1.0 - sl) * lz - (1.0 - sg) * gyro * zz + k_s * bz - cs * (sx * by - sy * bx) - wz
     h = -0.5 * nb
     tx = h * (sy * rz - sz * ry)
     ty = h * (sz * rx - sx * rz)
