@@ -60,6 +60,7 @@ furl_twin_sim:
     blade_flap_shape_load: 0.9761264  # (∫c r² φ)²/(∫c r³·∫c r φ²) of the same shape (SWRT_Blade.dat)
     blade_flap_first_moment: 17.32322  # [kg·m] ∫m r dr about the apex, BMassDen (SWRT_Blade.dat), BldNodes elements
     blade_flap_shape_gravity: 0.8418066  # ∫m φ·∫c r² φ/(∫m r·∫c r φ²) of the same shape (SWRT_Blade.dat)
+    blade_flap_shape_coning: 1.610027  # (∫c r² φ/∫m φ²)/(∫c r³/∫m r²)·∫c r² φ'/∫c r² of the same shape (SWRT_Blade.dat)
     blade_flap_coning: true  # ElastoDyn deflects the blades under their thrust and AeroDyn loads the deflected elements, so a coned blade takes the in-plane wind along it
     thrust_scale: 1.0  # no calibration: BEM as computed
     bem_tip_loss: true  # TipLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)

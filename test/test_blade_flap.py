@@ -17,7 +17,7 @@ from paths import REPO
 
 
 HINGE = {"blade_flap_axis_deg": 0.0, "blade_flap_shape_damping": 1.0, "blade_flap_shape_gyro": 1.0,
-         "blade_flap_shape_load": 1.0, "blade_flap_first_moment": 0.0}
+         "blade_flap_shape_load": 1.0, "blade_flap_first_moment": 0.0, "blade_flap_shape_coning": 1.0}
 
 
 def _blade(spec, **kw):
@@ -173,7 +173,8 @@ def test_a_pitched_modes_weight_and_tangential_loads_reach_the_hub_as_the_airs_p
 
 def test_coned_blades_add_their_coning_moment_to_the_rigid_one(swrt_spec):
     """The thrust cones the blades by β₀ = (M̄/B)/(I_bΩ² + K_β), and the coned elements' 1P load adds
-    β₀(C₁ê₁ + C₂ê₂) to the rigid moment before it flaps; blade_flap_coning false leaves it out."""
+    s_c β₀(C₁ê₁ + C₂ê₂) to the rigid moment before it flaps (s_c the mode's coning slope against the
+    hinge's); blade_flap_coning false leaves it out."""
     blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_first_moment=0.0)
     v, om = blade[0], 45.0
     mean, c1, c2 = 3000.0, 500.0, 2200.0
@@ -183,6 +184,11 @@ def test_coned_blades_add_their_coning_moment_to_the_rigid_one(swrt_spec):
     np.testing.assert_allclose(m, me, rtol=1e-12)
     np.testing.assert_allclose(f, fe, rtol=1e-12)
     assert 0.005 < beta0 < 0.05
+    # the mode's coning share scales the coned slope
+    shaped = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_first_moment=0.0, blade_flap_shape_coning=1.6)
+    ms = _hub(shaped, omega=om, mode=(mean, 0.0, 0.0, c1, c2))[1]
+    np.testing.assert_allclose(ms, _hub(blade, m1=30.0 + 1.6 * beta0 * c1, m2=-50.0 + 1.6 * beta0 * c2, omega=om)[1],
+                               rtol=1e-12)
     off = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_first_moment=0.0, blade_flap_coning=False)
     np.testing.assert_allclose(_hub(off, omega=om, mode=(mean, 0.0, 0.0, c1, c2))[1], _hub(off, omega=om)[1],
                                rtol=1e-12)
@@ -251,8 +257,8 @@ def test_a_mode_that_takes_no_share_passes_the_rigid_loads(swrt_spec):
 def test_the_deck_modes_shape_shares_and_axis(swrt_spec):
     """blade_flap_shape_* of config/swrt.yaml against an independent integration of BldFl1Sh over
     the SWRT blade (BMassDen, the AeroDyn chord): the shape weighs the damping 5-10 % up, the shares
-    it takes of the gyroscopic and aerodynamic forcing a few per cent down, of the weight 16 %; the
-    axis is BlPitch."""
+    it takes of the gyroscopic and aerodynamic forcing a few per cent down, of the weight 16 %, its
+    coning slope 61 % up; the axis is BlPitch."""
     from furl_twin.io.openfast import read_deck
 
     v = swrt_spec.values
@@ -283,6 +289,11 @@ def test_the_deck_modes_shape_shares_and_axis(swrt_spec):
     assert v["blade_flap_first_moment"] == pytest.approx(first, rel=0.01)
     assert v["blade_flap_shape_gravity"] == pytest.approx(s_w, rel=0.01)
     assert 17.0 < first < 17.5 and 0.8 < s_w < 0.9 and v["blade_flap_coning"] is True
+    slope = np.gradient(phi, r)
+    s_c = ((integral(c * r ** 2 * phi) / integral(m * phi ** 2)) / (integral(c * r ** 3) / integral(m * r ** 2))
+           * integral(c * r ** 2 * slope) / integral(c * r ** 2))
+    assert v["blade_flap_shape_coning"] == pytest.approx(s_c, rel=0.01)
+    assert 1.5 < s_c < 1.7  # a cantilever's outer blade slopes more than the hinge's straight blade
 
 
 def test_ua_flap_damping_needs_unsteadyaeros_cycle(swrt_spec):

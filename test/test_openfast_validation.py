@@ -128,10 +128,9 @@ def test_tilted_shaft_passes_the_generator_torque_into_yaw(spec):
 def test_the_rotors_yaw_damping_is_openfasts(spec, case):
     """OpenFAST's hub yaw moment split into a static part and one in proportion to the yaw rate
     (analysis.hub_moments.yaw_rate_response): the twin's rotor damps yaw as OpenFAST's within 15 %
-    (1 % in EDC01 and EDG01; the spring hinge with the re-solved Lock damping and no UnsteadyAero lag
-    damped 30-38 % too much), and its static in-plane moment at the same states is within 15 % of
-    OpenFAST's (12 % short: the coned and pitched blades' own moments make it 4 % less than without them,
-    while the whole rotor moment at EDG01's start comes within 1 %)."""
+    (1 % in EDG01, 2 % in EDC01; the spring hinge with the re-solved Lock damping and no UnsteadyAero
+    lag damped 30-38 % too much), and its static in-plane moment at the same states is within 15 % of
+    OpenFAST's (6-8 % short)."""
     from furl_twin.analysis.hub_moments import yaw_rate_response
     from furl_twin.io.openfast import read_output
 

@@ -291,6 +291,7 @@ class BladeFlap:
     axis_deg: float = 0.0  # the mode's direction off the shaft axis: BlPitch(1) + mass-weighted StrcTwst
     first_moment: float = 0.0  # kg·m, ∫m r dr about the apex
     shape_gravity: float = 1.0  # ∫m φ·∫c r² φ/(∫m r·∫c r φ²)
+    shape_coning: float = 1.0  # (∫c r² φ/∫m φ²)/(∫c r³/∫m r²)·∫c r² φ'/∫c r²
 
 
 def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n_nodes: int,
@@ -339,7 +340,8 @@ def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n
     return BladeFlap(inertia, math.sqrt(k_el / mass) / (2.0 * math.pi), k_cf / mass, lock, zeta,
                      (c_phi2 / mass) / (c_r3 / inertia), gyro * c_r2phi / (inertia * c_phi2),
                      c_r2phi * c_r2phi / (c_r3 * c_phi2), pitch_deg + twist, first,
-                     float((m_el * phi).sum()) * c_r2phi / (first * c_phi2))
+                     float((m_el * phi).sum()) * c_r2phi / (first * c_phi2),
+                     (c_r2phi / mass) / (c_r3 / inertia) * float((cr * r * d1).sum()) / float((cr * r).sum()))
 
 
 # ------------------------------------------------------------------------------------- import
@@ -641,7 +643,7 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
             v["blade_flap_shape_damping"], v["blade_flap_shape_gyro"] = _fmt(bf.shape_damping), _fmt(bf.shape_gyro)
             v["blade_flap_shape_load"], v["blade_flap_axis_deg"] = _fmt(bf.shape_load), _fmt(bf.axis_deg)
             v["blade_flap_first_moment"], v["blade_flap_shape_gravity"] = _fmt(bf.first_moment), _fmt(bf.shape_gravity)
-            v["blade_flap_coning"] = True
+            v["blade_flap_coning"], v["blade_flap_shape_coning"] = True, _fmt(bf.shape_coning)
             with_ua = v.get("skew_airfoil_loads") == "ua_cycle"
             v["blade_flap_aero_damping"] = "ua" if with_ua else "resolved"
             c["blade_flap_inertia"] = f"∫m r² dr about the apex, BMassDen ({bsn}), BldNodes elements"
@@ -659,6 +661,7 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
             c["blade_flap_axis_deg"] = f"BlPitch(1) ({edn}) + φ²-mass-weighted StrcTwst ({bsn}): ElastoDyn turns its modes with them"
             c["blade_flap_first_moment"] = f"∫m r dr about the apex, BMassDen ({bsn}), BldNodes elements"
             c["blade_flap_shape_gravity"] = f"∫m φ·∫c r² φ/(∫m r·∫c r φ²) of the same shape ({bsn})"
+            c["blade_flap_shape_coning"] = f"(∫c r² φ/∫m φ²)/(∫c r³/∫m r²)·∫c r² φ'/∫c r² of the same shape ({bsn})"
             c["blade_flap_coning"] = ("ElastoDyn deflects the blades under their thrust and AeroDyn loads the deflected "
                                       "elements, so a coned blade takes the in-plane wind along it")
     v["g"] = fst.num("Gravity")

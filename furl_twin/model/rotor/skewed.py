@@ -76,6 +76,7 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
         make("blade_flap_shape_load", "rotor", "-", "blade_flap 'spring_hinge': the same share of the rigid blades' 1P aerodynamic moment, loaded as c r²: ∫c r² φ dr·∫c r² φ dr/(∫c r³ dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
         make("blade_flap_first_moment", "rotor", "kg·m", "blade_flap 'spring_hinge': one blade's first mass moment about the apex, ∫m r dr: with a mode pitched into the rotor plane (blade_flap_axis_deg) the blade's weight loads it once per revolution (0: the weight does not load the flap).", 0.0, lo=0.0, hi=1e6),
         make("blade_flap_shape_gravity", "rotor", "-", "blade_flap 'spring_hinge': the share of the blade's weight that the mode passes to the hub against the hinge's, ∫m φ dr·∫c r² φ dr/(∫m r dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
+        make("blade_flap_shape_coning", "rotor", "-", "blade_flap 'spring_hinge': the mode's coning slope against the hinge's where the coned elements load the hub, its static deflection per hinge angle (∫c r² φ dr/∫m φ² dr)/(∫c r³ dr/∫m r² dr) times the c r²-weighted slope ∫c r² φ' dr/∫c r² dr (a cantilever's outer blade slopes more than its chord line; 1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
         make("blade_flap_coning", "rotor", "-", "blade_flap 'spring_hinge': the blades' steady coning under their mean flap moment (skew_bem MN over the hinge's static stiffness I_b Ω² + K_β), whose elements then take the in-plane wind along the blade as normal inflow, a 1P load in skewed flow (skew_bem.coning_moments); false: the blades flap about the unconed disk.", True, kind="bool", live=False),
                          ), (), lambda v: (
                              v["blade_flap_inertia"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2, v["blade_flap_centrifugal"],
@@ -85,11 +86,12 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
                              math.sin(math.radians(v["blade_flap_axis_deg"])) ** 2, v["blade_flap_shape_damping"],
                              v["blade_flap_shape_gyro"], v["blade_flap_shape_load"],
                              math.sin(math.radians(v["blade_flap_axis_deg"])),
-                             v["blade_flap_first_moment"] * v["blade_flap_shape_gravity"], float(v["blade_flap_coning"])))
+                             v["blade_flap_first_moment"] * v["blade_flap_shape_gravity"],
+                             float(v["blade_flap_coning"]) * v["blade_flap_shape_coning"]))
 # where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀,
 # the aerodynamic damping's source (0 Lock, 1 re-solved, 2 UnsteadyAero), sin² of the mode's axis, the
 # mode shape's damping, gyroscopic and load shares, sin of the mode's axis, the weight's first moment
-# times its share, coning on (1) or off
+# times its share, the coning's share (0: off)
 (FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_SOURCE, FLAP_SOFT, FLAP_SD, FLAP_SG,
  FLAP_SL, FLAP_SIN, FLAP_GRAV, FLAP_CONE) = range(P.FLAP_ARGS, P.FLAP_ARGS + 13)
 COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
@@ -231,7 +233,7 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     `mode` = (M̄, T₁, T₂, C₁, C₂) N·m: the rotor's mean flap moment, its 1P tangential moment along
     ê₁, ê₂ and its in-plane moments per radian of coning (skew_bem MN, T1, T2, coning_moments). The
     blades cone by β₀ = (M̄/B)/(I_bΩ² + K_β) (with blade_flap_coning) and the rigid moment takes
-    β₀(C₁ê₁ + C₂ê₂). A mode pitched by ϑ into the rotor plane moves along â cos ϑ + t̂ sin ϑ
+    s_c β₀(C₁ê₁ + C₂ê₂), s_c the mode's coning slope against the hinge's. A mode pitched by ϑ into the rotor plane moves along â cos ϑ + t̂ sin ϑ
     (t̂ = ŝ × ẑ_b, the blade's motion), so the blade's weight and the 1P tangential loads load it:
     F_w = s sin ϑ S (g⃗ × ŝ) (S the first moment times its share, s the sense of rotation) and
     F_t = s sin ϑ s_l (2/B)(T × ŝ); a rigid rotor passes neither to the hub (they turn about the shaft
