@@ -30,8 +30,10 @@ element carries the lift and drag of α = −θ at W = V_y, with no skewed-wake 
 such a station carries no load. Non-dimensional with the total speed |V|:
 C_F = F/(½ρπR²|V|²), C_M = M/(½ρπR³|V|²), λ = ΩR/|V|, in the frame (x̂, ê₁, ê₂): thrust C_Fx,
 in-plane forces C_F1, C_F2, torque C_Mx, in-plane moments C_M1, C_M2; and the disk-mean induction.
-At χ₀ = 0 they reduce to the aligned tables (C_Fx = C_T, C_Mx = C_Q, the rest zero). Pure numpy
-and numba, no I/O.
+At χ₀ = 0 they reduce to the aligned tables (C_Fx = C_T, C_Mx = C_Q, the rest zero). For flexible
+blades the same solve gives the mean flap moment (MN) and the 1P tangential moment (T1, T2), and
+`coning_moments` the in-plane moments of blades coned downwind (a coned element's normal takes the
+in-plane wind along the blade). Pure numpy and numba, no I/O.
 """
 from __future__ import annotations
 
