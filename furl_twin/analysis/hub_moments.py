@@ -146,6 +146,14 @@ class _TwinAtOpenFast:
         return float(a[self._iq]) - (rcx * float(a[self._ify]) - rcy * float(a[self._ifx])), float(a[self._ify])
 
 
+def _shaft_torque_twin(spec):
+    """The twin whose in-plane hub moment is the shaft torque's part alone: rigid blades, no gains
+    (flapping blades add in-plane moments of their own, from their coning and pitched mode)."""
+    from furl_twin.sim.twin import Twin
+
+    return Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0, blade_flap="rigid"))
+
+
 def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> YawRateResponse:
     """Split OpenFAST's rotor hub yaw moment and side force into a part the twin makes at the same
     state at zero yaw rate and a part proportional to the yaw rate (least squares,
@@ -158,9 +166,7 @@ def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> Ya
     hm = shaft_frame_moments(out, azimuth_from)
     at = _TwinAtOpenFast(out, hm, every_s)
     tw = Twin(spec)
-    # the shaft torque's part alone: rigid blades without the in-plane moments (flapping blades add
-    # in-plane moments of their own, from their coning and their pitched mode, besides the gains')
-    base = Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0, blade_flap="rigid"))
+    base = _shaft_torque_twin(spec)
     tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
     rows = []
     for i in at.samples:
@@ -189,7 +195,7 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
         raise HubMomentFitError("hub-moment fit: the config's rotor_aero must be 'skewed_bem'")
     twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=1.0))
              for gw, ga in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))]
-    torque = Twin(spec.with_values(skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0, blade_flap="rigid"))
+    torque = _shaft_torque_twin(spec)
     tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
     rows, target, side_of, states = [], [], [], []
     for out in outputs:

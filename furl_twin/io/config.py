@@ -216,8 +216,9 @@ def load_config(path: str | Path | None = None, *, data_path: Sequence[str | Pat
 
 def _disk_cached(kind: str, key, solve):
     """solve(), kept on disk ($XDG_CACHE_HOME/furl_twin/<kind>, else ~/.cache): a rotor table solve
-    is a second of a node's start. The key is every input and the model's source, so a changed
-    blade, polar, option or physics file is solved anew; any cache trouble just solves."""
+    is a second of a node's start. The key is every input, the model's source and this module's
+    (which assembles the tables), so a changed blade, polar, option or physics file is solved anew;
+    any cache trouble just solves."""
     import hashlib
     import os
     import pickle
@@ -226,7 +227,7 @@ def _disk_cached(kind: str, key, solve):
 
     try:
         h = hashlib.sha256(pickle.dumps(key, protocol=4))
-        for f in _kernel_cache._sources():
+        for f in (*_kernel_cache._sources(), Path(__file__)):  # the model and how this module assembles the tables
             h.update(f.read_bytes())
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "furl_twin" / kind
         path = base / f"{h.hexdigest()}.pickle"
@@ -292,27 +293,25 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
         st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=factor,
                                           n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=station_loads,
                                           fixed_end_nodes=fixed)
-        slab = np.concatenate([st.coef, st.asym])
+        slab = np.concatenate([st.coef, st.asym, st.flap_loads])
         cone = skew_bem.coning_moments(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, factor, SKEW_AZIMUTH_POINTS,
                                        station_loads, fixed)
+        rows = flap
         if values["skew_airfoil_loads"] == "ua_cycle":
             k = SKEW_CYCLE_STRIDE
             sub_t, sub_c = SKEW_TSR_GRID[::k], SKEW_GRID[::k]
             cy = skew_bem.cycle_rotor_tables(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
                                              float(values["ua_time_step"]), pitch, options, factor,
                                              SKEW_AZIMUTH_POINTS, fixed)
-            slab = np.concatenate([slab, st.flap_loads])
             delta = np.concatenate([cy.coef, cy.asym, cy.flap_loads]) - slab[:, ::k, ::k]
             slab = slab + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
-            slab, loads = slab[:skew_bem.MN], slab[skew_bem.MN:]
             # UnsteadyAero's flap damping rows: their change to the re-solved ratio, interpolated the same way
             ua_flap = skew_bem.flap_ua_ratios(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
                                               float(values["ua_time_step"]), pitch, options, factor,
                                               SKEW_AZIMUTH_POINTS, fixed) - flap[1:, ::k, ::k]
-            slabs.append(np.concatenate([slab, flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, SKEW_GRID,
-                                                                            SKEW_TSR_GRID), loads, cone]))
-        else:
-            slabs.append(np.concatenate([slab, flap, st.flap_loads, cone]))
+            rows = np.concatenate([flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)])
+        # model.tables' order: hub loads, flap damping, the flap mode's loads, coning
+        slabs.append(np.concatenate([slab[:skew_bem.MN], rows, slab[skew_bem.MN:], cone]))
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
     return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 

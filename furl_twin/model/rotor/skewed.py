@@ -193,11 +193,16 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
         elif source == 2.0:
             ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA, SK_N)
             lag = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA_Q, SK_N)
-        mode = (sgn * q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_MN, SK_N),
-                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T1, SK_N),
-                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T2, SK_N),
-                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C1, SK_N),
-                q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C2, SK_N))
+        # the flap mode's own loads, read only where they act (a coning share, a pitched mode)
+        mn = t1 = t2 = c1 = c2 = 0.0
+        if p[FLAP_CONE] != 0.0:
+            mn = sgn * q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_MN, SK_N)
+            c1 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C1, SK_N)
+            c2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C2, SK_N)
+        if p[FLAP_SIN] != 0.0:
+            t1 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T1, SK_N)
+            t2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T2, SK_N)
+        mode = (mn, t1, t2, c1, c2)
         fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
                                       ratio, lag, mode)
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
