@@ -344,6 +344,66 @@ def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n
                      (c_r2phi / mass) / (c_r3 / inertia) * float((cr * r * d1).sum()) / float((cr * r).sum()))
 
 
+@dataclass(frozen=True)
+class BladeModes:
+    """ElastoDyn's blade modes on its BldNodes equal elements: element centres r (m from the apex)
+    and masses (kg), the flap and edge stiffness (N·m²) there, and per mode (`MODE_NAMES`) the
+    polynomial coefficients of x² … x⁶ (x the fraction of the blade length), its direction ('flap'
+    or 'edge'), structural damping (fraction of critical) and modal stiffness tuner."""
+
+    hub_radius: float
+    length: float
+    r: np.ndarray
+    mass: np.ndarray
+    flap_stiffness: np.ndarray
+    edge_stiffness: np.ndarray
+    coefficients: dict[str, tuple[float, ...]]
+    direction: dict[str, str]
+    damping: dict[str, float]
+    tuner: dict[str, float]
+
+    def shape(self, name: str, r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """φ, φ′ (1/m), φ″ (1/m²) of mode `name` at radii r (m from the apex), φ = 1 at the tip."""
+        x = (np.asarray(r, dtype=float) - self.hub_radius) / self.length
+        c = self.coefficients[name]
+        phi = sum(a * x ** (k + 2) for k, a in enumerate(c))
+        d1 = sum((k + 2) * a * x ** (k + 1) for k, a in enumerate(c)) / self.length
+        d2 = sum((k + 2) * (k + 1) * a * x ** k for k, a in enumerate(c)) / self.length ** 2
+        return phi, d1, d2
+
+
+MODE_NAMES = ("flap1", "flap2", "edge")
+
+
+def blade_modes(blade_struct: _File, tip_radius: float, hub_radius: float, n_nodes: int) -> BladeModes:
+    """The ElastoDyn blade's three modes (BldFl1Sh, BldFl2Sh, BldEdgSh with BldFlDmp, BldEdDmp,
+    FlStTunr) and distributed mass and stiffness (BMassDen, FlpStff, EdgStff with AdjBlMs, AdjFlSt,
+    AdjEdSt) on BldNodes equal elements, as ElastoDyn integrates them."""
+    prop = np.asarray(blade_struct._raw("BldProp"), dtype=float)
+    _need(prop.ndim == 2 and prop.shape[1] >= 6, blade_struct,
+          "BldProp must have BlFract, PitchAxis, StrcTwst, BMassDen, FlpStff, EdgStff columns")
+    frac = prop[:, 0]
+    _need(bool(np.all(prop[:, 4:6] > 0)), blade_struct, "FlpStff and EdgStff must be > 0")
+
+    def num(key, default=1.0):
+        return blade_struct.num(key) if blade_struct.has(key) else default
+
+    coefficients = {}
+    for name, key in zip(MODE_NAMES, ("BldFl1Sh", "BldFl2Sh", "BldEdgSh")):
+        c = tuple(blade_struct.num(f"{key}({k})") for k in range(2, 7))
+        _need(abs(sum(c) - 1.0) < 1e-3, blade_struct, f"{key}(2..6) must sum to 1 (they sum to {sum(c):.4g})")
+        coefficients[name] = c
+    length = tip_radius - hub_radius
+    x = (np.arange(n_nodes) + 0.5) / n_nodes
+    return BladeModes(
+        hub_radius, length, hub_radius + x * length, num("AdjBlMs") * np.interp(x, frac, prop[:, 3]) * length / n_nodes,
+        num("AdjFlSt") * np.interp(x, frac, prop[:, 4]), num("AdjEdSt") * np.interp(x, frac, prop[:, 5]),
+        coefficients, {"flap1": "flap", "flap2": "flap", "edge": "edge"},
+        {"flap1": num("BldFlDmp(1)", 0.0) / 100.0, "flap2": num("BldFlDmp(2)", 0.0) / 100.0,
+         "edge": num("BldEdDmp(1)", 0.0) / 100.0},
+        {"flap1": num("FlStTunr(1)"), "flap2": num("FlStTunr(2)"), "edge": 1.0})
+
+
 # ------------------------------------------------------------------------------------- import
 @dataclass
 class ImportedDeck:

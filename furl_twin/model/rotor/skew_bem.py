@@ -302,6 +302,28 @@ def _fixed(opts, i, ns):
 
 
 @njit(cache=True)
+def _deflected(vn, vip, omega, chi0, betas, dvn, dvt, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
+               skew_k, cl_l, cd_l, out):
+    """`deflected_loads`' element loop: out (5, azimuths, stations) f_n, f_t, φ, W, α."""
+    naz, ns = dvn.shape
+    for ia in range(naz):
+        cb, sb = math.cos(betas[ia]), math.sin(betas[ia])
+        for i in range(ns):
+            vx = vn + dvn[ia, i]
+            if vx <= 0.0:
+                continue
+            vy = omega * rs[i] + vip * sb + dvt[ia, i]
+            ux, uy, _, _, _ = _inflow(vx, vy, rs[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub,
+                                      skew_k, chi0, cb, _fixed(opts, i, ns))
+            if ux == 0.0 and uy == 0.0:
+                continue
+            out[0, ia, i], out[1, ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
+            out[2, ia, i] = math.atan2(ux, uy)
+            out[3, ia, i] = math.hypot(ux, uy)
+            out[4, ia, i] = (out[2, ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
 def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out, cl_l, cd_l,
                  cone=0.0):
     """Hub-load coefficients (FX … T2) at tip-speed ratio λ and skew χ₀ for |V| = 1; the loads with
@@ -740,3 +762,52 @@ def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 
             w[ia, i] = math.hypot(ux, uy)
     return {"alpha": alpha, "phi": phi, "w": w, "beta": beta, "e1": e1, "skew": chi0, "r": rs.copy(),
             "chord": blade.chord.copy()}
+
+
+def deflected_loads(blade: Blade, wind: np.ndarray, omega: float, dvn: np.ndarray, dvt: np.ndarray,
+                    pitch: float = 0.0, options: BemOptions | None = None,
+                    skew_factor: float = DEFAULT_SKEW_FACTOR, fixed_end_nodes: bool = False,
+                    load_coefficients: tuple[np.ndarray, np.ndarray] | None = None,
+                    beta: np.ndarray | None = None) -> dict[str, np.ndarray | float]:
+    """Element loads of a deflected, moving blade in skewed inflow, as `hub_loads` solves an element.
+
+    wind (3,) m/s in the shaft frame, Ω rad/s; dvn, dvt (azimuths, stations) m/s what the blade's
+    slope and velocity add to each element's normal and in-plane inflow at the azimuths `beta`
+    (rad from ê₁; by default β_k = 2π(k + ½)/n_azimuth, n_azimuth the rows of dvn):
+    V_x = V_n + dvn, V_y = Ωr + V_ip sin β + dvt, the induction
+    solved at each element as AeroDyn solves it every step. Returns f_n, f_t (n_azimuth, stations)
+    N/m for ½ρ = 1 and the inflow φ, W, α they were loaded at (zero where a station carries no
+    load), the azimuths β, ê₁ (3,), ê₂ (3,), the skew χ₀ and the stations' radii.
+    load_coefficients as `skewed_rotor_tables`."""
+    options = BemOptions() if options is None else options
+    v = np.asarray(wind, dtype=float)
+    speed = float(np.linalg.norm(v))
+    if v.shape != (3,) or not math.isfinite(speed) or speed <= 0.0 or v[0] <= 0.0:
+        raise ModelError(f"deflected loads: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
+    dvn = np.ascontiguousarray(dvn, dtype=np.float64)
+    dvt = np.ascontiguousarray(dvt, dtype=np.float64)
+    if dvn.ndim != 2 or dvn.shape != dvt.shape or dvn.shape[1] != blade.r.size or not (
+            np.all(np.isfinite(dvn)) and np.all(np.isfinite(dvt))):
+        raise ModelError(f"deflected loads: dvn, dvt must be finite arrays of one shape (azimuths, {blade.r.size} stations)")
+    if beta is None:
+        beta = 2.0 * math.pi * (np.arange(dvn.shape[0]) + 0.5) / dvn.shape[0]
+    beta = np.ascontiguousarray(beta, dtype=np.float64)
+    if beta.shape != (dvn.shape[0],) or not np.all(np.isfinite(beta)):
+        raise ModelError(f"deflected loads: beta must be {dvn.shape[0]} finite azimuths (rad)")
+    _check_inputs(blade, float(pitch), 1.0)
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
+    cl_l, cd_l = cl, cd
+    if load_coefficients is not None:
+        cl_l, cd_l = (np.ascontiguousarray(x, dtype=np.float64) for x in load_coefficients)
+        if cl_l.shape != cl.shape or cd_l.shape != cl.shape:
+            raise ModelError(f"deflected loads: load coefficients must be arrays of shape {cl.shape}")
+    ip = v.copy()
+    ip[0] = 0.0
+    vip = float(np.linalg.norm(ip))
+    e1 = ip / vip if vip > 1e-12 * speed else np.array([0.0, 1.0, 0.0])
+    chi0 = math.atan2(vip, float(v[0]))
+    out = np.zeros((5,) + dvn.shape)
+    _deflected(float(v[0]), vip, float(omega), chi0, beta, dvn, dvt, rs, chords, sigmas, thetas, al, cl, cd, opts, nb,
+               tip, hub, float(skew_factor), cl_l, cd_l, out)
+    return {"fn": out[0], "ft": out[1], "phi": out[2], "w": out[3], "alpha": out[4], "beta": beta, "e1": e1,
+            "e2": np.cross([1.0, 0.0, 0.0], e1), "skew": chi0, "r": rs.copy()}

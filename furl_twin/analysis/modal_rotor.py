@@ -1,0 +1,265 @@
+"""The steady periodic rotor of ElastoDyn's modal blades in skewed inflow: a reference for the
+spring-hinge blade of the twin (furl_twin.model.rotor.skewed.flap) at one operating state.
+
+Each blade carries ElastoDyn's modes (flap 1 and 2 along the flap direction d̂ = cos ϑ x̂ + sin ϑ t̂,
+the edge mode along d̂ = cos ϑ t̂ − sin ϑ x̂; ϑ the blade pitch plus structural twist, with which
+ElastoDyn turns its mode shapes), deflection u(r, β) = Σ q_i(β) φ_i(r) d̂_i (frames as skew_bem: x̂
+downwind along the shaft, the blade at β from ê₁ along ẑ_b, moving along t̂). Its elements are
+loaded as skew_bem loads a rigid blade, with what the deflection adds to their inflow
+(skew_bem.deflected_loads): the slope s = Σ q_i φ_i′ d̂_i turns each element, so its normal takes
+−(s·x̂)(V·ẑ_b) of the wind along the blade and its in-plane inflow +(s·t̂)(V·ẑ_b), and the
+element's velocity Σ q̇_i φ_i d̂_i is taken off its inflow; the induction is solved at every element
+as AeroDyn solves it each step, so the loads are nonlinear in the deflection. The modal equations at
+constant Ω,
+
+    M q̈ + C q̇ + [K_e + Ω²(K_cf − S)] q = ∫ φ_i f·d̂_i dr + (∫ m φ_i dr) g⃗·d̂_i,
+
+with M = ∫m φ_i φ_j d̂_i·d̂_j, K_e the bending stiffness (FlpStff for flap modes, EdgStff for the
+edge mode, FlStTunr on the diagonal), K_cf = ∫N φ_i′ φ_j′ d̂_i·d̂_j the centrifugal stiffening with
+the tension N(r) = ∫_r m s Ω² ds, S = ∫m φ_i φ_j (d̂_i·t̂)(d̂_j·t̂) the spin softening of the in-plane
+motion and C = 2ζ_i K_e/ω_i (ElastoDyn's damping, ω_i the mode's frequency at rest), are solved for
+the periodic state by harmonic balance: harmonics 0 … H of β, the loads evaluated at n_azimuth
+points.
+
+In a periodic state the rotor's angular momentum returns every revolution, so the mean load the
+rotor puts on its shaft is the mean aerodynamic load on its deflected blades (about the apex: each
+element's force at its deflected position, along its turned normal and tangent) plus its weight,
+whose moment has no vertical part. No structural reaction needs computing; the structure only sets
+the deflection. Pure numpy/scipy on the model's element solve; no I/O.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from furl_twin.analysis.ua_dynamic import periodic_coefficients
+from furl_twin.errors import ModelError
+from furl_twin.model.rotor import skew_bem
+from furl_twin.model.rotor.bem import BemOptions, Blade
+
+
+@dataclass(frozen=True)
+class ModalSystem:
+    """The modal matrices of some of a blade's modes at mode axis ϑ, and their shapes at the aerodynamic
+    stations: d̂_i·x̂ and d̂_i·t̂ (n,), mass, bending stiffness, centrifugal stiffness per Ω², spin
+    softening per Ω², damping (n, n), ∫m φ_i dr (n,), φ_i and φ_i′ at the stations (n, stations)."""
+
+    names: tuple[str, ...]
+    dx: np.ndarray
+    dt: np.ndarray
+    mass: np.ndarray
+    stiffness: np.ndarray
+    centrifugal: np.ndarray
+    softening: np.ndarray
+    damping: np.ndarray
+    weight: np.ndarray
+    phi: np.ndarray
+    slope: np.ndarray
+
+    def frequencies(self, omega: float = 0.0) -> np.ndarray:
+        """The undamped natural frequencies (Hz) at rotor speed Ω (rad/s), ascending."""
+        k = self.stiffness + omega ** 2 * (self.centrifugal - self.softening)
+        w2 = np.linalg.eigvals(np.linalg.solve(self.mass, k)).real
+        return np.sqrt(np.sort(np.clip(w2, 0.0, None))) / (2.0 * math.pi)
+
+
+def modal_system(modes, names: Sequence[str], axis: float, stations: np.ndarray) -> ModalSystem:
+    """ModalSystem of the modes `names` of `modes` (furl_twin.io.openfast.BladeModes) turned by
+    `axis` (rad) off the shaft, with shapes at the aerodynamic `stations` (m from the apex)."""
+    names = tuple(names)
+    if not names or any(n not in modes.coefficients for n in names) or len(set(names)) != len(names):
+        raise ModelError(f"modal system: modes {names!r} must be distinct names of {tuple(modes.coefficients)}")
+    r, m = modes.r, modes.mass
+    dr = modes.length / r.size
+    shapes = [modes.shape(n, r) for n in names]
+    ca, sa = math.cos(axis), math.sin(axis)
+    flap = [modes.direction[n] == "flap" for n in names]
+    dx = np.array([ca if f else -sa for f in flap])
+    dt = np.array([sa if f else ca for f in flap])
+    dot = np.outer(dx, dx) + np.outer(dt, dt)
+    tension = np.cumsum((m * r)[::-1])[::-1] - 0.5 * m * r
+    n = len(names)
+    mass, kcf, soft, ke = (np.zeros((n, n)) for _ in range(4))
+    for i in range(n):
+        for j in range(n):
+            pi, pj = shapes[i], shapes[j]
+            mass[i, j] = float((m * pi[0] * pj[0]).sum()) * dot[i, j]
+            kcf[i, j] = float((tension * pi[1] * pj[1]).sum() * dr) * dot[i, j]
+            soft[i, j] = float((m * pi[0] * pj[0]).sum()) * dt[i] * dt[j]
+            if flap[i] == flap[j]:
+                ei = modes.flap_stiffness if flap[i] else modes.edge_stiffness
+                ke[i, j] = float((ei * pi[2] * pj[2]).sum() * dr)
+        ke[i, i] *= modes.tuner[names[i]]
+    omega0 = np.sqrt(np.diag(ke) / np.diag(mass))
+    damping = 2.0 * np.array([modes.damping[nm] for nm in names])[:, None] * ke / omega0[:, None]
+    at = [modes.shape(nm, stations) for nm in names]
+    return ModalSystem(names, dx, dt, mass, ke, kcf, soft, damping, np.array([float((m * s[0]).sum()) for s in shapes]),
+                       np.array([s[0] for s in at]), np.array([s[1] for s in at]))
+
+
+@dataclass(frozen=True)
+class PeriodicRotor:
+    """A periodic state: the modal coordinates' harmonics (modes, 2H + 1: mean, then cos hβ, sin hβ
+    for h = 1 … H; m at the tip), the hub force (3,) N and moment about the apex (3,) N·m in the shaft
+    frame (x̂, and the in-plane ê₁, ê₂ of the result), the residual's largest harmonic (N), and ê₁."""
+
+    harmonics: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+    residual: float
+    e1: np.ndarray
+
+
+class _Rotor:
+    """One state's loads and modal residual as functions of the harmonics."""
+
+    def __init__(self, blade, system, wind, omega, gravity, pitch, rho, options, skew_factor, fixed_end_nodes,
+                 load_coefficients, n_azimuth, harmonics, unsteady):
+        self.blade, self.system, self.wind, self.omega = blade, system, np.asarray(wind, float), float(omega)
+        self.args = (pitch, options, skew_factor, fixed_end_nodes, load_coefficients)
+        self.unsteady = unsteady
+        self.half_rho = 0.5 * rho
+        beta = 2.0 * math.pi * (np.arange(n_azimuth) + 0.5) / n_azimuth
+        cols, dcols, ddcols = [np.ones_like(beta)], [np.zeros_like(beta)], [np.zeros_like(beta)]
+        for h in range(1, harmonics + 1):
+            c, s = np.cos(h * beta), np.sin(h * beta)
+            cols += [c, s]
+            dcols += [-h * s, h * c]
+            ddcols += [-h * h * c, -h * h * s]
+        self.basis, self.d1, self.d2 = np.array(cols).T, np.array(dcols).T, np.array(ddcols).T
+        self.beta = beta
+        ip = self.wind.copy()
+        ip[0] = 0.0
+        vip = float(np.linalg.norm(ip))
+        self.vip = vip
+        self.e1 = ip / vip if vip > 1e-12 * float(np.linalg.norm(self.wind)) else np.array([0.0, 1.0, 0.0])
+        self.e2 = np.cross([1.0, 0.0, 0.0], self.e1)
+        self.er = np.cos(beta)[:, None] * self.e1 + np.sin(beta)[:, None] * self.e2
+        self.tv = -np.sin(beta)[:, None] * self.e1 + np.cos(beta)[:, None] * self.e2
+        g = np.asarray(gravity, dtype=float)
+        self.g_t = self.tv @ g
+        self.g_x = float(g[0])
+        k = system.stiffness + self.omega ** 2 * (system.centrifugal - system.softening)
+        self.k = k
+
+    def _motion(self, x):
+        q = x @ self.basis.T  # (modes, azimuths)
+        qd = self.omega * (x @ self.d1.T)
+        sy = self.system
+        s_x = q.T @ (sy.slope * sy.dx[:, None])
+        s_t = q.T @ (sy.slope * sy.dt[:, None])
+        u_x = qd.T @ (sy.phi * sy.dx[:, None])
+        u_t = qd.T @ (sy.phi * sy.dt[:, None])
+        return q, qd, s_x, s_t, u_x, u_t
+
+    def loads(self, x):
+        q, qd, s_x, s_t, u_x, u_t = self._motion(x)
+        along = self.vip * np.cos(self.beta)[:, None]
+        out = skew_bem.deflected_loads(self.blade, self.wind, self.omega, -s_x * along - u_x, s_t * along + u_t,
+                                       *self.args)
+        fn, ft = out["fn"], out["ft"]
+        if self.unsteady is not None:
+            ua, speed_of_sound, dt = self.unsteady
+            cl, cd = periodic_coefficients(out["alpha"], out["w"], self.blade.chord, self.blade.polars, ua,
+                                           self.omega, speed_of_sound, dt)
+            q_dyn = out["w"] ** 2 * self.blade.chord[None, :]
+            sp, cp = np.sin(out["phi"]), np.cos(out["phi"])
+            fn, ft = q_dyn * (cl * cp + cd * sp), q_dyn * (cl * sp - cd * cp)
+        return q, s_x, s_t, self.half_rho * fn, self.half_rho * ft
+
+    def residual(self, x):
+        x = x.reshape(len(self.system.names), -1)
+        q, _, _, fn, ft = self.loads(x)
+        sy, r = self.system, self.blade.r
+        gen = np.trapezoid(sy.phi[:, None, :] * (fn[None] * sy.dx[:, None, None] + ft[None] * sy.dt[:, None, None]),
+                           r, axis=2)
+        gen += sy.weight[:, None] * (sy.dx[:, None] * self.g_x + sy.dt[:, None] * self.g_t[None, :])
+        lhs = (self.omega ** 2 * sy.mass @ (x @ self.d2.T) + self.omega * sy.damping @ (x @ self.d1.T) + self.k @ q)
+        res = lhs - gen
+        return (res @ self.basis / np.sum(self.basis ** 2, axis=0)).ravel()
+
+    def hub(self, x):
+        q, s_x, s_t, fn, ft = self.loads(x)
+        sy, r = self.system, self.blade.r
+        xv = np.array([1.0, 0.0, 0.0])
+        # per azimuth and station: position, turned normal and tangent
+        disp_x = q.T @ (sy.phi * sy.dx[:, None])
+        disp_t = q.T @ (sy.phi * sy.dt[:, None])
+        pos = (r[None, :, None] * self.er[:, None, :] + disp_x[..., None] * xv + disp_t[..., None] * self.tv[:, None, :])
+        nrm = xv - s_x[..., None] * self.er[:, None, :]
+        tng = self.tv[:, None, :] - s_t[..., None] * self.er[:, None, :]
+        f = fn[..., None] * nrm + ft[..., None] * tng
+        nb = self.blade.n_blades
+        force = nb * np.trapezoid(f, r, axis=1).mean(axis=0)
+        moment = nb * np.trapezoid(np.cross(pos, f), r, axis=1).mean(axis=0)
+        return force, moment
+
+
+def periodic_rotor(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: float, gravity=(0.0, 0.0, 0.0),
+                   pitch: float = 0.0, rho: float = 1.225, options: BemOptions | None = None,
+                   skew_factor: float = skew_bem.DEFAULT_SKEW_FACTOR, fixed_end_nodes: bool = False,
+                   load_coefficients: tuple[np.ndarray, np.ndarray] | None = None, n_azimuth: int = 72,
+                   harmonics: int = 2, linear: bool = False, rigid: bool = False,
+                   unsteady: tuple[Sequence, float, float] | None = None, tolerance: float = 1e-7) -> PeriodicRotor:
+    """The periodic state of the modal blades at wind `wind` (3,) m/s in the shaft frame, rotor speed
+    Ω > 0 rad/s and gravity (3,) m/s² in the same frame. The elements are loaded with the polars (or
+    load_coefficients, as skew_bem) or, with unsteady = (UA parameters per station, speed of sound
+    m/s, time step s), by UnsteadyAero through the revolution (analysis.ua_dynamic), the induction
+    from the polars as in AeroDyn. Newton's method with a finite-difference Jacobian at the
+    undeflected blade (tip deflections of 0.1 mm; 1 mm with UnsteadyAero, whose discrete switches
+    a smaller step would pick up), to `tolerance` m. linear: one step of it (the response linearized
+    about the undeflected blade, the hub loads then taken on that deflection); rigid: no deflection."""
+    if not (math.isfinite(omega) and omega > 0.0):
+        raise ModelError(f"periodic rotor: rotor speed {omega!r} rad/s must be > 0")
+    if int(harmonics) != harmonics or not 1 <= harmonics <= 6:
+        raise ModelError(f"periodic rotor: harmonics {harmonics!r} must be a whole number in [1, 6]")
+    if int(n_azimuth) != n_azimuth or n_azimuth < 4 * harmonics + 4:
+        raise ModelError(f"periodic rotor: n_azimuth {n_azimuth!r} must be a whole number >= {4 * harmonics + 4}")
+    options = BemOptions() if options is None else options
+    rot = _Rotor(blade, system, wind, omega, gravity, pitch, rho, options, skew_factor, fixed_end_nodes,
+                 load_coefficients, int(n_azimuth), int(harmonics), unsteady)
+    size = len(system.names) * (2 * harmonics + 1)
+    x = np.zeros(size)
+    res = rot.residual(x)
+    if not rigid:
+        step = 1e-3 if unsteady is not None else 1e-4
+        jac = np.empty((size, size))
+        for j in range(size):
+            dx = np.zeros(size)
+            dx[j] = step
+            jac[:, j] = (rot.residual(dx) - rot.residual(-dx)) / (2.0 * step)
+        for it in range(1 if linear else 50):
+            dx = np.linalg.solve(jac, -res)
+            x = x + dx
+            res = rot.residual(x)
+            if np.abs(dx).max() < tolerance:
+                break
+        else:
+            if not linear:
+                raise ModelError(f"periodic rotor: the harmonic balance did not converge to {tolerance:g} m "
+                                 f"(last step {np.abs(dx).max():.2g} m)")
+    xm = x.reshape(len(system.names), -1)
+    force, moment = rot.hub(xm)
+    if not (np.all(np.isfinite(force)) and np.all(np.isfinite(moment))):
+        raise ModelError("periodic rotor: non-finite hub loads")
+    return PeriodicRotor(xm, force, moment, float(np.abs(res).max()), rot.e1)
+
+
+def hub_loads(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: float, harmonics: np.ndarray,
+              pitch: float = 0.0, rho: float = 1.225, options: BemOptions | None = None,
+              skew_factor: float = skew_bem.DEFAULT_SKEW_FACTOR, fixed_end_nodes: bool = False,
+              load_coefficients: tuple[np.ndarray, np.ndarray] | None = None, n_azimuth: int = 72,
+              unsteady: tuple[Sequence, float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The mean hub force (3,) N and moment about the apex (3,) N·m (shaft frame) of the blades held
+    in a given periodic deflection, `harmonics` (modes, 2H + 1) as PeriodicRotor's: to split a state's
+    loads by mode and harmonic."""
+    x = np.asarray(harmonics, dtype=float)
+    if x.ndim != 2 or x.shape[0] != len(system.names) or x.shape[1] % 2 != 1 or not np.all(np.isfinite(x)):
+        raise ModelError(f"hub loads: harmonics must be finite ({len(system.names)}, 2H + 1), got {x.shape}")
+    options = BemOptions() if options is None else options
+    rot = _Rotor(blade, system, wind, omega, (0.0, 0.0, 0.0), pitch, rho, options, skew_factor, fixed_end_nodes,
+                 load_coefficients, int(n_azimuth), (x.shape[1] - 1) // 2, unsteady)
+    return rot.hub(x)

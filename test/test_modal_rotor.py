@@ -1,0 +1,168 @@
+"""The modal-blade reference (furl_twin.analysis.modal_rotor): ElastoDyn's blade modes of the SWRT
+deck in the skewed BEM's periodic state, checked against the rigid rotor, a closed form, a time
+integration of the same equations, and the deck's own mode frequencies."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from furl_twin.analysis import modal_rotor as mr
+from furl_twin.errors import ModelError
+from furl_twin.model.rotor import skew_bem
+from paths import SWRT
+
+DECK = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.fst"
+WIND = np.array([10.0, 3.0, 1.0])  # shaft frame: 18° of skew
+
+
+@pytest.fixture(scope="module")
+def deck_modes():
+    from furl_twin.io.openfast import blade_modes, read_deck
+
+    d = read_deck(DECK)
+    return blade_modes(d.blade_struct, d.ed.num("TipRad"), d.ed.num("HubRad"), int(d.ed.num("BldNodes")))
+
+
+def _system(deck_modes, blade, names=("flap1",), axis_deg=11.44, stiffer=1.0):
+    s = mr.modal_system(deck_modes, names, math.radians(axis_deg), blade.r)
+    if stiffer != 1.0:
+        s = mr.ModalSystem(s.names, s.dx, s.dt, s.mass, s.stiffness * stiffer, s.centrifugal, s.softening,
+                           s.damping * stiffer, s.weight, s.phi, s.slope)
+    return s
+
+
+def test_the_deck_modes_are_elastodyns(swrt_rotor, deck_modes):
+    """Flap mode 1 alone at rest is the config's blade_flap_frequency (2.83 Hz); with mode 2 and the
+    edge mode the system has ElastoDyn's three frequencies, and spinning stiffens them all."""
+    v, blade = swrt_rotor[0], swrt_rotor[1]
+    one = _system(deck_modes, blade)
+    assert one.frequencies()[0] == pytest.approx(v["blade_flap_frequency"], rel=1e-3)
+    three = _system(deck_modes, blade, ("flap1", "flap2", "edge"))
+    rest, spinning = three.frequencies(), three.frequencies(500.0 * math.pi / 30.0)
+    assert 2.5 < rest[0] < 3.0 and 15.0 < rest[1] < 20.0 and 15.0 < rest[2] < 20.0
+    assert np.all(spinning > rest)
+    assert one.mass[0, 0] == pytest.approx(float((deck_modes.mass * deck_modes.shape("flap1", deck_modes.r)[0] ** 2).sum()))
+    # flap and edge are orthogonal in mass; the pitched edge mode's in-plane motion spins soft
+    assert three.mass[0, 2] == pytest.approx(0.0, abs=1e-12) and three.softening[2, 2] > three.softening[0, 0] > 0.0
+
+
+def test_an_undeflected_rotor_is_the_skewed_bems(swrt_rotor, deck_modes):
+    v, blade, opt, pitch = swrt_rotor[:4]
+    rigid = mr.periodic_rotor(blade, _system(deck_modes, blade), WIND, 40.0, pitch=pitch, rho=v["rho"], options=opt,
+                              fixed_end_nodes=True, rigid=True)
+    direct = skew_bem.hub_loads(blade, WIND, 40.0, pitch, v["rho"], opt, n_azimuth=72, fixed_end_nodes=True)
+    np.testing.assert_allclose(rigid.force, direct["force"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(rigid.moment, direct["moment"], rtol=1e-9, atol=1e-9)
+
+
+def test_stiff_blades_pass_the_rigid_loads(swrt_rotor, deck_modes):
+    v, blade, opt, pitch = swrt_rotor[:4]
+    kw = dict(pitch=pitch, rho=v["rho"], options=opt, fixed_end_nodes=True)
+    stiff = mr.periodic_rotor(blade, _system(deck_modes, blade, stiffer=1e5), WIND, 40.0, **kw)
+    rigid = mr.periodic_rotor(blade, _system(deck_modes, blade), WIND, 40.0, rigid=True, **kw)
+    soft = mr.periodic_rotor(blade, _system(deck_modes, blade), WIND, 40.0, **kw)
+    np.testing.assert_allclose(stiff.moment, rigid.moment, rtol=2e-4, atol=0.05)
+    assert np.abs(soft.moment - rigid.moment)[1:].max() > 20.0  # the flexible blades change the in-plane moment
+
+
+def test_the_weight_alone_drives_the_pitched_mode_as_its_closed_form(swrt_rotor, deck_modes):
+    """In vacuum (ρ → 0) the weight loads a mode pitched by ϑ once per revolution through its in-plane
+    share: M q̈ + C q̇ + K(Ω) q = S (g⃗·d̂), S = ∫m φ dr, d̂ = cos ϑ x̂ + sin ϑ t̂(β)."""
+    v, blade, opt, pitch = swrt_rotor[:4]
+    s = _system(deck_modes, blade)
+    om, gravity = 30.0, np.array([-1.3, 0.4, -9.7])
+    res = mr.periodic_rotor(blade, s, WIND, om, gravity, pitch=pitch, rho=1e-12, options=opt, harmonics=1)
+    # t̂ = −sin β ê₁ + cos β ê₂ with ê₁ the in-plane wind's direction
+    e1 = res.e1
+    e2 = np.cross([1.0, 0.0, 0.0], e1)
+    w, ca, sa = s.weight[0], s.dx[0], s.dt[0]
+    k = s.stiffness[0, 0] + om ** 2 * (s.centrifugal[0, 0] - s.softening[0, 0]) - s.mass[0, 0] * om ** 2
+    c = s.damping[0, 0] * om
+    f_cos, f_sin = w * sa * (gravity @ e2), -w * sa * (gravity @ e1)
+    a_c, a_s = np.linalg.solve([[k, c], [-c, k]], [f_cos, f_sin])
+    mean = w * ca * gravity[0] / (k + s.mass[0, 0] * om ** 2)
+    np.testing.assert_allclose(res.harmonics[0], [mean, a_c, a_s], rtol=1e-6)
+
+
+def _time_domain(blade, s, wind, om, opts, revolutions=10, steps=96):
+    """RK4 of the same modal equation (one mode), an independent assembly: (β, q) of the last revolution."""
+    pitch, rho, opt = opts
+    phi, slope = s.phi[0], s.slope[0]
+    dx, dt = s.dx[0], s.dt[0]
+    ip = wind.copy()
+    ip[0] = 0.0
+    vip = float(np.linalg.norm(ip))
+    k = s.stiffness[0, 0] + om ** 2 * (s.centrifugal[0, 0] - s.softening[0, 0])
+
+    def accel(beta, q, qd):
+        along = vip * math.cos(beta)
+        dvn = (-q * slope * dx * along - qd * phi * dx)[None, :]
+        dvt = (q * slope * dt * along + qd * phi * dt)[None, :]
+        out = skew_bem.deflected_loads(blade, wind, om, dvn, dvt, pitch, opt, beta=np.array([beta]))
+        gen = 0.5 * rho * np.trapezoid(phi * (out["fn"][0] * dx + out["ft"][0] * dt), blade.r)
+        return (gen - s.damping[0, 0] * qd - k * q) / s.mass[0, 0]
+
+    h = 2.0 * math.pi / om / steps
+    q, qd, beta = 0.0, 0.0, 0.0
+    trace = []
+    for n in range(revolutions * steps):
+        k1q, k1v = qd, accel(beta, q, qd)
+        k2q, k2v = qd + 0.5 * h * k1v, accel(beta + 0.5 * h * om, q + 0.5 * h * k1q, qd + 0.5 * h * k1v)
+        k3q, k3v = qd + 0.5 * h * k2v, accel(beta + 0.5 * h * om, q + 0.5 * h * k2q, qd + 0.5 * h * k2v)
+        k4q, k4v = qd + h * k3v, accel(beta + h * om, q + h * k3q, qd + h * k3v)
+        q += h / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        qd += h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        beta += h * om
+        if n >= (revolutions - 1) * steps:
+            trace.append((beta, q))
+    return np.array(trace)
+
+
+def test_the_harmonic_balance_is_the_time_integrations_periodic_state(swrt_rotor, deck_modes):
+    """The periodic state solved by harmonic balance (nonlinear loads at 72 azimuths, 3 harmonics)
+    against RK4 of the same equation, assembled independently, after 10 revolutions."""
+    v, blade, opt, pitch = swrt_rotor[:4]
+    s = _system(deck_modes, blade)
+    om = 45.0
+    res = mr.periodic_rotor(blade, s, WIND, om, pitch=pitch, rho=v["rho"], options=opt, harmonics=3)
+    tr = _time_domain(blade, s, WIND, om, (pitch, v["rho"], opt))
+    b, q = tr[:, 0], tr[:, 1]
+    n = b.size
+    got = [q.mean(), 2.0 * (q * np.cos(b)).sum() / n, 2.0 * (q * np.sin(b)).sum() / n]
+    x = res.harmonics[0]
+    amp = math.hypot(x[1], x[2])
+    assert amp > 2e-3  # a real 1P flap (mm) to compare
+    np.testing.assert_allclose(got, x[:3], atol=0.01 * amp)
+
+
+def test_the_response_barely_depends_on_resolution(swrt_rotor, deck_modes):
+    v, blade, opt, pitch = swrt_rotor[:4]
+    s = _system(deck_modes, blade, ("flap1", "flap2"))
+    kw = dict(pitch=pitch, rho=v["rho"], options=opt, fixed_end_nodes=True)
+    base = mr.periodic_rotor(blade, s, WIND, 45.0, **kw)
+    fine = mr.periodic_rotor(blade, s, WIND, 45.0, n_azimuth=144, harmonics=3, **kw)
+    lin = mr.periodic_rotor(blade, s, WIND, 45.0, linear=True, **kw)
+    scale = np.abs(base.moment[1:]).max()
+    assert np.abs(fine.moment - base.moment)[1:].max() < 0.01 * scale
+    assert np.abs(lin.moment - base.moment)[1:].max() < 0.03 * scale
+    assert base.residual < 1e-4
+
+
+def test_bad_inputs_are_refused(swrt_rotor, deck_modes):
+    v, blade, opt, pitch = swrt_rotor[:4]
+    s = _system(deck_modes, blade)
+    with pytest.raises(ModelError, match="modes"):
+        mr.modal_system(deck_modes, ("flap3",), 0.0, blade.r)
+    with pytest.raises(ModelError, match="harmonics"):
+        mr.periodic_rotor(blade, s, WIND, 40.0, harmonics=0)
+    with pytest.raises(ModelError, match="n_azimuth"):
+        mr.periodic_rotor(blade, s, WIND, 40.0, n_azimuth=8, harmonics=2)
+    with pytest.raises(ModelError, match="rotor speed"):
+        mr.periodic_rotor(blade, s, WIND, 0.0)
+    with pytest.raises(ModelError, match="dvn, dvt"):
+        skew_bem.deflected_loads(blade, WIND, 40.0, np.zeros((4, 3)), np.zeros((4, 3)))
+    with pytest.raises(ModelError, match="beta"):
+        z = np.zeros((4, blade.r.size))
+        skew_bem.deflected_loads(blade, WIND, 40.0, z, z, beta=np.zeros(3))
