@@ -166,3 +166,28 @@ def test_bad_inputs_are_refused(swrt_rotor, deck_modes):
     with pytest.raises(ModelError, match="beta"):
         z = np.zeros((4, blade.r.size))
         skew_bem.deflected_loads(blade, WIND, 40.0, z, z, beta=np.zeros(3))
+
+
+def test_elastodyns_two_flap_modes_make_the_yaw_moment_openfasts_rotor_must(swrt_spec):
+    """docs/validation.md §2 (l): at OpenFAST's five steady states the deck's blade with both flap
+    modes (linearized, one harmonic, UnsteadyAero through the revolution) makes the rotor yaw moment
+    that OpenFAST's must make there within 3 % (or 3 N·m), where the twin's spring hinge is 7 % short
+    at 20 m/s; the first mode alone is the hinge's there, and the second mode's mean deflection is what
+    differs."""
+    import importlib.util
+
+    from paths import REPO
+
+    spec = importlib.util.spec_from_file_location("modal_rotor_gap", REPO / "scripts" / "modal_rotor_gap.py")
+    gap = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gap)
+    ref = gap.Reference()
+    for v in (8, 12, 16, 20, 24):
+        twin = ref.twin(v)
+        res, _ = ref.periodic(v, ("flap1", "flap2"), linear=True, harmonics=1)
+        made = ref.yaw_moment(res.force, res.moment, twin["generator"])
+        assert abs(made - twin["needed"]) <= max(3.0, 0.03 * abs(twin["needed"])), (v, made, twin)
+        if v == 20:
+            one, _ = ref.periodic(v, ("flap1",), linear=True, harmonics=1)
+            assert twin["needed"] - twin["rotor"] < -15.0  # the hinge is short here
+            assert abs(ref.yaw_moment(one.force, one.moment, twin["generator"]) - made) > 10.0
