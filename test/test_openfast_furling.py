@@ -17,7 +17,8 @@ _spec.loader.exec_module(vf)
 
 UNMET_20 = ("issue 8: at 20 m/s, half-way through the furling transition, the twin's rotor makes 7 % less "
             "misaligning yaw moment than OpenFAST's must there (-224 vs -241 N m), so it yaws 1.8 deg short "
-            "(target 1.5; its furl, 1.7 deg short, meets its 2 deg)")
+            "(target 1.5; its furl, 1.7 deg short, meets its 2 deg); ElastoDyn's second flap mode is the "
+            "difference (docs/validation.md 2 (l), test_modal_rotor.py)")
 
 
 @pytest.fixture(scope="module")
