@@ -72,14 +72,18 @@ class Reference:
         return float(self.rc[0] * f[1] - self.rc[1] * f[0] + m_ip[2] + self.ax[2] * generator)
 
     def periodic(self, v: int, names, linear=False, harmonics=2, rigid=False, axis=None, weight=True):
+        _, wind, omega = self.state(v)
+        return self.periodic_at(wind, omega, names, linear, harmonics, rigid, axis, weight)
+
+    def periodic_at(self, wind, omega: float, names, linear=True, harmonics=1, rigid=False, axis=None, weight=True):
+        """The modes' periodic state at shaft-frame wind `wind` and rotor speed Ω (rad/s)."""
         from furl_twin.analysis import modal_rotor as mr
 
-        _, wind, omega = self.state(v)
         system = mr.modal_system(self.modes, names, self.axis if axis is None else axis, self.blade.r)
         res = mr.periodic_rotor(self.blade, system, wind, omega, self.gravity if weight else np.zeros(3), self.pitch,
                                 self.v["rho"], self.opt, self.v["skew_redistribution_factor"], True, None, 72,
                                 harmonics, linear=linear, rigid=rigid, unsteady=(self.ua, self.a_s, self.v["ua_time_step"]))
-        return res, system
+        return res
 
 
 def main() -> int:
@@ -95,11 +99,11 @@ def main() -> int:
     print("|---|---|---|---|---|---|---|---|")
     split = {}
     for v in SPEEDS:
-        cells = [moment(v, ref.periodic(v, ("flap1",), rigid=True)[0])]
-        cells += [moment(v, ref.periodic(v, names)[0]) for names in (("flap1",), FLAPS, ALL)]
-        lin, system = ref.periodic(v, FLAPS, linear=True, harmonics=1)
+        cells = [moment(v, ref.periodic(v, ("flap1",), rigid=True))]
+        cells += [moment(v, ref.periodic(v, names)) for names in (("flap1",), FLAPS, ALL)]
+        lin = ref.periodic(v, FLAPS, linear=True, harmonics=1)
         cells.append(moment(v, lin))
-        split[v] = (lin, system)
+        split[v] = lin
         print(f"| {v} | {twin[v]['needed']:+.1f} | {twin[v]['rotor']:+.1f} | " + " | ".join(f"{c:+.1f}" for c in cells) + " |")
 
     print("\n## Flaps 1 + 2 (linear, one harmonic), split by mode and harmonic: the hub's yaw moment (N·m) "
@@ -109,8 +113,9 @@ def main() -> int:
     print("|---|---|---|---|---|---|")
     from furl_twin.analysis import modal_rotor as mr
 
+    system = mr.modal_system(ref.modes, FLAPS, ref.axis, ref.blade.r)
     for v in SPEEDS:
-        lin, system = split[v]
+        lin = split[v]
         _, wind, omega = ref.state(v)
         x = lin.harmonics
 
@@ -136,12 +141,40 @@ def main() -> int:
     flat, weightless = ref.spec.with_values(blade_flap_axis_deg=0.0), ref.spec.with_values(blade_flap_first_moment=0.0)
     for v in SPEEDS:
         h_full, h_flat, h_nog = twin[v]["rotor"], ref.twin(v, flat)["rotor"], ref.twin(v, weightless)["rotor"]
-        m_full = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1)[0])
-        m_flat = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1, axis=0.0)[0])
-        m_nog = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1, weight=False)[0])
+        m_full = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1))
+        m_flat = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1, axis=0.0))
+        m_nog = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1, weight=False))
         print(f"| {v} | {h_flat:+.1f} / {m_flat:+.1f} | {h_full - h_flat:+.1f} / {m_full - m_flat:+.1f} | "
               f"{h_full - h_nog:+.1f} / {m_full - m_nog:+.1f} |")
+
+    print("\n## Against AeroDyn's own in-plane hub yaw moment over EDG01's quasi-steady samples (N·m; the modes "
+          "linear, one harmonic, with the twin's yaw-rate part added)\n")
+    print("| rotor | samples | mean (model − AeroDyn) | rms |")
+    print("|---|---|---|---|")
+    for row in edg01_rows(ref):
+        print(row)
     return 0
+
+
+def edg01_rows(ref) -> list[str]:
+    """The hinge and the modes against AeroDyn's hub yaw moment (analysis.hub_moments.quasi_steady_samples)."""
+    from furl_twin.analysis import hub_moments
+    from furl_twin.io.openfast import read_output
+
+    out = read_output(RTEST / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")
+    samples = hub_moments.quasi_steady_samples(ref.spec, out)
+    of = np.array([s["openfast"] for s in samples])
+    models = {"twin (spring hinge)": np.array([s["twin"] for s in samples])}
+    for label, names in (("flap 1", ("flap1",)), ("flaps 1 + 2", FLAPS)):
+        made = []
+        for s in samples:
+            th, w = s["yaw"], s["wind"]
+            nacelle = np.array([math.cos(th) * w[0] + math.sin(th) * w[1], -math.sin(th) * w[0] + math.cos(th) * w[1], w[2]])
+            res = ref.periodic_at(ref.frame @ nacelle, s["rotor_speed"], names)
+            m = ref.frame.T @ res.moment
+            made.append(float((m - (m @ ref.ax) * ref.ax)[2]) + s["twin_rate_part"])
+        models[label] = np.array(made)
+    return [f"| {k} | {of.size} | {np.mean(m - of):+.1f} | {np.sqrt(np.mean((m - of) ** 2)):.1f} |" for k, m in models.items()]
 
 
 if __name__ == "__main__":

@@ -184,10 +184,10 @@ def test_elastodyns_two_flap_modes_make_the_yaw_moment_openfasts_rotor_must(swrt
     ref = gap.Reference()
     for v in (8, 12, 16, 20, 24):
         twin = ref.twin(v)
-        res, _ = ref.periodic(v, ("flap1", "flap2"), linear=True, harmonics=1)
+        res = ref.periodic(v, ("flap1", "flap2"), linear=True, harmonics=1)
         made = ref.yaw_moment(res.force, res.moment, twin["generator"])
         assert abs(made - twin["needed"]) <= max(3.0, 0.03 * abs(twin["needed"])), (v, made, twin)
         if v == 20:
-            one, _ = ref.periodic(v, ("flap1",), linear=True, harmonics=1)
+            one = ref.periodic(v, ("flap1",), linear=True, harmonics=1)
             assert twin["needed"] - twin["rotor"] < -15.0  # the hinge is short here
             assert abs(ref.yaw_moment(one.force, one.moment, twin["generator"]) - made) > 10.0

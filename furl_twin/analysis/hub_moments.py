@@ -187,6 +187,32 @@ def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> Ya
                            float(np.abs(r[:, 0]).max()))
 
 
+def quasi_steady_samples(spec, out, max_yaw_rate_deg_s: float = 1.5, every_s: float = 0.25) -> list[dict]:
+    """The quasi-steady samples of one OpenFAST output that `fit_yaw_gains` fits (|yaw rate| below
+    the bound), each with OpenFAST's state (yaw rad, 3-D hub wind m/s in the world, rotor speed and
+    yaw rate rad/s), its in-plane hub yaw moment cos(tilt)·M_z,shaft (N·m, `shaft_frame_moments`), and
+    the twin's at the same state (`twin`: with the yaw rate; `twin_rate_part`: what the yaw rate adds):
+    to set another rotor model beside both."""
+    from furl_twin.sim.twin import Twin
+
+    hm = shaft_frame_moments(out)
+    at = _TwinAtOpenFast(out, hm, every_s)
+    tw, torque = Twin(spec), _shaft_torque_twin(spec)
+    tilt = math.radians(spec.values.get("shaft_tilt_deg", 0.0))
+    rows = []
+    for i in at.samples:
+        rate = float(hm["yaw_rate"][i])
+        if abs(math.degrees(rate)) > max_yaw_rate_deg_s:
+            continue
+        with_rate = at.hub(tw, i, rate)[0] - at.hub(torque, i, rate)[0]
+        still = at.hub(tw, i)[0] - at.hub(torque, i)[0]
+        x, w = at.state(i, rate)
+        rows.append({"t": float(hm["t"][i]), "yaw": float(x[0, 0]), "wind": w[0].copy(), "rotor_speed": float(x[0, 4]),
+                     "yaw_rate": rate, "openfast": math.cos(tilt) * float(hm["mz"][i]), "twin": with_rate,
+                     "twin_rate_part": with_rate - still})
+    return rows
+
+
 def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float = 0.25) -> HubMomentFit:
     """Least-squares gains of the twin's two in-plane yaw moments against OpenFAST's (module docstring)."""
     from furl_twin.sim.twin import Twin
