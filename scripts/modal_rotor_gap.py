@@ -168,9 +168,7 @@ def edg01_rows(ref) -> list[str]:
     for label, names in (("flap 1", ("flap1",)), ("flaps 1 + 2", FLAPS)):
         made = []
         for s in samples:
-            th, w = s["yaw"], s["wind"]
-            nacelle = np.array([math.cos(th) * w[0] + math.sin(th) * w[1], -math.sin(th) * w[0] + math.cos(th) * w[1], w[2]])
-            res = ref.periodic_at(ref.frame @ nacelle, s["rotor_speed"], names)
+            res = ref.periodic_at(shaft_wind(ref.frame, math.degrees(s["yaw"]), s["wind"]), s["rotor_speed"], names)
             m = ref.frame.T @ res.moment
             made.append(float((m - (m @ ref.ax) * ref.ax)[2]) + s["twin_rate_part"])
         models[label] = np.array(made)

@@ -731,37 +731,14 @@ def element_states(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 
     coefficients than the polars (AeroDyn's unsteady airfoil model, `furl_twin.analysis.ua_steady`)
     would make of the same inflow is computed from these. With flap_rate b (rad/s) the blades flap
     downwind at β̇ = b cos β, so each element sees V_x − r β̇ (the induction re-solved)."""
-    options = BemOptions() if options is None else options
-    v = np.asarray(wind, dtype=float)
-    speed = float(np.linalg.norm(v))
-    if v.shape != (3,) or not math.isfinite(speed) or speed <= 0.0 or v[0] <= 0.0:
-        raise ModelError(f"element states: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
     if int(n_azimuth) != n_azimuth or not 4 <= n_azimuth <= 720:
         raise ModelError(f"element states: n_azimuth {n_azimuth!r} must be a whole number in [4, 720]")
-    _check_inputs(blade, float(pitch), 1.0)
-    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
-    ip = v.copy()
-    ip[0] = 0.0
-    vip = float(np.linalg.norm(ip))
-    e1 = ip / vip if vip > 1e-12 * speed else np.array([0.0, 1.0, 0.0])
-    chi0 = math.atan2(vip, float(v[0]))
-    vn = float(v[0])
     beta = 2.0 * math.pi * (np.arange(n_azimuth) + 0.5) / n_azimuth
-    shape = (int(n_azimuth), rs.size)
-    alpha, phi, w = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    for ia, b in enumerate(beta):
-        cb, sb = math.cos(b), math.sin(b)
-        for i, r in enumerate(rs):
-            ux, uy, _, _, _ = _inflow(vn - r * float(flap_rate) * cb, float(omega) * r + vip * sb, r, sigmas[i],
-                                      thetas[i], al, cl[i], cd[i], opts, nb, tip, hub, float(skew_factor), chi0, cb,
-                                      _fixed(opts, i, rs.size))
-            if ux == 0.0 and uy == 0.0:
-                continue
-            phi[ia, i] = math.atan2(ux, uy)
-            alpha[ia, i] = (phi[ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
-            w[ia, i] = math.hypot(ux, uy)
-    return {"alpha": alpha, "phi": phi, "w": w, "beta": beta, "e1": e1, "skew": chi0, "r": rs.copy(),
-            "chord": blade.chord.copy()}
+    dvn = -(np.asarray(blade.r, dtype=float)[None, :] * float(flap_rate)) * np.cos(beta)[:, None]
+    s = deflected_loads(blade, wind, omega, dvn, np.zeros_like(dvn), pitch, options, skew_factor, fixed_end_nodes,
+                        beta=beta)
+    return {"alpha": s["alpha"], "phi": s["phi"], "w": s["w"], "beta": beta, "e1": s["e1"], "skew": s["skew"],
+            "r": s["r"], "chord": blade.chord.copy()}
 
 
 def deflected_loads(blade: Blade, wind: np.ndarray, omega: float, dvn: np.ndarray, dvt: np.ndarray,
@@ -783,7 +760,7 @@ def deflected_loads(blade: Blade, wind: np.ndarray, omega: float, dvn: np.ndarra
     v = np.asarray(wind, dtype=float)
     speed = float(np.linalg.norm(v))
     if v.shape != (3,) or not math.isfinite(speed) or speed <= 0.0 or v[0] <= 0.0:
-        raise ModelError(f"deflected loads: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
+        raise ModelError(f"skewed BEM: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
     dvn = np.ascontiguousarray(dvn, dtype=np.float64)
     dvt = np.ascontiguousarray(dvt, dtype=np.float64)
     if dvn.ndim != 2 or dvn.shape != dvt.shape or dvn.shape[1] != blade.r.size or not (
