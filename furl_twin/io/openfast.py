@@ -276,6 +276,15 @@ def blade_mass(blade_struct: _File, tip_radius: float, hub_radius: float, n_node
     return BladeMass(float(m_el.sum()), float((m_el * r).sum()), float((m_el * r * r).sum()))
 
 
+def _mode_shape(coef, x, length: float):
+    """φ, φ′ (1/m), φ″ (1/m²) of ElastoDyn's mode polynomial Σ c_k x^k (k = 2 … 6, coef its c₂ … c₆) at
+    blade fractions x of a blade `length` m long."""
+    phi = sum(c * x ** (k + 2) for k, c in enumerate(coef))
+    d1 = sum((k + 2) * c * x ** (k + 1) for k, c in enumerate(coef)) / length
+    d2 = sum((k + 2) * (k + 1) * c * x ** k for k, c in enumerate(coef)) / length ** 2
+    return phi, d1, d2
+
+
 @dataclass(frozen=True)
 class BladeFlap:
     """The blade's first flap mode as a spring-hinged rigid blade (the schema's blade_flap_* fields)."""
@@ -319,9 +328,7 @@ def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n
     x = (np.arange(n_nodes) + 0.5) / n_nodes
     m_el = adj("AdjBlMs") * np.interp(x, frac, dens) * dr
     ei_el = adj("AdjFlSt") * np.interp(x, frac, ei)
-    phi = sum(c * x ** (k + 2) for k, c in enumerate(coef))
-    d1 = sum((k + 2) * c * x ** (k + 1) for k, c in enumerate(coef)) / length
-    d2 = sum((k + 2) * (k + 1) * c * x ** k for k, c in enumerate(coef)) / length ** 2
+    phi, d1, d2 = _mode_shape(coef, x, length)
     r = hub_radius + x * length
     mass = float((m_el * phi * phi).sum())
     k_el = adj("FlStTunr(1)") * float((ei_el * d2 * d2).sum() * dr)
@@ -364,12 +371,8 @@ class BladeModes:
 
     def shape(self, name: str, r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """φ, φ′ (1/m), φ″ (1/m²) of mode `name` at radii r (m from the apex), φ = 1 at the tip."""
-        x = (np.asarray(r, dtype=float) - self.hub_radius) / self.length
-        c = self.coefficients[name]
-        phi = sum(a * x ** (k + 2) for k, a in enumerate(c))
-        d1 = sum((k + 2) * a * x ** (k + 1) for k, a in enumerate(c)) / self.length
-        d2 = sum((k + 2) * (k + 1) * a * x ** k for k, a in enumerate(c)) / self.length ** 2
-        return phi, d1, d2
+        return _mode_shape(self.coefficients[name], (np.asarray(r, dtype=float) - self.hub_radius) / self.length,
+                           self.length)
 
 
 MODE_NAMES = ("flap1", "flap2", "edge")
