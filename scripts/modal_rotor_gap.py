@@ -4,7 +4,7 @@ blade modes as a reference (docs/validation.md §2 (l)).
 At each OpenFAST v5 steady state (reference/swrt/openfast_v5_furling: its yaw, rotor speed and
 wind), the yaw moment the rotor must make there (minus the twin's fin's) is set beside the twin's
 (config/swrt.yaml, its spring-hinge blade) and beside the periodic state of the SWRT deck's own
-ElastoDyn blade modes (furl_twin.analysis.modal_rotor: flap 1, flap 2 and the edge mode, pitched
+ElastoDyn blade modes (furl_twin.model.rotor.modal_blade: flap 1, flap 2 and the edge mode, pitched
 with the blade, its weight on them, the skewed BEM's elements at their deflected slope and
 velocity, loaded by UnsteadyAero through the revolution at AeroDyn's 1 ms, AeroDyn's tip node). Then
 the reference is split by mode and harmonic, and the hinge against the one-mode reference piece by
@@ -77,7 +77,7 @@ class Reference:
 
     def periodic_at(self, wind, omega: float, names, linear=True, harmonics=1, rigid=False, axis=None, weight=True):
         """The modes' periodic state at shaft-frame wind `wind` and rotor speed Ω (rad/s)."""
-        from furl_twin.analysis import modal_rotor as mr
+        from furl_twin.model.rotor import modal_blade as mr
 
         system = mr.modal_system(self.modes, names, self.axis if axis is None else axis, self.blade.r)
         res = mr.periodic_rotor(self.blade, system, wind, omega, self.gravity if weight else np.zeros(3), self.pitch,
@@ -111,7 +111,7 @@ def main() -> int:
     print("| wind (m/s) | flap 1 mean (coning) | flap 1 1P | flap 2 mean | flap 2 1P | tip deflection flap 1 / flap 2: "
           "mean, 1P (mm) |")
     print("|---|---|---|---|---|---|")
-    from furl_twin.analysis import modal_rotor as mr
+    from furl_twin.model.rotor import modal_blade as mr
 
     system = mr.modal_system(ref.modes, FLAPS, ref.axis, ref.blade.r)
     for v in SPEEDS:

@@ -1,4 +1,4 @@
-"""The modal-blade reference (furl_twin.analysis.modal_rotor): ElastoDyn's blade modes of the SWRT
+"""The modal-blade reference (furl_twin.model.rotor.modal_blade): ElastoDyn's blade modes of the SWRT
 deck in the skewed BEM's periodic state, checked against the rigid rotor, a closed form, a time
 integration of the same equations, and the deck's own mode frequencies."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from furl_twin.analysis import modal_rotor as mr
+from furl_twin.model.rotor import modal_blade as mr
 from furl_twin.errors import ModelError
 from furl_twin.model.rotor import skew_bem
 from paths import SWRT

@@ -25,34 +25,11 @@ from furl_twin.model.rotor.unsteady_airfoil import UaParameters
 def periodic_coefficients(alpha, w, chord, polars, ua: Sequence[UaParameters], omega: float,
                           speed_of_sound: float, dt: float = 1e-3, revolutions: int = 3
                           ) -> tuple[np.ndarray, np.ndarray]:
-    """(c_l, c_d) of UnsteadyAero in its periodic state for element histories α, W
-    (n_azimuth, nodes) at the azimuths (k + ½)2π/n_azimuth of one revolution at rotor speed Ω
-    (rad/s): the chain runs at the step nearest `dt` that puts a whole number of steps between
-    azimuth samples (the histories linear between them), `revolutions` revolutions from its
-    steady state, and the last one is sampled. Nodes with W = 0 keep the table."""
-    alpha = np.asarray(alpha, dtype=float)
-    w = np.asarray(w, dtype=float)
-    if alpha.ndim != 2 or w.shape != alpha.shape:
-        raise ModelError(f"UA cycle: α and W must be (n_azimuth, nodes) arrays of one shape, got {alpha.shape}, {w.shape}")
-    naz, n = alpha.shape
-    if len(ua) != n or len(polars) != n or np.size(chord) != n:
-        raise ModelError(f"UA cycle: {n} nodes need as many polars, UA sets and chords")
-    if not (omega > 0.0 and math.isfinite(omega)):
-        raise ModelError(f"UA cycle: rotor speed {omega!r} rad/s must be > 0")
-    if not (speed_of_sound > 0.0):
-        raise ModelError(f"UA cycle: speed of sound {speed_of_sound!r} must be > 0")
-    if int(revolutions) != revolutions or revolutions < 1:
-        raise ModelError(f"UA cycle: revolutions {revolutions!r} must be a whole number ≥ 1")
-    period = 2.0 * math.pi / omega
-    per_sample = max(1, int(math.ceil(period / (naz * dt))))
-    grid = skew_bem.POLAR_GRID
-    cn_t, cc_t = ua_model.force_tables(polars, ua, grid)
-    cl = np.empty((1, naz, n))
-    cd = np.empty((1, naz, n))
-    ua_model.cycle(alpha[None], w[None], np.ones(1), np.arange(n), np.asarray(chord, dtype=float), cn_t, cc_t,
-                   ua_model.constants(ua), period / (naz * per_sample), float(speed_of_sound), per_sample,
-                   int(revolutions), float(grid[0]), float(grid[1] - grid[0]), grid.size, cl, cd)
-    return cl[0], cd[0]
+    """`unsteady_airfoil.periodic_coefficients` on the skewed BEM's polar grid: (c_l, c_d) of
+    UnsteadyAero in its periodic state for element histories α, W (n_azimuth, nodes) over one
+    revolution at rotor speed Ω (rad/s)."""
+    return ua_model.periodic_coefficients(alpha, w, chord, polars, ua, omega, speed_of_sound, skew_bem.POLAR_GRID,
+                                          dt, revolutions)
 
 
 def rotor_loads(blade: Blade, wind, omega: float, ua: Sequence[UaParameters], speed_of_sound: float,

@@ -52,6 +52,7 @@ import numpy as np
 
 from furl_twin.errors import FurlTwinError
 from furl_twin.io.weiofile import weio_call
+from furl_twin.model.rotor.modal_blade import MODE_NAMES, BladeModes, mode_shape
 
 
 AERODYN_SKEW_A = 0.06
@@ -276,15 +277,6 @@ def blade_mass(blade_struct: _File, tip_radius: float, hub_radius: float, n_node
     return BladeMass(float(m_el.sum()), float((m_el * r).sum()), float((m_el * r * r).sum()))
 
 
-def _mode_shape(coef, x, length: float):
-    """φ, φ′ (1/m), φ″ (1/m²) of ElastoDyn's mode polynomial Σ c_k x^k (k = 2 … 6, coef its c₂ … c₆) at
-    blade fractions x of a blade `length` m long."""
-    phi = sum(c * x ** (k + 2) for k, c in enumerate(coef))
-    d1 = sum((k + 2) * c * x ** (k + 1) for k, c in enumerate(coef)) / length
-    d2 = sum((k + 2) * (k + 1) * c * x ** k for k, c in enumerate(coef)) / length ** 2
-    return phi, d1, d2
-
-
 @dataclass(frozen=True)
 class BladeFlap:
     """The blade's first flap mode as a spring-hinged rigid blade (the schema's blade_flap_* fields)."""
@@ -328,7 +320,7 @@ def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n
     x = (np.arange(n_nodes) + 0.5) / n_nodes
     m_el = adj("AdjBlMs") * np.interp(x, frac, dens) * dr
     ei_el = adj("AdjFlSt") * np.interp(x, frac, ei)
-    phi, d1, d2 = _mode_shape(coef, x, length)
+    phi, d1, d2 = mode_shape(coef, x, length)
     r = hub_radius + x * length
     mass = float((m_el * phi * phi).sum())
     k_el = adj("FlStTunr(1)") * float((ei_el * d2 * d2).sum() * dr)
@@ -351,31 +343,6 @@ def blade_flap_mode(blade_struct: _File, tip_radius: float, hub_radius: float, n
                      (c_r2phi / mass) / (c_r3 / inertia) * float((cr * r * d1).sum()) / float((cr * r).sum()))
 
 
-@dataclass(frozen=True)
-class BladeModes:
-    """ElastoDyn's blade modes on its BldNodes equal elements: element centres r (m from the apex)
-    and masses (kg), the flap and edge stiffness (N·m²) there, and per mode (`MODE_NAMES`) the
-    polynomial coefficients of x² … x⁶ (x the fraction of the blade length), its direction ('flap'
-    or 'edge'), structural damping (fraction of critical) and modal stiffness tuner."""
-
-    hub_radius: float
-    length: float
-    r: np.ndarray
-    mass: np.ndarray
-    flap_stiffness: np.ndarray
-    edge_stiffness: np.ndarray
-    coefficients: dict[str, tuple[float, ...]]
-    direction: dict[str, str]
-    damping: dict[str, float]
-    tuner: dict[str, float]
-
-    def shape(self, name: str, r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """φ, φ′ (1/m), φ″ (1/m²) of mode `name` at radii r (m from the apex), φ = 1 at the tip."""
-        return _mode_shape(self.coefficients[name], (np.asarray(r, dtype=float) - self.hub_radius) / self.length,
-                           self.length)
-
-
-MODE_NAMES = ("flap1", "flap2", "edge")
 
 
 def blade_modes(blade_struct: _File, tip_radius: float, hub_radius: float, n_nodes: int) -> BladeModes:

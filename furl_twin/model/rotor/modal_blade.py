@@ -1,5 +1,6 @@
 """The steady periodic rotor of ElastoDyn's modal blades in skewed inflow: a reference for the
-spring-hinge blade of the twin (furl_twin.model.rotor.skewed.flap) at one operating state.
+spring-hinge blade of the twin (furl_twin.model.rotor.skewed.flap) at one operating state, and
+the tables of its steady response that the kernel reads (`static_tables`).
 
 Each blade carries ElastoDyn's modes (flap 1 and 2 along the flap direction d̂ = cos ϑ x̂ + sin ϑ t̂,
 the edge mode along d̂ = cos ϑ t̂ − sin ϑ x̂; ϑ the blade pitch plus structural twist, with which
@@ -25,7 +26,7 @@ In a periodic state the rotor's angular momentum returns every revolution, so th
 rotor puts on its shaft is the mean aerodynamic load on its deflected blades (about the apex: each
 element's force at its deflected position, along its turned normal and tangent) plus its weight,
 whose moment has no vertical part. No structural reaction needs computing; the structure only sets
-the deflection. Pure numpy/scipy on the model's element solve; no I/O.
+the deflection. Pure numpy on the model's element solve; no I/O.
 """
 from __future__ import annotations
 
@@ -35,10 +36,45 @@ from typing import Sequence
 
 import numpy as np
 
-from furl_twin.analysis.ua_dynamic import periodic_coefficients
 from furl_twin.errors import ModelError
 from furl_twin.model.rotor import skew_bem
 from furl_twin.model.rotor.bem import BemOptions, Blade
+from furl_twin.model.rotor.unsteady_airfoil import periodic_coefficients
+
+MODE_NAMES = ("flap1", "flap2", "edge")
+
+
+def mode_shape(coef, x, length: float):
+    """φ, φ′ (1/m), φ″ (1/m²) of ElastoDyn's mode polynomial Σ c_k x^k (k = 2 … 6, coef its c₂ … c₆) at
+    blade fractions x of a blade `length` m long."""
+    phi = sum(c * x ** (k + 2) for k, c in enumerate(coef))
+    d1 = sum((k + 2) * c * x ** (k + 1) for k, c in enumerate(coef)) / length
+    d2 = sum((k + 2) * (k + 1) * c * x ** k for k, c in enumerate(coef)) / length ** 2
+    return phi, d1, d2
+
+
+@dataclass(frozen=True)
+class BladeModes:
+    """ElastoDyn's blade modes on its BldNodes equal elements: element centres r (m from the apex)
+    and masses (kg), the flap and edge stiffness (N·m²) there, and per mode (`MODE_NAMES`) the
+    polynomial coefficients of x² … x⁶ (x the fraction of the blade length), its direction ('flap'
+    or 'edge'), structural damping (fraction of critical) and modal stiffness tuner."""
+
+    hub_radius: float
+    length: float
+    r: np.ndarray
+    mass: np.ndarray
+    flap_stiffness: np.ndarray
+    edge_stiffness: np.ndarray
+    coefficients: dict[str, tuple[float, ...]]
+    direction: dict[str, str]
+    damping: dict[str, float]
+    tuner: dict[str, float]
+
+    def shape(self, name: str, r) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """φ, φ′ (1/m), φ″ (1/m²) of mode `name` at radii r (m from the apex), φ = 1 at the tip."""
+        return mode_shape(self.coefficients[name], (np.asarray(r, dtype=float) - self.hub_radius) / self.length,
+                          self.length)
 
 
 @dataclass(frozen=True)
@@ -67,7 +103,7 @@ class ModalSystem:
 
 
 def modal_system(modes, names: Sequence[str], axis: float, stations: np.ndarray) -> ModalSystem:
-    """ModalSystem of the modes `names` of `modes` (furl_twin.io.openfast.BladeModes) turned by
+    """ModalSystem of the modes `names` of `modes` (BladeModes) turned by
     `axis` (rad) off the shaft, with shapes at the aerodynamic `stations` (m from the apex)."""
     names = tuple(names)
     if not names or any(n not in modes.coefficients for n in names) or len(set(names)) != len(names):
@@ -164,7 +200,7 @@ class _Rotor:
         if self.unsteady is not None:
             ua, speed_of_sound, dt = self.unsteady
             cl, cd = periodic_coefficients(out["alpha"], out["w"], self.blade.chord, self.blade.polars, ua,
-                                           self.omega, speed_of_sound, dt)
+                                           self.omega, speed_of_sound, skew_bem.POLAR_GRID, dt)
             q_dyn = out["w"] ** 2 * self.blade.chord[None, :]
             sp, cp = np.sin(out["phi"]), np.cos(out["phi"])
             fn, ft = q_dyn * (cl * cp + cd * sp), q_dyn * (cl * sp - cd * cp)
@@ -207,7 +243,7 @@ def periodic_rotor(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: f
     """The periodic state of the modal blades at wind `wind` (3,) m/s in the shaft frame, rotor speed
     Ω > 0 rad/s and gravity (3,) m/s² in the same frame. The elements are loaded with the polars (or
     load_coefficients, as skew_bem) or, with unsteady = (UA parameters per station, speed of sound
-    m/s, time step s), by UnsteadyAero through the revolution (analysis.ua_dynamic), the induction
+    m/s, time step s), by UnsteadyAero through the revolution (unsteady_airfoil.periodic_coefficients), the induction
     from the polars as in AeroDyn. Newton's method with a finite-difference Jacobian at the
     undeflected blade (tip deflections of 0.1 mm; 1 mm with UnsteadyAero, whose discrete switches
     a smaller step would pick up), to `tolerance` m. linear: one step of it (the response linearized
