@@ -34,7 +34,8 @@ from furl_twin.io.textfile import read_text
 from furl_twin.sim.twin import TurbineSpec
 
 NODE_KEYS = ("furl_twin_sim", "/**", "/furl_twin_sim")
-PATH_FIELDS = ("blade_file", "vane_polar", "generator_table")
+PATH_FIELDS = ("blade_file", "vane_polar", "generator_table", "blade_modes_file")
+NOT_A_FILE = ("flat_plate", "none")  # the path fields' values that name no file
 TSR_GRID = np.linspace(0.0, 20.0, 401)
 # skewed-BEM hub-load tables (rotor_aero 'skewed_bem'): tip-speed ratio × skew, bilinear in the kernel
 SKEW_TSR_GRID = np.linspace(0.0, 20.0, 81)
@@ -43,6 +44,11 @@ SKEW_AZIMUTH_POINTS = 16
 # tip Mach numbers |Ω|R/speed_of_sound of the skewed-BEM tables with UnsteadyAero's loads (the
 # kernel interpolates linearly between them, clamped; the polars alone need one)
 SKEW_TIP_MACH_GRID = np.linspace(0.05, 0.75, 6)
+# the modal blades' steady tables (blade_flap_static 'modes'): a coarser λ × skew grid where rotors
+# run, at the same tip-Mach slabs, interpolated onto the skewed-BEM grid (held beyond its ends)
+MODAL_TSR_GRID = np.concatenate([[0.0], np.arange(1.0, 16.01, 1.5)])
+MODAL_SKEW_GRID = np.radians(np.arange(0.0, 61.0, 10.0))
+MODAL_MODES = ("flap1", "flap2")
 # UnsteadyAero through the revolution is run on every SKEW_CYCLE_STRIDE-th λ and skew of the grid and
 # its change to the steady state interpolated in between (smooth in both; 4× faster to build)
 SKEW_CYCLE_STRIDE = 2
@@ -188,7 +194,7 @@ def resolve_paths(values: dict[str, Any], base: Path, *, data_path: Sequence[str
     roots = data_roots(base, data_path)
     for k in PATH_FIELDS:
         v = out.get(k)
-        if isinstance(v, str) and v and v != "flat_plate":
+        if isinstance(v, str) and v and v not in NOT_A_FILE:
             if "\x00" in v:
                 raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file name contains a NUL byte")
             q = Path(os.path.normpath(base / Path(v).expanduser()))
@@ -273,14 +279,35 @@ def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) ->
             raise ConfigError(f"rotor.skew_airfoil_loads: {loads!r} needs the airfoils' UA constants: {e}") from None
     mach = SKEW_TIP_MACH_GRID if ua is not None else np.zeros(1)
     extra = (float(values["speed_of_sound"]), float(values["ua_time_step"]), SKEW_CYCLE_STRIDE) if loads == "ua_cycle" else ()
+    modes = _blade_modes(values)
+    if modes is not None:
+        extra += (modes, float(values["rho"]), float(values["blade_flap_axis_deg"]), MODAL_MODES,
+                  np.asarray(MODAL_TSR_GRID), np.asarray(MODAL_SKEW_GRID))
     key = (blade, np.asarray(SKEW_TSR_GRID), np.asarray(SKEW_GRID), float(pitch), options,
            float(values["skew_redistribution_factor"]), SKEW_AZIMUTH_POINTS, values["skew_end_nodes"], loads, ua,
            np.asarray(mach), extra)
-    return _disk_cached("skew_tables", key, lambda: _skew_tables(values, blade, pitch, options, ua, mach))
+    return _disk_cached("skew_tables", key, lambda: _skew_tables(values, blade, pitch, options, ua, mach, modes))
 
 
-def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarray]:
-    from furl_twin.model.rotor import skew_bem, unsteady_airfoil
+def _blade_modes(values: dict[str, Any]):
+    """The ElastoDyn blade modes that blade_flap_static 'modes' tabulates, or None."""
+    if values.get("blade_flap") != "spring_hinge" or values.get("blade_flap_static") != "modes":
+        return None
+    if values["skew_airfoil_loads"] != "ua_cycle":
+        raise ConfigError(f"rotor.blade_flap_static: 'modes' needs skew_airfoil_loads 'ua_cycle' (its tables are "
+                          f"dimensional, over the tip-Mach slabs), not {values['skew_airfoil_loads']!r}")
+    if values["blade_modes_file"] in NOT_A_FILE:
+        raise ConfigError("rotor.blade_modes_file: blade_flap_static 'modes' needs the ElastoDyn blade file")
+    from furl_twin.io.openfast import read_blade_modes
+
+    try:
+        return read_blade_modes(values["blade_modes_file"], values["R"], values["R_hub"], values["blade_modes_nodes"])
+    except FurlTwinError as e:
+        raise ConfigError(f"rotor.blade_modes_file: {e}") from None
+
+
+def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[str, np.ndarray]:
+    from furl_twin.model.rotor import modal_blade, skew_bem, unsteady_airfoil
 
     factor, fixed = float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn"
     ratio = skew_bem.flap_damping_ratios(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, factor,
@@ -310,9 +337,20 @@ def _skew_tables(values, blade, pitch, options, ua, mach) -> dict[str, np.ndarra
                                               float(values["ua_time_step"]), pitch, options, factor,
                                               SKEW_AZIMUTH_POINTS, fixed) - flap[1:, ::k, ::k]
             rows = np.concatenate([flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)])
-        # model.tables' order: hub loads, flap damping, the flap mode's loads, coning
+        # model.tables' order: hub loads, flap damping, the flap mode's loads, coning (the modal rows below)
         slabs.append(np.concatenate([slab[:skew_bem.MN], rows, slab[skew_bem.MN:], cone]))
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
+    static = np.zeros((4,) + coef.shape[1:])
+    if modes is not None:
+        system = modal_blade.modal_system(modes, MODAL_MODES, math.radians(values["blade_flap_axis_deg"]), blade.r)
+        sub = modal_blade.static_tables(blade, system, MODAL_TSR_GRID, MODAL_SKEW_GRID, mach,
+                                        float(values["speed_of_sound"]), float(values["rho"]), pitch, options,
+                                        float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn",
+                                        ua, float(values["ua_time_step"]))
+        static = _regrid(sub, MODAL_SKEW_GRID, MODAL_TSR_GRID, SKEW_GRID, SKEW_TSR_GRID)
+        if len(slabs) == 1:
+            static = static[:, 0]
+    coef = np.concatenate([coef, static])
     return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 
 
@@ -342,7 +380,7 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
 
     for k in PATH_FIELDS:
         v = values.get(k)
-        if isinstance(v, str) and v != "flat_plate" and not Path(v).is_file():
+        if isinstance(v, str) and v not in NOT_A_FILE and not Path(v).is_file():
             raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file {v} not found")
     blade, options, pitch = rotor_inputs(values)
     tables = _cached_rotor_tables(blade, pitch, values["rho"], options)

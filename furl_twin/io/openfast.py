@@ -374,6 +374,11 @@ def blade_modes(blade_struct: _File, tip_radius: float, hub_radius: float, n_nod
         {"flap1": num("FlStTunr(1)"), "flap2": num("FlStTunr(2)"), "edge": 1.0})
 
 
+def read_blade_modes(path, tip_radius: float, hub_radius: float, n_nodes: int) -> BladeModes:
+    """`blade_modes` of the ElastoDyn blade file at `path` (OpenFastError naming the file and key)."""
+    return blade_modes(_File(Path(path), "ElastoDyn blade file"), tip_radius, hub_radius, n_nodes)
+
+
 # ------------------------------------------------------------------------------------- import
 @dataclass
 class ImportedDeck:

@@ -26,7 +26,7 @@ NSCALAR = 50
 # then, per model choice, NARGS slots for the chosen model's own parameters (Component.args: its
 # numeric fields in declared order unless it packs its own); each model reads them at its
 # choice's base, e.g. the parabolic wake its wake_depth at WAKE_ARGS + 0
-NARGS = 13
+NARGS = 14
 (ROTOR_MODEL_ARGS, ROTOR_AERO_ARGS, FLAP_ARGS, WAKE_ARGS, GEN_ARGS, VANE_ARGS) = range(NSCALAR, NSCALAR + 6 * NARGS, NARGS)
 NMODEL = NSCALAR + 6 * NARGS
 # 3-vectors after them, 3 slots each: points and axes; each tail vector split as par, perp, k × perp

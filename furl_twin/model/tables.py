@@ -21,7 +21,10 @@ SK_FX, SK_F1, SK_F2, SK_MX, SK_M1, SK_M2, SK_A, SK_M1_ASYM, SK_M2_ASYM, SK_FLAP,
 # SK_MN, SK_T1, SK_T2: the mean flap moment and the 1P tangential moment (skew_bem MN, T1, T2);
 # SK_C1, SK_C2: the in-plane moments per radian of coning downwind (skew_bem.coning_moments)
 SK_MN, SK_T1, SK_T2, SK_C1, SK_C2 = range(12, 17)
-SK_N = 17
+# SK_DF1 … SK_DM2: the modal blades' steady change to the rigid in-plane force and moment along ê₁, ê₂
+# (modal_blade.static_tables; zero unless blade_flap_static is 'modes')
+SK_DF1, SK_DF2, SK_DM1, SK_DM2 = range(17, 21)
+SK_N = 21
 NROWS = 9  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 

@@ -97,17 +97,18 @@ def _ctv(spec: TurbineSpec) -> np.ndarray:
 def _flap_rows(coef: np.ndarray) -> np.ndarray:
     """The skewed-BEM coefficients with all tables.SK_N rows: tables built without the flap damping
     rows get the Lock number's (ratio 1) and, without UnsteadyAero's, the re-solved one in phase and
-    nothing behind it; without the flap-mode load rows, none (no coning, no tangential load)."""
+    nothing behind it; without the flap-mode load rows or the modal blades' static rows, none (no
+    coning, no tangential load, no modal change)."""
     have = coef.shape[0]
     if have == tables.SK_N:
         return coef
-    if have not in (tables.SK_FLAP, tables.SK_FLAP_UA, tables.SK_MN):
+    if have not in (tables.SK_FLAP, tables.SK_FLAP_UA, tables.SK_MN, tables.SK_DF1):
         raise ConfigError(f"skewed rotor tables: {have} coefficient rows, need {tables.SK_FLAP}-{tables.SK_N}")
     ones = np.ones((1,) + coef.shape[1:])
     if have < tables.SK_MN:
         flap = coef[tables.SK_FLAP:tables.SK_FLAP + 1] if have == tables.SK_FLAP_UA else ones
         coef = np.concatenate([coef[:tables.SK_FLAP], flap, flap, 0.0 * ones])
-    return np.concatenate([coef, np.zeros((tables.SK_N - tables.SK_MN,) + coef.shape[1:])])
+    return np.concatenate([coef, np.zeros((tables.SK_N - coef.shape[0],) + coef.shape[1:])])
 
 
 def _uniform_step(x: np.ndarray, what: str) -> float:

@@ -261,12 +261,7 @@ def periodic_rotor(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: f
     x = np.zeros(size)
     res = rot.residual(x)
     if not rigid:
-        step = 1e-3 if unsteady is not None else 1e-4
-        jac = np.empty((size, size))
-        for j in range(size):
-            dx = np.zeros(size)
-            dx[j] = step
-            jac[:, j] = (rot.residual(dx) - rot.residual(-dx)) / (2.0 * step)
+        jac = _jacobian(rot, size, unsteady is not None)
         for it in range(1 if linear else 50):
             dx = np.linalg.solve(jac, -res)
             x = x + dx
@@ -299,3 +294,60 @@ def hub_loads(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: float,
     rot = _Rotor(blade, system, wind, omega, (0.0, 0.0, 0.0), pitch, rho, options, skew_factor, fixed_end_nodes,
                  load_coefficients, int(n_azimuth), (x.shape[1] - 1) // 2, unsteady)
     return rot.hub(x)
+
+
+# what static_tables holds per grid node: the flexible blades' change to the rigid rotor's in-plane
+# force and moment along ê₁, ê₂, as skew_bem's coefficients (C_F over ½ρπR²|V|², C_M over that × R)
+STATIC_F1, STATIC_F2, STATIC_M1, STATIC_M2 = range(4)
+
+
+def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_mach, speed_of_sound: float,
+                  rho: float, pitch: float = 0.0, options: BemOptions | None = None,
+                  skew_factor: float = skew_bem.DEFAULT_SKEW_FACTOR, fixed_end_nodes: bool = False,
+                  ua: Sequence | None = None, dt: float = 1e-3, n_azimuth: int = 72) -> np.ndarray:
+    """The modal blades' steady change to the rigid rotor's in-plane hub loads, (4, tip Mach, skew,
+    tip-speed ratio): at each node the rotor speed is Ω = M·a/R and the wind |V| = ΩR/λ at skew χ₀, the
+    periodic state linearized about the undeflected blades with one harmonic, without the blades'
+    weight and at zero yaw rate (what depends on them the kernel's hinge adds), the elements loaded by
+    UnsteadyAero through the revolution (`ua` given) or by the polars. Zero at λ = 0 or χ₀ = 0 (no
+    rotation, no 1P load)."""
+    options = BemOptions() if options is None else options
+    tsr, chi, mach = (np.asarray(g, dtype=float) for g in (tsr_grid, skew_grid, tip_mach))
+    if not (np.all(np.isfinite(tsr)) and np.all(tsr >= 0.0) and np.all(np.isfinite(chi)) and np.all(chi >= 0.0)
+            and np.all(chi < 0.5 * math.pi) and np.all(np.isfinite(mach)) and np.all(mach > 0.0)):
+        raise ModelError("modal static tables: λ ≥ 0, χ₀ in [0, π/2) and tip Mach numbers > 0 must be finite")
+    unsteady = None if ua is None else (ua, float(speed_of_sound), float(dt))
+    radius = blade.tip_radius
+    size = len(system.names) * 3
+    out = np.zeros((4, mach.size, chi.size, tsr.size))
+    for m, tip in enumerate(mach):
+        omega = float(tip) * float(speed_of_sound) / radius
+        for j, c in enumerate(chi):
+            for i, lam in enumerate(tsr):
+                if lam <= 0.0 or c <= 0.0:
+                    continue
+                speed = omega * radius / lam
+                wind = speed * np.array([math.cos(c), math.sin(c), 0.0])
+                rot = _Rotor(blade, system, wind, omega, (0.0, 0.0, 0.0), pitch, rho, options, skew_factor,
+                             fixed_end_nodes, None, n_azimuth, 1, unsteady)
+                x = np.linalg.solve(_jacobian(rot, size, unsteady is not None), -rot.residual(np.zeros(size)))
+                force, moment = rot.hub(x.reshape(len(system.names), 3))
+                force0, moment0 = rot.hub(np.zeros((len(system.names), 3)))
+                q = 0.5 * rho * math.pi * radius ** 2 * speed ** 2
+                df, dm = (force - force0) / q, (moment - moment0) / (q * radius)
+                out[:, m, j, i] = (df @ rot.e1, df @ rot.e2, dm @ rot.e1, dm @ rot.e2)
+    if not np.all(np.isfinite(out)):
+        raise ModelError("modal static tables: non-finite loads (check the blade, its modes and polars)")
+    return out
+
+
+def _jacobian(rot: _Rotor, size: int, unsteady: bool) -> np.ndarray:
+    """The modal residual's Jacobian at the undeflected blades, by central differences of tip
+    deflections of 0.1 mm (1 mm with UnsteadyAero, whose discrete switches a smaller step would pick up)."""
+    step = 1e-3 if unsteady else 1e-4
+    jac = np.empty((size, size))
+    for j in range(size):
+        dx = np.zeros(size)
+        dx[j] = step
+        jac[:, j] = (rot.residual(dx) - rot.residual(-dx)) / (2.0 * step)
+    return jac

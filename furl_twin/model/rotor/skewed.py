@@ -20,9 +20,9 @@ from furl_twin.model import params as P
 from furl_twin.fields import make
 from furl_twin.model.component import Component
 from furl_twin.model.rotor import disk, fixed_tsr, free_speed
-from furl_twin.model.tables import (SK_A, SK_C1, SK_C2, SK_F1, SK_F2, SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q, SK_FX, SK_M1,
-                                    SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MN, SK_MX, SK_N, SK_T1, SK_T2, SKEW, at2m, cell2,
-                                    fast_atan2)
+from furl_twin.model.tables import (SK_A, SK_C1, SK_C2, SK_DF1, SK_DF2, SK_DM1, SK_DM2, SK_F1, SK_F2, SK_FLAP,
+                                    SK_FLAP_UA, SK_FLAP_UA_Q, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MN, SK_MX,
+                                    SK_N, SK_T1, SK_T2, SKEW, at2m, cell2, fast_atan2)
 
 NAME = "skewed_bem"
 CODE = 1
@@ -78,6 +78,10 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
         make("blade_flap_shape_gravity", "rotor", "-", "blade_flap 'spring_hinge': the share of the blade's weight that the mode passes to the hub against the hinge's, ∫m φ dr·∫c r² φ dr/(∫m r dr·∫c r φ² dr) (1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
         make("blade_flap_shape_coning", "rotor", "-", "blade_flap 'spring_hinge': the mode's coning slope against the hinge's where the coned elements load the hub, its static deflection per hinge angle (∫c r² φ dr/∫m φ² dr)/(∫c r³ dr/∫m r² dr) times the c r²-weighted slope ∫c r² φ' dr/∫c r² dr (a cantilever's outer blade slopes more than its chord line; 1 for a hinge at the apex).", 1.0, lo=0.1, hi=10.0),
         make("blade_flap_coning", "rotor", "-", "blade_flap 'spring_hinge': the blades' steady coning under their mean flap moment (skew_bem MN over the hinge's static stiffness I_b Ω² + K_β), whose elements then take the in-plane wind along the blade as normal inflow, a 1P load in skewed flow (skew_bem.coning_moments); false: the blades flap about the unconed disk.", True, kind="bool", live=False),
+        make("blade_flap_static", "rotor", "-", "blade_flap 'spring_hinge': where the blades' steady response to the rotor's aerodynamic loads comes from: 'hinge' the spring hinge's harmonic balance (with its coning and pitched-mode terms); 'modes' tables of ElastoDyn's blade modes (blade_modes_file: both flap modes, linearized, UnsteadyAero through the revolution, modal_blade.static_tables), the hinge then adding only what the blades' weight and the yaw rate make.",
+             "hinge", kind="choice", choices=("hinge", "modes"), live=False, tables=True),
+        make("blade_modes_file", "rotor", "-", "blade_flap_static 'modes': the ElastoDyn blade file (BldFl1Sh, BldFl2Sh, BMassDen, FlpStff, …) relative to the config file; 'none' for none.", "none", kind="path", live=False, tables=True),
+        make("blade_modes_nodes", "rotor", "-", "blade_flap_static 'modes': the equal blade elements ElastoDyn integrates its modes over (BldNodes).", 17, lo=2, hi=500, kind="int", live=False, tables=True),
                          ), (), lambda v: (
                              v["blade_flap_inertia"], (2.0 * math.pi * v["blade_flap_frequency"]) ** 2, v["blade_flap_centrifugal"],
                              v["blade_lock_number"] * v["blade_flap_inertia"] / 8.0,
@@ -87,13 +91,14 @@ SPRING_HINGE = Component("blade_flap", "spring_hinge", FLAP_SPRING_HINGE,
                              v["blade_flap_shape_gyro"], v["blade_flap_shape_load"],
                              math.sin(math.radians(v["blade_flap_axis_deg"])),
                              v["blade_flap_first_moment"] * v["blade_flap_shape_gravity"],
-                             float(v["blade_flap_coning"]) * v["blade_flap_shape_coning"]))
+                             float(v["blade_flap_coning"]) * v["blade_flap_shape_coning"],
+                             float(v["blade_flap_static"] == "modes")))
 # where `flap` reads them: inertia I_b, ω₀², centrifugal K_cf/M, Lock damping γI_b/8, structural 2ζI_bω₀,
 # the aerodynamic damping's source (0 Lock, 1 re-solved, 2 UnsteadyAero), sin² of the mode's axis, the
 # mode shape's damping, gyroscopic and load shares, sin of the mode's axis, the weight's first moment
-# times its share, the coning's share (0: off)
+# times its share, the coning's share (0: off), 1 where the steady response is the modal tables'
 (FLAP_IB, FLAP_W0SQ, FLAP_CF, FLAP_DAMP, FLAP_CS, FLAP_SOURCE, FLAP_SOFT, FLAP_SD, FLAP_SG,
- FLAP_SL, FLAP_SIN, FLAP_GRAV, FLAP_CONE) = range(P.FLAP_ARGS, P.FLAP_ARGS + 13)
+ FLAP_SL, FLAP_SIN, FLAP_GRAV, FLAP_CONE, FLAP_STATIC) = range(P.FLAP_ARGS, P.FLAP_ARGS + 14)
 COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
 
 
@@ -193,18 +198,26 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
         elif source == 2.0:
             ratio = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA, SK_N)
             lag = at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_FLAP_UA_Q, SK_N)
-        # the flap mode's own loads, read only where they act (a coning share, a pitched mode)
+        # the flap mode's own loads, read only where they act (a coning share, a pitched mode); with the
+        # modal tables their steady change to the in-plane loads instead
         mn = t1 = t2 = c1 = c2 = 0.0
-        if p[FLAP_CONE] != 0.0:
-            mn = sgn * q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_MN, SK_N)
-            c1 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C1, SK_N)
-            c2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C2, SK_N)
-        if p[FLAP_SIN] != 0.0:
-            t1 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T1, SK_N)
-            t2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T2, SK_N)
+        static = (0.0, 0.0, 0.0, 0.0)
+        if p[FLAP_STATIC] != 0.0:
+            static = (q * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_DF1, SK_N),
+                      q * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_DF2, SK_N),
+                      q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_DM1, SK_N),
+                      q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_DM2, SK_N))
+        else:
+            if p[FLAP_CONE] != 0.0:
+                mn = sgn * q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_MN, SK_N)
+                c1 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C1, SK_N)
+                c2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_C2, SK_N)
+            if p[FLAP_SIN] != 0.0:
+                t1 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T1, SK_N)
+                t2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T2, SK_N)
         mode = (mn, t1, t2, c1, c2)
         fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
-                                      ratio, lag, mode)
+                                      ratio, lag, mode, static)
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
     # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
@@ -214,7 +227,7 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, p, damp_ratio=1.0, damp_lag=0.0,
-         mode=(0.0, 0.0, 0.0, 0.0, 0.0)):
+         mode=(0.0, 0.0, 0.0, 0.0, 0.0), static=(0.0, 0.0, 0.0, 0.0)):
     """Hub force and in-plane moment (nacelle frame) of blades that flap on a spring hinge at the
     apex, from the rigid-blade loads (thrust, in-plane forces f1, f2 and moments m1, m2 along
     ê₁, ê₂) and the nacelle's yaw rate.
@@ -243,7 +256,12 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     F_w = s sin ϑ S (g⃗ × ŝ) (S the first moment times its share, s the sense of rotation) and
     F_t = s sin ϑ s_l (2/B)(T × ŝ); a rigid rotor passes neither to the hub (they turn about the shaft
     and cancel over the blades), so the hub takes the root's spring less them: what the flapping they
-    drive makes the air push back."""
+    drive makes the air push back.
+
+    With blade_flap_static 'modes' the blades' steady response to the rigid loads is not the hinge's:
+    `static` = (ΔF₁, ΔF₂, ΔM₁, ΔM₂) N, N·m, the modal tables' change to the rigid in-plane force and
+    moment (modal_blade.static_tables), is added to the rigid loads, and the hinge takes only the
+    forcing of the yaw rate and the weight (`mode` then holds no coning and no tangential load)."""
     ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
     s = 1.0 if omega > 0.0 else -1.0
     sx, sy, sz = s * ax, s * ay, s * az
@@ -261,9 +279,15 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     hd = 0.5 * nb * yaw_rate
     cone = p[FLAP_CONE] * mode[0] / (nb * (ib * w * w + k_s))
     c1, c2 = m1 + cone * mode[3], m2 + cone * mode[4]
-    mx = c1 * e1x + c2 * e2x - hd * (c_a * zx + c_q * qx)
-    my = c1 * e1y + c2 * e2y - hd * (c_a * zy + c_q * qy)
-    mz = c1 * e1z + c2 * e2z - hd * (c_a * zz + c_q * qz)
+    modal = p[FLAP_STATIC] != 0.0
+    if modal:
+        mx = -hd * (c_a * zx + c_q * qx)
+        my = -hd * (c_a * zy + c_q * qy)
+        mz = -hd * (c_a * zz + c_q * qz)
+    else:
+        mx = c1 * e1x + c2 * e2x - hd * (c_a * zx + c_q * qx)
+        my = c1 * e1y + c2 * e2y - hd * (c_a * zy + c_q * qy)
+        mz = c1 * e1z + c2 * e2z - hd * (c_a * zz + c_q * qz)
     # generalized 1P flap forcing (vectors in the disk plane): aerodynamic and gyroscopic
     g = 2.0 / nb
     lx, ly, lz = g * (sy * mz - sz * my), g * (sz * mx - sx * mz), g * (sx * my - sy * mx)
@@ -299,4 +323,10 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     fx = thrust * ax + f1 * e1x + f2 * e2x + tilt * bx
     fy = thrust * ay + f1 * e1y + f2 * e2y + tilt * by
     fz = thrust * az + f1 * e1z + f2 * e2z + tilt * bz
+    if modal:
+        # the rigid moment and the modal blades' steady change to it and to the in-plane force
+        d1, d2 = c1 + static[2], c2 + static[3]
+        tx, ty, tz = tx + d1 * e1x + d2 * e2x, ty + d1 * e1y + d2 * e2y, tz + d1 * e1z + d2 * e2z
+        fx, fy, fz = (fx + static[0] * e1x + static[1] * e2x, fy + static[0] * e1y + static[1] * e2y,
+                      fz + static[0] * e1z + static[1] * e2z)
     return fx, fy, fz, tx, ty, tz
