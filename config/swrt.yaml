@@ -62,6 +62,9 @@ furl_twin_sim:
     blade_flap_shape_gravity: 0.8418066  # ∫m φ·∫c r² φ/(∫m r·∫c r φ²) of the same shape (SWRT_Blade.dat)
     blade_flap_shape_coning: 1.610027  # (∫c r² φ/∫m φ²)/(∫c r³/∫m r²)·∫c r² φ'/∫c r² of the same shape (SWRT_Blade.dat)
     blade_flap_coning: true  # ElastoDyn deflects the blades under their thrust and AeroDyn loads the deflected elements, so a coned blade takes the in-plane wind along it
+    blade_flap_static: modes  # FlapDOF1 = FlapDOF2 = True (SWRT_YFree_VS_EDG01_ElastoDyn.dat): the steady response of both flap modes, tabulated; the hinge adds what the weight and the yaw rate make
+    blade_modes_file: swrt/elastodyn_blade.dat  # SWRT_Blade.dat, copied (its BldFl1Sh, BldFl2Sh, BMassDen, FlpStff, BldFlDmp)
+    blade_modes_nodes: 15  # BldNodes (SWRT_YFree_VS_EDG01_ElastoDyn.dat)
     thrust_scale: 1.0  # no calibration: BEM as computed
     bem_tip_loss: true  # TipLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)
     bem_hub_loss: false  # HubLoss (SWRT_YFree_VS_EDG01_AeroDyn.dat)

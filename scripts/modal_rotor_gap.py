@@ -54,13 +54,18 @@ class Reference:
         of = openfast_steady(v)
         return of, shaft_wind(self.frame, of["yaw"], (float(v), 0.0, 0.0)), of["rpm"] / RPM
 
-    def twin(self, v: int, spec=None) -> dict[str, float]:
-        """The twin's yaw moments (N·m) at OpenFAST's state of wind v: rotor, fin, generator torque."""
+    def twin(self, v: int, spec=None, hinge: bool = False) -> dict[str, float]:
+        """The twin's yaw moments (N·m) at OpenFAST's state of wind v: rotor, fin, generator torque;
+        hinge: its steady response the spring hinge's (blade_flap_static 'hinge'), not the modal tables'."""
+        from furl_twin.model.rotor import skewed
         from furl_twin.sim.twin import OUT_NAMES, Twin
 
         of = openfast_steady(v)
         x = np.array([[math.radians(of["yaw"]), math.radians(of["furl"]), 0.0, 0.0, of["rpm"] / RPM, 0.0]])
-        a = dict(zip(OUT_NAMES[6:], Twin(spec or self.spec).derivatives(x, np.array([[float(v), 0.0, 0.0]]))[1][0]))
+        tw = Twin(spec or self.spec)
+        if hinge:
+            tw.params[:, skewed.FLAP_STATIC] = 0.0  # the same tables hold the hinge's rows
+        a = dict(zip(OUT_NAMES[6:], tw.derivatives(x, np.array([[float(v), 0.0, 0.0]]))[1][0]))
         return {"rotor": float(a["yaw_moment_rotor"]), "needed": -float(a["yaw_moment_vane"]),
                 "generator": float(a["generator_torque"])}
 
@@ -88,15 +93,16 @@ class Reference:
 
 def main() -> int:
     ref = Reference()
-    twin = {v: ref.twin(v) for v in SPEEDS}
+    twin = {v: ref.twin(v, hinge=True) for v in SPEEDS}
+    modal = {v: ref.twin(v) for v in SPEEDS}
 
     def moment(v, res):
         return ref.yaw_moment(res.force, res.moment, twin[v]["generator"])
 
     print("## The rotor's yaw moment (N·m) at OpenFAST's steady states: OpenFAST's, the twin's, ElastoDyn's modes\n")
-    print("| wind (m/s) | needed (OpenFAST) | twin | modes: rigid | flap 1 | flaps 1 + 2 | flaps 1 + 2, edge | "
-          "flaps 1 + 2, linear |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| wind (m/s) | needed (OpenFAST) | twin, spring hinge | twin, modal tables (config/swrt.yaml) | modes: rigid | "
+          "flap 1 | flaps 1 + 2 | flaps 1 + 2, edge | flaps 1 + 2, linear |")
+    print("|---|---|---|---|---|---|---|---|---|")
     split = {}
     for v in SPEEDS:
         cells = [moment(v, ref.periodic(v, ("flap1",), rigid=True))]
@@ -104,7 +110,8 @@ def main() -> int:
         lin = ref.periodic(v, FLAPS, linear=True, harmonics=1)
         cells.append(moment(v, lin))
         split[v] = lin
-        print(f"| {v} | {twin[v]['needed']:+.1f} | {twin[v]['rotor']:+.1f} | " + " | ".join(f"{c:+.1f}" for c in cells) + " |")
+        print(f"| {v} | {twin[v]['needed']:+.1f} | {twin[v]['rotor']:+.1f} | {modal[v]['rotor']:+.1f} | "
+              + " | ".join(f"{c:+.1f}" for c in cells) + " |")
 
     print("\n## Flaps 1 + 2 (linear, one harmonic), split by mode and harmonic: the hub's yaw moment (N·m) "
           "each part of the deflection makes\n")
@@ -140,7 +147,8 @@ def main() -> int:
     print("|---|---|---|---|")
     flat, weightless = ref.spec.with_values(blade_flap_axis_deg=0.0), ref.spec.with_values(blade_flap_first_moment=0.0)
     for v in SPEEDS:
-        h_full, h_flat, h_nog = twin[v]["rotor"], ref.twin(v, flat)["rotor"], ref.twin(v, weightless)["rotor"]
+        h_full, h_flat, h_nog = (twin[v]["rotor"], ref.twin(v, flat, hinge=True)["rotor"],
+                                 ref.twin(v, weightless, hinge=True)["rotor"])
         m_full = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1))
         m_flat = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1, axis=0.0))
         m_nog = moment(v, ref.periodic(v, ("flap1",), linear=True, harmonics=1, weight=False))
@@ -164,7 +172,7 @@ def edg01_rows(ref) -> list[str]:
     out = read_output(RTEST / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")
     samples = hub_moments.quasi_steady_samples(ref.spec, out)
     of = np.array([s["openfast"] for s in samples])
-    models = {"twin (spring hinge)": np.array([s["twin"] for s in samples])}
+    models = {"twin, modal tables (config/swrt.yaml)": np.array([s["twin"] for s in samples])}
     for label, names in (("flap 1", ("flap1",)), ("flaps 1 + 2", FLAPS)):
         made = []
         for s in samples:

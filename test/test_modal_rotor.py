@@ -171,9 +171,9 @@ def test_bad_inputs_are_refused(swrt_rotor, deck_modes):
 def test_elastodyns_two_flap_modes_make_the_yaw_moment_openfasts_rotor_must(swrt_spec):
     """docs/validation.md §2 (l): at OpenFAST's five steady states the deck's blade with both flap
     modes (linearized, one harmonic, UnsteadyAero through the revolution) makes the rotor yaw moment
-    that OpenFAST's must make there within 3 % (or 3 N·m), where the twin's spring hinge is 7 % short
+    that OpenFAST's must make there within 3 % (or 3 N·m), where the spring hinge alone is 7 % short
     at 20 m/s; the first mode alone is the hinge's there, and the second mode's mean deflection is what
-    differs."""
+    differs. The twin with the modal tables (config/swrt.yaml, (m)) is within 6 N·m at each."""
     import importlib.util
 
     from paths import REPO
@@ -189,5 +189,110 @@ def test_elastodyns_two_flap_modes_make_the_yaw_moment_openfasts_rotor_must(swrt
         assert abs(made - twin["needed"]) <= max(3.0, 0.03 * abs(twin["needed"])), (v, made, twin)
         if v == 20:
             one = ref.periodic(v, ("flap1",), linear=True, harmonics=1)
-            assert twin["needed"] - twin["rotor"] < -15.0  # the hinge is short here
+            assert twin["needed"] - ref.twin(v, hinge=True)["rotor"] < -15.0  # the hinge alone is short here
             assert abs(ref.yaw_moment(one.force, one.moment, twin["generator"]) - made) > 10.0
+        assert abs(twin["rotor"] - twin["needed"]) <= 6.0, (v, twin)  # the modal tables (config/swrt.yaml)
+
+
+# ---- blade_flap_static 'modes': the tables of the modal blades' steady response in the kernel
+
+
+def _shaft_and_nacelle(swrt_rotor, skew_deg: float, speed: float):
+    """A wind at `skew_deg` to the shaft (in the shaft's vertical plane through ŷ), in the shaft
+    frame and the nacelle frame."""
+    frame = swrt_rotor[5]
+    c = math.radians(skew_deg)
+    shaft = speed * np.array([math.cos(c), math.sin(c), 0.0])
+    return shaft, frame.T @ shaft
+
+
+def test_the_kernel_adds_the_modal_blades_steady_response(swrt_spec, swrt_rotor, deck_modes):
+    """config/swrt.yaml (blade_flap_static 'modes') at a node of the modal tables (tip Mach 0.33,
+    λ = 7, χ₀ = 30°), without the blades' weight and at zero yaw rate: the kernel's in-plane hub loads
+    less the rigid blades' are the modal reference's change there (flaps 1 and 2, linearized)."""
+    from furl_twin.io.config import SKEW_TIP_MACH_GRID
+    from furl_twin.model.rotor import skewed
+    from furl_twin.sim.twin import Twin
+
+    v, blade, opt, pitch, ua = swrt_rotor[:5]
+    assert v["blade_flap_static"] == "modes"
+    mach = float(SKEW_TIP_MACH_GRID[2])
+    omega = mach * v["speed_of_sound"] / v["R"]
+    shaft, nacelle = _shaft_and_nacelle(swrt_rotor, 30.0, omega * v["R"] / 7.0)
+
+    def kernel(spec):
+        tw = Twin(spec)
+        out = skewed.loads(*nacelle, omega, 0.0, 0.0, tw.params[0], tw._T)
+        return np.array(out[5:8]), np.array(out[8:11])
+
+    (f_mod, m_mod), (f_rig, m_rig) = (kernel(swrt_spec.with_values(blade_flap_first_moment=0.0)),
+                                      kernel(swrt_spec.with_values(blade_flap="rigid")))
+    system = mr.modal_system(deck_modes, ("flap1", "flap2"), math.radians(v["blade_flap_axis_deg"]), blade.r)
+    kw = dict(pitch=pitch, rho=v["rho"], options=opt, fixed_end_nodes=True, harmonics=1,
+              unsteady=(ua, v["speed_of_sound"], v["ua_time_step"]))
+    flex = mr.periodic_rotor(blade, system, shaft, omega, linear=True, **kw)
+    rigid = mr.periodic_rotor(blade, system, shaft, omega, rigid=True, **kw)
+    frame = swrt_rotor[5]
+    axis = frame[0]
+    d_m = frame.T @ (flex.moment - rigid.moment)
+    d_m -= (d_m @ axis) * axis
+    # the kernel's skew is fast_atan2's (1e-5 rad): a hair off the node
+    np.testing.assert_allclose(m_mod - m_rig, d_m, rtol=2e-3, atol=2e-3 * np.abs(d_m).max())
+    np.testing.assert_allclose(f_mod - f_rig, frame.T @ (flex.force - rigid.force) - (
+        (frame.T @ (flex.force - rigid.force)) @ axis) * axis, rtol=2e-3, atol=0.05)
+    assert np.abs(d_m).max() > 30.0  # the blades' flexibility matters here
+
+
+def test_the_modal_tables_leave_the_hinges_yaw_rate_and_weight(swrt_spec):
+    """What the yaw rate and the blades' weight add to the rotor's yaw moment is the hinge's in both
+    blade_flap_static choices: the modal tables replace only the steady response to the rigid loads."""
+    from furl_twin.model.rotor import skewed
+    from furl_twin.sim.twin import Twin
+
+    from furl_twin.sim.twin import OUT_NAMES
+
+    x = np.array([[math.radians(-25.0), math.radians(12.0), 0.0, 0.0, 50.0, 0.0]])
+    wind = np.array([[20.0, 0.0, 0.0]])
+    iq = OUT_NAMES.index("yaw_moment_rotor") - 6
+
+    def parts(spec, hinge: bool):
+        tw = Twin(spec)
+        if hinge:
+            tw.params[0, skewed.FLAP_STATIC] = 0.0
+        still = tw.derivatives(x, wind)[1][0, iq]
+        x2 = x.copy()
+        x2[0, 2] = 0.1
+        return tw.derivatives(x2, wind)[1][0, iq] - still, still
+
+    weightless = swrt_spec.with_values(blade_flap_first_moment=0.0)
+    (rate_m, still_m), (rate_h, still_h) = parts(swrt_spec, False), parts(swrt_spec, True)
+    (_, still_m0), (_, still_h0) = parts(weightless, False), parts(weightless, True)
+    # the yaw rate also moves the apex, which changes the inflow and so the steady part a little
+    assert rate_m == pytest.approx(rate_h, rel=0.01) and abs(rate_m) > 10.0
+    assert still_m - still_m0 == pytest.approx(still_h - still_h0, rel=1e-9)
+    assert abs(still_m - still_h) > 3.0  # and the steady responses differ
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"skew_airfoil_loads": "ua_steady", "blade_flap_aero_damping": "resolved"},
+     "rotor.blade_flap_static: 'modes' needs skew_airfoil_loads 'ua_cycle'"),
+    ({"blade_modes_file": "none"}, "rotor.blade_modes_file: blade_flap_static 'modes' needs"),
+    ({"blade_modes_file": "swrt/blade.dat"}, "rotor.blade_modes_file: "),
+])
+def test_bad_modal_inputs_are_refused_by_name(change, message):
+    from furl_twin.errors import ConfigError
+    from furl_twin.io.config import load_config
+    from paths import SWRT_CONFIG
+
+    with pytest.raises(ConfigError) as e:
+        load_config(SWRT_CONFIG, **change)
+    assert str(e.value).startswith(message) and "\n" not in str(e.value)
+
+
+def test_the_import_tabulates_elastodyns_blade_where_the_deck_has_both_flap_modes(swrt_spec):
+    from paths import CONFIG
+
+    v = swrt_spec.values
+    assert v["blade_flap_static"] == "modes" and v["blade_modes_nodes"] == 15
+    copied = CONFIG / "swrt" / "elastodyn_blade.dat"
+    assert copied.read_bytes() == (SWRT / "SWRT" / "SWRT_Blade.dat").read_bytes()

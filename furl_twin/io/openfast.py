@@ -681,6 +681,20 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
             v["blade_flap_coning"], v["blade_flap_shape_coning"] = True, _fmt(bf.shape_coning)
             with_ua = v.get("skew_airfoil_loads") == "ua_cycle"
             v["blade_flap_aero_damping"] = "ua" if with_ua else "resolved"
+            two_modes = ed.flag("FlapDOF2")
+            if two_modes and with_ua:
+                # ElastoDyn's blade itself for the steady response: both flap modes, from its own file
+                v["blade_flap_static"] = "modes"
+                v["blade_modes_file"] = f"{data_dir}/elastodyn_blade.dat"
+                v["blade_modes_nodes"] = n_nodes
+                c["blade_flap_static"] = (f"FlapDOF1 = FlapDOF2 = True ({edn}): the steady response of both flap modes, "
+                                          "tabulated; the hinge adds what the weight and the yaw rate make")
+                c["blade_modes_file"] = f"{bsn}, copied (its BldFl1Sh, BldFl2Sh, BMassDen, FlpStff, BldFlDmp)"
+                c["blade_modes_nodes"] = f"BldNodes ({edn})"
+            else:
+                v["blade_flap_static"] = "hinge"
+                c["blade_flap_static"] = (f"FlapDOF2 = {two_modes} ({edn})" if not two_modes else
+                                          "the modal tables need UnsteadyAero's cycle (UA_Mod 3)") + ": the hinge's own response"
             c["blade_flap_inertia"] = f"∫m r² dr about the apex, BMassDen ({bsn}), BldNodes elements"
             c["blade_flap_frequency"] = f"first flap mode at rest: ∫EI φ''² / ∫m φ², BldFl1Sh, FlpStff ({bsn})"
             c["blade_flap_centrifugal"] = f"K_cf/M of the same mode shape ({bsn})"
@@ -715,6 +729,8 @@ def import_deck(fst_path, data_dir: str, rotor_aero: str = "cos2", blade_flap: s
     }
     for p in _blade_airfoils(d):
         files.setdefault(p.name, (lambda src: (lambda dest: shutil.copyfile(src, dest)))(p))
+    if v.get("blade_flap_static") == "modes":
+        files["elastodyn_blade.dat"] = lambda dest: shutil.copyfile(d.blade_struct.path, dest)
     if d.ifw is not None:
         der["inflow_wind_type"] = int(d.ifw.num("WindType"))
         if der["inflow_wind_type"] == 2:
