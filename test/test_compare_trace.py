@@ -88,8 +88,8 @@ def test_a_missing_or_wrong_output_file_is_one_line(tmp_path):
 
 def test_compare_json_is_the_one_recorded(swrt):
     """Every number of `furl-twin compare bags/swrt_edg01.mcap --json` as recorded at the last
-    deliberate model change (AeroDyn's element loads: UnsteadyAero's steady state and the held tip
-    node, issue 8): a refactor must keep it bit for bit (docs/architecture.md: bits hold per build)."""
+    deliberate model change (the modal blades' steady response, issue 8 (m)): a refactor must keep it
+    bit for bit (docs/architecture.md: bits hold per build)."""
     before = json.loads((COMPARE / "swrt_edg01.json").read_text())
     c = compare(MeasuredTrace.from_bag(REPO / "bags" / "swrt_edg01.mcap"), swrt)
     now = json.loads(json.dumps({k: v for k, v in c.summary.items() if k not in ("bag", "config", "outputs")}))

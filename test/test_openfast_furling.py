@@ -1,7 +1,5 @@
-"""The SWRT twin (config/swrt.yaml) against OpenFAST v5 in winds that furl it (issue 8's targets).
-
-Met targets are plain tests; the unmet ones are strict xfails, so that the day the model meets them
-the suite says so (docs/validation.md §2, "Winds that furl it", says why they are not met)."""
+"""The SWRT twin (config/swrt.yaml) against OpenFAST v5 in winds that furl it (issue 8's targets,
+all met: docs/validation.md §2, "Winds that furl it")."""
 from __future__ import annotations
 
 import importlib.util
@@ -14,11 +12,6 @@ from paths import REPO
 _spec = importlib.util.spec_from_file_location("validate_furling", REPO / "scripts" / "validate_furling.py")
 vf = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(vf)
-
-UNMET_20 = ("issue 8: at 20 m/s, half-way through the furling transition, the twin's rotor makes 7 % less "
-            "misaligning yaw moment than OpenFAST's must there (-224 vs -241 N m), so it yaws 1.8 deg short "
-            "(target 1.5; its furl, 1.7 deg short, meets its 2 deg); ElastoDyn's second flap mode is the "
-            "difference (docs/validation.md 2 (l), test_modal_rotor.py)")
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +36,7 @@ def test_steady_furl(spec, v):
     assert abs(tw["furl"] - of["furl"]) <= 2.0, (v, tw, of)
 
 
-@pytest.mark.parametrize("v", [8, 12, 16, pytest.param(20, marks=pytest.mark.xfail(strict=True, reason=UNMET_20)), 24])
+@pytest.mark.parametrize("v", [8, 12, 16, 20, 24])
 def test_steady_yaw(spec, v):
     of, tw = _steady(spec, v)
     assert abs(tw["yaw"] - of["yaw"]) <= 1.5, (v, tw, of)
