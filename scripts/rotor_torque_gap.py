@@ -163,7 +163,7 @@ def twin_rows(ctx) -> str:
     v, blade, opt, pitch, ua, frame, a_s = ctx
     # the experiment of (c): the tables' loads before AeroDyn's were built in (one Mach slab, no held tip node)
     spec = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss",
-                       blade_flap_aero_damping="resolved")
+                       blade_flap_aero_damping="resolved", blade_flap_static="hinge")
     grid = skew_bem.POLAR_GRID
     lines = ["| wind (m/s) | OpenFAST yaw / furl / rpm | twin with UA loads: yaw / furl / rpm | "
              "rotor yaw moment at OpenFAST's state: needed / UA loads (N·m) |", "|---|---|---|---|"]

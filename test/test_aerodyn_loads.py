@@ -134,7 +134,8 @@ def test_ua_loads_need_the_airfoils_ua_data(tmp_path):
     cfg.write_text((REPO / "config" / "swrt.yaml").read_text())
     with pytest.raises(ConfigError, match=r"rotor\.skew_airfoil_loads: 'ua_cycle' needs the airfoils' UA constants.*InclUAdata"):
         load_config(cfg)
-    assert load_config(cfg, skew_airfoil_loads="table", blade_flap_aero_damping="resolved").values["skew_airfoil_loads"] == "table"
+    assert load_config(cfg, skew_airfoil_loads="table", blade_flap_aero_damping="resolved",
+                       blade_flap_static="hinge").values["skew_airfoil_loads"] == "table"
 
 
 def test_the_fields_belong_to_the_skewed_rotor(paper_spec):

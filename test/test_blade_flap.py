@@ -22,8 +22,9 @@ HINGE = {"blade_flap_axis_deg": 0.0, "blade_flap_shape_damping": 1.0, "blade_fla
 
 def _blade(spec, **kw):
     """The values with `kw` changed (a hinge at the apex, its axis along the shaft, unless `kw` says
-    otherwise), and the parameter row skewed.flap reads them from."""
-    v = spec.with_values(**{**HINGE, **kw}).values
+    otherwise), and the parameter row skewed.flap reads them from: the hinge's own steady response
+    (blade_flap_static 'hinge'; the row reads no table)."""
+    v = {**spec.with_values(**{**HINGE, **kw}).values, "blade_flap_static": "hinge"}
     return v, P.pack(v, geometry.from_values(v), v["dt"])
 
 

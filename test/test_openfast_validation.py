@@ -92,7 +92,7 @@ def test_rotor_yaw_damping_matches_a_direct_bem_integral(spec):
     # flapping blades damp yaw more (test_blade_flap.py); the polars alone, as the BEM below, and the
     # in-plane moments' own change with the apex motion set aside (the BEM integral is the thrust's)
     polars = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss",
-                         blade_flap_aero_damping="resolved")
+                         blade_flap_aero_damping="resolved", blade_flap_static="hinge")
     twin = Twin(polars.with_values(blade_flap="rigid", skew_yaw_gain_wake=0.0, skew_yaw_gain_asymmetry=0.0))
     om = 220.7 * math.pi / 30.0
     w = np.array([[11.88, 0.0]])

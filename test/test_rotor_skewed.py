@@ -31,7 +31,7 @@ def polar_spec():
     """config/swrt.yaml with its elements loaded by the polars alone (one tip-Mach slab, no held tip
     node): the table machinery against the direct integration of the same polars."""
     return load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="table", skew_end_nodes="loss",
-                       blade_flap_aero_damping="resolved")
+                       blade_flap_aero_damping="resolved", blade_flap_static="hinge")
 
 
 def test_zero_skew_is_the_aligned_rotor(swrt):
@@ -168,7 +168,8 @@ def test_hub_moment_fit_on_openfast_loads():
     from furl_twin.analysis.hub_moments import HubMomentFitError, fit_yaw_gains
     from furl_twin.io.openfast import read_output
 
-    spec = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady", blade_flap_aero_damping="lock")
+    spec = load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady", blade_flap_aero_damping="lock",
+                       blade_flap_static="hinge")
     swrt = (spec,)
     outb = [read_output(SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb")]
     assert swrt[0].values["blade_flap"] == "spring_hinge"

@@ -167,8 +167,9 @@ def test_a_ua_cycle_config_builds_its_tables_from_the_stride_grid(monkeypatch, t
     monkeypatch.setattr(cfg, "SKEW_GRID", np.radians(np.arange(10.0, 40.0, 6.0)))
     monkeypatch.setattr(cfg, "SKEW_TIP_MACH_GRID", np.array([0.2, 0.4]))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
-    spec = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_cycle")
-    steady = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady", blade_flap_aero_damping="resolved")
+    spec = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_cycle", blade_flap_static="hinge")
+    steady = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady", blade_flap_aero_damping="resolved",
+                            blade_flap_static="hinge")
     assert spec.skew_coef.shape == (tables.SK_N, 2, 5, 5)
     v = spec.values
     blade, opt, pitch = rotor_inputs(v)
