@@ -178,8 +178,10 @@ class _Rotor:
         g = np.asarray(gravity, dtype=float)
         self.g_t = self.tv @ g
         self.g_x = float(g[0])
-        k = system.stiffness + self.omega ** 2 * (system.centrifugal - system.softening)
-        self.k = k
+        self.k = system.stiffness + self.omega ** 2 * (system.centrifugal - system.softening)
+        # the undeflected blades' loads and the last deflection's: every solve asks for each twice
+        self._undeflected = None
+        self._last = (None, None)
 
     def _motion(self, x):
         q = x @ self.basis.T  # (modes, azimuths)
@@ -192,6 +194,17 @@ class _Rotor:
         return q, qd, s_x, s_t, u_x, u_t
 
     def loads(self, x):
+        x = np.asarray(x, dtype=float)
+        key = x.tobytes()
+        if not x.any():
+            if self._undeflected is None:
+                self._undeflected = self._loads(x)
+            return self._undeflected
+        if self._last[0] != key:
+            self._last = (key, self._loads(x))
+        return self._last[1]
+
+    def _loads(self, x):
         q, qd, s_x, s_t, u_x, u_t = self._motion(x)
         along = self.vip * np.cos(self.beta)[:, None]
         out = skew_bem.deflected_loads(self.blade, self.wind, self.omega, -s_x * along - u_x, s_t * along + u_t,
@@ -258,20 +271,10 @@ def periodic_rotor(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: f
     rot = _Rotor(blade, system, wind, omega, gravity, pitch, rho, options, skew_factor, fixed_end_nodes,
                  load_coefficients, int(n_azimuth), int(harmonics), unsteady)
     size = len(system.names) * (2 * harmonics + 1)
-    x = np.zeros(size)
-    res = rot.residual(x)
-    if not rigid:
-        jac = _jacobian(rot, size, unsteady is not None)
-        for it in range(1 if linear else 50):
-            dx = np.linalg.solve(jac, -res)
-            x = x + dx
-            res = rot.residual(x)
-            if np.abs(dx).max() < tolerance:
-                break
-        else:
-            if not linear:
-                raise ModelError(f"periodic rotor: the harmonic balance did not converge to {tolerance:g} m "
-                                 f"(last step {np.abs(dx).max():.2g} m)")
+    if rigid:
+        x, res = np.zeros(size), rot.residual(np.zeros(size))
+    else:
+        x, res = _solve(rot, size, unsteady is not None, linear, tolerance)
     xm = x.reshape(len(system.names), -1)
     force, moment = rot.hub(xm)
     if not (np.all(np.isfinite(force)) and np.all(np.isfinite(moment))):
@@ -330,7 +333,7 @@ def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_ma
                 wind = speed * np.array([math.cos(c), math.sin(c), 0.0])
                 rot = _Rotor(blade, system, wind, omega, (0.0, 0.0, 0.0), pitch, rho, options, skew_factor,
                              fixed_end_nodes, None, n_azimuth, 1, unsteady)
-                x = np.linalg.solve(_jacobian(rot, size, unsteady is not None), -rot.residual(np.zeros(size)))
+                x, _ = _solve(rot, size, unsteady is not None, linear=True)
                 force, moment = rot.hub(x.reshape(len(system.names), 3))
                 force0, moment0 = rot.hub(np.zeros((len(system.names), 3)))
                 q = 0.5 * rho * math.pi * radius ** 2 * speed ** 2
@@ -339,6 +342,22 @@ def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_ma
     if not np.all(np.isfinite(out)):
         raise ModelError("modal static tables: non-finite loads (check the blade, its modes and polars)")
     return out
+
+
+def _solve(rot: _Rotor, size: int, unsteady: bool, linear: bool, tolerance: float = 1e-7):
+    """(harmonics (size,), residual there): Newton's method with the Jacobian at the undeflected
+    blades (`_jacobian`), to `tolerance` m; linear: its first step."""
+    x = np.zeros(size)
+    res = rot.residual(x)
+    jac = _jacobian(rot, size, unsteady)
+    for _ in range(1 if linear else 50):
+        dx = np.linalg.solve(jac, -res)
+        x = x + dx
+        res = rot.residual(x)
+        if linear or np.abs(dx).max() < tolerance:
+            return x, res
+    raise ModelError(f"periodic rotor: the harmonic balance did not converge to {tolerance:g} m "
+                     f"(last step {np.abs(dx).max():.2g} m)")
 
 
 def _jacobian(rot: _Rotor, size: int, unsteady: bool) -> np.ndarray:
