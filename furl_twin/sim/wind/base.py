@@ -10,6 +10,13 @@ Fleets: `variant(index)` gives turbine `index` its own wind. Index 0 is always t
 Deterministic sources (and logs) shift time: variant i sees `velocity(t + i * variant_offset_s)`,
 with `variant_offset_s` given at construction (default 0: every turbine sees the same wind).
 Turbulent sources instead draw a different, reproducible realisation per index.
+
+A wind field, not a wind point: `velocity_at(t, points)` answers the wind at any world points
+(ENU m, origin at the tower base, z above the ground) and times, and `linear_field(t, centre,
+radius)` the field the rotor sees as a linear field about `centre` over a disk of `radius`:
+FIELD_CHANNELS columns, the velocity at the centre (3), then its gradients along world x, y and z
+(3 each, 1/s). Uniform sources (every source unless it says `spatial = True`) answer the hub
+point's velocity everywhere and zero gradients.
 """
 from __future__ import annotations
 
@@ -24,6 +31,9 @@ from furl_twin.model.frames import heading_to_met_dir, met_dir_to_heading
 
 #: Largest wind speed any source gives or a node accepts (m/s): beyond it the model has no meaning.
 MAX_WIND_MPS = 100.0
+
+#: Columns of `WindSource.linear_field`: u, v, w at the centre, then ∂(u, v, w)/∂x, /∂y, /∂z (world ENU).
+FIELD_CHANNELS = 12
 
 
 def check_number(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=False,
@@ -91,6 +101,25 @@ class WindSource:
         if self.time_offset_s:
             ta = ta + self.time_offset_s
         return self._velocity3(ta)
+
+    #: True when the wind varies in space (velocity_at and linear_field differ from the hub point's).
+    spatial = False
+
+    def velocity_at(self, t, points) -> np.ndarray:
+        """ENU wind velocity (m/s, z up) at times `t` (m,) and world points (m, k, 3) or (k, 3) (ENU m,
+        z above the ground): shape (m, k, 3). A uniform source answers its hub point's wind everywhere."""
+        ta = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        pts = np.asarray(points, dtype=np.float64)
+        k = pts.shape[-2]
+        return np.repeat(self.velocity3(ta).reshape(ta.size, 1, 3), k, axis=1)
+
+    def linear_field(self, t, centre=(0.0, 0.0, 0.0), radius: float = 1.0) -> np.ndarray:
+        """The wind about world point `centre` over a disk of `radius` (m) as a linear field at times `t`
+        (m,): shape (m, FIELD_CHANNELS), see the module docstring. Uniform: zero gradients."""
+        ta = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        out = np.zeros((ta.size, FIELD_CHANNELS))
+        out[:, :3] = self.velocity3(ta).reshape(ta.size, 3)
+        return out
 
     def speed_direction(self, t) -> tuple[np.ndarray, np.ndarray]:
         """(horizontal speed m/s, meteorological direction in [0, 360) deg) at times `t`."""
