@@ -191,3 +191,24 @@ def test_recover_errors(tmp_path):
     (tmp_path / "taken.mcap").write_bytes(b"")
     with pytest.raises(BagError, match="already exists"):
         recover(good, tmp_path / "taken.mcap")
+
+
+def test_recover_refuses_a_fifo_and_an_output_inside_its_input(tmp_path, capsys):
+    """`bag recover` on a FIFO used to block for ever in open(); `bag recover DIR DIR/x.mcap` wrote
+    into its input folder, which then held every message twice."""
+    from furl_twin.cli.main import main
+
+    fifo = tmp_path / "pipe.mcap"
+    os.mkfifo(fifo)
+    done = subprocess.run([sys.executable, "-m", "furl_twin", "bag", "recover", str(fifo), str(tmp_path / "o.mcap")],
+                          capture_output=True, text=True, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert done.returncode == 2 and "is not a regular file or a folder (a FIFO" in done.stderr
+    folder = tmp_path / "bag"
+    folder.mkdir()
+    with BagWriter(folder / "bag_0.mcap") as w:
+        w.write("/s", "std_msgs/msg/String", {"data": "x"}, 1)
+    before = sorted(p.name for p in folder.iterdir())
+    for out in (folder / "x.mcap", folder / "sub"):
+        assert main(["bag", "recover", str(folder), str(out)]) == 2
+        assert "lies inside the bag folder" in capsys.readouterr().err
+    assert sorted(p.name for p in folder.iterdir()) == before

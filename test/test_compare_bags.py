@@ -227,3 +227,59 @@ def test_furl_thresholds_options(run_bag, tmp_path, capsys):
                  "--furl-off-deg", "35"]) == 2
     assert "must be below the onset threshold" in capsys.readouterr().err
     assert math.isfinite(e["threshold_on_deg"])
+
+
+@pytest.mark.parametrize("what, expected", [
+    ("wind", "wind 1e+06 m/s at t = "),
+    ("yaw", "yaw 1e+300 rad at t = "),
+])
+def test_a_bag_of_impossible_values_is_refused_not_scored_null(run_bag, tmp_path, capsys, what, expected):
+    """A 1e6 m/s wind or a 1e300 rad position used to give exit 0 with every metric null."""
+    a = _arrays(run_bag)
+    if what == "wind":
+        a["wind"] = a["wind"].copy()
+        a["wind"][10:, 0] = 1e6
+    else:
+        a["pos"] = a["pos"].copy()
+        a["pos"][10:, 0] = 1e300
+    bag = _write(tmp_path / "absurd.mcap", a)
+    assert main(["compare", str(bag), "--config", PAPER, "--out", str(tmp_path / "o"), "--json"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert expected in err and "a record may hold" in err and "\n" not in err and "Traceback" not in err
+
+
+def test_compare_never_writes_over_its_own_input(run_bag, tmp_path, capsys):
+    """`compare D/compare.mcap --out D --force` used to overwrite the bag it was reading."""
+    d = tmp_path / "D"
+    assert main(["compare", str(run_bag), "--config", PAPER, "--out", str(d), "--no-rrd"]) == 0
+    capsys.readouterr()
+    before = (d / "compare.mcap").read_bytes()
+    assert main(["compare", str(d / "compare.mcap"), "--config", PAPER, "--out", str(d), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert "would overwrite the input" in err and "\n" not in err.strip()
+    assert (d / "compare.mcap").read_bytes() == before
+
+
+def test_compare_scores_thrust_and_rotor_speed_and_names_the_channel(run_bag, tmp_path, capsys):
+    assert main(["compare", str(run_bag), "--config", PAPER, "--out", str(tmp_path / "o"), "--json", "--no-rrd",
+                 "--no-bag"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    th, rs = s["thrust"], s["rotor_speed"]
+    assert th["channel"] == "/rotor/thrust force x" and th["measured_mean_n"] > 50.0
+    assert th["rmse_n"] < 1e-3 * th["measured_mean_n"] and th["corr"] > 0.999  # the twin against its own run
+    assert rs["measured_mean_rpm"] > 100.0 and rs["rmse_rpm"] < 1e-3 * rs["measured_mean_rpm"]
+    report = (tmp_path / "o" / "report.md").read_text()
+    assert "| thrust [N] |" in report and "| rotor speed [rpm] |" in report
+    assert "Measured thrust: /rotor/thrust force x" in report
+
+
+def test_an_openfast_output_is_scored_on_its_aerodynamic_thrust():
+    """RotThrust includes the rotor's weight along the tilted shaft; RtAeroFxh is AeroDyn's own force."""
+    from furl_twin.io.openfast import read_output
+    from paths import SWRT
+
+    outb = SWRT / "SWRT_YFree_VS_EDC01" / "SWRT_YFree_VS_EDC01.outb"
+    m = MeasuredTrace.from_openfast(outb)
+    raw = read_output(outb)
+    assert m.thrust_channel == "RtAeroFxh" and m.thrust[:, 0] == pytest.approx(raw.si("RtAeroFxh", "force"))
+    assert abs(np.mean(raw.si("RotThrust", "force")) - np.mean(m.thrust[:, 0])) > 50.0

@@ -36,7 +36,9 @@ def test_openfast_outb_trace_carries_the_channels_in_si(edc01):
     assert edc01.furl == pytest.approx(np.radians(raw.channels["TailFurlP"]))
     assert edc01.rotor_speed == pytest.approx(raw.channels["RotSpeed"] * math.pi / 30.0)
     assert edc01.wind == pytest.approx(np.column_stack([raw.channels[f"Wind1Vel{c}"] for c in "XYZ"]))
-    assert edc01.thrust[:, 0] == pytest.approx(raw.si("RotThrust", "force")) and not edc01.thrust[:, 1:].any()
+    # AeroDyn's RtAeroFxh, not RotThrust, which adds the rotor's weight along the tilted shaft
+    assert edc01.thrust[:, 0] == pytest.approx(raw.si("RtAeroFxh", "force")) and not edc01.thrust[:, 1:].any()
+    assert edc01.thrust_channel == "RtAeroFxh"
     assert edc01.wind_xy.shape == (edc01.t.size, 2) and edc01.wind_z == pytest.approx(edc01.wind[:, 2])
     q = edc01.quality["joints"]
     assert (q.out_of_order, q.duplicates, q.missing_values, q.gaps) == (0, 0, 0, [])
@@ -49,8 +51,11 @@ def test_the_bag_converted_from_the_outb_reads_as_the_same_trace(edc01):
     assert bag.start_s == edc01.start_s
     for name in ("t", "wind_t", "thrust_t"):  # stamps in whole nanoseconds
         assert np.abs(getattr(bag, name) - getattr(edc01, name)).max() < 1e-12, name
-    for name in ("yaw", "furl", "yaw_rate", "furl_rate", "rotor_speed", "wind", "thrust"):
+    for name in ("yaw", "furl", "yaw_rate", "furl_rate", "rotor_speed", "wind"):
         assert np.array_equal(getattr(bag, name), getattr(edc01, name)), name
+    # the bag carries RotThrust (output_to_bag), the .outb's trace RtAeroFxh; each says which
+    raw = read_output(EDC01_OUTB)
+    assert np.array_equal(bag.thrust[:, 0], raw.si("RotThrust", "force")) and bag.thrust_channel == "/rotor/thrust force x"
 
 
 def test_fast7_text_output_is_a_trace_of_the_same_kind():

@@ -200,3 +200,40 @@ def test_random_bytes_as_tables_raise_only_table_errors(tmp_path, data):
     _only_project_errors(read_airfoil, p)
     _only_project_errors(read_blade_table, p, 3)
     _only_project_errors(read_speed_torque_table, p)
+
+
+def test_yaml_aliases_are_refused_before_they_expand(folder):
+    """A 'billion laughs' alias bomb took 60 s and 2.7 GB before anything answered."""
+    bomb = ["furl_twin_sim:\n  ros__parameters:\n    name: x\n", "a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n"]
+    bomb += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 12)]
+    import time
+
+    t0 = time.monotonic()
+    msg = _refused(_cfg(folder, data="".join(bomb).encode()), r"line 5: YAML aliases \(\*name\) are not allowed")
+    assert time.monotonic() - t0 < 5.0 and "lol" not in msg
+    _refused(_cfg(folder, "    MT: 13.0", "    MT: &m 13.0\n    MR: *m"), "YAML aliases")
+
+
+def test_a_symbolic_link_inside_the_folder_to_a_file_outside_is_outside(folder, tmp_path_factory):
+    outside = tmp_path_factory.mktemp("elsewhere") / "blade.dat"
+    outside.write_text((ROOT / "config" / "airfoils" / "paper_blade.dat").read_text())
+    for f in (ROOT / "config" / "airfoils").glob("SH3052*.dat"):
+        (outside.parent / f.name).symlink_to(f)
+    (folder / "blade.dat").symlink_to(outside)
+    (folder / "linked").symlink_to(outside.parent, target_is_directory=True)
+    for ref in ("blade.dat", "linked/blade.dat"):
+        _refused(_cfg(folder, "blade_file: airfoils/paper_blade.dat", f"blade_file: {ref}"),
+                 r"rotor\.blade_file: file .* is outside the config's folder")
+    assert load_config(_cfg(folder, "blade_file: airfoils/paper_blade.dat", "blade_file: blade.dat"),
+                       data_path=[outside.parent]).values["MT"] == 13.0
+
+
+@pytest.mark.parametrize("row, expected", [
+    ("10 1e300 0.1", r"cl 1e\+300 at alpha 10 deg is outside -5..5"),
+    ("10 1.0 -3", r"cd -3 at alpha 10 deg is outside -0.5..5"),
+    ("10 1.0 0.1 400", r"cm 400 at alpha 10 deg is outside -5..5"),
+])
+def test_polar_values_are_bounded_at_load(folder, row, expected):
+    """A vane polar with cl = 1e300 used to load."""
+    (folder / "vane.dat").write_text(f"-180 0 0.1 0\n0 0 0.01 0\n{row}{' 0' if row.count(' ') == 2 else ''}\n180 0 0.1 0\n")
+    _refused(_cfg(folder, "vane_polar: flat_plate", "vane_polar: vane.dat"), expected, err=FurlTwinError)

@@ -261,6 +261,36 @@ def test_wind_swap_reports_a_failed_or_late_build():
     assert not slow.busy and len(c.got) == 1  # the late result was dropped
 
 
+def test_a_live_log_is_read_hidden_and_stops_at_its_time_budget(tmp_path):
+    """A live `wind_spec=log:FILE` never quotes FILE into the reason (the setter may not read it),
+    and a read past the time budget stops itself instead of running on in its abandoned thread."""
+    secret = tmp_path / "passwd.csv"
+    secret.write_text("s3cret:x:0:0:s3cret:/home/s3cret:/bin/bash\n")
+    a = Answers()
+    WindSwap(parse_wind_spec, estimate_values, a).request(f"log:{secret}")
+    assert a.done.wait(10.0)
+    assert "passwd.csv:1" in a.got[-1][2] and "s3cret" not in a.got[-1][2]
+    from furl_twin.io.fieldlog import deadline
+
+    big = tmp_path / "big.csv"
+    big.write_text("time_s,speed_mps\n" + "".join(f"{i},8\n" for i in range(100_000)))
+    with deadline(time.monotonic() - 1.0), pytest.raises(WindError, match="longer than its time budget"):
+        parse_wind_spec(f"log:{big}")
+
+
+def test_a_live_log_is_estimated_at_its_reading_bound(tmp_path):
+    from furl_twin.io.fieldlog import memory_bound
+
+    p = tmp_path / "w.csv"
+    p.write_text("time_s,speed_mps\n" + "".join(f"{i},8\n" for i in range(1000)))
+    assert estimate_values(f"log:{p}") == pytest.approx(memory_bound(p.stat().st_size) / 8.0)
+    p.write_text("time_s,speed_mps\n" + "0,8\n" * 2)
+    with p.open("a") as f:  # 20 MB: 16 x 20 MB + 64 MiB is over the 256 MiB of a live change
+        f.write("#" * 20_000_000 + "\n")
+    with pytest.raises(ParameterError, match="MiB, more than the 256 MiB"):
+        WindSwap(parse_wind_spec, estimate_values, Answers()).request(f"log:{p}")
+
+
 def test_wind_estimates():
     assert estimate_values("constant:8") == 0.0 and estimate_values("bogus") == 0.0
     assert estimate_values("turbulent:10,0.15") == pytest.approx(8 * 2 * 3600 / 0.05)

@@ -146,3 +146,165 @@ def test_log_bag_of_a_whole_bag_says_nothing_was_salvaged(capsys):
     cap = capsys.readouterr()
     s = json.loads(cap.out)
     assert s["recovered"] == [] and s["wind_log"]["messages"] == 6001 and cap.err == ""
+
+
+# ---------------------------------------------------------------- round two (issue 24)
+def _log_peak(path, spec_options: str = "") -> tuple[int, BaseException | None]:
+    """tracemalloc's peak while reading a log (numpy's buffers are traced), and its error if any."""
+    import tracemalloc
+
+    tracemalloc.start()
+    err = None
+    try:
+        parse_wind_spec(f"log:{path}{spec_options}")
+    except FurlTwinError as e:
+        err = e
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak, err
+
+
+SHAPES = {  # name -> (header, a row's text from its index), every row within the line cap
+    "short rows": ("t,ws", lambda i: f"{i},1"),
+    "u v w": ("time_s,u,v,w", lambda i: f"{i},1,1,1"),
+    "every line 60 000 characters": ("time_s,speed_mps,pad", lambda i: f"{i},8,{'x' * 60_000}"),
+    "one wide line in a thousand": ("time_s,speed_mps,pad", lambda i: f"{i},8,{'x' * (60_000 if i % 1000 == 0 else 1)}"),
+}
+
+
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+def test_reading_a_log_of_any_shape_stays_within_its_memory_bound(tmp_path, shape):
+    """numpy pads a chunk's lines to the widest: one wide line in a 16k-row chunk used to ask for
+    rows x width x 4 bytes (74.5 GiB for a 4 MB CSV); now chunks are cut to CHUNK_CHARS."""
+    from furl_twin.io.fieldlog import memory_bound
+
+    header, row = SHAPES[shape]
+    n = 300 if "every" in shape else 40_000
+    p = tmp_path / "log.csv"
+    p.write_text(header + "\n" + "".join(row(i) + "\n" for i in range(n)))
+    peak, err = _log_peak(p)
+    assert err is None
+    assert peak <= memory_bound(p.stat().st_size), (peak, p.stat().st_size)
+
+
+@pytest.mark.parametrize("where", ["a cell", "the header", "a file of one line"])
+def test_a_line_longer_than_the_cap_is_one_line_and_read_no_further(tmp_path, where):
+    from furl_twin.io.fieldlog import MAX_LINE_CHARS
+
+    huge = "1" * (4 * MAX_LINE_CHARS)
+    text = {"a cell": "time_s,speed_mps\n0,8\n1," + huge + "\n2,8\n",
+            "the header": "time_s,speed_mps," + huge + "\n0,8\n",
+            "a file of one line": "x" * 5_000_000}[where]
+    p = tmp_path / "wide.csv"
+    p.write_text(text)
+    peak, err = _log_peak(p)
+    line = 1 if where != "a cell" else 3
+    assert isinstance(err, FurlTwinError) and f"wide.csv:{line}: line longer than {MAX_LINE_CHARS}" in str(err)
+    assert "\n" not in str(err) and len(str(err)) < 300
+    assert peak < 32 * 2**20  # the line is refused before it is read whole
+
+
+def test_a_cell_longer_than_the_cap_is_refused_naming_its_column(tmp_path):
+    from furl_twin.io.fieldlog import MAX_CELL_CHARS
+
+    p = tmp_path / "cell.csv"
+    p.write_text("time_s,speed_mps\n0,8\n1,8" + "0" * MAX_CELL_CHARS + "\n")
+    with pytest.raises(FurlTwinError, match=rf"cell.csv:3: speed_mps \(column 2\): a cell longer than {MAX_CELL_CHARS}"):
+        parse_wind_spec(f"log:{p}")
+
+
+STAMPED = "time,speed_mps\n2024-01-01T00:00:00,8\n2024-01-01T00:00:01,8\n"
+
+
+@pytest.mark.parametrize("text, options, expected", [
+    (STAMPED + "NaT,8\n", "", "bad.csv:4: time (column 1): time stamp 'NaT' is not like the first one"),
+    (STAMPED + "now,8\n", "", "time stamp 'now' is not like the first one"),
+    (STAMPED + "today,8\n", "", "time stamp 'today' is not like the first one"),
+    (STAMPED + "2025,8\n", "", "time stamp '2025' is not like the first one"),
+    (STAMPED + "2024-04,8\n", "", "time stamp '2024-04' is not like the first one"),
+    (STAMPED + "0000-01-01T00:00:00,8\n", "", "bad.csv:4"),
+    ("time,speed_mps\n1e19,8\n1e20,8\n", "?time_format=unix", "bad.csv:2: time (column 1): unix time 1e+19 s is outside"),
+    ("time,speed_mps\n1e300,8\n1e301,8\n", "?time_format=unix", "unix time 1e+300 s is outside the years 1..9999"),
+    ("time,speed_mps\n-1e15,8\n-1e14,8\n", "?time_format=unix", "unix time -1e+15 s is outside"),
+    (STAMPED, "?tz=" + "A" * 300, "tz=: 300 characters, longer than any time zone name"),
+    (STAMPED, "?to=1e308", "--to 1e308: seconds must be within"),
+    ("time_s,speed_mps\n0,8\n1,8\n", "?to=1e308", "--to 1e308: seconds must be within"),
+])
+def test_stamps_and_windows_that_were_tracebacks_or_wrong_successes(tmp_path, text, options, expected):
+    """A NaT, `now`, `today`, `2025` or `2024-04` stamp (numpy's datetime64 reads them all; `now`
+    as the wall clock), unix times beyond int64 microseconds, a 300-character tz= (ZoneInfo's
+    OSError) and --to 1e308: one WindError line each."""
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    with pytest.raises(FurlTwinError) as e:
+        parse_wind_spec(f"log:{p}{options}")
+    assert expected in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("header, row, expected", [
+    ("time_s,speed_mps", "1e6", "speed_mps (column 2): 1e+06 m/s is beyond the ±100 m/s"),
+    ("time_s,speed_kmh", "400", "speed_kmh (column 2): 111.111 m/s is beyond"),
+    ("time_s,u,v", "1e300,0", "u (column 2): 1e+300 m/s is beyond"),
+    ("time_s,u,v,w", "1,1,-150", "w (column 4): -150 m/s is beyond"),
+    ("time_s,speed_mps,direction_deg", "8,1e300", "direction_deg (column 3): direction 1e+300° is outside -360..720°"),
+])
+def test_every_wind_column_of_a_field_log_is_bounded(tmp_path, header, row, expected):
+    p = tmp_path / "b.csv"
+    p.write_text(f"{header}\n0,{row}\n1,{row}\n")
+    with pytest.raises(FurlTwinError, match="b.csv:2: " + expected.replace("(", r"\(").replace(")", r"\)")
+                       .replace("+", r"\+")):
+        parse_wind_spec(f"log:{p}")
+
+
+def test_errors_of_a_hidden_read_never_quote_the_file(tmp_path):
+    """A live change's reader (`contents_hidden`) names the line, not its text."""
+    from furl_twin.io.fieldlog import contents_hidden
+
+    p = tmp_path / "secret.csv"
+    p.write_text("s3cret:x:0:0:s3cret:/home/s3cret:/bin/bash\ndaemon:x:1:1\n")
+    with pytest.raises(FurlTwinError) as shown:
+        parse_wind_spec(f"log:{p}")
+    assert "s3cret:x" in str(shown.value)
+    with contents_hidden(), pytest.raises(FurlTwinError) as hidden:
+        parse_wind_spec(f"log:{p}")
+    assert "secret.csv:1" in str(hidden.value) and "s3cret" not in str(hidden.value)
+    p.write_text("time,speed_mps\nhunter2-password,8\n")
+    with contents_hidden(), pytest.raises(FurlTwinError) as hidden:
+        parse_wind_spec(f"log:{p}")
+    assert "secret.csv:2" in str(hidden.value) and "hunter2" not in str(hidden.value)
+
+
+@pytest.mark.parametrize("row, expected", [
+    ("1 10 0 0 0 0.2 0 -100", "wind speed + gust speed (columns 2 + 8) is -90 m/s, outside 0..100 m/s"),
+    ("1 10 0 0 0 0.2 0 95", "wind speed + gust speed (columns 2 + 8) is 105 m/s"),
+    ("1 1e6 0 0 0 0.2 0 0", "wind speed (column 2) 1e+06 is outside 0..100"),
+    ("1 10 1e300 0 0 0.2 0 0", "wind direction (column 3) 1e+300 is outside -720..720"),
+    ("1 10 0 500 0 0.2 0 0", "vertical speed (column 4) 500 is outside -100..100"),
+    ("1 10 0 0 1e9 0.2 0 0", "horizontal shear (column 5) 1e+09 is outside -10..10"),
+    ("1 10 0 0 0 99 0 0", "vertical shear (column 6) 99 is outside -10..10"),
+    ("1 10 0 0 0 0.2 -50 0", "linear vertical shear (column 7) -50 is outside -10..10"),
+    ("1 10 0 0 0 0.2 0 0 135", "upflow angle (column 9) 135 is outside -90..90"),
+])
+def test_every_column_of_an_openfast_wind_file_is_bounded(tmp_path, row, expected):
+    """A `.wnd` gust of -100 m/s was accepted and the run 'succeeded' at 177° of yaw error."""
+    p = tmp_path / "g.wnd"
+    p.write_text(f"! time V dir Vz Hsh Vsh LVsh gust\n0 10 0 0 0 0.2 0 0{' 0' if row.count(' ') == 8 else ''}\n{row}\n")
+    with pytest.raises(FurlTwinError) as e:
+        parse_wind_spec(f"log:{p}")
+    assert f"g.wnd:3: {expected}" in str(e.value)
+
+
+def test_a_bag_wind_beyond_the_bound_is_refused(tmp_path):
+    import numpy as np
+
+    from furl_twin.io.bag import BagWriter, cdr
+
+    stamps = np.arange(5, dtype=np.int64) * 50_000_000
+    w3 = np.column_stack([np.full(5, 8.0), np.zeros(5), np.zeros(5)])
+    w3[3, 0] = 1e6
+    bag = tmp_path / "w.mcap"
+    with BagWriter(bag) as w:
+        w.add_topic("/wind", "geometry_msgs/msg/Vector3Stamped")
+        w.write_rows(["/wind"], stamps, [cdr.vector3_stamped_rows(stamps, w3, "world")])
+    with pytest.raises(FurlTwinError, match=r"/wind message 4: x \(column 1\) 1e\+06 is outside -100..100"):
+        parse_wind_spec(f"log:{bag}")

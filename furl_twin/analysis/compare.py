@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from furl_twin.analysis.metrics import (DEFAULT_MATCH_WINDOW_S, DEFAULT_MAX_LAG_S, HYSTERESIS_WINDOW_S,
-                                        furl_events, furl_thresholds, hysteresis, match_events, metrics_for,
-                                        smoothed_speed)
+                                        furl_events, furl_thresholds, hysteresis, load_metrics, match_events,
+                                        metrics_for, smoothed_speed)
 from furl_twin.analysis.replay import Segment, TwinRun, replay
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.sim.twin import TurbineSpec
@@ -49,6 +49,7 @@ def compare(m: MeasuredTrace, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_M
     segments, skipped, run = rp.segments, rp.skipped, rp.run
     t = m.t[run.idx]
     summary: dict[str, Any] = metrics_for(m, segments, run, 0, max_lag_s)
+    summary.update(load_metrics(rp, max_lag_s))
     on, off = furl_thresholds(spec.values)
     if furl_on_deg is not None:
         on = math.radians(furl_on_deg)

@@ -231,6 +231,33 @@ def metrics_for(m: MeasuredTrace, segments: Sequence[Segment], run: TwinRun, j: 
             "furl": joint_metrics(t, m.furl[run.idx], run.furl[j], run.seg_of, step, max_lag_s)}
 
 
+def load_metrics(rp: Replay, max_lag_s: float = DEFAULT_MAX_LAG_S) -> dict[str, Any]:
+    """Thrust (N, the force along the shaft, frame rotor x) and rotor speed (rpm) of the twin against
+    the record, where it has them: RMSE, bias, max |error|, correlation, lag, and the measured
+    channel used (`MeasuredTrace.thrust_channel`: OpenFAST's aerodynamic RtAeroFxh when the output
+    has it, since RotThrust adds the rotor's weight along the tilted shaft). None where it has not."""
+    m, run = rp.trace, rp.run
+    t = m.t[run.idx]
+    step = rp.segments[0].step
+    tw = rp.samples()
+    out: dict[str, Any] = {"thrust": None, "rotor_speed": None}
+    if m.thrust is not None and m.thrust_t is not None and m.thrust_t.size > 1:
+        meas = np.interp(t, m.thrust_t, m.thrust[:, 0])
+        r = trace_metrics(t, meas, tw["thrust"][:, 0], run.seg_of, step, angle=False, max_lag_s=max_lag_s)
+        out["thrust"] = {"rmse_n": finite_or_none(r["rmse"]), "bias_n": finite_or_none(r["bias"]),
+                         "max_abs_n": finite_or_none(r["max_abs"]), "corr": finite_or_none(r["corr"]),
+                         "lag_s": finite_or_none(r["lag_s"]), "measured_mean_n": finite_or_none(np.mean(meas)),
+                         "channel": m.thrust_channel}
+    rs = m.rotor_speed[run.idx]
+    if np.isfinite(rs).all():
+        k = 30.0 / math.pi
+        r = trace_metrics(t, rs * k, tw["rotor_speed"] * k, run.seg_of, step, angle=False, max_lag_s=max_lag_s)
+        out["rotor_speed"] = {"rmse_rpm": finite_or_none(r["rmse"]), "bias_rpm": finite_or_none(r["bias"]),
+                              "max_abs_rpm": finite_or_none(r["max_abs"]), "corr": finite_or_none(r["corr"]),
+                              "lag_s": finite_or_none(r["lag_s"]), "measured_mean_rpm": finite_or_none(np.mean(rs * k))}
+    return out
+
+
 def against(rp: Replay, model: dict[str, np.ndarray] | None = None,
             max_lag_s: float = DEFAULT_MAX_LAG_S) -> dict[str, dict[str, float]]:
     """`trace_metrics` of yaw, furl (rad) and rotor speed (rad/s) on the replay's compared samples

@@ -78,6 +78,24 @@ def write_rrd(c: Comparison, path: Path) -> Path:
                               title=f"compare {Path(m.path).name}")
 
 
+def load_lines(s: dict) -> list[str]:
+    """The thrust and rotor-speed rows of the report (and the text summary), naming the measured thrust channel."""
+    th, rs = s.get("thrust"), s.get("rotor_speed")
+    out = ["| quantity | RMSE | bias | max abs | measured mean | corr | lag [s] |", "|---|---|---|---|---|---|---|"]
+    if th:
+        out.append(f"| thrust [N] | {fmt(th['rmse_n'], '.1f')} | {fmt(th['bias_n'], '.1f')} | {fmt(th['max_abs_n'], '.1f')} | "
+                   f"{fmt(th['measured_mean_n'], '.1f')} | {fmt(th['corr'], '.3f')} | {fmt(th['lag_s'], '.3f')} |")
+    if rs:
+        out.append(f"| rotor speed [rpm] | {fmt(rs['rmse_rpm'])} | {fmt(rs['bias_rpm'])} | {fmt(rs['max_abs_rpm'])} | "
+                   f"{fmt(rs['measured_mean_rpm'], '.1f')} | {fmt(rs['corr'], '.3f')} | {fmt(rs['lag_s'], '.3f')} |")
+    out.append("")
+    out.append(f"Measured thrust: {th['channel']} (the twin's: its rotor force along the shaft, frame rotor x)." if th else
+               "The record has no thrust.")
+    if not rs:
+        out.append("The record has no rotor speed.")
+    return out
+
+
 def report_markdown(c: Comparison, files: dict[str, str]) -> str:
     s = c.summary
     m = c.measured
@@ -92,6 +110,7 @@ def report_markdown(c: Comparison, files: dict[str, str]) -> str:
         r = s[j]
         lines.append(f"| {j} | {fmt(r['rmse_deg'])} | {fmt(r['bias_deg'])} | {fmt(r['max_abs_deg'])} | "
                      f"{fmt(r['corr'], '.3f')} | {fmt(r['lag_s'], '.3f')} |")
+    lines += ["", "## Thrust and rotor speed", ""] + load_lines(s)
     e = s["events"]
     lines += ["", "Bias is twin − measured; lag > 0 means the twin is late.", "",
               "## Furl events", "",

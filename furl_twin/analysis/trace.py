@@ -4,7 +4,8 @@
 record, cleaned, with the defects counted (`TopicQuality`) and where it came from. Constructors:
 `from_bag` (a bag of the project layout, furl_twin.io.bag.layout, any form `open_bag` reads) and
 `from_openfast` (an OpenFAST .outb or .out, or FAST v7's text .out, through
-furl_twin.io.openfast's readers, with the same field mapping as `output_to_bag`). Cleaning
+furl_twin.io.openfast's readers, with the same field mapping as `output_to_bag`, except that the
+thrust is AeroDyn's RtAeroFxh when the output has it: `thrust_channel` says which). Cleaning
 (`clean_series`): out-of-order stamps are re-sorted, repeated stamps dropped (first kept), samples
 without a finite value for a needed joint or component dropped as missing; an interval longer than
 `max_gap_s` (default GAP_FACTOR median intervals) is a gap, shorter ones count their missing
@@ -23,6 +24,10 @@ from furl_twin.errors import BagError, FurlTwinError
 from furl_twin.io.bag import layout
 
 GAP_FACTOR = 5.0
+# what a record may hold (beyond it the twin cannot be driven and every metric would be null):
+# quantity -> (bound on |value|, unit)
+BOUNDS = {"wind": (100.0, "m/s"), "yaw": (1e4, "rad"), "furl": (2.0 * math.pi, "rad"), "yaw_rate": (100.0, "rad/s"),
+          "furl_rate": (100.0, "rad/s"), "rotor_speed": (1e4, "rad/s"), "thrust": (1e8, "N")}
 
 
 def finite_or_none(x) -> float | None:
@@ -121,6 +126,7 @@ class MeasuredTrace:
     twin: dict[str, np.ndarray] | None = None  # a comparison bag's /twin/joint_states (t, yaw, furl, rotor_speed[, thrust_t, thrust])
     recovered: list[dict[str, Any]] = field(default_factory=list)  # files salvaged because they were cut short (Bag.recovered_info)
     provenance: str = ""  # what wrote it (an OpenFAST text output's first line)
+    thrust_channel: str = ""  # where `thrust` came from: a bag's topic, an OpenFAST channel (RtAeroFxh, RotThrust)
 
     @property
     def duration_s(self) -> float:
@@ -241,16 +247,22 @@ def _from_bag(path, wind_topic: str, joints_topic: str, yaw_joint: str, furl_joi
         raise CompareError(f"bag {path}: topic {joints_topic} has {tj_c.size} usable {yaw_joint}/{furl_joint} samples (need >= 3)")
     if tw_c.size < 2:
         raise CompareError(f"bag {path}: topic {wind_topic} has {tw_c.size} usable samples (need >= 2)")
-    return MeasuredTrace(path=str(path), start_s=start, t=tj_c, yaw=jv_c[:, 0], furl=jv_c[:, 1], yaw_rate=jv_c[:, 2],
-                         furl_rate=jv_c[:, 3], rotor_speed=jv_c[:, 4], wind_t=tw_c, wind=wv_c, thrust_t=th_t,
-                         thrust=th, quality=quality, source="bag", topics=topics, twin=twin_d, recovered=recovered)
+    return check_bounds(MeasuredTrace(path=str(path), start_s=start, t=tj_c, yaw=jv_c[:, 0], furl=jv_c[:, 1],
+                                      yaw_rate=jv_c[:, 2], furl_rate=jv_c[:, 3], rotor_speed=jv_c[:, 4], wind_t=tw_c,
+                                      wind=wv_c, thrust_t=th_t, thrust=th, quality=quality, source="bag",
+                                      topics=topics, twin=twin_d, recovered=recovered,
+                                      thrust_channel=f"{thrust_topic} force x" if th is not None else ""))
 
 
 
 def _from_openfast(path: Path, max_gap_s: float | None) -> MeasuredTrace:
     from furl_twin.io.openfast import output_series, read_output
 
-    s = output_series(read_output(path))
+    out = read_output(path)
+    s = output_series(out)
+    thrust_channel = next((c for c in ("RotThrust", "LSShftFxa") if out.has(c)), "") if s.thrust is not None else ""
+    if out.has("RtAeroFxh"):  # AeroDyn's own force along the shaft; RotThrust adds the rotor's weight on the tilt
+        s.thrust, thrust_channel = out.si("RtAeroFxh", "force"), "RtAeroFxh"
     provenance = "OpenFAST binary output"
     if path.suffix.lower() == ".out":
         with path.open("rb") as f:
@@ -271,9 +283,27 @@ def _from_openfast(path: Path, max_gap_s: float | None) -> MeasuredTrace:
     if s.thrust is not None:
         th_t, th, quality["thrust"] = clean_series(f"{path.name} thrust", t, np.column_stack([s.thrust, np.zeros((n, 2))]),
                                                    max_gap_s=max_gap_s, time_source="file")
-    return MeasuredTrace(path=str(path), start_s=start, t=tj, yaw=jv_c[:, 0], furl=jv_c[:, 1], yaw_rate=jv_c[:, 2],
-                         furl_rate=jv_c[:, 3], rotor_speed=jv_c[:, 4], wind_t=tw, wind=wv_c, thrust_t=th_t, thrust=th,
-                         quality=quality, source=source, provenance=provenance)
+    return check_bounds(MeasuredTrace(path=str(path), start_s=start, t=tj, yaw=jv_c[:, 0], furl=jv_c[:, 1],
+                                      yaw_rate=jv_c[:, 2], furl_rate=jv_c[:, 3], rotor_speed=jv_c[:, 4], wind_t=tw,
+                                      wind=wv_c, thrust_t=th_t, thrust=th, quality=quality, source=source,
+                                      provenance=provenance, thrust_channel=thrust_channel))
+
+
+def check_bounds(m: MeasuredTrace) -> MeasuredTrace:
+    """`m`, or a CompareError naming the first sample beyond BOUNDS (a 1e6 m/s wind, a 1e300 rad yaw)."""
+    for name, (t, v) in {"wind": (m.wind_t, m.wind), "yaw": (m.t, m.yaw), "furl": (m.t, m.furl),
+                         "yaw_rate": (m.t, m.yaw_rate), "furl_rate": (m.t, m.furl_rate),
+                         "rotor_speed": (m.t, m.rotor_speed), "thrust": (m.thrust_t, m.thrust)}.items():
+        if v is None:
+            continue
+        limit, unit = BOUNDS[name]
+        a = np.abs(np.asarray(v, dtype=float).reshape(len(t), -1))
+        bad = np.flatnonzero(np.any(a > limit, axis=1))  # NaN (no value) passes
+        if bad.size:
+            i = int(bad[0])
+            raise CompareError(f"{m.label}: {name} {float(np.nanmax(a[i])):g} {unit} at t = {float(t[i]):.3f} s is "
+                               f"beyond the ±{limit:g} {unit} a record may hold; not a turbine's record")
+    return m
 
 
 def recovered_text(m: MeasuredTrace) -> str:

@@ -7,9 +7,11 @@ NAME = "compare"
 ORDER = 40
 HELP = "compare the twin with a bag recorded on a turbine (report, figures, side-by-side bag and .rrd)"
 OUTPUTS = {"out": "dir:compare*,report.md"}
+INPUTS = ("bag",)
 DESCRIPTION = """Replay a bag's measured wind through the twin, starting from the bag's measured yaw and furl,
 and compare the joints: RMSE, bias (twin - measured), max |error|, correlation and time lag per
-joint, furl events (onsets and returns matched, with timing errors) and the hysteresis loop.
+joint, the same for thrust (the record's aerodynamic RtAeroFxh when it has it; the channel used is
+named) and rotor speed, furl events (onsets and returns matched, with timing errors) and the hysteresis loop.
 
 The bag: bare .mcap, a .db3 or a rosbag2 folder (also split), project layout (/joint_states with
 joints yaw and furl, /wind Vector3Stamped or TwistStamped, optional /rotor/thrust). Out-of-order
@@ -109,6 +111,13 @@ def run(args) -> int:
         r = s[j]
         print(f"  {j:4s}: RMSE {R.fmt(r['rmse_deg'])} deg, bias {R.fmt(r['bias_deg'])} deg, max {R.fmt(r['max_abs_deg'])} deg, "
               f"corr {R.fmt(r['corr'], '.3f')}, lag {R.fmt(r['lag_s'], '.3f')} s")
+    if s["thrust"]:
+        r = s["thrust"]
+        print(f"  thrust: RMSE {R.fmt(r['rmse_n'], '.1f')} N, bias {R.fmt(r['bias_n'], '.1f')} N of a measured mean "
+              f"{R.fmt(r['measured_mean_n'], '.1f')} N ({r['channel']})")
+    if s["rotor_speed"]:
+        r = s["rotor_speed"]
+        print(f"  rotor speed: RMSE {R.fmt(r['rmse_rpm'])} rpm, bias {R.fmt(r['bias_rpm'])} rpm")
     e = s["events"]
     print(f"  furl events: measured {e['measured']}, twin {e['twin']}, matched {e['matched']}"
           + (f", onset error mean {e['onset_error_s']['mean']:.2f} s" if e["onset_error_s"] else ""))

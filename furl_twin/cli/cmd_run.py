@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from furl_twin.cli import common
-from furl_twin.cli.common import (add_config, add_wind, add_window, positive_float, print_json, replace_existing,
-                                  writing)
+from furl_twin.cli.common import (add_config, add_initial, add_set, add_wind, add_window, positive_float, print_json,
+                                  replace_existing, writing)
 from furl_twin.model import params as P
 
 NAME = "run"
@@ -26,12 +26,16 @@ def add_arguments(p) -> None:
                    help="simulated time (default 300 s)")
     p.add_argument("--rate", type=positive_float("--rate"), default=100.0, metavar="HZ",
                    help="output (and wind sampling) rate (default 100 Hz)")
-    p.add_argument("--out", metavar="FILE.mcap", help="write the run as an MCAP bag (project bag layout; a log "
-                   "wind with absolute times, e.g. a time-stamped log or a bag, keeps them: t = 0 is its start)")
+    p.add_argument("-o", "--out", metavar="FILE.mcap", help="write the run, in the format its name says: FILE.mcap an "
+                   "MCAP bag, a name without extension a rosbag2 bag folder (project bag layout; a log wind with absolute "
+                   "times, e.g. a time-stamped log or a bag, keeps them: t = 0 is its start), FILE.csv the time series "
+                   "as --csv writes it")
     p.add_argument("--start-time", type=common.start_time_ns, default=None, metavar="TIME",
                    help=common.START_TIME_HELP.replace("(default: 0,", "(default: a time-stamped wind log's start, else 0,"))
     p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_initial(p)
+    add_set(p)
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
                    help="stream the run to Rerun: 'spawn' (default: start a viewer), 'serve' (host it until Ctrl-C), "
                         "a rerun+http://HOST:PORT/proxy URL, or FILE.rrd")
@@ -105,6 +109,29 @@ def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str, s
     return str(Path(target).resolve()) if target.endswith(".rrd") else target
 
 
+def out_format(path: str) -> str:
+    """'bag' (FILE.mcap, or a bag folder: no extension) or 'csv' (FILE.csv) from --out's name; ArgError otherwise."""
+    suffix = Path(path).suffix.lower()
+    if suffix in ("", ".mcap"):
+        return "bag"
+    if suffix == ".csv":
+        return "csv"
+    raise common.ArgError(f"--out {path}: unknown output format {suffix!r}; name it FILE.mcap (MCAP bag), FOLDER "
+                          "(rosbag2 bag folder) or FILE.csv (the time series)")
+
+
+def initial_state(twin, wind, initial: str) -> dict:
+    """Aligns the twin's yaw with the first wind sample unless --initial gives it; the state it starts from."""
+    _, align = common.parse_initial(initial)
+    yaw = common.aligned_yaw_deg(wind.velocity3(np.zeros(1)).reshape(-1)) if align else None
+    if yaw is not None:
+        twin.set_state(yaw=math.radians(yaw))
+    x = twin.x[0]
+    return {"yaw_deg": math.degrees(x[0]), "furl_deg": math.degrees(x[1]), "rotor_rpm": x[4] * 30.0 / math.pi,
+            "yaw": "aligned with the first wind sample" if yaw is not None else
+            ("--initial" if initial not in ("aligned", "config") else "the config's yaw0_deg")}
+
+
 def run(args) -> int:
     from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
@@ -115,14 +142,20 @@ def run(args) -> int:
     if not kernels.cached():
         print(f"furl-twin run: {kernels.COMPILE_NOTICE} ...", file=sys.stderr, flush=True)
     serve = common.rerun_serve_options(args) if args.rerun == "serve" else None
-    spec = load_config(args.config)
+    out_kind = out_format(args.out) if args.out else None
+    start_values, _ = common.parse_initial(args.initial)
+    spec = load_config(args.config, **{**common.config_changes(args.set), **start_values})
     wind = parse_wind_spec(args.wind, duration_s=args.duration, t_from=args.t_from, t_to=args.t_to,
                            turbine=turbine_defaults(spec.values))
     twin = Twin(spec)
+    start = initial_state(twin, wind, args.initial)
     r = run_twin(twin, wind, args.duration, rate_hz=args.rate)
     s = r.summary()
     s["config"] = spec.source
     s["wind"] = args.wind
+    s["initial"] = start
+    if args.set:
+        s["set"] = common.config_changes(args.set)
     report = getattr(wind, "report", None)
     if report is not None:
         s["wind_log"] = report.as_dict()
@@ -134,12 +167,15 @@ def run(args) -> int:
         from furl_twin.io.fieldlog import epoch_text
 
         s["wind_start"] = epoch_text(wind.epoch_s)
-    if args.out:
+    if out_kind == "bag":
         if args.force:
             replace_existing(args.out)
-        start = args.start_time if args.start_time is not None else log_start_ns(wind)
-        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start)
+        stamp0 = args.start_time if args.start_time is not None else log_start_ns(wind)
+        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=stamp0)
         s["bag"] = str(Path(args.out).resolve())
+    elif out_kind == "csv":
+        write_csv(args.out, r.out)
+        s["csv"] = str(Path(args.out).resolve())
     if args.csv:
         with writing({"--csv": args.csv}):  # the bag of --out, written first, stays complete
             write_csv(args.csv, r.out)
@@ -162,9 +198,11 @@ def run(args) -> int:
         if report is not None:
             print(f"  wind log: {report.summary()}")
         if "wind_start" in s:
-            print(f"  wind starts at {s['wind_start']}" + (" (the bag's t = 0)" if args.out else ""))
-        if args.out:
-            print(f"  bag: {s['bag']}")
-        if args.csv:
-            print(f"  csv: {s['csv']}")
+            print(f"  wind starts at {s['wind_start']}" + (" (the bag's t = 0)" if "bag" in s else ""))
+        print(f"  initial: yaw {start['yaw_deg']:.2f} deg ({start['yaw']}), furl {start['furl_deg']:.2f} deg, "
+              f"rotor {start['rotor_rpm']:.1f} rpm")
+        if "bag" in s:
+            print(f"  wrote bag: {s['bag']}")
+        if "csv" in s:
+            print(f"  wrote csv: {s['csv']}")
     return 0

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from furl_twin.cli.common import add_config, add_wind, positive_float
+from furl_twin.cli.common import add_config, add_initial, add_wind, aligned_yaw_deg, parse_initial, positive_float
 
 NAME = "sim"
 ORDER = 40
@@ -38,6 +38,9 @@ def add_arguments(p) -> None:
                    help="stop after this much simulated time (default: run until Ctrl-C)")
     add_fleet(p)
     p.add_argument("--json", action="store_true", help="print the node's counters as one JSON object at exit")
+    add_initial(p, "initial state: yaw_deg=DEG,furl_deg=DEG[,rotor_rpm=RPM] (any of them), 'aligned' (default: with "
+                   "--wind, the yaw faces its first sample; listening to /wind, the config's yaw0_deg) or 'config' "
+                   "(the config's yaw0_deg, furl0_deg, rpm0)")
     add_ros_args(p)
 
 
@@ -61,6 +64,18 @@ def overrides(args) -> list:
         out.append(Parameter("fleet", value=int(args.fleet)))
     if args.fleet_offset is not None:
         out.append(Parameter("fleet_offset_s", value=float(args.fleet_offset)))
+    start, align = parse_initial(getattr(args, "initial", "aligned"))
+    if align and args.wind:
+        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+        from furl_twin.ros import params as RP
+
+        config = str(Path(args.config).expanduser().resolve()) if args.config else ""
+        wind = parse_wind_spec(args.wind, duration_s=args.duration,
+                               turbine=turbine_defaults(RP.initial_values(config, {})[0]))
+        yaw = aligned_yaw_deg(wind.velocity3(0.0).reshape(-1))
+        if yaw is not None:
+            start["yaw0_deg"] = yaw
+    out += [Parameter(name, value=float(value)) for name, value in start.items()]
     return out
 
 

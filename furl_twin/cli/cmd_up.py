@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 from furl_twin.cli.cmd_sim import add_fleet, add_ros_args, ros_argv
-from furl_twin.cli.common import (add_config, add_rerun_serve, add_wind, add_window, peak_rss_mb, positive_float,
-                                   rerun_serve_options)
+from furl_twin.cli.common import (add_config, add_initial, add_rerun_serve, add_wind, add_window, aligned_yaw_deg,
+                                   parse_initial, peak_rss_mb, positive_float, rerun_serve_options)
 
 NAME = "up"
 ORDER = 39
@@ -34,6 +34,7 @@ def add_arguments(p) -> None:
     p.add_argument("--fast", action="store_true", help="as fast as possible in lockstep on /clock")
     add_fleet(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    add_initial(p)
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
                    help="stream the (first) turbine to Rerun as it runs: 'spawn' (default), 'serve', a "
                         "rerun+http:// URL, or a FILE.rrd written as it goes")
@@ -78,6 +79,11 @@ def build(args):
 
     kw = {"tap": tap} if (args.record or live is not None) else {}
     wind = WindNode(parameter_overrides=wind_ov, linked=True, **kw)
+    start, align = parse_initial(getattr(args, "initial", "aligned"))
+    yaw = aligned_yaw_deg(wind.velocity3(0.0).reshape(-1, 3)[0]) if align else None
+    if yaw is not None:
+        start["yaw0_deg"] = yaw
+    sim_ov += [Parameter(name, value=float(value)) for name, value in start.items()]
     sim = SimNode(parameter_overrides=sim_ov, wind_link=wind, **kw)
     if live is not None:
         live.attach(sim)

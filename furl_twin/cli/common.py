@@ -73,17 +73,37 @@ def check_output(path, option: str, force: bool = False, directory: bool = False
     return p
 
 
-def check_outputs(args, outputs: dict) -> None:
+def overwrites(output, given_input, names: tuple = ("*",)) -> bool:
+    """True when writing `output` (a file, or a folder of files matching `names`) would change
+    `given_input`: the same file, an output inside the input's folder, or the input among the
+    output folder's files (symbolic links resolved)."""
+    import fnmatch
+
+    o, i = Path(output).expanduser().resolve(), Path(given_input).expanduser().resolve()
+    if o == i or i in o.parents:
+        return True
+    if o in i.parents:
+        first = i.relative_to(o).parts[0]
+        return any(fnmatch.fnmatch(first, n) for n in names)
+    return False
+
+
+def check_outputs(args, outputs: dict, inputs: tuple = ()) -> None:
     """`check_output` for every output option of a command that is given (OUTPUTS: dest -> kind,
     kind 'file', 'rrd' for a Rerun target that is a file only when it ends in .rrd, or
-    'dir:GLOB,GLOB' for a folder the command writes those files into)."""
+    'dir:GLOB,GLOB' for a folder the command writes those files into); none may overwrite one of
+    the command's INPUTS (dests), even with --force."""
     for dest, kind in outputs.items():
         value = getattr(args, dest, None)
         if not value or (kind == "rrd" and not str(value).endswith(".rrd")):
             continue
         names = tuple(kind[4:].split(",")) if kind.startswith("dir:") else ("*",)
-        check_output(value, "--" + dest.replace("_", "-"), getattr(args, "force", False),
-                     directory=kind.startswith("dir"), names=names)
+        option = "--" + dest.replace("_", "-")
+        for src in inputs:
+            given = getattr(args, src, None)
+            if given and overwrites(value, given, names):
+                raise ArgError(f"{option} {value}: would overwrite the input {given}; write elsewhere")
+        check_output(value, option, getattr(args, "force", False), directory=kind.startswith("dir"), names=names)
 
 
 # errno values that mean "this output cannot be written", whatever file the failing call names
@@ -262,3 +282,82 @@ def peak_rss_mb() -> float:
     import resource
 
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def add_set(p: argparse.ArgumentParser) -> None:
+    """--set NAME=VALUE (repeatable): a config value for this run, as `dynamic --set`."""
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
+                   help="change a config value for this run (repeatable), e.g. --set MT=8 --set wake_model=none")
+
+
+def config_changes(items, option: str = "--set") -> dict:
+    """{name: value} of NAME=VALUE items, each value read as its schema field's kind; one ArgError
+    line for an unknown name or a value of the wrong kind (the range is the config loader's)."""
+    from furl_twin import schema
+    from furl_twin.errors import ConfigError
+
+    out = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        name, text = name.strip(), text.strip()
+        if not sep or not name:
+            raise ArgError(f"{option} {item!r}: expected NAME=VALUE, e.g. MT=8")
+        try:
+            f = schema.field(name)
+        except ConfigError:
+            raise ArgError(f"{option} {name[:60]}: no such config field (furl-twin config-docs lists them)") from None
+        try:
+            if f.kind == "int":
+                out[name] = int(text)
+            elif f.kind == "float":
+                out[name] = float(text)
+            elif f.kind == "bool":
+                if text.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                    raise ValueError
+                out[name] = text.lower() in ("true", "1", "yes")
+            else:
+                out[name] = text
+        except ValueError:
+            raise ArgError(f"{option} {name}: {text!r} is not a {f.kind} value") from None
+    return out
+
+
+#: --initial keys -> the config fields they set
+INITIAL_KEYS = {"yaw_deg": "yaw0_deg", "furl_deg": "furl0_deg", "rotor_rpm": "rpm0"}
+INITIAL_HELP = ("initial state: yaw_deg=DEG,furl_deg=DEG[,rotor_rpm=RPM] (any of them; a yaw not given is "
+                "aligned with the first wind sample), 'aligned' (default: the yaw faces the first wind sample, "
+                "furl and rotor speed from the config's furl0_deg and rpm0) or 'config' (the config's yaw0_deg too)")
+
+
+def add_initial(p: argparse.ArgumentParser, help_text: str = INITIAL_HELP) -> None:
+    p.add_argument("--initial", metavar="STATE", default="aligned", help=help_text)
+
+
+def parse_initial(text: str) -> tuple[dict, bool]:
+    """(config overrides, whether the yaw is to be aligned with the first wind sample) of --initial."""
+    text = (text or "aligned").strip()
+    if text in ("aligned", "config"):
+        return {}, text == "aligned"
+    out = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in INITIAL_KEYS:
+            raise ArgError(f"--initial {text[:80]!r}: expected 'aligned', 'config' or yaw_deg=…,furl_deg=…[,rotor_rpm=…] "
+                           f"(keys {', '.join(INITIAL_KEYS)})")
+        try:
+            v = float(value)
+        except ValueError:
+            raise ArgError(f"--initial {key}: {value.strip()!r} is not a number") from None
+        if not math.isfinite(v):
+            raise ArgError(f"--initial {key}: must be finite, got {value.strip()!r}")
+        out[INITIAL_KEYS[key]] = v
+    return out, "yaw0_deg" not in out
+
+
+def aligned_yaw_deg(wind0) -> float | None:
+    """The yaw (deg, the rotor axis's heading CCW from east) facing a wind velocity (ENU m/s), None in calm air."""
+    vx, vy = float(wind0[0]), float(wind0[1])
+    if math.hypot(vx, vy) < 1e-9:
+        return None
+    return math.degrees(math.atan2(vy, vx))

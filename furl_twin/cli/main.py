@@ -3,7 +3,7 @@
 Each cmd_<name>.py module defines NAME, HELP, add_arguments(parser) and run(args) -> int, and
 OUTPUTS (option dest -> 'file', 'dir:GLOBS' or 'rrd') if it writes files: those get `--force` and are
 checked before the command runs (never through a symbolic link, never over an existing file
-without --force). Any FurlTwinError (bad config, wind, bag, parameter, argument) becomes one line
+without --force, never over one of the command's INPUTS, the dests of the files it reads). Any FurlTwinError (bad config, wind, bag, parameter, argument) becomes one line
 on stderr and exit 2, and so does an OSError writing one of the OUTPUTS given (a full or read-only
 disk: `common.writing`).
 """
@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
         outputs = getattr(m, "OUTPUTS", None)
         if outputs:
             sp.add_argument("--force", action="store_true", help="overwrite existing output files")
-        sp.set_defaults(_run=m.run, _outputs=outputs or {})
+        sp.set_defaults(_run=m.run, _outputs=outputs or {}, _inputs=getattr(m, "INPUTS", ()))
     return p
 
 
@@ -105,8 +105,15 @@ def _main(argv: list[str]) -> int:
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
+    if args.command in NODE_COMMANDS:
+        from furl_twin.ros.entry import domain_id_problem
+
+        problem = domain_id_problem()
+        if problem:  # before any config or table is loaded, and before rclpy meets it
+            print(f"furl-twin {args.command}: error: {problem}", file=sys.stderr)
+            return 2
     try:
-        check_outputs(args, args._outputs)
+        check_outputs(args, args._outputs, args._inputs)
         with writing(given_outputs(args, args._outputs)):
             return int(args._run(args) or 0)
     except FurlTwinError as e:

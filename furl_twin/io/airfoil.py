@@ -209,6 +209,10 @@ def _key_number(path: Path, value, key: str) -> float:
     return v
 
 
+# the coefficients an airfoil table may hold (a flat plate's cd is about 2, stalled cl about 1.3)
+POLAR_BOUNDS = {"cl": (-5.0, 5.0), "cd": (-0.5, 5.0), "cm": (-5.0, 5.0)}
+
+
 def _table(path: Path, rows: list[list[float]], re_val: float, user_prop: float, where: str) -> AirfoilTable:
     width = min(len(r) for r in rows)
     arr = np.array([r[:width] for r in rows], dtype=float)
@@ -220,6 +224,13 @@ def _table(path: Path, rows: list[list[float]], re_val: float, user_prop: float,
         raise AirfoilFileError(f"{path}: {where}: alpha must increase, but {a[i]:g} deg is followed by {a[i + 1]:g} deg")
     if a[0] < -180.0 - 1e-9 or a[-1] > 180.0 + 1e-9:
         raise AirfoilFileError(f"{path}: {where}: alpha {a[0]:g}..{a[-1]:g} deg goes beyond -180..180 deg")
+    for k, name in enumerate(("cl", "cd", "cm")[:width - 1], start=1):
+        lo, hi = POLAR_BOUNDS[name]
+        bad = np.flatnonzero((arr[:, k] < lo) | (arr[:, k] > hi))
+        if bad.size:
+            i = int(bad[0])
+            raise AirfoilFileError(f"{path}: {where}: {name} {arr[i, k]:g} at alpha {a[i]:g} deg is outside "
+                                   f"{lo:g}..{hi:g}; not an airfoil's coefficient")
     cm = arr[:, 3].copy() if width >= 4 else None
     return AirfoilTable(re_val, user_prop, a.copy(), arr[:, 1].copy(), arr[:, 2].copy(), cm)
 

@@ -81,7 +81,8 @@ _YAML12_FLOAT = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[
 
 
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that reads YAML 1.2 floats as numbers, refuses duplicate keys and deep nesting."""
+    """SafeLoader that reads YAML 1.2 floats as numbers, refuses duplicate keys, deep nesting and
+    aliases (`*name`: a few lines of them expand to gigabytes, and no config needs one)."""
 
     def __init__(self, stream, where: str) -> None:
         super().__init__(stream)
@@ -94,6 +95,10 @@ class _StrictLoader(yaml.SafeLoader):
             if self._depth > MAX_NESTING:
                 mark = self.peek_event().start_mark
                 raise ConfigError(f"config {self._where}: line {mark.line + 1}: nested deeper than {MAX_NESTING} levels")
+            if self.check_event(yaml.AliasEvent):
+                mark = self.peek_event().start_mark
+                raise ConfigError(f"config {self._where}: line {mark.line + 1}: YAML aliases (*name) are not allowed; "
+                                  "write the value out")
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
@@ -174,12 +179,8 @@ def data_roots(base: str | Path, extra: Sequence[str | Path] = ()) -> list[Path]
 
 
 def _inside(q: Path, roots: Sequence[Path]) -> bool:
-    for cand in (Path(os.path.normpath(q)), q.resolve()):
-        for r in roots:
-            for root in (r, r.resolve()):
-                if cand == root or root in cand.parents:
-                    return True
-    return False
+    cand = q.resolve()
+    return any(cand == root or root in cand.parents for root in (r.resolve() for r in roots))
 
 
 def resolve_paths(values: dict[str, Any], base: Path, *, data_path: Sequence[str | Path] = (),
@@ -187,7 +188,8 @@ def resolve_paths(values: dict[str, Any], base: Path, *, data_path: Sequence[str
     """Make the file fields absolute (relative to `base`); 'flat_plate' is not a file.
 
     A file outside `data_roots(base, data_path)` (an absolute path elsewhere, a `..` escape) is
-    refused unless `allow_outside`; symbolic links placed inside those folders are followed.
+    refused unless `allow_outside`. Symbolic links are resolved before the check: a link inside
+    the folder to a file outside it is outside (the folders themselves may be links).
     """
     out = dict(values)
     base = Path(os.path.abspath(base))

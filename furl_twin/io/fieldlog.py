@@ -8,11 +8,14 @@ are described once, in docs/wind_logs.md; `LOG_OPTIONS_HELP` is their one-paragr
 from __future__ import annotations
 
 import bisect
+import contextlib
+import contextvars
 import math
 import re
+import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
-from itertools import islice
+from itertools import repeat
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +24,18 @@ from furl_twin.errors import WindError
 from furl_twin.model.frames import met_dir_to_heading
 
 CHUNK_ROWS = 1 << 14
+CHUNK_CHARS = 1 << 21   # a chunk's rows x its widest line: numpy pads every line of a chunk to the widest
+MAX_LINE_CHARS = 1 << 16
+MAX_CELL_CHARS = 256
+MAX_TZ_CHARS = 64
+MAX_SPEED_MPS = 100.0   # as furl_twin.sim.wind.base.MAX_WIND_MPS
+DIR_RANGE_DEG = (-360.0, 720.0)
+MAX_WINDOW_S = 1e10     # --from/--to in seconds: about 300 years
+UNIX_RANGE_S = (-62135596800.0, 253402300799.0)  # years 1 .. 9999, as datetime
+MEMORY_FIXED_BYTES = 64 * 2**20   # reading a log takes at most this plus MEMORY_PER_FILE_BYTE x its size
+MEMORY_PER_FILE_BYTE = 16
+_QUOTE = contextvars.ContextVar("furl_twin_fieldlog_quote", default=True)
+_DEADLINE = contextvars.ContextVar("furl_twin_fieldlog_deadline", default=None)
 DEFAULT_SENTINELS = (-9999.0, 9999.0)
 MISSING_TOKENS = frozenset({"", "nan", "na", "n/a", "null", "none"})
 GAP_FACTOR = 5.0        # as furl_twin.analysis.compare: a gap is longer than 5 median intervals
@@ -123,6 +138,47 @@ class LogOptions:
         if o.u is not None and (o.speed is not None or o.dir is not None):
             raise WindError("give either speed= (and dir=) or u=&v=, not both")
         return o
+
+
+@contextlib.contextmanager
+def contents_hidden():
+    """Within it, errors name a file's line and column but never quote its text (a live change,
+    whose messages go to a log other people read, must not leak the file it was pointed at)."""
+    token = _QUOTE.set(False)
+    try:
+        yield
+    finally:
+        _QUOTE.reset(token)
+
+
+@contextlib.contextmanager
+def deadline(monotonic_s: float):
+    """Within it, a read still running at time.monotonic() = monotonic_s stops with a WindError
+    (a live change's build that overran its budget ends instead of running on)."""
+    token = _DEADLINE.set(monotonic_s)
+    try:
+        yield
+    finally:
+        _DEADLINE.reset(token)
+
+
+def memory_bound(size_bytes: float) -> float:
+    """The most bytes reading a field log of `size_bytes` holds at once (docs/reliability.md, Wind logs):
+    chunks of at most CHUNK_CHARS padded characters, and about 24-48 bytes per kept row of >= 4 bytes."""
+    return MEMORY_FIXED_BYTES + MEMORY_PER_FILE_BYTE * float(size_bytes)
+
+
+def _clip(text, limit: int = 40) -> str:
+    """A file's text as an error shows it: at most `limit` characters, or not at all (contents_hidden)."""
+    text = str(text)
+    if not _QUOTE.get():
+        return f"<{len(text)} characters, not shown>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _q(text, limit: int = 40) -> str:
+    """_clip, quoted when shown."""
+    return repr(_clip(text, limit)) if _QUOTE.get() else _clip(text, limit)
 
 
 def _option_number(name: str, text: str) -> float:
@@ -266,12 +322,38 @@ class _Lines:
             raise WindError(f"wind log {path}: cannot read ({e.strerror})") from None
         self.lineno = 0
 
+        self.pending: list[str] = []
+
     def chunk(self, n: int) -> list[str]:
-        try:
-            lines = list(islice(self.f, n))
-        except UnicodeDecodeError as e:
-            raise WindError(f"wind log {self.path}: not a text file ({e.reason} after line {self.lineno})") from None
-        return lines
+        """Up to n lines, fewer when n x the widest would pass CHUNK_CHARS; a line longer than
+        MAX_LINE_CHARS is a WindError before more than MAX_LINE_CHARS of it is read."""
+        end_by = _DEADLINE.get()
+        if end_by is not None and time.monotonic() > end_by:
+            raise WindError(f"wind log {self.path}: reading it took longer than its time budget (stopped at line "
+                            f"{self.lineno})")
+        out, self.pending = self.pending[:n], self.pending[n:]
+        width = max(map(len, out), default=0)
+        read = self.f.readline
+        while len(out) < n and len(out) * width <= CHUNK_CHARS:
+            try:
+                got = list(map(read, repeat(MAX_LINE_CHARS + 1, min(256, n - len(out)))))
+            except UnicodeDecodeError as e:
+                raise WindError(f"wind log {self.path}: not a text file ({e.reason} after line "
+                                f"{self.lineno + len(out)})") from None
+            end = not got[-1]
+            got = [x for x in got if x] if end else got
+            for k, x in enumerate(got):
+                if len(x) > MAX_LINE_CHARS and not x.endswith("\n"):
+                    raise WindError(f"{self.path}:{self.lineno + len(out) + k + 1}: line longer than "
+                                    f"{MAX_LINE_CHARS} characters; not a wind log's row")
+            out += got
+            width = max(width, max(map(len, got), default=0))
+            if end:
+                break
+        keep = max(1, CHUNK_CHARS // max(width, 1))
+        if len(out) > keep:
+            out, self.pending = out[:keep], out[keep:] + self.pending
+        return out
 
     def next(self) -> str | None:
         lines = self.chunk(1)
@@ -311,7 +393,7 @@ def _read_layout(src: _Lines, opts: LogOptions) -> _Layout:
     seen: dict[str, int] = {}
     for name in names:
         if name in seen:
-            raise WindError(f"{path}:{names_at}: column {name!r} appears twice in the header")
+            raise WindError(f"{path}:{names_at}: column {_q(name)} appears twice in the header")
         seen[name] = 1
     return _Layout(kind, sep, names, units, names_at)
 
@@ -320,7 +402,7 @@ def _choose(layout: _Layout, opts: LogOptions, path: Path) -> dict[str, int]:
     """Column index per role (time, speed, dir | u, v; w), by name or automatically."""
     names = layout.names
     where = f"{path}:{layout.header_line}"
-    got = ",".join(names)
+    got = _clip(",".join(names), 160)
 
     def named(role: str, name: str) -> int:
         if name in names:
@@ -422,6 +504,8 @@ class _Zone:
 
     def __init__(self, text: str | None):
         self.text = text or "UTC"
+        if len(self.text) > MAX_TZ_CHARS:
+            raise WindError(f"tz=: {len(self.text)} characters, longer than any time zone name ({MAX_TZ_CHARS})")
         self.fixed: float | None = None
         self.zone = None
         t = self.text.strip()
@@ -436,7 +520,7 @@ class _Zone:
 
             try:
                 self.zone = ZoneInfo(t)
-            except (ZoneInfoNotFoundError, ValueError):
+            except (ZoneInfoNotFoundError, ValueError, OSError):
                 raise WindError(f"tz={t}: unknown time zone; expected UTC, +HH:MM or a name like Europe/Paris") from None
 
     def offsets(self, local_s: np.ndarray) -> np.ndarray:
@@ -464,7 +548,7 @@ class _Stamps:
             elif _DMY.match(first):
                 self.order = "dmy"
             else:
-                raise WindError(f"{where}: {column}: time {first!r} is neither seconds nor a time stamp "
+                raise WindError(f"{where}: {column}: time {_q(first)} is neither seconds nor a time stamp "
                                 f"(ISO 8601, dd/mm/yyyy hh:mm:ss); give its format with time_format=%d.%m.%Y %H:%M")
 
     def parse(self, values: list[str], lines: np.ndarray, path: Path) -> np.ndarray:
@@ -497,6 +581,9 @@ class _Stamps:
                                               np.strings.add(np.strings.add(np.strings.slice(a, 3, 5), "-"),
                                                              np.strings.slice(a, 0, 2))),
                                np.strings.slice(a, 10, None))
+        if not (np.all(np.strings.str_len(a) >= 10) and np.all(np.strings.isdigit(np.strings.slice(a, 0, 4)))
+                and np.all(np.strings.slice(a, 4, 5) == "-") and np.all(np.strings.slice(a, 7, 8) == "-")):
+            return None                      # numpy also reads NaT, now, today, 2025, 2024-04: the exact path
         naive = True
         last = np.strings.slice(a, -1, None)
         if np.all(last == "Z"):
@@ -531,23 +618,23 @@ class _Stamps:
             try:
                 d = datetime.strptime(text, self.fmt)
             except ValueError:
-                raise WindError(f"{where}: {self.column}: time {text!r} does not match time_format={self.fmt}") from None
+                raise WindError(f"{where}: {self.column}: time {_q(text)} does not match time_format={self.fmt}") from None
             naive = d.tzinfo is None
             base = d.replace(tzinfo=timezone.utc) if naive else d
             return int(round(base.timestamp() * 1e6)), naive
         m = (_ISO if self.order == "ymd" else _DMY).match(text)
         if not m:
             form = "yyyy-mm-dd hh:mm:ss" if self.order == "ymd" else "dd/mm/yyyy hh:mm:ss"
-            raise WindError(f"{where}: {self.column}: time stamp {text!r} is not like the first one ({form})")
+            raise WindError(f"{where}: {self.column}: time stamp {_q(text)} is not like the first one ({form})")
         g = m.groups()
         y, mo, d = (int(g[0]), int(g[1]), int(g[2])) if self.order == "ymd" else (int(g[2]), int(g[1]), int(g[0]))
         try:
             day = datetime(y, mo, d, tzinfo=timezone.utc)
         except ValueError as e:
-            raise WindError(f"{where}: {self.column}: time stamp {text!r}: {e}") from None
+            raise WindError(f"{where}: {self.column}: time stamp {_q(text)}: {e}") from None
         h, mi, s = int(g[3] or 0), int(g[4] or 0), float(g[5] or 0.0)
         if h > 24 or mi > 59 or s >= 61.0:
-            raise WindError(f"{where}: {self.column}: time stamp {text!r}: clock out of range")
+            raise WindError(f"{where}: {self.column}: time stamp {_q(text)}: clock out of range")
         us = int(round((day.timestamp() + h * 3600 + mi * 60 + s) * 1e6))
         if g[6]:
             return us - int(round(_zone_offset_s(g[6]) * 1e6)), False
@@ -588,7 +675,7 @@ def _numbers(lines: list[str], k: list[int], layout: _Layout, lines_no: np.ndarr
             try:
                 out[i, j] = float(text)
             except ValueError:
-                raise WindError(f"{path}:{lines_no[i]}: {labels[j]} must be a number, got {text!r}") from None
+                raise WindError(f"{path}:{lines_no[i]}: {labels[j]} must be a number, got {_q(text)}") from None
     return out
 
 
@@ -611,8 +698,12 @@ class _Window:
                 if not math.isfinite(value):
                     raise ValueError
             except ValueError:
+                value = None
+            if value is not None and abs(value) > MAX_WINDOW_S:
+                raise WindError(f"--{name} {text}: seconds must be within ±{MAX_WINDOW_S:g}")
+            if value is None:
                 if not absolute:
-                    raise WindError(f"--{name} {text}: this log's time is in seconds; give --{name} in seconds") from None
+                    raise WindError(f"--{name} {text}: this log's time is in seconds; give --{name} in seconds")
                 value = parse_instant(text, opts, f"--{name} {text}")
             setattr(w, "lo" if name == "from" else "hi", value)
         return w
@@ -702,6 +793,8 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
         if bad.size:
             i = int(bad[0])
             raise WindError(f"{path}:{nos[i]}: expected {ncol} columns, got {counts[i] + 1}")
+        if a.dtype.itemsize // 4 > MAX_CELL_CHARS:
+            _check_cells(a, layout.sep, [c for c in (tcol, dcol, *vk) if c is not None], nos, path, names)
         times = _field(a, layout.sep, tcol)
         if dcol is not None:
             times = np.strings.add(np.strings.add(_field(a, layout.sep, dcol), " "), times)
@@ -716,11 +809,19 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
             badt = np.flatnonzero(~np.isfinite(t))
             if badt.size:
                 i = int(badt[0])
-                raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {str(times[i])!r}")
+                raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {_q(times[i])}")
             if unix:
+                out = np.flatnonzero((t < UNIX_RANGE_S[0]) | (t > UNIX_RANGE_S[1]))
+                if out.size:
+                    i = int(out[0])
+                    raise WindError(f"{path}:{nos[i]}: {tlabel}: unix time {t[i]:g} s is outside the years 1..9999")
                 t = np.rint(t * 1e6).astype(np.int64)
         else:
             t = stamps.parse(times, nos, path)
+            out = np.flatnonzero((t < UNIX_RANGE_S[0] * 1e6) | (t > UNIX_RANGE_S[1] * 1e6))
+            if out.size:
+                i = int(out[0])
+                raise WindError(f"{path}:{nos[i]}: {tlabel}: time stamp {_q(times[i])} is outside the years 1..9999")
         if origin is None:
             if not numeric_time:
                 for side in ("lo", "hi"):
@@ -744,7 +845,7 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
         if not t.size:
             continue
         values = _numbers(lines, vk, layout, nos, path, labels)
-        _check_values(path, values, sentinels, nos, roles, labels)
+        _check_values(path, values, sentinels, nos, roles, labels, scale)
         missing_by += np.isnan(values).sum(axis=0)
         parts["t"].append((t - origin) if numeric_time else (t - origin) / 1e6)
         vx, vy = _horizontal(values, roles, scale, opts)
@@ -794,8 +895,20 @@ def _check_order(path: Path, t: np.ndarray, last_t, nos: np.ndarray, numeric_tim
                         f"after {_show_t(prev[k], unit)} ({label})")
 
 
-def _check_values(path: Path, values: np.ndarray, sentinels: np.ndarray, nos: np.ndarray, roles, labels) -> None:
-    """Sentinels -> NaN in place; an infinite value or a negative speed is a WindError at its line."""
+def _check_cells(a: np.ndarray, sep: str, used: list[int], nos: np.ndarray, path: Path, names) -> None:
+    """A cell of a used column longer than MAX_CELL_CHARS is a WindError at its line."""
+    for c in used:
+        long = np.flatnonzero(np.strings.str_len(_field(a, sep, c)) > MAX_CELL_CHARS)
+        if long.size:
+            i = int(long[0])
+            raise WindError(f"{path}:{nos[i]}: {names[c]} (column {c + 1}): a cell longer than {MAX_CELL_CHARS} "
+                            "characters; not a wind log's value")
+
+
+def _check_values(path: Path, values: np.ndarray, sentinels: np.ndarray, nos: np.ndarray, roles, labels,
+                  scale: float = 1.0) -> None:
+    """Sentinels -> NaN in place; an infinite value, a speed outside [0, MAX_SPEED_MPS], a component
+    beyond ±MAX_SPEED_MPS or a direction outside DIR_RANGE_DEG is a WindError at its line."""
     if sentinels.size:
         values[np.isin(values, sentinels)] = np.nan
     inf = np.argwhere(np.isinf(values))
@@ -808,6 +921,15 @@ def _check_values(path: Path, values: np.ndarray, sentinels: np.ndarray, nos: np
         if neg.size:
             i = int(neg[0])
             raise WindError(f"{path}:{nos[i]}: {labels[j]} must be >= 0, got {values[i, j]:g}")
+    for j, role in enumerate(roles):
+        lo, hi = DIR_RANGE_DEG if role == "dir" else (-MAX_SPEED_MPS / scale, MAX_SPEED_MPS / scale)
+        out = np.flatnonzero((values[:, j] < lo) | (values[:, j] > hi))
+        if out.size:
+            i = int(out[0])
+            v = values[i, j]
+            what = (f"direction {v:g}° is outside {lo:g}..{hi:g}°" if role == "dir" else
+                    f"{v * scale:g} m/s is beyond the ±{MAX_SPEED_MPS:g} m/s a wind may have")
+            raise WindError(f"{path}:{nos[i]}: {labels[j]}: {what}")
 
 
 def _show_t(v, unit: float) -> str:
@@ -831,7 +953,7 @@ def _speed_unit(layout: _Layout, cols: dict[str, int], path: Path) -> str:
                 continue
             key = text.lower()
             if key not in SPEED_UNITS:
-                raise WindError(f"{path}: column {layout.names[cols[role]]}: unknown speed unit {text!r} in the "
+                raise WindError(f"{path}: column {layout.names[cols[role]]}: unknown speed unit {_q(text)} in the "
                                 f"header; give it with units=m/s|km/h|mph|kn")
             found.add(_canonical(key))
     if len(found) > 1:
@@ -948,4 +1070,5 @@ def epoch_text(epoch_s: float | None) -> str | None:
 
 
 __all__ = ["LogOptions", "LogReport", "Span", "read_field_log", "parse_instant", "LOG_OPTIONS_HELP",
-           "CHUNK_ROWS", "epoch_text"]
+           "CHUNK_ROWS", "epoch_text", "contents_hidden", "deadline", "memory_bound", "MAX_LINE_CHARS",
+           "MAX_CELL_CHARS"]

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from furl_twin.errors import WindError
-from furl_twin.io.fieldlog import LOG_OPTIONS_HELP, LogOptions
+from furl_twin.io.fieldlog import LOG_OPTIONS_HELP, LogOptions, memory_bound
 from furl_twin.io.windlog import load_wind_log
 from furl_twin.sim.wind import (IEC_CATEGORY_IREF, IEC_CLASS_VREF, Constant, ExtremeOperatingGust, Ramp, Sine,
                                 Turbulent, UpDown, WindSource)
@@ -321,7 +321,7 @@ def parse_wind_spec(spec: str, *, duration_s: float | None = None,
 def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
     """About how many float64 values building a spec's source holds at its peak, before building it
     (a memory budget's estimate): a turbulent window's samples times the synthesis's eight work
-    arrays, a log's size in bytes divided by 8 (a sample takes more than 8 bytes of a file), 0 for
+    arrays, a log's reading bound (`furl_twin.io.fieldlog.memory_bound` of its size) divided by 8, 0 for
     the analytic kinds. A spec that does not parse estimates 0: building it refuses it with the reason."""
     if not isinstance(spec, str):
         return 0.0
@@ -336,7 +336,7 @@ def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
         if kind == "log":
             path = Path(body.strip().partition("#")[0].partition("?")[0].strip()).expanduser()
             files = [path] if path.is_file() else list(path.rglob("*")) if path.is_dir() else []
-            return sum(f.stat().st_size for f in files if f.is_file()) / 8.0
+            return memory_bound(sum(f.stat().st_size for f in files if f.is_file())) / 8.0
     except (WindError, ValueError, OSError, OverflowError):
         return 0.0
     return 0.0

@@ -126,6 +126,29 @@ def _only_window(path: Path, options: LogOptions | None, kind: str) -> None:
                         f"from= and to=")
 
 
+# each column's range: (lo, hi) in its unit; a `.wnd`'s V + V_g lies in the speeds' range too
+MAX_SPEED_MPS = 100.0
+WND_BOUNDS = {1: (0.0, MAX_SPEED_MPS), 2: (-720.0, 720.0), 3: (-MAX_SPEED_MPS, MAX_SPEED_MPS), 4: (-10.0, 10.0),
+              5: (-10.0, 10.0), 6: (-10.0, 10.0), 7: (-MAX_SPEED_MPS, MAX_SPEED_MPS), 8: (-90.0, 90.0)}
+
+
+def check_bounds(where, names, a: np.ndarray, bounds: dict[int, tuple[float, float]]) -> None:
+    """Every column k of `a` within bounds[k] and, for a `.wnd`, speed + gust within [0, MAX_SPEED_MPS]:
+    otherwise a WindError naming where(row) and the column (a gust of -100 m/s reversed the wind)."""
+    for k, (lo, hi) in bounds.items():
+        bad = np.flatnonzero((a[:, k] < lo) | (a[:, k] > hi))
+        if bad.size:
+            i = int(bad[0])
+            raise WindError(f"{where(i)}: {names[k]} (column {k + 1}) {a[i, k]:g} is outside {lo:g}..{hi:g}")
+    if a.shape[1] > 7:
+        total = a[:, 1] + a[:, 7]
+        bad = np.flatnonzero((total < 0.0) | (total > MAX_SPEED_MPS))
+        if bad.size:
+            i = int(bad[0])
+            raise WindError(f"{where(i)}: wind speed + gust speed (columns 2 + 8) is {total[i]:g} m/s, "
+                            f"outside 0..{MAX_SPEED_MPS:g} m/s")
+
+
 def read_openfast_wind(path, options: LogOptions | None = None) -> Tabulated:
     """Wind from an OpenFAST/AeroDyn uniform (hub-height) wind file `.wnd`/`.hh` (see module doc)."""
     path = Path(path)
@@ -150,6 +173,7 @@ def read_openfast_wind(path, options: LogOptions | None = None) -> Tabulated:
         raise WindError(f"{path}: no data rows (comment lines start with '!')")
     _only_window(path, options, "OpenFAST wind")
     a = np.asarray(data)
+    check_bounds(lambda i: f"{path}:{line_of[i]}", names, a, WND_BOUNDS)
     upflow = np.deg2rad(a[:, 8])
     horizontal = np.cos(upflow) * (a[:, 1] + a[:, 7]) - np.sin(upflow) * a[:, 3]
     vertical = np.sin(upflow) * (a[:, 1] + a[:, 7]) + np.cos(upflow) * a[:, 3]
@@ -189,6 +213,8 @@ def read_bag_wind(path, topic: str = DEFAULT_WIND_TOPIC, options: LogOptions | N
     order = np.argsort(t, kind="stable")
     t = t[order]
     vx, vy, vz = (np.asarray(c, dtype=np.float64)[order] for c in (vx, vy, vz))
+    check_bounds(lambda i: f"wind log {path}: {topic} message {int(order[i]) + 1}", ["x", "y", "z"],
+                 np.column_stack([vx, vy, vz]), {k: (-MAX_SPEED_MPS, MAX_SPEED_MPS) for k in range(3)})
     keep = np.append(np.diff(t) > 0.0, True)
     epoch = float(t[0])
     messages = int(t.size)

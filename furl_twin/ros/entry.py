@@ -9,12 +9,29 @@ and exit code 2, never a traceback.
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 from typing import Callable, Sequence
 
 from furl_twin import signals
 from furl_twin.errors import FurlTwinError
+
+
+# DDS maps a domain to UDP ports 7400 + 250 x domain + ...: with the default port mapping 232 is
+# the highest domain whose ports fit in 16 bits (docs.ros.org, Concepts: About Domain ID)
+MAX_DOMAIN_ID = 232
+
+
+def domain_id_problem(env=os.environ) -> str | None:
+    """Why ROS_DOMAIN_ID cannot be used (not a whole number, outside 0..232), or None."""
+    text = env.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return None
+    if not text.isdigit() or int(text) > MAX_DOMAIN_ID:
+        return (f"ROS_DOMAIN_ID={text[:20]!r}: must be a whole number in 0..{MAX_DOMAIN_ID} (DDS's UDP ports; "
+                "0..101 is safe on every platform)")
+    return None
 
 
 def _err(prog: str, text: str) -> int:
@@ -53,6 +70,9 @@ def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_d
         from furl_twin.ros.recorder import RecorderNode
         from furl_twin.ros.sim_node import SimNode
 
+        problem = domain_id_problem()
+        if problem:
+            return _err(prog, problem)
         try:
             rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
         except Exception as e:  # rcl's own argument errors (bad --ros-args, unreadable params file)

@@ -4,7 +4,9 @@ A node's parameter callback must answer at once, and building a source (a turbul
 log) can take seconds and hundreds of MB. `WindSwap.request` refuses at once what is over the
 memory budget (estimated before building: `furl_twin.io.wind_spec.estimate_values` × 8 bytes ×
 turbines) or arrives while another build runs; otherwise it builds in a worker thread and hands
-the result to `on_done(spec, sources, None)`. A build that fails, or takes longer than the time
+the result to `on_done(spec, sources, None)`. A field log is read under `fieldlog.deadline` (a read
+past the time budget stops itself) and `fieldlog.contents_hidden` (the reason names the file's line,
+never its text: the parameter's setter may not be allowed to read the file). A build that fails, or takes longer than the time
 budget, gives `on_done(spec, None, reason)`: the node keeps its old source, reverts the parameter
 and reports it. A late build is abandoned (its result is dropped); no new build starts until it
 ends, so at most one runs. No ROS here (the tests drive it directly).
@@ -16,6 +18,7 @@ import time
 from typing import Any, Callable
 
 from furl_twin.errors import FurlTwinError, ParameterError
+from furl_twin.io import fieldlog
 
 MEMORY_BUDGET_BYTES = 256 * 2**20
 TIME_BUDGET_S = 10.0
@@ -71,7 +74,8 @@ class WindSwap:
 
         def build() -> None:
             try:
-                box["sources"] = self.build(spec)
+                with fieldlog.contents_hidden(), fieldlog.deadline(t0 + self.time_s):
+                    box["sources"] = self.build(spec)
             except FurlTwinError as e:
                 box["error"] = str(e)
             except MemoryError:

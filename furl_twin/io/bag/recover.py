@@ -66,6 +66,11 @@ def recover(path_in: str | Path, path_out: str | Path, **writer_options: object)
     src = Path(path_in)
     if not src.exists():
         raise BagError(f"bag {src} does not exist")
+    if not (src.is_dir() or src.is_file()):
+        raise BagError(f"bag {src} is not a regular file or a folder (a FIFO, socket or device); nothing to recover")
+    out = Path(path_out).expanduser().resolve()
+    if src.is_dir() and (out == src.resolve() or src.resolve() in out.parents):
+        raise BagError(f"{path_out} lies inside the bag folder {src}; write the recovered bag elsewhere")
     files = mcap_files(src) if src.is_dir() else [src]
     if not files:
         raise BagError(f"bag folder {src} holds no .mcap file to recover")

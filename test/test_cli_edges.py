@@ -1,0 +1,111 @@
+"""The daily-use rough edges of the CLI (issue 24 §2), each pinned: the ROS domain, output formats,
+initial states, run --set, flag conventions, help examples, and what commands say they did."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from furl_twin.cli.main import main
+from paths import PAPER_CONFIG, REPO
+
+PAPER = str(PAPER_CONFIG)
+
+
+@pytest.mark.parametrize("command", [["up", "--fast", "--duration", "1"], ["sim", "--duration", "1"]])
+@pytest.mark.parametrize("domain", ["240", "abc"])
+def test_an_unusable_ros_domain_id_is_one_line_and_exit_2(command, domain):
+    """Fast DDS's raw error and exit 1 before; now one line, before any config is loaded or rclpy starts."""
+    env = {**os.environ, "PYTHONPATH": str(REPO), "ROS_DOMAIN_ID": domain}
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, "-m", "furl_twin", *command], capture_output=True, text=True, env=env,
+                          timeout=120)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"ROS_DOMAIN_ID={domain!r}: must be a whole number in 0..232" in lines[0]
+    assert time.monotonic() - t0 < 60
+
+
+def test_run_graph_checks_the_domain_before_rclpy(monkeypatch, capsys):
+    """`ros2 run furl_twin sim` goes through run_graph, not the CLI: the same check."""
+    from furl_twin.ros import entry
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", "240")
+    assert entry.run_graph("sim", lambda: pytest.fail("nodes built")) == 2
+    assert "ROS_DOMAIN_ID='240'" in capsys.readouterr().err
+    monkeypatch.setenv("ROS_DOMAIN_ID", "232")
+    assert entry.domain_id_problem() is None
+
+
+def _run_json(capsys, *argv) -> dict:
+    import json
+
+    assert main(["run", "--config", PAPER, "--duration", "2", "--json", *argv]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_run_out_chooses_the_format_by_extension(tmp_path, capsys):
+    """`run --out x.csv` used to make a bag folder named x.csv/."""
+    import numpy as np
+
+    from furl_twin.io.bag import open_bag
+
+    s = _run_json(capsys, "--out", str(tmp_path / "x.csv"))
+    assert (tmp_path / "x.csv").is_file() and s["csv"] == str(tmp_path / "x.csv")
+    data = np.loadtxt(tmp_path / "x.csv", delimiter=",", skiprows=1)
+    assert data.shape == (201, 14)
+    _run_json(capsys, "-o", str(tmp_path / "x.mcap"))
+    with open_bag(tmp_path / "x.mcap") as b:
+        assert b.read_joint_states("/joint_states", ("yaw", "furl"))[0].size == 201
+    assert main(["run", "--config", PAPER, "--duration", "2", "--out", str(tmp_path / "x.txt")]) == 2
+    err = capsys.readouterr().err
+    assert "unknown output format '.txt'" in err and not (tmp_path / "x.txt").exists()
+
+
+def test_run_starts_aligned_with_the_first_wind_sample_unless_told(tmp_path, capsys):
+    """The twin always started at yaw 0, whatever the wind's direction; a west wind (270°, every
+    default spec) is yaw 0, so those runs are unchanged."""
+    s = _run_json(capsys, "--wind", "constant:8,200")
+    assert s["initial"]["yaw_deg"] == pytest.approx(70.0) and "aligned" in s["initial"]["yaw"]
+    assert abs(s["max_abs_yaw_error_deg"]) < 10.0  # from 0 it would start 70° off
+    s = _run_json(capsys, "--wind", "constant:8,200", "--initial", "yaw_deg=10,furl_deg=5,rotor_rpm=100")
+    assert s["initial"] == {"yaw_deg": pytest.approx(10.0), "furl_deg": pytest.approx(5.0),
+                            "rotor_rpm": pytest.approx(100.0), "yaw": "--initial"}
+    s = _run_json(capsys, "--wind", "constant:8,200", "--initial", "furl_deg=5")
+    assert s["initial"]["yaw_deg"] == pytest.approx(70.0) and s["initial"]["furl_deg"] == pytest.approx(5.0)
+    s = _run_json(capsys, "--wind", "constant:8,200", "--initial", "config")
+    assert s["initial"]["yaw_deg"] == 0.0
+    west = _run_json(capsys, "--wind", "constant:8")
+    assert west["initial"]["yaw_deg"] == 0.0
+    for bad, words in (("yaw=1", "expected 'aligned', 'config' or yaw_deg="), ("yaw_deg=abc", "is not a number"),
+                       ("yaw_deg=9999", "yaw0_deg")):
+        assert main(["run", "--config", PAPER, "--duration", "1", "--initial", bad]) == 2
+        assert words in capsys.readouterr().err
+
+
+def test_run_set_changes_a_config_value(capsys):
+    base = _run_json(capsys, "--wind", "constant:14")
+    s = _run_json(capsys, "--wind", "constant:14", "--set", "MT=9", "--set", "wake_model=none")
+    assert s["set"] == {"MT": 9.0, "wake_model": "none"} and s["final"] != base["final"]
+    for bad, words in (("MT", "expected NAME=VALUE"), ("XX=1", "no such config field"), ("MT=abc", "not a float"),
+                       ("MT=-5", "MT")):
+        assert main(["run", "--config", PAPER, "--duration", "1", "--set", bad]) == 2
+        assert words in capsys.readouterr().err
+
+
+def test_up_starts_aligned_with_its_wind(tmp_path):
+    from furl_twin.io.bag import open_bag
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    for initial, yaw in (("aligned", 70.0), ("yaw_deg=10", 10.0)):
+        bag = tmp_path / f"{yaw:g}.mcap"
+        done = subprocess.run([sys.executable, "-m", "furl_twin", "up", "--config", PAPER, "--fast", "--duration", "1",
+                               "--wind", "constant:8,200", "--initial", initial, "--record", str(bag)],
+                              capture_output=True, text=True, env=env, timeout=300)
+        assert done.returncode == 0, done.stderr
+        with open_bag(bag) as b:
+            _, pos, _, _ = b.read_joint_states("/joint_states", ("yaw", "furl"))
+        assert pos[0, 0] == pytest.approx(yaw * 3.141592653589793 / 180.0, abs=1e-9)
