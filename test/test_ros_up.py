@@ -67,7 +67,8 @@ def test_up_realtime_records_the_twin(env, paper_spec):
     ref = offline(paper_spec, 2.0, 100.0, parse_wind_spec(SPEC))
     assert np.max(np.abs(np.array([m.position[0] for m in js]) - ref.yaw[:, 0])) <= 1e-9
     assert np.max(np.abs(np.array([m.position[1] for m in js]) - ref.furl[:, 0])) <= 1e-9
-    assert np.array_equal(np.array([[m.vector.x, m.vector.y] for m in wind[:-1]]), ref.wind[1:, 0])
+    # /wind stamped t carries the wind held over the interval ending at t, as the offline bag has it
+    assert np.array_equal(np.array([[m.vector.x, m.vector.y] for m in wind]), ref.wind[:, 0])
 
 
 def test_up_fast_fleet(env, paper_spec):
@@ -182,6 +183,30 @@ def test_sim_with_its_own_wind_publishes_wind(env):
     js, wind = got["/joint_states"], got["/wind"]
     assert len(wind) == len(js) == 201 and np.array_equal(stamps(wind), stamps(js))
     t = np.arange(201) / 100.0
-    ref = parse_wind_spec("sine:10,3,50").velocity(t)
+    ref = parse_wind_spec("sine:10,3,50").velocity(np.r_[0.0, t[:-1]])  # held over the interval ending at t
     np.testing.assert_allclose([[m.vector.x, m.vector.y] for m in wind], ref, atol=1e-9)
     assert wind[0].header.frame_id == "world"
+
+
+@pytest.mark.parametrize("mode", ["--fast"])
+def test_compare_replays_an_up_bag_exactly(env, mode, capsys):
+    """An `up` bag's /wind stamped t is the wind held over the interval ending at t, as `run --out`
+    writes it: `compare` of the twin against its own `up --fast` bag is exact (it was 0.48° off, one
+    sample). A real-time bag's epoch stamps, read as float seconds, leave ~3e-3° (not pinned here)."""
+    from furl_twin.cli.main import main
+    from paths import PAPER_CONFIG
+
+    tmp, _ = env
+    bag = tmp / f"replay_{mode.strip('-')}.mcap"
+    up(env, f"replay_{mode}", *([mode] if mode == "--fast" else []), "--config", str(PAPER_CONFIG),
+       "--wind", "sine:13,6,10", "--duration", "20", "--record", str(bag), timeout=180)
+    offline = tmp / f"offline_{mode.strip('-')}.mcap"
+    assert main(["run", "--config", str(PAPER_CONFIG), "--wind", "sine:13,6,10", "--duration", "20",
+                 "--out", str(offline)]) == 0
+    capsys.readouterr()
+    for b in (bag, offline):
+        assert main(["compare", str(b), "--config", str(PAPER_CONFIG), "--out", str(tmp / f"{b.stem}_c"), "--json",
+                     "--no-rrd", "--no-bag"]) == 0
+        s = json.loads(capsys.readouterr().out)
+        assert s["yaw"]["max_abs_deg"] <= 1e-6 and s["furl"]["max_abs_deg"] <= 1e-6, (b.name, s["yaw"], s["furl"])
+        assert s["n_samples"] == 2001

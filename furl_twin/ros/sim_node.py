@@ -201,6 +201,7 @@ class SimNode(Node):
         self._pk_wind = M.vector3_packer([layout.WIND_FRAME] * self.n)
         self._wind_vec = self._pk_wind.view("vector")
         self._wind_vec[...] = 0.0
+        self._own_held: np.ndarray | None = None  # the own wind held over the tick now running
         if self._sources is not None:
             self._ensure_wind_outlets()
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -284,7 +285,8 @@ class SimNode(Node):
                                    self._tap, self.n > 1) for i in range(self.n)]
 
     def _publish_own_wind(self, stamp_ns: int, wind: np.ndarray) -> None:
-        """Publish the own wind held over the tick at stamp_ns on /wind, as a wind node would (lock held)."""
+        """Publish the own wind held over the interval that ends at stamp_ns on /wind, as a linked wind
+        node does (lock held)."""
         self._pk_wind.stamp(stamp_ns)
         self._wind_vec[...] = wind
         rows = self._pk_wind.rows
@@ -398,7 +400,9 @@ class SimNode(Node):
         wind = self._wind_for(k, stamp)
         self._publish_state(stamp, wind)
         if self._sources is not None and self._pub_wind:
-            self._publish_own_wind(stamp, wind)
+            # stamped at the end of the interval it was held over, as offline bags (and the linked wind node)
+            self._publish_own_wind(stamp, self._own_held if self._own_held is not None else wind)
+            self._own_held = wind
         t = self._sim_time(k)
         self.diag.queue(k, stamp, t, self.schedule.lateness.values() if self.schedule is not None else np.zeros(1))
         if n_steps is not None and k >= n_steps:
@@ -566,6 +570,7 @@ class SimNode(Node):
                     self.lockstep_timeout_s = float(own["lockstep_timeout_s"])
                 if spec != self.wind_spec and not spec:
                     self._sources = None
+                    self._own_held = None
                     self.wind_spec = ""
             if spec != self.wind_spec:
                 self._swap.request(spec)

@@ -87,6 +87,7 @@ class WindNode(Node):
         self._waiting = self.wait_subscribers > 0
         self.first_stamp: int | None = None
         self.last_stamp: int | None = None
+        self._held: np.ndarray | None = None  # the linked sim's wind of the tick now running
         base, self.sources = self._make_sources(self.spec)
         self.duration = base.duration
         self._swap = WindSwap(self._make_sources, lambda spec: self.n * estimate_values(spec), self._built,
@@ -187,8 +188,9 @@ class WindNode(Node):
         ts = self._source_time(t)
         return np.stack([np.asarray(s.velocity3(ts), dtype=float).reshape(3) for s in self.sources])
 
-    def _publish(self, stamp_ns: int, t: float) -> np.ndarray:
-        v3 = self.velocity3(t)
+    def _publish(self, stamp_ns: int, t: float, v3: np.ndarray | None = None) -> np.ndarray:
+        """Publish the wind at node time t (or `v3`) stamped stamp_ns; returns it."""
+        v3 = self.velocity3(t) if v3 is None else v3
         self._pack.stamp(stamp_ns)
         self._vec[...] = v3
         rows = self._pack.rows
@@ -207,9 +209,17 @@ class WindNode(Node):
                     "last_stamp_ns": self.last_stamp}
 
     def sample(self, t: float, stamp_ns: int) -> np.ndarray:
-        """(n, 3) wind (z up) at node time t, published stamped stamp_ns (the linked sim's tick)."""
+        """(n, 3) wind (z up) at node time t, for the linked sim to hold over the tick at stamp_ns.
+
+        What is published stamped stamp_ns is the wind the sim held over the interval that ends
+        there (the previous sample; the first one at the first tick), as an offline run's bag has
+        it: a sample stamped t describes the interval ending at t, so `compare` replays a recorded
+        `up` exactly (docs/compare.md)."""
         with self._lock:
-            return self._publish(stamp_ns, t)
+            v3 = self.velocity3(t)
+            self._publish(stamp_ns, t, self._held if self._held is not None else v3)
+            self._held = v3
+            return v3
 
     def _on_timer(self) -> None:
         """Publish the sample of the grid tick nearest now (stamps on the exact 1/rate_hz grid)."""
