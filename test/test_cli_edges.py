@@ -109,3 +109,79 @@ def test_up_starts_aligned_with_its_wind(tmp_path):
         with open_bag(bag) as b:
             _, pos, _, _ = b.read_joint_states("/joint_states", ("yaw", "furl"))
         assert pos[0, 0] == pytest.approx(yaw * 3.141592653589793 / 180.0, abs=1e-9)
+
+
+def _subparsers():
+    import argparse
+
+    from furl_twin.cli.main import build_parser
+
+    root = build_parser()
+    out = {"": root}
+
+    def walk(p, prefix):
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for name, sp in a.choices.items():
+                    out[(prefix + " " + name).strip()] = sp
+                    walk(sp, prefix + " " + name)
+    walk(root, "")
+    return out
+
+
+def test_no_command_takes_an_abbreviated_flag(tmp_path, capsys):
+    """`compare BAG --wind log:F` was read as --wind-topic log:F."""
+    assert all(p.allow_abbrev is False for p in _subparsers().values())
+    with pytest.raises(SystemExit) as e:
+        main(["compare", str(tmp_path / "b.mcap"), "--config", PAPER, "--wind-top", "/w"])
+    assert e.value.code == 2 and "unrecognized arguments: --wind-top" in capsys.readouterr().err
+
+
+WRITERS = ["run", "compare", "calibrate", "config-docs", "import-openfast", "import-openfast-output", "view", "urdf",
+           "record", "sweep", "roadmap", "energy", "dynamic", "up"]
+
+
+@pytest.mark.parametrize("command", WRITERS)
+def test_every_writing_command_takes_o_and_out(command):
+    """One output convention, -o/--out; the old spellings (--output, up's --record) still work."""
+    p = _subparsers()[command]
+    opts = {o for a in p._actions for o in a.option_strings}
+    assert {"-o", "--out"} <= opts, command
+    dest = next(a.dest for a in p._actions if "--out" in a.option_strings)
+    for old in ("--output", "--record"):
+        if old in opts:
+            assert next(a.dest for a in p._actions if old in a.option_strings) == dest
+
+
+@pytest.mark.parametrize("command", sorted(set(_subparsers()) - {"", "compile", "bag"}))
+def test_every_help_ends_with_an_example_of_its_command(command, capsys):
+    with pytest.raises(SystemExit):
+        main([*command.split(), "--help"])
+    lines = [ln for ln in capsys.readouterr().out.rstrip().splitlines()]
+    tail = lines[lines.index("examples:") + 1:] if "examples:" in lines else []
+    assert tail and all(ln.startswith(f"  furl-twin {command.split()[0]} ") for ln in tail), (command, lines[-3:])
+
+
+def test_help_states_a_default_config_only_where_there_is_one(capsys):
+    for command, required in (("compare", True), ("run", False)):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert ("default: the paper turbine" in text) is not required
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    assert "for negative values write" not in capsys.readouterr().out
+
+
+def test_the_first_dynamic_example_gives_a_study_with_events(tmp_path, monkeypatch, capsys):
+    """`dynamic --help`'s first example used to give an empty study (no furl event) with the shipped config."""
+    import json
+    import shlex
+
+    from furl_twin.cli import cmd_dynamic
+
+    argv = shlex.split(cmd_dynamic.EXAMPLES[0])[1:]
+    monkeypatch.chdir(tmp_path)
+    assert main([*argv, "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert sum(len(r["events"]) for r in s["runs"]) > 0

@@ -18,7 +18,7 @@ def add_parallel(p: argparse.ArgumentParser) -> None:
 
 
 def add_out_json(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", metavar="DIR", help="write CSV tables and PNG figures into DIR (created if missing)")
+    p.add_argument("-o", "--out", metavar="DIR", help="write CSV tables and PNG figures into DIR (created if missing)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 

@@ -1,6 +1,8 @@
 """`furl-twin bag recover IN OUT`: a complete copy of a bag whose writer died (cf. `ros2 bag reindex`)."""
 from __future__ import annotations
 
+import argparse
+
 from furl_twin.cli.common import print_json
 
 NAME = "bag"
@@ -9,15 +11,19 @@ HELP = "bag tools: recover a bag cut short (writer killed, disk full) into a com
 DESCRIPTION = """bag recover IN OUT: read every intact record of IN (a .mcap file or a bag folder of split
 .mcap files) and write them, in log-time order with their topics, definitions and QoS, to the new
 complete bag OUT (.mcap: one file; else a bag folder). IN is never changed and OUT is never
-overwritten. Prints how many messages per topic were kept, the log-time span and where IN was cut.
+overwritten. Prints how many messages per topic were kept, the log-time span and where IN was cut."""
+EXAMPLES = (
+    'furl-twin bag recover out/up.mcap out/up_recovered.mcap',
+)
 
-example: furl-twin bag recover out/up.mcap out/up_recovered.mcap"""
 
 
 def add_arguments(p) -> None:
     sub = p.add_subparsers(dest="bag_command", metavar="TOOL", required=True)
-    r = sub.add_parser("recover", help="write a complete copy of a bag cut short",
-                       description="Write everything readable from IN to the new complete bag OUT.")
+    r = sub.add_parser("recover", help="write a complete copy of a bag cut short", allow_abbrev=False,
+                       description="Write everything readable from IN to the new complete bag OUT.",
+                       epilog="examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES),
+                       formatter_class=argparse.RawTextHelpFormatter)
     r.add_argument("input", metavar="IN", help="bag cut short: .mcap file or bag folder")
     r.add_argument("output", metavar="OUT", help="new bag (.mcap file or bag folder); must not exist")
     r.add_argument("--json", action="store_true", help="print the result as one JSON object")

@@ -11,6 +11,9 @@ from furl_twin.cli.common import print_json
 NAME = "bench"
 ORDER = 90
 HELP = "measure the physics core's speed (real-time factors, batch throughput)"
+EXAMPLES = (
+    "furl-twin bench --duration 60 --repeat 1 --json",
+)
 
 
 def add_arguments(p) -> None:

@@ -15,10 +15,11 @@ The twin is driven as by `furl-twin compare` (measured wind, measured start stat
 --params: comma-separated names, each optionally with bounds NAME=LO:HI (default [p/4, 4p] around
 the config's value p, within the schema's range; a parameter that is 0 needs bounds). Alias: a =
 a_shift. Several bags stack their training residuals (each bag is held out on its own last part).
-Writes OUT.yaml: the config with the fitted values (paths re-based to OUT's folder).
+Writes OUT.yaml: the config with the fitted values (paths re-based to OUT's folder)."""
+EXAMPLES = (
+    'furl-twin calibrate bags/swrt_edg01.mcap bags/swrt_edc01.mcap --config config/swrt.yaml --params J_gy,yaw_viscous=0:400 -o swrt_calibrated.yaml',
+)
 
-example: furl-twin calibrate bags/swrt_edg01.mcap bags/swrt_edc01.mcap --config config/swrt.yaml \\
-           --params J_gy,yaw_viscous=0:400 -o swrt_calibrated.yaml"""
 
 
 def add_arguments(p) -> None:
@@ -28,7 +29,7 @@ def add_arguments(p) -> None:
     p.add_argument("bag", metavar="BAG", nargs="+", help="bag(s): .mcap, .db3 or rosbag2 folder")
     add_config(p, required=True)
     p.add_argument("--params", required=True, metavar="LIST", help="parameters to fit: NAME[=LO:HI],...")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.yaml", help="calibrated config to write")
+    p.add_argument("-o", "--out", "--output", dest="output", required=True, metavar="OUT.yaml", help="calibrated config to write")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--train-fraction", type=float, default=DEFAULT_TRAIN_FRACTION, metavar="F",
                    help=f"leading fraction of each bag used for the fit (default {DEFAULT_TRAIN_FRACTION})")

@@ -20,9 +20,11 @@ split the record and the twin restarts from the measured state after each (nothi
 across a gap).
 
 Writes into --out (default: <bag>_compare/ next to the bag): report.md with compare_*.png figures,
-compare.mcap (measured and twin side by side), compare.rrd (Rerun view) and compare.json.
+compare.mcap (measured and twin side by side), compare.rrd (Rerun view) and compare.json."""
+EXAMPLES = (
+    'furl-twin compare bags/swrt_edc01.mcap --config config/swrt.yaml --json',
+)
 
-example: furl-twin compare bags/swrt_edc01.mcap --config config/swrt.yaml --json"""
 
 
 def add_bag_topics(p) -> None:
@@ -63,7 +65,7 @@ def add_arguments(p) -> None:
     p.add_argument("bag", metavar="BAG", help="bag: .mcap, .db3 or rosbag2 folder")
     add_config(p, required=True)
     add_bag_topics(p)
-    p.add_argument("--out", metavar="DIR", help="output folder (default: <bag>_compare next to the bag)")
+    p.add_argument("-o", "--out", metavar="DIR", help="output folder (default: <bag>_compare next to the bag)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--max-lag", type=positive_float("--max-lag"), default=10.0, metavar="S",
                    help="largest lag searched by the cross-correlation (default 10 s)")

@@ -9,6 +9,10 @@ from furl_twin.model import registry
 NAME = "config-docs"
 ORDER = 95
 HELP = "write the config reference (docs/config.md) from the schema"
+EXAMPLES = (
+    'furl-twin config-docs -o out/config.md',
+)
+
 OUTPUTS = {"output": "file"}
 
 
@@ -35,7 +39,7 @@ def render() -> str:
 
 
 def add_arguments(p) -> None:
-    p.add_argument("-o", "--output", metavar="FILE", help="write here instead of stdout")
+    p.add_argument("-o", "--out", "--output", dest="output", metavar="FILE", help="write here instead of stdout")
 
 
 def run(args) -> int:

@@ -16,12 +16,12 @@ amplitude dv, all in one batch; furl events (onset and return times, entering an
 durations), oscillation period and amplitude below threshold against mean wind speed, and the
 linear modes of the unfurled equilibrium.
 With --wind SPEC (e.g. turbulent:10,0.15,3 or log:run.csv): time fraction furled, furl events,
-yaw-rate statistics (rms, percentiles, maximum, rainflow damage-equivalent range), mean power.
+yaw-rate statistics (rms, percentiles, maximum, rainflow damage-equivalent range), mean power."""
+EXAMPLES = (
+    'furl-twin dynamic --v0 12 --dv 1:4:1 --period 50 --out out/dyn',
+    'furl-twin dynamic --wind turbulent:11,0.15,1 --duration 600 --seeds 4 --json',
+)
 
-examples:
-  furl-twin dynamic --v0 10 --dv 1:3.5:0.5 --period 50 --out out/dyn
-  furl-twin dynamic --wind turbulent:11,0.15,1 --duration 600 --seeds 4 --json
-"""
 
 
 def add_arguments(p) -> None:

@@ -12,12 +12,12 @@ DESCRIPTION = """\
 Power curves of the steady states on the way up and on the way down (rotor power at the yaw
 misalignment), and the annual energy production for a Weibull site with the hysteresis counted,
 beside an ideal turbine that never furls below cut-out. With --param/--values one row per value:
-what a design choice costs in energy.
+what a design choice costs in energy."""
+EXAMPLES = (
+    'furl-twin energy --mean 5,6,7',
+    'furl-twin energy --param beta_deg --values=-2,2 --mean 6 --json',
+)
 
-examples:
-  furl-twin energy --mean 5,6,7
-  furl-twin energy --param beta_deg --values=-2,2 --mean 6 --json
-"""
 
 
 def add_arguments(p) -> None:

@@ -10,14 +10,16 @@ ServoDyn, spd_trq.dat and InflowWind files it names) and write a furl_twin confi
 parametrization 'points', OpenFAST's NacYaw/TailFurl zero and sign) with a comment per value
 saying where it came from. The data files the config needs (blade table, airfoils, tail fin
 polar, generator table) go to a folder named like the YAML, beside it (YAML config/swrt.yaml ->
-config/swrt/).
+config/swrt/)."""
+EXAMPLES = (
+    'furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o out/swrt.yaml',
+)
 
-example: furl-twin import-openfast reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.fst -o out/swrt.yaml"""
 
 
 def add_arguments(p) -> None:
     p.add_argument("fst", metavar="FST", help="OpenFAST main input file (.fst)")
-    p.add_argument("-o", "--output", metavar="YAML", required=True, help="config file to write")
+    p.add_argument("-o", "--out", "--output", dest="output", metavar="YAML", required=True, help="config file to write")
     p.add_argument("--rotor-aero", choices=("auto", "cos2", "skewed_bem"), default="auto",
                    help="rotor aerodynamics of the config: 'skewed_bem' (BEM over azimuth in skewed inflow with AeroDyn's "
                         "skewed-wake model), 'cos2' (aligned BEM, cos² law, the skewed-wake moment as the paper's "

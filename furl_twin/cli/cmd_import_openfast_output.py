@@ -10,16 +10,18 @@ it can be compared with the twin (`furl-twin compare`) or viewed:
   Wind1VelX/Y (or uWind/vWind, or FAST v7 TotWindV/HorWndDir/VerWndDir) -> /wind (ENU: OpenFAST X -> x, Y -> y)
   NacYawP, TailFurlP (+TailFurlV), RotSpeed -> /joint_states yaw, furl, rotor (rad, rad/s)
   RotThrust (kN) -> /rotor/thrust force x (N, along the shaft)
-Units are read from the file's unit row and converted to SI.
+Units are read from the file's unit row and converted to SI."""
+EXAMPLES = (
+    'furl-twin import-openfast-output reference/swrt/SWRT_YFree_VS_EDG01/SWRT_YFree_VS_EDG01.outb -o out/swrt_edg01.mcap',
+)
 
-example: furl-twin import-openfast-output SWRT_YFree_VS_EDG01.outb -o bags/swrt_edg01.mcap"""
 
 
 def add_arguments(p) -> None:
     p.add_argument("output_file", metavar="OUTB", help="OpenFAST result: .outb (binary) or .out (text)")
     from furl_twin.cli.common import add_start_time
 
-    p.add_argument("-o", "--output", metavar="BAG", required=True, help="bag to write (.mcap)")
+    p.add_argument("-o", "--out", "--output", dest="output", metavar="BAG", required=True, help="bag to write (.mcap)")
     add_start_time(p)
 
 

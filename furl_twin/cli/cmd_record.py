@@ -11,6 +11,10 @@ DESCRIPTION = """Record topics (default: all of the twin's, any fleet namespace,
 messages into MCAP as rosbag2 writes it. OUT ending in .mcap is one file; any other name is a
 bag directory (needed to split). Flushed every 0.5 s; Ctrl-C/SIGTERM finish the file; an
 existing OUT is never overwritten."""
+EXAMPLES = (
+    'furl-twin record -o out/twin.mcap   # beside a running sim and wind node',
+)
+
 
 
 def add_arguments(p) -> None:

@@ -12,13 +12,13 @@ DESCRIPTION = """\
 Sweeps every design parameter of the paper's Table 3 over its range (MT 7..14 kg, beta -6..4 deg,
 gamma 5..21 deg, L1 -0.13..0.05 m, L2 0.03..0.15 m, L3 0.5..1.2 m, L4 0.1..0.3 m, L5 0.05..0.2 m)
 and reports per parameter: v_enter and v_exit and their slopes (m/s per kg, per m, per degree),
-the hysteresis range and the character of the transition (jump or gradual, trapped in furl).
+the hysteresis range and the character of the transition (jump or gradual, trapped in furl)."""
+EXAMPLES = (
+    'furl-twin roadmap --out out/roadmap',
+    'furl-twin roadmap --method continuation --json',
+    'furl-twin roadmap --range MT=6:16:1 --range L3=0.8:1.4:0.1 --only MT,L3',
+)
 
-examples:
-  furl-twin roadmap --out out/roadmap
-  furl-twin roadmap --method continuation --json
-  furl-twin roadmap --range MT=6:16:1 --range L3=0.8:1.4:0.1 --only MT,L3
-"""
 
 
 def add_arguments(p) -> None:

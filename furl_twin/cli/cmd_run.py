@@ -15,6 +15,11 @@ from furl_twin.model import params as P
 NAME = "run"
 ORDER = 10
 HELP = "run the twin offline and print a summary"
+EXAMPLES = (
+    'furl-twin run --wind sine:12,3,50 --duration 120 -o out/run.mcap',
+    'furl-twin run --config config/swrt.yaml --wind log:bags/field_wind.csv --initial furl_deg=5 --set MT=9 --json',
+)
+
 OUTPUTS = {"out": "file", "csv": "file", "rerun": "rrd"}
 
 

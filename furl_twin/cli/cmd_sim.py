@@ -12,6 +12,11 @@ DESCRIPTION = """Run the ROS 2 simulator node furl_twin_sim: publishes /joint_st
 /diagnostics (and /clock with --fast), listens to /wind unless --wind is given; services
 ~/reset and ~/pause; every turbine parameter is a live ROS parameter. Anything after
 --ros-args goes to ROS (e.g. --ros-args --params-file config/paper.yaml -p MT:=9.0)."""
+EXAMPLES = (
+    'furl-twin sim --wind sine:12,3,50 --duration 60',
+    'furl-twin sim --config config/paper.yaml --ros-args -p MT:=9.0   # listens to /wind',
+)
+
 
 
 def add_ros_args(p: argparse.ArgumentParser) -> None:

@@ -16,12 +16,14 @@ characteristic time T_c per wind speed.
   --method transient     what the paper did: settle at each wind speed from the previous state
   --method continuation  follow the equilibrium branches (folds, unstable branch, exact thresholds)
 
-LIST is a,b,c or start:stop:step (stop included); for negative values write --values=-6:4:2.
-examples:
-  furl-twin sweep --json
-  furl-twin sweep --param MT --values 7:14:1 --out out/mt
-  furl-twin sweep --param beta_deg --values=-6,-2,0,2,4 --method continuation
+LIST is a,b,c or start:stop:step (stop included); negative values are taken as they are
+(--values -6:4:2, or --values=-6:4:2).
 """
+EXAMPLES = (
+    "furl-twin sweep --json",
+    "furl-twin sweep --param MT --values 7:14:1 --out out/mt",
+    "furl-twin sweep --param beta_deg --values -6,-2,0,2,4 --method continuation",
+)
 
 
 def add_arguments(p) -> None:

@@ -20,6 +20,11 @@ DESCRIPTION = """Run the whole graph in one process: furl_twin_sim, furl_twin_wi
 on /wind, and with --record a furl_twin_recorder writing the bag. Real time by default; --fast
 runs as fast as possible in lockstep on /clock. --fleet N runs N twins as one batch in namespaces
 /turbine_001 ... with per-turbine wind. Stops after --duration seconds or on Ctrl-C."""
+EXAMPLES = (
+    'furl-twin up --fast --duration 60 --wind sine:12,3,50 -o out/up.mcap',
+    'furl-twin up --wind log:bags/field_wind.csv --rerun   # real time, in the Rerun viewer',
+)
+
 
 
 def add_arguments(p) -> None:
@@ -28,7 +33,8 @@ def add_arguments(p) -> None:
     add_window(p)
     p.add_argument("--duration", type=positive_float("--duration"), metavar="SECONDS",
                    help="simulated time to run (default: until Ctrl-C)")
-    p.add_argument("--record", metavar="PATH", help="record the twin's topics into this bag (.mcap file or directory)")
+    p.add_argument("-o", "--out", "--record", dest="record", metavar="PATH",
+                   help="record the twin's topics into this bag (.mcap file or directory)")
     p.add_argument("--rate", type=positive_float("--rate"), default=100.0, metavar="HZ",
                    help="sim and wind rate (default 100 Hz)")
     p.add_argument("--fast", action="store_true", help="as fast as possible in lockstep on /clock")

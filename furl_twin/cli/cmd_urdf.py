@@ -6,6 +6,10 @@ from furl_twin.cli.common import add_config, positive_float
 NAME = "urdf"
 ORDER = 45
 HELP = "write the URDF of a turbine config (for robot_state_publisher, RViz, Foxglove)"
+EXAMPLES = (
+    'furl-twin urdf --config config/swrt.yaml -o out/swrt.urdf',
+)
+
 OUTPUTS = {"out": "file"}
 
 

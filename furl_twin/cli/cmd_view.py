@@ -15,16 +15,19 @@ speed. A bag written by `furl-twin compare` shows measured and twin side by side
 
 Without -o the .rrd goes next to the bag (<bag>.rrd). --spawn opens it in the Rerun viewer;
 --serve hosts it for a browser (web viewer) and a native viewer until Ctrl-C or SIGTERM, on this
-machine only unless --bind names another address; the Rerun server ends with this command.
+machine only unless --bind names another address; the Rerun server ends with this command."""
+EXAMPLES = (
+    'furl-twin view bags/paper_field.mcap --config config/paper.yaml -o out/paper_field.rrd',
+    'furl-twin view bags/paper_field.mcap --config config/paper.yaml --spawn   # on a machine with a display',
+)
 
-example: furl-twin view bags/paper_field.mcap --config config/paper.yaml --spawn"""
 
 
 def add_arguments(p) -> None:
     from furl_twin.cli.cmd_compare import add_bag_topics
 
     p.add_argument("bag", metavar="BAG", help="bag: .mcap, .db3 or rosbag2 folder")
-    p.add_argument("-o", "--output", metavar="OUT.rrd", help="recording to write (default: next to the bag)")
+    p.add_argument("-o", "--out", "--output", dest="output", metavar="OUT.rrd", help="recording to write (default: next to the bag)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--spawn", action="store_true", help="open the recording in the Rerun viewer")
     g.add_argument("--serve", action="store_true", help="serve the recording (web viewer + gRPC) until Ctrl-C")

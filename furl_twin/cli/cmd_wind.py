@@ -10,6 +10,10 @@ HELP = "run the ROS 2 wind node furl_twin_wind (publishes /wind)"
 DESCRIPTION = """Run the ROS 2 wind node furl_twin_wind: publishes /wind (geometry_msgs/Vector3Stamped,
 ENU m/s) from a WIND SPEC. With --sim-time it follows /clock: one sample per clock tick, stamped
 with it, so a sim in --fast mode replays deterministically."""
+EXAMPLES = (
+    'furl-twin wind --wind log:bags/field_wind.csv   # publishes /wind for a sim node',
+)
+
 
 
 def add_arguments(p) -> None:

@@ -227,7 +227,8 @@ def replace_existing(path) -> None:
 
 def add_config(p: argparse.ArgumentParser, required: bool = False) -> None:
     p.add_argument("--config", metavar="PATH", required=required,
-                   help="turbine config YAML (default: the paper turbine, config/paper.yaml)")
+                   help="turbine config YAML (required)" if required else
+                   "turbine config YAML (default: the paper turbine, config/paper.yaml)")
 
 
 def add_wind(p: argparse.ArgumentParser, default: str | None = "sine:12,3,50", lead: str = "") -> None:

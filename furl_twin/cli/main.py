@@ -71,12 +71,14 @@ def attach_negative_values(argv: list[str], options: set[str]) -> list[str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="furl-twin", description="Digital twin of a small wind turbine's furling system.")
+    p = _Parser(prog="furl-twin", description="Digital twin of a small wind turbine's furling system.", allow_abbrev=False)
     p.add_argument("--version", action="version", version=f"furl-twin {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for m in _commands():
+        examples = getattr(m, "EXAMPLES", ())
         sp = sub.add_parser(m.NAME, help=m.HELP, description=getattr(m, "DESCRIPTION", m.HELP),
-                            formatter_class=argparse.RawTextHelpFormatter)
+                            epilog=("examples:\n" + "\n".join(f"  {e}" for e in examples)) if examples else None,
+                            formatter_class=argparse.RawTextHelpFormatter, allow_abbrev=False)
         m.add_arguments(sp)
         outputs = getattr(m, "OUTPUTS", None)
         if outputs:
