@@ -185,3 +185,29 @@ def test_the_first_dynamic_example_gives_a_study_with_events(tmp_path, monkeypat
     assert main([*argv, "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert sum(len(r["events"]) for r in s["runs"]) > 0
+
+
+def test_spawning_a_viewer_without_a_display_says_so(tmp_path, monkeypatch, capsys):
+    """`view --spawn` printed "opened in the Rerun viewer" though the viewer died, and `run --rerun`
+    blamed "a full or read-only disk?"."""
+    from furl_twin.cli import cmd_view
+    from furl_twin.errors import FurlTwinError
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["run", "--config", PAPER, "--duration", "1", "--rerun"]) == 2
+    err = capsys.readouterr().err
+    assert "--rerun spawn: no display here" in err and "disk" not in err and len(err.strip().splitlines()) == 1
+    bag = tmp_path / "r.mcap"
+    assert main(["run", "--config", PAPER, "--duration", "2", "-o", str(bag)]) == 0
+    capsys.readouterr()
+    assert main(["view", str(bag), "--config", PAPER, "-o", str(tmp_path / "r.rrd"), "--spawn"]) == 2
+    out, err = capsys.readouterr()
+    assert "wrote" in out and "opened" not in out and "--spawn: no display here" in err and (tmp_path / "r.rrd").is_file()
+    monkeypatch.setenv("DISPLAY", ":99")
+    dying = tmp_path / "viewer"
+    dying.write_text("#!/bin/sh\necho 'Error: winit EventLoopError' >&2\nexit 1\n")
+    dying.chmod(0o755)
+    with pytest.raises(FurlTwinError, match=r"--spawn: the Rerun viewer exited at once \(code 1: Error: winit"):
+        cmd_view.spawn_viewer(tmp_path / "r.rrd", str(dying))
+    assert "opened" not in capsys.readouterr().out

@@ -110,7 +110,6 @@ def screenshot(rrd, png, at_s: float) -> None:
 
 
 def run(args) -> int:
-    import subprocess
     from pathlib import Path
 
     from furl_twin.cli.common import ArgError, check_output
@@ -130,12 +129,33 @@ def run(args) -> int:
         screenshot(out, args.screenshot, args.at)
         print(f"  screenshot at {args.at:g} s: {args.screenshot}")
     if args.spawn:
-        subprocess.Popen([rerun_executable(), str(out)], start_new_session=True, stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL)
-        print("  opened in the Rerun viewer")
+        return spawn_viewer(out, rerun_executable())
     elif args.serve:
         return serve(out, bind, args.web_port, args.grpc_port)
     return 0
+
+
+def spawn_viewer(rrd, executable: str, settle_s: float = 2.0) -> int:
+    """Open `rrd` in a Rerun viewer of its own; say so only if it is still running after `settle_s`
+    (on a headless machine it dies at once: that is one RerunError, exit 2, naming why)."""
+    import subprocess
+
+    from furl_twin.io.rerun_export import RerunError, no_display
+
+    why = no_display()
+    if why:
+        raise RerunError(f"--spawn: {why}; the recording is written: open it with `rerun {rrd}` on a machine "
+                         "with a display, or use --serve")
+    proc = subprocess.Popen([executable, str(rrd)], start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    try:
+        code = proc.wait(timeout=settle_s)
+    except subprocess.TimeoutExpired:
+        print(f"  opened in the Rerun viewer (pid {proc.pid})")
+        return 0
+    last = (proc.stderr.read().decode("utf-8", "replace").strip().splitlines() or [""])[-1][:160]
+    raise RerunError(f"--spawn: the Rerun viewer exited at once (code {code}{': ' + last if last else ''}); the "
+                     f"recording is written: {rrd}")
 
 
 def serve(rrd, bind: str, web_port: int, grpc_port: int) -> int:

@@ -407,16 +407,30 @@ def write_recording(path: str | Path, values: dict, wind: WindTrace | None, trac
     return out
 
 
+def no_display() -> str | None:
+    """Why a Rerun viewer cannot open a window here (a Linux machine with neither DISPLAY nor
+    WAYLAND_DISPLAY set), or None."""
+    import sys
+
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "no display here (DISPLAY and WAYLAND_DISPLAY are unset), so the Rerun viewer cannot open a window"
+    return None
+
+
 def _finish(rec, out) -> None:
     """Flush and disconnect `rec`; a file sink that failed (a full or read-only disk) is one
     RerunError naming the file (Rerun logs the OS's reason itself; its flush says only that its
-    file-writer thread stopped)."""
+    file-writer thread stopped); a viewer or server that went away is said to be that."""
     try:
         rec.flush()
         rec.disconnect()
     except RuntimeError as e:
-        raise RerunError(f"{out}: cannot write the recording (Rerun's file writer stopped: {e}; a full or "
-                         f"read-only disk?)") from None
+        why = " ".join(str(e).split())[:200]
+        if str(out).endswith(".rrd"):
+            raise RerunError(f"{out}: cannot write the recording (Rerun's file writer stopped: {why}; a full or "
+                             f"read-only disk?)") from None
+        raise RerunError(f"--rerun {out}: the viewer's connection ended before the run was sent ({why}); the viewer "
+                         "was closed or could not start") from None
 
 
 class RerunStream:
@@ -447,6 +461,10 @@ class RerunStream:
                     raise RerunError(f"--rerun {sink}: folder {p.parent} does not exist")
                 rec.save(sink)
             elif sink == "spawn":
+                why = no_display()
+                if why:
+                    raise RerunError(f"--rerun spawn: {why}; use --rerun FILE.rrd, or --rerun serve and connect a "
+                                     "viewer from a machine with a display")
                 rec.spawn()
             elif sink == "serve":  # not rec.serve_grpc: it listens on every interface
                 from furl_twin.io.rerun_server import RerunServer
@@ -465,7 +483,7 @@ class RerunStream:
             raise
         except Exception as e:
             self._stop_server()
-            raise RerunError(f"--rerun {sink}: {e}") from None
+            raise RerunError(f"--rerun {sink}: {' '.join(str(e).split())[:200]}") from None
         self.scene = TurbineScene(rec, values, names=[name], title=title)
         rec.send_blueprint(self.scene.blueprint("following"), make_active=True, make_default=True)
         self._buf: list[tuple] = []
