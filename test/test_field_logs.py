@@ -235,7 +235,7 @@ def test_from_to_windows_seconds_and_stamps(tmp_path):
     np.testing.assert_allclose(src.velocity(3.0), ref.velocity(8.0))
     with pytest.raises(WindError, match="time is in seconds; give --from in seconds"):
         parse_wind_spec(f"log:{q}", t_from="2024-03-14T10:00:05Z")
-    with pytest.raises(WindError, match="no rows in the window"):
+    with pytest.raises(WindError, match=r"--from 100 is after the log's end \(the log covers 2024-03-14T10:00:00.000Z"):
         parse_wind_spec(f"log:{p}", t_from="100")
     with pytest.raises(WindError, match="window a log"):
         parse_wind_spec("constant:8", t_from="5")
@@ -416,3 +416,55 @@ def test_wind_node_replays_a_field_log_with_the_same_options(tmp_path):
             node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_decimal_commas(tmp_path):
+    p = tmp_path / "scada.csv"
+    p.write_text("time;speed_mps;direction_deg\n2024-03-14 10:00:00;8,5;270,0\n2024-03-14 10:00:01;9,25;270\n")
+    src = parse_wind_spec(f"log:{p}?decimal=,")
+    assert src.velocity(1.0)[0] == pytest.approx(9.25) and src.report.decimal == ","
+    with pytest.raises(WindError, match="speed_mps \\(column 2\\) must be a number, got '8,5'"):
+        parse_wind_spec(f"log:{p}")
+    with pytest.raises(WindError, match="decimal=, needs another column separator"):
+        parse_wind_spec(f"log:{p}?decimal=,&sep=,")
+
+
+@pytest.mark.parametrize("rows", [["0,8", "1,9", "1,11", "2,10"], ["0,8", "2,9", "1,11", "3,10"]])
+def test_repeated_or_swapped_stamps(tmp_path, rows):
+    """duplicates=error (default) names the line; drop keeps the first of a stamp and drops rows
+    that go back; mean averages the rows of one stamp."""
+    p = tmp_path / "d.csv"
+    p.write_text("time_s,speed_mps\n" + "\n".join(rows) + "\n")
+    with pytest.raises(WindError, match=r"d.csv:4: time must increase strictly, got 1 after .*duplicates=drop"):
+        parse_wind_spec(f"log:{p}")
+    drop = parse_wind_spec(f"log:{p}?duplicates=drop")
+    assert drop.report.dropped == 1 and drop.t.size == 3 and "1 rows dropped" in drop.report.summary()
+    if rows[2] == "1,11":
+        if rows[1] == "1,9":
+            assert drop.velocity(1.0)[0] == pytest.approx(9.0)
+            mean = parse_wind_spec(f"log:{p}?duplicates=mean")
+            assert mean.velocity(1.0)[0] == pytest.approx(10.0) and mean.report.dropped == 1
+        else:
+            with pytest.raises(WindError, match="d.csv:4: time must not go back"):
+                parse_wind_spec(f"log:{p}?duplicates=mean")
+
+
+def test_the_summary_states_the_columns_units_and_zone_it_assumed(tmp_path, capsys):
+    from furl_twin.cli.main import main
+    from paths import PAPER_CONFIG
+
+    p = tmp_path / "z.csv"
+    p.write_text("TIMESTAMP,WS_kmh,WD\n2024-03-14 10:00:00,36,270\n2024-03-14 10:00:10,36,270\n")
+    assert main(["run", "--config", str(PAPER_CONFIG), "--wind", f"log:{p}?tz=Europe/Paris", "--duration", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "read time=TIMESTAMP, speed=WS_kmh, dir=WD; speeds in km/h; stamps in Europe/Paris; decimal '.'" in out
+    s = parse_wind_spec(f"log:{p}").report.as_dict()
+    assert (s["tz"], s["units"], s["columns"]["speed"]) == ("UTC", "km/h", "WS_kmh")
+
+
+def test_from_past_the_end_says_so(tmp_path):
+    p = tmp_path / "s.csv"
+    p.write_text("time_s,speed_mps\n0,8\n1,8\n2,8\n")
+    with pytest.raises(WindError) as e:
+        parse_wind_spec(f"log:{p}", t_from="5")
+    assert "--from 5 is after the log's end (the log covers 0 .. 2)" in str(e.value) and "None" not in str(e.value)

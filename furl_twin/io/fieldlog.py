@@ -41,6 +41,7 @@ MISSING_TOKENS = frozenset({"", "nan", "na", "n/a", "null", "none"})
 GAP_FACTOR = 5.0        # as furl_twin.analysis.compare: a gap is longer than 5 median intervals
 MISSING_FACTOR = 1.5    # an interval longer than 1.5 median intervals has missing samples
 POLICIES = ("interpolate", "hold", "stop")
+DUPLICATES = ("error", "drop", "mean")
 SPEED_UNITS = {
     "m/s": 1.0, "mps": 1.0, "m s-1": 1.0, "m s^-1": 1.0, "ms-1": 1.0, "meters/second": 1.0,
     "meter/second": 1.0, "metres/second": 1.0,
@@ -52,11 +53,12 @@ SPEED_UNITS = {
 _NAME_SUFFIX_UNITS = {"mps": "m/s", "ms": "m/s", "kmh": "km/h", "kph": "km/h", "mph": "mph", "kn": "kn",
                       "kt": "kn", "kts": "kn", "knots": "kn"}
 OPTION_KEYS = ("time", "speed", "dir", "u", "v", "w", "units", "tz", "time_format", "dir_convention",
-               "dir_offset", "missing", "gaps", "max_gap", "sep", "from", "to")
+               "dir_offset", "missing", "gaps", "max_gap", "sep", "from", "to", "decimal", "duplicates")
 LOG_OPTIONS_HELP = ("log options (log:PATH?key=value&...; docs/wind_logs.md): time=, speed=, dir=, u=, v=, w= "
                     "(columns by name); units=m/s|km/h|mph|kn; tz=UTC|+01:00|Europe/Paris; time_format=STRPTIME "
                     "(or unix); dir_convention=from|towards; dir_offset=DEG; missing=-9999,9999; gaps=interpolate|hold|stop; "
-                    "max_gap=S; sep=,|;|tab; from=, to= (timestamp or s)")
+                    "max_gap=S; sep=,|;|tab; decimal=.|, (a decimal comma needs another sep); duplicates=error|drop|mean "
+                    "(repeated or backward stamps); from=, to= (timestamp or s)")
 
 # column names recognised automatically (lower case, units and separators stripped)
 _TIME_NAMES = re.compile(r"^(time_s|time|timestamp|tmstamp|datetime|date_time|datetimeutc|date_time_utc|"
@@ -92,6 +94,8 @@ class LogOptions:
     sep: str | None = None
     t_from: str | None = None
     t_to: str | None = None
+    decimal: str = "."
+    duplicates: str = "error"
     given: tuple[str, ...] = ()
 
     @classmethod
@@ -126,6 +130,14 @@ class LogOptions:
                 o.max_gap = _option_number("max_gap", value)
                 if o.max_gap <= 0.0:
                     raise WindError(f"max_gap must be > 0 s, got {value!r}")
+            elif key == "decimal":
+                if value not in (".", ","):
+                    raise WindError(f"decimal must be . or , got {value!r}")
+                o.decimal = value
+            elif key == "duplicates":
+                if value.lower() not in DUPLICATES:
+                    raise WindError(f"duplicates must be one of {', '.join(DUPLICATES)}, got {value!r}")
+                o.duplicates = value.lower()
             elif key == "sep":
                 seps = {",": ",", ";": ";", "tab": "\t", "\\t": "\t", "|": "|"}
                 if value.lower() not in seps:
@@ -133,6 +145,8 @@ class LogOptions:
                 o.sep = seps[value.lower()]
             else:
                 setattr(o, "t_from" if key == "from" else "t_to", value)
+        if o.decimal == "," and o.sep == ",":
+            raise WindError("decimal=, needs another column separator: sep=; or sep=tab")
         if (o.u is None) != (o.v is None):
             raise WindError("u= and v= go together (the two horizontal components)")
         if o.u is not None and (o.speed is not None or o.dir is not None):
@@ -229,6 +243,10 @@ class LogReport:
     columns: dict[str, str] = field(default_factory=dict)
     units: str = "m/s"
     epoch_s: float | None = None
+    tz: str | None = None          # the zone naive stamps were read in; None: time in seconds
+    decimal: str = "."
+    duplicates: str = "error"
+    dropped: int = 0               # rows dropped (duplicates=drop) or merged (mean) for their stamp
 
     @property
     def gaps(self) -> list[Span]:
@@ -250,7 +268,16 @@ class LogReport:
         if self.spans:
             lg = self.longest()
             text += f" (longest {lg.length_s:.4g} s at {self.where(lg)})"
-        return text + f", {len(gaps)} gaps > {self.max_gap_s:.4g} s, gaps={self.policy}"
+        text += f", {len(gaps)} gaps > {self.max_gap_s:.4g} s, gaps={self.policy}"
+        if self.dropped:
+            text += f", {self.dropped} rows {'dropped' if self.duplicates == 'drop' else 'merged'} for their stamps"
+        return text + "; " + self.assumed()
+
+    def assumed(self) -> str:
+        """The columns, units, time zone and decimal mark the reader took, as one phrase."""
+        cols = ", ".join(f"{k}={v}" for k, v in self.columns.items())
+        zone = f"stamps in {self.tz}" if self.tz else "time in seconds"
+        return f"read {cols}; speeds in {self.units}; {zone}; decimal '{self.decimal}'"
 
     def as_dict(self) -> dict:
         lg = self.longest()
@@ -260,7 +287,8 @@ class LogReport:
                          for s in self.gaps],
                 "longest_s": lg.length_s if lg else 0.0, "longest_line": lg.line if lg else None,
                 "max_gap_s": _finite(self.max_gap_s), "median_dt_s": _finite(self.median_dt_s), "policy": self.policy,
-                "columns": dict(self.columns), "units": self.units, "epoch_s": self.epoch_s}
+                "columns": dict(self.columns), "units": self.units, "epoch_s": self.epoch_s, "tz": self.tz,
+                "decimal": self.decimal, "duplicates": self.duplicates, "dropped": self.dropped}
 
 
 def _finite(x: float) -> float | None:
@@ -765,13 +793,16 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
     parts: dict[str, list[np.ndarray]] = {"t": [], "vx": [], "vy": [], "vz": []}
     line_of = _LineMap()
     missing_by = np.zeros(len(roles), dtype=np.int64)
-    last_t = None
+    last_t = first_t = None
+    dropped = 0
     origin = None
     done = False
     while not done:
         raw = src.chunk(chunk_rows)
         if not raw:
             break
+        if opts.decimal == ",":
+            raw = [x.replace(",", ".") for x in raw]
         start = src.lineno + 1
         src.lineno += len(raw)
         a = np.array(raw, dtype=str)
@@ -829,7 +860,17 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
                     if isinstance(val, float):
                         setattr(window, side, int(t[0]) + int(round(val * 1e6)))
             origin = window.lo if window.lo is not None else (0.0 if numeric_time else int(t[0]))
-        _check_order(path, t, last_t, nos, numeric_time, tlabel)
+        first_t = t[0] if first_t is None else first_t
+        if opts.duplicates == "drop":
+            before = np.maximum.accumulate(np.concatenate([[t[0] - 1 if last_t is None else last_t], t]))[:-1]
+            later = t > before
+            if not later.all():
+                dropped += int((~later).sum())
+                t, nos = t[later], nos[later]
+                lines = [ln for ln, k in zip(lines, later) if k]
+                if not t.size:
+                    continue
+        _check_order(path, t, last_t, nos, numeric_time, tlabel, strict=opts.duplicates != "mean")
         last_t = t[-1]
         if window.lo is not None and t[-1] < window.lo:
             continue
@@ -857,13 +898,38 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
     if numeric_time is None:
         raise WindError(f"{path}: no data rows after the header")
     if not parts["t"]:
-        raise WindError(f"{path}: no rows in the window --from {opts.t_from} --to {opts.t_to}")
+        unit_t = 1.0 if numeric_time else 1e-6
+        covers = f"the log covers {_show_t(first_t, unit_t)} .. {_show_t(last_t, unit_t)}"
+        if window.lo is not None and last_t is not None and last_t < window.lo:
+            raise WindError(f"{path}: --from {opts.t_from} is after the log's end ({covers})")
+        given = " ".join(f"--{k} {v}" for k, v in (("from", opts.t_from), ("to", opts.t_to)) if v is not None)
+        raise WindError(f"{path}: no rows in the window {given} ({covers})")
     table = {k: _join(parts[k]) if parts[k] else None for k in ("t", "vx", "vy", "vz")}
+    if opts.duplicates == "mean":
+        table, line_of, merged = _merge_equal_stamps(table, line_of)
+        dropped += merged
     epoch = None if numeric_time else origin / 1e6
     report = LogReport(path=str(path), policy=opts.gaps, epoch_s=epoch, units=unit,
                        columns={r: names[cols[r]] for r in ["date", "time"] + roles if r in cols},
-                       missing_by_column={names[c]: int(m) for c, m in zip(vk, missing_by) if m})
+                       missing_by_column={names[c]: int(m) for c, m in zip(vk, missing_by) if m},
+                       tz=None if numeric_time else (opts.tz or "UTC") if not unix else "UTC (unix time)",
+                       decimal=opts.decimal, duplicates=opts.duplicates, dropped=dropped)
     return _finish(path, table, line_of, opts, report)
+
+
+def _merge_equal_stamps(table: dict, line_of):
+    """duplicates=mean: rows of one stamp become one, the mean of their values (a missing value
+    stays missing); the line of the first of them is kept. (table, line_of, rows merged away)."""
+    t = table["t"]
+    first = np.flatnonzero(np.concatenate([[True], np.diff(t) > 0]))
+    if first.size == t.size:
+        return table, line_of, 0
+    counts = np.diff(np.append(first, t.size))
+    out = {"t": t[first]}
+    for k in ("vx", "vy", "vz"):
+        c = table[k]
+        out[k] = None if c is None else np.add.reduceat(c, first) / counts
+    return out, (lambda i: line_of(int(first[int(i)]))), int(t.size - first.size)
 
 
 def _field(a: np.ndarray, sep: str, k: int) -> np.ndarray:
@@ -883,16 +949,20 @@ def _join(chunks: list[np.ndarray]) -> np.ndarray:
     return out
 
 
-def _check_order(path: Path, t: np.ndarray, last_t, nos: np.ndarray, numeric_time: bool, label: str) -> None:
+def _check_order(path: Path, t: np.ndarray, last_t, nos: np.ndarray, numeric_time: bool, label: str,
+                 strict: bool = True) -> None:
+    """Time increasing (strictly, or not decreasing for duplicates=mean), else a WindError at the line."""
     prev = np.concatenate([[last_t], t[:-1]]) if last_t is not None else t[:-1]
     cur = t if last_t is not None else t[1:]
-    back = np.flatnonzero(cur <= prev)
+    back = np.flatnonzero(cur <= prev if strict else cur < prev)
     if back.size:
         k = int(back[0])
         i = k if last_t is not None else k + 1
         unit = 1.0 if numeric_time else 1e-6
-        raise WindError(f"{path}:{nos[i]}: time must increase strictly, got {_show_t(t[i], unit)} "
-                        f"after {_show_t(prev[k], unit)} ({label})")
+        how = "increase strictly" if strict else "not go back"
+        hint = "; repeated or swapped stamps: duplicates=drop or duplicates=mean" if strict else "; duplicates=drop drops it"
+        raise WindError(f"{path}:{nos[i]}: time must {how}, got {_show_t(t[i], unit)} "
+                        f"after {_show_t(prev[k], unit)} ({label}){hint}")
 
 
 def _check_cells(a: np.ndarray, sep: str, used: list[int], nos: np.ndarray, path: Path, names) -> None:
