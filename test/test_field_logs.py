@@ -468,3 +468,27 @@ def test_from_past_the_end_says_so(tmp_path):
     with pytest.raises(WindError) as e:
         parse_wind_spec(f"log:{p}", t_from="5")
     assert "--from 5 is after the log's end (the log covers 0 .. 2)" in str(e.value) and "None" not in str(e.value)
+
+
+@pytest.mark.parametrize("suffix, text", [
+    ("csv", "time_s,speed_mps\n0,8\n5,9\n10,10\n"),
+    ("wnd", "! t V dir Vz Hsh Vsh LVsh gust\n0 8 0 0 0 0 0 0\n5 9 0 0 0 0 0 0\n10 10 0 0 0 0 0 0\n"),
+])
+def test_past_the_logs_end_a_run_stops_or_holds(tmp_path, capsys, suffix, text):
+    """A stated rule past the log's end: after_end=stop (default, one line) or hold (the last sample)."""
+    from furl_twin.cli.main import main
+    from paths import PAPER_CONFIG
+
+    p = tmp_path / f"w.{suffix}"
+    p.write_text(text)
+    run = ["run", "--config", str(PAPER_CONFIG), "--duration", "30", "--json", "--wind"]
+    assert main([*run, f"log:{p}"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["sim_time_s"] == pytest.approx(10.0)
+    assert "the wind log ends at 10 s, before --duration 30 s: the run stops there" in err and len(err.splitlines()) == 1
+    assert main([*run, f"log:{p}?after_end=hold"]) == 0
+    out, err = capsys.readouterr()
+    s = json.loads(out)
+    assert s["sim_time_s"] == pytest.approx(30.0) and s["final"]["wind_speed_mps"] == pytest.approx(10.0) and not err
+    with pytest.raises(WindError, match="after_end must be stop or hold"):
+        parse_wind_spec(f"log:{p}?after_end=loop")

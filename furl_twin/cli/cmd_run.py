@@ -137,6 +137,18 @@ def initial_state(twin, wind, initial: str) -> dict:
             ("--initial" if initial not in ("aligned", "config") else "the config's yaw0_deg")}
 
 
+def past_the_end(wind, duration: float) -> float:
+    """The run's duration for a log wind shorter than it: its end (after_end=stop, the default,
+    said on stderr) or the whole --duration with its last sample held (after_end=hold, and a log
+    of one row: a constant wind)."""
+    end = getattr(wind, "duration", math.inf)
+    if getattr(wind, "after_end", "hold") != "stop" or not math.isfinite(end) or end <= 0.0 or duration <= end + 1e-9:
+        return duration
+    print(f"furl-twin run: the wind log ends at {end:g} s, before --duration {duration:g} s: the run stops there "
+          "(after_end=hold holds its last sample instead)", file=sys.stderr, flush=True)
+    return end
+
+
 def run(args) -> int:
     from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
@@ -154,7 +166,8 @@ def run(args) -> int:
                            turbine=turbine_defaults(spec.values))
     twin = Twin(spec)
     start = initial_state(twin, wind, args.initial)
-    r = run_twin(twin, wind, args.duration, rate_hz=args.rate)
+    duration = past_the_end(wind, args.duration)
+    r = run_twin(twin, wind, duration, rate_hz=args.rate)
     s = r.summary()
     s["config"] = spec.source
     s["wind"] = args.wind

@@ -42,6 +42,7 @@ GAP_FACTOR = 5.0        # as furl_twin.analysis.compare: a gap is longer than 5 
 MISSING_FACTOR = 1.5    # an interval longer than 1.5 median intervals has missing samples
 POLICIES = ("interpolate", "hold", "stop")
 DUPLICATES = ("error", "drop", "mean")
+AFTER_END = ("stop", "hold")
 SPEED_UNITS = {
     "m/s": 1.0, "mps": 1.0, "m s-1": 1.0, "m s^-1": 1.0, "ms-1": 1.0, "meters/second": 1.0,
     "meter/second": 1.0, "metres/second": 1.0,
@@ -53,12 +54,12 @@ SPEED_UNITS = {
 _NAME_SUFFIX_UNITS = {"mps": "m/s", "ms": "m/s", "kmh": "km/h", "kph": "km/h", "mph": "mph", "kn": "kn",
                       "kt": "kn", "kts": "kn", "knots": "kn"}
 OPTION_KEYS = ("time", "speed", "dir", "u", "v", "w", "units", "tz", "time_format", "dir_convention",
-               "dir_offset", "missing", "gaps", "max_gap", "sep", "from", "to", "decimal", "duplicates")
+               "dir_offset", "missing", "gaps", "max_gap", "sep", "from", "to", "decimal", "duplicates", "after_end")
 LOG_OPTIONS_HELP = ("log options (log:PATH?key=value&...; docs/wind_logs.md): time=, speed=, dir=, u=, v=, w= "
                     "(columns by name); units=m/s|km/h|mph|kn; tz=UTC|+01:00|Europe/Paris; time_format=STRPTIME "
                     "(or unix); dir_convention=from|towards; dir_offset=DEG; missing=-9999,9999; gaps=interpolate|hold|stop; "
                     "max_gap=S; sep=,|;|tab; decimal=.|, (a decimal comma needs another sep); duplicates=error|drop|mean "
-                    "(repeated or backward stamps); from=, to= (timestamp or s)")
+                    "(repeated or backward stamps); after_end=stop|hold (a run longer than the log); from=, to= (timestamp or s)")
 
 # column names recognised automatically (lower case, units and separators stripped)
 _TIME_NAMES = re.compile(r"^(time_s|time|timestamp|tmstamp|datetime|date_time|datetimeutc|date_time_utc|"
@@ -96,6 +97,7 @@ class LogOptions:
     t_to: str | None = None
     decimal: str = "."
     duplicates: str = "error"
+    after_end: str = "stop"
     given: tuple[str, ...] = ()
 
     @classmethod
@@ -138,6 +140,10 @@ class LogOptions:
                 if value.lower() not in DUPLICATES:
                     raise WindError(f"duplicates must be one of {', '.join(DUPLICATES)}, got {value!r}")
                 o.duplicates = value.lower()
+            elif key == "after_end":
+                if value.lower() not in AFTER_END:
+                    raise WindError(f"after_end must be stop or hold, got {value!r}")
+                o.after_end = value.lower()
             elif key == "sep":
                 seps = {",": ",", ";": ";", "tab": "\t", "\\t": "\t", "|": "|"}
                 if value.lower() not in seps:

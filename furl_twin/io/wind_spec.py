@@ -177,6 +177,7 @@ def _log(spec: str, body: str, ctx: BuildContext) -> WindSource:
     if not path.is_absolute():
         path = Path.cwd() / path
     source = load_wind_log(path, topic, options)
+    source.after_end = (options or LogOptions()).after_end  # what a run longer than the log does (cli run)
     source.variant_offset_s = ctx.variant_offset_s
     return source
 

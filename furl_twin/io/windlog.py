@@ -120,10 +120,10 @@ def _window(path: Path, t, columns: list, opts: LogOptions | None, epoch: float 
 
 
 def _only_window(path: Path, options: LogOptions | None, kind: str) -> None:
-    extra = [k for k in (options.given if options else ()) if k not in ("from", "to")]
+    extra = [k for k in (options.given if options else ()) if k not in ("from", "to", "after_end")]
     if extra:
         raise WindError(f"wind log {path}: option {extra[0]}= is for field logs (CSV, TOA5); {kind} takes only "
-                        f"from= and to=")
+                        f"from=, to= and after_end=")
 
 
 # each column's range: (lo, hi) in its unit; a `.wnd`'s V + V_g lies in the speeds' range too
