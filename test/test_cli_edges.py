@@ -211,3 +211,22 @@ def test_spawning_a_viewer_without_a_display_says_so(tmp_path, monkeypatch, caps
     with pytest.raises(FurlTwinError, match=r"--spawn: the Rerun viewer exited at once \(code 1: Error: winit"):
         cmd_view.spawn_viewer(tmp_path / "r.rrd", str(dying))
     assert "opened" not in capsys.readouterr().out
+
+
+def test_commands_that_write_files_say_what_they_wrote(tmp_path, capsys):
+    from paths import SWRT
+
+    outb = SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.outb"
+    cases = [
+        (["run", "--config", PAPER, "--duration", "1", "-o", "{d}/r.csv"], "r.csv"),
+        (["run", "--config", PAPER, "--duration", "1", "-o", "{d}/r.mcap"], "r.mcap"),
+        (["config-docs", "-o", "{d}/c.md"], "c.md"),
+        (["urdf", "--config", PAPER, "-o", "{d}/t.urdf"], "t.urdf"),
+        (["import-openfast-output", str(outb), "-o", "{d}/o.mcap"], "o.mcap"),
+        (["bag", "recover", "{d}/r.mcap", "{d}/copy.mcap"], "copy.mcap"),
+        (["view", "{d}/r.mcap", "--config", PAPER, "-o", "{d}/r.rrd"], "r.rrd"),
+    ]
+    for argv, name in cases:
+        assert main([a.replace("{d}", str(tmp_path)) for a in argv]) == 0, argv
+        out = capsys.readouterr().out
+        assert "wrote" in out and name in out and (tmp_path / name).exists(), (argv, out)

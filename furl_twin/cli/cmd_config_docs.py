@@ -46,6 +46,7 @@ def run(args) -> int:
     text = render()
     if args.output:
         Path(args.output).write_text(text)
+        print(f"furl-twin config-docs: wrote {Path(args.output).resolve()}")
     else:
         print(text)
     return 0
