@@ -727,17 +727,14 @@ class _Window:
         for name, text in (("from", opts.t_from), ("to", opts.t_to)):
             if text is None:
                 continue
-            try:
-                value: float | int = float(text)
-                if not math.isfinite(value):
-                    raise ValueError
-            except ValueError:
-                value = None
-            if value is not None and abs(value) > MAX_WINDOW_S:
-                raise WindError(f"--{name} {text}: seconds must be within ±{MAX_WINDOW_S:g}")
-            if value is None:
-                if not absolute:
-                    raise WindError(f"--{name} {text}: this log's time is in seconds; give --{name} in seconds")
+            value: float | int
+            if _is_number(text):
+                value = float(text)
+                if abs(value) > MAX_WINDOW_S:
+                    raise WindError(f"--{name} {text}: seconds must be within ±{MAX_WINDOW_S:g}")
+            elif not absolute:
+                raise WindError(f"--{name} {text}: this log's time is in seconds; give --{name} in seconds")
+            else:
                 value = parse_instant(text, opts, f"--{name} {text}")
             setattr(w, "lo" if name == "from" else "hi", value)
         return w
