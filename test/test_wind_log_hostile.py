@@ -272,6 +272,12 @@ def test_errors_of_a_hidden_read_never_quote_the_file(tmp_path):
     with contents_hidden(), pytest.raises(FurlTwinError) as hidden:
         parse_wind_spec(f"log:{p}")
     assert "secret.csv:2" in str(hidden.value) and "hunter2" not in str(hidden.value)
+    w = tmp_path / "secret.wnd"
+    w.write_text("0 8 0 0 0 0 0 hunter2\n")
+    with contents_hidden(), pytest.raises(FurlTwinError) as hidden:
+        parse_wind_spec(f"log:{w}")
+    assert "secret.wnd:1: gust speed (column 8) must be a number" in str(hidden.value)
+    assert "hunter2" not in str(hidden.value)
 
 
 @pytest.mark.parametrize("row, expected", [

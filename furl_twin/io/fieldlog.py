@@ -196,8 +196,8 @@ def _clip(text, limit: int = 40) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
-def _q(text, limit: int = 40) -> str:
-    """_clip, quoted when shown."""
+def quote(text, limit: int = 40) -> str:
+    """A file's text as an error quotes it: `_clip`, in quotes when shown (every log reader's errors)."""
     return repr(_clip(text, limit)) if _QUOTE.get() else _clip(text, limit)
 
 
@@ -427,7 +427,7 @@ def _read_layout(src: _Lines, opts: LogOptions) -> _Layout:
     seen: dict[str, int] = {}
     for name in names:
         if name in seen:
-            raise WindError(f"{path}:{names_at}: column {_q(name)} appears twice in the header")
+            raise WindError(f"{path}:{names_at}: column {quote(name)} appears twice in the header")
         seen[name] = 1
     return _Layout(kind, sep, names, units, names_at)
 
@@ -582,7 +582,7 @@ class _Stamps:
             elif _DMY.match(first):
                 self.order = "dmy"
             else:
-                raise WindError(f"{where}: {column}: time {_q(first)} is neither seconds nor a time stamp "
+                raise WindError(f"{where}: {column}: time {quote(first)} is neither seconds nor a time stamp "
                                 f"(ISO 8601, dd/mm/yyyy hh:mm:ss); give its format with time_format=%d.%m.%Y %H:%M")
 
     def parse(self, values: list[str], lines: np.ndarray, path: Path) -> np.ndarray:
@@ -652,23 +652,23 @@ class _Stamps:
             try:
                 d = datetime.strptime(text, self.fmt)
             except ValueError:
-                raise WindError(f"{where}: {self.column}: time {_q(text)} does not match time_format={self.fmt}") from None
+                raise WindError(f"{where}: {self.column}: time {quote(text)} does not match time_format={self.fmt}") from None
             naive = d.tzinfo is None
             base = d.replace(tzinfo=timezone.utc) if naive else d
             return int(round(base.timestamp() * 1e6)), naive
         m = (_ISO if self.order == "ymd" else _DMY).match(text)
         if not m:
             form = "yyyy-mm-dd hh:mm:ss" if self.order == "ymd" else "dd/mm/yyyy hh:mm:ss"
-            raise WindError(f"{where}: {self.column}: time stamp {_q(text)} is not like the first one ({form})")
+            raise WindError(f"{where}: {self.column}: time stamp {quote(text)} is not like the first one ({form})")
         g = m.groups()
         y, mo, d = (int(g[0]), int(g[1]), int(g[2])) if self.order == "ymd" else (int(g[2]), int(g[1]), int(g[0]))
         try:
             day = datetime(y, mo, d, tzinfo=timezone.utc)
         except ValueError as e:
-            raise WindError(f"{where}: {self.column}: time stamp {_q(text)}: {e}") from None
+            raise WindError(f"{where}: {self.column}: time stamp {quote(text)}: {e}") from None
         h, mi, s = int(g[3] or 0), int(g[4] or 0), float(g[5] or 0.0)
         if h > 24 or mi > 59 or s >= 61.0:
-            raise WindError(f"{where}: {self.column}: time stamp {_q(text)}: clock out of range")
+            raise WindError(f"{where}: {self.column}: time stamp {quote(text)}: clock out of range")
         us = int(round((day.timestamp() + h * 3600 + mi * 60 + s) * 1e6))
         if g[6]:
             return us - int(round(_zone_offset_s(g[6]) * 1e6)), False
@@ -709,7 +709,7 @@ def _numbers(lines: list[str], k: list[int], layout: _Layout, lines_no: np.ndarr
             try:
                 out[i, j] = float(text)
             except ValueError:
-                raise WindError(f"{path}:{lines_no[i]}: {labels[j]} must be a number, got {_q(text)}") from None
+                raise WindError(f"{path}:{lines_no[i]}: {labels[j]} must be a number, got {quote(text)}") from None
     return out
 
 
@@ -843,7 +843,7 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
             badt = np.flatnonzero(~np.isfinite(t))
             if badt.size:
                 i = int(badt[0])
-                raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {_q(times[i])}")
+                raise WindError(f"{path}:{nos[i]}: {tlabel} must be a finite number, got {quote(times[i])}")
             if unix:
                 out = np.flatnonzero((t < UNIX_RANGE_S[0]) | (t > UNIX_RANGE_S[1]))
                 if out.size:
@@ -855,7 +855,7 @@ def _read(src: _Lines, opts: LogOptions, chunk_rows: int):
             out = np.flatnonzero((t < UNIX_RANGE_S[0] * 1e6) | (t > UNIX_RANGE_S[1] * 1e6))
             if out.size:
                 i = int(out[0])
-                raise WindError(f"{path}:{nos[i]}: {tlabel}: time stamp {_q(times[i])} is outside the years 1..9999")
+                raise WindError(f"{path}:{nos[i]}: {tlabel}: time stamp {quote(times[i])} is outside the years 1..9999")
         if origin is None:
             if not numeric_time:
                 for side in ("lo", "hi"):
@@ -1026,7 +1026,7 @@ def _speed_unit(layout: _Layout, cols: dict[str, int], path: Path) -> str:
                 continue
             key = text.lower()
             if key not in SPEED_UNITS:
-                raise WindError(f"{path}: column {layout.names[cols[role]]}: unknown speed unit {_q(text)} in the "
+                raise WindError(f"{path}: column {layout.names[cols[role]]}: unknown speed unit {quote(text)} in the "
                                 f"header; give it with units=m/s|km/h|mph|kn")
             found.add(_canonical(key))
     if len(found) > 1:
@@ -1143,5 +1143,5 @@ def epoch_text(epoch_s: float | None) -> str | None:
 
 
 __all__ = ["LogOptions", "LogReport", "Span", "read_field_log", "parse_instant", "LOG_OPTIONS_HELP",
-           "CHUNK_ROWS", "epoch_text", "contents_hidden", "deadline", "memory_bound", "MAX_LINE_CHARS",
+           "CHUNK_ROWS", "epoch_text", "contents_hidden", "quote", "deadline", "memory_bound", "MAX_LINE_CHARS",
            "MAX_CELL_CHARS"]

@@ -34,7 +34,7 @@ import numpy as np
 
 from furl_twin.errors import FurlTwinError, WindError
 from furl_twin.io.bag import layout
-from furl_twin.io.fieldlog import LogOptions, parse_instant, read_field_log
+from furl_twin.io.fieldlog import LogOptions, parse_instant, quote, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
 from furl_twin.sim.wind import Tabulated
 
@@ -62,9 +62,9 @@ def _number(text: str, where: str, column: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise WindError(f"{where}: {column} must be a number, got {text.strip()!r}") from None
+        raise WindError(f"{where}: {column} must be a number, got {quote(text.strip())}") from None
     if not math.isfinite(v):
-        raise WindError(f"{where}: {column} must be finite, got {text.strip()!r}")
+        raise WindError(f"{where}: {column} must be finite, got {quote(text.strip())}")
     return v
 
 
