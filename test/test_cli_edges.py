@@ -230,3 +230,20 @@ def test_commands_that_write_files_say_what_they_wrote(tmp_path, capsys):
         assert main([a.replace("{d}", str(tmp_path)) for a in argv]) == 0, argv
         out = capsys.readouterr().out
         assert "wrote" in out and name in out and (tmp_path / name).exists(), (argv, out)
+
+
+def test_sim_initial_state_parameters():
+    """`sim --wind SPEC` aligns with its first sample; `--initial` values become the config parameters;
+    listening to /wind (no --wind) the config's yaw stays."""
+    pytest.importorskip("rclpy")
+    from furl_twin.cli import cmd_sim
+    from furl_twin.cli.main import build_parser
+
+    def params(*argv):
+        args = build_parser().parse_args(["sim", "--config", PAPER, *argv])
+        return {p.name: p.value for p in cmd_sim.overrides(args)}
+
+    assert params("--wind", "constant:8,200")["yaw0_deg"] == pytest.approx(70.0)
+    got = params("--wind", "constant:8,200", "--initial", "yaw_deg=5,rotor_rpm=300")
+    assert got["yaw0_deg"] == 5.0 and got["rpm0"] == 300.0
+    assert "yaw0_deg" not in params() and "yaw0_deg" not in params("--wind", "constant:8,200", "--initial", "config")
