@@ -19,7 +19,7 @@ def run_cli(*args):
 
 @pytest.fixture(scope="module")
 def measured(paper_spec):
-    return {m: F.evaluate(paper_spec, [{}], method=m)[0] for m in ("continuation", "transient")}
+    return F.evaluate(paper_spec, [{}])[0].by_method
 
 
 @pytest.mark.parametrize("method", ["continuation", "transient"])
@@ -27,13 +27,13 @@ def test_the_met_targets_hold_with_both_methods(measured, method):
     """What config/paper.yaml meets today stays met: v_exit at 8 kg and the slope dv_enter/dM_T."""
     m = measured[method]
     for key in ("v_exit_8kg", "dv_dmt"):
-        assert F.BY_KEY[key].status(m.values[key]) == "met", (key, m.values[key])
-    assert F.BY_KEY["v_enter_8kg"].status(m.values["v_enter_8kg"]) in ("met", "near")
+        assert F.BY_KEY[key].status(m[key]) == "met", (key, m[key])
+    assert F.BY_KEY["v_enter_8kg"].status(m["v_enter_8kg"]) in ("met", "near")
 
 
 def test_the_measures_are_the_documented_ones(measured):
     """Continuation: 8 kg 10.87 / 9.53 m/s, 13 kg 13.63 (docs/validation.md §1), trends as tabled there."""
-    v = measured["continuation"].values
+    v = measured["continuation"]
     assert v["v_enter_8kg"] == pytest.approx(10.87, abs=0.03)
     assert v["v_exit_8kg"] == pytest.approx(9.53, abs=0.03)
     assert v["v_enter_13kg"] == pytest.approx(13.63, abs=0.03)

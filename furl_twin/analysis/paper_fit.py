@@ -122,14 +122,25 @@ _DAMPING_WIND = 9.0  # m/s, below the 8 kg threshold: the paper's sinusoidal stu
 
 @dataclass
 class Measured:
-    """Every target's measured value for one candidate (None where the study could not tell)."""
+    """Every target's measured value for one candidate (None where the study could not tell), by
+    analysis method (`by_method`; `values` is the first method's)."""
 
     overrides: dict[str, float]
     values: dict[str, float | None]
+    by_method: dict[str, dict[str, float | None]] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not self.by_method:
+            self.by_method = {"continuation": self.values}
+
+    def worst(self, t: Target) -> float | None:
+        """The target's value in the method that misses it most (a target is met when every method meets it)."""
+        vals = [v.get(t.key) for v in self.by_method.values()]
+        return max(vals, key=t.miss)
 
     def misses(self, targets: Sequence[Target] = TARGETS) -> np.ndarray:
-        """Each target's miss over its `near` tolerance (1 = at the edge of near)."""
-        return np.array([t.miss(self.values.get(t.key)) / max(t.near, 1e-9) for t in targets])
+        """Each target's miss over its `near` tolerance (1 = at the edge of near), per method."""
+        return np.array([t.miss(v.get(t.key)) / max(t.near, 1e-9) for t in targets for v in self.by_method.values()])
 
     def cost(self, targets: Sequence[Target] = TARGETS) -> float:
         m = self.misses(targets)
@@ -137,8 +148,8 @@ class Measured:
 
     def to_json(self) -> dict[str, Any]:
         return {"overrides": {k: round(v, 6) for k, v in self.overrides.items()},
-                "targets": {t.key: {"measured": _r(self.values.get(t.key)), "status": t.status(self.values.get(t.key))}
-                            for t in TARGETS}}
+                "targets": {t.key: {"measured": {m: _r(v.get(t.key)) for m, v in self.by_method.items()},
+                                    "status": t.status(self.worst(t))} for t in TARGETS}}
 
 
 def _r(x):
@@ -156,10 +167,19 @@ def _diff(a, b) -> float | None:
     return None if a is None or b is None else a - b
 
 
+METHODS = ("continuation", "transient")
+
+
 def evaluate(spec: TurbineSpec, candidates: Sequence[dict[str, float]], grid: np.ndarray | None = None,
-             progress: ProgressFn = quiet, method: str = "continuation") -> list[Measured]:
-    """Measure every target for each candidate (overrides of the spec's values), all in one study
-    (continuation by default: exact folds; 'transient' settles at each grid speed, as the paper did)."""
+             progress: ProgressFn = quiet, methods: Sequence[str] = METHODS) -> list[Measured]:
+    """Measure every target for each candidate (overrides of the spec's values), one study per method:
+    continuation (exact folds) and transient (settling at each grid speed, as the paper did)."""
+    per = [_evaluate(spec, candidates, grid, progress, m) for m in methods]
+    return [Measured(dict(ov), per[0][i], {m: per[k][i] for k, m in enumerate(methods)})
+            for i, ov in enumerate(candidates)]
+
+
+def _evaluate(spec: TurbineSpec, candidates, grid, progress, method: str) -> list[dict[str, float | None]]:
     grid = parse_wind(None) if grid is None else grid
     cases = []
     for ov in candidates:
@@ -187,7 +207,7 @@ def evaluate(spec: TurbineSpec, candidates: Sequence[dict[str, float]], grid: np
             "tc_threshold": tcs[i],
             "yaw_damping": _yaw_damping(spec, {**ov, "MT": 8.0}),
         }
-        out.append(Measured(dict(ov), vals))
+        out.append(vals)
     return out
 
 
@@ -214,8 +234,9 @@ def _tc_above(spec: TurbineSpec, candidates, design_curves) -> list[float | None
 
 
 def _low_wind_yaw(c) -> float | None:
+    """Mean |yaw error| (deg) of the unfurled, settled up-branch states between _LOW_WIND's speeds."""
     w = c.up.wind
-    sel = (w >= _LOW_WIND[0]) & (w <= _LOW_WIND[1]) & c.up.ok
+    sel = (w >= _LOW_WIND[0]) & (w <= _LOW_WIND[1]) & c.up.ok & (c.up.furl - c.rest_furl < c.threshold)
     return float(np.degrees(np.mean(np.abs(c.up.yaw[sel])))) if sel.any() else None
 
 
@@ -238,6 +259,29 @@ def _yaw_damping(spec: TurbineSpec, ov: dict[str, float]) -> float | None:
     return m["tail_held_damping_ratio"]
 
 
+def yaw_damping_terms(spec: TurbineSpec, ov: dict[str, float], wind: float = _DAMPING_WIND) -> dict[str, float]:
+    """The tail-held yaw mode's damping (N·m·s/rad, -∂M_yaw/∂θ̇ at the unfurled equilibrium, M_T = 8 kg)
+    split by source: the yaw bearing (yaw_viscous), the vane (its lift on the rate-induced angle of
+    attack: the vane shrunk to 0.01 m²) and the rotor disk (the rest): every one dissipates."""
+    from furl_twin.sim.twin import Twin
+
+    base = {**ov, "MT": 8.0}
+    variants = [base, {**base, "yaw_viscous": 0.0}, {**base, "yaw_viscous": 0.0, "vane_area": 0.01}]
+    rest = float(rest_furl(spec, [base])[0])
+    tw = Twin(spec, len(variants), [{**v, "furl_coulomb": 1e5, "yaw_coulomb": 0.0} for v in variants])
+    x = np.zeros((len(variants), tw.x.shape[1]))
+    for j, v in enumerate(variants):
+        s = aligned_state({**spec.values, **v}, wind)
+        x[j, 0], x[j, 1], x[j, 4] = s["yaw"], rest, s["rotor_speed"]
+    w = np.tile([wind, 0.0], (len(variants), 1))
+    h = 1e-5
+    xr = x.copy()
+    xr[:, 2] += h
+    j1 = np.array([tw.mass_terms(rest, j)["yaw_inertia"] for j in range(len(variants))])
+    c = -(tw.derivatives(xr, w)[0][:, 2] - tw.derivatives(x, w)[0][:, 2]) / h * j1
+    return {"total": float(c[0]), "bearing": float(c[0] - c[1]), "vane": float(c[1] - c[2]), "rotor": float(c[2])}
+
+
 # ------------------------------------------------------------------------------------------- the fit
 @dataclass
 class FitResult:
@@ -253,10 +297,10 @@ class FitResult:
         """Per target: measured at the start and at the best fit, status, and reproducibility."""
         out = {}
         for t in TARGETS:
-            b = self.best.values.get(t.key)
+            b = self.best.worst(t)
             status = t.status(b)
             solo = self.solo.get(t.key)
-            solo_status = t.status(solo.values.get(t.key)) if solo else None
+            solo_status = t.status(solo.worst(t)) if solo else None
             if status == "met":
                 verdict = "met"
             elif solo_status in ("met", "near") and status != solo_status:
@@ -267,8 +311,10 @@ class FitResult:
                 verdict = "not reproducible"
             else:
                 verdict = status
-            out[t.key] = {"what": t.what, "paper": t.paper, "unit": t.unit, "start": _r(self.start.values.get(t.key)),
-                          "fitted": _r(b), "status": status, "alone": _r(solo.values.get(t.key)) if solo else None,
+            out[t.key] = {"what": t.what, "paper": t.paper, "unit": t.unit,
+                          "start": {m: _r(v.get(t.key)) for m, v in self.start.by_method.items()},
+                          "fitted": {m: _r(v.get(t.key)) for m, v in self.best.by_method.items()},
+                          "status": status, "alone": _r(solo.worst(t)) if solo else None,
                           "alone_status": solo_status, "verdict": verdict,
                           "conflicts_with": self.conflicts(t.key) if verdict == "conflicts" else []}
         return out
@@ -278,9 +324,10 @@ class FitResult:
         solo = self.solo.get(key)
         if solo is None:
             return []
-        before, after = self.best.misses(), solo.misses()
+        before = np.array([t.miss(self.best.worst(t)) / t.near for t in TARGETS])
+        after = np.array([t.miss(solo.worst(t)) / t.near for t in TARGETS])
         worse = [(after[i] - before[i], t.key) for i, t in enumerate(TARGETS) if t.key != key
-                 and after[i] > max(before[i], 1.0) and t.status(solo.values.get(t.key)) != "met"]
+                 and after[i] > max(before[i], 1.0) and t.status(solo.worst(t)) != "met"]
         return [k for _, k in sorted(worse, reverse=True)[:3]]
 
     def to_json(self) -> dict[str, Any]:
@@ -357,10 +404,10 @@ def fit(spec: TurbineSpec, unknowns: Sequence[Unknown] = UNKNOWNS, iterations: i
 
 
 def _signed(m: Measured) -> np.ndarray:
-    """Signed scaled misses (measured − goal over near; 'at_most' targets only above the goal)."""
+    """Signed scaled misses (measured − goal over near; 'at_most' targets only above the goal), each
+    target's methods side by side."""
     out = []
-    for t in TARGETS:
-        v = m.values.get(t.key)
+    for t, v in ((t, vals.get(t.key)) for t in TARGETS for vals in m.by_method.values()):
         if v is None or not math.isfinite(v):
             out.append(np.nan)
         elif t.kind == "at_most":
@@ -375,15 +422,17 @@ _SOLO_STEPS = (0.5, 1.0, 2.0)  # shares of the linearised step tried for each ta
 
 def _solo(best: Measured, x: np.ndarray, jac: np.ndarray, unknowns, ev) -> dict[str, Measured]:
     """Each target alone: the inputs that the linearised model says bring it closest, evaluated."""
-    r0 = _signed(best)
+    k = len(best.by_method)
+    r_all = _signed(best).reshape(len(TARGETS), k)
+    j_all = jac.reshape(len(TARGETS), k, -1)
     cands, keys = [], []
     for i, t in enumerate(TARGETS):
-        g = jac[i]
-        if not np.isfinite(r0[i]) or not np.all(np.isfinite(g)) or not np.any(g):
+        r, g = float(np.mean(r_all[i])), np.mean(j_all[i], axis=0)  # the target's mean over the methods
+        if not np.isfinite(r) or not np.all(np.isfinite(g)) or not np.any(g) or r == 0.0:
             continue
-        # move along the bounded direction that cuts this miss fastest, to the box's edge at most
-        d = -np.sign(r0[i]) * g / (np.linalg.norm(g) + 1e-300) if r0[i] != 0 else np.zeros_like(g)
-        need = -r0[i] / (g @ d) if (g @ d) != 0 else 0.0
+        # move along the direction that cuts this miss fastest, clipped to the box
+        d = -np.sign(r) * g / np.linalg.norm(g)
+        need = -r / (g @ d)
         for frac in _SOLO_STEPS:
             xs = np.clip(x + frac * max(need, 0.0) * d, 0.0, 1.0)
             cands.append({u.name: _from_unit(u, s) for u, s in zip(unknowns, xs)})
@@ -391,7 +440,7 @@ def _solo(best: Measured, x: np.ndarray, jac: np.ndarray, unknowns, ev) -> dict[
     out: dict[str, Measured] = {}
     for key, m in zip(keys, ev(cands) if cands else []):
         t = BY_KEY[key]
-        if key not in out or t.miss(m.values.get(key)) < t.miss(out[key].values.get(key)):
+        if key not in out or t.miss(m.worst(t)) < t.miss(out[key].worst(t)):
             out[key] = m
     return out
 
@@ -428,11 +477,14 @@ def markdown(res: FitResult) -> str:
     """The per-target table and the unknowns, in Markdown."""
     v = res.verdicts()
     f = lambda x: "—" if x is None else f"{x:.3g}"  # noqa: E731
-    lines = ["| result | paper | start | fitted | alone | verdict |", "|---|---|---|---|---|---|"]
+    both = lambda d: " / ".join(f(x) for x in d.values())  # noqa: E731
+    methods = " / ".join(res.best.by_method)
+    lines = [f"| result | paper | start ({methods}) | fitted ({methods}) | alone (worse method) | verdict |",
+             "|---|---|---|---|---|---|"]
     for t in TARGETS:
         d = v[t.key]
         extra = f" (with {', '.join(d['conflicts_with'])})" if d["conflicts_with"] else ""
-        lines.append(f"| {t.what} | {t.paper} | {f(d['start'])} | {f(d['fitted'])} | {f(d['alone'])} | "
+        lines.append(f"| {t.what} | {t.paper} | {both(d['start'])} | {both(d['fitted'])} | {f(d['alone'])} | "
                      f"{d['verdict']}{extra} |")
     lines += ["", "| input | bounds | start | fitted | why these bounds |", "|---|---|---|---|---|"]
     for u in res.unknowns:

@@ -71,10 +71,10 @@ def run(args) -> int:
             if args.json:
                 print_json({"config": str(spec.source), **m.to_json(), "cost": round(m.cost(), 4)})
             else:
+                print(f"furl-twin fit-paper: {spec.values['name']}, twin as {' / '.join(m.by_method)}")
                 for t in F.TARGETS:
-                    v = m.values.get(t.key)
-                    print(f"  {t.what}: paper {t.paper}, twin {'—' if v is None else f'{v:.3g}'} {t.unit} "
-                          f"({t.status(v)})")
+                    vals = " / ".join("—" if v.get(t.key) is None else f"{v[t.key]:.3g}" for v in m.by_method.values())
+                    print(f"  {t.what}: paper {t.paper}, twin {vals} {t.unit} ({t.status(m.worst(t))})")
             return 0
         res = F.fit(spec, iterations=args.iterations, evaluator=evaluator, progress=say)
     finally:
