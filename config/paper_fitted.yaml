@@ -1,6 +1,6 @@
 # Fitted by furl-twin fit-paper from config/paper.yaml: thrust_scale, a_shift, vane_area, vane_lift_scale, wake_depth, furl_coulomb, yaw_viscous, J_gy, J_ot
-# cost 59.24 -> 25.23; targets met: hyst_l3, hyst_l4_min
-# docs/validation.md section 1 has the table of every target
+# cost 128.41 -> 52.14; targets met: v_exit_8kg, hyst_l4_min
+# every other value is paper.yaml's, with its reason there; docs/validation.md section 1 tables every target
 furl_twin_sim:
   ros__parameters:
     # --- turbine
@@ -29,17 +29,17 @@ furl_twin_sim:
     R: 1.1  # [m]
     R_hub: 0.12  # [m]
     pitch_deg: 0.0  # [deg]
-    a_shift: 0.1855  # fitted to the paper's results (was 0.11); bounds 0..0.3: the rotor's aerodynamic-centre shift in yaw: 0 (none) to 0.3 (well below a flat plate's 0.5; the paper used 0.15)
+    a_shift: 0.1654  # fitted to the paper's results (was 0.11); bounds 0..0.3: the rotor's aerodynamic-centre shift in yaw: 0 (none) to 0.3 (well below a flat plate's 0.5; the paper used 0.15)
     thrust_direction: wind
-    thrust_scale: 1.1152  # fitted to the paper's results (was 1); bounds 0.85..1.15: BEM thrust of an unknown rotor: ±15 % covers the spread of BEM against measured small rotors at the operating tip-speed ratio
+    thrust_scale: 1.0585  # fitted to the paper's results (was 1); bounds 0.85..1.15: BEM thrust of an unknown rotor: ±15 % covers the spread of BEM against measured small rotors at the operating tip-speed ratio
     # --- vane
-    vane_area: 0.7715  # [m²] fitted to the paper's results (was 1.2); bounds 0.45..1.5: a vane for a 2.2 m rotor: 0.45 m² (a common ~10 % of the swept area) to 1.5 m²
+    vane_area: 0.5209  # [m²] fitted to the paper's results (was 1.2); bounds 0.45..1.5: a vane for a 2.2 m rotor: 0.45 m² (a common ~10 % of the swept area) to 1.5 m²
     vane_polar: flat_plate
     vane_cl_alpha: 3.0  # [1/rad]
     vane_stall_deg: 20.0  # [deg]
     vane_cd_max: 1.2
     vane_cd0: 0.02
-    vane_lift_scale: 0.8179  # fitted to the paper's results (was 1); bounds 0.7..1.3: vane lift slope against the flat plate's: a thin cambered or a low-aspect-ratio plate
+    vane_lift_scale: 1.3  # fitted to the paper's results (was 1); bounds 0.7..1.3: vane lift slope against the flat plate's: a thin cambered or a low-aspect-ratio plate
     # --- wake
     wake_model: parabolic
     wake_depth: 0.0  # fitted to the paper's results (was 0.35); bounds 0..1: near-wake deficit at the vane as a multiple of 2a: none to the full far-wake value
@@ -55,7 +55,7 @@ furl_twin_sim:
     yaw_viscous: 0.0  # [N·m·s/rad] fitted to the paper's results (was 2); bounds 0..10: yaw bearing's viscous friction (greased roller bearing: small)
     furl_viscous: 2.0  # [N·m·s/rad]
     yaw_coulomb: 0.0  # [N·m]
-    furl_coulomb: 2.9063  # [N·m] fitted to the paper's results (was 2); bounds 0.5..4: dry friction of a bushed furl hinge carrying a 7–14 kg tail
+    furl_coulomb: 2.9673  # [N·m] fitted to the paper's results (was 2); bounds 0.5..4: dry friction of a bushed furl hinge carrying a 7–14 kg tail
     static_ratio: 1.2
     stick_rate: 0.001  # [rad/s]
     # --- environment

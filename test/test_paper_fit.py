@@ -118,3 +118,37 @@ def test_cli_bad_arguments(args):
     r = run_cli("fit-paper", *args)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.strip().count("\n") <= 2
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    from furl_twin.io.config import load_config
+
+    spec = load_config(PAPER_CONFIG.parent / "paper_fitted.yaml")
+    return spec, F.evaluate(spec, [{}])[0]
+
+
+def test_the_fitted_config_stays_inside_its_bounds(fitted):
+    spec, _ = fitted
+    for u in F.UNKNOWNS:
+        assert u.lo <= spec.values[u.name] <= u.hi, u.name
+
+
+@pytest.mark.parametrize("method", ["continuation", "transient"])
+def test_the_fitted_config_meets_what_it_claims(fitted, method):
+    """config/paper_fitted.yaml: v_exit at 8 kg and the hysteresis minimum at L4 = 0.2 m met by both
+    methods, β = −6° within a quarter m/s of trapped, the L3 trend the paper's way round (docs/validation.md §1)."""
+    v = fitted[1].by_method[method]
+    for key in ("v_exit_8kg", "hyst_l4_min"):
+        assert F.BY_KEY[key].status(v[key]) == "met", (key, v[key])
+    assert v["beta_m6_exit"] <= 4.3
+    assert v["hyst_l3"] > 0.2
+
+
+def test_the_yaw_mode_is_damped_by_every_term(paper_spec):
+    """The sustained oscillation the paper shows needs a damping the model's terms cannot give: the vane,
+    the rotor disk and the bearing each dissipate."""
+    d = F.yaw_damping_terms(paper_spec, {})
+    assert d["vane"] > 0.0 and d["rotor"] > 0.0 and d["bearing"] == pytest.approx(2.0, rel=1e-3)
+    assert d["total"] == pytest.approx(d["vane"] + d["rotor"] + d["bearing"])
+    assert d["vane"] > 0.7 * d["total"]

@@ -292,6 +292,17 @@ class FitResult:
     solo: dict[str, Measured] = field(default_factory=dict)
     unknowns: tuple[Unknown, ...] = UNKNOWNS
     evaluations: int = 0
+    seen: list[Measured] = field(default_factory=list)  # every candidate evaluated
+
+    def ranges(self) -> dict[str, tuple[float, float] | None]:
+        """Per target, the least and greatest value any evaluated candidate gave (any method): how far
+        the inputs within their bounds move it."""
+        out = {}
+        for t in TARGETS:
+            vals = [v.get(t.key) for m in self.seen for v in m.by_method.values()]
+            vals = [x for x in vals if x is not None and math.isfinite(x)]
+            out[t.key] = (min(vals), max(vals)) if vals else None
+        return out
 
     def verdicts(self) -> dict[str, dict[str, Any]]:
         """Per target: measured at the start and at the best fit, status, and reproducibility."""
@@ -316,7 +327,8 @@ class FitResult:
                           "fitted": {m: _r(v.get(t.key)) for m, v in self.best.by_method.items()},
                           "status": status, "alone": _r(solo.worst(t)) if solo else None,
                           "alone_status": solo_status, "verdict": verdict,
-                          "conflicts_with": self.conflicts(t.key) if verdict == "conflicts" else []}
+                          "conflicts_with": self.conflicts(t.key) if verdict == "conflicts" else [],
+                          "range_seen": [_r(x) for x in rng] if (rng := self.ranges().get(t.key)) else None}
         return out
 
     def conflicts(self, key: str) -> list[str]:
@@ -360,7 +372,13 @@ def fit(spec: TurbineSpec, unknowns: Sequence[Unknown] = UNKNOWNS, iterations: i
         lo_hi = spec.values.get(u.name)
         if lo_hi is None:
             raise AnalysisError(f"fit: {u.name} is not a value of this config")
-    ev = evaluator or (lambda cands: evaluate(spec, cands))
+    raw_ev = evaluator or (lambda cands: evaluate(spec, cands))
+    seen: list[Measured] = []
+
+    def ev(cands):
+        ms = raw_ev(cands)
+        seen.extend(ms)
+        return ms
     x = np.array([_to_unit(u, float(np.clip(spec.values[u.name], u.lo, u.hi))) for u in unknowns])
     start_ov = {u.name: _from_unit(u, s) for u, s in zip(unknowns, x)}
     start = ev([start_ov])[0]
@@ -400,6 +418,7 @@ def fit(spec: TurbineSpec, unknowns: Sequence[Unknown] = UNKNOWNS, iterations: i
         result.solo = _solo(best, x, jac, unknowns, ev)
         n_eval += len(result.solo)
     result.evaluations = n_eval
+    result.seen = seen
     return result
 
 
@@ -468,7 +487,7 @@ def write_config(config_path, out_path, res: FitResult):
     met = [k for k, d in res.verdicts().items() if d["verdict"] == "met"]
     header = (f"Fitted by furl-twin fit-paper from {src}: {', '.join(u.name for u in res.unknowns)}\n"
               f"cost {res.start.cost():.2f} -> {res.best.cost():.2f}; targets met: {', '.join(met) or 'none'}\n"
-              f"docs/validation.md section 1 has the table of every target")
+              f"every other value is {src.name}'s, with its reason there; docs/validation.md section 1 tables every target")
     out.write_text(dump_values(raw, comments=comments, header=header))
     return out
 
@@ -479,12 +498,13 @@ def markdown(res: FitResult) -> str:
     f = lambda x: "—" if x is None else f"{x:.3g}"  # noqa: E731
     both = lambda d: " / ".join(f(x) for x in d.values())  # noqa: E731
     methods = " / ".join(res.best.by_method)
-    lines = [f"| result | paper | start ({methods}) | fitted ({methods}) | alone (worse method) | verdict |",
-             "|---|---|---|---|---|---|"]
+    lines = [f"| result | paper | start ({methods}) | fitted ({methods}) | alone (worse method) | range seen | verdict |",
+             "|---|---|---|---|---|---|---|"]
     for t in TARGETS:
         d = v[t.key]
         extra = f" (with {', '.join(d['conflicts_with'])})" if d["conflicts_with"] else ""
-        lines.append(f"| {t.what} | {t.paper} | {both(d['start'])} | {both(d['fitted'])} | {f(d['alone'])} | "
+        seen = "—" if not d["range_seen"] else f"{f(d['range_seen'][0])} … {f(d['range_seen'][1])}"
+        lines.append(f"| {t.what} | {t.paper} | {both(d['start'])} | {both(d['fitted'])} | {f(d['alone'])} | {seen} | "
                      f"{d['verdict']}{extra} |")
     lines += ["", "| input | bounds | start | fitted | why these bounds |", "|---|---|---|---|---|"]
     for u in res.unknowns:
