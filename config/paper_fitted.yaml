@@ -4,7 +4,7 @@
 furl_twin_sim:
   ros__parameters:
     # --- turbine
-    name: paper
+    name: paper_fitted
     J_gy: 8.0  # [kg·m²] fitted to the paper's results (was 4); bounds 2..8: yaw inertia of a 2.2 m, 3-blade rotor at L4 ≈ 0.22 m plus nacelle
     hub_height: 18.0  # [m]
     # --- geometry

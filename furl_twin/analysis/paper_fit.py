@@ -63,8 +63,8 @@ TARGETS: tuple[Target, ...] = (
     Target("dv_dmt", "dv_enter/dM_T, 8 → 13 kg", "≈ 0.6 (m/s)/kg", 0.6, 0.05, 0.1, "(m/s)/kg"),
     Target("tc_threshold", "characteristic time 0.1 m/s above the design point's v_enter", "≈ 10 s", 10.0, 2.0, 4.0,
            "s"),
-    Target("misalignment_low", "low-wind misalignment |yaw error|, 5–8 m/s (design point)", "≈ 3°", 3.0, 1.0, 2.5, "deg"),
-    Target("misalignment_l5", "low-wind misalignment |yaw error| at L5 = 0.2 m", "≈ 20°", 20.0, 3.0, 6.0, "deg"),
+    Target("misalignment_low", "low-wind misalignment (yaw error magnitude), 5–8 m/s, design point", "≈ 3°", 3.0, 1.0, 2.5, "deg"),
+    Target("misalignment_l5", "low-wind misalignment (yaw error magnitude) at L5 = 0.2 m", "≈ 20°", 20.0, 3.0, 6.0, "deg"),
     Target("beta_m2_exit", "β = −2°: v_exit", "≈ 11 m/s", 11.0, 0.5, 1.0, "m/s"),
     Target("beta_m6_exit", "β = −6°: trapped furled (v_exit at or below the sweep's 4 m/s)", "trapped", 4.0, 0.0, 1.0,
            "m/s", "at_most"),
@@ -479,6 +479,7 @@ def write_config(config_path, out_path, res: FitResult):
             q = Path(v) if Path(v).is_absolute() else (src.parent / v).resolve()
             here = out.parent.resolve()
             raw[k] = str(q) if os.path.commonpath([q, here]) == os.sep else os.path.relpath(q, here)
+    raw["name"] = f"{raw.get('name', 'paper')}_fitted"
     comments = {}
     for u in res.unknowns:
         raw[u.name] = round(float(res.best.overrides[u.name]), 6)
