@@ -152,3 +152,12 @@ def test_the_yaw_mode_is_damped_by_every_term(paper_spec):
     assert d["vane"] > 0.0 and d["rotor"] > 0.0 and d["bearing"] == pytest.approx(2.0, rel=1e-3)
     assert d["total"] == pytest.approx(d["vane"] + d["rotor"] + d["bearing"])
     assert d["vane"] > 0.7 * d["total"]
+
+
+def test_inputs_are_chosen_from_the_catalogue():
+    assert F.choose(None) == F.UNKNOWNS and len(F.choose("all")) == len(F.CATALOGUE) > len(F.UNKNOWNS)
+    assert [u.name for u in F.choose("k_lower, J_gy")] == ["k_lower", "J_gy"]
+    with pytest.raises(F.AnalysisError, match="--inputs: bogus not among"):
+        F.choose("bogus")
+    r = run_cli("fit-paper", "--inputs", "bogus", "--evaluate-only")
+    assert r.returncode == 2 and "--inputs: bogus" in r.stderr and "Traceback" not in r.stderr

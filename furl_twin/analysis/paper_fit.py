@@ -90,8 +90,8 @@ class Unknown:
     why: str
 
 
-#: The inputs the paper leaves open, with physically defended bounds.
-UNKNOWNS: tuple[Unknown, ...] = (
+#: The inputs the paper leaves open, with physically defended bounds (the fit's catalogue).
+CATALOGUE: tuple[Unknown, ...] = (
     Unknown("thrust_scale", 0.85, 1.15, "BEM thrust of an unknown rotor: ±15 % covers the spread of BEM against "
             "measured small rotors at the operating tip-speed ratio"),
     Unknown("a_shift", 0.0, 0.3, "the rotor's aerodynamic-centre shift in yaw: 0 (none) to 0.3 (well below a flat "
@@ -101,10 +101,30 @@ UNKNOWNS: tuple[Unknown, ...] = (
             "low-aspect-ratio plate"),
     Unknown("wake_depth", 0.0, 1.0, "near-wake deficit at the vane as a multiple of 2a: none to the full far-wake value"),
     Unknown("furl_coulomb", 0.5, 4.0, "dry friction of a bushed furl hinge carrying a 7–14 kg tail"),
+    Unknown("furl_viscous", 0.5, 10.0, "viscous friction of the furl hinge: a greased bushing"),
+    Unknown("k_lower", 5000.0, 50000.0, "the lower stop's stiffness: a rubber pad (5 kN·m/rad, ~1° under the tail's weight) "
+            "to steel on steel"),
     Unknown("yaw_viscous", 0.0, 10.0, "yaw bearing's viscous friction (greased roller bearing: small)"),
     Unknown("J_gy", 2.0, 8.0, "yaw inertia of a 2.2 m, 3-blade rotor at L4 ≈ 0.22 m plus nacelle"),
     Unknown("J_ot", 0.8, 3.0, "boom and vane about their centre of mass"),
 )
+#: What `fit` moves by default: the catalogue less the furl hinge's viscous friction and the lower
+#: stop's stiffness, which move no steady target (their Jacobian columns, docs/validation.md §1).
+UNKNOWNS: tuple[Unknown, ...] = tuple(u for u in CATALOGUE if u.name not in ("furl_viscous", "k_lower"))
+
+
+def choose(names: str | None) -> tuple[Unknown, ...]:
+    """The fit's inputs from a comma-separated list of catalogue names ('all': the whole catalogue)."""
+    if names is None:
+        return UNKNOWNS
+    if names.strip() == "all":
+        return CATALOGUE
+    by = {u.name: u for u in CATALOGUE}
+    want = [n.strip() for n in names.split(",") if n.strip()]
+    bad = [n for n in want if n not in by]
+    if bad or not want:
+        raise AnalysisError(f"--inputs: {', '.join(bad) or 'nothing given'} not among {', '.join(by)} (or 'all')")
+    return tuple(by[n] for n in dict.fromkeys(want))
 
 # the cases every evaluation needs: (parameter, value); None = the design point
 _CASES: tuple[tuple[str | None, float | None], ...] = (
@@ -342,11 +362,22 @@ class FitResult:
                  and after[i] > max(before[i], 1.0) and t.status(solo.worst(t)) != "met"]
         return [k for _, k in sorted(worse, reverse=True)[:3]]
 
+    def sensitivity(self) -> dict[str, dict[str, float]]:
+        """The last Jacobian per target and input: the change of the target's scaled miss (over its
+        'near' tolerance; each method's mean) when the input moves across its whole range."""
+        if self.jacobian is None:
+            return {}
+        k = len(self.best.by_method)
+        j = np.nan_to_num(self.jacobian.reshape(len(TARGETS), k, -1).mean(axis=1))
+        return {t.key: {u.name: round(float(j[i, n]), 3) for n, u in enumerate(self.unknowns)}
+                for i, t in enumerate(TARGETS)}
+
     def to_json(self) -> dict[str, Any]:
         return {"unknowns": [{"name": u.name, "lo": u.lo, "hi": u.hi, "why": u.why,
                               "start": _r(self.start.overrides.get(u.name)), "fitted": _r(self.best.overrides.get(u.name))}
                              for u in self.unknowns],
                 "cost_start": round(self.start.cost(), 4), "cost_fitted": round(self.best.cost(), 4),
+                "sensitivity": self.sensitivity(),
                 "evaluations": self.evaluations, "targets": self.verdicts(), "history": self.history}
 
 

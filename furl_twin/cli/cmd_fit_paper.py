@@ -24,6 +24,7 @@ paper_fitted.yaml (the config with the fitted inputs).
 examples:
   furl-twin fit-paper --out out/fit
   furl-twin fit-paper --iterations 1 --json
+  furl-twin fit-paper --inputs all --out out/fit_all  # also the furl hinge's viscous friction and the stop's stiffness
   furl-twin fit-paper --evaluate-only --json          # the targets for the config as it is
 """
 
@@ -32,6 +33,8 @@ def add_arguments(p) -> None:
     add_config(p)
     p.add_argument("--iterations", type=positive_int("--iterations"), default=2, metavar="N",
                    help="Gauss-Newton iterations, one Jacobian each (default 2)")
+    p.add_argument("--inputs", metavar="NAMES", default=None,
+                   help="comma-separated inputs to fit (default: all but furl_viscous and k_lower; 'all': every one)")
     p.add_argument("--evaluate-only", action="store_true", help="measure the targets for the config; fit nothing")
     p.add_argument("--out", metavar="DIR", help="write fit_paper.md, fit_paper.json and paper_fitted.yaml into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -46,6 +49,7 @@ def run(args) -> int:
     from furl_twin.io.config import load_config
 
     config = args.config or _default_config()
+    unknowns = F.choose(args.inputs)
     spec = load_config(config)
     odir = out_dir(args.out)
     say = (lambda s: None) if args.no_progress else (lambda s: print(f"furl-twin fit-paper: {s}", file=sys.stderr,
@@ -76,7 +80,7 @@ def run(args) -> int:
                     vals = " / ".join("—" if v.get(t.key) is None else f"{v[t.key]:.3g}" for v in m.by_method.values())
                     print(f"  {t.what}: paper {t.paper}, twin {vals} {t.unit} ({t.status(m.worst(t))})")
             return 0
-        res = F.fit(spec, iterations=args.iterations, evaluator=evaluator, progress=say)
+        res = F.fit(spec, unknowns, iterations=args.iterations, evaluator=evaluator, progress=say)
     finally:
         ex.close()
     files = []
