@@ -19,14 +19,14 @@ J_ot; each inside bounds with its reason) by a bounded Gauss-Newton on all of th
 asks of each target alone how close the inputs can bring it. Per target: met, near, conflicts
 (reached alone, not with the others; names the targets it trades against) or not reproducible
 (missed even alone, within the bounds). With --out: fit_paper.md, fit_paper.json and
-paper_fitted.yaml (the config with the fitted inputs).
-
-examples:
-  furl-twin fit-paper --out out/fit
-  furl-twin fit-paper --iterations 1 --json
-  furl-twin fit-paper --inputs all --out out/fit_all  # also the furl hinge's viscous friction and the stop's stiffness
-  furl-twin fit-paper --evaluate-only --json          # the targets for the config as it is
+paper_fitted.yaml (the config with the fitted inputs). --inputs all also fits the furl hinge's
+viscous friction and the lower stop's stiffness.
 """
+EXAMPLES = (
+    "furl-twin fit-paper --evaluate-only",
+    "furl-twin fit-paper --iterations 4 --out out/fit",
+    "furl-twin fit-paper --inputs all --iterations 1 --json",
+)
 
 
 def add_arguments(p) -> None:
@@ -36,7 +36,7 @@ def add_arguments(p) -> None:
     p.add_argument("--inputs", metavar="NAMES", default=None,
                    help="comma-separated inputs to fit (default: all but furl_viscous and k_lower; 'all': every one)")
     p.add_argument("--evaluate-only", action="store_true", help="measure the targets for the config; fit nothing")
-    p.add_argument("--out", metavar="DIR", help="write fit_paper.md, fit_paper.json and paper_fitted.yaml into DIR")
+    p.add_argument("-o", "--out", metavar="DIR", help="write fit_paper.md, fit_paper.json and paper_fitted.yaml into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_parallel(p)
 
