@@ -1,4 +1,4 @@
-"""MeasuredTrace: one type from a bag, an OpenFAST .outb and FAST v7 text; compare's JSON kept bit for bit."""
+"""MeasuredTrace: one type from a bag, an OpenFAST .outb and FAST v7 text; compare's JSON kept as recorded."""
 from __future__ import annotations
 
 import json
@@ -86,14 +86,58 @@ def test_a_missing_or_wrong_output_file_is_one_line(tmp_path):
         MeasuredTrace.from_openfast(tmp_path / "x.csv")
 
 
+# How far a recorded compare number may move from one CPU or build to another (relative, absolute). The
+# twin's replay runs numba kernels compiled for the host CPU (LLVM contracts their fastmath sums per
+# instruction set and compile order) and numpy's SIMD sin/cos: between this record's machine and an
+# AVX-512 one the scores moved by at most 1.5e-13 relative, the lag by 3.3e-15 s. Every deliberate model
+# change so far moved them by 1e-6 relative or more.
+RECORD_TOLERANCE = {
+    "lag_s": (0.0, 1e-9),  # a parabola's peak between 8 ms samples: absolute, as the lag crosses zero
+}
+DEFAULT_TOLERANCE = (1e-9, 1e-12)  # every other float: 1e-9 relative, 1e-12 (deg, s, m/s) about zero
+
+
+def _assert_as_recorded(now, before, where="summary"):
+    """`now` has `before`'s keys, lengths, strings, integers and nulls exactly, and its floats within
+    RECORD_TOLERANCE (by key) or DEFAULT_TOLERANCE."""
+    if isinstance(before, dict):
+        assert isinstance(now, dict) and now.keys() == before.keys(), (where, sorted(now), sorted(before))
+        for k in before:
+            _assert_as_recorded(now[k], before[k], f"{where}.{k}")
+    elif isinstance(before, list):
+        assert isinstance(now, list) and len(now) == len(before), where
+        for i, (a, b) in enumerate(zip(now, before)):
+            _assert_as_recorded(a, b, f"{where}[{i}]")
+    elif isinstance(before, float):
+        rel, abs_ = RECORD_TOLERANCE.get(where.rpartition(".")[2], DEFAULT_TOLERANCE)
+        assert isinstance(now, float) and now == pytest.approx(before, rel=rel, abs=abs_), (where, now, before)
+    else:
+        assert type(now) is type(before) and now == before, (where, now, before)
+
+
+@pytest.mark.records
 def test_compare_json_is_the_one_recorded(swrt):
     """Every number of `furl-twin compare bags/swrt_edg01.mcap --json` as recorded at the last
-    deliberate model change (the modal blades' steady response, issue 8 (m)): a refactor must keep it
-    bit for bit (docs/architecture.md: bits hold per build)."""
+    deliberate model change (the modal blades' steady response, issue 8 (m)), within the tolerances
+    above on any machine (bit for bit only within one build: docs/architecture.md)."""
     before = json.loads((COMPARE / "swrt_edg01.json").read_text())
     c = compare(MeasuredTrace.from_bag(REPO / "bags" / "swrt_edg01.mcap"), swrt)
     now = json.loads(json.dumps({k: v for k, v in c.summary.items() if k not in ("bag", "config", "outputs")}))
-    assert now == before
+    _assert_as_recorded(now, before)
+
+
+def test_the_record_check_sees_a_model_change():
+    """The tolerance is no blanket: a score moved by 1e-8 relative, a count or a key fails."""
+    before = json.loads((COMPARE / "swrt_edg01.json").read_text())
+    _assert_as_recorded(json.loads(json.dumps(before)), before)
+    for change in (lambda d: d["yaw"].update(rmse_deg=d["yaw"]["rmse_deg"] * (1 + 1e-8)),
+                   lambda d: d["furl"].update(lag_s=d["furl"]["lag_s"] + 1e-8),
+                   lambda d: d.update(n_samples=d["n_samples"] + 1),
+                   lambda d: d["yaw"].pop("corr")):
+        moved = json.loads(json.dumps(before))
+        change(moved)
+        with pytest.raises(AssertionError):
+            _assert_as_recorded(moved, before)
 
 
 def test_an_outb_compares_as_its_bag_does(swrt, edc01):

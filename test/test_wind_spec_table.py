@@ -1,6 +1,5 @@
 """The wind kinds declared once (`furl_twin.io.wind_spec.KINDS`): the parser, the help, the docs and
 the node's description come from it; today's specs parse as before; turbine-derived defaults."""
-import hashlib
 import json
 
 import numpy as np
@@ -13,21 +12,30 @@ from furl_twin.io.wind_spec import (KINDS, SPEC_SUMMARY, TURBINE_KEYS, WIND_SPEC
 from furl_twin.sim.wind import ExtremeOperatingGust, Tabulated, iec_v_gust
 
 RECORD = json.loads((WIND_SPECS / "before_issue11.json").read_text())
-T = np.linspace(-2.0, 700.0, 141)
+with np.load(WIND_SPECS / "before_issue11_velocity.npz") as _samples:
+    T = _samples["t_s"]
+    SAMPLED = {str(s): (v, v2) for s, v, v2 in zip(_samples["spec"], _samples["velocity_mps"],
+                                                    _samples["variant2_velocity_mps"])}
+# The record's samples were made on one CPU; numpy's SIMD sin/cos/exp (and the turbulence's sums of them)
+# differ in the last bit from one CPU to another: 2 ulp of a 10-22 m/s wind (3.6e-15 m/s) seen between
+# numpy's AVX-512 and AVX2 kernels. 1e-12 m/s is 300 times that, and a million times below any real
+# change (another seed, spectrum, step or gust shape moves the samples by 1e-3 m/s or more).
+VELOCITY_ATOL_MPS = 1e-12
 
 
-def _sha(a) -> str:
-    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
+def _assert_sampled(got, want, what):
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=VELOCITY_ATOL_MPS, err_msg=what)
 
 
+@pytest.mark.records
 @pytest.mark.parametrize("spec", sorted(RECORD["accepted"]))
 def test_accepted_specs_parse_to_the_same_source(spec):
-    """Every spec recorded before the table parses to the same type, description and bits."""
+    """Every spec recorded before the table parses to the same type, description and samples."""
     src = parse_wind_spec(spec, variant_offset_s=3.0)
     want = RECORD["accepted"][spec]
     assert (type(src).__name__, src.describe(), src.duration) == (want["type"], want["describe"], want["duration"])
-    assert _sha(src.velocity(T)) == want["velocity_sha256"]
-    assert _sha(src.variant(2).velocity(T)) == want["variant2_sha256"]
+    _assert_sampled(src.velocity(T), SAMPLED[spec][0], spec)
+    _assert_sampled(src.variant(2).velocity(T), SAMPLED[spec][1], f"{spec}: variant 2")
 
 
 @pytest.mark.parametrize("spec", sorted(RECORD["refused"]))
@@ -118,13 +126,15 @@ def test_docs_carry_the_generated_table():
     assert spec_markdown() in (REPO / "docs" / "wind_logs.md").read_text()
 
 
+@pytest.mark.records
 def test_gust_defaults_follow_the_turbine(paper_spec, swrt_spec):
     paper = turbine_defaults(paper_spec.values)
-    assert paper == {"rotor_diameter_m": 2.2, "hub_height_m": 18.0}  # the former constants: same bits
-    assert _sha(parse_wind_spec("gust:12", turbine=paper).velocity(T)) == RECORD["accepted"]["gust:12"]["velocity_sha256"]
-    for spec in ("gust:12,200", "turbulent:10,0.15,3"):
+    assert paper == {"rotor_diameter_m": 2.2, "hub_height_m": 18.0}  # the former constants: the same samples
+    np.testing.assert_array_equal(parse_wind_spec("gust:12", turbine=paper).velocity(T),
+                                  parse_wind_spec("gust:12").velocity(T))  # one machine: bit for bit
+    for spec in ("gust:12", "gust:12,200", "turbulent:10,0.15,3"):
         src = parse_wind_spec(spec, turbine=paper, variant_offset_s=3.0)
-        assert _sha(src.velocity(T)) == RECORD["accepted"][spec]["velocity_sha256"], spec
+        _assert_sampled(src.velocity(T), SAMPLED[spec][0], spec)
     swrt = turbine_defaults(swrt_spec.values)
     assert swrt == {"rotor_diameter_m": 5.8, "hub_height_m": 34.61888}
     g = parse_wind_spec("gust:12", turbine=swrt)
