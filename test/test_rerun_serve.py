@@ -4,9 +4,11 @@ parent-death signal), as `view --serve`'s does (test_view_serve.py)."""
 from __future__ import annotations
 
 import os
+import json
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -18,12 +20,12 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal and /proc are Linux")
 
 
-def _start_run(*extra: str):
+def _start_run(*extra: str, stderr=subprocess.STDOUT):
     port = _free_port()
     cmd = [sys.executable, "-m", "furl_twin", "run", "--duration", "5", "--rerun", "serve", "--grpc-port", str(port),
            *extra]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "RERUN_ANALYTICS": "0"}
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=stderr, text=True,
                             start_new_session=True)
     return proc, {port}
 
@@ -40,6 +42,26 @@ def test_run_serves_on_loopback_and_ends_with_sigterm_or_ctrl_c(sig):
         assert _gone(kids), f"the Rerun server outlived run --rerun serve after {sig.name}"
     finally:
         _cleanup(proc, kids)
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.05, 0.1, 0.2, 0.4])
+def test_a_ctrl_c_while_the_recording_is_sent_is_not_lost(delay_s, tmp_path):
+    """Ctrl-C at any moment once the server listens, the recording still being sent, ends the run at
+    once with its summary and exit 0 (a KeyboardInterrupt raised inside numba's object-cache callback
+    was swallowed there, and the run then served for ever)."""
+    with open(tmp_path / "stderr", "w+") as err:
+        proc, ports = _start_run("--json", stderr=err)
+        kids: set[int] = set()
+        try:
+            kids, _ = _wait_serving(proc, ports)
+            time.sleep(delay_s)
+            proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=20)
+            err.seek(0)
+            assert proc.returncode == 0, err.read()
+            assert json.loads(out)["rerun"] == "serve" and _gone(kids)
+        finally:
+            _cleanup(proc, kids)
 
 
 def test_run_server_ends_when_its_parent_is_killed():

@@ -1,6 +1,7 @@
 """`furl-twin run`: the twin offline, as fast as it can, with a summary."""
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 from pathlib import Path
@@ -96,12 +97,14 @@ def stream_rerun(target: str, values: dict, out, axis: np.ndarray, title: str, s
     """Send the run to Rerun (`--rerun`); 'serve' keeps serving (on `serve`'s bind and port) until
     Ctrl-C or SIGTERM, and its server ends with this process."""
     from furl_twin.io.rerun_export import RerunStream
+    from furl_twin.io.rerun_server import stop_requests
 
-    with RerunStream(values, target, title=title, **(serve or {})) as rs:
+    with stop_requests() if target == "serve" else contextlib.nullcontext() as stop, \
+            RerunStream(values, target, title=title, **(serve or {})) as rs:
         rs.log_arrays(out.t, out.yaw[:, 0], out.furl[:, 0], out.wind[:, 0], thrust_in_rotor_frame(out, axis),
                       out.rotor_speed[:, 0])
         if target == "serve":
-            rs.serve_until_interrupted()
+            rs.serve_until(stop)
     return str(Path(target).resolve()) if target.endswith(".rrd") else target
 
 

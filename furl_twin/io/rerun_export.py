@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -514,21 +515,19 @@ class RerunStream:
         self.scene.send_turbine(self.name, JointTrace(t, a[:, 1], a[:, 2], rotor, t if thrust is not None else None, thrust),
                                 wind)
 
-    def serve_until_interrupted(self) -> None:
-        """Keep a `serve` sink alive (viewers connect to self.url) until Ctrl-C or SIGTERM (or the
-        server ends); `close` then ends the server."""
+    def serve_until(self, stop: threading.Event) -> None:
+        """Keep a `serve` sink alive (viewers connect to self.url) until `stop` is set (Ctrl-C or
+        SIGTERM through `rerun_server.stop_requests`, entered before this stream) or the server
+        ends; `close` then ends the server."""
         import sys
-
-        from furl_twin.io.rerun_server import sigterm_interrupts
 
         self.flush()
         self.rec.flush()
         where = f" on {self.server.bind}" if self.server is not None else ""
         print(f"serving the recording{where} at {self.url} (connect: rerun --connect {self.url}); Ctrl-C stops",
               file=sys.stderr, flush=True)
-        if self.server is not None:
-            with sigterm_interrupts():
-                self.server.wait()
+        while self.server is not None and self.server.proc.poll() is None and not stop.wait(0.2):
+            pass
 
     def _stop_server(self) -> None:
         if self.server is not None:
