@@ -2,6 +2,7 @@
 limit, a read-only folder. One line, exit 2, no traceback; what was written before is readable."""
 from __future__ import annotations
 
+import errno
 import resource
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import pytest
 pytest.importorskip("rclpy")
 pytestmark = pytest.mark.ros
 
+from furl_twin.errors import BagError  # noqa: E402
 from furl_twin.io.bag import open_bag  # noqa: E402
 from furl_twin.ros.testing import REPO, isolated_env, pick_domain_id  # noqa: E402
 
@@ -105,3 +107,52 @@ def test_full_disk_and_read_only_folder(tmp_path, mode, words):
         _readable_from_the_start(bag)
     else:
         assert not bag.exists()
+
+
+class _Full:
+    """A file on a disk with `room` bytes left: a write beyond it writes what fits, then ENOSPC."""
+
+    def __init__(self, f, room: int):
+        self.f, self.room = f, room
+
+    def write(self, b):
+        if len(b) > self.room:
+            self.f.write(bytes(b[:self.room]))
+            self.room = 0
+            raise OSError(errno.ENOSPC, "No space left on device")
+        self.room -= len(b)
+        return self.f.write(b)
+
+    def __getattr__(self, name):
+        return getattr(self.f, name)
+
+
+def test_a_full_disk_loses_at_most_the_last_chunk_however_fast(tmp_path, monkeypatch):
+    """The recorder's writer as on a machine infinitely fast: messages come with no time passing, so no
+    flush period ever ends and only the chunk size closes chunks. A disk full at 150 kB then keeps all
+    but the last chunk (rosbag2's 768 KiB chunk, reached within one flush period by a fast `up --fast`,
+    kept none)."""
+    from furl_twin.io.bag import _mcapfile, cdr, layout, writer
+    from furl_twin.ros import recorder
+
+    real_open = open
+    own = {k: f.default for k, f in recorder.NODE_PARAMS.items()}
+    bag = tmp_path / "fast.mcap"
+    n = 100_000
+    stamps = np.arange(n, dtype=np.int64) * 10_000_000
+    rows = cdr.joint_state_rows(stamps, layout.JOINTS, np.random.default_rng(1).normal(size=(n, 3)))
+    written = 0
+    with monkeypatch.context() as m:
+        m.setattr(_mcapfile, "open", lambda path, mode="r", *a, **k: _Full(real_open(path, mode, *a, **k), 150_000),
+                  raising=False)
+        m.setattr(writer.time, "monotonic", lambda: 0.0)
+        w = recorder.bag_writer(bag, own)
+        w.add_topic(layout.JOINT_STATES, layout.JOINT_STATE_TYPE)
+        with pytest.raises(BagError, match="No space left on device"):
+            for i in range(n):
+                w.write_raw(layout.JOINT_STATES, rows[i].tobytes(), int(stamps[i]))
+                written += 1
+        with pytest.raises((BagError, OSError)):
+            w.close()
+    kept = _readable_from_the_start(bag)
+    assert kept >= written - own["chunk_size_kb"] * 1024 // rows.shape[1] - 1

@@ -8,8 +8,10 @@ transient-local only if all are), and stores the publishers' offered QoS as the 
 time: the publisher's source timestamp.
 
 Durability: the open chunk is flushed to the OS every `flush_period_s` (and by the writer itself
-as messages arrive), so a recorder killed by SIGKILL loses at most that last period (read the file
-with `open_bag` or repair it with `furl-twin`'s bag recovery). SIGINT/SIGTERM close the file
+as messages arrive), and closed once it holds `chunk_size_kb`, so a recorder killed by SIGKILL, or
+stopped by a full disk, loses at most that last chunk at any speed (a fast `up --fast` fills
+rosbag2's 768 KiB chunk within one flush period; read the file with `open_bag` or repair it with
+`furl-twin`'s bag recovery). SIGINT/SIGTERM close the file
 completely. A write that fails (disk full, read-only folder, file size limit) stops recording
 with one line (`failed`; exit 2), and what was written before stays readable. Split by size (`split_size_mb`) or duration (`split_duration_s`) needs a bag directory
 path; an existing path is never overwritten.
@@ -56,6 +58,9 @@ NODE_PARAMS = {f.name: f for f in (
     _p("split_duration_s", 0.0, "Start a new file after this much time (0: never; needs a directory path)", unit="s",
        lo=0.0, hi=1e9),
     _p("flush_period_s", 0.5, "Hand the open chunk to the OS at least this often", unit="s", lo=0.01, hi=1.0),
+    _p("chunk_size_kb", 128, "Close the open chunk (and hand it to the OS) once it holds this many KiB, "
+                             "uncompressed: the most a crash or a full disk loses, however fast messages come",
+       unit="KiB", lo=4, hi=65536),
     _p("discovery_period_s", 0.5, "How often to look for new topics on the graph", unit="s", lo=0.01, hi=60.0),
     _p("compression", "zstd", "Chunk compression: zstd or none"),
 )}
@@ -63,6 +68,14 @@ NODE_PARAMS = {f.name: f for f in (
 
 def default_bag_path() -> Path:
     return Path.cwd() / datetime.now().strftime("furl_twin_%Y%m%d-%H%M%S")
+
+
+def bag_writer(path: Path, own: dict) -> BagWriter:
+    """The bag writer of a recorder with these parameters (NODE_PARAMS' names)."""
+    return BagWriter(path, compression=None if own["compression"] == "none" else "zstd",
+                     chunk_size=own["chunk_size_kb"] * 1024, flush_period_s=own["flush_period_s"],
+                     split_size_bytes=int(own["split_size_mb"] * 1e6) or None,
+                     split_duration_s=own["split_duration_s"] or None)
 
 
 def message_class(msgtype: str):
@@ -123,17 +136,13 @@ class RecorderNode(Node):
         if own["compression"] not in ("zstd", "none"):
             raise BagError(f"parameter compression: {own['compression']!r} is not one of zstd, none")
         path = Path(own["path"]).expanduser() if own["path"] else default_bag_path()
-        split_size = int(own["split_size_mb"] * 1e6) or None
-        split_s = own["split_duration_s"] or None
         self._lock = threading.Lock()
         self._closed = False
         self.failed: str | None = None  # why recording stopped early (a write failed)
         self.counts: dict[str, int] = {}
         signals.hold()  # from here a stop signal lets start-up finish, and the clean-up closes the bag
         try:
-            self.writer = BagWriter(path, compression=None if own["compression"] == "none" else "zstd",
-                                    flush_period_s=own["flush_period_s"], split_size_bytes=split_size,
-                                    split_duration_s=split_s)
+            self.writer = bag_writer(path, own)
         except BaseException:
             signals.release()
             raise
