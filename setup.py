@@ -48,6 +48,7 @@ setup(
     extras_require={
         "dev": [
             "pytest>=8",
+            "pytest-xdist>=3.5",
             "hypothesis>=6",
             "colcon-common-extensions",
             "ros-ament-package",

@@ -17,6 +17,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 _tmp = tempfile.mkdtemp(prefix="furl_twin_test_")
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+MAX_DOMAIN_ID = 232  # Fast DDS's ports stay below 65536 up to here
+
+
+def worker_domain_id(base: int, worker: str | None) -> int:
+    """The ROS domain of a pytest-xdist worker (`gw0`, `gw1`, ...): the run's own for the first, 100
+    further on for each next one (wrapped to [0, MAX_DOMAIN_ID]), so that workers' nodes never meet."""
+    k = int(worker[2:]) if worker and worker.startswith("gw") and worker[2:].isdigit() else 0
+    return (base + 100 * k) % (MAX_DOMAIN_ID + 1)
+
+
+os.environ["ROS_DOMAIN_ID"] = str(worker_domain_id(int(os.environ["ROS_DOMAIN_ID"]), os.environ.get("PYTEST_XDIST_WORKER")))
 for var in ("ROS_HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME"):
     os.environ.setdefault(var, os.path.join(_tmp, var.lower()))
     os.makedirs(os.environ[var], exist_ok=True)

@@ -13,6 +13,8 @@ import threading
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
+from furl_twin.io.progress import Bar
+
 ProgressFn = Callable[[int, int], None]
 
 
@@ -54,35 +56,10 @@ def interruptible() -> Iterator[StopFlag]:
         signal.signal(signal.SIGINT, old)
 
 
-class _Bar:
-    def __init__(self, description: str, enabled: bool):
-        self._progress = None
-        self._task = None
-        if enabled and sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, \
-                TimeRemainingColumn
-
-            self._progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                      TimeElapsedColumn(), TimeRemainingColumn(),
-                                      console=Console(file=sys.stderr), transient=True)
-            self._progress.start()
-            self._task = self._progress.add_task(description, total=None)
-
-    def update(self, done: int, total: int) -> None:
-        if self._progress is not None:
-            self._progress.update(self._task, completed=done, total=total)
-
-    def close(self) -> None:
-        if self._progress is not None:
-            self._progress.stop()
-            self._progress = None
-
-
 @contextmanager
 def bar(description: str, enabled: bool = True) -> Iterator[ProgressFn]:
     """A progress callback update(done, total) drawing a bar on stderr while the block runs."""
-    b = _Bar(description, enabled)
+    b = Bar(description, enabled)
     try:
         yield b.update
     finally:

@@ -220,29 +220,37 @@ def load_config(path: str | Path | None = None, *, data_path: Sequence[str | Pat
     return build_spec(values, source=str(p))
 
 
-def _disk_cached(kind: str, key, solve):
-    """solve(), kept on disk ($XDG_CACHE_HOME/furl_twin/<kind>, else ~/.cache): a rotor table solve
-    is a second of a node's start. The key is every input, the model's source and this module's
-    (which assembles the tables), so a changed blade, polar, option or physics file is solved anew;
-    any cache trouble just solves."""
+def table_cache_dir() -> Path:
+    """Where solved tables are kept: $XDG_CACHE_HOME/furl_twin, else ~/.cache/furl_twin."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "furl_twin"
+
+
+def _disk_cached(kind: str, key, solve, what: str):
+    """solve(), kept on disk (table_cache_dir()/<kind>): a rotor table solve is a second of a node's
+    start, the SWRT's skewed-BEM tables minutes. The key is every input, the model's source and this
+    module's (which assembles the tables), so a changed blade, polar, option or physics file is solved
+    anew; any cache trouble just solves. A solve says on stderr that it builds `what`, and how long it
+    took (io.progress)."""
     import hashlib
-    import os
     import pickle
 
+    from furl_twin.io.progress import phase
     from furl_twin.model import _kernel_cache
 
+    base = table_cache_dir() / kind
     try:
         h = hashlib.sha256(pickle.dumps(key, protocol=4))
         for f in (*_kernel_cache._sources(), Path(__file__)):  # the model and how this module assembles the tables
             h.update(f.read_bytes())
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "furl_twin" / kind
         path = base / f"{h.hexdigest()}.pickle"
         if path.is_file():
             with path.open("rb") as fh:
                 return pickle.load(fh)
     except Exception:  # unpicklable input, unreadable cache: solve without it
-        return solve()
-    result = solve()
+        with phase(f"building {what}", " (not cached)"):
+            return solve()
+    with phase(f"building {what}", f", once (cached in {base})"):
+        result = solve()
     try:
         base.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
@@ -254,12 +262,13 @@ def _disk_cached(kind: str, key, solve):
     return result
 
 
-def _cached_rotor_tables(blade, pitch: float, rho: float, options):
-    """bem.rotor_tables on TSR_GRID, through the disk cache."""
+def _cached_rotor_tables(blade, pitch: float, rho: float, options, name: str = "the turbine"):
+    """bem.rotor_tables on TSR_GRID, through the disk cache (`name`: whose, for the progress line)."""
     from furl_twin.model.rotor import bem
 
     return _disk_cached("rotor_tables", (blade, np.asarray(TSR_GRID), float(pitch), float(rho), options),
-                        lambda: bem.rotor_tables(blade, TSR_GRID, pitch=pitch, rho=rho, options=options))
+                        lambda: bem.rotor_tables(blade, TSR_GRID, pitch=pitch, rho=rho, options=options),
+                        f"{name}'s BEM rotor tables ({TSR_GRID.size} tip-speed ratios)")
 
 
 def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) -> dict[str, np.ndarray]:
@@ -286,7 +295,10 @@ def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) ->
     key = (blade, np.asarray(SKEW_TSR_GRID), np.asarray(SKEW_GRID), float(pitch), options,
            float(values["skew_redistribution_factor"]), SKEW_AZIMUTH_POINTS, values["skew_end_nodes"], loads, ua,
            np.asarray(mach), extra)
-    return _disk_cached("skew_tables", key, lambda: _skew_tables(values, blade, pitch, options, ua, mach, modes))
+    what = (f"{values['name']}'s skewed-BEM rotor tables ({SKEW_TSR_GRID.size} tip-speed ratios × {SKEW_GRID.size} skews"
+            f" × {mach.size} tip Mach numbers{', UnsteadyAero through the revolution' if loads == 'ua_cycle' else ''}"
+            f"{', the modal blades' if modes is not None else ''})")
+    return _disk_cached("skew_tables", key, lambda: _skew_tables(values, blade, pitch, options, ua, mach, modes), what)
 
 
 def _blade_modes(values: dict[str, Any]):
@@ -307,6 +319,8 @@ def _blade_modes(values: dict[str, Any]):
 
 
 def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[str, np.ndarray]:
+    """The tables of _cached_skew_tables, their progress on stderr (io.progress)."""
+    from furl_twin.io.progress import counted, steps
     from furl_twin.model.rotor import modal_blade, skew_bem, unsteady_airfoil
 
     factor, fixed = float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn"
@@ -314,7 +328,7 @@ def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[st
                                          SKEW_AZIMUTH_POINTS, fixed)
     flap = np.stack([ratio, ratio, np.zeros_like(ratio)])
     slabs = []
-    for m in mach:
+    for m in counted(mach, f"the hub loads, per tip Mach number ({len(mach)})"):
         station_loads = None if ua is None else unsteady_airfoil.station_coefficients(
             blade.polars, ua, blade.r, blade.tip_radius, float(m), skew_bem.POLAR_GRID)
         st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=factor,
@@ -346,7 +360,10 @@ def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[st
         sub = modal_blade.static_tables(blade, system, MODAL_TSR_GRID, MODAL_SKEW_GRID, mach,
                                         float(values["speed_of_sound"]), float(values["rho"]), pitch, options,
                                         float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn",
-                                        ua, float(values["ua_time_step"]))
+                                        ua, float(values["ua_time_step"]),
+                                        progress=steps(f"the modal blades' steady tables ({MODAL_TSR_GRID.size} "
+                                                       f"tip-speed ratios × {MODAL_SKEW_GRID.size} skews × {len(mach)} "
+                                                       "tip Mach numbers)"))
         static = _regrid(sub, MODAL_SKEW_GRID, MODAL_TSR_GRID, SKEW_GRID, SKEW_TSR_GRID)
         if len(slabs) == 1:
             static = static[:, 0]
@@ -383,7 +400,7 @@ def build_spec(values: dict[str, Any], source: str = "") -> TurbineSpec:
         if isinstance(v, str) and v not in NOT_A_FILE and not Path(v).is_file():
             raise ConfigError(f"{schema.BY_NAME[k].section}.{k}: file {v} not found")
     blade, options, pitch = rotor_inputs(values)
-    tables = _cached_rotor_tables(blade, pitch, values["rho"], options)
+    tables = _cached_rotor_tables(blade, pitch, values["rho"], options, values["name"])
     if values["vane_polar"] == "flat_plate":
         vp = polar_mod.flat_plate_polar(lift_slope=values["vane_cl_alpha"], stall_angle=math.radians(values["vane_stall_deg"]),
                                         cd_max=values["vane_cd_max"], cd0=values["vane_cd0"])

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -307,13 +307,14 @@ STATIC_F1, STATIC_F2, STATIC_M1, STATIC_M2 = range(4)
 def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_mach, speed_of_sound: float,
                   rho: float, pitch: float = 0.0, options: BemOptions | None = None,
                   skew_factor: float = skew_bem.DEFAULT_SKEW_FACTOR, fixed_end_nodes: bool = False,
-                  ua: Sequence | None = None, dt: float = 1e-3, n_azimuth: int = 72) -> np.ndarray:
+                  ua: Sequence | None = None, dt: float = 1e-3, n_azimuth: int = 72,
+                  progress: Callable[[int, int], None] | None = None) -> np.ndarray:
     """The modal blades' steady change to the rigid rotor's in-plane hub loads, (4, tip Mach, skew,
     tip-speed ratio): at each node the rotor speed is Ω = M·a/R and the wind |V| = ΩR/λ at skew χ₀, the
     periodic state linearized about the undeflected blades with one harmonic, without the blades'
     weight and at zero yaw rate (what depends on them the kernel's hinge adds), the elements loaded by
     UnsteadyAero through the revolution (`ua` given) or by the polars. Zero at λ = 0 or χ₀ = 0 (no
-    rotation, no 1P load)."""
+    rotation, no 1P load). `progress(done, total)` (nodes) is called after each row of λ."""
     options = BemOptions() if options is None else options
     tsr, chi, mach = (np.asarray(g, dtype=float) for g in (tsr_grid, skew_grid, tip_mach))
     if not (np.all(np.isfinite(tsr)) and np.all(tsr >= 0.0) and np.all(np.isfinite(chi)) and np.all(chi >= 0.0)
@@ -339,6 +340,8 @@ def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_ma
                 q = 0.5 * rho * math.pi * radius ** 2 * speed ** 2
                 df, dm = (force - force0) / q, (moment - moment0) / (q * radius)
                 out[:, m, j, i] = (df @ rot.e1, df @ rot.e2, dm @ rot.e1, dm @ rot.e2)
+            if progress is not None:
+                progress((m * chi.size + j + 1) * tsr.size, out[0].size)
     if not np.all(np.isfinite(out)):
         raise ModelError("modal static tables: non-finite loads (check the blade, its modes and polars)")
     return out

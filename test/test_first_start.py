@@ -1,0 +1,92 @@
+"""A first start says what it builds: table builds announce themselves and their progress on stderr
+(never on stdout, which `--json` owns), `furl-twin compile` builds and caches the configs' tables, and
+the test suite's pytest-xdist workers keep their ROS nodes apart."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from conftest import MAX_DOMAIN_ID, worker_domain_id
+from paths import PAPER_CONFIG, REPO, SWRT_CONFIG
+
+from furl_twin.io import progress
+
+
+def _furl_twin(*args: str, cache) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(REPO), "XDG_CACHE_HOME": str(cache)}
+    return subprocess.run([sys.executable, "-m", "furl_twin", *args], env=env, cwd=REPO, capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_steps_say_what_runs_and_when_it_is_done(capsys, monkeypatch):
+    monkeypatch.setattr(progress, "PLAIN_PERIOD_S", 0.0)  # stderr is no terminal here: a line per update
+    assert list(progress.counted(["a", "b", "c"], "three things")) == ["a", "b", "c"]
+    out, err = capsys.readouterr()
+    assert out == ""
+    lines = err.splitlines()
+    assert lines[0] == "furl-twin: three things ..." and lines[-1].startswith("furl-twin: three things: done in ")
+    assert lines[1].startswith("furl-twin: three things: 1 of 3 after") and len(lines) == 4
+    with progress.phase("one phase", " (a note)"):
+        pass
+    assert capsys.readouterr().err.splitlines() == ["furl-twin: one phase (a note) ...", "furl-twin: one phase: done in 0.0 s"]
+
+
+def test_a_failed_phase_does_not_say_done(capsys):
+    with pytest.raises(ValueError), progress.phase("doomed"):
+        raise ValueError
+    assert "done" not in capsys.readouterr().err
+
+
+def test_a_cold_table_build_says_what_it_builds_on_stderr_only(tmp_path):
+    """config/paper.yaml with an empty cache: `run --json` keeps stdout to the JSON and names the build
+    on stderr; the next start finds the tables cached and says nothing of them."""
+    r = _furl_twin("run", "--config", str(PAPER_CONFIG), "--duration", "1", "--json", cache=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["sim_time_s"] == pytest.approx(1.0)
+    built = [ln for ln in r.stderr.splitlines() if "BEM rotor tables" in ln]
+    assert built[0].startswith("furl-twin: building paper's BEM rotor tables (401 tip-speed ratios), once (cached in "
+                               f"{tmp_path / 'furl_twin' / 'rotor_tables'})"), r.stderr
+    assert built[-1].startswith("furl-twin: building paper's BEM rotor tables (401 tip-speed ratios): done in "), r.stderr
+    again = _furl_twin("run", "--config", str(PAPER_CONFIG), "--duration", "1", "--json", cache=tmp_path)
+    assert again.returncode == 0 and "building" not in again.stderr, again.stderr
+
+
+def test_compile_builds_and_caches_a_configs_tables(tmp_path):
+    r = _furl_twin("compile", "--config", str(PAPER_CONFIG), "--json", cache=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert [(t["config"], t["built"]) for t in s["tables"]] == [(str(PAPER_CONFIG), True)]
+    assert s["table_cache_dir"] == str(tmp_path / "furl_twin") and s["cached"] is True
+    assert len(list((tmp_path / "furl_twin" / "rotor_tables").glob("*.pickle"))) == 1
+    assert "building paper's BEM rotor tables" in r.stderr
+    again = json.loads(_furl_twin("compile", "--config", str(PAPER_CONFIG), "--json", cache=tmp_path).stdout)
+    assert [t["built"] for t in again["tables"]] == [False]
+
+
+def test_compile_refuses_a_missing_config_in_one_line(tmp_path):
+    r = _furl_twin("compile", "--config", str(tmp_path / "nothing.yaml"), cache=tmp_path)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+
+
+@pytest.mark.slow
+def test_compile_builds_every_shipped_config_so_no_start_builds():
+    """Plain `furl-twin compile` (what setup runs) on the suite's cache: both shipped configs' tables
+    are then cached, so the SWRT's start builds nothing (minutes on a cold cache; the suite's cache is
+    scripts/test.sh's per-checkout .cache/, filled by its own compile)."""
+    cache = os.environ["XDG_CACHE_HOME"]
+    r = _furl_twin("compile", "--json", cache=cache)
+    assert r.returncode == 0, r.stderr
+    assert sorted(t["config"] for t in json.loads(r.stdout)["tables"]) == sorted(map(str, (PAPER_CONFIG, SWRT_CONFIG)))
+    start = _furl_twin("run", "--config", str(SWRT_CONFIG), "--duration", "0.5", "--json", cache=cache)
+    assert start.returncode == 0 and "building" not in start.stderr, start.stderr
+
+
+def test_xdist_workers_get_domains_of_their_own():
+    ids = [worker_domain_id(base, f"gw{k}") for base in (0, 23, 150, MAX_DOMAIN_ID) for k in range(2)]
+    assert all(0 <= d <= MAX_DOMAIN_ID for d in ids)
+    for base in (0, 23, 150, MAX_DOMAIN_ID):
+        assert worker_domain_id(base, None) == worker_domain_id(base, "gw0") == base
+        assert worker_domain_id(base, "gw1") != base
