@@ -30,6 +30,7 @@ from furl_twin.analysis.replay import Segment, TwinRun, plan_segments, run_twin,
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.errors import ConfigError
 from furl_twin.io.bag.layout import MEASURED_JOINTS
+from furl_twin.io.progress import Steps
 from furl_twin.sim.twin import TurbineSpec
 
 ALIASES = {"a": "a_shift", "lift_slope": "vane_cl_alpha", "wake": "wake_depth"}
@@ -228,6 +229,9 @@ def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, 
         return np.concatenate([ev.residuals(sets) for ev in trains], axis=1)
 
     cache: dict[bytes, np.ndarray] = {}
+    progress = Steps(f"calibrating {', '.join(p.name for p in params)} on {len(bags)} bag(s) "
+                     f"(at most {max_evals} evaluations)")
+    evaluations = [0]
 
     def fun(u: np.ndarray) -> np.ndarray:
         key = np.asarray(u, dtype=float).tobytes()
@@ -235,6 +239,8 @@ def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, 
             if len(cache) > 64:
                 cache.clear()
             cache[key] = stacked([values_of(u)])[0]
+            evaluations[0] += 1
+            progress(min(evaluations[0], max_evals - 1), max_evals)
         return cache[key]
 
     def jac(u: np.ndarray) -> np.ndarray:
@@ -250,8 +256,13 @@ def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, 
         return ((r - r0[None, :]) / np.asarray(steps)[:, None]).T
 
     r_before = fun(u0)
-    sol = least_squares(fun, u0, jac=jac, bounds=(np.zeros(len(params)), np.ones(len(params))), method="trf",
-                        x_scale=1.0, max_nfev=max_evals, ftol=1e-10, xtol=1e-8, gtol=1e-10)
+    try:
+        sol = least_squares(fun, u0, jac=jac, bounds=(np.zeros(len(params)), np.ones(len(params))), method="trf",
+                            x_scale=1.0, max_nfev=max_evals, ftol=1e-10, xtol=1e-8, gtol=1e-10)
+    except BaseException:
+        progress.close()
+        raise
+    progress(max_evals, max_evals)  # its end line
     fitted = {k: float(f"{v:.6g}") for k, v in values_of(sol.x).items()}
     r_after = stacked([fitted])[0]
     out_params = {}

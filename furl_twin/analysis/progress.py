@@ -2,8 +2,9 @@
 
 `interruptible()` turns the first Ctrl-C into a flag the study loops poll between batches, so a
 study stops at a consistent point and returns what is finished; a second Ctrl-C raises
-KeyboardInterrupt as usual. `bar()` is a rich progress bar on stderr (silent when stderr is not a
-terminal or when disabled); its `update(done, total)` is the callback every study takes.
+KeyboardInterrupt as usual. `bar()` shows a study's progress on stderr (a line as it starts and
+ends; between them a rich bar on a terminal, else a line every few seconds; nothing when disabled);
+its `update(done, total)` is the callback every study takes.
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import threading
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
-from furl_twin.io.progress import Bar
+from furl_twin.io.progress import Steps
 
 ProgressFn = Callable[[int, int], None]
 
@@ -58,12 +59,17 @@ def interruptible() -> Iterator[StopFlag]:
 
 @contextmanager
 def bar(description: str, enabled: bool = True) -> Iterator[ProgressFn]:
-    """A progress callback update(done, total) drawing a bar on stderr while the block runs."""
-    b = Bar(description, enabled)
+    """A progress callback update(done, total) for the block: its start and end on stderr, between
+    them a bar on a terminal, elsewhere a line every few seconds (io.progress.Steps); nothing when
+    not `enabled` (--no-progress)."""
+    if not enabled:
+        yield quiet
+        return
+    s = Steps(description)
     try:
-        yield b.update
+        yield s
     finally:
-        b.close()
+        s.close()
 
 
 def quiet(done: int, total: int) -> None:

@@ -196,6 +196,10 @@ class Replay:
 def replay(spec: TurbineSpec, trace: MeasuredTrace, *, t_from: float | None = None, t_to: float | None = None,
            step: float | None = None) -> Replay:
     """Plan the segments of `trace` and drive the twin of `spec` over them (grid outputs kept)."""
+    from furl_twin.io.progress import phase
+
     segments, skipped = plan_segments(trace, t_from=t_from, t_to=t_to, step=step)
-    return Replay(spec=spec, trace=trace, segments=segments, skipped=skipped,
-                  run=run_twin(spec, trace, segments, keep_outputs=True))
+    seconds = sum(s.end - s.start for s in segments)
+    with phase(f"replaying the twin over {seconds:.1f} s of the wind of {trace.label} ({len(segments)} segment(s))"):
+        run = run_twin(spec, trace, segments, keep_outputs=True)
+    return Replay(spec=spec, trace=trace, segments=segments, skipped=skipped, run=run)

@@ -2,9 +2,9 @@
 silence.
 
 - `phase(what)`: a line as the work starts and one as it ends, with its wall time;
-- `steps(what)`: the same for countable work, as a callback `update(done, total)`: between the two
-  lines a rich bar on a terminal, elsewhere (a log file, a ROS launch, CI) a line at most every
-  PLAIN_PERIOD_S; the end line comes when done reaches total;
+- `steps(what)` (a `Steps`): the same for countable work, as a callback `update(done, total)`:
+  between the two lines a rich bar on a terminal, elsewhere (a log file, a ROS launch, CI) a line at
+  most every PLAIN_PERIOD_S; the end line comes when done reaches total;
 - `counted(items, what)`: iterate over `items` as `steps` of that many;
 - `Bar`: the terminal bar alone (the analysis studies' bars, `--no-progress`).
 """
@@ -66,27 +66,39 @@ def phase(what: str, note: str = "") -> Iterator[None]:
     _say(f"{what}: done in {time.monotonic() - start:.1f} s")
 
 
+class Steps:
+    """Countable work, announced when made: call it as update(done, total); it ends (its line, its bar
+    closed) when done reaches total, or at `close()`."""
+
+    def __init__(self, what: str):
+        self.what = what
+        _say(f"{what} ...")
+        self._start = self._last = time.monotonic()
+        self._bar: Bar | None = Bar(what)
+
+    def __call__(self, done: int, total: int) -> None:
+        if self._bar is None:
+            return
+        now = time.monotonic()
+        if done >= total:
+            self.close()
+            _say(f"{self.what}: done in {now - self._start:.1f} s")
+        elif self._bar.drawn:
+            self._bar.update(done, total)
+        elif done > 0 and now - self._last >= PLAIN_PERIOD_S:
+            self._last = now
+            _say(f"{self.what}: {done} of {total} after {now - self._start:.0f} s")
+
+    def close(self) -> None:
+        """End without the done line (the work stopped early); ends the bar."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
 def steps(what: str) -> ProgressFn:
     """Announce `what` now; the callback returned draws its progress and ends it when done >= total."""
-    _say(f"{what} ...")
-    start = time.monotonic()
-    state = {"last": start, "bar": Bar(what), "over": False}
-
-    def update(done: int, total: int) -> None:
-        if state["over"]:
-            return
-        bar, now = state["bar"], time.monotonic()
-        if done >= total:
-            state["over"] = True
-            bar.close()
-            _say(f"{what}: done in {now - start:.1f} s")
-        elif bar.drawn:
-            bar.update(done, total)
-        elif done > 0 and now - state["last"] >= PLAIN_PERIOD_S:
-            state["last"] = now
-            _say(f"{what}: {done} of {total} after {now - start:.0f} s")
-
-    return update
+    return Steps(what)
 
 
 def counted(items: Iterable[T], what: str) -> Iterator[T]:
