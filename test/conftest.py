@@ -1,4 +1,5 @@
-"""Test set-up shared by every test: keep ROS 2 and Rerun on this machine and in temp folders, and the
+"""Test set-up shared by every test: keep ROS 2 and Rerun on this machine and in temp folders (each
+pytest-xdist worker in its own ROS domain), the table cache in the checkout's .cache/, and the
 two shipped turbines (config/paper.yaml, config/swrt.yaml) built once per session through the public
 loader, read-only: a test that changes a value takes `spec.with_values(...)` (a copy)."""
 from __future__ import annotations
@@ -28,9 +29,12 @@ def worker_domain_id(base: int, worker: str | None) -> int:
 
 
 os.environ["ROS_DOMAIN_ID"] = str(worker_domain_id(int(os.environ["ROS_DOMAIN_ID"]), os.environ.get("PYTEST_XDIST_WORKER")))
-for var in ("ROS_HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME"):
+for var in ("ROS_HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME"):
     os.environ.setdefault(var, os.path.join(_tmp, var.lower()))
     os.makedirs(os.environ[var], exist_ok=True)
+# the solved tables are kept per checkout, between runs (as scripts/test.sh does); a test that needs a
+# cold cache sets its own
+os.environ.setdefault("XDG_CACHE_HOME", str(Path(__file__).resolve().parents[1] / ".cache"))
 os.environ.setdefault("RERUN_ANALYTICS", "0")
 
 from paths import PAPER_CONFIG, SWRT_CONFIG  # noqa: E402  (after sys.path names test/)

@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 import pytest
 from conftest import MAX_DOMAIN_ID, worker_domain_id
@@ -21,17 +22,30 @@ def _furl_twin(*args: str, cache) -> subprocess.CompletedProcess:
                           text=True, timeout=600)
 
 
-def test_steps_say_what_runs_and_when_it_is_done(capsys, monkeypatch):
-    monkeypatch.setattr(progress, "PLAIN_PERIOD_S", 0.0)  # stderr is no terminal here: a line per update
+def test_steps_say_what_runs_and_when_it_is_done(capsys):
     assert list(progress.counted(["a", "b", "c"], "three things")) == ["a", "b", "c"]
     out, err = capsys.readouterr()
     assert out == ""
     lines = err.splitlines()
     assert lines[0] == "furl-twin: three things ..." and lines[-1].startswith("furl-twin: three things: done in ")
-    assert lines[1].startswith("furl-twin: three things: 1 of 3 after") and len(lines) == 4
+    assert len(lines) == 2
     with progress.phase("one phase", " (a note)"):
         pass
     assert capsys.readouterr().err.splitlines() == ["furl-twin: one phase (a note) ...", "furl-twin: one phase: done in 0.0 s"]
+
+
+def test_a_long_step_still_says_how_far_it_is(capsys, monkeypatch):
+    """Off a terminal (stderr here is none) a line every PLAIN_PERIOD_S, however long one step takes."""
+    monkeypatch.setattr(progress, "PLAIN_PERIOD_S", 0.05)
+    update = progress.steps("slow work")
+    update(1, 4)
+    time.sleep(0.4)
+    update(4, 4)
+    time.sleep(0.2)
+    lines = capsys.readouterr().err.splitlines()
+    beats = [ln for ln in lines if ln.startswith("furl-twin: slow work: 1 of 4 after ")]
+    assert lines[0] == "furl-twin: slow work ..." and len(beats) >= 3, lines
+    assert lines[-1].startswith("furl-twin: slow work: done in ")  # and no beat after it
 
 
 def test_a_failed_phase_does_not_say_done(capsys):

@@ -3,21 +3,22 @@ silence.
 
 - `phase(what)`: a line as the work starts and one as it ends, with its wall time;
 - `steps(what)` (a `Steps`): the same for countable work, as a callback `update(done, total)`:
-  between the two lines a rich bar on a terminal, elsewhere (a log file, a ROS launch, CI) a line at
-  most every PLAIN_PERIOD_S; the end line comes when done reaches total;
+  between the two lines a rich bar on a terminal, elsewhere (a log file, a ROS launch, CI) a line
+  every PLAIN_PERIOD_S saying how far it is; the end line comes when done reaches total;
 - `counted(items, what)`: iterate over `items` as `steps` of that many;
 - `Bar`: the terminal bar alone (the analysis studies' bars, `--no-progress`).
 """
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sized
 from contextlib import contextmanager
 from typing import TypeVar
 
 ProgressFn = Callable[[int, int], None]
-PLAIN_PERIOD_S = 10.0
+PLAIN_PERIOD_S = 15.0
 PREFIX = "furl-twin"
 T = TypeVar("T")
 
@@ -68,29 +69,41 @@ def phase(what: str, note: str = "") -> Iterator[None]:
 
 class Steps:
     """Countable work, announced when made: call it as update(done, total); it ends (its line, its bar
-    closed) when done reaches total, or at `close()`."""
+    closed) when done reaches total, or at `close()`. Off a terminal a thread says how far it is every
+    PLAIN_PERIOD_S, however long one step takes."""
 
     def __init__(self, what: str):
         self.what = what
         _say(f"{what} ...")
-        self._start = self._last = time.monotonic()
+        self._start = time.monotonic()
+        self._done = self._total = 0
         self._bar: Bar | None = Bar(what)
+        self._over, self._lock = threading.Event(), threading.Lock()
+        if not self._bar.drawn:
+            threading.Thread(target=self._beat, name="progress", daemon=True).start()
+
+    def _beat(self) -> None:
+        while not self._over.wait(PLAIN_PERIOD_S):
+            with self._lock:  # never after the end line
+                if self._over.is_set():
+                    return
+                so_far = f"{self._done} of {self._total}" if self._total else "running"
+                _say(f"{self.what}: {so_far} after {time.monotonic() - self._start:.0f} s")
 
     def __call__(self, done: int, total: int) -> None:
         if self._bar is None:
             return
-        now = time.monotonic()
+        self._done, self._total = done, total
         if done >= total:
             self.close()
-            _say(f"{self.what}: done in {now - self._start:.1f} s")
-        elif self._bar.drawn:
+            _say(f"{self.what}: done in {time.monotonic() - self._start:.1f} s")
+        else:
             self._bar.update(done, total)
-        elif done > 0 and now - self._last >= PLAIN_PERIOD_S:
-            self._last = now
-            _say(f"{self.what}: {done} of {total} after {now - self._start:.0f} s")
 
     def close(self) -> None:
         """End without the done line (the work stopped early); ends the bar."""
+        with self._lock:
+            self._over.set()
         if self._bar is not None:
             self._bar.close()
             self._bar = None
