@@ -229,8 +229,6 @@ def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, 
         return np.concatenate([ev.residuals(sets) for ev in trains], axis=1)
 
     cache: dict[bytes, np.ndarray] = {}
-    progress = Steps(f"calibrating {', '.join(p.name for p in params)} on {len(bags)} bag(s) "
-                     f"(at most {max_evals} evaluations)")
     evaluations = [0]
 
     def fun(u: np.ndarray) -> np.ndarray:
@@ -255,8 +253,10 @@ def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, 
         r = stacked(sets)
         return ((r - r0[None, :]) / np.asarray(steps)[:, None]).T
 
-    r_before = fun(u0)
+    progress = Steps(f"calibrating {', '.join(p.name for p in params)} on {len(bags)} bag(s) "
+                     f"(at most {max_evals} evaluations)")
     try:
+        r_before = fun(u0)
         sol = least_squares(fun, u0, jac=jac, bounds=(np.zeros(len(params)), np.ones(len(params))), method="trf",
                             x_scale=1.0, max_nfev=max_evals, ftol=1e-10, xtol=1e-8, gtol=1e-10)
     except BaseException:
