@@ -17,7 +17,7 @@ LOG="$VENV/install.log"
 # pip's lines go to the log; on the terminal a line as it starts resolving, every 25 packages, and
 # as it installs
 progress() {
-  local n=0 line
+  local n=0 line pkgs
   while IFS= read -r line; do
     printf '%s\n' "$line" >> "$LOG"
     case "$line" in
@@ -25,7 +25,9 @@ progress() {
         n=$(( n + 1 ))
         if [ "$n" -eq 1 ]; then phase "pip: resolving and downloading the dependencies (about 200 packages)"
         elif [ $(( n % 25 )) -eq 0 ]; then phase "pip: $n packages resolved"; fi ;;
-      "Installing collected packages"*) phase "pip: installing the $n packages resolved" ;;
+      "Installing collected packages: "*)
+        IFS=',' read -ra pkgs <<< "${line#*: }"
+        phase "pip: installing ${#pkgs[@]} package(s)" ;;
     esac
   done
 }
