@@ -48,10 +48,16 @@ def test_a_long_step_still_says_how_far_it_is(capsys, monkeypatch):
     assert lines[-1].startswith("furl-twin: slow work: done in ")  # and no beat after it
 
 
-def test_a_failed_phase_does_not_say_done(capsys):
+def test_a_failed_phase_does_not_say_done_and_ends_its_steps(capsys, monkeypatch):
+    monkeypatch.setattr(progress, "PLAIN_PERIOD_S", 0.05)
     with pytest.raises(ValueError), progress.phase("doomed"):
-        raise ValueError
-    assert "done" not in capsys.readouterr().err
+        for _ in progress.counted(range(3), "loop"):
+            progress.steps("inner")(1, 2)
+            raise ValueError
+    time.sleep(0.2)
+    assert "done" not in capsys.readouterr().err and not progress._OPEN  # no line after the failure
+    time.sleep(0.2)
+    assert capsys.readouterr().err == ""
 
 
 def test_a_cold_table_build_says_what_it_builds_on_stderr_only(tmp_path):

@@ -58,12 +58,20 @@ class Bar:
             self._progress = None
 
 
+_OPEN: set = set()  # Steps not ended yet
+
+
 @contextmanager
 def phase(what: str, note: str = "") -> Iterator[None]:
-    """Announce `what` (with `note` on the first line only) and say how long it took."""
+    """Announce `what` (with `note` on the first line only) and say how long it took. Steps begun
+    inside and left open (an error stopped them) end with it."""
     _say(f"{what}{note} ...")
-    start = time.monotonic()
-    yield
+    start, before = time.monotonic(), set(_OPEN)
+    try:
+        yield
+    finally:
+        for s in _OPEN - before:
+            s.close()
     _say(f"{what}: done in {time.monotonic() - start:.1f} s")
 
 
@@ -79,6 +87,7 @@ class Steps:
         self._done = self._total = 0
         self._bar: Bar | None = Bar(what)
         self._over, self._lock = threading.Event(), threading.Lock()
+        _OPEN.add(self)
         if not self._bar.drawn:
             threading.Thread(target=self._beat, name="progress", daemon=True).start()
 
@@ -104,6 +113,7 @@ class Steps:
         """End without the done line (the work stopped early); ends the bar."""
         with self._lock:
             self._over.set()
+        _OPEN.discard(self)
         if self._bar is not None:
             self._bar.close()
             self._bar = None
@@ -117,9 +127,11 @@ def steps(what: str) -> ProgressFn:
 def counted(items: Iterable[T], what: str) -> Iterator[T]:
     """The items, with `steps(what)` advanced after each (the end line after the last)."""
     seq = list(items) if not isinstance(items, Sized) else items
-    update = steps(what)
-    total = len(seq)
+    update, total = Steps(what), len(seq)
     update(0, total)
-    for done, item in enumerate(seq, 1):
-        yield item
-        update(done, total)
+    try:
+        for done, item in enumerate(seq, 1):
+            yield item
+            update(done, total)
+    finally:
+        update.close()  # a loop left early; nothing after the end line
