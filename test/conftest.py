@@ -1,4 +1,5 @@
-"""Test set-up shared by every test: keep ROS 2 and Rerun on this machine and in temp folders, and the
+"""Test set-up shared by every test: keep ROS 2 and Rerun on this machine and in temp folders (each
+pytest-xdist worker in its own ROS domain), the table cache in the checkout's .cache/, and the
 two shipped turbines (config/paper.yaml, config/swrt.yaml) built once per session through the public
 loader, read-only: a test that changes a value takes `spec.with_values(...)` (a copy)."""
 from __future__ import annotations
@@ -17,9 +18,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 _tmp = tempfile.mkdtemp(prefix="furl_twin_test_")
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
-for var in ("ROS_HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME"):
+MAX_DOMAIN_ID = 232  # Fast DDS's ports stay below 65536 up to here
+
+
+def worker_domain_id(base: int, worker: str | None) -> int:
+    """The ROS domain of a pytest-xdist worker (`gw0`, `gw1`, ...): the run's own for the first, 100
+    further on for each next one (wrapped to [0, MAX_DOMAIN_ID]), so that workers' nodes never meet."""
+    k = int(worker[2:]) if worker and worker.startswith("gw") and worker[2:].isdigit() else 0
+    return (base + 100 * k) % (MAX_DOMAIN_ID + 1)
+
+
+os.environ["ROS_DOMAIN_ID"] = str(worker_domain_id(int(os.environ["ROS_DOMAIN_ID"]), os.environ.get("PYTEST_XDIST_WORKER")))
+for var in ("ROS_HOME", "XDG_CONFIG_HOME", "XDG_DATA_HOME"):
     os.environ.setdefault(var, os.path.join(_tmp, var.lower()))
     os.makedirs(os.environ[var], exist_ok=True)
+# the solved tables are kept per checkout, between runs (as scripts/test.sh does); a test that needs a
+# cold cache sets its own
+os.environ.setdefault("XDG_CACHE_HOME", str(Path(__file__).resolve().parents[1] / ".cache"))
 os.environ.setdefault("RERUN_ANALYTICS", "0")
 
 from paths import PAPER_CONFIG, SWRT_CONFIG  # noqa: E402  (after sys.path names test/)

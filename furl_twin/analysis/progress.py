@@ -2,8 +2,9 @@
 
 `interruptible()` turns the first Ctrl-C into a flag the study loops poll between batches, so a
 study stops at a consistent point and returns what is finished; a second Ctrl-C raises
-KeyboardInterrupt as usual. `bar()` is a rich progress bar on stderr (silent when stderr is not a
-terminal or when disabled); its `update(done, total)` is the callback every study takes.
+KeyboardInterrupt as usual. `bar()` shows a study's progress on stderr (a line as it starts and
+ends; between them a rich bar on a terminal, else a line every few seconds; nothing when disabled);
+its `update(done, total)` is the callback every study takes.
 """
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ import sys
 import threading
 from contextlib import contextmanager
 from typing import Callable, Iterator
+
+from furl_twin.io.progress import Steps
 
 ProgressFn = Callable[[int, int], None]
 
@@ -54,39 +57,19 @@ def interruptible() -> Iterator[StopFlag]:
         signal.signal(signal.SIGINT, old)
 
 
-class _Bar:
-    def __init__(self, description: str, enabled: bool):
-        self._progress = None
-        self._task = None
-        if enabled and sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, \
-                TimeRemainingColumn
-
-            self._progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                      TimeElapsedColumn(), TimeRemainingColumn(),
-                                      console=Console(file=sys.stderr), transient=True)
-            self._progress.start()
-            self._task = self._progress.add_task(description, total=None)
-
-    def update(self, done: int, total: int) -> None:
-        if self._progress is not None:
-            self._progress.update(self._task, completed=done, total=total)
-
-    def close(self) -> None:
-        if self._progress is not None:
-            self._progress.stop()
-            self._progress = None
-
-
 @contextmanager
 def bar(description: str, enabled: bool = True) -> Iterator[ProgressFn]:
-    """A progress callback update(done, total) drawing a bar on stderr while the block runs."""
-    b = _Bar(description, enabled)
+    """A progress callback update(done, total) for the block: its start and end on stderr, between
+    them a bar on a terminal, elsewhere a line every few seconds (io.progress.Steps); nothing when
+    not `enabled` (--no-progress)."""
+    if not enabled:
+        yield quiet
+        return
+    s = Steps(description)
     try:
-        yield b.update
+        yield s
     finally:
-        b.close()
+        s.close()
 
 
 def quiet(done: int, total: int) -> None:
