@@ -70,7 +70,8 @@ def test_bench_gives_wall_and_cpu_factors_for_every_case():
                         "--json"], capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
-    assert [s["config"] for s in res["single"]] == ["paper.yaml", "swrt.yaml", "swrt.yaml rotor_aero=cos2"]
+    assert [s["config"] for s in res["single"]] == ["paper.yaml", "swrt.yaml", "swrt.yaml rotor_aero=cos2", "swrt.yaml"]
+    assert "linear field" in res["single"][3]["wind"]  # the SWRT in a wind that varies across its rotor
     for s in res["single"]:
         assert s["sim_time_s"] == 20.0 and 0.0 < s["cpu_time_s"]
         assert s["realtime_factor"] == pytest.approx(20.0 / s["wall_time_s"])

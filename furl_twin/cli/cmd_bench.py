@@ -64,9 +64,43 @@ def _batch(config: str, n: int, duration: float, repeat: int) -> dict:
             "twin_seconds_per_wall_second": n * duration / best, "cores": os.cpu_count()}
 
 
+def _field(config: str, duration: float, repeat: int) -> dict:
+    """One twin in a wind that varies across its rotor: the hub wind of turbulent:15,0.15 as the
+    centre of a linear field (Twin.advance's 12 channels) with SHEAR17's shears, horizontal linear
+    0.3 per 5.8 m and vertical power law 0.2 at the hub height, so every step takes the rotor's shear
+    loads and the vane's own wind (the field's reading is the wind source's cost, not the twin's)."""
+    from furl_twin.io.config import load_config
+    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.sim.runner import initial_outputs
+    from furl_twin.sim.twin import Twin
+
+    spec = load_config(config)
+    t = np.arange(int(duration * 100)) / 100.0
+    w = np.zeros((t.size, 12))
+    w[:, :3] = parse_wind_spec("turbulent:15,0.15").velocity3(t)
+    speed = np.hypot(w[:, 0], w[:, 1])
+    w[:, 6] = speed * 0.3 / 5.8  # ∂u/∂y
+    w[:, 9] = speed * 0.2 / float(spec.values["hub_height"])  # ∂u/∂z
+    tw = Twin(spec)
+    tw.warm_up()
+    initial_outputs(tw, w[0])
+    buf = tw.output_buffer(t.size)
+    best = cpu = None
+    for _ in range(repeat):
+        tw.reset()
+        t0, c0 = time.perf_counter(), time.process_time()
+        tw.advance(w, 0.01, out=buf)
+        el, ce = time.perf_counter() - t0, time.process_time() - c0
+        best = el if best is None else min(best, el)
+        cpu = ce if cpu is None else min(cpu, ce)
+    return {"config": os.path.basename(config), "wind": "turbulent:15,0.15 + shear (linear field)",
+            "sim_time_s": duration, "wall_time_s": best, "realtime_factor": duration / best, "cpu_time_s": cpu,
+            "cpu_realtime_factor": duration / max(cpu, 1e-9), "physics_dt_s": tw.dt, "output_rate_hz": 100.0}
+
+
 def measure(duration: float = 600.0, batch: int = 100, repeat: int = 3) -> dict:
-    """The figures the issues set targets for: ≥ 2000× single (the SWRT ≥ 5000×), ≥ 20 000 twin-s/s for a
-    batch of 100. Single twins also give their factor per CPU second, which a busy VM's stolen time
+    """The figures the issues set targets for: ≥ 2000× single (the SWRT ≥ 5000×, also in a wind that
+    varies across its rotor), ≥ 20 000 twin-s/s for a batch of 100. Single twins also give their factor per CPU second, which a busy VM's stolen time
     does not lower."""
     from furl_twin.io.config import config_dir
 
@@ -75,6 +109,7 @@ def measure(duration: float = 600.0, batch: int = 100, repeat: int = 3) -> dict:
     if (d / "swrt.yaml").exists():
         out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat))
         out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat, rotor_aero="cos2"))
+        out["single"].append(_field(str(d / "swrt.yaml"), duration, repeat))
     out["batch"] = _batch(str(d / "paper.yaml"), batch, 60.0, repeat)
     out["targets"] = {"single_realtime_factor": 2000.0, "batch_twin_seconds_per_wall_second": 20000.0}
     return out

@@ -52,6 +52,13 @@ MODAL_MODES = ("flap1", "flap2")
 # UnsteadyAero through the revolution is run on every SKEW_CYCLE_STRIDE-th λ and skew of the grid and
 # its change to the steady state interpolated in between (smooth in both; 4× faster to build)
 SKEW_CYCLE_STRIDE = 2
+# the rigid rotor's response to shear across the disk (skew_bem.shear_tables) is solved on every
+# SKEW_SHEAR_STRIDE-th λ and skew and interpolated in between (smooth in both); UnsteadyAero's change
+# to it through the revolution on every SKEW_SHEAR_CYCLE_STRIDE-th, at ±SKEW_SHEAR_CYCLE_DS (its
+# time constants switch with the sign of α̇, so a smaller difference picks up the switches)
+SKEW_SHEAR_STRIDE = 2
+SKEW_SHEAR_CYCLE_STRIDE = 4
+SKEW_SHEAR_CYCLE_DS = 0.04
 ALPHA_GRID = np.linspace(-math.pi, math.pi, 1441)
 
 
@@ -267,7 +274,8 @@ def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) ->
     loads), through the disk cache: {"skew_tsr", "skew_chi", "skew_mach", "skew_coef"},
     skew_coef (SK_N, skew, tsr) or (SK_N, tip Mach, skew, tsr): the hub-load coefficients, the flapping
     blades' damping ratios (model.tables: SK_FLAP, SK_FLAP_UA, SK_FLAP_UA_Q) and the loads their
-    mode takes besides (SK_MN, SK_T1, SK_T2, SK_C1, SK_C2)."""
+    mode takes besides (SK_MN, SK_T1, SK_T2, SK_C1, SK_C2), the modal blades' static rows and the rigid
+    rotor's response to shear across the disk (SK_SH1, SK_SH2)."""
     from furl_twin.io import airfoil
 
     loads = values["skew_airfoil_loads"]
@@ -314,6 +322,7 @@ def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[st
                                          SKEW_AZIMUTH_POINTS, fixed)
     flap = np.stack([ratio, ratio, np.zeros_like(ratio)])
     slabs = []
+    shear = []
     for m in mach:
         station_loads = None if ua is None else unsteady_airfoil.station_coefficients(
             blade.polars, ua, blade.r, blade.tip_radius, float(m), skew_bem.POLAR_GRID)
@@ -339,7 +348,22 @@ def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[st
             rows = np.concatenate([flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)])
         # model.tables' order: hub loads, flap damping, the flap mode's loads, coning (the modal rows below)
         slabs.append(np.concatenate([slab[:skew_bem.MN], rows, slab[skew_bem.MN:], cone]))
+        k = SKEW_SHEAR_STRIDE
+        sub = skew_bem.shear_tables(blade, SKEW_TSR_GRID[::k], SKEW_GRID[::k], pitch, options, factor,
+                                    SKEW_AZIMUTH_POINTS, station_loads, fixed)
+        sh = _regrid(sub, SKEW_GRID[::k], SKEW_TSR_GRID[::k], SKEW_GRID, SKEW_TSR_GRID)
+        if values["skew_airfoil_loads"] == "ua_cycle":
+            k, ds = SKEW_SHEAR_CYCLE_STRIDE, SKEW_SHEAR_CYCLE_DS
+            sub_t, sub_c = SKEW_TSR_GRID[::k], SKEW_GRID[::k]
+            cycle = (ua, float(m), float(values["speed_of_sound"]), float(values["ua_time_step"]))
+            delta = (skew_bem.shear_tables(blade, sub_t, sub_c, pitch, options, factor, SKEW_AZIMUTH_POINTS, None,
+                                           fixed, ds, cycle)
+                     - skew_bem.shear_tables(blade, sub_t, sub_c, pitch, options, factor, SKEW_AZIMUTH_POINTS,
+                                             station_loads, fixed, ds))
+            sh = sh + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
+        shear.append(sh)
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
+    shear = shear[0] if len(shear) == 1 else np.stack(shear, axis=1)
     static = np.zeros((4,) + coef.shape[1:])
     if modes is not None:
         system = modal_blade.modal_system(modes, MODAL_MODES, math.radians(values["blade_flap_axis_deg"]), blade.r)
@@ -350,7 +374,8 @@ def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[st
         static = _regrid(sub, MODAL_SKEW_GRID, MODAL_TSR_GRID, SKEW_GRID, SKEW_TSR_GRID)
         if len(slabs) == 1:
             static = static[:, 0]
-    coef = np.concatenate([coef, static])
+    # model.tables' order: … the modal rows, then the rigid rotor's response to shear
+    coef = np.concatenate([coef, static, shear])
     return {"skew_tsr": st.tsr, "skew_chi": st.skew, "skew_mach": np.asarray(mach, dtype=float), "skew_coef": coef}
 
 

@@ -24,7 +24,10 @@ SK_MN, SK_T1, SK_T2, SK_C1, SK_C2 = range(12, 17)
 # SK_DF1 … SK_DM2: the modal blades' steady change to the rigid in-plane force and moment along ê₁, ê₂
 # (modal_blade.static_tables; zero unless blade_flap_static is 'modes')
 SK_DF1, SK_DF2, SK_DM1, SK_DM2 = range(17, 21)
-SK_N = 21
+# SK_SH1 + c, SK_SH2 + c: the rigid rotor's response of FX, F1, F2, MX, M1, M2 (c = 0 … 5) to a normal
+# wind sheared across the disk along ê₁, ê₂, per unit s = R ∂V_n/∂ê/|V| (skew_bem.shear_tables)
+SK_SH1, SK_SH2 = 21, 27
+SK_N = 33
 NROWS = 9  # CTV: 2 C_T − λ dC_T/dλ, so that ∂T/∂V at constant Ω = ½ρπR² V · CTV(λ)
 
 

@@ -316,9 +316,14 @@ class SimNode(Node):
         return t_sim if self.mode == "fast" else time.monotonic()
 
     def _wind_for(self, k: int, stamp_ns: int) -> np.ndarray:
-        """The wind (n, 3) to hold over interval k, which starts at stamp_ns (lock held)."""
+        """The wind (n, 3) to hold over interval k, which starts at stamp_ns (lock held); the sim's own
+        wind that varies in space as its linear field about the hub point (n, 12), as runner.sample_wind."""
         t = self._sim_time(k)
         if self._sources is not None:
+            if any(getattr(s, "spatial", False) for s in self._sources):
+                v = self.twin.values[0]
+                return np.concatenate([s.linear_field(np.array([t]), (0.0, 0.0, float(v["hub_height"])), float(v["R"]))
+                                       for s in self._sources])
             return np.stack([np.asarray(s.velocity3(t), dtype=float).reshape(3) for s in self._sources])
         if self._wind_link is not None:
             xy = self._wind_link.sample(t, stamp_ns)
@@ -398,7 +403,7 @@ class SimNode(Node):
         wind = self._wind_for(k, stamp)
         self._publish_state(stamp, wind)
         if self._sources is not None and self._pub_wind:
-            self._publish_own_wind(stamp, wind)
+            self._publish_own_wind(stamp, wind[:, :3])
         t = self._sim_time(k)
         self.diag.queue(k, stamp, t, self.schedule.lateness.values() if self.schedule is not None else np.zeros(1))
         if n_steps is not None and k >= n_steps:
@@ -482,7 +487,7 @@ class SimNode(Node):
         if self._fresh or self._out_row is None:
             self._out_row = initial_outputs(self.twin, wind).data[0]
             self._fresh = False
-        self._wind_used = wind
+        self._wind_used = wind[:, :3]
         d = self._out_row
         js = self._pk_js.rows
         th = self._pk_th.rows

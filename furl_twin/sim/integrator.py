@@ -1,9 +1,10 @@
 """Fixed-step RK4 over a batch of turbines: the one integrator everything uses.
 
 Wind is held constant over each output interval (zero-order hold, as a node holding its last
-`/wind` message does), and each interval is split into `nsub` equal RK4 substeps. Outputs are the
-state and the loads at the end of each interval. The integrator knows states and derivatives only:
-the kernel's `constrain` sets any state that a model ties to the others after each step.
+`/wind` message does): the hub point's (3 channels) or a linear field about it (12). Each interval
+is split into `nsub` equal RK4 substeps. Outputs are the state and the loads at the end of each
+interval. The integrator knows states and derivatives only: the kernel's `constrain` sets any
+state that a model ties to the others after each step.
 """
 from __future__ import annotations
 
@@ -17,20 +18,39 @@ NOUT = NX + NAUX
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _rk4(x, wx, wy, wz, p, T, h, k1, k2, k3, k4, xt, aux):
-    evaluate(x, wx, wy, wz, p, T, k1, aux, False)
+def _rk4(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux):
+    evaluate(x, wx, wy, wz, g, p, T, k1, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    evaluate(xt, wx, wy, wz, p, T, k2, aux, False)
+    evaluate(xt, wx, wy, wz, g, p, T, k2, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    evaluate(xt, wx, wy, wz, p, T, k3, aux, False)
+    evaluate(xt, wx, wy, wz, g, p, T, k3, aux, False)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    evaluate(xt, wx, wy, wz, p, T, k4, aux, False)
+    evaluate(xt, wx, wy, wz, g, p, T, k4, aux, False)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     constrain(x, k1, p)
+
+
+@njit(cache=True, error_model="numpy")
+def _gradient(wind, s, j):
+    """The wind's gradient (∂(u, v, w)/∂x, /∂y, /∂z) of step s, turbine j: the last 9 of a linear
+    field's 12 channels (sim.wind.base.FIELD_CHANNELS), zeros for a uniform wind's 3."""
+    if wind.shape[2] < 12:
+        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return (wind[s, j, 3], wind[s, j, 4], wind[s, j, 5], wind[s, j, 6], wind[s, j, 7], wind[s, j, 8],
+            wind[s, j, 9], wind[s, j, 10], wind[s, j, 11])
+
+
+@njit(cache=True, error_model="numpy")
+def _gradient_row(wind, j):
+    """`_gradient` of row j of a (n, 3|12) wind."""
+    if wind.shape[1] < 12:
+        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return (wind[j, 3], wind[j, 4], wind[j, 5], wind[j, 6], wind[j, 7], wind[j, 8], wind[j, 9], wind[j, 10],
+            wind[j, 11])
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -44,9 +64,10 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
     h = interval / nsub
     for s in range(wind.shape[0]):
         wx, wy, wz = wind[s, j, 0], wind[s, j, 1], wind[s, j, 2]
+        g = _gradient(wind, s, j)
         for _ in range(nsub):
-            _rk4(x, wx, wy, wz, p, T, h, k1, k2, k3, k4, xt, aux)
-        evaluate(x, wx, wy, wz, p, T, k1, aux, True)
+            _rk4(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux)
+        evaluate(x, wx, wy, wz, g, p, T, k1, aux, True)
         for i in range(NX):
             out[j, s, i] = x[i]
         for i in range(NAUX):
@@ -55,7 +76,8 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def advance_serial(x, wind, interval, nsub, params, T, out):
-    """Advance every turbine j of x (n, NX) through wind (steps, n, 3); fill out (n, steps, NOUT)."""
+    """Advance every turbine j of x (n, NX) through wind (steps, n, 3) or, a linear field about the
+    hub point, (steps, n, 12); fill out (n, steps, NOUT)."""
     for j in range(x.shape[0]):
         _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
 
@@ -71,10 +93,10 @@ def advance_parallel(x, wind, interval, nsub, params, T, out, threads):
 
 @njit(cache=True, error_model="numpy")
 def derivatives(x, wind, params, T):
-    """Time derivatives (n, NX) and loads (n, NAUX) of states x (n, NX) in wind (n, 3)."""
+    """Time derivatives (n, NX) and loads (n, NAUX) of states x (n, NX) in wind (n, 3) or (n, 12)."""
     n = x.shape[0]
     dx = np.empty((n, NX))
     aux = np.empty((n, NAUX))
     for j in range(n):
-        evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], params[j], T, dx[j], aux[j])
+        evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], _gradient_row(wind, j), params[j], T, dx[j], aux[j])
     return dx, aux

@@ -72,9 +72,9 @@ def sample_times(duration: float, rate_hz: float) -> np.ndarray:
 
 def initial_outputs(twin: Twin, wind0: np.ndarray) -> Outputs:
     """The t = 0 sample: the state and the loads before any step (wind0: (k,) for every turbine or
-    (n, k), k = 2 or 3 components)."""
+    (n, k), k = 2 or 3 components or a linear field's 12)."""
     w0 = np.asarray(wind0, dtype=float)
-    w = np.zeros((twin.n, 3))
+    w = np.zeros((twin.n, 12 if w0.shape[-1] == 12 else 3))
     w[:, :w0.shape[-1]] = w0  # writable and contiguous: the warmed kernel's signature
     _, aux = twin.derivatives(twin.x, w)
     data = np.concatenate([twin.x, aux], axis=1)[None, :, :]
@@ -114,13 +114,20 @@ def guarded_step(twin: Twin, envelope: Envelope, wind: np.ndarray, interval: flo
     return GuardedStep(kept, row, bad, bad[~finite])
 
 
-def sample_wind(wind, t: np.ndarray) -> np.ndarray:
-    """(len(t), 3) ENU wind (z up) of a WindSource at times t."""
+def sample_wind(wind, t: np.ndarray, twin: Twin | None = None) -> np.ndarray:
+    """(len(t), 3) ENU wind (z up) of a WindSource at times t; with `twin` and a source that varies
+    in space (`spatial`), (len(t), 12): its linear field about the hub point (0, 0, hub_height)
+    over the rotor's disk (radius R)."""
+    if twin is not None and getattr(wind, "spatial", False):
+        v = twin.values[0]
+        return np.asarray(wind.linear_field(t, (0.0, 0.0, float(v["hub_height"])), float(v["R"])),
+                          dtype=float).reshape(t.size, 12)
     return np.asarray(wind.velocity3(t), dtype=float).reshape(t.size, 3)
 
 
 def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: float = 600.0) -> Run:
-    """Advance `twin` through `duration` s of `wind` (a WindSource: velocity3(t) -> (…, 3)) sampled at rate_hz.
+    """Advance `twin` through `duration` s of `wind` (a WindSource: velocity3(t) -> (…, 3), and
+    linear_field for one that varies in space) sampled at rate_hz.
 
     Wind is sampled at the start of each output interval and held over it (see Twin.advance).
     `wall_time_s` is the run itself; loading or compiling the kernels is `compile_time_s`.
@@ -130,8 +137,8 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     twin.warm_up()
     t0 = time.perf_counter()
     c0 = time.process_time()
-    w_all = sample_wind(wind, t)
-    first = initial_outputs(twin, w_all[0] if t.size else np.zeros(3))
+    w_all = sample_wind(wind, t, twin)
+    first = initial_outputs(twin, w_all[0] if t.size else np.zeros(w_all.shape[1]))
     parts = [first]
     step = max(1, int(chunk_s * rate_hz))
     for i in range(0, t.size, step):

@@ -76,14 +76,20 @@ class Outputs:
         return self.data[:, :, i]
 
 
+#: wind channels Twin.advance takes: horizontal ENU, with the vertical, or a linear field about the
+#: hub point (its velocity, then ∂(u, v, w)/∂x, /∂y, /∂z: sim.wind.base.FIELD_CHANNELS)
+WIND_CHANNELS = (2, 3, 12)
+
+
 def _wind3(wind, n: int) -> np.ndarray | None:
-    """(steps, n, 3) C-contiguous wind from (steps, 2|3) or (steps, n, 2|3); None if misshapen."""
+    """(steps, n, 3) C-contiguous wind from (steps, 2|3) or (steps, n, 2|3), (steps, n, 12) from a
+    linear field's (steps, [n,] 12); None if misshapen."""
     w = np.asarray(wind, dtype=float)
-    if w.ndim == 2 and w.shape[1] in (2, 3):
+    if w.ndim == 2 and w.shape[1] in WIND_CHANNELS:
         w = w[:, None, :]
-    if w.ndim != 3 or w.shape[1] not in (1, n) or w.shape[2] not in (2, 3):
+    if w.ndim != 3 or w.shape[1] not in (1, n) or w.shape[2] not in WIND_CHANNELS:
         return None
-    out = np.zeros((w.shape[0], n, 3))
+    out = np.zeros((w.shape[0], n, 12 if w.shape[2] == 12 else 3))
     out[..., :w.shape[2]] = w
     return out
 
@@ -97,12 +103,12 @@ def _ctv(spec: TurbineSpec) -> np.ndarray:
 def _flap_rows(coef: np.ndarray) -> np.ndarray:
     """The skewed-BEM coefficients with all tables.SK_N rows: tables built without the flap damping
     rows get the Lock number's (ratio 1) and, without UnsteadyAero's, the re-solved one in phase and
-    nothing behind it; without the flap-mode load rows or the modal blades' static rows, none (no
-    coning, no tangential load, no modal change)."""
+    nothing behind it; without the flap-mode load rows, the modal blades' static rows or the shear
+    rows, none (no coning, no tangential load, no modal change, no load from shear)."""
     have = coef.shape[0]
     if have == tables.SK_N:
         return coef
-    if have not in (tables.SK_FLAP, tables.SK_FLAP_UA, tables.SK_MN, tables.SK_DF1):
+    if have not in (tables.SK_FLAP, tables.SK_FLAP_UA, tables.SK_MN, tables.SK_DF1, tables.SK_SH1):
         raise ConfigError(f"skewed rotor tables: {have} coefficient rows, need {tables.SK_FLAP}-{tables.SK_N}")
     ones = np.ones((1,) + coef.shape[1:])
     if have < tables.SK_MN:
@@ -375,12 +381,14 @@ class Twin:
     def advance(self, wind_xy: np.ndarray, interval: float, parallel: bool | None = None,
                 out: np.ndarray | None = None) -> Outputs:
         """Integrate len(wind_xy) intervals; wind_xy (steps, k) for all turbines or (steps, n, k),
-        k = 2 (horizontal ENU wind) or 3 (with the vertical component, up).
+        k = 2 (horizontal ENU wind), 3 (with the vertical component, up) or 12 (a linear field about
+        the hub point, WindSource.linear_field: the rotor takes it at its centre and across its disk,
+        the vane at its own point).
 
         `out`: optional buffer from `output_buffer(steps)`, filled and viewed by the result."""
         w = _wind3(wind_xy, self.n)
         if w is None:
-            raise ValueError(f"wind_xy must be (steps, 2|3) or (steps, {self.n}, 2|3), got {np.shape(wind_xy)}")
+            raise ValueError(f"wind_xy must be (steps, 2|3|12) or (steps, {self.n}, 2|3|12), got {np.shape(wind_xy)}")
         if not np.all(np.isfinite(w)):
             raise ValueError("wind_xy contains non-finite values")
         nsub = max(1, int(math.ceil(interval / self.dt - 1e-9)))
@@ -406,11 +414,11 @@ class Twin:
         self.x[:], self.t = x, t
 
     def derivatives(self, x: np.ndarray, wind_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """State derivatives and loads of states x (n, NX) in wind (n, 2|3), without stepping."""
+        """State derivatives and loads of states x (n, NX) in wind (n, 2|3|12), without stepping."""
         x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(self.n, L.NX))
         w = np.asarray(wind_xy, dtype=float).reshape(self.n, -1)
-        if w.shape[1] not in (2, 3):
-            raise ValueError(f"wind_xy must be (n, 2|3), got {np.shape(wind_xy)}")
+        if w.shape[1] not in WIND_CHANNELS:
+            raise ValueError(f"wind_xy must be (n, 2|3|12), got {np.shape(wind_xy)}")
         if w.shape[1] == 2:
             w = np.concatenate([w, np.zeros((self.n, 1))], axis=1)
         w = np.ascontiguousarray(w)

@@ -9,6 +9,9 @@ axis:
     [J3 J2] [ψ̈] = [Q_ψ + ½J1′θ̇² − dV/dψ     − b2ψ̇ − friction + stops]
 Generalized forces come from virtual work, Q_q = Σ F·∂r/∂q, so no moment sign can go wrong.
 The wind is 3-D (z up): its vertical part reaches the vane's relative wind (and the skewed rotor).
+A wind that varies in space comes as a linear field about the hub point (its velocity and
+gradient): the rotor takes it at its centre and the in-plane gradient of its normal part across
+the disk (each rotor model's shear response), the vane at its own point.
 The loads of each model kind come through its contract function (furl_twin.model.dispatch): the
 generator torque, the rotor's hub loads and yaw moment, the wake deficit at the vane, the vane's
 force. With the paper's rotor_aero 'cos2' two rotor terms act on θ besides the thrust at the
@@ -184,14 +187,38 @@ def constrain(x, dx, p):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
-    """Time derivative dx of state x in world wind (wx, wy, wz); fills aux with the loads.
+def evaluate(x, wx, wy, wz, g, p, T, dx, aux, full=True):
+    """Time derivative dx of state x in world wind (wx, wy, wz) at the hub point, varying in space
+    by the gradient g = (∂(u, v, w)/∂x, /∂y, /∂z) 1/s (world ENU; zeros: uniform wind); fills aux
+    with the loads.
 
+    A linear field is read at the rotor centre (the disk average) and at the vane; the rotor takes
+    the in-plane gradient of its normal wind, ∇(V·â) less its part along â. Points are placed
+    about the hub point, the rotor centre at yaw θ: R_z(θ)(r_N) less the rotor centre's height.
     T holds the vane polar, rotor tables and generator table (furl_twin.model.tables); their grids
     are in the parameter row p. With full=False (RK4 stages) aux is not written.
     """
     th, psi, thd, psd, om = x[0], x[1], x[2], x[3], x[4]
     ct_, st_ = math.cos(th), math.sin(th)
+    rcx, rcy, rcz = _v(p, P.RC)
+    ax, ay, az = _v(p, P.RAX)
+    spatial = (g[0] != 0.0 or g[1] != 0.0 or g[2] != 0.0 or g[3] != 0.0 or g[4] != 0.0 or g[5] != 0.0
+               or g[6] != 0.0 or g[7] != 0.0 or g[8] != 0.0)
+    w0x, w0y, w0z = wx, wy, wz
+    gnx = gny = gnz = 0.0
+    if spatial:
+        # the field at the rotor centre (world offset from the hub point R_z(θ)(rcx, rcy), height 0)
+        dxw, dyw = ct_ * rcx - st_ * rcy, st_ * rcx + ct_ * rcy
+        wx, wy, wz = (w0x + g[0] * dxw + g[3] * dyw, w0y + g[1] * dxw + g[4] * dyw,
+                      w0z + g[2] * dxw + g[5] * dyw)
+        # ∇(V·â) in the world, then in N, less its part along â
+        awx, awy = ct_ * ax - st_ * ay, st_ * ax + ct_ * ay
+        hx = awx * g[0] + awy * g[1] + az * g[2]
+        hy = awx * g[3] + awy * g[4] + az * g[5]
+        hz = awx * g[6] + awy * g[7] + az * g[8]
+        gnx, gny, gnz = ct_ * hx + st_ * hy, -st_ * hx + ct_ * hy, hz
+        ga = gnx * ax + gny * ay + gnz * az
+        gnx, gny, gnz = gnx - ga * ax, gny - ga * ay, gnz - ga * az
     # wind in N
     wnx, wny = ct_ * wx + st_ * wy, -st_ * wx + ct_ * wy
     speed = math.sqrt(wx * wx + wy * wy)
@@ -200,15 +227,13 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     else:
         ux, uy = 1.0, 0.0
     # ---- rotor
-    rcx, rcy, rcz = _v(p, P.RC)
-    ax, ay, az = _v(p, P.RAX)
     v_axial = wnx * ax + wny * ay + wz * az
     lat_n = math.sqrt(ax * ax + ay * ay)
     latx, laty = -ay / lat_n, ax / lat_n
     radius = p[P.R]
     gen = dispatch.generator_torque(p[P.GEN_MODEL], p, T, om)
     thrust, torque, a_ind, om_now, omd, fx, fy, fz, q_rot = dispatch.hub_loads(
-        p[P.ROTOR_AERO], p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius)
+        p[P.ROTOR_AERO], p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius, gnx, gny, gnz)
     # ---- tail
     cp, sp = math.cos(psi), math.sin(psi)
     hx, hy, hz = _v(p, P.HINGE)
@@ -218,10 +243,17 @@ def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
     cx, cy, cz = _rot(p, P.C_PAR, cp, sp)
     sx, sy, sz = _rot(p, P.S_PAR, cp, sp)
     b = dispatch.wake_deficit(p[P.WAKE_MODEL], p, vx, vy, vz, rcx, rcy, rcz, latx, laty, ux, uy, radius, a_ind)
+    # the wind at the vane (in N): the hub's, or the field at the vane's own point
+    vwx, vwy, vwz = wnx, wny, wz
+    if spatial:
+        dxw, dyw, dzw = ct_ * vx - st_ * vy, st_ * vx + ct_ * vy, vz - rcz
+        ux_, uy_ = w0x + g[0] * dxw + g[3] * dyw + g[6] * dzw, w0y + g[1] * dxw + g[4] * dyw + g[7] * dzw
+        vwx, vwy = ct_ * ux_ + st_ * uy_, -st_ * ux_ + ct_ * uy_
+        vwz = w0z + g[2] * dxw + g[5] * dyw + g[8] * dzw
     # relative wind at the vane: wake-reduced wind minus the vane's velocity
-    rux = (1.0 - b) * wnx - (thd * -vy + psd * dvx)
-    ruy = (1.0 - b) * wny - (thd * vx + psd * dvy)
-    ruz = (1.0 - b) * wz - psd * dvz
+    rux = (1.0 - b) * vwx - (thd * -vy + psd * dvx)
+    ruy = (1.0 - b) * vwy - (thd * vx + psd * dvy)
+    ruz = (1.0 - b) * vwz - psd * dvz
     fvx, fvy, fvz, alpha = dispatch.vane_force(p[P.VANE_MODEL], p, T, rux, ruy, ruz, cx, cy, cz, sx, sy, sz)
     q_vane_th = vx * fvy - vy * fvx
     q_vane_psi = dvx * fvx + dvy * fvy + dvz * fvz

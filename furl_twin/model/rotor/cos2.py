@@ -26,12 +26,19 @@ COMPONENT = Component("rotor_aero", NAME, CODE, 'the paper: aligned-rotor BEM ta
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius):
+def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius,
+              gnx, gny, gnz):
     """The rotor-aerodynamics contract (furl_twin.model.dispatch): (thrust N, torque N·m, mean
     induction, rotor speed rad/s, dΩ/dt, hub force (3) N in N, yaw moment N·m) for wind (wnx, wny, wz)
-    in N (horizontal speed `speed`, direction (ux, uy)), axial wind v_axial, rotor speed om, yaw rate
-    thd and generator torque gen; the rotor centre (rcx, rcy), its axis (ax, ay, az), the horizontal
-    in-plane axis (latx, laty) and the radius as the kernel has them."""
+    in N at the rotor centre, the disk average (horizontal speed `speed`, direction (ux, uy)), axial
+    wind v_axial, rotor speed om, yaw rate thd and generator torque gen; the rotor centre (rcx, rcy),
+    its axis (ax, ay, az), the horizontal in-plane axis (latx, laty), the radius as the kernel has
+    them, and the in-plane gradient (gnx, gny, gnz) 1/s of the axial wind across the disk.
+
+    A sheared disk: each part of it takes the aligned rotor's ∂T/∂V at constant Ω (the tables'
+    CTV, as the disk's yaw damping) times its own change of axial wind g·r, so the thrust moment
+    about the centre is (∂T/∂V)(R²/4)(g × â) (the disk's second moment of area over its area R²/4);
+    its yaw part is added."""
     if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
         thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
             speed, v_axial, ux, om, radius, p[fixed_tsr.TSR], p[P.RHO], p[P.THRUST_SCALE], p[free_speed.J_ROT], gen,
@@ -48,4 +55,6 @@ def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy
     acx = rcx - p[P.AC_OFF] * ax + shift * latx
     acy = rcy - p[P.AC_OFF] * ay + shift * laty
     q_rot = acx * fy - acy * fx + disk.yaw_terms(p, T, v_axial, om_now, thd, gen, torque, P.YAW_ARM2)
+    if gnx != 0.0 or gny != 0.0:
+        q_rot += disk.thrust_slope(p, T, v_axial, om_now) * 0.25 * radius * radius * (gnx * ay - gny * ax)
     return thrust, torque, a_ind, om_now, omd, fx, fy, fz, q_rot

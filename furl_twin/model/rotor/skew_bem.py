@@ -325,10 +325,12 @@ def _deflected(vn, vip, omega, chi0, betas, dvn, dvt, rs, chords, sigmas, thetas
 
 @njit(cache=True)
 def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out, cl_l, cd_l,
-                 cone=0.0):
+                 cone=0.0, shear1=0.0, shear2=0.0):
     """Hub-load coefficients (FX … T2) at tip-speed ratio λ and skew χ₀ for |V| = 1; the loads with
     the per-station tables cl_l, cd_l on the polar grid. cone (rad): the blades coned downwind, so
-    each element's normal also takes −V_ip cos β sin(cone) of the in-plane wind along the blade."""
+    each element's normal also takes −V_ip cos β sin(cone) of the in-plane wind along the blade.
+    shear1, shear2: a normal wind linear across the disk, V_x + (r/R)(s₁ cos β + s₂ sin β), i.e.
+    R ∂V_n/∂ê₁ and R ∂V_n/∂ê₂ over |V| (`shear_tables`)."""
     vn, vip = math.cos(chi0), math.sin(chi0)
     ns = rs.shape[0]
     acc = np.zeros(N_ALL)
@@ -336,6 +338,7 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
         beta = 2.0 * math.pi * (ia + 0.5) / naz
         cb, sb = math.cos(beta), math.sin(beta)
         vc = vn - vip * cb * math.sin(cone)
+        sh = (shear1 * cb + shear2 * sb) / tip
         fx_r = np.zeros(ns)
         ft_r = np.zeros(ns)
         a_r = np.zeros(ns)
@@ -343,7 +346,7 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
         for i in range(ns):
             r = rs[i]
             vy = lam * r / tip + vip * sb
-            fn, ft, a, fn0, _ = _element(vc, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
+            fn, ft, a, fn0, _ = _element(vc + sh * r, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
                                          opts, nb, tip, hub, skew_k, chi0, cb, cl_l[i], cd_l[i], _fixed(opts, i, ns))
             fx_r[i] = fn
             ft_r[i] = ft
@@ -354,25 +357,27 @@ def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, ti
 
 
 @njit(cache=True, parallel=True)
-def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, cl_l, cd_l, cone=0.0):
+def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, cl_l, cd_l, cone=0.0,
+           shear1=0.0, shear2=0.0):
     out = np.empty((N_ALL, chi.shape[0], tsr.shape[0]))
     for k in prange(chi.shape[0] * tsr.shape[0]):
         j = k // tsr.shape[0]
         i = k % tsr.shape[0]
         buf = np.empty(N_ALL)
         _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, buf,
-                     cl_l, cd_l, cone)
+                     cl_l, cd_l, cone, shear1, shear2)
         for c in range(N_ALL):
             out[c, j, i] = buf[c]
     return out
 
 
 @njit(cache=True, parallel=True)
-def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, flap_du=0.0):
+def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, flap_du=0.0,
+                 shear1=0.0, shear2=0.0):
     """(α, φ, W) with and without the redistribution, and F·a, each (skew·tsr, n_azimuth, stations),
     over the tables' grid at |V| = 1 (index j·n_tsr + i for skew j, tip-speed ratio i); with
     flap_du the blades flap downwind at the rate β̇ = (flap_du/R) cos β, so each element sees
-    V_x − r β̇."""
+    V_x − r β̇; with shear1, shear2 the normal wind is sheared across the disk (`_rotor_point`)."""
     ns = rs.shape[0]
     npt = chi.shape[0] * tsr.shape[0]
     out = np.zeros((7, npt, naz, ns))
@@ -385,7 +390,8 @@ def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip
             cb, sb = math.cos(beta), math.sin(beta)
             for i in range(ns):
                 vy = lam * rs[i] / tip + vip * sb
-                ux, uy, ux0, uy0, fa = _inflow(vn - flap_du * rs[i] / tip * cb, vy, rs[i], sigmas[i], thetas[i], al,
+                vx = vn - flap_du * rs[i] / tip * cb + (shear1 * cb + shear2 * sb) * rs[i] / tip
+                ux, uy, ux0, uy0, fa = _inflow(vx, vy, rs[i], sigmas[i], thetas[i], al,
                                                cl[i], cd[i], opts, nb, tip, hub, skew_k, chi0, cb, _fixed(opts, i, ns))
                 ph, ph0 = math.atan2(ux, uy), math.atan2(ux0, uy0)
                 out[0, k, ia, i] = (ph - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
@@ -530,9 +536,11 @@ def _check_grid(grid, what: str, lo: float, hi: float) -> np.ndarray:
 def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
                         skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24,
                         load_coefficients: tuple[np.ndarray, np.ndarray] | None = None,
-                        fixed_end_nodes: bool = False, cone: float = 0.0) -> SkewTables:
+                        fixed_end_nodes: bool = False, cone: float = 0.0, shear: tuple[float, float] = (0.0, 0.0)
+                        ) -> SkewTables:
     """SkewTables of `blade` at `pitch` (rad) on uniform grids of λ ≥ 0 and χ₀ in [0, π/2) rad,
-    the blades coned downwind by `cone` (rad; `_rotor_point`).
+    the blades coned downwind by `cone` (rad; `_rotor_point`), in a normal wind sheared across the
+    disk by `shear` = (s₁, s₂) (`_rotor_point`; `shear_tables`).
     skew_factor: K of the Pitt/Peters redistribution (0 turns it off). load_coefficients: (c_l, c_d),
     each (stations, POLAR_GRID.size), to load the elements with instead of the polars, the induction
     still solved with the polars (as AeroDyn with unsteady airfoil aerodynamics); None: the polars.
@@ -552,7 +560,8 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
         if cl_l.shape != packed[5].shape or cd_l.shape != packed[5].shape or not (
                 np.all(np.isfinite(cl_l)) and np.all(np.isfinite(cd_l))):
             raise ModelError(f"skewed rotor tables: load coefficients must be finite arrays of shape {packed[5].shape}")
-    coef = _table(tsr, chi, *packed, float(skew_factor), int(n_azimuth), cl_l, cd_l, float(cone))
+    coef = _table(tsr, chi, *packed, float(skew_factor), int(n_azimuth), cl_l, cd_l, float(cone), float(shear[0]),
+                  float(shear[1]))
     if not np.all(np.isfinite(coef)):
         raise ModelError("skewed rotor tables: BEM gave non-finite loads (check the blade and polars)")
     return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
@@ -578,21 +587,57 @@ def coning_moments(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, option
     return (np.stack([up.coef[M1], up.coef[M2]]) - np.stack([down.coef[M1], down.coef[M2]])) / (2.0 * d_cone)
 
 
+#: the hub loads whose response to shear `shear_tables` gives, in its rows' order, for s₁ then s₂
+SHEAR_COEFS = (FX, F1, F2, MX, M1, M2)
+N_SHEAR = 2 * len(SHEAR_COEFS)
+
+
+def shear_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options: BemOptions | None = None,
+                 skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24,
+                 load_coefficients: tuple[np.ndarray, np.ndarray] | None = None, fixed_end_nodes: bool = False,
+                 ds: float = 0.02, cycle: tuple | None = None) -> np.ndarray:
+    """(N_SHEAR, skew, tsr): the hub-load coefficients' response to a normal wind linear across the
+    disk, ∂C/∂s₁ then ∂C/∂s₂ for C in SHEAR_COEFS, s_k = R (∂V_n/∂ê_k)/|V| (ê₁ the in-plane wind's
+    direction, ê₂ = x̂ × ê₁): each element sees V_x + (r/R)(s₁ cos β + s₂ sin β) and its induction is
+    re-solved there (as AeroDyn solves every element at its own inflow). Central differences at ±ds;
+    the hub yaw moment's response is linear within 3 % up to the tip's s = ±0.15 where the SWRT runs
+    (test/test_rotor_shear.py). With `cycle` = (ua, tip_mach, speed_of_sound, dt) the elements are
+    loaded by UnsteadyAero through the revolution (`cycle_rotor_tables`; load_coefficients unused),
+    whose lag turns part of the 1P moment a quarter period on."""
+    if not (math.isfinite(ds) and 0.0 < ds <= 0.05):
+        raise ModelError(f"shear tables: ds {ds!r} must be in (0, 0.05]")
+
+    def solve(shear):
+        if cycle is None:
+            return skewed_rotor_tables(blade, tsr_grid, skew_grid, pitch, options, skew_factor, n_azimuth,
+                                       load_coefficients, fixed_end_nodes, shear=shear)
+        ua, tip_mach, sound, dt = cycle
+        return cycle_rotor_tables(blade, tsr_grid, skew_grid, ua, tip_mach, sound, dt, pitch, options, skew_factor,
+                                  n_azimuth, fixed_end_nodes, shear=shear)
+
+    rows = []
+    for k in range(2):
+        up, down = (solve((sign * ds, 0.0) if k == 0 else (0.0, sign * ds)) for sign in (1.0, -1.0))
+        rows += [(up.coef[c] - down.coef[c]) / (2.0 * ds) for c in SHEAR_COEFS]
+    return np.stack(rows)
+
+
 def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed_of_sound: float,
                        dt: float, pitch: float = 0.0, options: BemOptions | None = None,
                        skew_factor: float = DEFAULT_SKEW_FACTOR, n_azimuth: int = 24, fixed_end_nodes: bool = False,
-                       revolutions: int = 2, max_steps_per_sample: int = 100) -> SkewTables:
+                       revolutions: int = 2, max_steps_per_sample: int = 100,
+                       shear: tuple[float, float] = (0.0, 0.0)) -> SkewTables:
     """SkewTables (as `skewed_rotor_tables`) whose elements are loaded by UnsteadyAero run through
     the revolution (`unsteady_airfoil.cycle`, one UaParameters per station) at tip Mach number
     |Ω|R/speed_of_sound = tip_mach > 0, at AeroDyn's time step dt (s; at most max_steps_per_sample
     steps between azimuth samples, which matters below ≈ 0.1 tip Mach only); the induction solved
-    with the polars, as AeroDyn."""
+    with the polars, as AeroDyn; the normal wind sheared across the disk by `shear` (`_rotor_point`)."""
     options = BemOptions() if options is None else options
     tsr, chi = _ua_grid_inputs("cycle rotor tables", blade, pitch, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt)
     packed = _packed(blade, float(pitch), options, fixed_end_nodes)
     rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = packed
     st = _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
-                      int(n_azimuth))
+                      int(n_azimuth), 0.0, float(shear[0]), float(shear[1]))
     run = _ua_runner(blade, tsr, chi, ua, tip_mach, speed_of_sound, dt, int(n_azimuth), revolutions,
                      max_steps_per_sample)
     loads = [run(st[a_i], st[w_i]) for a_i, w_i in ((0, 2), (3, 5))]
@@ -687,10 +732,11 @@ def flap_ua_ratios(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed
 
 def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, rho: float = 1.225,
               options: BemOptions | None = None, skew_factor: float = DEFAULT_SKEW_FACTOR,
-              n_azimuth: int = 72, fixed_end_nodes: bool = False, cone: float = 0.0) -> dict[str, float | np.ndarray]:
+              n_azimuth: int = 72, fixed_end_nodes: bool = False, cone: float = 0.0,
+              shear: tuple[float, float] = (0.0, 0.0)) -> dict[str, float | np.ndarray]:
     """Dimensional hub loads by direct azimuth integration, for wind `wind` (3,) m/s in the shaft
     frame (x downwind along the shaft) and rotor speed Ω ≥ 0 about +x, the blades coned downwind
-    by `cone` rad.
+    by `cone` rad, the normal wind sheared across the disk by `shear` = (s₁, s₂) (`shear_tables`).
 
     Returns force (3,) N and moment about the apex (3,) N·m in the same frame, the skew χ₀ (rad),
     λ and the coefficients (`asym`: M1_ASYM, M2_ASYM; `flap_loads`: MN, T1, T2); the check on the
@@ -710,7 +756,8 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
     lam = float(omega) * blade.tip_radius / speed
     c = np.empty(N_ALL)
     packed = _packed(blade, float(pitch), options, fixed_end_nodes)
-    _rotor_point(lam, chi0, *packed, float(skew_factor), int(n_azimuth), c, packed[5], packed[6], float(cone))
+    _rotor_point(lam, chi0, *packed, float(skew_factor), int(n_azimuth), c, packed[5], packed[6], float(cone),
+                 float(shear[0]), float(shear[1]))
     q = 0.5 * rho * math.pi * blade.tip_radius ** 2 * speed ** 2
     x = np.array([1.0, 0.0, 0.0])
     force = q * (c[FX] * x + c[F1] * e1 + c[F2] * e2)

@@ -22,7 +22,8 @@ from furl_twin.model.component import Component
 from furl_twin.model.rotor import disk, fixed_tsr, free_speed
 from furl_twin.model.tables import (SK_A, SK_C1, SK_C2, SK_DF1, SK_DF2, SK_DM1, SK_DM2, SK_F1, SK_F2, SK_FLAP,
                                     SK_FLAP_UA, SK_FLAP_UA_Q, SK_FX, SK_M1, SK_M1_ASYM, SK_M2, SK_M2_ASYM, SK_MN, SK_MX,
-                                    SK_N, SK_T1, SK_T2, SKEW, at2m, cell2, fast_atan2)
+                                    SK_N, SK_SH1, SK_SH2, SK_T1, SK_T2, SKEW, at2m, cell2,
+                                    fast_atan2)
 
 NAME = "skewed_bem"
 CODE = 1
@@ -103,26 +104,30 @@ COMPONENTS = (COMPONENT, RIGID, SPRING_HINGE)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius):
+def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy, ax, ay, az, latx, laty, radius,
+              gnx, gny, gnz):
     """The rotor-aerodynamics contract (furl_twin.model.dispatch; arguments and results as
     cos2.hub_loads): `loads` in the wind relative to the hub, whose apex moves with the yaw rate
-    (θ̇ ẑ × r_c); the hub force acts at the apex, the in-plane moments on the nacelle, the shaft
+    (θ̇ ẑ × r_c), sheared across the disk by the in-plane gradient (gnx, gny, gnz) of its normal
+    part; the hub force acts at the apex, the in-plane moments on the nacelle, the shaft
     torque's generator reaction too (disk.yaw_terms). The disk's yaw damping keeps only its turning
     part ¼R²|ê|² (the apex's translation is in the inflow); flapping blades carry it in their loads
     (`flap`, from the blades' own flap damping)."""
     flapping = p[P.FLAP_MODEL] == FLAP_SPRING_HINGE
     thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = loads(
-        wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, p, T)
+        wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, p, T, gnx, gny, gnz)
     q_rot = rcx * fy - rcy * fx + mz + disk.yaw_terms(p, T, v_axial, om_now, 0.0 if flapping else thd, gen, torque,
                                                       P.YAW_ARM2_DISK)
     return thrust, torque, a_ind, om_now, omd, fx, fy, fz, q_rot
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
+def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T, gnx=0.0, gny=0.0, gnz=0.0):
     """(thrust N, torque N·m, induction, Ω rad/s, dΩ/dt, force (3) N, moment (3) N·m about the apex,
-    without the shaft torque) for wind (vx, vy, vz) m/s in the nacelle frame. yaw_rate (rad/s) is
-    used by the flapping blades only."""
+    without the shaft torque) for wind (vx, vy, vz) m/s in the nacelle frame, its normal part
+    sheared across the disk by the gradient (gnx, gny, gnz) 1/s in the rotor plane (the shear rows
+    SK_SH1, SK_SH2 at s_k = R g·ê_k/|V|, the rigid rotor's response, added to the rigid loads before
+    the blades flap). yaw_rate (rad/s) is used by the flapping blades only."""
     ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
     radius = p[P.R]
     vn = vx * ax + vy * ay + vz * az
@@ -181,6 +186,24 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
     torque = sgn * q * radius * cmx
     f1, f2 = q * cf1 * p[GAIN_FORCE], q * cf2 * p[GAIN_FORCE]
     m1, m2 = q * radius * cm1, q * radius * cm2
+    # the rigid rotor's response to the shear (tabulated for a wind from ahead only)
+    dm1 = dm2 = 0.0
+    sheared = (gnx != 0.0 or gny != 0.0 or gnz != 0.0) and sgn > 0.0 and speed > 0.0
+    if sheared:
+        s1 = radius * (gnx * e1x + gny * e1y + gnz * e1z) / speed
+        s2 = radius * (gnx * e2x + gny * e2y + gnz * e2z) / speed
+        thrust += q * (s1 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH1, SK_N)
+                       + s2 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH2, SK_N))
+        f1 += q * p[GAIN_FORCE] * (s1 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH1 + 1, SK_N)
+                                   + s2 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH2 + 1, SK_N))
+        f2 += q * p[GAIN_FORCE] * (s1 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH1 + 2, SK_N)
+                                   + s2 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH2 + 2, SK_N))
+        torque += q * radius * (s1 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH1 + 3, SK_N)
+                                + s2 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH2 + 3, SK_N))
+        dm1 = q * radius * (s1 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH1 + 4, SK_N)
+                            + s2 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH2 + 4, SK_N))
+        dm2 = q * radius * (s1 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH1 + 5, SK_N)
+                            + s2 * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_SH2 + 5, SK_N))
     fx = thrust * ax + f1 * e1x + f2 * e2x
     fy = thrust * ay + f1 * e1y + f2 * e2y
     fz = thrust * az + f1 * e1z + f2 * e2z
@@ -217,17 +240,19 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T):
                 t2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T2, SK_N)
         mode = (mn, t1, t2, c1, c2)
         fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
-                                      ratio, lag, mode, static)
+                                      ratio, lag, mode, static, (dm1, dm2))
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
     # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
     mz = p[GAIN_WAKE] * (m1 * e1z + m2 * e2z - mz_asym) + p[GAIN_ASYM] * mz_asym
+    if sheared:
+        mx, my, mz = mx + dm1 * e1x + dm2 * e2x, my + dm1 * e1y + dm2 * e2y, mz + dm1 * e1z + dm2 * e2z
     return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, p, damp_ratio=1.0, damp_lag=0.0,
-         mode=(0.0, 0.0, 0.0, 0.0, 0.0), static=(0.0, 0.0, 0.0, 0.0)):
+         mode=(0.0, 0.0, 0.0, 0.0, 0.0), static=(0.0, 0.0, 0.0, 0.0), shear=(0.0, 0.0)):
     """Hub force and in-plane moment (nacelle frame) of blades that flap on a spring hinge at the
     apex, from the rigid-blade loads (thrust, in-plane forces f1, f2 and moments m1, m2 along
     ê₁, ê₂) and the nacelle's yaw rate.
@@ -261,7 +286,9 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     With blade_flap_static 'modes' the blades' steady response to the rigid loads is not the hinge's:
     `static` = (ΔF₁, ΔF₂, ΔM₁, ΔM₂) N, N·m, the modal tables' change to the rigid in-plane force and
     moment (modal_blade.static_tables), is added to the rigid loads, and the hinge takes only the
-    forcing of the yaw rate and the weight (`mode` then holds no coning and no tangential load)."""
+    forcing of the yaw rate and the weight (`mode` then holds no coning and no tangential load).
+    `shear` = (M₁, M₂) N·m, the rigid rotor's 1P moment from a wind sheared across the disk (no
+    modal table holds it): part of the rigid moment M the hinge answers, with the modal tables too."""
     ax, ay, az = p[P.RAX], p[P.RAX + 1], p[P.RAX + 2]
     s = 1.0 if omega > 0.0 else -1.0
     sx, sy, sz = s * ax, s * ay, s * az
@@ -280,11 +307,18 @@ def flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, omega, yaw_rate, 
     cone = p[FLAP_CONE] * mode[0] / (nb * (ib * w * w + k_s))
     c1, c2 = m1 + cone * mode[3], m2 + cone * mode[4]
     modal = p[FLAP_STATIC] != 0.0
+    sheared = shear[0] != 0.0 or shear[1] != 0.0
     if modal:
         mx = -hd * (c_a * zx + c_q * qx)
         my = -hd * (c_a * zy + c_q * qy)
         mz = -hd * (c_a * zz + c_q * qz)
+        if sheared:
+            mx += shear[0] * e1x + shear[1] * e2x
+            my += shear[0] * e1y + shear[1] * e2y
+            mz += shear[0] * e1z + shear[1] * e2z
     else:
+        if sheared:
+            c1, c2 = c1 + shear[0], c2 + shear[1]
         mx = c1 * e1x + c2 * e2x - hd * (c_a * zx + c_q * qx)
         my = c1 * e1y + c2 * e2y - hd * (c_a * zy + c_q * qy)
         mz = c1 * e1z + c2 * e2z - hd * (c_a * zz + c_q * qz)
