@@ -71,6 +71,16 @@ def inflow_wind_source(path: Path, ref_height: float = REF_HEIGHT, ref_length: f
         def _velocity(self, t):
             return self._velocity3(t)[..., :2]
 
+        def velocity_at(self, t, points):
+            (v, d, vz, hs, ps, vl, gust), _ = self._columns(np.asarray(t, dtype=float) + self.time_offset_s)
+            p = np.broadcast_to(np.asarray(points, dtype=float), (v.size,) + np.shape(points)[-2:])
+            x, y, z = p[..., 0], p[..., 1], p[..., 2]
+            cd, sd = np.cos(np.radians(d))[:, None], np.sin(np.radians(d))[:, None]
+            vv, hh, pp, ll = v[:, None], hs[:, None], ps[:, None], vl[:, None]
+            vh = (vv * (z / ref_height) ** pp + vv * (hh * (y * cd + x * sd) + ll * (z - ref_height)) / ref_length
+                  + gust[:, None])
+            return np.stack([vh * cd, -vh * sd, np.broadcast_to(vz[:, None], vh.shape)], axis=-1)
+
         def linear_field(self, t, centre=(0.0, 0.0, ref_height), radius=1.0):
             (v, d, vz, hs, ps, vl, gust), _ = self._columns(np.asarray(t, dtype=float) + self.time_offset_s)
             x, y, z = (float(c) for c in centre)
@@ -176,6 +186,18 @@ def yaw_swing(means: list[dict[str, float]]) -> float:
     return by[0.3] - by[-0.3]
 
 
+def trace_fit(ref: dict[str, np.ndarray], tw: dict[str, np.ndarray], t0: float = 25.0) -> dict[str, float]:
+    """RMSE (deg) and correlation of the twin's yaw and furl against OpenFAST's after t0 (the bags'
+    span), OpenFAST's trace taken at the twin's samples."""
+    sel = tw["t"] >= t0
+    out = {}
+    for k in ("yaw", "furl"):
+        a, b = tw[k][sel], np.interp(tw["t"][sel], ref["t"], ref[k])
+        out[f"{k}_rmse"] = float(np.sqrt(np.mean((a - b) ** 2)))
+        out[f"{k}_corr"] = float(np.corrcoef(a, b)[0, 1]) if np.std(a) > 1e-9 else 0.0
+    return out
+
+
 def md_table(res: dict) -> str:
     of, tw, hp = (res["means"][k] for k in ("openfast", "twin", "hub_point"))
     lines = ["| horizontal shear | window (s) | yaw OpenFAST | yaw twin | Δ | furl OpenFAST | furl twin | Δ | "
@@ -190,6 +212,10 @@ def md_table(res: dict) -> str:
     lines.append("")
     lines.append(f"Yaw change from +0.3 to −0.3: OpenFAST {-so:.2f}°, twin {-sw:.2f}° ({(sw / so - 1.0) * 100:+.1f} %), "
                  f"twin in the hub point's wind {-sh:.2f}°.")
+    for name, key in (("sheared field", "twin"), ("hub point only", "hub_point")):
+        f = trace_fit(res["openfast"], res[key])
+        lines.append(f"Twin ({name}) against OpenFAST, t ≥ 25 s: yaw RMSE {f['yaw_rmse']:.2f}° (correlation "
+                     f"{f['yaw_corr']:.2f}), furl RMSE {f['furl_rmse']:.2f}° ({f['furl_corr']:.2f}).")
     return "\n".join(lines)
 
 

@@ -190,3 +190,18 @@ def test_shear17_yaw_and_furl_follow_openfast(swrt_spec):
     so, sw = vf.yaw_swing(res["means"]["openfast"]), vf.yaw_swing(res["means"]["twin"])
     assert so == pytest.approx(-32.3, abs=0.1)
     assert sw == pytest.approx(so, rel=0.10)
+
+
+def test_the_inflow_wind_source_gives_its_own_gradient():
+    """The validation's SHEAR17 wind: its linear field is the InflowWind law at the centre and that
+    law's gradient (central differences of velocity_at), at +0.3 and −0.3 horizontal shear."""
+    src = vf.inflow_wind_source(vf.DATA / "SHEAR17.wnd")
+    t, c, h = np.array([55.0, 100.0]), np.array([0.0, 0.0, vf.REF_HEIGHT]), 1e-3
+    lf = src.linear_field(t, c, 2.9)
+    np.testing.assert_allclose(lf[:, :3], src.velocity3(t), rtol=1e-12)
+    for j in range(3):
+        e = np.zeros(3)
+        e[j] = h
+        d = (src.velocity_at(t, (c + e)[None]) - src.velocity_at(t, (c - e)[None]))[:, 0] / (2 * h)
+        np.testing.assert_allclose(lf[:, 3 + 3 * j:6 + 3 * j], d, atol=1e-6)
+    assert lf[0, 6] == pytest.approx(17.0 * 0.3 / 5.8) and lf[1, 6] == pytest.approx(-17.0 * 0.3 / 5.8)
