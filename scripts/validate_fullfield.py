@@ -12,7 +12,9 @@ velocity there and its analytic gradient), so that the rotor takes the shear acr
 tail fin the wind at its own point. The twin starts in OpenFAST's initial state (config/swrt.yaml:
 rotor 188 rpm, yaw 0, furl 0) and runs the 150 s; each shear level's settled part is averaged as in
 the folder's README. Prints a markdown table; writes docs/figures/fullfield_shear17.png (yaw and
-furl traces, twin against OpenFAST, with the twin in the hub point's wind alone beside them).
+furl traces, twin against OpenFAST, with the twin in the hub point's wind alone beside them). FF16A
+(the TurbSim field) and HUB16A are scored the same way, through `log:`, where the wind specs read
+their files as fields (docs/figures/fullfield_ff16a.png); otherwise the script says why not.
 
     python scripts/validate_fullfield.py [--config config/swrt.yaml] [--figures DIR]
 """
@@ -243,6 +245,57 @@ def plot(res: dict, path: Path) -> None:
     plt.close(fig)
 
 
+#: the full-field cases, scored when the wind specs read their files as fields that vary in space
+FIELD_CASES = (("FF16A", "FF16A.bts"), ("HUB16A", "HUB16A.wnd"))
+
+
+def field_cases(spec) -> dict[str, dict]:
+    """FF16A (the TurbSim field) and HUB16A (its hub point with the mean shear) through `log:` from
+    t = 0, against OpenFAST over t ≥ 25 s; a case whose file `log:` does not read as a field that
+    varies in space is left out with the reason."""
+    from furl_twin.errors import FurlTwinError
+    from furl_twin.io.wind_spec import parse_wind_spec
+
+    out = {}
+    for case, name in FIELD_CASES:
+        try:
+            src = parse_wind_spec(f"log:{DATA / name}")
+        except FurlTwinError as e:
+            out[case] = {"skipped": str(e)}
+            continue
+        if not getattr(src, "spatial", False):
+            out[case] = {"skipped": f"log:{name} reads as a wind at one point"}
+            continue
+        ref, tw = openfast(case), twin_run(spec, src)
+        out[case] = {"openfast": ref, "twin": tw, "fit": trace_fit(ref, tw)}
+    return out
+
+
+def plot_fields(cases: dict[str, dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    done = [c for c in cases if "fit" in cases[c]]
+    if not done:
+        return
+    fig, axes = plt.subplots(2, len(done), figsize=(6 * len(done), 6), sharex=True, squeeze=False)
+    for col, case in enumerate(done):
+        for row, key in enumerate(("yaw", "furl")):
+            ax = axes[row, col]
+            ax.plot(cases[case]["openfast"]["t"], cases[case]["openfast"][key], color="k", lw=1.0, label="OpenFAST v5")
+            ax.plot(cases[case]["twin"]["t"], cases[case]["twin"][key], color="C0", lw=0.9, label="twin")
+            ax.set_ylabel(f"{key} (deg)")
+            ax.grid(alpha=0.3)
+        axes[0, col].set_title(case)
+        axes[1, col].set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default=str(REPO / "config" / "swrt.yaml"))
@@ -257,6 +310,16 @@ def main(argv=None) -> int:
     print("Yaw moments (N·m) at OpenFAST's mean state of each level:")
     print()
     print(md_moments(moments_at_openfast(spec, res["means"]["openfast"])))
+    cases = field_cases(spec)
+    print()
+    for case, r in cases.items():
+        if "fit" in r:
+            f = r["fit"]
+            print(f"{case}: twin against OpenFAST, t ≥ 25 s: furl RMSE {f['furl_rmse']:.2f}° (correlation "
+                  f"{f['furl_corr']:.2f}), yaw RMSE {f['yaw_rmse']:.2f}° ({f['yaw_corr']:.2f})")
+        else:
+            print(f"{case}: not scored ({r['skipped']})")
+    plot_fields(cases, Path(args.figures) / "fullfield_ff16a.png")
     plot(res, Path(args.figures) / "fullfield_shear17.png")
     return 0
 

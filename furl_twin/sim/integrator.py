@@ -11,24 +11,42 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from furl_twin.model.dynamics.lagrange import NAUX, NX, constrain, evaluate
+from furl_twin.model.dynamics.lagrange import NAUX, NX, constrain, evaluate, evaluate_field
 
 # output columns: state then aux
 NOUT = NX + NAUX
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _rk4(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux):
-    evaluate(x, wx, wy, wz, g, p, T, k1, aux, False)
+def _rk4(x, wx, wy, wz, p, T, h, k1, k2, k3, k4, xt, aux):
+    evaluate(x, wx, wy, wz, p, T, k1, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    evaluate(xt, wx, wy, wz, g, p, T, k2, aux, False)
+    evaluate(xt, wx, wy, wz, p, T, k2, aux, False)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    evaluate(xt, wx, wy, wz, g, p, T, k3, aux, False)
+    evaluate(xt, wx, wy, wz, p, T, k3, aux, False)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    evaluate(xt, wx, wy, wz, g, p, T, k4, aux, False)
+    evaluate(xt, wx, wy, wz, p, T, k4, aux, False)
+    for i in range(NX):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    constrain(x, k1, p)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _rk4_field(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux):
+    """`_rk4` in a linear field (evaluate_field)."""
+    evaluate_field(x, wx, wy, wz, g, p, T, k1, aux, False)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k1[i]
+    evaluate_field(xt, wx, wy, wz, g, p, T, k2, aux, False)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k2[i]
+    evaluate_field(xt, wx, wy, wz, g, p, T, k3, aux, False)
+    for i in range(NX):
+        xt[i] = x[i] + h * k3[i]
+    evaluate_field(xt, wx, wy, wz, g, p, T, k4, aux, False)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     constrain(x, k1, p)
@@ -37,18 +55,14 @@ def _rk4(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux):
 @njit(cache=True, error_model="numpy")
 def _gradient(wind, s, j):
     """The wind's gradient (∂(u, v, w)/∂x, /∂y, /∂z) of step s, turbine j: the last 9 of a linear
-    field's 12 channels (sim.wind.base.FIELD_CHANNELS), zeros for a uniform wind's 3."""
-    if wind.shape[2] < 12:
-        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    field's 12 channels (sim.wind.base.FIELD_CHANNELS)."""
     return (wind[s, j, 3], wind[s, j, 4], wind[s, j, 5], wind[s, j, 6], wind[s, j, 7], wind[s, j, 8],
             wind[s, j, 9], wind[s, j, 10], wind[s, j, 11])
 
 
 @njit(cache=True, error_model="numpy")
 def _gradient_row(wind, j):
-    """`_gradient` of row j of a (n, 3|12) wind."""
-    if wind.shape[1] < 12:
-        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    """`_gradient` of row j of a (n, 12) wind."""
     return (wind[j, 3], wind[j, 4], wind[j, 5], wind[j, 6], wind[j, 7], wind[j, 8], wind[j, 9], wind[j, 10],
             wind[j, 11])
 
@@ -62,12 +76,18 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
     xt = np.empty(NX)
     aux = np.empty(NAUX)
     h = interval / nsub
+    field = wind.shape[2] >= 12
     for s in range(wind.shape[0]):
         wx, wy, wz = wind[s, j, 0], wind[s, j, 1], wind[s, j, 2]
-        g = _gradient(wind, s, j)
-        for _ in range(nsub):
-            _rk4(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux)
-        evaluate(x, wx, wy, wz, g, p, T, k1, aux, True)
+        if field:
+            g = _gradient(wind, s, j)
+            for _ in range(nsub):
+                _rk4_field(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux)
+            evaluate_field(x, wx, wy, wz, g, p, T, k1, aux, True)
+        else:
+            for _ in range(nsub):
+                _rk4(x, wx, wy, wz, p, T, h, k1, k2, k3, k4, xt, aux)
+            evaluate(x, wx, wy, wz, p, T, k1, aux, True)
         for i in range(NX):
             out[j, s, i] = x[i]
         for i in range(NAUX):
@@ -98,5 +118,9 @@ def derivatives(x, wind, params, T):
     dx = np.empty((n, NX))
     aux = np.empty((n, NAUX))
     for j in range(n):
-        evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], _gradient_row(wind, j), params[j], T, dx[j], aux[j])
+        if wind.shape[1] >= 12:
+            evaluate_field(x[j], wind[j, 0], wind[j, 1], wind[j, 2], _gradient_row(wind, j), params[j], T, dx[j],
+                           aux[j])
+        else:
+            evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], params[j], T, dx[j], aux[j])
     return dx, aux

@@ -83,14 +83,16 @@ WIND_CHANNELS = (2, 3, 12)
 
 def _wind3(wind, n: int) -> np.ndarray | None:
     """(steps, n, 3) C-contiguous wind from (steps, 2|3) or (steps, n, 2|3), (steps, n, 12) from a
-    linear field's (steps, [n,] 12); None if misshapen."""
+    linear field's (steps, [n,] 12) (its first 3 if it has no gradient: the uniform path, the same
+    bits); None if misshapen."""
     w = np.asarray(wind, dtype=float)
     if w.ndim == 2 and w.shape[1] in WIND_CHANNELS:
         w = w[:, None, :]
     if w.ndim != 3 or w.shape[1] not in (1, n) or w.shape[2] not in WIND_CHANNELS:
         return None
-    out = np.zeros((w.shape[0], n, 12 if w.shape[2] == 12 else 3))
-    out[..., :w.shape[2]] = w
+    field = w.shape[2] == 12 and bool(np.any(w[..., 3:]))  # a field with no gradient is a uniform wind
+    out = np.zeros((w.shape[0], n, 12 if field else 3))
+    out[..., :min(w.shape[2], out.shape[2])] = w[..., :out.shape[2]]
     return out
 
 
@@ -421,6 +423,8 @@ class Twin:
             raise ValueError(f"wind_xy must be (n, 2|3|12), got {np.shape(wind_xy)}")
         if w.shape[1] == 2:
             w = np.concatenate([w, np.zeros((self.n, 1))], axis=1)
+        elif w.shape[1] == 12 and not np.any(w[:, 3:]):  # a field with no gradient is a uniform wind
+            w = w[:, :3]
         w = np.ascontiguousarray(w)
         return integrator.derivatives(x, w, self.params, self._T)
 

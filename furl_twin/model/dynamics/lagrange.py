@@ -187,7 +187,21 @@ def constrain(x, dx, p):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def evaluate(x, wx, wy, wz, g, p, T, dx, aux, full=True):
+def evaluate(x, wx, wy, wz, p, T, dx, aux, full=True):
+    """Time derivative dx of state x in the uniform world wind (wx, wy, wz); fills aux with the
+    loads (`_evaluate` with no gradient: compiled on its own, its branches of a field folded away)."""
+    _evaluate(x, wx, wy, wz, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), p, T, dx, aux, full)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def evaluate_field(x, wx, wy, wz, g, p, T, dx, aux, full=True):
+    """As `evaluate` in a wind (wx, wy, wz) at the hub point that varies in space by the gradient
+    g = (∂(u, v, w)/∂x, /∂y, /∂z) 1/s (world ENU)."""
+    _evaluate(x, wx, wy, wz, g, p, T, dx, aux, full)
+
+
+@njit(inline="always", fastmath=True, error_model="numpy")
+def _evaluate(x, wx, wy, wz, g, p, T, dx, aux, full):
     """Time derivative dx of state x in world wind (wx, wy, wz) at the hub point, varying in space
     by the gradient g = (∂(u, v, w)/∂x, /∂y, /∂z) 1/s (world ENU; zeros: uniform wind); fills aux
     with the loads.

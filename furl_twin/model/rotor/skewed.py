@@ -114,8 +114,12 @@ def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy
     part ¼R²|ê|² (the apex's translation is in the inflow); flapping blades carry it in their loads
     (`flap`, from the blades' own flap damping)."""
     flapping = p[P.FLAP_MODEL] == FLAP_SPRING_HINGE
-    thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = loads(
-        wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, p, T, gnx, gny, gnz)
+    if gnx == 0.0 and gny == 0.0 and gnz == 0.0:  # uniform: `loads` compiled without its shear branches
+        thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = loads(
+            wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, p, T)
+    else:
+        thrust, torque, a_ind, om_now, omd, fx, fy, fz, mx, my, mz = loads(
+            wnx + thd * rcy, wny - thd * rcx, wz, om, gen, thd, p, T, gnx, gny, gnz)
     q_rot = rcx * fy - rcy * fx + mz + disk.yaw_terms(p, T, v_axial, om_now, 0.0 if flapping else thd, gen, torque,
                                                       P.YAW_ARM2_DISK)
     return thrust, torque, a_ind, om_now, omd, fx, fy, fz, q_rot
@@ -239,8 +243,12 @@ def loads(vx, vy, vz, omega, gen_torque, yaw_rate, p, T, gnx=0.0, gny=0.0, gnz=0
                 t1 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T1, SK_N)
                 t2 = q * radius * at2m(T, SKEW, n, k, k2, fu, fv, fm, SK_T2, SK_N)
         mode = (mn, t1, t2, c1, c2)
-        fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
-                                      ratio, lag, mode, static, (dm1, dm2))
+        if sheared:
+            fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
+                                          ratio, lag, mode, static, (dm1, dm2))
+        else:
+            fx, fy, fz, mx, my, mz = flap(thrust, f1, f2, m1, m2, e1x, e1y, e1z, e2x, e2y, e2z, om, yaw_rate, p,
+                                          ratio, lag, mode, static)
         return thrust, torque, a_ind, om, omd, fx, fy, fz, mx, my, mz
     # the yaw (vertical) part: skewed-wake and blade-asymmetry parts, each with its gain
     mz_asym = m1a * e1z + m2a * e2z
