@@ -205,3 +205,27 @@ def test_the_inflow_wind_source_gives_its_own_gradient():
         d = (src.velocity_at(t, (c + e)[None]) - src.velocity_at(t, (c - e)[None]))[:, 0] / (2 * h)
         np.testing.assert_allclose(lf[:, 3 + 3 * j:6 + 3 * j], d, atol=1e-6)
     assert lf[0, 6] == pytest.approx(17.0 * 0.3 / 5.8) and lf[1, 6] == pytest.approx(-17.0 * 0.3 / 5.8)
+
+
+def test_unsteady_aero_lags_the_shear_moment(swrt_rotor):
+    """UnsteadyAero run through the revolution (the shear rows of a 'ua_cycle' rotor) turns the rigid
+    rotor's 1P shear moment a little further round and lowers it a few per cent against its steady
+    state, as a lifting element lags a once-per-revolution change of its angle of attack."""
+    from furl_twin.model.rotor import unsteady_airfoil
+
+    v, blade, opt, pitch, ua, _ = swrt_rotor
+    mach = 412.0 / RPM * blade.tip_radius / v["speed_of_sound"]
+    steady = unsteady_airfoil.station_coefficients(blade.polars, ua, blade.r, blade.tip_radius, mach,
+                                                   skew_bem.POLAR_GRID)
+    grid = (np.array([6.0, 7.0]), np.radians([18.0, 24.0]))
+    k = v["skew_redistribution_factor"]
+    a = skew_bem.shear_tables(blade, *grid, pitch, opt, k, 16, steady, True, 0.04)
+    b = skew_bem.shear_tables(blade, *grid, pitch, opt, k, 16, None, True, 0.04,
+                              (ua, mach, v["speed_of_sound"], v["ua_time_step"]))
+    for first in (0, 6):  # along ê₁, along ê₂: the in-plane moment (M1, M2) as a complex number
+        za, zb = a[first + 4] + 1j * a[first + 5], b[first + 4] + 1j * b[first + 5]
+        ratio = np.abs(zb) / np.abs(za)
+        turn = np.degrees(np.angle(zb / za))
+        assert np.all((ratio > 0.9) & (ratio < 1.0)), ratio
+        assert np.all((np.abs(turn) > 4.0) & (np.abs(turn) < 20.0)), turn
+        assert np.all(np.sign(turn) == np.sign(turn.flat[0]))
