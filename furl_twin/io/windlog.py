@@ -36,10 +36,11 @@ from furl_twin.errors import FurlTwinError, WindError
 from furl_twin.io.bag import layout
 from furl_twin.io.fieldlog import LogOptions, parse_instant, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
-from furl_twin.sim.wind import Tabulated
+from furl_twin.sim.wind import Tabulated, WindSource
 
 FIELD_SUFFIXES = (".csv", ".tsv", ".txt", ".dat")
 OPENFAST_SUFFIXES = (".wnd", ".hh")
+FULL_FIELD_SUFFIXES = (".bts",)
 BAG_SUFFIXES = (".mcap", ".db3")
 DEFAULT_WIND_TOPIC = layout.WIND
 DEFAULT_DIRECTION_DEG = 270.0
@@ -240,7 +241,7 @@ def _is_toa5(path: Path) -> bool:
     return head.lstrip(b"\xef\xbb\xbf").startswith((b'"TOA5"', b"TOA5,"))
 
 
-def load_wind_log(path, topic: str | None = None, options: LogOptions | None = None) -> Tabulated:
+def load_wind_log(path, topic: str | None = None, options: LogOptions | None = None) -> WindSource:
     """Read any supported wind log, chosen by its name (a TOA5 file also by its first line)."""
     path = Path(path)
     suffix = path.suffix.lower()
@@ -256,5 +257,9 @@ def load_wind_log(path, topic: str | None = None, options: LogOptions | None = N
         return read_csv_wind(path, options)
     if suffix in OPENFAST_SUFFIXES:
         return read_openfast_wind(path, options)
+    if suffix in FULL_FIELD_SUFFIXES:
+        from furl_twin.io.turbsim import read_turbsim
+
+        return read_turbsim(path, options)
     raise WindError(f"wind log {path}: unknown kind {suffix or '(no extension)'!r}; expected a field log "
-                    f"(.csv, .tsv, .txt, .dat, TOA5), .wnd/.hh (OpenFAST), .mcap/.db3 or a rosbag2 directory")
+                    f"(.csv, .tsv, .txt, .dat, TOA5), .wnd/.hh (OpenFAST), .bts (TurbSim), .mcap/.db3 or a rosbag2 directory")
