@@ -118,8 +118,8 @@ class Part:
     t_to: float
 
 
-def _part(m: MeasuredTrace, name: str, t_from: float | None, t_to: float | None) -> Part:
-    segs, _ = plan_segments(m, t_from=t_from, t_to=t_to)
+def _part(m: MeasuredTrace, name: str, t_from: float | None, t_to: float | None, wind=None, spec=None) -> Part:
+    segs, _ = plan_segments(m, t_from=t_from, t_to=t_to, wind=wind, spec=spec)
     return Part(name=name, segments=segs, t_from=segs[0].start, t_to=segs[-1].end)
 
 
@@ -184,8 +184,9 @@ class Evaluator:
 
 def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, params: Sequence[FitParam], *,
               train_fraction: float = DEFAULT_TRAIN_FRACTION, max_evals: int = DEFAULT_MAX_EVALS,
-              fd_step: float = FD_STEP) -> dict[str, Any]:
+              fd_step: float = FD_STEP, winds: Sequence | None = None) -> dict[str, Any]:
     """Fit `params` on the training part of each bag; report both parts before and after (the `--json` object).
+    `winds`: one WindSource per bag (`calibrate --wind SPEC`) driving the twin instead of the bag's wind.
 
     With several bags (e.g. runs in different winds) the residuals of their training parts are
     stacked, each bag weighted equally; the held-out parts are reported per bag and combined.
@@ -199,13 +200,14 @@ def calibrate(bags: MeasuredTrace | Sequence[MeasuredTrace], spec: TurbineSpec, 
         raise CalibrationError(f"--train-fraction {train_fraction:g} is out of range [0.05, 0.95]")
     wall0 = time.perf_counter()
     trains, helds = [], []
-    for m in bags:
-        lo = max(m.t[0], m.wind_t[0])
-        hi = min(m.t[-1], m.wind_t[-1])
+    winds = list(winds) if winds is not None else [None] * len(bags)
+    for m, wind in zip(bags, winds):
+        lo = max(m.t[0], m.wind_t[0]) if wind is None else m.t[0]
+        hi = min(m.t[-1], m.wind_t[-1]) if wind is None else m.t[-1]
         split = lo + train_fraction * (hi - lo)
         try:
-            train = _part(m, "train", None, split)
-            held = _part(m, "held_out", split, None)
+            train = _part(m, "train", None, split, wind, spec)
+            held = _part(m, "held_out", split, None, wind, spec)
         except CompareError as e:
             raise CalibrationError(f"cannot split bag {m.path} at {split:.2f} s into training and held-out parts: {e}") from None
         trains.append(Evaluator(spec, m, train, params))

@@ -22,6 +22,7 @@ from furl_twin.analysis.metrics import (DEFAULT_MATCH_WINDOW_S, DEFAULT_MAX_LAG_
 from furl_twin.analysis.replay import Segment, TwinRun, replay
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.sim.twin import TurbineSpec
+from furl_twin.sim.wind import WindSource
 
 
 @dataclass
@@ -43,9 +44,10 @@ class Comparison:
 
 def compare(m: MeasuredTrace, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_MAX_LAG_S,
             match_window_s: float = DEFAULT_MATCH_WINDOW_S, furl_on_deg: float | None = None,
-            furl_off_deg: float | None = None) -> Comparison:
-    """Run the twin over the bag and compute the compare summary (the `--json` object)."""
-    rp = replay(spec, m)
+            furl_off_deg: float | None = None, wind: WindSource | None = None) -> Comparison:
+    """Run the twin over the bag and compute the compare summary (the `--json` object); `wind`
+    (`compare --wind SPEC`) drives the twin instead of the bag's wind, and its hub wind is the one reported."""
+    rp = replay(spec, m, wind=wind)
     segments, skipped, run = rp.segments, rp.skipped, rp.run
     t = m.t[run.idx]
     summary: dict[str, Any] = metrics_for(m, segments, run, 0, max_lag_s)
@@ -63,8 +65,11 @@ def compare(m: MeasuredTrace, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_M
     events = match_events(ev_m, ev_t, match_window_s)
     events = {"threshold_on_deg": math.degrees(on), "threshold_off_deg": math.degrees(off),
               "match_window_s": match_window_s, **events}
-    wind = np.column_stack([np.interp(t, m.wind_t, m.wind[:, k]) for k in range(3)])
-    speed_s = smoothed_speed(t, np.hypot(wind[:, 0], wind[:, 1]), run.seg_of)
+    if wind is None:
+        wind_at = np.column_stack([np.interp(t, m.wind_t, m.wind[:, k]) for k in range(3)])
+    else:
+        wind_at = np.asarray(wind.velocity3(t), dtype=np.float64).reshape(-1, 3)
+    speed_s = smoothed_speed(t, np.hypot(wind_at[:, 0], wind_at[:, 1]), run.seg_of)
     duration = float(sum(s.end - s.start for s in segments))
     summary.update({
         "n_samples": int(run.idx.size),
@@ -80,6 +85,8 @@ def compare(m: MeasuredTrace, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_M
         "config": spec.source,
         "recovered": [dict(r) for r in m.recovered],
     })
+    if wind is not None:
+        summary["wind"] = wind.describe()
     return Comparison(measured=m, spec=spec, segments=segments, skipped=skipped, run=run, summary=summary,
-                      wind_at_samples=wind, speed_smoothed=speed_s, events_measured=ev_m, events_twin=ev_t,
+                      wind_at_samples=wind_at, speed_smoothed=speed_s, events_measured=ev_m, events_twin=ev_t,
                       thresholds=(on, off))

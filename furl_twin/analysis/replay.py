@@ -8,6 +8,11 @@ wind, held over each interval (`Twin.advance`) at its value interpolated at the 
 in the project's own bags (and averaging anemometer loggers), a wind sample stamped t describes the
 interval that ends at t, so a bag the twin wrote replays exactly. Nothing is interpolated across a
 gap; the twin is restarted after it. The twin's traces are then read at the measured sample times.
+
+`wind=`: a WindSource (`compare --wind SPEC`) drives the twin instead of the trace's wind, sampled
+at the same interval ends: its hub wind (3 channels) for a uniform source, and for a spatial one
+its `linear_field` about the hub point (0, 0, hub_height) over the rotor radius (12 channels,
+`FIELD_CHANNELS`). The trace's own wind and its gaps then play no part.
 """
 from __future__ import annotations
 
@@ -20,6 +25,7 @@ import numpy as np
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.io.bag import layout
 from furl_twin.sim.twin import OUT_NAMES, Outputs, Twin, TurbineSpec
+from furl_twin.sim.wind import WindSource
 
 MIN_STEP_S = 0.002
 MAX_STEP_S = 0.05
@@ -33,7 +39,7 @@ class Segment:
     start: float
     end: float
     step: float
-    wind: np.ndarray  # (n, 3) ENU m/s held over interval i = [start + i step, start + (i + 1) step]
+    wind: np.ndarray  # (n, 3) ENU m/s held over interval i = [start + i step, start + (i + 1) step]; (n, 12) from a field
     idx: np.ndarray  # indices into MeasuredTrace.t compared in this segment
     yaw0: float
     furl0: float
@@ -75,13 +81,25 @@ def step_for(m: MeasuredTrace) -> float:
     return float(min(MAX_STEP_S, max(MIN_STEP_S, dt if math.isfinite(dt) else MAX_STEP_S)))
 
 
+def held_wind(source: WindSource, ends: np.ndarray, spec: TurbineSpec) -> np.ndarray:
+    """A source's wind at interval ends as `Twin.advance` takes it: (n, 3) hub wind, or for a spatial
+    source its linear field about the hub point over the rotor, (n, FIELD_CHANNELS)."""
+    if source.spatial:
+        hub = (0.0, 0.0, float(spec.values["hub_height"]))
+        return source.linear_field(ends, hub, float(spec.values["R"]))
+    return np.asarray(source.velocity3(ends), dtype=np.float64).reshape(-1, 3)
+
+
 def plan_segments(m: MeasuredTrace, *, t_from: float | None = None, t_to: float | None = None,
-                  step: float | None = None, min_segment_s: float = MIN_SEGMENT_S) -> tuple[list[Segment], list[tuple[float, float]]]:
-    """Gap-free segments within [t_from, t_to] where both wind and joints exist; and the skipped ones."""
+                  step: float | None = None, min_segment_s: float = MIN_SEGMENT_S,
+                  wind: WindSource | None = None, spec: TurbineSpec | None = None) -> tuple[list[Segment], list[tuple[float, float]]]:
+    """Gap-free segments within [t_from, t_to] where both wind and joints exist; and the skipped ones.
+    With `wind` (and the `spec` it is sampled for) the wind is that source's, not the trace's."""
     h = step_for(m) if step is None else float(step)
-    lo = max(m.t[0], m.wind_t[0], -math.inf if t_from is None else t_from)
-    hi = min(m.t[-1], m.wind_t[-1], math.inf if t_to is None else t_to)
-    gaps = list(m.quality["joints"].gaps) + list(m.quality["wind"].gaps)
+    wind_t = m.wind_t if wind is None else np.array([-math.inf, math.inf])
+    lo = max(m.t[0], wind_t[0], -math.inf if t_from is None else t_from)
+    hi = min(m.t[-1], wind_t[-1], math.inf if t_to is None else t_to)
+    gaps = list(m.quality["joints"].gaps) + (list(m.quality["wind"].gaps) if wind is None else [])
     yaw_u = np.unwrap(m.yaw)
     segs, skipped = [], []
     for a, b in _intervals(gaps, lo, hi):
@@ -92,11 +110,12 @@ def plan_segments(m: MeasuredTrace, *, t_from: float | None = None, t_to: float 
             continue
         t0, t1 = float(m.t[i0]), float(m.t[i1 - 1])
         n = max(1, int(math.ceil((t1 - t0) / h - 1e-9)))
-        ends = np.minimum(t0 + h * (np.arange(n) + 1.0), m.wind_t[-1])
-        wind = np.column_stack([np.interp(ends, m.wind_t, m.wind[:, k]) for k in range(3)])
+        ends = np.minimum(t0 + h * (np.arange(n) + 1.0), wind_t[-1])
+        held = (np.column_stack([np.interp(ends, m.wind_t, m.wind[:, k]) for k in range(3)]) if wind is None
+                else held_wind(wind, ends, spec))
         tt = m.t[i0:i1]
         rot = m.rotor_speed[i0]
-        segs.append(Segment(start=t0, end=t1, step=h, wind=wind, idx=np.arange(i0, i1),
+        segs.append(Segment(start=t0, end=t1, step=h, wind=held, idx=np.arange(i0, i1),
                             yaw0=float(m.yaw[i0]), furl0=float(m.furl[i0]),
                             yaw_rate0=_rate0(tt, yaw_u[i0:i1], float(m.yaw_rate[i0])),
                             furl_rate0=_rate0(tt, m.furl[i0:i1], float(m.furl_rate[i0])),
@@ -135,7 +154,7 @@ def run_twin(spec: TurbineSpec, m: MeasuredTrace, segments: Sequence[Segment], o
             # no measured rotor speed: start the free rotor at its operating tip-speed ratio
             v0 = float(np.hypot(seg.wind[0, 0], seg.wind[0, 1]))
             twin.set_state(rotor_speed=spec.values["tsr"] * v0 / spec.values["R"])
-        first = initial_outputs(twin, seg.wind[0])
+        first = initial_outputs(twin, seg.wind[0, :3])
         out = twin.advance(seg.wind, seg.step)
         grid = np.concatenate([first.t, out.t])
         yg = np.concatenate([first.data[:, :, 0], out.yaw], axis=0)
@@ -194,8 +213,9 @@ class Replay:
 
 
 def replay(spec: TurbineSpec, trace: MeasuredTrace, *, t_from: float | None = None, t_to: float | None = None,
-           step: float | None = None) -> Replay:
-    """Plan the segments of `trace` and drive the twin of `spec` over them (grid outputs kept)."""
-    segments, skipped = plan_segments(trace, t_from=t_from, t_to=t_to, step=step)
+           step: float | None = None, wind: WindSource | None = None) -> Replay:
+    """Plan the segments of `trace` and drive the twin of `spec` over them (grid outputs kept);
+    `wind`: a source that replaces the trace's wind (module doc)."""
+    segments, skipped = plan_segments(trace, t_from=t_from, t_to=t_to, step=step, wind=wind, spec=spec)
     return Replay(spec=spec, trace=trace, segments=segments, skipped=skipped,
                   run=run_twin(spec, trace, segments, keep_outputs=True))

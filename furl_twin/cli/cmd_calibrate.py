@@ -1,7 +1,7 @@
 """`furl-twin calibrate BAG --config PATH --params LIST -o OUT.yaml`: fit parameters to a bag."""
 from __future__ import annotations
 
-from furl_twin.cli.common import add_config, print_json
+from furl_twin.cli.common import add_wind, add_config, print_json
 
 NAME = "calibrate"
 ORDER = 41
@@ -36,6 +36,8 @@ def add_arguments(p) -> None:
                    help=f"most residual evaluations of the optimizer (default {DEFAULT_MAX_EVALS})")
     p.add_argument("--plot", metavar="FILE.png", help="also draw measured, initial and calibrated twin traces")
     add_bag_topics(p)
+    add_wind(p, default=None, lead="drive the twin with this wind instead of each bag's /wind (e.g. the full field "
+                                    "that made the measured run)")
 
 
 def run(args) -> int:
@@ -65,7 +67,13 @@ def run(args) -> int:
 
     for m in bags:
         warn_recovered(m)
-    res = K.calibrate(bags, spec, params, train_fraction=args.train_fraction, max_evals=args.max_evals)
+    winds = None
+    if args.wind:
+        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+
+        winds = [parse_wind_spec(args.wind, duration_s=float(m.t[-1] - m.t[0]), turbine=turbine_defaults(spec.values))
+                 for m in bags]
+    res = K.calibrate(bags, spec, params, train_fraction=args.train_fraction, max_evals=args.max_evals, winds=winds)
     res["recovered"] = [r for m in bags for r in m.recovered]
     res["output"] = str(K.write_config(args.config, out, res).resolve())
     if args.plot:

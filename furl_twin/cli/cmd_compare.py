@@ -1,7 +1,7 @@
 """`furl-twin compare BAG --config PATH`: the twin against an instrumented turbine's bag."""
 from __future__ import annotations
 
-from furl_twin.cli.common import add_config, positive_float, print_json
+from furl_twin.cli.common import add_config, add_wind, positive_float, print_json
 
 NAME = "compare"
 ORDER = 40
@@ -73,6 +73,8 @@ def add_arguments(p) -> None:
                    help="largest onset time difference of a matched event (default 10 s)")
     p.add_argument("--no-rrd", action="store_true", help="do not write compare.rrd")
     p.add_argument("--no-bag", action="store_true", help="do not write compare.mcap")
+    add_wind(p, default=None, lead="drive the twin with this wind instead of the bag's /wind (e.g. the full field "
+                                    "that made the measured run: 'log:FF16A.bts?from=25'); everything else as without it")
 
 
 def run(args) -> int:
@@ -92,8 +94,13 @@ def run(args) -> int:
             from furl_twin.cli.common import ArgError
 
             raise ArgError(f"--{name.replace('_', '-')} must be a finite number of degrees, got {v!r}")
+    wind = None
+    if args.wind:
+        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+
+        wind = parse_wind_spec(args.wind, duration_s=float(m.t[-1] - m.t[0]), turbine=turbine_defaults(spec.values))
     c = C.compare(m, spec, max_lag_s=args.max_lag, match_window_s=args.match_window, furl_on_deg=args.furl_on_deg,
-                  furl_off_deg=args.furl_off_deg)
+                  furl_off_deg=args.furl_off_deg, wind=wind)
     from furl_twin.cli.common import check_output
 
     out = args.out or check_output(R.default_out_dir(args.bag), "--out", args.force, directory=True,

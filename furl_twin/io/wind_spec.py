@@ -20,6 +20,8 @@ from furl_twin.io.windlog import load_wind_log
 from furl_twin.sim.wind import (IEC_CATEGORY_IREF, IEC_CLASS_VREF, Constant, ExtremeOperatingGust, Ramp, Sine,
                                 Turbulent, UpDown, WindSource)
 from furl_twin.sim.wind.base import MAX_WIND_MPS, check_number, fmt
+from furl_twin.sim.wind.fullfield import MAX_POINTS, FullField
+from furl_twin.sim.wind.shear import LAWS, MAX_ALPHA, MIN_ALPHA, Profile, Sheared, make_profile
 from furl_twin.sim.wind.turbulent import MAX_DT_S, MAX_TI, MIN_DT_S, MIN_WINDOW_S
 
 REQUIRED = object()
@@ -91,9 +93,10 @@ class WindKind:
     raw: Callable[[str, str, "BuildContext"], WindSource] | None = None
     form_tail: str = ""
     windowed: bool = False  # accepts --from/--to
+    common: tuple[Arg, ...] = ()  # the options every such kind shares (the shear profile), not repeated in its form
 
     def args(self) -> tuple[Arg, ...]:
-        return self.positional + self.optional + self.options
+        return self.positional + self.optional + self.options + self.common
 
     def form(self) -> str:
         """The form errors quote: `gust:V_HUB[,DIR_DEG][,start=...]...`."""
@@ -166,6 +169,10 @@ def _log(spec: str, body: str, ctx: BuildContext) -> WindSource:
             if key in items:
                 raise WindError(f"{key}= given both in the spec and as --{key}")
             items[key] = value
+        ours = {k: items.pop(k) for k in [k for k in items if k in SPACE_OPTIONS]}
+        for key in ("refht", "reflength"):
+            if key in ours:
+                ours[key] = check_number(key, _float(key, ours[key]), lo=0.0, lo_open=True, unit="m")
         options = LogOptions.from_query(items) if items else None
     except WindError as e:
         raise WindError(f"wind spec 'log:{body.strip()}': {e}") from None
@@ -176,9 +183,67 @@ def _log(spec: str, body: str, ctx: BuildContext) -> WindSource:
     path = Path(text).expanduser()
     if not path.is_absolute():
         path = Path.cwd() / path
-    source = load_wind_log(path, topic, options)
-    source.variant_offset_s = ctx.variant_offset_s
-    return source
+    suffix = path.suffix.lower()
+    try:
+        given = [k for k in ("refht", "reflength") if k in ours]
+        if given and suffix not in (".wnd", ".hh"):
+            raise WindError(f"{given[0]}= is for OpenFAST uniform wind files (.wnd, .hh)")
+        source = load_wind_log(path, topic, options, uniform={"refht": ours.get("refht"), "reflength": ours.get("reflength"),
+                                                                 "defaults": dict(ctx.turbine)})
+        source.variant_offset_s = ctx.variant_offset_s
+        shear = {a.name: (a.convert(ours[a.name]) if a.convert else ours[a.name]) for a in SHEAR_ARGS if a.name in ours}
+        if shear and suffix in (".wnd", ".hh", ".bts"):
+            raise WindError(f"{next(iter(shear))}=: a {suffix} file gives its own shear; remove the option")
+        return _with_shear(source, shear, ctx)
+    except WindError as e:
+        if str(e).startswith(("wind log", str(path))):
+            raise
+        raise WindError(f"wind spec 'log:{body.strip()}': {e}") from None
+
+
+def _float(name: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise WindError(f"{name} must be a number, got {text!r}") from None
+
+
+def _points(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise WindError(f"points must be an integer in [3, {MAX_POINTS}], got {text!r}") from None
+
+
+def _law(text: str) -> str:
+    law = text.strip().lower()
+    if law not in LAWS:
+        raise WindError(f"shear_law must be one of {', '.join(LAWS)}, got {text!r}")
+    return law
+
+
+#: The shear profile's options, the same for every kind (sim/wind/shear.py); `hub=` is the profile's
+#: reference height (the hub: the source's wind is the hub point's).
+SHEAR_ARGS = (
+    Arg("shear", "-", None, "vertical power-law shear exponent (none: no shear)", lo=MIN_ALPHA, hi=MAX_ALPHA, metavar="ALPHA",
+        convert=lambda v: _float("shear", v)),
+    Arg("shear_law", "-", None, "shear profile: power (with shear=) or log (with z0=)", bounds="one of " + ", ".join(LAWS),
+        metavar="|".join(LAWS), convert=_law),
+    Arg("z0", "m", None, "log-law roughness length (none: 0.03 m)", lo=0.0, lo_open=True, bounds="(0, hub)", metavar="M",
+        convert=lambda v: _float("z0", v)),
+)
+_HUB = Arg("hub", "m", 18.0, "hub height: the shear profile's reference height", lo=0.0, lo_open=True, metavar="M",
+           turbine="hub_height_m")
+#: What a log: query takes besides the field-log options: the shear profile and a .wnd file's references.
+SPACE_OPTIONS = ("shear", "shear_law", "z0", "hub", "refht", "reflength")
+
+
+def _with_shear(source: WindSource, values: Mapping[str, Any], ctx: "BuildContext") -> WindSource:
+    """`source` with the shear profile its spec's shear options name, or `source` itself."""
+    hub = values.get("hub", ctx.turbine.get("hub_height_m", TURBINE_KEYS["hub_height_m"][1]))
+    hub = check_number("hub", _float("hub", hub) if isinstance(hub, str) else hub, lo=0.0, lo_open=True, unit="m")
+    profile = make_profile(values.get("shear"), values.get("shear_law"), values.get("z0"), hub)
+    return source if profile is None else Sheared(source, profile)
 
 
 _DIR = Arg("DIR_DEG", "deg", 270.0, "meteorological direction: where the wind comes from, clockwise from north")
@@ -186,21 +251,21 @@ _SPEED = dict(unit="m/s", lo=0.0, hi=MAX_WIND_MPS)
 
 #: Every wind source kind, in the order the help lists them. Add a kind: one WindKind here (docs/architecture.md).
 KINDS: dict[str, WindKind] = {k.name: k for k in (
-    WindKind("constant", (Arg("V", text="speed", **_SPEED),), (_DIR,), help="steady wind", example="constant:8",
+    WindKind("constant", (Arg("V", text="speed", **_SPEED),), (_DIR,), common=(_HUB,) + SHEAR_ARGS, help="steady wind", example="constant:8",
              build=lambda a, c: Constant(a["V"], a["DIR_DEG"], variant_offset_s=c.variant_offset_s)),
     WindKind("sine", (Arg("V0", text="mean speed", **_SPEED),
                       Arg("DV", "m/s", text="amplitude", bounds="|DV| <= V0, V0 + |DV| <= 100"),
-                      Arg("PERIOD_S", "s", text="period", lo=0.0, lo_open=True)), (_DIR,),
+                      Arg("PERIOD_S", "s", text="period", lo=0.0, lo_open=True)), (_DIR,), common=(_HUB,) + SHEAR_ARGS,
              help="V0 + DV sin(2 pi t / PERIOD_S), |DV| <= V0", example="sine:10,2,50",
              build=lambda a, c: Sine(a["V0"], a["DV"], a["PERIOD_S"], a["DIR_DEG"], variant_offset_s=c.variant_offset_s)),
     WindKind("ramp", (Arg("V_START", text="speed at t = 0", **_SPEED), Arg("V_END", text="speed from DURATION_S on", **_SPEED),
-                      Arg("DURATION_S", "s", text="ramp length", lo=0.0, lo_open=True)), (_DIR,),
+                      Arg("DURATION_S", "s", text="ramp length", lo=0.0, lo_open=True)), (_DIR,), common=(_HUB,) + SHEAR_ARGS,
              help="linear over DURATION_S, then holds V_END", example="ramp:6,12,20",
              build=lambda a, c: Ramp(a["V_START"], a["V_END"], a["DURATION_S"], a["DIR_DEG"],
                                      variant_offset_s=c.variant_offset_s)),
     WindKind("updown", (Arg("V_LOW", text="speed at the start and the end", **_SPEED),
                         Arg("V_HIGH", "m/s", text="speed at DURATION_S", bounds=f"[V_LOW, {MAX_WIND_MPS:g}]"),
-                        Arg("DURATION_S", "s", text="length of each leg", lo=0.0, lo_open=True)), (_DIR,),
+                        Arg("DURATION_S", "s", text="length of each leg", lo=0.0, lo_open=True)), (_DIR,), common=(_HUB,) + SHEAR_ARGS,
              help="up over DURATION_S, down over DURATION_S, then holds V_LOW", example="updown:4,16,300",
              build=lambda a, c: UpDown(a["V_LOW"], a["V_HIGH"], a["DURATION_S"], a["DIR_DEG"],
                                        variant_offset_s=c.variant_offset_s)),
@@ -214,7 +279,7 @@ KINDS: dict[str, WindKind] = {k.name: k for k in (
               Arg("diameter", "m", 2.2, "rotor diameter D", lo=0.0, lo_open=True, metavar="M", turbine="rotor_diameter_m"),
               Arg("hub", "m", 18.0, "hub height (turbulence scale 0.7 hub up to 60 m)", lo=0.0, lo_open=True, metavar="M",
                   turbine="hub_height_m"),
-              Arg("vgust", "m/s", None, "V_gust instead of the class formula", lo=0.0, metavar="V")),
+              Arg("vgust", "m/s", None, "V_gust instead of the class formula", lo=0.0, metavar="V")), common=SHEAR_ARGS,
              help="IEC 61400-1 extreme operating gust (T = 10.5 s)", example="gust:12",
              build=lambda a, c: ExtremeOperatingGust(
                  a["V_HUB"], a["DIR_DEG"], t_start_s=a["start"], turbine_class=a["class"],
@@ -227,14 +292,42 @@ KINDS: dict[str, WindKind] = {k.name: k for k in (
                   turbine="hub_height_m"),
               Arg("window", "s", None, f"periodic window (none: max({MIN_WINDOW_S:g} s, the run))", lo=0.0, lo_open=True,
                   bounds=f"(0, inf), at most 2^24 samples of dt", metavar="S"),
-              Arg("dt", "s", MAX_DT_S, "sample interval", lo=MIN_DT_S, hi=MAX_DT_S, metavar="S")),
+              Arg("dt", "s", MAX_DT_S, "sample interval", lo=MIN_DT_S, hi=MAX_DT_S, metavar="S")), common=SHEAR_ARGS,
              help="IEC Kaimal turbulence (u and v), TI a fraction in [0, 0.5], SEED an integer (default 0): "
                   "same seed, same wind", example="turbulent:10,0.15,3",
              build=lambda a, c: Turbulent(a["V_MEAN"], a["TI"], a["SEED"], a["DIR_DEG"], hub_height_m=a["hub"],
                                           duration_s=c.duration_s, window_s=a["window"], dt_s=a["dt"])),
+    WindKind("fullfield", (Arg("V_MEAN", text="mean speed at the hub", unit="m/s", lo=0.0, hi=MAX_WIND_MPS, lo_open=True),
+                           Arg("TI", "-", text="turbulence intensity at the hub, a fraction", lo=0.0, hi=MAX_TI)),
+             (Arg("SEED", "-", 0, "random seed: same seed, same field", bounds="an integer >= 0", convert=_seed), _DIR),
+             (Arg("hub", "m", 18.0, "hub height: grid centre, length scales, the profile's reference", lo=0.0, lo_open=True,
+                  metavar="M", turbine="hub_height_m"),
+              Arg("diameter", "m", 2.2, "rotor diameter (the grid is 1.4 D square)", lo=0.0, lo_open=True, metavar="M",
+                  turbine="rotor_diameter_m"),
+              Arg("size", "m", None, "grid width and height instead of 1.4 D", lo=0.0, lo_open=True, bounds="(0, 2 hub)",
+                  metavar="M"),
+              Arg("points", "-", 7, "grid points a side", bounds=f"an integer in [3, {MAX_POINTS}]", metavar="N",
+                  convert=_points),
+              Arg("dt", "s", 0.05, "frame interval", lo=1e-3, hi=1.0, metavar="S"),
+              Arg("window", "s", None, "periodic window (none: max(600 s, the run))", lo=0.0, lo_open=True, metavar="S"),
+              Arg("shear", "-", 0.2, "mean profile: power-law exponent (IEC's 0.2)", lo=MIN_ALPHA, hi=MAX_ALPHA, metavar="ALPHA",
+                  convert=lambda v: _float("shear", v)),
+              Arg("shear_law", "-", "power", "mean profile: power (shear=) or log (z0=)", bounds="one of " + ", ".join(LAWS),
+                  metavar="|".join(LAWS), convert=_law),
+              Arg("z0", "m", 0.03, "log-law roughness length", lo=0.0, lo_open=True, bounds="(0, hub)", metavar="M",
+                  convert=lambda v: _float("z0", v))),
+             help="IEC 61400-1 Kaimal full field with IEC coherence (Veers) on a grid over the rotor, u, v, w; "
+                  "same seed, same field", example="fullfield:10,0.15,3",
+             build=lambda a, c: FullField(a["V_MEAN"], a["TI"], a["SEED"], a["DIR_DEG"], hub_height_m=a["hub"],
+                                          size_m=1.4 * a["diameter"] if a["size"] is None else a["size"],
+                                          points=a["points"], dt_s=a["dt"],
+                                          window_s=a["window"] or max(600.0, c.duration_s or 0.0),
+                                          profile=Profile(a["shear_law"], a["hub"], alpha=a["shear"] if a["shear_law"] == "power" else 0.0,
+                                                          z0_m=a["z0"]))),
     WindKind("log", (Arg("PATH", text="the log file or bag, relative to the current directory"),),
              help="field log: TOA5 or CSV/SCADA text with a header (columns, time stamps, units found from it); "
-                  "OpenFAST uniform wind .wnd/.hh; bag .mcap/.db3/rosbag2 dir (topic /wind)",
+                  "OpenFAST uniform wind .wnd/.hh (its shear columns about refht=M, reflength=M, else its _InflowWind.dat's, "
+                  "else the turbine's hub height and diameter); TurbSim full field .bts; bag .mcap/.db3/rosbag2 dir (topic /wind)",
              example="log:run.csv", raw=_log, form_tail="[#/TOPIC][?OPTIONS]", windowed=True),
 )}
 
@@ -242,7 +335,7 @@ KINDS: dict[str, WindKind] = {k.name: k for k in (
 def _split(kind: WindKind, body: str) -> tuple[dict[str, str], dict[str, str]]:
     """Positional fields by name and key=value options, checked against the kind's form."""
     names = [a.name for a in kind.positional + kind.optional]
-    allowed = [a.name for a in kind.options]
+    allowed = [a.name for a in kind.options + kind.common]
     fields, options = {}, {}
     parts = [p.strip() for p in body.split(",")] if body.strip() else []
     for k, part in enumerate(parts):
@@ -313,7 +406,9 @@ def parse_wind_spec(spec: str, *, duration_s: float | None = None,
         return kind.raw(spec, body, ctx)
     try:
         fields, options = _split(kind, body)
-        return kind.build(_values(kind, {**fields, **options}, ctx), ctx)
+        values = _values(kind, {**fields, **options}, ctx)
+        source = kind.build(values, ctx)
+        return _with_shear(source, values, ctx) if kind.common else source
     except WindError as e:
         raise WindError(f"wind spec {spec!r}: {e}") from None
 
@@ -333,6 +428,12 @@ def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
             dt = float(options.get("dt", MAX_DT_S))
             window = float(options.get("window", max(MIN_WINDOW_S, duration_s or 0.0)))
             return 8.0 * 2.0 * window / dt if dt > 0 and window > 0 else 0.0
+        if kind == "fullfield":
+            _, options = _split(KINDS[kind], body)
+            dt = float(options.get("dt", 0.05))
+            window = float(options.get("window", max(600.0, duration_s or 0.0)))
+            n = int(options.get("points", 7))
+            return 4.0 * 3.0 * n * n * window / dt if dt > 0 and window > 0 else 0.0
         if kind == "log":
             path = Path(body.strip().partition("#")[0].partition("?")[0].strip()).expanduser()
             files = [path] if path.is_file() else list(path.rglob("*")) if path.is_dir() else []
@@ -370,6 +471,10 @@ def spec_help(kinds: Mapping[str, WindKind] | None = None) -> str:
         if kind.name == "log":
             lines.append(textwrap.fill(LOG_OPTIONS_HELP + "; e.g. 'log:met.dat?speed=WS_80m_Avg&dir=WD_78m&tz=+01:00"
                                        "&gaps=hold' (quoted: & is the shell's)", **wrap))
+    lines.append(textwrap.fill("every kind above also takes a vertical shear profile about its hub point: shear=ALPHA "
+                               "(power law), or shear_law=log and z0=M (log law), and hub=M (the turbine's hub height); "
+                               "a log: takes them in its query (not a .wnd/.hh or .bts file: they carry their own)",
+                               width=100, initial_indent="  ", subsequent_indent="  "))
     lines.append("examples: " + "  ".join(k.example for k in kinds.values() if k.example))
     return "\n".join(lines)
 
@@ -391,7 +496,7 @@ def spec_markdown(kinds: Mapping[str, WindKind] | None = None) -> str:
     for kind in kinds.values():
         lines.append(f"| `{kind.usage(options='...') + kind.form_tail}` | | | | | {cell(kind.help)} |")
         for a in kind.args():
-            name = f"`{a.name}=`" if a in kind.options else f"`{a.name}`"
+            name = f"`{a.name}=`" if a in kind.options + kind.common else f"`{a.name}`"
             lines.append(f"| | {name} | {a.unit} | {cell(a.default_text())} | {cell(a.range_text())} | {cell(a.text)} |")
     return "\n".join(lines)
 

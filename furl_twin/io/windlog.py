@@ -1,4 +1,4 @@
-"""Wind logs -> `Tabulated` wind sources: field logs (TOA5, CSV/SCADA text), OpenFAST uniform wind, bags.
+"""Wind logs -> wind sources: field logs (TOA5, CSV/SCADA text), OpenFAST uniform wind, TurbSim fields, bags.
 
 Field logs (.csv, .tsv, .txt, .dat, or any file whose first line is a TOA5 environment line)
     read by `furl_twin.io.fieldlog` (streamed in chunks; columns, time stamps, units, direction
@@ -8,12 +8,16 @@ OpenFAST uniform wind (InflowWind WindType = 2)
     comment lines start with `!`, `#` or `%`; 8 or 9 columns (space, tab or comma separated):
     time, horizontal speed V, direction δ, vertical speed V_z, horizontal shear, vertical power-law
     shear, linear vertical shear, gust speed V_g, [upflow angle α]. At the hub (the reference
-    point) the shears vanish and InflowWind gives V_h = cos α (V + V_g) − sin α V_z along
+    point (0, 0, RefHt)) the shears vanish and InflowWind gives V_h = cos α (V + V_g) − sin α V_z along
     (cos δ, −sin δ) of its inertial X, Y (δ > 0 turns the wind from +X towards −Y), and the
     vertical W = sin α (V + V_g) + cos α V_z. With X = east, Y = north (the twin's ENU) the
     meteorological direction is DIR = 270° + δ. Pinned against OpenFAST's own Wind1VelX/Y/Z
     output in test/test_wind_logs.py. Read here, not by weio: its FASTWndFile takes neither
     commas nor `#`/`%` comments, passes bad cells on as strings and does not name the upflow column.
+    A file with nonzero shear columns is a field (`UniformShearWind`, sim/wind/uniform.py: InflowWind's
+    formulas at any point) about RefHt and RefLength (`read_openfast_wind`); its hub wind is as above.
+TurbSim full field (.bts, InflowWind WindType = 3)
+    read by `furl_twin.io.turbsim` (weio, header and size checked first) into a `GridField`.
 Bag (MCAP / rosbag2 .db3 / rosbag2 directory)
     the wind topic (default /wind), x, y and z, read by `furl_twin.io.bag.open_bag(path).read_wind3(topic)`;
     time is made relative to the first wind message, whose absolute time is the source's `epoch_s`.
@@ -37,6 +41,7 @@ from furl_twin.io.bag import layout
 from furl_twin.io.fieldlog import LogOptions, parse_instant, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
 from furl_twin.sim.wind import Tabulated, WindSource
+from furl_twin.sim.wind.uniform import UniformShearWind
 
 FIELD_SUFFIXES = (".csv", ".tsv", ".txt", ".dat")
 OPENFAST_SUFFIXES = (".wnd", ".hh")
@@ -44,6 +49,8 @@ FULL_FIELD_SUFFIXES = (".bts",)
 BAG_SUFFIXES = (".mcap", ".db3")
 DEFAULT_WIND_TOPIC = layout.WIND
 DEFAULT_DIRECTION_DEG = 270.0
+#: Largest |shear| a uniform wind file may give: the linear shears (per RefLength) and the power-law exponent.
+MAX_LINEAR_SHEAR, MAX_POWER_LAW = 5.0, 2.0
 
 
 def _read_lines(path: Path) -> list[str]:
@@ -127,8 +134,40 @@ def _only_window(path: Path, options: LogOptions | None, kind: str) -> None:
                         f"from= and to=")
 
 
-def read_openfast_wind(path, options: LogOptions | None = None) -> Tabulated:
-    """Wind from an OpenFAST/AeroDyn uniform (hub-height) wind file `.wnd`/`.hh` (see module doc)."""
+def companion_refs(path: Path) -> dict[str, float]:
+    """RefHt_Uni and RefLength from the InflowWind file beside a uniform wind file (`STEM_InflowWind.dat`),
+    read by weio; {} when there is none. A companion that turns the wind (PropagationDir, VFlowAng) is refused."""
+    from furl_twin.io.weiofile import entry, read_fast_input
+
+    companion = path.with_name(f"{path.stem}_InflowWind.dat")
+    if not companion.is_file():
+        return {}
+    f = read_fast_input(companion, WindError, "InflowWind file")
+    refs = {}
+    for key, name in (("RefHt_Uni", "refht"), ("RefLength", "reflength")):
+        try:
+            refs[name] = _number(str(entry(f, key)), str(companion), key)
+        except KeyError:
+            continue
+    for key in ("PropagationDir", "VFlowAng"):
+        try:
+            v = _number(str(entry(f, key)), str(companion), key)
+        except KeyError:
+            continue
+        if v != 0.0:
+            raise WindError(f"{companion}: {key} = {v:g} deg turns the whole wind; give the turn in the wind file's "
+                            f"direction column instead (only 0 is read)")
+    return refs
+
+
+def read_openfast_wind(path, options: LogOptions | None = None, *, refht: float | None = None,
+                       reflength: float | None = None, defaults: dict | None = None) -> Tabulated:
+    """Wind from an OpenFAST/AeroDyn uniform (hub-height) wind file `.wnd`/`.hh` (see module doc).
+
+    With shear columns the source is a `UniformShearWind` (InflowWind's field, sim/wind/uniform.py),
+    about RefHt and RefLength: `refht=`/`reflength=` if given, else the file's InflowWind companion's
+    (`companion_refs`), else the turbine's hub height and rotor diameter (`defaults`: TURBINE_KEYS
+    values of io/wind_spec.py, else its 18 m and 2.2 m)."""
     path = Path(path)
     names = ("time", "wind speed", "wind direction", "vertical speed", "horizontal shear",
              "vertical shear", "linear vertical shear", "gust speed", "upflow angle")
@@ -145,6 +184,9 @@ def read_openfast_wind(path, options: LogOptions | None = None) -> Tabulated:
         row = [_number(f, where, f"{names[k]} (column {k + 1})") for k, f in enumerate(fields)]
         if row[1] < 0.0:
             raise WindError(f"{where}: wind speed (column 2) must be >= 0, got {row[1]:g}")
+        if abs(row[5]) > MAX_POWER_LAW or abs(row[4]) > MAX_LINEAR_SHEAR or abs(row[6]) > MAX_LINEAR_SHEAR:
+            raise WindError(f"{where}: shear columns 5-7 must be within |{MAX_LINEAR_SHEAR:g}| (linear) and "
+                            f"|{MAX_POWER_LAW:g}| (power law), got {row[4]:g}, {row[5]:g}, {row[6]:g}")
         data.append(row + [0.0] * (9 - len(row)))
         line_of.append(lineno)
     if not data:
@@ -155,8 +197,17 @@ def read_openfast_wind(path, options: LogOptions | None = None) -> Tabulated:
     horizontal = np.cos(upflow) * (a[:, 1] + a[:, 7]) - np.sin(upflow) * a[:, 3]
     vertical = np.sin(upflow) * (a[:, 1] + a[:, 7]) + np.cos(upflow) * a[:, 3]
     t, vx, vy = _to_table(path, line_of, a[:, 0], horizontal, DEFAULT_DIRECTION_DEG + a[:, 2])
-    t, (vx, vy, vz), _ = _window(path, t, [vx, vy, vertical], options, None)
-    return Tabulated(t, vx, vy, vz, label=path.name)
+    columns = [vx, vy, vertical, a[:, 1], np.deg2rad(a[:, 2]), upflow, a[:, 4], a[:, 5], a[:, 6]]
+    t, columns, _ = _window(path, t, columns, options, None)
+    vx, vy, vz, *shear = columns
+    if not np.any(a[:, 4:7]):
+        return Tabulated(t, vx, vy, vz, label=path.name)
+    defaults = defaults or {}
+    refs = {**{"refht": defaults.get("hub_height_m", 18.0), "reflength": defaults.get("rotor_diameter_m", 2.2)},
+            **companion_refs(path), **{k: v for k, v in (("refht", refht), ("reflength", reflength)) if v is not None}}
+    return UniformShearWind(t, vx, vy, vz, speed=shear[0], direction_rad=shear[1], upflow_rad=shear[2],
+                            h_shear=shear[3], v_shear=shear[4], v_lin_shear=shear[5], ref_height_m=refs["refht"],
+                            ref_length_m=refs["reflength"], label=path.name)
 
 
 def is_bag_path(path) -> bool:
@@ -241,8 +292,10 @@ def _is_toa5(path: Path) -> bool:
     return head.lstrip(b"\xef\xbb\xbf").startswith((b'"TOA5"', b"TOA5,"))
 
 
-def load_wind_log(path, topic: str | None = None, options: LogOptions | None = None) -> WindSource:
-    """Read any supported wind log, chosen by its name (a TOA5 file also by its first line)."""
+def load_wind_log(path, topic: str | None = None, options: LogOptions | None = None, *,
+                  uniform: dict | None = None) -> WindSource:
+    """Read any supported wind log, chosen by its name (a TOA5 file also by its first line).
+    `uniform`: keyword arguments of `read_openfast_wind` (refht, reflength, defaults) for .wnd/.hh files."""
     path = Path(path)
     suffix = path.suffix.lower()
     if is_bag_path(path):
@@ -256,7 +309,7 @@ def load_wind_log(path, topic: str | None = None, options: LogOptions | None = N
     if suffix in FIELD_SUFFIXES or _is_toa5(path):
         return read_csv_wind(path, options)
     if suffix in OPENFAST_SUFFIXES:
-        return read_openfast_wind(path, options)
+        return read_openfast_wind(path, options, **(uniform or {}))
     if suffix in FULL_FIELD_SUFFIXES:
         from furl_twin.io.turbsim import read_turbsim
 
