@@ -79,7 +79,7 @@ def _with(kind: WindKind, arg: Arg, value) -> str:
     """The kind's example with `arg` set to `value`."""
     fields = kind.example.partition(":")[2].split(",")
     names = [a.name for a in kind.positional + kind.optional]
-    if arg in kind.options:
+    if arg in kind.options + kind.common:
         return f"{kind.example},{arg.name}={value!r}"
     i = names.index(arg.name)
     fields += ["0"] * (i + 1 - len(fields))
