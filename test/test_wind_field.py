@@ -174,3 +174,28 @@ def test_compare_wind_with_the_bags_own_wind_is_the_default_replay(paper_spec):
         assert a.summary[j]["rmse_deg"] == pytest.approx(b.summary[j]["rmse_deg"], rel=1e-9, abs=1e-12)
     assert "paper_field.mcap" in b.summary["wind"]
     json.dumps(b.summary)
+
+
+def test_run_bag_names_its_wind_and_keeps_the_hub_point(tmp_path):
+    import os
+
+    import yaml
+    from mcap.reader import make_reader
+
+    from furl_twin.io.bag import open_bag
+
+    out = tmp_path / "run.mcap"
+    spec = "fullfield:10,0.1,2,window=60,points=3"
+    r = subprocess.run([sys.executable, "-m", "furl_twin", "run", "--config", str(REPO / "config" / "paper.yaml"),
+                        "--wind", spec, "--duration", "2", "--out", str(out), "--json"],
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(REPO)}, timeout=300)
+    assert r.returncode == 0, r.stderr
+    with open(out, "rb") as f:
+        meta = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    custom = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])["custom_data"]
+    assert custom["furl_twin.wind_spec"] == spec and custom["furl_twin.wind"].startswith("full field IEC Kaimal/Veers")
+    with open_bag(out) as bag:
+        t, vx, vy, vz = bag.read_wind3("/wind")
+    src = parse_wind_spec(spec, duration_s=2.0)
+    hub = src.velocity3(np.asarray(t) - t[0])
+    assert np.asarray(vx)[1:] == pytest.approx(hub[:-1, 0], abs=1e-9)  # the hub point, held over each interval

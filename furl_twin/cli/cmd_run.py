@@ -63,8 +63,10 @@ def write_csv(path: str, out, j: int = 0) -> None:
     np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
 
 
-def write_bag(path: str, out, axis: np.ndarray, j: int = 0, start_time_ns: int = 0) -> None:
-    """Turbine j's run as a bag: the values the live sim node publishes (furl_twin.io.bag.layout)."""
+def write_bag(path: str, out, axis: np.ndarray, j: int = 0, start_time_ns: int = 0, source=None, spec: str | None = None) -> None:
+    """Turbine j's run as a bag: the values the live sim node publishes (furl_twin.io.bag.layout).
+    `/wind` is the hub point's; the bag's metadata (rosbag2 custom_data) names the wind spec and the
+    source it made (`furl_twin.wind_spec`, `furl_twin.wind`: a full field's file or generator)."""
     from furl_twin.io.bag import layout, write_run_bag
     from furl_twin.model.frames import rotor_frame
 
@@ -74,7 +76,8 @@ def write_bag(path: str, out, axis: np.ndarray, j: int = 0, start_time_ns: int =
     wind = out.wind[:, j] if out.wind_z is None else np.column_stack([out.wind[:, j], out.wind_z[:, j]])
     write_run_bag(path, out.t, wind, pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1], eff[:, 0], eff[:, 1],
                   thrust_xyz=force, rotor_angle=pos[:, 2], rotor_speed=vel[:, 2], rotor_effort=eff[:, 2],
-                  thrust_torque=torque, start_time_ns=start_time_ns)
+                  thrust_torque=torque, start_time_ns=start_time_ns,
+                  custom_data=None if source is None else {"furl_twin.wind_spec": str(spec), "furl_twin.wind": source.describe()})
 
 
 def log_start_ns(wind) -> int:
@@ -138,7 +141,7 @@ def run(args) -> int:
         if args.force:
             replace_existing(args.out)
         start = args.start_time if args.start_time is not None else log_start_ns(wind)
-        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start)
+        write_bag(args.out, r.out, twin.params[0, P.RAX:P.RAX + 3], start_time_ns=start, source=wind, spec=args.wind)
         s["bag"] = str(Path(args.out).resolve())
     if args.csv:
         with writing({"--csv": args.csv}):  # the bag of --out, written first, stays complete
