@@ -199,3 +199,23 @@ def test_run_bag_names_its_wind_and_keeps_the_hub_point(tmp_path):
     src = parse_wind_spec(spec, duration_s=2.0)
     hub = src.velocity3(np.asarray(t) - t[0])
     assert np.asarray(vx)[1:] == pytest.approx(hub[:-1, 0], abs=1e-9)  # the hub point, held over each interval
+
+
+def test_bts_tower_points_below_the_grid(tmp_path):
+    from weio.turbsim_file import TurbSimFile
+
+    ts = TurbSimFile()
+    nt = 5
+    ts["u"] = np.ones((3, nt, 3, 3)) * np.array([10.0, 1.0, 0.5])[:, None, None, None]
+    ts["uTwr"] = np.ones((3, nt, 2)) * np.array([8.0, 0.8, 0.4])[:, None, None]
+    ts["y"], ts["z"], ts["t"] = np.array([-1.0, 0.0, 1.0]), np.array([19.0, 20.0, 21.0]), 0.1 * np.arange(nt)
+    ts["ID"] = 7
+    ts.write(str(tmp_path / "tw.bts"))
+    f = load_wind_log(tmp_path / "tw.bts")
+    # tower points at 19 m (the grid bottom) and 18 m; 9 m is halfway from 18 m down to the ground
+    got = f.velocity_at([0.1], [[0.0, 0.0, 18.0], [0.0, 0.0, 9.0], [0.0, 0.0, 0.0], [0.0, 0.0, 20.0]])[0]
+    assert got[0] == pytest.approx([8.0, 0.8, 0.4], abs=1e-3)
+    assert got[1] == pytest.approx([4.0, 0.4, 0.2], abs=1e-3)
+    assert np.array_equal(got[2], np.zeros(3)) and got[3] == pytest.approx([10.0, 1.0, 0.5], abs=1e-3)
+    with pytest.raises(WindError, match="above the grid"):
+        f.velocity_at([0.1], [[0.0, 0.0, 25.0]])

@@ -105,9 +105,10 @@ class WindSource:
     #: True when the wind varies in space (velocity_at and linear_field differ from the hub point's).
     spatial = False
 
-    def velocity_at(self, t, points) -> np.ndarray:
+    def velocity_at(self, t, points, *, what: str = "a point") -> np.ndarray:
         """ENU wind velocity (m/s, z up) at times `t` (m,) and world points (m, k, 3) or (k, 3) (ENU m,
-        z above the ground): shape (m, k, 3). A uniform source answers its hub point's wind everywhere."""
+        z above the ground): shape (m, k, 3). A uniform source answers its hub point's wind everywhere.
+        `what` names the points in the one-line error of a field the points leave (e.g. "the tail fin")."""
         ta = np.atleast_1d(np.asarray(t, dtype=np.float64))
         pts = np.asarray(points, dtype=np.float64)
         k = pts.shape[-2]

@@ -98,7 +98,7 @@ class Sheared(WindSource):
     def velocity3(self, t):
         return self.source.velocity3(t)
 
-    def velocity_at(self, t, points) -> np.ndarray:
+    def velocity_at(self, t, points, *, what: str = "a point") -> np.ndarray:
         ta = np.atleast_1d(np.asarray(t, dtype=np.float64))
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim == 2:

@@ -57,7 +57,7 @@ class UniformShearWind(Tabulated):
         cb = np.cos(c[2])
         return np.stack([cb * np.cos(c[1]), -cb * np.sin(c[1]), np.sin(c[2])], axis=-1)
 
-    def velocity_at(self, t, points) -> np.ndarray:
+    def velocity_at(self, t, points, *, what: str = "a point") -> np.ndarray:
         ta = np.atleast_1d(np.asarray(t, dtype=np.float64)) + self.time_offset_s
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim == 2:
