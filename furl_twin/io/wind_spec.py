@@ -418,7 +418,8 @@ def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
     """About how many float64 values building a spec's source holds at its peak, before building it
     (a memory budget's estimate): a turbulent window's samples times the synthesis's eight work
     arrays, a log's size in bytes divided by 8 (a sample takes more than 8 bytes of a file), 0 for
-    the analytic kinds. A spec that does not parse estimates 0: building it refuses it with the reason."""
+    the analytic kinds (a TurbSim .bts: its int16 values held twice as float64, a generated field its
+    values times four). A spec that does not parse estimates 0: building it refuses it with the reason."""
     if not isinstance(spec, str):
         return 0.0
     kind, _, body = spec.strip().partition(":")
@@ -438,6 +439,8 @@ def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
         if kind == "log":
             path = Path(body.strip().partition("#")[0].partition("?")[0].strip()).expanduser()
             files = [path] if path.is_file() else list(path.rglob("*")) if path.is_dir() else []
+            if path.suffix.lower() == ".bts" and path.is_file():  # int16 values read as float64, twice (weio's, the field's)
+                return path.stat().st_size
             return sum(f.stat().st_size for f in files if f.is_file()) / 8.0
     except (WindError, ValueError, OSError, OverflowError):
         return 0.0
