@@ -219,3 +219,27 @@ def test_bts_tower_points_below_the_grid(tmp_path):
     assert np.array_equal(got[2], np.zeros(3)) and got[3] == pytest.approx([10.0, 1.0, 0.5], abs=1e-3)
     with pytest.raises(WindError, match="above the grid"):
         f.velocity_at([0.1], [[0.0, 0.0, 25.0]])
+
+
+def test_wind_node_gives_the_hub_point_of_a_full_field():
+    """The wind node builds `log:FILE.bts?from=25` with the same parser and answers its hub point."""
+    rclpy = pytest.importorskip("rclpy")
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from furl_twin.ros.wind_node import WindNode
+
+    spec = f"log:{FF / 'FF16A.bts'}?from=25"
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        node = WindNode(context=ctx, linked=True, parameter_overrides=[Parameter("spec", value=spec)])
+        try:
+            src = parse_wind_spec(spec)
+            for t in (0.0, 12.3, 100.0):
+                np.testing.assert_array_equal(node.velocity3(t)[0], src.velocity3(t))
+            assert np.allclose(src.velocity3(0.0), load_wind_log(FF / "FF16A.bts").velocity3(25.0))
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
