@@ -154,7 +154,7 @@ def run_twin(spec: TurbineSpec, m: MeasuredTrace, segments: Sequence[Segment], o
             # no measured rotor speed: start the free rotor at its operating tip-speed ratio
             v0 = float(np.hypot(seg.wind[0, 0], seg.wind[0, 1]))
             twin.set_state(rotor_speed=spec.values["tsr"] * v0 / spec.values["R"])
-        first = initial_outputs(twin, seg.wind[0, :3])
+        first = initial_outputs(twin, seg.wind[0])
         out = twin.advance(seg.wind, seg.step)
         grid = np.concatenate([first.t, out.t])
         yg = np.concatenate([first.data[:, :, 0], out.yaw], axis=0)
