@@ -236,20 +236,21 @@ def table_cache_dir() -> Path:
 
 def _disk_cached(kind: str, key, solve, what: str):
     """solve(), kept on disk (table_cache_dir()/<kind>): a rotor table solve is a second of a node's
-    start, the SWRT's skewed-BEM tables minutes. The key is every input, the model's source and this
-    module's (which assembles the tables), so a changed blade, polar, option or physics file is solved
+    start, the SWRT's skewed-BEM tables minutes. The key is every input, the model layer's source and
+    this module's (which assembles the tables; the sim layer's kernels do not enter them), so a changed blade, polar, option or physics file is solved
     anew; any cache trouble just solves. A solve says on stderr that it builds `what`, and how long it
     took (io.progress)."""
     import hashlib
     import pickle
 
+    import furl_twin.model
     from furl_twin.io.progress import phase
-    from furl_twin.model import _kernel_cache
 
     base = table_cache_dir() / kind
     try:
         h = hashlib.sha256(pickle.dumps(key, protocol=4))
-        for f in (*_kernel_cache._sources(), Path(__file__)):  # the model and how this module assembles the tables
+        model = sorted(Path(furl_twin.model.__file__).parent.rglob("*.py"))  # the physics the tables solve
+        for f in (*model, Path(__file__)):  # ... and how this module assembles them (not the sim's kernels)
             h.update(f.read_bytes())
         path = base / f"{h.hexdigest()}.pickle"
         if path.is_file():

@@ -406,10 +406,12 @@ class SimNode(Node):
         self._publish_state(stamp, wind)
         if self._sources is not None and self._pub_wind:
             # stamped at the end of the interval it was held over, as offline bags (and the linked wind node);
-            # a spatial wind's hub point (its first three channels)
-            held = self._own_held if self._own_held is not None else wind
-            self._publish_own_wind(stamp, held[:, :3])
-            self._own_held = wind
+            # a field's hub point, as runner.run records it
+            hub = wind if wind.shape[1] == 3 else np.stack(
+                [np.asarray(s.velocity3(self._sim_time(k)), dtype=float).reshape(3) for s in self._sources])
+            held = self._own_held if self._own_held is not None else hub
+            self._publish_own_wind(stamp, held)
+            self._own_held = hub
         t = self._sim_time(k)
         self.diag.queue(k, stamp, t, self.schedule.lateness.values() if self.schedule is not None else np.zeros(1))
         if n_steps is not None and k >= n_steps:

@@ -152,6 +152,10 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
                          "what the model integrates at its step; see docs/reliability.md)")
     out = Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                   wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
+    if w_all.shape[1] == 12:  # a field: the outputs' wind is its hub point's, held as the field was
+        hub = sample_wind(wind, t)[np.r_[0, np.arange(t.size)]]
+        out.wind[:] = hub[:, None, :2]
+        out.wind_z[:] = hub[:, None, 2]
     outside = Envelope(twin.values).count_outside(out.data)
     return Run(out=out, wall_time_s=wall, rate_hz=rate_hz, physics_dt_s=twin.dt, compile_time_s=t0 - tc,
                envelope_violations=outside, cpu_time_s=cpu)
