@@ -16,6 +16,9 @@ Three detectors, each with thresholds learned from a healthy record (`Thresholds
   (its mean square error over WINDOW_S below EXPLAINED × the healthy twin's); else MODEL_MISMATCH,
   a departure of no known signature (a sensor offset is one). A named cause stands until the alarm
   clears (G below half the WARN limit); a mismatch gives way to a named cause once one explains it.
+- **Residual CUSUM.** G₀ = max(0, G₀ + (Σ e₀²/2σ² − KAPPA)·dt) grows while the healthy twin's errors
+  exceed their learned size, whatever the cause: with no hypothesis explaining them, it raises
+  MODEL_MISMATCH at `residual_warn` / `residual_error`.
 - **Residual statistics** over a sliding window (WINDOW_S): mean and RMS of measured − twin per
   channel, reported with every summary.
 """
@@ -108,9 +111,10 @@ class Thresholds:
 
     @classmethod
     def default(cls) -> "Thresholds":
-        """Thresholds without a healthy record: encoder noise of 0.5 deg, a CUSUM of 20 nats, 2 s repeats."""
+        """Thresholds without a healthy record (learn them: these are only a start): a healthy twin's error
+        of 1 deg, CUSUM limits of 100/200 nats, 2 s repeats."""
         s2 = math.radians(1.0) ** 2
-        return cls(sigma2=[s2, s2], cusum_warn=20.0, cusum_error=40.0, residual_warn=20.0, residual_error=40.0, stuck_s={c: 2.0 for c in CHANNELS},
+        return cls(sigma2=[s2, s2], cusum_warn=100.0, cusum_error=200.0, residual_warn=100.0, residual_error=200.0, stuck_s={c: 2.0 for c in CHANNELS},
                    learned_from="(defaults: no healthy record)")
 
 
@@ -227,12 +231,13 @@ class Health:
         if explained:
             code, message = HYPOTHESES[self.hyp[k]][:2]
             level = ERROR if g > th.cusum_error else WARN
-            why = f"CUSUM {g:.0f} against health"
+            why = f"CUSUM {g:.0f} against health, {level} at {th.cusum_warn if level == WARN else th.cusum_error:.0f}"
         else:
             code, message = MISMATCH
             r = max(self.g0 / th.residual_warn, g / th.cusum_warn)
             level = ERROR if r > th.cusum_error / th.cusum_warn else WARN
-            why = f"residual CUSUM {self.g0:.0f}, limit {th.residual_warn:.0f}"
+            why = (f"residual CUSUM {self.g0:.0f}, WARN at {th.residual_warn:.0f}; best signature "
+                   f"{self.hyp[k] if self.hyp else 'none'}: CUSUM {g:.0f}, WARN at {th.cusum_warn:.0f}")
         if active and active != code:
             if active != MISMATCH[0] or code == MISMATCH[0]:
                 code, message = active, self._messages[active]  # a named cause stands until it clears

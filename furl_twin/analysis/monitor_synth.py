@@ -78,7 +78,7 @@ def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float
     w = sample_wind(base, t)
     w *= (mean_profile(t, low, high, rise_start_s, rise_s) / 10.0)[:, None]
     twin = Twin(spec, n=2)  # 0: the faulty turbine, 1: the same turbine healthy
-    k_fault = int(round(fault_s * rate_hz))
+    k_fault = min(int(round(fault_s * rate_hz)), n)
     parts = [initial_outputs(twin, w[0]).data]
     for a, b in ((0, k_fault), (k_fault, n)):
         if a == k_fault:
