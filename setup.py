@@ -64,6 +64,7 @@ setup(
             "sim = furl_twin.ros.entry:sim_main",
             "wind = furl_twin.ros.entry:wind_main",
             "recorder = furl_twin.ros.entry:recorder_main",
+            "monitor = furl_twin.cli.cmd_monitor:ros_main",
         ],
     },
 )

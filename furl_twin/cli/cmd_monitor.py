@@ -5,7 +5,8 @@ import functools
 import sys
 from pathlib import Path
 
-from furl_twin.cli.common import ArgError, positive_int, print_json
+from furl_twin.cli.cmd_sim import add_ros_args, ros_argv
+from furl_twin.cli.common import ArgError, positive_float, positive_int, print_json
 
 NAME = "monitor"
 ORDER = 37
@@ -18,6 +19,7 @@ probable cause (tail seized, fin damaged, yaw-bearing friction, a stuck sensor).
   monitor --config C --learn HEALTHY.mcap -o thresholds.yaml   learn the thresholds on a healthy bag
   monitor --config C --thresholds T.yaml --bag BAG --json      one bag: {"alarms", "residual", "estimates"}
   monitor --config C --thresholds T.yaml --bag DIR|BAG BAG...  one summary line per bag (--workers, --scheduler)
+  monitor --config C --thresholds T.yaml [--ros-args ...]        live: the ROS node furl_twin_monitor (docs/monitor.md)
 
 Alarm times t_s are seconds from the bag's first message; levels OK, WARN, ERROR."""
 OUTPUTS = {"output": "file"}
@@ -43,6 +45,15 @@ def add_arguments(p) -> None:
                    help="local worker processes for several bags (default: one per core; 1 = in this process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="screen the bags on this Dask distributed scheduler instead")
+    p.add_argument("--wind-type", choices=("vector3", "twist", "speed_direction"), default="vector3",
+                   help="live: the measured wind's messages: Vector3Stamped, TwistStamped, or an anemometer's speed "
+                        "and direction (std_msgs/Float64 m/s and meteorological deg on --wind-speed-topic and "
+                        "--wind-direction-topic)")
+    p.add_argument("--wind-speed-topic", default="/wind/speed", help="live: anemometer speed topic")
+    p.add_argument("--wind-direction-topic", default="/wind/direction", help="live: anemometer direction topic")
+    p.add_argument("--duration", type=positive_float("--duration"), default=None, metavar="SECONDS",
+                   help="live: stop after this long (default: until Ctrl-C or SIGTERM)")
+    add_ros_args(p)
 
 
 def _topics(args) -> dict[str, str]:
@@ -121,7 +132,7 @@ def run(args) -> int:
     if args.output:
         raise ArgError("-o: only with --learn")
     if not args.bag:
-        raise ArgError("--bag: give the bag(s) to screen, or --learn HEALTHY -o T.yaml")
+        return live(args)
     th = Thresholds.load(args.thresholds) if args.thresholds else None
     bags = expand_bags(args.bag)
     if len(bags) == 1 and not Path(args.bag[0]).is_dir():
@@ -175,3 +186,49 @@ def load_config_check(config: str | None) -> None:
     from furl_twin.io.config import load_config
 
     load_config(config)
+
+
+# ---------------------------------------------------------------------------------- live
+def make_core(config: str, thresholds: str):
+    """The analysis core the node runs: the Monitor of a config (default: the paper turbine)."""
+    from furl_twin.analysis.health import Thresholds
+    from furl_twin.analysis.monitor import Monitor
+    from furl_twin.io.config import load_config
+
+    return Monitor(load_config(config or None), Thresholds.load(thresholds) if thresholds else None)
+
+
+def live(args) -> int:
+    """The node furl_twin_monitor until Ctrl-C, SIGTERM or --duration (furl_twin.ros.entry.run_graph)."""
+    from furl_twin import signals
+
+    signals.install()  # from here on a stop is clean, also during the imports below
+    from furl_twin.ros.entry import run_graph
+
+    given = {"config": args.config or "", "thresholds": args.thresholds or "", "joints_topic": args.joints_topic,
+             "wind_topic": args.wind_topic, "wind_type": args.wind_type, "wind_speed_topic": args.wind_speed_topic,
+             "wind_direction_topic": args.wind_direction_topic, "yaw_joint": args.yaw_joint,
+             "furl_joint": args.furl_joint}
+
+    def make() -> list:
+        from furl_twin.ros.monitor_node import MonitorNode
+
+        return [MonitorNode(make_core, **given)]
+
+    return run_graph("furl-twin monitor", make, ros_argv("furl-twin", args), duration_s=args.duration,
+                     multi_threaded=False)
+
+
+def ros_main(argv=None) -> int:
+    """`ros2 run furl_twin monitor [--ros-args -p config:=... -p thresholds:=...]`: the node alone."""
+    from furl_twin import signals
+
+    signals.install()
+    from furl_twin.ros.entry import run_graph
+
+    def make() -> list:
+        from furl_twin.ros.monitor_node import MonitorNode
+
+        return [MonitorNode(make_core)]
+
+    return run_graph("monitor", make, sys.argv if argv is None else argv, multi_threaded=False)

@@ -1,0 +1,112 @@
+"""`furl-twin bag play`: a bag's messages published at their recorded timing (what `ros2 bag play`
+does; the PyPI ROS has no rosbag2).
+
+Reads any bag `furl_twin.io.bag.open_bag` opens (the project's MCAP, rosbag2's .mcap, .db3 and
+bag folders, split bags, a bag cut short), merges its topics in log-time order and publishes
+each message's recorded CDR bytes as they are, on a publisher of the recorded type, at log
+time / `rate` after the start; `clock` also publishes /clock with the log times (for nodes on
+sim time), `loop` plays it again, `start_s` skips that much of its beginning, `delay_s` waits
+before each pass (for subscribers to connect). Topics whose message type is not installed are
+left out, and said. When the last pass ends the player asks the process to stop
+(`furl_twin.signals.requested`), as a signal would.
+"""
+from __future__ import annotations
+
+import heapq
+import importlib
+import threading
+import time
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from furl_twin import signals
+from furl_twin.errors import BagError
+
+
+def message_class(msgtype: str):
+    """The installed rclpy class of 'pkg/msg/Name', or None."""
+    parts = msgtype.split("/")
+    if len(parts) != 3:
+        return None
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.{parts[1]}"), parts[2])
+    except (ImportError, AttributeError):
+        return None
+
+
+class _Outlet:
+    def __init__(self, pub):
+        self.pub = pub
+
+
+class BagPlayer(Node):
+    """Plays one bag (see the module docstring); `done` is set when the last pass ends."""
+
+    def __init__(self, path: str | Path, *, rate: float = 1.0, clock: bool = False, loop: bool = False,
+                 start_s: float = 0.0, delay_s: float = 0.0, topics: list[str] | None = None):
+        super().__init__("furl_twin_bag_play")
+        from furl_twin.io.bag import open_bag
+
+        if not rate > 0:
+            raise BagError(f"--rate: {rate} must be > 0")
+        with open_bag(path) as bag:
+            types = bag.topics()
+            if topics:
+                unknown = [t for t in topics if t not in types]
+                if unknown:
+                    raise BagError(f"bag {path} has no topic {unknown[0]} (topics: {', '.join(types)})")
+                types = {t: types[t] for t in topics}
+            self.skipped = {t: m for t, m in types.items() if message_class(m) is None}
+            streams = [[(log, t, bytes(raw)) for log, raw in bag.raw(t)] for t in types if t not in self.skipped]
+        self.messages = list(heapq.merge(*streams, key=lambda m: m[0]))
+        if not self.messages:
+            raise BagError(f"bag {path}: no messages to play")
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.pubs = {t: self.create_publisher(message_class(m), t, qos) for t, m in types.items() if t not in self.skipped}
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10) if clock else None
+        self.rate, self.loop, self.delay_s = float(rate), bool(loop), float(delay_s)
+        self.first_ns = self.messages[0][0] + int(round(start_s * 1e9))
+        self.published = 0
+        self.passes = 0
+        self.done = threading.Event()
+        for t, m in self.skipped.items():
+            self.get_logger().warning(f"{t}: message type {m} is not installed; not played")
+        self._stop = signals.requested  # a stop request (Ctrl-C, SIGTERM) ends the playback
+        self._thread = threading.Thread(target=self._play, daemon=True)
+        self._thread.start()
+
+    def outlets(self) -> list:
+        return [_Outlet(p) for p in self.pubs.values()]
+
+    def join(self, timeout: float = 2.0) -> None:
+        self._thread.join(timeout=timeout)
+
+    def _play(self) -> None:
+        try:
+            while not self._stop.is_set():
+                if self._stop.wait(self.delay_s):
+                    return
+                t0 = time.monotonic()
+                last_clock = None
+                for log, topic, raw in self.messages:
+                    if log < self.first_ns:
+                        continue
+                    wait = t0 + (log - self.first_ns) * 1e-9 / self.rate - time.monotonic()
+                    if wait > 0 and self._stop.wait(wait):
+                        return
+                    if self.clock_pub is not None and log != last_clock:
+                        msg = Clock()
+                        msg.clock.sec, msg.clock.nanosec = divmod(log, 1_000_000_000)
+                        self.clock_pub.publish(msg)
+                        last_clock = log
+                    self.pubs[topic].publish(raw)
+                    self.published += 1
+                self.passes += 1
+                if not self.loop:
+                    return
+        finally:
+            self.done.set()
+            signals.requested.set()  # the graph's spin loop ends as on a stop request

@@ -1,0 +1,117 @@
+"""The live monitor over real DDS, three processes: `furl-twin bag play` of a fault bag into
+`furl-twin monitor` gives the alarms `monitor --bag` gives; the twin's topics; bad input and a
+silent topic are diagnostics, not a crash; SIGINT stops it cleanly."""
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+from furl_twin.analysis.monitor_synth import make_turbine, write_bag  # noqa: E402
+from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+
+from paths import PAPER_CONFIG, REPO  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def fault_bag(tmp_path_factory, paper_spec):
+    """40 s of a turbine whose tail locks at 5 s, the wind rising to furling from 8 s."""
+    s = make_turbine(paper_spec, "tail_locked", duration_s=40.0, seed=7, fault_s=5.0, rise_start_s=8.0, rise_s=8.0,
+                     high=13.0)
+    return write_bag(tmp_path_factory.mktemp("live") / "locked.mcap", s), s
+
+
+@pytest.fixture(scope="module")
+def offline(fault_bag):
+    r = subprocess.run([sys.executable, "-m", "furl_twin", "monitor", "--config", str(PAPER_CONFIG), "--bag",
+                        str(fault_bag[0]), "--json"], capture_output=True, text=True, cwd=REPO)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory, fault_bag):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+
+    tmp = tmp_path_factory.mktemp("live_run")
+    env = isolated_env(tmp, pick_domain_id())
+    apply_env(env)
+    probe = Probe()
+    got = {"residual": probe.collect(JointState, "/twin/residual", depth=5000),
+           "twin": probe.collect(JointState, "/twin/joint_states", depth=5000),
+           "diag": probe.collect(DiagnosticArray, "/diagnostics", depth=5000)}
+    mon = Proc(["monitor", "--config", str(PAPER_CONFIG), "--ros-args", "-p", "stale_s:=1.0"], env, tmp / "mon.log")
+    try:
+        assert mon.wait_for_output("monitoring", timeout=60), mon.output()
+        play = Proc(["bag", "play", str(fault_bag[0]), "--rate", "2", "--delay", "2"], env, tmp / "play.log")
+        assert play.wait(timeout=90) == 0, play.output()
+        n = len(fault_bag[1].t) - 1
+        assert probe.wait_until(lambda: len(got["residual"]) >= n, timeout=60), (len(got["residual"]), mon.output())
+        assert probe.wait_until(lambda: any("stale" in st.message for _, m in got["diag"] for st in m.status),
+                                timeout=10), mon.output()
+        bad = probe.node.create_publisher(JointState, "/joint_states", 10)
+        msg = JointState(name=["yaw"], position=[0.0])
+        msg.header.stamp.sec = 100
+        assert probe.wait_until(lambda: bad.get_subscription_count() > 0, timeout=10)
+        bad.publish(msg)
+        assert probe.wait_until(lambda: any("no joint furl" in st.message for _, m in got["diag"] for st in m.status),
+                                timeout=10), mon.output()
+        mon.signal(signal.SIGINT)
+        code = mon.wait(timeout=30)
+    finally:
+        mon.stop()
+        probe.close()
+    return got, code, mon.output(), play.output()
+
+
+def _alarms(got) -> list[tuple]:
+    out = []
+    for _, m in got["diag"]:
+        for st in m.status:
+            if st.name.endswith("alarm"):
+                v = {kv.key: kv.value for kv in st.values}
+                out.append((round(float(v["t_s"]), 3), v["level"], v["code"]))
+    return out
+
+
+def test_bag_play_into_monitor_gives_the_offline_alarms(live, offline):
+    got, code, log, play_log = live
+    assert code == 0, log
+    assert "published 2403 messages in 1 pass" in play_log, play_log
+    want = [(a["t_s"], a["level"], a["code"]) for a in offline["alarms"]]
+    assert want and want[0][2] == "TAIL_SEIZED"
+    assert _alarms(got) == want
+
+
+def test_twin_topics(live, fault_bag):
+    got, _, _, _ = live
+    s = fault_bag[1]
+    res = [m for _, m in got["residual"]]
+    assert list(res[0].name) == ["yaw", "furl", "rotor"]
+    assert all(math.isfinite(m.position[0]) and math.isfinite(m.position[1]) and math.isfinite(m.velocity[2])
+               for m in res)
+    twin = [m for _, m in got["twin"]]
+    # the tracked twin's furl follows the measured one within a few sensor noises
+    k = len(twin) // 2
+    assert abs(twin[k].position[1] - s.furl[k + 1]) < math.radians(3.0)
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in twin[:3]]
+    assert stamps == [round(t * 1e9) for t in s.t[1:4]]
+
+
+def test_health_status_levels(live):
+    got, _, _, _ = live
+    def level(st) -> int:
+        return st.level[0] if isinstance(st.level, bytes) else int(st.level)
+
+    health = [st for _, m in got["diag"] for st in m.status if st.name.endswith("health")]
+    assert {level(st) for st in health if st.message.startswith("stale")} == {1}  # before and after the bag: WARN
+    levels = [level(st) for st in health if not st.message.startswith("stale")]
+    assert levels[0] == 0 and 2 in levels  # OK before the tail locks, ERROR once the alarm is raised
