@@ -6,7 +6,7 @@ the mean wind rising from 8 to 12.5 m/s); then `--hours` healthy bags of one hou
 101, 102, ..., each with its own mean wind (7 to 13 m/s, so the tail furls in about half of them;
 turbulence 12 %), instrumented as analysis.monitor_synth makes them (encoder noise 0.3 deg, an
 anemometer 3 % off with 0.3 m/s noise), are written as bags and monitored. Prints one line per
-hour and a JSON summary: the alarms (every WARN or ERROR raised) per 24 h, the largest CUSUMs
+hour and a JSON summary: the false alarms (incidents: an alarm raised from OK) per 24 h, the largest CUSUMs
 against the learned limits, and the monitor's speed. The target (issue 23): <= 1 false alarm per 24 h.
 Figures in docs/monitor.md.
 """
@@ -21,6 +21,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+
+def onsets(alarms) -> list:
+    """The alarms that start an incident: a code raised from OK (a WARN that becomes an ERROR is one)."""
+    level, out = {}, []
+    for a in alarms:
+        if a.level != "OK" and level.get(a.code, "OK") == "OK":
+            out.append(a)
+        level[a.code] = a.level
+    return out
 
 
 def main() -> int:
@@ -53,7 +63,7 @@ def main() -> int:
             wall += time.perf_counter() - t0
             sim += r.trace.duration_s
             path.unlink()
-            raised = [x for x in r.alarms if x.level != "OK"]
+            raised = onsets(r.alarms)
             alarms += [{"hour": h, **x.as_dict()} for x in raised]
             hm = r.monitor.health
             g_max, g0_max = max(g_max, hm.g_max), max(g0_max, hm.g0_max)

@@ -227,4 +227,4 @@ def test_bad_thresholds_and_arguments(tmp_path, paper_spec):
     bad.write_text("cusum: 3\n")
     _one_line_exit_2(_cli("--bag", str(bag), "--thresholds", str(bad)), "--thresholds", "not a thresholds file")
     _one_line_exit_2(_cli("--learn", str(bag)), "-o")
-    _one_line_exit_2(_cli(), "--bag")
+    _one_line_exit_2(_cli("--bag", str(bag), "-o", str(tmp_path / "x.yaml")), "-o", "--learn")

@@ -1,6 +1,6 @@
 """Health from the twin's residuals: sensor checks, change detection with named causes, alarms.
 
-Three detectors, each with thresholds learned from a healthy record (`Thresholds`, `--learn`):
+Detectors with thresholds learned from a healthy record (`Thresholds`, `--learn`):
 
 - **Stuck sensor.** A reading repeated exactly for longer than `stuck_s` (twice the longest run of
   the healthy record, at least STUCK_MIN_S): a live encoder's noise never repeats for long.
@@ -8,15 +8,19 @@ Three detectors, each with thresholds learned from a healthy record (`Thresholds
 - **Fault signatures.** A bank of hypotheses, each the twin with one fault's parameters
   (HYPOTHESES), runs open loop from the observer's estimate, re-synchronised every horizon.
   Per sample, l_f = (e₀² − e_f²) / (2σ²) summed over yaw and furl, e₀ the healthy twin's and e_f
-  the hypothesis's prediction error, σ² the healthy twin's error variance learned: the
+  the hypothesis's prediction error, σ² the healthy twin's error variance learned in the band of
+  the estimated furl (FURL_BANDS_DEG): the
   log-likelihood ratio of fault f against health. A CUSUM per hypothesis, G_f = max(0, G_f + l_f·dt)
-  (Page's test for a change to f; l_f·dt per second so the sample rate does not change it), raises
-  WARN and ERROR at `cusum_warn` and `cusum_error` (margins over the largest G of the healthy
-  record). The cause is the hypothesis with the largest G, provided it explains the recent errors
-  (its mean square error over WINDOW_S below EXPLAINED × the healthy twin's); else MODEL_MISMATCH,
+  (Page's test for a change to f; l_f·dt per second so the sample rate does not change it; l_f
+  clipped to ±CLIP, so that the open-loop twins' short divergences in furling turbulence add a
+  bounded amount while a fault, which keeps l_f high, still adds fast), raises WARN and ERROR at
+  `cusum_warn` and `cusum_error`: the limits a healthy turbine's excursions exceed WARN_PER_DAY and
+  ERROR_PER_DAY times a day, from the tail of the healthy record's excursion peaks (`tail_limit`).
+  The cause is the hypothesis with the smallest mean square error over the last WINDOW_S, provided
+  it explains the errors (below EXPLAINED × the healthy twin's); else MODEL_MISMATCH,
   a departure of no known signature (a sensor offset is one). A named cause stands until the alarm
   clears (G below half the WARN limit); a mismatch gives way to a named cause once one explains it.
-- **Residual CUSUM.** G₀ = max(0, G₀ + (Σ e₀²/2σ² − KAPPA)·dt) grows while the healthy twin's errors
+- **Residual CUSUM.** G₀ = max(0, G₀ + min(Σ e₀²/2σ² − KAPPA, CLIP)·dt) grows while the healthy twin's errors
   exceed their learned size, whatever the cause: with no hypothesis explaining them, it raises
   MODEL_MISMATCH at `residual_warn` / `residual_error`.
 - **Residual statistics** over a sliding window (WINDOW_S): mean and RMS of measured − twin per
@@ -41,8 +45,15 @@ CHANNELS = ("yaw", "furl", "rotor_speed")
 WINDOW_S = 10.0  # s: the sliding window of the residual statistics and of the "explained" test
 STUCK_MIN_S = 1.0  # s: the shortest exact repeat called stuck
 EXPLAINED = 0.5  # a hypothesis explains the errors when its windowed mean square error is below this fraction of the healthy twin's
-WARN_MARGIN, ERROR_MARGIN = 2.0, 4.0  # learned thresholds: these times the healthy record's largest CUSUM
+WARN_PER_DAY, ERROR_PER_DAY = 0.2, 0.02  # the false-alarm rates the learned WARN and ERROR limits aim at
+TAIL_FRACTION = 0.2  # the largest fifth of a healthy record's excursion peaks make its tail fit
+MIN_TAIL = 8  # excursion peaks at least in the tail fit
+PEAK_MARGIN = 1.5  # and a limit is at least this times the largest peak seen
+ERROR_OVER_WARN = 2.0  # and an ERROR limit at least this times its WARN limit
 FLOOR = 2.0  # the smallest CUSUM threshold (nats), whatever a healthy record gave
+FURL_BANDS_DEG = (3.0, 20.0)  # the furl bands (deg) with their own learned error variance
+MIN_BAND_SAMPLES = 200  # fewer samples in a band than this and the band takes the largest variance learned
+CLIP = 10.0  # a sample adds at most this (nats/s) to a CUSUM: a healthy turbulent burst stays bounded, a fault keeps adding
 KAPPA = 2.0  # the residual CUSUM's allowance: Σ e₀²/2σ² averages 1 on a healthy record
 
 #: the fault signatures: name -> (alarm code, message, the parameter changes of turbine values v)
@@ -68,9 +79,12 @@ def hypothesis_overrides(values: dict) -> dict[str, dict]:
 @dataclass
 class Thresholds:
     """What a healthy record taught: the healthy twin's prediction error variance (rad²) of yaw and
-    furl, the CUSUM thresholds (nats), the longest exact repeat per channel (s) and the stuck limit."""
+    furl in each furl band (FURL_BANDS_DEG: the errors of a resting tail are its encoders' noise,
+    those of a furling one its turbulent motion), the CUSUM thresholds (nats), the longest exact
+    repeat per channel (s) and the stuck limit; `bands_seen` the samples learned in each band (a
+    band the record never reached takes the largest variance learned)."""
 
-    sigma2: list[float]
+    sigma2: list[list[float]]
     cusum_warn: float
     cusum_error: float
     residual_warn: float
@@ -82,6 +96,7 @@ class Thresholds:
     learned_from: str = ""
     learned_duration_s: float = 0.0
     config: str = ""
+    bands_seen: list[int] = field(default_factory=list)
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump({"furl_twin_monitor_thresholds": asdict(self)}, sort_keys=False))
@@ -101,11 +116,13 @@ class Thresholds:
             t = cls(**d)
         except TypeError as e:
             raise AnalysisError(f"--thresholds {path}: {e}") from None
-        ok = (isinstance(t.sigma2, list) and len(t.sigma2) == 2 and all(isinstance(s, (int, float)) and s > 0 for s in t.sigma2)
+        ok = (isinstance(t.sigma2, list) and len(t.sigma2) == len(FURL_BANDS_DEG) + 1
+              and all(isinstance(b, list) and len(b) == 2 and all(isinstance(s, (int, float)) and s > 0 for s in b)
+                      for b in t.sigma2)
               and all(isinstance(x, (int, float)) and x > 0 for x in (t.cusum_warn, t.cusum_error, t.residual_warn, t.residual_error))
               and isinstance(t.stuck_s, dict) and set(t.stuck_s) <= set(CHANNELS))
         if not ok:
-            raise AnalysisError(f"--thresholds {path}: sigma2 must be two positive variances, the CUSUM limits "
+            raise AnalysisError(f"--thresholds {path}: sigma2 must be {len(FURL_BANDS_DEG) + 1} pairs of positive variances, the CUSUM limits "
                                 f"positive, stuck_s a mapping of {', '.join(CHANNELS)}")
         return t
 
@@ -114,7 +131,7 @@ class Thresholds:
         """Thresholds without a healthy record (learn them: these are only a start): a healthy twin's error
         of 1 deg, CUSUM limits of 100/200 nats, 2 s repeats."""
         s2 = math.radians(1.0) ** 2
-        return cls(sigma2=[s2, s2], cusum_warn=100.0, cusum_error=200.0, residual_warn=100.0, residual_error=200.0, stuck_s={c: 2.0 for c in CHANNELS},
+        return cls(sigma2=[[s2, s2]] * (len(FURL_BANDS_DEG) + 1), cusum_warn=100.0, cusum_error=200.0, residual_warn=100.0, residual_error=200.0, stuck_s={c: 2.0 for c in CHANNELS},
                    learned_from="(defaults: no healthy record)")
 
 
@@ -167,6 +184,8 @@ class Health:
         self._fault_codes: set[str] = set()
         self.g0 = 0.0
         self.g0_max = 0.0
+        self.peaks: dict[str, list[float]] = {"fault": [], "residual": []}  # each CUSUM excursion's peak
+        self._peak = {"fault": 0.0, "residual": 0.0}
         self._win: deque = deque()
         self._sum = np.zeros(3)
         self._sq = np.zeros(3)
@@ -174,8 +193,11 @@ class Health:
         self._hwin: deque = deque()
         self._hsq = np.zeros(len(hypotheses))
         self._hn = 0
-        self._e0 = np.zeros(2)  # running sums of the healthy row's squared error (learning)
-        self._e0n = 0
+        nb = len(FURL_BANDS_DEG) + 1
+        self._e0 = np.zeros((nb, 2))  # running sums of the healthy row's squared error per band (learning)
+        self._e0n = np.zeros(nb, dtype=int)
+        self._bands = np.radians(FURL_BANDS_DEG)
+        self._s2 = np.asarray(thresholds.sigma2, dtype=float)
 
     def _raise(self, t: float, code: str, level: str, message: str) -> None:
         if self.level.get(code, OK) != level:
@@ -200,22 +222,37 @@ class Health:
                 self._raise(t, f"{c.upper()}_SENSOR_STUCK", OK, f"{c} sensor reads again")
         return out
 
-    def update(self, t: float, dt: float, residual: np.ndarray, hyp_error: np.ndarray) -> None:
-        """One sample: the residual (measured − twin, rad, rad, rad/s; NaN where not measured) and
-        the hypotheses' yaw/furl prediction errors (rows in the observer's order)."""
+    def update(self, t: float, dt: float, residual: np.ndarray, hyp_error: np.ndarray, furl: float) -> None:
+        """One sample: the residual (measured − twin, rad, rad, rad/s; NaN where not measured), the
+        hypotheses' yaw/furl prediction errors (rows in the observer's order) and the estimated furl (rad)."""
         self._window(t, residual, hyp_error)
         e2 = np.nan_to_num(np.square(hyp_error))
         e2[:, np.array([self.stuck_now["yaw"], self.stuck_now["furl"]])] = 0.0
-        self._e0 += e2[self.healthy_row]
-        self._e0n += 1
-        s2 = np.asarray(self.th.sigma2)
+        band = int(np.searchsorted(self._bands, furl))
+        self._e0[band] += e2[self.healthy_row]
+        self._e0n[band] += 1
+        s2 = self._s2[band]
         e0 = e2[self.healthy_row] / (2.0 * s2)
-        self.g0 = max(0.0, self.g0 + (float(e0.sum()) - KAPPA) * dt)
+        self.g0 = max(0.0, self.g0 + min(float(e0.sum()) - KAPPA, CLIP) * dt)
         self.g0_max = max(self.g0_max, self.g0)
-        l = (e0 - e2[self.rows] / (2.0 * s2)).sum(axis=1)
+        l = np.clip((e0 - e2[self.rows] / (2.0 * s2)).sum(axis=1), -CLIP, CLIP)
         self.g = np.maximum(0.0, self.g + l * dt)
         self.g_max = max(self.g_max, float(self.g.max(initial=0.0)))
+        self._excursions(float(self.g.max(initial=0.0)), self.g0)
         self._judge(t)
+
+    def _excursions(self, g: float, g0: float) -> None:
+        """Record the peak of each excursion of the two CUSUMs (from leaving 0 to returning to it)."""
+        for key, v in (("fault", g), ("residual", g0)):
+            if v > 0.0:
+                self._peak[key] = max(self._peak[key], v)
+            elif self._peak[key] > 0.0:
+                self.peaks[key].append(self._peak[key])
+                self._peak[key] = 0.0
+
+    def excursion_peaks(self) -> dict[str, list[float]]:
+        """Every excursion's peak so far, the one under way included."""
+        return {k: v + ([self._peak[k]] if self._peak[k] > 0.0 else []) for k, v in self.peaks.items()}
 
     def _judge(self, t: float) -> None:
         th = self.th
@@ -227,9 +264,10 @@ class Health:
                 self._raise(t, active, OK, f"{active} cleared: the healthy twin explains the measurements again")
             return
         mse = self._hsq / max(self._hn, 1)
-        explained = g > th.cusum_warn and mse[self.rows[k]] < EXPLAINED * mse[self.healthy_row]
+        best = int(np.argmin(mse[self.rows])) if self.hyp else -1
+        explained = g > th.cusum_warn and mse[self.rows[best]] < EXPLAINED * mse[self.healthy_row]
         if explained:
-            code, message = HYPOTHESES[self.hyp[k]][:2]
+            code, message = HYPOTHESES[self.hyp[best]][:2]
             level = ERROR if g > th.cusum_error else WARN
             why = f"CUSUM {g:.0f} against health, {level} at {th.cusum_warn if level == WARN else th.cusum_error:.0f}"
         else:
@@ -237,7 +275,7 @@ class Health:
             r = max(self.g0 / th.residual_warn, g / th.cusum_warn)
             level = ERROR if r > th.cusum_error / th.cusum_warn else WARN
             why = (f"residual CUSUM {self.g0:.0f}, WARN at {th.residual_warn:.0f}; best signature "
-                   f"{self.hyp[k] if self.hyp else 'none'}: CUSUM {g:.0f}, WARN at {th.cusum_warn:.0f}")
+                   f"{self.hyp[best] if self.hyp else 'none'}, fault CUSUM {g:.0f}, WARN at {th.cusum_warn:.0f}")
         if active and active != code:
             if active != MISMATCH[0] or code == MISMATCH[0]:
                 code, message = active, self._messages[active]  # a named cause stands until it clears
@@ -281,12 +319,34 @@ class Health:
         return ERROR if ERROR in lv else WARN if WARN in lv else OK
 
     def learned(self, source: str, duration_s: float, config: str) -> Thresholds:
-        """Thresholds from this (healthy) stream: the healthy twin's error variance, CUSUM limits with
-        margins over the largest CUSUM seen, stuck limits twice the longest repeat."""
-        if self._e0n == 0:
+        """Thresholds from this (healthy) stream: the healthy twin's error variances per furl band and
+        stuck limits twice the longest repeat; the CUSUM limits are set by the caller (monitor.learn)."""
+        if not self._e0n.any():
             raise AnalysisError(f"--learn {source}: no samples to learn from")
-        s2 = [max(float(v), math.radians(0.05) ** 2) for v in self._e0 / self._e0n]
+        seen = self._e0n >= MIN_BAND_SAMPLES
+        if not seen.any():
+            seen = self._e0n > 0
+        v = np.maximum(self._e0 / np.maximum(self._e0n, 1)[:, None], math.radians(0.05) ** 2)
+        v[~seen] = v[seen].max(axis=0)
+        s2 = v.tolist()
         longest = {c: s.longest for c, s in self.stuck.items()}
         stuck = {c: max(STUCK_MIN_S, 2.0 * v) for c, v in longest.items()}
-        return Thresholds(sigma2=s2, cusum_warn=0.0, cusum_error=0.0, residual_warn=0.0, residual_error=0.0, stuck_s=stuck, healthy_longest_repeat_s=longest,
+        return Thresholds(sigma2=s2, cusum_warn=0.0, cusum_error=0.0, residual_warn=0.0, residual_error=0.0, stuck_s=stuck, healthy_longest_repeat_s=longest, bands_seen=self._e0n.tolist(),
                           learned_from=source, learned_duration_s=duration_s, config=config)
+
+
+def tail_limit(peaks: list[float], duration_s: float, per_day: float) -> float:
+    """The CUSUM limit exceeded `per_day` times a day by healthy excursions: peaks over threshold
+    with an exponential tail (the excursion peaks of Page's CUSUM have one), u the (1 − TAIL_FRACTION)
+    quantile of the peaks, β the mean excess over u, λ the rate of peaks over u; the limit is
+    u + β ln(λ·86400 s / per_day), and at least PEAK_MARGIN times the largest peak, and FLOOR."""
+    p = np.sort(np.asarray([x for x in peaks if x > 0.0], dtype=float))
+    if p.size == 0 or duration_s <= 0:
+        return FLOOR
+    k = max(min(MIN_TAIL, p.size), int(math.ceil(TAIL_FRACTION * p.size)))
+    tail = p[-k:]
+    u = float(tail[0]) if k < p.size else 0.0
+    beta = max(float(np.mean(tail - u)), 1e-9)
+    rate = k / duration_s * 86400.0
+    h = u + beta * math.log(max(rate / per_day, 1.0))
+    return max(h, PEAK_MARGIN * float(p[-1]), FLOOR)

@@ -18,8 +18,8 @@ from typing import Any, Callable
 import numpy as np
 
 from furl_twin.analysis.cases import AnalysisError
-from furl_twin.analysis.health import CHANNELS, ERROR_MARGIN, FLOOR, WARN_MARGIN, Alarm, Health, Thresholds, \
-    hypothesis_overrides
+from furl_twin.analysis.health import CHANNELS, ERROR_OVER_WARN, ERROR_PER_DAY, WARN_PER_DAY, Alarm, Health, Thresholds, \
+    hypothesis_overrides, tail_limit
 from furl_twin.analysis.observer import ObserverTuning, TrackingObserver
 from furl_twin.analysis.trace import MeasuredTrace, finite_or_none
 from furl_twin.errors import BagError
@@ -78,7 +78,7 @@ class Monitor:
             raise AnalysisError(f"measurement at t = {t:.6f} s is not after the previous one ({self.t_last:.6f} s)")
         st = ob.step(dt, self.wind_last, y)
         self.t_last, self.wind_last = t, w
-        self.health.update(t, dt, st.innovation, st.hyp_error)
+        self.health.update(t, dt, st.innovation, st.hyp_error, float(st.state[1]))
         ld = ob.loads()
         return Sample(t=t, residual=st.innovation, state=st.state, wind_speed=st.wind_speed, wind_sigma=st.wind_sigma,
                       thrust=ld["thrust"], hinge_moment=ld["furl_moment"], level=self.health.current_level())
@@ -187,13 +187,18 @@ def run_trace(spec: TurbineSpec, m: MeasuredTrace, thresholds: Thresholds | None
 
 
 def learn(spec: TurbineSpec, m: MeasuredTrace, tuning: ObserverTuning | None = None, config: str = "") -> Thresholds:
-    """Thresholds from a healthy record: a first pass learns the healthy twin's error variance and the
-    sensors' longest repeats, a second the largest CUSUM with them; the limits are margins over it."""
+    """Thresholds from a healthy record: a first pass learns the healthy twin's error variances and
+    the sensors' longest repeats, a second the CUSUMs' excursion peaks with them; the WARN and ERROR
+    limits are those a healthy turbine exceeds WARN_PER_DAY and ERROR_PER_DAY times a day (health.tail_limit),
+    the ERROR limit at least ERROR_OVER_WARN times the WARN one (so the two levels say different things)."""
     first = run_trace(spec, m, Thresholds.default(), tuning)
     th = first.monitor.health.learned(m.path, m.duration_s, config)
     th.cusum_warn = th.cusum_error = th.residual_warn = th.residual_error = math.inf
     h = run_trace(spec, m, th, tuning).monitor.health
     th.healthy_max_cusum, th.healthy_max_residual_cusum = h.g_max, h.g0_max
-    th.cusum_warn, th.cusum_error = WARN_MARGIN * max(h.g_max, FLOOR), ERROR_MARGIN * max(h.g_max, FLOOR)
-    th.residual_warn, th.residual_error = WARN_MARGIN * max(h.g0_max, FLOOR), ERROR_MARGIN * max(h.g0_max, FLOOR)
+    peaks, d = h.excursion_peaks(), max(m.duration_s, 1.0)
+    for key, name in (("fault", "cusum"), ("residual", "residual")):
+        warn = tail_limit(peaks[key], d, WARN_PER_DAY)
+        setattr(th, f"{name}_warn", warn)
+        setattr(th, f"{name}_error", max(tail_limit(peaks[key], d, ERROR_PER_DAY), ERROR_OVER_WARN * warn))
     return th

@@ -1,0 +1,72 @@
+"""Detection delays, causes and the wind soft sensor of `furl-twin monitor` on fault bags:
+`python bench/bench_monitor_faults.py [--seeds 2 3]`.
+
+The set-up of test/test_monitor.py: thresholds learned on 400 s of a healthy turbine of seed 1;
+for each seed, 150 s bags of each fault injected at 40 s (mean wind 8 m/s, rising to 12.5 m/s
+from 60 s to 90 s, turbulence 12 %; analysis.monitor_synth). Prints a markdown table per seed:
+the first time the same turbine healthy would furl past 5 deg, the first alarm (its time, level,
+code), the cause named, the delays of the first alarm and of the first ERROR after that furling
+wind (negative: before it), and the wind soft sensor's RMS error while the tail furls, with and
+without the rotor speed measured. Figures in docs/monitor.md.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+FAULTS = ("healthy", "tail_locked", "hinge_friction", "fin_damaged", "yaw_friction", "furl_sensor_stuck",
+          "yaw_sensor_offset")
+
+
+def main() -> int:
+    from furl_twin.analysis.monitor import learn, read_trace, run_trace
+    from furl_twin.analysis.monitor_synth import make_turbine, write_bag
+    from furl_twin.io.config import load_config
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[2, 3])
+    a = ap.parse_args()
+    spec = load_config(ROOT / "config" / "paper.yaml")
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        th = learn(spec, read_trace(write_bag(d / "learn.mcap", make_turbine(spec, "healthy", duration_s=400.0, seed=1))))
+        print(f"thresholds: fault CUSUM {th.cusum_warn:.0f}/{th.cusum_error:.0f}, residual CUSUM "
+              f"{th.residual_warn:.0f}/{th.residual_error:.0f} (WARN/ERROR)\n")
+        for seed in a.seeds:
+            print(f"seed {seed}\n\n| fault | furling wind (s) | first alarm | cause | delay (s) | ERROR delay (s) |\n"
+                  "|---|---|---|---|---|---|")
+            for fault in FAULTS:
+                s = make_turbine(spec, fault, duration_s=150.0, seed=seed)
+                r = run_trace(spec, read_trace(write_bag(d / f"{fault}_{seed}.mcap", s)), th)
+                furls = s.first_furl_s(s.fault_s)
+                raised = [x for x in r.alarms if x.level != "OK"]
+                err = next((x for x in raised if x.level == "ERROR"), None)
+                named = [x.code for x in raised if x.code != "MODEL_MISMATCH"] or [x.code for x in raised] or ["-"]
+                first = f"{raised[0].t_s:.2f} s {raised[0].level} {raised[0].code}" if raised else "none"
+                delay = f"{raised[0].t_s - furls:+.2f}" if raised else "-"
+                edelay = f"{err.t_s - furls:+.2f}" if err else "-"
+                print(f"| {fault} | {furls:.2f} | {first} | {named[0]} | {delay} | {edelay} |", flush=True)
+            print()
+        print("wind soft sensor, RMS error while the tail furls (healthy, seed 4, 150 s):")
+        s = make_turbine(spec, "healthy", duration_s=150.0, seed=4)
+        for rotor in (True, False):
+            r = run_trace(spec, read_trace(write_bag(d / f"soft_{rotor}.mcap", s, rotor=rotor)))
+            true = np.interp(r.t, s.t, s.wind_speed)
+            furled = np.interp(r.t, s.t, s.healthy_furl) > math.radians(5.0)
+            anem = np.interp(r.t, s.t, np.hypot(s.anemometer[:, 0], s.anemometer[:, 1]))
+            rms = math.sqrt(np.mean((r.wind_speed - true)[furled] ** 2))
+            araw = math.sqrt(np.mean((anem - true)[furled] ** 2))
+            print(f"  rotor speed {'measured' if rotor else 'not measured'}: {rms:.2f} m/s "
+                  f"(the anemometer itself: {araw:.2f} m/s; {furled.sum()} samples furled)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
