@@ -228,3 +228,9 @@ def test_bad_thresholds_and_arguments(tmp_path, paper_spec):
     _one_line_exit_2(_cli("--bag", str(bag), "--thresholds", str(bad)), "--thresholds", "not a thresholds file")
     _one_line_exit_2(_cli("--learn", str(bag)), "-o")
     _one_line_exit_2(_cli("--bag", str(bag), "-o", str(tmp_path / "x.yaml")), "-o", "--learn")
+    tuning = tmp_path / "tuning.yaml"
+    tuning.write_text("q_gust: 1.0\n")
+    _one_line_exit_2(_cli("--bag", str(bag), "--tuning", str(tuning)), "unknown field q_gust")
+    tuning.write_text("q_wind: 0.2\nhorizon_s: 1.0\n")
+    r = _cli("--bag", str(bag), "--tuning", str(tuning), "--json")
+    assert r.returncode == 0 and json.loads(r.stdout)["samples"] == 400, r.stderr

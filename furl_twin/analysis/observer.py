@@ -45,7 +45,6 @@ from furl_twin.model.frames import wrap_angle
 from furl_twin.sim.twin import Twin, TurbineSpec
 
 LOCKED = "__locked_furl__"  # a hypothesis override: the furl held where it was at the last re-synchronisation
-MEASURED = ("yaw", "furl", "rotor_speed")  # the measured channels, in this order; the anemometer speed follows
 
 
 @dataclass(frozen=True)
@@ -80,11 +79,10 @@ class ObserverTuning:
 
 @dataclass
 class Step:
-    """One measurement's result. Arrays over MEASURED: `innovation` (measured − the twin's prediction;
-    NaN where not measured), `sigma` (its predicted standard deviation); `state` the estimate
-    (NX, the twin's state), `wind_speed` V (m/s) and its standard deviation; `hyp_error` (h, 2):
-    each hypothesis's yaw and furl prediction error (measured − hypothesis), `hyp_age` the time
-    since its re-synchronisation (s)."""
+    """One measurement's result. Arrays over yaw, furl, rotor speed: `innovation` (measured − the
+    twin's prediction; NaN where not measured), `sigma` (its predicted standard deviation); `state`
+    the estimate (NX, the twin's state), `wind_speed` V (m/s) and its standard deviation;
+    `hyp_error` (h, 2): each hypothesis's yaw and furl prediction error (measured − hypothesis)."""
 
     innovation: np.ndarray
     sigma: np.ndarray
@@ -92,7 +90,6 @@ class Step:
     wind_speed: float
     wind_sigma: float
     hyp_error: np.ndarray
-    hyp_age: float
 
 
 class TrackingObserver:
@@ -220,11 +217,10 @@ class TrackingObserver:
         self.x[self.cols] = zp[:-1]
         hyp_err = np.column_stack([wrap_angle(y[0] - self._hx[:, 0]), y[1] - self._hx[:, 1]]) if self.hyp_names \
             else np.zeros((0, 2))
-        age = self._age
         if self._age >= tu.horizon_s - 1e-9:
             self._resync()
         return Step(innovation=nu[:3], sigma=sigma[:3], state=self.x.copy(), wind_speed=float(zp[-1]),
-                    wind_sigma=float(math.sqrt(max(self.P[-1, -1], 0.0))), hyp_error=hyp_err, hyp_age=age)
+                    wind_sigma=float(math.sqrt(max(self.P[-1, -1], 0.0))), hyp_error=hyp_err)
 
     def loads(self) -> dict[str, float]:
         """The twin's loads at the estimate in the estimated wind (Twin.loads): thrust (N), the tail

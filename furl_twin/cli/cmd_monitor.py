@@ -33,6 +33,10 @@ def add_arguments(p) -> None:
     add_config(p)
     p.add_argument("--bag", nargs="+", metavar="BAG", help="measured bag(s) of the project layout, or folders of them")
     p.add_argument("--thresholds", metavar="T.yaml", help="thresholds learned with --learn (default: built-in ones)")
+    p.add_argument("--tuning", metavar="TUNING.yaml",
+                   help="the observer's noise levels: a YAML mapping of sigma_yaw, sigma_furl (rad), sigma_rotor (-), "
+                        "sigma_anemometer (m/s), q_yaw_acc, q_furl_acc ((rad/s2)2 s), q_wind ((m/s)2/s), horizon_s (s); "
+                        "those not given keep their defaults (docs/monitor.md)")
     p.add_argument("--learn", metavar="HEALTHY", help="learn thresholds from this healthy bag (write them with -o)")
     p.add_argument("-o", "--output", metavar="T.yaml", help="where --learn writes the thresholds")
     p.add_argument("--json", action="store_true", help="print JSON (one object; one line per bag for several)")
@@ -79,7 +83,25 @@ def expand_bags(items: list[str]) -> list[Path]:
     return out
 
 
-def screen_one(config: str | None, thresholds: str | None, topics: dict[str, str], bag: str) -> dict:
+def load_tuning(path: str | None):
+    """The observer tuning of --tuning (None: the defaults)."""
+    import yaml
+
+    from furl_twin.analysis.observer import ObserverTuning
+
+    if not path:
+        return None
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ArgError(f"--tuning {path}: cannot be read ({' '.join(str(e).split())})") from None
+    if not isinstance(doc, dict):
+        raise ArgError(f"--tuning {path}: not a mapping of tuning fields")
+    return ObserverTuning.from_mapping(doc)
+
+
+def screen_one(config: str | None, thresholds: str | None, topics: dict[str, str], tuning: str | None,
+               bag: str) -> dict:
     """One bag's summary, or {"bag", "error"} (a task of the executor: module level, picklable)."""
     from furl_twin.analysis.health import Thresholds
     from furl_twin.analysis.monitor import read_trace, run_trace
@@ -89,7 +111,7 @@ def screen_one(config: str | None, thresholds: str | None, topics: dict[str, str
     try:
         spec = load_config(config)
         th = Thresholds.load(thresholds) if thresholds else None
-        return run_trace(spec, read_trace(bag, **topics), th).summary()
+        return run_trace(spec, read_trace(bag, **topics), th, load_tuning(tuning)).summary()
     except FurlTwinError as e:
         return {"bag": bag, "error": str(e)}
 
@@ -117,7 +139,7 @@ def run(args) -> int:
         if args.bag:
             raise ArgError("--learn and --bag: learn first, then monitor with --thresholds")
         spec = load_config(args.config)
-        th = learn(spec, read_trace(args.learn, **_topics(args)), config=spec.source)
+        th = learn(spec, read_trace(args.learn, **_topics(args)), load_tuning(args.tuning), config=spec.source)
         th.save(args.output)
         out = {"thresholds": str(Path(args.output).resolve()), "learned_from": args.learn,
                "duration_s": th.learned_duration_s, "cusum_warn": th.cusum_warn, "cusum_error": th.cusum_error,
@@ -134,10 +156,11 @@ def run(args) -> int:
     if not args.bag:
         return live(args)
     th = Thresholds.load(args.thresholds) if args.thresholds else None
+    tuning = load_tuning(args.tuning)
     bags = expand_bags(args.bag)
     if len(bags) == 1 and not Path(args.bag[0]).is_dir():
         spec = load_config(args.config)
-        s = run_trace(spec, read_trace(bags[0], **_topics(args)), th).summary()
+        s = run_trace(spec, read_trace(bags[0], **_topics(args)), th, tuning).summary()
         if args.json:
             print_json(s)
             return 0
@@ -152,7 +175,7 @@ def run(args) -> int:
 
 
 def _screen(args, bags: list[Path]) -> int:
-    from furl_twin.analysis.parallel import InProcess, LocalProcesses, make_executor
+    from furl_twin.analysis.parallel import InProcess, LocalProcesses, cpu_count, make_executor
 
     load_config_check(args.config)
     if args.scheduler:
@@ -160,8 +183,8 @@ def _screen(args, bags: list[Path]) -> int:
     elif args.workers == 1:
         ex = InProcess()
     else:
-        ex = LocalProcesses(min(args.workers or len(bags), len(bags)))
-    task = functools.partial(screen_one, args.config, args.thresholds, _topics(args))
+        ex = LocalProcesses(min(args.workers or cpu_count(), len(bags)))
+    task = functools.partial(screen_one, args.config, args.thresholds, _topics(args), args.tuning)
     results: dict[int, dict] = {}
 
     def done(i: int, s: dict) -> None:
@@ -189,13 +212,14 @@ def load_config_check(config: str | None) -> None:
 
 
 # ---------------------------------------------------------------------------------- live
-def make_core(config: str, thresholds: str):
+def make_core(config: str, thresholds: str, tuning: str | None = None):
     """The analysis core the node runs: the Monitor of a config (default: the paper turbine)."""
     from furl_twin.analysis.health import Thresholds
     from furl_twin.analysis.monitor import Monitor
     from furl_twin.io.config import load_config
 
-    return Monitor(load_config(config or None), Thresholds.load(thresholds) if thresholds else None)
+    return Monitor(load_config(config or None), Thresholds.load(thresholds) if thresholds else None,
+                   load_tuning(tuning))
 
 
 def live(args) -> int:
@@ -213,7 +237,7 @@ def live(args) -> int:
     def make() -> list:
         from furl_twin.ros.monitor_node import MonitorNode
 
-        return [MonitorNode(make_core, **given)]
+        return [MonitorNode(functools.partial(make_core, tuning=args.tuning), **given)]
 
     return run_graph("furl-twin monitor", make, ros_argv("furl-twin", args), duration_s=args.duration,
                      multi_threaded=False)

@@ -1,0 +1,47 @@
+"""The monitor's parts that need no bag: the tail fit of the learned limits, the thresholds file, the
+observer's tuning."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from furl_twin.analysis.cases import AnalysisError
+from furl_twin.analysis.health import PEAK_MARGIN, Thresholds, tail_limit
+from furl_twin.analysis.observer import ObserverTuning
+
+
+def test_tail_limit_recovers_an_exponential_tail():
+    """Excursion peaks ~ Exp(β): the limit exceeded r times a day is β ln(λ/r), λ the peaks a day."""
+    beta, days, per_day = 5.0, 10.0, 2e-4
+    peaks = np.random.default_rng(3).exponential(beta, 2000)
+    h = tail_limit(list(peaks), days * 86400.0, per_day)
+    want = beta * math.log(2000 / days / per_day)
+    assert abs(h - want) < 0.1 * want
+    assert h >= PEAK_MARGIN * peaks.max()
+    # a rarer target, a higher limit; few peaks: the margin over the largest
+    assert tail_limit(list(peaks), days * 86400.0, per_day / 10) > h
+    assert tail_limit([3.0, 4.0], 3600.0, 0.2) >= PEAK_MARGIN * 4.0
+
+
+def test_thresholds_round_trip_and_refusals(tmp_path):
+    t = Thresholds.default()
+    t.cusum_warn = 12.5
+    p = tmp_path / "t.yaml"
+    t.save(p)
+    back = Thresholds.load(p)
+    assert back == t
+    p.write_text("furl_twin_monitor_thresholds:\n  sigma2: [1, 2]\n")
+    with pytest.raises(AnalysisError, match="--thresholds"):
+        Thresholds.load(p)
+    with pytest.raises(AnalysisError, match="cannot be read"):
+        Thresholds.load(tmp_path / "none.yaml")
+
+
+def test_observer_tuning_from_mapping():
+    assert ObserverTuning.from_mapping({"q_wind": 0.2}).q_wind == 0.2
+    with pytest.raises(AnalysisError, match="unknown field"):
+        ObserverTuning.from_mapping({"q_gust": 1.0})
+    with pytest.raises(AnalysisError, match="positive"):
+        ObserverTuning.from_mapping({"sigma_yaw": -1.0})
