@@ -8,6 +8,7 @@ import math
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -115,3 +116,41 @@ def test_health_status_levels(live):
     assert {level(st) for st in health if st.message.startswith("stale")} == {1}  # before and after the bag: WARN
     levels = [level(st) for st in health if not st.message.startswith("stale")]
     assert levels[0] == 0 and 2 in levels  # OK before the tail locks, ERROR once the alarm is raised
+
+
+def test_anemometer_speed_and_direction_pair(tmp_path, fault_bag):
+    """wind_type speed_direction: the wind from an anemometer's two Float64 topics (m/s; meteorological
+    deg), the joint states from other topic and joint names; the twin's wind blows where it says."""
+    from geometry_msgs.msg import Vector3Stamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+
+    s = fault_bag[1]
+    env = isolated_env(tmp_path, pick_domain_id())
+    apply_env(env)
+    probe = Probe()
+    wind = probe.collect(Vector3Stamped, "/twin/wind")
+    res = probe.collect(JointState, "/twin/residual")
+    mon = Proc(["monitor", "--config", str(PAPER_CONFIG), "--wind-type", "speed_direction", "--wind-speed-topic",
+                "/mast/speed", "--wind-direction-topic", "/mast/direction", "--joints-topic", "/encoders",
+                "--yaw-joint", "nacelle", "--furl-joint", "tail"], env, tmp_path / "mon.log")
+    try:
+        assert mon.wait_for_output("monitoring /encoders and /mast/speed", timeout=60), mon.output()
+        ps = probe.node.create_publisher(Float64, "/mast/speed", 10)
+        pd = probe.node.create_publisher(Float64, "/mast/direction", 10)
+        pj = probe.node.create_publisher(JointState, "/encoders", 100)
+        assert probe.wait_until(lambda: min(p.get_subscription_count() for p in (ps, pd, pj)) > 0, timeout=20)
+        for k in range(100):
+            ps.publish(Float64(data=8.0))
+            pd.publish(Float64(data=180.0))  # from the south: blows towards +y
+            msg = JointState(name=["tail", "nacelle"], position=[float(s.furl[k]), math.pi / 2 + float(s.yaw[k])])
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(round(s.t[k] * 1e9)), 1_000_000_000)
+            pj.publish(msg)
+            time.sleep(0.01)
+        assert probe.wait_until(lambda: len(res) >= 99, timeout=30), mon.output()
+        w = wind[-1][1].vector
+        assert abs(w.x) < 0.05 * abs(w.y) and 6.0 < w.y < 10.0
+        assert mon.stop() == 0
+    finally:
+        mon.stop()
+        probe.close()
