@@ -4,9 +4,11 @@
     ros2 launch furl_twin furl_twin.launch.py config:=/path/to/turbine.yaml wind:=turbulent:10,0.15,3
     ros2 launch furl_twin furl_twin.launch.py fast:=true record:=true bag:=/tmp/run.mcap
     ros2 launch furl_twin furl_twin.launch.py robot_state_publisher:=true urdf:=<share>/furl_twin/urdf/swrt.urdf
+    ros2 launch furl_twin furl_twin.launch.py monitor:=true thresholds:=/path/to/thresholds.yaml
 
 `fast:=true` runs the sim as fast as possible in lockstep on /clock, with the wind node and the
 recorder on sim time, so the recording equals an offline `furl-twin run` of the same wind.
+`monitor:=true` adds the monitor (docs/monitor.md) on the sim's /joint_states and /wind.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
@@ -32,6 +34,8 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument("bag", default_value="", description="bag path (default furl_twin_<time>/)"),
         DeclareLaunchArgument("robot_state_publisher", default_value="false",
                               description="publish TF from /joint_states with the URDF"),
+        DeclareLaunchArgument("monitor", default_value="false", description="start the monitor beside the sim"),
+        DeclareLaunchArgument("thresholds", default_value="", description="the monitor's thresholds (furl-twin monitor --learn)"),
         DeclareLaunchArgument("urdf", default_value=PathJoinSubstitution([share, "urdf", "paper.urdf"]),
                               description="URDF for robot_state_publisher"),
         Node(package="furl_twin", executable="sim", name="furl_twin_sim", output="screen",
@@ -45,6 +49,9 @@ def generate_launch_description() -> LaunchDescription:
         Node(package="furl_twin", executable="recorder", name="furl_twin_recorder", output="screen",
              condition=IfCondition(arg("record")),
              parameters=[{"path": arg("bag"), "use_sim_time": ParameterValue(fast, value_type=bool)}]),
+        Node(package="furl_twin", executable="monitor", name="furl_twin_monitor", output="screen",
+             condition=IfCondition(arg("monitor")),
+             parameters=[{"config": arg("config"), "thresholds": arg("thresholds")}]),
         Node(package="robot_state_publisher", executable="robot_state_publisher", output="screen",
              condition=IfCondition(arg("robot_state_publisher")),
              parameters=[{"robot_description": ParameterValue(Command(["cat ", arg("urdf")]), value_type=str)}]),
