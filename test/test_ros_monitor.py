@@ -154,3 +154,24 @@ def test_anemometer_speed_and_direction_pair(tmp_path, fault_bag):
     finally:
         mon.stop()
         probe.close()
+
+
+def test_up_monitor(tmp_path):
+    """`furl-twin up --monitor`: the monitor beside the sim in one process tracks the twin, raising nothing."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+
+    env = isolated_env(tmp_path, pick_domain_id())
+    apply_env(env)
+    probe = Probe()
+    res = probe.collect(JointState, "/twin/residual")
+    diag = probe.collect(DiagnosticArray, "/diagnostics")
+    try:
+        up = Proc(["up", "--monitor", "--rate", "20", "--wind", "turbulent:8,0.1,3", "--duration", "12"], env, tmp_path / "up.log")
+        assert up.wait(timeout=120) == 0, up.output()
+    finally:
+        probe.close()
+    assert len(res) > 100, up.output()
+    assert max(abs(m.position[1]) for _, m in res[20:]) < math.radians(3.0)
+    alarms = [st.message for _, m in diag for st in m.status if st.name.endswith("monitor: alarm")]
+    assert not alarms, alarms

@@ -34,6 +34,7 @@ def add_arguments(p) -> None:
     p.add_argument("--fast", action="store_true", help="as fast as possible in lockstep on /clock")
     add_fleet(p)
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    p.add_argument("--monitor", action="store_true", help="also run the monitor on the twin's topics (docs/monitor.md)")
     p.add_argument("--rerun", metavar="TARGET", nargs="?", const="spawn",
                    help="stream the (first) turbine to Rerun as it runs: 'spawn' (default), 'serve', a "
                         "rerun+http:// URL, or a FILE.rrd written as it goes")
@@ -88,6 +89,11 @@ def build(args):
             Parameter("path", value=str(Path(args.record).expanduser().resolve())),
             Parameter("use_sim_time", value=bool(args.fast))], local_topics=local)
         nodes.append(recorder["node"])
+    if getattr(args, "monitor", False):
+        from furl_twin.cli.cmd_monitor import make_core
+        from furl_twin.ros.monitor_node import MonitorNode
+
+        nodes.append(MonitorNode(make_core, config=config))
     return nodes
 
 
@@ -145,6 +151,10 @@ def run(args) -> int:
         from furl_twin.cli.common import ArgError
 
         raise ArgError(f"--fleet {args.fleet}: must be in [1, 999]")
+    if args.monitor and (args.fleet or 1) > 1:
+        from furl_twin.cli.common import ArgError
+
+        raise ArgError("--monitor: watches one turbine's topics; not with --fleet")
     args._rerun_serve = rerun_serve_options(args) if args.rerun == "serve" else None
     summary = {}
     t0 = time.monotonic()
