@@ -69,7 +69,7 @@ def test_play_rosbag2_at_its_timing_with_clock_rate_start_and_loop(tmp_path):
     try:
         got = probe.collect(String, "/topic")
         clock = probe.collect(Clock, "/clock")
-        p = Proc(["bag", "play", str(TALKER), "--rate", "2", "--clock", "--delay", "2"], env, tmp_path / "p1.log")
+        p = Proc(["bag", "play", str(TALKER), "--rate", "2", "--clock", "--delay", "4"], env, tmp_path / "p1.log")
         assert p.wait(timeout=60) == 0, p.output()
         assert probe.wait_until(lambda: len(got) >= len(want), timeout=10), p.output()
         assert [m.data for _, m in got] == [d for _, d in want]
@@ -80,14 +80,14 @@ def test_play_rosbag2_at_its_timing_with_clock_rate_start_and_loop(tmp_path):
         assert {ts for ts, _ in want} <= stamps
         got.clear()
         start = (want[4][0] - want[0][0]) * 1e-9 - 0.01
-        p = Proc(["bag", "play", str(TALKER), "--rate", "4", "--start", f"{start:.3f}", "--delay", "2",
+        p = Proc(["bag", "play", str(TALKER), "--rate", "4", "--start", f"{start:.3f}", "--delay", "4",
                   "--topics", "/topic"], env, tmp_path / "p2.log")
         assert p.wait(timeout=60) == 0, p.output()
         assert probe.wait_until(lambda: len(got) >= 6, timeout=10)
         time.sleep(0.3)
         assert [m.data for _, m in got] == [d for _, d in want[4:]]
         got.clear()
-        p = Proc(["bag", "play", str(TALKER), "--rate", "8", "--loop", "--topics", "/topic"], env, tmp_path / "p3.log")
+        p = Proc(["bag", "play", str(TALKER), "--rate", "8", "--loop", "--delay", "3", "--topics", "/topic"], env, tmp_path / "p3.log")
         assert probe.wait_until(lambda: len(got) >= 2 * len(want) + 1, timeout=60), p.output()
         p.signal(signal.SIGINT)
         assert p.wait(timeout=20) == 0, p.output()

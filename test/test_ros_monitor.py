@@ -52,7 +52,7 @@ def live(tmp_path_factory, fault_bag):
     mon = Proc(["monitor", "--config", str(PAPER_CONFIG), "--ros-args", "-p", "stale_s:=1.0"], env, tmp / "mon.log")
     try:
         assert mon.wait_for_output("monitoring", timeout=60), mon.output()
-        play = Proc(["bag", "play", str(fault_bag[0]), "--rate", "2", "--delay", "2"], env, tmp / "play.log")
+        play = Proc(["bag", "play", str(fault_bag[0]), "--rate", "2", "--delay", "4"], env, tmp / "play.log")
         assert play.wait(timeout=90) == 0, play.output()
         n = len(fault_bag[1].t) - 1
         assert probe.wait_until(lambda: len(got["residual"]) >= n, timeout=60), (len(got["residual"]), mon.output())
