@@ -20,38 +20,36 @@ seconds into it; ends when played (or Ctrl-C).
 bag recover IN OUT: read every intact record of IN (a .mcap file or a bag folder of split
 .mcap files) and write them, in log-time order with their topics, definitions and QoS, to the new
 complete bag OUT (.mcap: one file; else a bag folder). IN is never changed and OUT is never
-overwritten. Prints how many messages per topic were kept, the log-time span and where IN was cut."""
+overwritten. Prints how many messages per topic were kept, the log-time span and where IN was cut.
+
+Bags: the project's MCAP and rosbag2's (.mcap, .db3, bag folders, split bags)."""
 EXAMPLES = (
-    'furl-twin bag recover out/up.mcap out/up_recovered.mcap',
+    "furl-twin bag info out/up.mcap --json",
+    "furl-twin bag play bags/paper_field.mcap --rate 2 --clock",
+    "furl-twin bag recover out/up.mcap out/up_recovered.mcap",
 )
-
-<<<<<<< HEAD
-=======
-Bags: the project's MCAP and rosbag2's (.mcap, .db3, bag folders, split bags).
-
-examples: furl-twin bag info out/up.mcap --json
-          furl-twin bag play bags/paper_field.mcap --rate 2 --clock
-          furl-twin bag recover out/up.mcap out/up_recovered.mcap"""
->>>>>>> monitor
 
 
 def add_arguments(p) -> None:
     sub = p.add_subparsers(dest="bag_command", metavar="TOOL", required=True)
     r = sub.add_parser("recover", help="write a complete copy of a bag cut short", allow_abbrev=False,
                        description="Write everything readable from IN to the new complete bag OUT.",
-                       epilog="examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES),
-                       formatter_class=argparse.RawTextHelpFormatter)
+                       epilog="examples:\n  " + EXAMPLES[2], formatter_class=argparse.RawTextHelpFormatter)
     r.add_argument("input", metavar="IN", help="bag cut short: .mcap file or bag folder")
     r.add_argument("output", metavar="OUT", help="new bag (.mcap file or bag folder); must not exist")
     r.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    i = sub.add_parser("info", help="a bag's files, span and topics", description="A bag's files, span and topics.")
+    i = sub.add_parser("info", help="a bag's files, span and topics", description="A bag's files, span and topics.",
+                       allow_abbrev=False, epilog="examples:\n  " + EXAMPLES[0],
+                       formatter_class=argparse.RawTextHelpFormatter)
     i.add_argument("bag", metavar="BAG", help=".mcap or .db3 file, or a bag folder")
     i.add_argument("--json", action="store_true", help="print one JSON object")
     from furl_twin.cli.cmd_sim import add_ros_args
     from furl_twin.cli.common import finite_float, positive_float
 
     pl = sub.add_parser("play", help="publish a bag's messages at their recorded timing",
-                        description="Publish a bag's messages at their recorded timing (ROS 2, loopback as configured).")
+                        description="Publish a bag's messages at their recorded timing (ROS 2, loopback as configured).",
+                        allow_abbrev=False, epilog="examples:\n  " + EXAMPLES[1],
+                        formatter_class=argparse.RawTextHelpFormatter)
     pl.add_argument("bag", metavar="BAG", help=".mcap or .db3 file, or a bag folder")
     pl.add_argument("--rate", type=positive_float("--rate"), default=1.0, help="playback speed factor (default 1)")
     pl.add_argument("--clock", action="store_true", help="also publish /clock with the messages' log times")
