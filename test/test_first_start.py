@@ -93,13 +93,14 @@ def test_compile_refuses_a_missing_config_in_one_line(tmp_path):
 
 @pytest.mark.slow
 def test_compile_builds_every_shipped_config_so_no_start_builds():
-    """Plain `furl-twin compile` (what setup runs) on the suite's cache: both shipped configs' tables
+    """Plain `furl-twin compile` (what setup runs) on the suite's cache: every shipped config's tables
     are then cached, so the SWRT's start builds nothing (minutes on a cold cache; the suite's cache is
     scripts/test.sh's per-checkout .cache/, filled by its own compile)."""
     cache = os.environ["XDG_CACHE_HOME"]
     r = _furl_twin("compile", "--json", cache=cache)
     assert r.returncode == 0, r.stderr
-    assert sorted(t["config"] for t in json.loads(r.stdout)["tables"]) == sorted(map(str, (PAPER_CONFIG, SWRT_CONFIG)))
+    shipped = sorted(str(p) for p in PAPER_CONFIG.parent.glob("*.yaml"))
+    assert sorted(t["config"] for t in json.loads(r.stdout)["tables"]) == shipped and str(SWRT_CONFIG) in shipped
     start = _furl_twin("run", "--config", str(SWRT_CONFIG), "--duration", "0.5", "--json", cache=cache)
     assert start.returncode == 0 and "building" not in start.stderr, start.stderr
 

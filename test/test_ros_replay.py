@@ -54,8 +54,11 @@ def replay(tmp_path_factory, spec):
 
 @pytest.fixture(scope="module")
 def offline(spec, paper_spec):
-    twin = Twin(paper_spec)
-    return run(twin, parse_wind_spec(spec), DURATION, rate_hz=RATE).out
+    """The offline run in the wind that crosses DDS: the source's hub point (a sheared file's shear
+    stays with the wind node, which publishes /wind at the hub)."""
+    source = parse_wind_spec(spec)
+    source.spatial = False
+    return run(Twin(paper_spec), source, DURATION, rate_hz=RATE).out
 
 
 def read_rosbags(bag):

@@ -286,9 +286,9 @@ def test_errors_of_a_hidden_read_never_quote_the_file(tmp_path):
     ("1 1e6 0 0 0 0.2 0 0", "wind speed (column 2) 1e+06 is outside 0..100"),
     ("1 10 1e300 0 0 0.2 0 0", "wind direction (column 3) 1e+300 is outside -720..720"),
     ("1 10 0 500 0 0.2 0 0", "vertical speed (column 4) 500 is outside -100..100"),
-    ("1 10 0 0 1e9 0.2 0 0", "horizontal shear (column 5) 1e+09 is outside -10..10"),
-    ("1 10 0 0 0 99 0 0", "vertical shear (column 6) 99 is outside -10..10"),
-    ("1 10 0 0 0 0.2 -50 0", "linear vertical shear (column 7) -50 is outside -10..10"),
+    ("1 10 0 0 1e9 0.2 0 0", "horizontal shear (column 5) 1e+09 is outside -5..5"),
+    ("1 10 0 0 0 99 0 0", "vertical shear (column 6) 99 is outside -2..2"),
+    ("1 10 0 0 0 0.2 -50 0", "linear vertical shear (column 7) -50 is outside -5..5"),
     ("1 10 0 0 0 0.2 0 0 135", "upflow angle (column 9) 135 is outside -90..90"),
 ])
 def test_every_column_of_an_openfast_wind_file_is_bounded(tmp_path, row, expected):

@@ -212,14 +212,22 @@ class Replay:
         return twin_samples(self.spec, self.trace, self.segments, self.run)
 
 
+#: twin seconds above which a replay says what it does (at several thousand times real time, a
+#: second or more of work; shorter replays finish before a line would help)
+ANNOUNCED_S = 3600.0
+
+
 def replay(spec: TurbineSpec, trace: MeasuredTrace, *, t_from: float | None = None, t_to: float | None = None,
            step: float | None = None, wind: WindSource | None = None) -> Replay:
     """Plan the segments of `trace` and drive the twin of `spec` over them (grid outputs kept);
     `wind`: a source that replaces the trace's wind (module doc)."""
+    from contextlib import nullcontext
+
     from furl_twin.io.progress import phase
 
     segments, skipped = plan_segments(trace, t_from=t_from, t_to=t_to, step=step, wind=wind, spec=spec)
     seconds = sum(s.end - s.start for s in segments)
-    with phase(f"replaying the twin over {seconds:.1f} s of the wind of {trace.label} ({len(segments)} segment(s))"):
+    said = phase(f"replaying the twin over {seconds:.1f} s of the wind of {trace.label} ({len(segments)} segment(s))")
+    with said if seconds > ANNOUNCED_S else nullcontext():
         run = run_twin(spec, trace, segments, keep_outputs=True)
     return Replay(spec=spec, trace=trace, segments=segments, skipped=skipped, run=run)

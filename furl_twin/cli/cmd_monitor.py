@@ -22,6 +22,11 @@ probable cause (tail seized, fin damaged, yaw-bearing friction, a stuck sensor).
   monitor --config C --thresholds T.yaml [--ros-args ...]        live: the ROS node furl_twin_monitor (docs/monitor.md)
 
 Alarm times t_s are seconds from the bag's first message; levels OK, WARN, ERROR."""
+EXAMPLES = (
+    "furl-twin monitor --config config/paper.yaml --learn healthy.mcap -o thresholds.yaml",
+    "furl-twin monitor --config config/paper.yaml --thresholds thresholds.yaml --bag field.mcap --json",
+    "furl-twin monitor --config config/paper.yaml --thresholds thresholds.yaml --bag bags/ --workers 2",
+)
 OUTPUTS = {"output": "file"}
 BAG_SUFFIXES = (".mcap", ".db3")
 

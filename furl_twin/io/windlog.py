@@ -136,8 +136,9 @@ def _only_window(path: Path, options: LogOptions | None, kind: str) -> None:
 
 # each column's range: (lo, hi) in its unit; a `.wnd`'s V + V_g lies in the speeds' range too
 MAX_SPEED_MPS = 100.0
-WND_BOUNDS = {1: (0.0, MAX_SPEED_MPS), 2: (-720.0, 720.0), 3: (-MAX_SPEED_MPS, MAX_SPEED_MPS), 4: (-10.0, 10.0),
-              5: (-10.0, 10.0), 6: (-10.0, 10.0), 7: (-MAX_SPEED_MPS, MAX_SPEED_MPS), 8: (-90.0, 90.0)}
+WND_BOUNDS = {1: (0.0, MAX_SPEED_MPS), 2: (-720.0, 720.0), 3: (-MAX_SPEED_MPS, MAX_SPEED_MPS),
+              4: (-MAX_LINEAR_SHEAR, MAX_LINEAR_SHEAR), 5: (-MAX_POWER_LAW, MAX_POWER_LAW),
+              6: (-MAX_LINEAR_SHEAR, MAX_LINEAR_SHEAR), 7: (-MAX_SPEED_MPS, MAX_SPEED_MPS), 8: (-90.0, 90.0)}
 
 
 def check_bounds(where, names, a: np.ndarray, bounds: dict[int, tuple[float, float]]) -> None:
@@ -207,9 +208,6 @@ def read_openfast_wind(path, options: LogOptions | None = None, *, refht: float 
         row = [_number(f, where, f"{names[k]} (column {k + 1})") for k, f in enumerate(fields)]
         if row[1] < 0.0:
             raise WindError(f"{where}: wind speed (column 2) must be >= 0, got {row[1]:g}")
-        if abs(row[5]) > MAX_POWER_LAW or abs(row[4]) > MAX_LINEAR_SHEAR or abs(row[6]) > MAX_LINEAR_SHEAR:
-            raise WindError(f"{where}: shear columns 5-7 must be within |{MAX_LINEAR_SHEAR:g}| (linear) and "
-                            f"|{MAX_POWER_LAW:g}| (power law), got {row[4]:g}, {row[5]:g}, {row[6]:g}")
         data.append(row + [0.0] * (9 - len(row)))
         line_of.append(lineno)
     if not data:
