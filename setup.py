@@ -26,8 +26,8 @@ setup(
         "scipy>=1.12",
         "numba>=0.60",
         "pyyaml>=6.0",
-        "mcap>=1.2",
-        "mcap-ros2-support>=0.5",
+        "zstandard>=0.22",  # MCAP chunk compression (io/bag/_mcapfile.py)
+        "lz4>=4.3",  # lz4 MCAP chunks, read (io/bag/_mcapfile.py)
         "rosbags>=0.10",
         "weio>=2.0",
         "matplotlib>=3.8",
@@ -48,6 +48,8 @@ setup(
     extras_require={
         "dev": [
             "pytest>=8",
+            "mcap>=1.2",  # the independent MCAP reader and writer the tests hold the project's bags to
+            "mcap-ros2-support>=0.5",
             "pytest-xdist>=3.5",
             "hypothesis>=6",
             "colcon-common-extensions",
