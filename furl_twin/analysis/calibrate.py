@@ -322,12 +322,6 @@ def _combined(metrics: list[dict[str, Any]], weights: list[int]) -> dict[str, An
     return out
 
 
-def held_out_rms(result: dict[str, Any], when: str) -> float:
-    """Combined held-out RMSE (deg) of yaw and furl, `when` = 'before' or 'after'."""
-    h = result["held_out"][when]
-    return math.sqrt(0.5 * (h["yaw"]["rmse_deg"] ** 2 + h["furl"]["rmse_deg"] ** 2))
-
-
 def write_config(config_path: str | Path, out_path: str | Path, result: dict[str, Any]) -> Path:
     """The config with the fitted values, file paths re-based to the output's folder, provenance in comments."""
     import os

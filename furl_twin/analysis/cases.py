@@ -18,8 +18,6 @@ from furl_twin import schema
 from furl_twin.errors import ConfigError, FurlTwinError
 from furl_twin.sim.twin import Twin, TurbineSpec
 
-# the paper's design parameters, Table 3
-PAPER_PARAMS = ("MT", "L1", "L2", "L3", "L4", "L5", "dL3", "dL4", "beta_deg", "gamma_deg")
 DEFAULT_WIND = (4.0, 25.0, 0.25)
 
 

@@ -11,9 +11,6 @@ from furl_twin.analysis.trace import recovered_text
 from furl_twin.io.bag import layout as L
 from furl_twin.model.frames import wrap_angle
 
-REPORT_FILES = ("report.md", "compare_traces.png", "compare_hysteresis.png", "compare_xcorr.png",
-                "compare.mcap", "compare.rrd", "compare.json")
-
 
 def default_out_dir(bag: str | Path) -> Path:
     """Next to the bag: <bag name>_compare/."""

@@ -51,7 +51,6 @@ DEFAULT_SKEW_FACTOR = 15.0 * math.pi / 32.0
 RATIO_MAX = 1.5  # the flap damping ratio's cap (flap_damping_ratios)
 N_COEF = 7
 FX, F1, F2, MX, M1, M2, AMEAN = range(N_COEF)
-COEF_NAMES = ("fx", "f1", "f2", "mx", "m1", "m2", "a_mean")
 # the in-plane moments of the same solve without the redistribution (the blade-asymmetry part alone)
 M1_ASYM, M2_ASYM = N_COEF, N_COEF + 1
 # what a flexible blade's flap mode takes besides: the mean flap moment B⟨∫f_n r dr⟩ (its coning under
