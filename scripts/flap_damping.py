@@ -2,7 +2,7 @@
 γ I_b Ω / 8, against the damping of the twin's own skewed BEM with the induction re-solved as AeroDyn
 re-solves it (furl_twin.analysis.flap_damping), at the OpenFAST v5 steady states (their yaw and rotor
 speed) and one-revolution means of the r-test EDG01/EDC01 runs, and over λ 5-10 in the axial and
-skewed rotor. Prints markdown tables (docs/validation.md §2, "candidate causes, measured").
+skewed rotor. Prints markdown tables (docs/validation.md, appendix D).
 
 With --twin also the experiment: the spring-hinge blade's Lock number scaled by the re-solved ratio
 where the twin runs (what a table of the ratio over λ and skew would give there), the three hub-moment

@@ -1,5 +1,5 @@
 """What separates the twin's flapping blades from OpenFAST's at its furling states: ElastoDyn's
-blade modes as a reference (docs/validation.md §2 (l)).
+blade modes as a reference (docs/validation.md, appendix F).
 
 At each OpenFAST v5 steady state (reference/swrt/openfast_v5_furling: its yaw, rotor speed and
 wind), the yaw moment the rotor must make there (minus the twin's fin's) is set beside the twin's

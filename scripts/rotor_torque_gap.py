@@ -1,6 +1,6 @@
 """Where the SWRT twin's rotor torque on the unloaded branch (above 19 m/s) parts from OpenFAST's:
-the candidate causes of issue 8, each measured at OpenFAST's own states (docs/validation.md §2,
-"The rotor-speed branch above 19 m/s").
+the candidate causes of issue 8, each measured at OpenFAST's own states (docs/validation.md,
+appendix G, "The rotor-speed branch above 19 m/s").
 
 For every OpenFAST v5 steady state (reference/swrt/openfast_v5_furling: its yaw and rotor speed,
 the twin's shaft frame) and for one-revolution means of the r-test EDG01/EDC01 runs (where AeroDyn's
@@ -10,9 +10,9 @@ airfoil tables (what the twin does), with the steady state of AeroDyn's unsteady
 same model run in time through the revolution's angle-of-attack cycle (furl_twin.analysis.ua_dynamic), and with
 the blades coned by their mean elastic flap angle β₀ = M_flap/(I_b(κΩ² + ω₀²)) (the spring-hinge
 blade of the config: ElastoDyn's deflection as a precone), and as the twin's model does it now: the
-UA steady state with AeroDyn's tip node held at a = 1 (docs/validation.md §2 (g)). Prints markdown tables.
+UA steady state with AeroDyn's tip node held at a = 1 (docs/validation.md, appendix B). Prints markdown tables.
 
-With --twin also the experiment of docs/validation.md: the twin of config/swrt.yaml run in each
+With --twin also the experiment of docs/validation.md, appendix B: the twin of config/swrt.yaml run in each
 steady wind (as scripts/validate_furling.py) with its skewed-BEM tables loaded with the UA steady
 state (each station at its Mach number at OpenFAST's state of the case; the induction from the
 tables, as AeroDyn), beside OpenFAST. Not the model: the numbers that keep it out of it.

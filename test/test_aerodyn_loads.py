@@ -1,4 +1,4 @@
-"""The skewed BEM's elements loaded as AeroDyn loads them (issue 8, docs/validation.md §2 (g)):
+"""The skewed BEM's elements loaded as AeroDyn loads them (issue 8, docs/validation.md, appendix B):
 UnsteadyAero's steady state (`skew_airfoil_loads: ua_steady`, per tip Mach number) and the end
 node whose induction AeroDyn holds at a = 1 (`skew_end_nodes: aerodyn`). Together they give
 AeroDyn's own torque and thrust at its states, which neither gives alone."""

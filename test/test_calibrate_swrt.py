@@ -1,8 +1,8 @@
 """Calibration improves the held-out error on OpenFAST's SWRT gust and direction-change runs.
 
 It starts from the rigid-blade import of the SWRT deck (`--blade-flap rigid`) with its elements
-loaded by the polars (what the import wrote before AeroDyn's element loads, docs/validation.md §2
-(g)), whose yaw lacks the damping that flexible blades give: calibration finds it back as effective
+loaded by the polars (what the import wrote before AeroDyn's element loads, docs/validation.md,
+appendix B), whose yaw lacks the damping that flexible blades give: calibration finds it back as effective
 inertia and damping (docs/validation.md §3)."""
 from __future__ import annotations
 

@@ -169,7 +169,7 @@ def test_bad_inputs_are_refused(swrt_rotor, deck_modes):
 
 
 def test_elastodyns_two_flap_modes_make_the_yaw_moment_openfasts_rotor_must(swrt_spec):
-    """docs/validation.md §2 (l): at OpenFAST's five steady states the deck's blade with both flap
+    """docs/validation.md, appendix F: at OpenFAST's five steady states the deck's blade with both flap
     modes (linearized, one harmonic, UnsteadyAero through the revolution) makes the rotor yaw moment
     that OpenFAST's must make there within 3 % (or 3 N·m), where the spring hinge alone is 7 % short
     at 20 m/s; the first mode alone is the hinge's there, and the second mode's mean deflection is what

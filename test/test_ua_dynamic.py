@@ -1,7 +1,7 @@
 """UnsteadyAero's Kelvin chain through a revolution (furl_twin.analysis.ua_dynamic): its fixed point
 is the closed-form steady state, its lift lags a cycling angle of attack as the shed wake makes it,
 and at OpenFAST's unloaded-branch state the once-per-revolution cycle leaves the rotor torque at the
-steady state's (issue 8, docs/validation.md §2 (f))."""
+steady state's (issue 8, docs/validation.md, appendix C)."""
 from __future__ import annotations
 
 import math
