@@ -186,7 +186,8 @@ def other_imports(folder: Path) -> list[Path]:
     """config/swrt.yaml's deck imported into `folder` three other ways: rigid blades and flapping
     blades with the gains fitted to EDG01's hub loads, and the cos2 law."""
     from furl_twin.analysis.hub_moments import import_fitted
-    from furl_twin.io.openfast import import_openfast, own_output
+    from furl_twin.io.openfast import own_output
+    from furl_twin.io.openfast_import import import_openfast
 
     rigid, fitted, cos2 = folder / "swrt_rigid_blades.yaml", folder / "swrt_flap_fitted.yaml", folder / "swrt_cos2.yaml"
     import_fitted(DECK, rigid, [own_output(DECK)], blade_flap="rigid")

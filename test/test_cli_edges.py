@@ -80,8 +80,8 @@ def test_run_starts_aligned_with_the_first_wind_sample_unless_told(tmp_path, cap
     assert s["initial"]["yaw_deg"] == 0.0
     west = _run_json(capsys, "--wind", "constant:8")
     assert west["initial"]["yaw_deg"] == 0.0
-    for bad, words in (("yaw=1", "expected 'aligned', 'config' or yaw_deg="), ("yaw_deg=abc", "is not a number"),
-                       ("yaw_deg=9999", "yaw0_deg")):
+    for bad, words in (("yaw=1", "expected 'aligned', 'config' or yaw_deg="),
+                       ("yaw_deg=abc", "--initial yaw_deg must be a number, got 'abc'"), ("yaw_deg=9999", "yaw0_deg")):
         assert main(["run", "--config", PAPER, "--duration", "1", "--initial", bad]) == 2
         assert words in capsys.readouterr().err
 

@@ -14,7 +14,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from furl_twin.io.config import load_config, read_values
-from furl_twin.io.openfast import OpenFastError, import_deck, import_openfast
+from furl_twin.io.openfast import OpenFastError, import_deck
+from furl_twin.io.openfast_import import import_openfast
 from furl_twin.model import geometry
 from furl_twin.sim.twin import Twin
 from paths import REPO, SWRT, SWRT_CONFIG
@@ -45,7 +46,7 @@ def one(path: Path, key: str) -> float:
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory):
     """The deck imported as config/swrt.yaml is (`--no-fit`: the deck's physics alone)."""
-    from furl_twin.io.openfast import import_openfast
+    from furl_twin.io.openfast_import import import_openfast
 
     out = tmp_path_factory.mktemp("imp") / "swrt.yaml"
     imp = import_openfast(FST, out, rotor_aero="skewed_bem")

@@ -146,7 +146,7 @@ def test_cos2_results_unchanged_by_a_zero_vertical_wind(swrt_spec):
 
 
 def test_import_chooses_skewed_bem_from_the_deck(tmp_path):
-    from furl_twin.io.openfast import import_openfast
+    from furl_twin.io.openfast_import import import_openfast
 
     out = tmp_path / "swrt.yaml"
     import_openfast(SWRT / "SWRT_YFree_VS_EDG01" / "SWRT_YFree_VS_EDG01.fst", out, rotor_aero="skewed_bem")

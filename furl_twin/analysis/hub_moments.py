@@ -266,7 +266,8 @@ def import_fitted(fst_path, yaml_path, outputs, command: str = "", blade_flap: s
     yaw gains to the outputs' hub loads, write them (with where they came from) into the config.
     Returns (ImportedDeck, HubMomentFit)."""
     from furl_twin.io.config import load_config
-    from furl_twin.io.openfast import import_openfast, read_output, rewrite_imported
+    from furl_twin.io.openfast import read_output
+    from furl_twin.io.openfast_import import import_openfast, rewrite_imported
 
     imp = import_openfast(fst_path, yaml_path, command=command, rotor_aero="skewed_bem", blade_flap=blade_flap)
     fit = fit_yaw_gains(load_config(yaml_path), [read_output(p) for p in outputs])

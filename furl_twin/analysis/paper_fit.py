@@ -127,7 +127,7 @@ def choose(names: str | None) -> tuple[Unknown, ...]:
     return tuple(by[n] for n in dict.fromkeys(want))
 
 # the cases every evaluation needs: (parameter, value); None = the design point
-_CASES: tuple[tuple[str | None, float | None], ...] = (
+CASES: tuple[tuple[str | None, float | None], ...] = (
     (None, None), ("MT", 8.0),
     ("L3", 0.5), ("L3", 1.2),
     ("L4", 0.1), ("L4", 0.2), ("L4", 0.3),
@@ -203,11 +203,11 @@ def _evaluate(spec: TurbineSpec, candidates, grid, progress, method: str) -> lis
     grid = parse_wind(None) if grid is None else grid
     cases = []
     for ov in candidates:
-        for param, value in _CASES:
+        for param, value in CASES:
             o = dict(ov) if param is None else {**ov, param: value}
             cases.append(Case(param, value, spec, o))
     res = sweep(cases, grid, method=method, tc=False, progress=progress)
-    k = len(_CASES)
+    k = len(CASES)
     tcs = _tc_above(spec, candidates, [res.curves[i * k] for i in range(len(candidates))])
     out = []
     for i, ov in enumerate(candidates):

@@ -9,8 +9,8 @@ import numpy as np
 from furl_twin.analysis.compare import Comparison
 from furl_twin.analysis.metrics import DEFAULT_MAX_LAG_S, HYSTERESIS_WINDOW_S, cross_correlation_lag, hysteresis_loop
 from furl_twin.analysis.replay import twin_samples, twin_yaw_unwrapped
-from furl_twin.analysis.report import fmt
 from furl_twin.model.frames import wrap_angle
+from furl_twin.numbers import fmt
 
 MEASURED_COLOR, TWIN_COLOR, WIND_COLOR = "#1f77b4", "#ff7f0e", "#2ca02c"
 PLOT_POINTS = 20000

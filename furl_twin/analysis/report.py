@@ -10,17 +10,13 @@ from furl_twin.analysis.replay import MIN_SEGMENT_S, twin_samples
 from furl_twin.analysis.trace import recovered_text
 from furl_twin.io.bag import layout as L
 from furl_twin.model.frames import wrap_angle
+from furl_twin.numbers import fmt
 
 
 def default_out_dir(bag: str | Path) -> Path:
     """Next to the bag: <bag name>_compare/."""
     p = Path(bag)
     return p.parent / f"{p.stem if p.suffix else p.name}_compare"
-
-
-def fmt(x, spec: str = ".2f") -> str:
-    """A number for the report, or n/a for None."""
-    return "n/a" if x is None else format(x, spec)
 
 
 def write_bag(c: Comparison, path: Path) -> Path:

@@ -8,7 +8,7 @@ furl_twin.io.openfast's readers, with the same field mapping as `output_to_bag`,
 thrust is AeroDyn's RtAeroFxh when the output has it: `thrust_channel` says which). Cleaning
 (`clean_series`): out-of-order stamps are re-sorted, repeated stamps dropped (first kept), samples
 without a finite value for a needed joint or component dropped as missing; an interval longer than
-`max_gap_s` (default GAP_FACTOR median intervals) is a gap, shorter ones count their missing
+`max_gap_s` (default furl_twin.io.fieldlog.gap_limit) is a gap, shorter ones count their missing
 samples. Times are seconds from `start_s` (absolute seconds of the record's clock).
 """
 from __future__ import annotations
@@ -22,8 +22,8 @@ import numpy as np
 
 from furl_twin.errors import BagError, FurlTwinError
 from furl_twin.io.bag import layout
+from furl_twin.io.fieldlog import gap_limit, missing_limit
 
-GAP_FACTOR = 5.0
 # what a record may hold (beyond it the twin cannot be driven and every metric would be null):
 # quantity -> (bound on |value|, unit)
 BOUNDS = {"wind": (100.0, "m/s"), "yaw": (1e4, "rad"), "furl": (2.0 * math.pi, "rad"), "yaw_rate": (100.0, "rad/s"),
@@ -71,7 +71,7 @@ def clean_series(topic: str, t: np.ndarray, values: np.ndarray, need: Sequence[i
     """Sorted, de-duplicated samples with finite needed columns, and the quality report.
 
     values (n, k); `need` the columns that must be finite (default all). Gaps are intervals longer
-    than `max_gap_s` (default GAP_FACTOR median intervals).
+    than `max_gap_s` (default `gap_limit`: GAP_FACTOR median intervals).
     """
     t = np.asarray(t, dtype=float)
     v = np.asarray(values, dtype=float).reshape(t.size, -1)
@@ -93,10 +93,10 @@ def clean_series(topic: str, t: np.ndarray, values: np.ndarray, need: Sequence[i
     if t.size > 1:
         d = np.diff(t)
         q.median_dt_s = float(np.median(d))
-        limit = GAP_FACTOR * q.median_dt_s if max_gap_s is None else float(max_gap_s)
+        limit = gap_limit(q.median_dt_s, max_gap_s)
         big = np.flatnonzero(d > limit)
         q.gaps = [(float(t[i]), float(t[i + 1])) for i in big]
-        small = d[(d <= limit) & (d > 1.5 * q.median_dt_s)]
+        small = d[(d <= limit) & (d > missing_limit(q.median_dt_s))]
         q.missing_samples = int(np.sum(np.rint(small / q.median_dt_s) - 1)) if small.size else 0
     return t, v, q
 

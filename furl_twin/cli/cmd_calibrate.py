@@ -1,7 +1,8 @@
 """`furl-twin calibrate BAG --config PATH --params LIST -o OUT.yaml`: fit parameters to a bag."""
 from __future__ import annotations
 
-from furl_twin.cli.common import add_wind, add_config, print_json
+from furl_twin.cli._analysis_args import add_json
+from furl_twin.cli.common import add_config, add_wind, print_json
 
 NAME = "calibrate"
 ORDER = 41
@@ -30,7 +31,7 @@ def add_arguments(p) -> None:
     add_config(p, required=True)
     p.add_argument("--params", required=True, metavar="LIST", help="parameters to fit: NAME[=LO:HI],...")
     p.add_argument("-o", "--out", "--output", dest="output", required=True, metavar="OUT.yaml", help="calibrated config to write")
-    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    add_json(p, "print the result as one JSON object")
     p.add_argument("--train-fraction", type=float, default=DEFAULT_TRAIN_FRACTION, metavar="F",
                    help=f"leading fraction of each bag used for the fit (default {DEFAULT_TRAIN_FRACTION})")
     p.add_argument("--max-evals", type=int, default=DEFAULT_MAX_EVALS, metavar="N",

@@ -88,6 +88,7 @@ def run(args) -> int:
     from furl_twin.analysis import report as R
     from furl_twin.io.bag import layout as L
     from furl_twin.io.config import load_config
+    from furl_twin.numbers import fmt
 
     spec = load_config(args.config)
     m = load(args)
@@ -118,15 +119,15 @@ def run(args) -> int:
           f"in {len(s['segments'])} segment(s)")
     for j in L.MEASURED_JOINTS:
         r = s[j]
-        print(f"  {j:4s}: RMSE {R.fmt(r['rmse_deg'])} deg, bias {R.fmt(r['bias_deg'])} deg, max {R.fmt(r['max_abs_deg'])} deg, "
-              f"corr {R.fmt(r['corr'], '.3f')}, lag {R.fmt(r['lag_s'], '.3f')} s")
+        print(f"  {j:4s}: RMSE {fmt(r['rmse_deg'])} deg, bias {fmt(r['bias_deg'])} deg, max {fmt(r['max_abs_deg'])} deg, "
+              f"corr {fmt(r['corr'], '.3f')}, lag {fmt(r['lag_s'], '.3f')} s")
     if s["thrust"]:
         r = s["thrust"]
-        print(f"  thrust: RMSE {R.fmt(r['rmse_n'], '.1f')} N, bias {R.fmt(r['bias_n'], '.1f')} N of a measured mean "
-              f"{R.fmt(r['measured_mean_n'], '.1f')} N ({r['channel']})")
+        print(f"  thrust: RMSE {fmt(r['rmse_n'], '.1f')} N, bias {fmt(r['bias_n'], '.1f')} N of a measured mean "
+              f"{fmt(r['measured_mean_n'], '.1f')} N ({r['channel']})")
     if s["rotor_speed"]:
         r = s["rotor_speed"]
-        print(f"  rotor speed: RMSE {R.fmt(r['rmse_rpm'])} rpm, bias {R.fmt(r['bias_rpm'])} rpm")
+        print(f"  rotor speed: RMSE {fmt(r['rmse_rpm'])} rpm, bias {fmt(r['bias_rpm'])} rpm")
     e = s["events"]
     print(f"  furl events: measured {e['measured']}, twin {e['twin']}, matched {e['matched']}"
           + (f", onset error mean {e['onset_error_s']['mean']:.2f} s" if e["onset_error_s"] else ""))

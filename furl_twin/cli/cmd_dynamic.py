@@ -3,8 +3,9 @@ from __future__ import annotations
 
 import math
 
-from furl_twin.cli._analysis_args import add_out_json, out_dir
-from furl_twin.cli.common import add_config, add_wind, finite_float, fmt, positive_int, print_json
+from furl_twin.cli._analysis_args import add_out_json, add_progress, add_threshold, out_dir, print_files, print_result
+from furl_twin.cli.common import add_config, add_wind, finite_float, positive_int
+from furl_twin.numbers import fmt
 
 NAME = "dynamic"
 ORDER = 32
@@ -36,15 +37,14 @@ def add_arguments(p) -> None:
                    help="simulated time (default: 3 periods; with --wind 600 s or the log's length)")
     p.add_argument("--seeds", type=positive_int("--seeds"), default=1, metavar="N",
                    help="with --wind: independent realisations (turbulence seeds or time-shifted logs), one batch")
-    p.add_argument("--threshold-deg", type=finite_float("--threshold-deg", 0.0, 180.0, lo_open=True), default=10.0,
-                   metavar="DEG", help="furl above rest that counts as furled (default 10)")
+    add_threshold(p)
     p.add_argument("--rate", type=finite_float("--rate", 1.0, 1000.0), default=20.0, metavar="HZ",
                    help="output sample rate (default 20 Hz)")
     p.add_argument("--wohler", type=finite_float("--wohler", 1.0, 20.0), default=4.0, metavar="M",
                    help="Wöhler exponent of the yaw-rate damage-equivalent range (default 4)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
                    help="change a config value for this study (repeatable), e.g. --set MT=8")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress(p)
     add_out_json(p)
 
 
@@ -87,10 +87,7 @@ def run(args) -> int:
         files.append(oscillation_figure(merged, res["modes"], odir / "dynamic_oscillations.png",
                                         f"{spec.values['name']}: oscillations below threshold"))
     if args.json:
-        d = {k: v for k, v in res.items() if k != "timelines"}
-        d["config"] = spec.source
-        d["files"] = [str(f) for f in files]
-        print_json(d)
+        print_result({k: v for k, v in res.items() if k != "timelines"}, spec, files)
     else:
         print(f"furl-twin dynamic: {spec.values['name']}, v0 {args.v0:g} m/s, period {args.period:g} s, "
               f"{res['duration_s']:.0f} s simulated")
@@ -101,15 +98,14 @@ def run(args) -> int:
             oy = r["oscillation_yaw"]
             per = fmt(sum(q["period_s"] for q in oy) / len(oy), ".2f") if oy else "—"
             amp = fmt(sum(q["amplitude_deg"] for q in oy) / len(oy), ".2f") if oy else "—"
-            print(f"  {r['dv']:>5.2f} {len(r['events']):>6} {fmt(e.get('t_onset_s'), '.1f'):>8} "
-                  f"{fmt(e.get('wind_onset_mps')):>6} {fmt(e.get('enter_s'), '.1f'):>8} {fmt(e.get('return_s'), '.1f'):>9} "
-                  f"{fmt(e.get('wind_return_mps')):>6} {per:>18} {amp:>9}")
+            print(f"  {r['dv']:>5.2f} {len(r['events']):>6} {fmt(e.get('t_onset_s'), '.1f', none='—'):>8} "
+                  f"{fmt(e.get('wind_onset_mps'), none='—'):>6} {fmt(e.get('enter_s'), '.1f', none='—'):>8} {fmt(e.get('return_s'), '.1f', none='—'):>9} "
+                  f"{fmt(e.get('wind_return_mps'), none='—'):>6} {per:>18} {amp:>9}")
         ms = [m for m in res["modes"] if m["tail_held_period_s"] is not None]
         if ms:
             print("  linear yaw mode with the tail held: " + ", ".join(
                 f"{m['wind_mps']:g} m/s {m['tail_held_period_s']:.2f} s" for m in ms[::max(1, len(ms) // 5)]))
-        for f in files:
-            print(f"  wrote {f}")
+        print_files(files)
     return 130 if res["interrupted"] else 0
 
 
@@ -152,20 +148,16 @@ def _report_wind(args, spec, res, odir) -> int:
         files.append(odir / "dynamic_wind_timelines.csv")
         files.append(timelines_figure(res["timelines"], odir / "dynamic_wind.png", f"{spec.values['name']}: {args.wind}"))
     if args.json:
-        d = {k: v for k, v in res.items() if k != "timelines"}
-        d["config"] = spec.source
-        d["files"] = [str(f) for f in files]
-        print_json(d)
+        print_result({k: v for k, v in res.items() if k != "timelines"}, spec, files)
     else:
         s = res["summary"]
         print(f"furl-twin dynamic: {spec.values['name']} in {res['wind']}, {res['duration_s']:.0f} s x "
               f"{res['realisations']}")
         print(f"  time furled {100 * (s['time_fraction_furled'] or 0):.1f} %, {s['furl_events']} furl events"
               + (f" (mean {s['mean_event_s']:.1f} s)" if s.get("mean_event_s") else ""))
-        print(f"  yaw rate: rms {fmt(s['yaw_rate_rms_dps'])} deg/s, p99 {fmt(s['yaw_rate_abs_p99_dps'])}, "
-              f"max {fmt(s['yaw_rate_abs_max_dps'])}, DEL (m = {args.wohler:g}, 1 Hz) {fmt(s['yaw_rate_del_dps'])} deg/s")
-        print(f"  mean power {fmt(s['mean_power_w'], '.0f')} W against {fmt(s['mean_power_ideal_w'], '.0f')} W "
+        print(f"  yaw rate: rms {fmt(s['yaw_rate_rms_dps'], none='—')} deg/s, p99 {fmt(s['yaw_rate_abs_p99_dps'], none='—')}, "
+              f"max {fmt(s['yaw_rate_abs_max_dps'], none='—')}, DEL (m = {args.wohler:g}, 1 Hz) {fmt(s['yaw_rate_del_dps'], none='—')} deg/s")
+        print(f"  mean power {fmt(s['mean_power_w'], '.0f', none='—')} W against {fmt(s['mean_power_ideal_w'], '.0f', none='—')} W "
               "for an aligned never-furling rotor")
-        for f in files:
-            print(f"  wrote {f}")
+        print_files(files)
     return 130 if res["interrupted"] else 0

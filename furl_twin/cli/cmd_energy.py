@@ -1,8 +1,10 @@
 """`furl-twin energy`: power curves with furling and hysteresis, and annual energy against a never-furling rotor."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import add_out_json, add_parallel, out_dir, spec_loader
-from furl_twin.cli.common import add_config, finite_float, fmt, print_json
+from furl_twin.cli._analysis_args import (add_out_json, add_parallel, add_param, add_steady, out_dir, print_files,
+                                          run_study, steady_cases)
+from furl_twin.cli.common import add_config, finite_float, print_json
+from furl_twin.numbers import fmt
 
 NAME = "energy"
 ORDER = 33
@@ -22,13 +24,8 @@ EXAMPLES = (
 
 def add_arguments(p) -> None:
     add_config(p)
-    p.add_argument("--param", metavar="NAME", help="parameter to vary (as in furl-twin sweep)")
-    p.add_argument("--values", metavar="LIST", help="its values: a,b,c or start:stop:step")
-    p.add_argument("--wind", metavar="MIN:MAX:STEP", help="wind speeds in m/s (default 4:25:0.25; MIN acts as cut-in)")
-    p.add_argument("--method", choices=("transient", "continuation"), default="continuation",
-                   help="how the steady states are found (default continuation)")
-    p.add_argument("--threshold-deg", type=finite_float("--threshold-deg", 0.0, 180.0, lo_open=True), default=10.0,
-                   metavar="DEG", help="furl above rest that counts as furled (default 10)")
+    add_param(p)
+    add_steady(p, method="continuation", wind_note="; MIN acts as cut-in")
     p.add_argument("--mean", default="6", metavar="LIST", help="annual mean wind speeds in m/s (default 6)")
     p.add_argument("--k", type=finite_float("--k", 0.5, 10.0), default=2.0,
                    help="Weibull shape (default 2 = Rayleigh)")
@@ -39,28 +36,20 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    from functools import partial
+
     from furl_twin.analysis import cases as C
     from furl_twin.analysis.energy import aep, power_curves
     from furl_twin.analysis.figures import power_figure
-    from furl_twin.analysis.parallel import make_executor
-    from furl_twin.analysis.progress import bar, interruptible
     from furl_twin.analysis.sweep import sweep
     from furl_twin.io.config import load_config
 
     spec = load_config(args.config)
-    grid = C.parse_wind(args.wind)
+    grid, cases = steady_cases(args, spec)
     means = C.parse_range(args.mean, "--mean")
-    values = C.parse_range(args.values, "--values") if args.values is not None else None
-    cases = C.make_cases(spec, args.param, values, spec_loader(args.config))
     odir = out_dir(args.out)
-    ex = make_executor(args.workers, args.scheduler,
-                       work=0 if args.method == "continuation" else 2 * len(cases) * grid.size)
-    try:
-        with interruptible() as stop, bar(f"energy ({args.method})", not args.no_progress) as progress:
-            res = sweep(cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=False, executor=ex,
-                        progress=progress, stop=stop)
-    finally:
-        ex.close()
+    res = run_study(args, f"energy ({args.method})", 0 if args.method == "continuation" else 2 * len(cases) * grid.size,
+                    partial(sweep, cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=False))
     pcs = power_curves(res.curves, cases, grid, res.dt)
     rows = []
     for pc in pcs:
@@ -107,9 +96,8 @@ def run(args) -> int:
               f"{'loss %':>7} {'hyst. kWh':>9}")
         for r in rows:
             label = "design point" if r["param"] is None else f"{r['param']} = {r['value']:g}"
-            print(f"  {label:<20} {r['mean_mps']:>5.1f} {fmt(r['v_enter']):>8} {fmt(r['v_exit']):>7} "
+            print(f"  {label:<20} {r['mean_mps']:>5.1f} {fmt(r['v_enter'], none='—'):>8} {fmt(r['v_exit'], none='—'):>7} "
                   f"{r['aep_ideal_kwh']:>10.0f} {r['aep_kwh']:>9.0f} {r['loss_vs_ideal_pct']:>7.2f} "
                   f"{r['hysteresis_cost_kwh']:>9.1f}")
-        for f in files:
-            print(f"  wrote {f}")
+        print_files(files)
     return 130 if res.interrupted else 0

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from furl_twin.cli._analysis_args import add_parallel, out_dir
+from furl_twin.cli._analysis_args import add_json, add_parallel, out_dir
 from furl_twin.cli.common import add_config, positive_int, print_json
 
 NAME = "fit-paper"
@@ -37,7 +37,7 @@ def add_arguments(p) -> None:
                    help="comma-separated inputs to fit (default: all but furl_viscous and k_lower; 'all': every one)")
     p.add_argument("--evaluate-only", action="store_true", help="measure the targets for the config; fit nothing")
     p.add_argument("-o", "--out", metavar="DIR", help="write fit_paper.md, fit_paper.json and paper_fitted.yaml into DIR")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_json(p)
     add_parallel(p)
 
 
@@ -65,7 +65,7 @@ def run(args) -> int:
             for i, m in zip(groups[k], res):
                 out[i] = m
         say(f"evaluating {len(cands)} candidate turbine{'s' if len(cands) != 1 else ''} "
-            f"({len(F._CASES)} sweeps each, {ex.name})")
+            f"({len(F.CASES)} sweeps each, {ex.name})")
         ex.run(tasks, done)
         return out
 

@@ -40,7 +40,8 @@ def run(args) -> int:
 
     from furl_twin.cli.common import ArgError, check_output
     from furl_twin.io.config import load_config
-    from furl_twin.io.openfast import default_rotor_aero, import_openfast, own_output
+    from furl_twin.io.openfast import default_rotor_aero, own_output
+    from furl_twin.io.openfast_import import import_openfast
 
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):

@@ -1,8 +1,10 @@
 """`furl-twin roadmap`: the paper's Table 4 for this turbine (Markdown, CSV, figures, JSON rows)."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import add_out_json, add_parallel, out_dir, spec_loader
-from furl_twin.cli.common import add_config, finite_float, fmt, print_json
+from furl_twin.cli._analysis_args import (add_out_json, add_parallel, add_steady, out_dir, print_files, print_result,
+                                          run_study, spec_loader)
+from furl_twin.cli.common import add_config
+from furl_twin.numbers import fmt
 
 NAME = "roadmap"
 ORDER = 31
@@ -23,11 +25,7 @@ EXAMPLES = (
 
 def add_arguments(p) -> None:
     add_config(p)
-    p.add_argument("--method", choices=("transient", "continuation"), default="transient",
-                   help="transient (settle at each speed, default) or continuation (equilibrium branches)")
-    p.add_argument("--wind", metavar="MIN:MAX:STEP", help="wind speeds in m/s, MAX included (default 4:25:0.25)")
-    p.add_argument("--threshold-deg", type=finite_float("--threshold-deg", 0.0, 180.0, lo_open=True), default=10.0,
-                   metavar="DEG", help="furl above rest that counts as furled (default 10)")
+    add_steady(p)
     p.add_argument("--range", action="append", metavar="NAME=LIST",
                    help="values of one parameter instead of the paper's (repeatable; may add a parameter)")
     p.add_argument("--only", metavar="NAMES", help="comma-separated subset of the parameters")
@@ -39,8 +37,6 @@ def run(args) -> int:
     from furl_twin.analysis import cases as C
     from furl_twin.analysis import roadmap as R
     from furl_twin.analysis.figures import roadmap_figure, sweep_figure
-    from furl_twin.analysis.parallel import make_executor
-    from furl_twin.analysis.progress import bar, interruptible
     from furl_twin.analysis.results import write_curves_csv
     from furl_twin.io.config import load_config
 
@@ -56,13 +52,9 @@ def run(args) -> int:
         ranges = {n: ranges[n] for n in names}
     odir = out_dir(args.out)
     work = 0 if args.method == "continuation" else 2 * grid.size * sum(len(v) for v in ranges.values())
-    ex = make_executor(args.workers, args.scheduler, work=work)
-    try:
-        with interruptible() as stop, bar(f"roadmap ({args.method})", not args.no_progress) as progress:
-            rm = R.roadmap(spec, ranges, grid, method=args.method, threshold_deg=args.threshold_deg,
-                           spec_loader=spec_loader(args.config), executor=ex, progress=progress, stop=stop)
-    finally:
-        ex.close()
+    rm = run_study(args, f"roadmap ({args.method})", work,
+                   lambda **run: R.roadmap(spec, ranges, grid, method=args.method, threshold_deg=args.threshold_deg,
+                                           spec_loader=spec_loader(args.config), **run))
     title = f"Design roadmap of {spec.values['name']} ({args.method})"
     md = R.markdown(rm, title)
     files = []
@@ -76,19 +68,15 @@ def run(args) -> int:
             cs = [c for c in rm.result.curves if c.param == row.param]
             files.append(sweep_figure(cs, odir / f"roadmap_{row.param}.png", f"{title}: {row.param}"))
     if args.json:
-        d = rm.to_json()
-        d["config"] = spec.source
-        d["files"] = [str(f) for f in files]
-        print_json(d)
+        print_result(rm.to_json(), spec, files)
     else:
         print(f"furl-twin roadmap: {spec.values['name']}, {args.method}, {len(rm.cases)} cases "
               f"({rm.result.wall_time_s:.1f} s, {rm.result.executor})")
         print(f"  {'param':<10} {'dv_enter':>9} {'dv_exit':>9} {'hyst. min..max':>15}  transition")
         for r in rm.rows:
-            hy = f"{fmt(r.hysteresis_min)}..{fmt(r.hysteresis_max)}"
-            print(f"  {r.param:<10} {fmt(r.dv_enter_dparam, '+.3f'):>9} {fmt(r.dv_exit_dparam, '+.3f'):>9} "
+            hy = f"{fmt(r.hysteresis_min, none='—')}..{fmt(r.hysteresis_max, none='—')}"
+            print(f"  {r.param:<10} {fmt(r.dv_enter_dparam, '+.3f', none='—'):>9} {fmt(r.dv_exit_dparam, '+.3f', none='—'):>9} "
                   f"{hy:>15}  {r.transition}")
         print("  slopes in m/s per unit of the parameter (kg, m, deg)")
-        for f in files:
-            print(f"  wrote {f}")
+        print_files(files)
     return 130 if rm.result.interrupted else 0

@@ -1,8 +1,10 @@
 """`furl-twin sweep`: steady yaw and furl against wind speed, up and down; v_enter, v_exit, T_c."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import add_out_json, add_parallel, out_dir, spec_loader
-from furl_twin.cli.common import add_config, finite_float, fmt, print_json
+from furl_twin.cli._analysis_args import (add_out_json, add_parallel, add_param, add_steady, out_dir, print_files,
+                                          print_result, run_study, steady_cases)
+from furl_twin.cli.common import add_config, finite_float
+from furl_twin.numbers import fmt
 
 NAME = "sweep"
 ORDER = 30
@@ -28,14 +30,8 @@ EXAMPLES = (
 
 def add_arguments(p) -> None:
     add_config(p)
-    p.add_argument("--param", metavar="NAME", help="parameter to vary: MT L1 L2 L3 L4 L5 dL3 dL4 beta_deg gamma_deg "
-                                                   "or any numeric config parameter")
-    p.add_argument("--values", metavar="LIST", help="its values: a,b,c or start:stop:step (in the config's units)")
-    p.add_argument("--wind", metavar="MIN:MAX:STEP", help="wind speeds in m/s, MAX included (default 4:25:0.25)")
-    p.add_argument("--method", choices=("transient", "continuation"), default="transient",
-                   help="transient (settle at each speed, default) or continuation (equilibrium branches)")
-    p.add_argument("--threshold-deg", type=finite_float("--threshold-deg", 0.0, 180.0, lo_open=True), default=10.0,
-                   metavar="DEG", help="furl above rest that counts as furled (default 10)")
+    add_param(p)
+    add_steady(p)
     p.add_argument("--no-tc", action="store_true", help="skip the characteristic-time runs")
     p.add_argument("--t-max", type=finite_float("--t-max", 1.0, 3600.0), default=120.0, metavar="SECONDS",
                    help="transient: longest settling time per wind speed before a point counts as not settled (default 120)")
@@ -44,28 +40,21 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from furl_twin.analysis import cases as C
+    from functools import partial
+
     from furl_twin.analysis.figures import sweep_figure, tc_figure, thresholds_figure
-    from furl_twin.analysis.parallel import make_executor
-    from furl_twin.analysis.progress import bar, interruptible
     from furl_twin.analysis.results import write_curves_csv, write_summary_csv, write_tc_csv
     from furl_twin.analysis.sweep import sweep
     from furl_twin.analysis.transient import SettleOptions
     from furl_twin.io.config import load_config
 
     spec = load_config(args.config)
-    grid = C.parse_wind(args.wind)
-    values = C.parse_range(args.values, "--values") if args.values is not None else None
-    cases = C.make_cases(spec, args.param, values, spec_loader(args.config))
+    grid, cases = steady_cases(args, spec)
     odir = out_dir(args.out)
     work = 0 if args.method == "continuation" else len(cases) * grid.size * (2 if args.no_tc else 3)
-    ex = make_executor(args.workers, args.scheduler, work=work)
-    try:
-        with interruptible() as stop, bar(f"sweep ({args.method})", not args.no_progress) as progress:
-            res = sweep(cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=not args.no_tc,
-                        settle=SettleOptions(t_max=args.t_max), executor=ex, progress=progress, stop=stop)
-    finally:
-        ex.close()
+    res = run_study(args, f"sweep ({args.method})", work,
+                    partial(sweep, cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=not args.no_tc,
+                            settle=SettleOptions(t_max=args.t_max)))
     files = []
     if odir is not None:
         write_curves_csv(odir / "sweep_curves.csv", res.curves)
@@ -81,18 +70,14 @@ def run(args) -> int:
             if f is not None:
                 files.append(f)
     if args.json:
-        d = res.to_json()
-        d["config"] = spec.source
-        d["files"] = [str(f) for f in files]
-        print_json(d)
+        print_result(res.to_json(), spec, files)
     else:
         print(f"furl-twin sweep: {spec.values['name']}, {args.method}, wind {grid[0]:g}..{grid[-1]:g} m/s "
               f"step {grid[1] - grid[0]:g}, threshold {args.threshold_deg:g} deg ({res.wall_time_s:.1f} s, {res.executor})")
         print(f"  {'case':<22} {'v_enter':>8} {'v_exit':>8} {'hyst.':>7}  transition")
         for c in res.curves:
             label = "design point" if c.param is None else f"{c.param} = {c.value:g}"
-            print(f"  {label:<22} {fmt(c.v_enter):>8} {fmt(c.v_exit):>8} {fmt(c.hysteresis):>7}  {c.transition}"
+            print(f"  {label:<22} {fmt(c.v_enter, none='—'):>8} {fmt(c.v_exit, none='—'):>8} {fmt(c.hysteresis, none='—'):>7}  {c.transition}"
                   + ("" if c.complete else "  (incomplete)"))
-        for f in files:
-            print(f"  wrote {f}")
+        print_files(files)
     return 130 if res.interrupted else 0

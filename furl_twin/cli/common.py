@@ -11,6 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from furl_twin.errors import FurlTwinError, OutputError
+from furl_twin.numbers import finite_number
 
 
 class ArgError(FurlTwinError):
@@ -18,19 +19,8 @@ class ArgError(FurlTwinError):
 
 
 def finite_float(name: str, lo: float | None = None, hi: float | None = None, lo_open: bool = False):
-    def conv(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        if lo is not None and (v < lo or (lo_open and v == lo)):
-            raise argparse.ArgumentTypeError(f"{name} must be {'>' if lo_open else '>='} {lo:g}, got {text!r}")
-        if hi is not None and v > hi:
-            raise argparse.ArgumentTypeError(f"{name} must be <= {hi:g}, got {text!r}")
-        return v
-    return conv
+    """An argparse type: a finite number in [lo, hi] (lo excluded with `lo_open`)."""
+    return lambda text: finite_number(name, text, argparse.ArgumentTypeError, lo=lo, hi=hi, lo_open=lo_open)
 
 
 def positive_int(name: str):
@@ -265,11 +255,6 @@ def _default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def fmt(x, spec: str = ".2f", none: str = "—") -> str:
-    """A number for a text table, or `none` for a missing one."""
-    return none if x is None else format(x, spec)
-
-
 def peak_rss_mb() -> float:
     """This process's peak resident memory (MB): /proc's VmHWM where there is one, because
     getrusage's ru_maxrss keeps the peak of the process that forked it across exec (Linux)."""
@@ -346,13 +331,7 @@ def parse_initial(text: str) -> tuple[dict, bool]:
         if not sep or key not in INITIAL_KEYS:
             raise ArgError(f"--initial {text[:80]!r}: expected 'aligned', 'config' or yaw_deg=…,furl_deg=…[,rotor_rpm=…] "
                            f"(keys {', '.join(INITIAL_KEYS)})")
-        try:
-            v = float(value)
-        except ValueError:
-            raise ArgError(f"--initial {key}: {value.strip()!r} is not a number") from None
-        if not math.isfinite(v):
-            raise ArgError(f"--initial {key}: must be finite, got {value.strip()!r}")
-        out[INITIAL_KEYS[key]] = v
+        out[INITIAL_KEYS[key]] = finite_number(f"--initial {key}", value.strip(), ArgError)
     return out, "yaw0_deg" not in out
 
 

@@ -31,10 +31,11 @@ import numpy as np
 
 from furl_twin.errors import FurlTwinError, ModelError
 from furl_twin.io.textfile import read_text
-from furl_twin.io.weiofile import entry, read_fast_input, weio_call
+from furl_twin.io.weiofile import clean, entry, fast_input_file, read_fast_input, weio_call
 from furl_twin.model.polar import Polar, viterna_extrapolate
 from furl_twin.model.rotor.bem import BemOptions, Blade
 from furl_twin.model.rotor.unsteady_airfoil import UA_DEFAULTS, UaParameters
+from furl_twin.numbers import finite_number
 
 
 class AirfoilFileError(FurlTwinError, ValueError):
@@ -120,7 +121,7 @@ def read_airfoil_tables(path) -> list[AirfoilTable]:
         if not rows:
             raise AirfoilFileError(f"{path}: no polar rows found")
         return [_table(path, rows, math.nan, 0.0, f"table at line {body[0][0]}")]
-    f = weio_call(lambda: _fast_input_file(path), f"{path}", AirfoilFileError)
+    f = weio_call(lambda: fast_input_file(path), f"{path}", AirfoilFileError)
     re_val, user_prop = math.nan, 0.0
     for item in f.data:
         label = str(item.get("label", "")).lower()
@@ -148,7 +149,7 @@ def read_ua_parameters(path) -> UaParameters:
     table has no unsteady-aerodynamics data (InclUAdata) or lacks alpha0, C_nalpha or Cd0."""
     path = Path(path)
     _read_text(path, AirfoilFileError, "airfoil file")
-    f = weio_call(lambda: _fast_input_file(path), f"{path}", AirfoilFileError)
+    f = weio_call(lambda: fast_input_file(path), f"{path}", AirfoilFileError)
     wanted = {"incluadata", "alpha0", "c_nalpha", "cd0", "cn1", "cn2", *UA_DEFAULTS}
     found: dict[str, object] = {}
     for item in f.data:
@@ -194,19 +195,8 @@ def blade_ua_parameters(blade: Blade, folder) -> tuple[UaParameters, ...]:
     return tuple(out)
 
 
-def _fast_input_file(path: Path):
-    from weio.fast_input_file import FASTInputFile
-
-    return FASTInputFile(str(path))
-
-
 def _key_number(path: Path, value, key: str) -> float:
-    if isinstance(value, bool) or not _is_number(str(value)):
-        raise AirfoilFileError(f"{path}: {key} must be a number")
-    v = float(value)
-    if not math.isfinite(v):
-        raise AirfoilFileError(f"{path}: {key} must be finite")
-    return v
+    return finite_number(f"{path}: {key}", value, AirfoilFileError)
 
 
 # the coefficients an airfoil table may hold (a flat plate's cd is about 2, stalled cl about 1.3)
@@ -426,8 +416,7 @@ def _get(path: Path, f, key: str, kind: str):
         v = entry(f, key)
     except KeyError:
         raise BladeFileError(f"{path}: missing {key}") from None
-    if isinstance(v, str):
-        v = v.strip().strip('"').strip("'")
+    v = clean(v)
     if kind == "bool":
         if isinstance(v, bool):
             return v

@@ -22,6 +22,7 @@ import numpy as np
 
 from furl_twin.errors import WindError
 from furl_twin.model.frames import met_dir_to_heading
+from furl_twin.numbers import finite_number
 
 CHUNK_ROWS = 1 << 14
 CHUNK_CHARS = 1 << 21   # a chunk's rows x its widest line: numpy pads every line of a chunk to the widest
@@ -38,7 +39,7 @@ _QUOTE = contextvars.ContextVar("furl_twin_fieldlog_quote", default=True)
 _DEADLINE = contextvars.ContextVar("furl_twin_fieldlog_deadline", default=None)
 DEFAULT_SENTINELS = (-9999.0, 9999.0)
 MISSING_TOKENS = frozenset({"", "nan", "na", "n/a", "null", "none"})
-GAP_FACTOR = 5.0        # as furl_twin.analysis.compare: a gap is longer than 5 median intervals
+GAP_FACTOR = 5.0        # a gap is longer than 5 median intervals (wind logs and compared records alike)
 MISSING_FACTOR = 1.5    # an interval longer than 1.5 median intervals has missing samples
 POLICIES = ("interpolate", "hold", "stop")
 DUPLICATES = ("error", "drop", "mean")
@@ -202,13 +203,7 @@ def quote(text, limit: int = 40) -> str:
 
 
 def _option_number(name: str, text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise WindError(f"log option {name}= must be a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise WindError(f"log option {name}= must be finite, got {text!r}")
-    return v
+    return finite_number(f"log option {name}=", text, WindError)
 
 
 def _unit_name(text: str, where: str) -> str:
@@ -1053,7 +1048,7 @@ def _finish(path, table: dict, line_of, opts: LogOptions, report: LogReport):
     d = np.diff(ts)
     median = float(np.median(d)) if ts.size > 1 else math.nan
     report.median_dt_s = median
-    report.max_gap_s = opts.max_gap if opts.max_gap is not None else (GAP_FACTOR * median if ts.size > 1 else math.inf)
+    report.max_gap_s = gap_limit(median, opts.max_gap)
     if report.missing_values == ts.size:
         raise WindError(f"{path}: no row with every wind value present ({report.missing_values} rows missing)")
     report.spans = _spans(ts, bad, line_of, d, median)
@@ -1084,10 +1079,23 @@ def _finish(path, table: dict, line_of, opts: LogOptions, report: LogReport):
     return ts, vx, vy, vz, report.epoch_s, report
 
 
+def gap_limit(median_dt_s: float, max_gap_s: float | None = None) -> float:
+    """The longest interval between samples that is no gap: `max_gap_s` where given, else
+    GAP_FACTOR median intervals (no limit without a median)."""
+    if max_gap_s is not None:
+        return float(max_gap_s)
+    return GAP_FACTOR * median_dt_s if math.isfinite(median_dt_s) else math.inf
+
+
+def missing_limit(median_dt_s: float) -> float:
+    """An interval longer than this has samples missing: MISSING_FACTOR median intervals."""
+    return MISSING_FACTOR * median_dt_s if math.isfinite(median_dt_s) else math.inf
+
+
 def _spans(ts, bad, line_of, d: np.ndarray, median: float) -> list[Span]:
     """Missing stretches: each run of rows with a missing value (from the good row before it to the
     good row after it, or the log's end) and each long interval between two good rows; `d` = diff(ts)."""
-    lim = MISSING_FACTOR * median if math.isfinite(median) else math.inf
+    lim = missing_limit(median)
     n = ts.size
     spans = []
     rows = np.flatnonzero(bad)

@@ -32,7 +32,7 @@ from typing import Iterable, Sequence
 import numpy as np
 from numba import njit
 
-from furl_twin.errors import FurlTwinError
+from furl_twin.io.rerun_server import RerunError
 from furl_twin.model import geometry as geom
 from furl_twin.model.frames import heading_to_met_dir, wrap_angle
 from furl_twin.model.wake import parabolic
@@ -53,10 +53,6 @@ PLOTS = (
     ("thrust", "rotor thrust [N]"),
     ("rotor_speed", "rotor speed [rpm]"),
 )
-
-
-class RerunError(FurlTwinError):
-    """A Rerun recording cannot be written or a viewer cannot be reached."""
 
 
 def _rr():

@@ -21,9 +21,13 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from furl_twin.io.rerun_export import RerunError
+from furl_twin.errors import FurlTwinError
 
 LOOPBACK = "127.0.0.1"
+
+
+class RerunError(FurlTwinError):
+    """A Rerun recording cannot be written or a viewer cannot be reached."""
 
 
 def rerun_executable() -> str:

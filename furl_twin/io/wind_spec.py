@@ -19,7 +19,7 @@ from furl_twin.io.fieldlog import LOG_OPTIONS_HELP, LogOptions, memory_bound
 from furl_twin.io.windlog import load_wind_log
 from furl_twin.sim.wind import (IEC_CATEGORY_IREF, IEC_CLASS_VREF, Constant, ExtremeOperatingGust, Ramp, Sine,
                                 Turbulent, UpDown, WindSource)
-from furl_twin.sim.wind.base import MAX_WIND_MPS, check_number, fmt
+from furl_twin.sim.wind.base import MAX_WIND_MPS, check_number
 from furl_twin.sim.wind.fullfield import MAX_POINTS, FullField
 from furl_twin.sim.wind.shear import LAWS, MAX_ALPHA, MIN_ALPHA, Profile, Sheared, make_profile
 from furl_twin.sim.wind.turbulent import MAX_DT_S, MAX_TI, MIN_DT_S, MIN_WINDOW_S
@@ -69,7 +69,7 @@ class Arg:
     def default_text(self) -> str:
         if self.default is REQUIRED:
             return "required"
-        shown = "none" if self.default is None else fmt(self.default) if isinstance(self.default, float) else str(self.default)
+        shown = "none" if self.default is None else format(self.default, ".4g") if isinstance(self.default, float) else str(self.default)
         if self.turbine:
             return f"the turbine's {TURBINE_KEYS[self.turbine][2].split(' (')[0]} ({shown} without one)"
         return shown

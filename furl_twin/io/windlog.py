@@ -40,6 +40,7 @@ from furl_twin.errors import FurlTwinError, WindError
 from furl_twin.io.bag import layout
 from furl_twin.io.fieldlog import LogOptions, parse_instant, quote, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
+from furl_twin.numbers import finite_number
 from furl_twin.sim.wind import Tabulated, WindSource
 from furl_twin.sim.wind.uniform import UniformShearWind
 
@@ -67,13 +68,7 @@ def _read_lines(path: Path) -> list[str]:
 
 
 def _number(text: str, where: str, column: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise WindError(f"{where}: {column} must be a number, got {quote(text.strip())}") from None
-    if not math.isfinite(v):
-        raise WindError(f"{where}: {column} must be finite, got {quote(text.strip())}")
-    return v
+    return finite_number(f"{where}: {column}", text, WindError, shown=lambda t: quote(t.strip()))
 
 
 def _to_table(path: Path, lines: list[int], t, speed, direction_deg) -> tuple[np.ndarray, ...]:

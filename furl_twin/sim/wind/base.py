@@ -22,11 +22,13 @@ from __future__ import annotations
 
 import copy
 import math
+from functools import partial
 
 import numpy as np
 
 from furl_twin.errors import WindError
 from furl_twin.model.frames import heading_to_met_dir, met_dir_to_heading
+from furl_twin.numbers import finite_number
 
 
 #: Largest wind speed any source gives or a node accepts (m/s): beyond it the model has no meaning.
@@ -36,29 +38,8 @@ MAX_WIND_MPS = 100.0
 FIELD_CHANNELS = 12
 
 
-def check_number(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=False,
-                 unit: str = "", hint: str = "") -> float:
-    """Return `value` as a finite float in the given range, else raise a one-line WindError."""
-    if isinstance(value, bool):
-        raise WindError(f"{name} must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise WindError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise WindError(f"{name} must be a finite number, got {value!r}")
-    u = f" {unit}" if unit else ""
-    bad = ((lo is not None and (v <= lo if lo_open else v < lo))
-           or (hi is not None and (v >= hi if hi_open else v > hi)))
-    if bad:
-        if lo is not None and hi is not None:
-            rng = f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
-        elif lo is not None:
-            rng = f"{'>' if lo_open else '>='} {lo:g}{u}"
-        else:
-            rng = f"{'<' if hi_open else '<='} {hi:g}{u}"
-        raise WindError(f"{name} must be {rng}{hint}, got {v:g}")
-    return v
+check_number = partial(finite_number, err=WindError)
+"""`finite_number` raising WindError: check_number(name, value, lo=, hi=, lo_open=, hi_open=, unit=, hint=)."""
 
 
 def unit_heading(direction_deg: float) -> tuple[float, float]:
@@ -68,11 +49,6 @@ def unit_heading(direction_deg: float) -> tuple[float, float]:
     c = 0.0 if abs(c) < 1e-15 else c
     s = 0.0 if abs(s) < 1e-15 else s
     return c, s
-
-
-def fmt(x: float) -> str:
-    """Compact number for describe()."""
-    return f"{x:.4g}"
 
 
 class WindSource:
@@ -133,7 +109,7 @@ class WindSource:
         """One line saying what this wind is, for logs and CLI output."""
         text = self._describe()
         if self.time_offset_s:
-            text += f", shifted by {fmt(self.time_offset_s)} s"
+            text += f", shifted by {self.time_offset_s:.4g} s"
         return text
 
     def variant(self, index: int) -> "WindSource":
@@ -199,4 +175,4 @@ class FixedDirectionSource(WindSource):
         return s, np.full(s.shape, self.direction_deg)
 
     def _from(self) -> str:
-        return f"from {fmt(self.direction_deg)} deg"
+        return f"from {self.direction_deg:.4g} deg"

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import MAX_WIND_MPS, _check_index, check_number, fmt, unit_heading
+from furl_twin.sim.wind.base import MAX_WIND_MPS, _check_index, check_number, unit_heading
 from furl_twin.sim.wind.gust import turbulence_scale_m
 from furl_twin.sim.wind.grid import GridField
 from furl_twin.sim.wind.shear import Profile
@@ -115,7 +115,7 @@ class FullField(GridField):
 
     def _describe(self):
         key = f" key {list(self.spawn_key)}" if self.spawn_key else ""
-        return (f"full field IEC Kaimal/Veers {fmt(self.v_mean_mps)} m/s TI {fmt(self.ti)} seed {self.seed}{key}, "
-                f"from {fmt(self.direction_deg)} deg, {self.points} x {self.points} points over {fmt(self.size_m)} m "
-                f"about hub {fmt(self.hub_height_m)} m, {self.profile.describe()}, periodic every "
-                f"{fmt(self.window_s)} s at {fmt(self.dt_s)} s")
+        return (f"full field IEC Kaimal/Veers {self.v_mean_mps:.4g} m/s TI {self.ti:.4g} seed {self.seed}{key}, "
+                f"from {self.direction_deg:.4g} deg, {self.points} x {self.points} points over {self.size_m:.4g} m "
+                f"about hub {self.hub_height_m:.4g} m, {self.profile.describe()}, periodic every "
+                f"{self.window_s:.4g} s at {self.dt_s:.4g} s")

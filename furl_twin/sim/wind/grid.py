@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FIELD_CHANNELS, MAX_WIND_MPS, WindSource, check_number, fmt
+from furl_twin.sim.wind.base import FIELD_CHANNELS, MAX_WIND_MPS, WindSource, check_number
 
 #: A point within this fraction of a cell outside the grid is on its edge (InflowWind's GridTol is 1e-3 m).
 GRID_TOL = 1e-3
@@ -250,7 +250,7 @@ class GridField(WindSource):
         return out
 
     def _describe(self):
-        kind = f"periodic every {fmt(self.period_s)} s" if self.periodic else f"{fmt(self.last_s)} s, ends held"
-        return (f"full field {self.label} ({self.ny} x {self.nz} points over {fmt(self.y_max - self.y0)} x "
-                f"{fmt(self.z_max - self.z0)} m from z {fmt(self.z0)} m, {self.nt} frames at {fmt(self.dt)} s, {kind}; "
-                f"hub {fmt(self.z_ref)} m, mean {fmt(self.u_mean)} m/s)")
+        kind = f"periodic every {self.period_s:.4g} s" if self.periodic else f"{self.last_s:.4g} s, ends held"
+        return (f"full field {self.label} ({self.ny} x {self.nz} points over {self.y_max - self.y0:.4g} x "
+                f"{self.z_max - self.z0:.4g} m from z {self.z0:.4g} m, {self.nt} frames at {self.dt:.4g} s, {kind}; "
+                f"hub {self.z_ref:.4g} m, mean {self.u_mean:.4g} m/s)")

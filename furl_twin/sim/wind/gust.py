@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FixedDirectionSource, check_number, fmt
+from furl_twin.sim.wind.base import FixedDirectionSource, check_number
 
 #: IEC 61400-1 turbine classes: reference wind speed V_ref (m/s).
 IEC_CLASS_VREF = {"I": 50.0, "II": 42.5, "III": 37.5}
@@ -89,6 +89,6 @@ class ExtremeOperatingGust(FixedDirectionSource):
         return s
 
     def _describe(self):
-        return (f"IEC EOG class {self.turbine_class} category {self.turbulence_category}, V_hub {fmt(self.v_hub_mps)} m/s, "
-                f"V_gust {fmt(self.v_gust_mps)} m/s, T {fmt(self.period_s)} s from t = {fmt(self.t_start_s)} s, "
+        return (f"IEC EOG class {self.turbine_class} category {self.turbulence_category}, V_hub {self.v_hub_mps:.4g} m/s, "
+                f"V_gust {self.v_gust_mps:.4g} m/s, T {self.period_s:.4g} s from t = {self.t_start_s:.4g} s, "
                 f"{self._from()}")

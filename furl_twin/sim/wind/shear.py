@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FIELD_CHANNELS, WindSource, _check_index, check_number, fmt
+from furl_twin.sim.wind.base import FIELD_CHANNELS, WindSource, _check_index, check_number
 
 #: Power-law exponents accepted (IEC's 0.2 and 0.11 offshore; a negative one is a jet's upper side).
 MIN_ALPHA, MAX_ALPHA = -1.0, 1.0
@@ -54,8 +54,8 @@ class Profile:
 
     def describe(self) -> str:
         if self.law == "power":
-            return f"power-law shear {fmt(self.alpha)} about {fmt(self.hub_m)} m"
-        return f"log-law shear z0 {fmt(self.z0_m)} m about {fmt(self.hub_m)} m"
+            return f"power-law shear {self.alpha:.4g} about {self.hub_m:.4g} m"
+        return f"log-law shear z0 {self.z0_m:.4g} m about {self.hub_m:.4g} m"
 
 
 def make_profile(shear, law, z0, hub_m) -> Profile | None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import MAX_WIND_MPS, FixedDirectionSource, WindSource, check_number, fmt
+from furl_twin.sim.wind.base import MAX_WIND_MPS, FixedDirectionSource, WindSource, check_number
 
 
 class Constant(FixedDirectionSource):
@@ -23,7 +23,7 @@ class Constant(FixedDirectionSource):
         return np.full(t.shape, self.speed_mps)
 
     def _describe(self):
-        return f"constant {fmt(self.speed_mps)} m/s {self._from()}"
+        return f"constant {self.speed_mps:.4g} m/s {self._from()}"
 
 
 class Sine(FixedDirectionSource):
@@ -48,7 +48,7 @@ class Sine(FixedDirectionSource):
         return s
 
     def _describe(self):
-        return (f"sine {fmt(self.v0_mps)} +/- {fmt(self.dv_mps)} m/s, period {fmt(self.period_s)} s, "
+        return (f"sine {self.v0_mps:.4g} +/- {self.dv_mps:.4g} m/s, period {self.period_s:.4g} s, "
                 f"{self._from()}")
 
 
@@ -69,8 +69,8 @@ class Ramp(FixedDirectionSource):
         return x
 
     def _describe(self):
-        return (f"ramp {fmt(self.v_start_mps)} -> {fmt(self.v_end_mps)} m/s over "
-                f"{fmt(self.duration)} s then hold, {self._from()}")
+        return (f"ramp {self.v_start_mps:.4g} -> {self.v_end_mps:.4g} m/s over "
+                f"{self.duration:.4g} s then hold, {self._from()}")
 
 
 class UpDown(FixedDirectionSource):
@@ -96,8 +96,8 @@ class UpDown(FixedDirectionSource):
         return x
 
     def _describe(self):
-        return (f"updown {fmt(self.v_low_mps)} -> {fmt(self.v_high_mps)} -> {fmt(self.v_low_mps)} m/s, "
-                f"{fmt(self.leg_s)} s each way then hold, {self._from()}")
+        return (f"updown {self.v_low_mps:.4g} -> {self.v_high_mps:.4g} -> {self.v_low_mps:.4g} m/s, "
+                f"{self.leg_s:.4g} s each way then hold, {self._from()}")
 
 
 def _column(a, copy: bool) -> np.ndarray:
@@ -171,7 +171,7 @@ class Tabulated(WindSource):
 
     def _describe(self):
         how = "looped" if self.loop else "ends held"
-        text = f"log {self.label} ({self.t.size} samples, {fmt(self.t[0])}..{fmt(self.t[-1])} s, {how}"
+        text = f"log {self.label} ({self.t.size} samples, {(self.t[0]):.4g}..{(self.t[-1]):.4g} s, {how}"
         if self.vz is not None:
             text += ", with vertical wind"
         if self.report is not None:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import MAX_WIND_MPS, WindSource, _check_index, check_number, fmt, unit_heading
+from furl_twin.sim.wind.base import MAX_WIND_MPS, WindSource, _check_index, check_number, unit_heading
 from furl_twin.sim.wind.gust import turbulence_scale_m
 
 #: Largest sample step of the generated series (s).
@@ -122,6 +122,6 @@ class Turbulent(WindSource):
 
     def _describe(self):
         key = f" key {list(self.spawn_key)}" if self.spawn_key else ""
-        return (f"turbulent Kaimal {fmt(self.v_mean_mps)} m/s TI {fmt(self.ti)} seed {self.seed}{key}, "
-                f"from {fmt(self.direction_deg)} deg, hub {fmt(self.hub_height_m)} m, "
-                f"period {fmt(self.window_s)} s at {fmt(self.dt_s)} s")
+        return (f"turbulent Kaimal {self.v_mean_mps:.4g} m/s TI {self.ti:.4g} seed {self.seed}{key}, "
+                f"from {self.direction_deg:.4g} deg, hub {self.hub_height_m:.4g} m, "
+                f"period {self.window_s:.4g} s at {self.dt_s:.4g} s")

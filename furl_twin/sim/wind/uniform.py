@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FIELD_CHANNELS, check_number, fmt
+from furl_twin.sim.wind.base import FIELD_CHANNELS, check_number
 from furl_twin.sim.wind.simple import Tabulated
 
 
@@ -97,6 +97,6 @@ class UniformShearWind(Tabulated):
     def _describe(self):
         text = super()._describe()
         if self.spatial:
-            text = text[:-1] + (f", shear columns about RefHt {fmt(self.ref_height_m)} m, "
-                                f"RefLength {fmt(self.ref_length_m)} m)")
+            text = text[:-1] + (f", shear columns about RefHt {self.ref_height_m:.4g} m, "
+                                f"RefLength {self.ref_length_m:.4g} m)")
         return text
