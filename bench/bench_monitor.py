@@ -21,6 +21,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "test"))  # ros_helpers
 
 
 def main() -> int:
@@ -29,7 +30,7 @@ def main() -> int:
 
     from furl_twin.analysis.monitor_synth import make_turbine
     from furl_twin.io.config import load_config
-    from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id
+    from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=float, default=100.0)

@@ -30,8 +30,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))  # ros_helpers
 
-from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 
 
 def _proc_mb(pid: int, key: str) -> float | None:

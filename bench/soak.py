@@ -29,9 +29,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))  # ros_helpers
 
 from bench_ros import MemorySampler  # noqa: E402  (bench/ is the script's folder)
-from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 STAMPED = ("/joint_states", "/wind", "/rotor/thrust")

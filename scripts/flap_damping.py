@@ -1,6 +1,6 @@
 """Issue 8's hypothesis (e): the spring-hinge blade's aerodynamic flap damping, the Lock number's
 γ I_b Ω / 8, against the damping of the twin's own skewed BEM with the induction re-solved as AeroDyn
-re-solves it (furl_twin.analysis.flap_damping), at the OpenFAST v5 steady states (their yaw and rotor
+re-solves it (furl_twin.model.rotor.flap_damping), at the OpenFAST v5 steady states (their yaw and rotor
 speed) and one-revolution means of the r-test EDG01/EDC01 runs, and over λ 5-10 in the axial and
 skewed rotor. Prints markdown tables (docs/validation.md §2, "candidate causes, measured").
 
@@ -29,7 +29,7 @@ sys.path.insert(0, str(REPO / "scripts"))
 def main(argv=None) -> int:
     import argparse
 
-    from furl_twin.analysis.flap_damping import flap_damping
+    from furl_twin.model.rotor.flap_damping import flap_damping
     from furl_twin.io.openfast import read_output
     import rotor_torque_gap as rtg
 
@@ -106,7 +106,7 @@ def scaled_spec(ratio_fit: float, ratio_run: float):
 
 def twin_rows(ratio_rtest: float) -> str:
     """Steady winds, ramp crossings and EDG01/EDC01 RMSE of the twin with the re-solved damping."""
-    from furl_twin.analysis.flap_damping import flap_damping
+    from furl_twin.model.rotor.flap_damping import flap_damping
     import rotor_torque_gap as rtg
     import validate_furling as vf
     import validate_openfast as vo

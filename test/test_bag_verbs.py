@@ -60,7 +60,7 @@ def test_play_rosbag2_at_its_timing_with_clock_rate_start_and_loop(tmp_path):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
 
-    from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id
+    from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id
 
     env = isolated_env(tmp_path, pick_domain_id())
     apply_env(env)

@@ -1,4 +1,4 @@
-"""The flap damping of the twin's own BEM (furl_twin.analysis.flap_damping, issue 8 item (e)):
+"""The flap damping of the twin's own BEM (furl_twin.model.rotor.flap_damping, issue 8 item (e)):
 the re-solved value is the BEM's own derivative, the frozen one the Lock number's in its limit."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from furl_twin.analysis.flap_damping import flap_damping, lock_damping
+from furl_twin.model.rotor.flap_damping import flap_damping, lock_damping
 from furl_twin.errors import ModelError
 from furl_twin.io.config import rotor_inputs
 from furl_twin.model.polar import Polar
@@ -87,7 +87,7 @@ def test_the_ratio_table_is_the_resolved_damping_at_its_grid_points(swrt_rotor):
 
     import numpy as np
 
-    from furl_twin.analysis.flap_damping import flap_damping
+    from furl_twin.model.rotor.flap_damping import flap_damping
     from furl_twin.model.rotor import skew_bem
 
     v, blade, opt, pitch, _, _ = swrt_rotor

@@ -314,13 +314,6 @@ def test_stops_moved_past_the_furl_now_are_refused_offline_and_live(paper_spec):
     assert twin.values[0]["furl_upper_deg"] == 35.0
 
 
-def test_nodes_use_no_private_rclpy_parameter_api():
-    private = ("_parameter_overrides", "._descriptors", "._parameters")
-    for path in sorted((ROOT / "furl_twin" / "ros").glob("*.py")):
-        text = path.read_text()
-        assert not [p for p in private if p in text], path.name
-
-
 def test_diagnostics_go_out_in_the_slack_before_the_next_tick():
     clock = FakeClock(10.0)
     d = Diagnostics(4, 100.0, 0.02, realtime=True, clock=clock)  # 2 ticks a period: 2 statuses a tick

@@ -94,7 +94,7 @@ def test_run_bad_bind_or_port_is_refused(args, words, capsys):
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_up_serves_on_loopback_and_ends_with_its_parent(tmp_path, sig):
     pytest.importorskip("rclpy")
-    from furl_twin.ros.testing import isolated_env, pick_domain_id
+    from ros_helpers import isolated_env, pick_domain_id
 
     port = _free_port()
     env = {**isolated_env(tmp_path, pick_domain_id()), "RERUN_ANALYTICS": "0"}

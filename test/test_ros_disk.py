@@ -16,7 +16,7 @@ pytestmark = pytest.mark.ros
 
 from furl_twin.errors import BagError  # noqa: E402
 from furl_twin.io.bag import open_bag  # noqa: E402
-from furl_twin.ros.testing import REPO, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import REPO, isolated_env, pick_domain_id  # noqa: E402
 
 UP = ["up", "--fast", "--wind", "sine:10,3,50", "--rate", "100", "--duration", "300"]
 

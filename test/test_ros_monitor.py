@@ -16,7 +16,7 @@ pytest.importorskip("rclpy")
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 from furl_twin.analysis.monitor_synth import make_turbine, write_bag  # noqa: E402
-from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 
 from paths import PAPER_CONFIG, REPO  # noqa: E402
 

@@ -18,7 +18,7 @@ from rosbags.highlevel import AnyReader  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from furl_twin.io.bag import is_complete_mcap, open_bag, recover  # noqa: E402
-from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 from paths import ROSBAG2  # noqa: E402
 
 RATE = 200.0

@@ -20,7 +20,7 @@ pytest.importorskip("rclpy")
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 from furl_twin.io.bag import is_complete_mcap  # noqa: E402
-from furl_twin.ros.testing import Proc, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import Proc, isolated_env, pick_domain_id  # noqa: E402
 
 SEED = int(os.environ.get("FURL_TWIN_SIGNAL_SEED", time.time_ns() % 2**31))
 CASES = {  # arguments, text the node prints once it runs

@@ -15,7 +15,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
-from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 
 RATE = 100.0
 

@@ -20,7 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from furl_twin import schema  # noqa: E402
-from furl_twin.ros.testing import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
+from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id  # noqa: E402
 from furl_twin.sim.envelope import MAX_FURL_RATE, MAX_YAW_RAD, MAX_YAW_RATE, PENETRATION_DEG  # noqa: E402
 
 RATE = 100.0

@@ -8,10 +8,22 @@ import pytest
 
 from furl_twin.io.airfoil import read_airfoil, read_blade_table
 from furl_twin.model.rotor import optimal_tsr, rotor_tables, runaway_tsr
-from furl_twin.model.rotor.design import schmitz_blade
 
 AIRFOILS = Path(__file__).resolve().parents[1] / "config" / "airfoils"
 R, R_HUB = 1.1, 0.12
+
+
+def schmitz_blade(tip_radius: float, hub_radius: float, n_blades: int, design_tsr: float, design_alpha: float,
+                  design_cl: float, n_stations: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(r, chord, twist) (m, m, rad) of a blade by Schmitz's optimum (wake rotation included), how
+    config/airfoils/paper_blade.dat was designed: for design tip-speed ratio λ and local
+    λ_r = λ r/R the inflow angle φ = (2/3)·atan(1/λ_r), the chord c = 16πr/(B c_l,d)·sin²(atan(1/λ_r)/3)
+    (Gasch & Twele, Wind Power Plants, §5), the twist φ − α_d; n_stations radii sine-spaced towards the tip."""
+    u = np.linspace(0.0, 1.0, n_stations)
+    r = hub_radius + (tip_radius - hub_radius) * np.sin(0.5 * np.pi * u)
+    psi = np.arctan(1.0 / (design_tsr * r / tip_radius))
+    chord = 16.0 * np.pi * r / (n_blades * design_cl) * np.sin(psi / 3.0) ** 2
+    return r, chord, 2.0 / 3.0 * psi - design_alpha
 
 
 @pytest.fixture(scope="module")

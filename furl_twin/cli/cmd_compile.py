@@ -28,7 +28,7 @@ def _pickles(root: Path) -> set[Path]:
 def run(args) -> int:
     from furl_twin.cli.common import print_json
     from furl_twin.io.config import config_dir, load_config, table_cache_dir
-    from furl_twin.sim import integrator, kernels
+    from furl_twin.sim import kernels
 
     paths = [Path(c) for c in args.config] if args.config else sorted(config_dir().glob("*.yaml"))
     tables, specs = [], []
@@ -45,7 +45,7 @@ def run(args) -> int:
         print(f"furl-twin compile: {kernels.COMPILE_NOTICE} ...", flush=True)
     seconds = kernels.load(specs[0] if specs else load_config(None))
     s = {"compiled": not was, "seconds": seconds, "cached": kernels.cached(),
-         "cache_dir": str(integrator.advance_serial._cache.cache_path),
+         "cache_dir": kernels.cache_dir(),
          "tables": tables, "table_cache_dir": str(table_cache_dir())}
     if args.json:
         print_json(s)

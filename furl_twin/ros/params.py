@@ -16,6 +16,7 @@ import difflib
 import math
 import sys
 import time
+import weakref
 from pathlib import Path
 from typing import Any
 
@@ -74,6 +75,8 @@ def fields_for(values: dict[str, Any]) -> list[schema.Field]:
 #: Parameters rclpy declares on every node itself (an override of them is not unknown).
 RCLPY_OWN = frozenset({"use_sim_time", "start_type_description_service"})
 NODE_OPTIONS = {"automatically_declare_parameters_from_overrides": True}  # so the overrides are public parameters
+_GIVEN: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # node -> {name: value} given to it
+_OWN: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # node -> {"turbine"/"own": the names it declared}
 
 
 def given(node) -> dict[str, Any]:
@@ -81,9 +84,9 @@ def given(node) -> dict[str, Any]:
 
     The nodes are made with NODE_OPTIONS, so rclpy declares each override as a parameter; they are
     read once, through public APIs, before the node declares its own."""
-    if not hasattr(node, "_furl_given"):
-        node._furl_given = {name: p.value for name, p in node.get_parameters_by_prefix("").items()}
-    return node._furl_given
+    if node not in _GIVEN:
+        _GIVEN[node] = {name: p.value for name, p in node.get_parameters_by_prefix("").items()}
+    return _GIVEN[node]
 
 
 def _declare(node, name: str, value: Any, d: ParameterDescriptor):
@@ -149,7 +152,7 @@ def declare_turbine(node, values: dict[str, Any]) -> list[str]:
     for f in fields_for(values):
         _declare(node, f.name, ros_value(f, values.get(f.name)), descriptor(f))
         names.append(f.name)
-    node._furl_turbine = set(names)
+    _OWN.setdefault(node, {})["turbine"] = set(names)
     return names
 
 
@@ -195,7 +198,7 @@ def declare_own(node, fields: dict[str, schema.Field], fixed: dict[str, Any] | N
         value = fixed.get(f.name, have.get(f.name, f.default))
         value = check_own(f, value)
         out[f.name] = _declare(node, f.name, value, descriptor(f)).value
-    node._furl_declared = set(out)
+    _OWN.setdefault(node, {})["own"] = set(out)
     return out
 
 
@@ -219,7 +222,7 @@ def check_own(f: schema.Field, value: Any) -> Any:
 
 def check_unknown(node) -> None:
     """Refuse parameters given to the node that it does not have (a typo would be silently ignored)."""
-    mine = getattr(node, "_furl_declared", set()) | getattr(node, "_furl_turbine", set()) | RCLPY_OWN
+    mine = set().union(*_OWN.get(node, {}).values()) | RCLPY_OWN
     unknown = sorted(n for n in given(node) if n not in mine)
     if unknown:
         known = sorted(set(node.list_parameters([], 0).names) - set(unknown))

@@ -23,6 +23,13 @@ def cached() -> bool:
         return False
 
 
+def cache_dir() -> str:
+    """The folder numba caches the integrator's machine code in."""
+    from furl_twin.sim import integrator
+
+    return str(integrator.advance_serial._cache.cache_path)
+
+
 def load(spec, batch: bool = True) -> float:
     """Load (or compile) every kernel a twin of `spec` uses: one turbine, and with `batch` the
     threaded batch kernel the sweeps use. Returns the seconds it took."""

@@ -470,7 +470,7 @@ def flap_damping_ratios(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
                         du: float = 1e-3) -> np.ndarray:
     """(skew, tsr) table of the blades' aerodynamic flap damping with the induction re-solved, as
     AeroDyn re-solves it every step, over the Lock number's (frozen induction, lift slope 2π):
-    furl_twin.analysis.flap_damping's `ratio` on the tables' grid (1 where λ = 0), held within
+    furl_twin.model.rotor.flap_damping's `ratio` on the tables' grid (1 where λ = 0), held within
     [0, RATIO_MAX]: where ±du straddles a jump of the BEM solution (near stall, skew beyond 70°)
     the difference quotient is not a damping."""
     options = BemOptions() if options is None else options

@@ -1,4 +1,5 @@
-"""Helpers for tests and benchmarks that run real nodes in real processes over DDS.
+"""Helpers for tests and benchmarks (bench/ puts test/ on its path) that run real nodes in real
+processes over DDS.
 
 Every process gets an isolated ROS environment: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, one
 ROS_DOMAIN_ID per run, and ROS_HOME / XDG_CONFIG_HOME / XDG_DATA_HOME in a temp folder, so runs
@@ -17,7 +18,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 
 
 def pick_domain_id() -> int:
