@@ -53,12 +53,12 @@ def blade_rows(d: Deck) -> np.ndarray:
     """The AeroDyn blade's node table (BlSpn … BlAFID), checked: straight blades, airfoil ids in the list."""
     rows = np.asarray(d.ad_blade.raw("BldAeroNodes"), dtype=float)
     d.ad_blade.need(rows.ndim == 2 and rows.shape[1] >= 7,
-          "BldAeroNodes must have BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord BlAFID columns")
+                    "BldAeroNodes must have BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord BlAFID columns")
     d.ad_blade.need(bool(np.all(rows[:, 1] == 0.0) and np.all(rows[:, 2] == 0.0)),
-          "curved or swept blades (BlCrvAC/BlSwpAC != 0) are not supported")
+                    "curved or swept blades (BlCrvAC/BlSwpAC != 0) are not supported")
     ids = rows[:, 6]
     d.ad_blade.need(bool(np.all((ids == np.round(ids)) & (ids >= 1) & (ids <= len(d.afnames)))),
-          f"BlAFID must be whole numbers in 1..NumAFfiles = {len(d.afnames)}")
+                    f"BlAFID must be whole numbers in 1..NumAFfiles = {len(d.afnames)}")
     return rows
 
 

@@ -44,7 +44,7 @@ def blade_mass(blade_struct: InputFile, tip_radius: float, hub_radius: float, n_
     """Blade mass properties integrated as ElastoDyn does (equal elements, midpoint density)."""
     prop = np.asarray(blade_struct.raw("BldProp"), dtype=float)
     blade_struct.need(prop.ndim == 2 and prop.shape[1] >= 4 and prop.shape[0] >= 1,
-          "BldProp must be a table with BlFract, PitchAxis, StrcTwst, BMassDen columns")
+                      "BldProp must be a table with BlFract, PitchAxis, StrcTwst, BMassDen columns")
     frac, dens = prop[:, 0], prop[:, 3]
     blade_struct.need(bool(np.all(np.diff(frac) > 0)) or frac.size == 1, "BlFract must increase")
     blade_struct.need(bool(np.all(dens >= 0)), "BMassDen must not be negative")
@@ -129,7 +129,7 @@ def blade_modes(blade_struct: InputFile, tip_radius: float, hub_radius: float, n
     AdjEdSt) on BldNodes equal elements, as ElastoDyn integrates them."""
     prop = np.asarray(blade_struct.raw("BldProp"), dtype=float)
     blade_struct.need(prop.ndim == 2 and prop.shape[1] >= 6,
-          "BldProp must have BlFract, PitchAxis, StrcTwst, BMassDen, FlpStff, EdgStff columns")
+                      "BldProp must have BlFract, PitchAxis, StrcTwst, BMassDen, FlpStff, EdgStff columns")
     frac = prop[:, 0]
     blade_struct.need(bool(np.all(prop[:, 4:6] > 0)), "FlpStff and EdgStff must be > 0")
 
