@@ -73,12 +73,15 @@ def spec_loader(config: str | None):
     return lambda changes: load_config(config, **changes)
 
 
-def steady_cases(args, spec):
-    """(wind grid, cases) of --wind and --param/--values."""
+def steady_study(args):
+    """(spec, wind grid, cases, output folder or None) of --config, --wind, --param/--values and --out."""
     from furl_twin.analysis import cases as C
+    from furl_twin.io.config import load_config
 
+    spec = load_config(args.config)
     values = C.parse_range(args.values, "--values") if args.values is not None else None
-    return C.parse_wind(args.wind), C.make_cases(spec, args.param, values, spec_loader(args.config))
+    cases = C.make_cases(spec, args.param, values, spec_loader(args.config))
+    return spec, C.parse_wind(args.wind), cases, out_dir(args.out)
 
 
 def run_study(args, label: str, work: int, study: Callable[..., Any]) -> Any:

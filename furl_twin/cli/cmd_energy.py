@@ -1,8 +1,8 @@
 """`furl-twin energy`: power curves with furling and hysteresis, and annual energy against a never-furling rotor."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import (add_out_json, add_parallel, add_param, add_steady, out_dir, print_files,
-                                          run_study, steady_cases)
+from furl_twin.cli._analysis_args import (add_out_json, add_parallel, add_param, add_steady, print_files, run_study,
+                                          steady_study)
 from furl_twin.cli.common import add_config, finite_float, print_json
 from furl_twin.numbers import fmt
 
@@ -42,12 +42,9 @@ def run(args) -> int:
     from furl_twin.analysis.energy import aep, power_curves
     from furl_twin.analysis.figures import power_figure
     from furl_twin.analysis.sweep import sweep
-    from furl_twin.io.config import load_config
 
-    spec = load_config(args.config)
-    grid, cases = steady_cases(args, spec)
+    spec, grid, cases, odir = steady_study(args)
     means = C.parse_range(args.mean, "--mean")
-    odir = out_dir(args.out)
     res = run_study(args, f"energy ({args.method})", 0 if args.method == "continuation" else 2 * len(cases) * grid.size,
                     partial(sweep, cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=False))
     pcs = power_curves(res.curves, cases, grid, res.dt)

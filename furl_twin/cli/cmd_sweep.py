@@ -1,8 +1,8 @@
 """`furl-twin sweep`: steady yaw and furl against wind speed, up and down; v_enter, v_exit, T_c."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import (add_out_json, add_parallel, add_param, add_steady, out_dir, print_files,
-                                          print_result, run_study, steady_cases)
+from furl_twin.cli._analysis_args import (add_out_json, add_parallel, add_param, add_steady, print_files, print_result,
+                                          run_study, steady_study)
 from furl_twin.cli.common import add_config, finite_float
 from furl_twin.numbers import fmt
 
@@ -46,11 +46,8 @@ def run(args) -> int:
     from furl_twin.analysis.results import write_curves_csv, write_summary_csv, write_tc_csv
     from furl_twin.analysis.sweep import sweep
     from furl_twin.analysis.transient import SettleOptions
-    from furl_twin.io.config import load_config
 
-    spec = load_config(args.config)
-    grid, cases = steady_cases(args, spec)
-    odir = out_dir(args.out)
+    spec, grid, cases, odir = steady_study(args)
     work = 0 if args.method == "continuation" else len(cases) * grid.size * (2 if args.no_tc else 3)
     res = run_study(args, f"sweep ({args.method})", work,
                     partial(sweep, cases, grid, method=args.method, threshold_deg=args.threshold_deg, tc=not args.no_tc,
