@@ -42,7 +42,7 @@ def test_csv_direction_wraps_through_north_the_short_way(tmp_path):
 @pytest.mark.parametrize("text, expected", [
     ("time_s,speed_mps\n0,5\n2,6\n1,7\n", "w.csv:4: time must increase strictly"),
     ("time_s,speed_mps\n0,5\n0,6\n", "w.csv:3: time must increase strictly"),
-    ("time_s,speed_mps,direction_deg\n0,5,inf\n", "w.csv:2: direction_deg (column 3) must be a finite number"),
+    ("time_s,speed_mps,direction_deg\n0,5,inf\n", "w.csv:2: direction_deg (column 3) must be finite"),
     ("time_s,speed_mps\n0,-5\n", "w.csv:2: speed_mps (column 2) must be >= 0"),
     ("time_s,speed_mps\n0,abc\n", "w.csv:2: speed_mps (column 2) must be a number, got 'abc'"),
     ("time_s,wind\n0,5\n", "w.csv:1: header lacks column 'speed_mps'"),
