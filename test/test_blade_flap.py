@@ -267,7 +267,7 @@ def test_the_deck_modes_shape_shares_and_axis(swrt_spec):
     tip, hub = d.ed.num("TipRad"), d.ed.num("HubRad")
     x = np.linspace(0.0, 1.0, 4001)
     r = hub + x * (tip - hub)
-    prop = np.asarray(d.blade_struct._raw("BldProp"), dtype=float)
+    prop = np.asarray(d.blade_struct.raw("BldProp"), dtype=float)
     m = np.interp(x, prop[:, 0], prop[:, 3])
     phi = sum(d.blade_struct.num(f"BldFl1Sh({k})") * x ** k for k in range(2, 7))
     aero = rotor_inputs(v)[0]
