@@ -1,7 +1,7 @@
 """Cold build of config/swrt.yaml's start-up tables (figures in docs/performance.md):
 `python bench/bench_tables.py`. The disk cache is a fresh temporary folder, so every table is solved;
 the modal blades' steady tables (blade_flap_static 'modes') and the rotor's response to shear across
-the disk (skew_bem.shear_tables: the rigid rows and UnsteadyAero's change to them, as io.config
+the disk (skew_bem.shear_tables: the rigid rows and UnsteadyAero's change to them, as io.tables
 builds them for each tip-Mach slab) are also timed alone. JSON on stdout."""
 from __future__ import annotations
 
@@ -18,14 +18,14 @@ sys.path.insert(0, str(REPO))
 
 
 def main() -> dict:
-    from furl_twin.io import config as cfg
+    from furl_twin.io import config, tables as cfg
     from furl_twin.io.airfoil import blade_ua_parameters
     from furl_twin.model.rotor import modal_blade, skew_bem, unsteady_airfoil
 
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["XDG_CACHE_HOME"] = tmp
         wall, cpu = time.perf_counter(), time.process_time()
-        spec = cfg.load_config(REPO / "config" / "swrt.yaml")
+        spec = config.load_config(REPO / "config" / "swrt.yaml")
         build = (time.perf_counter() - wall, time.process_time() - cpu)
     v = spec.values
     blade, options, pitch = cfg.rotor_inputs(v)

@@ -13,6 +13,7 @@ from typing import Any
 from furl_twin.errors import ConfigError
 from furl_twin.fields import REQUIRED, Field, make
 from furl_twin.model import registry
+from furl_twin.model.component import Component
 
 _f = make
 
@@ -56,15 +57,13 @@ _TURBINE: tuple[Field, ...] = (
     _f("MT", "tail", "kg", "Tail (boom + vane) mass.", lo=0.1, hi=1000.0),
     _f("J_ot", "tail", "kg·m²", "Tail inertia about an axis through its centre of mass parallel to the furl axis.", lo=0.0, hi=1e4),
     # --- rotor ---------------------------------------------------------------------------------
-    _f("rotor_model", "rotor", "-", "Rotor speed model",
-       "fixed_tsr", kind="choice", live=False),
+    _f("rotor_model", "rotor", "-", "Rotor speed model", kind="choice", live=False),
     _f("blade_file", "rotor", "-", "Blade table (r, chord, twist, airfoil) relative to the config file.", kind="path", live=False, tables=True),
     _f("n_blades", "rotor", "-", "Number of blades.", 3, lo=1, hi=10, kind="int", live=False, tables=True),
     _f("R", "rotor", "m", "Rotor (tip) radius.", lo=0.1, hi=20.0, live=False, tables=True),
     _f("R_hub", "rotor", "m", "Hub radius (blade root).", lo=0.0, hi=5.0, live=False, tables=True),
     _f("pitch_deg", "rotor", "deg", "Blade pitch.", 0.0, lo=-30.0, hi=90.0, live=False, tables=True),
-    _f("rotor_aero", "rotor", "-", "Rotor aerodynamics",
-       "cos2", kind="choice", live=False, tables=True),
+    _f("rotor_aero", "rotor", "-", "Rotor aerodynamics", kind="choice", live=False, tables=True),
     _f("thrust_scale", "rotor", "-", "Calibration factor on the BEM thrust (and torque).", 1.0, lo=0.1, hi=3.0),
     _f("bem_tip_loss", "rotor", "-", "BEM: Prandtl tip loss (AeroDyn TipLoss).", True, kind="bool", live=False, tables=True),
     _f("bem_hub_loss", "rotor", "-", "BEM: Prandtl hub loss (AeroDyn HubLoss).", True, kind="bool", live=False, tables=True),
@@ -72,7 +71,7 @@ _TURBINE: tuple[Field, ...] = (
     _f("bem_axial_drag", "rotor", "-", "BEM: drag in the axial induction (AeroDyn AIDrag).", True, kind="bool", live=False, tables=True),
     _f("bem_tangential_drag", "rotor", "-", "BEM: drag in the tangential induction (AeroDyn TIDrag).", True, kind="bool", live=False, tables=True),
     # --- vane ----------------------------------------------------------------------------------
-    _f("vane_model", "vane", "-", "Tail vane aerodynamics", "polar", kind="choice", live=False),
+    _f("vane_model", "vane", "-", "Tail vane aerodynamics", kind="choice", live=False),
     _f("vane_area", "vane", "m²", "Vane planform area A_t.", lo=0.01, hi=20.0),
     _f("vane_polar", "vane", "-", "'flat_plate' (from cl_alpha, stall and cd_max) or a polar file path relative to the config.", "flat_plate", kind="str", live=False, tables=True),
     _f("vane_cl_alpha", "vane", "1/rad", "Vane lift slope below stall (flat_plate polar; 2π thin airfoil, ≈ 3 for a low aspect ratio plate).", 3.0, lo=0.1, hi=7.0, live=False, tables=True),
@@ -81,7 +80,7 @@ _TURBINE: tuple[Field, ...] = (
     _f("vane_cd0", "vane", "-", "Vane drag coefficient at zero incidence (flat_plate polar).", 0.02, lo=0.0, hi=0.5, live=False, tables=True),
     _f("vane_lift_scale", "vane", "-", "Calibration factor on the vane force.", 1.0, lo=0.1, hi=3.0),
     # --- wake ----------------------------------------------------------------------------------
-    _f("wake_model", "wake", "-", "Rotor near wake at the vane", "parabolic", kind="choice", live=False),
+    _f("wake_model", "wake", "-", "Rotor near wake at the vane", kind="choice", live=False),
     # --- stops ---------------------------------------------------------------------------------
     _f("furl_lower_deg", "stops", "deg", "Lower furl stop (spring engages below it).", 0.0, lo=-180.0, hi=180.0),
     _f("furl_upper_deg", "stops", "deg", "Upper furl stop (spring engages above it).", lo=-180.0, hi=180.0),
@@ -100,7 +99,7 @@ _TURBINE: tuple[Field, ...] = (
     _f("static_ratio", "friction", "-", "Static (sticking) / sliding friction ratio (Karnopp stick-slip law).", 1.0, lo=1.0, hi=5.0),
     _f("stick_rate", "friction", "rad/s", "Rate below which a joint with dry friction is treated as sticking.", 1e-3, lo=1e-6, hi=0.1),
     # --- generator -----------------------------------------------------------------------------
-    _f("generator_model", "generator", "-", "Generator torque on the shaft", "none", kind="choice", live=False),
+    _f("generator_model", "generator", "-", "Generator torque on the shaft", kind="choice", live=False),
     # --- environment ---------------------------------------------------------------------------
     _f("rho", "environment", "kg/m³", "Air density.", 1.225, lo=0.5, hi=1.6),
     _f("g", "environment", "m/s²", "Gravity.", 9.81, lo=9.7, hi=9.9),
@@ -115,11 +114,12 @@ _TURBINE: tuple[Field, ...] = (
 
 
 def _model_choice(f: Field) -> Field:
-    """A model choice field with its registered models as choices, each described in its help."""
+    """A model choice field with its registered models as choices, each described in its help, the
+    kind's first registered model its default (registry.MODULES)."""
     models = list(registry.BY_CHOICE[f.name].values())
     listed = [f"'{c.name}' ({c.summary})" if c.summary else f"'{c.name}'" for c in models]
     text = listed[0] if len(listed) == 1 else ", ".join(listed[:-1]) + " or " + listed[-1]
-    return replace(f, choices=tuple(c.name for c in models), description=f"{f.description}: {text}.")
+    return replace(f, choices=tuple(c.name for c in models), default=models[0].name, description=f"{f.description}: {text}.")
 
 
 def _with_models(fields: tuple[Field, ...]) -> tuple[Field, ...]:
@@ -140,6 +140,11 @@ FIELDS: tuple[Field, ...] = _with_models(_TURBINE)
 BY_NAME: dict[str, Field] = {f.name: f for f in FIELDS}
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(f.section for f in FIELDS))
 LIVE_NAMES: tuple[str, ...] = tuple(f.name for f in FIELDS if f.live and f.kind in ("float", "int", "choice"))
+
+
+#: the fields whose value names a file (resolved relative to the config) and their values that name none
+PATH_FIELDS: tuple[str, ...] = ("blade_file", "vane_polar", "generator_table", "blade_modes_file")
+NOT_A_FILE: tuple[str, ...] = ("flat_plate", "none")
 
 
 def field(name: str) -> Field:
@@ -184,6 +189,17 @@ def validate_values(values: dict[str, Any], given: Any = None) -> dict[str, Any]
     return out
 
 
+def models(v: dict[str, Any]) -> tuple[Component, ...]:
+    """The models that validated values `v` choose, each choice that applies (blade_flap only under a
+    rotor_aero that has it): what the twin and the table builder ask for their terms and tables."""
+    return tuple(registry.component(c, v[c]) for c in registry.MODEL_FIELDS if c in v and field_active(v, c))
+
+
+def dofs(v: dict[str, Any]) -> frozenset[str]:
+    """The state columns that the models chosen in `v` make degrees of freedom besides yaw and furl."""
+    return frozenset(d for m in models(v) for d in m.dofs)
+
+
 def model_active(v: dict[str, Any], choice: str, name: str) -> bool:
     """Whether model `name` of `choice` is the one chosen in `v` (a missing choice takes its
     default) and its own choice field applies: blade_flap only counts under rotor_aero 'skewed_bem'."""
@@ -216,17 +232,15 @@ def name_in(values: dict[str, Any], name: str) -> bool:
 
 
 def check_combination(v: dict[str, Any]) -> None:
-    """Refuse combinations of individually valid values that break the model."""
+    """Refuse combinations of individually valid values that break the model (the chosen models' own
+    checks included)."""
     if v["furl_upper_deg"] <= v["furl_lower_deg"]:
         raise ConfigError(
             f"stops.furl_upper_deg: {v['furl_upper_deg']:g} deg must be above stops.furl_lower_deg {v['furl_lower_deg']:g} deg")
     if v["R_hub"] >= v["R"]:
         raise ConfigError(f"rotor.R_hub: {v['R_hub']:g} m must be below rotor.R {v['R']:g} m")
-    if v["generator_model"] == "table" and not v.get("generator_table"):
-        raise ConfigError("generator.generator_table: missing (required when generator_model is 'table')")
     if v.get("parametrization") == "paper" and v["L3"] + v["dL3"] <= 0.05:
         raise ConfigError(f"geometry.dL3: L3 + dL3 = {v['L3'] + v['dL3']:g} m puts the vane on the furl axis (must be > 0.05 m)")
-    if (v.get("rotor_aero") == "skewed_bem" and v.get("blade_flap") == "spring_hinge"
-            and v.get("blade_flap_aero_damping") == "ua" and v.get("skew_airfoil_loads") != "ua_cycle"):
-        raise ConfigError("rotor.blade_flap_aero_damping: 'ua' needs rotor.skew_airfoil_loads 'ua_cycle' (UnsteadyAero's "
-                          f"constants and time step), not {v.get('skew_airfoil_loads')!r}")
+    for model in models(v):
+        if model.check is not None:
+            model.check(v)

@@ -57,14 +57,14 @@ class Reference:
     def twin(self, v: int, spec=None, hinge: bool = False) -> dict[str, float]:
         """The twin's yaw moments (N·m) at OpenFAST's state of wind v: rotor, fin, generator torque;
         hinge: its steady response the spring hinge's (blade_flap_static 'hinge'), not the modal tables'."""
-        from furl_twin.model.rotor import skewed
+        from furl_twin.model.rotor import spring_hinge
         from furl_twin.sim.twin import OUT_NAMES, Twin
 
         of = openfast_steady(v)
         x = np.array([[math.radians(of["yaw"]), math.radians(of["furl"]), 0.0, 0.0, of["rpm"] / RPM, 0.0]])
         tw = Twin(spec or self.spec)
         if hinge:
-            tw.params[:, skewed.FLAP_STATIC] = 0.0  # the same tables hold the hinge's rows
+            tw.params[:, spring_hinge.STATIC] = 0.0  # the same tables hold the hinge's rows
         a = dict(zip(OUT_NAMES[6:], tw.derivatives(x, np.array([[float(v), 0.0, 0.0]]))[1][0]))
         return {"rotor": float(a["yaw_moment_rotor"]), "needed": -float(a["yaw_moment_vane"]),
                 "generator": float(a["generator_torque"])}

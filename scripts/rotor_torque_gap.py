@@ -37,7 +37,8 @@ RPM = 30.0 / math.pi
 def setup():
     """(values, blade, options, pitch, UA constants per station, shaft frame (3, 3), speed of sound)."""
     from furl_twin.io.airfoil import blade_ua_parameters
-    from furl_twin.io.config import load_config, rotor_inputs
+    from furl_twin.io.config import load_config
+    from furl_twin.io.tables import rotor_inputs
     from furl_twin.io.openfast import read_deck
     from furl_twin.model import geometry
 
@@ -154,7 +155,8 @@ def twin_rows(ctx) -> str:
     import dataclasses
 
     from furl_twin.model.rotor.unsteady_airfoil import steady_coefficients
-    from furl_twin.io.config import SKEW_AZIMUTH_POINTS, SKEW_GRID, SKEW_TSR_GRID, load_config
+    from furl_twin.io.config import load_config
+    from furl_twin.io.tables import SKEW_AZIMUTH_POINTS, SKEW_GRID, SKEW_TSR_GRID
     from furl_twin.model.rotor import skew_bem
 
     sys.path.insert(0, str(REPO / "scripts"))

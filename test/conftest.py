@@ -83,7 +83,7 @@ def swrt_rotor(swrt_spec):
     """The SWRT's rotor as the analyses take it: (values, blade, BEM options, pitch rad, the blade
     stations' UA constants, the shaft frame (3, 3): rows x̂ along the shaft, ŷ lateral, ẑ up)."""
     from furl_twin.io.airfoil import blade_ua_parameters
-    from furl_twin.io.config import rotor_inputs
+    from furl_twin.io.tables import rotor_inputs
     from furl_twin.model import geometry
 
     v = swrt_spec.values

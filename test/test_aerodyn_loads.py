@@ -13,7 +13,8 @@ import pytest
 
 from furl_twin.analysis import ua_steady
 from furl_twin.errors import ConfigError
-from furl_twin.io.config import SKEW_TIP_MACH_GRID, load_config
+from furl_twin.io.config import load_config
+from furl_twin.io.tables import SKEW_TIP_MACH_GRID
 from furl_twin.io.openfast import read_output
 from furl_twin.model import tables
 from furl_twin.model.rotor import skew_bem

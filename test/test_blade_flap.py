@@ -1,6 +1,6 @@
-"""The flapping-blade rotor (blade_flap 'spring_hinge', furl_twin.model.rotor.skewed.flap): limits
+"""The flapping-blade rotor (blade_flap 'spring_hinge', furl_twin.model.rotor.spring_hinge.flap): limits
 and signs that pin the 1P harmonic balance, and its derivation from the SWRT deck. The closed forms
-take the config's values (blade_flap_*, n_blades, the geometry's rotor axis); skewed.flap itself takes
+take the config's values (blade_flap_*, n_blades, the geometry's rotor axis); spring_hinge.flap itself takes
 the packed row of its contract, built by the params module's pack."""
 from __future__ import annotations
 
@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from furl_twin.io.config import load_config, rotor_inputs
+from furl_twin.io.config import load_config
+from furl_twin.io.tables import rotor_inputs
 from furl_twin.model import geometry, params as P
-from furl_twin.model.rotor import skewed
+from furl_twin.model.rotor import spring_hinge
 from furl_twin.sim.twin import Twin
 from paths import REPO
 
@@ -22,7 +23,7 @@ HINGE = {"blade_flap_axis_deg": 0.0, "blade_flap_shape_damping": 1.0, "blade_fla
 
 def _blade(spec, **kw):
     """The values with `kw` changed (a hinge at the apex, its axis along the shaft, unless `kw` says
-    otherwise), and the parameter row skewed.flap reads them from: the hinge's own steady response
+    otherwise), and the parameter row spring_hinge.flap reads them from: the hinge's own steady response
     (blade_flap_static 'hinge'; the row reads no table)."""
     v = {**spec.with_values(**{**HINGE, **kw}).values, "blade_flap_static": "hinge"}
     return v, P.pack(v, geometry.from_values(v), v["dt"])
@@ -45,7 +46,7 @@ def _hub(blade, m1=30.0, m2=-50.0, thrust=1000.0, omega=30.0, yaw_rate=0.0, rati
     e1 = np.array([0.0, 1.0, 0.0])
     a = np.asarray(geometry.from_values(v).rotor_axis)
     e2 = np.cross(a, e1)
-    out = skewed.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, p, ratio, lag, mode)
+    out = spring_hinge.flap(thrust, 0.0, 0.0, m1, m2, *e1, *e2, omega, yaw_rate, p, ratio, lag, mode)
     return np.array(out[:3]), np.array(out[3:]), a, e1, e2
 
 
@@ -244,7 +245,7 @@ def test_a_mode_that_takes_no_share_passes_the_rigid_loads(swrt_spec):
     B I_b Ω θ̇ ŝ × ẑ_ip and the disk's own yaw damping −(B/2)C θ̇ ẑ_ip, and the thrust does not tilt."""
     blade = _blade(swrt_spec, blade_flap_damping_ratio=0.0, blade_flap_shape_load=0.1, blade_flap_shape_gyro=0.1)
     v, p = blade
-    p[skewed.FLAP_SL] = p[skewed.FLAP_SG] = 0.0
+    p[spring_hinge.SL] = p[spring_hinge.SG] = 0.0
     om, rate = 30.0, 0.1
     f, m, a, e1, e2 = _hub(blade, omega=om, yaw_rate=rate)
     z_ip = np.array([0.0, 0.0, 1.0]) - a[2] * a

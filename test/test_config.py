@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import ConfigError
-from furl_twin.io.config import load_config, read_values, rotor_inputs
+from furl_twin.io.config import load_config, read_values
+from furl_twin.io.tables import rotor_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "config" / "paper.yaml"
@@ -79,7 +80,7 @@ def test_rotor_tables_cache_gives_the_solved_tables(tmp_path, monkeypatch):
     """build_spec keeps the BEM tables on disk; what it reads back is what the solver gives."""
     import math
 
-    from furl_twin.io.config import TSR_GRID
+    from furl_twin.io.tables import TSR_GRID
     from furl_twin.model.rotor import bem
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))

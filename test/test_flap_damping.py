@@ -9,7 +9,7 @@ import pytest
 
 from furl_twin.analysis.flap_damping import flap_damping, lock_damping
 from furl_twin.errors import ModelError
-from furl_twin.io.config import rotor_inputs
+from furl_twin.io.tables import rotor_inputs
 from furl_twin.model.polar import Polar
 from furl_twin.model.rotor import bem
 

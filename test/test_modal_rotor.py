@@ -210,7 +210,7 @@ def test_the_kernel_adds_the_modal_blades_steady_response(swrt_spec, swrt_rotor,
     """config/swrt.yaml (blade_flap_static 'modes') at a node of the modal tables (tip Mach 0.33,
     λ = 7, χ₀ = 30°), without the blades' weight and at zero yaw rate: the kernel's in-plane hub loads
     less the rigid blades' are the modal reference's change there (flaps 1 and 2, linearized)."""
-    from furl_twin.io.config import SKEW_TIP_MACH_GRID
+    from furl_twin.io.tables import SKEW_TIP_MACH_GRID
     from furl_twin.model.rotor import skewed
     from furl_twin.sim.twin import Twin
 
@@ -246,7 +246,7 @@ def test_the_kernel_adds_the_modal_blades_steady_response(swrt_spec, swrt_rotor,
 def test_the_modal_tables_leave_the_hinges_yaw_rate_and_weight(swrt_spec):
     """What the yaw rate and the blades' weight add to the rotor's yaw moment is the hinge's in both
     blade_flap_static choices: the modal tables replace only the steady response to the rigid loads."""
-    from furl_twin.model.rotor import skewed
+    from furl_twin.model.rotor import spring_hinge
     from furl_twin.sim.twin import Twin
 
     from furl_twin.sim.twin import OUT_NAMES
@@ -258,7 +258,7 @@ def test_the_modal_tables_leave_the_hinges_yaw_rate_and_weight(swrt_spec):
     def parts(spec, hinge: bool):
         tw = Twin(spec)
         if hinge:
-            tw.params[0, skewed.FLAP_STATIC] = 0.0
+            tw.params[0, spring_hinge.STATIC] = 0.0
         still = tw.derivatives(x, wind)[1][0, iq]
         x2 = x.copy()
         x2[0, 2] = 0.1

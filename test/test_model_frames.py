@@ -80,6 +80,6 @@ def test_the_registry_refuses_shared_codes_and_twice_declared_fields(monkeypatch
     monkeypatch.setattr(registry, "COMPONENTS", registry.COMPONENTS + (Component("wake_model", "toy", 2, "", (depth,)),))
     with pytest.raises(ConfigError, match="field 'wake_depth' is already declared by wake_model 'parabolic'"):
         registry.check(OUT_NAMES, P.NARGS)
-    monkeypatch.setattr(registry, "COMPONENTS", registry.COMPONENTS[:-1] + (Component("wake_model", "toy", 2, "", (), ("bogus",)),))
-    with pytest.raises(ConfigError, match="output 'bogus' is not an output column"):
+    monkeypatch.setattr(registry, "COMPONENTS", registry.COMPONENTS[:-1] + (Component("wake_model", "toy", 2, dofs=("bogus",)),))
+    with pytest.raises(ConfigError, match="degree of freedom 'bogus' is not an output column"):
         registry.check(OUT_NAMES, P.NARGS)

@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from furl_twin.io.config import load_config, rotor_inputs
+from furl_twin.io.config import load_config
+from furl_twin.io.tables import rotor_inputs
 from furl_twin.model import geometry, tables
 from furl_twin.model.rotor import skew_bem
 from furl_twin.sim.twin import Twin

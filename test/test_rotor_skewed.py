@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import weio
 
-from furl_twin.io.config import load_config, rotor_inputs
+from furl_twin.io.config import load_config
+from furl_twin.io.tables import rotor_inputs
 from furl_twin.model import geometry, tables
 from furl_twin.model.rotor import bem, skew_bem
 from furl_twin.sim.twin import Twin

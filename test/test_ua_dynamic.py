@@ -12,7 +12,7 @@ import pytest
 from furl_twin.analysis import ua_dynamic, ua_steady
 from furl_twin.errors import ModelError
 from furl_twin.io import airfoil
-from furl_twin.io.config import rotor_inputs
+from furl_twin.io.tables import rotor_inputs
 from furl_twin.model import tables
 from furl_twin.model.rotor import unsteady_airfoil
 from paths import REPO
@@ -160,7 +160,7 @@ def test_the_cycle_turns_the_in_plane_moments_and_leaves_the_torque(swrt):
 def test_a_ua_cycle_config_builds_its_tables_from_the_stride_grid(monkeypatch, tmp_path):
     """skew_airfoil_loads 'ua_cycle' (on small grids here): every other grid point is the cycle's
     own table, the points between carry the steady tables plus the interpolated change."""
-    from furl_twin.io import config as cfg
+    from furl_twin.io import config as cfg, tables
     from furl_twin.model.rotor import skew_bem
 
     monkeypatch.setattr(cfg, "SKEW_TSR_GRID", np.linspace(4.0, 8.0, 5))
@@ -174,8 +174,8 @@ def test_a_ua_cycle_config_builds_its_tables_from_the_stride_grid(monkeypatch, t
     v = spec.values
     blade, opt, pitch = rotor_inputs(v)
     ua = airfoil.blade_ua_parameters(blade, REPO / "config" / "swrt")
-    own = skew_bem.cycle_rotor_tables(blade, cfg.SKEW_TSR_GRID[::2], cfg.SKEW_GRID[::2], ua, 0.4, 335.0, 1e-3, pitch,
-                                      opt, v["skew_redistribution_factor"], cfg.SKEW_AZIMUTH_POINTS, True)
+    own = skew_bem.cycle_rotor_tables(blade, tables.SKEW_TSR_GRID[::2], tables.SKEW_GRID[::2], ua, 0.4, 335.0, 1e-3, pitch,
+                                      opt, v["skew_redistribution_factor"], tables.SKEW_AZIMUTH_POINTS, True)
     np.testing.assert_allclose(spec.skew_coef[:skew_bem.N_COEF, 1, ::2, ::2], own.coef, rtol=1e-9, atol=1e-12)
     mid = spec.skew_coef[:, 1, 1, 1] - steady.skew_coef[:, 1, 1, 1]
     corners = [spec.skew_coef[:, 1, j, i] - steady.skew_coef[:, 1, j, i] for j in (0, 2) for i in (0, 2)]

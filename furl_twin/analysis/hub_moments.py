@@ -24,9 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from furl_twin import schema
 from furl_twin.errors import FurlTwinError
 
 RPM = 30.0 / math.pi
+GAIN_FIELD = "skew_yaw_gain_wake"  # a fitted gain: the rotor model that has it is the one the fit needs
 
 
 class HubMomentFitError(FurlTwinError):
@@ -161,7 +163,7 @@ def yaw_rate_response(spec, out, azimuth_from=None, every_s: float = 0.08) -> Ya
     of the rotor, which sets how the nacelle follows a direction change."""
     from furl_twin.sim.twin import Twin
 
-    if spec.values.get("rotor_aero") != "skewed_bem":
+    if not schema.field_active(spec.values, GAIN_FIELD):
         raise HubMomentFitError("yaw-rate response: the config's rotor_aero must be 'skewed_bem'")
     hm = shaft_frame_moments(out, azimuth_from)
     at = _TwinAtOpenFast(out, hm, every_s)
@@ -217,7 +219,7 @@ def fit_yaw_gains(spec, outputs, max_yaw_rate_deg_s: float = 1.5, every_s: float
     """Least-squares gains of the twin's two in-plane yaw moments against OpenFAST's (module docstring)."""
     from furl_twin.sim.twin import Twin
 
-    if spec.values.get("rotor_aero") != "skewed_bem":
+    if not schema.field_active(spec.values, GAIN_FIELD):
         raise HubMomentFitError("hub-moment fit: the config's rotor_aero must be 'skewed_bem'")
     twins = [Twin(spec.with_values(skew_yaw_gain_wake=gw, skew_yaw_gain_asymmetry=ga, skew_inplane_force_gain=1.0))
              for gw, ga in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))]

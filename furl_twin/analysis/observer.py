@@ -40,6 +40,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from furl_twin import schema
 from furl_twin.analysis.cases import AnalysisError
 from furl_twin.model.frames import wrap_angle
 from furl_twin.sim.twin import Twin, TurbineSpec
@@ -98,7 +99,7 @@ class TrackingObserver:
     def __init__(self, spec: TurbineSpec, tuning: ObserverTuning | None = None,
                  hypotheses: Mapping[str, Mapping[str, Any]] | None = None):
         self.tuning = tuning or ObserverTuning()
-        self.free_rotor = spec.values.get("rotor_model") == "free_speed"
+        self.free_rotor = "rotor_speed" in schema.dofs(spec.values)
         self.cols = [0, 1, 2, 3] + ([4] if self.free_rotor else [])  # twin state columns in z
         self.nz = len(self.cols) + 1
         self.hyp_names = list(hypotheses or {})

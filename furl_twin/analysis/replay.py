@@ -22,6 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
+from furl_twin import schema
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.io.bag import layout
 from furl_twin.sim.twin import OUT_NAMES, Outputs, Twin, TurbineSpec
@@ -150,7 +151,7 @@ def run_twin(spec: TurbineSpec, m: MeasuredTrace, segments: Sequence[Segment], o
         twin.t = seg.start
         twin.set_state(yaw=seg.yaw0, furl=seg.furl0, yaw_rate=seg.yaw_rate0, furl_rate=seg.furl_rate0,
                        rotor_speed=seg.rotor_speed0)
-        if seg.rotor_speed0 is None and spec.values.get("rotor_model") == "free_speed":
+        if seg.rotor_speed0 is None and "rotor_speed" in schema.dofs(spec.values):
             # no measured rotor speed: start the free rotor at its operating tip-speed ratio
             v0 = float(np.hypot(seg.wind[0, 0], seg.wind[0, 1]))
             twin.set_state(rotor_speed=spec.values["tsr"] * v0 / spec.values["R"])

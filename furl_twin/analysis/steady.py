@@ -23,6 +23,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from furl_twin import schema
 from furl_twin.sim.twin import OUT_NAMES, Twin, TurbineSpec
 
 EPS_RATE = 4e-6  # rad/s: the sliding rate of a joint with dry friction
@@ -50,7 +51,7 @@ class Steady:
         self.twin = Twin(spec, n, ov)
         self.n = n
         self.values = self.twin.values
-        self.free_speed = spec.values["rotor_model"] == "free_speed"
+        self.free_speed = "rotor_speed" in schema.dofs(spec.values)
         self.m = 3 if self.free_speed else 2
         self._tsr_r = np.array([v["tsr"] / v["R"] for v in self.values])
         self._nx = self.twin.x.shape[1]

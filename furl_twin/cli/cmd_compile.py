@@ -27,7 +27,8 @@ def _pickles(root: Path) -> set[Path]:
 
 def run(args) -> int:
     from furl_twin.cli.common import print_json
-    from furl_twin.io.config import config_dir, load_config, table_cache_dir
+    from furl_twin.io.config import config_dir, load_config
+    from furl_twin.io.tables import table_cache_dir
     from furl_twin.sim import integrator, kernels
 
     paths = [Path(c) for c in args.config] if args.config else sorted(config_dir().glob("*.yaml"))

@@ -38,6 +38,8 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from pathlib import Path
 
+    from furl_twin import schema
+    from furl_twin.analysis.hub_moments import GAIN_FIELD
     from furl_twin.cli.common import ArgError, check_output
     from furl_twin.io.config import load_config
     from furl_twin.io.openfast import default_rotor_aero, import_openfast, own_output
@@ -47,9 +49,10 @@ def run(args) -> int:
         raise ArgError(f"-o {args.output}: the config must be a .yaml or .yml file")
     check_output(out.parent / out.stem, "data folder", args.force, directory=True)  # all of it is the import's
     aero = default_rotor_aero(args.fst) if args.rotor_aero == "auto" else args.rotor_aero
-    if args.fit_hub_moments and aero != "skewed_bem":
+    gains = schema.field_active({"rotor_aero": aero}, GAIN_FIELD)  # the model has the in-plane gains a fit sets
+    if args.fit_hub_moments and not gains:
         raise ArgError("--fit-hub-moments: needs rotor aerodynamics 'skewed_bem' (--rotor-aero skewed_bem)")
-    fit_from = None if args.no_fit or aero != "skewed_bem" else (args.fit_hub_moments or
+    fit_from = None if args.no_fit or not gains else (args.fit_hub_moments or
                                                                  ([str(own_output(args.fst))] if own_output(args.fst) else None))
     extra = f" --rotor-aero {args.rotor_aero}" if args.rotor_aero != "auto" else ""
     extra += " --fit-hub-moments " + " ".join(args.fit_hub_moments) if args.fit_hub_moments else ""
@@ -67,8 +70,8 @@ def run(args) -> int:
     else:
         imp = import_openfast(args.fst, out, command=command, rotor_aero=aero, blade_flap=args.blade_flap)
         load_config(out)
-        if aero == "skewed_bem":
-            print("  note: skewed_bem with its in-plane load gains at 1 (the deck's physics alone); "
+        if gains:
+            print(f"  note: {aero} with its in-plane load gains at 1 (the deck's physics alone); "
                   "--fit-hub-moments OUTB fits them to an OpenFAST run")
     print(f"furl-twin import-openfast: wrote {out} ({len(imp.values)} values) and {out.parent / out.stem}/ "
           f"({len(imp.data_files)} files)")

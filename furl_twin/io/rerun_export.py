@@ -32,6 +32,7 @@ from typing import Iterable, Sequence
 import numpy as np
 from numba import njit
 
+from furl_twin import schema
 from furl_twin.errors import FurlTwinError
 from furl_twin.model import geometry as geom
 from furl_twin.model.frames import heading_to_met_dir, wrap_angle
@@ -169,7 +170,7 @@ class TurbineScene:
         self.R = float(values["R"])
         self.H = TOWER_HEIGHT_R * self.R
         self.top = np.array([0.0, 0.0, self.H])
-        self.width = float(values.get("wake_width", 1.0)) if values.get("wake_model", "parabolic") != "none" else 0.0
+        self.width = float(values.get("wake_width", 1.0)) if schema.field_active(values, "wake_width") else 0.0
         a = self.g.rotor_axis
         lat = np.array([-a[1], a[0]]) / math.hypot(a[0], a[1])
         self.lat = lat

@@ -48,11 +48,10 @@ def _split(k: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return par, perp, np.cross(k, perp)
 
 
-def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0),
-         skew_grids: tuple[float, ...] = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0, 0.0, 1.0, 1.0)) -> np.ndarray:
-    """One parameter row from validated values `v`, geometry `g` and the table grids
-    (vane alpha0, dalpha, n, tsr0, dtsr, n) and skewed-BEM grids (tsr0, dtsr, n, skew0, dskew, n,
-    tip Mach0, dMach, n)."""
+def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 1.0, 0.0, 1.0, 1.0)) -> np.ndarray:
+    """One parameter row from validated values `v`, geometry `g` and the turbine's table grids
+    (vane alpha0, dalpha, n, tsr0, dtsr, n); a model's own tables' grids are its kernel_tables'
+    (written over the row by the twin)."""
     from furl_twin.model import registry  # the registry imports the models, which import this module
 
     p = np.zeros(NP)
@@ -78,12 +77,6 @@ def pack(v: dict, g: Geometry, dt: float, grids: tuple[float, ...] = (0.0, 1.0, 
     p[AC_OFF] = g.ac_offset
     p[DT] = dt
     p[VANE_A0:TSR_N + 1] = grids
-    p[SK_TSR0:SK_CHI_N + 1] = skew_grids[:6]
-    m0, dm, nm = (tuple(skew_grids[6:9]) + (0.0, 1.0, 1.0)[len(skew_grids) - 6:])[:3]
-    p[SK_MACH_N] = nm
-    if nm > 1:
-        p[SK_MACH_K] = 1.0 / (v["speed_of_sound"] * dm)
-        p[SK_MACH_U0] = m0 / dm
     p[NBLADES] = v["n_blades"]
     # moment arm² of the rotor disk's axial motion under yaw rate: (r_c·ê)² + ¼R²|ê|², ê = â × ẑ
     ex, ey = g.rotor_axis[1], -g.rotor_axis[0]

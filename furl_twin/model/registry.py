@@ -1,11 +1,12 @@
 """Physics components by config choice and name: the one place the models are listed.
 
 Each module listed in MODULES declares its models (COMPONENT, or COMPONENTS for several): the
-config choice that selects each, its name, its kernel code, a summary, its own config fields, the
-output columns it fills, what it packs into the kernel's parameter row. From this list
-furl_twin.schema takes each model choice's names, help text and the models' own fields,
-`params.pack` the kernel codes and parameters, and furl_twin.model.dispatch the kernel's calls of
-each kind's contract function.
+config choice that selects each, its name, its kernel code, a summary, its own config fields, what
+it packs into the kernel's parameter row, and what the rest of the twin asks of it
+(furl_twin.model.component). From this list furl_twin.schema takes each model choice's names, help
+text and the models' own fields, `params.pack` the kernel codes and parameters,
+furl_twin.model.dispatch the kernel's calls of each kind's contract functions, the twin the
+models' stability terms and tables.
 """
 from __future__ import annotations
 
@@ -13,14 +14,18 @@ from importlib import import_module
 from types import ModuleType
 
 from furl_twin.errors import ConfigError
+from furl_twin.model import dispatch
 from furl_twin.model.component import Component
 
-#: every physics model's module, under furl_twin.model: a new model is one new file and one line here
+#: every physics model's module, under furl_twin.model: a new model is one new file and one line here;
+#: each kind's first model listed is its default
 MODULES: tuple[str, ...] = (
     "rotor.fixed_tsr",
     "rotor.free_speed",
     "rotor.cos2",
     "rotor.skewed",
+    "rotor.rigid_blades",
+    "rotor.spring_hinge",
     "vane.polar_vane",
     "wake.parabolic",
     "wake.none",
@@ -65,7 +70,7 @@ def code(choice: str, name: str) -> int:
 
 def check(out_names: tuple[str, ...], nargs: int) -> None:
     """Kernel codes unique per choice, own fields declared once and packed within `nargs` slots,
-    outputs among the kernel's columns."""
+    degrees of freedom among the kernel's columns, every contract function there (dispatch.check)."""
     seen: dict[str, str] = {}
     for choice, models in BY_CHOICE.items():
         codes = [c.code for c in models.values()]
@@ -79,6 +84,7 @@ def check(out_names: tuple[str, ...], nargs: int) -> None:
                 raise ConfigError(f"{who}: field {f.name!r} is already declared by {other}")
         if c.pack is None and len(c.fields) > nargs:
             raise ConfigError(f"{who}: {len(c.fields)} own fields, more than the {nargs} parameter slots of a model")
-        for o in c.outputs:
+        for o in c.dofs:
             if o not in out_names:
-                raise ConfigError(f"{who}: output {o!r} is not an output column")
+                raise ConfigError(f"{who}: degree of freedom {o!r} is not an output column")
+    dispatch.check()

@@ -8,6 +8,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from furl_twin.errors import ConfigError
+
 VANE_CL, VANE_CD, CT, CQ, AIND, GEN_W, GEN_Q, CTV = range(8)
 # skewed-BEM hub-load coefficients (furl_twin.model.rotor.skew_bem) in one row, interleaved so that
 # one grid node's coefficients sit together: entry ((m·n_skew + j)·n_tsr + i)·SK_N + c is tip-Mach
@@ -42,6 +44,14 @@ def stack(rows: dict[int, np.ndarray]) -> np.ndarray:
             out[r, :v.size] = v
             out[r, v.size:] = v[-1]
     return out
+
+
+def uniform_step(x: np.ndarray, what: str) -> float:
+    """The step of grid x, or a ConfigError naming `what` if x is not uniform (the kernel reads x0 + i·dx)."""
+    d = np.diff(x)
+    if x.size < 2 or not np.allclose(d, d[0], rtol=1e-9, atol=1e-12):
+        raise ConfigError(f"{what}: table must be on a uniform grid")
+    return float(d[0])
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

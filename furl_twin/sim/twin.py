@@ -15,6 +15,7 @@ from numba import get_num_threads
 from furl_twin import schema
 from furl_twin.errors import ConfigError, ParameterError
 from furl_twin.model import geometry, params as P, tables
+from furl_twin.model.component import Component
 from furl_twin.model.dynamics import lagrange as L
 from furl_twin.sim import integrator
 from furl_twin.sim.envelope import PENETRATION_DEG, Envelope
@@ -25,10 +26,12 @@ class TurbineSpec:
     """Everything the model needs: validated values and the tables built from the config's files.
 
     `rotor` holds non-dimensional BEM tables on a uniform tip-speed-ratio grid (tsr, ct, cq, a);
-    `skew_*` the skewed-BEM hub-load tables for rotor_aero 'skewed_bem' (skew_bem.SkewTables: tsr and
-    skew grids, coef[c, skew, tsr], then the K = 0 in-plane moments M1, M2), empty otherwise;
-    `vane` the vane polar on a uniform angle grid over [−π, π] (alpha, cl, cd); `generator` the
-    generator-side (speed rad/s, torque N·m) table or empty arrays.
+    `vane` the vane polar on a uniform angle grid over [−π, π] (alpha, cl, cd). The chosen models'
+    own tables (furl_twin.io.tables, one set per Component.table_sets), empty when none needs them:
+    `gen_*` the generator-side (speed rad/s, torque N·m) table; `skew_*` the skewed-BEM hub-load
+    tables (skew_bem.SkewTables: tsr and skew grids, coef[c, skew, tsr] or coef[c, tip Mach, skew,
+    tsr] in model.tables' row order, the tip Mach numbers). Each model puts its own into the
+    kernel's tables (Component.kernel_tables).
     """
 
     values: dict[str, Any]
@@ -52,7 +55,7 @@ class TurbineSpec:
         for name, value in changes.items():
             if schema.field(name).tables and value != self.values.get(name):
                 raise ConfigError(f"{name}: feeds the start-up tables; rebuild the spec "
-                                  f"(furl_twin.io.config.build_spec or load_config(path, {name}=...))")
+                                  f"(furl_twin.io.tables.build_spec or load_config(path, {name}=...))")
         return replace(self, values=schema.validate_values({**self.values, **changes}, given=changes))
 
 
@@ -102,35 +105,10 @@ def _ctv(spec: TurbineSpec) -> np.ndarray:
     return 2.0 * ct - np.asarray(spec.rotor_tsr) * np.gradient(ct, spec.rotor_tsr)
 
 
-def _flap_rows(coef: np.ndarray) -> np.ndarray:
-    """The skewed-BEM coefficients with all tables.SK_N rows: tables built without the flap damping
-    rows get the Lock number's (ratio 1) and, without UnsteadyAero's, the re-solved one in phase and
-    nothing behind it; without the flap-mode load rows, the modal blades' static rows or the shear
-    rows, none (no coning, no tangential load, no modal change, no load from shear)."""
-    have = coef.shape[0]
-    if have == tables.SK_N:
-        return coef
-    if have not in (tables.SK_FLAP, tables.SK_FLAP_UA, tables.SK_MN, tables.SK_DF1, tables.SK_SH1):
-        raise ConfigError(f"skewed rotor tables: {have} coefficient rows, need {tables.SK_FLAP}-{tables.SK_N}")
-    ones = np.ones((1,) + coef.shape[1:])
-    if have < tables.SK_MN:
-        flap = coef[tables.SK_FLAP:tables.SK_FLAP + 1] if have == tables.SK_FLAP_UA else ones
-        coef = np.concatenate([coef[:tables.SK_FLAP], flap, flap, 0.0 * ones])
-    return np.concatenate([coef, np.zeros((tables.SK_N - coef.shape[0],) + coef.shape[1:])])
-
-
-def _uniform_step(x: np.ndarray, what: str) -> float:
-    d = np.diff(x)
-    if x.size < 2 or not np.allclose(d, d[0], rtol=1e-9, atol=1e-12):
-        raise ConfigError(f"{what}: table must be on a uniform grid")
-    return float(d[0])
-
-
 MIN_DT = schema.BY_NAME["dt"].lo  # s: the smallest physics step the twin integrates
 RK4_MARGIN = 0.5  # fraction of RK4's stability limit the physics step may use
-VANE_WIND_REF = 30.0  # m/s: the wind at which the envelope resolves the vane's aerodynamic damping
+VANE_WIND_REF = 30.0  # m/s: the wind at which the envelope resolves the aerodynamic damping of vane and rotor
 RK4_REAL_LIMIT = 2.785  # RK4's stability limit h·|λ| on the negative real axis
-TIP_SPEED_REF = 200.0  # m/s: the fastest tip at which the envelope resolves the flapping blades' yaw damping
 
 
 def _rk4_radius_table(n: int = 721) -> tuple[np.ndarray, np.ndarray]:
@@ -175,49 +153,49 @@ class Twin:
             for name in o:
                 if schema.field(name).tables and o[name] != spec.values.get(name):
                     raise ConfigError(f"{name}: feeds the start-up tables, so it cannot differ within one batch "
-                                      "(build a spec per value: furl_twin.io.config.build_spec or load_config)")
+                                      "(build a spec per value: furl_twin.io.tables.build_spec or load_config)")
         self.values = [schema.validate_values({**spec.values, **(overrides[j] if overrides else {})},
                                               given=overrides[j] if overrides else ())
                        for j in range(self.n)]
-        da = _uniform_step(spec.vane_alpha, "vane polar")
-        dtsr = _uniform_step(spec.rotor_tsr, "rotor tables")
+        da = tables.uniform_step(spec.vane_alpha, "vane polar")
+        dtsr = tables.uniform_step(spec.rotor_tsr, "rotor tables")
         rows = {tables.VANE_CL: spec.vane_cl, tables.VANE_CD: spec.vane_cd, tables.CT: spec.rotor_ct,
-                tables.CQ: spec.rotor_cq, tables.AIND: spec.rotor_a, tables.GEN_W: spec.gen_speed,
-                tables.GEN_Q: spec.gen_torque, tables.CTV: _ctv(spec)}
-        self._skew_grids = (0.0, 1.0, 2.0, 0.0, 1.0, 2.0)
-        if spec.skew_tsr.size:
-            # (coef, skew, tsr) -> one row, each grid node's tables.SK_N coefficients together
-            coef = _flap_rows(spec.skew_coef[:tables.SK_N])
-            rows[tables.SKEW] = np.ascontiguousarray(np.moveaxis(coef, 0, -1)).ravel()
-            mach = np.atleast_1d(np.asarray(spec.skew_mach, dtype=float))
-            slabs = 1 if spec.skew_coef.ndim == 3 else spec.skew_coef.shape[1]
-            if slabs != max(mach.size, 1):
-                raise ConfigError(f"skewed rotor tables: {slabs} tip-Mach slabs for {mach.size} Mach numbers")
-            self._skew_grids = (float(spec.skew_tsr[0]), _uniform_step(spec.skew_tsr, "skewed rotor tables"),
-                                float(spec.skew_tsr.size), float(spec.skew_chi[0]),
-                                _uniform_step(spec.skew_chi, "skewed rotor tables"), float(spec.skew_chi.size),
-                                float(mach[0]) if mach.size else 0.0,
-                                _uniform_step(mach, "skewed rotor tables") if slabs > 1 else 1.0, float(slabs))
-        elif spec.values.get("rotor_aero") == "skewed_bem":
-            raise ConfigError("rotor.rotor_aero: 'skewed_bem' needs the skewed rotor tables (build the spec with io.config)")
+                tables.CQ: spec.rotor_cq, tables.AIND: spec.rotor_a, tables.CTV: _ctv(spec)}
+        # each chosen model's own tables: its rows of the kernel's tables and the grids it reads them on
+        self._slots: dict[Component, dict[int, float]] = {}
+        for c in dict.fromkeys(c for v in self.values for c in schema.models(v)):
+            if c.kernel_tables is not None:
+                own, self._slots[c] = c.kernel_tables(spec.values, spec)
+                rows.update(own)
         self._T = tables.stack(rows)
         self._grids = (float(spec.vane_alpha[0]), da, float(spec.vane_alpha.size),
                        float(spec.rotor_tsr[0]), dtsr, float(spec.rotor_tsr.size))
         self.params = np.empty((self.n, P.NP))
+        dts = []
         for j, v in enumerate(self.values):
-            self.params[j] = P.pack(v, geometry.from_values(v), v["dt"], self._grids, self._skew_grids)
-        self.dt = min(self.check_envelope(v, self.params[j]) for j, v in enumerate(self.values))
+            g = geometry.from_values(v)
+            self.params[j] = self._pack(v, g, v["dt"])
+            dts.append(self.check_envelope(v, self.params[j], g))
+        self.dt = min(dts)
         self.params[:, P.DT] = self.dt
         self.x = np.zeros((self.n, L.NX))
         self.t = 0.0
         self.reset()
 
     # ------------------------------------------------------------------ set-up
-    def stable_dt(self, v: dict, row: np.ndarray | None = None) -> float:
+    def _pack(self, v: dict, g: geometry.Geometry, dt: float) -> np.ndarray:
+        """The parameter row of values `v`: params.pack, then the grids of the chosen models' own tables."""
+        row = P.pack(v, g, dt, self._grids)
+        for c in schema.models(v):
+            for slot, x in self._slots.get(c, {}).items():
+                row[slot] = x
+        return row
+
+    def stable_dt(self, v: dict, row: np.ndarray | None = None, g: geometry.Geometry | None = None) -> float:
         """The configured step, reduced so the stiffest stop and its damper stay well resolved and the
         linearised yaw/furl dynamics (viscous friction, stop springs and dampers against the coupled
-        inertias) stay inside RK4's stability region with a margin (RK4_MARGIN)."""
-        g = geometry.from_values(v)
+        inertias, the chosen models' damping) stay inside RK4's stability region with a margin (RK4_MARGIN)."""
+        g = geometry.from_values(v) if g is None else g
         j2 = v["MT"] * g.tail_radius() ** 2 + v["J_ot"]
         k = max(v["k_lower"], v["k_upper"], 1e-9)
         c = max(v["c_lower"], v["c_upper"], v["furl_viscous"], 1e-9)
@@ -226,14 +204,15 @@ class Twin:
 
     def _stability_limits(self, v: dict, g, row: np.ndarray | None = None) -> dict[str, float]:
         """Largest stable RK4 step (s) of the yaw damping alone, the furl damping and stops alone, and both,
-        over the furl range and at either stop."""
+        over the furl range and at either stop; of the vane's aerodynamic damping; of a rotor-speed DOF."""
         if row is None:
-            row = P.pack(v, g, v["dt"], self._grids, self._skew_grids)
+            row = self._pack(v, g, v["dt"])
+        furl = [math.radians(deg) for deg in np.linspace(v["furl_lower_deg"], v["furl_upper_deg"], 5)]
         m_inv = []
-        for deg in np.linspace(v["furl_lower_deg"], v["furl_upper_deg"], 5):
-            j1, j2, j3 = L.mass_terms(row, math.radians(deg))[:3]
+        for psi in furl:
+            j1, j2, j3 = L.mass_terms(row, psi)[:3]
             m_inv.append(np.linalg.inv(np.array([[j1, j3], [j3, j2]])))
-        b1, b2 = v["yaw_viscous"] + self._flap_yaw_damping(v, g), v["furl_viscous"]
+        b1, b2 = v["yaw_viscous"] + sum(d for d, _, _ in self._yaw_damping(v, g)), v["furl_viscous"]
         cases = {"yaw": [((b1, 0.0), 0.0)],
                  "furl": [((0.0, b2 + v["c_lower"]), v["k_lower"]), ((0.0, b2 + v["c_upper"]), v["k_upper"])],
                  "both": [((b1, b2 + v["c_lower"]), v["k_lower"]), ((b1, b2 + v["c_upper"]), v["k_upper"])]}
@@ -245,76 +224,50 @@ class Twin:
         out = {name: math.inf for name in cases}
         for (name, _, _), hk in zip(flat, h):
             out[name] = min(out[name], float(hk))
-        out["vane"] = float(_rk4_limits(np.array(m_inv), self._vane_damping(v, g), np.zeros((len(m_inv), 2, 2))).min())
-        c_rot = self._rotor_speed_damping(v)
-        out["rotor"] = RK4_REAL_LIMIT * v["J_rot"] / c_rot if c_rot > 0.0 else math.inf
+        vane = sum((c.aero_damping(v, g, VANE_WIND_REF, furl) for c in schema.models(v) if c.aero_damping),
+                   np.zeros((len(furl), 2, 2)))
+        out["vane"] = float(_rk4_limits(np.array(m_inv), vane, np.zeros((len(m_inv), 2, 2))).min())
+        rotor = self._rotor_speed(v)
+        out["rotor"] = RK4_REAL_LIMIT * rotor[0] / rotor[1] if rotor is not None and rotor[1] > 0.0 else math.inf
         return out
 
-    def _rotor_speed_damping(self, v: dict) -> float:
-        """Largest |∂(Q_aero − Q_gen)/∂Ω| (N·m·s/rad) of a free rotor at winds up to VANE_WIND_REF: the
-        aligned rotor's ½ρπR⁴V·max|dC_Q/dλ| and the generator table's steepest slope × gear ratio²."""
-        if v["rotor_model"] != "free_speed":
-            return 0.0
-        sp = self.spec
-        aero = 0.0
-        if sp.rotor_tsr.size > 1:
-            slope = np.abs(np.gradient(sp.rotor_cq, sp.rotor_tsr)).max()
-            aero = 0.5 * v["rho"] * math.pi * v["R"] ** 4 * VANE_WIND_REF * v["thrust_scale"] * float(slope)
-        gen = 0.0
-        if v["generator_model"] == "table" and sp.gen_speed.size > 1:
-            gen = float(np.abs(np.diff(sp.gen_torque) / np.diff(sp.gen_speed)).max()) * v["gear_ratio"] ** 2
-        return aero + gen
+    def _rotor_speed(self, v: dict) -> tuple[float, float, str] | None:
+        """(inertia kg·m², largest |∂(Q_aero − Q_gen)/∂Ω| N·m·s/rad at winds up to VANE_WIND_REF, the field
+        holding the inertia) of a rotor whose speed is a DOF (its model's speed_damping and the
+        generator's torque_slope), None if the chosen rotor-speed model makes it none."""
+        models = schema.models(v)
+        own = [c.speed_damping(v, self.spec, VANE_WIND_REF) for c in models if c.speed_damping]
+        if not own:
+            return None
+        inertia, aero, name = own[0]
+        return inertia, aero + sum(c.torque_slope(v, self.spec) for c in models if c.torque_slope), name
 
     @staticmethod
-    def _flap_yaw_damping(v: dict, g) -> float:
-        """Largest yaw damping (N·m·s/rad) of flapping blades up to a tip speed of TIP_SPEED_REF, with
-        the Lock number's aerodynamic damping C: (B/2)C/(1 + δ²) of the disk's own and s_g B I_b Ω δ/(1 + δ²)
-        of the gyroscopic flapping, times |ẑ_ip|² (furl_twin.model.rotor.skewed.flap), 0 for rigid blades."""
-        if v["rotor_aero"] != "skewed_bem" or v["blade_flap"] != "spring_hinge":
-            return 0.0
-        ib, w0 = v["blade_flap_inertia"], 2.0 * math.pi * v["blade_flap_frequency"]
-        om = np.linspace(0.0, TIP_SPEED_REF / v["R"], 65)[1:]
-        soft = math.sin(math.radians(v["blade_flap_axis_deg"])) ** 2
-        k = (v["blade_flap_centrifugal"] - 1.0 - soft) * om * om + w0 * w0
-        c = v["blade_lock_number"] / 8.0 * om
-        delta = (v["blade_flap_shape_damping"] * c + 2.0 * v["blade_flap_damping_ratio"] * w0) * om / k
-        zip2 = 1.0 - float(g.rotor_axis[2]) ** 2
-        nb = v["n_blades"]
-        d = (0.5 * nb * c * ib + v["blade_flap_shape_gyro"] * nb * ib * om * delta) / (1.0 + delta * delta)
-        return float(np.max(d)) * zip2
+    def _yaw_damping(v: dict, g) -> list[tuple[float, str, str]]:
+        """The chosen models' largest yaw damping (N·m·s/rad), each with the field to name and what it is."""
+        return [c.yaw_damping(v, g) for c in schema.models(v) if c.yaw_damping]
 
-    @staticmethod
-    def _vane_damping(v: dict, g) -> np.ndarray:
-        """The vane's aerodynamic damping matrix on (yaw, furl) at VANE_WIND_REF, at the five furl angles of
-        _stability_limits: ½ρVA·2π·(u_i·u_j), u the vane centre's velocity per unit yaw and furl rate
-        (a flat plate's lift slope on the whole rate-induced velocity: an upper bound)."""
-        q = 0.5 * v["rho"] * VANE_WIND_REF * v["vane_area"] * v["vane_lift_scale"] * 2.0 * math.pi
-        z = np.array([0.0, 0.0, 1.0])
-        out = []
-        for deg in np.linspace(v["furl_lower_deg"], v["furl_upper_deg"], 5):
-            ac = g.tail_at(math.radians(deg))[1]
-            u = np.array([np.cross(z, ac), np.cross(g.furl_axis, ac - g.hinge)])
-            out.append(q * (u @ u.T))
-        return np.array(out)
-
-    def check_envelope(self, v: dict, row: np.ndarray | None = None) -> float:
-        """The stable step for values `v` (`row`: their packed parameters, if at hand), or a ConfigError
-        naming what needs a step below MIN_DT."""
-        need = self.stable_dt(v, row)
+    def check_envelope(self, v: dict, row: np.ndarray | None = None, g: geometry.Geometry | None = None) -> float:
+        """The stable step for values `v` (`row`, `g`: their packed parameters and geometry, if at hand), or
+        a ConfigError naming what needs a step below MIN_DT."""
+        g = geometry.from_values(v) if g is None else g
+        need = self.stable_dt(v, row, g)
         if need >= MIN_DT:
             return need
-        lim = self._stability_limits(v, geometry.from_values(v))
+        lim = self._stability_limits(v, g, row)
         furl = (f"furl_viscous = {v['furl_viscous']:g} N·m·s/rad with stop dampers {v['c_lower']:g}/{v['c_upper']:g} "
                 f"N·m·s/rad and stop springs {v['k_lower']:g}/{v['k_upper']:g} N·m/rad")
+        yaw = max(self._yaw_damping(v, g), default=(0.0, "", ""))
+        rotor = self._rotor_speed(v)
         if lim["rotor"] * RK4_MARGIN < MIN_DT:
-            where, what = "rotor.J_rot", (f"J_rot = {v['J_rot']:g} kg·m² against the rotor's and generator's torque "
-                                          f"slopes ({self._rotor_speed_damping(v):.3g} N·m·s/rad)")
+            name = rotor[2]
+            where, what = f"{schema.BY_NAME[name].section}.{name}", (
+                f"{name} = {v[name]:g} kg·m² against the rotor's and generator's torque slopes ({rotor[1]:.3g} N·m·s/rad)")
         elif lim["vane"] * RK4_MARGIN < MIN_DT:
             where, what = "vane.vane_area", (f"a vane of {v['vane_area']:g} m² this far from the axes (its aerodynamic "
                                              f"damping at {VANE_WIND_REF:g} m/s against the tail's inertia)")
-        elif lim["yaw"] * RK4_MARGIN < MIN_DT and self._flap_yaw_damping(v, geometry.from_values(v)) > v["yaw_viscous"]:
-            where, what = "rotor.blade_flap_inertia", (f"flapping blades of {v['blade_flap_inertia']:g} kg·m² (their yaw "
-                                                       f"damping up to a {TIP_SPEED_REF:g} m/s tip speed)")
+        elif lim["yaw"] * RK4_MARGIN < MIN_DT and yaw[0] > v["yaw_viscous"]:
+            where, what = f"{schema.BY_NAME[yaw[1]].section}.{yaw[1]}", yaw[2]
         elif lim["yaw"] * RK4_MARGIN < MIN_DT:
             where, what = "friction.yaw_viscous", f"yaw_viscous = {v['yaw_viscous']:g} N·m·s/rad"
         elif lim["both"] * RK4_MARGIN < MIN_DT and lim["furl"] * RK4_MARGIN >= MIN_DT:
@@ -359,8 +312,8 @@ class Twin:
             try:
                 v = schema.validate_values({**self.values[j], **changes}, given=changes)
                 g = geometry.from_values(v)
-                row = P.pack(v, g, self.dt, self._grids, self._skew_grids)
-                need = self.check_envelope(v, row)
+                row = self._pack(v, g, self.dt)
+                need = self.check_envelope(v, row, g)
             except ConfigError as e:
                 raise ParameterError(str(e)) from None
             if need < self.dt * (1.0 - 1e-12):

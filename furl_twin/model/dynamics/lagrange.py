@@ -35,7 +35,6 @@ import math
 from numba import njit
 
 from furl_twin.model import dispatch, params as P, registry
-from furl_twin.model.rotor import fixed_tsr
 
 NAME = "lagrange"
 # the output columns, declared once: the state, then the loads of one evaluation (aux); bags, CSVs,
@@ -180,10 +179,9 @@ def accelerations(p, j1, j2, j3, f1, f2, thd, psd):
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def constrain(x, dx, p):
-    """After a step from x with first-stage derivative dx: a 'fixed_tsr' rotor's speed is not a DOF
-    but its speed at the step's start (the azimuth rate dx[5] the rotor model gave)."""
-    if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
-        x[4] = dx[5]
+    """After a step from x with first-stage derivative dx: the rotor-speed model's constraint on the
+    state (a speed that is no DOF: its value at the step's start, the azimuth rate dx[5] it gave)."""
+    dispatch.constrain(p[P.ROTOR_MODEL], x, dx)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

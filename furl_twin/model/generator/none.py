@@ -6,7 +6,7 @@ from furl_twin.model.component import Component
 NAME = "none"
 CODE = 0
 FIELDS = ()
-COMPONENT = Component("generator_model", NAME, CODE, 'the rotor turns freely (zero torque)', FIELDS, ("generator_torque",))
+COMPONENT = Component("generator_model", NAME, CODE, 'the rotor turns freely (zero torque)', FIELDS)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from furl_twin.errors import ModelError
+from furl_twin.errors import ConfigError, ModelError
 from furl_twin.fields import make
 from furl_twin.model import params as P
 from furl_twin.model.component import Component
@@ -28,8 +28,28 @@ FIELDS = (
     make("gear_ratio", "rotor", "-", "Generator speed / rotor speed.", 1.0, lo=0.01, hi=200.0),
 )
 GEAR = P.GEN_ARGS  # gear_ratio (the table itself is a row of the kernel's tables)
-COMPONENT = Component("generator_model", NAME, CODE, 'torque vs speed table file', FIELDS, ("generator_torque",),
-                      lambda v: (v["gear_ratio"],))
+
+
+def _check(v: dict) -> None:
+    if not v.get("generator_table"):
+        raise ConfigError("generator.generator_table: missing (required when generator_model is 'table')")
+
+
+def _torque_slope(v: dict, tables) -> float:
+    """The table's steepest torque slope on the rotor shaft, max|ΔQ/Δω| × gear ratio² (N·m·s/rad)."""
+    if tables.gen_speed.size <= 1:
+        return 0.0
+    return float(np.abs(np.diff(tables.gen_torque) / np.diff(tables.gen_speed)).max()) * v["gear_ratio"] ** 2
+
+
+def _kernel_tables(v: dict, tables) -> tuple[dict[int, np.ndarray], dict[int, float]]:
+    """The torque–speed table (the spec's gen_speed, gen_torque) as two rows of the kernel's tables."""
+    return {GEN_W: tables.gen_speed, GEN_Q: tables.gen_torque}, {}
+
+
+COMPONENT = Component("generator_model", NAME, CODE, 'torque vs speed table file', FIELDS,
+                      lambda v: (v["gear_ratio"],), check=_check, torque_slope=_torque_slope,
+                      table_sets=("generator_table",), kernel_tables=_kernel_tables)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The paper's rotor aerodynamics: aligned-rotor BEM tables, thrust scaled by cos² of the yaw error.
 
-Its thrust and torque are the rotor-speed models' `loads` (fixed_tsr, free_speed), which read the
+Its thrust and torque are the chosen rotor-speed model's `aligned_loads` (dispatch), which read the
 aligned tables; the force acts along the wind or the axis (thrust_direction) at the aerodynamic
 centre shifted by a·R·sin(yaw error) (a_shift), plus the disk's yaw damping and torque reaction
 (furl_twin.model.rotor.disk) with the moment arm² of the whole disk, (r_c·ê)² + ¼R²|ê|².
@@ -10,9 +10,9 @@ from __future__ import annotations
 from numba import njit
 
 from furl_twin.fields import make
-from furl_twin.model import params as P
+from furl_twin.model import dispatch, params as P
 from furl_twin.model.component import Component
-from furl_twin.model.rotor import disk, fixed_tsr, free_speed
+from furl_twin.model.rotor import disk
 
 NAME = "cos2"
 CODE = 0
@@ -39,14 +39,8 @@ def hub_loads(p, T, wnx, wny, wz, speed, ux, uy, v_axial, om, thd, gen, rcx, rcy
     CTV, as the disk's yaw damping) times its own change of axial wind g·r, so the thrust moment
     about the centre is (∂T/∂V)(R²/4)(g × â) (the disk's second moment of area over its area R²/4);
     its yaw part is added."""
-    if p[P.ROTOR_MODEL] == fixed_tsr.CODE:
-        thrust, torque, a_ind, om_now, omd = fixed_tsr.loads(
-            speed, v_axial, ux, om, radius, p[fixed_tsr.TSR], p[P.RHO], p[P.THRUST_SCALE], p[free_speed.J_ROT], gen,
-            T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
-    else:
-        thrust, torque, a_ind, om_now, omd = free_speed.loads(
-            speed, v_axial, ux, om, radius, p[fixed_tsr.TSR], p[P.RHO], p[P.THRUST_SCALE], p[free_speed.J_ROT], gen,
-            T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
+    thrust, torque, a_ind, om_now, omd = dispatch.aligned_loads(
+        p[P.ROTOR_MODEL], speed, v_axial, ux, om, radius, p, gen, T, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]))
     if p[THRUST_AXIS] == 1.0:
         fx, fy, fz = thrust * ax, thrust * ay, thrust * az
     else:

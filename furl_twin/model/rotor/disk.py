@@ -4,7 +4,8 @@ aerodynamic yaw damping and the shaft-torque reaction on a tilted shaft.
 A disk moving axially under yaw rate sees its axial wind change, −(∂T/∂V)|_Ω · arm² · θ̇ (∂T/∂V from
 the aligned BEM tables; arm² is the model's moment arm² of that motion, see lagrange), and the
 torque that holds the rotor reacts on the nacelle, Q_gen·(â·ẑ) (rotation positive about the
-downwind shaft axis, as in OpenFAST; Q_aero for 'fixed_tsr').
+downwind shaft axis, as in OpenFAST; the rotor-speed model says which torque holds it: its
+`reaction_torque`).
 """
 from __future__ import annotations
 
@@ -12,8 +13,7 @@ import math
 
 from numba import njit
 
-from furl_twin.model import params as P
-from furl_twin.model.rotor import fixed_tsr, free_speed
+from furl_twin.model import dispatch, params as P
 from furl_twin.model.tables import CTV, lookup
 
 
@@ -24,7 +24,7 @@ def thrust_slope(p, T, v_axial, omega):
     vn = abs(v_axial)
     if vn <= 1e-6:
         return 0.0
-    lam = p[fixed_tsr.TSR] if p[P.ROTOR_MODEL] == fixed_tsr.CODE else abs(omega) * radius / vn
+    lam = dispatch.disk_tsr(p[P.ROTOR_MODEL], p, omega, vn, radius)
     ctv = lookup(T, CTV, p[P.TSR0], p[P.DTSR], int(p[P.TSR_N]), lam)
     dtdv = 0.5 * p[P.RHO] * math.pi * radius * radius * p[P.THRUST_SCALE] * vn * ctv
     return dtdv if dtdv > 0.0 else 0.0
@@ -35,7 +35,7 @@ def yaw_terms(p, T, v_axial, omega, thd, gen, torque, arm2_slot):
     """Yaw moment of the rotor's own yaw motion (aerodynamic damping, its moment arm² in slot `arm2_slot` of p) and of the
     shaft-torque reaction on a tilted shaft."""
     az = p[P.RAX + 2]
-    m = az * (gen if p[P.ROTOR_MODEL] == free_speed.CODE else torque)
+    m = az * dispatch.reaction_torque(p[P.ROTOR_MODEL], gen, torque)
     if thd != 0.0:
         dtdv = thrust_slope(p, T, v_axial, omega)
         if dtdv > 0.0:

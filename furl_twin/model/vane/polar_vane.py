@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from furl_twin.model import params as P
@@ -17,9 +18,25 @@ from furl_twin.model.tables import VANE_CD, VANE_CL, fast_atan2, lookup
 
 NAME = "polar"
 CODE = 0
+
+
+def _aero_damping(v: dict, g, wind: float, furl) -> np.ndarray:
+    """The vane's aerodynamic damping matrix on (yaw, furl) at wind `wind`, at furl angles `furl` (rad):
+    ½ρVA·2π·(u_i·u_j), u the vane centre's velocity per unit yaw and furl rate (a flat plate's lift
+    slope on the whole rate-induced velocity: an upper bound for the physics step's stability limit)."""
+    q = 0.5 * v["rho"] * wind * v["vane_area"] * v["vane_lift_scale"] * 2.0 * math.pi
+    z = np.array([0.0, 0.0, 1.0])
+    out = []
+    for psi in furl:
+        ac = g.tail_at(psi)[1]
+        u = np.array([np.cross(z, ac), np.cross(g.furl_axis, ac - g.hinge)])
+        out.append(q * (u @ u.T))
+    return np.array(out)
+
+
 # its fields are the config's vane section (furl_twin.schema): the polar feeds the kernel's tables
-COMPONENT = Component("vane_model", NAME, CODE, "lift and drag from the vane polar at the relative wind", (),
-                      ("vane_alpha", "vane_speed"))
+COMPONENT = Component("vane_model", NAME, CODE, "lift and drag from the vane polar at the relative wind",
+                      aero_damping=_aero_damping)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

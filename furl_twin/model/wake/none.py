@@ -6,7 +6,7 @@ from furl_twin.model.component import Component
 NAME = "none"
 CODE = 0
 FIELDS = ()
-COMPONENT = Component("wake_model", NAME, CODE, 'the vane sees the free stream', FIELDS, ("wake_deficit",))
+COMPONENT = Component("wake_model", NAME, CODE, 'the vane sees the free stream', FIELDS)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -19,7 +19,7 @@ FIELDS = (
     make("wake_width", "wake", "-", "Wake half-width as a multiple of the projected rotor radius.", 1.0, lo=0.2, hi=2.0),
 )
 DEPTH, WIDTH = P.WAKE_ARGS, P.WAKE_ARGS + 1  # wake_depth, wake_width
-COMPONENT = Component("wake_model", NAME, CODE, 'paper Eqs. 37-45', FIELDS, ("wake_deficit",))
+COMPONENT = Component("wake_model", NAME, CODE, 'paper Eqs. 37-45', FIELDS)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
