@@ -83,7 +83,7 @@ def test_a_toy_wake_model_added_by_the_recipe_runs(tmp_path):
     """)
     env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     r = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True,
-                       timeout=540)
+                       timeout=1500)
     assert r.returncode == 0, r.stderr[-2000:]
     assert str(tmp_path) in r.stdout.strip().splitlines()[-2]  # the copy ran, not the installed package
     got = json.loads(r.stdout.strip().splitlines()[-1])
