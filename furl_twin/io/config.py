@@ -309,7 +309,10 @@ def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) ->
     what = (f"{values['name']}'s skewed-BEM rotor tables ({SKEW_TSR_GRID.size} tip-speed ratios × {SKEW_GRID.size} skews"
             f" × {mach.size} tip Mach numbers{', UnsteadyAero through the revolution' if loads == 'ua_cycle' else ''}"
             f"{', the modal blades' if modes is not None else ''})")
-    return _disk_cached("skew_tables", key, lambda: _skew_tables(values, blade, pitch, options, ua, mach, modes), what)
+    from furl_twin.model.rotor.skew_bem import reusing_inflow  # the tip-Mach slabs share each induction solve
+
+    return _disk_cached("skew_tables", key, lambda: reusing_inflow(_skew_tables, values, blade, pitch, options, ua,
+                                                                   mach, modes), what)
 
 
 def _blade_modes(values: dict[str, Any]):

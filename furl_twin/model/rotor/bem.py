@@ -27,9 +27,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from furl_twin.errors import ModelError
-from furl_twin.model.polar import Polar
+from furl_twin.model.polar import Polar, interp_uniform
 
 _EPS = 1e-6  # rad: bracket margin from φ = 0 and φ = π (Ning)
 _TWO_THIRDS = 2.0 / 3.0
@@ -135,104 +136,108 @@ class BemResult:
     ft: np.ndarray
 
 
-def _loss(options: BemOptions, n_blades: int, r: float, tip: float, hub: float, s_abs: float) -> float:
+# The element solver, compiled, shared by this module's aligned rotor and skew_bem's elements in
+# skewed inflow: one station at one local speed ratio, its polar looked up on the polar's own angles
+# (np.interp) or, with OPT_UNIFORM, on a uniform grid in O(1) (skew_bem's POLAR_GRID).
+OPT_TIP, OPT_HUB, OPT_TAN, OPT_AXIAL_DRAG, OPT_TAN_DRAG, OPT_FIXED, OPT_UNIFORM = range(7)
+
+
+def element_options(options: BemOptions, fixed_end_nodes: bool = False, uniform_polar: bool = False) -> np.ndarray:
+    """The switches of `element_state`/`solve_element` as one bool array (OPT_* indices): options,
+    AeroDyn's fixed end nodes (read by skew_bem) and whether the polars sit on a uniform angle grid."""
+    return np.array([options.tip_loss, options.hub_loss, options.tangential_induction, options.axial_drag,
+                     options.tangential_drag, bool(fixed_end_nodes), bool(uniform_polar)], dtype=np.bool_)
+
+
+@njit(cache=True)
+def _loss(tip_loss, hub_loss, nb, r, tip, hub, s_abs):
+    """Prandtl's tip and hub loss factor F at |sin φ| = s_abs."""
     f = 1.0
-    if options.tip_loss:
-        x = 0.5 * n_blades * (tip - r) / (r * s_abs) if s_abs > 0.0 else math.inf
+    if tip_loss:
+        x = 0.5 * nb * (tip - r) / (r * s_abs) if s_abs > 0.0 else 1e300
         f *= 2.0 / math.pi * math.acos(min(1.0, math.exp(-x)))
-    if options.hub_loss and hub > 0.0:
-        x = 0.5 * n_blades * (r - hub) / (hub * s_abs) if s_abs > 0.0 else math.inf
+    if hub_loss and hub > 0.0:
+        x = 0.5 * nb * (r - hub) / (hub * s_abs) if s_abs > 0.0 else 1e300
         f *= 2.0 / math.pi * math.acos(min(1.0, math.exp(-x)))
     return f
 
 
-def _axial_induction(k: float, F: float) -> float:
-    """a from k in the momentum/empirical region: momentum up to k = 2/3, then Buhl's curve."""
-    if k <= _TWO_THIRDS:
-        return k / (1.0 + k)
-    g1 = 2.0 * F * k - (10.0 / 9.0 - F)
-    g2 = 2.0 * F * k - F * (4.0 / 3.0 - F)
-    g3 = 2.0 * F * k - (25.0 / 9.0 - 2.0 * F)
-    if abs(g3) < 1e-6:
-        return 1.0 - 0.5 / math.sqrt(g2)
-    return (g1 - math.sqrt(g2)) / g3
+_interp_uniform = njit(cache=True)(interp_uniform)
 
 
-class _Station:
-    """One blade element: the residual of Ning's method and the state at a given φ."""
+@njit(cache=True)
+def polar_at(alpha, al, y, uniform):
+    """y at α from the angles al: linear on any ascending al, or in O(1) when al is uniform."""
+    if uniform:
+        return _interp_uniform(alpha, al[0], al[1] - al[0], y)
+    return np.interp(alpha, al, y)
 
-    __slots__ = ("r", "sigma", "theta", "alpha_tab", "cl_tab", "cd_tab", "lam", "B", "tip", "hub", "opt")
 
-    def __init__(self, blade: Blade, i: int, pitch: float, lam_r: float, options: BemOptions):
-        self.r = float(blade.r[i])
-        self.sigma = blade.n_blades * float(blade.chord[i]) / (2.0 * math.pi * self.r)
-        self.theta = float(blade.twist[i]) + pitch
-        pol = blade.polars[i]
-        self.alpha_tab, self.cl_tab, self.cd_tab = pol.alpha, pol.cl, pol.cd
-        self.lam = lam_r
-        self.B = blade.n_blades
-        self.tip = blade.tip_radius
-        self.hub = blade.hub_radius
-        self.opt = options
-
-    def coeffs(self, phi: float) -> tuple[float, float, float]:
-        alpha = (phi - self.theta + math.pi) % (2.0 * math.pi) - math.pi
-        cl = float(np.interp(alpha, self.alpha_tab, self.cl_tab))
-        cd = float(np.interp(alpha, self.alpha_tab, self.cd_tab))
-        return alpha, cl, cd
-
-    def state(self, phi: float):
-        """(residual, a, a′, F, α, cl, cd, W/V) at inflow angle φ."""
-        s, c = math.sin(phi), math.cos(phi)
-        alpha, cl, cd = self.coeffs(phi)
-        o = self.opt
-        cn = cl * c + (cd * s if o.axial_drag else 0.0)
-        ct = cl * s - (cd * c if o.tangential_drag else 0.0)
-        F = _loss(o, self.B, self.r, self.tip, self.hub, abs(s))
-        k = self.sigma * cn / (4.0 * F * s * s)
-        g = self.sigma * ct / (4.0 * F * s) if o.tangential_induction else 0.0  # = k′ cos φ
-        tang = c - g  # cos φ (1 − k′)
-        if phi > 0.0 and k <= _TWO_THIRDS:
-            # momentum: a = k/(1+k), so 1/(1 − a) = 1 + k (no pole at k = −1)
-            a = k / (1.0 + k) if abs(1.0 + k) > 1e-12 else 0.0
-            res = self.lam * s * (1.0 + k) - tang
-            w = 1.0 / (s * (1.0 + k)) if abs(1.0 + k) > 1e-12 else abs(self.lam / c)
-        elif phi > 0.0:
-            a = _axial_induction(k, F)
-            res = self.lam * s / (1.0 - a) - tang
-            w = (1.0 - a) / s
+@njit(cache=True)
+def element_state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    """(residual, a, a′, F, α, c_l, c_d, W/V) of one element at inflow angle φ: Ning's residual times
+    the local speed ratio λ_r (module docstring), solidity σ′, twist + pitch θ, polar (al, cl_t, cd_t)."""
+    s, c = math.sin(phi), math.cos(phi)
+    alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
+    uniform = opts[OPT_UNIFORM]
+    cl = polar_at(alpha, al, cl_t, uniform)
+    cd = polar_at(alpha, al, cd_t, uniform)
+    cn = cl * c + (cd * s if opts[OPT_AXIAL_DRAG] else 0.0)
+    ct = cl * s - (cd * c if opts[OPT_TAN_DRAG] else 0.0)
+    F = _loss(opts[OPT_TIP], opts[OPT_HUB], nb, r, tip, hub, abs(s))
+    k = sigma * cn / (4.0 * F * s * s)
+    g = sigma * ct / (4.0 * F * s) if opts[OPT_TAN] else 0.0  # = k′ cos φ
+    tang = c - g  # cos φ (1 − k′)
+    if phi > 0.0 and k <= _TWO_THIRDS:
+        # momentum: a = k/(1+k), so 1/(1 − a) = 1 + k (no pole at k = −1)
+        a = k / (1.0 + k) if abs(1.0 + k) > 1e-12 else 0.0
+        res = lam * s * (1.0 + k) - tang
+        w = 1.0 / (s * (1.0 + k)) if abs(1.0 + k) > 1e-12 else abs(lam / c)
+    elif phi > 0.0:  # Buhl's empirical curve above a = 0.4
+        g1 = 2.0 * F * k - (10.0 / 9.0 - F)
+        g2 = 2.0 * F * k - F * (4.0 / 3.0 - F)
+        g3 = 2.0 * F * k - (25.0 / 9.0 - 2.0 * F)
+        if abs(g3) < 1e-6:
+            a = 1.0 - 0.5 / math.sqrt(g2)
         else:
-            one_k = 1.0 - k
-            res = self.lam * s * one_k - tang
-            a = k / (k - 1.0) if abs(one_k) > 1e-12 else 0.0
-            w = abs(1.0 / (s * one_k)) if abs(one_k) > 1e-12 else abs(self.lam / c)
-        if o.tangential_induction and self.lam > 0.0 and abs(c) > 1e-12 and abs(tang) > 1e-15:
-            kp = g / c
-            ap = kp / (1.0 - kp)
-        else:
-            ap = 0.0
-        return res, a, ap, F, alpha, cl, cd, abs(w)
+            a = (g1 - math.sqrt(g2)) / g3
+        res = lam * s / (1.0 - a) - tang
+        w = (1.0 - a) / s
+    else:  # propeller brake
+        one_k = 1.0 - k
+        res = lam * s * one_k - tang
+        a = k / (k - 1.0) if abs(one_k) > 1e-12 else 0.0
+        w = abs(1.0 / (s * one_k)) if abs(one_k) > 1e-12 else abs(lam / c)
+    ap = 0.0
+    if opts[OPT_TAN] and lam > 0.0 and abs(c) > 1e-12 and abs(tang) > 1e-15:
+        kp = g / c
+        ap = kp / (1.0 - kp)
+    return res, a, ap, F, alpha, cl, cd, abs(w)
 
-    def residual(self, phi: float) -> float:
-        return self.state(phi)[0]
+
+@njit(cache=True)
+def _residual(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    return element_state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)[0]
 
 
-def _brent(f, a: float, b: float, fa: float, fb: float, xtol: float = 1e-12, maxiter: int = 200) -> float:
-    """Brent–Dekker root of f on [a, b] with f(a)·f(b) ≤ 0 (bracket kept at every step)."""
+@njit(cache=True)
+def _brent(a, b, fa, fb, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    """Brent–Dekker root of the residual on [a, b] with f(a)·f(b) ≤ 0 (bracket kept at every step),
+    to 1e-12 rad."""
     if fa == 0.0:
         return a
     if fb == 0.0:
         return b
     c, fc = a, fa
     d = e = b - a
-    for _ in range(maxiter):
+    for _ in range(200):
         if fb * fc > 0.0:
             c, fc = a, fa
             d = e = b - a
         if abs(fc) < abs(fb):
             a, b, c = b, c, b
             fa, fb, fc = fb, fc, fb
-        tol = 2.0 * 1e-16 * abs(b) + 0.5 * xtol
+        tol = 2.0 * 1e-16 * abs(b) + 0.5e-12
         m = 0.5 * (c - b)
         if abs(m) <= tol or fb == 0.0:
             return b
@@ -241,9 +246,9 @@ def _brent(f, a: float, b: float, fa: float, fb: float, xtol: float = 1e-12, max
             if a == c:
                 p, q = 2.0 * m * s, 1.0 - s
             else:
-                q, r = fa / fc, fb / fc
-                p = s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0))
-                q = (q - 1.0) * (r - 1.0) * (s - 1.0)
+                q, rr = fa / fc, fb / fc
+                p = s * (2.0 * m * q * (q - rr) - (b - a) * (rr - 1.0))
+                q = (q - 1.0) * (rr - 1.0) * (s - 1.0)
             if p > 0.0:
                 q = -q
             else:
@@ -256,37 +261,39 @@ def _brent(f, a: float, b: float, fa: float, fb: float, xtol: float = 1e-12, max
             d = e = m
         a, fa = b, fb
         b += d if abs(d) > tol else (tol if m > 0.0 else -tol)
-        fb = f(b)
+        fb = _residual(b, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
     return b
 
 
-def _solve_phi(st: _Station) -> float:
-    """Inflow angle of one station: a sign change in (0, π/2], else in the propeller-brake range
-    [−π/4, 0) or in [π/2, π), then Brent. Ning tries the brake range first; a slow section
-    (λ_r < 1, e.g. a parked or starting rotor) tries [π/2, π) first, where the blade's own
-    swirl exceeds its speed, the physical state there (the brake range gives a > 1 nonsense)."""
-    f = st.residual
+@njit(cache=True)
+def solve_element(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
+    """Inflow angle φ of one element (arguments as `element_state`); NaN when no bracket exists.
+    A sign change in (0, π/2], else in the propeller-brake range [−π/4, 0) or in [π/2, π), then
+    Brent. Ning tries the brake range first; a slow section (λ_r < 1, e.g. a parked or starting
+    rotor) tries [π/2, π) first, where the blade's own swirl exceeds its speed, the physical state
+    there (the brake range gives a > 1 nonsense)."""
     half = 0.5 * math.pi
-    flo, fhi = f(_EPS), f(half)
+    flo = _residual(_EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fhi = _residual(half, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
     if flo * fhi <= 0.0:
-        return _brent(f, _EPS, half, flo, fhi)
-    fpi = f(math.pi - _EPS)
-
-    def brake():
-        fm, fe = f(-0.25 * math.pi), f(-_EPS)
-        return (fm, fe) if fm < 0.0 < fe else None
-
-    if st.lam >= 1.0:
-        b = brake()
-        if b is not None:
-            return _brent(f, -0.25 * math.pi, -_EPS, b[0], b[1])
+        return _brent(_EPS, half, flo, fhi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fpi = _residual(math.pi - _EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fm = _residual(-0.25 * math.pi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    fe = _residual(-_EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    brake = fm < 0.0 < fe
+    if lam >= 1.0 and brake:
+        return _brent(-0.25 * math.pi, -_EPS, fm, fe, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
     if fhi * fpi <= 0.0:
-        return _brent(f, half, math.pi - _EPS, fhi, fpi)
-    b = brake() if st.lam < 1.0 else None
-    if b is not None:
-        return _brent(f, -0.25 * math.pi, -_EPS, b[0], b[1])
-    raise ModelError(f"BEM: no inflow-angle bracket at r = {st.r:g} m (local speed ratio "
-                     f"{st.lam:g}, twist+pitch {math.degrees(st.theta):g} deg)")
+        return _brent(half, math.pi - _EPS, fhi, fpi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    if brake:
+        return _brent(-0.25 * math.pi, -_EPS, fm, fe, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+    return math.nan
+
+
+@njit(cache=True)
+def unloaded(opts, r, tip, hub):
+    """Whether a station at r carries no load: at the tip with tip loss, at the hub with hub loss (F = 0)."""
+    return (opts[OPT_TIP] and r >= tip * (1.0 - 1e-12)) or (opts[OPT_HUB] and hub > 0.0 and r <= hub * (1.0 + 1e-12))
 
 
 def _solve_stations(blade: Blade, tsr: float, pitch: float, options: BemOptions):
@@ -294,19 +301,26 @@ def _solve_stations(blade: Blade, tsr: float, pitch: float, options: BemOptions)
     n = blade.r.size
     out = np.zeros((9, n))  # a, a′, φ, α, F, cl, cd, and the load coefficients cn, ct (with drag)
     w2 = np.zeros(n)  # (W/V)²
-    tip, hub = blade.tip_radius, blade.hub_radius
+    tip, hub, nb = blade.tip_radius, blade.hub_radius, blade.n_blades
+    opts = element_options(options)
     for i in range(n):
         r = float(blade.r[i])
         lam_r = tsr * r / tip
-        st = _Station(blade, i, pitch, lam_r, options)
-        unloaded = (options.tip_loss and r >= tip * (1.0 - 1e-12)) or (options.hub_loss and hub > 0.0 and r <= hub * (1.0 + 1e-12))
-        if unloaded:
+        sigma = nb * float(blade.chord[i]) / (2.0 * math.pi * r)
+        theta = float(blade.twist[i]) + pitch
+        pol = blade.polars[i]
+        args = (lam_r, r, sigma, theta, pol.alpha, pol.cl, pol.cd, opts, nb, tip, hub)
+        if unloaded(opts, r, tip, hub):
             phi = math.atan2(1.0, lam_r)
-            alpha, cl, cd = st.coeffs(phi)
-            out[:, i] = (0.0, 0.0, phi, alpha, 0.0, cl, cd, 0.0, 0.0)
+            alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
+            out[:, i] = (0.0, 0.0, phi, alpha, 0.0, np.interp(alpha, pol.alpha, pol.cl),
+                         np.interp(alpha, pol.alpha, pol.cd), 0.0, 0.0)
             continue
-        phi = _solve_phi(st)
-        _, a, ap, F, alpha, cl, cd, w = st.state(phi)
+        phi = solve_element(*args)
+        if math.isnan(phi):
+            raise ModelError(f"BEM: no inflow-angle bracket at r = {r:g} m (local speed ratio "
+                             f"{lam_r:g}, twist+pitch {math.degrees(theta):g} deg)")
+        _, a, ap, F, alpha, cl, cd, w = element_state(phi, *args)
         s, c = math.sin(phi), math.cos(phi)
         out[:, i] = (a, ap, phi, alpha, F, cl, cd, cl * c + cd * s, cl * s - cd * c)
         w2[i] = w * w

@@ -7,7 +7,7 @@ V_ip ≥ 0, has skew χ₀ = angle(V, x̂); ê₁ is the direction of its in-pla
 A blade at angle β from ê₁ (towards ê₂) points along ẑ_b = cos β ê₁ + sin β ê₂ and moves along
 t̂ = x̂ × ẑ_b. At radius r its element sees V_x = V_n normal to the disk and
 V_y = Ωr − V·t̂ = Ωr + V_ip sin β in the plane (AeroDyn's BEM_Mod = 1: the radial part is
-dropped). Each element is solved with the aligned rotor's BEM (furl_twin.model.rotor.bem: Ning's
+dropped). Each element is solved by the aligned rotor's element solver (bem.solve_element: Ning's
 guaranteed-convergence residual, Prandtl losses, Buhl) at its own V_x, V_y, then AeroDyn's
 skewed-wake correction (Skew_Mod = 1, Pitt/Peters redistribution, SkewRedistr_Mod = 1) moves the
 axial induction towards the downwind side of the disk:
@@ -45,7 +45,8 @@ from numba import njit, prange
 
 from furl_twin.errors import ModelError
 from furl_twin.model.polar import interp_uniform
-from furl_twin.model.rotor.bem import BemOptions, Blade, _check_inputs
+from furl_twin.model.rotor.bem import (BemOptions, Blade, _check_inputs, element_options, element_state,
+                                       solve_element, unloaded)
 
 DEFAULT_SKEW_FACTOR = 15.0 * math.pi / 32.0
 RATIO_MAX = 1.5  # the flap damping ratio's cap (flap_damping_ratios)
@@ -58,22 +59,6 @@ M1_ASYM, M2_ASYM = N_COEF, N_COEF + 1
 # plane is loaded by it), both as moments C_M
 MN, T1, T2 = N_COEF + 2, N_COEF + 3, N_COEF + 4
 N_ALL = N_COEF + 5
-_EPS = 1e-6
-_TWO_THIRDS = 2.0 / 3.0
-
-
-@njit(cache=True)
-def _loss(tip_loss, hub_loss, nb, r, tip, hub, s_abs):
-    f = 1.0
-    if tip_loss:
-        x = 0.5 * nb * (tip - r) / (r * s_abs) if s_abs > 0.0 else 1e300
-        e = math.exp(-x)
-        f *= 2.0 / math.pi * math.acos(min(1.0, e))
-    if hub_loss and hub > 0.0:
-        x = 0.5 * nb * (r - hub) / (hub * s_abs) if s_abs > 0.0 else 1e300
-        e = math.exp(-x)
-        f *= 2.0 / math.pi * math.acos(min(1.0, e))
-    return f
 
 
 _interp_u = njit(cache=True)(interp_uniform)
@@ -83,111 +68,6 @@ _interp_u = njit(cache=True)(interp_uniform)
 def _interp(alpha, al, y):
     """y at α on the uniform grid al (POLAR_GRID)."""
     return _interp_u(alpha, al[0], al[1] - al[0], y)
-
-
-@njit(cache=True)
-def _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
-    """(residual, a, a′, F) of one element at inflow angle φ (bem._Station.state, compiled)."""
-    s, c = math.sin(phi), math.cos(phi)
-    alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
-    cl = _interp(alpha, al, cl_t)
-    cd = _interp(alpha, al, cd_t)
-    cn = cl * c + (cd * s if opts[3] else 0.0)
-    ctn = cl * s - (cd * c if opts[4] else 0.0)
-    F = _loss(opts[0], opts[1], nb, r, tip, hub, abs(s))
-    k = sigma * cn / (4.0 * F * s * s)
-    g = sigma * ctn / (4.0 * F * s) if opts[2] else 0.0
-    tang = c - g
-    if phi > 0.0 and k <= _TWO_THIRDS:
-        a = k / (1.0 + k) if abs(1.0 + k) > 1e-12 else 0.0
-        res = lam * s * (1.0 + k) - tang
-    elif phi > 0.0:
-        g1 = 2.0 * F * k - (10.0 / 9.0 - F)
-        g2 = 2.0 * F * k - F * (4.0 / 3.0 - F)
-        g3 = 2.0 * F * k - (25.0 / 9.0 - 2.0 * F)
-        if abs(g3) < 1e-6:
-            a = 1.0 - 0.5 / math.sqrt(g2)
-        else:
-            a = (g1 - math.sqrt(g2)) / g3
-        res = lam * s / (1.0 - a) - tang
-    else:
-        one_k = 1.0 - k
-        res = lam * s * one_k - tang
-        a = k / (k - 1.0) if abs(one_k) > 1e-12 else 0.0
-    ap = 0.0
-    if opts[2] and lam > 0.0 and abs(c) > 1e-12 and abs(tang) > 1e-15:
-        kp = g / c
-        ap = kp / (1.0 - kp)
-    return res, a, ap, F
-
-
-@njit(cache=True)
-def _res(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
-    return _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)[0]
-
-
-@njit(cache=True)
-def _brent(a, b, fa, fb, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
-    if fa == 0.0:
-        return a
-    if fb == 0.0:
-        return b
-    c, fc = a, fa
-    d = e = b - a
-    for _ in range(200):
-        if fb * fc > 0.0:
-            c, fc = a, fa
-            d = e = b - a
-        if abs(fc) < abs(fb):
-            a, b, c = b, c, b
-            fa, fb, fc = fb, fc, fb
-        tol = 2.0 * 1e-16 * abs(b) + 0.5e-12
-        m = 0.5 * (c - b)
-        if abs(m) <= tol or fb == 0.0:
-            return b
-        if abs(e) >= tol and abs(fa) > abs(fb):
-            s = fb / fa
-            if a == c:
-                p, q = 2.0 * m * s, 1.0 - s
-            else:
-                q, rr = fa / fc, fb / fc
-                p = s * (2.0 * m * q * (q - rr) - (b - a) * (rr - 1.0))
-                q = (q - 1.0) * (rr - 1.0) * (s - 1.0)
-            if p > 0.0:
-                q = -q
-            else:
-                p = -p
-            if 2.0 * p < min(3.0 * m * q - abs(tol * q), abs(e * q)):
-                e, d = d, p / q
-            else:
-                d = e = m
-        else:
-            d = e = m
-        a, fa = b, fb
-        b += d if abs(d) > tol else (tol if m > 0.0 else -tol)
-        fb = _res(b, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    return b
-
-
-@njit(cache=True)
-def _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub):
-    """φ of one element by bem._solve_phi's bracket order; NaN when no bracket exists."""
-    half = 0.5 * math.pi
-    flo = _res(_EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    fhi = _res(half, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    if flo * fhi <= 0.0:
-        return _brent(_EPS, half, flo, fhi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    fpi = _res(math.pi - _EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    fm = _res(-0.25 * math.pi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    fe = _res(-_EPS, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    brake = fm < 0.0 < fe
-    if lam >= 1.0 and brake:
-        return _brent(-0.25 * math.pi, -_EPS, fm, fe, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    if fhi * fpi <= 0.0:
-        return _brent(half, math.pi - _EPS, fhi, fpi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    if brake:
-        return _brent(-0.25 * math.pi, -_EPS, fm, fe, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
-    return math.nan
 
 
 @njit(cache=True)
@@ -209,16 +89,16 @@ def _inflow(vx, vy, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub, skew_k,
     carries no load. fixed: an end node of AeroDyn's BEMT, its induction held at a = 1, a′ = 0."""
     if fixed:
         return 0.0, vy, 0.0, vy, 0.0
-    if (opts[0] and r >= tip * (1.0 - 1e-12)) or (opts[1] and hub > 0.0 and r <= hub * (1.0 + 1e-12)):
+    if unloaded(opts, r, tip, hub):
         return 0.0, 0.0, 0.0, 0.0, 0.0
     a = 0.0
     ap = 0.0
     fl = 0.0
     if vy >= 0.0:
         lam = vy / vx
-        phi = _solve_phi(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+        phi = solve_element(lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
         if phi == phi:
-            _, a, ap, fl = _state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
+            _, a, ap, fl, _, _, _, _ = element_state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
     ux0, uy0 = vx * (1.0 - a), vy * (1.0 + ap)
     if skew_k == 0.0 or chi0 <= 0.0 or a == 0.0:
         return ux0, uy0, ux0, uy0, fl * a
@@ -300,12 +180,12 @@ def _fixed(opts, i, ns):
     return opts[5] and ((opts[0] and i == ns - 1) or (opts[1] and i == 0))
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _deflected(vn, vip, omega, chi0, betas, dvn, dvt, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
                skew_k, cl_l, cd_l, out):
-    """`deflected_loads`' element loop: out (5, azimuths, stations) f_n, f_t, φ, W, α."""
+    """`deflected_loads`' element loop: out (5, azimuths, stations) f_n, f_t, φ, W, α (azimuths in parallel)."""
     naz, ns = dvn.shape
-    for ia in range(naz):
+    for ia in prange(naz):
         cb, sb = math.cos(betas[ia]), math.sin(betas[ia])
         for i in range(ns):
             vx = vn + dvn[ia, i]
@@ -323,51 +203,107 @@ def _deflected(vn, vip, omega, chi0, betas, dvn, dvt, rs, chords, sigmas, thetas
 
 
 @njit(cache=True)
-def _rotor_point(lam, chi0, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, out, cl_l, cd_l,
-                 cone=0.0, shear1=0.0, shear2=0.0):
-    """Hub-load coefficients (FX … T2) at tip-speed ratio λ and skew χ₀ for |V| = 1; the loads with
-    the per-station tables cl_l, cd_l on the polar grid. cone (rad): the blades coned downwind, so
-    each element's normal also takes −V_ip cos β sin(cone) of the in-plane wind along the blade.
-    shear1, shear2: a normal wind linear across the disk, V_x + (r/R)(s₁ cos β + s₂ sin β), i.e.
-    R ∂V_n/∂ê₁ and R ∂V_n/∂ê₂ over |V| (`shear_tables`)."""
+def _point_inflow(lam, chi0, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, out, cone=0.0, shear1=0.0,
+                  shear2=0.0):
+    """The solved inflow of every element at tip-speed ratio λ and skew χ₀ for |V| = 1, out (4, n_azimuth,
+    stations): u_x, u_y, u_x without the redistribution (u_y is the same), F·a (`_inflow`). cone (rad):
+    the blades coned downwind, so each element's normal also takes −V_ip cos β sin(cone) of the in-plane
+    wind along the blade. shear1, shear2: a normal wind linear across the disk, V_x + (r/R)(s₁ cos β +
+    s₂ sin β), i.e. R ∂V_n/∂ê₁ and R ∂V_n/∂ê₂ over |V| (`shear_tables`)."""
     vn, vip = math.cos(chi0), math.sin(chi0)
-    ns = rs.shape[0]
-    acc = np.zeros(N_ALL)
+    naz, ns = out.shape[1], rs.shape[0]
     for ia in range(naz):
         beta = 2.0 * math.pi * (ia + 0.5) / naz
         cb, sb = math.cos(beta), math.sin(beta)
         vc = vn - vip * cb * math.sin(cone)
         sh = (shear1 * cb + shear2 * sb) / tip
-        fx_r = np.zeros(ns)
-        ft_r = np.zeros(ns)
-        a_r = np.zeros(ns)
-        f0_r = np.zeros(ns)
         for i in range(ns):
             r = rs[i]
             vy = lam * r / tip + vip * sb
-            fn, ft, a, fn0, _ = _element(vc + sh * r, vy, r, chords[i], sigmas[i], thetas[i], al, cl[i], cd[i],
-                                         opts, nb, tip, hub, skew_k, chi0, cb, cl_l[i], cd_l[i], _fixed(opts, i, ns))
-            fx_r[i] = fn
-            ft_r[i] = ft
-            a_r[i] = a
-            f0_r[i] = fn0
-        _add_azimuth(acc, fx_r, ft_r, f0_r, a_r, rs, cb, sb)
+            ux, uy, ux0, _, fa = _inflow(vc + sh * r, vy, r, sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip,
+                                         hub, skew_k, chi0, cb, _fixed(opts, i, ns))
+            out[0, ia, i] = ux
+            out[1, ia, i] = uy
+            out[2, ia, i] = ux0
+            out[3, ia, i] = fa
+
+
+@njit(cache=True)
+def _point_coefficients(st, rs, chords, thetas, al, cl_l, cd_l, nb, tip, out):
+    """Hub-load coefficients (FX … T2) into out of one grid point's solved inflow st (`_point_inflow`),
+    its elements loaded with the per-station tables cl_l, cd_l on the polar grid."""
+    naz, ns = st.shape[1], rs.shape[0]
+    acc = np.zeros(N_ALL)
+    fx_r = np.empty(ns)
+    ft_r = np.empty(ns)
+    f0_r = np.empty(ns)
+    for ia in range(naz):
+        beta = 2.0 * math.pi * (ia + 0.5) / naz
+        for i in range(ns):
+            ux, uy, ux0 = st[0, ia, i], st[1, ia, i], st[2, ia, i]
+            fx_r[i], ft_r[i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
+            f0_r[i] = fx_r[i] if ux0 == ux else _loads(ux0, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])[0]
+        _add_azimuth(acc, fx_r, ft_r, f0_r, st[3, ia], rs, math.cos(beta), math.sin(beta))
     _finish(acc, out, nb, naz, tip, rs)
 
 
 @njit(cache=True, parallel=True)
-def _table(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, cl_l, cd_l, cone=0.0,
-           shear1=0.0, shear2=0.0):
-    out = np.empty((N_ALL, chi.shape[0], tsr.shape[0]))
-    for k in prange(chi.shape[0] * tsr.shape[0]):
-        j = k // tsr.shape[0]
-        i = k % tsr.shape[0]
-        buf = np.empty(N_ALL)
-        _rotor_point(tsr[i], chi[j], rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, buf,
-                     cl_l, cd_l, cone, shear1, shear2)
-        for c in range(N_ALL):
-            out[c, j, i] = buf[c]
+def _table_inflow(tsr, chi, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, skew_k, naz, cone, shear1, shear2):
+    """`_point_inflow` over the grid: (points, 4, n_azimuth, stations), point j·n_tsr + i at skew j, λ i."""
+    out = np.empty((chi.shape[0] * tsr.shape[0], 4, naz, rs.shape[0]))
+    for k in prange(out.shape[0]):
+        _point_inflow(tsr[k % tsr.shape[0]], chi[k // tsr.shape[0]], rs, sigmas, thetas, al, cl, cd, opts, nb, tip,
+                      hub, skew_k, out[k], cone, shear1, shear2)
     return out
+
+
+@njit(cache=True)
+def _table_coefficients(st, nchi, ntsr, rs, chords, thetas, al, cl_l, cd_l, nb, tip):
+    """(N_ALL, skew, tsr) coefficients of `_table_inflow`'s grid (serial: a small part of the solve)."""
+    out = np.empty((N_ALL, nchi, ntsr))
+    for k in range(st.shape[0]):
+        buf = np.empty(N_ALL)
+        _point_coefficients(st[k], rs, chords, thetas, al, cl_l, cd_l, nb, tip, buf)
+        for c in range(N_ALL):
+            out[c, k // ntsr, k % ntsr] = buf[c]
+    return out
+
+
+# the grid inflows kept while `reusing_inflow` runs, by a digest of their inputs; None: none kept
+_KEPT: dict[str, np.ndarray] | None = None
+
+
+def reusing_inflow(build, *args, **kwargs):
+    """build(*args, **kwargs) with every grid's solved inflow kept while it runs. The induction is solved
+    with the polars whatever loads the elements, so the tip-Mach slabs of a table build (UnsteadyAero's
+    loads at each tip Mach number) share it: solved once, then only loaded per slab, with the same
+    numbers as solving it each time. Holds some 200 MB for config/swrt.yaml's build."""
+    global _KEPT
+    outer = _KEPT is not None
+    if not outer:
+        _KEPT = {}
+    try:
+        return build(*args, **kwargs)
+    finally:
+        if not outer:
+            _KEPT = None
+
+
+def _kept(solve, *inputs):
+    """solve(), or its kept result for the same inputs (arrays and scalars) while `reusing_inflow` runs."""
+    if _KEPT is None:
+        return solve()
+    import hashlib
+
+    h = hashlib.sha256()
+    for x in inputs:
+        a = np.asarray(x)
+        h.update(f"{a.dtype}{a.shape}".encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    key = h.hexdigest()
+    if key not in _KEPT:
+        _KEPT[key] = solve()
+    return _KEPT[key]
 
 
 @njit(cache=True, parallel=True)
@@ -376,7 +312,7 @@ def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip
     """(α, φ, W) with and without the redistribution, and F·a, each (skew·tsr, n_azimuth, stations),
     over the tables' grid at |V| = 1 (index j·n_tsr + i for skew j, tip-speed ratio i); with
     flap_du the blades flap downwind at the rate β̇ = (flap_du/R) cos β, so each element sees
-    V_x − r β̇; with shear1, shear2 the normal wind is sheared across the disk (`_rotor_point`)."""
+    V_x − r β̇; with shear1, shear2 the normal wind is sheared across the disk (`_point_inflow`)."""
     ns = rs.shape[0]
     npt = chi.shape[0] * tsr.shape[0]
     out = np.zeros((7, npt, naz, ns))
@@ -492,8 +428,7 @@ def _packed(blade: Blade, pitch: float, options: BemOptions, fixed_end_nodes: bo
     cl = np.array([np.interp(POLAR_GRID, p.alpha, p.cl) for p in blade.polars])
     cd = np.array([np.interp(POLAR_GRID, p.alpha, p.cd) for p in blade.polars])
     sig = blade.n_blades * blade.chord / (2.0 * math.pi * blade.r)
-    opts = np.array([options.tip_loss, options.hub_loss, options.tangential_induction,
-                     options.axial_drag, options.tangential_drag, bool(fixed_end_nodes)], dtype=np.bool_)
+    opts = element_options(options, fixed_end_nodes, uniform_polar=True)
     return (blade.r, blade.chord, sig, blade.twist + pitch, POLAR_GRID, cl, cd, opts,
             int(blade.n_blades), blade.tip_radius, blade.hub_radius)
 
@@ -538,8 +473,8 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
                         fixed_end_nodes: bool = False, cone: float = 0.0, shear: tuple[float, float] = (0.0, 0.0)
                         ) -> SkewTables:
     """SkewTables of `blade` at `pitch` (rad) on uniform grids of λ ≥ 0 and χ₀ in [0, π/2) rad,
-    the blades coned downwind by `cone` (rad; `_rotor_point`), in a normal wind sheared across the
-    disk by `shear` = (s₁, s₂) (`_rotor_point`; `shear_tables`).
+    the blades coned downwind by `cone` (rad; `_point_inflow`), in a normal wind sheared across the
+    disk by `shear` = (s₁, s₂) (`_point_inflow`; `shear_tables`).
     skew_factor: K of the Pitt/Peters redistribution (0 turns it off). load_coefficients: (c_l, c_d),
     each (stations, POLAR_GRID.size), to load the elements with instead of the polars, the induction
     still solved with the polars (as AeroDyn with unsteady airfoil aerodynamics); None: the polars.
@@ -559,8 +494,11 @@ def skewed_rotor_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
         if cl_l.shape != packed[5].shape or cd_l.shape != packed[5].shape or not (
                 np.all(np.isfinite(cl_l)) and np.all(np.isfinite(cd_l))):
             raise ModelError(f"skewed rotor tables: load coefficients must be finite arrays of shape {packed[5].shape}")
-    coef = _table(tsr, chi, *packed, float(skew_factor), int(n_azimuth), cl_l, cd_l, float(cone), float(shear[0]),
-                  float(shear[1]))
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = packed
+    args = (tsr, chi, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor), int(n_azimuth),
+            float(cone), float(shear[0]), float(shear[1]))
+    st = _kept(lambda: _table_inflow(*args), "table", *args)
+    coef = _table_coefficients(st, chi.size, tsr.size, rs, chords, thetas, al, cl_l, cd_l, nb, tip)
     if not np.all(np.isfinite(coef)):
         raise ModelError("skewed rotor tables: BEM gave non-finite loads (check the blade and polars)")
     return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
@@ -630,13 +568,14 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     the revolution (`unsteady_airfoil.cycle`, one UaParameters per station) at tip Mach number
     |Ω|R/speed_of_sound = tip_mach > 0, at AeroDyn's time step dt (s; at most max_steps_per_sample
     steps between azimuth samples, which matters below ≈ 0.1 tip Mach only); the induction solved
-    with the polars, as AeroDyn; the normal wind sheared across the disk by `shear` (`_rotor_point`)."""
+    with the polars, as AeroDyn; the normal wind sheared across the disk by `shear` (`_point_inflow`)."""
     options = BemOptions() if options is None else options
     tsr, chi = _ua_grid_inputs("cycle rotor tables", blade, pitch, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt)
     packed = _packed(blade, float(pitch), options, fixed_end_nodes)
     rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = packed
-    st = _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
-                      int(n_azimuth), 0.0, float(shear[0]), float(shear[1]))
+    args = (tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor), int(n_azimuth),
+            0.0, float(shear[0]), float(shear[1]))
+    st = _kept(lambda: _grid_inflow(*args), "grid", *args)
     run = _ua_runner(blade, tsr, chi, ua, tip_mach, speed_of_sound, dt, int(n_azimuth), revolutions,
                      max_steps_per_sample)
     loads = [run(st[a_i], st[w_i]) for a_i, w_i in ((0, 2), (3, 5))]
@@ -709,8 +648,9 @@ def flap_ua_ratios(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, speed
                      max_steps_per_sample)
     moment = []
     for sign in (1.0, -1.0):
-        st = _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
-                          int(n_azimuth), sign * du)
+        args = (tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor),
+                int(n_azimuth), sign * du, 0.0, 0.0)
+        st = _kept(lambda: _grid_inflow(*args), "grid", *args)
         c_l, c_d = run(st[0], st[2])
         fn = st[2] * st[2] * chords * (c_l * np.cos(st[1]) + c_d * np.sin(st[1]))
         moment.append(np.trapezoid(fn * rs, rs, axis=-1))
@@ -754,9 +694,11 @@ def hub_loads(blade: Blade, wind: np.ndarray, omega: float, pitch: float = 0.0, 
     chi0 = math.atan2(vip, float(v[0]))
     lam = float(omega) * blade.tip_radius / speed
     c = np.empty(N_ALL)
-    packed = _packed(blade, float(pitch), options, fixed_end_nodes)
-    _rotor_point(lam, chi0, *packed, float(skew_factor), int(n_azimuth), c, packed[5], packed[6], float(cone),
-                 float(shear[0]), float(shear[1]))
+    rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
+    st = np.empty((4, int(n_azimuth), rs.size))
+    _point_inflow(lam, chi0, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, float(skew_factor), st, float(cone),
+                  float(shear[0]), float(shear[1]))
+    _point_coefficients(st, rs, chords, thetas, al, cl, cd, nb, tip, c)
     q = 0.5 * rho * math.pi * blade.tip_radius ** 2 * speed ** 2
     x = np.array([1.0, 0.0, 0.0])
     force = q * (c[FX] * x + c[F1] * e1 + c[F2] * e2)
