@@ -180,7 +180,7 @@ def run(args) -> int:
         st = sim.status()
         ticks = max(st["ticks"], 1)
         summary.update({
-            "config": sim.config_source, "wind": args.wind, "mode": sim.mode, "rate_hz": sim.rate_hz,
+            "config": sim.config_source, "wind": args.wind, "mode": sim.settings.mode, "rate_hz": sim.settings.rate_hz,
             "turbines": sim.n, "sim_time_s": st["sim_time_s"], "wall_time_s": wall, "ticks": st["ticks"],
             "overruns": st["overruns"], "overrun_fraction": st["overruns"] / ticks, "slips": st["slips"],
             "lateness_p99_ms": st["lateness_p99_ms"], "tick_work_p99_ms": st["work_p99_ms"],

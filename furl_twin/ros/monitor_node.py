@@ -25,11 +25,11 @@ from typing import Any, Callable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from furl_twin.io.bag import layout
+from furl_twin.ros import topics
 
 LEVEL = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
 WIND_TYPES = {"vector3": Vector3Stamped, "twist": TwistStamped, "speed_direction": None}
@@ -62,7 +62,7 @@ class MonitorNode(Node):
             raise ConfigError(f"wind_type: {p['wind_type']!r} must be one of {', '.join(WIND_TYPES)}")
         self.core = make_core(p["config"], p["thresholds"])
         self.lock = threading.Lock()
-        reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = topics.profile(layout.PLAYBACK_QOS)
         self.pub_js = self.create_publisher(JointState, layout.twin_topic(layout.JOINT_STATES), reliable)
         self.pub_thrust = self.create_publisher(WrenchStamped, "/twin/thrust", reliable)
         self.pub_res = self.create_publisher(JointState, "/twin/residual", reliable)

@@ -2,8 +2,9 @@
 
 Every field of furl_twin.schema that applies to the config's geometry parametrization becomes a
 parameter of `furl_twin_sim` with the schema's description, unit and range (FloatingPointRange /
-IntegerRange); fields that cannot change while the twin runs (`live=False`) are read-only. The
-node's own settings (rate, mode, wind, ...) are declared separately by the node.
+IntegerRange); fields that cannot change while the twin runs (`live=False`) are read-only. Each
+node's own settings (rate, mode, wind, ...) are one `Table` in its module: the parameters with
+their descriptors, and the `furl-twin` command-line arguments that set them.
 
 Initial values: the file named by the `config` parameter (default: the shipped paper turbine),
 with any value given through `--ros-args -p NAME:=V` or `--params-file FILE` on top. Relative
@@ -16,8 +17,10 @@ import difflib
 import math
 import sys
 import time
+import dataclasses
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
@@ -63,6 +66,62 @@ def node_field(node: str, name: str, default: Any, description: str, *, unit: st
     """A node's own parameter as a schema.Field (section: the node's name), kind from the default's type."""
     kind = "choice" if choices else _KINDS[type(default)]
     return schema.Field(name, node, unit, description, default, lo, hi, kind=kind, choices=choices, live=live)
+
+
+def resolved_path(text: str) -> str:
+    """A command line's path as the absolute path a node gets (its working folder may differ)."""
+    return str(Path(text).expanduser().resolve())
+
+
+@dataclass(frozen=True)
+class Flag:
+    """The command-line argument (argparse `dest`) that sets a parameter; `value(arg)` makes its
+    value (default: the argument as the parameter's kind). An argument left out (None, or False for
+    a switch) sets nothing."""
+
+    dest: str
+    value: Callable[[Any], Any] | None = None
+
+
+class Table(dict):
+    """A node's own parameters, {name: `node_field`}, and the command-line arguments that set them
+    (`flags`, {parameter: Flag}, also for rclpy's own parameters such as use_sim_time)."""
+
+    def __init__(self, node: str, flags: dict[str, Flag] | None = None):
+        super().__init__()
+        self.node = node
+        self.flags: dict[str, Flag] = dict(flags or {})
+
+    @classmethod
+    def of(cls, node: str, settings: type, flags: dict[str, str | Flag]) -> "Table":
+        """The table of a settings dataclass whose fields carry their texts (`furl_twin.sim.stepper.SimSettings`)."""
+        table = cls(node)
+        for f in dataclasses.fields(settings):
+            md = dict(f.metadata)
+            table.add(f.name, f.default, md.pop("text"), flag=flags.get(f.name), **md)
+        return table
+
+    def add(self, name: str, default: Any, text: str, *, flag: str | Flag | None = None, **kw) -> "Table":
+        """Add a parameter (`node_field`'s arguments) set by `flag` (a dest, or a Flag); returns the table."""
+        self[name] = node_field(self.node, name, default, text, **kw)
+        if flag is not None:
+            self.flags[name] = flag if isinstance(flag, Flag) else Flag(flag)
+        return self
+
+    def overrides(self, args, skip: tuple[str, ...] = ()) -> list[Parameter]:
+        """The parameters the parsed command line `args` sets (but those in `skip`)."""
+        out = []
+        for name, flag in self.flags.items():
+            arg = getattr(args, flag.dest, None)
+            if name in skip or arg is None or arg is False:
+                continue
+            f = self.get(name)
+            value = flag.value(arg) if flag.value else _KIND_OF[f.kind](arg) if f is not None else arg
+            out.append(Parameter(name, value=value))
+        return out
+
+
+_KIND_OF = {"float": float, "int": int, "bool": bool, "str": str, "choice": str, "strings": list}
 
 
 def fields_for(values: dict[str, Any]) -> list[schema.Field]:

@@ -31,17 +31,17 @@ from pathlib import Path
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from furl_twin import signals
 from furl_twin.errors import BagError
 from furl_twin.io.bag import BagWriter, layout, msgdefs
 from furl_twin.ros import params as RP
+from furl_twin.ros import topics
 
 NODE_NAME = "furl_twin_recorder"
 _OWN = "|".join(re.escape(layout.relative(t)) for t in (layout.JOINT_STATES, layout.THRUST, layout.WIND))
-TWIN_TOPICS = re.compile(rf"^(/turbine_\d{{3}})?/({_OWN}|diagnostics)$|^/clock$")
-DEPTH = 2000  # messages a subscription holds while the recorder catches up (2 s at 1 kHz)
+TWIN_TOPICS = re.compile(rf"^(/turbine_\d{{3}})?/({_OWN}|{layout.relative(layout.DIAGNOSTICS)})$|^{layout.CLOCK}$")
 INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unset one
 _OPEN: list = []  # recorders of this process whose bag is not closed yet
 
@@ -111,9 +111,7 @@ def subscription_qos(infos) -> QoSProfile:
     """A QoS every publisher matches: reliable unless one is best effort, transient local only if all are."""
     best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
     transient = bool(infos) and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
-                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+    return topics.profile(layout.Qos(layout.RECORD_DEPTH), reliable=not best_effort, volatile=not transient)
 
 
 class RecorderNode(Node):

@@ -9,13 +9,17 @@ past the time budget stops itself) and `fieldlog.contents_hidden` (the reason na
 never its text: the parameter's setter may not be allowed to read the file). A build that fails, or takes longer than the time
 budget, gives `on_done(spec, None, reason)`: the node keeps its old source, reverts the parameter
 and reports it. A late build is abandoned (its result is dropped); no new build starts until it
-ends, so at most one runs. No ROS here (the tests drive it directly).
+ends, so at most one runs. `WindFeed` is the wind of a node built on it (the wind node's, the sim's
+own). No ROS here (the tests drive them directly).
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 from typing import Any, Callable
+
+import numpy as np
 
 from furl_twin.errors import FurlTwinError, ParameterError
 from furl_twin.io import fieldlog
@@ -100,3 +104,104 @@ class WindSwap:
             self.built += 1
             self.on_done(spec, box["sources"], None)
         self.last_build_s = time.monotonic() - t0
+
+
+class WindFeed:
+    """The wind of `n` turbines from a WIND SPEC, read at node time and swapped live through WindSwap:
+    the one wind path of the wind node and of the sim's own wind (`wind_spec`). No ROS here.
+
+    Turbine i reads `parse_wind_spec(spec, ...).variant(i)` at t + `time_offset_s` (with `loop`, modulo
+    the source's length). `sample(t)` gives the wind to hold over the tick at t and the one to publish
+    stamped t: the wind held over the interval that ends there (at the first tick, its own sample), as
+    offline bags have it. With `optional`, `spec` "" is no wind (the sim then listens to /wind). A live `request` is
+    refused at once or built off the caller; a built source is taken under `lock` (after `prepare()`),
+    and `on_change(spec, reason)` is told either way (reason None: taken)."""
+
+    def __init__(self, spec: str, *, n: int, turbine: dict[str, float], fleet_offset_s: float = 0.0,
+                 duration_s: float | None = None, window: dict[str, str | None] | None = None, loop: bool = False,
+                 time_offset_s: float = 0.0, optional: bool = True, lock=None, name: str = "spec",
+                 on_change: Callable[[str, str | None], None] | None = None, prepare: Callable[[], None] | None = None):
+        self.n = int(n)
+        self._parse = {"duration_s": duration_s, "variant_offset_s": float(fleet_offset_s), "turbine": dict(turbine),
+                       **(window or {})}
+        self.loop, self.time_offset_s, self.optional = bool(loop), float(time_offset_s), bool(optional)
+        self.lock = lock if lock is not None else threading.RLock()
+        self.on_change, self.prepare = on_change, prepare
+        self.spec, self.base, self.sources = "", None, None
+        self._held = None
+        if spec or not optional:
+            self._take(spec, self.build(spec))
+        self.swap = WindSwap(self.build, self.estimate, self._built, name=name)
+
+    def build(self, spec: str) -> tuple[Any, list]:
+        """(base source, one per turbine) of a spec."""
+        from furl_twin.io.wind_spec import parse_wind_spec
+
+        base = parse_wind_spec(spec, **self._parse)
+        return base, [base.variant(i) for i in range(self.n)]
+
+    def estimate(self, spec: str) -> float:
+        """float64 values building `spec` for every turbine holds at its peak."""
+        from furl_twin.io.wind_spec import estimate_values
+
+        return self.n * estimate_values(spec, duration_s=self._parse["duration_s"])
+
+    @property
+    def active(self) -> bool:
+        return self.sources is not None
+
+    @property
+    def spatial(self) -> bool:
+        """A source varies in space (a field): the twin is driven by its linear field (`field`)."""
+        return any(getattr(s, "spatial", False) for s in self.sources or ())
+
+    def request(self, spec: str) -> None:
+        """A live change to `spec` (optional "" at once: no wind), or ParameterError at once."""
+        if spec == self.spec:
+            return
+        if self.swap.busy:
+            raise ParameterError(f"{self.swap.name} {spec!r}: another wind source is still being built; try again")
+        if not spec and self.optional:
+            with self.lock:
+                self.spec, self.base, self.sources, self._held = "", None, None, None
+            return
+        self.swap.request(spec)
+
+    def _take(self, spec: str, made) -> None:
+        self.spec, (self.base, self.sources) = spec, made
+
+    def _built(self, spec: str, made, reason: str | None) -> None:
+        if made is not None:
+            with self.lock:
+                if self.prepare is not None:
+                    self.prepare()
+                self._take(spec, made)
+        if self.on_change is not None:
+            self.on_change(spec, reason)
+
+    def source_time(self, t: float) -> float:
+        t = t + self.time_offset_s
+        length = self.base.duration if self.base is not None else None
+        if self.loop and length:
+            t = math.fmod(t, length)
+            if t < 0:
+                t += length
+        return t
+
+    def velocity3(self, t: float) -> np.ndarray:
+        """(n, 3) ENU wind (z up: a log's vertical wind, else 0; a field's hub point) at node time t (s)."""
+        ts = self.source_time(t)
+        return np.stack([np.asarray(s.velocity3(ts), dtype=float).reshape(3) for s in self.sources])
+
+    def field(self, t: float, hub_height: float, radius: float) -> np.ndarray:
+        """(n, 12) linear field about the hub point (0, 0, hub_height) over the disk of `radius`, as
+        `furl_twin.sim.runner.sample_wind` gives the twin."""
+        ts = np.array([self.source_time(t)])
+        return np.concatenate([s.linear_field(ts, (0.0, 0.0, hub_height), radius) for s in self.sources])
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(wind at t, wind to publish stamped t: the one held over the interval ending there), each (n, 3)."""
+        v3 = self.velocity3(t)
+        held = self._held if self._held is not None else v3
+        self._held = v3
+        return v3, held

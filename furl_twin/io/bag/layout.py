@@ -9,7 +9,11 @@ with the same meaning:
   rates (rad/s); effort the yaw and furl moments and the rotor's aerodynamic torque (N·m);
 - /rotor/thrust, frame `rotor` (furl_twin.model.frames.rotor_frame): force the rotor's
   aerodynamic force (N), torque (Q_aero, 0, 0) (N·m) about the rotor axis;
-- /wind, frame `world`: the wind (ENU m/s, z up) the twin was driven by.
+- /wind, frame `world`: the wind (ENU m/s, z up) the twin was driven by;
+- /diagnostics (per turbine), and /clock (sim time, fast mode only).
+
+Each topic's QoS is declared here as data (`Qos`); the ros layer makes the rclpy profiles from it
+(`furl_twin.ros.topics`). No ROS here.
 
 A fleet puts each turbine's topics under its namespace (/turbine_NNN/joint_states); `furl-twin
 compare` writes the twin's beside the measured ones under TWIN_PREFIX (/twin/joint_states).
@@ -17,18 +21,23 @@ compare` writes the twin's beside the measured ones under TWIN_PREFIX (/twin/joi
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 
 import numpy as np
 
 JOINT_STATES = "/joint_states"
 WIND = "/wind"
 THRUST = "/rotor/thrust"
+DIAGNOSTICS = "/diagnostics"
+CLOCK = "/clock"
 TWIN_PREFIX = "/twin"
 
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 VECTOR3_STAMPED_TYPE = "geometry_msgs/msg/Vector3Stamped"
 TWIST_STAMPED_TYPE = "geometry_msgs/msg/TwistStamped"  # wind as readers also accept it (linear part)
 WRENCH_STAMPED_TYPE = "geometry_msgs/msg/WrenchStamped"
+DIAGNOSTIC_ARRAY_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 TOPIC_TYPES = {JOINT_STATES: JOINT_STATE_TYPE, WIND: VECTOR3_STAMPED_TYPE, THRUST: WRENCH_STAMPED_TYPE}
 
 WIND_FRAME = "world"
@@ -38,9 +47,47 @@ JOINTS = ("yaw", "furl", "rotor")
 MEASURED_JOINTS = JOINTS[:2]  # the joints a measured bag must carry; rotor is optional
 
 
+@dataclass(frozen=True)
+class Qos:
+    """A topic's QoS as data: keep-last `depth`, reliable (else best effort), volatile (else transient local)."""
+
+    depth: int
+    reliable: bool = True
+    volatile: bool = True
+
+
+def state_qos(rate_hz: float) -> Qos:
+    """/joint_states and /rotor/thrust: two seconds of history, so a subscriber may stall that long and lose nothing."""
+    return Qos(max(10, int(2 * rate_hz)))
+
+
+def wind_qos(rate_hz: float) -> Qos:
+    """/wind published at rate_hz (the wind node's and the sim's own): two seconds of history, at least 100."""
+    return Qos(max(100, int(2 * rate_hz)))
+
+
+WIND_IN_QOS = Qos(100)  # the sim's /wind subscriptions
+DIAGNOSTICS_QOS = Qos(10)
+CLOCK_QOS = Qos(100)  # the sim's /clock publisher
+CLOCK_IN_QOS = Qos(1000)  # a /clock subscription (the wind node follows every tick)
+PLAYBACK_QOS = Qos(1000)  # a bag's topics played back, and the monitor's subscriptions to the twin's
+RECORD_DEPTH = 2000  # messages a recorder's subscription holds while it catches up (2 s at 1 kHz)
+
+
 def relative(topic: str) -> str:
     """A layout topic as a name relative to a node's namespace ("/rotor/thrust" -> "rotor/thrust")."""
     return topic.lstrip("/")
+
+
+def fleet_namespace(i: int) -> str:
+    """Namespace of fleet member i (0-based): /turbine_001, /turbine_002, ..."""
+    return f"/turbine_{i + 1:03d}"
+
+
+def fleet_topic(topic: str, i: int, n: int) -> str:
+    """Turbine i's name of a layout topic, relative to the node's namespace: the topic alone for a
+    single turbine, under its fleet namespace in a fleet of n > 1 ("/turbine_002/wind")."""
+    return relative(topic) if n == 1 else f"{fleet_namespace(i)}/{relative(topic)}"
 
 
 def twin_topic(topic: str) -> str:
