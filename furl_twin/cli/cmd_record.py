@@ -28,22 +28,10 @@ def add_arguments(p) -> None:
 
 
 def overrides(args) -> list:
-    from pathlib import Path
+    """The node's parameters from the command line (its table, `recorder.NODE_PARAMS`)."""
+    from furl_twin.ros.recorder import NODE_PARAMS
 
-    from rclpy.parameter import Parameter
-
-    out = []
-    if args.out:
-        out.append(Parameter("path", value=str(Path(args.out).expanduser().resolve())))
-    if args.topics:
-        out.append(Parameter("topics", value=list(args.topics)))
-    if args.split_size:
-        out.append(Parameter("split_size_mb", value=float(args.split_size)))
-    if args.split_duration:
-        out.append(Parameter("split_duration_s", value=float(args.split_duration)))
-    if args.sim_time:
-        out.append(Parameter("use_sim_time", value=True))
-    return out
+    return NODE_PARAMS.overrides(args)
 
 
 def run(args) -> int:

@@ -50,31 +50,18 @@ def add_arguments(p) -> None:
 
 
 def overrides(args) -> list:
-    from pathlib import Path
-
+    """The node's parameters from the command line (its table, `sim_node.NODE_PARAMS`), and the initial state."""
     from rclpy.parameter import Parameter
 
-    out = []
-    if args.config:
-        out.append(Parameter("config", value=str(Path(args.config).expanduser().resolve())))
-    if args.wind:
-        out.append(Parameter("wind_spec", value=args.wind))
-    if args.rate:
-        out.append(Parameter("rate_hz", value=float(args.rate)))
-    if args.fast:
-        out.append(Parameter("mode", value="fast"))
-    if args.duration:
-        out.append(Parameter("duration_s", value=float(args.duration)))
-    if args.fleet is not None:
-        out.append(Parameter("fleet", value=int(args.fleet)))
-    if args.fleet_offset is not None:
-        out.append(Parameter("fleet_offset_s", value=float(args.fleet_offset)))
+    from furl_twin.ros.sim_node import NODE_PARAMS
+
+    out = NODE_PARAMS.overrides(args)
     start, align = parse_initial(getattr(args, "initial", "aligned"))
     if align and args.wind:
         from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
         from furl_twin.ros import params as RP
 
-        config = str(Path(args.config).expanduser().resolve()) if args.config else ""
+        config = RP.resolved_path(args.config) if args.config else ""
         wind = parse_wind_spec(args.wind, duration_s=args.duration,
                                turbine=turbine_defaults(RP.initial_values(config, {})[0]))
         yaw = aligned_yaw_deg(wind.velocity3(0.0).reshape(-1))

@@ -55,25 +55,15 @@ def build(args):
 
     from furl_twin.io.wind_spec import turbine_defaults
     from furl_twin.ros import params as RP
+    from furl_twin.ros import sim_node, wind_node
     from furl_twin.ros.recorder import RecorderNode
     from furl_twin.ros.sim_node import SimNode
     from furl_twin.ros.wind_node import WindNode
 
-    fleet = int(args.fleet or 1)
-    offset = float(args.fleet_offset or 0.0)
-    sim_ov = [Parameter("rate_hz", value=float(args.rate)), Parameter("mode", value="fast" if args.fast else "realtime"),
-              Parameter("fleet", value=fleet), Parameter("fleet_offset_s", value=offset)]
-    if args.config:
-        sim_ov.append(Parameter("config", value=str(Path(args.config).expanduser().resolve())))
-    if args.duration:
-        sim_ov.append(Parameter("duration_s", value=float(args.duration)))
-    wind_ov = [Parameter("spec", value=args.wind), Parameter("rate_hz", value=float(args.rate)),
-               Parameter("fleet", value=fleet), Parameter("fleet_offset_s", value=offset)]
-    config = str(Path(args.config).expanduser().resolve()) if args.config else ""
+    sim_ov = sim_node.NODE_PARAMS.overrides(args, skip=("wind_spec",))  # --wind is the wind node's
+    wind_ov = wind_node.NODE_PARAMS.overrides(args)
+    config = RP.resolved_path(args.config) if args.config else ""
     wind_ov += [Parameter(key, value=value) for key, value in turbine_defaults(RP.initial_values(config, {})[0]).items()]
-    for name, value in (("from", getattr(args, "t_from", None)), ("to", getattr(args, "t_to", None))):
-        if value is not None:
-            wind_ov.append(Parameter(name, value=str(value)))
     recorder = {}
     live = RerunTap(args.rerun, getattr(args, "_rerun_serve", None)) if getattr(args, "rerun", None) else None
     args._rerun_tap = live

@@ -29,25 +29,10 @@ def add_arguments(p) -> None:
 
 
 def overrides(args) -> list:
-    from rclpy.parameter import Parameter
+    """The node's parameters from the command line (its table, `wind_node.NODE_PARAMS`)."""
+    from furl_twin.ros.wind_node import NODE_PARAMS
 
-    out = [Parameter("spec", value=args.wind)]
-    for name, value in (("from", args.t_from), ("to", args.t_to)):
-        if value is not None:
-            out.append(Parameter(name, value=str(value)))
-    if args.rate:
-        out.append(Parameter("rate_hz", value=float(args.rate)))
-    if args.loop:
-        out.append(Parameter("loop", value=True))
-    if args.time_offset is not None:
-        out.append(Parameter("time_offset_s", value=float(args.time_offset)))
-    if args.sim_time:
-        out.append(Parameter("use_sim_time", value=True))
-    if args.fleet is not None:
-        out.append(Parameter("fleet", value=int(args.fleet)))
-    if args.fleet_offset is not None:
-        out.append(Parameter("fleet_offset_s", value=float(args.fleet_offset)))
-    return out
+    return NODE_PARAMS.overrides(args)
 
 
 def run(args) -> int:

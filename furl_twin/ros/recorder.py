@@ -46,24 +46,21 @@ INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unse
 _OPEN: list = []  # recorders of this process whose bag is not closed yet
 
 
-def _p(name, default, text, **kw):
-    return RP.node_field(NODE_NAME, name, default, text, **kw)
-
-
-NODE_PARAMS = {f.name: f for f in (
-    _p("path", "", "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
-                   "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder"),
-    _p("topics", [""], "Topics to record; empty: all of the twin's (any fleet namespace) and /clock"),
-    _p("split_size_mb", 0.0, "Start a new file after this many MB (0: never; needs a directory path)", lo=0.0, hi=1e7),
-    _p("split_duration_s", 0.0, "Start a new file after this much time (0: never; needs a directory path)", unit="s",
-       lo=0.0, hi=1e9),
-    _p("flush_period_s", 0.5, "Hand the open chunk to the OS at least this often", unit="s", lo=0.01, hi=1.0),
-    _p("chunk_size_kb", 128, "Close the open chunk (and hand it to the OS) once it holds this many KiB, "
-                             "uncompressed: the most a crash or a full disk loses, however fast messages come",
-       unit="KiB", lo=4, hi=65536),
-    _p("discovery_period_s", 0.5, "How often to look for new topics on the graph", unit="s", lo=0.01, hi=60.0),
-    _p("compression", "zstd", "Chunk compression: zstd or none"),
-)}
+#: The recorder's parameters and the `furl-twin record` arguments that set them.
+NODE_PARAMS = (RP.Table(NODE_NAME, {"use_sim_time": RP.Flag("sim_time")})
+    .add("path", "", "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
+                     "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder", flag=RP.Flag("out", RP.resolved_path))
+    .add("topics", [""], "Topics to record; empty: all of the twin's (any fleet namespace) and /clock", flag="topics")
+    .add("split_size_mb", 0.0, "Start a new file after this many MB (0: never; needs a directory path)", lo=0.0,
+         hi=1e7, flag="split_size")
+    .add("split_duration_s", 0.0, "Start a new file after this much time (0: never; needs a directory path)",
+         unit="s", lo=0.0, hi=1e9, flag="split_duration")
+    .add("flush_period_s", 0.5, "Hand the open chunk to the OS at least this often", unit="s", lo=0.01, hi=1.0)
+    .add("chunk_size_kb", 128, "Close the open chunk (and hand it to the OS) once it holds this many KiB, "
+                               "uncompressed: the most a crash or a full disk loses, however fast messages come",
+         unit="KiB", lo=4, hi=65536)
+    .add("discovery_period_s", 0.5, "How often to look for new topics on the graph", unit="s", lo=0.01, hi=60.0)
+    .add("compression", "zstd", "Chunk compression: zstd or none"))
 
 
 def default_bag_path() -> Path:

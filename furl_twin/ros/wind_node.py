@@ -40,26 +40,30 @@ NODE_NAME = "furl_twin_wind"
 FRAME = layout.WIND_FRAME
 
 
-def _p(name, default, text, **kw):
-    return RP.node_field(NODE_NAME, name, default, text, **kw)
+def _table() -> RP.Table:
+    t = (RP.Table(NODE_NAME, {"use_sim_time": RP.Flag("sim_time")})
+         .add("spec", "sine:10,3,50", SPEC_SUMMARY + " (furl-twin run --help; a live change is built off the "
+                                                     "callback within a budget)", live=True, flag="wind")
+         .add("from", "", "Start of a log: wind (seconds on its time axis or a time stamp); empty: its start",
+              flag="t_from")
+         .add("to", "", "End of a log: wind (seconds on its time axis or a time stamp); empty: its end", flag="t_to")
+         .add("rate_hz", 100.0, "Publish rate (sample grid with use_sim_time)", unit="Hz", lo=0.1, hi=10000.0,
+              flag="rate")
+         .add("loop", False, "Repeat a source of finite length (a log) instead of holding its last value", flag="loop")
+         .add("time_offset_s", 0.0, "Read the source at t + time_offset_s", unit="s", lo=-1e9, hi=1e9,
+              flag="time_offset")
+         .add("fleet", 1, "Publish /turbine_001/wind ... for this many turbines (1: just /wind)", lo=1, hi=999,
+              flag="fleet")
+         .add("fleet_offset_s", 0.0, "Turbine i reads the spec shifted by i times this (turbulent: own realisation)",
+              unit="s", lo=-1e6, hi=1e6, flag="fleet_offset"))
+    for key, (unit, default, text) in TURBINE_KEYS.items():
+        t.add(key, default, f"The turbine's {text}: the default of {turbine_options(key)}", unit=unit, lo=0.01, hi=1000.0)
+    return t.add("wait_subscribers", 0, "Without use_sim_time: publish only once every wind topic has this many "
+                                        "subscribers (the source's time starts then)", lo=0, hi=1000)
 
 
-NODE_PARAMS = {f.name: f for f in (
-    _p("spec", "sine:10,3,50", SPEC_SUMMARY + " (furl-twin run --help; a live change is built off the callback within a budget)",
-       live=True),
-    _p("from", "", "Start of a log: wind (seconds on its time axis or a time stamp); empty: its start"),
-    _p("to", "", "End of a log: wind (seconds on its time axis or a time stamp); empty: its end"),
-    _p("rate_hz", 100.0, "Publish rate (sample grid with use_sim_time)", unit="Hz", lo=0.1, hi=10000.0),
-    _p("loop", False, "Repeat a source of finite length (a log) instead of holding its last value"),
-    _p("time_offset_s", 0.0, "Read the source at t + time_offset_s", unit="s", lo=-1e9, hi=1e9),
-    _p("fleet", 1, "Publish /turbine_001/wind ... for this many turbines (1: just /wind)", lo=1, hi=999),
-    _p("fleet_offset_s", 0.0, "Turbine i reads the spec shifted by i times this (turbulent: own realisation)",
-       unit="s", lo=-1e6, hi=1e6),
-    *(_p(key, default, f"The turbine's {text}: the default of {turbine_options(key)}",
-         unit=unit, lo=0.01, hi=1000.0) for key, (unit, default, text) in TURBINE_KEYS.items()),
-    _p("wait_subscribers", 0, "Without use_sim_time: publish only once every wind topic has this many subscribers "
-                              "(the source's time starts then)", lo=0, hi=1000),
-)}
+#: The wind node's parameters and the `furl-twin wind` (and `up`) arguments that set them.
+NODE_PARAMS = _table()
 
 
 class WindNode(Node):
