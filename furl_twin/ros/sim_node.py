@@ -110,7 +110,7 @@ class SimNode(Node):
     def _ensure_wind_outlets(self) -> None:
         """/wind for the sim's own wind, as the wind node's (not with an in-process wind node, which publishes it)."""
         if self._own_out is None and self._wind_link is None:
-            self._own_out = topics.WindOutlets(self, self.n, self.rate_hz, self._tap)
+            self._own_out = topics.WindOutlets(self, self.n, self.settings.rate_hz, self._tap)
 
     # ================================================================= the stepper's port (lock held)
     def wind(self, k: int, t: float, stamp_ns: int) -> np.ndarray:
