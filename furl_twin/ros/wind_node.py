@@ -33,14 +33,13 @@ from furl_twin.io.wind_spec import SPEC_SUMMARY, TURBINE_KEYS, turbine_options
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.ros import topics
-from furl_twin.ros.topics import WindOutlets
 from furl_twin.ros.wind_swap import WindFeed
 
 NODE_NAME = "furl_twin_wind"
-FRAME = layout.WIND_FRAME
 
 
 def _table() -> RP.Table:
+    """The node's own parameters: the spec and its reading, then the turbine's defaults (TURBINE_KEYS)."""
     t = (RP.Table(NODE_NAME, {"use_sim_time": RP.Flag("sim_time")})
          .add("spec", "sine:10,3,50", SPEC_SUMMARY + " (furl-twin run --help; a live change is built off the "
                                                      "callback within a budget)", live=True, flag="wind")
@@ -88,7 +87,7 @@ class WindNode(Node):
                              window={"t_from": own["from"] or None, "t_to": own["to"] or None}, loop=bool(own["loop"]),
                              time_offset_s=float(own["time_offset_s"]), lock=self._lock, on_change=self._changed,
                              optional=False)
-        self._out = WindOutlets(self, self.n, self.rate_hz, tap)
+        self._out = topics.WindOutlets(self, self.n, self.rate_hz, tap)
         self._pubs = self._out.outlets
         self._tap = tap
         self._pub_diag = None  # diagnostics, made at the first refused live change
