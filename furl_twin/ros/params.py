@@ -76,8 +76,8 @@ def resolved_path(text: str) -> str:
 @dataclass(frozen=True)
 class Flag:
     """The command-line argument (argparse `dest`) that sets a parameter; `value(arg)` makes its
-    value (default: the argument as the parameter's kind). An argument left out (None, or False for
-    a switch) sets nothing."""
+    value (default: the argument as the parameter's kind). An argument left out (None, False for a
+    switch, or empty) sets nothing."""
 
     dest: str
     value: Callable[[Any], Any] | None = None
@@ -113,7 +113,7 @@ class Table(dict):
         out = []
         for name, flag in self.flags.items():
             arg = getattr(args, flag.dest, None)
-            if name in skip or arg is None or arg is False:
+            if name in skip or arg is None or arg is False or arg == "":
                 continue
             f = self.get(name)
             value = flag.value(arg) if flag.value else _KIND_OF[f.kind](arg) if f is not None else arg
