@@ -24,7 +24,7 @@ from rosgraph_msgs.msg import Clock
 from furl_twin import signals
 from furl_twin.errors import BagError
 from furl_twin.io.bag import layout
-from furl_twin.ros import topics
+from furl_twin.ros.topics import profile as qos_profile
 
 
 def message_class(msgtype: str):
@@ -65,9 +65,9 @@ class BagPlayer(Node):
         self.messages = list(heapq.merge(*streams, key=lambda m: m[0]))
         if not self.messages:
             raise BagError(f"bag {path}: no messages to play")
-        qos = topics.profile(layout.PLAYBACK_QOS)
+        qos = qos_profile(layout.PLAYBACK_QOS)
         self.pubs = {t: self.create_publisher(message_class(m), t, qos) for t, m in types.items() if t not in self.skipped}
-        self.clock_pub = self.create_publisher(Clock, layout.CLOCK, topics.profile(layout.CLOCK_QOS)) if clock else None
+        self.clock_pub = self.create_publisher(Clock, layout.CLOCK, qos_profile(layout.CLOCK_QOS)) if clock else None
         self.rate, self.loop, self.delay_s = float(rate), bool(loop), float(delay_s)
         self.first_ns = self.messages[0][0] + int(round(start_s * 1e9))
         self.published = 0
