@@ -31,39 +31,36 @@ from pathlib import Path
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from furl_twin import signals
 from furl_twin.errors import BagError
 from furl_twin.io.bag import BagWriter, layout, msgdefs
 from furl_twin.ros import params as RP
+from furl_twin.ros import topics
 
 NODE_NAME = "furl_twin_recorder"
 _OWN = "|".join(re.escape(layout.relative(t)) for t in (layout.JOINT_STATES, layout.THRUST, layout.WIND))
-TWIN_TOPICS = re.compile(rf"^(/turbine_\d{{3}})?/({_OWN}|diagnostics)$|^/clock$")
-DEPTH = 2000  # messages a subscription holds while the recorder catches up (2 s at 1 kHz)
+TWIN_TOPICS = re.compile(rf"^(/turbine_\d{{3}})?/({_OWN}|{layout.relative(layout.DIAGNOSTICS)})$|^{layout.CLOCK}$")
 INFINITE_NS = 2**63 - 1  # rmw's infinite duration, as the graph reports an unset one
 _OPEN: list = []  # recorders of this process whose bag is not closed yet
 
 
-def _p(name, default, text, **kw):
-    return RP.node_field(NODE_NAME, name, default, text, **kw)
-
-
-NODE_PARAMS = {f.name: f for f in (
-    _p("path", "", "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
-                   "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder"),
-    _p("topics", [""], "Topics to record; empty: all of the twin's (any fleet namespace) and /clock"),
-    _p("split_size_mb", 0.0, "Start a new file after this many MB (0: never; needs a directory path)", lo=0.0, hi=1e7),
-    _p("split_duration_s", 0.0, "Start a new file after this much time (0: never; needs a directory path)", unit="s",
-       lo=0.0, hi=1e9),
-    _p("flush_period_s", 0.5, "Hand the open chunk to the OS at least this often", unit="s", lo=0.01, hi=1.0),
-    _p("chunk_size_kb", 128, "Close the open chunk (and hand it to the OS) once it holds this many KiB, "
-                             "uncompressed: the most a crash or a full disk loses, however fast messages come",
-       unit="KiB", lo=4, hi=65536),
-    _p("discovery_period_s", 0.5, "How often to look for new topics on the graph", unit="s", lo=0.01, hi=60.0),
-    _p("compression", "zstd", "Chunk compression: zstd or none"),
-)}
+#: The recorder's parameters and the `furl-twin record` arguments that set them.
+NODE_PARAMS = (RP.Table(NODE_NAME, {"use_sim_time": RP.Flag("sim_time")})
+    .add("path", "", "Bag to write: NAME.mcap (one file) or a bag directory NAME (split files + metadata.yaml); "
+                     "empty: furl_twin_YYYYmmdd-HHMMSS in the current folder", flag=RP.Flag("out", RP.resolved_path))
+    .add("topics", [""], "Topics to record; empty: all of the twin's (any fleet namespace) and /clock", flag="topics")
+    .add("split_size_mb", 0.0, "Start a new file after this many MB (0: never; needs a directory path)", lo=0.0,
+         hi=1e7, flag="split_size")
+    .add("split_duration_s", 0.0, "Start a new file after this much time (0: never; needs a directory path)",
+         unit="s", lo=0.0, hi=1e9, flag="split_duration")
+    .add("flush_period_s", 0.5, "Hand the open chunk to the OS at least this often", unit="s", lo=0.01, hi=1.0)
+    .add("chunk_size_kb", 128, "Close the open chunk (and hand it to the OS) once it holds this many KiB, "
+                               "uncompressed: the most a crash or a full disk loses, however fast messages come",
+         unit="KiB", lo=4, hi=65536)
+    .add("discovery_period_s", 0.5, "How often to look for new topics on the graph", unit="s", lo=0.01, hi=60.0)
+    .add("compression", "zstd", "Chunk compression: zstd or none"))
 
 
 def default_bag_path() -> Path:
@@ -111,9 +108,7 @@ def subscription_qos(infos) -> QoSProfile:
     """A QoS every publisher matches: reliable unless one is best effort, transient local only if all are."""
     best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
     transient = bool(infos) and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
-                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+    return topics.profile(layout.Qos(layout.RECORD_DEPTH), reliable=not best_effort, volatile=not transient)
 
 
 class RecorderNode(Node):
