@@ -1,0 +1,286 @@
+"""Ensembles: the twin in N full fields that pass through a record's hub-point wind, and its bands.
+
+A record's wind is measured at one point; the rotor feels the field over its disk. `ensemble` draws
+N constrained fields through the record's /wind (furl_twin.sim.wind.constrained: IEC Kaimal/Veers
+with IEC coherence, conditioned on the measured series at the hub node; spectra from the record's
+own statistics or IEC's scales), runs the N twins over the same gap-free segments as the replay,
+from the measured state, as one batch on the sweeps' executor (analysis.parallel), and reports for
+yaw, furl and rotor speed at each compared sample the median and the 5–95 % band; coverage_90, the
+share of measured samples inside the band; the band's mean width, beside the measured trace's own
+5–95 % spread; and the furl onset and return events as distributions over the members.
+
+The statistics: the mean wind and its direction over the record; σ of each component after a
+linear trend is removed (a ramp is a mean that changes, not turbulence: a uniform record, steady
+or ramped, gives σ = 0 and the band collapses); the integral scale from the series (bounded,
+constrained.SCALE_BOUNDS) or IEC's. The fields start at the record's first wind sample, sampled
+every max(FIELD_DT_S, the median wind interval); wind gaps up to MAX_WIND_GAP_S are bridged
+linearly for the field's constraint (the twin still restarts at the replay's gaps), longer ones
+are refused: nothing is invented across them.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from furl_twin.analysis.metrics import DEFAULT_MATCH_WINDOW_S, furl_events, furl_thresholds
+from furl_twin.analysis.replay import Segment, plan_segments
+from furl_twin.analysis.trace import CompareError, MeasuredTrace, finite_or_none
+from furl_twin.sim.twin import OUT_NAMES, Twin, TurbineSpec
+
+MIN_MEMBERS = 2
+MAX_MEMBERS = 10_000
+#: the most memory an ensemble may plan for (its members' traces and one task's fields), bytes
+MAX_ENSEMBLE_BYTES = 2 * 2**30
+#: the longest wind gap bridged for the field's constraint (s)
+MAX_WIND_GAP_S = 2.0
+#: the shortest record whose statistics are used (s), and the fewest integral time scales in it
+MIN_RECORD_S = 30.0
+MIN_INTEGRAL_SCALES = 5.0
+#: the field's frame interval (s): 10 Hz of turbulence, far above the yaw, furl and rotor responses
+FIELD_DT_S = 0.05
+#: grid nodes a side of each member's field over the rotor disk (odd: the hub on the centre node)
+FIELD_POINTS = 9
+QUANTILES = (5.0, 50.0, 95.0)
+RPM = 30.0 / math.pi
+_COL = {n: OUT_NAMES.index(n) for n in ("yaw", "furl", "rotor_speed")}
+#: each quantity: (key in the summary, unit suffix of its keys, factor from SI)
+QUANTITIES = (("yaw", "deg", 180.0 / math.pi), ("furl", "deg", 180.0 / math.pi), ("rotor_speed", "rpm", RPM))
+
+
+class EnsembleError(CompareError):
+    """An ensemble cannot be run on this record (too short, gaps too long, N out of range)."""
+
+
+@dataclass
+class Band:
+    """One quantity's band at the compared samples (SI units: rad, rad/s): 5 %, median, 95 %."""
+
+    lo: np.ndarray
+    median: np.ndarray
+    hi: np.ndarray
+
+
+@dataclass
+class Ensemble:
+    """The ensemble's bands at the compared samples `t` (s, the record's times) and its summary (JSON)."""
+
+    t: np.ndarray
+    seg_of: np.ndarray
+    bands: dict[str, Band]
+    measured: dict[str, np.ndarray]
+    members: dict[str, np.ndarray]  # (N, samples) SI
+    summary: dict[str, Any]
+
+
+def check_members(n) -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not MIN_MEMBERS <= n <= MAX_MEMBERS:
+        raise EnsembleError(f"--ensemble: {n!r} members must be an integer in [{MIN_MEMBERS}, {MAX_MEMBERS}]")
+    return int(n)
+
+
+def hub_series(m: MeasuredTrace, dt: float) -> tuple[float, np.ndarray]:
+    """The record's wind on a uniform grid from its first sample: (t0, (n, 3) ENU m/s), gaps up to
+    MAX_WIND_GAP_S bridged linearly."""
+    t = m.wind_t
+    span = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    if span < MIN_RECORD_S:
+        raise EnsembleError(f"{m.label}: /wind spans {span:.1f} s, shorter than the {MIN_RECORD_S:g} s its statistics need")
+    gaps = np.diff(t)
+    k = int(np.argmax(gaps))
+    if gaps[k] > MAX_WIND_GAP_S:
+        raise EnsembleError(f"{m.label}: /wind has a gap of {gaps[k]:.2f} s at {t[k]:.2f} s, longer than the "
+                            f"{MAX_WIND_GAP_S:g} s the constrained field bridges")
+    n = int(math.floor(span / dt + 1e-9)) + 1
+    grid = t[0] + dt * np.arange(n)
+    return float(t[0]), np.column_stack([np.interp(grid, t, m.wind[:, c]) for c in range(3)])
+
+
+def detrended(vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(linear trend, residual) of each column of a uniform series."""
+    x = np.linspace(-1.0, 1.0, vel.shape[0])
+    a = np.polynomial.polynomial.polyfit(x, vel, 1)
+    trend = a[0][None, :] + x[:, None] * a[1][None, :]
+    return trend, vel - trend
+
+
+def estimate_bytes(members: int, samples: int, steps: int) -> int:
+    """Memory an ensemble plans for: members' traces (3 quantities) and held fields (12 channels)
+    kept at once, and one member's field in generation."""
+    return int(8 * (members * samples * 3 + members * steps * 12 + samples * 6) + 8 * 3 * FIELD_POINTS ** 2 * (samples + steps) * 4)
+
+
+@dataclass
+class _Plan:
+    """What every task needs (picklable): the spec, segments, the hub series and how to draw fields."""
+
+    spec: TurbineSpec
+    segments: list[Segment]
+    t_samples: np.ndarray
+    t0: float
+    dt: float
+    trend: np.ndarray
+    residual: np.ndarray
+    stats: Any  # constrained.PointStatistics
+    seed: int
+
+
+def _generator(p: _Plan):
+    from furl_twin.sim.wind.constrained import ConstrainedGenerator
+
+    return ConstrainedGenerator(p.trend + p.residual, p.dt, hub_height_m=float(p.spec.values["hub_height"]),
+                                radius_m=float(p.spec.values["R"]), stats=p.stats, points=FIELD_POINTS, seed=p.seed,
+                                trend=p.trend)
+
+
+def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
+    """Members' yaw, furl and rotor speed at the compared samples (k, samples), SI."""
+    gen = _generator(p)
+    spec, k = p.spec, len(members)
+    hub = (0.0, 0.0, float(spec.values["hub_height"]))
+    radius = float(spec.values["R"])
+    held = [np.empty((s.wind.shape[0], k, 12)) for s in p.segments]
+    for j, mem in enumerate(members):
+        f = gen.field(int(mem))
+        for s, h in zip(p.segments, held):
+            h[:, j] = f.linear_field(s.grid[1:] - p.t0, hub, radius)
+    from furl_twin.sim.runner import initial_outputs
+
+    twin = Twin(spec, k)
+    out = {q: [] for q in _COL}
+    for s, h in zip(p.segments, held):
+        twin.reset()
+        twin.t = s.start
+        twin.set_state(yaw=s.yaw0, furl=s.furl0, yaw_rate=s.yaw_rate0, furl_rate=s.furl_rate0, rotor_speed=s.rotor_speed0)
+        if s.rotor_speed0 is None and spec.values.get("rotor_model") == "free_speed":
+            twin.set_state(rotor_speed=spec.values["tsr"] * np.hypot(h[0, :, 0], h[0, :, 1]) / radius)
+        first = initial_outputs(twin, h[0])
+        o = twin.advance(h, s.step)
+        grid = np.concatenate([first.t, o.t])
+        data = np.concatenate([first.data, o.data], axis=0)
+        tm = p.t_samples[s.idx]
+        for q, c in _COL.items():
+            out[q].append(np.stack([np.interp(tm, grid, data[:, j, c]) for j in range(k)]))
+    return {q: np.concatenate(v, axis=1) for q, v in out.items()}
+
+
+def _band_stats(meas: np.ndarray, band: Band, factor: float, unit: str) -> dict[str, Any]:
+    ok = np.isfinite(meas)
+    width = (band.hi - band.lo) * factor
+    out: dict[str, Any] = {f"mean_band_width_{unit}": float(width.mean()),
+                           f"median_band_width_{unit}": float(np.median(width))}
+    if ok.sum() >= 2:
+        mm = meas[ok] * factor
+        inside = (meas[ok] >= band.lo[ok]) & (meas[ok] <= band.hi[ok])
+        spread = float(np.percentile(mm, 95) - np.percentile(mm, 5))
+        out.update({"coverage_90": float(inside.mean()), f"measured_spread_{unit}": spread,
+                    "width_to_spread": float(width.mean() / spread) if spread > 0 else None,
+                    f"median_rmse_{unit}": float(np.sqrt(np.mean((band.median[ok] - meas[ok]) ** 2))) * factor})
+    else:
+        out.update({"coverage_90": None, f"measured_spread_{unit}": None, "width_to_spread": None,
+                    f"median_rmse_{unit}": None})
+    return out
+
+
+def _quantiles(x: Sequence[float]) -> dict[str, float] | None:
+    if not len(x):
+        return None
+    q = np.percentile(np.asarray(x, dtype=float), QUANTILES)
+    return {"p05": float(q[0]), "median": float(q[1]), "p95": float(q[2])}
+
+
+def event_distributions(t: np.ndarray, seg_of: np.ndarray, measured: np.ndarray, members: np.ndarray, on: float,
+                        off: float, window_s: float) -> dict[str, Any]:
+    """Furl events over the members: the count's distribution, and for each measured event the share
+    of members with an onset within `window_s` and their onset and return times' 5/50/95 %."""
+    ev_m = furl_events(t, measured, seg_of, on, off)
+    ev_n = [furl_events(t, members[j], seg_of, on, off) for j in range(members.shape[0])]
+    counts = [sum(1 for e in ev if e[0] is not None) for ev in ev_n]
+    rows = []
+    for a_on, a_ret in ev_m:
+        if a_on is None:
+            continue
+        ons, rets = [], []
+        for ev in ev_n:
+            near = [e for e in ev if e[0] is not None and abs(e[0] - a_on) <= window_s]
+            if near:
+                e = min(near, key=lambda x: abs(x[0] - a_on))
+                ons.append(e[0])
+                if e[1] is not None:
+                    rets.append(e[1])
+        rows.append({"measured_onset_s": a_on, "measured_return_s": finite_or_none(a_ret),
+                     "members_with_onset": len(ons) / max(1, len(ev_n)), "onset_s": _quantiles(ons),
+                     "return_s": _quantiles(rets)})
+    return {"threshold_on_deg": math.degrees(on), "threshold_off_deg": math.degrees(off), "match_window_s": window_s,
+            "measured": sum(1 for e in ev_m if e[0] is not None), "count": _quantiles(counts), "per_measured_event": rows}
+
+
+def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None, seed: int = 0,
+             spectrum: str = "bag", furl_on_deg: float | None = None, furl_off_deg: float | None = None,
+             match_window_s: float = DEFAULT_MATCH_WINDOW_S, stop=None) -> Ensemble:
+    """N twins in constrained fields through the record's hub wind, one batch on `executor` (module doc)."""
+    from furl_twin.analysis.parallel import InProcess, split
+    from furl_twin.sim.wind.constrained import SPECTRA, PointStatistics
+
+    n = check_members(members)
+    if spectrum not in SPECTRA:
+        raise EnsembleError(f"--spectrum: {spectrum!r} must be one of {', '.join(SPECTRA)}")
+    dt = max(FIELD_DT_S, float(np.median(np.diff(m.wind_t))) if m.wind_t.size > 1 else FIELD_DT_S)
+    t0, vel = hub_series(m, dt)
+    trend, resid = detrended(vel)
+    segments, _ = plan_segments(m)
+    samples = int(sum(s.idx.size for s in segments))
+    steps = int(sum(s.wind.shape[0] for s in segments))
+    need = estimate_bytes(n, samples, steps)
+    if need > MAX_ENSEMBLE_BYTES:
+        raise EnsembleError(f"--ensemble {n}: about {need / 2**30:.1f} GiB for {samples} samples x {n} members, more than "
+                            f"{MAX_ENSEMBLE_BYTES / 2**30:g} GiB (fewer members or a shorter record)")
+    hub = float(spec.values["hub_height"])
+    stats = PointStatistics.from_series(resid + trend.mean(axis=0)[None, :], dt, hub, spectrum)
+    if stats.integral_time_s * MIN_INTEGRAL_SCALES > vel.shape[0] * dt:
+        raise EnsembleError(f"{m.label}: /wind spans {vel.shape[0] * dt:.1f} s, fewer than {MIN_INTEGRAL_SCALES:g} of its "
+                            f"integral time scales ({stats.integral_time_s:.1f} s): too short for its statistics")
+    plan = _Plan(spec=spec, segments=segments, t_samples=m.t, t0=t0, dt=dt, trend=trend, residual=resid,
+                 stats=stats, seed=int(seed))
+    ex = executor if executor is not None else InProcess()
+    groups = [list(range(n))] if ex.in_process else [[int(i) for i in g] for g in split(list(range(n)), [1.0] * n, ex.workers)]
+    tasks = [functools.partial(_run_members, plan, g) for g in groups]
+    got: dict[int, dict[str, np.ndarray]] = {}
+    ex.run(tasks, lambda i, r: got.__setitem__(i, r), **({"stop": stop} if stop is not None else {}))
+    if len(got) != len(tasks):
+        raise EnsembleError("the ensemble was interrupted before every member finished")
+    order = np.argsort(np.concatenate([g for g in groups]))
+    runs = {q: np.concatenate([got[i][q] for i in range(len(tasks))], axis=0)[order] for q in _COL}
+    idx = np.concatenate([s.idx for s in segments])
+    seg_of = np.concatenate([np.full(s.idx.size, k) for k, s in enumerate(segments)])
+    t = m.t[idx]
+    yaw_u = np.unwrap(m.yaw)
+    # each segment starts on the measured yaw: the members' yaw on the unwrapped measured branch
+    offset = np.concatenate([np.full(s.idx.size, yaw_u[s.idx[0]] - m.yaw[s.idx[0]]) for s in segments])
+    runs["yaw"] = runs["yaw"] + offset[None, :]
+    measured = {"yaw": yaw_u[idx], "furl": m.furl[idx], "rotor_speed": m.rotor_speed[idx]}
+    bands = {}
+    for q in _COL:
+        lo, med, hi = np.percentile(runs[q], QUANTILES, axis=0)
+        bands[q] = Band(lo, med, hi)
+    on, off = furl_thresholds(spec.values)
+    if furl_on_deg is not None:
+        on = math.radians(furl_on_deg)
+    if furl_off_deg is not None:
+        off = math.radians(furl_off_deg)
+    elif furl_on_deg is not None:
+        off = on - 0.1 * math.radians(spec.values["furl_upper_deg"] - spec.values["furl_lower_deg"])
+    summary: dict[str, Any] = {"members": n, "seed": int(seed), "band": "5-95 %",
+                               "field": {**stats.as_dict(), "dt_s": dt, "points": FIELD_POINTS,
+                                         "size_m": 2.0 * float(spec.values["R"]), "trend_removed": "linear"}}
+    for q, unit, factor in QUANTITIES:
+        summary[q] = _band_stats(measured[q], bands[q], factor, unit)
+    summary["furl"]["events"] = event_distributions(t, seg_of, measured["furl"], runs["furl"], on, off, match_window_s)
+    furled = measured["furl"] >= off
+    summary["furl"]["coverage_90_furled"] = (float(((measured["furl"] >= bands["furl"].lo) & (measured["furl"] <= bands["furl"].hi))[furled].mean())
+                                             if furled.any() else None)
+    summary["executor"] = ex.name
+    return Ensemble(t=t, seg_of=seg_of, bands=bands, measured=measured, members=runs, summary=summary)

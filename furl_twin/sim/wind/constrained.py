@@ -1,0 +1,211 @@
+"""Constrained turbulence: full fields that pass through a measured point series (the hub point).
+
+A met mast or a nacelle sonic gives the wind at one point; the rotor feels the field over its disk.
+`ConstrainedGenerator` draws fields of IEC 61400-1 ed. 3 Kaimal turbulence with IEC coherence (as
+`FullField`, TurbSim's IECKAI) conditioned on the measured series at the hub node, the conditional
+Gaussian at each frequency (what pyconturb and TurbSim's TIMESR input do):
+
+    X_p(f) = Coh(r_ph, f) X_h(f) + L(f) ξ_p(f),   L Lᵀ = Coh_rr − c_r c_rᵀ  (the Schur complement),
+
+X_h the measured hub coefficients (rfft of the series less its mean), ξ random phases of the Kaimal
+amplitude sqrt(S(f) Δf / 2) N. Every node's spectrum is S(f), so the hub node carries the measured
+series exactly and a node far from it (Coh → 0) is an unconstrained realisation. v and w are
+uncorrelated between points (IEC ed. 3, TurbSim's SCMod2 = SCMod3 = NONE): only their hub node is
+constrained, and w only when the series has a vertical component (an all-zero w is "not measured").
+
+Only the nodes the disk fit needs are made: a `points` × `points` grid over the disk's square,
+2 R wide, hub at its centre node (`GridField.linear_field` fits the rotor's plane to it). The field
+is periodic over the series' span (as a TurbSim ID 8 box) and starts at the series' first sample
+(field time 0). The factorisation depends only on the spectra and the grid, so it is made once and
+shared by every member (`field(member)`); a member's phases come from SeedSequence(seed, (member,)).
+
+Spectra (`PointStatistics`): the mean wind and each component's σ from the series itself; the
+integral scale L_u from the series (the integral of its autocorrelation up to the first zero,
+times the mean) or IEC's 8.1 Λ_1 (`spectrum="iec"`, with σ_v = 0.8 σ_u and σ_w = 0.5 σ_u);
+L_v, L_w in IEC's ratios to L_u, coherence scale L_c = L_u (both 8.1 Λ_1 in IEC).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from furl_twin.errors import WindError
+from furl_twin.sim.wind.base import fmt
+from furl_twin.sim.wind.fullfield import iec_coherence
+from furl_twin.sim.wind.grid import GridField
+from furl_twin.sim.wind.gust import turbulence_scale_m
+from furl_twin.sim.wind.shear import Profile
+from furl_twin.sim.wind.turbulent import kaimal_spectrum
+
+#: IEC 61400-1 ed. 3 length scales of u, v, w in units of Λ_1, and σ_v/σ_u, σ_w/σ_u.
+IEC_LENGTHS = (8.1, 2.7, 0.66)
+IEC_SIGMA_RATIOS = (1.0, 0.8, 0.5)
+#: Bounds of an integral scale estimated from the series, as a fraction of IEC's (a short or
+#: trended series gives a wild estimate; it is held within these).
+SCALE_BOUNDS = (0.25, 4.0)
+#: A vertical component whose std is below this (m/s) is taken as not measured.
+W_MEASURED_MPS = 1e-6
+SPECTRA = ("bag", "iec")
+
+
+def integral_time_s(x: np.ndarray, dt: float) -> float:
+    """Integral time scale (s) of a series: its autocorrelation integrated up to its first zero."""
+    x = np.asarray(x, dtype=float) - np.mean(x)
+    n = x.size
+    var = float(np.dot(x, x)) / n
+    if n < 4 or var <= 0.0:
+        return 0.0
+    f = np.fft.rfft(x, 2 * n)
+    r = np.fft.irfft(f * np.conj(f))[:n] / (var * (n - np.arange(n)))
+    zero = np.flatnonzero(r[: n // 2] <= 0.0)
+    k = int(zero[0]) if zero.size else n // 2
+    return float(np.trapezoid(r[: k + 1], dx=dt))
+
+
+@dataclass(frozen=True)
+class PointStatistics:
+    """What the spectra are made from: mean speed and heading (rad, ENU, the way the wind blows),
+    σ and length scale (m) of u, v, w, the coherence scale (m), whether w was measured, and where
+    the numbers came from (`source`: "bag" or "iec")."""
+
+    u_mean: float
+    heading_rad: float
+    sigma: tuple[float, float, float]
+    length_m: tuple[float, float, float]
+    coherence_scale_m: float
+    w_measured: bool
+    source: str
+    integral_time_s: float
+
+    @classmethod
+    def from_series(cls, vel: np.ndarray, dt: float, hub_height_m: float, spectrum: str = "bag") -> "PointStatistics":
+        """The statistics of a uniform series `vel` (n, 3) ENU m/s at step `dt` (module doc)."""
+        if spectrum not in SPECTRA:
+            raise WindError(f"spectrum must be one of {', '.join(SPECTRA)}, got {spectrum!r}")
+        vel = np.asarray(vel, dtype=float)
+        mean = vel.mean(axis=0)
+        heading = math.atan2(mean[1], mean[0])
+        box = _to_box(vel, heading)
+        u_mean = float(box[:, 0].mean())
+        if not u_mean > 0.0:
+            raise WindError("the point series has no mean wind to carry the field")
+        sig = box.std(axis=0)
+        w_measured = bool(sig[2] > W_MEASURED_MPS)
+        lam = turbulence_scale_m(hub_height_m)
+        iec_l = lam * np.array(IEC_LENGTHS)
+        t_int = integral_time_s(box[:, 0], dt)
+        if spectrum == "bag":
+            lu = float(np.clip(t_int * u_mean, SCALE_BOUNDS[0] * iec_l[0], SCALE_BOUNDS[1] * iec_l[0]))
+            lengths = lu * np.array(IEC_LENGTHS) / IEC_LENGTHS[0]
+            sv = float(sig[1])
+            sw = float(sig[2]) if w_measured else IEC_SIGMA_RATIOS[2] * float(sig[0])
+        else:
+            lengths = iec_l
+            sv, sw = IEC_SIGMA_RATIOS[1] * float(sig[0]), IEC_SIGMA_RATIOS[2] * float(sig[0])
+        return cls(u_mean=u_mean, heading_rad=heading, sigma=(float(sig[0]), sv, sw),
+                   length_m=tuple(float(x) for x in lengths), coherence_scale_m=float(lengths[0]),
+                   w_measured=w_measured, source=spectrum, integral_time_s=t_int)
+
+    def as_dict(self) -> dict:
+        return {"source": self.source, "mean_mps": self.u_mean, "sigma_mps": list(self.sigma),
+                "length_scale_m": list(self.length_m), "coherence_scale_m": self.coherence_scale_m,
+                "integral_time_s": self.integral_time_s, "w_measured": self.w_measured}
+
+
+def _to_box(vel: np.ndarray, heading: float) -> np.ndarray:
+    c, s = math.cos(heading), math.sin(heading)
+    out = np.empty_like(vel)
+    out[:, 0] = c * vel[:, 0] + s * vel[:, 1]
+    out[:, 1] = -s * vel[:, 0] + c * vel[:, 1]
+    out[:, 2] = vel[:, 2]
+    return out
+
+
+class ConstrainedGenerator:
+    """Fields through a point series `vel` (n, 3) ENU m/s sampled every `dt` s from field time 0,
+    measured at the hub point (0, 0, hub_height_m), over a disk of `radius_m` (module doc).
+    `trend` (n, 3): the slowly changing mean (default the series' mean), carried by the profile over
+    the whole disk; the turbulence is the series less it."""
+
+    def __init__(self, vel: np.ndarray, dt: float, *, hub_height_m: float, radius_m: float,
+                 stats: PointStatistics | None = None, points: int = 9, seed: int = 0,
+                 profile: Profile | None = None, trend: np.ndarray | None = None):
+        vel = np.ascontiguousarray(vel, dtype=float)
+        if vel.ndim != 2 or vel.shape[1] != 3 or vel.shape[0] < 8:
+            raise WindError(f"the point series must be (n >= 8, 3) m/s, got {vel.shape}")
+        if not np.all(np.isfinite(vel)):
+            raise WindError("the point series has a non-finite value")
+        if points < 3 or points % 2 == 0:
+            raise WindError(f"points must be an odd integer >= 3 (the hub on the centre node), got {points}")
+        if not (radius_m > 0.0 and radius_m < hub_height_m):
+            raise WindError(f"radius {radius_m:g} m must be > 0 and below the hub height {hub_height_m:g} m")
+        self.dt, self.hub_height_m, self.radius_m, self.points = float(dt), float(hub_height_m), float(radius_m), int(points)
+        self.seed = int(seed)
+        trend = np.broadcast_to(vel.mean(axis=0), vel.shape) if trend is None else np.asarray(trend, dtype=float)
+        if trend.shape != vel.shape:
+            raise WindError(f"trend must be shaped as the series {vel.shape}, got {trend.shape}")
+        fluct = vel - trend
+        self.stats = stats if stats is not None else PointStatistics.from_series(fluct + trend.mean(axis=0), dt, hub_height_m)
+        self.profile = profile if profile is not None else Profile("power", hub_height_m, alpha=0.2)
+        st = self.stats
+        nt = vel.shape[0]
+        self.nt = nt
+        box, mean = _to_box(fluct, st.heading_rad), _to_box(np.ascontiguousarray(trend), st.heading_rad)
+        n = self.points
+        y = np.linspace(-radius_m, radius_m, n)
+        self._y, self._z = y, hub_height_m + y
+        yy, zz = np.meshgrid(y, self._z, indexing="ij")
+        pts = np.column_stack([yy.ravel(), zz.ravel()])
+        self._pts = pts
+        self.hub = (n // 2) * n + n // 2
+        others = np.delete(np.arange(n * n), self.hub)
+        self._others = others
+        r = np.hypot(pts[:, None, 0] - pts[None, :, 0], pts[:, None, 1] - pts[None, :, 1])
+        f = np.fft.rfftfreq(nt, dt)
+        self._f = f
+        amp_scale = nt * np.sqrt(0.5 / (nt * dt))  # |X_k| = N sqrt(S Δf / 2)
+        self._amp = [amp_scale * np.sqrt(kaimal_spectrum(f, st.sigma[k], st.length_m[k], st.u_mean)) for k in range(3)]
+        for a in self._amp:
+            a[0] = 0.0  # the mean is the profile's
+            if nt % 2 == 0:
+                a[-1] = 0.0  # a real Nyquist term: left to the measured series
+        coh = iec_coherence(f, r, st.u_mean, st.coherence_scale_m)  # (nf, nn, nn)
+        c = coh[:, others, self.hub]  # (nf, n_others)
+        schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
+        schur += 1e-10 * np.eye(others.size)[None]
+        self._c = c
+        self._chol = np.linalg.cholesky(schur)
+        self._hub_coef = np.fft.rfft(box - box.mean(axis=0), axis=0)  # (nf, 3)
+        self._mean = mean + box.mean(axis=0)  # (nt, 3) the mean at the hub in the box frame
+        self._measured = (True, True, st.w_measured)
+
+    def field(self, member: int) -> GridField:
+        """Member `member`'s field (a periodic `GridField` from field time 0, the hub on its centre node)."""
+        n, nt, nn = self.points, self.nt, self.points * self.points
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(int(member),)))
+        nf = self._f.size
+        vel = np.empty((nt, nn, 3))
+        for k in range(3):
+            xi = self._amp[k][:, None] * np.exp(1j * rng.uniform(0.0, 2.0 * math.pi, size=(nf, nn)))
+            coef = np.empty((nf, nn), dtype=np.complex128)
+            if k == 0:
+                coef[:, self._others] = np.einsum("fij,fj->fi", self._chol, xi[:, self._others])
+                coef[:, self._others] += self._c * self._hub_coef[:, :1]
+            else:
+                coef[:, self._others] = xi[:, self._others]
+            coef[:, self.hub] = self._hub_coef[:, k] if self._measured[k] else xi[:, self.hub]
+            vel[:, :, k] = np.fft.irfft(coef, n=nt, axis=0)
+        vel[:, :, 0] += self._mean[:, :1] * self.profile.factor(self._pts[:, 1])[None, :]
+        vel[:, :, 1:] += self._mean[:, None, 1:]
+        y = self._y
+        return GridField(vel.reshape(nt, n, n, 3), y0=float(y[0]), dy=float(y[1] - y[0]), z0=float(self._z[0]),
+                         dz=float(y[1] - y[0]), dt=self.dt, u_mean=self.stats.u_mean, z_ref=self.hub_height_m,
+                         periodic=True, heading_rad=self.stats.heading_rad, label=f"constrained field {member}")
+
+    def describe(self) -> str:
+        st = self.stats
+        return (f"constrained IEC Kaimal/Veers fields through the hub series ({self.nt} samples at {fmt(self.dt)} s), "
+                f"mean {fmt(st.u_mean)} m/s, σ_u {fmt(st.sigma[0])} m/s, L_u {fmt(st.length_m[0])} m ({st.source}), "
+                f"{self.points} x {self.points} points over {fmt(2 * self.radius_m)} m, seed {self.seed}")
