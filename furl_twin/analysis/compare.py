@@ -4,7 +4,8 @@
   cleaned and its defects counted;
 - furl_twin.analysis.replay: the twin driven by the trace's wind from its measured state;
 - furl_twin.analysis.metrics: errors, correlation and lag, furl events, hysteresis;
-- furl_twin.analysis.report: the Markdown report, figures, side-by-side bag and .rrd, the JSON.
+- furl_twin.analysis.report: the Markdown report, figures, side-by-side bag and .rrd, the JSON;
+- furl_twin.analysis.ensemble (`--ensemble N`): the twin in N fields through the record's hub wind, its bands.
 
 `compare` joins the first three into a `Comparison` (its `summary` is the `--json` object).
 """
@@ -40,6 +41,7 @@ class Comparison:
     events_measured: list
     events_twin: list
     thresholds: tuple[float, float]
+    ensemble: Any = None  # analysis.ensemble.Ensemble of `compare --ensemble N`, or None
 
 
 def compare(m: MeasuredTrace, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_MAX_LAG_S,

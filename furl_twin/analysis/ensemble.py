@@ -226,6 +226,8 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     from furl_twin.sim.wind.constrained import SPECTRA, PointStatistics
 
     n = check_members(members)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise EnsembleError(f"--seed: {seed!r} must be an integer >= 0")
     if spectrum not in SPECTRA:
         raise EnsembleError(f"--spectrum: {spectrum!r} must be one of {', '.join(SPECTRA)}")
     dt = max(FIELD_DT_S, float(np.median(np.diff(m.wind_t))) if m.wind_t.size > 1 else FIELD_DT_S)

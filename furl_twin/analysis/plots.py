@@ -162,3 +162,43 @@ def plot_xcorr(c: Comparison, path: Path, max_lag_s: float = DEFAULT_MAX_LAG_S) 
     ax.set_xlabel("lag [s] (> 0: twin late)")
     ax.set_ylabel("normalised cross-correlation")
     _save(fig, ax, path)
+
+
+def plot_ensemble(c: Comparison, path: Path) -> None:
+    """`compare --ensemble N`: the 5–95 % band and median of yaw, furl and rotor speed, the measured
+    trace over it, the replay beside them, and the wind that constrained the fields."""
+    from furl_twin.analysis.ensemble import QUANTITIES
+
+    plt = _pyplot()
+    e = c.ensemble
+    d = _decimate(e.t.size)
+    t = e.t[d]
+    tw = twin_samples(c.spec, c.measured, c.segments, c.run)
+    replay = {"yaw": tw["yaw"], "furl": tw["furl"], "rotor_speed": tw["rotor_speed"]}
+    fig, ax = plt.subplots(4, 1, figsize=(11, 10), sharex=True, constrained_layout=True)
+    speed = np.hypot(c.wind_at_samples[:, 0], c.wind_at_samples[:, 1])
+    ax[0].plot(t, speed[d], color=WIND_COLOR, lw=0.6, label="hub-point wind (the constraint)")
+    ax[0].set_ylabel("wind [m/s]")
+    ax[0].legend(loc="upper left", fontsize=8)
+    s = e.summary
+    for a, (q, unit, k) in zip(ax[1:], QUANTITIES):
+        b = e.bands[q]
+        a.fill_between(t, k * b.lo[d], k * b.hi[d], color=TWIN_COLOR, alpha=0.3, lw=0, label="ensemble 5–95 %")
+        a.plot(t, k * b.median[d], color=TWIN_COLOR, lw=0.9, label="ensemble median")
+        a.plot(t, k * replay[q][d], color="0.35", lw=0.6, ls=":", label="replay (hub wind over the disk)")
+        if np.isfinite(e.measured[q]).any():
+            a.plot(t, k * e.measured[q][d], color=MEASURED_COLOR, lw=1.1, label="measured")
+        r = s[q]
+        cov = "n/a" if r["coverage_90"] is None else f"{r['coverage_90']:.2f}"
+        a.set_ylabel(f"{q.replace('_', ' ')} [{unit}]")
+        a.set_title(f"coverage_90 {cov}, mean band width {r['mean_band_width_' + unit]:.2f} {unit}"
+                    + (f" (measured 5–95 % spread {r['measured_spread_' + unit]:.2f})" if r["coverage_90"] is not None else ""),
+                    fontsize=9, loc="left")
+        a.legend(loc="upper left", fontsize=7)
+    for a in ax:
+        _shade_gaps(a, c)
+        a.grid(alpha=0.3)
+    ax[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{Path(c.measured.path).name}: {s['members']} twins in fields through the hub-point wind")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

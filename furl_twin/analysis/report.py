@@ -71,8 +71,13 @@ def write_rrd(c: Comparison, path: Path) -> Path:
     meas = rx.JointTrace(t, np.unwrap(m.yaw)[run.idx], m.furl[run.idx], rot if np.isfinite(rot).any() else None,
                          m.thrust_t, m.thrust)
     twin = rx.JointTrace(t, tw["yaw"], tw["furl"], tw["rotor_speed"], t, tw["thrust"])
+    bands = None
+    if c.ensemble is not None:  # the ensemble's 5 %, median and 95 % curves in the plots' units (yaw wrapped, as plotted)
+        e = c.ensemble
+        unit = {"yaw": lambda x: np.degrees(wrap_angle(x)), "furl": np.degrees, "rotor_speed": lambda x: x * 30.0 / np.pi}
+        bands = {q: (e.t, unit[q](b.lo), unit[q](b.median), unit[q](b.hi)) for q, b in e.bands.items()}
     return rx.write_recording(path, c.spec.values, rx.WindTrace(m.wind_t, m.wind_xy), {"measured": meas, "twin": twin},
-                              title=f"compare {Path(m.path).name}")
+                              title=f"compare {Path(m.path).name}", bands=bands)
 
 
 def load_lines(s: dict) -> list[str]:
@@ -139,8 +144,16 @@ def report_markdown(c: Comparison, files: dict[str, str]) -> str:
     if s["skipped_segments"]:
         lines.append("Skipped (shorter than %g s): " % MIN_SEGMENT_S +
                      ", ".join(f"{a:.2f}–{b:.2f} s" for a, b in s["skipped_segments"][:20]))
+    if c.ensemble is not None:
+        en = s["ensemble"]
+        lines += ["", "## Ensemble", "",
+                  f"{en['members']} twins in fields through the hub-point wind (spectra: {en['field']['source']}): "
+                  + "; ".join(f"{q.replace('_', ' ')} coverage_90 {fmt(en[q]['coverage_90'])}, mean 5–95 % band "
+                              f"{fmt(en[q]['mean_band_width_' + u])} {u} (measured spread {fmt(en[q]['measured_spread_' + u])})"
+                              for q, u in (("furl", "deg"), ("yaw", "deg"), ("rotor_speed", "rpm"))) + "."]
     lines += ["", "## Figures", ""]
-    for key, title in (("traces", "Traces"), ("hysteresis", "Hysteresis"), ("xcorr", "Cross-correlation")):
+    for key, title in (("traces", "Traces"), ("ensemble", "Ensemble"), ("hysteresis", "Hysteresis"),
+                       ("xcorr", "Cross-correlation")):
         if key in files:
             lines.append(f"![{title}]({Path(files[key]).name})")
             lines.append("")
@@ -183,6 +196,11 @@ def _write_outputs(c: Comparison, out: Path, figures: bool, bag: bool, rrd: bool
         plot_xcorr(c, out / "compare_xcorr.png")
         files.update(traces=str(out / "compare_traces.png"), hysteresis=str(out / "compare_hysteresis.png"),
                      xcorr=str(out / "compare_xcorr.png"))
+        if c.ensemble is not None:
+            from furl_twin.analysis.plots import plot_ensemble
+
+            plot_ensemble(c, out / "compare_ensemble.png")
+            files["ensemble"] = str(out / "compare_ensemble.png")
     if bag:
         files["bag"] = str(write_bag(c, out / "compare.mcap"))
     if rrd:

@@ -1,6 +1,7 @@
 """`furl-twin compare BAG --config PATH`: the twin against an instrumented turbine's bag."""
 from __future__ import annotations
 
+from furl_twin.cli._analysis_args import add_parallel
 from furl_twin.cli.common import add_config, add_wind, positive_float, print_json
 
 NAME = "compare"
@@ -20,9 +21,17 @@ split the record and the twin restarts from the measured state after each (nothi
 across a gap).
 
 Writes into --out (default: <bag>_compare/ next to the bag): report.md with compare_*.png figures,
-compare.mcap (measured and twin side by side), compare.rrd (Rerun view) and compare.json."""
+compare.mcap (measured and twin side by side), compare.rrd (Rerun view) and compare.json.
+
+--ensemble N: beside the replay (which stays as it is), N twins in N full fields drawn to pass
+through the bag's hub-point /wind (constrained IEC Kaimal turbulence, spectra from the bag's own
+statistics or --spectrum iec), run as one batch (--workers, --scheduler as the sweeps): per time
+the median and the 5-95 % band of yaw, furl and rotor speed, coverage_90 (the share of measured
+samples inside the band), the band's mean width and the furl events' distributions (JSON key
+"ensemble", compare_ensemble.png, the bands in compare.rrd). See docs/compare.md."""
 EXAMPLES = (
     'furl-twin compare bags/swrt_edc01.mcap --config config/swrt.yaml --json',
+    'furl-twin compare reference/swrt/openfast_v5_fullfield/SWRT_FF16A.mcap --config config/swrt.yaml --ensemble 50',
 )
 
 
@@ -79,6 +88,13 @@ def add_arguments(p) -> None:
     p.add_argument("--no-bag", action="store_true", help="do not write compare.mcap")
     add_wind(p, default=None, lead="drive the twin with this wind instead of the bag's /wind (e.g. the full field "
                                     "that made the measured run: 'log:FF16A.bts?from=25'); everything else as without it")
+    p.add_argument("--ensemble", type=int, metavar="N",
+                   help="also run N twins in N fields constrained to the bag's hub-point wind: bands and coverage "
+                        "(N in [2, 10000])")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="the ensemble's seed (default 0)")
+    p.add_argument("--spectrum", choices=("bag", "iec"), default="bag",
+                   help="ensemble spectra: the bag's own mean, sigma and integral scale (default), or IEC's scales")
+    add_parallel(p)
 
 
 def run(args) -> int:
@@ -105,6 +121,8 @@ def run(args) -> int:
         wind = parse_wind_spec(args.wind, duration_s=float(m.t[-1] - m.t[0]), turbine=turbine_defaults(spec.values))
     c = C.compare(m, spec, max_lag_s=args.max_lag, match_window_s=args.match_window, furl_on_deg=args.furl_on_deg,
                   furl_off_deg=args.furl_off_deg, wind=wind)
+    if args.ensemble is not None:
+        _ensemble(args, m, spec, c)
     from furl_twin.cli.common import check_output
 
     out = args.out or check_output(R.default_out_dir(args.bag), "--out", args.force, directory=True,
@@ -137,5 +155,32 @@ def run(args) -> int:
     if s["recovered"]:
         got = ", ".join(f"{r['messages']} messages up to {r['until_s']:.1f} s" for r in s["recovered"])
         print(f"  salvaged: {got} (the bag was cut short)")
+    if c.ensemble is not None:
+        e = s["ensemble"]
+        print(f"  ensemble of {e['members']}: " + ", ".join(
+            f"{q} coverage_90 {R.fmt(e[q]['coverage_90'])}, band {R.fmt(e[q]['mean_band_width_' + u])} {u}"
+            for q, u in (("furl", "deg"), ("yaw", "deg"), ("rotor_speed", "rpm"))))
     print(f"  report: {s['outputs']['report']}")
     return 0
+
+
+def _ensemble(args, m, spec, c) -> None:
+    """`--ensemble N`: the bands beside the replay (its summary under "ensemble")."""
+    from furl_twin.analysis.ensemble import check_members, ensemble
+    from furl_twin.analysis.parallel import make_executor
+    from furl_twin.analysis.progress import interruptible
+
+    if args.wind:
+        from furl_twin.cli.common import ArgError
+
+        raise ArgError("--ensemble: draws its fields through the bag's /wind; it cannot be given with --wind")
+    n = check_members(args.ensemble)
+    ex = make_executor(args.workers, args.scheduler)
+    try:
+        with interruptible() as stop:
+            c.ensemble = ensemble(m, spec, n, executor=ex, seed=args.seed, spectrum=args.spectrum,
+                                  furl_on_deg=args.furl_on_deg, furl_off_deg=args.furl_off_deg,
+                                  match_window_s=args.match_window, stop=stop)
+    finally:
+        ex.close()
+    c.summary["ensemble"] = c.ensemble.summary

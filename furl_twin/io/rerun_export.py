@@ -17,6 +17,7 @@ Entities (timeline `time`, a duration from the recording's start):
     plots/wind/{speed,direction}               m/s; meteorological degrees (from, clockwise from N)
     plots/{yaw_error,furl,yaw}/<name>          degrees
     plots/thrust/<name>, plots/rotor_speed/<name>   N along the shaft; rpm
+    plots/{yaw,furl,rotor_speed}/ensemble_{p05,median,p95}   an ensemble's band (`bands=`), deg / rpm
 <name> is `measured` or `twin`. The config holds no tower height: the tower is drawn
 TOWER_HEIGHT_R rotor radii tall.
 """
@@ -383,8 +384,10 @@ def _open_stream(application_id: str, recording_id: str | None = None):
 
 def write_recording(path: str | Path, values: dict, wind: WindTrace | None, traces: dict[str, JointTrace], *,
                     title: str = "", application_id: str = "furl_twin", recording_id: str | None = None,
-                    play_state: str | None = None) -> Path:
-    """Write an .rrd of `traces` ({'measured': …, 'twin': …}) and the wind, with its blueprint."""
+                    play_state: str | None = None,
+                    bands: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] | None = None) -> Path:
+    """Write an .rrd of `traces` ({'measured': …, 'twin': …}) and the wind, with its blueprint;
+    `bands` {plot: (t, 5 %, median, 95 %)} in the plot's unit (deg, rpm): an ensemble's band."""
     out = Path(path)
     if not out.parent.is_dir():
         raise RerunError(f"{out}: folder {out.parent} does not exist")
@@ -404,6 +407,12 @@ def write_recording(path: str | Path, values: dict, wind: WindTrace | None, trac
         scene.send_wind(wind)
     for name, tr in traces.items():
         scene.send_turbine(name, tr, wind, max_gap)
+    rr = scene.rr
+    for plot, (t, *curves) in (bands or {}).items():
+        idx = [rr.TimeColumn(TIMELINE, duration=np.asarray(t, dtype=float))]
+        for label, y in zip(("p05", "median", "p95"), curves):
+            rec.send_columns(f"plots/{plot}/ensemble_{label}", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=np.asarray(y, dtype=float)))
     _finish(rec, out)
     return out
 
