@@ -13,7 +13,11 @@ dry friction (it is, at these amplitudes).
 Any wind (`--wind SPEC`, turbulent or logged; several independent realisations in one batch):
 time fraction furled, number and mean length of furl events, yaw-rate statistics that drive the
 gyroscopic loads (rms, percentiles, maximum, rainflow damage-equivalent range) and the mean power
-against an aligned, never-furling rotor in the same wind.
+against an aligned, never-furling rotor in the same wind; each statistic's spread over the
+realisations (mean, std, min, max).
+
+Wind bins (`binned_study`, `--bins LIST --seeds K`): IEC Kaimal turbulence of intensity TI at each
+mean speed, K seeds per bin (IEC 61400-2 asks for several), each bin's statistics over its seeds.
 """
 from __future__ import annotations
 
@@ -265,10 +269,43 @@ def wind_study(spec: TurbineSpec, source, duration: float, realisations: int = 1
     summary["furl_events"] = int(sum(r["furl_events"] for r in per))
     return {"wind": source.describe(), "duration_s": float(t[-1]) if t.size else 0.0, "realisations": realisations,
             "threshold_deg": threshold_deg, "wohler_m": wohler_m, "summary": summary, "per_realisation": per,
+            "spread": {k: spread([r[k] for r in per]) for k in keys},
             "timelines": [Timeline(float(j), t, data[:, j, _C["wind_speed"]], data[:, j, _C["yaw_error"]],
                                    data[:, j, _C["furl"]], data[:, j, _C["yaw_rate"]], data[:, j, _C["power"]])
                           for j in range(min(realisations, 4))],
             "interrupted": stop.is_set}
+
+
+def spread(xs) -> dict[str, float | int] | None:
+    """Mean, standard deviation (over the seeds, ddof 1), min and max of the values that exist, and their count."""
+    vals = np.array([x for x in xs if x is not None], dtype=float)
+    if not vals.size:
+        return None
+    return {"mean": float(vals.mean()), "std": float(vals.std(ddof=1)) if vals.size > 1 else 0.0,
+            "min": float(vals.min()), "max": float(vals.max()), "n": int(vals.size)}
+
+
+def binned_study(spec: TurbineSpec, bins: Sequence[float], ti: float, seeds: int, duration: float, *, seed: int = 0,
+                 threshold_deg: float = 10.0, rate_hz: float = 20.0, overrides: dict[str, Any] | None = None,
+                 wohler_m: float = 4.0, progress: ProgressFn = no_progress, stop: StopFlag = NEVER) -> dict:
+    """`wind_study` in IEC Kaimal turbulence of intensity `ti` at each mean speed of `bins`, `seeds`
+    realisations per bin (Turbulent's variants of `seed`): per bin, each statistic's `spread`."""
+    from furl_twin.sim.wind.turbulent import Turbulent
+
+    if seeds < 1:
+        raise AnalysisError(f"--seeds: {seeds} must be >= 1")
+    hub = float({**spec.values, **(overrides or {})}["hub_height"])
+    rows = []
+    for i, v in enumerate(bins):
+        if stop.is_set:
+            break
+        src = Turbulent(float(v), ti, seed, hub_height_m=hub, duration_s=duration)
+        r = wind_study(spec, src, duration, seeds, threshold_deg, rate_hz, overrides, wohler_m, stop=stop,
+                       progress=lambda done, total, i=i: progress(i * total + done, len(bins) * total))
+        rows.append({"wind_mps": float(v), "seeds": seeds, "spread": r["spread"],
+                     "per_seed": r["per_realisation"]})
+    return {"ti": ti, "seeds": seeds, "seed": seed, "duration_s": duration, "threshold_deg": threshold_deg,
+            "bins": rows, "interrupted": stop.is_set}
 
 
 def _mean(xs):

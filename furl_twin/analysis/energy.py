@@ -15,6 +15,12 @@ z = Φ⁻¹(F_Weibull(v)), a = v_exit, b = v_enter and the OU scale function
 S(z) = ∫ exp(u²/2) du = √(π/2) erfi(z/√2): it does not depend on the correlation time.
 A curve trapped in furl (no return within the grid) is counted furled below v_enter.
 The wind speeds below the grid count as no power (the grid's lowest speed acts as cut-in).
+
+In turbulence (`turbulent_energy`, `energy --turbulence TI --seeds K`): at each wind bin the
+twin's mean power over K realisations of IEC Kaimal turbulence (analysis.dynamic.binned_study);
+each seed's power curve gives its own annual energy (Weibull-weighted, as above without the
+branch split: the runs carry their own furling history), and the bins and the energies are
+reported with their spread over the seeds.
 """
 from __future__ import annotations
 
@@ -149,3 +155,37 @@ def aep(pc: PowerCurve, mean: float, k: float = 2.0, cut_out: float = 25.0) -> d
         "loss_vs_ideal_pct": 100.0 * (ideal - hyst) / ideal if ideal > 0 else 0.0,
         "hysteresis_cost_kwh": up - hyst,
     }
+
+
+def turbulent_energy(spec, bins: np.ndarray, ti: float, seeds: int, duration: float, means: Sequence[float],
+                     k: float = 2.0, cut_out: float = 25.0, *, seed: int = 1, threshold_deg: float = 10.0,
+                     progress=None, stop=None) -> dict:
+    """Power per wind bin over `seeds` turbulent runs and the annual energy of each seed's curve (module doc)."""
+    from furl_twin.analysis.dynamic import binned_study, spread
+    from furl_twin.analysis.progress import NEVER, quiet
+
+    if bins.size < 2:
+        raise AnalysisError("--wind: turbulence needs at least 2 wind bins")
+    res = binned_study(spec, bins, ti, seeds, duration, seed=seed, threshold_deg=threshold_deg,
+                       progress=progress or quiet, stop=stop or NEVER)
+    done = [b for b in res["bins"]]
+    v = np.array([b["wind_mps"] for b in done])
+    power = np.array([[r["mean_power_w"] if r["mean_power_w"] is not None else 0.0 for r in b["per_seed"]]
+                      for b in done])  # (bins, seeds)
+    ideal = np.array([b["spread"]["mean_power_ideal_w"]["mean"] for b in done])
+    keep = v <= cut_out + 1e-9
+    rows = []
+    for m in means:
+        if not (m > 0.0 and math.isfinite(m)):
+            raise AnalysisError(f"--mean: {m!r} must be a positive wind speed in m/s")
+        f = weibull_pdf(v[keep], float(m), k)
+        e = lambda p: float(np.trapezoid(p * f, v[keep]) * HOURS_PER_YEAR / 1e3)  # noqa: E731
+        per_seed = [e(power[keep, j]) for j in range(power.shape[1])] if keep.sum() >= 2 else []
+        rows.append({"mean_mps": float(m), "k": k, "cut_out_mps": cut_out, "aep_kwh": spread(per_seed),
+                     "aep_ideal_kwh": e(ideal[keep]) if keep.sum() >= 2 else None, "per_seed_kwh": per_seed})
+    return {"ti": ti, "seeds": seeds, "duration_s": duration,
+            "bins": [{"wind_mps": b["wind_mps"], "power_w": b["spread"]["mean_power_w"],
+                      "power_ideal_w": b["spread"]["mean_power_ideal_w"]["mean"],
+                      "time_fraction_furled": b["spread"]["time_fraction_furled"],
+                      "per_seed_power_w": [r["mean_power_w"] for r in b["per_seed"]]} for b in done],
+            "aep": rows, "interrupted": res["interrupted"]}

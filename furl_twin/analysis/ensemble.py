@@ -9,9 +9,11 @@ yaw, furl and rotor speed at each compared sample the median and the 5–95 % ba
 share of measured samples inside the band; the band's mean width, beside the measured trace's own
 5–95 % spread; and the furl onset and return events as distributions over the members.
 
-The statistics: the mean wind and its direction over the record; σ of each component after a
-linear trend is removed (a ramp is a mean that changes, not turbulence: a uniform record, steady
-or ramped, gives σ = 0 and the band collapses); the integral scale from the series (bounded,
+The statistics: the mean wind and its direction over the record; the trend, its local linear fit
+over TREND_WINDOW_S, is the mean carried over the whole disk by the shear profile; σ of each
+component is fitted to the series' own spectrum above FIT_FROM_HZ, of the Kaimal shape
+(`fitted_sigma`): a ramp is a mean that changes, not turbulence, so a uniform record, steady or
+ramped, gives σ = 0 and the band collapses; the integral scale from the series (bounded,
 constrained.SCALE_BOUNDS) or IEC's. The fields start at the record's first wind sample, sampled
 every max(FIELD_DT_S, the median wind interval); wind gaps up to MAX_WIND_GAP_S are bridged
 linearly for the field's constraint (the twin still restarts at the replay's gaps), longer ones
@@ -40,11 +42,20 @@ MAX_WIND_GAP_S = 2.0
 #: the shortest record whose statistics are used (s), and the fewest integral time scales in it
 MIN_RECORD_S = 30.0
 MIN_INTEGRAL_SCALES = 5.0
+#: the window of the mean wind (s, IEC's 10 minutes): slower changes are the mean the field is
+#: carried by over the whole disk; a shorter record's trend is its linear fit
+TREND_WINDOW_S = 600.0
+#: σ is fitted to the series' spectrum above this frequency (Hz), where a ramp or a slow change has none
+FIT_FROM_HZ = 1.0 / 60.0
+#: a σ_u below this (m/s) is a wind without turbulence (no scale to check)
+CALM_SIGMA_MPS = 0.01
 #: the field's frame interval (s): 10 Hz of turbulence, far above the yaw, furl and rotor responses
 FIELD_DT_S = 0.05
 #: grid nodes a side of each member's field over the rotor disk (odd: the hub on the centre node)
 FIELD_POINTS = 9
 QUANTILES = (5.0, 50.0, 95.0)
+#: furled: the tail more than this above its lower stop (deg)
+FURLED_MARGIN_DEG = 2.0
 RPM = 30.0 / math.pi
 _COL = {n: OUT_NAMES.index(n) for n in ("yaw", "furl", "rotor_speed")}
 #: each quantity: (key in the summary, unit suffix of its keys, factor from SI)
@@ -99,12 +110,44 @@ def hub_series(m: MeasuredTrace, dt: float) -> tuple[float, np.ndarray]:
     return float(t[0]), np.column_stack([np.interp(grid, t, m.wind[:, c]) for c in range(3)])
 
 
-def detrended(vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(linear trend, residual) of each column of a uniform series."""
-    x = np.linspace(-1.0, 1.0, vel.shape[0])
-    a = np.polynomial.polynomial.polyfit(x, vel, 1)
-    trend = a[0][None, :] + x[:, None] * a[1][None, :]
+def detrended(vel: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(trend, residual) of each column of a uniform series: the trend its local linear fit over
+    TREND_WINDOW_S (a Savitzky–Golay filter of order 1, fitted out to the ends), so that a steady
+    or ramped wind is all trend."""
+    from scipy.signal import savgol_filter
+
+    n = vel.shape[0]
+    win = min(int(round(TREND_WINDOW_S / dt)) | 1, n if n % 2 else n - 1)
+    trend = savgol_filter(vel, win, 1, axis=0, mode="interp")
     return trend, vel - trend
+
+
+def fitted_sigma(stats, residual: np.ndarray, dt: float):
+    """`stats` with σ_u (and σ_v, σ_w where measured and the spectra are the bag's) fitted to the
+    series' own spectrum above FIT_FROM_HZ, of the Kaimal shape of its scale:
+    σ² = Σ_{f > FIT_FROM_HZ} P(f) / ∫_{f > FIT_FROM_HZ} S₁(f) df, P the periodogram of the residual
+    (in the box frame), S₁ the unit-σ Kaimal spectrum. A wind with no energy there (steady, ramped)
+    gets σ = 0, whatever slow change the trend left."""
+    from dataclasses import replace
+
+    from furl_twin.sim.wind.constrained import IEC_SIGMA_RATIOS, _to_box
+    from furl_twin.sim.wind.turbulent import kaimal_spectrum
+
+    n = residual.shape[0]
+    f = np.fft.rfftfreq(n, dt)
+    hi = f > FIT_FROM_HZ
+    hi[-1] &= n % 2 == 1  # a Nyquist term counts once
+    box = _to_box(residual - residual.mean(axis=0), stats.heading_rad)
+    p = 2.0 * np.abs(np.fft.rfft(box, axis=0)) ** 2 / n ** 2  # variance per one-sided bin
+    sig = []
+    for k in range(3):
+        shape = float(np.sum(kaimal_spectrum(f[hi], 1.0, stats.length_m[k], stats.u_mean)) / (n * dt))
+        sig.append(math.sqrt(float(p[hi, k].sum()) / shape) if shape > 0.0 else 0.0)
+    if stats.source == "iec":
+        sig[1], sig[2] = IEC_SIGMA_RATIOS[1] * sig[0], IEC_SIGMA_RATIOS[2] * sig[0]
+    elif not stats.w_measured:
+        sig[2] = IEC_SIGMA_RATIOS[2] * sig[0]
+    return replace(stats, sigma=tuple(sig))
 
 
 def estimate_bytes(members: int, samples: int, steps: int) -> int:
@@ -165,6 +208,11 @@ def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
         for q, c in _COL.items():
             out[q].append(np.stack([np.interp(tm, grid, data[:, j, c]) for j in range(k)]))
     return {q: np.concatenate(v, axis=1) for q, v in out.items()}
+
+
+def furled_mask(furl: np.ndarray, spec: TurbineSpec) -> np.ndarray:
+    """Samples where the tail is off its lower stop by more than FURLED_MARGIN_DEG."""
+    return furl > math.radians(float(spec.values["furl_lower_deg"]) + FURLED_MARGIN_DEG)
 
 
 def _band_stats(meas: np.ndarray, band: Band, factor: float, unit: str) -> dict[str, Any]:
@@ -232,7 +280,7 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
         raise EnsembleError(f"--spectrum: {spectrum!r} must be one of {', '.join(SPECTRA)}")
     dt = max(FIELD_DT_S, float(np.median(np.diff(m.wind_t))) if m.wind_t.size > 1 else FIELD_DT_S)
     t0, vel = hub_series(m, dt)
-    trend, resid = detrended(vel)
+    trend, resid = detrended(vel, dt)
     segments, _ = plan_segments(m)
     samples = int(sum(s.idx.size for s in segments))
     steps = int(sum(s.wind.shape[0] for s in segments))
@@ -241,8 +289,8 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
         raise EnsembleError(f"--ensemble {n}: about {need / 2**30:.1f} GiB for {samples} samples x {n} members, more than "
                             f"{MAX_ENSEMBLE_BYTES / 2**30:g} GiB (fewer members or a shorter record)")
     hub = float(spec.values["hub_height"])
-    stats = PointStatistics.from_series(resid + trend.mean(axis=0)[None, :], dt, hub, spectrum)
-    if stats.integral_time_s * MIN_INTEGRAL_SCALES > vel.shape[0] * dt:
+    stats = fitted_sigma(PointStatistics.from_series(resid + trend.mean(axis=0)[None, :], dt, hub, spectrum), resid, dt)
+    if stats.sigma[0] > CALM_SIGMA_MPS and stats.integral_time_s * MIN_INTEGRAL_SCALES > vel.shape[0] * dt:
         raise EnsembleError(f"{m.label}: /wind spans {vel.shape[0] * dt:.1f} s, fewer than {MIN_INTEGRAL_SCALES:g} of its "
                             f"integral time scales ({stats.integral_time_s:.1f} s): too short for its statistics")
     plan = _Plan(spec=spec, segments=segments, t_samples=m.t, t0=t0, dt=dt, trend=trend, residual=resid,
@@ -277,12 +325,13 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
         off = on - 0.1 * math.radians(spec.values["furl_upper_deg"] - spec.values["furl_lower_deg"])
     summary: dict[str, Any] = {"members": n, "seed": int(seed), "band": "5-95 %",
                                "field": {**stats.as_dict(), "dt_s": dt, "points": FIELD_POINTS,
-                                         "size_m": 2.0 * float(spec.values["R"]), "trend_removed": "linear"}}
+                                         "size_m": 2.0 * float(spec.values["R"]), "trend_window_s": TREND_WINDOW_S}}
     for q, unit, factor in QUANTITIES:
         summary[q] = _band_stats(measured[q], bands[q], factor, unit)
     summary["furl"]["events"] = event_distributions(t, seg_of, measured["furl"], runs["furl"], on, off, match_window_s)
-    furled = measured["furl"] >= off
-    summary["furl"]["coverage_90_furled"] = (float(((measured["furl"] >= bands["furl"].lo) & (measured["furl"] <= bands["furl"].hi))[furled].mean())
-                                             if furled.any() else None)
+    furled = furled_mask(measured["furl"], spec)
+    inside = (measured["furl"] >= bands["furl"].lo) & (measured["furl"] <= bands["furl"].hi)
+    summary["furl"]["furled_share"] = float(furled.mean())
+    summary["furl"]["coverage_90_furled"] = float(inside[furled].mean()) if furled.any() else None
     summary["executor"] = ex.name
     return Ensemble(t=t, seg_of=seg_of, bands=bands, measured=measured, members=runs, summary=summary)

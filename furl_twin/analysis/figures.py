@@ -209,3 +209,49 @@ def power_figure(curves_power: Sequence, path: str | Path, title: str = "") -> P
     ax.legend(fontsize=7)
     ax.set_title(title)
     return _save(fig, path, dpi=110)
+
+
+def seeds_figure(bins, stats, path: str | Path, title: str = "") -> Path:
+    """Per wind bin, each statistic's value for every seed (dots) and their mean with the min–max
+    range over the seeds (bars): how much one realisation tells."""
+    plt = _plt()
+    fig, axs = plt.subplots(1, len(stats), figsize=(3.6 * len(stats), 3.6), squeeze=False)
+    v = np.array([b["wind_mps"] for b in bins], dtype=float)
+    for a, (key, label) in zip(axs[0], stats):
+        for b in bins:
+            pts = [r[key] for r in b["per_seed"] if r[key] is not None]
+            a.plot(np.full(len(pts), b["wind_mps"]), pts, ".", color="0.6", ms=4)
+        sp = [b["spread"][key] for b in bins]
+        ok = np.array([q is not None for q in sp])
+        if ok.any():
+            mean = np.array([q["mean"] for q in sp if q is not None])
+            lo = mean - np.array([q["min"] for q in sp if q is not None])
+            hi = np.array([q["max"] for q in sp if q is not None]) - mean
+            a.errorbar(v[ok], mean, yerr=[lo, hi], fmt="o-", color="C0", ms=4, lw=1, capsize=3, label="mean, min–max")
+        a.set_xlabel("mean wind speed (m/s)")
+        a.set_ylabel(label)
+        a.grid(alpha=0.3)
+    axs[0, 0].legend(fontsize=7)
+    return _save(fig, path, dpi=100, suptitle=title)
+
+
+def turbulent_power_figure(res: dict, path: str | Path, title: str = "") -> Path:
+    """Mean power in turbulence per wind bin: every seed (dots), their mean and min–max (bars), the ideal rotor."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    bins = [b for b in res["bins"] if b["power_w"]]
+    v = np.array([b["wind_mps"] for b in bins])
+    for b in bins:
+        pts = [p / 1e3 for p in b["per_seed_power_w"] if p is not None]
+        ax.plot(np.full(len(pts), b["wind_mps"]), pts, ".", color="0.6", ms=4)
+    mean = np.array([b["power_w"]["mean"] for b in bins]) / 1e3
+    lo = mean - np.array([b["power_w"]["min"] for b in bins]) / 1e3
+    hi = np.array([b["power_w"]["max"] for b in bins]) / 1e3 - mean
+    ax.errorbar(v, mean, yerr=[lo, hi], fmt="o-", ms=4, lw=1, capsize=3, label="mean over the seeds, min–max")
+    ax.plot(v, np.array([b["power_ideal_w"] for b in bins]) / 1e3, "k:", lw=1, label="ideal (never furls), same wind")
+    ax.set_xlabel("mean wind speed (m/s)")
+    ax.set_ylabel("mean rotor power (kW)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(title)
+    return _save(fig, path, dpi=110)

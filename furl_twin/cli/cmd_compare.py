@@ -105,6 +105,10 @@ def run(args) -> int:
     from furl_twin.io.bag import layout as L
     from furl_twin.io.config import load_config
 
+    if args.ensemble is not None:
+        from furl_twin.analysis.ensemble import check_members
+
+        check_members(args.ensemble)
     spec = load_config(args.config)
     m = load(args)
     warn_recovered(m)
@@ -166,7 +170,7 @@ def run(args) -> int:
 
 def _ensemble(args, m, spec, c) -> None:
     """`--ensemble N`: the bands beside the replay (its summary under "ensemble")."""
-    from furl_twin.analysis.ensemble import check_members, ensemble
+    from furl_twin.analysis.ensemble import ensemble
     from furl_twin.analysis.parallel import make_executor
     from furl_twin.analysis.progress import interruptible
 
@@ -174,11 +178,10 @@ def _ensemble(args, m, spec, c) -> None:
         from furl_twin.cli.common import ArgError
 
         raise ArgError("--ensemble: draws its fields through the bag's /wind; it cannot be given with --wind")
-    n = check_members(args.ensemble)
     ex = make_executor(args.workers, args.scheduler)
     try:
         with interruptible() as stop:
-            c.ensemble = ensemble(m, spec, n, executor=ex, seed=args.seed, spectrum=args.spectrum,
+            c.ensemble = ensemble(m, spec, args.ensemble, executor=ex, seed=args.seed, spectrum=args.spectrum,
                                   furl_on_deg=args.furl_on_deg, furl_off_deg=args.furl_off_deg,
                                   match_window_s=args.match_window, stop=stop)
     finally:

@@ -16,10 +16,14 @@ amplitude dv, all in one batch; furl events (onset and return times, entering an
 durations), oscillation period and amplitude below threshold against mean wind speed, and the
 linear modes of the unfurled equilibrium.
 With --wind SPEC (e.g. turbulent:10,0.15,3 or log:run.csv): time fraction furled, furl events,
-yaw-rate statistics (rms, percentiles, maximum, rainflow damage-equivalent range), mean power."""
+yaw-rate statistics (rms, percentiles, maximum, rainflow damage-equivalent range), mean power;
+with --seeds K, K realisations and each statistic's spread over them (mean, std, min, max).
+With --bins LIST: the same in IEC Kaimal turbulence (--ti) at each mean wind speed of the list,
+--seeds K per bin, each bin's statistics over its seeds (JSON "bins", dynamic_bins.png)."""
 EXAMPLES = (
     'furl-twin dynamic --v0 12 --dv 1:4:1 --period 50 --out out/dyn',
     'furl-twin dynamic --wind turbulent:11,0.15,1 --duration 600 --seeds 4 --json',
+    'furl-twin dynamic --bins 8:16:2 --ti 0.16 --seeds 6 --duration 600 --out out/bins',
 )
 
 
@@ -34,8 +38,14 @@ def add_arguments(p) -> None:
     add_wind(p, None, lead="instead of the sine study: statistics in this wind spec")
     p.add_argument("--duration", type=finite_float("--duration", 0.0, 1e6, lo_open=True), default=None, metavar="S",
                    help="simulated time (default: 3 periods; with --wind 600 s or the log's length)")
-    p.add_argument("--seeds", type=positive_int("--seeds"), default=1, metavar="N",
-                   help="with --wind: independent realisations (turbulence seeds or time-shifted logs), one batch")
+    p.add_argument("--seeds", type=positive_int("--seeds"), default=1, metavar="K",
+                   help="with --wind: independent realisations (turbulence seeds or time-shifted logs), one batch; "
+                        "with --bins: seeds per wind bin")
+    p.add_argument("--bins", metavar="LIST", help="mean wind speeds (m/s) of turbulent runs, a,b,c or start:stop:step: "
+                                                  "per-bin statistics over --seeds K")
+    p.add_argument("--ti", type=finite_float("--ti", 0.0, 1.0, lo_open=True), default=0.16, metavar="TI",
+                   help="with --bins: turbulence intensity, a fraction (default 0.16, IEC class A at 15 m/s)")
+    p.add_argument("--seed", type=positive_int("--seed"), default=1, metavar="S", help="with --bins: the first seed (default 1)")
     p.add_argument("--threshold-deg", type=finite_float("--threshold-deg", 0.0, 180.0, lo_open=True), default=10.0,
                    metavar="DEG", help="furl above rest that counts as furled (default 10)")
     p.add_argument("--rate", type=finite_float("--rate", 1.0, 1000.0), default=20.0, metavar="HZ",
@@ -59,6 +69,17 @@ def run(args) -> int:
     if changes:
         spec = load_config(args.config, **changes)
     odir = out_dir(args.out)
+    if args.bins is not None:
+        from furl_twin.cli.common import ArgError
+
+        if args.wind:
+            raise ArgError("--bins: runs its own turbulence at each bin; it cannot be given with --wind")
+        bins = C.parse_range(args.bins, "--bins")
+        with interruptible() as stop, bar("dynamic (bins)", not args.no_progress) as progress:
+            res = D.binned_study(spec, bins, args.ti, args.seeds, args.duration or 600.0, seed=args.seed,
+                                 threshold_deg=args.threshold_deg, rate_hz=args.rate, wohler_m=args.wohler,
+                                 progress=progress, stop=stop)
+        return _report_bins(args, spec, res, odir)
     if args.wind:
         from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
 
@@ -113,6 +134,37 @@ def run(args) -> int:
     return 130 if res["interrupted"] else 0
 
 
+#: the statistics drawn per bin, with their axis labels
+BIN_FIGURE = (("time_fraction_furled", "time furled (fraction)"), ("furl_events", "furl events"),
+              ("yaw_rate_rms_dps", "yaw rate rms (deg/s)"), ("mean_power_w", "mean power (W)"))
+
+
+def _report_bins(args, spec, res, odir) -> int:
+    files = []
+    if odir is not None:
+        from furl_twin.analysis.figures import seeds_figure
+
+        files.append(seeds_figure(res["bins"], BIN_FIGURE, odir / "dynamic_bins.png",
+                                  f"{spec.values['name']}: TI {args.ti:g}, {args.seeds} seeds per bin, "
+                                  f"{res['duration_s']:g} s each"))
+    if args.json:
+        print_json({**res, "config": spec.source, "files": [str(f) for f in files]})
+    else:
+        print(f"furl-twin dynamic: {spec.values['name']} in turbulence TI {args.ti:g}, {args.seeds} seeds x "
+              f"{res['duration_s']:g} s per bin (mean, with min-max over the seeds)")
+        print(f"  {'wind':>5} {'furled %':>16} {'events':>12} {'yaw rate rms':>18} {'power W':>20}")
+        for b in res["bins"]:
+            cells = []
+            for key, k in (("time_fraction_furled", 100.0), ("furl_events", 1.0), ("yaw_rate_rms_dps", 1.0),
+                           ("mean_power_w", 1.0)):
+                q = b["spread"][key]
+                cells.append("—" if q is None else f"{k * q['mean']:.1f} ({k * q['min']:.1f}-{k * q['max']:.1f})")
+            print(f"  {b['wind_mps']:>5.1f} {cells[0]:>16} {cells[1]:>12} {cells[2]:>18} {cells[3]:>20}")
+        for f in files:
+            print(f"  wrote {f}")
+    return 130 if res["interrupted"] else 0
+
+
 def _changes(items) -> dict:
     from furl_twin.analysis.cases import AnalysisError, numeric_field
 
@@ -151,6 +203,12 @@ def _report_wind(args, spec, res, odir) -> int:
         _write_timelines(odir / "dynamic_wind_timelines.csv", res["timelines"])
         files.append(odir / "dynamic_wind_timelines.csv")
         files.append(timelines_figure(res["timelines"], odir / "dynamic_wind.png", f"{spec.values['name']}: {args.wind}"))
+        if res["realisations"] > 1:
+            from furl_twin.analysis.figures import seeds_figure
+
+            one = [{"wind_mps": res["summary"]["mean_wind_mps"], "spread": res["spread"], "per_seed": res["per_realisation"]}]
+            files.append(seeds_figure(one, BIN_FIGURE, odir / "dynamic_seeds.png",
+                                      f"{spec.values['name']}: {args.wind}, {res['realisations']} seeds"))
     if args.json:
         d = {k: v for k, v in res.items() if k != "timelines"}
         d["config"] = spec.source

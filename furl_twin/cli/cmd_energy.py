@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from furl_twin.cli._analysis_args import add_out_json, add_parallel, out_dir, spec_loader
-from furl_twin.cli.common import add_config, finite_float, fmt, print_json
+from furl_twin.cli.common import add_config, finite_float, fmt, positive_int, print_json
 
 NAME = "energy"
 ORDER = 33
@@ -12,10 +12,14 @@ DESCRIPTION = """\
 Power curves of the steady states on the way up and on the way down (rotor power at the yaw
 misalignment), and the annual energy production for a Weibull site with the hysteresis counted,
 beside an ideal turbine that never furls below cut-out. With --param/--values one row per value:
-what a design choice costs in energy."""
+what a design choice costs in energy.
+With --turbulence TI: the twin's mean power in IEC Kaimal turbulence at each wind bin (default
+4:25:1), --seeds K runs of --duration S per bin; each seed's curve gives its annual energy, and
+the bins and energies are reported with their spread over the seeds (mean, std, min, max)."""
 EXAMPLES = (
     'furl-twin energy --mean 5,6,7',
     'furl-twin energy --param beta_deg --values=-2,2 --mean 6 --json',
+    'furl-twin energy --turbulence 0.16 --seeds 6 --duration 600 --mean 5,6 --out out/energy',
 )
 
 
@@ -34,6 +38,12 @@ def add_arguments(p) -> None:
                    help="Weibull shape (default 2 = Rayleigh)")
     p.add_argument("--cut-out", type=finite_float("--cut-out", 1.0, 80.0), default=25.0, metavar="MPS",
                    help="cut-out wind speed of both turbines (default 25 m/s)")
+    p.add_argument("--turbulence", type=finite_float("--turbulence", 0.0, 1.0, lo_open=True), metavar="TI",
+                   help="instead of steady states: mean power in IEC Kaimal turbulence of this intensity (a fraction)")
+    p.add_argument("--seeds", type=positive_int("--seeds"), default=1, metavar="K",
+                   help="with --turbulence: realisations per wind bin (default 1)")
+    p.add_argument("--duration", type=finite_float("--duration", 0.0, 1e5, lo_open=True), default=600.0, metavar="S",
+                   help="with --turbulence: simulated time per run (default 600 s)")
     add_parallel(p)
     add_out_json(p)
 
@@ -48,6 +58,8 @@ def run(args) -> int:
     from furl_twin.io.config import load_config
 
     spec = load_config(args.config)
+    if args.turbulence is not None:
+        return _turbulent(args, spec)
     grid = C.parse_wind(args.wind)
     means = C.parse_range(args.mean, "--mean")
     values = C.parse_range(args.values, "--values") if args.values is not None else None
@@ -113,3 +125,47 @@ def run(args) -> int:
         for f in files:
             print(f"  wrote {f}")
     return 130 if res.interrupted else 0
+
+
+def _turbulent(args, spec) -> int:
+    """`--turbulence TI --seeds K`: power per bin and annual energy over the seeds."""
+    import numpy as np
+
+    from furl_twin.analysis import cases as C
+    from furl_twin.analysis.energy import turbulent_energy
+    from furl_twin.analysis.progress import bar, interruptible
+    from furl_twin.cli.common import ArgError
+
+    if args.param is not None:
+        raise ArgError("--turbulence: runs the config's turbine; it cannot be given with --param")
+    bins = C.parse_wind(args.wind or "4:25:1")
+    means = C.parse_range(args.mean, "--mean")
+    odir = out_dir(args.out)
+    with interruptible() as stop, bar("energy (turbulence)", not args.no_progress) as progress:
+        res = turbulent_energy(spec, np.asarray(bins, dtype=float), args.turbulence, args.seeds, args.duration,
+                               [float(m) for m in means], args.k, args.cut_out, threshold_deg=args.threshold_deg,
+                               progress=progress, stop=stop)
+    files = []
+    if odir is not None:
+        from furl_twin.analysis.figures import turbulent_power_figure
+
+        files.append(turbulent_power_figure(res, odir / "power_turbulence.png",
+                                            f"{spec.values['name']}: TI {args.turbulence:g}, {args.seeds} seeds per bin"))
+    if args.json:
+        print_json({**res, "config": spec.source, "files": [str(f) for f in files]})
+        return 130 if res["interrupted"] else 0
+    print(f"furl-twin energy: {spec.values['name']} in turbulence TI {args.turbulence:g}, {args.seeds} seeds x "
+          f"{args.duration:g} s per bin, Weibull k = {args.k:g}")
+    print(f"  {'wind':>5} {'power W: mean':>14} {'std':>8} {'min':>8} {'max':>8}")
+    for b in res["bins"]:
+        q = b["power_w"]
+        if q:
+            print(f"  {b['wind_mps']:>5.1f} {q['mean']:>14.0f} {q['std']:>8.0f} {q['min']:>8.0f} {q['max']:>8.0f}")
+    for r in res["aep"]:
+        a = r["aep_kwh"]
+        if a:
+            print(f"  mean {r['mean_mps']:g} m/s: AEP {a['mean']:.0f} kWh (std {a['std']:.0f}, {a['min']:.0f}-{a['max']:.0f} "
+                  f"over the seeds), ideal {fmt(r['aep_ideal_kwh'], '.0f')} kWh")
+    for f in files:
+        print(f"  wrote {f}")
+    return 130 if res["interrupted"] else 0

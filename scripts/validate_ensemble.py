@@ -1,0 +1,156 @@
+"""The compare ensemble's targets (docs/compare.md): FF16A's bag given only its hub-point /wind.
+
+1. FF16A (OpenFAST v5 in a TurbSim field, reference/swrt/openfast_v5_fullfield): the ensemble of
+   N twins in fields through the bag's hub-point wind against OpenFAST's furl and yaw: coverage_90
+   (target 0.85–0.97 each), mean band width against the measured trace's own 5–95 % spread
+   (furl ≤ 0.8 ×, yaw ≤ 1.0 ×), and the wall time of the ensemble, field generation included
+   (target ≤ 30 s for 50 members).
+2. The same band against the twin itself in FF16A's real field (`log:FF16A.bts?from=25`): the
+   coverage when the model is exact and only the unmeasured wind differs; then the twin with the
+   tail mass MT or the fin area vane_area changed, in the same field: the smallest change whose
+   trace lies outside the nominal band for at least half of its furled time (furl > lower stop + 2°).
+3. Uniform winds (the shared steady and ramp winds of reference/swrt/openfast_v5_furling, the
+   twin's own run as the bag): the band collapses, furl width ≤ 0.5°.
+
+Writes docs/figures/ensemble_ff16a.png; prints a markdown summary.
+
+    python scripts/validate_ensemble.py [--members 50] [--figures DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+FIELD = REPO / "reference" / "swrt" / "openfast_v5_fullfield"
+STEADY = REPO / "reference" / "swrt" / "openfast_v5_furling"
+SWRT = REPO / "config" / "swrt.yaml"
+MASS_FACTORS = (0.5, 0.75, 0.9, 1.1, 1.25, 1.5, 2.0)
+AREA_FACTORS = (0.5, 0.75, 0.9, 1.1, 1.25, 1.5)
+
+
+def twin_as_measured(m, spec, wind):
+    """The record with its joints replaced by the twin's (of `spec`) in `wind`, from the same start."""
+    from furl_twin.analysis.replay import replay
+
+    rp = replay(spec, m, wind=wind)
+    s = rp.samples()
+    yaw, furl, rot = np.full(m.t.size, np.nan), np.full(m.t.size, np.nan), np.full(m.t.size, np.nan)
+    yaw[rp.run.idx], furl[rp.run.idx], rot[rp.run.idx] = s["yaw"], s["furl"], s["rotor_speed"]
+    return dataclasses.replace(m, yaw=yaw, furl=furl, rotor_speed=rot)
+
+
+def outside_furled(ens, furl: np.ndarray, spec) -> tuple[float, float]:
+    """(share of the furled samples outside the band, furled share) of a furl trace at the band's samples."""
+    from furl_twin.analysis.ensemble import furled_mask
+
+    b = ens.bands["furl"]
+    furled = furled_mask(furl, spec)
+    if not furled.any():
+        return math.nan, 0.0
+    out = (furl < b.lo) | (furl > b.hi)
+    return float(out[furled].mean()), float(furled.mean())
+
+
+def uniform_case(name: str, wind: str, duration: float, members: int) -> dict:
+    """The twin's own run in a uniform wind as the bag, and the ensemble's furl band over it."""
+    from furl_twin.analysis.ensemble import ensemble
+    from furl_twin.analysis.trace import MeasuredTrace
+    from furl_twin.io.config import load_config
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / f"{name}.mcap"
+        subprocess.run([sys.executable, "-m", "furl_twin", "run", "--config", str(SWRT), "--wind", wind,
+                        "--duration", f"{duration:g}", "--rate", "20", "--out", str(bag)], check=True,
+                       stdout=subprocess.DEVNULL)
+        m = MeasuredTrace.from_bag(bag)
+    e = ensemble(m, load_config(SWRT), members)
+    return {"case": name, "furl_width_deg": e.summary["furl"]["mean_band_width_deg"],
+            "furl_width_max_deg": float(np.degrees((e.bands["furl"].hi - e.bands["furl"].lo).max())),
+            "yaw_width_deg": e.summary["yaw"]["mean_band_width_deg"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--members", type=int, default=50)
+    ap.add_argument("--figures", default=str(REPO / "docs" / "figures"))
+    args = ap.parse_args(argv)
+    from furl_twin.analysis.compare import compare
+    from furl_twin.analysis.ensemble import ensemble
+    from furl_twin.analysis.plots import plot_ensemble
+    from furl_twin.analysis.trace import MeasuredTrace
+    from furl_twin.io.config import load_config
+    from furl_twin.io.wind_spec import parse_wind_spec
+
+    spec = load_config(SWRT)
+    m = MeasuredTrace.from_bag(FIELD / "SWRT_FF16A.mcap")
+    ensemble(m, spec, 2)  # the kernels and tables loaded: the timing below is the ensemble's own
+    t0 = time.perf_counter()
+    ens = ensemble(m, spec, args.members)
+    wall = time.perf_counter() - t0
+    s = ens.summary
+    print(f"## FF16A, hub-point /wind only, {args.members} members ({s['field']['source']} spectra)\n")
+    print("| quantity | coverage_90 | mean band width | measured 5–95 % spread | width / spread | target |")
+    print("|---|---|---|---|---|---|")
+    for q, u, target in (("furl", "deg", "coverage 0.85–0.97, width ≤ 0.8 × spread"),
+                         ("yaw", "deg", "coverage 0.85–0.97, width ≤ 1.0 × spread"), ("rotor_speed", "rpm", "—")):
+        r = s[q]
+        print(f"| {q} | {r['coverage_90']:.3f} | {r['mean_band_width_' + u]:.2f} {u} | {r['measured_spread_' + u]:.2f} {u} | "
+              f"{r['width_to_spread']:.2f} | {target} |")
+    print(f"\nFurl coverage_90 while furled (furl > lower stop + 2°, {100 * s['furl']['furled_share']:.0f} % of the time): "
+          f"{s['furl']['coverage_90_furled']:.3f}. Wall time of the ensemble, field generation included: {wall:.1f} s "
+          f"(target ≤ 30 s for 50 members of 120 s).")
+    c = compare(m, spec)
+    c.ensemble = ens
+    c.summary["ensemble"] = s
+    fig = Path(args.figures) / "ensemble_ff16a.png"
+    fig.parent.mkdir(parents=True, exist_ok=True)
+    plot_ensemble(c, fig)
+
+    field = parse_wind_spec(f"log:{FIELD / 'FF16A.bts'}?from=25")
+    own = twin_as_measured(m, spec, field)
+    idx = np.concatenate([sg.idx for sg in c.segments])
+    b = ens.bands
+    print("\n## The same band against the twin in FF16A's real field\n")
+    for q in ("furl", "yaw"):
+        x = own.furl[idx] if q == "furl" else np.unwrap(own.yaw)[idx]
+        print(f"- {q}: coverage_90 {float(np.mean((x >= b[q].lo) & (x <= b[q].hi))):.3f}")
+    frac0, share0 = outside_furled(ens, own.furl[idx], spec)
+    print(f"- nominal twin: {100 * frac0:.0f} % of its furled time ({100 * share0:.0f} % of the record) outside the band\n")
+    print("| change | furled share | furled time outside the band |")
+    print("|---|---|---|")
+    found: dict[str, list[float]] = {}
+    for name, factors in (("MT", MASS_FACTORS), ("vane_area", AREA_FACTORS)):
+        for f in factors:
+            sp = spec.with_values(**{name: float(spec.values[name]) * f})
+            tr = twin_as_measured(m, sp, field)
+            frac, share = outside_furled(ens, tr.furl[idx], spec)
+            print(f"| {name} × {f:g} | {100 * share:.0f} % | {100 * frac:.0f} % |")
+            if frac >= 0.5:
+                found.setdefault(name, []).append(f)
+    for name in ("MT", "vane_area"):
+        got = sorted(found.get(name, []), key=lambda f: abs(math.log(f)))
+        print(f"\nSmallest {name} change that leaves the trace outside the band for ≥ half its furled time: "
+              + (f"× {got[0]:g}" if got else "none of those tried"))
+
+    print("\n## Uniform winds\n")
+    print("| case | furl band mean width | widest | yaw band mean width |")
+    print("|---|---|---|---|")
+    for name, wind, dur in (("Steady16", f"log:{STEADY / 'Steady_16mps.wnd'}", 120.0),
+                            ("Ramp 6-26-6", f"log:{STEADY / 'Ramp_6_26_6_800s.wnd'}", 800.0)):
+        r = uniform_case(name.split()[0], wind, dur, 10)
+        print(f"| {name} | {r['furl_width_deg']:.3f}° | {r['furl_width_max_deg']:.3f}° | {r['yaw_width_deg']:.3f}° |")
+    print(f"\nwrote {fig}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
