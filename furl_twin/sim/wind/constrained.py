@@ -171,7 +171,9 @@ class ConstrainedGenerator:
             a[0] = 0.0  # the mean is the profile's
             if nt % 2 == 0:
                 a[-1] = 0.0  # a real Nyquist term: left to the measured series
-        coh = iec_coherence(f, r, st.u_mean, st.coherence_scale_m)  # (nf, nn, nn)
+        # the grid has few distinct distances: the coherence of each, then spread to the pairs
+        dist, inverse = np.unique(np.round(r, 9), return_inverse=True)
+        coh = iec_coherence(f, dist[None, :], st.u_mean, st.coherence_scale_m)[:, 0][:, inverse.reshape(r.shape)]
         c = coh[:, others, self.hub]  # (nf, n_others)
         schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
         schur += 1e-10 * np.eye(others.size)[None]

@@ -1,0 +1,57 @@
+"""The compare ensemble's speed target (issue 22): `python bench/bench_ensemble.py [--members 50] [--json]`.
+
+A 50-member ensemble of the SWRT over FF16A's bag (125 s, its hub-point /wind only), field
+generation included (the constrained factorisation, 50 fields, their disk fits, the batch of 50
+twins and the bands), in a process where the tables and kernels are already loaded (one small
+ensemble first); target ≤ 30 s wall on 2 cores. Also the field generation alone. Figures in docs/compare.md.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BAG = ROOT / "reference" / "swrt" / "openfast_v5_fullfield" / "SWRT_FF16A.mcap"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--members", type=int, default=50)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    from furl_twin.analysis import ensemble as E
+    from furl_twin.analysis.trace import MeasuredTrace
+    from furl_twin.io.config import load_config
+
+    spec = load_config(ROOT / "config" / "swrt.yaml")
+    m = MeasuredTrace.from_bag(BAG)
+    E.ensemble(m, spec, 2)
+    t0 = time.perf_counter()
+    e = E.ensemble(m, spec, args.members)
+    wall = time.perf_counter() - t0
+    from furl_twin.sim.wind.constrained import ConstrainedGenerator
+
+    dt = e.summary["field"]["dt_s"]
+    t1, vel = E.hub_series(m, dt)
+    trend, resid = E.detrended(vel, dt)
+    t0 = time.perf_counter()
+    gen = ConstrainedGenerator(vel, dt, hub_height_m=float(spec.values["hub_height"]), radius_m=float(spec.values["R"]),
+                               points=E.FIELD_POINTS, trend=trend)
+    for i in range(args.members):
+        gen.field(i).linear_field(m.t[:1], (0.0, 0.0, float(spec.values["hub_height"])), float(spec.values["R"]))
+    gen_s = time.perf_counter() - t0
+    out = {"members": args.members, "record_s": float(m.t[-1] - m.t[0]), "wall_s": wall, "fields_s": gen_s,
+           "target_s": 30.0}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"ensemble of {args.members} over {out['record_s']:.0f} s: {wall:.1f} s wall (target 30 s), "
+              f"of which the fields {gen_s:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
