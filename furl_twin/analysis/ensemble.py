@@ -151,9 +151,12 @@ def fitted_sigma(stats, residual: np.ndarray, dt: float):
 
 
 def estimate_bytes(members: int, samples: int, steps: int) -> int:
-    """Memory an ensemble plans for: members' traces (3 quantities) and held fields (12 channels)
-    kept at once, and one member's field in generation."""
-    return int(8 * (members * samples * 3 + members * steps * 12 + samples * 6) + 8 * 3 * FIELD_POINTS ** 2 * (samples + steps) * 4)
+    """Memory an ensemble plans for (bytes): the members' held fields (12 channels) and the batch's
+    outputs (NOUT columns, written and joined: twice) over every step, their traces (3 quantities)
+    at the samples, and one member's field in generation (9 × 9 nodes, 3 components, real and
+    complex)."""
+    per_member = steps * (12 + 2 * len(OUT_NAMES)) + samples * 3
+    return int(8 * members * per_member + 8 * 3 * FIELD_POINTS ** 2 * steps * 4)
 
 
 @dataclass
