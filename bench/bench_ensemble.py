@@ -3,7 +3,9 @@
 A 50-member ensemble of the SWRT over FF16A's bag (125 s, its hub-point /wind only), field
 generation included (the constrained factorisation, 50 fields, their disk fits, the batch of 50
 twins and the bands), in a process where the tables and kernels are already loaded (one small
-ensemble first); target ≤ 30 s wall on 2 cores. Also the field generation alone. Figures in docs/compare.md.
+ensemble first); target ≤ 30 s wall on 2 cores. Beside the wall time the process's CPU time (all
+threads: on a machine shared with other work the wall time is longer), and the field generation
+alone. Figures in docs/compare.md.
 """
 from __future__ import annotations
 
@@ -29,9 +31,9 @@ def main() -> int:
     spec = load_config(ROOT / "config" / "swrt.yaml")
     m = MeasuredTrace.from_bag(BAG)
     E.ensemble(m, spec, 2)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     e = E.ensemble(m, spec, args.members)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     from furl_twin.sim.wind.constrained import ConstrainedGenerator
 
     dt = e.summary["field"]["dt_s"]
@@ -43,13 +45,13 @@ def main() -> int:
     for i in range(args.members):
         gen.field(i).linear_field(m.t[:1], (0.0, 0.0, float(spec.values["hub_height"])), float(spec.values["R"]))
     gen_s = time.perf_counter() - t0
-    out = {"members": args.members, "record_s": float(m.t[-1] - m.t[0]), "wall_s": wall, "fields_s": gen_s,
+    out = {"members": args.members, "record_s": float(m.t[-1] - m.t[0]), "wall_s": wall, "cpu_s": cpu, "fields_s": gen_s,
            "target_s": 30.0}
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"ensemble of {args.members} over {out['record_s']:.0f} s: {wall:.1f} s wall (target 30 s), "
-              f"of which the fields {gen_s:.1f} s")
+        print(f"ensemble of {args.members} over {out['record_s']:.0f} s: {wall:.1f} s wall (target 30 s), {cpu:.1f} s "
+              f"of CPU (all threads); the fields alone {gen_s:.1f} s")
     return 0
 
 

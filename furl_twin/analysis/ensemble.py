@@ -53,6 +53,8 @@ CALM_SIGMA_MPS = 0.01
 FIELD_DT_S = 0.05
 #: grid nodes a side of each member's field over the rotor disk (odd: the hub on the centre node)
 FIELD_POINTS = 9
+#: members whose fields are made together (bounded memory: this many fields at once)
+FIELD_BATCH = 16
 QUANTILES = (5.0, 50.0, 95.0)
 #: furled: the tail more than this above its lower stop (deg)
 FURLED_MARGIN_DEG = 2.0
@@ -189,10 +191,10 @@ def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
     hub = (0.0, 0.0, float(spec.values["hub_height"]))
     radius = float(spec.values["R"])
     held = [np.empty((s.wind.shape[0], k, 12)) for s in p.segments]
-    for j, mem in enumerate(members):
-        f = gen.field(int(mem))
-        for s, h in zip(p.segments, held):
-            h[:, j] = f.linear_field(s.grid[1:] - p.t0, hub, radius)
+    for j0 in range(0, k, FIELD_BATCH):
+        for j, f in enumerate(gen.fields(members[j0:j0 + FIELD_BATCH]), start=j0):
+            for s, h in zip(p.segments, held):
+                h[:, j] = f.linear_field(s.grid[1:] - p.t0, hub, radius)
     from furl_twin.sim.runner import initial_outputs
 
     twin = Twin(spec, k)

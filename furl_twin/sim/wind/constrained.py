@@ -185,26 +185,37 @@ class ConstrainedGenerator:
 
     def field(self, member: int) -> GridField:
         """Member `member`'s field (a periodic `GridField` from field time 0, the hub on its centre node)."""
-        n, nt, nn = self.points, self.nt, self.points * self.points
-        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(int(member),)))
-        nf = self._f.size
-        vel = np.empty((nt, nn, 3))
-        for k in range(3):
-            xi = self._amp[k][:, None] * np.exp(1j * rng.uniform(0.0, 2.0 * math.pi, size=(nf, nn)))
-            coef = np.empty((nf, nn), dtype=np.complex128)
-            if k == 0:
-                coef[:, self._others] = np.einsum("fij,fj->fi", self._chol, xi[:, self._others])
-                coef[:, self._others] += self._c * self._hub_coef[:, :1]
-            else:
-                coef[:, self._others] = xi[:, self._others]
-            coef[:, self.hub] = self._hub_coef[:, k] if self._measured[k] else xi[:, self.hub]
-            vel[:, :, k] = np.fft.irfft(coef, n=nt, axis=0)
-        vel[:, :, 0] += self._mean[:, :1] * self.profile.factor(self._pts[:, 1])[None, :]
-        vel[:, :, 1:] += self._mean[:, None, 1:]
-        y = self._y
-        return GridField(vel.reshape(nt, n, n, 3), y0=float(y[0]), dy=float(y[1] - y[0]), z0=float(self._z[0]),
-                         dz=float(y[1] - y[0]), dt=self.dt, u_mean=self.stats.u_mean, z_ref=self.hub_height_m,
-                         periodic=True, heading_rad=self.stats.heading_rad, label=f"constrained field {member}")
+        return self.fields([member])[0]
+
+    def fields(self, members) -> list[GridField]:
+        """The fields of `members`, their u coefficients constrained together (one batched product
+        per frequency); each member's phases are its own, so a field does not depend on its batch."""
+        n, nt, nn, nf = self.points, self.nt, self.points * self.points, self._f.size
+        members = [int(m) for m in members]
+        phases = []
+        for m in members:
+            rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(m,)))
+            phases.append([self._amp[k][:, None] * np.exp(1j * rng.uniform(0.0, 2.0 * math.pi, size=(nf, nn)))
+                           for k in range(3)])
+        xi = np.stack([p[0][:, self._others] for p in phases], axis=2)  # (nf, others, members)
+        u = self._chol @ xi.real + 1j * (self._chol @ xi.imag) + (self._c * self._hub_coef[:, :1])[:, :, None]
+        out = []
+        for j, (m, ph) in enumerate(zip(members, phases)):
+            vel = np.empty((nt, nn, 3))
+            for k in range(3):
+                coef = ph[k].copy()
+                if k == 0:
+                    coef[:, self._others] = u[:, :, j]
+                if self._measured[k]:
+                    coef[:, self.hub] = self._hub_coef[:, k]
+                vel[:, :, k] = np.fft.irfft(coef, n=nt, axis=0)
+            vel[:, :, 0] += self._mean[:, :1] * self.profile.factor(self._pts[:, 1])[None, :]
+            vel[:, :, 1:] += self._mean[:, None, 1:]
+            y = self._y
+            out.append(GridField(vel.reshape(nt, n, n, 3), y0=float(y[0]), dy=float(y[1] - y[0]), z0=float(self._z[0]),
+                                 dz=float(y[1] - y[0]), dt=self.dt, u_mean=self.stats.u_mean, z_ref=self.hub_height_m,
+                                 periodic=True, heading_rad=self.stats.heading_rad, label=f"constrained field {m}"))
+        return out
 
     def describe(self) -> str:
         st = self.stats
