@@ -106,7 +106,8 @@ def main(argv=None) -> int:
         print(f"| {q} | {r['coverage_90']:.3f} | {r['mean_band_width_' + u]:.2f} {u} | {r['measured_spread_' + u]:.2f} {u} | "
               f"{r['width_to_spread']:.2f} | {target} |")
     print(f"\nFurl coverage_90 while furled (furl > lower stop + 2°, {100 * s['furl']['furled_share']:.0f} % of the time): "
-          f"{s['furl']['coverage_90_furled']:.3f}. Wall time of the ensemble, field generation included: {wall:.1f} s "
+          f"{s['furl']['coverage_90_furled']:.3f}; furl band mean width furled {s['furl']['mean_band_width_furled_deg']:.2f}°, "
+          f"on its stop {s['furl']['mean_band_width_on_stop_deg']:.2f}°. Wall time of the ensemble, field generation included: {wall:.1f} s "
           f"(target ≤ 30 s for 50 members of 120 s).")
     c = compare(m, spec)
     c.ensemble = ens

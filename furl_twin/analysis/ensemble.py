@@ -338,5 +338,8 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     inside = (measured["furl"] >= bands["furl"].lo) & (measured["furl"] <= bands["furl"].hi)
     summary["furl"]["furled_share"] = float(furled.mean())
     summary["furl"]["coverage_90_furled"] = float(inside[furled].mean()) if furled.any() else None
+    width = np.degrees(bands["furl"].hi - bands["furl"].lo)
+    summary["furl"]["mean_band_width_furled_deg"] = float(width[furled].mean()) if furled.any() else None
+    summary["furl"]["mean_band_width_on_stop_deg"] = float(width[~furled].mean()) if (~furled).any() else None
     summary["executor"] = ex.name
     return Ensemble(t=t, seg_of=seg_of, bands=bands, measured=measured, members=runs, summary=summary)
