@@ -146,3 +146,18 @@ def test_short_bags_and_long_wind_gaps_are_refused(tmp_path, capsys, duration, g
     assert main(["compare", str(bag), "--config", PAPER, "--out", str(tmp_path / "o"), "--ensemble", "3"]) == 2
     err = capsys.readouterr().err.strip()
     assert why in err and len(err.splitlines()) == 1
+
+
+def test_compare_ensemble_on_a_dask_scheduler_gives_the_same_band(turbulent_bag, ensemble_out, tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    out, _ = ensemble_out
+    here = json.loads((out / "compare.json").read_text())["ensemble"]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp://", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        assert main(["compare", str(turbulent_bag), "--config", PAPER, "--out", str(tmp_path / "d"), "--ensemble", "6",
+                     "--no-rrd", "--no-bag", "--scheduler", cluster.scheduler_address, "--json"]) == 0
+    on_dask = json.loads(capsys.readouterr().out)["ensemble"]
+    assert on_dask["executor"] == "dask" and here["executor"] == "in-process"
+    for q, u in (("furl", "deg"), ("yaw", "deg"), ("rotor_speed", "rpm")):
+        assert on_dask[q]["coverage_90"] == here[q]["coverage_90"]
+        assert on_dask[q][f"mean_band_width_{u}"] == pytest.approx(here[q][f"mean_band_width_{u}"], rel=1e-9)
