@@ -76,4 +76,12 @@ def test_bench_gives_wall_and_cpu_factors_for_every_case():
         assert s["sim_time_s"] == 20.0 and 0.0 < s["cpu_time_s"]
         assert s["realtime_factor"] == pytest.approx(20.0 / s["wall_time_s"])
         assert s["cpu_realtime_factor"] == pytest.approx(20.0 / s["cpu_time_s"])
-    assert res["batch"]["turbines"] == 4 and res["batch"]["twin_seconds_per_wall_second"] > 0.0
+    assert res["batch"] == res["batches"][0]
+    assert [b["config"] for b in res["batches"]] == ["paper.yaml", "swrt.yaml"]
+    for b, target in zip(res["batches"], (50_000.0, 25_000.0)):
+        assert b["turbines"] == 4 and b["twin_seconds_per_wall_second"] == pytest.approx(4 * 60.0 / b["wall_time_s"])
+        assert b["twin_seconds_per_cpu_second"] == pytest.approx(4 * 60.0 / b["cpu_time_s"])
+        # the batch against its single twin of the same config and wind, from the same run
+        assert b["ratio_to_single"] == pytest.approx(b["twin_seconds_per_wall_second"] / b["single_realtime_factor"])
+        assert b["target_twin_seconds_per_wall_second"] == target
+        assert b["met"] == (b["twin_seconds_per_wall_second"] >= target)

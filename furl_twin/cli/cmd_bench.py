@@ -43,28 +43,59 @@ def _single(config: str, wind_spec: str, duration: float, repeat: int, **overrid
             "physics_dt_s": tw.dt, "output_rate_hz": 100.0}
 
 
-def _batch(config: str, n: int, duration: float, repeat: int) -> dict:
+#: the batch cases: config, wind, per-member overrides (name -> values across the batch) and the
+#: target in twin-seconds per wall second on 2 cores (issue 22)
+BATCH_CASES = (
+    ("paper.yaml", "sine:12,3,50", lambda j, n: {"MT": 7.0 + 7.0 * j / max(n - 1, 1), "gamma_deg": 10.0 + 2.5 * (j % 5)},
+     50_000.0),
+    ("swrt.yaml", "turbulent:15,0.15", lambda j, n: {"MT": 86.8 * (0.8 + 0.4 * j / max(n - 1, 1)),
+                                                     "vane_area": 1.017 * (0.9 + 0.05 * (j % 5))}, 25_000.0),
+)
+
+
+def _timed(tw, w, buf, repeat: int) -> tuple[float, float]:
+    """Best wall and CPU seconds of `repeat` advances of `tw` through `w` (100 Hz) from its initial state."""
+    wall = cpu = None
+    for _ in range(repeat):
+        tw.reset()
+        t0, c0 = time.perf_counter(), time.process_time()
+        tw.advance(w, 0.01, out=buf)
+        el, ce = time.perf_counter() - t0, time.process_time() - c0
+        wall = el if wall is None else min(wall, el)
+        cpu = ce if cpu is None else min(cpu, ce)
+    return wall, cpu
+
+
+def _batch(config: str, n: int, duration: float, repeat: int, wind_spec: str = "sine:12,3,50", members=None,
+           target: float | None = None) -> dict:
+    """A batch of n twins of one config with different members (`members(j, n)`: overrides of member j)
+    through `duration` s of `wind_spec` at 100 Hz, every column kept, and in the same run one twin of
+    the same config and wind through the same step API: the batch's twin-seconds per wall second, per
+    CPU second (all threads), and its ratio to the single twin's real-time factor (the machine's
+    load cancels in the ratio)."""
     from furl_twin.io.config import load_config
     from furl_twin.io.wind_spec import parse_wind_spec
     from furl_twin.sim.twin import Twin
 
     spec = load_config(config)
-    mts = np.linspace(7.0, 14.0, n)
-    overrides = [{"MT": float(m), "gamma_deg": 10.0 + 10.0 * (j % 5) / 4} for j, m in enumerate(mts)]
+    members = members or BATCH_CASES[0][2]
     t = np.arange(int(duration * 100)) / 100.0
-    w = parse_wind_spec("sine:12,3,50").velocity(t)
-    best = None
-    tw = Twin(spec, n=n, overrides=overrides)
+    w = np.asarray(parse_wind_spec(wind_spec).velocity3(t))
+    tw = Twin(spec, n=n, overrides=[members(j, n) for j in range(n)])
     tw.warm_up()
-    buf = tw.output_buffer(t.size)
-    for _ in range(repeat):
-        tw.reset()
-        t0 = time.perf_counter()
-        tw.advance(w, 0.01, out=buf)
-        el = time.perf_counter() - t0
-        best = el if best is None else min(best, el)
-    return {"config": os.path.basename(config), "turbines": n, "sim_time_s": duration, "wall_time_s": best,
-            "twin_seconds_per_wall_second": n * duration / best, "cores": os.cpu_count()}
+    wall, cpu = _timed(tw, w, tw.output_buffer(t.size), repeat)
+    one = Twin(spec)
+    one.warm_up()
+    one_wall, one_cpu = _timed(one, w, one.output_buffer(t.size), repeat)
+    rate = n * duration / wall
+    out = {"config": os.path.basename(config), "wind": wind_spec, "turbines": n, "sim_time_s": duration,
+           "wall_time_s": wall, "twin_seconds_per_wall_second": rate, "cpu_time_s": cpu,
+           "twin_seconds_per_cpu_second": n * duration / max(cpu, 1e-9), "cores": os.cpu_count(),
+           "single_realtime_factor": duration / one_wall, "single_cpu_realtime_factor": duration / max(one_cpu, 1e-9),
+           "ratio_to_single": rate / (duration / one_wall)}
+    if target is not None:
+        out.update(target_twin_seconds_per_wall_second=target, met=rate >= target)
+    return out
 
 
 def _field(config: str, duration: float, repeat: int) -> dict:
@@ -103,7 +134,8 @@ def _field(config: str, duration: float, repeat: int) -> dict:
 
 def measure(duration: float = 600.0, batch: int = 100, repeat: int = 3) -> dict:
     """The figures the issues set targets for: ≥ 2000× single (the SWRT ≥ 5000×, also in a wind that
-    varies across its rotor), ≥ 20 000 twin-s/s for a batch of 100. Single twins also give their factor per CPU second, which a busy VM's stolen time
+    varies across its rotor); a batch of 100 ≥ 50 000 twin-s/s for the paper turbine and ≥ 25 000 for
+    the SWRT (`batches`, each with its single twin from the same run; `batch` is the paper's). Single twins also give their factor per CPU second, which a busy VM's stolen time
     does not lower."""
     from furl_twin.io.config import config_dir
 
@@ -113,8 +145,11 @@ def measure(duration: float = 600.0, batch: int = 100, repeat: int = 3) -> dict:
         out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat))
         out["single"].append(_single(str(d / "swrt.yaml"), "turbulent:15,0.15", duration, repeat, rotor_aero="cos2"))
         out["single"].append(_field(str(d / "swrt.yaml"), duration, repeat))
-    out["batch"] = _batch(str(d / "paper.yaml"), batch, 60.0, repeat)
-    out["targets"] = {"single_realtime_factor": 2000.0, "batch_twin_seconds_per_wall_second": 20000.0}
+    out["batches"] = [_batch(str(d / name), batch, 60.0, repeat, wind, members, target)
+                      for name, wind, members, target in BATCH_CASES if (d / name).exists()]
+    out["batch"] = out["batches"][0]
+    out["targets"] = {"single_realtime_factor": 2000.0, "batch_twin_seconds_per_wall_second": 20000.0,
+                      "batch_twin_seconds_per_wall_second_by_config": {c[0]: c[3] for c in BATCH_CASES}}
     return out
 
 
@@ -126,6 +161,9 @@ def run(args) -> int:
         for s in res["single"]:
             print(f"{s['config']:12s} {s['wind']:20s} {s['realtime_factor']:10.0f}x real time, {s['cpu_realtime_factor']:.0f}x "
                   f"per CPU second (step {s['physics_dt_s'] * 1e3:.2f} ms)")
-        b = res["batch"]
-        print(f"batch of {b['turbines']}: {b['twin_seconds_per_wall_second']:.0f} twin-seconds per wall second on {b['cores']} cores")
+        for b in res["batches"]:
+            print(f"batch of {b['turbines']} {b['config']:10s} {b['wind']:20s} {b['twin_seconds_per_wall_second']:10.0f} "
+                  f"twin-seconds per wall second on {b['cores']} cores ({b['twin_seconds_per_cpu_second']:.0f} per CPU "
+                  f"second), {b['ratio_to_single']:.2f}x its single twin; target {b['target_twin_seconds_per_wall_second']:.0f}: "
+                  f"{'met' if b['met'] else 'not met'}")
     return 0
