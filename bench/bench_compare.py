@@ -27,7 +27,7 @@ def make_bag(path: Path, hours: float, rate: float) -> float:
 
     from furl_twin.io.bag import write_run_bag
     from furl_twin.io.config import load_config
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
 

@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from furl_twin.io.bag import BagWriter, cdr, open_bag, write_run_bag  # noqa: E402
-from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,  # noqa: E402
+from furl_twin.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,  # noqa: E402
                                 UpDown)
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BTS = ROOT / "reference" / "swrt" / "openfast_v5_fullfield" / "FF16A.bts"
 SWRT = {"rotor_diameter_m": 5.8, "hub_height_m": 34.61888}
-COLD = f"import time; from furl_twin.io.wind_spec import parse_wind_spec; t0 = time.perf_counter(); " \
+COLD = f"import time; from furl_twin.wind.spec import parse_wind_spec; t0 = time.perf_counter(); " \
        f"parse_wind_spec('log:{BTS}'); print(time.perf_counter() - t0)"
 
 
@@ -40,7 +40,7 @@ def main() -> int:
     args = ap.parse_args()
     import numpy as np
 
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
 
     cold = float(subprocess.run([sys.executable, "-c", COLD], capture_output=True, text=True, check=True,
                                 cwd=ROOT).stdout.strip())

@@ -64,7 +64,7 @@ def write_day_log(path: Path, rows: int = 1_728_000, rate_hz: float = 20.0) -> N
 _READ = """
 import json, sys, time
 sys.path.insert(0, {root!r})
-from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.wind.spec import parse_wind_spec
 
 
 def status(key):

@@ -13,6 +13,9 @@ from furl_twin.errors import ConfigError
 
 REQUIRED = object()
 
+#: Largest wind speed any source gives or a node accepts (m/s): beyond it the model has no meaning.
+MAX_WIND_MPS = 100.0
+
 
 @dataclass(frozen=True)
 class Field:

@@ -51,7 +51,7 @@ def field_mean(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def field_wind(duration_s: float = FIELD_DURATION_S, rate_hz: float = FIELD_RATE_HZ, seed: int = FIELD_SEED):
     """(t s, speed m/s, direction deg) of the field-style log, rounded like a logger."""
     from furl_twin.model.frames import heading_to_met_dir, met_dir_to_heading
-    from furl_twin.sim.wind import Turbulent
+    from furl_twin.wind import Turbulent
 
     t = np.arange(int(round(duration_s * rate_hz)) + 1) / rate_hz
     v_mean, d_mean = field_mean(t)

@@ -52,7 +52,7 @@ def read_wnd(path: Path) -> np.ndarray:
 def inflow_wind_source(path: Path, ref_height: float = REF_HEIGHT, ref_length: float = REF_LENGTH):
     """A WindSource of an InflowWind uniform wind file, columns interpolated linearly in time (as
     InflowWind with VelInterpCubic False), its linear field the analytic one of InflowWind's law."""
-    from furl_twin.sim.wind.base import FIELD_CHANNELS, WindSource
+    from furl_twin.wind.base import FIELD_CHANNELS, WindSource
 
     cols = read_wnd(path)
 
@@ -138,7 +138,7 @@ def level_means(trace: dict[str, np.ndarray]) -> list[dict[str, float]]:
 
 def score(spec) -> dict:
     """SHEAR17: OpenFAST's, the twin's in the sheared field and the twin's in the hub point's wind alone."""
-    from furl_twin.sim.wind.simple import Tabulated
+    from furl_twin.wind.simple import Tabulated
 
     src = inflow_wind_source(DATA / "SHEAR17.wnd")
     t = np.arange(0.0, 150.0 + 1e-9, 0.01)
@@ -254,7 +254,7 @@ def field_cases(spec) -> dict[str, dict]:
     t = 0, against OpenFAST over t ≥ 25 s; a case whose file `log:` does not read as a field that
     varies in space is left out with the reason."""
     from furl_twin.errors import FurlTwinError
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
 
     out = {}
     for case, name in FIELD_CASES:

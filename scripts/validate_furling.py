@@ -45,7 +45,7 @@ def openfast_steady(v: int) -> dict[str, float]:
 
 def twin_run(spec, wind_file: Path, duration: float, rate: float) -> dict[str, np.ndarray]:
     """The twin through `log:wind_file` from OpenFAST's initial state (as `furl-twin run`)."""
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
 

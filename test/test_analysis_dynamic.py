@@ -9,7 +9,7 @@ import pytest
 
 from furl_twin.analysis import dynamic as D
 from furl_twin.cli.main import main
-from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.wind.spec import parse_wind_spec
 
 
 def test_rainflow_astm_example():

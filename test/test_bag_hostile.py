@@ -194,7 +194,7 @@ def test_mutated_bags_raise_only_bag_errors(tmp_path, good_bag, edits, cut):
 @pytest.fixture(scope="module")
 def cut_bag(tmp_path_factory, paper_spec):
     """A 600 s 20 Hz twin run written as a bag, then cut at 30 % of its bytes (a writer killed)."""
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
 

@@ -10,7 +10,7 @@ from furl_twin.analysis import calibrate as K
 from furl_twin.cli.main import main
 from furl_twin.io.bag import write_run_bag
 from furl_twin.io.config import load_config, read_values
-from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.wind.spec import parse_wind_spec
 from furl_twin.sim.runner import run
 from furl_twin.sim.twin import Twin
 from paths import PAPER_CONFIG, REPO, SWRT_CONFIG

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from furl_twin.errors import WindError
-from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.wind.spec import parse_wind_spec
 from paths import REPO
 
 CASES = [

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import WindError
-from furl_twin.io.fieldlog import LogOptions, read_field_log
-from furl_twin.io.wind_spec import parse_wind_spec
-from furl_twin.io.windlog import read_csv_wind
+from furl_twin.wind.fieldlog import LogOptions, read_field_log
+from furl_twin.wind.spec import parse_wind_spec
+from furl_twin.wind.windlog import read_csv_wind
 from furl_twin.model.frames import wind_velocity
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -243,7 +243,7 @@ def test_from_to_windows_seconds_and_stamps(tmp_path):
 
 def test_run_bag_keeps_the_logs_absolute_time(tmp_path, capsys):
     from furl_twin.cli.main import main
-    from furl_twin.io.windlog import read_bag_wind
+    from furl_twin.wind.windlog import read_bag_wind
 
     p = _write(tmp_path, "w.csv", "TIMESTAMP,WS,WD", [f"{s},{a:.2f},{b:.1f}" for s, a, b in zip(_stamps("iso_z"), SPEED, DIR)])
     out = tmp_path / "run.mcap"

@@ -1,5 +1,5 @@
 """Each layer imports only the layers below it (docs/architecture.md): base → model → schema → sim →
-io → ros, analysis (side by side, neither imports the other) → cli. Read from the source, function-level
+io → wind → ros, analysis (side by side, neither imports the other) → cli. Read from the source, function-level
 imports included."""
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import ast
 from paths import REPO
 
 PKG = REPO / "furl_twin"
-LAYER = {"errors": 0, "fields": 0, "signals": 0, "__version__": 0, "model": 1, "schema": 2, "sim": 3, "io": 4,
+LAYER = {"errors": 0, "fields": 0, "signals": 0, "__version__": 0, "model": 1, "schema": 2, "sim": 3, "io": 4, "wind": 4.5,
          "ros": 5, "analysis": 5, "cli": 6, "__main__": 6}
 
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import ParameterError, WindError
-from furl_twin.io.wind_spec import estimate_values, parse_wind_spec
+from furl_twin.wind.spec import estimate_values, parse_wind_spec
 from furl_twin.ros.diagnostics import ERROR, OK, WARN, Diagnostics
 from furl_twin.ros.wind_swap import WindSwap
 from furl_twin.sim import runner
@@ -270,7 +270,7 @@ def test_a_live_log_is_read_hidden_and_stops_at_its_time_budget(tmp_path):
     WindSwap(parse_wind_spec, estimate_values, a).request(f"log:{secret}")
     assert a.done.wait(10.0)
     assert "passwd.csv:1" in a.got[-1][2] and "s3cret" not in a.got[-1][2]
-    from furl_twin.io.fieldlog import deadline
+    from furl_twin.wind.fieldlog import deadline
 
     big = tmp_path / "big.csv"
     big.write_text("time_s,speed_mps\n" + "".join(f"{i},8\n" for i in range(100_000)))
@@ -279,7 +279,7 @@ def test_a_live_log_is_read_hidden_and_stops_at_its_time_budget(tmp_path):
 
 
 def test_a_live_log_is_estimated_at_its_reading_bound(tmp_path):
-    from furl_twin.io.fieldlog import memory_bound
+    from furl_twin.wind.fieldlog import memory_bound
 
     p = tmp_path / "w.csv"
     p.write_text("time_s,speed_mps\n" + "".join(f"{i},8\n" for i in range(1000)))

@@ -20,7 +20,7 @@ from furl_twin.errors import FurlTwinError
 from furl_twin.io.airfoil import (read_aerodyn_blade_rows, read_airfoil, read_airfoil_tables, read_blade_table,
                                   read_openfast_rotor)
 from furl_twin.io.openfast import import_deck, read_output
-from furl_twin.io.windlog import read_openfast_wind
+from furl_twin.wind.windlog import read_openfast_wind
 from paths import REPO, SWRT
 
 EDG01 = "SWRT_YFree_VS_EDG01"

@@ -21,7 +21,7 @@ from dataclasses import replace
 from furl_twin.analysis.metrics import against
 from furl_twin.analysis.replay import replay
 from furl_twin.analysis.trace import MeasuredTrace
-from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.wind.spec import parse_wind_spec
 from furl_twin.sim.twin import Twin
 from paths import REPO, SWRT
 

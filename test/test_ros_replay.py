@@ -14,7 +14,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 from mcap.reader import make_reader  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 
-from furl_twin.io.wind_spec import parse_wind_spec  # noqa: E402
+from furl_twin.wind.spec import parse_wind_spec  # noqa: E402
 from furl_twin.ros.testing import Proc, isolated_env, pick_domain_id  # noqa: E402
 from furl_twin.sim.runner import run  # noqa: E402
 from furl_twin.sim.twin import Twin  # noqa: E402

@@ -12,7 +12,7 @@ import pytest
 
 from furl_twin.cli.main import main
 from furl_twin.io.bag import open_bag
-from furl_twin.io.windlog import read_bag_wind, read_csv_wind
+from furl_twin.wind.windlog import read_bag_wind, read_csv_wind
 from paths import PAPER_CONFIG, SWRT
 
 ROOT = Path(__file__).resolve().parents[1]

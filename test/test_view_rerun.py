@@ -101,7 +101,7 @@ def test_view_entities_timelines_and_values_match_the_bag(sample_view):
 
 
 def test_wake_region_shows_exactly_while_the_model_has_the_vane_in_it(sample_view, paper_spec):
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
 

@@ -11,8 +11,8 @@ import pytest
 from paths import REPO
 
 from furl_twin.errors import WindError
-from furl_twin.io.wind_spec import parse_wind_spec
-from furl_twin.io.windlog import load_wind_log
+from furl_twin.wind.spec import parse_wind_spec
+from furl_twin.wind.windlog import load_wind_log
 
 FF = REPO / "reference" / "swrt" / "openfast_v5_fullfield"
 
@@ -97,7 +97,7 @@ def test_bts_from_shifts_and_linear_field_is_the_disk_fit():
     g = load_wind_log(FF / "FF16A.bts")
     assert np.array_equal(f.velocity3([1.0]), g.velocity3([26.0]))
     lf = g.linear_field([30.0], (0.0, 0.0, 34.61888), 2.9)[0]
-    from furl_twin.sim.wind.grid import disk_points
+    from furl_twin.wind.grid import disk_points
 
     d = disk_points(2.9)
     pts = np.column_stack([np.zeros(len(d)), d[:, 0], 34.61888 + d[:, 1]])
@@ -138,7 +138,7 @@ def test_bad_bts_is_one_line_and_exit_2(tmp_path, how, why):
 
 
 def test_bts_memory_budget(tmp_path, monkeypatch):
-    from furl_twin.io import turbsim
+    from furl_twin.wind import turbsim
 
     monkeypatch.setattr(turbsim, "MAX_FIELD_BYTES", 100)
     with pytest.raises(WindError, match="budget"):

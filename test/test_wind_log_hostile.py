@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from furl_twin.cli.main import main
 from furl_twin.errors import FurlTwinError
-from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.wind.spec import parse_wind_spec
 from paths import REPO, SWRT
 
 BAGS = REPO / "bags"
@@ -176,7 +176,7 @@ SHAPES = {  # name -> (header, a row's text from its index), every row within th
 def test_reading_a_log_of_any_shape_stays_within_its_memory_bound(tmp_path, shape):
     """numpy pads a chunk's lines to the widest: one wide line in a 16k-row chunk used to ask for
     rows x width x 4 bytes (74.5 GiB for a 4 MB CSV); now chunks are cut to CHUNK_CHARS."""
-    from furl_twin.io.fieldlog import memory_bound
+    from furl_twin.wind.fieldlog import memory_bound
 
     header, row = SHAPES[shape]
     n = 300 if "every" in shape else 40_000
@@ -189,7 +189,7 @@ def test_reading_a_log_of_any_shape_stays_within_its_memory_bound(tmp_path, shap
 
 @pytest.mark.parametrize("where", ["a cell", "the header", "a file of one line"])
 def test_a_line_longer_than_the_cap_is_one_line_and_read_no_further(tmp_path, where):
-    from furl_twin.io.fieldlog import MAX_LINE_CHARS
+    from furl_twin.wind.fieldlog import MAX_LINE_CHARS
 
     huge = "1" * (4 * MAX_LINE_CHARS)
     text = {"a cell": "time_s,speed_mps\n0,8\n1," + huge + "\n2,8\n",
@@ -205,7 +205,7 @@ def test_a_line_longer_than_the_cap_is_one_line_and_read_no_further(tmp_path, wh
 
 
 def test_a_cell_longer_than_the_cap_is_refused_naming_its_column(tmp_path):
-    from furl_twin.io.fieldlog import MAX_CELL_CHARS
+    from furl_twin.wind.fieldlog import MAX_CELL_CHARS
 
     p = tmp_path / "cell.csv"
     p.write_text("time_s,speed_mps\n0,8\n1,8" + "0" * MAX_CELL_CHARS + "\n")
@@ -258,7 +258,7 @@ def test_every_wind_column_of_a_field_log_is_bounded(tmp_path, header, row, expe
 
 def test_errors_of_a_hidden_read_never_quote_the_file(tmp_path):
     """A live change's reader (`contents_hidden`) names the line, not its text."""
-    from furl_twin.io.fieldlog import contents_hidden
+    from furl_twin.wind.fieldlog import contents_hidden
 
     p = tmp_path / "secret.csv"
     p.write_text("s3cret:x:0:0:s3cret:/home/s3cret:/bin/bash\ndaemon:x:1:1\n")

@@ -4,7 +4,7 @@ import pytest
 import weio
 
 from furl_twin.errors import WindError
-from furl_twin.io.windlog import load_wind_log, read_csv_wind, read_openfast_wind
+from furl_twin.wind.windlog import load_wind_log, read_csv_wind, read_openfast_wind
 from paths import ROSBAG2, SWRT
 
 CASES = [("SWRT_YFree_VS_EDC01", "EDC_01NR.wnd"), ("SWRT_YFree_VS_EDG01", "EOG_01_R.wnd")]
@@ -138,7 +138,7 @@ def _run_bag(path, start_time_ns=0):
 
 @pytest.mark.parametrize("name", ["run.mcap", "rundir"])
 def test_bag_wind_topic_via_spec(tmp_path, monkeypatch, name):
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
 
     t, wind = _run_bag(tmp_path / name, start_time_ns=1_700_000_000_000_000_000)
     monkeypatch.chdir(tmp_path)
@@ -150,7 +150,7 @@ def test_bag_wind_topic_via_spec(tmp_path, monkeypatch, name):
 
 
 def test_bag_errors_are_wind_errors(tmp_path):
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
 
     _run_bag(tmp_path / "run.mcap")
     with pytest.raises(WindError, match="has no topic /gusts"):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import FurlTwinError, WindError
-from furl_twin.io.windlog import read_openfast_wind
-from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,
+from furl_twin.wind.windlog import read_openfast_wind
+from furl_twin.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,
                                 UpDown, eog_shape, iec_v_gust)
 from paths import SWRT
 

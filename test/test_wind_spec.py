@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import FurlTwinError, WindError
-from furl_twin.io.wind_spec import WIND_SPEC_HELP, parse_wind_spec
-from furl_twin.sim.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,
+from furl_twin.wind.spec import WIND_SPEC_HELP, parse_wind_spec
+from furl_twin.wind import (Constant, ExtremeOperatingGust, Ramp, Sine, Tabulated, Turbulent,
                                 UpDown, iec_v_gust)
 
 

@@ -1,4 +1,4 @@
-"""The wind kinds declared once (`furl_twin.io.wind_spec.KINDS`): the parser, the help, the docs and
+"""The wind kinds declared once (`furl_twin.wind.spec.KINDS`): the parser, the help, the docs and
 the node's description come from it; today's specs parse as before; turbine-derived defaults."""
 import json
 
@@ -7,9 +7,9 @@ import pytest
 from paths import REPO, WIND_SPECS
 
 from furl_twin.errors import WindError
-from furl_twin.io.wind_spec import (KINDS, SPEC_SUMMARY, TURBINE_KEYS, WIND_SPEC_HELP, Arg, WindKind,
+from furl_twin.wind.spec import (KINDS, SPEC_SUMMARY, TURBINE_KEYS, WIND_SPEC_HELP, Arg, WindKind,
                                     parse_wind_spec, spec_help, spec_markdown, turbine_defaults)
-from furl_twin.sim.wind import ExtremeOperatingGust, Tabulated, iec_v_gust
+from furl_twin.wind import ExtremeOperatingGust, Tabulated, iec_v_gust
 
 RECORD = json.loads((WIND_SPECS / "before_issue11.json").read_text())
 with np.load(WIND_SPECS / "before_issue11_velocity.npz") as _samples:

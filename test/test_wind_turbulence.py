@@ -5,7 +5,7 @@ import pytest
 from scipy.signal import welch
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind import Turbulent, kaimal_spectrum, turbulence_scale_m
+from furl_twin.wind import Turbulent, kaimal_spectrum, turbulence_scale_m
 
 
 def _components(source, t, direction_deg):

@@ -22,7 +22,7 @@ from furl_twin.analysis.metrics import (DEFAULT_MATCH_WINDOW_S, DEFAULT_MAX_LAG_
 from furl_twin.analysis.replay import Segment, TwinRun, replay
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.sim.twin import TurbineSpec
-from furl_twin.sim.wind import WindSource
+from furl_twin.wind import WindSource
 
 
 @dataclass

@@ -64,7 +64,7 @@ def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float
                  anemometer_gain: float = 1.03, anemometer_noise: float = 0.3) -> Synthetic:
     """The measured record of a turbine of `spec` with `fault` (FAULTS) from `fault_s` on."""
     from furl_twin.io.bag import layout
-    from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+    from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
     from furl_twin.model import params as P
     from furl_twin.model.frames import rotor_frame
     from furl_twin.sim.runner import initial_outputs, sample_wind

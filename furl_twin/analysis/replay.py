@@ -25,7 +25,7 @@ import numpy as np
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.io.bag import layout
 from furl_twin.sim.twin import OUT_NAMES, Outputs, Twin, TurbineSpec
-from furl_twin.sim.wind import WindSource
+from furl_twin.wind import WindSource
 
 MIN_STEP_S = 0.002
 MAX_STEP_S = 0.05

@@ -121,7 +121,7 @@ def bag_info(path: str) -> dict:
 
 
 def info(args) -> int:
-    from furl_twin.io.fieldlog import epoch_text
+    from furl_twin.wind.fieldlog import epoch_text
 
     s = bag_info(args.bag)
     if args.json:

@@ -25,7 +25,7 @@ def add_arguments(p) -> None:
 
 def _single(config: str, wind_spec: str, duration: float, repeat: int, **overrides) -> dict:
     from furl_twin.io.config import load_config
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
     from furl_twin.sim.runner import run
     from furl_twin.sim.twin import Twin
 
@@ -45,7 +45,7 @@ def _single(config: str, wind_spec: str, duration: float, repeat: int, **overrid
 
 def _batch(config: str, n: int, duration: float, repeat: int) -> dict:
     from furl_twin.io.config import load_config
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
     from furl_twin.sim.twin import Twin
 
     spec = load_config(config)
@@ -73,7 +73,7 @@ def _field(config: str, duration: float, repeat: int) -> dict:
     0.3 per 5.8 m and vertical power law 0.2 at the hub height, so every step takes the rotor's shear
     loads and the vane's own wind (the field's reading is the wind source's cost, not the twin's)."""
     from furl_twin.io.config import load_config
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
     from furl_twin.sim.runner import initial_outputs
     from furl_twin.sim.twin import Twin
 

@@ -70,7 +70,7 @@ def run(args) -> int:
         warn_recovered(m)
     winds = None
     if args.wind:
-        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+        from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
 
         winds = [parse_wind_spec(args.wind, duration_s=float(m.t[-1] - m.t[0]), turbine=turbine_defaults(spec.values))
                  for m in bags]

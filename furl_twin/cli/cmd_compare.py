@@ -100,7 +100,7 @@ def run(args) -> int:
             raise ArgError(f"--{name.replace('_', '-')} must be a finite number of degrees, got {v!r}")
     wind = None
     if args.wind:
-        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+        from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
 
         wind = parse_wind_spec(args.wind, duration_s=float(m.t[-1] - m.t[0]), turbine=turbine_defaults(spec.values))
     c = C.compare(m, spec, max_lag_s=args.max_lag, match_window_s=args.match_window, furl_on_deg=args.furl_on_deg,

@@ -60,7 +60,7 @@ def run(args) -> int:
         spec = load_config(args.config, **changes)
     odir = out_dir(args.out)
     if args.wind:
-        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+        from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
 
         src = parse_wind_spec(args.wind, duration_s=args.duration, variant_offset_s=0.0, turbine=turbine_defaults(spec.values))
         duration = args.duration or (src.duration if src.duration else 600.0)

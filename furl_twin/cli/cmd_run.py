@@ -157,7 +157,7 @@ def past_the_end(wind, duration: float) -> float:
 
 def run(args) -> int:
     from furl_twin.io.config import load_config
-    from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+    from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
     from furl_twin.sim import kernels
     from furl_twin.sim.runner import run as run_twin
     from furl_twin.sim.twin import Twin
@@ -188,7 +188,7 @@ def run(args) -> int:
         if report.recovered:
             print(f"furl-twin run: {report.salvaged_text()}", file=sys.stderr, flush=True)
     if getattr(wind, "epoch_s", None) is not None:
-        from furl_twin.io.fieldlog import epoch_text
+        from furl_twin.wind.fieldlog import epoch_text
 
         s["wind_start"] = epoch_text(wind.epoch_s)
     if out_kind == "bag":

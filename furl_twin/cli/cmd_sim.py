@@ -71,7 +71,7 @@ def overrides(args) -> list:
         out.append(Parameter("fleet_offset_s", value=float(args.fleet_offset)))
     start, align = parse_initial(getattr(args, "initial", "aligned"))
     if align and args.wind:
-        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+        from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
         from furl_twin.ros import params as RP
 
         config = str(Path(args.config).expanduser().resolve()) if args.config else ""

@@ -53,7 +53,7 @@ def build(args):
     """The nodes of the graph for these arguments (sim first)."""
     from rclpy.parameter import Parameter
 
-    from furl_twin.io.wind_spec import turbine_defaults
+    from furl_twin.wind.spec import turbine_defaults
     from furl_twin.ros import params as RP
     from furl_twin.ros.recorder import RecorderNode
     from furl_twin.ros.sim_node import SimNode

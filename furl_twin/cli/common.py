@@ -232,9 +232,9 @@ def add_config(p: argparse.ArgumentParser, required: bool = False) -> None:
 
 
 def add_wind(p: argparse.ArgumentParser, default: str | None = "sine:12,3,50", lead: str = "") -> None:
-    """--wind SPEC with the grammar of every wind kind (from the one table in io/wind_spec.py); `lead`
+    """--wind SPEC with the grammar of every wind kind (from the one table in wind/spec.py); `lead`
     says what the command does with it."""
-    from furl_twin.io.wind_spec import WIND_SPEC_HELP
+    from furl_twin.wind.spec import WIND_SPEC_HELP
 
     p.add_argument("--wind", metavar="SPEC", default=default,
                    help=(f"{lead}; " if lead else "") + WIND_SPEC_HELP + (f" (default {default})" if default else ""))

@@ -129,7 +129,7 @@ class SimNode(Node):
         self.busy_wait_s = float(own["busy_wait_s"])
 
         from furl_twin.io.config import build_spec
-        from furl_twin.io.wind_spec import estimate_values
+        from furl_twin.wind.spec import estimate_values
         from furl_twin.sim import kernels
 
         if not kernels.cached():
@@ -256,7 +256,7 @@ class SimNode(Node):
 
     # ================================================================= wind
     def _make_sources(self, spec: str) -> list:
-        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+        from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
 
         base = parse_wind_spec(spec, duration_s=self.duration_s or None, variant_offset_s=self.fleet_offset_s,
                                turbine=turbine_defaults(self.twin.values[0]))

@@ -31,7 +31,7 @@ from rosgraph_msgs.msg import Clock
 
 from furl_twin.errors import FurlTwinError, ParameterError
 from furl_twin.io.bag import layout
-from furl_twin.io.wind_spec import SPEC_SUMMARY, TURBINE_KEYS, turbine_options
+from furl_twin.wind.spec import SPEC_SUMMARY, TURBINE_KEYS, turbine_options
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.ros.sim_node import fleet_namespace
@@ -72,7 +72,7 @@ class WindNode(Node):
         `tap(outlet, bytes, time_ns)` also receives every message published."""
         super().__init__(node_name, namespace=namespace, context=context, parameter_overrides=parameter_overrides,
                          **RP.NODE_OPTIONS)
-        from furl_twin.io.wind_spec import estimate_values
+        from furl_twin.wind.spec import estimate_values
 
         own = RP.declare_own(self, NODE_PARAMS)
         self._window = {"t_from": own["from"] or None, "t_to": own["to"] or None}
@@ -127,7 +127,7 @@ class WindNode(Node):
 
     def _make_sources(self, spec: str):
         """(base source, one per turbine) of a spec."""
-        from furl_twin.io.wind_spec import parse_wind_spec
+        from furl_twin.wind.spec import parse_wind_spec
 
         base = parse_wind_spec(spec, variant_offset_s=self.fleet_offset_s, turbine=self._turbine, **self._window)
         return base, [base.variant(i) for i in range(self.n)]

@@ -2,7 +2,7 @@
 
 A node's parameter callback must answer at once, and building a source (a turbulent field, a wind
 log) can take seconds and hundreds of MB. `WindSwap.request` refuses at once what is over the
-memory budget (estimated before building: `furl_twin.io.wind_spec.estimate_values` × 8 bytes ×
+memory budget (estimated before building: `furl_twin.wind.spec.estimate_values` × 8 bytes ×
 turbines) or arrives while another build runs; otherwise it builds in a worker thread and hands
 the result to `on_done(spec, sources, None)`. A field log is read under `fieldlog.deadline` (a read
 past the time budget stops itself) and `fieldlog.contents_hidden` (the reason names the file's line,
@@ -18,7 +18,7 @@ import time
 from typing import Any, Callable
 
 from furl_twin.errors import FurlTwinError, ParameterError
-from furl_twin.io import fieldlog
+from furl_twin.wind import fieldlog
 
 MEMORY_BUDGET_BYTES = 256 * 2**20
 TIME_BUDGET_S = 10.0

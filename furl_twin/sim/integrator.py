@@ -55,7 +55,7 @@ def _rk4_field(x, wx, wy, wz, g, p, T, h, k1, k2, k3, k4, xt, aux):
 @njit(cache=True, error_model="numpy")
 def _gradient(wind, s, j):
     """The wind's gradient (∂(u, v, w)/∂x, /∂y, /∂z) of step s, turbine j: the last 9 of a linear
-    field's 12 channels (sim.wind.base.FIELD_CHANNELS)."""
+    field's 12 channels (wind.base.FIELD_CHANNELS)."""
     return (wind[s, j, 3], wind[s, j, 4], wind[s, j, 5], wind[s, j, 6], wind[s, j, 7], wind[s, j, 8],
             wind[s, j, 9], wind[s, j, 10], wind[s, j, 11])
 

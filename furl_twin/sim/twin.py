@@ -77,7 +77,7 @@ class Outputs:
 
 
 #: wind channels Twin.advance takes: horizontal ENU, with the vertical, or a linear field about the
-#: hub point (its velocity, then ∂(u, v, w)/∂x, /∂y, /∂z: sim.wind.base.FIELD_CHANNELS)
+#: hub point (its velocity, then ∂(u, v, w)/∂x, /∂y, /∂z: wind.base.FIELD_CHANNELS)
 WIND_CHANNELS = (2, 3, 12)
 
 

@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from furl_twin.sim.wind.base import MAX_WIND_MPS
+from furl_twin.fields import MAX_WIND_MPS
 
 OK, WARN = 0, 1  # the DiagnosticStatus levels the status uses
 

@@ -1,4 +1,4 @@
-"""Wind sources (sim layer: pure numpy, no file I/O).
+"""The wind, in one package (as InflowWind is one module of OpenFAST): specs, sources, readers.
 
 Every source is a `WindSource`: `velocity(t)` -> (vx, vy) in world ENU m/s with shape
 `np.shape(t) + (2,)`, `speed_direction(t)` -> (speed m/s, meteorological direction deg),
@@ -7,17 +7,19 @@ Every source is also a field: `velocity_at(t, points)` and `linear_field(t, cent
 `base`); the spatial ones are `Sheared` (a shear profile on any source, `shear`), `UniformShearWind`
 (an OpenFAST uniform wind file's shear columns, `uniform`), `GridField` (a TurbSim box, `grid`) and
 `FullField` (a generated IEC Kaimal/Veers box, `fullfield`).
-Specs (`constant:10`, `turbulent:10,0.15,3`, ...) are parsed by `furl_twin.io.wind_spec`.
+Specs (`constant:10`, `turbulent:10,0.15,3`, `log:FILE`, ...) are parsed by `spec.parse_wind_spec`;
+the file kinds are read by `windlog` (dispatch, `.wnd`, bags), `fieldlog` (CSV and logger text) and
+`turbsim` (`.bts`). The sources themselves are pure numpy; the readers are the package's only I/O.
 """
-from furl_twin.sim.wind.base import FIELD_CHANNELS, FixedDirectionSource, WindSource
-from furl_twin.sim.wind.gust import (EOG_PERIOD_S, IEC_CATEGORY_IREF, IEC_CLASS_VREF,
+from furl_twin.wind.base import FIELD_CHANNELS, FixedDirectionSource, WindSource
+from furl_twin.wind.gust import (EOG_PERIOD_S, IEC_CATEGORY_IREF, IEC_CLASS_VREF,
                                      ExtremeOperatingGust, eog_shape, iec_v_gust, turbulence_scale_m)
-from furl_twin.sim.wind.simple import Constant, Ramp, Sine, Tabulated, UpDown
-from furl_twin.sim.wind.turbulent import Turbulent, kaimal_spectrum
-from furl_twin.sim.wind.grid import GridField
-from furl_twin.sim.wind.fullfield import FullField
-from furl_twin.sim.wind.shear import Profile, Sheared
-from furl_twin.sim.wind.uniform import UniformShearWind
+from furl_twin.wind.simple import Constant, Ramp, Sine, Tabulated, UpDown
+from furl_twin.wind.turbulent import Turbulent, kaimal_spectrum
+from furl_twin.wind.grid import GridField
+from furl_twin.wind.fullfield import FullField
+from furl_twin.wind.shear import Profile, Sheared
+from furl_twin.wind.uniform import UniformShearWind
 
 __all__ = [
     "WindSource", "FixedDirectionSource", "FIELD_CHANNELS", "Constant", "Sine", "Ramp", "UpDown", "Tabulated",

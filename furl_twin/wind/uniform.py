@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FIELD_CHANNELS, check_number, fmt
-from furl_twin.sim.wind.simple import Tabulated
+from furl_twin.wind.base import FIELD_CHANNELS, check_number, fmt
+from furl_twin.wind.simple import Tabulated
 
 
 class UniformShearWind(Tabulated):

@@ -26,11 +26,9 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
+from furl_twin.fields import MAX_WIND_MPS  # noqa: F401  (the sources check it; sim/windhold.py too)
 from furl_twin.model.frames import heading_to_met_dir, met_dir_to_heading
 
-
-#: Largest wind speed any source gives or a node accepts (m/s): beyond it the model has no meaning.
-MAX_WIND_MPS = 100.0
 
 #: Columns of `WindSource.linear_field`: u, v, w at the centre, then ∂(u, v, w)/∂x, /∂y, /∂z (world ENU).
 FIELD_CHANNELS = 12

@@ -1,7 +1,7 @@
 """Wind logs -> wind sources: field logs (TOA5, CSV/SCADA text), OpenFAST uniform wind, TurbSim fields, bags.
 
 Field logs (.csv, .tsv, .txt, .dat, or any file whose first line is a TOA5 environment line)
-    read by `furl_twin.io.fieldlog` (streamed in chunks; columns, time stamps, units, direction
+    read by `furl_twin.wind.fieldlog` (streamed in chunks; columns, time stamps, units, direction
     conventions, missing values and gaps: docs/wind_logs.md). The plain `time_s,speed_mps[,direction_deg]`
     CSV is its simplest case: time in s used as given, direction default 270.
 OpenFAST uniform wind (InflowWind WindType = 2)
@@ -14,10 +14,10 @@ OpenFAST uniform wind (InflowWind WindType = 2)
     meteorological direction is DIR = 270° + δ. Pinned against OpenFAST's own Wind1VelX/Y/Z
     output in test/test_wind_logs.py. Read here, not by weio: its FASTWndFile takes neither
     commas nor `#`/`%` comments, passes bad cells on as strings and does not name the upflow column.
-    A file with nonzero shear columns is a field (`UniformShearWind`, sim/wind/uniform.py: InflowWind's
+    A file with nonzero shear columns is a field (`UniformShearWind`, wind/uniform.py: InflowWind's
     formulas at any point) about RefHt and RefLength (`read_openfast_wind`); its hub wind is as above.
 TurbSim full field (.bts, InflowWind WindType = 3)
-    read by `furl_twin.io.turbsim` (weio, header and size checked first) into a `GridField`.
+    read by `furl_twin.wind.turbsim` (weio, header and size checked first) into a `GridField`.
 Bag (MCAP / rosbag2 .db3 / rosbag2 directory)
     the wind topic (default /wind), x, y and z, read by `furl_twin.io.bag.open_bag(path).read_wind3(topic)`;
     time is made relative to the first wind message, whose absolute time is the source's `epoch_s`.
@@ -38,10 +38,10 @@ import numpy as np
 
 from furl_twin.errors import FurlTwinError, WindError
 from furl_twin.io.bag import layout
-from furl_twin.io.fieldlog import LogOptions, parse_instant, quote, read_field_log
+from furl_twin.wind.fieldlog import LogOptions, parse_instant, quote, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
-from furl_twin.sim.wind import Tabulated, WindSource
-from furl_twin.sim.wind.uniform import UniformShearWind
+from furl_twin.wind import Tabulated, WindSource
+from furl_twin.wind.uniform import UniformShearWind
 
 FIELD_SUFFIXES = (".csv", ".tsv", ".txt", ".dat")
 OPENFAST_SUFFIXES = (".wnd", ".hh")
@@ -188,10 +188,10 @@ def read_openfast_wind(path, options: LogOptions | None = None, *, refht: float 
                        reflength: float | None = None, defaults: dict | None = None) -> Tabulated:
     """Wind from an OpenFAST/AeroDyn uniform (hub-height) wind file `.wnd`/`.hh` (see module doc).
 
-    With shear columns the source is a `UniformShearWind` (InflowWind's field, sim/wind/uniform.py),
+    With shear columns the source is a `UniformShearWind` (InflowWind's field, wind/uniform.py),
     about RefHt and RefLength: `refht=`/`reflength=` if given, else the file's InflowWind companion's
     (`companion_refs`), else the turbine's hub height and rotor diameter (`defaults`: TURBINE_KEYS
-    values of io/wind_spec.py, else its 18 m and 2.2 m)."""
+    values of wind/spec.py, else its 18 m and 2.2 m)."""
     path = Path(path)
     names = ("time", "wind speed", "wind direction", "vertical speed", "horizontal shear",
              "vertical shear", "linear vertical shear", "gust speed", "upflow angle")
@@ -335,7 +335,7 @@ def load_wind_log(path, topic: str | None = None, options: LogOptions | None = N
     if suffix in OPENFAST_SUFFIXES:
         return read_openfast_wind(path, options, **(uniform or {}))
     if suffix in FULL_FIELD_SUFFIXES:
-        from furl_twin.io.turbsim import read_turbsim
+        from furl_twin.wind.turbsim import read_turbsim
 
         return read_turbsim(path, options)
     raise WindError(f"wind log {path}: unknown kind {suffix or '(no extension)'!r}; expected a field log "

@@ -15,14 +15,14 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from furl_twin.errors import WindError
-from furl_twin.io.fieldlog import LOG_OPTIONS_HELP, LogOptions, memory_bound
-from furl_twin.io.windlog import load_wind_log
-from furl_twin.sim.wind import (IEC_CATEGORY_IREF, IEC_CLASS_VREF, Constant, ExtremeOperatingGust, Ramp, Sine,
+from furl_twin.wind.fieldlog import LOG_OPTIONS_HELP, LogOptions, memory_bound
+from furl_twin.wind.windlog import load_wind_log
+from furl_twin.wind import (IEC_CATEGORY_IREF, IEC_CLASS_VREF, Constant, ExtremeOperatingGust, Ramp, Sine,
                                 Turbulent, UpDown, WindSource)
-from furl_twin.sim.wind.base import MAX_WIND_MPS, check_number, fmt
-from furl_twin.sim.wind.fullfield import MAX_POINTS, FullField
-from furl_twin.sim.wind.shear import LAWS, MAX_ALPHA, MIN_ALPHA, Profile, Sheared, make_profile
-from furl_twin.sim.wind.turbulent import MAX_DT_S, MAX_TI, MIN_DT_S, MIN_WINDOW_S
+from furl_twin.wind.base import MAX_WIND_MPS, check_number, fmt
+from furl_twin.wind.fullfield import MAX_POINTS, FullField
+from furl_twin.wind.shear import LAWS, MAX_ALPHA, MIN_ALPHA, Profile, Sheared, make_profile
+from furl_twin.wind.turbulent import MAX_DT_S, MAX_TI, MIN_DT_S, MIN_WINDOW_S
 
 REQUIRED = object()
 
@@ -224,7 +224,7 @@ def _law(text: str) -> str:
     return law
 
 
-#: The shear profile's options, the same for every kind (sim/wind/shear.py); `hub=` is the profile's
+#: The shear profile's options, the same for every kind (wind/shear.py); `hub=` is the profile's
 #: reference height (the hub: the source's wind is the hub point's).
 SHEAR_ARGS = (
     Arg("shear", "-", None, "vertical power-law shear exponent (none: no shear)", lo=MIN_ALPHA, hi=MAX_ALPHA, metavar="ALPHA",
@@ -419,7 +419,7 @@ def parse_wind_spec(spec: str, *, duration_s: float | None = None,
 def estimate_values(spec: str, *, duration_s: float | None = None) -> float:
     """About how many float64 values building a spec's source holds at its peak, before building it
     (a memory budget's estimate): a turbulent window's samples times the synthesis's eight work
-    arrays, a log's reading bound (`furl_twin.io.fieldlog.memory_bound` of its size) divided by 8, 0 for
+    arrays, a log's reading bound (`furl_twin.wind.fieldlog.memory_bound` of its size) divided by 8, 0 for
     the analytic kinds (a TurbSim .bts: its int16 values held twice as float64, a generated field its
     values times four). A spec that does not parse estimates 0: building it refuses it with the reason."""
     if not isinstance(spec, str):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FixedDirectionSource, check_number, fmt
+from furl_twin.wind.base import FixedDirectionSource, check_number, fmt
 
 #: IEC 61400-1 turbine classes: reference wind speed V_ref (m/s).
 IEC_CLASS_VREF = {"I": 50.0, "II": 42.5, "III": 37.5}

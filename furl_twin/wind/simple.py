@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import MAX_WIND_MPS, FixedDirectionSource, WindSource, check_number, fmt
+from furl_twin.wind.base import MAX_WIND_MPS, FixedDirectionSource, WindSource, check_number, fmt
 
 
 class Constant(FixedDirectionSource):

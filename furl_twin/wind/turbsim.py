@@ -6,7 +6,7 @@ format identifier (7: not periodic, 8: periodic), the grid (ny, nz >= 2, tower p
 header claims against the file's own (a truncated or padded file is refused), all before anything
 is allocated; a field whose values take more than MAX_FIELD_BYTES is refused with its size. The
 sampling rules (Taylor's frozen turbulence, bilinear in y-z, linear in time, the tower points and
-the ground, the ends) are `furl_twin.sim.wind.grid`'s.
+the ground, the ends) are `furl_twin.wind.grid`'s.
 
 `from=`/`to=` (seconds on the field's time axis) shift the field so that `from` becomes t = 0 and
 end it at `to`.
@@ -19,7 +19,7 @@ from pathlib import Path
 
 from furl_twin.errors import WindError
 from furl_twin.io.weiofile import weio_call
-from furl_twin.sim.wind.grid import GridField
+from furl_twin.wind.grid import GridField
 
 #: Largest field (its velocities as float64) read into memory, bytes.
 MAX_FIELD_BYTES = 512 * 2**20

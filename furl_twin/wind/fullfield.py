@@ -26,11 +26,11 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import MAX_WIND_MPS, _check_index, check_number, fmt, unit_heading
-from furl_twin.sim.wind.gust import turbulence_scale_m
-from furl_twin.sim.wind.grid import GridField
-from furl_twin.sim.wind.shear import Profile
-from furl_twin.sim.wind.turbulent import MAX_TI, kaimal_spectrum
+from furl_twin.wind.base import MAX_WIND_MPS, _check_index, check_number, fmt, unit_heading
+from furl_twin.wind.gust import turbulence_scale_m
+from furl_twin.wind.grid import GridField
+from furl_twin.wind.shear import Profile
+from furl_twin.wind.turbulent import MAX_TI, kaimal_spectrum
 
 #: Most values (frames x points x 3) of one generated field, and the most grid points a side.
 MAX_FIELD_VALUES = 2**26

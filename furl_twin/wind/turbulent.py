@@ -20,8 +20,8 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import MAX_WIND_MPS, WindSource, _check_index, check_number, fmt, unit_heading
-from furl_twin.sim.wind.gust import turbulence_scale_m
+from furl_twin.wind.base import MAX_WIND_MPS, WindSource, _check_index, check_number, fmt, unit_heading
+from furl_twin.wind.gust import turbulence_scale_m
 
 #: Largest sample step of the generated series (s).
 MAX_DT_S = 0.05

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FIELD_CHANNELS, WindSource, _check_index, check_number, fmt
+from furl_twin.wind.base import FIELD_CHANNELS, WindSource, _check_index, check_number, fmt
 
 #: Power-law exponents accepted (IEC's 0.2 and 0.11 offshore; a negative one is a jet's upper side).
 MIN_ALPHA, MAX_ALPHA = -1.0, 1.0

@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import FIELD_CHANNELS, MAX_WIND_MPS, WindSource, check_number, fmt
+from furl_twin.wind.base import FIELD_CHANNELS, MAX_WIND_MPS, WindSource, check_number, fmt
 
 #: A point within this fraction of a cell outside the grid is on its edge (InflowWind's GridTol is 1e-3 m).
 GRID_TOL = 1e-3
