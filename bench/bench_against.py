@@ -23,7 +23,10 @@ MEASURE = r"""
 import json, sys, time
 import numpy as np
 from furl_twin.io.config import load_config
-from furl_twin.wind.spec import parse_wind_spec
+try:  # the wind's home since the one-package move; REV may predate it
+    from furl_twin.wind.spec import parse_wind_spec
+except ImportError:
+    from furl_twin.io.wind_spec import parse_wind_spec
 from furl_twin.sim.twin import Twin
 out = {}
 for name in sys.argv[1:]:
