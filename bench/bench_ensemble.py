@@ -34,7 +34,7 @@ def main() -> int:
     t0, c0 = time.perf_counter(), time.process_time()
     e = E.ensemble(m, spec, args.members)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    from furl_twin.sim.wind.constrained import ConstrainedGenerator
+    from furl_twin.wind.constrained import ConstrainedGenerator
 
     dt = e.summary["field"]["dt_s"]
     t1, vel = E.hub_series(m, dt)

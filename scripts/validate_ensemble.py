@@ -88,7 +88,7 @@ def main(argv=None) -> int:
     from furl_twin.analysis.plots import plot_ensemble
     from furl_twin.analysis.trace import MeasuredTrace
     from furl_twin.io.config import load_config
-    from furl_twin.io.wind_spec import parse_wind_spec
+    from furl_twin.wind.spec import parse_wind_spec
 
     spec = load_config(SWRT)
     m = MeasuredTrace.from_bag(FIELD / "SWRT_FF16A.mcap")

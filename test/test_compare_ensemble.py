@@ -12,8 +12,8 @@ from furl_twin.analysis.trace import MeasuredTrace
 from furl_twin.cli.main import main
 from furl_twin.io.bag import BagWriter, cdr
 from furl_twin.io.config import load_config
-from furl_twin.sim.wind.constrained import ConstrainedGenerator, PointStatistics
-from furl_twin.sim.wind.turbulent import Turbulent
+from furl_twin.wind.constrained import ConstrainedGenerator, PointStatistics
+from furl_twin.wind.turbulent import Turbulent
 from paths import PAPER_CONFIG
 from test_view_rerun import read_rrd, scalars
 

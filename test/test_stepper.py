@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from furl_twin.io.wind_spec import parse_wind_spec
+from furl_twin.wind.spec import parse_wind_spec
 from furl_twin.ros.diagnostics import Diagnostics
 from furl_twin.ros.wind_swap import WindFeed
 from furl_twin.sim import runner

@@ -290,7 +290,7 @@ def binned_study(spec: TurbineSpec, bins: Sequence[float], ti: float, seeds: int
                  wohler_m: float = 4.0, progress: ProgressFn = no_progress, stop: StopFlag = NEVER) -> dict:
     """`wind_study` in IEC Kaimal turbulence of intensity `ti` at each mean speed of `bins`, `seeds`
     realisations per bin (Turbulent's variants of `seed`): per bin, each statistic's `spread`."""
-    from furl_twin.sim.wind.turbulent import Turbulent
+    from furl_twin.wind.turbulent import Turbulent
 
     if seeds < 1:
         raise AnalysisError(f"--seeds: {seeds} must be >= 1")

@@ -1,7 +1,7 @@
 """Ensembles: the twin in N full fields that pass through a record's hub-point wind, and its bands.
 
 A record's wind is measured at one point; the rotor feels the field over its disk. `ensemble` draws
-N constrained fields through the record's /wind (furl_twin.sim.wind.constrained: IEC Kaimal/Veers
+N constrained fields through the record's /wind (furl_twin.wind.constrained: IEC Kaimal/Veers
 with IEC coherence, conditioned on the measured series at the hub node; spectra from the record's
 own statistics or IEC's scales), runs the N twins over the same gap-free segments as the replay,
 from the measured state, as one batch on the sweeps' executor (analysis.parallel), and reports for
@@ -132,8 +132,8 @@ def fitted_sigma(stats, residual: np.ndarray, dt: float):
     gets σ = 0, whatever slow change the trend left."""
     from dataclasses import replace
 
-    from furl_twin.sim.wind.constrained import IEC_SIGMA_RATIOS, _to_box
-    from furl_twin.sim.wind.turbulent import kaimal_spectrum
+    from furl_twin.wind.constrained import IEC_SIGMA_RATIOS, _to_box
+    from furl_twin.wind.turbulent import kaimal_spectrum
 
     n = residual.shape[0]
     f = np.fft.rfftfreq(n, dt)
@@ -177,7 +177,7 @@ class _Plan:
 
 
 def _generator(p: _Plan):
-    from furl_twin.sim.wind.constrained import ConstrainedGenerator
+    from furl_twin.wind.constrained import ConstrainedGenerator
 
     return ConstrainedGenerator(p.trend + p.residual, p.dt, hub_height_m=float(p.spec.values["hub_height"]),
                                 radius_m=float(p.spec.values["R"]), stats=p.stats, points=FIELD_POINTS, seed=p.seed,
@@ -276,7 +276,7 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
              match_window_s: float = DEFAULT_MATCH_WINDOW_S, stop=None) -> Ensemble:
     """N twins in constrained fields through the record's hub wind, one batch on `executor` (module doc)."""
     from furl_twin.analysis.parallel import InProcess, split
-    from furl_twin.sim.wind.constrained import SPECTRA, PointStatistics
+    from furl_twin.wind.constrained import SPECTRA, PointStatistics
 
     n = check_members(members)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

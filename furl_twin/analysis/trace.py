@@ -8,7 +8,7 @@ furl_twin.io.openfast's readers, with the same field mapping as `output_to_bag`,
 thrust is AeroDyn's RtAeroFxh when the output has it: `thrust_channel` says which). Cleaning
 (`clean_series`): out-of-order stamps are re-sorted, repeated stamps dropped (first kept), samples
 without a finite value for a needed joint or component dropped as missing; an interval longer than
-`max_gap_s` (default furl_twin.io.fieldlog.gap_limit) is a gap, shorter ones count their missing
+`max_gap_s` (default furl_twin.wind.fieldlog.gap_limit) is a gap, shorter ones count their missing
 samples. Times are seconds from `start_s` (absolute seconds of the record's clock).
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 from furl_twin.errors import BagError, FurlTwinError
 from furl_twin.io.bag import layout
-from furl_twin.io.fieldlog import gap_limit, missing_limit
+from furl_twin.wind.fieldlog import gap_limit, missing_limit
 
 # what a record may hold (beyond it the twin cannot be driven and every metric would be null):
 # quantity -> (bound on |value|, unit)

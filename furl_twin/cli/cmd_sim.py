@@ -58,7 +58,7 @@ def overrides(args) -> list:
     out = NODE_PARAMS.overrides(args)
     start, align = parse_initial(getattr(args, "initial", "aligned"))
     if align and args.wind:
-        from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
+        from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
         from furl_twin.ros import params as RP
 
         config = RP.resolved_path(args.config) if args.config else ""

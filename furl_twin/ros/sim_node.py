@@ -54,7 +54,7 @@ class SimNode(Node):
         s = self.settings = SimSettings(**RP.declare_own(self, NODE_PARAMS, fixed=fixed))
         self.n = s.fleet
         from furl_twin.io.config import build_spec
-        from furl_twin.io.wind_spec import turbine_defaults
+        from furl_twin.wind.spec import turbine_defaults
         from furl_twin.sim import kernels
 
         if not kernels.cached():

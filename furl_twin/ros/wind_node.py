@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 
 from furl_twin.errors import FurlTwinError
 from furl_twin.io.bag import layout
-from furl_twin.io.wind_spec import SPEC_SUMMARY, TURBINE_KEYS, turbine_options
+from furl_twin.wind.spec import SPEC_SUMMARY, TURBINE_KEYS, turbine_options
 from furl_twin.ros import messages as M
 from furl_twin.ros import params as RP
 from furl_twin.ros import topics

@@ -2,7 +2,7 @@
 
 A node's parameter callback must answer at once, and building a source (a turbulent field, a wind
 log) can take seconds and hundreds of MB. `WindSwap.request` refuses at once what is over the
-memory budget (estimated before building: `furl_twin.io.wind_spec.estimate_values` × 8 bytes ×
+memory budget (estimated before building: `furl_twin.wind.spec.estimate_values` × 8 bytes ×
 turbines) or arrives while another build runs; otherwise it builds in a worker thread and hands
 the result to `on_done(spec, sources, None)`. A field log is read under `fieldlog.deadline` (a read
 past the time budget stops itself) and `fieldlog.contents_hidden` (the reason names the file's line,
@@ -22,7 +22,7 @@ from typing import Any, Callable
 import numpy as np
 
 from furl_twin.errors import FurlTwinError, ParameterError
-from furl_twin.io import fieldlog
+from furl_twin.wind import fieldlog
 
 MEMORY_BUDGET_BYTES = 256 * 2**20
 TIME_BUDGET_S = 10.0
@@ -135,14 +135,14 @@ class WindFeed:
 
     def build(self, spec: str) -> tuple[Any, list]:
         """(base source, one per turbine) of a spec."""
-        from furl_twin.io.wind_spec import parse_wind_spec
+        from furl_twin.wind.spec import parse_wind_spec
 
         base = parse_wind_spec(spec, **self._parse)
         return base, [base.variant(i) for i in range(self.n)]
 
     def estimate(self, spec: str) -> float:
         """float64 values building `spec` for every turbine holds at its peak."""
-        from furl_twin.io.wind_spec import estimate_values
+        from furl_twin.wind.spec import estimate_values
 
         return self.n * estimate_values(spec, duration_s=self._parse["duration_s"])
 

@@ -32,12 +32,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from furl_twin.errors import WindError
-from furl_twin.sim.wind.base import fmt
-from furl_twin.sim.wind.fullfield import iec_coherence
-from furl_twin.sim.wind.grid import GridField
-from furl_twin.sim.wind.gust import turbulence_scale_m
-from furl_twin.sim.wind.shear import Profile
-from furl_twin.sim.wind.turbulent import kaimal_spectrum
+from furl_twin.numbers import fmt
+from furl_twin.wind.fullfield import iec_coherence
+from furl_twin.wind.grid import GridField
+from furl_twin.wind.gust import turbulence_scale_m
+from furl_twin.wind.shear import Profile
+from furl_twin.wind.turbulent import kaimal_spectrum
 
 #: IEC 61400-1 ed. 3 length scales of u, v, w in units of Λ_1, and σ_v/σ_u, σ_w/σ_u.
 IEC_LENGTHS = (8.1, 2.7, 0.66)
