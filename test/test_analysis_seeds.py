@@ -53,7 +53,7 @@ def test_energy_in_turbulence_over_seeds(tmp_path, capsys):
     a = d["aep"][0]["aep_kwh"]
     assert a["n"] == 2 and a["min"] <= a["mean"] <= a["max"] and a["mean"] > 0.0
     assert d["aep"][0]["aep_ideal_kwh"] >= a["min"]
-    assert (tmp_path / "power_turbulence.png").stat().st_size > 5000
+    assert (tmp_path / "power_curves_turbulence.png").stat().st_size > 5000
 
 
 @pytest.mark.parametrize("argv, why", [

@@ -1,8 +1,7 @@
 """`furl-twin compare BAG --config PATH`: the twin against an instrumented turbine's bag."""
 from __future__ import annotations
 
-from furl_twin.cli._analysis_args import add_parallel
-from furl_twin.cli.common import add_config, add_wind, positive_float, print_json
+from furl_twin.cli.common import add_config, add_wind, positive_float, positive_int, print_json
 
 NAME = "compare"
 ORDER = 40
@@ -94,7 +93,10 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="the ensemble's seed (default 0)")
     p.add_argument("--spectrum", choices=("bag", "iec"), default="bag",
                    help="ensemble spectra: the bag's own mean, sigma and integral scale (default), or IEC's scales")
-    add_parallel(p)
+    p.add_argument("--workers", type=positive_int("--workers"), default=None, metavar="N",
+                   help="with --ensemble: split the members over N local worker processes (default: one batch in this process)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="with --ensemble: run the members on this Dask distributed scheduler")
 
 
 def run(args) -> int:

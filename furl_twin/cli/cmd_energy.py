@@ -149,7 +149,7 @@ def _turbulent(args, spec) -> int:
     if odir is not None:
         from furl_twin.analysis.figures import turbulent_power_figure
 
-        files.append(turbulent_power_figure(res, odir / "power_turbulence.png",
+        files.append(turbulent_power_figure(res, odir / "power_curves_turbulence.png",
                                             f"{spec.values['name']}: TI {args.turbulence:g}, {args.seeds} seeds per bin"))
     if args.json:
         print_json({**res, "config": spec.source, "files": [str(f) for f in files]})
