@@ -168,7 +168,7 @@ def turbulent_energy(spec, bins: np.ndarray, ti: float, seeds: int, duration: fl
         raise AnalysisError("--wind: turbulence needs at least 2 wind bins")
     res = binned_study(spec, bins, ti, seeds, duration, seed=seed, threshold_deg=threshold_deg,
                        progress=progress or quiet, stop=stop or NEVER)
-    done = [b for b in res["bins"]]
+    done = res["bins"]
     v = np.array([b["wind_mps"] for b in done])
     power = np.array([[r["mean_power_w"] if r["mean_power_w"] is not None else 0.0 for r in b["per_seed"]]
                       for b in done])  # (bins, seeds)
