@@ -132,6 +132,7 @@ def _short_bag(path, duration: float, gap=None):
     (("--ensemble", "100000"), "must be an integer in [2, 10000]"),
     (("--ensemble", "10000"), "GiB"),
     (("--ensemble", "3", "--seed", "-1"), "--seed"),
+    (("--ensemble", "3", "--wind", "constant:10"), "cannot be given with --wind"),
 ])
 def test_bad_member_counts_are_one_line_and_exit_2(turbulent_bag, tmp_path, capsys, args, why):
     assert main(["compare", str(turbulent_bag), "--config", PAPER, "--out", str(tmp_path / "o"), *args]) == 2

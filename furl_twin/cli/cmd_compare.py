@@ -111,6 +111,10 @@ def run(args) -> int:
         from furl_twin.analysis.ensemble import check_members
 
         check_members(args.ensemble)
+        if args.wind:
+            from furl_twin.cli.common import ArgError
+
+            raise ArgError("--ensemble: draws its fields through the bag's /wind; it cannot be given with --wind")
     spec = load_config(args.config)
     m = load(args)
     warn_recovered(m)
@@ -176,10 +180,6 @@ def _ensemble(args, m, spec, c) -> None:
     from furl_twin.analysis.parallel import make_executor
     from furl_twin.analysis.progress import interruptible
 
-    if args.wind:
-        from furl_twin.cli.common import ArgError
-
-        raise ArgError("--ensemble: draws its fields through the bag's /wind; it cannot be given with --wind")
     ex = make_executor(args.workers, args.scheduler)
     try:
         with interruptible() as stop:
