@@ -132,14 +132,14 @@ def fitted_sigma(stats, residual: np.ndarray, dt: float):
     gets σ = 0, whatever slow change the trend left."""
     from dataclasses import replace
 
-    from furl_twin.wind.constrained import IEC_SIGMA_RATIOS, _to_box
+    from furl_twin.wind.constrained import IEC_SIGMA_RATIOS, to_box
     from furl_twin.wind.turbulent import kaimal_spectrum
 
     n = residual.shape[0]
     f = np.fft.rfftfreq(n, dt)
     hi = f > FIT_FROM_HZ
     hi[-1] &= n % 2 == 1  # a Nyquist term counts once
-    box = _to_box(residual - residual.mean(axis=0), stats.heading_rad)
+    box = to_box(residual - residual.mean(axis=0), stats.heading_rad)
     p = 2.0 * np.abs(np.fft.rfft(box, axis=0)) ** 2 / n ** 2  # variance per one-sided bin
     sig = []
     for k in range(3):

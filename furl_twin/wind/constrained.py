@@ -87,7 +87,7 @@ class PointStatistics:
         vel = np.asarray(vel, dtype=float)
         mean = vel.mean(axis=0)
         heading = math.atan2(mean[1], mean[0])
-        box = _to_box(vel, heading)
+        box = to_box(vel, heading)
         u_mean = float(box[:, 0].mean())
         if not u_mean > 0.0:
             raise WindError("the point series has no mean wind to carry the field")
@@ -114,7 +114,7 @@ class PointStatistics:
                 "integral_time_s": self.integral_time_s, "w_measured": self.w_measured}
 
 
-def _to_box(vel: np.ndarray, heading: float) -> np.ndarray:
+def to_box(vel: np.ndarray, heading: float) -> np.ndarray:
     c, s = math.cos(heading), math.sin(heading)
     out = np.empty_like(vel)
     out[:, 0] = c * vel[:, 0] + s * vel[:, 1]
@@ -152,7 +152,7 @@ class ConstrainedGenerator:
         st = self.stats
         nt = vel.shape[0]
         self.nt = nt
-        box, mean = _to_box(fluct, st.heading_rad), _to_box(np.ascontiguousarray(trend), st.heading_rad)
+        box, mean = to_box(fluct, st.heading_rad), to_box(np.ascontiguousarray(trend), st.heading_rad)
         n = self.points
         y = np.linspace(-radius_m, radius_m, n)
         self._y, self._z = y, hub_height_m + y
