@@ -32,13 +32,17 @@ CONTRACTS: dict[str, tuple[str, ...]] = {
 }
 #: contract function -> its kind
 KIND: dict[str, str] = {name: choice for choice, names in CONTRACTS.items() for name in names}
+#: contract functions each model compiles on its own and the chain calls rather than inlines: the
+#: aligned rotor's loads, which the rotor aerodynamics have always called as a function (inlined,
+#: LLVM contracts the fastmath sums around them otherwise and the runs move in the last digits)
+CALLED: frozenset[str] = frozenset({"aligned_loads"})
 
 
 def dispatcher(choice: str, name: str):
     """One numba function (code, *contract arguments) calling the chosen model of `choice`'s `name`.
 
-    It and the models' contract functions are inlined into the kernel before compilation
-    (inline='always'), so the kernel compiles as it would with the branches written in it."""
+    It and the models' contract functions (but those in CALLED) are inlined into the kernel before
+    compilation (inline='always'), so the kernel compiles as it would with the branches written in it."""
     from furl_twin.model import registry
 
     fns = {}
@@ -51,7 +55,7 @@ def dispatcher(choice: str, name: str):
         if args is not None and params != args:
             raise ConfigError(f"{choice} {c.name!r}: {name}{params} differs from the contract {name}{args}")
         args = params
-        fns[c.code] = njit(inline="always", fastmath=True, error_model="numpy")(fn.py_func)
+        fns[c.code] = fn if name in CALLED else njit(inline="always", fastmath=True, error_model="numpy")(fn.py_func)
     a = ", ".join(args)
     codes = sorted(fns, reverse=True)  # the highest code first, code 0 (a kind's base model) the else
     lines = [f"def {name}_{choice}(code, {a}):"]

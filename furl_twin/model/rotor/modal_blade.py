@@ -1,5 +1,5 @@
 """The steady periodic rotor of ElastoDyn's modal blades in skewed inflow: a reference for the
-spring-hinge blade of the twin (furl_twin.model.rotor.skewed.flap) at one operating state, and
+spring-hinge blade of the twin (furl_twin.model.rotor.spring_hinge.flap) at one operating state, and
 the tables of its steady response that the kernel reads (`static_tables`).
 
 Each blade carries ElastoDyn's modes (flap 1 and 2 along the flap direction d̂ = cos ϑ x̂ + sin ϑ t̂,
