@@ -14,7 +14,6 @@ from importlib import import_module
 from types import ModuleType
 
 from furl_twin.errors import ConfigError
-from furl_twin.model import dispatch
 from furl_twin.model.component import Component
 
 #: every physics model's module, under furl_twin.model: a new model is one new file and one line here;
@@ -70,7 +69,8 @@ def code(choice: str, name: str) -> int:
 
 def check(out_names: tuple[str, ...], nargs: int) -> None:
     """Kernel codes unique per choice, own fields declared once and packed within `nargs` slots,
-    degrees of freedom among the kernel's columns, every contract function there (dispatch.check)."""
+    degrees of freedom among the kernel's columns (the contract functions: dispatch.check, which the
+    kernel calls after this)."""
     seen: dict[str, str] = {}
     for choice, models in BY_CHOICE.items():
         codes = [c.code for c in models.values()]
@@ -87,4 +87,3 @@ def check(out_names: tuple[str, ...], nargs: int) -> None:
         for o in c.dofs:
             if o not in out_names:
                 raise ConfigError(f"{who}: degree of freedom {o!r} is not an output column")
-    dispatch.check()

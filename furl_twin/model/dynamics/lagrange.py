@@ -57,6 +57,7 @@ A_FX, A_FY, A_FZ, A_POWER, A_GEN = (AUX_NAMES.index(n) for n in (
 A_SPEED, A_QTH_ROTOR, A_QTH_VANE, A_FRIC_Y, A_FRIC_F = (AUX_NAMES.index(n) for n in (
     "wind_speed", "yaw_moment_rotor", "yaw_moment_vane", "yaw_friction", "furl_friction"))
 registry.check(OUT_NAMES, P.NARGS)
+dispatch.check()
 # a sticking joint's rate relaxes to zero with this time constant (s): part of the model, not of the step
 STICK_TAU = 0.02
 
