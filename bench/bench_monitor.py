@@ -5,13 +5,16 @@ healthy turbulent turbine's /wind and /joint_states (analysis.monitor_synth, fur
 the time) at `--rate` Hz in real time, each tick's wind first, and receives /twin/residual. The
 latency of a measurement is the time from publishing its /joint_states to receiving its residual
 (matched by stamp; one clock, this process's). Prints the JSON summary: residuals received of
-those sent (keeping up = all, with no growing backlog), latency p50/p99/max in ms. Targets
+those sent (keeping up = all, with no growing backlog), latency p50/p99/max in ms, and the
+machine's load average (1 min) before and after (the figure depends on it: on 2 cores shared with
+other work, the monitor waits for a core). Targets
 (issue 23): keeps up with 100 Hz, p99 <= 5 ms. Figures in docs/monitor.md.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -52,6 +55,7 @@ def main() -> int:
             while pj.get_subscription_count() == 0 or pw.get_subscription_count() == 0:
                 time.sleep(0.05)
             time.sleep(1.0)
+            load_start = os.getloadavg()[0]
             sent: dict[int, float] = {}
             t0 = time.monotonic() + 0.2
             for k in range(s.t.size):
@@ -69,6 +73,7 @@ def main() -> int:
                 sent[ns] = time.monotonic()
                 pj.publish(j)
             probe.wait_until(lambda: len(got) >= s.t.size - 1, timeout=30)
+            load_end = os.getloadavg()[0]
         finally:
             code = mon.stop()
             probe.close()
@@ -82,7 +87,8 @@ def main() -> int:
            "max_ms": float(lat.max()) if lat.size else None,
            "p99_first_half_ms": float(np.percentile(half, 99)) if half.size else None,
            "p99_second_half_ms": float(np.percentile(lat[lat.size // 2:], 99)) if lat.size > 1 else None,
-           "target_p99_ms": 5.0, "monitor_exit_code": code}
+           "target_p99_ms": 5.0, "monitor_exit_code": code, "load_avg_1min_start": load_start,
+           "load_avg_1min_end": load_end, "cores": os.cpu_count()}
     out["met"] = bool(out["kept_up"] and out["p99_ms"] is not None and out["p99_ms"] <= 5.0)
     print(json.dumps(out))
     return 0

@@ -1,5 +1,5 @@
 """Detection delays, causes and the wind soft sensor of `furl-twin monitor` on fault bags:
-`python bench/bench_monitor_faults.py [--seeds 2 3]`.
+`python bench/bench_monitor_faults.py [--seeds 2 3] [--parts faults soft shear]`.
 
 The set-up of test/test_monitor.py: thresholds learned on 400 s of a healthy turbine of seed 1;
 for each seed, 150 s bags of each fault injected at 40 s (mean wind 8 m/s, rising to 12.5 m/s
@@ -7,7 +7,9 @@ from 60 s to 90 s, turbulence 12 %; analysis.monitor_synth). Prints a markdown t
 the first time the same turbine healthy would furl past 5 deg, the first alarm (its time, level,
 code), the cause named, the delays of the first alarm and of the first ERROR after that furling
 wind (negative: before it), and the wind soft sensor's RMS error while the tail furls, with and
-without the rotor speed measured. Figures in docs/monitor.md.
+without the rotor speed measured, and the horizontal shear estimate in sheared winds (truth known:
+the twin in a linear field, 300 s at 9 m/s mean, turbulence 12 %, seed 5; the mean and standard
+deviation of the estimate after 100 s). Figures in docs/monitor.md.
 """
 from __future__ import annotations
 
@@ -32,14 +34,24 @@ def main() -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[2, 3])
+    ap.add_argument("--parts", nargs="+", choices=("faults", "soft", "shear"), default=["faults", "soft", "shear"])
     a = ap.parse_args()
     spec = load_config(ROOT / "config" / "paper.yaml")
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
+        if "shear" in a.parts:
+            print("horizontal shear (1/s): truth, estimate mean and std after 100 s")
+            for shear in (0.3, 0.0, -0.2):
+                s = make_turbine(spec, "healthy", duration_s=300.0, seed=5, low=9.0, high=9.0, horizontal_shear=shear)
+                r = run_trace(spec, read_trace(write_bag(d / f"shear_{shear}.mcap", s)))
+                h = r.shear[r.t > 100.0]
+                print(f"  {shear:+.2f}: {h.mean():+.3f} ± {h.std():.3f}", flush=True)
+        if "faults" not in a.parts and "soft" not in a.parts:
+            return 0
         th = learn(spec, read_trace(write_bag(d / "learn.mcap", make_turbine(spec, "healthy", duration_s=400.0, seed=1))))
         print(f"thresholds: fault CUSUM {th.cusum_warn:.0f}/{th.cusum_error:.0f}, residual CUSUM "
               f"{th.residual_warn:.0f}/{th.residual_error:.0f} (WARN/ERROR)\n")
-        for seed in a.seeds:
+        for seed in a.seeds if "faults" in a.parts else ():
             print(f"seed {seed}\n\n| fault | furling wind (s) | first alarm | cause | delay (s) | ERROR delay (s) |\n"
                   "|---|---|---|---|---|---|")
             for fault in FAULTS:
@@ -54,6 +66,8 @@ def main() -> int:
                 edelay = f"{err.t_s - furls:+.2f}" if err else "-"
                 print(f"| {fault} | {furls:.2f} | {first} | {named[0]} | {delay} | {edelay} |", flush=True)
             print()
+        if "soft" not in a.parts:
+            return 0
         print("wind soft sensor, RMS error while the tail furls (healthy, seed 4, 150 s):")
         s = make_turbine(spec, "healthy", duration_s=150.0, seed=4)
         for rotor in (True, False):

@@ -60,7 +60,7 @@ def test_json_contract(bags):
         assert set(a) == {"t_s", "level", "code", "message"} and a["level"] in ("OK", "WARN", "ERROR")
         assert isinstance(a["t_s"], float) and 0.0 <= a["t_s"] <= s.t[-1] and a["message"]
     assert set(out["residual"]) == {"yaw_deg", "furl_deg", "rotor_speed_rpm"}
-    assert set(out["estimates"]) == {"wind_speed_mps", "thrust_n", "tail_hinge_moment_nm"}
+    assert set(out["estimates"]) == {"wind_speed_mps", "thrust_n", "tail_hinge_moment_nm", "horizontal_shear_per_s"}
     # the estimates are the twin's at the tracked state: thrust of the order of ½ρπR²C_T V²
     v = out["estimates"]["wind_speed_mps"]["mean"]
     assert 9.0 < v < 13.0
@@ -70,7 +70,7 @@ def test_json_contract(bags):
 @pytest.mark.parametrize("fault, code", [("tail_locked", "TAIL_SEIZED"), ("fin_damaged", "FIN_DAMAGED"),
                                          ("hinge_friction", "TAIL_SEIZED"), ("yaw_friction", "YAW_BEARING_FRICTION"),
                                          ("furl_sensor_stuck", "FURL_SENSOR_STUCK"),
-                                         ("yaw_sensor_offset", "MODEL_MISMATCH")])
+                                         ("yaw_sensor_offset", "SENSOR_OFFSET")])
 def test_fault_detected_in_time_with_its_cause(bags, fault, code):
     out, s = _monitor(bags, fault)
     raised = [a for a in out["alarms"] if a["level"] != "OK"]
@@ -99,6 +99,20 @@ def test_stuck_sensor_is_not_a_seized_tail(bags):
 def test_healthy_bags_of_other_seeds_raise_nothing(bags, name):
     out, _ = _monitor(bags, name)
     assert out["alarms"] == [] and out["level"] == "OK"
+
+
+@pytest.mark.parametrize("shear", [0.3, 0.0])
+def test_horizontal_shear_estimate(paper_spec, tmp_path, shear):
+    """A turbine in a wind field with a horizontal shear across its disk (the twin's 12-channel linear
+    field), measured by a hub-height anemometer: the observer's shear, from the yaw moment it
+    makes, within 0.1 1/s of the truth over the last 200 s; no shear, none estimated."""
+    from furl_twin.analysis.monitor import read_trace, run_trace
+
+    s = make_turbine(paper_spec, "healthy", duration_s=300.0, seed=5, low=9.0, high=9.0, horizontal_shear=shear)
+    r = run_trace(paper_spec, read_trace(write_bag(tmp_path / "sheared.mcap", s)))
+    est = float(np.mean(r.shear[r.t > 100.0]))
+    assert abs(est - shear) < 0.1, est
+    assert r.summary()["estimates"]["horizontal_shear_per_s"]["mean"] is not None
 
 
 @pytest.mark.parametrize("rotor", [True, False])

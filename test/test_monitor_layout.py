@@ -13,7 +13,7 @@ PUBLISHED = {  # topic -> the fields a message of its type has, as the layout's 
     "/twin/joint_states": ("position", "velocity", "effort"),
     "/twin/residual": ("position", "velocity"),
     layout.WIND: ("vector",), "/twin/wind": ("vector",),
-    "/twin/thrust": ("wrench",), "/twin/tail_hinge_moment": ("data",),
+    "/twin/thrust": ("wrench",), "/twin/tail_hinge_moment": ("data",), "/twin/horizontal_shear": ("data",),
 }
 
 

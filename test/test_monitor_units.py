@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from furl_twin.analysis.cases import AnalysisError
-from furl_twin.analysis.health import PEAK_MARGIN, Thresholds, tail_limit
+from furl_twin.analysis.health import PEAK_MARGIN, Thresholds, lorden_limit, tail_limit
 from furl_twin.analysis.observer import ObserverTuning
 
 
@@ -23,6 +23,13 @@ def test_tail_limit_recovers_an_exponential_tail():
     # a rarer target, a higher limit; few peaks: the margin over the largest
     assert tail_limit(list(peaks), days * 86400.0, per_day / 10) > h
     assert tail_limit([3.0, 4.0], 3600.0, 0.2) >= PEAK_MARGIN * 4.0
+
+
+def test_lorden_limit_floors_a_calm_record():
+    """A record with small or no excursions gives the Lorden limit ln(86400 s / rate), no less."""
+    assert lorden_limit(0.2) == pytest.approx(math.log(432000.0))
+    assert tail_limit([], 3600.0, 0.2) == lorden_limit(0.2)
+    assert tail_limit([0.5, 1.0, 2.0], 3600.0, 0.02) == lorden_limit(0.02) > lorden_limit(0.2)
 
 
 def test_thresholds_round_trip_and_refusals(tmp_path):

@@ -38,6 +38,7 @@ import numpy as np
 import yaml
 
 from furl_twin.analysis.cases import AnalysisError
+from furl_twin.analysis.observer import OFFSET
 
 OK, WARN, ERROR = "OK", "WARN", "ERROR"
 LEVELS = (OK, WARN, ERROR)
@@ -49,11 +50,11 @@ WARN_PER_DAY, ERROR_PER_DAY = 0.2, 0.02  # the false-alarm rates the learned WAR
 TAIL_FRACTION = 0.2  # the largest fifth of a healthy record's excursion peaks make its tail fit
 MIN_TAIL = 8  # excursion peaks at least in the tail fit
 PEAK_MARGIN = 1.5  # and a limit is at least this times the largest peak seen
-ERROR_OVER_WARN = 2.0  # and an ERROR limit at least this times its WARN limit
-FLOOR = 2.0  # the smallest CUSUM threshold (nats), whatever a healthy record gave
+ERROR_OVER_WARN = 1.5  # and an ERROR limit at least this times its WARN limit (half a horizon more evidence at the clip)
 FURL_BANDS_DEG = (3.0, 20.0)  # the furl bands (deg) with their own learned error variance
 MIN_BAND_SAMPLES = 200  # fewer samples in a band than this and the band takes the largest variance learned
 CLIP = 10.0  # a sample adds at most this (nats/s) to a CUSUM: a healthy turbulent burst stays bounded, a fault keeps adding
+DEFAULT_WARN = 20.0  # nats: CLIP × the observer's default 2 s horizon, the learned WARN limit's floor (monitor.learn)
 KAPPA = 2.0  # the residual CUSUM's allowance: Σ e₀²/2σ² averages 1 on a healthy record
 
 #: the fault signatures: name -> (alarm code, message, the parameter changes of turbine values v)
@@ -66,7 +67,12 @@ HYPOTHESES: dict[str, tuple[str, str, Any]] = {
     "yaw_friction": ("YAW_BEARING_FRICTION", "yaw-bearing friction: the turbine yaws slower than the twin",
                      lambda v: {"yaw_viscous": 8.0 * max(v["yaw_viscous"], 0.5),
                                 "yaw_coulomb": 8.0 * v["yaw_coulomb"]}),
+    "sensor_offset": ("SENSOR_OFFSET", "yaw or furl sensor offset: the healthy twin explains the readings less a "
+                      "constant offset", lambda v: {OFFSET: True}),
 }
+#: a hypothesis's CUSUM allowance (nats/s): the offset twin's offsets are fitted to the errors, so it
+#: gains a little on health by chance; this much a second keeps its CUSUM at 0 on a healthy turbine
+DRIFT = {"sensor_offset": 1.0}
 MISMATCH = ("MODEL_MISMATCH", "measured yaw/furl depart from the twin with no known signature (a sensor offset, "
             "a changed turbine or an unmodelled wind)")
 
@@ -129,9 +135,12 @@ class Thresholds:
     @classmethod
     def default(cls) -> "Thresholds":
         """Thresholds without a healthy record (learn them: these are only a start): a healthy twin's error
-        of 1 deg, CUSUM limits of 100/200 nats, 2 s repeats."""
+        of 1 deg, the CUSUM limits a learned record's small excursions give (DEFAULT_WARN, × ERROR_OVER_WARN),
+        2 s repeats."""
         s2 = math.radians(1.0) ** 2
-        return cls(sigma2=[[s2, s2]] * (len(FURL_BANDS_DEG) + 1), cusum_warn=100.0, cusum_error=200.0, residual_warn=100.0, residual_error=200.0, stuck_s={c: 2.0 for c in CHANNELS},
+        w, e = DEFAULT_WARN, ERROR_OVER_WARN * DEFAULT_WARN
+        return cls(sigma2=[[s2, s2]] * (len(FURL_BANDS_DEG) + 1), cusum_warn=w, cusum_error=e, residual_warn=w,
+                   residual_error=e, stuck_s={c: 2.0 for c in CHANNELS},
                    learned_from="(defaults: no healthy record)")
 
 
@@ -173,6 +182,7 @@ class Health:
         self.th = thresholds
         self.hyp = [h for h in hypotheses if h != "healthy"]
         self.rows = [hypotheses.index(h) for h in self.hyp]
+        self._drift = np.array([DRIFT.get(h, 0.0) for h in self.hyp])
         self.healthy_row = hypotheses.index("healthy")
         self.g = np.zeros(len(self.hyp))
         self.g_max = 0.0
@@ -222,20 +232,23 @@ class Health:
                 self._raise(t, f"{c.upper()}_SENSOR_STUCK", OK, f"{c} sensor reads again")
         return out
 
-    def update(self, t: float, dt: float, residual: np.ndarray, hyp_error: np.ndarray, furl: float) -> None:
+    def update(self, t: float, dt: float, residual: np.ndarray, hyp_error: np.ndarray, furl: float,
+               spread: np.ndarray | None = None) -> None:
         """One sample: the residual (measured − twin, rad, rad, rad/s; NaN where not measured), the
-        hypotheses' yaw/furl prediction errors (rows in the observer's order) and the estimated furl (rad)."""
+        hypotheses' yaw/furl prediction errors (rows in the observer's order), the estimated furl (rad)
+        and the observer's spread (yaw, furl, rad: what the wind's uncertainty makes of the prediction),
+        whose square widens the learned variance."""
         self._window(t, residual, hyp_error)
         e2 = np.nan_to_num(np.square(hyp_error))
         e2[:, np.array([self.stuck_now["yaw"], self.stuck_now["furl"]])] = 0.0
         band = int(np.searchsorted(self._bands, furl))
         self._e0[band] += e2[self.healthy_row]
         self._e0n[band] += 1
-        s2 = self._s2[band]
+        s2 = self._s2[band] if spread is None else self._s2[band] + np.square(spread)
         e0 = e2[self.healthy_row] / (2.0 * s2)
         self.g0 = max(0.0, self.g0 + min(float(e0.sum()) - KAPPA, CLIP) * dt)
         self.g0_max = max(self.g0_max, self.g0)
-        l = np.clip((e0 - e2[self.rows] / (2.0 * s2)).sum(axis=1), -CLIP, CLIP)
+        l = np.clip((e0 - e2[self.rows] / (2.0 * s2)).sum(axis=1) - self._drift, -CLIP, CLIP)
         self.g = np.maximum(0.0, self.g + l * dt)
         self.g_max = max(self.g_max, float(self.g.max(initial=0.0)))
         self._excursions(float(self.g.max(initial=0.0)), self.g0)
@@ -335,18 +348,29 @@ class Health:
                           learned_from=source, learned_duration_s=duration_s, config=config)
 
 
+def lorden_limit(per_day: float) -> float:
+    """The smallest limit for a false-alarm rate of `per_day`: the CUSUMs add the log-likelihood ratio
+    as l·dt, one independent observation a second, and by Lorden's bound a CUSUM of log-likelihood
+    ratios with limit h raises a false alarm no more often than once in e^h observations on average,
+    so h = ln(86400 s / per_day) (13.0 nats for 0.2 a day, 15.3 for 0.02). A record that shows no
+    excursions (a short or calm one) cannot lower a limit below this."""
+    return math.log(86400.0 / per_day)
+
+
 def tail_limit(peaks: list[float], duration_s: float, per_day: float) -> float:
     """The CUSUM limit exceeded `per_day` times a day by healthy excursions: peaks over threshold
     with an exponential tail (the excursion peaks of Page's CUSUM have one), u the (1 − TAIL_FRACTION)
     quantile of the peaks, β the mean excess over u, λ the rate of peaks over u; the limit is
-    u + β ln(λ·86400 s / per_day), and at least PEAK_MARGIN times the largest peak, and FLOOR."""
+    u + β ln(λ·86400 s / per_day), and at least PEAK_MARGIN times the largest peak, and the
+    Lorden limit (`lorden_limit`)."""
+    floor = lorden_limit(per_day)
     p = np.sort(np.asarray([x for x in peaks if x > 0.0], dtype=float))
     if p.size == 0 or duration_s <= 0:
-        return FLOOR
+        return floor
     k = max(min(MIN_TAIL, p.size), int(math.ceil(TAIL_FRACTION * p.size)))
     tail = p[-k:]
     u = float(tail[0]) if k < p.size else 0.0
     beta = max(float(np.mean(tail - u)), 1e-9)
     rate = k / duration_s * 86400.0
     h = u + beta * math.log(max(rate / per_day, 1.0))
-    return max(h, PEAK_MARGIN * float(p[-1]), FLOOR)
+    return max(h, PEAK_MARGIN * float(p[-1]), floor)

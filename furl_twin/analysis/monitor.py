@@ -18,9 +18,9 @@ from typing import Any, Callable
 import numpy as np
 
 from furl_twin.analysis.cases import AnalysisError
-from furl_twin.analysis.health import CHANNELS, ERROR_OVER_WARN, ERROR_PER_DAY, WARN_PER_DAY, Alarm, Health, Thresholds, \
+from furl_twin.analysis.health import CHANNELS, CLIP, ERROR_OVER_WARN, ERROR_PER_DAY, WARN_PER_DAY, Alarm, Health, Thresholds, \
     hypothesis_overrides, tail_limit
-from furl_twin.analysis.observer import ObserverTuning, TrackingObserver
+from furl_twin.analysis.observer import ObserverTuning, Step, TrackingObserver
 from furl_twin.analysis.trace import MeasuredTrace, finite_or_none
 from furl_twin.errors import BagError
 from furl_twin.sim.twin import TurbineSpec
@@ -42,6 +42,7 @@ class Sample:
     thrust: float
     hinge_moment: float
     level: str
+    shear: float = 0.0
 
 
 class Monitor:
@@ -55,6 +56,7 @@ class Monitor:
         self.health = Health(self.thresholds, list(hyp))
         self.t_last = math.nan
         self.wind_last = np.zeros(3)
+        self._pending = (math.nan, math.nan)
 
     @property
     def alarms(self) -> list[Alarm]:
@@ -62,7 +64,13 @@ class Monitor:
 
     def push(self, t: float, wind3: np.ndarray, yaw: float, furl: float, rotor_speed: float = math.nan) -> Sample | None:
         """One measurement at t (s); `wind3` the wind measured at t (ENU m/s), used from t on.
-        None for the first (it starts the observer)."""
+        None for the first (it starts the observer). `track` then `assess`."""
+        st = self.track(t, wind3, yaw, furl, rotor_speed)
+        return None if st is None else self.assess(st)
+
+    def track(self, t: float, wind3: np.ndarray, yaw: float, furl: float, rotor_speed: float = math.nan) -> Step | None:
+        """The observer's part of `push`: the stuck-sensor checks, then the filter's prediction and
+        correction; its Step holds the residual (`innovation`). None for the first measurement."""
         w = np.asarray(wind3, dtype=float)
         y = np.array([yaw, furl, rotor_speed, math.hypot(w[0], w[1])])
         stuck = self.health.sensors(t, y[:3])
@@ -76,12 +84,19 @@ class Monitor:
         dt = t - self.t_last
         if not dt > 0.0:
             raise AnalysisError(f"measurement at t = {t:.6f} s is not after the previous one ({self.t_last:.6f} s)")
-        st = ob.step(dt, self.wind_last, y)
+        st = self.observer.step(dt, self.wind_last, y)
+        self._pending = (t, dt)
         self.t_last, self.wind_last = t, w
-        self.health.update(t, dt, st.innovation, st.hyp_error, float(st.state[1]))
-        ld = ob.loads()
+        return st
+
+    def assess(self, st: Step) -> Sample:
+        """The rest of `push` for the Step `track` returned: the health detectors and the estimated loads."""
+        t, dt = self._pending
+        self.health.update(t, dt, st.innovation, st.hyp_error, float(st.state[1]), st.spread)
+        ld = self.observer.loads()
         return Sample(t=t, residual=st.innovation, state=st.state, wind_speed=st.wind_speed, wind_sigma=st.wind_sigma,
-                      thrust=ld["thrust"], hinge_moment=ld["furl_moment"], level=self.health.current_level())
+                      thrust=ld["thrust"], hinge_moment=ld["furl_moment"], level=self.health.current_level(),
+                      shear=st.shear)
 
 
 # ---------------------------------------------------------------------------------- offline
@@ -126,6 +141,7 @@ class MonitorRun:
     wind_speed: np.ndarray
     thrust: np.ndarray
     hinge_moment: np.ndarray
+    shear: np.ndarray
     alarms: list[Alarm]
     monitor: Monitor
     trace: MeasuredTrace
@@ -148,7 +164,7 @@ class MonitorRun:
                         "last_window_mean": None if w["mean"] is None else finite_or_none(k * w["mean"])}
         est = {}
         for key, v in (("wind_speed_mps", self.wind_speed), ("thrust_n", self.thrust),
-                       ("tail_hinge_moment_nm", self.hinge_moment)):
+                       ("tail_hinge_moment_nm", self.hinge_moment), ("horizontal_shear_per_s", self.shear)):
             est[key] = {"mean": finite_or_none(np.mean(v)) if v.size else None,
                         "max": finite_or_none(np.max(v)) if v.size else None,
                         "final": finite_or_none(v[-1]) if v.size else None}
@@ -166,7 +182,7 @@ def run_trace(spec: TurbineSpec, m: MeasuredTrace, thresholds: Thresholds | None
     k = m.t.size
     iw = np.clip(np.searchsorted(m.wind_t, m.t, side="right") - 1, 0, m.wind_t.size - 1)
     wind = m.wind[iw]
-    out_t, res, st, ws, th, hm = [], [], [], [], [], []
+    out_t, res, st, ws, th, hm, sh = [], [], [], [], [], [], []
     for i in range(k):
         s = mon.push(float(m.t[i]), wind[i], float(m.yaw[i]), float(m.furl[i]), float(m.rotor_speed[i]))
         if s is None:
@@ -177,12 +193,13 @@ def run_trace(spec: TurbineSpec, m: MeasuredTrace, thresholds: Thresholds | None
         ws.append(s.wind_speed)
         th.append(s.thrust)
         hm.append(s.hinge_moment)
+        sh.append(s.shear)
         if on_sample is not None:
             on_sample(s)
     alarms = sorted(_stale(m) + mon.alarms, key=lambda a: a.t_s)
     nx = mon.observer.x.size
     return MonitorRun(t=np.array(out_t), residual=np.array(res).reshape(-1, 3), state=np.array(st).reshape(-1, nx),
-                      wind_speed=np.array(ws), thrust=np.array(th), hinge_moment=np.array(hm), alarms=alarms,
+                      wind_speed=np.array(ws), thrust=np.array(th), hinge_moment=np.array(hm), shear=np.array(sh), alarms=alarms,
                       monitor=mon, trace=m)
 
 
@@ -190,15 +207,19 @@ def learn(spec: TurbineSpec, m: MeasuredTrace, tuning: ObserverTuning | None = N
     """Thresholds from a healthy record: a first pass learns the healthy twin's error variances and
     the sensors' longest repeats, a second the CUSUMs' excursion peaks with them; the WARN and ERROR
     limits are those a healthy turbine exceeds WARN_PER_DAY and ERROR_PER_DAY times a day (health.tail_limit),
-    the ERROR limit at least ERROR_OVER_WARN times the WARN one (so the two levels say different things)."""
+    a WARN limit at least what one horizon of evidence at the clip adds (CLIP × horizon_s: the open-loop
+    twins can part from a healthy turbine for one horizon in a gust the filter's wind lags; a fault
+    outlasts a re-synchronisation), the ERROR limit at least ERROR_OVER_WARN times the WARN one (so the
+    two levels say different things)."""
     first = run_trace(spec, m, Thresholds.default(), tuning)
     th = first.monitor.health.learned(m.path, m.duration_s, config)
     th.cusum_warn = th.cusum_error = th.residual_warn = th.residual_error = math.inf
     h = run_trace(spec, m, th, tuning).monitor.health
     th.healthy_max_cusum, th.healthy_max_residual_cusum = h.g_max, h.g0_max
     peaks, d = h.excursion_peaks(), max(m.duration_s, 1.0)
+    horizon = (tuning or ObserverTuning()).horizon_s
     for key, name in (("fault", "cusum"), ("residual", "residual")):
-        warn = tail_limit(peaks[key], d, WARN_PER_DAY)
+        warn = max(tail_limit(peaks[key], d, WARN_PER_DAY), CLIP * horizon)
         setattr(th, f"{name}_warn", warn)
         setattr(th, f"{name}_error", max(tail_limit(peaks[key], d, ERROR_PER_DAY), ERROR_OVER_WARN * warn))
     return th

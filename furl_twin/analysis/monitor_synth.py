@@ -46,6 +46,7 @@ class Synthetic:
     healthy_furl: np.ndarray  # the furl of the same turbine without the fault
     fault: str
     fault_s: float
+    horizontal_shear: float = 0.0  # 1/s
 
     def first_furl_s(self, after_s: float, deg: float = 5.0) -> float:
         """The first time after `after_s` at which the healthy turbine's furl passes `deg`."""
@@ -61,8 +62,11 @@ def mean_profile(t: np.ndarray, low: float, high: float, rise_start_s: float, ri
 def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float = 180.0, rate_hz: float = 20.0,
                  seed: int = 1, ti: float = 0.12, low: float = 8.0, high: float = 12.5, rise_start_s: float = 60.0,
                  rise_s: float = 30.0, fault_s: float = 40.0, noise_deg: float = 0.3, rotor_noise: float = 0.005,
-                 anemometer_gain: float = 1.03, anemometer_noise: float = 0.3) -> Synthetic:
-    """The measured record of a turbine of `spec` with `fault` (FAULTS) from `fault_s` on."""
+                 anemometer_gain: float = 1.03, anemometer_noise: float = 0.3,
+                 horizontal_shear: float = 0.0) -> Synthetic:
+    """The measured record of a turbine of `spec` with `fault` (FAULTS) from `fault_s` on, in a wind
+    with a horizontal shear of `horizontal_shear` (1/s: ∂V/∂l, l the horizontal axis to the left
+    looking downwind; the anemometer measures the hub point)."""
     from furl_twin.io.bag import layout
     from furl_twin.io.wind_spec import parse_wind_spec, turbine_defaults
     from furl_twin.model import params as P
@@ -77,14 +81,23 @@ def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float
                            turbine=turbine_defaults(spec.values))
     w = sample_wind(base, t)
     w *= (mean_profile(t, low, high, rise_start_s, rise_s) / 10.0)[:, None]
+    drive = w
+    if horizontal_shear:
+        d = w[:, :2] / np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-9)[:, None]
+        drive = np.zeros((n + 1, 12))  # a linear field: ∂u_i/∂x_j = d_i s l_j at column 3 + 3j + i, l = (−d_y, d_x)
+        drive[:, :3] = w
+        drive[:, 3] = -d[:, 0] * d[:, 1] * horizontal_shear
+        drive[:, 4] = -d[:, 1] * d[:, 1] * horizontal_shear
+        drive[:, 6] = d[:, 0] * d[:, 0] * horizontal_shear
+        drive[:, 7] = d[:, 0] * d[:, 1] * horizontal_shear
     twin = Twin(spec, n=2)  # 0: the faulty turbine, 1: the same turbine healthy
     k_fault = min(int(round(fault_s * rate_hz)), n)
-    parts = [initial_outputs(twin, w[0]).data]
+    parts = [initial_outputs(twin, drive[0]).data]
     for a, b in ((0, k_fault), (k_fault, n)):
         if a == k_fault:
             twin.set_params(FAULTS[fault](twin.values[0]), index=0)
         if b > a:
-            parts.append(twin.advance(w[a:b], 1.0 / rate_hz).data)
+            parts.append(twin.advance(drive[a:b], 1.0 / rate_hz).data)
     data = np.concatenate(parts)
     rng = np.random.default_rng(seed + 1000)
     d = data[:, 0]
@@ -103,7 +116,7 @@ def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float
     anem[:, 2] = 0.0
     return Synthetic(t=t, anemometer=anem, yaw=yaw, furl=furl, yaw_rate=vel[:, 0], furl_rate=vel[:, 1],
                      rotor_speed=rotor, thrust=force, wind_speed=np.hypot(w[:, 0], w[:, 1]),
-                     healthy_furl=data[:, 1, 1], fault=fault, fault_s=fault_s)
+                     healthy_furl=data[:, 1, 1], fault=fault, fault_s=fault_s, horizontal_shear=horizontal_shear)
 
 
 def write_bag(path, s: Synthetic, *, rotor: bool = True, start_time_ns: int = 0, **writer_options: Any):

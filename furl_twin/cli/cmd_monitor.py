@@ -13,8 +13,9 @@ ORDER = 37
 HELP = "the twin beside a turbine: tracking observer, residuals, health and alarms, over bags"
 DESCRIPTION = """Run the twin beside a measured turbine: an extended Kalman filter keeps it on the measured yaw,
 furl and rotor speed, driven by the measured wind; it estimates the rotor-effective wind speed, the
-thrust and the tail hinge moment, and turns the residuals (measured - twin) into alarms with a
-probable cause (tail seized, fin damaged, yaw-bearing friction, a stuck sensor). docs/monitor.md.
+horizontal shear across the disk, the thrust and the tail hinge moment, and turns the residuals
+(measured - twin) into alarms with a probable cause (tail seized, fin damaged, yaw-bearing
+friction, a sensor stuck or offset). docs/monitor.md.
 
   monitor --config C --learn HEALTHY.mcap -o thresholds.yaml   learn the thresholds on a healthy bag
   monitor --config C --thresholds T.yaml --bag BAG --json      one bag: {"alarms", "residual", "estimates"}
@@ -40,7 +41,8 @@ def add_arguments(p) -> None:
     p.add_argument("--thresholds", metavar="T.yaml", help="thresholds learned with --learn (default: built-in ones)")
     p.add_argument("--tuning", metavar="TUNING.yaml",
                    help="the observer's noise levels: a YAML mapping of sigma_yaw, sigma_furl (rad), sigma_rotor (-), "
-                        "sigma_anemometer (m/s), q_yaw_acc, q_furl_acc ((rad/s2)2 s), q_wind ((m/s)2/s), horizon_s (s); "
+                        "sigma_anemometer (m/s), q_yaw_acc, q_furl_acc ((rad/s2)2 s), q_wind ((m/s)2/s), spread_mps (m/s), "
+                        "sigma_shear (1/s), q_shear ((1/s)2/s), horizon_s (s); "
                         "those not given keep their defaults (docs/monitor.md)")
     p.add_argument("--learn", metavar="HEALTHY", help="learn thresholds from this healthy bag (write them with -o)")
     p.add_argument("-o", "--output", metavar="T.yaml", help="where --learn writes the thresholds")

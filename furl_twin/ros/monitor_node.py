@@ -8,17 +8,20 @@ stamps: a joint state at stamp t is processed once a wind at or after t has arri
 wind used is the one a bag of both holds at t, as `monitor --bag` uses it), or at once when the
 wind has no stamps or is stale. Publishes under /twin/: `joint_states` (the tracked twin),
 `thrust` (WrenchStamped, frame rotor), `residual` (JointState: position = measured − twin yaw
-and furl, velocity = measured − twin rotor speed), `wind` (Vector3Stamped, the estimated
-rotor-effective wind), `tail_hinge_moment` (std_msgs/Float64, N·m); health on /diagnostics:
+and furl, velocity = measured − twin rotor speed; published first), `wind` (Vector3Stamped, the
+estimated rotor-effective wind), `tail_hinge_moment` (std_msgs/Float64, N·m),
+`horizontal_shear` (std_msgs/Float64, 1/s, the estimated ∂V/∂l across the disk); health on /diagnostics:
 an alarm status the moment one is raised and a health status every `diagnostics_period_s`.
 Bad input never stops it: a message without the joints, stamps going backwards or frozen, a
 silent topic each give a diagnostic.
 """
 from __future__ import annotations
 
+import gc
 import math
 import threading
 import time
+from array import array
 from collections import deque
 from typing import Any, Callable
 
@@ -34,6 +37,7 @@ from furl_twin.io.bag import layout
 LEVEL = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
 WIND_TYPES = {"vector3": Vector3Stamped, "twist": TwistStamped, "speed_direction": None}
 NAME = "furl_twin monitor"
+SHEAR_TOPIC = "/twin/horizontal_shear"  # std_msgs/Float64, 1/s
 DEFAULTS = {"config": "", "thresholds": "", "joints_topic": layout.JOINT_STATES, "wind_topic": layout.WIND,
             "wind_type": "vector3", "wind_speed_topic": "/wind/speed", "wind_direction_topic": "/wind/direction",
             "yaw_joint": layout.JOINTS[0], "furl_joint": layout.JOINTS[1], "rotor_joint": layout.JOINTS[2],
@@ -50,7 +54,8 @@ def _kv(values: dict[str, Any]) -> list[KeyValue]:
 
 class MonitorNode(Node):
     """The monitor node; `make_core(config, thresholds)` builds the analysis core (Monitor-like:
-    push(t, wind3, yaw, furl, rotor_speed) -> sample or None, `alarms`, `health.window_stats()`)."""
+    track(t, wind3, yaw, furl, rotor_speed) -> step (its `innovation` the residual) or None,
+    assess(step) -> sample, `alarms`, `observer.direction`)."""
 
     def __init__(self, make_core: Callable[[str, str], Any], **overrides: Any):
         super().__init__("furl_twin_monitor")
@@ -68,6 +73,7 @@ class MonitorNode(Node):
         self.pub_res = self.create_publisher(JointState, "/twin/residual", reliable)
         self.pub_wind = self.create_publisher(Vector3Stamped, layout.twin_topic(layout.WIND), reliable)
         self.pub_hinge = self.create_publisher(Float64, "/twin/tail_hinge_moment", reliable)
+        self.pub_shear = self.create_publisher(Float64, SHEAR_TOPIC, reliable)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", reliable)
         self.create_subscription(JointState, p["joints_topic"], self._on_joints, reliable)
         if p["wind_type"] == "speed_direction":
@@ -87,7 +93,9 @@ class MonitorNode(Node):
         self.n_alarms = 0
         self.samples = 0
         self.last_sample = None
+        self._joints = list(layout.JOINTS)
         self.create_timer(float(p["diagnostics_period_s"]), self._health)
+        gc.freeze()  # what start-up built (the twin, its tables, rclpy) stays out of every later collection
         self.get_logger().info(f"monitoring {p['joints_topic']} and "
                                f"{p['wind_topic'] if p['wind_type'] != 'speed_direction' else p['wind_speed_topic']}")
 
@@ -166,38 +174,42 @@ class MonitorNode(Node):
 
     # ------------------------------------------------------------------ one measurement
     def _process(self, stamp: int, yaw: float, furl: float, rot: float, wind: tuple) -> None:
+        """The residual first (the filter's step, then /twin/residual), then the health detectors, the
+        loads and the other topics: the latency that matters is a measurement's to its residual."""
         if self.first_ns is None:
             self.first_ns = stamp
         t = (stamp - self.first_ns) * 1e-9
         n0 = len(self.core.alarms)
-        s = self.core.push(t, wind, yaw, furl, rot)
+        st = self.core.track(t, wind, yaw, furl, rot)
         self.problem = None
-        if s is None:
+        if st is None:
             return
+        sec, nsec = divmod(stamp, 1_000_000_000)
+        res = JointState()
+        res.header.stamp.sec, res.header.stamp.nanosec = int(sec), int(nsec)
+        res.name = self._joints
+        r = st.innovation
+        res.position = array("d", (r[0], r[1], math.nan))
+        res.velocity = array("d", (math.nan, math.nan, r[2]))
+        self.pub_res.publish(res)
+        s = self.core.assess(st)
         self.samples += 1
         self.last_sample = s
-        self._publish(stamp, s, yaw, furl, rot)
+        self._publish(res.header, s)
         new = self.core.alarms[n0:]
         if new:
             self._send([self._status(a.level, f"{a.code}: {a.message}",
                                      {"code": a.code, "t_s": float(a.t_s), "level": a.level}, alarm=True) for a in new])
 
-    def _publish(self, stamp: int, s, yaw: float, furl: float, rot: float) -> None:
-        sec, nsec = divmod(stamp, 1_000_000_000)
+    def _publish(self, header, s) -> None:
+        """The tracked twin and the estimates of sample `s`, stamped as its measurement."""
         js = JointState()
-        js.header.stamp.sec, js.header.stamp.nanosec = int(sec), int(nsec)
-        js.name = list(layout.JOINTS)
+        js.header = header
+        js.name = self._joints
         x = s.state
-        js.position = [float(x[0]), float(x[1]), float(x[5])]
-        js.velocity = [float(x[2]), float(x[3]), float(x[4])]
+        js.position = array("d", (x[0], x[1], x[5]))
+        js.velocity = array("d", (x[2], x[3], x[4]))
         self.pub_js.publish(js)
-        res = JointState()
-        res.header = js.header
-        res.name = list(layout.JOINTS)
-        r = [float(v) for v in s.residual]
-        res.position = [r[0], r[1], math.nan]
-        res.velocity = [math.nan, math.nan, r[2]]
-        self.pub_res.publish(res)
         th = WrenchStamped()
         th.header.stamp = js.header.stamp
         th.header.frame_id = layout.THRUST_FRAME
@@ -210,6 +222,7 @@ class MonitorNode(Node):
         w.vector.x, w.vector.y = float(s.wind_speed * d[0]), float(s.wind_speed * d[1])
         self.pub_wind.publish(w)
         self.pub_hinge.publish(Float64(data=float(s.hinge_moment)))
+        self.pub_shear.publish(Float64(data=float(s.shear)))
 
     # ------------------------------------------------------------------ health
     def _status(self, level: str, text: str, values: dict, alarm: bool = False) -> DiagnosticStatus:
@@ -234,7 +247,8 @@ class MonitorNode(Node):
             s = self.last_sample
             if s is not None:
                 values.update(residual_yaw_deg=math.degrees(s.residual[0]), residual_furl_deg=math.degrees(s.residual[1]),
-                              wind_speed_mps=s.wind_speed, thrust_n=s.thrust, tail_hinge_moment_nm=s.hinge_moment)
+                              wind_speed_mps=s.wind_speed, thrust_n=s.thrust, tail_hinge_moment_nm=s.hinge_moment,
+                              horizontal_shear_per_s=s.shear)
             if silent:
                 text = "stale: " + "; ".join(f"no {topic[k]} for {age:.1f} s" for k, age in silent)
                 level = "WARN"
