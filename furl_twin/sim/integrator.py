@@ -5,6 +5,10 @@ Wind is held constant over each output interval (zero-order hold, as a node hold
 is split into `nsub` equal RK4 substeps. Outputs are the state and the loads at the end of each
 interval. The integrator knows states and derivatives only: the kernel's `constrain` sets any
 state that a model ties to the others after each step.
+
+The entry points compile without numba's runtime (`_nrt=False`, inherited by the physics they
+call): they allocate nothing, the caller passes the work rows, and no array argument is reference
+counted (an atomic add per array per call, which was two thirds of a step's time).
 """
 from __future__ import annotations
 
@@ -15,6 +19,8 @@ from furl_twin.model.dynamics.lagrange import NAUX, NX, constrain, evaluate, eva
 
 # output columns: state then aux
 NOUT = NX + NAUX
+#: one thread's work row: the four RK4 stage derivatives, the stage state, the loads
+NWORK = 5 * NX + NAUX
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -68,13 +74,9 @@ def _gradient_row(wind, j):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _advance_one(x, wind, interval, nsub, p, T, out, j):
-    k1 = np.empty(NX)
-    k2 = np.empty(NX)
-    k3 = np.empty(NX)
-    k4 = np.empty(NX)
-    xt = np.empty(NX)
-    aux = np.empty(NAUX)
+def _advance_one(x, wind, interval, nsub, p, T, out, j, work):
+    k1, k2, k3, k4, xt = work[0:NX], work[NX:2 * NX], work[2 * NX:3 * NX], work[3 * NX:4 * NX], work[4 * NX:5 * NX]
+    aux = work[5 * NX:NWORK]
     h = interval / nsub
     field = wind.shape[2] >= 12
     for s in range(wind.shape[0]):
@@ -94,33 +96,31 @@ def _advance_one(x, wind, interval, nsub, p, T, out, j):
             out[j, s, NX + i] = aux[i]
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
-def advance_serial(x, wind, interval, nsub, params, T, out):
+@njit(cache=True, fastmath=True, error_model="numpy", _nrt=False)
+def advance_serial(x, wind, interval, nsub, params, T, out, work):
     """Advance every turbine j of x (n, NX) through wind (steps, n, 3) or, a linear field about the
-    hub point, (steps, n, 12); fill out (n, steps, NOUT)."""
+    hub point, (steps, n, 12); fill out (n, steps, NOUT). work: (≥ 1, NWORK) scratch."""
     for j in range(x.shape[0]):
-        _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
+        _advance_one(x[j], wind, interval, nsub, params[j], T, out, j, work[0])
 
 
-@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
-def advance_parallel(x, wind, interval, nsub, params, T, out, threads):
-    """As advance_serial, turbines dealt round-robin to `threads` threads (neighbours in a sweep cost alike)."""
-    nt = min(threads, x.shape[0])
+@njit(cache=True, parallel=True, fastmath=True, error_model="numpy", _nrt=False)
+def advance_parallel(x, wind, interval, nsub, params, T, out, work):
+    """As advance_serial, turbines dealt round-robin to one thread per row of work (threads, NWORK)
+    (neighbours in a sweep cost alike)."""
+    nt = min(work.shape[0], x.shape[0])
     for t in prange(nt):
         for j in range(t, x.shape[0], nt):
-            _advance_one(x[j], wind, interval, nsub, params[j], T, out, j)
+            _advance_one(x[j], wind, interval, nsub, params[j], T, out, j, work[t])
 
 
-@njit(cache=True, error_model="numpy")
-def derivatives(x, wind, params, T):
-    """Time derivatives (n, NX) and loads (n, NAUX) of states x (n, NX) in wind (n, 3) or (n, 12)."""
-    n = x.shape[0]
-    dx = np.empty((n, NX))
-    aux = np.empty((n, NAUX))
-    for j in range(n):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def derivatives(x, wind, params, T, dx, aux):
+    """Fill dx (n, NX) and aux (n, NAUX) with the time derivatives and loads of states x (n, NX) in
+    wind (n, 3) or (n, 12)."""
+    for j in range(x.shape[0]):
         if wind.shape[1] >= 12:
             evaluate_field(x[j], wind[j, 0], wind[j, 1], wind[j, 2], _gradient_row(wind, j), params[j], T, dx[j],
                            aux[j])
         else:
             evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], params[j], T, dx[j], aux[j])
-    return dx, aux

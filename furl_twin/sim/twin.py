@@ -400,10 +400,11 @@ class Twin:
             raise ValueError(f"out must be a float64 C-contiguous buffer of shape {(self.n, w.shape[0], integrator.NOUT)}")
         # threads pay off only for enough work (thread start-up dominates short advances)
         par = (self.n >= 4 and w.shape[0] * self.n >= 50_000) if parallel is None else parallel
+        work = np.empty((get_num_threads() if par else 1, integrator.NWORK))
         if par:
-            integrator.advance_parallel(self.x, w, float(interval), nsub, self.params, self._T, out, get_num_threads())
+            integrator.advance_parallel(self.x, w, float(interval), nsub, self.params, self._T, out, work)
         else:
-            integrator.advance_serial(self.x, w, float(interval), nsub, self.params, self._T, out)
+            integrator.advance_serial(self.x, w, float(interval), nsub, self.params, self._T, out, work)
         t = self.t + interval * np.arange(1, w.shape[0] + 1)
         self.t = float(t[-1]) if t.size else self.t
         return Outputs(t=t, data=out.transpose(1, 0, 2), wind=w[..., :2], wind_z=w[..., 2])
@@ -426,7 +427,9 @@ class Twin:
         elif w.shape[1] == 12 and not np.any(w[:, 3:]):  # a field with no gradient is a uniform wind
             w = w[:, :3]
         w = np.ascontiguousarray(w)
-        return integrator.derivatives(x, w, self.params, self._T)
+        dx, aux = np.empty((self.n, L.NX)), np.empty((self.n, L.NAUX))
+        integrator.derivatives(x, w, self.params, self._T, dx, aux)
+        return dx, aux
 
     def loads(self, x: np.ndarray, wind_xy: np.ndarray) -> dict[str, np.ndarray]:
         """The loads of `derivatives` by output name (the load columns of OUT_NAMES), one value per turbine."""
