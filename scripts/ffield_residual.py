@@ -113,8 +113,8 @@ def measure(config: str, step: float) -> dict:
     slopes = element_slopes(blade, options, pitch, rho, tsr_grid)
     nb = blade.n_blades
     psi = 2 * np.pi * np.arange(N_AZ) / N_AZ
-    cr, sr = np.repeat(rs, N_AZ), np.tile(np.cos(psi), rs.size)
-    sn = np.tile(np.sin(psi), rs.size)
+    cr, cos_az = np.repeat(rs, N_AZ), np.tile(np.cos(psi), rs.size)
+    sin_az = np.tile(np.sin(psi), rs.size)
     area_w = np.repeat(rs * dr, N_AZ)  # dA ∝ r dr dψ
     band = np.minimum((np.repeat(rs, N_AZ) / R) ** 2 * N_RING_BANDS, N_RING_BANDS - 1e-9).astype(int)
 
@@ -128,14 +128,14 @@ def measure(config: str, step: float) -> dict:
         k = ix[n]
         yaw, furl = of["yaw"][k], of["furl"][k]
         centre, aw, e1, e2, rz = frames(yaw, p, P, lagrange, hub_h)
-        pts = centre + cr[:, None] * (sr[:, None] * e1 + sn[:, None] * e2)
+        pts = centre + cr[:, None] * (cos_az[:, None] * e1 + sin_az[:, None] * e2)
         true = field.velocity_at(np.array([t]), pts[None])[0]
         J = lin[n, 3:].reshape(3, 3).T  # J[i, j] = ∂u_i/∂x_j
         u0 = lin[n, :3]
         twin_v = u0 + (pts - np.array([0.0, 0.0, hub_h])) @ J.T
         un_true, un_twin = true @ aw, twin_v @ aw
         # the area-weighted linear fit over the true disk
-        X = np.column_stack([np.ones(cr.size), cr * sr, cr * sn])
+        X = np.column_stack([np.ones(cr.size), cr * cos_az, cr * sin_az])
         W = area_w / area_w.sum()
         coef = np.linalg.lstsq(X * np.sqrt(W)[:, None], un_true * np.sqrt(W), rcond=None)[0]
         un_fit = X @ coef
@@ -151,9 +151,9 @@ def measure(config: str, step: float) -> dict:
         def loads(dv):
             dT = kq * dv
             thrust = dT.sum()
-            lever = rc_rel[None, :] + cr[:, None] * (sr[:, None] * e1 + sn[:, None] * e2)
+            lever = rc_rel[None, :] + cr[:, None] * (cos_az[:, None] * e1 + sin_az[:, None] * e2)
             m = np.cross(lever, dT[:, None] * aw[None, :]).sum(axis=0)
-            m_plane = np.cross(cr[:, None] * (sr[:, None] * e1 + sn[:, None] * e2), dT[:, None] * aw[None, :]).sum(axis=0)
+            m_plane = np.cross(cr[:, None] * (cos_az[:, None] * e1 + sin_az[:, None] * e2), dT[:, None] * aw[None, :]).sum(axis=0)
             return thrust, m[2], m_plane @ e2, m_plane @ e1  # thrust, yaw (about z), in-plane yaw, tilt
 
         l_res, l_fit, l_all = loads(resid), loads(fit_err), loads(un_true - un_twin)
@@ -352,13 +352,14 @@ def md(s: dict) -> str:
              f"| fin: field at its point less the extrapolation, u v w (m/s) | " + ", ".join(f"{x:.2f}" for x in o["fin_err_rms_mps"]) + " |",
              f"| fin: its yaw / furl moment change (N·m) | {o['fin_dyaw_rms_Nm']:.0f} / {o['fin_dfurl_rms_Nm']:.0f} |",
              f"| scale: the twin's rotor yaw moment / fin furl moment (N·m), mean thrust (N) | {o['twin_yaw_rotor_rms_Nm']:.0f} / {o['twin_furl_rms_Nm']:.0f}, {o['twin_thrust_mean_N']:.0f} |",
-             "", "| furl peak (OpenFAST) | residual: ΔT, ΔQ_yaw | fit error: ΔT, ΔQ_yaw | twin at the state: T, rotor Q_yaw, fin Q_yaw, fin Q_furl | fin Q_yaw, Q_furl with the field at its point | hub − disk (m/s) |",
-             "|---|---|---|---|---|---|"]
+             "", "| furl peak (OpenFAST) | residual RMS (m/s): ΔT, ΔQ_yaw | fit error: ΔT, ΔQ_yaw | twin at the state: T, rotor Q_yaw, fin Q_yaw, fin Q_furl | fin Q_yaw, Q_furl with the field at its point | fin's wind less the extrapolation, u v w (m/s) | hub − disk (m/s) |",
+             "|---|---|---|---|---|---|---|"]
     for p in s["peaks"]:
-        lines.append(f"| {p['t']:.1f} s, {p['furl_deg']:.1f}° (yaw {p['yaw_deg']:.1f}°) | {p['dT_resid']:+.0f} N, {p['dQyaw_resid']:+.0f} N·m | "
+        lines.append(f"| {p['t']:.1f} s, {p['furl_deg']:.1f}° (yaw {p['yaw_deg']:.1f}°) | {p['resid_rms']:.2f}: {p['dT_resid']:+.0f} N, {p['dQyaw_resid']:+.0f} N·m | "
                      f"{p['dT_fit']:+.0f} N, {p['dQyaw_fit']:+.0f} N·m | {p['twin_thrust']:.0f} N, {p['twin_yaw_rotor']:+.0f}, "
                      f"{p['twin_yaw_vane']:+.0f}, {p['twin_furl']:+.0f} N·m | {p['fin_yaw_true']:+.0f}, {p['fin_furl_true']:+.0f} N·m "
-                     f"(extrapolated {p['fin_yaw_lin']:+.0f}, {p['fin_furl_lin']:+.0f}) | {p['hub_vs_disk']:+.2f} |")
+                     f"(extrapolated {p['fin_yaw_lin']:+.0f}, {p['fin_furl_lin']:+.0f}) | "
+                     + ", ".join(f"{x:+.2f}" for x in p["fin_err"]) + f" | {p['hub_vs_disk']:+.2f} |")
     return "\n".join(lines)
 
 
