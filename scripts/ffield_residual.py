@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from furl_twin.model.geometry import field_offsets
+
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "reference" / "swrt" / "openfast_v5_fullfield"
 N_AZ = 36  # azimuth points per station (the whole disk, as a revolution's average sees it)
@@ -79,22 +81,21 @@ def element_slopes(blade, options, pitch: float, rho: float, tsr_grid: np.ndarra
     return out
 
 
-def frames(yaw: float, p, P, lagrange, hub_h: float):
-    """World rotor centre, unit axis â and in-plane unit vectors (ê₁ lateral, ê₂ = â × ê₁) at yaw."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    rc = np.array(lagrange._v(p, P.RC))
-    a = np.array(lagrange._v(p, P.RAX))
-    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    centre = np.array([0.0, 0.0, hub_h]) + rz @ np.array([rc[0], rc[1], 0.0])
-    aw = rz @ a
+def frames(g, yaw: float, hub_h: float):
+    """World rotor centre, unit axis â and in-plane unit vectors (ê₁ lateral, ê₂ = â × ê₁) at yaw,
+    where the kernel places them (model.geometry.field_offsets)."""
+    from furl_twin.model.frames import rot_z
+
+    dc, aw, _ = field_offsets(g, yaw, 0.0)
+    centre = np.array([0.0, 0.0, hub_h]) + dc
     e1 = np.cross(aw, [0.0, 0.0, 1.0])
     e1 /= np.linalg.norm(e1)
-    return centre, aw, e1, np.cross(aw, e1), rz
+    return centre, aw, e1, np.cross(aw, e1), rot_z(yaw)
 
 
 def measure(config: str, step: float) -> dict:
     from furl_twin.io.config import load_config, rotor_inputs
-    from furl_twin.model import dispatch, params as P
+    from furl_twin.model import dispatch, geometry, params as P
     from furl_twin.model.dynamics import lagrange
     from furl_twin.sim.twin import OUT_NAMES, Twin
     from furl_twin.wind.turbsim import read_turbsim
@@ -105,6 +106,7 @@ def measure(config: str, step: float) -> dict:
     field = read_turbsim(DATA / "FF16A.bts")
     twin = Twin(spec)
     p, T = twin.params[0], twin._T
+    g = geometry.from_values(v)
     blade, options, pitch = rotor_inputs(v)
     rs = blade.r
     dr = np.gradient(rs)
@@ -127,7 +129,7 @@ def measure(config: str, step: float) -> dict:
     for n, t in enumerate(ts):
         k = ix[n]
         yaw, furl = of["yaw"][k], of["furl"][k]
-        centre, aw, e1, e2, rz = frames(yaw, p, P, lagrange, hub_h)
+        centre, aw, e1, e2, rz = frames(g, yaw, hub_h)
         pts = centre + cr[:, None] * (cos_az[:, None] * e1 + sin_az[:, None] * e2)
         true = field.velocity_at(np.array([t]), pts[None])[0]
         J = lin[n, 3:].reshape(3, 3).T  # J[i, j] = ∂u_i/∂x_j
@@ -159,11 +161,9 @@ def measure(config: str, step: float) -> dict:
         l_res, l_fit, l_all = loads(resid), loads(fit_err), loads(un_true - un_twin)
         # the fin: its point, the field there against the twin's linear extrapolation
         cp, sp = math.cos(furl), math.sin(furl)
-        h = np.array(lagrange._v(p, P.HINGE))
-        vp = h + np.array(lagrange._rot(p, P.V_PAR, cp, sp))
+        vp = g.tail_at(furl)[1]
         dvp = np.array(lagrange._drot(p, P.V_PAR, cp, sp))
-        fin_w = np.array([0.0, 0.0, hub_h]) + rz @ np.array([vp[0], vp[1], 0.0])
-        fin_w[2] = hub_h + vp[2] - lagrange._v(p, P.RC)[2]
+        fin_w = np.array([0.0, 0.0, hub_h]) + field_offsets(g, yaw, furl)[2]
         fin_true = field.velocity_at(np.array([t]), fin_w[None, None])[0, 0]
         fin_lin = u0 + J @ (fin_w - np.array([0.0, 0.0, hub_h]))
         x = np.array([[yaw, furl, of["yaw_rate"][k], of["furl_rate"][k], of["omega"][k], 0.0]])
@@ -221,31 +221,16 @@ def disk_fit_wind(w: np.ndarray, coef: np.ndarray, dc: np.ndarray, aw: np.ndarra
     return out
 
 
-def with_fin_point(w: np.ndarray, target: np.ndarray, df: np.ndarray, dc: np.ndarray, aw: np.ndarray) -> np.ndarray:
-    """w changed so that its value at the fin (offset df from the hub point) is `target`, its value at
-    the rotor centre (offset dc) and every gradient across the rotor plane as before: the change is a
-    gradient along the rotor axis â (which the rotor's in-plane gradient drops), δ ⊗ â, with the hub
-    value moved by −δ (â·dc)."""
-    J = jacobian(w)
-    delta = (np.asarray(target, dtype=float) - (w[:3] + J @ df)) / float(aw @ (df - dc))
-    J = J + np.outer(delta, aw)
-    out = np.empty(12)
-    out[:3] = w[:3] - delta * float(aw @ dc)
-    out[3:] = J.T.reshape(-1)
-    return out
-
-
 def closed_loop(config: str, mode: str, step: float = 0.01) -> dict:
     """The twin from OpenFAST's state at 25 s to 150 s, its 12-channel wind made each step from its own
-    state: "twin" the linear field as `compare --wind` gives it (the fixed disk about the hub point);
-    "disk" the area-weighted linear fit over the rotor's true (yawed, Taylor-shifted) disk, N_RINGS ×
-    N_RING_POINTS points as grid.py; "fin" the twin's field with the fin's point value replaced by the
-    field there; "disk+fin" both. The fin's value is set by a gradient along the rotor axis â, which
-    the rotor's in-plane gradient drops, with the centre value held (so the rotor sees no change).
-    Returns furl and yaw RMSE (deg) and correlation against OpenFAST over t ≥ 25 s."""
+    state: "twin" the linear field alone (the fixed disk about the hub point, as before the fin's own
+    point); "disk" the area-weighted linear fit over the rotor's true (yawed, Taylor-shifted) disk,
+    N_RINGS × N_RING_POINTS points as grid.py; "fin" the product's path for a sampled field (the fin at
+    the field's own value, furl_twin.sim.fin_wind.advance, as `compare --wind` drives it); "disk+fin"
+    both. Returns furl and yaw RMSE (deg) and correlation against OpenFAST over t ≥ 25 s."""
     from furl_twin.io.config import load_config
-    from furl_twin.model import params as P
-    from furl_twin.model.dynamics import lagrange
+    from furl_twin.model import geometry
+    from furl_twin.sim import fin_wind
     from furl_twin.sim.twin import Twin
     from furl_twin.wind.grid import disk_points
     from furl_twin.wind.turbsim import read_turbsim
@@ -257,7 +242,7 @@ def closed_loop(config: str, mode: str, step: float = 0.01) -> dict:
     field = read_turbsim(DATA / "FF16A.bts")
     of = openfast_trace()
     twin = Twin(spec)
-    p = twin.params[0]
+    g = geometry.from_values(v)
     k0 = int(np.searchsorted(of["t"], 25.0 - 1e-9))
     twin.reset()
     twin.t = 25.0
@@ -270,23 +255,24 @@ def closed_loop(config: str, mode: str, step: float = 0.01) -> dict:
     lin_all = field.linear_field(ts, hub, R)
     yaw, furl = np.empty(ts.size + 1), np.empty(ts.size + 1)
     yaw[0], furl[0] = twin.x[0, 0], twin.x[0, 1]
-    for n, t in enumerate(ts):
-        th, psi = twin.x[0, 0], twin.x[0, 1]
-        w = lin_all[n].copy()
-        centre, aw, e1, e2, rz = frames(th, p, P, lagrange, hub_h)
-        dc = centre - hub
-        if mode in ("disk", "disk+fin"):
-            pts = centre + d[:, :1] * e1 + d[:, 1:] * e2
-            c = pinv @ field.velocity_at(np.array([t]), pts[None])[0]  # (3 [value, ∂/∂s1, ∂/∂s2], 3 comp)
-            w = disk_fit_wind(w, c, dc, aw, e1, e2)
-        if mode in ("fin", "disk+fin"):
-            cp, sp = math.cos(psi), math.sin(psi)
-            vp = np.array(lagrange._v(p, P.HINGE)) + np.array(lagrange._rot(p, P.V_PAR, cp, sp))
-            df = rz @ np.array([vp[0], vp[1], 0.0])
-            df[2] = vp[2] - lagrange._v(p, P.RC)[2]
-            w = with_fin_point(w, field.velocity_at(np.array([t]), (hub + df)[None, None])[0, 0], df, dc, aw)
-        twin.advance(w[None], step)
-        yaw[n + 1], furl[n + 1] = twin.x[0, 0], twin.x[0, 1]
+    if mode == "fin":
+        out = fin_wind.advance(twin, field, ts, step, lin_all)
+        yaw[1:], furl[1:] = out.yaw[:, 0], out.furl[:, 0]
+    else:
+        for n, t in enumerate(ts):
+            th, psi = twin.x[0, 0], twin.x[0, 1]
+            w = lin_all[n].copy()
+            centre, aw, e1, e2, _ = frames(g, th, hub_h)
+            dc = centre - hub
+            if mode in ("disk", "disk+fin"):
+                pts = centre + d[:, :1] * e1 + d[:, 1:] * e2
+                c = pinv @ field.velocity_at(np.array([t]), pts[None])[0]  # (3 [value, ∂/∂s1, ∂/∂s2], 3 comp)
+                w = disk_fit_wind(w, c, dc, aw, e1, e2)
+            if mode == "disk+fin":
+                df = geometry.field_offsets(g, th, psi)[2]
+                w = fin_wind.with_fin_value(w, field.velocity_at(np.array([t]), (hub + df)[None, None])[0, 0], df, dc, aw)
+            twin.advance(w[None], step)
+            yaw[n + 1], furl[n + 1] = twin.x[0, 0], twin.x[0, 1]
     tt = np.append(ts, ts[-1] + step)
     out = {"mode": mode}
     for key, tr in (("furl", furl), ("yaw", yaw)):

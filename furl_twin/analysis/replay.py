@@ -12,7 +12,8 @@ gap; the twin is restarted after it. The twin's traces are then read at the meas
 `wind=`: a WindSource (`compare --wind SPEC`) drives the twin instead of the trace's wind, sampled
 at the same interval ends: its hub wind (3 channels) for a uniform source, and for a spatial one
 its `linear_field` about the hub point (0, 0, hub_height) over the rotor radius (12 channels,
-`FIELD_CHANNELS`). The trace's own wind and its gaps then play no part.
+`FIELD_CHANNELS`); a sampled field (a `.bts`, `WindSource.sampled`) also gives the tail fin the field's
+value at its own point (sim/fin_wind.py). The trace's own wind and its gaps then play no part.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ import numpy as np
 
 from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.io.bag import layout
+from furl_twin.sim import fin_wind
 from furl_twin.sim.twin import OUT_NAMES, Outputs, Twin, TurbineSpec
 from furl_twin.wind import WindSource
 
@@ -46,6 +48,8 @@ class Segment:
     yaw_rate0: float
     furl_rate0: float
     rotor_speed0: float | None
+    field: WindSource | None = None  # a sampled field (WindSource.sampled): the fin reads it at its own point
+    wind_t: np.ndarray | None = None  # the times `wind` was sampled at (interval ends), with `field`
 
     @property
     def grid(self) -> np.ndarray:
@@ -119,7 +123,8 @@ def plan_segments(m: MeasuredTrace, *, t_from: float | None = None, t_to: float 
                             yaw0=float(m.yaw[i0]), furl0=float(m.furl[i0]),
                             yaw_rate0=_rate0(tt, yaw_u[i0:i1], float(m.yaw_rate[i0])),
                             furl_rate0=_rate0(tt, m.furl[i0:i1], float(m.furl_rate[i0])),
-                            rotor_speed0=float(rot) if math.isfinite(rot) else None))
+                            rotor_speed0=float(rot) if math.isfinite(rot) else None,
+                            field=wind if wind is not None and fin_wind.sampled(wind) else None, wind_t=ends))
     if not segs:
         raise CompareError(f"{m.label}: no stretch of at least {min_segment_s:g} s with both wind and joint samples "
                            f"between {lo:.3f} s and {hi:.3f} s")
@@ -155,7 +160,8 @@ def run_twin(spec: TurbineSpec, m: MeasuredTrace, segments: Sequence[Segment], o
             v0 = float(np.hypot(seg.wind[0, 0], seg.wind[0, 1]))
             twin.set_state(rotor_speed=spec.values["tsr"] * v0 / spec.values["R"])
         first = initial_outputs(twin, seg.wind[0])
-        out = twin.advance(seg.wind, seg.step)
+        out = (twin.advance(seg.wind, seg.step) if seg.field is None
+               else fin_wind.advance(twin, seg.field, seg.wind_t, seg.step, seg.wind))
         grid = np.concatenate([first.t, out.t])
         yg = np.concatenate([first.data[:, :, 0], out.yaw], axis=0)
         fg = np.concatenate([first.data[:, :, 1], out.furl], axis=0)

@@ -117,3 +117,16 @@ def from_values(v: dict) -> Geometry:
         v["hinge_x"], v["hinge_y"], v["hinge_z"], math.radians(v["furl_skew_deg"]), math.radians(v["furl_tilt_deg"]),
         (v["tail_cm_x"], v["tail_cm_y"], v["tail_cm_z"]), (v["vane_x"], v["vane_y"], v["vane_z"]),
         math.radians(v["vane_skew_deg"]), math.radians(v["vane_tilt_deg"]), math.radians(v["vane_bank_deg"]))
+
+
+def field_offsets(g: Geometry, yaw: float, psi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the kernel reads a linear wind field at yaw θ and furl ψ (rad), as world (ENU) vectors
+    from the hub point: the rotor centre, R_z(θ)(x, y) at the hub's height; the rotor axis â,
+    R_z(θ) â_N; the vane's aerodynamic centre, R_z(θ)(x, y) at its height less the rotor centre's
+    (furl_twin.model.dynamics.lagrange places them so). Returns (rotor centre, â, vane)."""
+    rz = rot_z(yaw)
+    vane = g.tail_at(psi)[1]
+    rc = rz @ np.array([g.rotor_center[0], g.rotor_center[1], 0.0])
+    df = rz @ np.array([vane[0], vane[1], 0.0])
+    df[2] = vane[2] - g.rotor_center[2]
+    return rc, rz @ g.rotor_axis, df

@@ -10,6 +10,7 @@ import numpy as np
 from furl_twin.errors import ModelError
 
 from furl_twin.model.frames import wrap_angle
+from furl_twin.sim import fin_wind
 from furl_twin.sim.envelope import Envelope
 from furl_twin.sim.twin import Outputs, Twin
 
@@ -129,7 +130,8 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     """Advance `twin` through `duration` s of `wind` (a WindSource: velocity3(t) -> (…, 3), and
     linear_field for one that varies in space) sampled at rate_hz.
 
-    Wind is sampled at the start of each output interval and held over it (see Twin.advance).
+    Wind is sampled at the start of each output interval and held over it (see Twin.advance); a
+    sampled field (`WindSource.sampled`) gives the tail fin its own point's value (sim/fin_wind.py).
     `wall_time_s` is the run itself; loading or compiling the kernels is `compile_time_s`.
     """
     t = sample_times(duration, rate_hz)
@@ -141,8 +143,12 @@ def run(twin: Twin, wind, duration: float, rate_hz: float = 100.0, chunk_s: floa
     first = initial_outputs(twin, w_all[0] if t.size else np.zeros(w_all.shape[1]))
     parts = [first]
     step = max(1, int(chunk_s * rate_hz))
+    fin = fin_wind.sampled(wind)
     for i in range(0, t.size, step):
-        parts.append(twin.advance(w_all[i:i + step], 1.0 / rate_hz))
+        if fin:  # a sampled field: the fin's wind at its own point (sim/fin_wind.py)
+            parts.append(fin_wind.advance(twin, wind, t[i:i + step], 1.0 / rate_hz, w_all[i:i + step]))
+        else:
+            parts.append(twin.advance(w_all[i:i + step], 1.0 / rate_hz))
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
     bad = [p for p in parts if not np.all(np.isfinite(p.data))]

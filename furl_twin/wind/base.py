@@ -102,6 +102,10 @@ class WindSource:
 
     #: True when the wind varies in space (velocity_at and linear_field differ from the hub point's).
     spatial = False
+    #: True when the field is sampled values in space (a grid), not an analytic or linear form: its
+    #: linear fit over the rotor misses it elsewhere, so the tail fin reads it at its own point
+    #: (furl_twin.sim.fin_wind).
+    sampled = False
 
     def velocity_at(self, t, points, *, what: str = "a point") -> np.ndarray:
         """ENU wind velocity (m/s, z up) at times `t` (m,) and world points (m, k, 3) or (k, 3) (ENU m,

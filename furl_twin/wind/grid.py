@@ -63,6 +63,7 @@ class GridField(WindSource):
     """
 
     spatial = True
+    sampled = True
 
     def __init__(self, vel, *, y0: float, dy: float, z0: float, dz: float, dt: float, u_mean: float,
                  z_ref: float, periodic: bool, tower=None, heading_rad: float = 0.0, label: str = "field",
