@@ -58,11 +58,11 @@ def fin_offsets(twin: Twin, geometries: list) -> tuple[np.ndarray, np.ndarray, n
 
 
 def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.ndarray | None = None,
-            update_s: float = UPDATE_S) -> Outputs:
+            update_s: float | None = None) -> Outputs:
     """Integrate len(times) intervals of `interval` s, interval i holding the field sampled at
     times[i] (its linear fields about the hub point, (len(times), 12): `fields`, else computed), with
     the fin's value the field's own at the fin's point, taken from the state every
-    `update_intervals(interval, update_s)` intervals (len(times) >= 1). Returns Twin.advance's outputs for them all."""
+    `update_intervals(interval, update_s)` intervals (default UPDATE_S; len(times) >= 1). Returns Twin.advance's outputs for them all."""
     times = np.asarray(times, dtype=float)
     v = twin.values[0]
     hub = np.array([0.0, 0.0, float(v["hub_height"])])
@@ -70,7 +70,7 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
         fields = wind.linear_field(times, tuple(hub), float(v["R"]))
     fields = np.asarray(fields, dtype=float).reshape(times.size, 12)
     geoms = [geometry.from_values(vj) for vj in twin.values]
-    every = update_intervals(interval, update_s)
+    every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
     parts = []
     for i in range(0, times.size, every):
         tb, fb = times[i:i + every], fields[i:i + every]
