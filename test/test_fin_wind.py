@@ -119,14 +119,15 @@ def test_run_gives_a_sampled_field_to_the_fin_and_an_analytic_one_the_plane(pape
 
 
 def test_update_interval_is_whole_output_intervals():
-    assert fin_wind.update_intervals(0.01) == 1
+    assert fin_wind.update_intervals(0.01, 0.01) == 1
+    assert fin_wind.update_intervals(0.01) == round(fin_wind.UPDATE_S / 0.01)
     assert fin_wind.update_intervals(0.01, 0.05) == 5
     assert fin_wind.update_intervals(0.1, 0.01) == 1
 
 
 @pytest.mark.slow
 def test_ff16a_compare_with_the_fin_at_its_point(swrt_spec):
-    """docs/validation.md's FF16A row: `compare --wind log:FF16A.bts?from=25`."""
+    """docs/validation.md's FF16A row: `compare --wind log:FF16A.bts?from=25` (the plane alone: 2.94°, 2.45°)."""
     from furl_twin.analysis.compare import compare
     from furl_twin.analysis.trace import MeasuredTrace
     from furl_twin.wind.spec import parse_wind_spec

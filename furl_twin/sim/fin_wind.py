@@ -19,9 +19,10 @@ from furl_twin.errors import ModelError
 from furl_twin.model import geometry
 from furl_twin.sim.twin import Outputs, Twin
 
-#: Seconds between the fin's point taken from the state: the output interval at 100 Hz
-#: (docs/validation.md, FF16A: coarser updates cost accuracy for little speed).
-UPDATE_S = 0.01
+#: Seconds between the fin's point taken from the state (the field there is sampled every output
+#: interval): FF16A's furl RMSE is 1.42° updating every 0.01 s, 1.43° every 0.05 s at a quarter of
+#: the cost, 1.45° every 0.1 s (docs/validation.md, FF16A).
+UPDATE_S = 0.05
 
 
 def sampled(wind) -> bool:
