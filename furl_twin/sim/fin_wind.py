@@ -4,12 +4,13 @@ The kernel reads a 12-channel linear field about the hub point (WindSource.linea
 at its centre with the in-plane gradient of its normal wind, the fin at its own point on the same
 plane. For an analytic field that plane is the field; for a sampled one (a TurbSim `.bts`, a
 generated full field: `WindSource.sampled`) the plane is a fit over the rotor disk, and its
-extrapolation to the fin misses the eddies there (docs/validation.md, FF16A). Here, every `update`
-output intervals, the fin's point is taken from the twin's yaw and furl
+extrapolation to the fin misses the eddies there (docs/validation.md, FF16A). Here, every UPDATE_S
+(whole output intervals), the fin's point is taken from the twin's yaw and furl
 (`model.geometry.field_offsets`), the field is sampled there at each interval's time, and the
 linear field is changed by a gradient along the rotor axis â so that it gives that value at the fin
 (`with_fin_value`): the rotor drops gradients along â and reads the same value at its centre, so
 its loads do not change. OpenFAST gives AeroDyn's tail fin the inflow at its reference point so.
+A fin that leaves the field's grid is the field's one-line WindError naming "the tail fin".
 """
 from __future__ import annotations
 
