@@ -160,12 +160,12 @@ def test_the_cycle_turns_the_in_plane_moments_and_leaves_the_torque(swrt):
 def test_a_ua_cycle_config_builds_its_tables_from_the_stride_grid(monkeypatch, tmp_path):
     """skew_airfoil_loads 'ua_cycle' (on small grids here): every other grid point is the cycle's
     own table, the points between carry the steady tables plus the interpolated change."""
-    from furl_twin.io import config as cfg, tables
+    from furl_twin.io import config as cfg, tables as io_tables
     from furl_twin.model.rotor import skew_bem
 
-    monkeypatch.setattr(cfg, "SKEW_TSR_GRID", np.linspace(4.0, 8.0, 5))
-    monkeypatch.setattr(cfg, "SKEW_GRID", np.radians(np.arange(10.0, 40.0, 6.0)))
-    monkeypatch.setattr(cfg, "SKEW_TIP_MACH_GRID", np.array([0.2, 0.4]))
+    monkeypatch.setattr(io_tables, "SKEW_TSR_GRID", np.linspace(4.0, 8.0, 5))
+    monkeypatch.setattr(io_tables, "SKEW_GRID", np.radians(np.arange(10.0, 40.0, 6.0)))
+    monkeypatch.setattr(io_tables, "SKEW_TIP_MACH_GRID", np.array([0.2, 0.4]))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     spec = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_cycle", blade_flap_static="hinge")
     steady = cfg.load_config(REPO / "config" / "swrt.yaml", skew_airfoil_loads="ua_steady", blade_flap_aero_damping="resolved",
@@ -174,8 +174,8 @@ def test_a_ua_cycle_config_builds_its_tables_from_the_stride_grid(monkeypatch, t
     v = spec.values
     blade, opt, pitch = rotor_inputs(v)
     ua = airfoil.blade_ua_parameters(blade, REPO / "config" / "swrt")
-    own = skew_bem.cycle_rotor_tables(blade, tables.SKEW_TSR_GRID[::2], tables.SKEW_GRID[::2], ua, 0.4, 335.0, 1e-3, pitch,
-                                      opt, v["skew_redistribution_factor"], tables.SKEW_AZIMUTH_POINTS, True)
+    own = skew_bem.cycle_rotor_tables(blade, io_tables.SKEW_TSR_GRID[::2], io_tables.SKEW_GRID[::2], ua, 0.4, 335.0, 1e-3, pitch,
+                                      opt, v["skew_redistribution_factor"], io_tables.SKEW_AZIMUTH_POINTS, True)
     np.testing.assert_allclose(spec.skew_coef[:skew_bem.N_COEF, 1, ::2, ::2], own.coef, rtol=1e-9, atol=1e-12)
     mid = spec.skew_coef[:, 1, 1, 1] - steady.skew_coef[:, 1, 1, 1]
     corners = [spec.skew_coef[:, 1, j, i] - steady.skew_coef[:, 1, j, i] for j in (0, 2) for i in (0, 2)]
