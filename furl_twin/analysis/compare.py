@@ -54,13 +54,7 @@ def compare(m: MeasuredTrace, spec: TurbineSpec, *, max_lag_s: float = DEFAULT_M
     t = m.t[run.idx]
     summary: dict[str, Any] = metrics_for(m, segments, run, 0, max_lag_s)
     summary.update(load_metrics(rp, max_lag_s))
-    on, off = furl_thresholds(spec.values)
-    if furl_on_deg is not None:
-        on = math.radians(furl_on_deg)
-    if furl_off_deg is not None:
-        off = math.radians(furl_off_deg)
-    elif furl_on_deg is not None:
-        off = on - 0.1 * (math.radians(spec.values["furl_upper_deg"] - spec.values["furl_lower_deg"]))
+    on, off = furl_thresholds(spec.values, furl_on_deg, furl_off_deg)
     if off >= on:
         raise CompareError(f"--furl-off-deg {math.degrees(off):g} must be below the onset threshold {math.degrees(on):g} deg")
     ev_m = furl_events(t, m.furl[run.idx], run.seg_of, on, off)

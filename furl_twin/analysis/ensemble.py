@@ -321,13 +321,7 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     for q in _COL:
         lo, med, hi = np.percentile(runs[q], QUANTILES, axis=0)
         bands[q] = Band(lo, med, hi)
-    on, off = furl_thresholds(spec.values)
-    if furl_on_deg is not None:
-        on = math.radians(furl_on_deg)
-    if furl_off_deg is not None:
-        off = math.radians(furl_off_deg)
-    elif furl_on_deg is not None:
-        off = on - 0.1 * math.radians(spec.values["furl_upper_deg"] - spec.values["furl_lower_deg"])
+    on, off = furl_thresholds(spec.values, furl_on_deg, furl_off_deg)
     summary: dict[str, Any] = {"members": n, "seed": int(seed), "band": "5-95 %",
                                "field": {**stats.as_dict(), "dt_s": dt, "points": FIELD_POINTS,
                                          "size_m": 2.0 * float(spec.values["R"]), "trend_window_s": TREND_WINDOW_S}}

@@ -106,10 +106,19 @@ def joint_metrics(t: np.ndarray, meas: np.ndarray, twin: np.ndarray, seg_of: np.
             "lag_s": finite_or_none(r["lag_s"])}
 
 
-def furl_thresholds(values: dict) -> tuple[float, float]:
-    """Default event thresholds (rad): onset at 30 %, return at 20 % of the way between the stops."""
+def furl_thresholds(values: dict, on_deg: float | None = None, off_deg: float | None = None) -> tuple[float, float]:
+    """Event thresholds (rad): by default onset at 30 %, return at 20 % of the way between the stops;
+    `on_deg`/`off_deg` (--furl-on-deg/--furl-off-deg) override them, a given onset alone putting the
+    return 10 % of the stops' span below it."""
     lo, hi = math.radians(values["furl_lower_deg"]), math.radians(values["furl_upper_deg"])
-    return lo + 0.3 * (hi - lo), lo + 0.2 * (hi - lo)
+    on, off = lo + 0.3 * (hi - lo), lo + 0.2 * (hi - lo)
+    if on_deg is not None:
+        on = math.radians(on_deg)
+    if off_deg is not None:
+        off = math.radians(off_deg)
+    elif on_deg is not None:
+        off = on - 0.1 * math.radians(values["furl_upper_deg"] - values["furl_lower_deg"])
+    return on, off
 
 
 def furl_events(t: np.ndarray, furl: np.ndarray, seg_of: np.ndarray, on: float, off: float) -> list[tuple[float | None, float | None]]:
