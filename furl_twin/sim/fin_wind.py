@@ -1,16 +1,24 @@
-"""Advance a twin through a wind that is sampled in space, the tail fin's wind taken at its own point.
+"""Advance a twin through a wind that is sampled in space: the rotor's wind fitted over its own
+disk, the tail fin's taken at its own point.
 
 The kernel reads a 12-channel linear field about the hub point (WindSource.linear_field): the rotor
 at its centre with the in-plane gradient of its normal wind, the fin at its own point on the same
 plane. For an analytic field that plane is the field; for a sampled one (a TurbSim `.bts`, a
-generated full field: `WindSource.sampled`) the plane is a fit over the rotor disk, and its
-extrapolation to the fin misses the eddies there (docs/validation.md, FF16A). Here, every UPDATE_S
-(whole output intervals), the fin's point is taken from the twin's yaw and furl
-(`model.geometry.field_offsets`), the field is sampled there at each interval's time, and the
-linear field is changed by a gradient along the rotor axis â so that it gives that value at the fin
-(`with_fin_value`): the rotor drops gradients along â and reads the same value at its centre, so
-its loads do not change. OpenFAST gives AeroDyn's tail fin the inflow at its reference point so.
-A fin that leaves the field's grid is the field's one-line WindError naming "the tail fin".
+generated full field: `WindSource.sampled`) the source's plane is a fit over a fixed disk about the
+hub point, in the box's cross-wind plane, and its extrapolation to the fin misses the eddies there
+(docs/validation.md, FF16A). Here, every UPDATE_S (whole output intervals), the twin's yaw and furl
+place the rotor and the fin (`model.geometry.field_offsets`), and at each interval's time
+- the rotor: the field is sampled at the source's equal-area disk points (`disk_points`) on the
+  rotor's true disk (its centre, in the plane normal to its axis â: yawed, and Taylor-shifted by the
+  field), and the plane fitted over them by least squares with equal weights (the area-weighted
+  fit, as the source's own) gives the value at the rotor centre and the gradients across the rotor
+  plane (`with_disk_fit`); along â the source's own gradient stays (Taylor's);
+- the fin: the field is sampled at its point and the linear field changed by a gradient along â so
+  that it gives that value at the fin (`with_fin_value`): the rotor drops gradients along â and
+  reads the same value at its centre, so its loads do not change.
+OpenFAST samples the field at every blade node and gives AeroDyn's tail fin the inflow at its
+reference point. A disk or fin that leaves the field's grid is the field's one-line WindError naming
+"the rotor disk" or "the tail fin".
 """
 from __future__ import annotations
 
@@ -34,6 +42,46 @@ def sampled(wind) -> bool:
 def update_intervals(interval: float, update_s: float = UPDATE_S) -> int:
     """Output intervals of `interval` s between fin-point updates of about `update_s` s (at least one)."""
     return max(1, int(round(update_s / interval)))
+
+
+def rotor_plane(aw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors across the rotor plane of axes aw (..., 3): ê₁ = â × ẑ (horizontal), ê₂ = â × ê₁."""
+    e1 = np.cross(aw, [0.0, 0.0, 1.0])
+    e1 = e1 / np.linalg.norm(e1, axis=-1, keepdims=True)
+    return e1, np.cross(aw, e1)
+
+
+def with_disk_fit(w: np.ndarray, coef: np.ndarray, dc: np.ndarray, aw: np.ndarray, e1: np.ndarray,
+                  e2: np.ndarray) -> np.ndarray:
+    """Linear fields w (..., 12) about the hub point made to give, at the rotor centre (offset dc
+    (..., 3)), the fitted value coef[..., 0, :] and across the rotor plane the fitted gradients
+    coef[..., 1, :] along ê₁ and coef[..., 2, :] along ê₂ (coef (..., 3, 3)); along the axis â
+    (..., 3) each keeps its own gradient."""
+    w = np.asarray(w, dtype=float)
+    ga = np.einsum("...ij,...j->...i", w[..., 3:].reshape(w.shape[:-1] + (3, 3)).swapaxes(-1, -2), aw)
+    J = (coef[..., 1, :, None] * e1[..., None, :] + coef[..., 2, :, None] * e2[..., None, :]
+         + ga[..., :, None] * aw[..., None, :])
+    out = np.empty(np.broadcast_shapes(w.shape, coef.shape[:-2] + (12,)))
+    out[..., :3] = coef[..., 0, :] - np.einsum("...ij,...j->...i", J, dc)
+    out[..., 3:] = J.swapaxes(-1, -2).reshape(J.shape[:-2] + (9,))
+    return out
+
+
+def disk_fit(wind, t: np.ndarray, hub: np.ndarray, w: np.ndarray, dc: np.ndarray, aw: np.ndarray,
+             radius: np.ndarray) -> np.ndarray:
+    """Linear fields w (len(t), n, 12) with the rotor's value and in-plane gradients fitted over its
+    true disk at times t: centre hub + dc (n, 3), axis aw (n, 3), radius (n,) m, the source's
+    equal-area points (`wind.disk_points`) sampled there (`with_disk_fit`)."""
+    unit = np.asarray(wind.disk_points(1.0), dtype=float)  # (k, 2) on the unit disk
+    pinv = np.linalg.pinv(np.column_stack([np.ones(len(unit)), unit]))  # (3, k)
+    e1, e2 = rotor_plane(aw)
+    radius = np.asarray(radius, dtype=float)
+    pts = (hub + dc)[:, None, :] + radius[:, None, None] * (unit[None, :, :1] * e1[:, None, :]
+                                                            + unit[None, :, 1:] * e2[:, None, :])
+    vel = wind.velocity_at(t, pts.reshape(-1, 3), what="the rotor disk").reshape(t.size, *pts.shape)
+    coef = np.einsum("ck,mnkj->mncj", pinv, vel)
+    coef[..., 1:, :] /= radius[None, :, None, None]
+    return with_disk_fit(w, coef, dc, aw, e1, e2)
 
 
 def with_fin_value(w: np.ndarray, target: np.ndarray, df: np.ndarray, dc: np.ndarray, aw: np.ndarray) -> np.ndarray:
@@ -60,11 +108,13 @@ def fin_offsets(twin: Twin, geometries: list) -> tuple[np.ndarray, np.ndarray, n
 
 
 def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.ndarray | None = None,
-            update_s: float | None = None) -> Outputs:
+            update_s: float | None = None, disk: bool = True) -> Outputs:
     """Integrate len(times) intervals of `interval` s, interval i holding the field sampled at
     times[i] (its linear fields about the hub point, (len(times), 12): `fields`, else computed), with
-    the fin's value the field's own at the fin's point, taken from the state every
-    `update_intervals(interval, update_s)` intervals (default UPDATE_S; len(times) >= 1). Returns Twin.advance's outputs for them all."""
+    the rotor's value and in-plane gradients fitted over its true disk (`disk_fit`; `disk=False`
+    keeps the source's fixed disk) and the fin's value the field's own at its point, the disk and the
+    point taken from the state every `update_intervals(interval, update_s)` intervals (default
+    UPDATE_S; len(times) >= 1). Returns Twin.advance's outputs for them all."""
     times = np.asarray(times, dtype=float)
     v = twin.values[0]
     hub = np.array([0.0, 0.0, float(v["hub_height"])])
@@ -72,13 +122,16 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
         fields = wind.linear_field(times, tuple(hub), float(v["R"]))
     fields = np.asarray(fields, dtype=float).reshape(times.size, 12)
     geoms = [geometry.from_values(vj) for vj in twin.values]
+    radius = np.array([float(vj["R"]) for vj in twin.values])
     every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
     parts = []
     for i in range(0, times.size, every):
         tb, fb = times[i:i + every], fields[i:i + every]
         dc, aw, df = fin_offsets(twin, geoms)
+        w = np.broadcast_to(fb[:, None, :], (tb.size, twin.n, 12))
+        if disk:
+            w = disk_fit(wind, tb, hub, w, dc, aw, radius)
         target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
-        w = with_fin_value(np.broadcast_to(fb[:, None, :], (tb.size, twin.n, 12)), target, df, dc, aw)
-        parts.append(twin.advance(w, interval))
+        parts.append(twin.advance(with_fin_value(w, target, df, dc, aw), interval))
     return Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                    wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))

@@ -64,6 +64,8 @@ class GridField(WindSource):
 
     spatial = True
     sampled = True
+    #: the equal-area disk points of the fit (`linear_field`), for a caller that fits a disk of its own
+    disk_points = staticmethod(disk_points)
 
     def __init__(self, vel, *, y0: float, dy: float, z0: float, dz: float, dt: float, u_mean: float,
                  z_ref: float, periodic: bool, tower=None, heading_rad: float = 0.0, label: str = "field",
