@@ -225,9 +225,10 @@ def closed_loop(config: str, mode: str, step: float = 0.01) -> dict:
     """The twin from OpenFAST's state at 25 s to 150 s, its 12-channel wind made each step from its own
     state: "twin" the linear field alone (the fixed disk about the hub point, as before the fin's own
     point); "disk" the area-weighted linear fit over the rotor's true (yawed, Taylor-shifted) disk,
-    N_RINGS × N_RING_POINTS points as grid.py; "fin" the product's path for a sampled field (the fin at
-    the field's own value, furl_twin.sim.fin_wind.advance, its point every step); "disk+fin"
-    both. Returns furl and yaw RMSE (deg) and correlation against OpenFAST over t ≥ 25 s."""
+    N_RINGS × N_RING_POINTS points as grid.py; "fin" the fixed disk's plane with the fin at the
+    field's own value (furl_twin.sim.fin_wind.advance with disk=False, its point every step);
+    "disk+fin" both (the product's path for a sampled field, fin_wind.advance, made here step by
+    step from this script's own fit). Returns furl and yaw RMSE (deg) and correlation against OpenFAST over t ≥ 25 s."""
     from furl_twin.io.config import load_config
     from furl_twin.model import geometry
     from furl_twin.sim import fin_wind
@@ -256,7 +257,7 @@ def closed_loop(config: str, mode: str, step: float = 0.01) -> dict:
     yaw, furl = np.empty(ts.size + 1), np.empty(ts.size + 1)
     yaw[0], furl[0] = twin.x[0, 0], twin.x[0, 1]
     if mode == "fin":
-        out = fin_wind.advance(twin, field, ts, step, lin_all, update_s=step)  # the fin's point every step
+        out = fin_wind.advance(twin, field, ts, step, lin_all, update_s=step, disk=False)  # the fin's point every step
         yaw[1:], furl[1:] = out.yaw[:, 0], out.furl[:, 0]
     else:
         for n, t in enumerate(ts):

@@ -136,3 +136,89 @@ def test_ff16a_compare_with_the_fin_at_its_point(swrt_spec):
     m = MeasuredTrace.from_bag(d / "SWRT_FF16A.mcap")
     s = compare(m, swrt_spec, wind=parse_wind_spec(f"log:{d / 'FF16A.bts'}?from=25")).summary
     assert s["furl"]["rmse_deg"] < 1.6 and s["yaw"]["rmse_deg"] < 1.8
+
+
+def _rough_grid(seed: int = 11) -> GridField:
+    """A field with eddies smaller than the rotor, changing in time: no plane fits it, so a fit over
+    the yawed, Taylor-shifted disk differs from one over the fixed disk about the hub point."""
+    rng = np.random.default_rng(seed)
+    vel = rng.normal(0.0, 1.0, (40, 21, 21, 3)) + [11.0, 0.5, 0.0]
+    return GridField(vel, y0=-5.0, dy=0.5, z0=13.0, dz=0.5, dt=0.05, u_mean=11.0, z_ref=18.0, periodic=True,
+                     label="rough")
+
+
+def _lateral_shear_grid(c: float = 0.4) -> GridField:
+    """A steady wind u = 11 + c y'² (lateral shear changing sign at the hub), finely gridded."""
+    y = np.linspace(-6.0, 6.0, 241)
+    vel = np.zeros((2, y.size, 9, 3))
+    vel[..., 0] = (11.0 + c * y ** 2)[None, :, None]
+    return GridField(vel, y0=-6.0, dy=0.05, z0=14.0, dz=1.0, dt=1.0, u_mean=11.0, z_ref=18.0, periodic=True,
+                     label="lateral shear")
+
+
+def test_disk_fit_is_over_the_yawed_disk(paper_spec):
+    """In u = 11 + c y'² the fitted value at the rotor centre is the average over the yawed disk,
+    11 + c (y_c² + R² (1 − â_y²) / 4) (the disk's lateral extent shrinks as the axis turns), not the
+    fixed disk's 11 + c R² / 4: the fit is made from the twin's yaw."""
+    c, yaw = 0.4, math.radians(50.0)
+    field, tw = _lateral_shear_grid(c), Twin(paper_spec)
+    tw.set_state(yaw=yaw, furl=0.3, rotor_speed=40.0)
+    R, hub = float(tw.values[0]["R"]), np.array([0.0, 0.0, float(tw.values[0]["hub_height"])])
+    dc, aw, _ = fin_wind.fin_offsets(tw, [geometry.from_values(tw.values[0])])
+    t = np.array([0.3])
+    fixed = field.linear_field(t, tuple(hub), R)[:, None, :]
+    fit = fin_wind.disk_fit(field, t, hub, fixed, dc, aw, np.array([R]))[0, 0]
+    expect = 11.0 + c * (dc[0, 1] ** 2 + R ** 2 * (1.0 - aw[0, 1] ** 2) / 4.0)  # ê₁_y² + ê₂_y² = 1 − â_y²
+    at_centre = lambda w: w[:3] + _jac(w) @ dc[0]  # noqa: E731
+    assert at_centre(fit)[0] == pytest.approx(expect, abs=2e-3)
+    assert abs(at_centre(fixed[0, 0])[0] - expect) > 0.05  # the fixed disk's fit is another
+    e1, _ = fin_wind.rotor_plane(aw[0])  # ∂u/∂s₁ = 2 c y_c (∂y'/∂s₁) on the yawed disk
+    assert (_jac(fit) @ e1)[0] == pytest.approx(2.0 * c * dc[0, 1] * e1[1], abs=2e-3)
+
+
+def test_advance_fits_the_true_disk_each_update(paper_spec):
+    """fin_wind.advance, its disk and fin point every step, is scripts/ffield_residual.py's
+    closed-loop "disk+fin" wind (its own disk points, fit and disk_fit_wind) step by step; the
+    fixed disk (`disk=False`) is another run."""
+    import importlib.util
+
+    sp = importlib.util.spec_from_file_location("ffield_residual", REPO / "scripts" / "ffield_residual.py")
+    fr = importlib.util.module_from_spec(sp)
+    sp.loader.exec_module(fr)
+    field, dt = _rough_grid(), 0.01
+    t = 0.4 + np.arange(40) * dt
+    runs = {k: Twin(paper_spec) for k in ("product", "script", "fixed")}
+    for tw in runs.values():
+        tw.set_state(yaw=0.6, furl=0.2, yaw_rate=0.3, rotor_speed=40.0)
+    v = runs["script"].values[0]
+    R, hub = float(v["R"]), np.array([0.0, 0.0, float(v["hub_height"])])
+    g = geometry.from_values(v)
+    lin = field.linear_field(t, tuple(hub), R)
+    out = fin_wind.advance(runs["product"], field, t, dt, lin, update_s=dt)
+    fixed = fin_wind.advance(runs["fixed"], field, t, dt, lin, update_s=dt, disk=False)
+    d = field.disk_points(R)
+    pinv = np.linalg.pinv(np.column_stack([np.ones(len(d)), d]))
+    rows = []
+    for n, tn in enumerate(t):
+        tw = runs["script"]
+        th, psi = tw.x[0, 0], tw.x[0, 1]
+        centre, aw, e1, e2, _ = fr.frames(g, th, hub[2])
+        pts = centre + d[:, :1] * e1 + d[:, 1:] * e2
+        w = fr.disk_fit_wind(lin[n], pinv @ field.velocity_at(np.array([tn]), pts[None])[0], centre - hub, aw, e1, e2)
+        df = geometry.field_offsets(g, th, psi)[2]
+        w = fin_wind.with_fin_value(w, field.velocity_at(np.array([tn]), (hub + df)[None, None])[0, 0], df, centre - hub, aw)
+        rows.append(tw.advance(w[None], dt).data)
+    np.testing.assert_allclose(out.data, np.concatenate(rows), rtol=1e-9, atol=1e-9)
+    assert np.abs(out.data[-1, 0, :2] - fixed.data[-1, 0, :2]).max() > 1e-5
+
+
+def test_a_disk_off_the_grid_is_one_line(paper_spec):
+    from furl_twin.errors import WindError
+
+    vel = np.full((3, 4, 4, 3), [11.0, 0.0, 0.0])  # 0.6 m wide: the yawed disk spans 2 R cos(1.2) = 0.8 m
+    field = GridField(vel, y0=-0.3, dy=0.2, z0=16.5, dz=1.0, dt=1.0, u_mean=11.0, z_ref=18.0, periodic=True,
+                      label="narrow")
+    tw = Twin(paper_spec)
+    tw.set_state(yaw=1.2, rotor_speed=40.0)
+    with pytest.raises(WindError, match="narrow: the rotor disk at"):
+        fin_wind.advance(tw, field, np.arange(5) * 0.01, 0.01, np.tile([11.0] + [0.0] * 11, (5, 1)))
