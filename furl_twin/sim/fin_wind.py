@@ -46,9 +46,11 @@ def update_intervals(interval: float, update_s: float = UPDATE_S) -> int:
 
 def rotor_plane(aw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit vectors across the rotor plane of axes aw (..., 3): ê₁ = â × ẑ (horizontal), ê₂ = â × ê₁."""
-    e1 = np.cross(aw, [0.0, 0.0, 1.0])
-    e1 = e1 / np.linalg.norm(e1, axis=-1, keepdims=True)
-    return e1, np.cross(aw, e1)
+    ax, ay, az = aw[..., 0], aw[..., 1], aw[..., 2]
+    h = np.hypot(ax, ay)
+    e1 = np.stack([ay / h, -ax / h, np.zeros_like(h)], axis=-1)
+    e2 = np.stack([az * ax / h, az * ay / h, -h], axis=-1)
+    return e1, e2
 
 
 def with_disk_fit(w: np.ndarray, coef: np.ndarray, dc: np.ndarray, aw: np.ndarray, e1: np.ndarray,
@@ -67,19 +69,25 @@ def with_disk_fit(w: np.ndarray, coef: np.ndarray, dc: np.ndarray, aw: np.ndarra
     return out
 
 
+def unit_disk(wind) -> tuple[np.ndarray, np.ndarray]:
+    """The source's equal-area disk points on the unit disk (k, 2) (`wind.disk_points`) and the
+    pseudo-inverse (3, k) that fits a plane [value, ∂/∂s₁, ∂/∂s₂] to values there."""
+    unit = np.asarray(wind.disk_points(1.0), dtype=float)
+    return unit, np.linalg.pinv(np.column_stack([np.ones(len(unit)), unit]))
+
+
 def disk_fit(wind, t: np.ndarray, hub: np.ndarray, w: np.ndarray, dc: np.ndarray, aw: np.ndarray,
-             radius: np.ndarray) -> np.ndarray:
+             radius: np.ndarray, unit: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Linear fields w (len(t), n, 12) with the rotor's value and in-plane gradients fitted over its
     true disk at times t: centre hub + dc (n, 3), axis aw (n, 3), radius (n,) m, the source's
-    equal-area points (`wind.disk_points`) sampled there (`with_disk_fit`)."""
-    unit = np.asarray(wind.disk_points(1.0), dtype=float)  # (k, 2) on the unit disk
-    pinv = np.linalg.pinv(np.column_stack([np.ones(len(unit)), unit]))  # (3, k)
+    equal-area points sampled there (`unit`: `unit_disk(wind)`, else made; `with_disk_fit`)."""
+    pts_u, pinv = unit_disk(wind) if unit is None else unit
     e1, e2 = rotor_plane(aw)
     radius = np.asarray(radius, dtype=float)
-    pts = (hub + dc)[:, None, :] + radius[:, None, None] * (unit[None, :, :1] * e1[:, None, :]
-                                                            + unit[None, :, 1:] * e2[:, None, :])
+    pts = (hub + dc)[:, None, :] + radius[:, None, None] * (pts_u[None, :, :1] * e1[:, None, :]
+                                                            + pts_u[None, :, 1:] * e2[:, None, :])
     vel = wind.velocity_at(t, pts.reshape(-1, 3), what="the rotor disk").reshape(t.size, *pts.shape)
-    coef = np.einsum("ck,mnkj->mncj", pinv, vel)
+    coef = pinv @ vel  # (len(t), n, 3 [value, ∂/∂s₁, ∂/∂s₂ on the unit disk], 3 components)
     coef[..., 1:, :] /= radius[None, :, None, None]
     return with_disk_fit(w, coef, dc, aw, e1, e2)
 
@@ -124,13 +132,14 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
     geoms = [geometry.from_values(vj) for vj in twin.values]
     radius = np.array([float(vj["R"]) for vj in twin.values])
     every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
+    unit = unit_disk(wind) if disk else None
     parts = []
     for i in range(0, times.size, every):
         tb, fb = times[i:i + every], fields[i:i + every]
         dc, aw, df = fin_offsets(twin, geoms)
         w = np.broadcast_to(fb[:, None, :], (tb.size, twin.n, 12))
         if disk:
-            w = disk_fit(wind, tb, hub, w, dc, aw, radius)
+            w = disk_fit(wind, tb, hub, w, dc, aw, radius, unit)
         target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
         parts.append(twin.advance(with_fin_value(w, target, df, dc, aw), interval))
     return Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
