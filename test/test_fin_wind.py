@@ -1,6 +1,7 @@
-"""The tail fin's wind at its own point in a sampled field (furl_twin/sim/fin_wind.py): placed where
-the kernel reads it, it reaches the vane and not the rotor, it changes nothing in a field that is
-already linear, and `furl-twin run` / `compare --wind` take it for sampled fields only."""
+"""The rotor's and the tail fin's wind in a sampled field (furl_twin/sim/fin_wind.py): the fin's
+point placed where the kernel reads it, its value reaching the vane and not the rotor; the rotor's
+plane fitted over its yawed disk; nothing changed in a field that is already linear; and
+`furl-twin run` / `compare --wind` take it for sampled fields only."""
 from __future__ import annotations
 
 import copy
@@ -126,8 +127,9 @@ def test_update_interval_is_whole_output_intervals():
 
 
 @pytest.mark.slow
-def test_ff16a_compare_with_the_fin_at_its_point(swrt_spec):
-    """docs/validation.md's FF16A row: `compare --wind log:FF16A.bts?from=25` (the plane alone: 2.94°, 2.45°)."""
+def test_ff16a_compare_with_the_true_disk_and_the_fin_at_its_point(swrt_spec):
+    """docs/validation.md's FF16A row: `compare --wind log:FF16A.bts?from=25`, furl 1.08°, yaw 1.16°
+    (the fixed disk's plane with the fin at its point: 1.43°, 1.64°; the plane alone: 2.94°, 2.45°)."""
     from furl_twin.analysis.compare import compare
     from furl_twin.analysis.trace import MeasuredTrace
     from furl_twin.wind.spec import parse_wind_spec
@@ -135,7 +137,7 @@ def test_ff16a_compare_with_the_fin_at_its_point(swrt_spec):
     d = REPO / "reference" / "swrt" / "openfast_v5_fullfield"
     m = MeasuredTrace.from_bag(d / "SWRT_FF16A.mcap")
     s = compare(m, swrt_spec, wind=parse_wind_spec(f"log:{d / 'FF16A.bts'}?from=25")).summary
-    assert s["furl"]["rmse_deg"] < 1.6 and s["yaw"]["rmse_deg"] < 1.8
+    assert s["furl"]["rmse_deg"] < 1.2 and s["yaw"]["rmse_deg"] < 1.3
 
 
 def _rough_grid(seed: int = 11) -> GridField:
