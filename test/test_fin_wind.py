@@ -224,3 +224,18 @@ def test_a_disk_off_the_grid_is_one_line(paper_spec):
     tw.set_state(yaw=1.2, rotor_speed=40.0)
     with pytest.raises(WindError, match="narrow: the rotor disk at"):
         fin_wind.advance(tw, field, np.arange(5) * 0.01, 0.01, np.tile([11.0] + [0.0] * 11, (5, 1)))
+
+
+def test_a_batch_fits_each_turbines_own_disk(paper_spec):
+    """Two turbines at different yaws in one batch each get the fit over their own disk, as alone."""
+    field, dt = _rough_grid(3), 0.01
+    t = 0.2 + np.arange(20) * dt
+    batch = Twin(paper_spec, 2)
+    for j, yaw in enumerate((-0.5, 0.7)):
+        batch.set_state(yaw=yaw, rotor_speed=40.0, index=j)
+    out = fin_wind.advance(batch, field, t, dt)
+    for j, yaw in enumerate((-0.5, 0.7)):
+        one = Twin(paper_spec)
+        one.set_state(yaw=yaw, rotor_speed=40.0)
+        np.testing.assert_allclose(out.data[:, j], fin_wind.advance(one, field, t, dt).data[:, 0], rtol=1e-12, atol=1e-12)
+    assert np.abs(out.data[-1, 0, :2] - out.data[-1, 1, :2]).max() > 1e-3
