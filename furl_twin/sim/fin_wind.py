@@ -35,12 +35,12 @@ UPDATE_S = 0.05
 
 
 def sampled(wind) -> bool:
-    """True for a source whose field is sampled values in space (the fin needs it at its own point)."""
+    """True for a source whose field is sampled values in space (the rotor's disk and the fin read it where they are)."""
     return bool(getattr(wind, "spatial", False) and getattr(wind, "sampled", False))
 
 
 def update_intervals(interval: float, update_s: float = UPDATE_S) -> int:
-    """Output intervals of `interval` s between fin-point updates of about `update_s` s (at least one)."""
+    """Output intervals of `interval` s between updates of the disk and the fin's point, about `update_s` s (at least one)."""
     return max(1, int(round(update_s / interval)))
 
 
