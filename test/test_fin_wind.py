@@ -169,12 +169,15 @@ def test_disk_fit_is_over_the_yawed_disk(paper_spec):
     dc, aw, _ = fin_wind.fin_offsets(tw, [geometry.from_values(tw.values[0])])
     t = np.array([0.3])
     fixed = field.linear_field(t, tuple(hub), R)[:, None, :]
-    fit = fin_wind.disk_fit(field, t, hub, fixed, dc, aw, np.array([R]))[0, 0]
+    unit, pinv = fin_wind.unit_disk(field)
+    pts, e1, e2 = fin_wind.disk_points_at(unit, hub, dc, aw, np.array([R]))
+    vel = field.velocity_at(t, pts.reshape(-1, 3)).reshape(t.size, *pts.shape)
+    fit = fin_wind.disk_fit(fixed, vel, pinv, dc, aw, np.array([R]), e1, e2)[0, 0]
     expect = 11.0 + c * (dc[0, 1] ** 2 + R ** 2 * (1.0 - aw[0, 1] ** 2) / 4.0)  # ê₁_y² + ê₂_y² = 1 − â_y²
     at_centre = lambda w: w[:3] + _jac(w) @ dc[0]  # noqa: E731
     assert at_centre(fit)[0] == pytest.approx(expect, abs=2e-3)
     assert abs(at_centre(fixed[0, 0])[0] - expect) > 0.05  # the fixed disk's fit is another
-    e1, _ = fin_wind.rotor_plane(aw[0])  # ∂u/∂s₁ = 2 c y_c (∂y'/∂s₁) on the yawed disk
+    e1 = np.cross(aw[0], [0.0, 0.0, 1.0]) / np.hypot(aw[0, 0], aw[0, 1])  # ∂u/∂s₁ = 2 c y_c (∂y'/∂s₁) on the yawed disk
     assert (_jac(fit) @ e1)[0] == pytest.approx(2.0 * c * dc[0, 1] * e1[1], abs=2e-3)
 
 
@@ -214,7 +217,7 @@ def test_advance_fits_the_true_disk_each_update(paper_spec):
     assert np.abs(out.data[-1, 0, :2] - fixed.data[-1, 0, :2]).max() > 1e-5
 
 
-def test_a_disk_off_the_grid_is_one_line(paper_spec):
+def test_a_disk_or_fin_off_the_grid_is_one_line_naming_it(paper_spec):
     from furl_twin.errors import WindError
 
     vel = np.full((3, 4, 4, 3), [11.0, 0.0, 0.0])  # 0.6 m wide: the yawed disk spans 2 R cos(1.2) = 0.8 m
@@ -222,8 +225,14 @@ def test_a_disk_off_the_grid_is_one_line(paper_spec):
                       label="narrow")
     tw = Twin(paper_spec)
     tw.set_state(yaw=1.2, rotor_speed=40.0)
-    with pytest.raises(WindError, match="narrow: the rotor disk at"):
+    with pytest.raises(WindError, match="narrow: the rotor disk at .* is beside the grid"):
         fin_wind.advance(tw, field, np.arange(5) * 0.01, 0.01, np.tile([11.0] + [0.0] * 11, (5, 1)))
+    # blowing towards +y the box's lateral is −x: the disk (x ≈ −0.2 m) inside its ±0.5 m, the fin (x ≈ +1.5 m) not
+    across = GridField(np.full((3, 5, 9, 3), [11.0, 0.0, 0.0]), y0=-0.5, dy=0.25, z0=14.0, dz=1.0, dt=1.0, u_mean=11.0,
+                       z_ref=18.0, periodic=True, heading_rad=math.pi / 2, label="across")
+    tw.set_state(yaw=0.0)
+    with pytest.raises(WindError, match="across: the tail fin at .* is beside the grid"):
+        fin_wind.advance(tw, across, np.arange(5) * 0.01, 0.01, np.tile([11.0] + [0.0] * 11, (5, 1)))
 
 
 def test_a_batch_fits_each_turbines_own_disk(paper_spec):

@@ -76,19 +76,22 @@ def unit_disk(wind) -> tuple[np.ndarray, np.ndarray]:
     return unit, np.linalg.pinv(np.column_stack([np.ones(len(unit)), unit]))
 
 
-def disk_fit(wind, t: np.ndarray, hub: np.ndarray, w: np.ndarray, dc: np.ndarray, aw: np.ndarray,
-             radius: np.ndarray, unit: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
-    """Linear fields w (len(t), n, 12) with the rotor's value and in-plane gradients fitted over its
-    true disk at times t: centre hub + dc (n, 3), axis aw (n, 3), radius (n,) m, the source's
-    equal-area points sampled there (`unit`: `unit_disk(wind)`, else made; `with_disk_fit`)."""
-    pts_u, pinv = unit_disk(wind) if unit is None else unit
+def disk_points_at(unit: np.ndarray, hub: np.ndarray, dc: np.ndarray, aw: np.ndarray, radius: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World points (n, k, 3) of the unit disk's points `unit` (k, 2) on each rotor's true disk: centre
+    hub + dc (n, 3), axis aw (n, 3), radius (n,) m; with the disks' ê₁, ê₂ (n, 3) (`rotor_plane`)."""
     e1, e2 = rotor_plane(aw)
-    radius = np.asarray(radius, dtype=float)
-    pts = (hub + dc)[:, None, :] + radius[:, None, None] * (pts_u[None, :, :1] * e1[:, None, :]
-                                                            + pts_u[None, :, 1:] * e2[:, None, :])
-    vel = wind.velocity_at(t, pts.reshape(-1, 3), what="the rotor disk").reshape(t.size, *pts.shape)
-    coef = pinv @ vel  # (len(t), n, 3 [value, ∂/∂s₁, ∂/∂s₂ on the unit disk], 3 components)
-    coef[..., 1:, :] /= radius[None, :, None, None]
+    r = np.asarray(radius, dtype=float)[:, None, None]
+    return (hub + dc)[:, None, :] + r * (unit[None, :, :1] * e1[:, None, :] + unit[None, :, 1:] * e2[:, None, :]), e1, e2
+
+
+def disk_fit(w: np.ndarray, vel: np.ndarray, pinv: np.ndarray, dc: np.ndarray, aw: np.ndarray, radius: np.ndarray,
+             e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """Linear fields w (m, n, 12) with each rotor's value and in-plane gradients the plane fitted to
+    the field's velocities vel (m, n, k, 3) at its disk points (`disk_points_at`; `pinv` from
+    `unit_disk`) (`with_disk_fit`)."""
+    coef = pinv @ vel  # (m, n, 3 [value, ∂/∂s₁, ∂/∂s₂ on the unit disk], 3 components)
+    coef[..., 1:, :] /= np.asarray(radius, dtype=float)[None, :, None, None]
     return with_disk_fit(w, coef, dc, aw, e1, e2)
 
 
@@ -132,15 +135,21 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
     geoms = [geometry.from_values(vj) for vj in twin.values]
     radius = np.array([float(vj["R"]) for vj in twin.values])
     every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
-    unit = unit_disk(wind) if disk else None
+    unit, pinv = unit_disk(wind) if disk else (None, None)
+    n, k = twin.n, 0 if unit is None else len(unit)
+    names = ["the rotor disk"] * (n * k) + ["the tail fin"] * n
     parts = []
     for i in range(0, times.size, every):
         tb, fb = times[i:i + every], fields[i:i + every]
         dc, aw, df = fin_offsets(twin, geoms)
-        w = np.broadcast_to(fb[:, None, :], (tb.size, twin.n, 12))
-        if disk:
-            w = disk_fit(wind, tb, hub, w, dc, aw, radius, unit)
-        target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
+        w = np.broadcast_to(fb[:, None, :], (tb.size, n, 12))
+        if disk:  # the disks' points and the fins' sampled at once
+            pts, e1, e2 = disk_points_at(unit, hub, dc, aw, radius)
+            vel = wind.velocity_at(tb, np.concatenate([pts.reshape(-1, 3), hub + df]), what=names)
+            w = disk_fit(w, vel[:, :n * k].reshape(tb.size, n, k, 3), pinv, dc, aw, radius, e1, e2)
+            target = vel[:, n * k:]
+        else:
+            target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
         parts.append(twin.advance(with_fin_value(w, target, df, dc, aw), interval))
     return Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                    wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))

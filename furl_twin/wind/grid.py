@@ -133,9 +133,10 @@ class GridField(WindSource):
                          f"{self.z_max:.4g}] m)")
 
     # -- sampling ------------------------------------------------------------------------------
-    def velocity_at(self, t, points, *, what: str = "a point") -> np.ndarray:
+    def velocity_at(self, t, points, *, what="a point") -> np.ndarray:
         """World ENU wind (m/s) at times t (m,) and world points (m, k, 3) or (k, 3): (m, k, 3).
-        `what` names the points in the error raised when one leaves the grid (e.g. "the tail fin")."""
+        `what` names the points in the error raised when one leaves the grid (e.g. "the tail fin"),
+        or is a sequence of k names, one per point (points of several parts sampled at once)."""
         ta = np.atleast_1d(np.asarray(t, dtype=np.float64)) + self.time_offset_s
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim == 2:
@@ -158,7 +159,7 @@ class GridField(WindSource):
             a, b = (int(v[0]) for v in np.nonzero(bad))
             why = "above the grid" if above[a, b] else "beside the grid" if bad_y[a, b] else \
                 "below the grid (the field has no tower points)"
-            raise self._outside(what, ta[a] - self.time_offset_s, *pts[a, b], why)
+            raise self._outside(what if isinstance(what, str) else what[b], ta[a] - self.time_offset_s, *pts[a, b], why)
         i, w = self._frame(tt)
         j = np.clip(gy.astype(np.intp), 0, self.ny - 2)
         k = np.clip(np.floor(gz).astype(np.intp), 0, self.nz - 2)
