@@ -30,7 +30,7 @@ from furl_twin.sim.twin import Outputs, Twin
 
 #: Seconds between the rotor's disk and the fin's point taken from the state (the field on them is
 #: sampled every output interval): FF16A's furl RMSE is 1.06° updating every 0.01 s, 1.08° every
-#: 0.05 s at about a third of the cost, 1.13° every 0.1 s, 1.30° every 0.2 s (docs/validation.md, FF16A).
+#: 0.05 s at about a fifth of the cost, 1.13° every 0.1 s, 1.30° every 0.2 s (docs/validation.md, FF16A).
 UPDATE_S = 0.05
 
 
