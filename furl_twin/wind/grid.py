@@ -133,7 +133,7 @@ class GridField(WindSource):
                          f"{self.z_max:.4g}] m)")
 
     # -- sampling ------------------------------------------------------------------------------
-    def velocity_at(self, t, points, *, what="a point") -> np.ndarray:
+    def velocity_at(self, t, points, *, what: str | list[str] = "a point") -> np.ndarray:
         """World ENU wind (m/s) at times t (m,) and world points (m, k, 3) or (k, 3): (m, k, 3).
         `what` names the points in the error raised when one leaves the grid (e.g. "the tail fin"),
         or is a sequence of k names, one per point (points of several parts sampled at once)."""
