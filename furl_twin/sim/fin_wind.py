@@ -1,16 +1,24 @@
-"""Advance a twin through a wind that is sampled in space, the tail fin's wind taken at its own point.
+"""Advance a twin through a wind that is sampled in space: the rotor's wind fitted over its own
+disk, the tail fin's taken at its own point.
 
 The kernel reads a 12-channel linear field about the hub point (WindSource.linear_field): the rotor
 at its centre with the in-plane gradient of its normal wind, the fin at its own point on the same
 plane. For an analytic field that plane is the field; for a sampled one (a TurbSim `.bts`, a
-generated full field: `WindSource.sampled`) the plane is a fit over the rotor disk, and its
-extrapolation to the fin misses the eddies there (docs/validation.md, FF16A). Here, every UPDATE_S
-(whole output intervals), the fin's point is taken from the twin's yaw and furl
-(`model.geometry.field_offsets`), the field is sampled there at each interval's time, and the
-linear field is changed by a gradient along the rotor axis â so that it gives that value at the fin
-(`with_fin_value`): the rotor drops gradients along â and reads the same value at its centre, so
-its loads do not change. OpenFAST gives AeroDyn's tail fin the inflow at its reference point so.
-A fin that leaves the field's grid is the field's one-line WindError naming "the tail fin".
+generated full field: `WindSource.sampled`) the source's plane is a fit over a fixed disk about the
+hub point, in the box's cross-wind plane, and its extrapolation to the fin misses the eddies there
+(docs/validation.md, FF16A). Here, every UPDATE_S (whole output intervals), the twin's yaw and furl
+place the rotor and the fin (`model.geometry.field_offsets`), and at each interval's time
+- the rotor: the field is sampled at the source's equal-area disk points (`disk_points`) on the
+  rotor's true disk (its centre, in the plane normal to its axis â: yawed, and Taylor-shifted by the
+  field), and the plane fitted over them by least squares with equal weights (the area-weighted
+  fit, as the source's own) gives the value at the rotor centre and the gradients across the rotor
+  plane (`with_disk_fit`); along â the source's own gradient stays (Taylor's);
+- the fin: the field is sampled at its point and the linear field changed by a gradient along â so
+  that it gives that value at the fin (`with_fin_value`): the rotor drops gradients along â and
+  reads the same value at its centre, so its loads do not change.
+OpenFAST samples the field at every blade node and gives AeroDyn's tail fin the inflow at its
+reference point. A disk or fin that leaves the field's grid is the field's one-line WindError naming
+"the rotor disk" or "the tail fin".
 """
 from __future__ import annotations
 
@@ -20,20 +28,71 @@ from furl_twin.errors import ModelError
 from furl_twin.model import geometry
 from furl_twin.sim.twin import Outputs, Twin
 
-#: Seconds between the fin's point taken from the state (the field there is sampled every output
-#: interval): FF16A's furl RMSE is 1.42° updating every 0.01 s, 1.43° every 0.05 s at a quarter of
-#: the cost, 1.45° every 0.1 s (docs/validation.md, FF16A).
+#: Seconds between the rotor's disk and the fin's point taken from the state (the field on them is
+#: sampled every output interval): FF16A's furl RMSE is 1.06° updating every 0.01 s, 1.08° every
+#: 0.05 s at about a fifth of the cost, 1.13° every 0.1 s, 1.30° every 0.2 s (docs/validation.md, FF16A).
 UPDATE_S = 0.05
 
 
 def sampled(wind) -> bool:
-    """True for a source whose field is sampled values in space (the fin needs it at its own point)."""
+    """True for a source whose field is sampled values in space (the rotor's disk and the fin read it where they are)."""
     return bool(getattr(wind, "spatial", False) and getattr(wind, "sampled", False))
 
 
 def update_intervals(interval: float, update_s: float = UPDATE_S) -> int:
-    """Output intervals of `interval` s between fin-point updates of about `update_s` s (at least one)."""
+    """Output intervals of `interval` s between updates of the disk and the fin's point, about `update_s` s (at least one)."""
     return max(1, int(round(update_s / interval)))
+
+
+def rotor_plane(aw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors across the rotor plane of axes aw (..., 3): ê₁ = â × ẑ (horizontal), ê₂ = â × ê₁."""
+    ax, ay, az = aw[..., 0], aw[..., 1], aw[..., 2]
+    h = np.hypot(ax, ay)
+    e1 = np.stack([ay / h, -ax / h, np.zeros_like(h)], axis=-1)
+    e2 = np.stack([az * ax / h, az * ay / h, -h], axis=-1)
+    return e1, e2
+
+
+def with_disk_fit(w: np.ndarray, coef: np.ndarray, dc: np.ndarray, aw: np.ndarray, e1: np.ndarray,
+                  e2: np.ndarray) -> np.ndarray:
+    """Linear fields w (..., 12) about the hub point made to give, at the rotor centre (offset dc
+    (..., 3)), the fitted value coef[..., 0, :] and across the rotor plane the fitted gradients
+    coef[..., 1, :] along ê₁ and coef[..., 2, :] along ê₂ (coef (..., 3, 3)); along the axis â
+    (..., 3) each keeps its own gradient."""
+    w = np.asarray(w, dtype=float)
+    ga = np.einsum("...ij,...j->...i", w[..., 3:].reshape(w.shape[:-1] + (3, 3)).swapaxes(-1, -2), aw)
+    J = (coef[..., 1, :, None] * e1[..., None, :] + coef[..., 2, :, None] * e2[..., None, :]
+         + ga[..., :, None] * aw[..., None, :])
+    out = np.empty(np.broadcast_shapes(w.shape, coef.shape[:-2] + (12,)))
+    out[..., :3] = coef[..., 0, :] - np.einsum("...ij,...j->...i", J, dc)
+    out[..., 3:] = J.swapaxes(-1, -2).reshape(J.shape[:-2] + (9,))
+    return out
+
+
+def unit_disk(wind) -> tuple[np.ndarray, np.ndarray]:
+    """The source's equal-area disk points on the unit disk (k, 2) (`wind.disk_points`) and the
+    pseudo-inverse (3, k) that fits a plane [value, ∂/∂s₁, ∂/∂s₂] to values there."""
+    unit = np.asarray(wind.disk_points(1.0), dtype=float)
+    return unit, np.linalg.pinv(np.column_stack([np.ones(len(unit)), unit]))
+
+
+def disk_points_at(unit: np.ndarray, hub: np.ndarray, dc: np.ndarray, aw: np.ndarray, radius: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World points (n, k, 3) of the unit disk's points `unit` (k, 2) on each rotor's true disk: centre
+    hub + dc (n, 3), axis aw (n, 3), radius (n,) m; with the disks' ê₁, ê₂ (n, 3) (`rotor_plane`)."""
+    e1, e2 = rotor_plane(aw)
+    r = np.asarray(radius, dtype=float)[:, None, None]
+    return (hub + dc)[:, None, :] + r * (unit[None, :, :1] * e1[:, None, :] + unit[None, :, 1:] * e2[:, None, :]), e1, e2
+
+
+def disk_fit(w: np.ndarray, vel: np.ndarray, pinv: np.ndarray, dc: np.ndarray, aw: np.ndarray, radius: np.ndarray,
+             e1: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """Linear fields w (m, n, 12) with each rotor's value and in-plane gradients the plane fitted to
+    the field's velocities vel (m, n, k, 3) at its disk points (`disk_points_at`; `pinv` from
+    `unit_disk`) (`with_disk_fit`)."""
+    coef = pinv @ vel  # (m, n, 3 [value, ∂/∂s₁, ∂/∂s₂ on the unit disk], 3 components)
+    coef[..., 1:, :] /= np.asarray(radius, dtype=float)[None, :, None, None]
+    return with_disk_fit(w, coef, dc, aw, e1, e2)
 
 
 def with_fin_value(w: np.ndarray, target: np.ndarray, df: np.ndarray, dc: np.ndarray, aw: np.ndarray) -> np.ndarray:
@@ -60,11 +119,13 @@ def fin_offsets(twin: Twin, geometries: list) -> tuple[np.ndarray, np.ndarray, n
 
 
 def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.ndarray | None = None,
-            update_s: float | None = None) -> Outputs:
+            update_s: float | None = None, disk: bool = True) -> Outputs:
     """Integrate len(times) intervals of `interval` s, interval i holding the field sampled at
     times[i] (its linear fields about the hub point, (len(times), 12): `fields`, else computed), with
-    the fin's value the field's own at the fin's point, taken from the state every
-    `update_intervals(interval, update_s)` intervals (default UPDATE_S; len(times) >= 1). Returns Twin.advance's outputs for them all."""
+    the rotor's value and in-plane gradients fitted over its true disk (`disk_fit`; `disk=False`
+    keeps the source's fixed disk) and the fin's value the field's own at its point, the disk and the
+    point taken from the state every `update_intervals(interval, update_s)` intervals (default
+    UPDATE_S; len(times) >= 1). Returns Twin.advance's outputs for them all."""
     times = np.asarray(times, dtype=float)
     v = twin.values[0]
     hub = np.array([0.0, 0.0, float(v["hub_height"])])
@@ -72,13 +133,23 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
         fields = wind.linear_field(times, tuple(hub), float(v["R"]))
     fields = np.asarray(fields, dtype=float).reshape(times.size, 12)
     geoms = [geometry.from_values(vj) for vj in twin.values]
+    radius = np.array([float(vj["R"]) for vj in twin.values])
     every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
+    unit, pinv = unit_disk(wind) if disk else (None, None)
+    n, k = twin.n, 0 if unit is None else len(unit)
+    names = ["the rotor disk"] * (n * k) + ["the tail fin"] * n
     parts = []
     for i in range(0, times.size, every):
         tb, fb = times[i:i + every], fields[i:i + every]
         dc, aw, df = fin_offsets(twin, geoms)
-        target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
-        w = with_fin_value(np.broadcast_to(fb[:, None, :], (tb.size, twin.n, 12)), target, df, dc, aw)
-        parts.append(twin.advance(w, interval))
+        w = np.broadcast_to(fb[:, None, :], (tb.size, n, 12))
+        if disk:  # the disks' points and the fins' sampled at once
+            pts, e1, e2 = disk_points_at(unit, hub, dc, aw, radius)
+            vel = wind.velocity_at(tb, np.concatenate([pts.reshape(-1, 3), hub + df]), what=names)
+            w = disk_fit(w, vel[:, :n * k].reshape(tb.size, n, k, 3), pinv, dc, aw, radius, e1, e2)
+            target = vel[:, n * k:]
+        else:
+            target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
+        parts.append(twin.advance(with_fin_value(w, target, df, dc, aw), interval))
     return Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                    wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
