@@ -9,8 +9,16 @@
    coverage when the model is exact and only the unmeasured wind differs; then the twin with the
    tail mass MT or the fin area vane_area changed, in the same field: the smallest change whose
    trace lies outside the nominal band for at least half of its furled time (furl > lower stop + 2°).
-3. Uniform winds (the shared steady and ramp winds of reference/swrt/openfast_v5_furling, the
-   twin's own run as the bag): the band collapses, furl width ≤ 0.5°.
+3. The twin's own uncertainty added, each scored as it was learned (docs/compare.md): `prior`
+   (each member's turbine inputs drawn from analysis.model_prior's ranges, scored on the whole
+   record); the model-error term (analysis.model_error) learned from the twin in FF16A's real field
+   against OpenFAST over the record's first half, scored on the second half only; the same term
+   learned on another case, SHEAR17 (OpenFAST in a known uniform wind with shear), scored on the
+   whole record. Each with the furl coverage furled and on the stop, and the smallest tail-mass and
+   fin-area change the band tells apart.
+4. Uniform winds (the shared steady and ramp winds of reference/swrt/openfast_v5_furling, the
+   twin's own run as the bag): the band collapses, furl width ≤ 0.5°, with the wind's spread only;
+   with `prior` the band keeps the spread of the drawn inputs.
 
 Writes docs/figures/ensemble_ff16a.png; prints a markdown summary.
 
@@ -60,6 +68,42 @@ def outside_furled(ens, furl: np.ndarray, spec) -> tuple[float, float]:
     return float(out[furled].mean()), float(furled.mean())
 
 
+def scored(ens, spec, sel: np.ndarray) -> dict:
+    """coverage_90 and width / spread of furl and yaw over the compared samples `sel`, furl furled and on its stop."""
+    from furl_twin.analysis.ensemble import furled_mask
+
+    out = {}
+    for q in ("furl", "yaw"):
+        b, x = ens.bands[q], ens.measured[q]
+        inside = (x >= b.lo) & (x <= b.hi)
+        spread = float(np.ptp(np.percentile(np.degrees(x[sel]), [5, 95])))
+        width = np.degrees(b.hi - b.lo)
+        out[q] = (float(inside[sel].mean()), float(width[sel].mean()), float(width[sel].mean()) / spread)
+        if q == "furl":
+            f = furled_mask(x, spec)
+            out["furled"] = (float(inside[sel & f].mean()), float(width[sel & f].mean()))
+            out["on_stop"] = (float(inside[sel & ~f].mean()), float(width[sel & ~f].mean()))
+    return out
+
+
+def tells_apart(ens, spec, m, field, idx) -> dict[str, str]:
+    """The smallest MT and vane_area change whose trace in the real field is outside `ens`'s band for
+    at least half of its furled time, and the table of every change tried."""
+    rows, found = [], {}
+    for name, factors in (("MT", MASS_FACTORS), ("vane_area", AREA_FACTORS)):
+        for f in factors:
+            tr = twin_as_measured(m, spec.with_values(**{name: float(spec.values[name]) * f}), field)
+            frac, share = outside_furled(ens, tr.furl[idx], spec)
+            rows.append(f"| {name} × {f:g} | {100 * share:.0f} % | {100 * frac:.0f} % |")
+            if frac >= 0.5:
+                found.setdefault(name, []).append(f)
+    best = {}
+    for name in ("MT", "vane_area"):
+        got = sorted(found.get(name, []), key=lambda f: abs(math.log(f)))
+        best[name] = f"× {got[0]:g}" if got else "none of those tried"
+    return {"rows": rows, **best}
+
+
 def uniform_case(name: str, wind: str, duration: float, members: int) -> dict:
     """The twin's own run in a uniform wind as the bag, and the ensemble's furl band over it."""
     from furl_twin.analysis.ensemble import ensemble
@@ -72,10 +116,13 @@ def uniform_case(name: str, wind: str, duration: float, members: int) -> dict:
                         "--duration", f"{duration:g}", "--rate", "20", "--out", str(bag)], check=True,
                        stdout=subprocess.DEVNULL)
         m = MeasuredTrace.from_bag(bag)
-    e = ensemble(m, load_config(SWRT), members)
-    return {"case": name, "furl_width_deg": e.summary["furl"]["mean_band_width_deg"],
-            "furl_width_max_deg": float(np.degrees((e.bands["furl"].hi - e.bands["furl"].lo).max())),
-            "yaw_width_deg": e.summary["yaw"]["mean_band_width_deg"]}
+    out = {"case": name}
+    for mode in ("none", "prior"):
+        e = ensemble(m, load_config(SWRT), members, model_uncertainty=mode)
+        out[mode] = {"furl_width_deg": e.summary["furl"]["mean_band_width_deg"],
+                     "furl_width_max_deg": float(np.degrees((e.bands["furl"].hi - e.bands["furl"].lo).max())),
+                     "yaw_width_deg": e.summary["yaw"]["mean_band_width_deg"]}
+    return out
 
 
 def main(argv=None) -> int:
@@ -126,29 +173,51 @@ def main(argv=None) -> int:
         print(f"- {q}: coverage_90 {float(np.mean((x >= b[q].lo) & (x <= b[q].hi))):.3f}")
     frac0, share0 = outside_furled(ens, own.furl[idx], spec)
     print(f"- nominal twin: {100 * frac0:.0f} % of its furled time ({100 * share0:.0f} % of the record) outside the band\n")
+    apart = tells_apart(ens, spec, m, field, idx)
     print("| change | furled share | furled time outside the band |")
     print("|---|---|---|")
-    found: dict[str, list[float]] = {}
-    for name, factors in (("MT", MASS_FACTORS), ("vane_area", AREA_FACTORS)):
-        for f in factors:
-            sp = spec.with_values(**{name: float(spec.values[name]) * f})
-            tr = twin_as_measured(m, sp, field)
-            frac, share = outside_furled(ens, tr.furl[idx], spec)
-            print(f"| {name} × {f:g} | {100 * share:.0f} % | {100 * frac:.0f} % |")
-            if frac >= 0.5:
-                found.setdefault(name, []).append(f)
+    print("\n".join(apart["rows"]))
     for name in ("MT", "vane_area"):
-        got = sorted(found.get(name, []), key=lambda f: abs(math.log(f)))
-        print(f"\nSmallest {name} change that leaves the trace outside the band for ≥ half its furled time: "
-              + (f"× {got[0]:g}" if got else "none of those tried"))
+        print(f"\nSmallest {name} change that leaves the trace outside the band for ≥ half its furled time: {apart[name]}")
+
+    from furl_twin.analysis.model_error import learn
+
+    t_ens = ens.t
+    half = float(m.t[0] + 0.5 * (m.t[-1] - m.t[0]))
+    err_half = learn(m, spec, field, until_s=half, label="FF16A's first half, the twin in its real field")
+    shear = MeasuredTrace.from_bag(FIELD / "SWRT_SHEAR17.mcap")
+    err_shear = learn(shear, spec, parse_wind_spec(f"log:{FIELD / 'SHEAR17.wnd'}?from=25"), label="SHEAR17")
+    cases = [("wind only (`none`)", ens, np.ones(t_ens.size, bool), "whole record"),
+             ("`prior`", ensemble(m, spec, args.members, model_uncertainty="prior"), np.ones(t_ens.size, bool),
+              "whole record"),
+             ("error learned on FF16A's first half", ensemble(m, spec, args.members, model_error=err_half),
+              t_ens >= half, "second half"),
+             ("error learned on SHEAR17", ensemble(m, spec, args.members, model_error=err_shear),
+              np.ones(t_ens.size, bool), "whole record")]
+    print("\n## The twin's own uncertainty\n")
+    for label, err in (("FF16A first half", err_half), ("SHEAR17", err_shear)):
+        print(f"- error learned on {label}: furl RMS furled {err.furl_furled_rms_deg:.2f}°, on the stop "
+              f"{err.furl_on_stop_rms_deg:.2f}°, yaw {err.yaw_rms_deg:.2f}°; correlation times furl {err.furl_tau_s:.2f} s, "
+              f"yaw {err.yaw_tau_s:.2f} s")
+    print("\n| band | scored on | furl coverage_90 | furl width (/ spread) | furled: coverage, width | on stop: coverage, width "
+          "| yaw coverage_90 | yaw width (/ spread) | smallest MT, vane_area change told apart |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for label, e, sel, where in cases:
+        r = scored(e, spec, sel)
+        ap = apart if e is ens else tells_apart(e, spec, m, field, idx)
+        print(f"| {label} | {where} | {r['furl'][0]:.3f} | {r['furl'][1]:.2f}° ({r['furl'][2]:.2f}) | "
+              f"{r['furled'][0]:.3f}, {r['furled'][1]:.2f}° | {r['on_stop'][0]:.3f}, {r['on_stop'][1]:.2f}° | "
+              f"{r['yaw'][0]:.3f} | {r['yaw'][1]:.2f}° ({r['yaw'][2]:.2f}) | {ap['MT']}, {ap['vane_area']} |")
 
     print("\n## Uniform winds\n")
-    print("| case | furl band mean width | widest | yaw band mean width |")
-    print("|---|---|---|---|")
+    print("| case | inputs | furl band mean width | widest | yaw band mean width |")
+    print("|---|---|---|---|---|")
     for name, wind, dur in (("Steady16", f"log:{STEADY / 'Steady_16mps.wnd'}", 120.0),
                             ("Ramp 6-26-6", f"log:{STEADY / 'Ramp_6_26_6_800s.wnd'}", 800.0)):
         r = uniform_case(name.split()[0], wind, dur, 10)
-        print(f"| {name} | {r['furl_width_deg']:.3f}° | {r['furl_width_max_deg']:.3f}° | {r['yaw_width_deg']:.3f}° |")
+        for mode in ("none", "prior"):
+            u = r[mode]
+            print(f"| {name} | {mode} | {u['furl_width_deg']:.3f}° | {u['furl_width_max_deg']:.3f}° | {u['yaw_width_deg']:.3f}° |")
     print(f"\nwrote {fig}")
     return 0
 

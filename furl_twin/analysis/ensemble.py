@@ -28,6 +28,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from furl_twin.analysis import model_prior
 from furl_twin.analysis.metrics import DEFAULT_MATCH_WINDOW_S, furl_events, furl_thresholds
 from furl_twin.analysis.replay import Segment, plan_segments
 from furl_twin.analysis.trace import CompareError, MeasuredTrace, finite_or_none
@@ -174,6 +175,7 @@ class _Plan:
     residual: np.ndarray
     stats: Any  # constrained.PointStatistics
     seed: int
+    model_uncertainty: str = "none"
 
 
 def _generator(p: _Plan):
@@ -197,7 +199,8 @@ def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
                 h[:, j] = f.linear_field(s.grid[1:] - p.t0, hub, radius)
     from furl_twin.sim.runner import initial_outputs
 
-    twin = Twin(spec, k)
+    overrides = model_prior.draws(spec.values, members, p.seed) if p.model_uncertainty == "prior" else None
+    twin = Twin(spec, k, overrides)
     out = {q: [] for q in _COL}
     for s, h in zip(p.segments, held):
         twin.reset()
@@ -273,8 +276,11 @@ def event_distributions(t: np.ndarray, seg_of: np.ndarray, measured: np.ndarray,
 
 def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None, seed: int = 0,
              spectrum: str = "bag", furl_on_deg: float | None = None, furl_off_deg: float | None = None,
-             match_window_s: float = DEFAULT_MATCH_WINDOW_S, stop=None) -> Ensemble:
-    """N twins in constrained fields through the record's hub wind, one batch on `executor` (module doc)."""
+             match_window_s: float = DEFAULT_MATCH_WINDOW_S, model_uncertainty: str = "none", model_error=None,
+             stop=None) -> Ensemble:
+    """N twins in constrained fields through the record's hub wind, one batch on `executor` (module doc);
+    with `model_uncertainty="prior"` each member's turbine inputs drawn too (analysis.model_prior), with
+    `model_error` (an analysis.model_error.ModelError) each member's furl and yaw carry its error process."""
     from furl_twin.analysis.parallel import InProcess, split
     from furl_twin.wind.constrained import SPECTRA, PointStatistics
 
@@ -283,6 +289,7 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
         raise EnsembleError(f"--seed: {seed!r} must be an integer >= 0")
     if spectrum not in SPECTRA:
         raise EnsembleError(f"--spectrum: {spectrum!r} must be one of {', '.join(SPECTRA)}")
+    model_prior.check_mode(model_uncertainty)
     dt = max(FIELD_DT_S, float(np.median(np.diff(m.wind_t))) if m.wind_t.size > 1 else FIELD_DT_S)
     t0, vel = hub_series(m, dt)
     trend, resid = detrended(vel, dt)
@@ -299,7 +306,7 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
         raise EnsembleError(f"{m.label}: /wind spans {vel.shape[0] * dt:.1f} s, fewer than {MIN_INTEGRAL_SCALES:g} of its "
                             f"integral time scales ({stats.integral_time_s:.1f} s): too short for its statistics")
     plan = _Plan(spec=spec, segments=segments, t_samples=m.t, t0=t0, dt=dt, trend=trend, residual=resid,
-                 stats=stats, seed=int(seed))
+                 stats=stats, seed=int(seed), model_uncertainty=model_uncertainty)
     ex = executor if executor is not None else InProcess()
     groups = [list(range(n))] if ex.in_process else [[int(i) for i in g] for g in split(list(range(n)), [1.0] * n, ex.workers)]
     tasks = [functools.partial(_run_members, plan, g) for g in groups]
@@ -316,6 +323,8 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     # each segment starts on the measured yaw: the members' yaw on the unwrapped measured branch
     offset = np.concatenate([np.full(s.idx.size, yaw_u[s.idx[0]] - m.yaw[s.idx[0]]) for s in segments])
     runs["yaw"] = runs["yaw"] + offset[None, :]
+    if model_error is not None:
+        runs["furl"], runs["yaw"] = model_error.perturbed(t, runs["furl"], runs["yaw"], range(n), spec, int(seed))
     measured = {"yaw": yaw_u[idx], "furl": m.furl[idx], "rotor_speed": m.rotor_speed[idx]}
     bands = {}
     for q in _COL:
@@ -323,6 +332,8 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
         bands[q] = Band(lo, med, hi)
     on, off = furl_thresholds(spec.values, furl_on_deg, furl_off_deg)
     summary: dict[str, Any] = {"members": n, "seed": int(seed), "band": "5-95 %",
+                               "model_uncertainty": model_prior.describe(spec.values, model_uncertainty),
+                               "model_error": model_error.as_dict() if model_error is not None else None,
                                "field": {**stats.as_dict(), "dt_s": dt, "points": FIELD_POINTS,
                                          "size_m": 2.0 * float(spec.values["R"]), "trend_window_s": TREND_WINDOW_S}}
     for q, unit, factor in QUANTITIES:

@@ -93,6 +93,18 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="the ensemble's seed (default 0)")
     p.add_argument("--spectrum", choices=("bag", "iec"), default="bag",
                    help="ensemble spectra: the bag's own mean, sigma and integral scale (default), or IEC's scales")
+    p.add_argument("--model-uncertainty", choices=("none", "prior"), default="none",
+                   help="with --ensemble: 'prior' also draws each member's uncertain turbine inputs "
+                        "(thrust and fin force scales, hinge and yaw friction, inertias, tail mass) from the "
+                        "documented prior ranges; 'none' (default) spreads the unmeasured wind only")
+    p.add_argument("--model-error", metavar="FILE.json", default=None,
+                   help="with --ensemble: add to each member's furl and yaw the twin's own error, learned where the "
+                        "wind was known (--learn-model-error)")
+    p.add_argument("--learn-model-error", metavar="OUT.json", default=None,
+                   help="with --wind (the wind that made the bag): write the twin's error against the bag, its RMS "
+                        "and correlation time, for --model-error")
+    p.add_argument("--learn-until", type=positive_float("--learn-until"), default=None, metavar="S",
+                   help="with --learn-model-error: learn from the samples before S s only (score the rest)")
     p.add_argument("--workers", type=positive_int("--workers"), default=None, metavar="N",
                    help="with --ensemble: split the members over N local worker processes (default: one batch in this process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
@@ -116,6 +128,7 @@ def run(args) -> int:
             from furl_twin.cli.common import ArgError
 
             raise ArgError("--ensemble: draws its fields through the bag's /wind; it cannot be given with --wind")
+    error = _model_error(args)
     spec = load_config(args.config)
     m = load(args)
     warn_recovered(m)
@@ -132,8 +145,15 @@ def run(args) -> int:
         wind = parse_wind_spec(args.wind, duration_s=float(m.t[-1] - m.t[0]), turbine=turbine_defaults(spec.values))
     c = C.compare(m, spec, max_lag_s=args.max_lag, match_window_s=args.match_window, furl_on_deg=args.furl_on_deg,
                   furl_off_deg=args.furl_off_deg, wind=wind)
+    if args.learn_model_error:
+        from furl_twin.analysis.model_error import learn
+
+        learned = learn(m, spec, wind, until_s=args.learn_until, label=f"{args.bag} with --wind {args.wind}"
+                        + (f" before {args.learn_until:g} s" if args.learn_until else ""))
+        learned.save(args.learn_model_error)
+        c.summary["learned_model_error"] = {**learned.as_dict(), "file": str(args.learn_model_error)}
     if args.ensemble is not None:
-        _ensemble(args, m, spec, c)
+        _ensemble(args, m, spec, c, error)
     from furl_twin.cli.common import check_output
 
     out = args.out or check_output(R.default_out_dir(args.bag), "--out", args.force, directory=True,
@@ -175,7 +195,23 @@ def run(args) -> int:
     return 0
 
 
-def _ensemble(args, m, spec, c) -> None:
+def _model_error(args):
+    """The model-error options checked before any work (one line each), and the --model-error term or None."""
+    from furl_twin.analysis.model_error import ModelError
+    from furl_twin.cli.common import ArgError
+
+    if args.model_error and args.ensemble is None:
+        raise ArgError("--model-error: adds the twin's error to an ensemble's members; give --ensemble N too")
+    if args.model_uncertainty != "none" and args.ensemble is None:
+        raise ArgError("--model-uncertainty: draws an ensemble's members; give --ensemble N too")
+    if args.learn_model_error and not args.wind:
+        raise ArgError("--learn-model-error: learns against the wind that made the bag; give it with --wind SPEC")
+    if args.learn_until is not None and not args.learn_model_error:
+        raise ArgError("--learn-until: applies only with --learn-model-error")
+    return ModelError.load(args.model_error) if args.model_error else None
+
+
+def _ensemble(args, m, spec, c, error) -> None:
     """`--ensemble N`: the bands beside the replay (its summary under "ensemble")."""
     from furl_twin.analysis.ensemble import ensemble
     from furl_twin.analysis.parallel import make_executor
@@ -186,7 +222,8 @@ def _ensemble(args, m, spec, c) -> None:
         with interruptible() as stop:
             c.ensemble = ensemble(m, spec, args.ensemble, executor=ex, seed=args.seed, spectrum=args.spectrum,
                                   furl_on_deg=args.furl_on_deg, furl_off_deg=args.furl_off_deg,
-                                  match_window_s=args.match_window, stop=stop)
+                                  match_window_s=args.match_window, model_uncertainty=args.model_uncertainty,
+                                  model_error=error, stop=stop)
     finally:
         ex.close()
     c.summary["ensemble"] = c.ensemble.summary
