@@ -2,7 +2,8 @@
 
 A 50-member ensemble of the SWRT over FF16A's bag (125 s, its hub-point /wind only), field
 generation included (the constrained factorisation, 50 fields, their disk fits, the batch of 50
-twins and the bands), in a process where the tables and kernels are already loaded (one small
+twins and the bands; with --model-uncertainty prior each member's drawn inputs, with --model-error
+FILE its error processes), in a process where the tables and kernels are already loaded (one small
 ensemble first); target ≤ 30 s wall on 2 cores. Beside the wall time the process's CPU time (all
 threads: on a machine shared with other work the wall time is longer), and the field generation
 alone. Figures in docs/compare.md.
@@ -22,9 +23,12 @@ BAG = ROOT / "reference" / "swrt" / "openfast_v5_fullfield" / "SWRT_FF16A.mcap"
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--members", type=int, default=50)
+    ap.add_argument("--model-uncertainty", choices=("none", "prior"), default="none")
+    ap.add_argument("--model-error", metavar="FILE.json", default=None, help="a learned term (compare --learn-model-error)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     from furl_twin.analysis import ensemble as E
+    from furl_twin.analysis.model_error import ModelError
     from furl_twin.analysis.trace import MeasuredTrace
     from furl_twin.io.config import load_config
 
@@ -32,7 +36,8 @@ def main() -> int:
     m = MeasuredTrace.from_bag(BAG)
     E.ensemble(m, spec, 2)
     t0, c0 = time.perf_counter(), time.process_time()
-    e = E.ensemble(m, spec, args.members)
+    e = E.ensemble(m, spec, args.members, model_uncertainty=args.model_uncertainty,
+                   model_error=ModelError.load(args.model_error) if args.model_error else None)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     from furl_twin.wind.constrained import ConstrainedGenerator
 
@@ -45,7 +50,8 @@ def main() -> int:
     for i in range(args.members):
         gen.field(i).linear_field(m.t[:1], (0.0, 0.0, float(spec.values["hub_height"])), float(spec.values["R"]))
     gen_s = time.perf_counter() - t0
-    out = {"members": args.members, "record_s": float(m.t[-1] - m.t[0]), "wall_s": wall, "cpu_s": cpu, "fields_s": gen_s,
+    out = {"members": args.members, "model_uncertainty": args.model_uncertainty, "model_error": args.model_error,
+           "record_s": float(m.t[-1] - m.t[0]), "wall_s": wall, "cpu_s": cpu, "fields_s": gen_s,
            "target_s": 30.0}
     if args.json:
         print(json.dumps(out))

@@ -18,9 +18,10 @@
    fin-area change the band tells apart.
 4. Uniform winds (the shared steady and ramp winds of reference/swrt/openfast_v5_furling, the
    twin's own run as the bag): the band collapses, furl width ≤ 0.5°, with the wind's spread only;
-   with `prior` the band keeps the spread of the drawn inputs.
+   with `prior` or the learned error term the band keeps the twin's own uncertainty.
 
-Writes docs/figures/ensemble_ff16a.png; prints a markdown summary.
+Writes docs/figures/ensemble_ff16a.png (the wind's band) and ensemble_ff16a_model_error.png (with the
+error term learned on the first half); prints a markdown summary.
 
     python scripts/validate_ensemble.py [--members 50] [--figures DIR]
 """
@@ -104,7 +105,7 @@ def tells_apart(ens, spec, m, field, idx) -> dict[str, str]:
     return {"rows": rows, **best}
 
 
-def uniform_case(name: str, wind: str, duration: float, members: int) -> dict:
+def uniform_case(name: str, wind: str, duration: float, members: int, error) -> dict:
     """The twin's own run in a uniform wind as the bag, and the ensemble's furl band over it."""
     from furl_twin.analysis.ensemble import ensemble
     from furl_twin.analysis.trace import MeasuredTrace
@@ -117,8 +118,9 @@ def uniform_case(name: str, wind: str, duration: float, members: int) -> dict:
                        stdout=subprocess.DEVNULL)
         m = MeasuredTrace.from_bag(bag)
     out = {"case": name}
-    for mode in ("none", "prior"):
-        e = ensemble(m, load_config(SWRT), members, model_uncertainty=mode)
+    for mode in ("none", "prior", "error"):
+        e = ensemble(m, load_config(SWRT), members, model_uncertainty="none" if mode == "error" else mode,
+                     model_error=error if mode == "error" else None)
         out[mode] = {"furl_width_deg": e.summary["furl"]["mean_band_width_deg"],
                      "furl_width_max_deg": float(np.degrees((e.bands["furl"].hi - e.bands["furl"].lo).max())),
                      "yaw_width_deg": e.summary["yaw"]["mean_band_width_deg"]}
@@ -202,6 +204,10 @@ def main(argv=None) -> int:
     print("\n| band | scored on | furl coverage_90 | furl width (/ spread) | furled: coverage, width | on stop: coverage, width "
           "| yaw coverage_90 | yaw width (/ spread) | smallest MT, vane_area change told apart |")
     print("|---|---|---|---|---|---|---|---|---|")
+    c.ensemble = cases[2][1]
+    c.summary["ensemble"] = c.ensemble.summary
+    fig_err = Path(args.figures) / "ensemble_ff16a_model_error.png"
+    plot_ensemble(c, fig_err)
     for label, e, sel, where in cases:
         r = scored(e, spec, sel)
         ap = apart if e is ens else tells_apart(e, spec, m, field, idx)
@@ -214,11 +220,11 @@ def main(argv=None) -> int:
     print("|---|---|---|---|---|")
     for name, wind, dur in (("Steady16", f"log:{STEADY / 'Steady_16mps.wnd'}", 120.0),
                             ("Ramp 6-26-6", f"log:{STEADY / 'Ramp_6_26_6_800s.wnd'}", 800.0)):
-        r = uniform_case(name.split()[0], wind, dur, 10)
-        for mode in ("none", "prior"):
+        r = uniform_case(name.split()[0], wind, dur, 10, err_half)
+        for mode in ("none", "prior", "error"):
             u = r[mode]
             print(f"| {name} | {mode} | {u['furl_width_deg']:.3f}° | {u['furl_width_max_deg']:.3f}° | {u['yaw_width_deg']:.3f}° |")
-    print(f"\nwrote {fig}")
+    print(f"\nwrote {fig}, {fig_err}")
     return 0
 
 

@@ -75,23 +75,22 @@ class ModelError:
         """Members' (k, samples) furl and yaw (rad) at times `t` with their error processes added."""
         from furl_twin.analysis.ensemble import furled_mask
 
-        z_f, z_y = (np.empty(furl.shape) for _ in range(2))
-        for i, m in enumerate(members):
-            rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(m), ERROR_STREAM)))
-            xi = rng.standard_normal((2, t.size))
-            z_f[i], z_y[i] = _ar1(t, xi[0], self.furl_tau_s), _ar1(t, xi[1], self.yaw_tau_s)
+        xi = np.stack([np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(m), ERROR_STREAM)))
+                       .standard_normal((2, t.size)) for m in members])
+        z_f, z_y = _ar1(t, xi[:, 0], self.furl_tau_s), _ar1(t, xi[:, 1], self.yaw_tau_s)
         sf = np.where(furled_mask(furl, spec), self.furl_furled_rms_deg, self.furl_on_stop_rms_deg)
         return furl + np.radians(sf) * z_f, yaw + math.radians(self.yaw_rms_deg) * z_y
 
 
 def _ar1(t: np.ndarray, xi: np.ndarray, tau: float) -> np.ndarray:
-    """A unit-variance Gaussian AR(1) at times `t` of correlation time `tau` from white draws `xi`."""
+    """Unit-variance Gaussian AR(1) processes at times `t` of correlation time `tau` from white draws
+    `xi` (k, samples): each row one process."""
     phi = np.exp(-np.diff(t) / tau)
     gain = np.sqrt(1.0 - phi * phi)
-    z = np.empty(t.size)
-    z[0] = xi[0]
+    z = np.empty_like(xi)
+    z[:, 0] = xi[:, 0]
     for k in range(1, t.size):
-        z[k] = phi[k - 1] * z[k - 1] + gain[k - 1] * xi[k]
+        z[:, k] = phi[k - 1] * z[:, k - 1] + gain[k - 1] * xi[:, k]
     return z
 
 
