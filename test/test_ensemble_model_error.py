@@ -80,3 +80,12 @@ def test_learning_options_without_their_partners_are_refused(turbulent_bag, tmp_
     assert main(["compare", str(turbulent_bag), "--config", PAPER, "--out", str(tmp_path / "o"), *args]) == 2
     err = capsys.readouterr().err.strip()
     assert why in err and len(err.splitlines()) == 1
+
+
+def test_a_learned_term_is_not_written_over_an_existing_file(turbulent_bag, tmp_path, capsys):  # noqa: F811
+    f = tmp_path / "err.json"
+    f.write_text("keep")
+    assert main(["compare", str(turbulent_bag), "--config", PAPER, "--wind", "constant:10", "--learn-model-error", str(f),
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--learn-model-error" in err and len(err.splitlines()) == 1 and f.read_text() == "keep"

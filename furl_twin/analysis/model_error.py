@@ -106,8 +106,8 @@ def _tau(t: np.ndarray, r: np.ndarray) -> float:
 
 
 def learn(m: MeasuredTrace, spec: TurbineSpec, wind, *, until_s: float | None = None, label: str = "") -> ModelError:
-    """The twin's error against record `m` driven by `wind` (a WindSource: the wind that made it),
-    from the samples before `until_s` (s, the record's time; all if None)."""
+    """The twin's error against record `m` driven by `wind` (a WindSource: the wind that made it; None:
+    the record's own /wind), from the samples before `until_s` (s, the record's time; all if None)."""
     from furl_twin.analysis.ensemble import furled_mask
     from furl_twin.analysis.replay import replay
 

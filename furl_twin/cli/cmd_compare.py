@@ -6,8 +6,8 @@ from furl_twin.cli.common import add_config, add_wind, positive_float, positive_
 NAME = "compare"
 ORDER = 40
 HELP = "compare the twin with a bag recorded on a turbine (report, figures, side-by-side bag and .rrd)"
-OUTPUTS = {"out": "dir:compare*,report.md"}
-INPUTS = ("bag",)
+OUTPUTS = {"out": "dir:compare*,report.md", "learn_model_error": "file"}
+INPUTS = ("bag", "model_error")
 DESCRIPTION = """Replay a bag's measured wind through the twin, starting from the bag's measured yaw and furl,
 and compare the joints: RMSE, bias (twin - measured), max |error|, correlation and time lag per
 joint, the same for thrust (the record's aerodynamic RtAeroFxh when it has it; the channel used is
