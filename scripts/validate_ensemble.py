@@ -14,8 +14,8 @@
    record); the model-error term (analysis.model_error) learned from the twin in FF16A's real field
    against OpenFAST over the record's first half, scored on the second half only; the same term
    learned on another case, SHEAR17 (OpenFAST in a known uniform wind with shear), scored on the
-   whole record. Each with the furl coverage furled and on the stop, and the smallest tail-mass and
-   fin-area change the band tells apart.
+   whole record. Each with its standard error from one record (`coverage_se`), the furl coverage
+   furled and on the stop, and the smallest tail-mass and fin-area change the band tells apart.
 4. Uniform winds (the shared steady and ramp winds of reference/swrt/openfast_v5_furling, the
    twin's own run as the bag): the band collapses, furl width ≤ 0.5°, with the wind's spread only;
    with `prior` or the learned error term the band keeps the twin's own uncertainty.
@@ -69,6 +69,23 @@ def outside_furled(ens, furl: np.ndarray, spec) -> tuple[float, float]:
     return float(out[furled].mean()), float(furled.mean())
 
 
+def coverage_se(inside: np.ndarray, dt: float) -> float:
+    """The standard error of a coverage from one record: the inside/outside indicator's variance over
+    its effective number of independent samples, T / (2 τ), τ its integral time (the autocorrelation
+    summed to its first zero)."""
+    x = inside.astype(float) - inside.mean()
+    if not x.any():
+        return 0.0
+    n = x.size
+    f = np.fft.rfft(x, 2 * n)
+    ac = np.fft.irfft(f * np.conj(f))[:n] / np.dot(x, x)
+    first_zero = int(np.argmax(ac <= 0.0)) or n
+    tau = dt * float(ac[:first_zero].sum())
+    n_eff = max(1.0, n * dt / (2.0 * tau))
+    p = float(inside.mean())
+    return math.sqrt(p * (1.0 - p) / n_eff)
+
+
 def scored(ens, spec, sel: np.ndarray) -> dict:
     """coverage_90 and width / spread of furl and yaw over the compared samples `sel`, furl furled and on its stop."""
     from furl_twin.analysis.ensemble import furled_mask
@@ -79,7 +96,9 @@ def scored(ens, spec, sel: np.ndarray) -> dict:
         inside = (x >= b.lo) & (x <= b.hi)
         spread = float(np.ptp(np.percentile(np.degrees(x[sel]), [5, 95])))
         width = np.degrees(b.hi - b.lo)
-        out[q] = (float(inside[sel].mean()), float(width[sel].mean()), float(width[sel].mean()) / spread)
+        dt = float(np.median(np.diff(ens.t)))
+        out[q] = (float(inside[sel].mean()), float(width[sel].mean()), float(width[sel].mean()) / spread,
+                  coverage_se(inside[sel], dt))
         if q == "furl":
             f = furled_mask(x, spec)
             out["furled"] = (float(inside[sel & f].mean()), float(width[sel & f].mean()))
@@ -172,7 +191,8 @@ def main(argv=None) -> int:
     print("\n## The same band against the twin in FF16A's real field\n")
     for q in ("furl", "yaw"):
         x = own.furl[idx] if q == "furl" else np.unwrap(own.yaw)[idx]
-        print(f"- {q}: coverage_90 {float(np.mean((x >= b[q].lo) & (x <= b[q].hi))):.3f}")
+        inside = (x >= b[q].lo) & (x <= b[q].hi)
+        print(f"- {q}: coverage_90 {float(inside.mean()):.3f} ± {coverage_se(inside, float(np.median(np.diff(ens.t)))):.3f}")
     frac0, share0 = outside_furled(ens, own.furl[idx], spec)
     print(f"- nominal twin: {100 * frac0:.0f} % of its furled time ({100 * share0:.0f} % of the record) outside the band\n")
     apart = tells_apart(ens, spec, m, field, idx)
@@ -211,9 +231,9 @@ def main(argv=None) -> int:
     for label, e, sel, where in cases:
         r = scored(e, spec, sel)
         ap = apart if e is ens else tells_apart(e, spec, m, field, idx)
-        print(f"| {label} | {where} | {r['furl'][0]:.3f} | {r['furl'][1]:.2f}° ({r['furl'][2]:.2f}) | "
+        print(f"| {label} | {where} | {r['furl'][0]:.3f} ± {r['furl'][3]:.3f} | {r['furl'][1]:.2f}° ({r['furl'][2]:.2f}) | "
               f"{r['furled'][0]:.3f}, {r['furled'][1]:.2f}° | {r['on_stop'][0]:.3f}, {r['on_stop'][1]:.2f}° | "
-              f"{r['yaw'][0]:.3f} | {r['yaw'][1]:.2f}° ({r['yaw'][2]:.2f}) | {ap['MT']}, {ap['vane_area']} |")
+              f"{r['yaw'][0]:.3f} ± {r['yaw'][3]:.3f} | {r['yaw'][1]:.2f}° ({r['yaw'][2]:.2f}) | {ap['MT']}, {ap['vane_area']} |")
 
     print("\n## Uniform winds\n")
     print("| case | inputs | furl band mean width | widest | yaw band mean width |")

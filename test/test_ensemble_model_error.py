@@ -53,6 +53,7 @@ def test_compare_learns_a_term_and_an_ensemble_uses_it(turbulent_bag, tmp_path, 
     assert main(["compare", str(turbulent_bag), "--config", PAPER, "--ensemble", "3", "--model-error", str(term),
                  "--out", str(tmp_path / "e"), "--no-rrd", "--no-bag", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["ensemble"]["model_error"]["yaw_rms_deg"] == got["yaw_rms_deg"]
+    assert "the model-error term learned from " + got["learned_from"] in (tmp_path / "e" / "report.md").read_text()
 
 
 @pytest.mark.parametrize("content, args, why", [

@@ -71,6 +71,7 @@ def test_compare_model_uncertainty_flag_json_and_bad_value(turbulent_bag, tmp_pa
                  "--model-uncertainty", "none", "--no-rrd", "--no-bag", "--json"]) == 0
     e = json.loads(capsys.readouterr().out)["ensemble"]
     assert e["model_uncertainty"] == {"mode": "none", "fields": []} and e["members"] == 3
+    assert "own uncertainty in the band: none" in (tmp_path / "n" / "report.md").read_text()
     import subprocess
     import sys
 

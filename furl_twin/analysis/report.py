@@ -147,6 +147,11 @@ def report_markdown(c: Comparison, files: dict[str, str]) -> str:
                   + "; ".join(f"{q.replace('_', ' ')} coverage_90 {fmt(en[q]['coverage_90'])}, mean 5–95 % band "
                               f"{fmt(en[q]['mean_band_width_' + u])} {u} (measured spread {fmt(en[q]['measured_spread_' + u])})"
                               for q, u in (("furl", "deg"), ("yaw", "deg"), ("rotor_speed", "rpm"))) + "."]
+        own = [f"turbine inputs drawn from the prior ({', '.join(f['name'] for f in en['model_uncertainty']['fields'])})"
+               if en["model_uncertainty"]["mode"] == "prior" else "",
+               f"the model-error term learned from {en['model_error']['learned_from']}" if en["model_error"] else ""]
+        lines += ["", "The twin's own uncertainty in the band: " + ("; ".join(o for o in own if o) or
+                                                                    "none (the unmeasured wind only)") + "."]
     lines += ["", "## Figures", ""]
     for key, title in (("traces", "Traces"), ("ensemble", "Ensemble"), ("hysteresis", "Hysteresis"),
                        ("xcorr", "Cross-correlation")):
