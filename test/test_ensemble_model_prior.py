@@ -91,3 +91,16 @@ def test_the_cli_choices_are_the_modes():
     cmd_compare.add_arguments(p)
     act = next(a for a in p._actions if a.dest == "model_uncertainty")
     assert tuple(act.choices) == MP.MODES and act.default == "none"
+
+
+def test_prior_members_run_alike_in_process_and_in_local_processes(turbulent_bag):  # noqa: F811
+    from furl_twin.analysis.parallel import LocalProcesses
+
+    m, spec = MeasuredTrace.from_bag(turbulent_bag), load_config(PAPER)
+    a = E.ensemble(m, spec, 4, model_uncertainty="prior")
+    ex = LocalProcesses(2)
+    try:
+        b = E.ensemble(m, spec, 4, executor=ex, model_uncertainty="prior")
+    finally:
+        ex.close()
+    assert np.allclose(a.members["furl"], b.members["furl"], atol=1e-9)

@@ -176,6 +176,9 @@ class _Plan:
     stats: Any  # constrained.PointStatistics
     seed: int
     model_uncertainty: str = "none"
+    #: with drawn inputs, the physics step of the whole ensemble (the stablest for every member), so
+    #: that each task's batch steps alike whichever members it holds
+    step: float | None = None
 
 
 def _generator(p: _Plan):
@@ -199,7 +202,9 @@ def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
                 h[:, j] = f.linear_field(s.grid[1:] - p.t0, hub, radius)
     from furl_twin.sim.runner import initial_outputs
 
-    overrides = model_prior.draws(spec.values, members, p.seed) if p.model_uncertainty == "prior" else None
+    overrides = None
+    if p.model_uncertainty == "prior":
+        overrides = [{**d, "dt": p.step} for d in model_prior.draws(spec.values, members, p.seed)]
     twin = Twin(spec, k, overrides)
     out = {q: [] for q in _COL}
     for s, h in zip(p.segments, held):
@@ -305,8 +310,11 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     if stats.sigma[0] > CALM_SIGMA_MPS and stats.integral_time_s * MIN_INTEGRAL_SCALES > vel.shape[0] * dt:
         raise EnsembleError(f"{m.label}: /wind spans {vel.shape[0] * dt:.1f} s, fewer than {MIN_INTEGRAL_SCALES:g} of its "
                             f"integral time scales ({stats.integral_time_s:.1f} s): too short for its statistics")
+    step = None
+    if model_uncertainty == "prior":  # every member's stable step, before the members are split into tasks
+        step = Twin(spec, n, model_prior.draws(spec.values, range(n), int(seed))).dt
     plan = _Plan(spec=spec, segments=segments, t_samples=m.t, t0=t0, dt=dt, trend=trend, residual=resid,
-                 stats=stats, seed=int(seed), model_uncertainty=model_uncertainty)
+                 stats=stats, seed=int(seed), model_uncertainty=model_uncertainty, step=step)
     ex = executor if executor is not None else InProcess()
     groups = [list(range(n))] if ex.in_process else [[int(i) for i in g] for g in split(list(range(n)), [1.0] * n, ex.workers)]
     tasks = [functools.partial(_run_members, plan, g) for g in groups]
