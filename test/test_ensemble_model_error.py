@@ -63,6 +63,7 @@ def test_compare_learns_a_term_and_an_ensemble_uses_it(turbulent_bag, tmp_path, 
     ('{"furl_furled_rms_deg": 1, "furl_on_stop_rms_deg": 1, "yaw_rms_deg": 1, "furl_tau_s": 0, "yaw_tau_s": 1}',
      ("--ensemble", "3"), "furl_tau_s must be a finite number > 0"),
     ("{}", (), "give --ensemble N too"),
+    (" " * 70_000, ("--ensemble", "3"), "more than the 65536 a term file can be"),
 ])
 def test_bad_model_error_files_and_combinations_are_one_line_exit_2(turbulent_bag, tmp_path, capsys, content, args,  # noqa: F811
                                                                     why):

@@ -29,6 +29,8 @@ from furl_twin.sim.twin import TurbineSpec
 ERROR_STREAM = 2
 #: the fewest residual samples (in each furl state used) a term is learned from
 MIN_SAMPLES = 200
+#: the largest term file read (bytes): a term is a few numbers
+MAX_FILE_BYTES = 64 * 1024
 KEYS = ("furl_furled_rms_deg", "furl_on_stop_rms_deg", "yaw_rms_deg", "furl_tau_s", "yaw_tau_s")
 
 
@@ -57,6 +59,10 @@ class ModelError:
     def load(cls, path: str | Path) -> "ModelError":
         """A term from its JSON file (written by `save`), every number checked: one line if not."""
         try:
+            size = Path(path).stat().st_size
+            if size > MAX_FILE_BYTES:
+                raise ModelErrorError(f"--model-error {path}: {size} bytes, more than the {MAX_FILE_BYTES} a term file "
+                                      "can be (a few numbers)")
             d = json.loads(Path(path).read_text())
         except (OSError, ValueError) as e:
             raise ModelErrorError(f"--model-error {path}: not a readable JSON file ({e})") from None
