@@ -12,7 +12,8 @@
 3. The twin's own uncertainty added, each scored as it was learned (docs/compare.md): `prior`
    (each member's turbine inputs drawn from analysis.model_prior's ranges, scored on the whole
    record); the model-error term (analysis.model_error) learned from the twin in FF16A's real field
-   against OpenFAST over the record's first half, scored on the second half only; the same term
+   against OpenFAST over the record's first half, scored on the second half only, and the other way
+   round; the same term
    learned on another case, SHEAR17 (OpenFAST in a known uniform wind with shear), scored on the
    whole record. Each with its standard error from one record (`coverage_se`), the furl coverage
    furled and on the stop, and the smallest tail-mass and fin-area change the band tells apart.
@@ -207,6 +208,7 @@ def main(argv=None) -> int:
     t_ens = ens.t
     half = float(m.t[0] + 0.5 * (m.t[-1] - m.t[0]))
     err_half = learn(m, spec, field, until_s=half, label="FF16A's first half, the twin in its real field")
+    err_late = learn(m, spec, field, from_s=half, label="FF16A's second half, the twin in its real field")
     shear = MeasuredTrace.from_bag(FIELD / "SWRT_SHEAR17.mcap")
     err_shear = learn(shear, spec, parse_wind_spec(f"log:{FIELD / 'SHEAR17.wnd'}?from=25"), label="SHEAR17")
     cases = [("wind only (`none`)", ens, np.ones(t_ens.size, bool), "whole record"),
@@ -214,10 +216,12 @@ def main(argv=None) -> int:
               "whole record"),
              ("error learned on FF16A's first half", ensemble(m, spec, args.members, model_error=err_half),
               t_ens >= half, "second half"),
+             ("error learned on FF16A's second half", ensemble(m, spec, args.members, model_error=err_late),
+              t_ens < half, "first half"),
              ("error learned on SHEAR17", ensemble(m, spec, args.members, model_error=err_shear),
               np.ones(t_ens.size, bool), "whole record")]
     print("\n## The twin's own uncertainty\n")
-    for label, err in (("FF16A first half", err_half), ("SHEAR17", err_shear)):
+    for label, err in (("FF16A first half", err_half), ("FF16A second half", err_late), ("SHEAR17", err_shear)):
         print(f"- error learned on {label}: furl RMS furled {err.furl_furled_rms_deg:.2f}°, on the stop "
               f"{err.furl_on_stop_rms_deg:.2f}°, yaw {err.yaw_rms_deg:.2f}°; correlation times furl {err.furl_tau_s:.2f} s, "
               f"yaw {err.yaw_tau_s:.2f} s")

@@ -8,7 +8,7 @@ import pytest
 
 from furl_twin.analysis import ensemble as E
 from furl_twin.analysis.model_error import ModelError, learn
-from furl_twin.analysis.trace import MeasuredTrace
+from furl_twin.analysis.trace import CompareError, MeasuredTrace
 from furl_twin.cli.main import main
 from furl_twin.io.config import load_config
 from furl_twin.wind.spec import parse_wind_spec
@@ -25,6 +25,10 @@ def test_the_twin_learns_no_error_against_its_own_run_and_some_in_another_wind(t
     assert own.furl_furled_rms_deg < 1e-3 and own.yaw_rms_deg < 1e-3
     other = learn(m, spec, parse_wind_spec("turbulent:11,0.18,4"), until_s=30.0)
     assert other.furl_furled_rms_deg > 0.5 and other.yaw_rms_deg > 0.5 and other.furl_tau_s > 0.0
+    late = learn(m, spec, parse_wind_spec("turbulent:11,0.18,4"), from_s=30.0)
+    assert late != other and late.yaw_rms_deg > 0.5
+    with pytest.raises(CompareError, match="fewer than the 200"):
+        learn(m, spec, None, from_s=20.0, until_s=21.0)
 
 
 def test_the_term_widens_the_band_reproducibly_and_its_size_is_the_learned_one(turbulent_bag):  # noqa: F811
@@ -77,6 +81,7 @@ def test_bad_model_error_files_and_combinations_are_one_line_exit_2(turbulent_ba
 
 @pytest.mark.parametrize("args, why", [(("--learn-model-error", "x.json"), "give it with --wind SPEC"),
                                        (("--learn-until", "5"), "applies only with --learn-model-error"),
+                                       (("--learn-from", "5"), "--learn-from: applies only with --learn-model-error"),
                                        (("--model-uncertainty", "prior"), "give --ensemble N too")])
 def test_learning_options_without_their_partners_are_refused(turbulent_bag, tmp_path, capsys, args, why):  # noqa: F811
     assert main(["compare", str(turbulent_bag), "--config", PAPER, "--out", str(tmp_path / "o"), *args]) == 2

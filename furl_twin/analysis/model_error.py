@@ -111,9 +111,10 @@ def _tau(t: np.ndarray, r: np.ndarray) -> float:
     return dt * float(below[0] if below.size else n)
 
 
-def learn(m: MeasuredTrace, spec: TurbineSpec, wind, *, until_s: float | None = None, label: str = "") -> ModelError:
+def learn(m: MeasuredTrace, spec: TurbineSpec, wind, *, from_s: float | None = None, until_s: float | None = None,
+          label: str = "") -> ModelError:
     """The twin's error against record `m` driven by `wind` (a WindSource: the wind that made it; None:
-    the record's own /wind), from the samples before `until_s` (s, the record's time; all if None)."""
+    the record's own /wind), from the samples in [`from_s`, `until_s`) (s, the record's time; None: open)."""
     from furl_twin.analysis.ensemble import furled_mask
     from furl_twin.analysis.replay import replay
 
@@ -121,10 +122,11 @@ def learn(m: MeasuredTrace, spec: TurbineSpec, wind, *, until_s: float | None = 
     s = rp.samples()
     idx = rp.run.idx
     t = m.t[idx]
-    keep = np.ones(t.size, bool) if until_s is None else t < until_s
+    keep = (t >= (-math.inf if from_s is None else from_s)) & (t < (math.inf if until_s is None else until_s))
     if keep.sum() < MIN_SAMPLES:
-        raise ModelErrorError(f"{m.label}: {int(keep.sum())} compared samples before {until_s} s, fewer than the "
-                              f"{MIN_SAMPLES} a model-error term is learned from")
+        raise ModelErrorError(f"{m.label}: {int(keep.sum())} compared samples from {from_s or 0:g} s before "
+                              f"{'the end' if until_s is None else f'{until_s:g} s'}, fewer than the {MIN_SAMPLES} "
+                              "a model-error term is learned from")
     t = t[keep]
     twin_f = s["furl"][keep]
     r_f = np.degrees(m.furl[idx][keep] - twin_f)

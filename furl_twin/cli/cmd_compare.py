@@ -103,6 +103,8 @@ def add_arguments(p) -> None:
     p.add_argument("--learn-model-error", metavar="OUT.json", default=None,
                    help="with --wind (the wind that made the bag): write the twin's error against the bag, its RMS "
                         "and correlation time, for --model-error")
+    p.add_argument("--learn-from", type=positive_float("--learn-from"), default=None, metavar="S",
+                   help="with --learn-model-error: learn from the samples from S s on only (score the rest)")
     p.add_argument("--learn-until", type=positive_float("--learn-until"), default=None, metavar="S",
                    help="with --learn-model-error: learn from the samples before S s only (score the rest)")
     p.add_argument("--workers", type=positive_int("--workers"), default=None, metavar="N",
@@ -148,7 +150,8 @@ def run(args) -> int:
     if args.learn_model_error:
         from furl_twin.analysis.model_error import learn
 
-        learned = learn(m, spec, wind, until_s=args.learn_until, label=f"{args.bag} with --wind {args.wind}"
+        learned = learn(m, spec, wind, from_s=args.learn_from, until_s=args.learn_until,
+                        label=f"{args.bag} with --wind {args.wind}" + (f" from {args.learn_from:g} s" if args.learn_from else "")
                         + (f" before {args.learn_until:g} s" if args.learn_until else ""))
         learned.save(args.learn_model_error)
         c.summary["learned_model_error"] = {**learned.as_dict(), "file": str(args.learn_model_error)}
@@ -206,8 +209,9 @@ def _model_error(args):
         raise ArgError("--model-uncertainty: draws an ensemble's members; give --ensemble N too")
     if args.learn_model_error and not args.wind:
         raise ArgError("--learn-model-error: learns against the wind that made the bag; give it with --wind SPEC")
-    if args.learn_until is not None and not args.learn_model_error:
-        raise ArgError("--learn-until: applies only with --learn-model-error")
+    for name in ("learn_from", "learn_until"):
+        if getattr(args, name) is not None and not args.learn_model_error:
+            raise ArgError(f"--{name.replace('_', '-')}: applies only with --learn-model-error")
     return ModelError.load(args.model_error) if args.model_error else None
 
 
