@@ -31,6 +31,7 @@ def test_the_twin_learns_no_error_against_its_own_run_and_some_in_another_wind(t
         learn(m, spec, None, from_s=20.0, until_s=21.0)
 
 
+@pytest.mark.slow
 def test_the_term_widens_the_band_reproducibly_and_its_size_is_the_learned_one(turbulent_bag):  # noqa: F811
     m, spec = MeasuredTrace.from_bag(turbulent_bag), load_config(PAPER)
     plain = E.ensemble(m, spec, 8)
@@ -47,6 +48,7 @@ def test_the_term_widens_the_band_reproducibly_and_its_size_is_the_learned_one(t
     assert np.std(df[furled]) > 2.0 * np.std(df[~furled])  # furled 2°, on the stop 0.5°
 
 
+@pytest.mark.slow
 def test_compare_learns_a_term_and_an_ensemble_uses_it(turbulent_bag, tmp_path, capsys):  # noqa: F811
     term = tmp_path / "err.json"
     assert main(["compare", str(turbulent_bag), "--config", PAPER, "--wind", "turbulent:11,0.18,4", "--learn-model-error",

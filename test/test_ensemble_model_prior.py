@@ -66,6 +66,7 @@ def test_the_prior_alone_spreads_a_ramp_and_none_collapses_it(tmp_path):
     assert prior.summary["furl"]["mean_band_width_deg"] > max(0.1, 2.0 * none)
 
 
+@pytest.mark.slow
 def test_compare_model_uncertainty_flag_json_and_bad_value(turbulent_bag, tmp_path, capsys):  # noqa: F811
     assert main(["compare", str(turbulent_bag), "--config", PAPER, "--out", str(tmp_path / "n"), "--ensemble", "3",
                  "--model-uncertainty", "none", "--no-rrd", "--no-bag", "--json"]) == 0
@@ -93,6 +94,7 @@ def test_the_cli_choices_are_the_modes():
     assert tuple(act.choices) == MP.MODES and act.default == "none"
 
 
+@pytest.mark.slow
 def test_prior_members_run_alike_in_process_and_in_local_processes(turbulent_bag):  # noqa: F811
     from furl_twin.analysis.parallel import LocalProcesses
 
