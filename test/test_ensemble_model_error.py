@@ -98,3 +98,12 @@ def test_a_learned_term_is_not_written_over_an_existing_file(turbulent_bag, tmp_
                  "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert "--learn-model-error" in err and len(err.splitlines()) == 1 and f.read_text() == "keep"
+
+
+def test_the_shipped_ff16a_term_loads_and_is_the_documented_one():
+    from paths import REPO
+
+    term = ModelError.load(REPO / "reference" / "swrt" / "openfast_v5_fullfield" / "model_error_ff16a_first_half.json")
+    assert "before 62.5 s" in term.learned_from
+    got = (term.furl_furled_rms_deg, term.furl_on_stop_rms_deg, term.yaw_rms_deg, term.furl_tau_s, term.yaw_tau_s)
+    assert got == pytest.approx((2.41, 0.61, 1.77, 2.89, 2.21), abs=0.006)  # docs/compare.md

@@ -7,7 +7,10 @@ own statistics or IEC's scales), runs the N twins over the same gap-free segment
 from the measured state, as one batch on the sweeps' executor (analysis.parallel), and reports for
 yaw, furl and rotor speed at each compared sample the median and the 5–95 % band; coverage_90, the
 share of measured samples inside the band; the band's mean width, beside the measured trace's own
-5–95 % spread; and the furl onset and return events as distributions over the members.
+5–95 % spread; and the furl onset and return events as distributions over the members. The band
+spreads the unmeasured wind only, unless the twin's own uncertainty is added: each member's turbine
+inputs drawn from a stated prior (`model_uncertainty="prior"`, analysis.model_prior), or an error
+process of the size the twin showed where the wind was known (`model_error`, analysis.model_error).
 
 The statistics: the mean wind and its direction over the record; the trend, its local linear fit
 over TREND_WINDOW_S, is the mean carried over the whole disk by the shear profile; σ of each
