@@ -27,7 +27,10 @@ through the bag's hub-point /wind (constrained IEC Kaimal turbulence, spectra fr
 statistics or --spectrum iec), run as one batch (--workers, --scheduler as the sweeps): per time
 the median and the 5-95 % band of yaw, furl and rotor speed, coverage_90 (the share of measured
 samples inside the band), the band's mean width and the furl events' distributions (JSON key
-"ensemble", compare_ensemble.png, the bands in compare.rrd). See docs/compare.md."""
+"ensemble", compare_ensemble.png, the bands in compare.rrd). The band spreads the unmeasured wind
+only; --model-uncertainty prior also draws each member's uncertain turbine inputs, --model-error FILE
+adds the twin's own error as learned with --wind SPEC --learn-model-error FILE on a record whose wind
+is known. See docs/compare.md."""
 EXAMPLES = (
     'furl-twin compare bags/swrt_edc01.mcap --config config/swrt.yaml --json',
     'furl-twin compare reference/swrt/openfast_v5_fullfield/SWRT_FF16A.mcap --config config/swrt.yaml --ensemble 50',
