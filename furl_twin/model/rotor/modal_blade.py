@@ -179,9 +179,8 @@ class _Rotor:
         self.g_t = self.tv @ g
         self.g_x = float(g[0])
         self.k = system.stiffness + self.omega ** 2 * (system.centrifugal - system.softening)
-        # the undeflected blades' loads and the last deflection's: every solve asks for each twice
-        self._undeflected = None
-        self._last = (None, None)
+        # the loads of every deflection asked for (each solve asks for some twice, `prefetch` ahead)
+        self._kept: dict[bytes, tuple] = {}
 
     def _motion(self, x):
         q = x @ self.basis.T  # (modes, azimuths)
@@ -196,28 +195,20 @@ class _Rotor:
     def loads(self, x):
         x = np.asarray(x, dtype=float)
         key = x.tobytes()
-        if not x.any():
-            if self._undeflected is None:
-                self._undeflected = self._loads(x)
-            return self._undeflected
-        if self._last[0] != key:
-            self._last = (key, self._loads(x))
-        return self._last[1]
+        if key not in self._kept:
+            prefetch([(self, x)])
+        return self._kept[key]
 
-    def _loads(self, x):
+    def _elements(self, x):
+        """(q, s_x, s_t, the deflected blades' element loads and inflow: skew_bem.deflected_loads)."""
         q, qd, s_x, s_t, u_x, u_t = self._motion(x)
         along = self.vip * np.cos(self.beta)[:, None]
         out = skew_bem.deflected_loads(self.blade, self.wind, self.omega, -s_x * along - u_x, s_t * along + u_t,
                                        *self.args)
-        fn, ft = out["fn"], out["ft"]
-        if self.unsteady is not None:
-            ua, speed_of_sound, dt = self.unsteady
-            cl, cd = periodic_coefficients(out["alpha"], out["w"], self.blade.chord, self.blade.polars, ua,
-                                           self.omega, speed_of_sound, skew_bem.POLAR_GRID, dt)
-            q_dyn = out["w"] ** 2 * self.blade.chord[None, :]
-            sp, cp = np.sin(out["phi"]), np.cos(out["phi"])
-            fn, ft = q_dyn * (cl * cp + cd * sp), q_dyn * (cl * sp - cd * cp)
-        return q, s_x, s_t, self.half_rho * fn, self.half_rho * ft
+        return q, s_x, s_t, out
+
+    def _keep(self, x, q, s_x, s_t, fn, ft):
+        self._kept[np.asarray(x, dtype=float).tobytes()] = (q, s_x, s_t, self.half_rho * fn, self.half_rho * ft)
 
     def residual(self, x):
         x = x.reshape(len(self.system.names), -1)
@@ -245,6 +236,34 @@ class _Rotor:
         force = nb * np.trapezoid(f, r, axis=1).mean(axis=0)
         moment = nb * np.trapezoid(np.cross(pos, f), r, axis=1).mean(axis=0)
         return force, moment
+
+
+def prefetch(pairs) -> None:
+    """Solve and keep the loads of each (rotor, harmonics x) pair that its rotor does not hold yet: the
+    element solves one by one, UnsteadyAero through the revolution for all the histories at one rotor
+    speed at once (in parallel over them; the same numbers as one by one)."""
+    todo = {}
+    for rot, x in pairs:
+        x = np.asarray(x, dtype=float).reshape(len(rot.system.names), -1)
+        key = (id(rot), x.tobytes())
+        if x.tobytes() not in rot._kept and key not in todo:
+            todo[key] = (rot, x, rot._elements(x))
+    groups: dict[tuple, list] = {}
+    for rot, x, (q, s_x, s_t, out) in todo.values():
+        if rot.unsteady is None:
+            rot._keep(x, q, s_x, s_t, out["fn"], out["ft"])
+        else:
+            groups.setdefault((rot.omega, id(rot.unsteady), id(rot.blade)), []).append((rot, x, q, s_x, s_t, out))
+    for group in groups.values():
+        rot0 = group[0][0]
+        ua, speed_of_sound, dt = rot0.unsteady
+        cl, cd = periodic_coefficients(np.stack([g[5]["alpha"] for g in group]), np.stack([g[5]["w"] for g in group]),
+                                       rot0.blade.chord, rot0.blade.polars, ua, rot0.omega, speed_of_sound,
+                                       skew_bem.POLAR_GRID, dt)
+        for k, (rot, x, q, s_x, s_t, out) in enumerate(group):
+            q_dyn = out["w"] ** 2 * rot.blade.chord[None, :]
+            sp, cp = np.sin(out["phi"]), np.cos(out["phi"])
+            rot._keep(x, q, s_x, s_t, q_dyn * (cl[k] * cp + cd[k] * sp), q_dyn * (cl[k] * sp - cd[k] * cp))
 
 
 def periodic_rotor(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: float, gravity=(0.0, 0.0, 0.0),
@@ -314,7 +333,7 @@ def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_ma
     periodic state linearized about the undeflected blades with one harmonic, without the blades'
     weight and at zero yaw rate (what depends on them the kernel's hinge adds), the elements loaded by
     UnsteadyAero through the revolution (`ua` given) or by the polars. Zero at λ = 0 or χ₀ = 0 (no
-    rotation, no 1P load). `progress(done, total)` (nodes) is called after each row of λ."""
+    rotation, no 1P load). `progress(done, total)` (nodes) is called after each tip-Mach slab."""
     options = BemOptions() if options is None else options
     tsr, chi, mach = (np.asarray(g, dtype=float) for g in (tsr_grid, skew_grid, tip_mach))
     if not (np.all(np.isfinite(tsr)) and np.all(tsr >= 0.0) and np.all(np.isfinite(chi)) and np.all(chi >= 0.0)
@@ -324,24 +343,31 @@ def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_ma
     radius = blade.tip_radius
     size = len(system.names) * 3
     out = np.zeros((4, mach.size, chi.size, tsr.size))
+    shape = (len(system.names), 3)
     for m, tip in enumerate(mach):
         omega = float(tip) * float(speed_of_sound) / radius
+        nodes = {}
         for j, c in enumerate(chi):
             for i, lam in enumerate(tsr):
-                if lam <= 0.0 or c <= 0.0:
-                    continue
-                speed = omega * radius / lam
-                wind = speed * np.array([math.cos(c), math.sin(c), 0.0])
-                rot = _Rotor(blade, system, wind, omega, (0.0, 0.0, 0.0), pitch, rho, options, skew_factor,
-                             fixed_end_nodes, None, n_azimuth, 1, unsteady)
-                x, _ = _solve(rot, size, unsteady is not None, linear=True)
-                force, moment = rot.hub(x.reshape(len(system.names), 3))
-                force0, moment0 = rot.hub(np.zeros((len(system.names), 3)))
-                q = 0.5 * rho * math.pi * radius ** 2 * speed ** 2
-                df, dm = (force - force0) / q, (moment - moment0) / (q * radius)
-                out[:, m, j, i] = (df @ rot.e1, df @ rot.e2, dm @ rot.e1, dm @ rot.e2)
-            if progress is not None:
-                progress((m * chi.size + j + 1) * tsr.size, out[0].size)
+                if lam > 0.0 and c > 0.0:
+                    speed = omega * radius / lam
+                    wind = speed * np.array([math.cos(c), math.sin(c), 0.0])
+                    nodes[j, i] = speed, _Rotor(blade, system, wind, omega, (0.0, 0.0, 0.0), pitch, rho, options,
+                                                skew_factor, fixed_end_nodes, None, n_azimuth, 1, unsteady)
+        # one slab's nodes solved together: the Jacobians' loads, then the linear step's
+        step = _step(unsteady is not None)
+        prefetch([(rot, x) for _, rot in nodes.values() for x in _jacobian_points(size, step)])
+        steps = {ji: np.zeros(size) + _newton_step(rot, size, unsteady is not None, np.zeros(size))[0]
+                 for ji, (_, rot) in nodes.items()}
+        prefetch([(nodes[ji][1], x) for ji, x in steps.items()])
+        for (j, i), (speed, rot) in nodes.items():
+            force, moment = rot.hub(steps[j, i].reshape(shape))
+            force0, moment0 = rot.hub(np.zeros(shape))
+            q = 0.5 * rho * math.pi * radius ** 2 * speed ** 2
+            df, dm = (force - force0) / q, (moment - moment0) / (q * radius)
+            out[:, m, j, i] = (df @ rot.e1, df @ rot.e2, dm @ rot.e1, dm @ rot.e2)
+        if progress is not None:
+            progress((m + 1) * chi.size * tsr.size, out[0].size)
     if not np.all(np.isfinite(out)):
         raise ModelError("modal static tables: non-finite loads (check the blade, its modes and polars)")
     return out
@@ -350,11 +376,9 @@ def static_tables(blade: Blade, system: ModalSystem, tsr_grid, skew_grid, tip_ma
 def _solve(rot: _Rotor, size: int, unsteady: bool, linear: bool, tolerance: float = 1e-7):
     """(harmonics (size,), residual there): Newton's method with the Jacobian at the undeflected
     blades (`_jacobian`), to `tolerance` m; linear: its first step."""
-    x = np.zeros(size)
-    res = rot.residual(x)
-    jac = _jacobian(rot, size, unsteady)
+    x, jac = np.zeros(size), None
     for _ in range(1 if linear else 50):
-        dx = np.linalg.solve(jac, -res)
+        dx, jac = _newton_step(rot, size, unsteady, x, jac)
         x = x + dx
         res = rot.residual(x)
         if linear or np.abs(dx).max() < tolerance:
@@ -363,13 +387,36 @@ def _solve(rot: _Rotor, size: int, unsteady: bool, linear: bool, tolerance: floa
                      f"(last step {np.abs(dx).max():.2g} m)")
 
 
-def _jacobian(rot: _Rotor, size: int, unsteady: bool) -> np.ndarray:
-    """The modal residual's Jacobian at the undeflected blades, by central differences of tip
-    deflections of 0.1 mm (1 mm with UnsteadyAero, whose discrete switches a smaller step would pick up)."""
-    step = 1e-3 if unsteady else 1e-4
-    jac = np.empty((size, size))
+def _newton_step(rot: _Rotor, size: int, unsteady: bool, x: np.ndarray, jac: np.ndarray | None = None):
+    """(Newton's step from x, the Jacobian it used: `jac`, else `_jacobian`)."""
+    res = rot.residual(x)
+    jac = _jacobian(rot, size, unsteady) if jac is None else jac
+    return np.linalg.solve(jac, -res), jac
+
+
+def _step(unsteady: bool) -> float:
+    """The Jacobian's tip deflection (m): 0.1 mm; 1 mm with UnsteadyAero, whose discrete switches a
+    smaller step would pick up."""
+    return 1e-3 if unsteady else 1e-4
+
+
+def _jacobian_points(size: int, step: float) -> list[np.ndarray]:
+    """The harmonics at which `_jacobian` takes the residual: the undeflected blades, ±step on each."""
+    points = [np.zeros(size)]
     for j in range(size):
         dx = np.zeros(size)
         dx[j] = step
-        jac[:, j] = (rot.residual(dx) - rot.residual(-dx)) / (2.0 * step)
+        points += [dx, -dx]
+    return points
+
+
+def _jacobian(rot: _Rotor, size: int, unsteady: bool) -> np.ndarray:
+    """The modal residual's Jacobian at the undeflected blades, by central differences (`_step`),
+    its loads solved together (`prefetch`)."""
+    step = _step(unsteady)
+    points = _jacobian_points(size, step)
+    prefetch([(rot, x) for x in points])
+    jac = np.empty((size, size))
+    for j in range(size):
+        jac[:, j] = (rot.residual(points[2 * j + 1]) - rot.residual(points[2 * j + 2])) / (2.0 * step)
     return jac

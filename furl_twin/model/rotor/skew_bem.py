@@ -547,15 +547,15 @@ def shear_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options:
     def solve(shear):
         if cycle is None:
             return skewed_rotor_tables(blade, tsr_grid, skew_grid, pitch, options, skew_factor, n_azimuth,
-                                       load_coefficients, fixed_end_nodes, shear=shear)
+                                       load_coefficients, fixed_end_nodes, shear=shear).coef
         ua, tip_mach, sound, dt = cycle
-        return cycle_rotor_tables(blade, tsr_grid, skew_grid, ua, tip_mach, sound, dt, pitch, options, skew_factor,
-                                  n_azimuth, fixed_end_nodes, shear=shear)
+        return _cycle_coefficients(blade, tsr_grid, skew_grid, ua, tip_mach, sound, dt, pitch, options, skew_factor,
+                                   n_azimuth, fixed_end_nodes, 2, 100, shear, False)[0]
 
     rows = []
     for k in range(2):
         up, down = (solve((sign * ds, 0.0) if k == 0 else (0.0, sign * ds)) for sign in (1.0, -1.0))
-        rows += [(up.coef[c] - down.coef[c]) / (2.0 * ds) for c in SHEAR_COEFS]
+        rows += [(up[c] - down[c]) / (2.0 * ds) for c in SHEAR_COEFS]
     return np.stack(rows)
 
 
@@ -569,6 +569,17 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     |Ω|R/speed_of_sound = tip_mach > 0, at AeroDyn's time step dt (s; at most max_steps_per_sample
     steps between azimuth samples, which matters below ≈ 0.1 tip Mach only); the induction solved
     with the polars, as AeroDyn; the normal wind sheared across the disk by `shear` (`_point_inflow`)."""
+    coef, tsr, chi = _cycle_coefficients(blade, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt, pitch, options,
+                                         skew_factor, n_azimuth, fixed_end_nodes, revolutions, max_steps_per_sample,
+                                         shear, True)
+    return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
+
+
+def _cycle_coefficients(blade, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt, pitch, options, skew_factor,
+                        n_azimuth, fixed_end_nodes, revolutions, max_steps_per_sample, shear, asym: bool):
+    """(N_ALL coefficients (skew, tsr), tsr, skew) of `cycle_rotor_tables`; without `asym` the rows
+    M1_ASYM, M2_ASYM are the redistributed M1, M2 (UnsteadyAero not run on the inflow without the
+    redistribution), where only the hub loads are wanted."""
     options = BemOptions() if options is None else options
     tsr, chi = _ua_grid_inputs("cycle rotor tables", blade, pitch, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt)
     packed = _packed(blade, float(pitch), options, fixed_end_nodes)
@@ -578,12 +589,21 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     st = _kept(lambda: _grid_inflow(*args), "grid", *args)
     run = _ua_runner(blade, tsr, chi, ua, tip_mach, speed_of_sound, dt, int(n_azimuth), revolutions,
                      max_steps_per_sample)
-    loads = [run(st[a_i], st[w_i]) for a_i, w_i in ((0, 2), (3, 5))]
-    coef = _grid_coefficients(st[1], st[2], loads[0][0], loads[0][1], st[4], st[5], loads[1][0], loads[1][1], st[6],
-                              rs, chords, nb, tip, chi.size, tsr.size)
+    c_l, c_d = run(st[0], st[2])
+    if asym:
+        # UnsteadyAero on the inflow without the redistribution, where it differs (not at χ₀ = 0)
+        differ = np.flatnonzero(np.any((st[3] != st[0]) | (st[5] != st[2]), axis=(1, 2)))
+        c_l0, c_d0 = c_l.copy(), c_d.copy()
+        if differ.size:
+            c_l0[differ], c_d0[differ] = run(st[3], st[5], differ)
+        coef = _grid_coefficients(st[1], st[2], c_l, c_d, st[4], st[5], c_l0, c_d0, st[6], rs, chords, nb, tip,
+                                  chi.size, tsr.size)
+    else:
+        coef = _grid_coefficients(st[1], st[2], c_l, c_d, st[1], st[2], c_l, c_d, st[6], rs, chords, nb, tip,
+                                  chi.size, tsr.size)
     if not np.all(np.isfinite(coef)):
         raise ModelError("cycle rotor tables: non-finite loads (check the blade, polars and UA constants)")
-    return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
+    return coef, tsr, chi
 
 
 def _ua_grid_inputs(what: str, blade: Blade, pitch: float, tsr_grid, skew_grid, ua, tip_mach: float,
@@ -616,10 +636,14 @@ def _ua_runner(blade: Blade, tsr, chi, ua, tip_mach: float, speed_of_sound: floa
     rows = np.arange(blade.r.size)
     g0, dg = float(POLAR_GRID[0]), float(POLAR_GRID[1] - POLAR_GRID[0])
 
-    def run(alpha, w):
+    def run(alpha, w, points=None):
+        """(c_l, c_d) of the histories α, W (skew·tsr, n_azimuth, stations), or of those grid points only."""
+        sc = scale
+        if points is not None:
+            alpha, w, sc = (np.ascontiguousarray(x[points]) for x in (alpha, w, scale))
         l_out = np.empty(alpha.shape)
         d_out = np.empty(alpha.shape)
-        uam.cycle(alpha, w, scale, rows, blade.chord, cn_t, cc_t, consts, period / (n_azimuth * per_sample),
+        uam.cycle(alpha, w, sc, rows, blade.chord, cn_t, cc_t, consts, period / (n_azimuth * per_sample),
                   float(speed_of_sound), per_sample, int(revolutions), g0, dg, POLAR_GRID.size, l_out, d_out)
         return l_out, d_out
 

@@ -199,29 +199,30 @@ def _exp_eqn(dt, tau, y_prev, x, x_prev):
     return y_prev * math.exp(e) + (x - x_prev) * math.exp(0.5 * e)
 
 
+# the chain's inputs at each step of a revolution, which repeat every revolution (`_inputs`): α, W,
+# Mach number, C_nα,c, Δs, the filter's pole, T_α, T_q and the decays exp(−Δt/τ), exp(−Δt/2τ) of the
+# lags whose τ does not depend on the state (I_E + 2k, I_E + 2k + 1: K′_α, K′_q, X₁, X₂, D_p, D_fc)
+I_A, I_U, I_M, I_CNC, I_DS, I_LP, I_TA, I_TQ, I_E = range(9)
+N_IN = I_E + 12
+
+
 @njit(cache=True)
-def _chain(alpha, w, c, cn_t, cc_t, row, k, h, a_s, per_sample, revolutions, g0, dg, ng, out_cl, out_cd):
-    """One node: α, W (n_azimuth,) over a revolution, linear between samples; `revolutions`
-    revolutions at step h (per_sample steps between samples) from the steady state; the last one's
-    (c_l, c_d) at the samples into out_cl, out_cd."""
+def _decay(buf, n, s, dt, tau):
+    """exp(−dt/τ), exp(−dt/2τ) into buf[I_E + 2n], buf[I_E + 2n + 1] at step s (`_exp_eqn`'s factors)."""
+    e = -dt / tau
+    buf[I_E + 2 * n, s] = math.exp(e)
+    buf[I_E + 2 * n + 1, s] = math.exp(0.5 * e)
+
+
+@njit(cache=True)
+def _inputs(alpha, w, c, k, h, a_s, per_sample, buf):
+    """The chain's inputs (N_IN, naz·per_sample) at each step of a revolution into buf (I_* rows)."""
     naz = alpha.shape[0]
     steps = naz * per_sample
-    alpha0, cna, cd0 = k[C_ALPHA0], k[C_CNA], k[C_CD0]
+    cna = k[C_CNA]
     ab = k[C_A1] * k[C_B1] + k[C_A2] * k[C_B2]
-    a_in = alpha[0]
-    u = max(w[0], U_MIN)
-    m = u / a_s
-    cnc = cna / math.sqrt(1.0 - m * m)
-    f0, _ = _f_st(cn_t, row, a_in, alpha0, cnc, g0, dg, ng)
-    s_af, s_kaf, s_kqf, s_qf, s_q = a_in, 0.0, 0.0, 0.0, 0.0
-    s_x1, s_x2, s_kpa, s_kpq, s_dp = 0.0, 0.0, 0.0, 0.0, 0.0
-    s_cnpot = cnc * _wrap(a_in - alpha0)
-    s_f2, s_df, s_dfc, s_fp = f0, 0.0, 0.0, f0
-    s_fpc = _f_c(cc_t, row, a_in, alpha0, cnc, g0, dg, ng)
-    s_cnv, s_cv, s_tau, s_sig1, s_sig3 = 0.0, 0.0, 0.0, 1.0, 1.0
-    total = steps * revolutions
-    for kk in range(1, total + 1):
-        pos = (kk % steps) / per_sample
+    for s in range(steps):
+        pos = s / per_sample
         j0 = int(pos) % naz
         t = pos - int(pos)
         j1 = (j0 + 1) % naz
@@ -232,38 +233,80 @@ def _chain(alpha, w, c, cn_t, cc_t, row, k, h, a_s, per_sample, revolutions, g0,
         m = u / a_s
         bm2 = 1.0 - m * m
         bm = math.sqrt(bm2)
-        cnc = cna / bm
         ds = 2.0 * u * h / c
-        lp = math.exp(-2.0 * math.pi * h * max(1.0, u) * k[C_FILT] / math.pi / c)
+        k_alpha = 1.0 / ((1.0 - m) + 0.5 * cna * m * m * bm * ab)
+        k_q = 1.0 / ((1.0 - m) + cna * m * m * bm * ab)
+        t_i = c / a_s
+        t_alpha, t_q = 0.75 * t_i * k_alpha, 0.75 * t_i * k_q
+        buf[I_A, s], buf[I_U, s], buf[I_M, s], buf[I_CNC, s], buf[I_DS, s] = a_in, u, m, cna / bm, ds
+        buf[I_LP, s] = math.exp(-2.0 * math.pi * h * max(1.0, u) * k[C_FILT] / math.pi / c)
+        buf[I_TA, s], buf[I_TQ, s] = t_alpha, t_q
+        _decay(buf, 0, s, h, t_alpha)
+        _decay(buf, 1, s, h, t_q)
+        _decay(buf, 2, s, ds * bm2 * k[C_B1], 1.0)
+        _decay(buf, 3, s, ds * bm2 * k[C_B2], 1.0)
+        _decay(buf, 4, s, ds, k[C_TP])
+        _decay(buf, 5, s, ds, k[C_TF0])
+
+
+@njit(cache=True)
+def _lag(buf, n, s, y_prev, x, x_prev):
+    """`_exp_eqn` with the decays of lag n at step s from `_inputs`."""
+    return y_prev * buf[I_E + 2 * n, s] + (x - x_prev) * buf[I_E + 2 * n + 1, s]
+
+
+@njit(cache=True)
+def _chain(alpha, w, c, cn_t, cc_t, row, k, h, a_s, per_sample, revolutions, g0, dg, ng, out_cl, out_cd):
+    """One node: α, W (n_azimuth,) over a revolution, linear between samples; `revolutions`
+    revolutions at step h (per_sample steps between samples) from the steady state; the last one's
+    (c_l, c_d) at the samples into out_cl, out_cd."""
+    naz = alpha.shape[0]
+    steps = naz * per_sample
+    buf = np.empty((N_IN, steps))
+    _inputs(alpha, w, c, k, h, a_s, per_sample, buf)
+    alpha0, cd0 = k[C_ALPHA0], k[C_CD0]
+    a_in = alpha[0]
+    u = max(w[0], U_MIN)
+    m = u / a_s
+    cnc = k[C_CNA] / math.sqrt(1.0 - m * m)
+    f0, _ = _f_st(cn_t, row, a_in, alpha0, cnc, g0, dg, ng)
+    s_af, s_kaf, s_kqf, s_qf, s_q = a_in, 0.0, 0.0, 0.0, 0.0
+    s_x1, s_x2, s_kpa, s_kpq, s_dp = 0.0, 0.0, 0.0, 0.0, 0.0
+    s_cnpot = cnc * _wrap(a_in - alpha0)
+    s_f2, s_df, s_dfc, s_fp = f0, 0.0, 0.0, f0
+    s_fpc = _f_c(cc_t, row, a_in, alpha0, cnc, g0, dg, ng)
+    s_cnv, s_cv, s_tau, s_sig1, s_sig3 = 0.0, 0.0, 0.0, 1.0, 1.0
+    total = steps * revolutions
+    for kk in range(1, total + 1):
+        s = kk % steps
+        a_in, u, m, cnc, ds = buf[I_A, s], buf[I_U, s], buf[I_M, s], buf[I_CNC, s], buf[I_DS, s]
+        lp = buf[I_LP, s]
         a_f = lp * s_af + (1.0 - lp) * a_in
         dalpha0 = a_f - alpha0
         q = (a_f - s_af) / h * c / u
         q_f = lp * s_qf + (1.0 - lp) * q
         ka_f = q_f * u / c
         kq_f = lp * s_kqf + (1.0 - lp) * (q - s_q) / h
-        k_alpha = 1.0 / ((1.0 - m) + 0.5 * cna * m * m * bm * ab)
-        k_q = 1.0 / ((1.0 - m) + cna * m * m * bm * ab)
-        t_i = c / a_s
-        t_alpha, t_q = 0.75 * t_i * k_alpha, 0.75 * t_i * k_q
+        t_alpha, t_q = buf[I_TA, s], buf[I_TQ, s]
         t_f = k[C_TF0] / s_sig1
-        kpa = _exp_eqn(h, t_alpha, s_kpa, ka_f, s_kaf)
-        kpq = _exp_eqn(h, t_q, s_kpq, kq_f, s_kqf)
+        kpa = _lag(buf, 0, s, s_kpa, ka_f, s_kaf)
+        kpq = _lag(buf, 1, s, s_kpq, kq_f, s_kqf)
         cn_nc = 4.0 * t_alpha * (ka_f - kpa) / m - t_q * (kq_f - kpq) / m
         d_af = a_f - s_af
-        x1 = _exp_eqn(ds * bm2 * k[C_B1], 1.0, s_x1, k[C_A1] * d_af, 0.0)
-        x2 = _exp_eqn(ds * bm2 * k[C_B2], 1.0, s_x2, k[C_A2] * d_af, 0.0)
+        x1 = _lag(buf, 2, s, s_x1, k[C_A1] * d_af, 0.0)
+        x2 = _lag(buf, 3, s, s_x2, k[C_A2] * d_af, 0.0)
         alpha_e = _wrap(a_f - alpha0) - x1 - x2
         cn_circ = cnc * alpha_e
         cc_pot = cn_circ * math.tan(alpha_e + alpha0)
         cn_pot = cn_circ + cn_nc
-        dp = _exp_eqn(ds, k[C_TP], s_dp, cn_pot, s_cnpot)
+        dp = _lag(buf, 4, s, s_dp, cn_pot, s_cnpot)
         cn_prime = cn_pot - dp
         alpha_f = cn_prime / cnc + alpha0
         fp, _ = _f_st(cn_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
         df = _exp_eqn(ds, t_f, s_df, fp, s_fp)
         f2 = min(max(fp - df, 0.0), 1.0)
         fpc = _f_c(cc_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
-        dfc = _exp_eqn(ds, k[C_TF0], s_dfc, fpc, s_fpc)
+        dfc = _lag(buf, 5, s, s_dfc, fpc, s_fpc)
         f2c = max(fpc - dfc, 0.0)
         _, cn_fs = _f_st(cn_t, row, alpha_e + alpha0, alpha0, cnc, g0, dg, ng)
         cn_full = cn_nc + cnc * alpha_e * f2 + cn_fs * (1.0 - f2)
@@ -358,12 +401,15 @@ def periodic_coefficients(alpha, w, chord, polars, ua: Sequence[UaParameters], o
     at the azimuths (k + ½)2π/n_azimuth of one revolution at rotor speed Ω (rad/s), the polars on the
     uniform angle grid `grid`: the chain runs at the step nearest `dt` that puts a whole number of
     steps between azimuth samples (the histories linear between them), `revolutions` revolutions from
-    its steady state, and the last one is sampled. Nodes with W = 0 keep the table."""
+    its steady state, and the last one is sampled. Nodes with W = 0 keep the table. Histories of
+    several states at the same Ω, (states, n_azimuth, nodes), are run together (in parallel)."""
     alpha = np.asarray(alpha, dtype=float)
     w = np.asarray(w, dtype=float)
-    if alpha.ndim != 2 or w.shape != alpha.shape:
+    if alpha.ndim not in (2, 3) or w.shape != alpha.shape:
         raise ModelError(f"UA cycle: α and W must be (n_azimuth, nodes) arrays of one shape, got {alpha.shape}, {w.shape}")
-    naz, n = alpha.shape
+    many = alpha.ndim == 3
+    alpha, w = (np.ascontiguousarray(x if many else x[None]) for x in (alpha, w))
+    npt, naz, n = alpha.shape
     if len(ua) != n or len(polars) != n or np.size(chord) != n:
         raise ModelError(f"UA cycle: {n} nodes need as many polars, UA sets and chords")
     if not (omega > 0.0 and math.isfinite(omega)):
@@ -375,10 +421,9 @@ def periodic_coefficients(alpha, w, chord, polars, ua: Sequence[UaParameters], o
     period = 2.0 * math.pi / omega
     per_sample = max(1, int(math.ceil(period / (naz * dt))))
     cn_t, cc_t = force_tables(polars, ua, grid)
-    cl = np.empty((1, naz, n))
-    cd = np.empty((1, naz, n))
-    cycle(alpha[None], w[None], np.ones(1), np.arange(n), np.asarray(chord, dtype=float), cn_t, cc_t, constants(ua),
+    cl = np.empty((npt, naz, n))
+    cd = np.empty((npt, naz, n))
+    cycle(alpha, w, np.ones(npt), np.arange(n), np.asarray(chord, dtype=float), cn_t, cc_t, constants(ua),
           period / (naz * per_sample), float(speed_of_sound), per_sample, int(revolutions), float(grid[0]),
           float(grid[1] - grid[0]), grid.size, cl, cd)
-    return cl[0], cd[0]
-
+    return (cl, cd) if many else (cl[0], cd[0])
