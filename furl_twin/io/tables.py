@@ -132,6 +132,28 @@ def _cached_skew_tables(values: dict[str, Any], blade, pitch: float, options) ->
                                                                    mach, modes), what)
 
 
+def compile_table_builder(values: dict[str, Any]) -> float:
+    """Compile (or load from numba's cache) the numba code that solves the tables of validated values,
+    by a build of them on grids of a few points, so that a later cold build of the full tables only
+    solves (`furl-twin compile` runs it). Returns the seconds it took."""
+    import time
+
+    from furl_twin.io import airfoil
+    from furl_twin.model.rotor import bem
+    from furl_twin.model.rotor.skew_bem import reusing_inflow
+
+    t0 = time.perf_counter()
+    blade, options, pitch = rotor_inputs(values)
+    bem.rotor_tables(blade, TSR_GRID[::100], pitch=pitch, rho=values["rho"], options=options)
+    if any("skew_tables" in m.table_sets for m in schema.models(values)):
+        ua = None if values["skew_airfoil_loads"] == "table" else airfoil.blade_ua_parameters(
+            blade, Path(values["blade_file"]).parent)
+        mach = SKEW_TIP_MACH_GRID[-1:] if ua is not None else np.zeros(1)
+        reusing_inflow(_skew_tables, values, blade, pitch, options, ua, mach, _blade_modes(values),
+                       SKEW_TSR_GRID[::20], SKEW_GRID[::7], MODAL_TSR_GRID[::5], MODAL_SKEW_GRID[::3])
+    return time.perf_counter() - t0
+
+
 def _blade_modes(values: dict[str, Any]):
     """The ElastoDyn blade modes that blade_flap_static 'modes' tabulates, or None."""
     if not schema.field_active(values, "blade_flap_static") or values["blade_flap_static"] != "modes":
@@ -149,13 +171,16 @@ def _blade_modes(values: dict[str, Any]):
         raise ConfigError(f"rotor.blade_modes_file: {e}") from None
 
 
-def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[str, np.ndarray]:
-    """The tables of _cached_skew_tables, their progress on stderr (io.progress)."""
+def _skew_tables(values, blade, pitch, options, ua, mach, modes=None, skew_tsr_grid=SKEW_TSR_GRID,
+                 skew_grid=SKEW_GRID, modal_tsr_grid=MODAL_TSR_GRID, modal_skew_grid=MODAL_SKEW_GRID
+                 ) -> dict[str, np.ndarray]:
+    """The tables of _cached_skew_tables (on the module's grids unless given), their progress on
+    stderr (io.progress)."""
     from furl_twin.io.progress import counted, steps
     from furl_twin.model.rotor import modal_blade, skew_bem, unsteady_airfoil
 
     factor, fixed = float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn"
-    ratio = skew_bem.flap_damping_ratios(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, factor,
+    ratio = skew_bem.flap_damping_ratios(blade, skew_tsr_grid, skew_grid, pitch, options, factor,
                                          SKEW_AZIMUTH_POINTS, fixed)
     flap = np.stack([ratio, ratio, np.zeros_like(ratio)])
     slabs = []
@@ -163,55 +188,55 @@ def _skew_tables(values, blade, pitch, options, ua, mach, modes=None) -> dict[st
     for m in counted(mach, f"the hub loads, per tip Mach number ({len(mach)})"):
         station_loads = None if ua is None else unsteady_airfoil.station_coefficients(
             blade.polars, ua, blade.r, blade.tip_radius, float(m), skew_bem.POLAR_GRID)
-        st = skew_bem.skewed_rotor_tables(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, skew_factor=factor,
+        st = skew_bem.skewed_rotor_tables(blade, skew_tsr_grid, skew_grid, pitch, options, skew_factor=factor,
                                           n_azimuth=SKEW_AZIMUTH_POINTS, load_coefficients=station_loads,
                                           fixed_end_nodes=fixed)
         slab = np.concatenate([st.coef, st.asym, st.flap_loads])
-        cone = skew_bem.coning_moments(blade, SKEW_TSR_GRID, SKEW_GRID, pitch, options, factor, SKEW_AZIMUTH_POINTS,
+        cone = skew_bem.coning_moments(blade, skew_tsr_grid, skew_grid, pitch, options, factor, SKEW_AZIMUTH_POINTS,
                                        station_loads, fixed)
         rows = flap
         if values["skew_airfoil_loads"] == "ua_cycle":
             k = SKEW_CYCLE_STRIDE
-            sub_t, sub_c = SKEW_TSR_GRID[::k], SKEW_GRID[::k]
+            sub_t, sub_c = skew_tsr_grid[::k], skew_grid[::k]
             cy = skew_bem.cycle_rotor_tables(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
                                              float(values["ua_time_step"]), pitch, options, factor,
                                              SKEW_AZIMUTH_POINTS, fixed)
             delta = np.concatenate([cy.coef, cy.asym, cy.flap_loads]) - slab[:, ::k, ::k]
-            slab = slab + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
+            slab = slab + _regrid(delta, sub_c, sub_t, skew_grid, skew_tsr_grid)
             # UnsteadyAero's flap damping rows: their change to the re-solved ratio, interpolated the same way
             ua_flap = skew_bem.flap_ua_ratios(blade, sub_t, sub_c, ua, float(m), float(values["speed_of_sound"]),
                                               float(values["ua_time_step"]), pitch, options, factor,
                                               SKEW_AZIMUTH_POINTS, fixed) - flap[1:, ::k, ::k]
-            rows = np.concatenate([flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)])
+            rows = np.concatenate([flap[:1], flap[1:] + _regrid(ua_flap, sub_c, sub_t, skew_grid, skew_tsr_grid)])
         # model.tables' order: hub loads, flap damping, the flap mode's loads, coning (the modal rows below)
         slabs.append(np.concatenate([slab[:skew_bem.MN], rows, slab[skew_bem.MN:], cone]))
         k = SKEW_SHEAR_STRIDE
-        sub = skew_bem.shear_tables(blade, SKEW_TSR_GRID[::k], SKEW_GRID[::k], pitch, options, factor,
+        sub = skew_bem.shear_tables(blade, skew_tsr_grid[::k], skew_grid[::k], pitch, options, factor,
                                     SKEW_AZIMUTH_POINTS, station_loads, fixed)
-        sh = _regrid(sub, SKEW_GRID[::k], SKEW_TSR_GRID[::k], SKEW_GRID, SKEW_TSR_GRID)
+        sh = _regrid(sub, skew_grid[::k], skew_tsr_grid[::k], skew_grid, skew_tsr_grid)
         if values["skew_airfoil_loads"] == "ua_cycle":
             k, ds = SKEW_SHEAR_CYCLE_STRIDE, SKEW_SHEAR_CYCLE_DS
-            sub_t, sub_c = SKEW_TSR_GRID[::k], SKEW_GRID[::k]
+            sub_t, sub_c = skew_tsr_grid[::k], skew_grid[::k]
             cycle = (ua, float(m), float(values["speed_of_sound"]), float(values["ua_time_step"]))
             delta = (skew_bem.shear_tables(blade, sub_t, sub_c, pitch, options, factor, SKEW_AZIMUTH_POINTS, None,
                                            fixed, ds, cycle)
                      - skew_bem.shear_tables(blade, sub_t, sub_c, pitch, options, factor, SKEW_AZIMUTH_POINTS,
                                              station_loads, fixed, ds))
-            sh = sh + _regrid(delta, sub_c, sub_t, SKEW_GRID, SKEW_TSR_GRID)
+            sh = sh + _regrid(delta, sub_c, sub_t, skew_grid, skew_tsr_grid)
         shear.append(sh)
     coef = slabs[0] if len(slabs) == 1 else np.stack(slabs, axis=1)
     shear = shear[0] if len(shear) == 1 else np.stack(shear, axis=1)
     static = np.zeros((4,) + coef.shape[1:])
     if modes is not None:
         system = modal_blade.modal_system(modes, MODAL_MODES, math.radians(values["blade_flap_axis_deg"]), blade.r)
-        sub = modal_blade.static_tables(blade, system, MODAL_TSR_GRID, MODAL_SKEW_GRID, mach,
+        sub = modal_blade.static_tables(blade, system, modal_tsr_grid, modal_skew_grid, mach,
                                         float(values["speed_of_sound"]), float(values["rho"]), pitch, options,
                                         float(values["skew_redistribution_factor"]), values["skew_end_nodes"] == "aerodyn",
                                         ua, float(values["ua_time_step"]),
-                                        progress=steps(f"the modal blades' steady tables ({MODAL_TSR_GRID.size} "
-                                                       f"tip-speed ratios × {MODAL_SKEW_GRID.size} skews × {len(mach)} "
+                                        progress=steps(f"the modal blades' steady tables ({modal_tsr_grid.size} "
+                                                       f"tip-speed ratios × {modal_skew_grid.size} skews × {len(mach)} "
                                                        "tip Mach numbers)"))
-        static = _regrid(sub, MODAL_SKEW_GRID, MODAL_TSR_GRID, SKEW_GRID, SKEW_TSR_GRID)
+        static = _regrid(sub, modal_skew_grid, modal_tsr_grid, skew_grid, skew_tsr_grid)
         if len(slabs) == 1:
             static = static[:, 0]
     # model.tables' order: … the modal rows, then the rigid rotor's response to shear

@@ -229,22 +229,31 @@ def _point_inflow(lam, chi0, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
 
 
 @njit(cache=True)
-def _point_coefficients(st, rs, chords, thetas, al, cl_l, cd_l, nb, tip, out):
-    """Hub-load coefficients (FX … T2) into out of one grid point's solved inflow st (`_point_inflow`),
-    its elements loaded with the per-station tables cl_l, cd_l on the polar grid."""
-    naz, ns = st.shape[1], rs.shape[0]
+def _sum_loads(fn, ft, fn0, fa, rs, nb, tip, out):
+    """Hub-load coefficients (FX … T2) into out of one grid point's element loads over the revolution,
+    each (n_azimuth, stations): f_n, f_t, f_n without the redistribution, F·a."""
+    naz = fn.shape[0]
     acc = np.zeros(N_ALL)
-    fx_r = np.empty(ns)
-    ft_r = np.empty(ns)
-    f0_r = np.empty(ns)
     for ia in range(naz):
         beta = 2.0 * math.pi * (ia + 0.5) / naz
+        _add_azimuth(acc, fn[ia], ft[ia], fn0[ia], fa[ia], rs, math.cos(beta), math.sin(beta))
+    _finish(acc, out, nb, naz, tip, rs)
+
+
+@njit(cache=True)
+def _point_coefficients(st, rs, chords, thetas, al, cl_l, cd_l, nb, tip, out):
+    """Hub-load coefficients (`_sum_loads`) into out of one grid point's solved inflow st (`_point_inflow`),
+    its elements loaded with the per-station tables cl_l, cd_l on the polar grid."""
+    naz, ns = st.shape[1], rs.shape[0]
+    fn = np.empty((naz, ns))
+    ft = np.empty((naz, ns))
+    fn0 = np.empty((naz, ns))
+    for ia in range(naz):
         for i in range(ns):
             ux, uy, ux0 = st[0, ia, i], st[1, ia, i], st[2, ia, i]
-            fx_r[i], ft_r[i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
-            f0_r[i] = fx_r[i] if ux0 == ux else _loads(ux0, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])[0]
-        _add_azimuth(acc, fx_r, ft_r, f0_r, st[3, ia], rs, math.cos(beta), math.sin(beta))
-    _finish(acc, out, nb, naz, tip, rs)
+            fn[ia, i], ft[ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
+            fn0[ia, i] = fn[ia, i] if ux0 == ux else _loads(ux0, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])[0]
+    _sum_loads(fn, ft, fn0, st[3], rs, nb, tip, out)
 
 
 @njit(cache=True, parallel=True)
@@ -257,15 +266,14 @@ def _table_inflow(tsr, chi, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, 
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _table_coefficients(st, nchi, ntsr, rs, chords, thetas, al, cl_l, cd_l, nb, tip):
-    """(N_ALL, skew, tsr) coefficients of `_table_inflow`'s grid (serial: a small part of the solve)."""
+    """(N_ALL, skew, tsr) coefficients of `_table_inflow`'s grid (`_point_coefficients`)."""
     out = np.empty((N_ALL, nchi, ntsr))
-    for k in range(st.shape[0]):
+    for k in prange(st.shape[0]):
         buf = np.empty(N_ALL)
         _point_coefficients(st[k], rs, chords, thetas, al, cl_l, cd_l, nb, tip, buf)
-        for c in range(N_ALL):
-            out[c, k // ntsr, k % ntsr] = buf[c]
+        out[:, k // ntsr, k % ntsr] = buf
     return out
 
 
@@ -341,28 +349,25 @@ def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip
 
 @njit(cache=True, parallel=True)
 def _grid_coefficients(phi, w, cl, cd, phi0, w0, cl0, cd0, fa, rs, chords, nb, tip, nchi, ntsr):
-    """The N_ALL coefficients (as `_table`) of the grid's elements loaded with c_l, c_d (and their
+    """The N_ALL coefficients (`_sum_loads`) of the grid's elements loaded with c_l, c_d (and their
     no-redistribution counterparts cl0, cd0 for M1_ASYM, M2_ASYM), each (points, n_azimuth, stations)."""
     npt, naz, ns = phi.shape
     out = np.empty((N_ALL, nchi, ntsr))
     for k in prange(npt):
-        acc = np.zeros(N_ALL)
-        fx_r = np.empty(ns)
-        ft_r = np.empty(ns)
-        f0_r = np.empty(ns)
+        fn = np.empty((naz, ns))
+        ft = np.empty((naz, ns))
+        fn0 = np.empty((naz, ns))
         for ia in range(naz):
-            beta = 2.0 * math.pi * (ia + 0.5) / naz
             for i in range(ns):
                 q = w[k, ia, i] * w[k, ia, i] * chords[i]
                 s, c = math.sin(phi[k, ia, i]), math.cos(phi[k, ia, i])
-                fx_r[i] = q * (cl[k, ia, i] * c + cd[k, ia, i] * s)
-                ft_r[i] = q * (cl[k, ia, i] * s - cd[k, ia, i] * c)
+                fn[ia, i] = q * (cl[k, ia, i] * c + cd[k, ia, i] * s)
+                ft[ia, i] = q * (cl[k, ia, i] * s - cd[k, ia, i] * c)
                 q0 = w0[k, ia, i] * w0[k, ia, i] * chords[i]
                 s0, c0 = math.sin(phi0[k, ia, i]), math.cos(phi0[k, ia, i])
-                f0_r[i] = q0 * (cl0[k, ia, i] * c0 + cd0[k, ia, i] * s0)
-            _add_azimuth(acc, fx_r, ft_r, f0_r, fa[k, ia], rs, math.cos(beta), math.sin(beta))
+                fn0[ia, i] = q0 * (cl0[k, ia, i] * c0 + cd0[k, ia, i] * s0)
         buf = np.empty(N_ALL)
-        _finish(acc, buf, nb, naz, tip, rs)
+        _sum_loads(fn, ft, fn0, fa[k], rs, nb, tip, buf)
         out[:, k // ntsr, k % ntsr] = buf
     return out
 
