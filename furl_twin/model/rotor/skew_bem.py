@@ -429,7 +429,24 @@ def flap_damping_ratios(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
 POLAR_GRID = np.linspace(-math.pi, math.pi, 2881)  # 0.125° steps: O(1) lookups in the element solve
 
 
+# the last `_packed` blade and its arrays: the modal blades' harmonic balance asks for the same
+# blade's thousands of times (the polars' resampling was a tenth of its time)
+_LAST: list = [None]
+
+
 def _packed(blade: Blade, pitch: float, options: BemOptions, fixed_end_nodes: bool = False):
+    """The element solve's inputs of `blade` at `pitch` (the polars resampled on POLAR_GRID), kept for
+    the last blade (the same object: Blade is frozen; the arrays are read, never written)."""
+    key = (float(pitch), options, bool(fixed_end_nodes))
+    last = _LAST[0]
+    if last is not None and last[0] is blade and last[1] == key:
+        return last[2]
+    packed = _pack(blade, pitch, options, fixed_end_nodes)
+    _LAST[0] = (blade, key, packed)
+    return packed
+
+
+def _pack(blade: Blade, pitch: float, options: BemOptions, fixed_end_nodes: bool = False):
     cl = np.array([np.interp(POLAR_GRID, p.alpha, p.cl) for p in blade.polars])
     cd = np.array([np.interp(POLAR_GRID, p.alpha, p.cd) for p in blade.polars])
     sig = blade.n_blades * blade.chord / (2.0 * math.pi * blade.r)

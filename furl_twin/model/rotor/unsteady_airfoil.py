@@ -277,6 +277,8 @@ def _chain(alpha, w, c, cn_t, cc_t, row, k, h, a_s, per_sample, revolutions, g0,
     s_fpc = _f_c(cc_t, row, a_in, alpha0, cnc, g0, dg, ng)
     s_cnv, s_cv, s_tau, s_sig1, s_sig3 = 0.0, 0.0, 0.0, 1.0, 1.0
     total = steps * revolutions
+    ended = (s_af, s_kaf, s_kqf, s_qf, s_q, s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot, s_f2, s_df, s_dfc, s_fp, s_fpc,
+             s_cnv, s_cv, s_tau, s_sig1, s_sig3)
     for kk in range(1, total + 1):
         s = kk % steps
         a_in, u, m, cnc, ds = buf[I_A, s], buf[I_U, s], buf[I_M, s], buf[I_CNC, s], buf[I_DS, s]
@@ -358,11 +360,19 @@ def _chain(alpha, w, c, cn_t, cc_t, row, k, h, a_s, per_sample, revolutions, g0,
         s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot = x1, x2, kpa, kpq, dp, cn_pot
         s_f2, s_df, s_dfc, s_fp, s_fpc = f2, df, dfc, fp, fpc
         s_cnv, s_cv, s_tau, s_sig1, s_sig3 = cnv, c_v, tau, sig1, sig3
-        if kk > total - steps and (kk - (total - steps)) % per_sample == 0:
-            j = ((kk - (total - steps)) // per_sample) % naz
+        if kk % per_sample == 0:  # this revolution's samples (the last one's are kept)
+            j = s // per_sample
             sa, ca = math.sin(a_in), math.cos(a_in)
             out_cl[j] = cn * ca + cc * sa
             out_cd[j] = cn * sa - cc * ca + cd0
+        if s == 0:
+            # a revolution that ends in the state the one before ended in repeats bit for bit, and so
+            # does every later one: its samples are the last revolution's
+            now = (s_af, s_kaf, s_kqf, s_qf, s_q, s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot, s_f2, s_df, s_dfc, s_fp,
+                   s_fpc, s_cnv, s_cv, s_tau, s_sig1, s_sig3)
+            if now == ended:
+                break
+            ended = now
 
 
 @njit(cache=True, parallel=True)
