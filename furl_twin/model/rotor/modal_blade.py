@@ -199,13 +199,12 @@ class _Rotor:
             prefetch([(self, x)])
         return self._kept[key]
 
-    def _elements(self, x):
-        """(q, s_x, s_t, the deflected blades' element loads and inflow: skew_bem.deflected_loads)."""
+    def _inflow_change(self, x):
+        """(q, s_x, s_t, dvn, dvt): the deflection's modal coordinates, slopes and what it adds to each
+        element's normal and in-plane inflow (skew_bem.deflected_loads)."""
         q, qd, s_x, s_t, u_x, u_t = self._motion(x)
         along = self.vip * np.cos(self.beta)[:, None]
-        out = skew_bem.deflected_loads(self.blade, self.wind, self.omega, -s_x * along - u_x, s_t * along + u_t,
-                                       *self.args)
-        return q, s_x, s_t, out
+        return q, s_x, s_t, -s_x * along - u_x, s_t * along + u_t
 
     def _keep(self, x, q, s_x, s_t, fn, ft):
         self._kept[np.asarray(x, dtype=float).tobytes()] = (q, s_x, s_t, self.half_rho * fn, self.half_rho * ft)
@@ -239,31 +238,33 @@ class _Rotor:
 
 
 def prefetch(pairs) -> None:
-    """Solve and keep the loads of each (rotor, harmonics x) pair that its rotor does not hold yet: the
-    element solves one by one, UnsteadyAero through the revolution for all the histories at one rotor
-    speed at once (in parallel over them; the same numbers as one by one)."""
-    todo = {}
+    """Solve and keep the loads of each (rotor, harmonics x) pair that its rotor does not hold yet, the
+    states at one rotor speed together (skew_bem.deflected_loads, then UnsteadyAero through the
+    revolution; in parallel over them, the same numbers as one by one)."""
+    groups: dict[tuple, dict] = {}
     for rot, x in pairs:
         x = np.asarray(x, dtype=float).reshape(len(rot.system.names), -1)
-        key = (id(rot), x.tobytes())
-        if x.tobytes() not in rot._kept and key not in todo:
-            todo[key] = (rot, x, rot._elements(x))
-    groups: dict[tuple, list] = {}
-    for rot, x, (q, s_x, s_t, out) in todo.values():
-        if rot.unsteady is None:
-            rot._keep(x, q, s_x, s_t, out["fn"], out["ft"])
-        else:
-            groups.setdefault((rot.omega, id(rot.unsteady), id(rot.blade)), []).append((rot, x, q, s_x, s_t, out))
+        if x.tobytes() not in rot._kept:
+            pitch, options, skew_factor, fixed, coefficients = rot.args
+            key = (rot.omega, id(rot.blade), float(pitch), options, float(skew_factor), bool(fixed), id(coefficients),
+                   id(rot.unsteady), rot.beta.size)
+            groups.setdefault(key, {})[(id(rot), x.tobytes())] = (rot, x)
     for group in groups.values():
-        rot0 = group[0][0]
-        ua, speed_of_sound, dt = rot0.unsteady
-        cl, cd = periodic_coefficients(np.stack([g[5]["alpha"] for g in group]), np.stack([g[5]["w"] for g in group]),
-                                       rot0.blade.chord, rot0.blade.polars, ua, rot0.omega, speed_of_sound,
-                                       skew_bem.POLAR_GRID, dt)
-        for k, (rot, x, q, s_x, s_t, out) in enumerate(group):
-            q_dyn = out["w"] ** 2 * rot.blade.chord[None, :]
+        todo = list(group.values())
+        rot0 = todo[0][0]
+        change = [rot._inflow_change(x) for rot, x in todo]
+        out = skew_bem.deflected_loads(rot0.blade, np.stack([rot.wind for rot, _ in todo]), rot0.omega,
+                                       np.stack([c[3] for c in change]), np.stack([c[4] for c in change]), *rot0.args)
+        fn, ft = out["fn"], out["ft"]
+        if rot0.unsteady is not None:
+            ua, speed_of_sound, dt = rot0.unsteady
+            cl, cd = periodic_coefficients(out["alpha"], out["w"], rot0.blade.chord, rot0.blade.polars, ua, rot0.omega,
+                                           speed_of_sound, skew_bem.POLAR_GRID, dt)
+            q_dyn = out["w"] ** 2 * rot0.blade.chord
             sp, cp = np.sin(out["phi"]), np.cos(out["phi"])
-            rot._keep(x, q, s_x, s_t, q_dyn * (cl[k] * cp + cd[k] * sp), q_dyn * (cl[k] * sp - cd[k] * cp))
+            fn, ft = q_dyn * (cl * cp + cd * sp), q_dyn * (cl * sp - cd * cp)
+        for k, ((rot, x), (q, s_x, s_t, _, _)) in enumerate(zip(todo, change)):
+            rot._keep(x, q, s_x, s_t, fn[k], ft[k])
 
 
 def periodic_rotor(blade: Blade, system: ModalSystem, wind: np.ndarray, omega: float, gravity=(0.0, 0.0, 0.0),

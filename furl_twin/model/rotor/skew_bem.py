@@ -183,23 +183,25 @@ def _fixed(opts, i, ns):
 @njit(cache=True, parallel=True)
 def _deflected(vn, vip, omega, chi0, betas, dvn, dvt, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
                skew_k, cl_l, cd_l, out):
-    """`deflected_loads`' element loop: out (5, azimuths, stations) f_n, f_t, φ, W, α (azimuths in parallel)."""
-    naz, ns = dvn.shape
-    for ia in prange(naz):
+    """`deflected_loads`' element loop for states k of wind vn[k], vip[k], skew chi0[k]: out (states, 5,
+    azimuths, stations) f_n, f_t, φ, W, α (the states' azimuths in parallel)."""
+    npt, naz, ns = dvn.shape
+    for idx in prange(npt * naz):
+        k, ia = idx // naz, idx % naz
         cb, sb = math.cos(betas[ia]), math.sin(betas[ia])
         for i in range(ns):
-            vx = vn + dvn[ia, i]
+            vx = vn[k] + dvn[k, ia, i]
             if vx <= 0.0:
                 continue
-            vy = omega * rs[i] + vip * sb + dvt[ia, i]
+            vy = omega * rs[i] + vip[k] * sb + dvt[k, ia, i]
             ux, uy, _, _, _ = _inflow(vx, vy, rs[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub,
-                                      skew_k, chi0, cb, _fixed(opts, i, ns))
+                                      skew_k, chi0[k], cb, _fixed(opts, i, ns))
             if ux == 0.0 and uy == 0.0:
                 continue
-            out[0, ia, i], out[1, ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
-            out[2, ia, i] = math.atan2(ux, uy)
-            out[3, ia, i] = math.hypot(ux, uy)
-            out[4, ia, i] = (out[2, ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+            out[k, 0, ia, i], out[k, 1, ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
+            out[k, 2, ia, i] = math.atan2(ux, uy)
+            out[k, 3, ia, i] = math.hypot(ux, uy)
+            out[k, 4, ia, i] = (out[k, 2, ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True)
@@ -789,22 +791,27 @@ def deflected_loads(blade: Blade, wind: np.ndarray, omega: float, dvn: np.ndarra
     solved at each element as AeroDyn solves it every step. Returns f_n, f_t (n_azimuth, stations)
     N/m for ½ρ = 1 and the inflow φ, W, α they were loaded at (zero where a station carries no
     load), the azimuths β, ê₁ (3,), ê₂ (3,), the skew χ₀ and the stations' radii.
-    load_coefficients as `skewed_rotor_tables`."""
+    load_coefficients as `skewed_rotor_tables`. Several states at the same Ω (a harmonic balance's):
+    wind (states, 3), dvn, dvt (states, azimuths, stations); every result but β and r then has the
+    states first (solved together, in parallel)."""
     options = BemOptions() if options is None else options
     v = np.asarray(wind, dtype=float)
-    speed = float(np.linalg.norm(v))
-    if v.shape != (3,) or not math.isfinite(speed) or speed <= 0.0 or v[0] <= 0.0:
+    many = v.ndim == 2
+    v = v if many else v[None]
+    speed = np.linalg.norm(v, axis=-1) if v.ndim == 2 else np.zeros(0)
+    if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(speed)) or np.any(speed <= 0.0) or np.any(v[:, 0] <= 0.0):
         raise ModelError(f"skewed BEM: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
-    dvn = np.ascontiguousarray(dvn, dtype=np.float64)
-    dvt = np.ascontiguousarray(dvt, dtype=np.float64)
-    if dvn.ndim != 2 or dvn.shape != dvt.shape or dvn.shape[1] != blade.r.size or not (
+    dvn = np.ascontiguousarray(dvn if many else np.asarray(dvn)[None], dtype=np.float64)
+    dvt = np.ascontiguousarray(dvt if many else np.asarray(dvt)[None], dtype=np.float64)
+    if dvn.ndim != 3 or dvn.shape != dvt.shape or dvn.shape[0] != v.shape[0] or dvn.shape[2] != blade.r.size or not (
             np.all(np.isfinite(dvn)) and np.all(np.isfinite(dvt))):
         raise ModelError(f"deflected loads: dvn, dvt must be finite arrays of one shape (azimuths, {blade.r.size} stations)")
+    naz = dvn.shape[1]
     if beta is None:
-        beta = 2.0 * math.pi * (np.arange(dvn.shape[0]) + 0.5) / dvn.shape[0]
+        beta = 2.0 * math.pi * (np.arange(naz) + 0.5) / naz
     beta = np.ascontiguousarray(beta, dtype=np.float64)
-    if beta.shape != (dvn.shape[0],) or not np.all(np.isfinite(beta)):
-        raise ModelError(f"deflected loads: beta must be {dvn.shape[0]} finite azimuths (rad)")
+    if beta.shape != (naz,) or not np.all(np.isfinite(beta)):
+        raise ModelError(f"deflected loads: beta must be {naz} finite azimuths (rad)")
     _check_inputs(blade, float(pitch), 1.0)
     rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
     cl_l, cd_l = cl, cd
@@ -812,13 +819,19 @@ def deflected_loads(blade: Blade, wind: np.ndarray, omega: float, dvn: np.ndarra
         cl_l, cd_l = (np.ascontiguousarray(x, dtype=np.float64) for x in load_coefficients)
         if cl_l.shape != cl.shape or cd_l.shape != cl.shape:
             raise ModelError(f"deflected loads: load coefficients must be arrays of shape {cl.shape}")
-    ip = v.copy()
-    ip[0] = 0.0
-    vip = float(np.linalg.norm(ip))
-    e1 = ip / vip if vip > 1e-12 * speed else np.array([0.0, 1.0, 0.0])
-    chi0 = math.atan2(vip, float(v[0]))
-    out = np.zeros((5,) + dvn.shape)
-    _deflected(float(v[0]), vip, float(omega), chi0, beta, dvn, dvt, rs, chords, sigmas, thetas, al, cl, cd, opts, nb,
-               tip, hub, float(skew_factor), cl_l, cd_l, out)
-    return {"fn": out[0], "ft": out[1], "phi": out[2], "w": out[3], "alpha": out[4], "beta": beta, "e1": e1,
-            "e2": np.cross([1.0, 0.0, 0.0], e1), "skew": chi0, "r": rs.copy()}
+    e1 = np.empty((v.shape[0], 3))
+    vip, chi0 = np.empty(v.shape[0]), np.empty(v.shape[0])
+    for k in range(v.shape[0]):
+        ip = v[k].copy()
+        ip[0] = 0.0
+        vip[k] = float(np.linalg.norm(ip))
+        e1[k] = ip / vip[k] if vip[k] > 1e-12 * float(speed[k]) else np.array([0.0, 1.0, 0.0])
+        chi0[k] = math.atan2(vip[k], float(v[k, 0]))
+    out = np.zeros((v.shape[0], 5) + dvn.shape[1:])
+    _deflected(np.ascontiguousarray(v[:, 0]), vip, float(omega), chi0, beta, dvn, dvt, rs, chords, sigmas, thetas, al,
+               cl, cd, opts, nb, tip, hub, float(skew_factor), cl_l, cd_l, out)
+    e2 = np.cross([1.0, 0.0, 0.0], e1)
+    one = (lambda x: x) if many else (lambda x: x[0])
+    return {"fn": one(out[:, 0]), "ft": one(out[:, 1]), "phi": one(out[:, 2]), "w": one(out[:, 3]),
+            "alpha": one(out[:, 4]), "beta": beta, "e1": one(e1), "e2": one(e2),
+            "skew": chi0 if many else float(chi0[0]), "r": rs.copy()}
