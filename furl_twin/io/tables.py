@@ -171,11 +171,14 @@ def _blade_modes(values: dict[str, Any]):
         raise ConfigError(f"rotor.blade_modes_file: {e}") from None
 
 
-def _skew_tables(values, blade, pitch, options, ua, mach, modes=None, skew_tsr_grid=SKEW_TSR_GRID,
-                 skew_grid=SKEW_GRID, modal_tsr_grid=MODAL_TSR_GRID, modal_skew_grid=MODAL_SKEW_GRID
-                 ) -> dict[str, np.ndarray]:
+def _skew_tables(values, blade, pitch, options, ua, mach, modes=None, skew_tsr_grid=None, skew_grid=None,
+                 modal_tsr_grid=None, modal_skew_grid=None) -> dict[str, np.ndarray]:
     """The tables of _cached_skew_tables (on the module's grids unless given), their progress on
     stderr (io.progress)."""
+    skew_tsr_grid = SKEW_TSR_GRID if skew_tsr_grid is None else skew_tsr_grid
+    skew_grid = SKEW_GRID if skew_grid is None else skew_grid
+    modal_tsr_grid = MODAL_TSR_GRID if modal_tsr_grid is None else modal_tsr_grid
+    modal_skew_grid = MODAL_SKEW_GRID if modal_skew_grid is None else modal_skew_grid
     from furl_twin.io.progress import counted, steps
     from furl_twin.model.rotor import modal_blade, skew_bem, unsteady_airfoil
 
