@@ -183,23 +183,25 @@ def _fixed(opts, i, ns):
 @njit(cache=True, parallel=True)
 def _deflected(vn, vip, omega, chi0, betas, dvn, dvt, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
                skew_k, cl_l, cd_l, out):
-    """`deflected_loads`' element loop: out (5, azimuths, stations) f_n, f_t, φ, W, α (azimuths in parallel)."""
-    naz, ns = dvn.shape
-    for ia in prange(naz):
+    """`deflected_loads`' element loop for states k of wind vn[k], vip[k], skew chi0[k]: out (states, 5,
+    azimuths, stations) f_n, f_t, φ, W, α (the states' azimuths in parallel)."""
+    npt, naz, ns = dvn.shape
+    for idx in prange(npt * naz):
+        k, ia = idx // naz, idx % naz
         cb, sb = math.cos(betas[ia]), math.sin(betas[ia])
         for i in range(ns):
-            vx = vn + dvn[ia, i]
+            vx = vn[k] + dvn[k, ia, i]
             if vx <= 0.0:
                 continue
-            vy = omega * rs[i] + vip * sb + dvt[ia, i]
+            vy = omega * rs[i] + vip[k] * sb + dvt[k, ia, i]
             ux, uy, _, _, _ = _inflow(vx, vy, rs[i], sigmas[i], thetas[i], al, cl[i], cd[i], opts, nb, tip, hub,
-                                      skew_k, chi0, cb, _fixed(opts, i, ns))
+                                      skew_k, chi0[k], cb, _fixed(opts, i, ns))
             if ux == 0.0 and uy == 0.0:
                 continue
-            out[0, ia, i], out[1, ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
-            out[2, ia, i] = math.atan2(ux, uy)
-            out[3, ia, i] = math.hypot(ux, uy)
-            out[4, ia, i] = (out[2, ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+            out[k, 0, ia, i], out[k, 1, ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
+            out[k, 2, ia, i] = math.atan2(ux, uy)
+            out[k, 3, ia, i] = math.hypot(ux, uy)
+            out[k, 4, ia, i] = (out[k, 2, ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True)
@@ -229,22 +231,31 @@ def _point_inflow(lam, chi0, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub,
 
 
 @njit(cache=True)
-def _point_coefficients(st, rs, chords, thetas, al, cl_l, cd_l, nb, tip, out):
-    """Hub-load coefficients (FX … T2) into out of one grid point's solved inflow st (`_point_inflow`),
-    its elements loaded with the per-station tables cl_l, cd_l on the polar grid."""
-    naz, ns = st.shape[1], rs.shape[0]
+def _sum_loads(fn, ft, fn0, fa, rs, nb, tip, out):
+    """Hub-load coefficients (FX … T2) into out of one grid point's element loads over the revolution,
+    each (n_azimuth, stations): f_n, f_t, f_n without the redistribution, F·a."""
+    naz = fn.shape[0]
     acc = np.zeros(N_ALL)
-    fx_r = np.empty(ns)
-    ft_r = np.empty(ns)
-    f0_r = np.empty(ns)
     for ia in range(naz):
         beta = 2.0 * math.pi * (ia + 0.5) / naz
+        _add_azimuth(acc, fn[ia], ft[ia], fn0[ia], fa[ia], rs, math.cos(beta), math.sin(beta))
+    _finish(acc, out, nb, naz, tip, rs)
+
+
+@njit(cache=True)
+def _point_coefficients(st, rs, chords, thetas, al, cl_l, cd_l, nb, tip, out):
+    """Hub-load coefficients (`_sum_loads`) into out of one grid point's solved inflow st (`_point_inflow`),
+    its elements loaded with the per-station tables cl_l, cd_l on the polar grid."""
+    naz, ns = st.shape[1], rs.shape[0]
+    fn = np.empty((naz, ns))
+    ft = np.empty((naz, ns))
+    fn0 = np.empty((naz, ns))
+    for ia in range(naz):
         for i in range(ns):
             ux, uy, ux0 = st[0, ia, i], st[1, ia, i], st[2, ia, i]
-            fx_r[i], ft_r[i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
-            f0_r[i] = fx_r[i] if ux0 == ux else _loads(ux0, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])[0]
-        _add_azimuth(acc, fx_r, ft_r, f0_r, st[3, ia], rs, math.cos(beta), math.sin(beta))
-    _finish(acc, out, nb, naz, tip, rs)
+            fn[ia, i], ft[ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
+            fn0[ia, i] = fn[ia, i] if ux0 == ux else _loads(ux0, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])[0]
+    _sum_loads(fn, ft, fn0, st[3], rs, nb, tip, out)
 
 
 @njit(cache=True, parallel=True)
@@ -257,15 +268,14 @@ def _table_inflow(tsr, chi, rs, sigmas, thetas, al, cl, cd, opts, nb, tip, hub, 
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _table_coefficients(st, nchi, ntsr, rs, chords, thetas, al, cl_l, cd_l, nb, tip):
-    """(N_ALL, skew, tsr) coefficients of `_table_inflow`'s grid (serial: a small part of the solve)."""
+    """(N_ALL, skew, tsr) coefficients of `_table_inflow`'s grid (`_point_coefficients`)."""
     out = np.empty((N_ALL, nchi, ntsr))
-    for k in range(st.shape[0]):
+    for k in prange(st.shape[0]):
         buf = np.empty(N_ALL)
         _point_coefficients(st[k], rs, chords, thetas, al, cl_l, cd_l, nb, tip, buf)
-        for c in range(N_ALL):
-            out[c, k // ntsr, k % ntsr] = buf[c]
+        out[:, k // ntsr, k % ntsr] = buf
     return out
 
 
@@ -341,28 +351,25 @@ def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip
 
 @njit(cache=True, parallel=True)
 def _grid_coefficients(phi, w, cl, cd, phi0, w0, cl0, cd0, fa, rs, chords, nb, tip, nchi, ntsr):
-    """The N_ALL coefficients (as `_table`) of the grid's elements loaded with c_l, c_d (and their
+    """The N_ALL coefficients (`_sum_loads`) of the grid's elements loaded with c_l, c_d (and their
     no-redistribution counterparts cl0, cd0 for M1_ASYM, M2_ASYM), each (points, n_azimuth, stations)."""
     npt, naz, ns = phi.shape
     out = np.empty((N_ALL, nchi, ntsr))
     for k in prange(npt):
-        acc = np.zeros(N_ALL)
-        fx_r = np.empty(ns)
-        ft_r = np.empty(ns)
-        f0_r = np.empty(ns)
+        fn = np.empty((naz, ns))
+        ft = np.empty((naz, ns))
+        fn0 = np.empty((naz, ns))
         for ia in range(naz):
-            beta = 2.0 * math.pi * (ia + 0.5) / naz
             for i in range(ns):
                 q = w[k, ia, i] * w[k, ia, i] * chords[i]
                 s, c = math.sin(phi[k, ia, i]), math.cos(phi[k, ia, i])
-                fx_r[i] = q * (cl[k, ia, i] * c + cd[k, ia, i] * s)
-                ft_r[i] = q * (cl[k, ia, i] * s - cd[k, ia, i] * c)
+                fn[ia, i] = q * (cl[k, ia, i] * c + cd[k, ia, i] * s)
+                ft[ia, i] = q * (cl[k, ia, i] * s - cd[k, ia, i] * c)
                 q0 = w0[k, ia, i] * w0[k, ia, i] * chords[i]
                 s0, c0 = math.sin(phi0[k, ia, i]), math.cos(phi0[k, ia, i])
-                f0_r[i] = q0 * (cl0[k, ia, i] * c0 + cd0[k, ia, i] * s0)
-            _add_azimuth(acc, fx_r, ft_r, f0_r, fa[k, ia], rs, math.cos(beta), math.sin(beta))
+                fn0[ia, i] = q0 * (cl0[k, ia, i] * c0 + cd0[k, ia, i] * s0)
         buf = np.empty(N_ALL)
-        _finish(acc, buf, nb, naz, tip, rs)
+        _sum_loads(fn, ft, fn0, fa[k], rs, nb, tip, buf)
         out[:, k // ntsr, k % ntsr] = buf
     return out
 
@@ -424,7 +431,24 @@ def flap_damping_ratios(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, o
 POLAR_GRID = np.linspace(-math.pi, math.pi, 2881)  # 0.125° steps: O(1) lookups in the element solve
 
 
+# the last `_packed` blade and its arrays: the modal blades' harmonic balance asks for the same
+# blade's thousands of times (the polars' resampling was a tenth of its time)
+_LAST: list = [None]
+
+
 def _packed(blade: Blade, pitch: float, options: BemOptions, fixed_end_nodes: bool = False):
+    """The element solve's inputs of `blade` at `pitch` (the polars resampled on POLAR_GRID), kept for
+    the last blade (the same object: Blade is frozen; the arrays are read, never written)."""
+    key = (float(pitch), options, bool(fixed_end_nodes))
+    last = _LAST[0]
+    if last is not None and last[0] is blade and last[1] == key:
+        return last[2]
+    packed = _pack(blade, pitch, options, fixed_end_nodes)
+    _LAST[0] = (blade, key, packed)
+    return packed
+
+
+def _pack(blade: Blade, pitch: float, options: BemOptions, fixed_end_nodes: bool = False):
     cl = np.array([np.interp(POLAR_GRID, p.alpha, p.cl) for p in blade.polars])
     cd = np.array([np.interp(POLAR_GRID, p.alpha, p.cd) for p in blade.polars])
     sig = blade.n_blades * blade.chord / (2.0 * math.pi * blade.r)
@@ -547,15 +571,15 @@ def shear_tables(blade: Blade, tsr_grid, skew_grid, pitch: float = 0.0, options:
     def solve(shear):
         if cycle is None:
             return skewed_rotor_tables(blade, tsr_grid, skew_grid, pitch, options, skew_factor, n_azimuth,
-                                       load_coefficients, fixed_end_nodes, shear=shear)
+                                       load_coefficients, fixed_end_nodes, shear=shear).coef
         ua, tip_mach, sound, dt = cycle
-        return cycle_rotor_tables(blade, tsr_grid, skew_grid, ua, tip_mach, sound, dt, pitch, options, skew_factor,
-                                  n_azimuth, fixed_end_nodes, shear=shear)
+        return _cycle_coefficients(blade, tsr_grid, skew_grid, ua, tip_mach, sound, dt, pitch, options, skew_factor,
+                                   n_azimuth, fixed_end_nodes, 2, 100, shear, False)[0]
 
     rows = []
     for k in range(2):
         up, down = (solve((sign * ds, 0.0) if k == 0 else (0.0, sign * ds)) for sign in (1.0, -1.0))
-        rows += [(up.coef[c] - down.coef[c]) / (2.0 * ds) for c in SHEAR_COEFS]
+        rows += [(up[c] - down[c]) / (2.0 * ds) for c in SHEAR_COEFS]
     return np.stack(rows)
 
 
@@ -569,6 +593,17 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     |Ω|R/speed_of_sound = tip_mach > 0, at AeroDyn's time step dt (s; at most max_steps_per_sample
     steps between azimuth samples, which matters below ≈ 0.1 tip Mach only); the induction solved
     with the polars, as AeroDyn; the normal wind sheared across the disk by `shear` (`_point_inflow`)."""
+    coef, tsr, chi = _cycle_coefficients(blade, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt, pitch, options,
+                                         skew_factor, n_azimuth, fixed_end_nodes, revolutions, max_steps_per_sample,
+                                         shear, True)
+    return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
+
+
+def _cycle_coefficients(blade, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt, pitch, options, skew_factor,
+                        n_azimuth, fixed_end_nodes, revolutions, max_steps_per_sample, shear, asym: bool):
+    """(N_ALL coefficients (skew, tsr), tsr, skew) of `cycle_rotor_tables`; without `asym` the rows
+    M1_ASYM, M2_ASYM are the redistributed M1, M2 (UnsteadyAero not run on the inflow without the
+    redistribution), where only the hub loads are wanted."""
     options = BemOptions() if options is None else options
     tsr, chi = _ua_grid_inputs("cycle rotor tables", blade, pitch, tsr_grid, skew_grid, ua, tip_mach, speed_of_sound, dt)
     packed = _packed(blade, float(pitch), options, fixed_end_nodes)
@@ -578,12 +613,21 @@ def cycle_rotor_tables(blade: Blade, tsr_grid, skew_grid, ua, tip_mach: float, s
     st = _kept(lambda: _grid_inflow(*args), "grid", *args)
     run = _ua_runner(blade, tsr, chi, ua, tip_mach, speed_of_sound, dt, int(n_azimuth), revolutions,
                      max_steps_per_sample)
-    loads = [run(st[a_i], st[w_i]) for a_i, w_i in ((0, 2), (3, 5))]
-    coef = _grid_coefficients(st[1], st[2], loads[0][0], loads[0][1], st[4], st[5], loads[1][0], loads[1][1], st[6],
-                              rs, chords, nb, tip, chi.size, tsr.size)
+    c_l, c_d = run(st[0], st[2])
+    if asym:
+        # UnsteadyAero on the inflow without the redistribution, where it differs (not at χ₀ = 0)
+        differ = np.flatnonzero(np.any((st[3] != st[0]) | (st[5] != st[2]), axis=(1, 2)))
+        c_l0, c_d0 = c_l.copy(), c_d.copy()
+        if differ.size:
+            c_l0[differ], c_d0[differ] = run(st[3], st[5], differ)
+        coef = _grid_coefficients(st[1], st[2], c_l, c_d, st[4], st[5], c_l0, c_d0, st[6], rs, chords, nb, tip,
+                                  chi.size, tsr.size)
+    else:
+        coef = _grid_coefficients(st[1], st[2], c_l, c_d, st[1], st[2], c_l, c_d, st[6], rs, chords, nb, tip,
+                                  chi.size, tsr.size)
     if not np.all(np.isfinite(coef)):
         raise ModelError("cycle rotor tables: non-finite loads (check the blade, polars and UA constants)")
-    return _split(coef, tsr, chi, pitch, skew_factor, n_azimuth)
+    return coef, tsr, chi
 
 
 def _ua_grid_inputs(what: str, blade: Blade, pitch: float, tsr_grid, skew_grid, ua, tip_mach: float,
@@ -616,10 +660,14 @@ def _ua_runner(blade: Blade, tsr, chi, ua, tip_mach: float, speed_of_sound: floa
     rows = np.arange(blade.r.size)
     g0, dg = float(POLAR_GRID[0]), float(POLAR_GRID[1] - POLAR_GRID[0])
 
-    def run(alpha, w):
+    def run(alpha, w, points=None):
+        """(c_l, c_d) of the histories α, W (skew·tsr, n_azimuth, stations), or of those grid points only."""
+        sc = scale
+        if points is not None:
+            alpha, w, sc = (np.ascontiguousarray(x[points]) for x in (alpha, w, scale))
         l_out = np.empty(alpha.shape)
         d_out = np.empty(alpha.shape)
-        uam.cycle(alpha, w, scale, rows, blade.chord, cn_t, cc_t, consts, period / (n_azimuth * per_sample),
+        uam.cycle(alpha, w, sc, rows, blade.chord, cn_t, cc_t, consts, period / (n_azimuth * per_sample),
                   float(speed_of_sound), per_sample, int(revolutions), g0, dg, POLAR_GRID.size, l_out, d_out)
         return l_out, d_out
 
@@ -743,22 +791,27 @@ def deflected_loads(blade: Blade, wind: np.ndarray, omega: float, dvn: np.ndarra
     solved at each element as AeroDyn solves it every step. Returns f_n, f_t (n_azimuth, stations)
     N/m for ½ρ = 1 and the inflow φ, W, α they were loaded at (zero where a station carries no
     load), the azimuths β, ê₁ (3,), ê₂ (3,), the skew χ₀ and the stations' radii.
-    load_coefficients as `skewed_rotor_tables`."""
+    load_coefficients as `skewed_rotor_tables`. Several states at the same Ω (a harmonic balance's):
+    wind (states, 3), dvn, dvt (states, azimuths, stations); every result but β and r then has the
+    states first (solved together, in parallel)."""
     options = BemOptions() if options is None else options
     v = np.asarray(wind, dtype=float)
-    speed = float(np.linalg.norm(v))
-    if v.shape != (3,) or not math.isfinite(speed) or speed <= 0.0 or v[0] <= 0.0:
+    many = v.ndim == 2
+    v = v if many else v[None]
+    speed = np.linalg.norm(v, axis=-1) if v.ndim == 2 else np.zeros(0)
+    if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(speed)) or np.any(speed <= 0.0) or np.any(v[:, 0] <= 0.0):
         raise ModelError(f"skewed BEM: wind {wind!r} must be a finite 3-vector blowing downwind (x > 0)")
-    dvn = np.ascontiguousarray(dvn, dtype=np.float64)
-    dvt = np.ascontiguousarray(dvt, dtype=np.float64)
-    if dvn.ndim != 2 or dvn.shape != dvt.shape or dvn.shape[1] != blade.r.size or not (
+    dvn = np.ascontiguousarray(dvn if many else np.asarray(dvn)[None], dtype=np.float64)
+    dvt = np.ascontiguousarray(dvt if many else np.asarray(dvt)[None], dtype=np.float64)
+    if dvn.ndim != 3 or dvn.shape != dvt.shape or dvn.shape[0] != v.shape[0] or dvn.shape[2] != blade.r.size or not (
             np.all(np.isfinite(dvn)) and np.all(np.isfinite(dvt))):
         raise ModelError(f"deflected loads: dvn, dvt must be finite arrays of one shape (azimuths, {blade.r.size} stations)")
+    naz = dvn.shape[1]
     if beta is None:
-        beta = 2.0 * math.pi * (np.arange(dvn.shape[0]) + 0.5) / dvn.shape[0]
+        beta = 2.0 * math.pi * (np.arange(naz) + 0.5) / naz
     beta = np.ascontiguousarray(beta, dtype=np.float64)
-    if beta.shape != (dvn.shape[0],) or not np.all(np.isfinite(beta)):
-        raise ModelError(f"deflected loads: beta must be {dvn.shape[0]} finite azimuths (rad)")
+    if beta.shape != (naz,) or not np.all(np.isfinite(beta)):
+        raise ModelError(f"deflected loads: beta must be {naz} finite azimuths (rad)")
     _check_inputs(blade, float(pitch), 1.0)
     rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip, hub = _packed(blade, float(pitch), options, fixed_end_nodes)
     cl_l, cd_l = cl, cd
@@ -766,13 +819,19 @@ def deflected_loads(blade: Blade, wind: np.ndarray, omega: float, dvn: np.ndarra
         cl_l, cd_l = (np.ascontiguousarray(x, dtype=np.float64) for x in load_coefficients)
         if cl_l.shape != cl.shape or cd_l.shape != cl.shape:
             raise ModelError(f"deflected loads: load coefficients must be arrays of shape {cl.shape}")
-    ip = v.copy()
-    ip[0] = 0.0
-    vip = float(np.linalg.norm(ip))
-    e1 = ip / vip if vip > 1e-12 * speed else np.array([0.0, 1.0, 0.0])
-    chi0 = math.atan2(vip, float(v[0]))
-    out = np.zeros((5,) + dvn.shape)
-    _deflected(float(v[0]), vip, float(omega), chi0, beta, dvn, dvt, rs, chords, sigmas, thetas, al, cl, cd, opts, nb,
-               tip, hub, float(skew_factor), cl_l, cd_l, out)
-    return {"fn": out[0], "ft": out[1], "phi": out[2], "w": out[3], "alpha": out[4], "beta": beta, "e1": e1,
-            "e2": np.cross([1.0, 0.0, 0.0], e1), "skew": chi0, "r": rs.copy()}
+    e1 = np.empty((v.shape[0], 3))
+    vip, chi0 = np.empty(v.shape[0]), np.empty(v.shape[0])
+    for k in range(v.shape[0]):
+        ip = v[k].copy()
+        ip[0] = 0.0
+        vip[k] = float(np.linalg.norm(ip))
+        e1[k] = ip / vip[k] if vip[k] > 1e-12 * float(speed[k]) else np.array([0.0, 1.0, 0.0])
+        chi0[k] = math.atan2(vip[k], float(v[k, 0]))
+    out = np.zeros((v.shape[0], 5) + dvn.shape[1:])
+    _deflected(np.ascontiguousarray(v[:, 0]), vip, float(omega), chi0, beta, dvn, dvt, rs, chords, sigmas, thetas, al,
+               cl, cd, opts, nb, tip, hub, float(skew_factor), cl_l, cd_l, out)
+    e2 = np.cross([1.0, 0.0, 0.0], e1)
+    one = (lambda x: x) if many else (lambda x: x[0])
+    return {"fn": one(out[:, 0]), "ft": one(out[:, 1]), "phi": one(out[:, 2]), "w": one(out[:, 3]),
+            "alpha": one(out[:, 4]), "beta": beta, "e1": one(e1), "e2": one(e2),
+            "skew": chi0 if many else float(chi0[0]), "r": rs.copy()}
