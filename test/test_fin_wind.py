@@ -248,3 +248,27 @@ def test_a_batch_fits_each_turbines_own_disk(paper_spec):
         one.set_state(yaw=yaw, rotor_speed=40.0)
         np.testing.assert_allclose(out.data[:, j], fin_wind.advance(one, field, t, dt).data[:, 0], rtol=1e-12, atol=1e-12)
     assert np.abs(out.data[-1, 0, :2] - out.data[-1, 1, :2]).max() > 1e-3
+
+
+def test_a_batch_of_fields_runs_each_turbine_in_its_own(paper_spec):
+    """One field per turbine (`wind` a list, `fields` (times, n, 12)): each turbine as it runs alone
+    in its field, the disk's fit and the fin's point both its own (and with the fixed disk)."""
+    from furl_twin.errors import ModelError
+
+    fields, dt = [_rough_grid(s) for s in (3, 4, 5)], 0.01
+    t = 0.2 + np.arange(20) * dt
+    hub, R = (0.0, 0.0, float(paper_spec.values["hub_height"])), float(paper_spec.values["R"])
+    for disk in (True, False):
+        batch = Twin(paper_spec, 3)
+        for j, yaw in enumerate((-0.5, 0.1, 0.7)):
+            batch.set_state(yaw=yaw, furl=0.1 * j, rotor_speed=40.0, index=j)
+        lin = np.stack([f.linear_field(t, hub, R) for f in fields], axis=1)
+        out = fin_wind.advance(batch, fields, t, dt, lin, disk=disk)
+        for j, yaw in enumerate((-0.5, 0.1, 0.7)):
+            one = Twin(paper_spec)
+            one.set_state(yaw=yaw, furl=0.1 * j, rotor_speed=40.0)
+            alone = fin_wind.advance(one, fields[j], t, dt, disk=disk)
+            np.testing.assert_allclose(out.data[:, j], alone.data[:, 0], rtol=1e-12, atol=1e-12)
+        assert np.abs(out.data[-1, 0, :2] - out.data[-1, 2, :2]).max() > 1e-3
+    with pytest.raises(ModelError, match="2 wind sources for a batch of 3 turbines"):
+        fin_wind.advance(Twin(paper_spec, 3), fields[:2], t, dt)

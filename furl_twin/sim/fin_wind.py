@@ -125,31 +125,51 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
     the rotor's value and in-plane gradients fitted over its true disk (`disk_fit`; `disk=False`
     keeps the source's fixed disk) and the fin's value the field's own at its point, the disk and the
     point taken from the state every `update_intervals(interval, update_s)` intervals (default
-    UPDATE_S; len(times) >= 1). Returns Twin.advance's outputs for them all."""
+    UPDATE_S; len(times) >= 1). `wind` a list or tuple of twin.n sources: one field per turbine
+    (an ensemble's members), `fields` then (len(times), n, 12). Returns Twin.advance's outputs."""
     times = np.asarray(times, dtype=float)
     v = twin.values[0]
     hub = np.array([0.0, 0.0, float(v["hub_height"])])
+    n = twin.n
+    each = isinstance(wind, (list, tuple))
+    if each and len(wind) != n:
+        raise ModelError(f"{len(wind)} wind sources for a batch of {n} turbines: one per turbine")
     if fields is None:
-        fields = wind.linear_field(times, tuple(hub), float(v["R"]))
-    fields = np.asarray(fields, dtype=float).reshape(times.size, 12)
+        fields = (np.stack([s.linear_field(times, tuple(hub), float(vj["R"])) for s, vj in zip(wind, twin.values)], axis=1)
+                  if each else wind.linear_field(times, tuple(hub), float(v["R"])))
+    fields = np.asarray(fields, dtype=float).reshape((times.size, n, 12) if each else (times.size, 12))
     geoms = [geometry.from_values(vj) for vj in twin.values]
     radius = np.array([float(vj["R"]) for vj in twin.values])
     every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
-    unit, pinv = unit_disk(wind) if disk else (None, None)
-    n, k = twin.n, 0 if unit is None else len(unit)
+    unit, pinv = unit_disk(wind[0] if each else wind) if disk else (None, None)
+    k = 0 if unit is None else len(unit)
     names = ["the rotor disk"] * (n * k) + ["the tail fin"] * n
     parts = []
     for i in range(0, times.size, every):
         tb, fb = times[i:i + every], fields[i:i + every]
         dc, aw, df = fin_offsets(twin, geoms)
-        w = np.broadcast_to(fb[:, None, :], (tb.size, n, 12))
+        w = fb if each else np.broadcast_to(fb[:, None, :], (tb.size, n, 12))
         if disk:  # the disks' points and the fins' sampled at once
             pts, e1, e2 = disk_points_at(unit, hub, dc, aw, radius)
-            vel = wind.velocity_at(tb, np.concatenate([pts.reshape(-1, 3), hub + df]), what=names)
+            vel = (_each_at(wind, tb, pts, hub + df) if each
+                   else wind.velocity_at(tb, np.concatenate([pts.reshape(-1, 3), hub + df]), what=names))
             w = disk_fit(w, vel[:, :n * k].reshape(tb.size, n, k, 3), pinv, dc, aw, radius, e1, e2)
             target = vel[:, n * k:]
+        elif each:
+            target = np.stack([s.velocity_at(tb, (hub + df)[j:j + 1], what="the tail fin")[:, 0]
+                               for j, s in enumerate(wind)], axis=1)
         else:
             target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
         parts.append(twin.advance(with_fin_value(w, target, df, dc, aw), interval))
     return Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                    wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
+
+
+def _each_at(winds, tb: np.ndarray, pts: np.ndarray, fins: np.ndarray) -> np.ndarray:
+    """Velocities (m, n k + n, 3) of turbine j's disk points pts[j] (n, k, 3) and fin point fins[j]
+    (n, 3) in its own source winds[j], in `advance`'s order (every disk's points, then the fins)."""
+    n, k = pts.shape[:2]
+    names = ["the rotor disk"] * k + ["the tail fin"]
+    got = [s.velocity_at(tb, np.concatenate([pts[j], fins[j:j + 1]]), what=names) for j, s in enumerate(winds)]
+    return np.concatenate([np.concatenate([g[:, :k] for g in got], axis=1), np.concatenate([g[:, k:] for g in got], axis=1)],
+                          axis=1)
