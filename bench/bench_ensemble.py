@@ -2,7 +2,7 @@
 
 A 50-member ensemble of the SWRT over FF16A's bag (125 s, its hub-point /wind only), field
 generation included (the constrained factorisation, 50 fields, their disk fits, the batch of 50
-twins and the bands), in a process where the tables and kernels are already loaded (one small
+twins each in its own field, its true disk and its fin's point sampled there, and the bands), in a process where the tables and kernels are already loaded (one small
 ensemble first); target ≤ 30 s wall on 2 cores. Beside the wall time the process's CPU time (all
 threads: on a machine shared with other work the wall time is longer), and the field generation
 alone. Figures in docs/compare.md.
@@ -41,7 +41,7 @@ def main() -> int:
     trend, resid = E.detrended(vel, dt)
     t0 = time.perf_counter()
     gen = ConstrainedGenerator(vel, dt, hub_height_m=float(spec.values["hub_height"]), radius_m=float(spec.values["R"]),
-                               points=E.FIELD_POINTS, trend=trend)
+                               points=E.FIELD_POINTS, trend=trend, reach_m=E.field_reach(spec))
     for i in range(args.members):
         gen.field(i).linear_field(m.t[:1], (0.0, 0.0, float(spec.values["hub_height"])), float(spec.values["R"]))
     gen_s = time.perf_counter() - t0

@@ -4,7 +4,9 @@ A record's wind is measured at one point; the rotor feels the field over its dis
 N constrained fields through the record's /wind (furl_twin.wind.constrained: IEC Kaimal/Veers
 with IEC coherence, conditioned on the measured series at the hub node; spectra from the record's
 own statistics or IEC's scales), runs the N twins over the same gap-free segments as the replay,
-from the measured state, as one batch on the sweeps' executor (analysis.parallel), and reports for
+from the measured state, as one batch on the sweeps' executor (analysis.parallel), each in its own
+field as the replay runs a sampled one (sim/fin_wind.py: the rotor's plane fitted over its true,
+yawed disk, the tail fin's wind the field's at its point; the grid reaches both), and reports for
 yaw, furl and rotor speed at each compared sample the median and the 5–95 % band; coverage_90, the
 share of measured samples inside the band; the band's mean width, beside the measured trace's own
 5–95 % spread; and the furl onset and return events as distributions over the members.
@@ -51,7 +53,8 @@ FIT_FROM_HZ = 1.0 / 60.0
 CALM_SIGMA_MPS = 0.01
 #: the field's frame interval (s): 10 Hz of turbulence, far above the yaw, furl and rotor responses
 FIELD_DT_S = 0.05
-#: grid nodes a side of each member's field over the rotor disk (odd: the hub on the centre node)
+#: grid nodes a side of each member's field over the rotor disk's square (odd: the hub on the centre
+#: node); the grid is widened by whole cells of that spacing to the yawed disk's and the fin's reach
 FIELD_POINTS = 9
 #: members whose fields are made together (bounded memory: this many fields at once)
 FIELD_BATCH = 16
@@ -152,13 +155,31 @@ def fitted_sigma(stats, residual: np.ndarray, dt: float):
     return replace(stats, sigma=tuple(sig))
 
 
-def estimate_bytes(members: int, samples: int, steps: int) -> int:
-    """Memory an ensemble plans for (bytes): the members' held fields (12 channels) and the batch's
-    outputs (NOUT columns, written and joined: twice) over every step, their traces (3 quantities)
-    at the samples, and one member's field in generation (9 × 9 nodes, 3 components, real and
-    complex)."""
-    per_member = steps * (12 + 2 * len(OUT_NAMES)) + samples * 3
-    return int(8 * members * per_member + 8 * 3 * FIELD_POINTS ** 2 * steps * 4)
+def estimate_bytes(members: int, samples: int, steps: int, frames: int, nodes: int) -> int:
+    """Memory an ensemble plans for (bytes): the members' held linear fields (12 channels) and the
+    batch's outputs (NOUT columns, written and joined: twice) over every step, their traces (3
+    quantities) at the samples and their full fields (`frames` × `nodes` grid nodes, 3 components);
+    beside them the generator's factorisation (the coherence, its Schur complement and Cholesky
+    factor: 3 × frames / 2 frequencies × nodes²) and one member's field in generation (3
+    components, real and complex)."""
+    per_member = steps * (12 + 2 * len(OUT_NAMES)) + samples * 3 + frames * nodes * 3
+    return int(8 * members * per_member + 8 * (3 * (frames // 2 + 1) * nodes ** 2 + 3 * nodes * frames * 4))
+
+
+def field_reach(spec: TurbineSpec) -> tuple[float, float]:
+    """How far across and up or down from the hub point the members' fields must reach (m): the
+    yawed disk's and the fin's points at any yaw and furl (fin_wind.reach)."""
+    from furl_twin.sim.fin_wind import reach
+    from furl_twin.wind.grid import disk_points
+
+    return reach(spec.values, disk_points(1.0))
+
+
+def field_grid(spec: TurbineSpec) -> tuple[int, int]:
+    """Nodes (across, up) of a member's field: the disk's square widened to `field_reach`."""
+    from furl_twin.wind.constrained import grid_sides
+
+    return grid_sides(FIELD_POINTS, float(spec.values["R"]), field_reach(spec))
 
 
 @dataclass
@@ -177,22 +198,28 @@ class _Plan:
 
 
 def _generator(p: _Plan):
+    """The members' fields: over the rotor's disk, reaching its yawed disk and its fin (`field_reach`)."""
     from furl_twin.wind.constrained import ConstrainedGenerator
 
     return ConstrainedGenerator(p.trend + p.residual, p.dt, hub_height_m=float(p.spec.values["hub_height"]),
                                 radius_m=float(p.spec.values["R"]), stats=p.stats, points=FIELD_POINTS, seed=p.seed,
-                                trend=p.trend)
+                                trend=p.trend, reach_m=field_reach(p.spec))
 
 
 def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
-    """Members' yaw, furl and rotor speed at the compared samples (k, samples), SI."""
+    """Members' yaw, furl and rotor speed at the compared samples (k, samples), SI: each member in
+    its own field, as the replay runs a sampled one (fin_wind.advance)."""
+    from furl_twin.sim import fin_wind
+
     gen = _generator(p)
     spec, k = p.spec, len(members)
     hub = (0.0, 0.0, float(spec.values["hub_height"]))
     radius = float(spec.values["R"])
     held = [np.empty((s.wind.shape[0], k, 12)) for s in p.segments]
+    winds = []
     for j0 in range(0, k, FIELD_BATCH):
         for j, f in enumerate(gen.fields(members[j0:j0 + FIELD_BATCH]), start=j0):
+            winds.append(f)
             for s, h in zip(p.segments, held):
                 h[:, j] = f.linear_field(s.grid[1:] - p.t0, hub, radius)
     from furl_twin.sim.runner import initial_outputs
@@ -206,7 +233,7 @@ def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
         if s.rotor_speed0 is None and spec.values.get("rotor_model") == "free_speed":
             twin.set_state(rotor_speed=spec.values["tsr"] * np.hypot(h[0, :, 0], h[0, :, 1]) / radius)
         first = initial_outputs(twin, h[0])
-        o = twin.advance(h, s.step)
+        o = fin_wind.advance(twin, winds, s.grid[1:] - p.t0, s.step, h)
         grid = np.concatenate([first.t, o.t])
         data = np.concatenate([first.data, o.data], axis=0)
         tm = p.t_samples[s.idx]
@@ -289,7 +316,8 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     segments, _ = plan_segments(m)
     samples = int(sum(s.idx.size for s in segments))
     steps = int(sum(s.wind.shape[0] for s in segments))
-    need = estimate_bytes(n, samples, steps)
+    grid = field_grid(spec)
+    need = estimate_bytes(n, samples, steps, vel.shape[0], grid[0] * grid[1])
     if need > MAX_ENSEMBLE_BYTES:
         raise EnsembleError(f"--ensemble {n}: about {need / 2**30:.1f} GiB for {samples} samples x {n} members, more than "
                             f"{MAX_ENSEMBLE_BYTES / 2**30:g} GiB (fewer members or a shorter record)")
@@ -324,7 +352,9 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     on, off = furl_thresholds(spec.values, furl_on_deg, furl_off_deg)
     summary: dict[str, Any] = {"members": n, "seed": int(seed), "band": "5-95 %",
                                "field": {**stats.as_dict(), "dt_s": dt, "points": FIELD_POINTS,
-                                         "size_m": 2.0 * float(spec.values["R"]), "trend_window_s": TREND_WINDOW_S}}
+                                         "size_m": 2.0 * float(spec.values["R"]), "grid_nodes": list(grid),
+                                         "grid_size_m": [2.0 * float(spec.values["R"]) * (g - 1) / (FIELD_POINTS - 1)
+                                                         for g in grid], "trend_window_s": TREND_WINDOW_S}}
     for q, unit, factor in QUANTITIES:
         summary[q] = _band_stats(measured[q], bands[q], factor, unit)
     summary["furl"]["events"] = event_distributions(t, seg_of, measured["furl"], runs["furl"], on, off, match_window_s)

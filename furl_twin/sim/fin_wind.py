@@ -118,6 +118,20 @@ def fin_offsets(twin: Twin, geometries: list) -> tuple[np.ndarray, np.ndarray, n
     return tuple(np.array([r[k] for r in rows]) for k in range(3))
 
 
+def reach(values: dict, unit: np.ndarray) -> tuple[float, float]:
+    """How far from the hub point `advance` samples a turbine's field (m): (across, up or down) over
+    every yaw and every furl. Yaw turns the rotor's disk and the fin's point about the hub point, so
+    across a wind of any heading they reach their largest horizontal distance from it (the disk's
+    points `unit` (k, 2) on its true disk, the fin's point at furl angles all round); their largest
+    height offset is the vertical reach. Along the wind the field is Taylor's and has no edge."""
+    g = geometry.from_values(values)
+    rows = [geometry.field_offsets(g, 0.0, psi) for psi in np.linspace(-np.pi, np.pi, 361)]
+    dc, aw, df = (np.array([r[i] for r in rows]) for i in range(3))
+    pts = disk_points_at(unit, np.zeros(3), dc, aw, np.full(len(rows), float(values["R"])))[0].reshape(-1, 3)
+    every = np.concatenate([pts, df])
+    return float(np.hypot(every[:, 0], every[:, 1]).max()), float(np.abs(every[:, 2]).max())
+
+
 def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.ndarray | None = None,
             update_s: float | None = None, disk: bool = True) -> Outputs:
     """Integrate len(times) intervals of `interval` s, interval i holding the field sampled at

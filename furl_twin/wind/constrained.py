@@ -13,8 +13,10 @@ series exactly and a node far from it (Coh → 0) is an unconstrained realisatio
 uncorrelated between points (IEC ed. 3, TurbSim's SCMod2 = SCMod3 = NONE): only their hub node is
 constrained, and w only when the series has a vertical component (an all-zero w is "not measured").
 
-Only the nodes the disk fit needs are made: a `points` × `points` grid over the disk's square,
-2 R wide, hub at its centre node (`GridField.linear_field` fits the rotor's plane to it). The field
+Only the nodes the twin reads are made: a `points` × `points` grid over the disk's square, 2 R
+wide, hub at its centre node (`GridField.linear_field` fits the rotor's plane to it), widened by
+whole cells of the same spacing where `reach_m` asks (the yawed disk's and the tail fin's points,
+which lie beside the hub point's disk: sim/fin_wind.py `reach`). The field
 is periodic over the series' span (as a TurbSim ID 8 box) and starts at the series' first sample
 (field time 0). The factorisation depends only on the spectra and the grid, so it is made once and
 shared by every member (`field(member)`); a member's phases come from SeedSequence(seed, (member,)).
@@ -123,15 +125,26 @@ def to_box(vel: np.ndarray, heading: float) -> np.ndarray:
     return out
 
 
+def grid_sides(points: int, radius_m: float, reach_m: tuple[float, float] | None) -> tuple[int, int]:
+    """Nodes (across, up) of a generator's grid: `points` over the disk's square 2 R wide, and whole
+    cells of its spacing added on each side until the grid reaches `reach_m` (lateral, vertical) m."""
+    cell = 2.0 * radius_m / (points - 1)
+    extra = [max(0, math.ceil((float(r) - radius_m) / cell - 1e-9)) for r in (reach_m or (0.0, 0.0))]
+    return points + 2 * extra[0], points + 2 * extra[1]
+
+
 class ConstrainedGenerator:
     """Fields through a point series `vel` (n, 3) ENU m/s sampled every `dt` s from field time 0,
     measured at the hub point (0, 0, hub_height_m), over a disk of `radius_m` (module doc).
     `trend` (n, 3): the slowly changing mean (default the series' mean), carried by the profile over
-    the whole disk; the turbulence is the series less it."""
+    the whole disk; the turbulence is the series less it. `reach_m` (lateral, vertical) m: how far
+    from the hub point the grid must reach across and up/down (default R: the disk's square); it is
+    widened by whole cells of the disk's spacing 2 R / (points − 1), the hub staying on its centre node."""
 
     def __init__(self, vel: np.ndarray, dt: float, *, hub_height_m: float, radius_m: float,
                  stats: PointStatistics | None = None, points: int = 9, seed: int = 0,
-                 profile: Profile | None = None, trend: np.ndarray | None = None):
+                 profile: Profile | None = None, trend: np.ndarray | None = None,
+                 reach_m: tuple[float, float] | None = None):
         vel = np.ascontiguousarray(vel, dtype=float)
         if vel.ndim != 2 or vel.shape[1] != 3 or vel.shape[0] < 8:
             raise WindError(f"the point series must be (n >= 8, 3) m/s, got {vel.shape}")
@@ -143,6 +156,12 @@ class ConstrainedGenerator:
             raise WindError(f"radius {radius_m:g} m must be > 0 and below the hub height {hub_height_m:g} m")
         self.dt, self.hub_height_m, self.radius_m, self.points = float(dt), float(hub_height_m), float(radius_m), int(points)
         self.seed = int(seed)
+        cell = 2.0 * radius_m / (points - 1)
+        self.ny, self.nz = grid_sides(points, radius_m, reach_m)
+        extra = ((self.ny - points) // 2, (self.nz - points) // 2)
+        if hub_height_m - radius_m - extra[1] * cell <= 0.0:
+            raise WindError(f"the grid's reach {fmt(reach_m[1])} m below the hub reaches the ground (hub height "
+                            f"{fmt(hub_height_m)} m)")
         trend = np.broadcast_to(vel.mean(axis=0), vel.shape) if trend is None else np.asarray(trend, dtype=float)
         if trend.shape != vel.shape:
             raise WindError(f"trend must be shaped as the series {vel.shape}, got {trend.shape}")
@@ -153,14 +172,15 @@ class ConstrainedGenerator:
         nt = vel.shape[0]
         self.nt = nt
         box, mean = to_box(fluct, st.heading_rad), to_box(np.ascontiguousarray(trend), st.heading_rad)
-        n = self.points
-        y = np.linspace(-radius_m, radius_m, n)
-        self._y, self._z = y, hub_height_m + y
-        yy, zz = np.meshgrid(y, self._z, indexing="ij")
+        ny, nz = self.ny, self.nz
+        half = (radius_m + extra[0] * cell, radius_m + extra[1] * cell)
+        self._y = np.linspace(-half[0], half[0], ny)
+        self._z = hub_height_m + np.linspace(-half[1], half[1], nz)
+        yy, zz = np.meshgrid(self._y, self._z, indexing="ij")
         pts = np.column_stack([yy.ravel(), zz.ravel()])
         self._pts = pts
-        self.hub = (n // 2) * n + n // 2
-        others = np.delete(np.arange(n * n), self.hub)
+        self.hub = (ny // 2) * nz + nz // 2
+        others = np.delete(np.arange(ny * nz), self.hub)
         self._others = others
         r = np.hypot(pts[:, None, 0] - pts[None, :, 0], pts[:, None, 1] - pts[None, :, 1])
         f = np.fft.rfftfreq(nt, dt)
@@ -190,7 +210,7 @@ class ConstrainedGenerator:
     def fields(self, members) -> list[GridField]:
         """The fields of `members`, their u coefficients constrained together (one batched product
         per frequency); each member's phases are its own, so a field does not depend on its batch."""
-        n, nt, nn, nf = self.points, self.nt, self.points * self.points, self._f.size
+        nt, nn, nf = self.nt, self.ny * self.nz, self._f.size
         members = [int(m) for m in members]
         phases = []
         for m in members:
@@ -211,9 +231,9 @@ class ConstrainedGenerator:
                 vel[:, :, k] = np.fft.irfft(coef, n=nt, axis=0)
             vel[:, :, 0] += self._mean[:, :1] * self.profile.factor(self._pts[:, 1])[None, :]
             vel[:, :, 1:] += self._mean[:, None, 1:]
-            y = self._y
-            out.append(GridField(vel.reshape(nt, n, n, 3), y0=float(y[0]), dy=float(y[1] - y[0]), z0=float(self._z[0]),
-                                 dz=float(y[1] - y[0]), dt=self.dt, u_mean=self.stats.u_mean, z_ref=self.hub_height_m,
+            y, cell = self._y, float(self._y[1] - self._y[0])
+            out.append(GridField(vel.reshape(nt, self.ny, self.nz, 3), y0=float(y[0]), dy=cell, z0=float(self._z[0]),
+                                 dz=cell, dt=self.dt, u_mean=self.stats.u_mean, z_ref=self.hub_height_m,
                                  periodic=True, heading_rad=self.stats.heading_rad, label=f"constrained field {m}"))
         return out
 
@@ -221,4 +241,5 @@ class ConstrainedGenerator:
         st = self.stats
         return (f"constrained IEC Kaimal/Veers fields through the hub series ({self.nt} samples at {fmt(self.dt)} s), "
                 f"mean {fmt(st.u_mean)} m/s, σ_u {fmt(st.sigma[0])} m/s, L_u {fmt(st.length_m[0])} m ({st.source}), "
-                f"{self.points} x {self.points} points over {fmt(2 * self.radius_m)} m, seed {self.seed}")
+                f"{self.ny} x {self.nz} points over {fmt(self._y[-1] - self._y[0])} x {fmt(self._z[-1] - self._z[0])} m, "
+                f"seed {self.seed}")
