@@ -251,9 +251,11 @@ def test_a_batch_fits_each_turbines_own_disk(paper_spec):
 
 
 def test_a_batch_of_fields_runs_each_turbine_in_its_own(paper_spec):
-    """One field per turbine (`wind` a list, `fields` (times, n, 12)): each turbine as it runs alone
-    in its field, the disk's fit and the fin's point both its own (and with the fixed disk)."""
+    """One field per turbine (`wind` a list or a FieldStack, `fields` (times, n, 12)): each turbine
+    as it runs alone in its field, the disk's fit and the fin's point both its own (and with the
+    fixed disk)."""
     from furl_twin.errors import ModelError
+    from furl_twin.wind.grid import FieldStack
 
     fields, dt = [_rough_grid(s) for s in (3, 4, 5)], 0.01
     t = 0.2 + np.arange(20) * dt
@@ -270,5 +272,34 @@ def test_a_batch_of_fields_runs_each_turbine_in_its_own(paper_spec):
             alone = fin_wind.advance(one, fields[j], t, dt, disk=disk)
             np.testing.assert_allclose(out.data[:, j], alone.data[:, 0], rtol=1e-12, atol=1e-12)
         assert np.abs(out.data[-1, 0, :2] - out.data[-1, 2, :2]).max() > 1e-3
+        stack = FieldStack(fields[0], 3)
+        for j, f in enumerate(fields):
+            stack.put(j, f)
+        again = Twin(paper_spec, 3)
+        for j, yaw in enumerate((-0.5, 0.1, 0.7)):
+            again.set_state(yaw=yaw, furl=0.1 * j, rotor_speed=40.0, index=j)
+        np.testing.assert_array_equal(fin_wind.advance(again, stack, t, dt, lin, disk=disk).data, out.data)
     with pytest.raises(ModelError, match="2 wind sources for a batch of 3 turbines"):
         fin_wind.advance(Twin(paper_spec, 3), fields[:2], t, dt)
+
+
+def test_a_stack_of_fields_samples_each_member_in_its_own():
+    """wind.grid.FieldStack: each member's points in its own field as its GridField gives them (the
+    same arithmetic: bit for bit), in one call; a field on another grid is refused."""
+    from furl_twin.errors import WindError
+    from furl_twin.wind.grid import FieldStack
+
+    fields = [_rough_grid(s) for s in (3, 4, 5)]
+    stack = FieldStack(fields[0], 3)
+    for j, f in enumerate(fields):
+        stack.put(j, f)
+    rng = np.random.default_rng(2)
+    t = np.array([0.13, 0.71])
+    pts = rng.uniform([-3.0, -3.0, 15.0], [3.0, 3.0, 21.0], (2, 3, 7, 3))
+    got = stack.velocity_each(t, pts)
+    for j, f in enumerate(fields):
+        np.testing.assert_array_equal(got[:, j], f.velocity_at(t, pts[:, j]))
+    with pytest.raises(WindError, match="rough: the tail fin at .* is beside the grid"):
+        stack.velocity_each(t, pts + [0.0, 9.0, 0.0], what="the tail fin")
+    with pytest.raises(WindError, match="not on the grid of rough"):
+        stack.put(0, _linear_grid(0.2))

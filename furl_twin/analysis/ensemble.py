@@ -210,16 +210,18 @@ def _run_members(p: _Plan, members: Sequence[int]) -> dict[str, np.ndarray]:
     """Members' yaw, furl and rotor speed at the compared samples (k, samples), SI: each member in
     its own field, as the replay runs a sampled one (fin_wind.advance)."""
     from furl_twin.sim import fin_wind
+    from furl_twin.wind.grid import FieldStack
 
     gen = _generator(p)
     spec, k = p.spec, len(members)
     hub = (0.0, 0.0, float(spec.values["hub_height"]))
     radius = float(spec.values["R"])
     held = [np.empty((s.wind.shape[0], k, 12)) for s in p.segments]
-    winds = []
+    winds = None
     for j0 in range(0, k, FIELD_BATCH):
         for j, f in enumerate(gen.fields(members[j0:j0 + FIELD_BATCH]), start=j0):
-            winds.append(f)
+            winds = FieldStack(f, k) if winds is None else winds
+            winds.put(j, f)
             for s, h in zip(p.segments, held):
                 h[:, j] = f.linear_field(s.grid[1:] - p.t0, hub, radius)
     from furl_twin.sim.runner import initial_outputs

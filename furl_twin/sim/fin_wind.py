@@ -139,15 +139,20 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
     the rotor's value and in-plane gradients fitted over its true disk (`disk_fit`; `disk=False`
     keeps the source's fixed disk) and the fin's value the field's own at its point, the disk and the
     point taken from the state every `update_intervals(interval, update_s)` intervals (default
-    UPDATE_S; len(times) >= 1). `wind` a list or tuple of twin.n sources: one field per turbine
-    (an ensemble's members), `fields` then (len(times), n, 12). Returns Twin.advance's outputs."""
+    UPDATE_S; len(times) >= 1). One field per turbine (an ensemble's members): `wind` a list or
+    tuple of twin.n sources, or a stack of n fields sampled together (`velocity_each`, as
+    wind.grid.FieldStack; its `fields` given), `fields` then (len(times), n, 12). Returns
+    Twin.advance's outputs."""
     times = np.asarray(times, dtype=float)
     v = twin.values[0]
     hub = np.array([0.0, 0.0, float(v["hub_height"])])
     n = twin.n
-    each = isinstance(wind, (list, tuple))
+    stack = hasattr(wind, "velocity_each")
+    each = stack or isinstance(wind, (list, tuple))
     if each and len(wind) != n:
         raise ModelError(f"{len(wind)} wind sources for a batch of {n} turbines: one per turbine")
+    if fields is None and stack:
+        raise ModelError("a stack of fields needs its members' linear fields about the hub point (fields=)")
     if fields is None:
         fields = (np.stack([s.linear_field(times, tuple(hub), float(vj["R"])) for s, vj in zip(wind, twin.values)], axis=1)
                   if each else wind.linear_field(times, tuple(hub), float(v["R"])))
@@ -155,7 +160,7 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
     geoms = [geometry.from_values(vj) for vj in twin.values]
     radius = np.array([float(vj["R"]) for vj in twin.values])
     every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
-    unit, pinv = unit_disk(wind[0] if each else wind) if disk else (None, None)
+    unit, pinv = unit_disk(wind[0] if each and not stack else wind) if disk else (None, None)
     k = 0 if unit is None else len(unit)
     names = ["the rotor disk"] * (n * k) + ["the tail fin"] * n
     parts = []
@@ -170,8 +175,7 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
             w = disk_fit(w, vel[:, :n * k].reshape(tb.size, n, k, 3), pinv, dc, aw, radius, e1, e2)
             target = vel[:, n * k:]
         elif each:
-            target = np.stack([s.velocity_at(tb, (hub + df)[j:j + 1], what="the tail fin")[:, 0]
-                               for j, s in enumerate(wind)], axis=1)
+            target = _each_at(wind, tb, np.empty((n, 0, 3)), hub + df)
         else:
             target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
         parts.append(twin.advance(with_fin_value(w, target, df, dc, aw), interval))
@@ -181,9 +185,14 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
 
 def _each_at(winds, tb: np.ndarray, pts: np.ndarray, fins: np.ndarray) -> np.ndarray:
     """Velocities (m, n k + n, 3) of turbine j's disk points pts[j] (n, k, 3) and fin point fins[j]
-    (n, 3) in its own source winds[j], in `advance`'s order (every disk's points, then the fins)."""
+    (n, 3) in its own source winds[j] (a stack's in one call), in `advance`'s order (every disk's
+    points, then the fins)."""
     n, k = pts.shape[:2]
     names = ["the rotor disk"] * k + ["the tail fin"]
+    if hasattr(winds, "velocity_each"):
+        both = np.concatenate([pts, fins[:, None, :]], axis=1)
+        got = winds.velocity_each(tb, np.broadcast_to(both, (tb.size,) + both.shape), what=names)
+        return np.concatenate([got[:, :, :k].reshape(tb.size, n * k, 3), got[:, :, k]], axis=1)
     got = [s.velocity_at(tb, np.concatenate([pts[j], fins[j:j + 1]]), what=names) for j, s in enumerate(winds)]
     return np.concatenate([np.concatenate([g[:, :k] for g in got], axis=1), np.concatenate([g[:, k:] for g in got], axis=1)],
                           axis=1)

@@ -137,12 +137,23 @@ class GridField(WindSource):
         """World ENU wind (m/s) at times t (m,) and world points (m, k, 3) or (k, 3): (m, k, 3).
         `what` names the points in the error raised when one leaves the grid (e.g. "the tail fin"),
         or is a sequence of k names, one per point (points of several parts sampled at once)."""
+        ta, pts, at = self._locate(t, points, what)
+        v = self._vel
+        vb = self._blend(lambda i, j, k: v[i, j, k], *at)
+        below, i, w, z = at[-1], at[0], at[1], pts[..., 2]
+        if np.any(below):
+            vb[below] = self._below(i[below], w[below], z[below])
+        return self._to_world(vb)
+
+    def _locate(self, t, points, what):
+        """Times, points (m, k, 3) and where they fall: frame i and weight w, cell j, k and weights wy,
+        wz, and the points below the grid; a point off the grid is the one-line error naming `what`."""
         ta = np.atleast_1d(np.asarray(t, dtype=np.float64)) + self.time_offset_s
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim == 2:
             pts = np.broadcast_to(pts, (ta.size,) + pts.shape)
         xb, yb, z = self._box(pts)
-        tt = ta[:, None] + (self.x0 - xb) / self.u_mean
+        tt = ta.reshape((-1,) + (1,) * (pts.ndim - 2)) + (self.x0 - xb) / self.u_mean
         gy = (yb - self.y0) / self.dy
         gz = (z - self.z0) / self.dz
         tol = GRID_TOL / min(self.dy, self.dz)
@@ -156,25 +167,27 @@ class GridField(WindSource):
         else:
             bad = (bad_y & ~below) | above
         if np.any(bad):
-            a, b = (int(v[0]) for v in np.nonzero(bad))
-            why = "above the grid" if above[a, b] else "beside the grid" if bad_y[a, b] else \
+            at = tuple(int(v[0]) for v in np.nonzero(bad))
+            why = "above the grid" if above[at] else "beside the grid" if bad_y[at] else \
                 "below the grid (the field has no tower points)"
-            raise self._outside(what if isinstance(what, str) else what[b], ta[a] - self.time_offset_s, *pts[a, b], why)
+            raise self._outside(what if isinstance(what, str) else what[at[-1]], ta[at[0]] - self.time_offset_s,
+                                *pts[at], why)
         i, w = self._frame(tt)
         j = np.clip(gy.astype(np.intp), 0, self.ny - 2)
         k = np.clip(np.floor(gz).astype(np.intp), 0, self.nz - 2)
         wy = np.clip(gy - j, 0.0, 1.0)[..., None]
         wz = np.clip(gz - k, 0.0, 1.0)[..., None]
+        return ta, pts, (i, w, j, k, wy, wz, below)
+
+    @staticmethod
+    def _blend(v, i, w, j, k, wy, wz, below) -> np.ndarray:
+        """Box wind bilinear in y', z and linear in time between the nodes v(i, j, k) (`_locate`)."""
         wt = w[..., None]
-        v = self._vel
-        lo = ((1 - wy) * ((1 - wz) * v[i, j, k] + wz * v[i, j, k + 1])
-              + wy * ((1 - wz) * v[i, j + 1, k] + wz * v[i, j + 1, k + 1]))
-        hi = ((1 - wy) * ((1 - wz) * v[i + 1, j, k] + wz * v[i + 1, j, k + 1])
-              + wy * ((1 - wz) * v[i + 1, j + 1, k] + wz * v[i + 1, j + 1, k + 1]))
-        vb = lo + wt * (hi - lo)
-        if np.any(below):
-            vb[below] = self._below(i[below], w[below], z[below])
-        return self._to_world(vb)
+        lo = ((1 - wy) * ((1 - wz) * v(i, j, k) + wz * v(i, j, k + 1))
+              + wy * ((1 - wz) * v(i, j + 1, k) + wz * v(i, j + 1, k + 1)))
+        hi = ((1 - wy) * ((1 - wz) * v(i + 1, j, k) + wz * v(i + 1, j, k + 1))
+              + wy * ((1 - wz) * v(i + 1, j + 1, k) + wz * v(i + 1, j + 1, k + 1)))
+        return lo + wt * (hi - lo)
 
     def _below(self, i, w, z) -> np.ndarray:
         """Box wind of points below the grid bottom: the tower points in z (zero at the ground)."""
@@ -258,3 +271,43 @@ class GridField(WindSource):
         return (f"full field {self.label} ({self.ny} x {self.nz} points over {self.y_max - self.y0:.4g} x "
                 f"{self.z_max - self.z0:.4g} m from z {self.z0:.4g} m, {self.nt} frames at {self.dt:.4g} s, {kind}; "
                 f"hub {self.z_ref:.4g} m, mean {self.u_mean:.4g} m/s)")
+
+
+class FieldStack:
+    """n fields on one grid (generated members of one box: the same nodes, times, speed and heading,
+    no tower points), sampled together: `velocity_each` gives each member's points in its own field,
+    as its GridField's `velocity_at` does, in one call. Filled member by member (`put`) from
+    GridFields of the template's grid."""
+
+    disk_points = staticmethod(disk_points)
+
+    def __init__(self, template: GridField, n: int):
+        if template._tower is not None:
+            raise WindError(f"{template.label}: a field stack takes fields without tower points")
+        self._grid = template
+        self._vel = np.empty((int(n),) + template._vel.shape)
+        self.n = int(n)
+
+    def __len__(self) -> int:
+        return self.n
+
+    def put(self, j: int, field: GridField) -> None:
+        """Member j's field: a GridField on the template's grid."""
+        g = self._grid
+        same = (field._vel.shape == g._vel.shape and field._tower is None and field.periodic == g.periodic
+                and all(getattr(field, a) == getattr(g, a) for a in ("y0", "dy", "z0", "dz", "dt", "u_mean",
+                                                                     "heading_rad", "time_offset_s")))
+        if not same:
+            raise WindError(f"{field.label}: not on the grid of {g.label}, the stack's template")
+        self._vel[j] = field._vel
+
+    def velocity_each(self, t, points, *, what: str | list[str] = "a point") -> np.ndarray:
+        """World ENU wind (m/s) at times t (m,) and points (m, n, k, 3), member j's points in field j:
+        (m, n, k, 3). `what` names the points (k names, or one) in the error of a point off the grid."""
+        g = self._grid
+        pts = np.asarray(points, dtype=np.float64)
+        _, pts, at = g._locate(t, pts, what if isinstance(what, str) else list(what))
+        v, mem = self._vel, np.arange(self.n)[None, :, None]
+        vb = g._blend(lambda i, j, k: v[mem, i, j, k], *at)
+        vb[at[-1]] = 0.0  # below the grid is at or below the ground (no tower points): no wind
+        return g._to_world(vb)
