@@ -50,6 +50,8 @@ SCALE_BOUNDS = (0.25, 4.0)
 #: A vertical component whose std is below this (m/s) is taken as not measured.
 W_MEASURED_MPS = 1e-6
 SPECTRA = ("bag", "iec")
+#: frequencies whose coherence and Schur complement are made at once (bounded memory beside the factors)
+FACTOR_CHUNK = 256
 
 
 def integral_time_s(x: np.ndarray, dt: float) -> float:
@@ -193,12 +195,17 @@ class ConstrainedGenerator:
                 a[-1] = 0.0  # a real Nyquist term: left to the measured series
         # the grid has few distinct distances: the coherence of each, then spread to the pairs
         dist, inverse = np.unique(np.round(r, 9), return_inverse=True)
-        coh = iec_coherence(f, dist[None, :], st.u_mean, st.coherence_scale_m)[:, 0][:, inverse.reshape(r.shape)]
-        c = coh[:, others, self.hub]  # (nf, n_others)
-        schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
-        schur += 1e-10 * np.eye(others.size)[None]
-        self._c = c
-        self._chol = np.linalg.cholesky(schur)
+        # made FACTOR_CHUNK frequencies at a time: only the Cholesky factors of all of them are held
+        coh_d = iec_coherence(f, dist[None, :], st.u_mean, st.coherence_scale_m)[:, 0]
+        self._c = np.empty((f.size, others.size))
+        self._chol = np.empty((f.size, others.size, others.size))
+        for a in range(0, f.size, FACTOR_CHUNK):
+            coh = coh_d[a:a + FACTOR_CHUNK][:, inverse.reshape(r.shape)]
+            c = coh[:, others, self.hub]  # (chunk, n_others)
+            schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
+            schur += 1e-10 * np.eye(others.size)[None]
+            self._c[a:a + FACTOR_CHUNK] = c
+            self._chol[a:a + FACTOR_CHUNK] = np.linalg.cholesky(schur)
         self._hub_coef = np.fft.rfft(box - box.mean(axis=0), axis=0)  # (nf, 3)
         self._mean = mean + box.mean(axis=0)  # (nt, 3) the mean at the hub in the box frame
         self._measured = (True, True, st.w_measured)
