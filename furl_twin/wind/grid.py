@@ -307,7 +307,8 @@ class FieldStack:
         g = self._grid
         pts = np.asarray(points, dtype=np.float64)
         _, pts, at = g._locate(t, pts, what if isinstance(what, str) else list(what))
-        v, mem = self._vel, np.arange(self.n)[None, :, None]
-        vb = g._blend(lambda i, j, k: v[mem, i, j, k], *at)
+        nt, ny, nz = self._vel.shape[1:4]
+        flat, base = self._vel.reshape(-1, 3), (np.arange(self.n) * nt)[None, :, None]
+        vb = g._blend(lambda i, j, k: np.take(flat, ((base + i) * ny + j) * nz + k, axis=0), *at)
         vb[at[-1]] = 0.0  # below the grid is at or below the ground (no tower points): no wind
         return g._to_world(vb)
