@@ -2,7 +2,7 @@
 
 A 50-member ensemble of the SWRT over FF16A's bag (125 s, its hub-point /wind only), field
 generation included (the constrained factorisation, 50 fields, their disk fits, the batch of 50
-twins each in its own field, its true disk and its fin's point sampled there, and the bands), in a process where the tables and kernels are already loaded (one small
+twins and the bands), in a process where the tables and kernels are already loaded (one small
 ensemble first); target ≤ 30 s wall on 2 cores. Beside the wall time the process's CPU time (all
 threads: on a machine shared with other work the wall time is longer), and the field generation
 alone. Figures in docs/compare.md.
