@@ -46,7 +46,7 @@ def main() -> int:
     trend, resid = E.detrended(vel, dt)
     t0 = time.perf_counter()
     gen = ConstrainedGenerator(vel, dt, hub_height_m=float(spec.values["hub_height"]), radius_m=float(spec.values["R"]),
-                               points=E.FIELD_POINTS, trend=trend)
+                               points=E.FIELD_POINTS, trend=trend, reach_m=E.field_reach(spec))
     for i in range(args.members):
         gen.field(i).linear_field(m.t[:1], (0.0, 0.0, float(spec.values["hub_height"])), float(spec.values["R"]))
     gen_s = time.perf_counter() - t0

@@ -118,6 +118,20 @@ def fin_offsets(twin: Twin, geometries: list) -> tuple[np.ndarray, np.ndarray, n
     return tuple(np.array([r[k] for r in rows]) for k in range(3))
 
 
+def reach(values: dict, unit: np.ndarray) -> tuple[float, float]:
+    """How far from the hub point `advance` samples a turbine's field (m): (across, up or down) over
+    every yaw and every furl. Yaw turns the rotor's disk and the fin's point about the hub point, so
+    across a wind of any heading they reach their largest horizontal distance from it (the disk's
+    points `unit` (k, 2) on its true disk, the fin's point at furl angles all round); their largest
+    height offset is the vertical reach. Along the wind the field is Taylor's and has no edge."""
+    g = geometry.from_values(values)
+    rows = [geometry.field_offsets(g, 0.0, psi) for psi in np.linspace(-np.pi, np.pi, 361)]
+    dc, aw, df = (np.array([r[i] for r in rows]) for i in range(3))
+    pts = disk_points_at(unit, np.zeros(3), dc, aw, np.full(len(rows), float(values["R"])))[0].reshape(-1, 3)
+    every = np.concatenate([pts, df])
+    return float(np.hypot(every[:, 0], every[:, 1]).max()), float(np.abs(every[:, 2]).max())
+
+
 def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.ndarray | None = None,
             update_s: float | None = None, disk: bool = True) -> Outputs:
     """Integrate len(times) intervals of `interval` s, interval i holding the field sampled at
@@ -125,31 +139,60 @@ def advance(twin: Twin, wind, times: np.ndarray, interval: float, fields: np.nda
     the rotor's value and in-plane gradients fitted over its true disk (`disk_fit`; `disk=False`
     keeps the source's fixed disk) and the fin's value the field's own at its point, the disk and the
     point taken from the state every `update_intervals(interval, update_s)` intervals (default
-    UPDATE_S; len(times) >= 1). Returns Twin.advance's outputs for them all."""
+    UPDATE_S; len(times) >= 1). One field per turbine (an ensemble's members): `wind` a list or
+    tuple of twin.n sources, or a stack of n fields sampled together (`velocity_each`, as
+    wind.grid.FieldStack; its `fields` given), `fields` then (len(times), n, 12). Returns
+    Twin.advance's outputs."""
     times = np.asarray(times, dtype=float)
     v = twin.values[0]
     hub = np.array([0.0, 0.0, float(v["hub_height"])])
+    n = twin.n
+    stack = hasattr(wind, "velocity_each")
+    each = stack or isinstance(wind, (list, tuple))
+    if each and len(wind) != n:
+        raise ModelError(f"{len(wind)} wind sources for a batch of {n} turbines: one per turbine")
+    if fields is None and stack:
+        raise ModelError("a stack of fields needs its members' linear fields about the hub point (fields=)")
     if fields is None:
-        fields = wind.linear_field(times, tuple(hub), float(v["R"]))
-    fields = np.asarray(fields, dtype=float).reshape(times.size, 12)
+        fields = (np.stack([s.linear_field(times, tuple(hub), float(vj["R"])) for s, vj in zip(wind, twin.values)], axis=1)
+                  if each else wind.linear_field(times, tuple(hub), float(v["R"])))
+    fields = np.asarray(fields, dtype=float).reshape((times.size, n, 12) if each else (times.size, 12))
     geoms = [geometry.from_values(vj) for vj in twin.values]
     radius = np.array([float(vj["R"]) for vj in twin.values])
     every = update_intervals(interval, UPDATE_S if update_s is None else update_s)
-    unit, pinv = unit_disk(wind) if disk else (None, None)
-    n, k = twin.n, 0 if unit is None else len(unit)
+    unit, pinv = unit_disk(wind[0] if each and not stack else wind) if disk else (None, None)
+    k = 0 if unit is None else len(unit)
     names = ["the rotor disk"] * (n * k) + ["the tail fin"] * n
     parts = []
     for i in range(0, times.size, every):
         tb, fb = times[i:i + every], fields[i:i + every]
         dc, aw, df = fin_offsets(twin, geoms)
-        w = np.broadcast_to(fb[:, None, :], (tb.size, n, 12))
+        w = fb if each else np.broadcast_to(fb[:, None, :], (tb.size, n, 12))
         if disk:  # the disks' points and the fins' sampled at once
             pts, e1, e2 = disk_points_at(unit, hub, dc, aw, radius)
-            vel = wind.velocity_at(tb, np.concatenate([pts.reshape(-1, 3), hub + df]), what=names)
+            vel = (_each_at(wind, tb, pts, hub + df) if each
+                   else wind.velocity_at(tb, np.concatenate([pts.reshape(-1, 3), hub + df]), what=names))
             w = disk_fit(w, vel[:, :n * k].reshape(tb.size, n, k, 3), pinv, dc, aw, radius, e1, e2)
             target = vel[:, n * k:]
+        elif each:
+            target = _each_at(wind, tb, np.empty((n, 0, 3)), hub + df)
         else:
             target = wind.velocity_at(tb, np.broadcast_to(hub + df, (tb.size,) + df.shape), what="the tail fin")
         parts.append(twin.advance(with_fin_value(w, target, df, dc, aw), interval))
     return Outputs(t=np.concatenate([p.t for p in parts]), data=np.concatenate([p.data for p in parts]),
                    wind=np.concatenate([p.wind for p in parts]), wind_z=np.concatenate([p.wind_z for p in parts]))
+
+
+def _each_at(winds, tb: np.ndarray, pts: np.ndarray, fins: np.ndarray) -> np.ndarray:
+    """Velocities (m, n k + n, 3) of turbine j's disk points pts[j] (n, k, 3) and fin point fins[j]
+    (n, 3) in its own source winds[j] (a stack's in one call), in `advance`'s order (every disk's
+    points, then the fins)."""
+    n, k = pts.shape[:2]
+    names = ["the rotor disk"] * k + ["the tail fin"]
+    if hasattr(winds, "velocity_each"):
+        both = np.concatenate([pts, fins[:, None, :]], axis=1)
+        got = winds.velocity_each(tb, np.broadcast_to(both, (tb.size,) + both.shape), what=names)
+        return np.concatenate([got[:, :, :k].reshape(tb.size, n * k, 3), got[:, :, k]], axis=1)
+    got = [s.velocity_at(tb, np.concatenate([pts[j], fins[j:j + 1]]), what=names) for j, s in enumerate(winds)]
+    return np.concatenate([np.concatenate([g[:, :k] for g in got], axis=1), np.concatenate([g[:, k:] for g in got], axis=1)],
+                          axis=1)
