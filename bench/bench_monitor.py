@@ -4,7 +4,10 @@ Two processes on loopback: `furl-twin monitor` (config/paper.yaml), and this one
 healthy turbulent turbine's /wind and /joint_states (analysis.monitor_synth, furling about half of
 the time) at `--rate` Hz in real time, each tick's wind first, and receives /twin/residual. The
 latency of a measurement is the time from publishing its /joint_states to receiving its residual
-(matched by stamp; one clock, this process's). Prints the JSON summary: residuals received of
+(matched by stamp; the system clock, which DDS's timestamps use too): `p50_ms`/`p99_ms`/`max_ms`
+when the residual reached this process (rmw's reception timestamp, before this process's own
+executor sees it), and the parts: `published_*` up to the monitor's publish (the residual's source
+timestamp), `callback_*` up to this process's Python callback (adds this process's dispatch). Prints the JSON summary: residuals received of
 those sent (keeping up = all, with no growing backlog), latency p50/p99/max in ms, and the
 machine's load average (1 min) before and after (the figure depends on it: on 2 cores shared with
 other work, the monitor waits for a core). Targets
@@ -45,7 +48,9 @@ def main() -> int:
         env = isolated_env(Path(d), pick_domain_id())
         apply_env(env)
         probe = Probe("bench_monitor")
-        got = probe.collect(JointState, "/twin/residual", depth=100_000)
+        got: list = []
+        probe.node.create_subscription(JointState, "/twin/residual",
+                                       lambda m, info: got.append((time.time_ns(), info, m.header.stamp)), 100_000)
         mon = Proc(["monitor", "--config", str(ROOT / "config" / "paper.yaml")], env, Path(d) / "monitor.log")
         try:
             if not mon.wait_for_output("monitoring", timeout=120):
@@ -57,7 +62,7 @@ def main() -> int:
                 time.sleep(0.05)
             time.sleep(1.0)
             load_start = os.getloadavg()[0]
-            sent: dict[int, float] = {}
+            sent: dict[int, int] = {}
             t0 = time.monotonic() + 0.2
             for k in range(s.t.size):
                 due = t0 + s.t[k]
@@ -71,25 +76,30 @@ def main() -> int:
                                velocity=[0.0, 0.0, float(s.rotor_speed[k])], effort=[0.0, 0.0, 0.0])
                 j.header.stamp = w.header.stamp
                 pw.publish(w)
-                sent[ns] = time.monotonic()
+                sent[ns] = time.time_ns()
                 pj.publish(j)
             probe.wait_until(lambda: len(got) >= s.t.size - 1, timeout=30)
             load_end = os.getloadavg()[0]
         finally:
             code = mon.stop()
             probe.close()
-    lat = np.array([(t - sent[m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec]) * 1e3
-                    for t, m in list(got) if m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec in sent])
+    rows = [(sent[st.sec * 1_000_000_000 + st.nanosec], info["source_timestamp"], info["received_timestamp"], t)
+            for t, info, st in list(got) if st.sec * 1_000_000_000 + st.nanosec in sent]
+    ns = np.array(rows, dtype=np.int64).reshape(-1, 4)
+    ms = (ns[:, 1:] - ns[:, :1]) * 1e-6  # published, received, callback: ms after the measurement was sent
+    lat = ms[:, 1]
     half = lat[: lat.size // 2]
     out = {"rate_hz": a.rate, "duration_s": a.duration, "sent": len(sent), "residuals": int(lat.size),
-           "expected": len(sent) - 1, "kept_up": bool(lat.size == len(sent) - 1),
-           "p50_ms": float(np.percentile(lat, 50)) if lat.size else None,
-           "p99_ms": float(np.percentile(lat, 99)) if lat.size else None,
-           "max_ms": float(lat.max()) if lat.size else None,
-           "p99_first_half_ms": float(np.percentile(half, 99)) if half.size else None,
-           "p99_second_half_ms": float(np.percentile(lat[lat.size // 2:], 99)) if lat.size > 1 else None,
-           "target_p99_ms": 5.0, "monitor_exit_code": code, "load_avg_1min_start": load_start,
-           "load_avg_1min_end": load_end, "cores": os.cpu_count()}
+           "expected": len(sent) - 1, "kept_up": bool(lat.size == len(sent) - 1)}
+    for key, col in (("", 1), ("published_", 0), ("callback_", 2)):
+        x = ms[:, col]
+        out.update({f"{key}p50_ms": float(np.percentile(x, 50)) if x.size else None,
+                    f"{key}p99_ms": float(np.percentile(x, 99)) if x.size else None,
+                    f"{key}max_ms": float(x.max()) if x.size else None})
+    out.update({"p99_first_half_ms": float(np.percentile(half, 99)) if half.size else None,
+                "p99_second_half_ms": float(np.percentile(lat[lat.size // 2:], 99)) if lat.size > 1 else None,
+                "target_p99_ms": 5.0, "monitor_exit_code": code, "load_avg_1min_start": load_start,
+                "load_avg_1min_end": load_end, "cores": os.cpu_count()})
     out["met"] = bool(out["kept_up"] and out["p99_ms"] is not None and out["p99_ms"] <= 5.0)
     print(json.dumps(out))
     return 0

@@ -247,7 +247,7 @@ def live(args) -> int:
         return [MonitorNode(functools.partial(make_core, tuning=args.tuning), **given)]
 
     return run_graph("furl-twin monitor", make, ros_argv("furl-twin", args), duration_s=args.duration,
-                     multi_threaded=False)
+                     multi_threaded=False, events=True)
 
 
 def ros_main(argv=None) -> int:
@@ -262,4 +262,4 @@ def ros_main(argv=None) -> int:
 
         return [MonitorNode(make_core)]
 
-    return run_graph("monitor", make, sys.argv if argv is None else argv, multi_threaded=False)
+    return run_graph("monitor", make, sys.argv if argv is None else argv, multi_threaded=False, events=True)
