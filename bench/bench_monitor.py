@@ -1,4 +1,4 @@
-"""The live monitor's latency over real DDS: `python bench/bench_monitor.py [--rate 100] [--duration 60]`.
+"""The live monitor's latency over real DDS: `python bench/bench_monitor.py [--rate 100] [--duration 60] [--realtime-priority N]`.
 
 Two processes on loopback: `furl-twin monitor` (config/paper.yaml), and this one, which publishes a
 healthy turbulent turbine's /wind and /joint_states (analysis.monitor_synth, furling about half of
@@ -10,7 +10,10 @@ executor sees it), and the parts: `published_*` up to the monitor's publish (the
 timestamp), `callback_*` up to this process's Python callback (adds this process's dispatch). Prints the JSON summary: residuals received of
 those sent (keeping up = all, with no growing backlog), latency p50/p99/max in ms, and the
 machine's load average (1 min) before and after (the figure depends on it: on 2 cores shared with
-other work, the monitor waits for a core). Targets
+other work, the monitor waits for a core; `--realtime-priority N` runs the monitor with
+`furl-twin monitor --realtime-priority N`, its threads on SCHED_FIFO, which needs CAP_SYS_NICE, and
+this process's threads too: they stand for the turbine's controller and a consumer of the residual,
+and their own waits for a core would be counted otherwise). Targets
 (issue 23): keeps up with 100 Hz, p99 <= 5 ms. Figures in docs/monitor.md.
 """
 from __future__ import annotations
@@ -36,11 +39,13 @@ def main() -> int:
 
     from furl_twin.analysis.monitor_synth import make_turbine
     from furl_twin.io.config import load_config
+    from furl_twin.ros.entry import set_realtime
     from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--realtime-priority", type=int, default=None)
     a = ap.parse_args()
     spec = load_config(ROOT / "config" / "paper.yaml")
     s = make_turbine(spec, "healthy", duration_s=a.duration, rate_hz=a.rate, seed=11, low=11.0, high=11.0)
@@ -51,7 +56,8 @@ def main() -> int:
         got: list = []
         probe.node.create_subscription(JointState, "/twin/residual",
                                        lambda m, info: got.append((time.time_ns(), info, m.header.stamp)), 100_000)
-        mon = Proc(["monitor", "--config", str(ROOT / "config" / "paper.yaml")], env, Path(d) / "monitor.log")
+        rt = ["--realtime-priority", str(a.realtime_priority)] if a.realtime_priority else []
+        mon = Proc(["monitor", "--config", str(ROOT / "config" / "paper.yaml"), *rt], env, Path(d) / "monitor.log")
         try:
             if not mon.wait_for_output("monitoring", timeout=120):
                 print(mon.output(), file=sys.stderr)
@@ -60,6 +66,8 @@ def main() -> int:
             pj = probe.node.create_publisher(JointState, "/joint_states", 1000)
             while pj.get_subscription_count() == 0 or pw.get_subscription_count() == 0:
                 time.sleep(0.05)
+            if a.realtime_priority:
+                set_realtime(a.realtime_priority)
             time.sleep(1.0)
             load_start = os.getloadavg()[0]
             sent: dict[int, int] = {}
@@ -89,7 +97,7 @@ def main() -> int:
     ms = (ns[:, 1:] - ns[:, :1]) * 1e-6  # published, received, callback: ms after the measurement was sent
     lat = ms[:, 1]
     half = lat[: lat.size // 2]
-    out = {"rate_hz": a.rate, "duration_s": a.duration, "sent": len(sent), "residuals": int(lat.size),
+    out = {"rate_hz": a.rate, "duration_s": a.duration, "realtime_priority": a.realtime_priority, "sent": len(sent), "residuals": int(lat.size),
            "expected": len(sent) - 1, "kept_up": bool(lat.size == len(sent) - 1)}
     for key, col in (("", 1), ("published_", 0), ("callback_", 2)):
         x = ms[:, col]

@@ -248,3 +248,5 @@ def test_bad_thresholds_and_arguments(tmp_path, paper_spec):
     tuning.write_text("q_wind: 0.2\nhorizon_s: 1.0\n")
     r = _cli("--bag", str(bag), "--tuning", str(tuning), "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["samples"] == 400, r.stderr
+    _one_line_exit_2(_cli("--realtime-priority", "100"), "--realtime-priority", "1..99")
+    _one_line_exit_2(_cli("--realtime-priority", "x"), "--realtime-priority", "whole number")

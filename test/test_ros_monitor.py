@@ -175,3 +175,35 @@ def test_up_monitor(tmp_path):
     assert max(abs(m.position[1]) for _, m in res[20:]) < math.radians(3.0)
     alarms = [st.message for _, m in diag for st in m.status if st.name.endswith("monitor: alarm")]
     assert not alarms, alarms
+
+
+def test_realtime_priority(tmp_path):
+    """`--realtime-priority`: every thread of the node's process (DDS's included) on SCHED_FIFO at that
+    priority; SIGTERM still stops it cleanly. Where SCHED_FIFO is not permitted: one line, exit code 2."""
+    import os
+
+    env = isolated_env(tmp_path, pick_domain_id())
+    mon = Proc(["monitor", "--config", str(PAPER_CONFIG), "--realtime-priority", "3"], env, tmp_path / "mon.log")
+
+    def policies() -> set:
+        out = set()
+        for tid in os.listdir(f"/proc/{mon.p.pid}/task"):
+            try:
+                out.add((os.sched_getscheduler(int(tid)), os.sched_getparam(int(tid)).sched_priority))
+            except (ProcessLookupError, FileNotFoundError):
+                continue
+        return out
+
+    try:
+        assert mon.wait_for_output("monitoring", timeout=60), mon.output()
+        end = time.monotonic() + 10
+        while mon.p.poll() is None and policies() != {(os.SCHED_FIFO, 3)} and time.monotonic() < end:
+            time.sleep(0.05)
+        if mon.p.poll() == 2 and "not permitted" in mon.output():
+            pytest.skip("SCHED_FIFO not permitted here")
+        assert policies() == {(os.SCHED_FIFO, 3)}, mon.output()
+        assert len(os.listdir(f"/proc/{mon.p.pid}/task")) > 1
+        mon.signal(signal.SIGTERM)
+        assert mon.wait(timeout=30) == 0, mon.output()
+    finally:
+        mon.stop()

@@ -1,6 +1,7 @@
 """`furl-twin monitor`: the twin beside a turbine: tracking, residuals, health and alarms."""
 from __future__ import annotations
 
+import argparse
 import functools
 import sys
 from pathlib import Path
@@ -64,7 +65,18 @@ def add_arguments(p) -> None:
     p.add_argument("--wind-direction-topic", default="/wind/direction", help="live: anemometer direction topic")
     p.add_argument("--duration", type=positive_float("--duration"), default=None, metavar="SECONDS",
                    help="live: stop after this long (default: until Ctrl-C or SIGTERM)")
+    p.add_argument("--realtime-priority", type=priority, default=None, metavar="1..99",
+                   help="live: run the node's threads on SCHED_FIFO at this priority (needs CAP_SYS_NICE): a "
+                        "measurement's residual then does not wait for a core on a loaded machine")
     add_ros_args(p)
+
+
+def priority(text: str) -> int:
+    """A SCHED_FIFO priority, 1..99."""
+    v = positive_int("--realtime-priority")(text)
+    if v > 99:
+        raise argparse.ArgumentTypeError(f"--realtime-priority must be 1..99, got {text!r}")
+    return v
 
 
 def _topics(args) -> dict[str, str]:
@@ -247,7 +259,7 @@ def live(args) -> int:
         return [MonitorNode(functools.partial(make_core, tuning=args.tuning), **given)]
 
     return run_graph("furl-twin monitor", make, ros_argv("furl-twin", args), duration_s=args.duration,
-                     multi_threaded=False, events=True)
+                     multi_threaded=False, events=True, realtime_priority=args.realtime_priority)
 
 
 def ros_main(argv=None) -> int:

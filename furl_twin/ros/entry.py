@@ -42,25 +42,29 @@ def _err(prog: str, text: str) -> int:
 
 def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | None = None, *,
               duration_s: float | None = None, multi_threaded: bool = True, threads: int | None = None,
-              on_done: Callable[[list], None] | None = None, events: bool = False) -> int:
+              on_done: Callable[[list], None] | None = None, events: bool = False,
+              realtime_priority: int | None = None) -> int:
     """Run the nodes `make_nodes()` builds until stopped; returns the process exit code.
 
     One node alone runs on a single-threaded executor (rclpy dispatches callbacks about a third
     faster that way; the sim steps in its own thread anyway); `furl-twin up` asks for the
     multi-threaded one; `events` asks for rclpy's EventsExecutor (rclpy.experimental: the wait and
     the dispatch in C++, a callback called within tens of microseconds of its message, where the
-    Python executors rebuild a wait set per callback; the monitor's latency). rclpy's own signal handlers are not installed (they shut the context down
+    Python executors rebuild a wait set per callback; the monitor's latency); `realtime_priority`
+    puts every thread of the process (DDS's included) on SCHED_FIFO at that priority once the nodes
+    are built, so that on a loaded machine a message does not wait for a core. rclpy's own signal handlers are not installed (they shut the context down
     under the running nodes): SIGINT/SIGTERM go through `furl_twin.signals`, so the context
     stays valid until every node is stopped, every bag closed and every node destroyed."""
     installed = signals.install()
     try:
-        return _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, events)
+        return _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, events,
+                          realtime_priority)
     finally:
         if installed:
             signals.restore()
 
 
-def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, events) -> int:
+def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, events, realtime_priority) -> int:
     rclpy = None
     nodes: list = []
     executor = None
@@ -97,6 +101,8 @@ def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_d
             executor = MultiThreadedExecutor(num_threads=threads) if multi_threaded else SingleThreadedExecutor()
         for n in nodes:
             executor.add_node(n)
+        if realtime_priority:
+            set_realtime(realtime_priority)
         sims = [n for n in nodes if isinstance(n, SimNode)]
         recorders = [n for n in nodes if isinstance(n, RecorderNode)]
         signals.running()
@@ -129,6 +135,22 @@ def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_d
         signals.stopping()
         code = _clean_up(prog, rclpy, nodes, executor, on_done, code)
     return code
+
+
+def set_realtime(priority: int) -> None:
+    """Every thread of this process on SCHED_FIFO at `priority` (1..99; threads made later inherit it).
+    Needs CAP_SYS_NICE (or root) and Linux; else one line naming what is missing (FurlTwinError)."""
+    if not hasattr(os, "sched_setscheduler") or not os.path.isdir("/proc/self/task"):
+        raise FurlTwinError("--realtime-priority: SCHED_FIFO needs Linux")
+    param = os.sched_param(priority)
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, param)
+        except ProcessLookupError:  # a thread that ended meanwhile
+            continue
+        except PermissionError:
+            raise FurlTwinError(f"--realtime-priority {priority}: not permitted (SCHED_FIFO needs CAP_SYS_NICE or root, "
+                                "or an rtprio limit: ulimit -r)") from None
 
 
 def _clean_up(prog: str, rclpy, nodes: list, executor, on_done, code: int) -> int:
