@@ -187,7 +187,11 @@ def test_realtime_priority(tmp_path):
 
     def policies() -> set:
         out = set()
-        for tid in os.listdir(f"/proc/{mon.p.pid}/task"):
+        try:
+            tids = os.listdir(f"/proc/{mon.p.pid}/task")
+        except FileNotFoundError:  # it exited
+            return out
+        for tid in tids:
             try:
                 out.add((os.sched_getscheduler(int(tid)), os.sched_getparam(int(tid)).sched_priority))
             except (ProcessLookupError, FileNotFoundError):

@@ -259,7 +259,7 @@ def live(args) -> int:
         return [MonitorNode(functools.partial(make_core, tuning=args.tuning), **given)]
 
     return run_graph("furl-twin monitor", make, ros_argv("furl-twin", args), duration_s=args.duration,
-                     multi_threaded=False, events=True, realtime_priority=args.realtime_priority)
+                     multi_threaded=False, realtime_priority=args.realtime_priority)
 
 
 def ros_main(argv=None) -> int:
@@ -274,4 +274,4 @@ def ros_main(argv=None) -> int:
 
         return [MonitorNode(make_core)]
 
-    return run_graph("monitor", make, sys.argv if argv is None else argv, multi_threaded=False, events=True)
+    return run_graph("monitor", make, sys.argv if argv is None else argv, multi_threaded=False)

@@ -1,7 +1,6 @@
 """Process entry points: `ros2 run furl_twin sim|wind|recorder`, and the runner `furl-twin` uses.
 
-`run_graph` starts rclpy, builds nodes, spins them (a multi-threaded, single-threaded or events
-executor), starts the sims'
+`run_graph` starts rclpy, builds nodes, spins them (multi-threaded executor), starts the sims'
 step threads, and on SIGINT/SIGTERM (at any moment, start-up included: `furl_twin.signals`), the
 end of `duration_s`, or the sims finishing, stops the sims, closes the recorders' bags and shuts
 down cleanly with exit code 0. A bad config, wind spec, bag path or
@@ -42,29 +41,25 @@ def _err(prog: str, text: str) -> int:
 
 def run_graph(prog: str, make_nodes: Callable[[], list], args: Sequence[str] | None = None, *,
               duration_s: float | None = None, multi_threaded: bool = True, threads: int | None = None,
-              on_done: Callable[[list], None] | None = None, events: bool = False,
-              realtime_priority: int | None = None) -> int:
+              on_done: Callable[[list], None] | None = None, realtime_priority: int | None = None) -> int:
     """Run the nodes `make_nodes()` builds until stopped; returns the process exit code.
 
     One node alone runs on a single-threaded executor (rclpy dispatches callbacks about a third
     faster that way; the sim steps in its own thread anyway); `furl-twin up` asks for the
-    multi-threaded one; `events` asks for rclpy's EventsExecutor (rclpy.experimental: the wait and
-    the dispatch in C++, a callback called within tens of microseconds of its message, where the
-    Python executors rebuild a wait set per callback; the monitor's latency); `realtime_priority`
-    puts every thread of the process (DDS's included) on SCHED_FIFO at that priority once the nodes
-    are built, so that on a loaded machine a message does not wait for a core. rclpy's own signal handlers are not installed (they shut the context down
-    under the running nodes): SIGINT/SIGTERM go through `furl_twin.signals`, so the context
+    multi-threaded one. `realtime_priority` puts every thread of the process (DDS's included) on
+    SCHED_FIFO at that priority once the nodes are built, so that on a loaded machine a message
+    does not wait for a core. rclpy's own signal handlers are not installed (they shut the context
+    down under the running nodes): SIGINT/SIGTERM go through `furl_twin.signals`, so the context
     stays valid until every node is stopped, every bag closed and every node destroyed."""
     installed = signals.install()
     try:
-        return _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, events,
-                          realtime_priority)
+        return _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, realtime_priority)
     finally:
         if installed:
             signals.restore()
 
 
-def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, events, realtime_priority) -> int:
+def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_done, realtime_priority) -> int:
     rclpy = None
     nodes: list = []
     executor = None
@@ -93,12 +88,7 @@ def _run_graph(prog, make_nodes, args, duration_s, multi_threaded, threads, on_d
             if name.startswith("Invalid") or name.startswith("Parameter"):
                 return _err(prog, f"parameter: {str(e).splitlines()[0]}")
             raise
-        if events:
-            from rclpy.experimental import EventsExecutor
-
-            executor = EventsExecutor()
-        else:
-            executor = MultiThreadedExecutor(num_threads=threads) if multi_threaded else SingleThreadedExecutor()
+        executor = MultiThreadedExecutor(num_threads=threads) if multi_threaded else SingleThreadedExecutor()
         for n in nodes:
             executor.add_node(n)
         if realtime_priority:
