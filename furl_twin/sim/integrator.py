@@ -121,6 +121,6 @@ def derivatives(x, wind, params, T, dx, aux):
     for j in range(x.shape[0]):
         if wind.shape[1] >= 12:
             evaluate_field(x[j], wind[j, 0], wind[j, 1], wind[j, 2], _gradient_row(wind, j), params[j], T, dx[j],
-                           aux[j])
+                           aux[j], True)
         else:
-            evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], params[j], T, dx[j], aux[j])
+            evaluate(x[j], wind[j, 0], wind[j, 1], wind[j, 2], params[j], T, dx[j], aux[j], True)
