@@ -1,6 +1,6 @@
 """Whether the numba kernels are compiled and cached, and loading them ahead of time.
 
-The first start after an install or an edit of the physics compiles the kernels (about 45 s on a
+The first start after an install or an edit of the physics compiles the kernels (about 40 s on a
 2-core machine); numba caches them (furl_twin/model/_kernel_cache.py keeps that cache honest), so
 later starts only load them (about 1 s). `scripts/setup.sh` and `furl-twin compile` do the
 compiling at install time; a start that still has to compile says so (`COMPILE_NOTICE`).
@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 
 COMPILE_NOTICE = ("compiling the numba kernels (first start after an install or a physics change: "
-                  "about 45 s; cached for later starts)")
+                  "about 40 s; cached for later starts)")
 
 
 def cached() -> bool:
