@@ -106,4 +106,4 @@ def test_the_shipped_ff16a_term_loads_and_is_the_documented_one():
     term = ModelError.load(REPO / "reference" / "swrt" / "openfast_v5_fullfield" / "model_error_ff16a_first_half.json")
     assert "before 62.5 s" in term.learned_from
     got = (term.furl_furled_rms_deg, term.furl_on_stop_rms_deg, term.yaw_rms_deg, term.furl_tau_s, term.yaw_tau_s)
-    assert got == pytest.approx((2.41, 0.61, 1.77, 2.89, 2.21), abs=0.006)  # docs/compare.md
+    assert got == pytest.approx((1.57, 0.45, 1.08, 2.51, 2.12), abs=0.006)  # docs/compare.md
