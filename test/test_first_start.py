@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import platform
 import subprocess
 import sys
 import time
@@ -111,3 +112,21 @@ def test_xdist_workers_get_domains_of_their_own():
     for base in (0, 23, 150, MAX_DOMAIN_ID):
         assert worker_domain_id(base, None) == worker_domain_id(base, "gw0") == base
         assert worker_domain_id(base, "gw1") != base
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="another x86-64 CPU target is named")
+def test_kernels_cached_for_this_cpu_only():
+    """`kernels.cached()` (what `compile` and the nodes' compile notice go by) holds for the machine
+    the suite's kernels were compiled on, and not for another CPU target (NUMBA_CPU_NAME, as CI's
+    AVX2 records run sets), whose start compiles: it must say so, not "already cached"."""
+    probe = "from furl_twin.sim import kernels; print(kernels.cached())"
+    load = ("from furl_twin.io.config import load_config; from furl_twin.sim import kernels; "
+            f"kernels.load(load_config({str(PAPER_CONFIG)!r}), batch=False); print(kernels.cached())")
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env.pop("NUMBA_CPU_NAME", None)
+    env.pop("NUMBA_CPU_FEATURES", None)
+    here = subprocess.run([sys.executable, "-c", load], env=env, capture_output=True, text=True, timeout=300)
+    other = subprocess.run([sys.executable, "-c", probe], env={**env, "NUMBA_CPU_NAME": "x86-64-v3"},
+                           capture_output=True, text=True, timeout=120)
+    assert here.stdout.strip() == "True", here.stderr
+    assert other.stdout.strip() == "False", other.stderr

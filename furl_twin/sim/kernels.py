@@ -1,6 +1,6 @@
 """Whether the numba kernels are compiled and cached, and loading them ahead of time.
 
-The first start after an install or an edit of the physics compiles the kernels (about 40 s on a
+The first start after an install or an edit of the physics compiles the kernels (about 45 s on a
 2-core machine); numba caches them (furl_twin/model/_kernel_cache.py keeps that cache honest), so
 later starts only load them (about 1 s). `scripts/setup.sh` and `furl-twin compile` do the
 compiling at install time; a start that still has to compile says so (`COMPILE_NOTICE`).
@@ -10,15 +10,20 @@ from __future__ import annotations
 import time
 
 COMPILE_NOTICE = ("compiling the numba kernels (first start after an install or a physics change: "
-                  "about 40 s; cached for later starts)")
+                  "about 45 s; cached for later starts)")
 
 
 def cached() -> bool:
-    """True when numba's cache holds usable machine code for the integrator's entry points."""
+    """True when numba's cache holds machine code of the integrator's entry points for this CPU (an
+    index entry with this machine's codegen: another CPU's, or another NUMBA_CPU_NAME's, compiles)."""
     from furl_twin.sim import integrator
 
     try:
-        return all(bool(d._cache._cache_file._load_index()) for d in (integrator.advance_serial, integrator.derivatives))
+        for d in (integrator.advance_serial, integrator.derivatives):
+            magic = d.targetctx.codegen().magic_tuple()
+            if not any(key[1] == magic for key in d._cache._cache_file._load_index()):
+                return False
+        return True
     except Exception:  # another numba version's internals: assume it must compile
         return False
 
