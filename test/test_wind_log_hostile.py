@@ -60,6 +60,7 @@ def test_a_toa5_header_then_random_bytes_raise_only_wind_errors(tmp_path, data):
 
 
 @_SETTINGS
+@pytest.mark.filterwarnings("error::UserWarning")  # e.g. numpy's deprecated zone parsing: none reaches a user
 @given(kind=st.sampled_from(sorted(VALID)),
        edits=st.lists(st.tuples(st.integers(min_value=0), st.sampled_from(SYNTAX)), min_size=1, max_size=12),
        cut=st.one_of(st.none(), st.floats(min_value=0.0, max_value=1.0)))

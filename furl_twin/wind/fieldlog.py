@@ -13,6 +13,7 @@ import contextvars
 import math
 import re
 import time
+import warnings
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from itertools import repeat
@@ -634,9 +635,11 @@ class _Stamps:
         if any(np.any(np.strings.find(clock, c) >= 0) for c in "+-Z"):
             return None                      # a zone of another style (or a mix): the exact path
         try:
-            us = np.array(a, dtype="datetime64[us]").astype(np.int64)
-        except ValueError:
-            return None
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", UserWarning)  # numpy's deprecated zone parsing
+                us = np.array(a, dtype="datetime64[us]").astype(np.int64)
+        except (ValueError, UserWarning):
+            return None                      # the exact path reads it, or names the line
         if naive:
             zone = self.zone.offsets(us / 1e6)
         return us - np.rint(zone * 1e6).astype(np.int64)
