@@ -76,6 +76,23 @@ def test_config_reference_is_generated_from_the_schema():
     assert (ROOT / "docs" / "config.md").read_text() == render()
 
 
+def test_config_reference_rows_stay_readable():
+    """A description longer than LONG_DESCRIPTION goes, wrapped, in a list below its section's
+    table; every field still has its row and every line stays short."""
+    from furl_twin import schema
+    from furl_twin.cli.cmd_config_docs import LONG_DESCRIPTION, render
+
+    text = render()
+    assert max(len(line) for line in text.splitlines()) < 600
+    long = [f for f in schema.FIELDS if len(f.description) > LONG_DESCRIPTION]
+    assert long, "no field with a long description: the test checks nothing"
+    for f in schema.FIELDS:
+        assert f"| `{f.name}` |" in text
+    for f in long:
+        assert f"| `{f.name}` |" in text and f"- `{f.name}`: " in text
+        assert f"| {f.description}" not in text
+
+
 def test_rotor_tables_cache_gives_the_solved_tables(tmp_path, monkeypatch):
     """build_spec keeps the BEM tables on disk; what it reads back is what the solver gives."""
     import math

@@ -1,6 +1,7 @@
 """`furl-twin config-docs`: docs/config.md from the schema (the one description of every field)."""
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 from furl_twin import schema
@@ -14,6 +15,8 @@ EXAMPLES = (
 )
 
 OUTPUTS = {"output": "file"}
+#: a description longer than this (characters) goes in a list below its section's table, so a row stays readable
+LONG_DESCRIPTION = 300
 
 
 def render() -> str:
@@ -25,6 +28,7 @@ def render() -> str:
              "(docs/architecture.md); set while another model is chosen, they are refused.", ""]
     for section in schema.SECTIONS:
         lines += [f"## {section}", "", "| name | unit | default | range | live | description |", "|---|---|---|---|---|---|"]
+        notes = []
         for f in schema.FIELDS:
             if f.section != section:
                 continue
@@ -33,8 +37,13 @@ def render() -> str:
             only = f" (geometry `{f.only_for}` only)" if f.only_for else ""
             if f.name in registry.OWNERS:
                 only += " (only with " + " or ".join(f"{c} `{m}`" for c, m in registry.OWNERS[f.name]) + ")"
-            lines.append(f"| `{f.name}` | {f.unit} | {default} | {rng} | {'yes' if f.live else 'no'} | {f.description}{only} |")
-        lines.append("")
+            text = f"{f.description}{only}"
+            if len(text) > LONG_DESCRIPTION:
+                notes.append(textwrap.fill(f"- `{f.name}`: {text}", width=100, subsequent_indent="  ",
+                                           break_long_words=False, break_on_hyphens=False))
+                text = "below the table"
+            lines.append(f"| `{f.name}` | {f.unit} | {default} | {rng} | {'yes' if f.live else 'no'} | {text} |")
+        lines += [""] + (notes + [""] if notes else [])
     return "\n".join(lines)
 
 
