@@ -118,15 +118,7 @@ def _field(config: str, duration: float, repeat: int) -> dict:
     tw = Twin(spec)
     tw.warm_up()
     initial_outputs(tw, w[0])
-    buf = tw.output_buffer(t.size)
-    best = cpu = None
-    for _ in range(repeat):
-        tw.reset()
-        t0, c0 = time.perf_counter(), time.process_time()
-        tw.advance(w, 0.01, out=buf)
-        el, ce = time.perf_counter() - t0, time.process_time() - c0
-        best = el if best is None else min(best, el)
-        cpu = ce if cpu is None else min(cpu, ce)
+    best, cpu = _timed(tw, w, tw.output_buffer(t.size), repeat)
     return {"config": os.path.basename(config), "wind": "turbulent:15,0.15 + shear (linear field)",
             "sim_time_s": duration, "wall_time_s": best, "realtime_factor": duration / best, "cpu_time_s": cpu,
             "cpu_realtime_factor": duration / max(cpu, 1e-9), "physics_dt_s": tw.dt, "output_rate_hz": 100.0}
