@@ -337,6 +337,15 @@ def _sniff_sep(header: str) -> str:
     return sep if counts[sep] else ","
 
 
+def file_error(path: Path, e: OSError) -> WindError:
+    """The one-line error of a wind log that cannot be opened or read."""
+    if isinstance(e, FileNotFoundError):
+        return WindError(f"wind log {path}: file not found")
+    if isinstance(e, IsADirectoryError):
+        return WindError(f"wind log {path}: is a directory, expected a file")
+    return WindError(f"wind log {path}: cannot read ({e.strerror})")
+
+
 class _Lines:
     """A text file's lines, streamed, numbered from 1; decoding errors are WindErrors."""
 
@@ -344,12 +353,8 @@ class _Lines:
         self.path = path
         try:
             self.f = open(path, encoding="utf-8-sig")
-        except FileNotFoundError:
-            raise WindError(f"wind log {path}: file not found") from None
-        except IsADirectoryError:
-            raise WindError(f"wind log {path}: is a directory, expected a file") from None
         except OSError as e:
-            raise WindError(f"wind log {path}: cannot read ({e.strerror})") from None
+            raise file_error(path, e) from None
         self.lineno = 0
 
         self.pending: list[str] = []

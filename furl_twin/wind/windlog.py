@@ -38,7 +38,7 @@ import numpy as np
 
 from furl_twin.errors import FurlTwinError, WindError
 from furl_twin.io.bag import layout
-from furl_twin.wind.fieldlog import LogOptions, parse_instant, quote, read_field_log
+from furl_twin.wind.fieldlog import LogOptions, file_error, parse_instant, quote, read_field_log
 from furl_twin.model.frames import met_dir_to_heading
 from furl_twin.numbers import finite_number
 from furl_twin.wind import Tabulated, WindSource
@@ -57,14 +57,10 @@ MAX_LINEAR_SHEAR, MAX_POWER_LAW = 5.0, 2.0
 def _read_lines(path: Path) -> list[str]:
     try:
         return path.read_text(encoding="utf-8-sig").splitlines()
-    except FileNotFoundError:
-        raise WindError(f"wind log {path}: file not found") from None
-    except IsADirectoryError:
-        raise WindError(f"wind log {path}: is a directory, expected a file") from None
     except UnicodeDecodeError as e:
         raise WindError(f"wind log {path}: not a text file ({e.reason} at byte {e.start})") from None
     except OSError as e:
-        raise WindError(f"wind log {path}: cannot read ({e.strerror})") from None
+        raise file_error(path, e) from None
 
 
 def _number(text: str, where: str, column: str) -> float:
