@@ -211,6 +211,18 @@ def power_figure(curves_power: Sequence, path: str | Path, title: str = "") -> P
     return _save(fig, path, dpi=110)
 
 
+def _seed_spread(ax, wind, per_bin, at, spread, label: str, color=None) -> None:
+    """Each wind bin's seeds as dots (per_bin: one list of values per bin, at wind), and at winds
+    `at` their mean with the min–max range (spread: {"mean", "min", "max"} per bin)."""
+    for w, pts in zip(wind, per_bin):
+        ax.plot(np.full(len(pts), w), pts, ".", color="0.6", ms=4)
+    if spread:
+        mean = np.array([q["mean"] for q in spread])
+        lo = mean - np.array([q["min"] for q in spread])
+        hi = np.array([q["max"] for q in spread]) - mean
+        ax.errorbar(at, mean, yerr=[lo, hi], fmt="o-", color=color, ms=4, lw=1, capsize=3, label=label)
+
+
 def seeds_figure(bins, stats, path: str | Path, title: str = "") -> Path:
     """Per wind bin, each statistic's value for every seed (dots) and their mean with the min–max
     range over the seeds (bars): how much one realisation tells."""
@@ -218,16 +230,10 @@ def seeds_figure(bins, stats, path: str | Path, title: str = "") -> Path:
     fig, axs = plt.subplots(1, len(stats), figsize=(3.6 * len(stats), 3.6), squeeze=False)
     v = np.array([b["wind_mps"] for b in bins], dtype=float)
     for a, (key, label) in zip(axs[0], stats):
-        for b in bins:
-            pts = [r[key] for r in b["per_seed"] if r[key] is not None]
-            a.plot(np.full(len(pts), b["wind_mps"]), pts, ".", color="0.6", ms=4)
         sp = [b["spread"][key] for b in bins]
         ok = np.array([q is not None for q in sp])
-        if ok.any():
-            mean = np.array([q["mean"] for q in sp if q is not None])
-            lo = mean - np.array([q["min"] for q in sp if q is not None])
-            hi = np.array([q["max"] for q in sp if q is not None]) - mean
-            a.errorbar(v[ok], mean, yerr=[lo, hi], fmt="o-", color="C0", ms=4, lw=1, capsize=3, label="mean, min–max")
+        _seed_spread(a, v, [[r[key] for r in b["per_seed"] if r[key] is not None] for b in bins],
+                     v[ok], [q for q in sp if q is not None], "mean, min–max", color="C0")
         a.set_xlabel("mean wind speed (m/s)")
         a.set_ylabel(label)
         a.grid(alpha=0.3)
@@ -241,13 +247,9 @@ def turbulent_power_figure(res: dict, path: str | Path, title: str = "") -> Path
     fig, ax = plt.subplots(figsize=(8, 4.8))
     bins = [b for b in res["bins"] if b["power_w"]]
     v = np.array([b["wind_mps"] for b in bins])
-    for b in bins:
-        pts = [p / 1e3 for p in b["per_seed_power_w"] if p is not None]
-        ax.plot(np.full(len(pts), b["wind_mps"]), pts, ".", color="0.6", ms=4)
-    mean = np.array([b["power_w"]["mean"] for b in bins]) / 1e3
-    lo = mean - np.array([b["power_w"]["min"] for b in bins]) / 1e3
-    hi = np.array([b["power_w"]["max"] for b in bins]) / 1e3 - mean
-    ax.errorbar(v, mean, yerr=[lo, hi], fmt="o-", ms=4, lw=1, capsize=3, label="mean over the seeds, min–max")
+    _seed_spread(ax, v, [[p / 1e3 for p in b["per_seed_power_w"] if p is not None] for b in bins], v,
+                 [{q: b["power_w"][q] / 1e3 for q in ("mean", "min", "max")} for b in bins],
+                 "mean over the seeds, min–max")
     ax.plot(v, np.array([b["power_ideal_w"] for b in bins]) / 1e3, "k:", lw=1, label="ideal (never furls), same wind")
     ax.set_xlabel("mean wind speed (m/s)")
     ax.set_ylabel("mean rotor power (kW)")
