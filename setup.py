@@ -17,6 +17,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.json")),
         ("share/" + package_name + "/config/airfoils", glob("config/airfoils/*")),
         ("share/" + package_name + "/config/swrt", glob("config/swrt/*")),
+        ("share/" + package_name + "/config/monitor", glob("config/monitor/*")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
     ],

@@ -23,11 +23,14 @@ FAULTS = {
     "hinge_friction": lambda v: {"furl_coulomb": 20.0 * v["furl_coulomb"], "furl_viscous": 20.0 * v["furl_viscous"]},
     "tail_locked": lambda v: {"furl_upper_deg": v["furl_lower_deg"] + 0.5},
     "fin_damaged": lambda v: {"vane_area": 0.5 * v["vane_area"]},
+    "fin_lost": lambda v: {"vane_area": FIN_LOST_AREA},
     "yaw_friction": lambda v: {"yaw_viscous": 10.0 * v["yaw_viscous"], "yaw_coulomb": 10.0 * v["yaw_coulomb"]},
     "furl_sensor_stuck": lambda v: {},
+    "rotor_sensor_stuck": lambda v: {},
     "yaw_sensor_offset": lambda v: {},
 }
 OFFSET_RAD = math.radians(10.0)  # the yaw sensor's offset fault
+FIN_LOST_AREA = 0.01  # m²: a lost fin leaves the boom, the smallest vane the schema takes (vane_area)
 
 
 @dataclass
@@ -63,10 +66,13 @@ def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float
                  seed: int = 1, ti: float = 0.12, low: float = 8.0, high: float = 12.5, rise_start_s: float = 60.0,
                  rise_s: float = 30.0, fault_s: float = 40.0, noise_deg: float = 0.3, rotor_noise: float = 0.005,
                  anemometer_gain: float = 1.03, anemometer_noise: float = 0.3,
-                 horizontal_shear: float = 0.0) -> Synthetic:
+                 horizontal_shear: float = 0.0, settle_s: float = 0.0) -> Synthetic:
     """The measured record of a turbine of `spec` with `fault` (FAULTS) from `fault_s` on, in a wind
     with a horizontal shear of `horizontal_shear` (1/s: ∂V/∂l, l the horizontal axis to the left
-    looking downwind; the anemometer measures the hub point)."""
+    looking downwind; the anemometer measures the hub point). The turbine starts at rest in the
+    wind's direction `settle_s` before the record (in the `low` mean wind), so that a record of a
+    turbine whose equilibrium yaw is far from zero (the SWRT's, −17°) does not open on its swing
+    there."""
     from furl_twin.io.bag import layout
     from furl_twin.wind.spec import parse_wind_spec, turbine_defaults
     from furl_twin.model import params as P
@@ -76,29 +82,31 @@ def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float
     if fault not in FAULTS:
         raise ValueError(f"fault {fault!r}: one of {', '.join(FAULTS)}")
     n = int(round(duration_s * rate_hz))
-    t = np.arange(n + 1) / rate_hz
-    base = parse_wind_spec(f"turbulent:10,{ti:g},{seed}", duration_s=duration_s + 1.0,
+    k0 = int(round(settle_s * rate_hz))  # the settling samples before the record
+    t = np.arange(-k0, n + 1) / rate_hz
+    base = parse_wind_spec(f"turbulent:10,{ti:g},{seed}", duration_s=duration_s + k0 / rate_hz + 1.0,
                            turbine=turbine_defaults(spec.values))
-    w = sample_wind(base, t)
+    w = sample_wind(base, t + k0 / rate_hz)
     w *= (mean_profile(t, low, high, rise_start_s, rise_s) / 10.0)[:, None]
     drive = w
     if horizontal_shear:
         d = w[:, :2] / np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-9)[:, None]
-        drive = np.zeros((n + 1, 12))  # a linear field: ∂u_i/∂x_j = d_i s l_j at column 3 + 3j + i, l = (−d_y, d_x)
+        drive = np.zeros((t.size, 12))  # a linear field: ∂u_i/∂x_j = d_i s l_j at column 3 + 3j + i, l = (−d_y, d_x)
         drive[:, :3] = w
         drive[:, 3] = -d[:, 0] * d[:, 1] * horizontal_shear
         drive[:, 4] = -d[:, 1] * d[:, 1] * horizontal_shear
         drive[:, 6] = d[:, 0] * d[:, 0] * horizontal_shear
         drive[:, 7] = d[:, 0] * d[:, 1] * horizontal_shear
     twin = Twin(spec, n=2)  # 0: the faulty turbine, 1: the same turbine healthy
-    k_fault = min(int(round(fault_s * rate_hz)), n)
+    k_fault = k0 + min(int(round(fault_s * rate_hz)), n)
     parts = [initial_outputs(twin, drive[0]).data]
-    for a, b in ((0, k_fault), (k_fault, n)):
+    for a, b in ((0, k_fault), (k_fault, k0 + n)):
         if a == k_fault:
             twin.set_params(FAULTS[fault](twin.values[0]), index=0)
         if b > a:
             parts.append(twin.advance(drive[a:b], 1.0 / rate_hz).data)
-    data = np.concatenate(parts)
+    data = np.concatenate(parts)[k0:]
+    t, w, k_fault = t[k0:], w[k0:], k_fault - k0
     rng = np.random.default_rng(seed + 1000)
     d = data[:, 0]
     pos, vel, _ = layout.joint_state_values(d)
@@ -109,6 +117,8 @@ def make_turbine(spec: TurbineSpec, fault: str = "healthy", *, duration_s: float
     rotor = vel[:, 2] * (1.0 + rng.normal(0.0, rotor_noise, n + 1))
     if fault == "furl_sensor_stuck":
         furl[k_fault:] = furl[k_fault]
+    if fault == "rotor_sensor_stuck":
+        rotor[k_fault:] = rotor[k_fault]
     if fault == "yaw_sensor_offset":
         yaw[k_fault:] += OFFSET_RAD
     anem = w * anemometer_gain
