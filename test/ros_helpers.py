@@ -152,12 +152,14 @@ class Probe:
                     return
                 raise
 
-    def collect(self, msg_cls, topic: str, *, depth: int = 1000, reliable: bool = True) -> list:
+    def collect(self, msg_cls, topic: str, *, depth: int = 1000, reliable: bool = True,
+                transient_local: bool = False) -> list:
         """Subscribe; returns a list that fills with (receive monotonic time, message)."""
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
         out: list = []
-        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
+        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE)
 
         def cb(msg) -> None:
             with self.lock:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -94,3 +95,200 @@ def test_play_rosbag2_at_its_timing_with_clock_rate_start_and_loop(tmp_path):
         assert [m.data for _, m in got[:2 * len(want)]] == [d for _, d in want] * 2
     finally:
         probe.close()
+
+
+# ------------------------------------------------------------------ the recorded QoS, streaming
+_BEST_EFFORT = [{"history": "unknown", "depth": 0, "reliability": "best_effort", "durability": "volatile",
+                 "deadline": {"sec": 0, "nsec": 0}, "lifespan": {"sec": 0, "nsec": 0}, "liveliness": "automatic",
+                 "liveliness_lease_duration": {"sec": 0, "nsec": 0}, "avoid_ros_namespace_conventions": False}]
+_LATCHED = [dict(_BEST_EFFORT[0], reliability="reliable", durability="transient_local")]
+
+
+def _qos_bag(path, n: int = 20, *, size: int = 8, dt_ns: int = 20_000_000, topics=("/be", "/tl", "/unknown")) -> list[str]:
+    """A bag of std_msgs/String on /be (recorded best effort), /tl (reliable, transient local) and /unknown
+    (no offered QoS recorded), `n` messages of `size` bytes each on each (uncompressed); the strings."""
+    import string
+
+    import numpy as np
+
+    from furl_twin.io.bag import BagWriter
+
+    offered = {"/be": _BEST_EFFORT, "/tl": _LATCHED, "/unknown": ""}
+    letters = np.frombuffer(string.ascii_letters.encode(), dtype=np.uint8)
+    rng = np.random.default_rng(0)
+    texts = [f"{k:06d}" + letters[rng.integers(0, letters.size, size - 6)].tobytes().decode() for k in range(n)]
+    with BagWriter(path, compression=None) as w:
+        for t in topics:
+            w.add_topic(t, "std_msgs/msg/String", offered[t])
+        for k, text in enumerate(texts):
+            for t in topics:
+                w.write(t, "std_msgs/msg/String", {"data": text}, 1_000_000_000 + k * dt_ns)
+    return texts
+
+
+@pytest.mark.parametrize("path, topic, want", [
+    (TALKER, "/rosout", ("reliable", "transient_local")), (TALKER, "/topic", ("reliable", "volatile")),
+    (ROSBAG2 / "topics_and_services" / "topics_and_services.db3", "/add_two_ints/_service_event", ("reliable", "transient_local")),
+    (ROSBAG2 / "topics_and_services" / "topics_and_services.mcap", "/parameter_events", ("reliable", "volatile"))])
+def test_recorded_qos_of_rosbag2_bags(path, topic, want):
+    """rosbag2's own bags (metadata.yaml, a .db3's topics table, MCAP channel metadata): the offers read as
+    rosbags reads them, and played with that reliability and durability."""
+    from furl_twin.io.bag import layout, open_bag
+    from furl_twin.io.bag.qos import playback
+
+    with open_bag(path) as b:
+        offered = b.offered_qos(topic)
+    assert offered and {(p["reliability"], p["durability"]) for p in offered} == {want}
+    q, why = playback(offered, layout.PLAYBACK_QOS)
+    assert why is None and (q.reliable, q.volatile) == (want[0] == "reliable", want[1] == "volatile")
+    assert q.depth == layout.PLAYBACK_QOS.depth
+
+
+def test_playback_qos_falls_back_to_the_default_and_says_why(tmp_path):
+    from furl_twin.io.bag import layout, open_bag
+    from furl_twin.io.bag.qos import playback
+
+    _qos_bag(tmp_path / "q.mcap", n=2)
+    with open_bag(tmp_path / "q.mcap") as b:
+        assert playback(b.offered_qos("/unknown"), layout.PLAYBACK_QOS) == (layout.PLAYBACK_QOS, "no offered QoS recorded")
+        assert playback(b.offered_qos("/be"), layout.PLAYBACK_QOS)[0] == layout.Qos(layout.PLAYBACK_QOS.depth, reliable=False)
+    mixed = _BEST_EFFORT + _LATCHED
+    q, why = playback(mixed, layout.PLAYBACK_QOS)
+    assert q == layout.PLAYBACK_QOS and "different reliability" in why
+    q, why = playback([dict(_BEST_EFFORT[0], durability="system_default")], layout.PLAYBACK_QOS)
+    assert q == layout.PLAYBACK_QOS and "durability is system_default" in why
+
+
+def test_stream_merges_topics_in_log_time_from_a_start(tmp_path):
+    from furl_twin.io.bag import open_bag
+
+    texts = _qos_bag(tmp_path / "s.mcap", n=30)
+    with open_bag(tmp_path / "s.mcap") as b:
+        got = list(b.stream(["/be", "/tl"]))
+        late = list(b.stream(["/tl"], start_ns=1_000_000_000 + 10 * 20_000_000))
+    assert [t for t, _, _ in got] == sorted(t for t, _, _ in got) and len(got) == 60
+    assert {topic for _, topic, _ in got} == {"/be", "/tl"}
+    assert len(late) == 20 and texts[10].encode() in bytes(late[0][2])
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_play_offers_each_topic_its_recorded_qos(tmp_path):
+    """Over DDS: a best-effort subscriber gets the topic recorded best effort and a reliable one nothing
+    (a best-effort offer cannot serve it); a transient-local subscriber gets the topic recorded transient
+    local (a volatile offer cannot serve it); the publishers' offers in the graph are the recorded ones;
+    a topic with no recorded QoS is played with the default, and said."""
+    pytest.importorskip("rclpy")
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id
+
+    env = isolated_env(tmp_path, pick_domain_id())
+    apply_env(env)
+    texts = _qos_bag(tmp_path / "q.mcap")
+    probe = Probe()
+    try:
+        be = probe.collect(String, "/be", reliable=False)
+        be_reliable = probe.collect(String, "/be", reliable=True)
+        tl = probe.collect(String, "/tl", transient_local=True)
+        unknown = probe.collect(String, "/unknown")
+        p = Proc(["bag", "play", str(tmp_path / "q.mcap"), "--delay", "4"], env, tmp_path / "play.log")
+        topics = ("/be", "/tl", "/unknown")
+        assert probe.wait_until(lambda: all(probe.node.get_publishers_info_by_topic(t) for t in topics), timeout=20), p.output()
+        offers = {t: [i.qos_profile for i in probe.node.get_publishers_info_by_topic(t)] for t in topics}
+        assert [q.reliability for q in offers["/be"]] == [ReliabilityPolicy.BEST_EFFORT]
+        assert [(q.reliability, q.durability) for q in offers["/tl"]] == [(ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)]
+        assert [(q.reliability, q.durability) for q in offers["/unknown"]] == [(ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE)]
+        assert p.wait(timeout=60) == 0, p.output()
+        assert probe.wait_until(lambda: len(tl) >= len(texts) and len(unknown) >= len(texts), timeout=10), p.output()
+        time.sleep(0.3)
+        assert [m.data for _, m in tl] == texts and [m.data for _, m in unknown] == texts
+        assert len(be) >= len(texts) - 2 and {m.data for _, m in be} <= set(texts)  # best effort over loopback: all, as a rule
+        assert be_reliable == []
+        out = p.output()
+        assert "/be: best effort, volatile (as recorded)" in out and "/tl: reliable, transient local (as recorded)" in out
+        assert "/unknown: no offered QoS recorded; offered reliable, volatile, keep last 1000 (the default)" in out
+    finally:
+        probe.close()
+
+
+def _peak_rss(p) -> int:
+    """The largest resident set (VmHWM, bytes) of process `p` until it exits."""
+    peak = 0
+    while p.p.poll() is None:
+        try:
+            with open(f"/proc/{p.p.pid}/status") as f:
+                peak = max(peak, next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmHWM:")))
+        except (OSError, StopIteration):
+            break
+        time.sleep(0.02)
+    return peak
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_play_streams_a_bag_larger_than_its_memory(tmp_path):
+    """A bag of 160 MB of messages plays with the player's peak memory less than a 48 MB budget above that
+    of playing 5 of the same messages (the messages are read a chunk at a time, not held), and a
+    subscriber gets the messages in order."""
+    pytest.importorskip("rclpy")
+    from std_msgs.msg import String
+
+    from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id
+
+    budget, size, n = 48 * 2**20, 256 * 1024, 640
+    env = isolated_env(tmp_path, pick_domain_id())
+    apply_env(env)
+    small, big = tmp_path / "small.mcap", tmp_path / "big.mcap"
+    _qos_bag(small, n=5, size=size, dt_ns=5_000_000, topics=("/be",))
+    _qos_bag(big, n=n, size=size, dt_ns=5_000_000, topics=("/be",))
+    assert big.stat().st_size > 3 * budget
+    probe = Probe()
+    try:
+        got = probe.collect(String, "/be", reliable=False, depth=10)
+        peaks = {}
+        for bag in (small, big):
+            got.clear()
+            p = Proc(["bag", "play", str(bag), "--delay", "3"], env, tmp_path / f"{bag.stem}.log")
+            peaks[bag.stem] = _peak_rss(p)
+            assert p.wait(timeout=60) == 0, p.output()
+        assert peaks["big"] - peaks["small"] < budget, {k: v / 2**20 for k, v in peaks.items()}
+        assert probe.wait_until(lambda: len(got) >= 0.9 * n, timeout=10), len(got)  # best effort: nearly all
+        assert [m.data[:6] for _, m in got] == sorted(m.data[:6] for _, m in got)
+        assert f"published {n} messages" in p.output()
+    finally:
+        probe.close()
+
+
+@pytest.mark.ros
+def test_play_a_bag_damaged_part_way_ends_with_one_line(tmp_path):
+    """A bag whose summary is intact but a chunk half-way is not: what comes before it plays, then one
+    line naming the bag and exit code 2."""
+    pytest.importorskip("rclpy")
+    from furl_twin.io.bag import BagWriter
+
+    from ros_helpers import Proc, isolated_env, pick_domain_id
+
+    env = isolated_env(tmp_path, pick_domain_id())
+    bag = tmp_path / "damaged.mcap"
+    with BagWriter(bag, chunk_size=4096) as w:
+        w.add_topic("/be", "std_msgs/msg/String", _BEST_EFFORT)
+        for k in range(400):
+            w.write("/be", "std_msgs/msg/String", {"data": f"{k:06d} " + "abc" * (k % 50)}, 1_000_000_000 + k * 1_000_000)
+    data = bytearray(bag.read_bytes())
+    pos, chunks = 8, []  # the data section's records after the magic: opcode u8, length u64, body
+    while data[pos] != 0x0F:  # up to DataEnd
+        op, n = struct.unpack_from("<BQ", data, pos)
+        if op == 0x06:
+            chunks.append(pos + 9)
+        pos += 9 + n
+    body = chunks[len(chunks) // 2]  # a chunk half-way: its times, sizes, crc, compression name, records
+    start = body + 28 + 4 + struct.unpack_from("<I", data, body + 28)[0] + 8
+    data[start:start + 4] = b"\0\0\0\0"  # its zstd frame's magic gone
+    bag.write_bytes(bytes(data))
+    p = Proc(["bag", "play", str(bag), "--rate", "10"], env, tmp_path / "play.log")
+    assert p.wait(timeout=60) == 2, p.output()
+    out = p.output()
+    lines = [x for x in out.splitlines() if "is damaged" in x]
+    assert len(lines) == 1 and str(bag) in lines[0] and "Traceback" not in out, out

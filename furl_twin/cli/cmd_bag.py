@@ -5,6 +5,8 @@ its files, span and topics (cf. `ros2 bag info`); `play BAG`: its messages publi
 recorded timing (cf. `ros2 bag play`; furl_twin.ros.bag_player)."""
 from __future__ import annotations
 
+import sys
+
 import argparse
 import math
 
@@ -152,13 +154,20 @@ def play(args) -> int:
 
         p = BagPlayer(args.bag, rate=args.rate, clock=args.clock, loop=args.loop, start_s=args.start,
                       delay_s=args.delay, topics=args.topics)
-        print(f"furl-twin bag play: playing {args.bag}: {len(p.messages)} messages on {len(p.pubs)} topic(s) "
+        print(f"furl-twin bag play: playing {args.bag}: {p.message_count} messages on {len(p.pubs)} topic(s) "
               f"at {args.rate:g}x", flush=True)
+        for t, (q, why) in p.qos.items():
+            print(f"  {t}: {'reliable' if q.reliable else 'best effort'}, {'volatile' if q.volatile else 'transient local'}"
+                  f"{'' if why else ' (as recorded)'}", flush=True)
         return [p]
 
-    def done(nodes: list) -> None:
+    def done(nodes: list) -> int:
         for n in nodes:
             n.join()
             print(f"furl-twin bag play: published {n.published} messages in {n.passes} pass(es)", flush=True)
+            if n.error:
+                print(f"furl-twin bag play: {n.error}", file=sys.stderr, flush=True)
+                return 2
+        return 0
 
     return run_graph("furl-twin bag play", make, ros_argv("furl-twin", args), multi_threaded=False, on_done=done)

@@ -2,17 +2,19 @@
 does; the PyPI ROS has no rosbag2).
 
 Reads any bag `furl_twin.io.bag.open_bag` opens (the project's MCAP, rosbag2's .mcap, .db3 and
-bag folders, split bags, a bag cut short), merges its topics in log-time order and publishes
+bag folders, split bags, a bag cut short), streams its topics merged in log-time order
+(`Bag.stream`: a chunk at a time, so memory stays bounded whatever the bag's size) and publishes
 each message's recorded CDR bytes as they are, on a publisher of the recorded type, at log
 time / `rate` after the start; `clock` also publishes /clock with the log times (for nodes on
 sim time), `loop` plays it again, `start_s` skips that much of its beginning, `delay_s` waits
-before each pass (for subscribers to connect). Topics whose message type is not installed are
-left out, and said. When the last pass ends the player asks the process to stop
+before each pass (for subscribers to connect). Each topic is offered with the reliability and
+durability its recorded publishers offered (`offered_qos_profiles`; `qos.playback`), else with
+layout.PLAYBACK_QOS, and said. Topics whose message type is not installed are left out, and
+said. When the last pass ends the player asks the process to stop
 (`furl_twin.signals.requested`), as a signal would.
 """
 from __future__ import annotations
 
-import heapq
 import importlib
 import threading
 import time
@@ -24,6 +26,7 @@ from rosgraph_msgs.msg import Clock
 from furl_twin import signals
 from furl_twin.errors import BagError
 from furl_twin.io.bag import layout
+from furl_twin.io.bag.qos import playback
 from furl_twin.ros.topics import profile as qos_profile
 
 
@@ -53,7 +56,8 @@ class BagPlayer(Node):
 
         if not rate > 0:
             raise BagError(f"--rate: {rate} must be > 0")
-        with open_bag(path) as bag:
+        bag = open_bag(path)
+        try:
             types = bag.topics()
             if topics:
                 unknown = [t for t in topics if t not in types]
@@ -61,20 +65,32 @@ class BagPlayer(Node):
                     raise BagError(f"bag {path} has no topic {unknown[0]} (topics: {', '.join(types)})")
                 types = {t: types[t] for t in topics}
             self.skipped = {t: m for t, m in types.items() if message_class(m) is None}
-            streams = [[(log, t, bytes(raw)) for log, raw in bag.raw(t)] for t in types if t not in self.skipped]
-        self.messages = list(heapq.merge(*streams, key=lambda m: m[0]))
-        if not self.messages:
-            raise BagError(f"bag {path}: no messages to play")
-        qos = qos_profile(layout.PLAYBACK_QOS)
-        self.pubs = {t: self.create_publisher(message_class(m), t, qos) for t, m in types.items() if t not in self.skipped}
+            self.played = [t for t in types if t not in self.skipped]
+            self.message_count = sum(bag.message_count(t) for t in self.played)
+            head = bag.stream(self.played)
+            first = next(head, None)
+            head.close()
+            if first is None:
+                raise BagError(f"bag {path}: no messages to play")
+            self.qos = {t: playback(bag.offered_qos(t), layout.PLAYBACK_QOS) for t in self.played}
+        except BaseException:
+            bag.close()
+            raise
+        self.bag = bag
+        self.pubs = {t: self.create_publisher(message_class(types[t]), t, qos_profile(self.qos[t][0])) for t in self.played}
         self.clock_pub = self.create_publisher(Clock, layout.CLOCK, qos_profile(layout.CLOCK_QOS)) if clock else None
         self.rate, self.loop, self.delay_s = float(rate), bool(loop), float(delay_s)
-        self.first_ns = self.messages[0][0] + int(round(start_s * 1e9))
+        self.first_ns = first[0] + int(round(start_s * 1e9))
+        self.error = ""  # what went wrong while playing (a bag damaged past its start), for the CLI's one line
         self.published = 0
         self.passes = 0
         self.done = threading.Event()
         for t, m in self.skipped.items():
             self.get_logger().warning(f"{t}: message type {m} is not installed; not played")
+        d = layout.PLAYBACK_QOS
+        for t, (_, why) in self.qos.items():
+            if why:
+                self.get_logger().warning(f"{t}: {why}; offered reliable, volatile, keep last {d.depth} (the default)")
         self._stop = signals.requested  # a stop request (Ctrl-C, SIGTERM) ends the playback
         self._thread = threading.Thread(target=self._play, daemon=True)
         self._thread.start()
@@ -92,9 +108,7 @@ class BagPlayer(Node):
                     return
                 t0 = time.monotonic()
                 last_clock = None
-                for log, topic, raw in self.messages:
-                    if log < self.first_ns:
-                        continue
+                for log, topic, raw in self.bag.stream(self.played, start_ns=self.first_ns):
                     wait = t0 + (log - self.first_ns) * 1e-9 / self.rate - time.monotonic()
                     if wait > 0 and self._stop.wait(wait):
                         return
@@ -103,11 +117,14 @@ class BagPlayer(Node):
                         msg.clock.sec, msg.clock.nanosec = divmod(log, 1_000_000_000)
                         self.clock_pub.publish(msg)
                         last_clock = log
-                    self.pubs[topic].publish(raw)
+                    self.pubs[topic].publish(bytes(raw))
                     self.published += 1
                 self.passes += 1
                 if not self.loop:
                     return
+        except BagError as e:
+            self.error = str(e)
         finally:
+            self.bag.close()
             self.done.set()
             signals.requested.set()  # the graph's spin loop ends as on a stop request

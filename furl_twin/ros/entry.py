@@ -161,7 +161,7 @@ def _clean_up(prog: str, rclpy, nodes: list, executor, on_done, code: int) -> in
         except FurlTwinError as e:
             code = _err(prog, str(e))
     if on_done is not None and nodes:
-        on_done(nodes)
+        code = on_done(nodes) or code  # an on_done may return an exit code (a bag found damaged while played: 2)
     if executor is not None:
         executor.shutdown(timeout_sec=1.0)
     for n in nodes:

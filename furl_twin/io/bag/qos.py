@@ -164,3 +164,26 @@ def to_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
 
 
 DEFAULT_QOS_YAML = to_yaml([profile()])
+
+
+_CONCRETE = {"reliability": ("reliable", "best_effort"), "durability": ("volatile", "transient_local")}
+
+
+def playback(profiles: Sequence[Mapping[str, Any]], default: Any) -> tuple[Any, str | None]:
+    """The QoS to play a topic with, from its recorded offers (`normalize` form), as rosbag2's player
+    adapts them: the offers' reliability and durability when every offer agrees on both, keep-last at
+    `default`'s depth (a graph's offer carries no history); otherwise `default` (a
+    `furl_twin.io.bag.layout.Qos`) and why, for the player to say."""
+    if not profiles:
+        return default, "no offered QoS recorded"
+    chosen = {}
+    for key, allowed in _CONCRETE.items():
+        values = {p[key] for p in profiles}
+        if len(values) > 1:
+            return default, f"its {len(profiles)} recorded publishers offered different {key} ({', '.join(sorted(values))})"
+        (value,) = values
+        if value not in allowed:
+            return default, f"its recorded {key} is {value}"
+        chosen[key] = value
+    return type(default)(default.depth, reliable=chosen["reliability"] == "reliable",
+                         volatile=chosen["durability"] == "volatile"), None

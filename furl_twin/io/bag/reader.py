@@ -12,6 +12,7 @@ copy first (see :func:`furl_twin.io.bag.recover`); :attr:`Bag.recovered` names s
 
 from __future__ import annotations
 
+import heapq
 import shutil
 import tempfile
 from collections.abc import Iterator, Sequence
@@ -22,7 +23,7 @@ import numpy as np
 import yaml
 
 from furl_twin.errors import BagError
-from furl_twin.io.bag import cdr, layout
+from furl_twin.io.bag import cdr, layout, qos
 from furl_twin.io.bag._mcapfile import decompress_chunk
 from furl_twin.io.bag.recover import RecoveryReport, is_complete_mcap, mcap_files, recover
 
@@ -165,6 +166,45 @@ class Bag:
         """``(log_time_ns, cdr_bytes)`` of every message on ``topic`` in log-time order."""
         log, raws = self._collect(topic)
         return iter(zip(log.tolist(), raws))
+
+    def stream(self, topics: Sequence[str], start_ns: int | None = None) -> Iterator[tuple[int, str, bytes]]:
+        """``(log_time_ns, topic, cdr_bytes)`` of every message on ``topics`` (logged at or after
+        ``start_ns``), merged in log-time order and read as they are needed: a chunk of each file at a
+        time, whatever the bag's size (what `bag play` plays from)."""
+        for topic in topics:
+            self._require(topic)
+        wanted = set(topics)
+
+        def one(reader: Any) -> Iterator[tuple[int, str, bytes]]:
+            conns = [c for c in reader.connections if c.topic in wanted]
+            if not conns:
+                return
+            try:
+                for c, ts, data in reader.messages(connections=conns, start=start_ns):
+                    yield ts, c.topic, data
+            except Exception as exc:  # rosbags raises ReaderError, OSError, ... on a damaged file
+                raise BagError(f"bag {self.path} is damaged while reading it: {_one_line(exc)}") from None
+
+        return heapq.merge(*(one(r) for r in self._readers), key=lambda m: m[0])
+
+    def offered_qos(self, topic: str) -> list[dict[str, Any]]:
+        """The QoS profiles the recorded publishers of ``topic`` offered, as rosbag2 stores them (an MCAP
+        channel's ``offered_qos_profiles``, a .db3's topics table, ``metadata.yaml``), in the form of
+        :func:`furl_twin.io.bag.qos.normalize`; empty when the bag records none."""
+        self._require(topic)
+        out = []
+        for reader in self._readers:
+            for c in reader.connections:
+                if c.topic != topic:
+                    continue
+                for q in getattr(c.ext, "offered_qos_profiles", None) or ():
+                    out.append({"history": q.history.name.lower(), "depth": q.depth,
+                                "reliability": q.reliability.name.lower(), "durability": q.durability.name.lower(),
+                                "deadline": q.deadline._asdict(), "lifespan": q.lifespan._asdict(),
+                                "liveliness": q.liveliness.name.lower(),
+                                "liveliness_lease_duration": q.liveliness_lease_duration._asdict(),
+                                "avoid_ros_namespace_conventions": q.avoid_ros_namespace_conventions})
+        return qos.normalize(out) if out else []
 
     def _collect(self, topic: str) -> tuple[np.ndarray, list[bytes]]:
         self._require(topic)
