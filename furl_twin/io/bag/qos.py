@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 
 from furl_twin.errors import BagError
+from furl_twin.io.bag.layout import Qos
 from furl_twin.io.bag.yamlout import dump
 
 #: rmw's "infinite" duration as rosbag2 writes it (RMW_DURATION_INFINITE = 2**63 - 1 ns).
@@ -169,11 +170,11 @@ DEFAULT_QOS_YAML = to_yaml([profile()])
 _CONCRETE = {"reliability": ("reliable", "best_effort"), "durability": ("volatile", "transient_local")}
 
 
-def playback(profiles: Sequence[Mapping[str, Any]], default: Any) -> tuple[Any, str | None]:
+def playback(profiles: Sequence[Mapping[str, Any]], default: Qos) -> tuple[Qos, str | None]:
     """The QoS to play a topic with, from its recorded offers (`normalize` form), as rosbag2's player
     adapts them: the offers' reliability and durability when every offer agrees on both, keep-last at
-    `default`'s depth (a graph's offer carries no history); otherwise `default` (a
-    `furl_twin.io.bag.layout.Qos`) and why, for the player to say."""
+    `default`'s depth (a graph's offer carries no history); otherwise `default` and why, for the
+    player to say (None when the offers were used)."""
     if not profiles:
         return default, "no offered QoS recorded"
     chosen = {}
@@ -185,5 +186,5 @@ def playback(profiles: Sequence[Mapping[str, Any]], default: Any) -> tuple[Any, 
         if value not in allowed:
             return default, f"its recorded {key} is {value}"
         chosen[key] = value
-    return type(default)(default.depth, reliable=chosen["reliability"] == "reliable",
-                         volatile=chosen["durability"] == "volatile"), None
+    return Qos(default.depth, reliable=chosen["reliability"] == "reliable",
+               volatile=chosen["durability"] == "volatile"), None
