@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from furl_twin.analysis.monitor_synth import make_turbine, write_bag
 from paths import CONFIG, REPO, SWRT_CONFIG
@@ -69,10 +70,10 @@ def test_healthy_swrt_raises_nothing(bags, name):
 def test_swrt_fin_loss_named_in_time(bags, name):
     """The fin lost at 40 s: the first alarm after it, FIN_DAMAGED named and an ERROR within 30 s of the
     furling wind (before it: a finless SWRT yaws out of the wind at once), no other cause named."""
-    fault, code = "fin_lost", "FIN_DAMAGED"
+    code = "FIN_DAMAGED"
     out, s = _monitor(bags, name)
     raised = [a for a in out["alarms"] if a["level"] != "OK"]
-    assert raised, f"{fault}: no alarm"
+    assert raised, f"{name}: no alarm"
     furls = s.first_furl_s(s.fault_s)
     assert s.fault_s <= raised[0]["t_s"], raised[0]
     named = [a for a in raised if a["code"] != "MODEL_MISMATCH"]
@@ -86,10 +87,9 @@ def test_swrt_rotor_speed_residual(bags, swrt_spec):
     """The rotor speed, a state of the SWRT's filter, is predicted to about the pick-up's noise (0.5 %) with
     no bias, and the rotor-effective wind follows from it within 1 m/s RMS while the tail furls (the
     anemometer reads 3 % high with 0.3 m/s noise); a pick-up stuck is named, and only that."""
+    from furl_twin.analysis.health import Thresholds
     from furl_twin.analysis.monitor import read_trace, run_trace
     from furl_twin.analysis.observer import ObserverTuning
-    from furl_twin.analysis.health import Thresholds
-    import yaml
 
     path, s = bags["healthy"]
     tuning = ObserverTuning.from_mapping(yaml.safe_load(TUNING.read_text()))
