@@ -1,5 +1,6 @@
 """`furl-twin bag info` and `bag play`: the project's bags and rosbag2's (reference/rosbag2), read back
-by rosbags; play over real DDS at the recorded timing, with --rate, --clock, --start and --loop."""
+by rosbags; play over real DDS at the recorded timing, with --rate, --clock, --start and --loop, the
+recorded QoS and --qos-profile-overrides-path."""
 from __future__ import annotations
 
 import json
@@ -104,16 +105,18 @@ _BEST_EFFORT = [{"history": "unknown", "depth": 0, "reliability": "best_effort",
 _LATCHED = [dict(_BEST_EFFORT[0], reliability="reliable", durability="transient_local")]
 
 
-def _qos_bag(path, n: int = 20, *, size: int = 8, dt_ns: int = 20_000_000, topics=("/be", "/tl", "/unknown")) -> list[str]:
+def _qos_bag(path, n: int = 20, *, size: int = 8, dt_ns: int = 20_000_000, topics=("/be", "/tl", "/unknown"),
+             offered=None) -> list[str]:
     """A bag of std_msgs/String on /be (recorded best effort), /tl (reliable, transient local) and /unknown
-    (no offered QoS recorded), `n` messages of `size` bytes each on each (uncompressed); the strings."""
+    (no offered QoS recorded), or as `offered` says, `n` messages of `size` bytes each on each
+    (uncompressed); the strings."""
     import string
 
     import numpy as np
 
     from furl_twin.io.bag import BagWriter
 
-    offered = {"/be": _BEST_EFFORT, "/tl": _LATCHED, "/unknown": ""}
+    offered = {"/be": _BEST_EFFORT, "/tl": _LATCHED, "/unknown": "", **(offered or {})}
     letters = np.frombuffer(string.ascii_letters.encode(), dtype=np.uint8)
     rng = np.random.default_rng(0)
     texts = [f"{k:06d}" + letters[rng.integers(0, letters.size, size - 6)].tobytes().decode() for k in range(n)]
@@ -140,23 +143,92 @@ def test_recorded_qos_of_rosbag2_bags(path, topic, want):
         offered = b.offered_qos(topic)
     assert offered and {(p["reliability"], p["durability"]) for p in offered} == {want}
     q, why = playback(offered, layout.PLAYBACK_QOS)
-    assert why is None and (q.reliable, q.volatile) == (want[0] == "reliable", want[1] == "volatile")
-    assert q.depth == layout.PLAYBACK_QOS.depth
+    assert why is None and (q["reliability"], q["durability"]) == want
+    assert (q["history"], q["depth"]) == ("keep_last", layout.PLAYBACK_QOS.depth)  # the graph records no history
 
 
 def test_playback_qos_falls_back_to_the_default_and_says_why(tmp_path):
     from furl_twin.io.bag import layout, open_bag
-    from furl_twin.io.bag.qos import playback
+    from furl_twin.io.bag.qos import default_offer, playback
 
+    default = default_offer(layout.PLAYBACK_QOS)
     _qos_bag(tmp_path / "q.mcap", n=2)
     with open_bag(tmp_path / "q.mcap") as b:
-        assert playback(b.offered_qos("/unknown"), layout.PLAYBACK_QOS) == (layout.PLAYBACK_QOS, "no offered QoS recorded")
-        assert playback(b.offered_qos("/be"), layout.PLAYBACK_QOS)[0] == layout.Qos(layout.PLAYBACK_QOS.depth, reliable=False)
+        assert playback(b.offered_qos("/unknown"), layout.PLAYBACK_QOS) == (default, "no offered QoS recorded")
+        q = playback(b.offered_qos("/be"), layout.PLAYBACK_QOS)[0]
+        assert (q["reliability"], q["durability"], q["depth"]) == ("best_effort", "volatile", layout.PLAYBACK_QOS.depth)
     mixed = _BEST_EFFORT + _LATCHED
     q, why = playback(mixed, layout.PLAYBACK_QOS)
-    assert q == layout.PLAYBACK_QOS and "different reliability" in why
+    assert q == default and "different reliability" in why
     q, why = playback([dict(_BEST_EFFORT[0], durability="system_default")], layout.PLAYBACK_QOS)
-    assert q == layout.PLAYBACK_QOS and "durability is system_default" in why
+    assert q == default and "durability is system_default" in why
+    q, why = playback(_LATCHED + [dict(_LATCHED[0], deadline={"sec": 1, "nsec": 0})], layout.PLAYBACK_QOS)
+    assert q == default and why == "its 2 recorded publishers offered different deadline (0 s, 1 s)"
+    q, why = playback([dict(_LATCHED[0], liveliness="unknown")], layout.PLAYBACK_QOS)
+    assert q == default and "liveliness is unknown" in why
+
+
+def test_playback_applies_the_recorded_policies_as_rosbag2_adapts_them():
+    """Every offer agreeing on reliability, durability, deadline, liveliness and lease: the first offer's
+    policies, lifespan included (rosbag2 leaves lifespan and history out of the agreement), with Foxy's
+    middleware infinities read as rmw's; a history all offers agree on is kept, else the default's."""
+    from furl_twin.io.bag import layout, open_bag
+    from furl_twin.io.bag.qos import INFINITE, playback
+
+    with open_bag(TALKER) as b:
+        rosout = b.offered_qos("/rosout")
+    assert rosout[0]["lifespan"] == {"sec": 10, "nsec": 0} and rosout[0]["deadline"] == {"sec": 2147483647, "nsec": 4294967295}
+    q, why = playback(rosout, layout.PLAYBACK_QOS)
+    assert why is None and q["lifespan"] == {"sec": 10, "nsec": 0}
+    assert q["deadline"] == q["liveliness_lease_duration"] == INFINITE and q["liveliness"] == "automatic"
+    timed = dict(_LATCHED[0], history="keep_last", depth=7, deadline={"sec": 0, "nsec": 500_000_000},
+                 lifespan={"sec": 10, "nsec": 0}, liveliness="manual_by_topic", liveliness_lease_duration={"sec": 3, "nsec": 0})
+    q, why = playback([timed, dict(timed, lifespan={"sec": 4, "nsec": 0})], layout.PLAYBACK_QOS)
+    assert why is None and q == timed
+    q, why = playback([timed, dict(timed, depth=9)], layout.PLAYBACK_QOS)
+    assert why is None and (q["history"], q["depth"]) == ("keep_last", layout.PLAYBACK_QOS.depth)
+    q, _ = playback([dict(timed, history="keep_all", depth=0)], layout.PLAYBACK_QOS)
+    assert (q["history"], q["depth"]) == ("keep_all", layout.PLAYBACK_QOS.depth)
+
+
+def test_qos_overrides_read_as_ros2_bag_reads_them(tmp_path):
+    """rosbag2's format: the named policies over rmw's default profile (not over the recorded offer),
+    short keys in any case, an empty duration unspecified, the infinite one as rosbag2 writes it."""
+    from furl_twin.io.bag.qos import INFINITE, UNSPECIFIED, read_overrides
+
+    f = tmp_path / "o.yaml"
+    f.write_text("/be:\n  reliability: RELIABLE\n  depth: 5\n  deadline:\n    sec: 1\n    nsec: 500000000\n"
+                 "  lifespan: {}\n  liveliness_lease_duration: {sec: 9223372036, nsec: 854775807}\n"
+                 "/tl:\n  history: keep_all\n  durability: transient_local\n")
+    got = read_overrides(f)
+    assert got["/be"] == {"history": "keep_last", "depth": 5, "reliability": "reliable", "durability": "volatile",
+                          "deadline": {"sec": 1, "nsec": 500_000_000}, "lifespan": UNSPECIFIED, "liveliness": "system_default",
+                          "liveliness_lease_duration": INFINITE, "avoid_ros_namespace_conventions": False}
+    assert (got["/tl"]["history"], got["/tl"]["durability"], got["/tl"]["reliability"]) == ("keep_all", "transient_local", "reliable")
+
+
+@pytest.mark.parametrize("text, says", [
+    ("/be:\n  reliablity: reliable\n  depth: 5\n", "/be: reliablity: unknown QoS policy"),
+    ("/be:\n  reliability: sometimes\n  depth: 5\n", "/be: reliability: 'sometimes' is not one of"),
+    ("/be:\n  reliability: unknown\n  depth: 5\n", "/be: reliability: 'unknown' is not one of"),
+    ("/be:\n  depth: -1\n", "/be: depth: -1 is not an integer >= 0"),
+    ("/be:\n  depth: 5\n  deadline: {sec: 1}\n", "/be: deadline: a duration is a mapping of both sec and nsec"),
+    ("/be:\n  depth: 5\n  lifespan: {sec: 1.5, nsec: 0}\n", "/be: lifespan: sec and nsec must be integers"),
+    ("/be:\n  depth: 5\n  lifespan: {sec: -2, nsec: 0}\n", "/be: lifespan: a duration may not be negative"),
+    ("/be:\n  durability: transient_local\n", "/be: names neither history nor depth"),
+    ("/be:\n  history: keep_last\n", "/be: history keep_last needs a depth"),
+    ("/be: reliable\n", "/be: expected a mapping of QoS policies"),
+    ("- /be\n", "expected a mapping of topic names"),
+    ("/be:\n  depth: 5\n/be:\n  depth: 6\n", "duplicate key '/be'"),
+    ("be:\n  depth: 5\n", "'be' is not a topic name"),
+])
+def test_bad_qos_override_files_are_refused_with_one_line(tmp_path, text, says):
+    f = tmp_path / "o.yaml"
+    f.write_text(text)
+    _qos_bag(tmp_path / "q.mcap", n=2)
+    r = _bag("play", str(tmp_path / "q.mcap"), "--qos-profile-overrides-path", str(f))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert says in r.stderr and str(f) in r.stderr, r.stderr
 
 
 def test_stream_merges_topics_in_log_time_from_a_start(tmp_path):
@@ -207,10 +279,71 @@ def test_play_offers_each_topic_its_recorded_qos(tmp_path):
         assert len(be) >= len(texts) - 2 and {m.data for _, m in be} <= set(texts)  # best effort over loopback: all, as a rule
         assert be_reliable == []
         out = p.output()
-        assert "/be: best effort, volatile (as recorded)" in out and "/tl: reliable, transient local (as recorded)" in out
+        assert "/be: best effort, volatile, keep last 1000 (as recorded)" in out
+        assert "/tl: reliable, transient local, keep last 1000 (as recorded)" in out
         assert "/unknown: no offered QoS recorded; offered reliable, volatile, keep last 1000 (the default)" in out
     finally:
         probe.close()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_play_applies_recorded_timing_policies_and_the_override_file(tmp_path):
+    """Over DDS: the graph shows the recorded deadline, lifespan and liveliness lease of /tl; an
+    override file makes /be (recorded best effort) reliable, so a reliable subscriber gets it all, and
+    /unknown transient local keep-last 5, so a subscriber that joins after the pass gets its last 5;
+    a topic the bag lacks in the file is refused with one line."""
+    pytest.importorskip("rclpy")
+    from rclpy.qos import DurabilityPolicy, LivelinessPolicy, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from ros_helpers import Probe, Proc, apply_env, isolated_env, pick_domain_id
+
+    env = isolated_env(tmp_path, pick_domain_id())
+    apply_env(env)
+    timed = [dict(_LATCHED[0], deadline={"sec": 0, "nsec": 500_000_000}, lifespan={"sec": 10, "nsec": 0},
+                  liveliness_lease_duration={"sec": 3, "nsec": 0})]
+    texts = _qos_bag(tmp_path / "q.mcap", offered={"/tl": timed})
+    overrides = tmp_path / "overrides.yaml"
+    overrides.write_text("/be:\n  reliability: reliable\n  depth: 100\n"
+                         "/unknown:\n  history: keep_last\n  depth: 5\n  durability: transient_local\n")
+    probe = Probe()
+    try:
+        be = probe.collect(String, "/be", reliable=True)
+        early = probe.collect(String, "/unknown")
+        tl = probe.collect(String, "/tl", transient_local=True)
+        p = Proc(["bag", "play", str(tmp_path / "q.mcap"), "--loop", "--delay", "6", "--qos-profile-overrides-path",
+                  str(overrides)], env, tmp_path / "play.log")
+        topics = ("/be", "/tl", "/unknown")
+        assert probe.wait_until(lambda: all(probe.node.get_publishers_info_by_topic(t) for t in topics), timeout=20), p.output()
+        offers = {t: probe.node.get_publishers_info_by_topic(t)[0].qos_profile for t in topics}
+        q = offers["/tl"]
+        assert (q.reliability, q.durability, q.liveliness) == (ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL,
+                                                               LivelinessPolicy.AUTOMATIC)
+        assert (q.deadline.nanoseconds, q.lifespan.nanoseconds, q.liveliness_lease_duration.nanoseconds) == (
+            500_000_000, 10 * 10**9, 3 * 10**9)
+        assert offers["/be"].reliability == ReliabilityPolicy.RELIABLE
+        assert offers["/unknown"].durability == DurabilityPolicy.TRANSIENT_LOCAL
+        assert probe.wait_until(lambda: len(be) >= len(texts) and len(early) >= len(texts) and len(tl) >= len(texts),
+                                timeout=20), p.output()
+        late = probe.collect(String, "/unknown", transient_local=True)  # the pass is over, the next 6 s away
+        assert probe.wait_until(lambda: len(late) >= 5, timeout=4), (len(late), p.output())
+        time.sleep(0.3)
+        assert [m.data for _, m in late] == texts[-5:]
+        assert [m.data for _, m in be[:len(texts)]] == texts
+        p.signal(signal.SIGINT)
+        assert p.wait(timeout=20) == 0, p.output()
+        out = p.output()
+        assert "/be: reliable, volatile, keep last 100 (override)" in out
+        assert "/unknown: reliable, transient local, keep last 5 (override)" in out
+        assert "/tl: reliable, transient local, keep last 1000, deadline 0.5 s, lifespan 10 s, liveliness automatic lease 3 s (as recorded)" in out
+    finally:
+        probe.close()
+    overrides.write_text("/nowhere:\n  depth: 5\n")
+    p = Proc(["bag", "play", str(tmp_path / "q.mcap"), "--qos-profile-overrides-path", str(overrides)], env, tmp_path / "bad.log")
+    assert p.wait(timeout=30) == 2
+    lines = [x for x in p.output().splitlines() if "/nowhere" in x]
+    assert len(lines) == 1 and "has no such topic" in lines[0] and "Traceback" not in p.output(), p.output()
 
 
 def _peak_rss(p) -> int:

@@ -16,9 +16,10 @@ NAME = "bag"
 ORDER = 45
 HELP = "bag tools: info, play (as ros2 bag does), recover a bag cut short into a complete copy"
 DESCRIPTION = """bag info BAG [--json]: files, storage, start, end, duration and per topic its type, messages and rate.
-bag play BAG [--rate R] [--clock] [--loop] [--start S] [--delay S] [--topics T ...]: publish the bag's
-messages at their recorded timing (R times as fast), /clock from the log times with --clock, from S
-seconds into it; ends when played (or Ctrl-C).
+bag play BAG [--rate R] [--clock] [--loop] [--start S] [--delay S] [--topics T ...]
+[--qos-profile-overrides-path FILE]: publish the bag's messages at their recorded timing (R times as
+fast), /clock from the log times with --clock, from S seconds into it, each topic with the QoS its
+recorded publishers agree on or FILE's (rosbag2's format); ends when played (or Ctrl-C).
 bag recover IN OUT: read every intact record of IN (a .mcap file or a bag folder of split
 .mcap files) and write them, in log-time order with their topics, definitions and QoS, to the new
 complete bag OUT (.mcap: one file; else a bag folder). IN is never changed and OUT is never
@@ -61,6 +62,9 @@ def add_arguments(p) -> None:
     pl.add_argument("--delay", type=finite_float("--delay", lo=0.0), default=0.0, metavar="SECONDS",
                     help="wait this long before each pass, for subscribers to connect (default 0)")
     pl.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
+    pl.add_argument("--qos-profile-overrides-path", metavar="FILE",
+                    help="YAML of topic -> QoS policies (history, depth, reliability, durability, deadline, lifespan, "
+                         "liveliness, liveliness_lease_duration: as ros2 bag play's) offered instead of the recorded ones")
     add_ros_args(pl)
 
 
@@ -144,7 +148,9 @@ def info(args) -> int:
 def play(args) -> int:
     """The bag player node until it has played (or Ctrl-C / SIGTERM)."""
     from furl_twin import signals
+    from furl_twin.io.bag.qos import describe, read_overrides
 
+    overrides = read_overrides(args.qos_profile_overrides_path) if args.qos_profile_overrides_path else {}
     signals.install()
     from furl_twin.cli.cmd_sim import ros_argv
     from furl_twin.ros.entry import run_graph
@@ -153,12 +159,12 @@ def play(args) -> int:
         from furl_twin.ros.bag_player import BagPlayer
 
         p = BagPlayer(args.bag, rate=args.rate, clock=args.clock, loop=args.loop, start_s=args.start,
-                      delay_s=args.delay, topics=args.topics)
+                      delay_s=args.delay, topics=args.topics, qos_overrides=overrides)
         print(f"furl-twin bag play: playing {args.bag}: {p.message_count} messages on {len(p.pubs)} topic(s) "
               f"at {args.rate:g}x", flush=True)
-        for t, (q, why) in p.qos.items():
-            print(f"  {t}: {'reliable' if q.reliable else 'best effort'}, {'volatile' if q.volatile else 'transient local'}"
-                  f"{'' if why else ' (as recorded)'}", flush=True)
+        for t, (offer, why) in p.qos.items():
+            said = {None: " (as recorded)", "override": " (override)"}.get(why, "")
+            print(f"  {t}: {describe(offer)}{said}", flush=True)
         return [p]
 
     def done(nodes: list) -> int:

@@ -7,9 +7,10 @@ bag folders, split bags, a bag cut short), streams its topics merged in log-time
 each message's recorded CDR bytes as they are, on a publisher of the recorded type, at log
 time / `rate` after the start; `clock` also publishes /clock with the log times (for nodes on
 sim time), `loop` plays it again, `start_s` skips that much of its beginning, `delay_s` waits
-before each pass (for subscribers to connect). Each topic is offered with the reliability and
-durability its recorded publishers offered (`offered_qos_profiles`; `qos.playback`), else with
-layout.PLAYBACK_QOS, and said. Topics whose message type is not installed are left out, and
+before each pass (for subscribers to connect). Each topic is offered the QoS its recorded
+publishers agree on (`offered_qos_profiles`: reliability, durability, history, deadline, lifespan,
+liveliness and its lease; `qos.playback`), else layout.PLAYBACK_QOS, and said; `qos_overrides`
+(topic -> offer, `qos.read_overrides`) replace those of their topics. Topics whose message type is not installed are left out, and
 said. When the last pass ends the player asks the process to stop
 (`furl_twin.signals.requested`), as a signal would.
 """
@@ -20,14 +21,26 @@ import threading
 import time
 from pathlib import Path
 
+from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from furl_twin import signals
 from furl_twin.errors import BagError
 from furl_twin.io.bag import layout
-from furl_twin.io.bag.qos import playback
+from furl_twin.io.bag.qos import duration_ns, playback
 from furl_twin.ros.topics import profile as qos_profile
+
+_POLICY = {"history": HistoryPolicy, "reliability": ReliabilityPolicy, "durability": DurabilityPolicy,
+           "liveliness": LivelinessPolicy}
+
+
+def offer_profile(offer: dict) -> QoSProfile:
+    """The rclpy profile of an offer in `qos.normalize` form (policies by name, {sec, nsec} durations)."""
+    kw = {k: _POLICY[k].get_from_short_key(offer[k]) for k in _POLICY}
+    kw.update({k: Duration(nanoseconds=duration_ns(offer[k])) for k in ("deadline", "lifespan", "liveliness_lease_duration")})
+    return QoSProfile(depth=int(offer["depth"]), avoid_ros_namespace_conventions=bool(offer["avoid_ros_namespace_conventions"]), **kw)
 
 
 def message_class(msgtype: str):
@@ -50,7 +63,8 @@ class BagPlayer(Node):
     """Plays one bag (see the module docstring); `done` is set when the last pass ends."""
 
     def __init__(self, path: str | Path, *, rate: float = 1.0, clock: bool = False, loop: bool = False,
-                 start_s: float = 0.0, delay_s: float = 0.0, topics: list[str] | None = None):
+                 start_s: float = 0.0, delay_s: float = 0.0, topics: list[str] | None = None,
+                 qos_overrides: dict[str, dict] | None = None):
         super().__init__("furl_twin_bag_play")
         from furl_twin.io.bag import open_bag
 
@@ -59,6 +73,10 @@ class BagPlayer(Node):
         bag = open_bag(path)
         try:
             types = bag.topics()
+            qos_overrides = dict(qos_overrides or {})
+            stray = [t for t in qos_overrides if t not in types]
+            if stray:
+                raise BagError(f"QoS overrides: {stray[0]}: bag {path} has no such topic (topics: {', '.join(types)})")
             if topics:
                 unknown = [t for t in topics if t not in types]
                 if unknown:
@@ -72,12 +90,13 @@ class BagPlayer(Node):
             head.close()
             if first is None:
                 raise BagError(f"bag {path}: no messages to play")
-            self.qos = {t: playback(bag.offered_qos(t), layout.PLAYBACK_QOS) for t in self.played}
+            self.qos = {t: (qos_overrides[t], "override") if t in qos_overrides
+                        else playback(bag.offered_qos(t), layout.PLAYBACK_QOS) for t in self.played}
         except BaseException:
             bag.close()
             raise
         self.bag = bag
-        self.pubs = {t: self.create_publisher(message_class(types[t]), t, qos_profile(self.qos[t][0])) for t in self.played}
+        self.pubs = {t: self.create_publisher(message_class(types[t]), t, offer_profile(self.qos[t][0])) for t in self.played}
         self.clock_pub = self.create_publisher(Clock, layout.CLOCK, qos_profile(layout.CLOCK_QOS)) if clock else None
         self.rate, self.loop, self.delay_s = float(rate), bool(loop), float(delay_s)
         self.first_ns = first[0] + int(round(start_s * 1e9))
@@ -89,7 +108,7 @@ class BagPlayer(Node):
             self.get_logger().warning(f"{t}: message type {m} is not installed; not played")
         d = layout.PLAYBACK_QOS
         for t, (_, why) in self.qos.items():
-            if why:
+            if why and why != "override":
                 self.get_logger().warning(f"{t}: {why}; offered reliable, volatile, keep last {d.depth} (the default)")
         self._stop = signals.requested  # a stop request (Ctrl-C, SIGTERM) ends the playback
         self._thread = threading.Thread(target=self._play, daemon=True)

@@ -4,21 +4,31 @@ rosbag2 keeps the publishers' offered QoS per topic: in an MCAP channel as the Y
 of profiles (``offered_qos_profiles`` metadata), and in ``metadata.yaml`` (version 9) as the same
 list as YAML structure. Version 9 writes the policies as names (``keep_last``, ``reliable``, ...);
 older bags used the rmw enum numbers, which :func:`normalize` still accepts.
+
+`playback` adapts a topic's recorded offers to the one a player offers (as ``ros2 bag play``);
+`read_overrides` reads a ``--qos-profile-overrides-path`` file, whose offers replace those.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import yaml
 
-from furl_twin.errors import BagError
+from furl_twin.errors import BagError, ConfigError
 from furl_twin.io.bag.layout import Qos
 from furl_twin.io.bag.yamlout import dump
 
 #: rmw's "infinite" duration as rosbag2 writes it (RMW_DURATION_INFINITE = 2**63 - 1 ns).
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
+#: rmw's "unspecified" duration: the middleware's default (infinite for a deadline, lifespan or lease).
+UNSPECIFIED = {"sec": 0, "nsec": 0}
+#: The "infinite" each middleware reported before RMW_DURATION_INFINITE (Foxy bags carry them); rosbag2
+#: reads them as INFINITE, since another middleware refuses them as out of range.
+_FOXY_INFINITE = ({"sec": 2147483647, "nsec": 4294967295}, {"sec": 2147483647, "nsec": 2147483647})
+_MAX_NS = 2**63 - 1
 
 _POLICIES = {
     "history": ("system_default", "keep_last", "keep_all", "unknown"),
@@ -167,24 +177,166 @@ def to_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
 DEFAULT_QOS_YAML = to_yaml([profile()])
 
 
-_CONCRETE = {"reliability": ("reliable", "best_effort"), "durability": ("volatile", "transient_local")}
+def duration_ns(d: Mapping[str, int]) -> int:
+    """A {sec, nsec} duration in nanoseconds (INFINITE and beyond: 2**63 - 1)."""
+    return min(int(d["sec"]) * 1_000_000_000 + int(d["nsec"]), _MAX_NS)
 
 
-def playback(profiles: Sequence[Mapping[str, Any]], default: Qos) -> tuple[Qos, str | None]:
-    """The QoS to play a topic with, from its recorded offers (`normalize` form), as rosbag2's player
-    adapts them: the offers' reliability and durability when every offer agrees on both, keep-last at
-    `default`'s depth (a graph's offer carries no history); otherwise `default` and why, for the
-    player to say (None when the offers were used)."""
+def _played_duration(d: Mapping[str, int]) -> dict[str, int]:
+    return dict(INFINITE) if dict(d) in _FOXY_INFINITE or duration_ns(d) >= _MAX_NS else dict(d)
+
+
+def default_offer(default: Qos) -> dict[str, Any]:
+    """`default` as a full offer: keep-last its depth, its reliability and durability, the rest unspecified."""
+    return {"history": "keep_last", "depth": default.depth,
+            "reliability": "reliable" if default.reliable else "best_effort",
+            "durability": "volatile" if default.volatile else "transient_local",
+            "deadline": dict(UNSPECIFIED), "lifespan": dict(UNSPECIFIED), "liveliness": "system_default",
+            "liveliness_lease_duration": dict(UNSPECIFIED), "avoid_ros_namespace_conventions": False}
+
+
+#: What a publisher can be created with, per policy (``unknown`` cannot; ``best_available`` is a
+#: subscription's request, and ``system_default`` reliability or durability would hide the recorded one).
+_OFFERABLE = {"reliability": ("reliable", "best_effort"), "durability": ("volatile", "transient_local"),
+              "liveliness": ("system_default", "automatic", "manual_by_topic")}
+#: The policies rosbag2 requires every recorded offer to agree on (history and lifespan are not among them).
+_AGREE = ("reliability", "durability", "deadline", "liveliness", "liveliness_lease_duration")
+
+
+def playback(profiles: Sequence[Mapping[str, Any]], default: Qos) -> tuple[dict[str, Any], str | None]:
+    """The offer (`normalize` form) to play a topic with, from its recorded offers, as rosbag2's player
+    adapts them (``adapt_offer_to_recorded_offers``): when every offer agrees on reliability,
+    durability, deadline, liveliness and its lease, the first offer's policies, lifespan included;
+    Foxy's middleware "infinite" durations read as INFINITE. History: the offers' when they all
+    agree on keep-last N (N > 0) or keep-all, else keep-last `default.depth` (a graph's offer
+    carries none). Otherwise `default_offer(default)` and why, for the player to say (None when
+    the offers were used)."""
     if not profiles:
-        return default, "no offered QoS recorded"
-    chosen = {}
-    for key, allowed in _CONCRETE.items():
-        values = {p[key] for p in profiles}
+        return default_offer(default), "no offered QoS recorded"
+    offers = [{k: _played_duration(v) if k in _DURATIONS else v for k, v in p.items()} for p in profiles]
+    for key in _AGREE:
+        values = {duration_ns(p[key]) if key in _DURATIONS else p[key] for p in offers}
         if len(values) > 1:
-            return default, f"its {len(profiles)} recorded publishers offered different {key} ({', '.join(sorted(values))})"
-        (value,) = values
-        if value not in allowed:
-            return default, f"its recorded {key} is {value}"
-        chosen[key] = value
-    return Qos(default.depth, reliable=chosen["reliability"] == "reliable",
-               volatile=chosen["durability"] == "volatile"), None
+            shown = sorted({_text(p[key]) for p in offers})
+            return default_offer(default), (f"its {len(offers)} recorded publishers offered different "
+                                            f"{key.replace('_', ' ')} ({', '.join(shown)})")
+    first = offers[0]
+    for key, allowed in _OFFERABLE.items():
+        if first[key] not in allowed:
+            return default_offer(default), f"its recorded {key} is {first[key]}"
+    out = dict(first)
+    histories = {(p["history"], p["depth"]) for p in offers}
+    history, depth = next(iter(histories)) if len(histories) == 1 else ("unknown", 0)
+    if history == "keep_all":
+        out["history"], out["depth"] = "keep_all", depth or default.depth
+    elif history == "keep_last" and depth > 0:
+        out["history"], out["depth"] = "keep_last", depth
+    else:
+        out["history"], out["depth"] = "keep_last", default.depth
+    return out, None
+
+
+def _text(value: Any) -> str:
+    return f"{duration_ns(value) / 1e9:g} s" if isinstance(value, Mapping) else str(value)
+
+
+def describe(offer: Mapping[str, Any]) -> str:
+    """An offer in words: reliability, durability, history, each finite deadline or lifespan, and the
+    liveliness when it is not automatic or has a finite lease."""
+    words = ["reliable" if offer["reliability"] == "reliable" else offer["reliability"].replace("_", " "),
+             offer["durability"].replace("_", " "),
+             f"keep last {offer['depth']}" if offer["history"] == "keep_last" else offer["history"].replace("_", " ")]
+    for key in ("deadline", "lifespan"):
+        if 0 < duration_ns(offer[key]) < _MAX_NS:
+            words.append(f"{key} {_text(offer[key])}")
+    if offer["liveliness"] not in ("system_default", "automatic") or 0 < duration_ns(offer["liveliness_lease_duration"]) < _MAX_NS:
+        lease = offer["liveliness_lease_duration"]
+        words.append(f"liveliness {offer['liveliness'].replace('_', ' ')}"
+                     + (f" lease {_text(lease)}" if 0 < duration_ns(lease) < _MAX_NS else ""))
+    return ", ".join(words)
+
+
+# ------------------------------------------------------------------ --qos-profile-overrides-path
+#: The policies and values ``ros2 bag play --qos-profile-overrides-path`` reads (rclpy's short keys,
+#: any case), less ``unknown``, which no publisher can be created with.
+_OVERRIDE_POLICIES = {
+    "history": ("system_default", "keep_last", "keep_all"),
+    "reliability": ("system_default", "reliable", "best_effort", "best_available"),
+    "durability": ("system_default", "transient_local", "volatile", "best_available"),
+    "liveliness": ("system_default", "automatic", "manual_by_topic", "best_available"),
+}
+_OVERRIDE_KEYS = tuple(_ORDER)
+MAX_OVERRIDES_BYTES = 1_000_000
+#: rmw's default profile, which an override's unnamed policies take (as rclpy's QoSProfile does).
+_RMW_DEFAULT = {"history": "keep_last", "depth": 10, "reliability": "reliable", "durability": "volatile",
+                "deadline": dict(UNSPECIFIED), "lifespan": dict(UNSPECIFIED), "liveliness": "system_default",
+                "liveliness_lease_duration": dict(UNSPECIFIED), "avoid_ros_namespace_conventions": False}
+
+
+def _override_duration(where: str, value: Any) -> dict[str, int]:
+    if value is None or value == {}:
+        return dict(UNSPECIFIED)  # as ros2bag: an empty duration is the unspecified one
+    if not isinstance(value, Mapping) or set(value) != {"sec", "nsec"}:
+        raise ConfigError(f"{where}: a duration is a mapping of both sec and nsec (integers), not {value!r}")
+    sec, nsec = value["sec"], value["nsec"]
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (sec, nsec)):
+        raise ConfigError(f"{where}: sec and nsec must be integers, not {sec!r} and {nsec!r}")
+    ns = sec * 1_000_000_000 + nsec
+    if ns < 0:
+        raise ConfigError(f"{where}: a duration may not be negative ({ns} ns)")
+    if ns > _MAX_NS:
+        raise ConfigError(f"{where}: {ns} ns is longer than the infinite duration {INFINITE} (2**63 - 1 ns)")
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def override(where: str, policies: Any) -> dict[str, Any]:
+    """One topic's override (`normalize` form), read as ros2bag reads it: the named policies replace
+    rmw's default profile whole (not the recorded offer); history or depth must be named (keep-last
+    needs a depth); an empty or null duration is unspecified, and a duration names both sec and nsec."""
+    if not isinstance(policies, Mapping) or not policies:
+        raise ConfigError(f"{where}: expected a mapping of QoS policies ({', '.join(_OVERRIDE_KEYS)})")
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in _RMW_DEFAULT.items()}
+    for key, value in policies.items():
+        at = f"{where}: {key}"
+        if key in _OVERRIDE_POLICIES:
+            allowed = _OVERRIDE_POLICIES[key]
+            if not isinstance(value, str) or value.lower() not in allowed:
+                raise ConfigError(f"{at}: {value!r} is not one of {', '.join(allowed)}")
+            out[key] = value.lower()
+        elif key in _DURATIONS:
+            out[key] = _override_duration(at, value)
+        elif key == "depth":
+            if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= 2**31 - 1:
+                raise ConfigError(f"{at}: {value!r} is not an integer >= 0")
+            out[key] = value
+        elif key == "avoid_ros_namespace_conventions":
+            if not isinstance(value, bool):
+                raise ConfigError(f"{at}: {value!r} is not true or false")
+            out[key] = value
+        else:
+            raise ConfigError(f"{at}: unknown QoS policy (known: {', '.join(_OVERRIDE_KEYS)})")
+    if "history" not in policies and "depth" not in policies:
+        raise ConfigError(f"{where}: names neither history nor depth (one is required)")
+    if out["history"] == "keep_last" and "depth" not in policies:
+        raise ConfigError(f"{where}: history keep_last needs a depth")
+    if out["history"] == "keep_last" and out["depth"] == 0:
+        raise ConfigError(f"{where}: depth: keep_last needs a depth of at least 1")
+    return out
+
+
+def read_overrides(path: str | Path) -> dict[str, dict[str, Any]]:
+    """The per-topic offers of a ``--qos-profile-overrides-path`` file (rosbag2's format: topic name ->
+    policies, see `override`), read strictly: each problem is one ConfigError naming the topic and field."""
+    from furl_twin.io.config import parse_yaml
+    from furl_twin.io.textfile import read_text
+
+    text = read_text(path, ConfigError, "QoS override file", MAX_OVERRIDES_BYTES, shown=f"QoS overrides {path}")
+    doc = parse_yaml(text, path)
+    if not isinstance(doc, Mapping) or not doc:
+        raise ConfigError(f"QoS overrides {path}: expected a mapping of topic names to QoS policies")
+    out = {}
+    for topic, policies in doc.items():
+        if not isinstance(topic, str) or not topic.startswith("/"):
+            raise ConfigError(f"QoS overrides {path}: {topic!r} is not a topic name (e.g. /chatter)")
+        out[topic] = override(f"QoS overrides {path}: {topic}", policies)
+    return out
