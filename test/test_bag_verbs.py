@@ -194,13 +194,14 @@ def test_playback_applies_the_recorded_policies_as_rosbag2_adapts_them():
 def test_qos_overrides_read_as_ros2_bag_reads_them(tmp_path):
     """rosbag2's format: the named policies over rmw's default profile (not over the recorded offer),
     short keys in any case, an empty duration unspecified, the infinite one as rosbag2 writes it."""
-    from furl_twin.io.bag.qos import INFINITE, UNSPECIFIED, read_overrides
+    from furl_twin.cli.cmd_bag import read_qos_overrides
+    from furl_twin.io.bag.qos import INFINITE, UNSPECIFIED
 
     f = tmp_path / "o.yaml"
     f.write_text("/be:\n  reliability: RELIABLE\n  depth: 5\n  deadline:\n    sec: 1\n    nsec: 500000000\n"
                  "  lifespan: {}\n  liveliness_lease_duration: {sec: 9223372036, nsec: 854775807}\n"
                  "/tl:\n  history: keep_all\n  durability: transient_local\n")
-    got = read_overrides(f)
+    got = read_qos_overrides(str(f))
     assert got["/be"] == {"history": "keep_last", "depth": 5, "reliability": "reliable", "durability": "volatile",
                           "deadline": {"sec": 1, "nsec": 500_000_000}, "lifespan": UNSPECIFIED, "liveliness": "system_default",
                           "liveliness_lease_duration": INFINITE, "avoid_ros_namespace_conventions": False}

@@ -145,12 +145,23 @@ def info(args) -> int:
     return 0
 
 
+def read_qos_overrides(path: str) -> dict:
+    """The offers of a --qos-profile-overrides-path file (rosbag2's format), read and checked strictly."""
+    from furl_twin.errors import ConfigError
+    from furl_twin.io.bag.qos import overrides
+    from furl_twin.io.config import parse_yaml
+    from furl_twin.io.textfile import read_text
+
+    where = f"QoS overrides {path}"
+    return overrides(parse_yaml(read_text(path, ConfigError, "QoS override file", 1_000_000, shown=where), path), where)
+
+
 def play(args) -> int:
     """The bag player node until it has played (or Ctrl-C / SIGTERM)."""
     from furl_twin import signals
-    from furl_twin.io.bag.qos import describe, read_overrides
+    from furl_twin.io.bag.qos import describe
 
-    overrides = read_overrides(args.qos_profile_overrides_path) if args.qos_profile_overrides_path else {}
+    overrides = read_qos_overrides(args.qos_profile_overrides_path) if args.qos_profile_overrides_path else {}
     signals.install()
     from furl_twin.cli.cmd_sim import ros_argv
     from furl_twin.ros.entry import run_graph

@@ -10,7 +10,7 @@ sim time), `loop` plays it again, `start_s` skips that much of its beginning, `d
 before each pass (for subscribers to connect). Each topic is offered the QoS its recorded
 publishers agree on (`offered_qos_profiles`: reliability, durability, history, deadline, lifespan,
 liveliness and its lease; `qos.playback`), else layout.PLAYBACK_QOS, and said; `qos_overrides`
-(topic -> offer, `qos.read_overrides`) replace those of their topics. Topics whose message type is not installed are left out, and
+(topic -> offer, `qos.overrides`) replace those of their topics. Topics whose message type is not installed are left out, and
 said. When the last pass ends the player asks the process to stop
 (`furl_twin.signals.requested`), as a signal would.
 """

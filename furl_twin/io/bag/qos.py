@@ -6,13 +6,12 @@ list as YAML structure. Version 9 writes the policies as names (``keep_last``, `
 older bags used the rmw enum numbers, which :func:`normalize` still accepts.
 
 `playback` adapts a topic's recorded offers to the one a player offers (as ``ros2 bag play``);
-`read_overrides` reads a ``--qos-profile-overrides-path`` file, whose offers replace those.
+`overrides` checks a ``--qos-profile-overrides-path`` file's document, whose offers replace those.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import yaml
@@ -266,7 +265,6 @@ _OVERRIDE_POLICIES = {
     "liveliness": ("system_default", "automatic", "manual_by_topic", "best_available"),
 }
 _OVERRIDE_KEYS = tuple(_ORDER)
-MAX_OVERRIDES_BYTES = 1_000_000
 #: rmw's default profile, which an override's unnamed policies take (as rclpy's QoSProfile does).
 _RMW_DEFAULT = {"history": "keep_last", "depth": 10, "reliability": "reliable", "durability": "volatile",
                 "deadline": dict(UNSPECIFIED), "lifespan": dict(UNSPECIFIED), "liveliness": "system_default",
@@ -324,19 +322,15 @@ def override(where: str, policies: Any) -> dict[str, Any]:
     return out
 
 
-def read_overrides(path: str | Path) -> dict[str, dict[str, Any]]:
-    """The per-topic offers of a ``--qos-profile-overrides-path`` file (rosbag2's format: topic name ->
-    policies, see `override`), read strictly: each problem is one ConfigError naming the topic and field."""
-    from furl_twin.io.config import parse_yaml
-    from furl_twin.io.textfile import read_text
-
-    text = read_text(path, ConfigError, "QoS override file", MAX_OVERRIDES_BYTES, shown=f"QoS overrides {path}")
-    doc = parse_yaml(text, path)
+def overrides(doc: Any, where: str) -> dict[str, dict[str, Any]]:
+    """The per-topic offers of a ``--qos-profile-overrides-path`` document (rosbag2's format: topic
+    name -> policies, see `override`), checked strictly: each problem is one ConfigError naming
+    `where`, the topic and the field."""
     if not isinstance(doc, Mapping) or not doc:
-        raise ConfigError(f"QoS overrides {path}: expected a mapping of topic names to QoS policies")
+        raise ConfigError(f"{where}: expected a mapping of topic names to QoS policies")
     out = {}
     for topic, policies in doc.items():
         if not isinstance(topic, str) or not topic.startswith("/"):
-            raise ConfigError(f"QoS overrides {path}: {topic!r} is not a topic name (e.g. /chatter)")
-        out[topic] = override(f"QoS overrides {path}: {topic}", policies)
+            raise ConfigError(f"{where}: {topic!r} is not a topic name (e.g. /chatter)")
+        out[topic] = override(f"{where}: {topic}", policies)
     return out
