@@ -194,8 +194,9 @@ def default_offer(default: Qos) -> dict[str, Any]:
             "liveliness_lease_duration": dict(UNSPECIFIED), "avoid_ros_namespace_conventions": False}
 
 
-#: What a publisher can be created with, per policy (``unknown`` cannot; ``best_available`` is a
-#: subscription's request, and ``system_default`` reliability or durability would hide the recorded one).
+#: The recorded values played as they are, per policy: ``unknown`` cannot be offered, ``manual_by_node``
+#: is deprecated, and ``system_default`` or ``best_available`` reliability or durability is not what a
+#: recorded publisher was seen to offer (the graph shows the resolved policy).
 _OFFERABLE = {"reliability": ("reliable", "best_effort"), "durability": ("volatile", "transient_local"),
               "liveliness": ("system_default", "automatic", "manual_by_topic")}
 #: The policies rosbag2 requires every recorded offer to agree on (history and lifespan are not among them).
