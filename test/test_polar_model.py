@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from furl_twin.errors import ModelError
-from furl_twin.model.polar import Polar, flat_plate_polar, interp_uniform, viterna_extrapolate, wrap_angle
+from furl_twin.model.polar import (Polar, flat_plate_polar, interp_uniform, viterna_extrapolate, wrap_angle,
+                                   wrap_scalar)
 
 
 def _attached():
@@ -115,3 +116,19 @@ def test_symmetrized_polar_and_uniform_lookup_compiles_under_numba():
     assert interp_uniform(u.alpha[100], u.alpha0, u.dalpha, u.cd) == pytest.approx(u.cd[100])
     with pytest.raises(ModelError, match="uniform"):
         _ = p.dalpha
+
+
+def test_wrap_scalar_is_the_float_modulo_bit_for_bit():
+    """The element solves' and UnsteadyAero's wrap gives (a + π) % 2π − π to the last bit, in Python
+    and compiled: near its branch ends, at signed zeros, far out and not finite."""
+    rng = np.random.default_rng(7)
+    edges = np.array([0.0, math.pi, 2 * math.pi, 4 * math.pi, 6 * math.pi])
+    near = np.concatenate([np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf), edges])
+    a = np.concatenate([rng.uniform(-4 * math.pi, 4 * math.pi, 20000), rng.uniform(-1e3, 1e3, 2000),
+                        near - math.pi, -near - math.pi, near, -near, [-0.0, -math.pi, 1e300, -1e300],
+                        [math.inf, -math.inf, math.nan]])
+    ref = np.array([(x + math.pi) % (2.0 * math.pi) - math.pi for x in a])
+    fast = numba.njit(wrap_scalar)
+    for f in (wrap_scalar, fast):
+        got = np.array([f(float(x)) for x in a])
+        assert got.tobytes() == ref.tobytes()

@@ -25,6 +25,26 @@ def wrap_angle(alpha):
     return np.mod(np.asarray(alpha, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
 
 
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_scalar(a):
+    """(a + π) % 2π − π of a scalar, bit for bit the float modulo of Python and numba (fmod, then a
+    sign fix), without its fmod call and division: fmod is exact, so where a + π lies in (−2π, 4π)
+    the result is a + π, a + π − 2π (exact there) or a + π + 2π (the sign fix's rounded sum). Plain
+    scalar code so `numba.njit(wrap_scalar)` compiles it (the element solves, UnsteadyAero's chain)."""
+    x = a + math.pi
+    if 0.0 < x < TWO_PI:
+        m = x
+    elif TWO_PI <= x < 2.0 * TWO_PI:
+        m = x - TWO_PI
+    elif -TWO_PI < x < 0.0:
+        m = x + TWO_PI
+    else:  # zero (whose sign the modulo sets), beyond (−2π, 4π), not finite
+        m = x % TWO_PI
+    return m - math.pi
+
+
 def interp_uniform(x, x0, dx, y):
     """Linear interpolation of y (uniform grid x0 + i·dx) at x, clamped at both ends; O(1).
 

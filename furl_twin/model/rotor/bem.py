@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from furl_twin.errors import ModelError
-from furl_twin.model.polar import Polar, interp_uniform
+from furl_twin.model.polar import Polar, interp_uniform, wrap_scalar
 
 _EPS = 1e-6  # rad: bracket margin from φ = 0 and φ = π (Ning)
 _TWO_THIRDS = 2.0 / 3.0
@@ -163,6 +163,7 @@ def _loss(tip_loss, hub_loss, nb, r, tip, hub, s_abs):
 
 
 _interp_uniform = njit(cache=True)(interp_uniform)
+_wrap = njit(cache=True)(wrap_scalar)
 
 
 @njit(cache=True)
@@ -178,7 +179,7 @@ def element_state(phi, lam, r, sigma, theta, al, cl_t, cd_t, opts, nb, tip, hub)
     """(residual, a, a′, F, α, c_l, c_d, W/V) of one element at inflow angle φ: Ning's residual times
     the local speed ratio λ_r (module docstring), solidity σ′, twist + pitch θ, polar (al, cl_t, cd_t)."""
     s, c = math.sin(phi), math.cos(phi)
-    alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
+    alpha = _wrap(phi - theta)
     uniform = opts[OPT_UNIFORM]
     cl = polar_at(alpha, al, cl_t, uniform)
     cd = polar_at(alpha, al, cd_t, uniform)

@@ -44,7 +44,7 @@ import numpy as np
 from numba import njit, prange
 
 from furl_twin.errors import ModelError
-from furl_twin.model.polar import interp_uniform
+from furl_twin.model.polar import interp_uniform, wrap_scalar
 from furl_twin.model.rotor.bem import (BemOptions, Blade, _check_inputs, element_options, element_state,
                                        solve_element, unloaded)
 
@@ -62,6 +62,7 @@ N_ALL = N_COEF + 5
 
 
 _interp_u = njit(cache=True)(interp_uniform)
+_wrap = njit(cache=True)(wrap_scalar)
 
 
 @njit(cache=True)
@@ -75,7 +76,7 @@ def _loads(ux, uy, chord, theta, al, cl_t, cd_t):
     """(f_n, f_t) per unit span for ½ρ = 1 of an element whose inflow is u_x (normal), u_y."""
     phi = math.atan2(ux, uy)
     q = (ux * ux + uy * uy) * chord
-    alpha = (phi - theta + math.pi) % (2.0 * math.pi) - math.pi
+    alpha = _wrap(phi - theta)
     cl = _interp(alpha, al, cl_t)
     cd = _interp(alpha, al, cd_t)
     s, c = math.sin(phi), math.cos(phi)
@@ -201,7 +202,7 @@ def _deflected(vn, vip, omega, chi0, betas, dvn, dvt, rs, chords, sigmas, thetas
             out[k, 0, ia, i], out[k, 1, ia, i] = _loads(ux, uy, chords[i], thetas[i], al, cl_l[i], cd_l[i])
             out[k, 2, ia, i] = math.atan2(ux, uy)
             out[k, 3, ia, i] = math.hypot(ux, uy)
-            out[k, 4, ia, i] = (out[k, 2, ia, i] - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+            out[k, 4, ia, i] = _wrap(out[k, 2, ia, i] - thetas[i])
 
 
 @njit(cache=True)
@@ -339,10 +340,10 @@ def _grid_inflow(tsr, chi, rs, chords, sigmas, thetas, al, cl, cd, opts, nb, tip
                 ux, uy, ux0, uy0, fa = _inflow(vx, vy, rs[i], sigmas[i], thetas[i], al,
                                                cl[i], cd[i], opts, nb, tip, hub, skew_k, chi0, cb, _fixed(opts, i, ns))
                 ph, ph0 = math.atan2(ux, uy), math.atan2(ux0, uy0)
-                out[0, k, ia, i] = (ph - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+                out[0, k, ia, i] = _wrap(ph - thetas[i])
                 out[1, k, ia, i] = ph
                 out[2, k, ia, i] = math.sqrt(ux * ux + uy * uy)
-                out[3, k, ia, i] = (ph0 - thetas[i] + math.pi) % (2.0 * math.pi) - math.pi
+                out[3, k, ia, i] = _wrap(ph0 - thetas[i])
                 out[4, k, ia, i] = ph0
                 out[5, k, ia, i] = math.sqrt(ux0 * ux0 + uy0 * uy0)
                 out[6, k, ia, i] = fa

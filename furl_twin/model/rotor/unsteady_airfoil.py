@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit, prange
 
 from furl_twin.errors import ModelError
+from furl_twin.model.polar import wrap_scalar
 
 # AeroDyn's defaults of the dynamic Beddoes-Leishman constants (AirfoilInfo.f90), for "default" entries
 UA_DEFAULTS = {"t_f0": 3.0, "t_v0": 6.0, "t_p": 1.7, "t_vl": 11.0, "b1": 0.14, "b2": 0.53, "b5": 5.0,
@@ -146,9 +147,7 @@ def force_tables(polars, ua: Sequence[UaParameters], grid) -> tuple[np.ndarray, 
     return cn, cc
 
 
-@njit(cache=True)
-def _wrap(a):
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+_wrap = njit(cache=True)(wrap_scalar)
 
 
 @njit(cache=True)
@@ -223,9 +222,9 @@ def _inputs(alpha, w, c, k, h, a_s, per_sample, buf):
     ab = k[C_A1] * k[C_B1] + k[C_A2] * k[C_B2]
     for s in range(steps):
         pos = s / per_sample
-        j0 = int(pos) % naz
-        t = pos - int(pos)
-        j1 = (j0 + 1) % naz
+        j0 = int(pos)  # < naz: s < naz·per_sample
+        t = pos - j0
+        j1 = j0 + 1 if j0 + 1 < naz else 0
         a_in = alpha[j0] + t * _wrap(alpha[j1] - alpha[j0])
         u = w[j0] + t * (w[j1] - w[j0])
         if u < U_MIN:
@@ -276,103 +275,105 @@ def _chain(alpha, w, c, cn_t, cc_t, row, k, h, a_s, per_sample, revolutions, g0,
     s_f2, s_df, s_dfc, s_fp = f0, 0.0, 0.0, f0
     s_fpc = _f_c(cc_t, row, a_in, alpha0, cnc, g0, dg, ng)
     s_cnv, s_cv, s_tau, s_sig1, s_sig3 = 0.0, 0.0, 0.0, 1.0, 1.0
-    total = steps * revolutions
     ended = (s_af, s_kaf, s_kqf, s_qf, s_q, s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot, s_f2, s_df, s_dfc, s_fp, s_fpc,
              s_cnv, s_cv, s_tau, s_sig1, s_sig3)
-    for kk in range(1, total + 1):
-        s = kk % steps
-        a_in, u, m, cnc, ds = buf[I_A, s], buf[I_U, s], buf[I_M, s], buf[I_CNC, s], buf[I_DS, s]
-        lp = buf[I_LP, s]
-        a_f = lp * s_af + (1.0 - lp) * a_in
-        dalpha0 = a_f - alpha0
-        q = (a_f - s_af) / h * c / u
-        q_f = lp * s_qf + (1.0 - lp) * q
-        ka_f = q_f * u / c
-        kq_f = lp * s_kqf + (1.0 - lp) * (q - s_q) / h
-        t_alpha, t_q = buf[I_TA, s], buf[I_TQ, s]
-        t_f = k[C_TF0] / s_sig1
-        kpa = _lag(buf, 0, s, s_kpa, ka_f, s_kaf)
-        kpq = _lag(buf, 1, s, s_kpq, kq_f, s_kqf)
-        cn_nc = 4.0 * t_alpha * (ka_f - kpa) / m - t_q * (kq_f - kpq) / m
-        d_af = a_f - s_af
-        x1 = _lag(buf, 2, s, s_x1, k[C_A1] * d_af, 0.0)
-        x2 = _lag(buf, 3, s, s_x2, k[C_A2] * d_af, 0.0)
-        alpha_e = _wrap(a_f - alpha0) - x1 - x2
-        cn_circ = cnc * alpha_e
-        cc_pot = cn_circ * math.tan(alpha_e + alpha0)
-        cn_pot = cn_circ + cn_nc
-        dp = _lag(buf, 4, s, s_dp, cn_pot, s_cnpot)
-        cn_prime = cn_pot - dp
-        alpha_f = cn_prime / cnc + alpha0
-        fp, _ = _f_st(cn_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
-        df = _exp_eqn(ds, t_f, s_df, fp, s_fp)
-        f2 = min(max(fp - df, 0.0), 1.0)
-        fpc = _f_c(cc_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
-        dfc = _lag(buf, 5, s, s_dfc, fpc, s_fpc)
-        f2c = max(fpc - dfc, 0.0)
-        _, cn_fs = _f_st(cn_t, row, alpha_e + alpha0, alpha0, cnc, g0, dg, ng)
-        cn_full = cn_nc + cnc * alpha_e * f2 + cn_fs * (1.0 - f2)
-        c_v = cn_circ * (1.0 - (0.5 + 0.5 * math.sqrt(f2)) ** 2)
-        t_v = k[C_TV0] / s_sig3
-        if s_tau > k[C_TVL] and ka_f * dalpha0 > 0.0:
-            cnv = s_cnv * math.exp(-ds / t_v)
-        else:
-            cnv = _exp_eqn(ds, t_v, s_cnv, c_v, s_cv)
-        cnv = max(cnv, 0.0)
-        tau = s_tau
-        cn = cn_full + (cnv if tau > 0.0 else 0.0)
-        cc = cc_pot * (math.sqrt(f2c) - GONZALEZ_FACTOR) + cnv * alpha_e * (1.0 - tau / k[C_TVL])
-        # the other states for the next step (UA_UpdateDiscOtherState, non-Gonzalez branch)
-        lesf = cn_prime > k[C_CN1] or cn_prime < k[C_CN2]
-        tesf = f2 < s_f2
-        vrtx = tau <= k[C_TVL] and tau > 0.0
-        kaf = ka_f * dalpha0
-        if tesf:
-            if kaf < 0.0:
-                sig1 = 2.0
-            elif not lesf:
-                sig1 = 1.0
-            elif s_f2 <= 0.7:
-                sig1 = 2.0
+    for _ in range(revolutions):
+        sub = 0
+        for n in range(1, steps + 1):
+            s = n if n < steps else 0  # a revolution's steps 1 … steps − 1, then 0 (its start)
+            a_in, u, m, cnc, ds = buf[I_A, s], buf[I_U, s], buf[I_M, s], buf[I_CNC, s], buf[I_DS, s]
+            lp = buf[I_LP, s]
+            a_f = lp * s_af + (1.0 - lp) * a_in
+            dalpha0 = a_f - alpha0
+            q = (a_f - s_af) / h * c / u
+            q_f = lp * s_qf + (1.0 - lp) * q
+            ka_f = q_f * u / c
+            kq_f = lp * s_kqf + (1.0 - lp) * (q - s_q) / h
+            t_alpha, t_q = buf[I_TA, s], buf[I_TQ, s]
+            t_f = k[C_TF0] / s_sig1
+            kpa = _lag(buf, 0, s, s_kpa, ka_f, s_kaf)
+            kpq = _lag(buf, 1, s, s_kpq, kq_f, s_kqf)
+            cn_nc = 4.0 * t_alpha * (ka_f - kpa) / m - t_q * (kq_f - kpq) / m
+            d_af = a_f - s_af
+            x1 = _lag(buf, 2, s, s_x1, k[C_A1] * d_af, 0.0)
+            x2 = _lag(buf, 3, s, s_x2, k[C_A2] * d_af, 0.0)
+            alpha_e = _wrap(a_f - alpha0) - x1 - x2
+            cn_circ = cnc * alpha_e
+            cc_pot = cn_circ * math.tan(alpha_e + alpha0)
+            cn_pot = cn_circ + cn_nc
+            dp = _lag(buf, 4, s, s_dp, cn_pot, s_cnpot)
+            cn_prime = cn_pot - dp
+            alpha_f = cn_prime / cnc + alpha0
+            fp, _ = _f_st(cn_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
+            df = _exp_eqn(ds, t_f, s_df, fp, s_fp)
+            f2 = min(max(fp - df, 0.0), 1.0)
+            fpc = _f_c(cc_t, row, alpha_f, alpha0, cnc, g0, dg, ng)
+            dfc = _lag(buf, 5, s, s_dfc, fpc, s_fpc)
+            f2c = max(fpc - dfc, 0.0)
+            _, cn_fs = _f_st(cn_t, row, alpha_e + alpha0, alpha0, cnc, g0, dg, ng)
+            cn_full = cn_nc + cnc * alpha_e * f2 + cn_fs * (1.0 - f2)
+            c_v = cn_circ * (1.0 - (0.5 + 0.5 * math.sqrt(f2)) ** 2)
+            t_v = k[C_TV0] / s_sig3
+            if s_tau > k[C_TVL] and ka_f * dalpha0 > 0.0:
+                cnv = s_cnv * math.exp(-ds / t_v)
             else:
-                sig1 = 1.75
-        else:
-            sig1 = 0.5 if not lesf else 1.0
-            if vrtx:
-                sig1 = 0.25
-            if kaf > 0.0:
-                sig1 = 0.75
-        sig3 = 1.0
-        if k[C_TVL] <= tau <= 2.0 * k[C_TVL]:
-            sig3 = 3.0 if tesf else 4.0
-        elif vrtx:
-            sig3 = 2.0 if kaf < 0.0 else 1.0
-        elif kaf < 0.0:
-            sig3 = 4.0
-        if not tesf and kq_f * dalpha0 < 0.0:
+                cnv = _exp_eqn(ds, t_v, s_cnv, c_v, s_cv)
+            cnv = max(cnv, 0.0)
+            tau = s_tau
+            cn = cn_full + (cnv if tau > 0.0 else 0.0)
+            cc = cc_pot * (math.sqrt(f2c) - GONZALEZ_FACTOR) + cnv * alpha_e * (1.0 - tau / k[C_TVL])
+            # the other states for the next step (UA_UpdateDiscOtherState, non-Gonzalez branch)
+            lesf = cn_prime > k[C_CN1] or cn_prime < k[C_CN2]
+            tesf = f2 < s_f2
+            vrtx = tau <= k[C_TVL] and tau > 0.0
+            kaf = ka_f * dalpha0
+            if tesf:
+                if kaf < 0.0:
+                    sig1 = 2.0
+                elif not lesf:
+                    sig1 = 1.0
+                elif s_f2 <= 0.7:
+                    sig1 = 2.0
+                else:
+                    sig1 = 1.75
+            else:
+                sig1 = 0.5 if not lesf else 1.0
+                if vrtx:
+                    sig1 = 0.25
+                if kaf > 0.0:
+                    sig1 = 0.75
             sig3 = 1.0
-        t_sh = 2.0 * (1.0 - f2) / k[C_STSH]
-        if tau > 0.0 or lesf:
-            tau = tau + ds
-        if tau >= k[C_TVL] + t_sh and tesf:
-            tau = 0.0
-        s_af, s_kaf, s_kqf, s_qf, s_q = a_f, ka_f, kq_f, q_f, q
-        s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot = x1, x2, kpa, kpq, dp, cn_pot
-        s_f2, s_df, s_dfc, s_fp, s_fpc = f2, df, dfc, fp, fpc
-        s_cnv, s_cv, s_tau, s_sig1, s_sig3 = cnv, c_v, tau, sig1, sig3
-        if kk % per_sample == 0:  # this revolution's samples (the last one's are kept)
-            j = s // per_sample
-            sa, ca = math.sin(a_in), math.cos(a_in)
-            out_cl[j] = cn * ca + cc * sa
-            out_cd[j] = cn * sa - cc * ca + cd0
-        if s == 0:
-            # a revolution that ends in the state the one before ended in repeats bit for bit, and so
-            # does every later one: its samples are the last revolution's
-            now = (s_af, s_kaf, s_kqf, s_qf, s_q, s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot, s_f2, s_df, s_dfc, s_fp,
-                   s_fpc, s_cnv, s_cv, s_tau, s_sig1, s_sig3)
-            if now == ended:
-                break
-            ended = now
+            if k[C_TVL] <= tau <= 2.0 * k[C_TVL]:
+                sig3 = 3.0 if tesf else 4.0
+            elif vrtx:
+                sig3 = 2.0 if kaf < 0.0 else 1.0
+            elif kaf < 0.0:
+                sig3 = 4.0
+            if not tesf and kq_f * dalpha0 < 0.0:
+                sig3 = 1.0
+            t_sh = 2.0 * (1.0 - f2) / k[C_STSH]
+            if tau > 0.0 or lesf:
+                tau = tau + ds
+            if tau >= k[C_TVL] + t_sh and tesf:
+                tau = 0.0
+            s_af, s_kaf, s_kqf, s_qf, s_q = a_f, ka_f, kq_f, q_f, q
+            s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot = x1, x2, kpa, kpq, dp, cn_pot
+            s_f2, s_df, s_dfc, s_fp, s_fpc = f2, df, dfc, fp, fpc
+            s_cnv, s_cv, s_tau, s_sig1, s_sig3 = cnv, c_v, tau, sig1, sig3
+            sub += 1
+            if sub == per_sample:  # this revolution's samples (the last one's are kept)
+                sub = 0
+                j = s // per_sample
+                sa, ca = math.sin(a_in), math.cos(a_in)
+                out_cl[j] = cn * ca + cc * sa
+                out_cd[j] = cn * sa - cc * ca + cd0
+        # a revolution that ends in the state the one before ended in repeats bit for bit, and so
+        # does every later one: its samples are the last revolution's
+        now = (s_af, s_kaf, s_kqf, s_qf, s_q, s_x1, s_x2, s_kpa, s_kpq, s_dp, s_cnpot, s_f2, s_df, s_dfc, s_fp,
+               s_fpc, s_cnv, s_cv, s_tau, s_sig1, s_sig3)
+        if now == ended:
+            break
+        ended = now
 
 
 @njit(cache=True, parallel=True)
