@@ -4,7 +4,8 @@ table is solved; the modal blades' steady tables (blade_flap_static 'modes') and
 to shear across the disk (skew_bem.shear_tables: the rigid rows and UnsteadyAero's change to them, as
 io.tables builds them for each tip-Mach slab, the slabs sharing each induction solve:
 skew_bem.reusing_inflow) are then timed alone, unless --build-only. CPU seconds count every thread;
-the 1-min load average before and after says how busy the cores were. JSON on stdout."""
+the 1-min load average before and after says how busy the cores were; `tables_sha256`, a digest of
+every table built, stays the same across a change that keeps the tables bit for bit. JSON on stdout."""
 from __future__ import annotations
 
 import json
@@ -26,6 +27,23 @@ def _timed(fn) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
+def _digest(spec) -> str:
+    """sha256 of every table the build made (each array's name, dtype, shape and bytes): a change
+    to the builder that keeps it keeps every table bit for bit."""
+    import dataclasses
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha256()
+    for f in dataclasses.fields(spec):
+        a = getattr(spec, f.name)
+        if isinstance(a, np.ndarray):
+            h.update(f"{f.name}{a.dtype}{a.shape}".encode())
+            h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
 def main(build_only: bool = False) -> dict:
     from furl_twin.io import config, tables as cfg
     from furl_twin.io.airfoil import blade_ua_parameters
@@ -36,7 +54,8 @@ def main(build_only: bool = False) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["XDG_CACHE_HOME"] = tmp
         build = _timed(lambda: spec.append(config.load_config(REPO / "config" / "swrt.yaml")))
-    out = {"config": "config/swrt.yaml", "cold_build_wall_s": round(build[0], 1), "cold_build_cpu_s": round(build[1], 1)}
+    out = {"config": "config/swrt.yaml", "cold_build_wall_s": round(build[0], 1), "cold_build_cpu_s": round(build[1], 1),
+           "tables_sha256": _digest(spec[0])}
     if not build_only:
         v = spec[0].values
         blade, options, pitch = cfg.rotor_inputs(v)
