@@ -127,7 +127,7 @@ def test_wrap_scalar_is_the_float_modulo_bit_for_bit():
     a = np.concatenate([rng.uniform(-4 * math.pi, 4 * math.pi, 20000), rng.uniform(-1e3, 1e3, 2000),
                         near - math.pi, -near - math.pi, near, -near, [-0.0, -math.pi, 1e300, -1e300],
                         [math.inf, -math.inf, math.nan]])
-    ref = np.array([(x + math.pi) % (2.0 * math.pi) - math.pi for x in a])
+    ref = np.array([(float(x) + math.pi) % (2.0 * math.pi) - math.pi for x in a])
     fast = numba.njit(wrap_scalar)
     for f in (wrap_scalar, fast):
         got = np.array([f(float(x)) for x in a])
