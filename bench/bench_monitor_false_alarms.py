@@ -2,7 +2,7 @@
 `python bench/bench_monitor_false_alarms.py [--hours 24] [--learn-s 3600] [--save-thresholds T.yaml]`.
 
 Thresholds are learned (analysis.monitor.learn) on a healthy record of seed 1 (`--learn-s` long,
-the mean wind rising from 8 to 12.5 m/s); then `--hours` healthy bags of one hour each, seeds
+the mean wind rising from 6 to 13 m/s over the whole record: the range the hours are monitored in); then `--hours` healthy bags of one hour each, seeds
 101, 102, ..., each with its own mean wind (7 to 13 m/s, so the tail furls in about half of them;
 turbulence 12 %), instrumented as analysis.monitor_synth makes them (encoder noise 0.3 deg, an
 anemometer 3 % off with 0.3 m/s noise), are written as bags and monitored. Prints one line per
@@ -59,8 +59,8 @@ def main() -> int:
             print(f"thresholds {a.thresholds}: fault CUSUM limits {th.cusum_warn:.1f}/{th.cusum_error:.1f}, residual "
                   f"CUSUM {th.residual_warn:.1f}/{th.residual_error:.1f}", flush=True)
         else:
-            s = make_turbine(spec, "healthy", duration_s=a.learn_s, seed=1, rise_start_s=0.1 * a.learn_s,
-                             rise_s=0.3 * a.learn_s)
+            s = make_turbine(spec, "healthy", duration_s=a.learn_s, seed=1, low=6.0, high=13.0, rise_start_s=0.0,
+                             rise_s=a.learn_s)
             path = write_bag(Path(d) / "learn.mcap", s)
             t0 = time.perf_counter()
             th = learn(spec, read_trace(path))

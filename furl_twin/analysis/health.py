@@ -53,6 +53,9 @@ PEAK_MARGIN = 1.5  # and a limit is at least this times the largest peak seen
 ERROR_OVER_WARN = 1.5  # and an ERROR limit at least this times its WARN limit (half a horizon more evidence at the clip)
 FURL_BANDS_DEG = (3.0, 20.0)  # the furl bands (deg) with their own learned error variance
 MIN_BAND_SAMPLES = 200  # fewer samples in a band than this and the band takes the largest variance learned
+V_FLOOR = 3.0  # m/s: the wind speed below which the direction noise's variance term (∝ 1/V²) stops growing
+BEST_S = 1.0  # s: the window of the best twin's mean square error, the fault evidence's variance floor
+SPREAD_SHARE = 0.25  # the share of the spread's square in the fault evidence's variance (the residual CUSUM's takes it whole)
 CLIP = 10.0  # a sample adds at most this (nats/s) to a CUSUM: a healthy turbulent burst stays bounded, a fault keeps adding
 DEFAULT_WARN = 20.0  # nats: CLIP × the observer's default 2 s horizon, the learned WARN limit's floor (monitor.learn)
 KAPPA = 2.0  # the residual CUSUM's allowance: Σ e₀²/2σ² averages 1 on a healthy record
@@ -84,11 +87,13 @@ def hypothesis_overrides(values: dict) -> dict[str, dict]:
 
 @dataclass
 class Thresholds:
-    """What a healthy record taught: the healthy twin's prediction error variance (rad²) of yaw and
-    furl in each furl band (FURL_BANDS_DEG: the errors of a resting tail are its encoders' noise,
-    those of a furling one its turbulent motion), the CUSUM thresholds (nats), the longest exact
-    repeat per channel (s) and the stuck limit; `bands_seen` the samples learned in each band (a
-    band the record never reached takes the largest variance learned)."""
+    """What a healthy record taught: the healthy twin's prediction error variance of yaw and furl in
+    each furl band (FURL_BANDS_DEG: the errors of a resting tail are its encoders' noise, those of a
+    furling one its turbulent motion) as sigma2 + sigma2_wind / V² (rad², rad²·m²/s², V the
+    estimated wind, at least V_FLOOR: the twin turns with the measured direction, whose noise across
+    the wind is an angle ∝ 1/V), the CUSUM thresholds (nats), the longest exact repeat per channel
+    (s) and the stuck limit; `bands_seen` the samples learned in each band (a band the record never
+    reached takes the largest variance learned). A file without sigma2_wind has none."""
 
     sigma2: list[list[float]]
     cusum_warn: float
@@ -103,6 +108,7 @@ class Thresholds:
     learned_duration_s: float = 0.0
     config: str = ""
     bands_seen: list[int] = field(default_factory=list)
+    sigma2_wind: list[list[float]] = field(default_factory=list)
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump({"furl_twin_monitor_thresholds": asdict(self)}, sort_keys=False))
@@ -126,9 +132,13 @@ class Thresholds:
               and all(isinstance(b, list) and len(b) == 2 and all(isinstance(s, (int, float)) and s > 0 for s in b)
                       for b in t.sigma2)
               and all(isinstance(x, (int, float)) and x > 0 for x in (t.cusum_warn, t.cusum_error, t.residual_warn, t.residual_error))
-              and isinstance(t.stuck_s, dict) and set(t.stuck_s) <= set(CHANNELS))
+              and isinstance(t.stuck_s, dict) and set(t.stuck_s) <= set(CHANNELS)
+              and isinstance(t.sigma2_wind, list) and len(t.sigma2_wind) in (0, len(t.sigma2))
+              and all(isinstance(b, list) and len(b) == 2 and all(isinstance(s, (int, float)) and s >= 0 for s in b)
+                      for b in t.sigma2_wind))
         if not ok:
-            raise AnalysisError(f"--thresholds {path}: sigma2 must be {len(FURL_BANDS_DEG) + 1} pairs of positive variances, the CUSUM limits "
+            raise AnalysisError(f"--thresholds {path}: sigma2 must be {len(FURL_BANDS_DEG) + 1} pairs of positive variances "
+                                "(sigma2_wind, if given, as many pairs of variances >= 0), the CUSUM limits "
                                 f"positive, stuck_s a mapping of {', '.join(CHANNELS)}")
         return t
 
@@ -206,8 +216,12 @@ class Health:
         nb = len(FURL_BANDS_DEG) + 1
         self._e0 = np.zeros((nb, 2))  # running sums of the healthy row's squared error per band (learning)
         self._e0n = np.zeros(nb, dtype=int)
+        self._fit = np.zeros((nb, 2, 4))  # and per band and channel Σx, Σx², Σy, Σxy of y = e₀² on x = 1/V²
         self._bands = np.radians(FURL_BANDS_DEG)
         self._s2 = np.asarray(thresholds.sigma2, dtype=float)
+        self._s2w = np.asarray(thresholds.sigma2_wind or np.zeros_like(self._s2), dtype=float)
+        self._bwin: deque = deque()  # the last BEST_S of the twins' squared errors (yaw, furl)
+        self._bsum = np.zeros((len(hypotheses), 2))
 
     def _raise(self, t: float, code: str, level: str, message: str) -> None:
         if self.level.get(code, OK) != level:
@@ -233,26 +247,40 @@ class Health:
         return out
 
     def update(self, t: float, dt: float, residual: np.ndarray, hyp_error: np.ndarray, furl: float,
-               spread: np.ndarray | None = None) -> None:
+               spread: np.ndarray | None = None, wind_speed: float = math.inf) -> None:
         """One sample: the residual (measured − twin, rad, rad, rad/s; NaN where not measured), the
-        hypotheses' yaw/furl prediction errors (rows in the observer's order), the estimated furl (rad)
-        and the observer's spread (yaw, furl, rad: what the wind's uncertainty makes of the prediction),
-        whose square widens the learned variance."""
+        hypotheses' yaw/furl prediction errors (rows in the observer's order), the estimated furl (rad),
+        the observer's spread (yaw, furl, rad: what the wind's uncertainty makes of the prediction),
+        whose square widens the learned variance, and the estimated wind speed (m/s)."""
         self._window(t, residual, hyp_error)
         e2 = np.nan_to_num(np.square(hyp_error))
         e2[:, np.array([self.stuck_now["yaw"], self.stuck_now["furl"]])] = 0.0
         band = int(np.searchsorted(self._bands, furl))
-        self._e0[band] += e2[self.healthy_row]
+        x = 1.0 / max(wind_speed, V_FLOOR) ** 2
+        y = e2[self.healthy_row]
+        self._e0[band] += y
         self._e0n[band] += 1
-        s2 = self._s2[band] if spread is None else self._s2[band] + np.square(spread)
-        e0 = e2[self.healthy_row] / (2.0 * s2)
+        self._fit[band] += np.stack([np.full(2, x), np.full(2, x * x), y, x * y], axis=1)
+        s2 = self._s2[band] + self._s2w[band] * x
+        d2 = np.zeros(2) if spread is None else np.square(spread)
+        e0 = y / (2.0 * (s2 + d2))
         self.g0 = max(0.0, self.g0 + min(float(e0.sum()) - KAPPA, CLIP) * dt)
         self.g0_max = max(self.g0_max, self.g0)
-        l = np.clip((e0 - e2[self.rows] / (2.0 * s2)).sum(axis=1) - self._drift, -CLIP, CLIP)
+        sf = np.maximum(s2 + SPREAD_SHARE * d2, self._best(t, e2))
+        l = np.clip(((y - e2[self.rows]) / (2.0 * sf)).sum(axis=1) - self._drift, -CLIP, CLIP)
         self.g = np.maximum(0.0, self.g + l * dt)
         self.g_max = max(self.g_max, float(self.g.max(initial=0.0)))
         self._excursions(float(self.g.max(initial=0.0)), self.g0)
         self._judge(t)
+
+    def _best(self, t: float, e2: np.ndarray) -> np.ndarray:
+        """The smallest mean square error (yaw, furl) of any twin over the last BEST_S: what none of
+        them explains (a gust that parts them all from the turbine) is no evidence for one against another."""
+        self._bwin.append((t, e2))
+        self._bsum += e2
+        while self._bwin[0][0] < t - BEST_S:
+            self._bsum -= self._bwin.popleft()[1]
+        return self._bsum.min(axis=0) / len(self._bwin)
 
     def _excursions(self, g: float, g0: float) -> None:
         """Record the peak of each excursion of the two CUSUMs (from leaving 0 to returning to it)."""
@@ -332,20 +360,39 @@ class Health:
         return ERROR if ERROR in lv else WARN if WARN in lv else OK
 
     def learned(self, source: str, duration_s: float, config: str) -> Thresholds:
-        """Thresholds from this (healthy) stream: the healthy twin's error variances per furl band and
+        """Thresholds from this (healthy) stream: the healthy twin's error variances per furl band (`_variance_fit`) and
         stuck limits twice the longest repeat; the CUSUM limits are set by the caller (monitor.learn)."""
         if not self._e0n.any():
             raise AnalysisError(f"--learn {source}: no samples to learn from")
         seen = self._e0n >= MIN_BAND_SAMPLES
         if not seen.any():
             seen = self._e0n > 0
-        v = np.maximum(self._e0 / np.maximum(self._e0n, 1)[:, None], math.radians(0.05) ** 2)
-        v[~seen] = v[seen].max(axis=0)
-        s2 = v.tolist()
+        a, b = self._variance_fit()
+        a[~seen] = a[seen].max(axis=0)
+        b[~seen] = b[seen].max(axis=0)
         longest = {c: s.longest for c, s in self.stuck.items()}
         stuck = {c: max(STUCK_MIN_S, 2.0 * v) for c, v in longest.items()}
-        return Thresholds(sigma2=s2, cusum_warn=0.0, cusum_error=0.0, residual_warn=0.0, residual_error=0.0, stuck_s=stuck, healthy_longest_repeat_s=longest, bands_seen=self._e0n.tolist(),
-                          learned_from=source, learned_duration_s=duration_s, config=config)
+        return Thresholds(sigma2=a.tolist(), sigma2_wind=b.tolist(), cusum_warn=0.0, cusum_error=0.0, residual_warn=0.0,
+                          residual_error=0.0, stuck_s=stuck, healthy_longest_repeat_s=longest,
+                          bands_seen=self._e0n.tolist(), learned_from=source, learned_duration_s=duration_s,
+                          config=config)
+
+    def _variance_fit(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per band and channel the least-squares fit e₀² ≈ a + b/V² with a, b >= 0 (the direction
+        noise's share b/V² and the rest a; where the free fit makes one negative, the other alone),
+        a at least (0.05°)²."""
+        floor = math.radians(0.05) ** 2
+        n = np.maximum(self._e0n, 1)[:, None].astype(float)
+        sx, sxx, sy, sxy = np.moveaxis(self._fit, 2, 0)
+        det = n * sxx - sx * sx
+        ok = det > 1e-12 * np.maximum(n * sxx, 1e-300)
+        b = np.where(ok, (n * sxy - sx * sy) / np.where(ok, det, 1.0), 0.0)
+        a = (sy - b * sx) / n
+        only_b = a < floor  # the intercept would be below the floor: a at the floor, b fitted to the rest
+        b = np.where(only_b, np.maximum(sxy - floor * sx, 0.0) / np.maximum(sxx, 1e-300), b)
+        b = np.maximum(b, 0.0)
+        a = np.where(b > 0.0, (sy - b * sx) / n, sy / n)
+        return np.maximum(a, floor), b
 
 
 def lorden_limit(per_day: float) -> float:

@@ -92,7 +92,7 @@ class Monitor:
     def assess(self, st: Step) -> Sample:
         """The rest of `push` for the Step `track` returned: the health detectors and the estimated loads."""
         t, dt = self._pending
-        self.health.update(t, dt, st.innovation, st.hyp_error, float(st.state[1]), st.spread)
+        self.health.update(t, dt, st.innovation, st.hyp_error, float(st.state[1]), st.spread, st.wind_speed)
         ld = self.observer.loads()
         return Sample(t=t, residual=st.innovation, state=st.state, wind_speed=st.wind_speed, wind_sigma=st.wind_sigma,
                       thrust=ld["thrust"], hinge_moment=ld["furl_moment"], level=self.health.current_level(),
