@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from furl_twin.analysis.cases import AnalysisError
-from furl_twin.analysis.health import PEAK_MARGIN, Thresholds, lorden_limit, tail_limit
+from furl_twin.analysis.health import PEAK_MARGIN, Health, Thresholds, lorden_limit, tail_limit
 from furl_twin.analysis.observer import ObserverTuning
 
 
@@ -39,11 +39,43 @@ def test_thresholds_round_trip_and_refusals(tmp_path):
     t.save(p)
     back = Thresholds.load(p)
     assert back == t
+    t.sigma2_wind = [[1e-3, 0.0]] * len(t.sigma2)
+    t.save(p)
+    assert Thresholds.load(p) == t
+    p.write_text(p.read_text().replace("sigma2_wind:", "sigma2_wind_x:").split("sigma2_wind_x:")[0])
+    assert Thresholds.load(p).sigma2_wind == []  # a file learned before sigma2_wind
     p.write_text("furl_twin_monitor_thresholds:\n  sigma2: [1, 2]\n")
     with pytest.raises(AnalysisError, match="--thresholds"):
         Thresholds.load(p)
     with pytest.raises(AnalysisError, match="cannot be read"):
         Thresholds.load(tmp_path / "none.yaml")
+
+
+def test_learned_variance_carries_the_direction_noise():
+    """Healthy yaw errors of variance a + b/V² (the twin turning with a direction noise ∝ 1/V) give
+    back a and b; a channel without the 1/V² part gets b = 0; an old file without sigma2_wind loads."""
+    rng = np.random.default_rng(7)
+    a, b, a_furl = math.radians(0.5) ** 2, math.radians(8.0) ** 2, math.radians(0.3) ** 2
+    h = Health(Thresholds.default(), ["healthy", "tail_seized"])
+    for i, v in enumerate(rng.uniform(4.0, 13.0, 40000)):
+        e = np.array([rng.normal(0.0, math.sqrt(a + b / v ** 2)), rng.normal(0.0, math.sqrt(a_furl))])
+        h.update(0.05 * (i + 1), 0.05, np.zeros(3), np.stack([e, e]), 0.0, np.zeros(2), v)
+    th = h.learned("synthetic", 2000.0, "")
+    assert th.sigma2[0][0] == pytest.approx(a, rel=0.15) and th.sigma2_wind[0][0] == pytest.approx(b, rel=0.05)
+    assert th.sigma2[0][1] == pytest.approx(a_furl, rel=0.05) and th.sigma2_wind[0][1] < 0.02 * a_furl * 16.0
+
+
+def test_fault_evidence_needs_a_twin_that_explains():
+    """Healthy twin 10° off: a hypothesis 8° off (no twin explains the moment, a gust) gains little;
+    one 0.5° off (it explains) gains at the clip."""
+    gains = []
+    for err in (8.0, 0.5):
+        h = Health(Thresholds.default(), ["healthy", "tail_seized"])
+        e = np.radians([[10.0, 10.0], [err, err]])
+        for i in range(40):
+            h.update(0.05 * (i + 1), 0.05, np.zeros(3), e, 0.0, np.zeros(2), 8.0)
+        gains.append(float(h.g[0]))
+    assert gains[0] < 3.0 and gains[1] > 15.0
 
 
 def test_observer_tuning_from_mapping():

@@ -57,7 +57,8 @@ V_FLOOR = 3.0  # m/s: the wind speed below which the direction noise's variance 
 BEST_S = 1.0  # s: the window of the best twin's mean square error, the fault evidence's variance floor
 SPREAD_SHARE = 0.25  # the share of the spread's square in the fault evidence's variance (the residual CUSUM's takes it whole)
 CLIP = 10.0  # a sample adds at most this (nats/s) to a CUSUM: a healthy turbulent burst stays bounded, a fault keeps adding
-DEFAULT_WARN = 20.0  # nats: CLIP × the observer's default 2 s horizon, the learned WARN limit's floor (monitor.learn)
+HORIZON_MARGIN = 1.1  # the learned WARN limit's floor is this times CLIP × horizon (monitor.learn): more than one horizon at the clip
+DEFAULT_WARN = 22.0  # nats: HORIZON_MARGIN × CLIP × the observer's default 2 s horizon, that floor by default
 KAPPA = 2.0  # the residual CUSUM's allowance: Σ e₀²/2σ² averages 1 on a healthy record
 
 #: the fault signatures: name -> (alarm code, message, the parameter changes of turbine values v)

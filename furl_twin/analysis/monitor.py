@@ -18,8 +18,8 @@ from typing import Any, Callable
 import numpy as np
 
 from furl_twin.analysis.cases import AnalysisError
-from furl_twin.analysis.health import CHANNELS, CLIP, ERROR_OVER_WARN, ERROR_PER_DAY, WARN_PER_DAY, Alarm, Health, Thresholds, \
-    hypothesis_overrides, tail_limit
+from furl_twin.analysis.health import CHANNELS, CLIP, ERROR_OVER_WARN, ERROR_PER_DAY, HORIZON_MARGIN, WARN_PER_DAY, Alarm, \
+    Health, Thresholds, hypothesis_overrides, tail_limit
 from furl_twin.analysis.observer import ObserverTuning, Step, TrackingObserver
 from furl_twin.analysis.trace import MeasuredTrace, finite_or_none
 from furl_twin.errors import BagError
@@ -207,9 +207,9 @@ def learn(spec: TurbineSpec, m: MeasuredTrace, tuning: ObserverTuning | None = N
     """Thresholds from a healthy record: a first pass learns the healthy twin's error variances and
     the sensors' longest repeats, a second the CUSUMs' excursion peaks with them; the WARN and ERROR
     limits are those a healthy turbine exceeds WARN_PER_DAY and ERROR_PER_DAY times a day (health.tail_limit),
-    a WARN limit at least what one horizon of evidence at the clip adds (CLIP × horizon_s: the open-loop
-    twins can part from a healthy turbine for one horizon in a gust the filter's wind lags; a fault
-    outlasts a re-synchronisation), the ERROR limit at least ERROR_OVER_WARN times the WARN one (so the
+    a WARN limit more than what one horizon of evidence at the clip adds (HORIZON_MARGIN × CLIP × horizon_s:
+    the open-loop twins can part from a healthy turbine for one horizon in a gust the filter's wind lags,
+    on top of what the CUSUM held before; a fault outlasts a re-synchronisation), the ERROR limit at least ERROR_OVER_WARN times the WARN one (so the
     two levels say different things)."""
     first = run_trace(spec, m, Thresholds.default(), tuning)
     th = first.monitor.health.learned(m.path, m.duration_s, config)
@@ -219,7 +219,7 @@ def learn(spec: TurbineSpec, m: MeasuredTrace, tuning: ObserverTuning | None = N
     peaks, d = h.excursion_peaks(), max(m.duration_s, 1.0)
     horizon = (tuning or ObserverTuning()).horizon_s
     for key, name in (("fault", "cusum"), ("residual", "residual")):
-        warn = max(tail_limit(peaks[key], d, WARN_PER_DAY), CLIP * horizon)
+        warn = max(tail_limit(peaks[key], d, WARN_PER_DAY), HORIZON_MARGIN * CLIP * horizon)
         setattr(th, f"{name}_warn", warn)
         setattr(th, f"{name}_error", max(tail_limit(peaks[key], d, ERROR_PER_DAY), ERROR_OVER_WARN * warn))
     return th
