@@ -7,11 +7,14 @@ Detectors with thresholds learned from a healthy record (`Thresholds`, `--learn`
   The stuck channel leaves the filter (the twin keeps following the others).
 - **Fault signatures.** A bank of hypotheses, each the twin with one fault's parameters
   (HYPOTHESES), runs open loop from the observer's estimate, re-synchronised every horizon.
-  Per sample, l_f = (e₀² − e_f²) / (2σ²) summed over yaw and furl, e₀ the healthy twin's and e_f
-  the hypothesis's prediction error, σ² the healthy twin's error variance learned in the band of
-  the estimated furl (FURL_BANDS_DEG): the
-  log-likelihood ratio of fault f against health. A CUSUM per hypothesis, G_f = max(0, G_f + l_f·dt)
-  (Page's test for a change to f; l_f·dt per second so the sample rate does not change it; l_f
+  Per sample, l_f = (e₀² − e_f²) / (2σ_f²) summed over yaw and furl, e₀ the healthy twin's and e_f
+  the hypothesis's prediction error: the log-likelihood ratio of fault f against health. σ² is the
+  healthy twin's error variance learned in the band of the estimated furl (FURL_BANDS_DEG) as
+  a + b/V² (the twin turns with the measured direction, whose noise is an angle ∝ 1/V) plus the
+  spread's square (what the wind's uncertainty makes of the prediction); σ_f² takes the spread at
+  SPREAD_SHARE and is at least the best twin's mean square error over BEST_S, so that what no twin
+  explains (a gust that parts them all from the turbine) is no evidence for one against another.
+  A CUSUM per hypothesis, G_f = max(0, G_f + l_f·dt) (Page's test for a change to f; l_f·dt per second so the sample rate does not change it; l_f
   clipped to ±CLIP, so that the open-loop twins' short divergences in furling turbulence add a
   bounded amount while a fault, which keeps l_f high, still adds fast), raises WARN and ERROR at
   `cusum_warn` and `cusum_error`: the limits a healthy turbine's excursions exceed WARN_PER_DAY and
