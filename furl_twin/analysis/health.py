@@ -264,7 +264,10 @@ class Health:
         y = e2[self.healthy_row]
         self._e0[band] += y
         self._e0n[band] += 1
-        self._fit[band] += np.stack([np.full(2, x), np.full(2, x * x), y, x * y], axis=1)
+        f = self._fit[band]
+        f[:, :2] += (x, x * x)
+        f[:, 2] += y
+        f[:, 3] += x * y
         s2 = self._s2[band] + self._s2w[band] * x
         d2 = np.zeros(2) if spread is None else np.square(spread)
         e0 = y / (2.0 * (s2 + d2))
