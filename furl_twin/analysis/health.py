@@ -14,8 +14,8 @@ Detectors with thresholds learned from a healthy record (`Thresholds`, `--learn`
   spread's square (what the wind's uncertainty makes of the prediction); σ_f² takes the spread at
   SPREAD_SHARE and is at least the best twin's mean square error over BEST_S, so that what no twin
   explains (a gust that parts them all from the turbine) is no evidence for one against another.
-  A CUSUM per hypothesis, G_f = max(0, G_f + l_f·dt) (Page's test for a change to f; l_f·dt per second so the sample rate does not change it; l_f
-  clipped to ±CLIP, so that the open-loop twins' short divergences in furling turbulence add a
+  A CUSUM per hypothesis, G_f = max(0, G_f + l_f·dt) (Page's test for a change to f; l_f·dt per
+  second so the sample rate does not change it; l_f clipped to ±CLIP, so that the open-loop twins' short divergences in furling turbulence add a
   bounded amount while a fault, which keeps l_f high, still adds fast), raises WARN and ERROR at
   `cusum_warn` and `cusum_error`: the limits a healthy turbine's excursions exceed WARN_PER_DAY and
   ERROR_PER_DAY times a day, from the tail of the healthy record's excursion peaks (`tail_limit`).
@@ -367,8 +367,9 @@ class Health:
         return ERROR if ERROR in lv else WARN if WARN in lv else OK
 
     def learned(self, source: str, duration_s: float, config: str) -> Thresholds:
-        """Thresholds from this (healthy) stream: the healthy twin's error variances per furl band (`_variance_fit`) and
-        stuck limits twice the longest repeat; the CUSUM limits are set by the caller (monitor.learn)."""
+        """Thresholds from this (healthy) stream: the healthy twin's error variances per furl band
+        (`_variance_fit`) and stuck limits twice the longest repeat; the CUSUM limits are set by the
+        caller (monitor.learn)."""
         if not self._e0n.any():
             raise AnalysisError(f"--learn {source}: no samples to learn from")
         seen = self._e0n >= MIN_BAND_SAMPLES
