@@ -2,9 +2,9 @@
 `python bench/bench_monitor_false_alarms.py [--hours 24] [--learn-s 3600] [--save-thresholds T.yaml]`.
 
 Thresholds are learned (analysis.monitor.learn) on a healthy record of seed 1 (`--learn-s` long,
-the mean wind rising from 6 to 13 m/s over the whole record: the range the hours are monitored in); then `--hours` healthy bags of one hour each, seeds
-101, 102, ..., each with its own mean wind (7 to 13 m/s, so the tail furls in about half of them;
-turbulence 12 %), instrumented as analysis.monitor_synth makes them (encoder noise 0.3 deg, an
+the mean wind rising from 6 to 13 m/s over the whole record: the winds the hours are monitored in);
+then `--hours` healthy bags of one hour each, seeds 101, 102, ..., each with its own mean wind
+(7 to 13 m/s, so the tail furls in about half of them; turbulence 12 %), instrumented as analysis.monitor_synth makes them (encoder noise 0.3 deg, an
 anemometer 3 % off with 0.3 m/s noise), are written as bags and monitored. Prints one line per
 hour and a JSON summary: the false alarms (incidents: an alarm raised from OK) per 24 h, the largest CUSUMs
 against the learned limits, and the monitor's speed. The target (issue 23): <= 1 false alarm per 24 h.
