@@ -18,8 +18,8 @@ The statistics: the mean wind and its direction over the record; the trend, its 
 over TREND_WINDOW_S, is the mean carried over the whole disk by the shear profile; σ of each
 component is fitted to the series' own spectrum above FIT_FROM_HZ, of the Kaimal shape
 (`fitted_sigma`): a ramp is a mean that changes, not turbulence, so a uniform record, steady or
-ramped, gives σ = 0 and the band collapses; the integral scale from the series (bounded,
-constrained.SCALE_BOUNDS) or IEC's. The fields start at the record's first wind sample, sampled
+ramped, gives σ = 0 and the band collapses; the length scales fitted to the same spectrum
+(constrained.kaimal_length, IEC's the prior) or IEC's. The fields start at the record's first wind sample, sampled
 every max(FIELD_DT_S, the median wind interval); wind gaps up to MAX_WIND_GAP_S are bridged
 linearly for the field's constraint (the twin still restarts at the replay's gaps), longer ones
 are refused: nothing is invented across them.
@@ -38,6 +38,7 @@ from furl_twin.analysis.metrics import DEFAULT_MATCH_WINDOW_S, furl_events, furl
 from furl_twin.analysis.replay import Segment, plan_segments
 from furl_twin.analysis.trace import CompareError, MeasuredTrace, finite_or_none
 from furl_twin.sim.twin import OUT_NAMES, Twin, TurbineSpec
+from furl_twin.wind.constrained import FIT_FROM_HZ
 
 MIN_MEMBERS = 2
 MAX_MEMBERS = 10_000
@@ -51,15 +52,15 @@ MIN_INTEGRAL_SCALES = 5.0
 #: the window of the mean wind (s, IEC's 10 minutes): slower changes are the mean the field is
 #: carried by over the whole disk; a shorter record's trend is its linear fit
 TREND_WINDOW_S = 600.0
-#: σ is fitted to the series' spectrum above this frequency (Hz), where a ramp or a slow change has none
-FIT_FROM_HZ = 1.0 / 60.0
 #: a σ_u below this (m/s) is a wind without turbulence (no scale to check)
 CALM_SIGMA_MPS = 0.01
 #: the field's frame interval (s): 10 Hz of turbulence, far above the yaw, furl and rotor responses
 FIELD_DT_S = 0.05
 #: grid nodes a side of each member's field over the rotor disk's square (odd: the hub on the centre
-#: node); the grid is widened by whole cells of that spacing to the yawed disk's and the fin's reach
-FIELD_POINTS = 9
+#: node); the grid is widened by whole cells of that spacing to the yawed disk's and the fin's reach.
+#: v and w are uncorrelated between nodes (IEC, TurbSim), so the disk's and the fin's v and w depend
+#: on the spacing: R / 5, FF16A's TurbSim spacing (15 nodes over 8 m, 0.571 m; the SWRT's 0.58 m)
+FIELD_POINTS = 11
 #: members whose fields are made together (bounded memory: this many fields at once)
 FIELD_BATCH = 16
 QUANTILES = (5.0, 50.0, 95.0)

@@ -22,9 +22,13 @@ is periodic over the series' span (as a TurbSim ID 8 box) and starts at the seri
 shared by every member (`field(member)`); a member's phases come from SeedSequence(seed, (member,)).
 
 Spectra (`PointStatistics`): the mean wind and each component's σ from the series itself; the
-integral scale L_u from the series (the integral of its autocorrelation up to the first zero,
-times the mean) or IEC's 8.1 Λ_1 (`spectrum="iec"`, with σ_v = 0.8 σ_u and σ_w = 0.5 σ_u);
-L_v, L_w in IEC's ratios to L_u, coherence scale L_c = L_u (both 8.1 Λ_1 in IEC).
+length scale of each measured component fitted to the series' own spectrum (`kaimal_fit`: the
+Kaimal shape's maximum likelihood over the periodogram above FIT_FROM_HZ), or IEC's 8.1 Λ_1,
+2.7 Λ_1, 0.66 Λ_1 (`spectrum="iec"`, with σ_v = 0.8 σ_u and σ_w = 0.5 σ_u); an unmeasured w takes
+IEC's ratio to L_u; the coherence scale L_c = L_u (both 8.1 Λ_1 in IEC). The autocorrelation of
+a record a few minutes long says little of L: integrated up to its first zero it gives FF16A's
+TurbSim u (L_u 196 m) 29–41 m at every node of the 125 s bag, its v (65 m) 21–47 m; the fit
+gives u 90–430 m (median 168 m), v 48–83 m (median 69 m).
 """
 from __future__ import annotations
 
@@ -47,11 +51,19 @@ IEC_SIGMA_RATIOS = (1.0, 0.8, 0.5)
 #: Bounds of an integral scale estimated from the series, as a fraction of IEC's (a short or
 #: trended series gives a wild estimate; it is held within these).
 SCALE_BOUNDS = (0.25, 4.0)
+#: the spread (a factor, one standard deviation of its logarithm) of the prior that a fitted length
+#: scale is IEC's: sites' scales differ from the standard's by about a factor 2
+SCALE_PRIOR_SPREAD = 2.0
 #: A vertical component whose std is below this (m/s) is taken as not measured.
 W_MEASURED_MPS = 1e-6
 SPECTRA = ("bag", "iec")
 #: frequencies whose coherence and Schur complement are made at once (bounded memory beside the factors)
 FACTOR_CHUNK = 256
+#: spectra are fitted to a series above FIT_FROM_HZ (Hz), where a ramp or a slow change of the mean
+#: has none (a record's trend is its mean, not turbulence); length scales below FIT_TO_HZ, where
+#: the yaw, the furl and the rotor respond (above it a sensor's noise and aliasing would lead)
+FIT_FROM_HZ = 1.0 / 60.0
+FIT_TO_HZ = 2.0
 
 
 def integral_time_s(x: np.ndarray, dt: float) -> float:
@@ -68,11 +80,40 @@ def integral_time_s(x: np.ndarray, dt: float) -> float:
     return float(np.trapezoid(r[: k + 1], dx=dt))
 
 
+def kaimal_length(x: np.ndarray, dt: float, u_mean: float, prior_m: float) -> float | None:
+    """The length scale (m) of the Kaimal spectrum most likely to give the series' periodogram
+    between FIT_FROM_HZ and FIT_TO_HZ (Whittle's likelihood: the bins independent, each exponential
+    about S(f) Δf, σ profiled out), as the posterior mode with IEC's scale `prior_m` for a
+    log-normal prior of spread SCALE_PRIOR_SPREAD, within SCALE_BOUNDS of it: a record whose
+    spectrum does not show its scale (the Kaimal knee U / (6 L) below FIT_FROM_HZ) stays near IEC's.
+    None for a series with no variance there."""
+    from scipy.optimize import minimize_scalar
+
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    f = np.fft.rfftfreq(n, dt)
+    band = (f > FIT_FROM_HZ) & (f <= FIT_TO_HZ)
+    p = np.abs(np.fft.rfft(x - x.mean()))[band] ** 2
+    f = f[band]
+    if not f.size or not np.any(p > 0.0):
+        return None
+    centre, spread = math.log(float(prior_m)), math.log(SCALE_PRIOR_SPREAD)
+
+    def nll(log_l: float) -> float:
+        shape = kaimal_spectrum(f, 1.0, math.exp(log_l), u_mean)
+        return (f.size * math.log(float(np.mean(p / shape))) + float(np.sum(np.log(shape)))
+                + 0.5 * ((log_l - centre) / spread) ** 2)
+
+    lo, hi = (centre + math.log(b) for b in SCALE_BOUNDS)
+    return math.exp(float(minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-4}).x))
+
+
 @dataclass(frozen=True)
 class PointStatistics:
     """What the spectra are made from: mean speed and heading (rad, ENU, the way the wind blows),
-    σ and length scale (m) of u, v, w, the coherence scale (m), whether w was measured, and where
-    the numbers came from (`source`: "bag" or "iec")."""
+    σ and length scale (m) of u, v, w, the coherence scale (m), whether w was measured, where
+    the numbers came from (`source`: "bag" or "iec") and the u series' own integral time (s,
+    `integral_time_s`: what the record's length is checked against)."""
 
     u_mean: float
     heading_rad: float
@@ -99,10 +140,12 @@ class PointStatistics:
         w_measured = bool(sig[2] > W_MEASURED_MPS)
         lam = turbulence_scale_m(hub_height_m)
         iec_l = lam * np.array(IEC_LENGTHS)
-        t_int = integral_time_s(box[:, 0], dt)
         if spectrum == "bag":
-            lu = float(np.clip(t_int * u_mean, SCALE_BOUNDS[0] * iec_l[0], SCALE_BOUNDS[1] * iec_l[0]))
-            lengths = lu * np.array(IEC_LENGTHS) / IEC_LENGTHS[0]
+            fitted = [kaimal_length(box[:, k], dt, u_mean, float(iec_l[k])) if k < 2 or w_measured else None
+                      for k in range(3)]
+            lu = fitted[0] if fitted[0] is not None else float(iec_l[0])
+            lengths = [lu if k == 0 else fitted[k] if fitted[k] is not None else lu * IEC_LENGTHS[k] / IEC_LENGTHS[0]
+                       for k in range(3)]
             sv = float(sig[1])
             sw = float(sig[2]) if w_measured else IEC_SIGMA_RATIOS[2] * float(sig[0])
         else:
@@ -110,7 +153,7 @@ class PointStatistics:
             sv, sw = IEC_SIGMA_RATIOS[1] * float(sig[0]), IEC_SIGMA_RATIOS[2] * float(sig[0])
         return cls(u_mean=u_mean, heading_rad=heading, sigma=(float(sig[0]), sv, sw),
                    length_m=tuple(float(x) for x in lengths), coherence_scale_m=float(lengths[0]),
-                   w_measured=w_measured, source=spectrum, integral_time_s=t_int)
+                   w_measured=w_measured, source=spectrum, integral_time_s=integral_time_s(box[:, 0], dt))
 
     def as_dict(self) -> dict:
         return {"source": self.source, "mean_mps": self.u_mean, "sigma_mps": list(self.sigma),
