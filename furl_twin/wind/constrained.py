@@ -22,13 +22,14 @@ is periodic over the series' span (as a TurbSim ID 8 box) and starts at the seri
 shared by every member (`field(member)`); a member's phases come from SeedSequence(seed, (member,)).
 
 Spectra (`PointStatistics`): the mean wind and each component's σ from the series itself; the
-length scale of each measured component fitted to the series' own spectrum (`kaimal_fit`: the
-Kaimal shape's maximum likelihood over the periodogram above FIT_FROM_HZ), or IEC's 8.1 Λ_1,
-2.7 Λ_1, 0.66 Λ_1 (`spectrum="iec"`, with σ_v = 0.8 σ_u and σ_w = 0.5 σ_u); an unmeasured w takes
-IEC's ratio to L_u; the coherence scale L_c = L_u (both 8.1 Λ_1 in IEC). The autocorrelation of
-a record a few minutes long says little of L: integrated up to its first zero it gives FF16A's
-TurbSim u (L_u 196 m) 29–41 m at every node of the 125 s bag, its v (65 m) 21–47 m; the fit
-gives u 90–430 m (median 168 m), v 48–83 m (median 69 m).
+length scale of each measured component fitted to the series' own spectrum (`kaimal_length`: the
+Kaimal shape's likelihood over the periodogram between FIT_FROM_HZ and FIT_TO_HZ, IEC's scale the
+prior), or IEC's 8.1 Λ_1, 2.7 Λ_1, 0.66 Λ_1 (`spectrum="iec"`, with σ_v = 0.8 σ_u and σ_w =
+0.5 σ_u); an unmeasured w takes IEC's ratio to L_u; the coherence scale L_c = L_u (both 8.1 Λ_1
+in IEC). A record a few minutes long does not show L in its autocorrelation: integrated up to its
+first zero, that gives FF16A's TurbSim u (L_u 196 m) 29–41 m at every node over the bag's 125 s,
+its v (65 m) 21–47 m (5–95 % over 64 nodes); the fit gives u 107–234 m (median 170 m), v 49–80 m
+(median 68 m), w 14–19 m (16 m).
 """
 from __future__ import annotations
 
@@ -48,8 +49,8 @@ from furl_twin.wind.turbulent import kaimal_spectrum
 #: IEC 61400-1 ed. 3 length scales of u, v, w in units of Λ_1, and σ_v/σ_u, σ_w/σ_u.
 IEC_LENGTHS = (8.1, 2.7, 0.66)
 IEC_SIGMA_RATIOS = (1.0, 0.8, 0.5)
-#: Bounds of an integral scale estimated from the series, as a fraction of IEC's (a short or
-#: trended series gives a wild estimate; it is held within these).
+#: Bounds of a length scale fitted to the series, as a fraction of IEC's (a short or trended
+#: series gives a wild estimate; it is held within these).
 SCALE_BOUNDS = (0.25, 4.0)
 #: the spread (a factor, one standard deviation of its logarithm) of the prior that a fitted length
 #: scale is IEC's: sites' scales differ from the standard's by about a factor 2
