@@ -164,10 +164,10 @@ def estimate_bytes(members: int, samples: int, steps: int, frames: int, nodes: i
     """Memory an ensemble plans for (bytes): the members' held linear fields (12 channels) and the
     batch's outputs (NOUT columns, written and joined: twice) over every step, their traces (3
     quantities) at the samples and their full fields (`frames` × `nodes` grid nodes, 3 components);
-    beside them the generator's Cholesky factors (frames / 2 frequencies × nodes²) and one member's
-    field in generation (3 components, real and complex)."""
+    beside them the generator's Cholesky factors (frames / 2 frequencies × nodes², single precision)
+    and one member's field in generation (3 components, real and complex)."""
     per_member = steps * (12 + 2 * len(OUT_NAMES)) + samples * 3 + frames * nodes * 3
-    return int(8 * members * per_member + 8 * ((frames // 2 + 1) * nodes ** 2 + 3 * nodes * frames * 4))
+    return int(8 * members * per_member + 4 * (frames // 2 + 1) * nodes ** 2 + 8 * 3 * nodes * frames * 4)
 
 
 def field_reach(spec: TurbineSpec) -> tuple[float, float]:

@@ -239,10 +239,11 @@ class ConstrainedGenerator:
                 a[-1] = 0.0  # a real Nyquist term: left to the measured series
         # the grid has few distinct distances: the coherence of each, then spread to the pairs
         dist, inverse = np.unique(np.round(r, 9), return_inverse=True)
-        # made FACTOR_CHUNK frequencies at a time: only the Cholesky factors of all of them are held
+        # made FACTOR_CHUNK frequencies at a time: only the Cholesky factors of all of them are held,
+        # in single precision (half the memory; a field's values to ~1e-7 of its σ)
         coh_d = iec_coherence(f, dist[None, :], st.u_mean, st.coherence_scale_m)[:, 0]
         self._c = np.empty((f.size, others.size))
-        self._chol = np.empty((f.size, others.size, others.size))
+        self._chol = np.empty((f.size, others.size, others.size), dtype=np.float32)
         for a in range(0, f.size, FACTOR_CHUNK):
             coh = coh_d[a:a + FACTOR_CHUNK][:, inverse.reshape(r.shape)]
             c = coh[:, others, self.hub]  # (chunk, n_others)
@@ -269,7 +270,11 @@ class ConstrainedGenerator:
             phases.append([self._amp[k][:, None] * np.exp(1j * rng.uniform(0.0, 2.0 * math.pi, size=(nf, nn)))
                            for k in range(3)])
         xi = np.stack([p[0][:, self._others] for p in phases], axis=2)  # (nf, others, members)
-        u = self._chol @ xi.real + 1j * (self._chol @ xi.imag) + (self._c * self._hub_coef[:, :1])[:, :, None]
+        u = np.empty(xi.shape, dtype=complex)
+        for a in range(0, nf, FACTOR_CHUNK):
+            chol, x = self._chol[a:a + FACTOR_CHUNK].astype(float), xi[a:a + FACTOR_CHUNK]
+            u[a:a + FACTOR_CHUNK] = chol @ x.real + 1j * (chol @ x.imag)
+        u += (self._c * self._hub_coef[:, :1])[:, :, None]
         out = []
         for j, (m, ph) in enumerate(zip(members, phases)):
             vel = np.empty((nt, nn, 3))
