@@ -24,6 +24,7 @@ setup(
     install_requires=[
         "numpy>=2.0",
         "scipy>=1.12",
+        "threadpoolctl>=3.5",  # one BLAS thread for the constrained fields' small factors (wind/constrained.py)
         "numba>=0.60",
         "pyyaml>=6.0",
         "zstandard>=0.22",  # MCAP chunk compression (io/bag/_mcapfile.py)

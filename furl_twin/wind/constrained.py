@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from furl_twin.errors import WindError
 from furl_twin.numbers import fmt
@@ -240,17 +241,19 @@ class ConstrainedGenerator:
         # the grid has few distinct distances: the coherence of each, then spread to the pairs
         dist, inverse = np.unique(np.round(r, 9), return_inverse=True)
         # made FACTOR_CHUNK frequencies at a time: only the Cholesky factors of all of them are held,
-        # in single precision (half the memory; a field's values to ~1e-7 of its σ)
+        # in single precision (half the memory; a field's values to ~1e-7 of its σ); one BLAS thread
+        # (OpenBLAS threads a factor above ~100 nodes: 14 × the CPU for the SWRT's 143 on a loaded machine)
         coh_d = iec_coherence(f, dist[None, :], st.u_mean, st.coherence_scale_m)[:, 0]
         self._c = np.empty((f.size, others.size))
         self._chol = np.empty((f.size, others.size, others.size), dtype=np.float32)
-        for a in range(0, f.size, FACTOR_CHUNK):
-            coh = coh_d[a:a + FACTOR_CHUNK][:, inverse.reshape(r.shape)]
-            c = coh[:, others, self.hub]  # (chunk, n_others)
-            schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
-            schur += 1e-10 * np.eye(others.size)[None]
-            self._c[a:a + FACTOR_CHUNK] = c
-            self._chol[a:a + FACTOR_CHUNK] = np.linalg.cholesky(schur)
+        with threadpool_limits(limits=1, user_api="blas"):
+            for a in range(0, f.size, FACTOR_CHUNK):
+                coh = coh_d[a:a + FACTOR_CHUNK][:, inverse.reshape(r.shape)]
+                c = coh[:, others, self.hub]  # (chunk, n_others)
+                schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
+                schur += 1e-10 * np.eye(others.size)[None]
+                self._c[a:a + FACTOR_CHUNK] = c
+                self._chol[a:a + FACTOR_CHUNK] = np.linalg.cholesky(schur)
         self._hub_coef = np.fft.rfft(box - box.mean(axis=0), axis=0)  # (nf, 3)
         self._mean = mean + box.mean(axis=0)  # (nt, 3) the mean at the hub in the box frame
         self._measured = (True, True, st.w_measured)
@@ -271,9 +274,10 @@ class ConstrainedGenerator:
                            for k in range(3)])
         xi = np.stack([p[0][:, self._others] for p in phases], axis=2)  # (nf, others, members)
         u = np.empty(xi.shape, dtype=complex)
-        for a in range(0, nf, FACTOR_CHUNK):
-            chol, x = self._chol[a:a + FACTOR_CHUNK].astype(float), xi[a:a + FACTOR_CHUNK]
-            u[a:a + FACTOR_CHUNK] = chol @ x.real + 1j * (chol @ x.imag)
+        with threadpool_limits(limits=1, user_api="blas"):  # small products: threads cost more than they give
+            for a in range(0, nf, FACTOR_CHUNK):
+                chol, x = self._chol[a:a + FACTOR_CHUNK].astype(float), xi[a:a + FACTOR_CHUNK]
+                u[a:a + FACTOR_CHUNK] = chol @ x.real + 1j * (chol @ x.imag)
         u += (self._c * self._hub_coef[:, :1])[:, :, None]
         out = []
         for j, (m, ph) in enumerate(zip(members, phases)):
