@@ -22,9 +22,14 @@ is periodic over the series' span (as a TurbSim ID 8 box) and starts at the seri
 shared by every member (`field(member)`); a member's phases come from SeedSequence(seed, (member,)).
 
 Spectra (`PointStatistics`): the mean wind and each component's σ from the series itself; the
-integral scale L_u from the series (the integral of its autocorrelation up to the first zero,
-times the mean) or IEC's 8.1 Λ_1 (`spectrum="iec"`, with σ_v = 0.8 σ_u and σ_w = 0.5 σ_u);
-L_v, L_w in IEC's ratios to L_u, coherence scale L_c = L_u (both 8.1 Λ_1 in IEC).
+length scale of each measured component fitted to the series' own spectrum (`kaimal_length`: the
+Kaimal shape's likelihood over the periodogram between FIT_FROM_HZ and FIT_TO_HZ, IEC's scale the
+prior), or IEC's 8.1 Λ_1, 2.7 Λ_1, 0.66 Λ_1 (`spectrum="iec"`, with σ_v = 0.8 σ_u and σ_w =
+0.5 σ_u); an unmeasured w takes IEC's ratio to L_u; the coherence scale L_c = L_u (both 8.1 Λ_1
+in IEC). A record a few minutes long does not show L in its autocorrelation: integrated up to its
+first zero, that gives FF16A's TurbSim u (L_u 196 m) 29–41 m at every node over the bag's 125 s,
+its v (65 m) 21–47 m (5–95 % over 64 nodes); the fit gives u 107–234 m (median 170 m), v 49–80 m
+(median 68 m), w 14–19 m (16 m).
 """
 from __future__ import annotations
 
@@ -32,6 +37,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from furl_twin.errors import WindError
 from furl_twin.numbers import fmt
@@ -44,14 +50,22 @@ from furl_twin.wind.turbulent import kaimal_spectrum
 #: IEC 61400-1 ed. 3 length scales of u, v, w in units of Λ_1, and σ_v/σ_u, σ_w/σ_u.
 IEC_LENGTHS = (8.1, 2.7, 0.66)
 IEC_SIGMA_RATIOS = (1.0, 0.8, 0.5)
-#: Bounds of an integral scale estimated from the series, as a fraction of IEC's (a short or
-#: trended series gives a wild estimate; it is held within these).
+#: Bounds of a length scale fitted to the series, as a fraction of IEC's (a short or trended
+#: series gives a wild estimate; it is held within these).
 SCALE_BOUNDS = (0.25, 4.0)
+#: the spread (a factor, one standard deviation of its logarithm) of the prior that a fitted length
+#: scale is IEC's: sites' scales differ from the standard's by about a factor 2
+SCALE_PRIOR_SPREAD = 2.0
 #: A vertical component whose std is below this (m/s) is taken as not measured.
 W_MEASURED_MPS = 1e-6
 SPECTRA = ("bag", "iec")
 #: frequencies whose coherence and Schur complement are made at once (bounded memory beside the factors)
 FACTOR_CHUNK = 256
+#: spectra are fitted to a series above FIT_FROM_HZ (Hz), where a ramp or a slow change of the mean
+#: has none (a record's trend is its mean, not turbulence); length scales below FIT_TO_HZ, where
+#: the yaw, the furl and the rotor respond (above it a sensor's noise and aliasing would lead)
+FIT_FROM_HZ = 1.0 / 60.0
+FIT_TO_HZ = 2.0
 
 
 def integral_time_s(x: np.ndarray, dt: float) -> float:
@@ -68,11 +82,40 @@ def integral_time_s(x: np.ndarray, dt: float) -> float:
     return float(np.trapezoid(r[: k + 1], dx=dt))
 
 
+def kaimal_length(x: np.ndarray, dt: float, u_mean: float, prior_m: float) -> float | None:
+    """The length scale (m) of the Kaimal spectrum most likely to give the series' periodogram
+    between FIT_FROM_HZ and FIT_TO_HZ (Whittle's likelihood: the bins independent, each exponential
+    about S(f) Δf, σ profiled out), as the posterior mode with IEC's scale `prior_m` for a
+    log-normal prior of spread SCALE_PRIOR_SPREAD, within SCALE_BOUNDS of it: a record whose
+    spectrum does not show its scale (the Kaimal knee U / (6 L) below FIT_FROM_HZ) stays near IEC's.
+    None for a series with no variance there."""
+    from scipy.optimize import minimize_scalar
+
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    f = np.fft.rfftfreq(n, dt)
+    band = (f > FIT_FROM_HZ) & (f <= FIT_TO_HZ)
+    p = np.abs(np.fft.rfft(x - x.mean()))[band] ** 2
+    f = f[band]
+    if not f.size or not np.any(p > 0.0):
+        return None
+    centre, spread = math.log(float(prior_m)), math.log(SCALE_PRIOR_SPREAD)
+
+    def nll(log_l: float) -> float:
+        shape = kaimal_spectrum(f, 1.0, math.exp(log_l), u_mean)
+        return (f.size * math.log(float(np.mean(p / shape))) + float(np.sum(np.log(shape)))
+                + 0.5 * ((log_l - centre) / spread) ** 2)
+
+    lo, hi = (centre + math.log(b) for b in SCALE_BOUNDS)
+    return math.exp(float(minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-4}).x))
+
+
 @dataclass(frozen=True)
 class PointStatistics:
     """What the spectra are made from: mean speed and heading (rad, ENU, the way the wind blows),
-    σ and length scale (m) of u, v, w, the coherence scale (m), whether w was measured, and where
-    the numbers came from (`source`: "bag" or "iec")."""
+    σ and length scale (m) of u, v, w, the coherence scale (m), whether w was measured, where
+    the numbers came from (`source`: "bag" or "iec") and the u series' own integral time (s,
+    `integral_time_s`: what the record's length is checked against)."""
 
     u_mean: float
     heading_rad: float
@@ -99,10 +142,12 @@ class PointStatistics:
         w_measured = bool(sig[2] > W_MEASURED_MPS)
         lam = turbulence_scale_m(hub_height_m)
         iec_l = lam * np.array(IEC_LENGTHS)
-        t_int = integral_time_s(box[:, 0], dt)
         if spectrum == "bag":
-            lu = float(np.clip(t_int * u_mean, SCALE_BOUNDS[0] * iec_l[0], SCALE_BOUNDS[1] * iec_l[0]))
-            lengths = lu * np.array(IEC_LENGTHS) / IEC_LENGTHS[0]
+            fitted = [kaimal_length(box[:, k], dt, u_mean, float(iec_l[k])) if k < 2 or w_measured else None
+                      for k in range(3)]
+            lu = fitted[0] if fitted[0] is not None else float(iec_l[0])
+            lengths = [lu if k == 0 else fitted[k] if fitted[k] is not None else lu * IEC_LENGTHS[k] / IEC_LENGTHS[0]
+                       for k in range(3)]
             sv = float(sig[1])
             sw = float(sig[2]) if w_measured else IEC_SIGMA_RATIOS[2] * float(sig[0])
         else:
@@ -110,7 +155,7 @@ class PointStatistics:
             sv, sw = IEC_SIGMA_RATIOS[1] * float(sig[0]), IEC_SIGMA_RATIOS[2] * float(sig[0])
         return cls(u_mean=u_mean, heading_rad=heading, sigma=(float(sig[0]), sv, sw),
                    length_m=tuple(float(x) for x in lengths), coherence_scale_m=float(lengths[0]),
-                   w_measured=w_measured, source=spectrum, integral_time_s=t_int)
+                   w_measured=w_measured, source=spectrum, integral_time_s=integral_time_s(box[:, 0], dt))
 
     def as_dict(self) -> dict:
         return {"source": self.source, "mean_mps": self.u_mean, "sigma_mps": list(self.sigma),
@@ -195,17 +240,20 @@ class ConstrainedGenerator:
                 a[-1] = 0.0  # a real Nyquist term: left to the measured series
         # the grid has few distinct distances: the coherence of each, then spread to the pairs
         dist, inverse = np.unique(np.round(r, 9), return_inverse=True)
-        # made FACTOR_CHUNK frequencies at a time: only the Cholesky factors of all of them are held
+        # made FACTOR_CHUNK frequencies at a time: only the Cholesky factors of all of them are held,
+        # in single precision (half the memory; a field's values to ~1e-7 of its σ); one BLAS thread
+        # (OpenBLAS threads a factor above ~100 nodes: 14 × the CPU for the SWRT's 143 on a loaded machine)
         coh_d = iec_coherence(f, dist[None, :], st.u_mean, st.coherence_scale_m)[:, 0]
         self._c = np.empty((f.size, others.size))
-        self._chol = np.empty((f.size, others.size, others.size))
-        for a in range(0, f.size, FACTOR_CHUNK):
-            coh = coh_d[a:a + FACTOR_CHUNK][:, inverse.reshape(r.shape)]
-            c = coh[:, others, self.hub]  # (chunk, n_others)
-            schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
-            schur += 1e-10 * np.eye(others.size)[None]
-            self._c[a:a + FACTOR_CHUNK] = c
-            self._chol[a:a + FACTOR_CHUNK] = np.linalg.cholesky(schur)
+        self._chol = np.empty((f.size, others.size, others.size), dtype=np.float32)
+        with threadpool_limits(limits=1, user_api="blas"):
+            for a in range(0, f.size, FACTOR_CHUNK):
+                coh = coh_d[a:a + FACTOR_CHUNK][:, inverse.reshape(r.shape)]
+                c = coh[:, others, self.hub]  # (chunk, n_others)
+                schur = coh[:, others[:, None], others[None, :]] - c[:, :, None] * c[:, None, :]
+                schur += 1e-10 * np.eye(others.size)[None]
+                self._c[a:a + FACTOR_CHUNK] = c
+                self._chol[a:a + FACTOR_CHUNK] = np.linalg.cholesky(schur)
         self._hub_coef = np.fft.rfft(box - box.mean(axis=0), axis=0)  # (nf, 3)
         self._mean = mean + box.mean(axis=0)  # (nt, 3) the mean at the hub in the box frame
         self._measured = (True, True, st.w_measured)
@@ -225,7 +273,12 @@ class ConstrainedGenerator:
             phases.append([self._amp[k][:, None] * np.exp(1j * rng.uniform(0.0, 2.0 * math.pi, size=(nf, nn)))
                            for k in range(3)])
         xi = np.stack([p[0][:, self._others] for p in phases], axis=2)  # (nf, others, members)
-        u = self._chol @ xi.real + 1j * (self._chol @ xi.imag) + (self._c * self._hub_coef[:, :1])[:, :, None]
+        u = np.empty(xi.shape, dtype=complex)
+        with threadpool_limits(limits=1, user_api="blas"):  # small products: threads cost more than they give
+            for a in range(0, nf, FACTOR_CHUNK):
+                chol, x = self._chol[a:a + FACTOR_CHUNK].astype(float), xi[a:a + FACTOR_CHUNK]
+                u[a:a + FACTOR_CHUNK] = chol @ x.real + 1j * (chol @ x.imag)
+        u += (self._c * self._hub_coef[:, :1])[:, :, None]
         out = []
         for j, (m, ph) in enumerate(zip(members, phases)):
             vel = np.empty((nt, nn, 3))
