@@ -51,6 +51,18 @@ def test_a_constrained_field_passes_through_the_point_series_and_varies_elsewher
     assert st.w_measured and st.sigma[0] == pytest.approx(np.std(vel @ [math.cos(st.heading_rad), math.sin(st.heading_rad), 0]), rel=0.05)
 
 
+@pytest.mark.parametrize("n", [19, 50, 120])
+def test_the_band_is_a_90_percent_prediction_interval_for_any_member_count(n):
+    """One more draw of the members' distribution falls inside the 5-95 % band 90 % of the time from
+    19 members up (numpy's default quantiles would give 0.80 at 19 and 0.866 at 50)."""
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal((n + 1, 100_000))
+    b = E.Band.of(x[:n])
+    inside = float(((x[n] >= b.lo) & (x[n] <= b.hi)).mean())
+    assert abs(inside - 0.90) < 0.006, inside
+    assert np.allclose(b.median, np.median(x[:n], axis=0))
+
+
 def test_a_uniform_series_gives_identical_members():
     t = np.arange(0.0, 40.0, 0.05)
     vel = np.column_stack([np.full(t.size, 9.0), np.full(t.size, 2.0), np.zeros(t.size)])

@@ -64,6 +64,11 @@ FIELD_POINTS = 11
 #: members whose fields are made together (bounded memory: this many fields at once)
 FIELD_BATCH = 16
 QUANTILES = (5.0, 50.0, 95.0)
+#: the band's quantiles as a prediction interval: rank p (N + 1) of the N members sorted (numpy's
+#: "weibull"), so that one more draw of the members' distribution falls inside the 5-95 % band with
+#: probability 0.90 from 19 members up (fewer: the band is the members' extremes, (N - 1) / (N + 1));
+#: numpy's default, rank 1 + p (N - 1), gives 0.866 at 50 members
+BAND_METHOD = "weibull"
 #: furled: the tail more than this above its lower stop (deg)
 FURLED_MARGIN_DEG = 2.0
 RPM = 30.0 / math.pi
@@ -83,6 +88,11 @@ class Band:
     lo: np.ndarray
     median: np.ndarray
     hi: np.ndarray
+
+    @classmethod
+    def of(cls, members: np.ndarray) -> "Band":
+        """The band of members × samples: each sample's 5 %, median and 95 % (BAND_METHOD)."""
+        return cls(*np.percentile(members, QUANTILES, axis=0, method=BAND_METHOD))
 
 
 @dataclass
@@ -369,8 +379,7 @@ def ensemble(m: MeasuredTrace, spec: TurbineSpec, members: int, *, executor=None
     measured = {"yaw": yaw_u[idx], "furl": m.furl[idx], "rotor_speed": m.rotor_speed[idx]}
     bands = {}
     for q in _COL:
-        lo, med, hi = np.percentile(runs[q], QUANTILES, axis=0)
-        bands[q] = Band(lo, med, hi)
+        bands[q] = Band.of(runs[q])
     on, off = furl_thresholds(spec.values, furl_on_deg, furl_off_deg)
     summary: dict[str, Any] = {"members": n, "seed": int(seed), "band": "5-95 %",
                                "model_uncertainty": model_prior.describe(spec.values, model_uncertainty),
