@@ -1,8 +1,7 @@
 """`furl-twin monitor` on the SWRT (config/swrt.yaml: the rotor speed a DOF of the filter, the skewed-BEM
 rotor, the generator table), on bags of the SWRT twin made here with faults injected part-way: healthy
-bags of other seeds raise nothing, a lost fin is named within 30 s of the first wind that furls the tail,
-the rotor-speed residual is the pick-up's noise and tells a stuck pick-up. (A locked tail is not named
-in time on the SWRT: docs/monitor.md, "Not met".)
+bags of other seeds raise nothing, a lost fin and a locked tail are named within 30 s of the first wind
+that furls the tail, the rotor-speed residual is the pick-up's noise and tells a stuck pick-up.
 
 The SWRT's tables come from the suite's table cache (test/conftest.py's XDG_CACHE_HOME, filled by
 `furl-twin compile` in setup), as every SWRT test takes them; the CLI's processes inherit it."""
@@ -35,14 +34,16 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def bags(tmp_path_factory, swrt_spec):
-    """A healthy SWRT of seed 1 (400 s, learning); 150 s of healthy ones of seeds 2 and 3, of a fin lost at
-    40 s (seeds 2, 3) and of a rotor-speed pick-up stuck at 40 s (seed 2); thresholds learned by the CLI."""
+    """A healthy SWRT of seed 1 (400 s, learning); 150 s of healthy ones of seeds 2 and 3, of a fin lost and
+    of a tail locked at 40 s (seeds 2, 3) and of a rotor-speed pick-up stuck at 40 s (seed 2); thresholds
+    learned by the CLI."""
     d = tmp_path_factory.mktemp("monitor_swrt")
     made = {}
     s = make_turbine(swrt_spec, "healthy", duration_s=400.0, seed=1, **WIND)
     made["learn"] = (write_bag(d / "learn.mcap", s), s)
     for name, fault, seed in (("healthy", "healthy", 2), ("healthy3", "healthy", 3), ("fin_lost", "fin_lost", 2),
-                              ("fin_lost3", "fin_lost", 3), ("rotor_sensor_stuck", "rotor_sensor_stuck", 2)):
+                              ("fin_lost3", "fin_lost", 3), ("tail_locked", "tail_locked", 2),
+                              ("tail_locked3", "tail_locked", 3), ("rotor_sensor_stuck", "rotor_sensor_stuck", 2)):
         s = make_turbine(swrt_spec, fault, duration_s=150.0, seed=seed, **WIND)
         made[name] = (write_bag(d / f"{name}.mcap", s), s)
     th = d / "thresholds.yaml"
@@ -66,11 +67,12 @@ def test_healthy_swrt_raises_nothing(bags, name):
     assert out["alarms"] == [] and out["level"] == "OK"
 
 
-@pytest.mark.parametrize("name", ["fin_lost", "fin_lost3"])
-def test_swrt_fin_loss_named_in_time(bags, name):
-    """The fin lost at 40 s: the first alarm after it, FIN_DAMAGED named and an ERROR within 30 s of the
-    furling wind (before it: a finless SWRT yaws out of the wind at once), no other cause named."""
-    code = "FIN_DAMAGED"
+@pytest.mark.parametrize(("name", "code"), [("fin_lost", "FIN_DAMAGED"), ("fin_lost3", "FIN_DAMAGED"),
+                                            ("tail_locked", "TAIL_SEIZED"), ("tail_locked3", "TAIL_SEIZED")])
+def test_swrt_fault_named_in_time(bags, name, code):
+    """The fin lost or the tail locked at 40 s: the first alarm after it, the fault's cause named and an
+    ERROR within 30 s of the furling wind (a finless SWRT yaws out of the wind at once, before it; a
+    locked tail departs from the twin when the wind would furl it), no other cause named."""
     out, s = _monitor(bags, name)
     raised = [a for a in out["alarms"] if a["level"] != "OK"]
     assert raised, f"{name}: no alarm"

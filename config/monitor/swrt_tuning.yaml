@@ -4,3 +4,7 @@
 # speed in about 0.3 s), a weaker tie than a fixed-TSR rotor's: with the default 1 m/s the anemometer pulls
 # the wind estimate to its own calibration error, and the healthy twin's yaw follows that wind, not the rotor's.
 sigma_anemometer: 3.0  # [m/s]
+# The seized-tail signature's hinge dry friction: the default 20 N·m is nothing to the SWRT's tail moments (kN·m),
+# and its twin furls almost as the healthy one does; 2 kN·m holds its tail on the stop in the 12-22 m/s winds
+# of the monitor's bench and tests (docs/monitor.md, "The SWRT").
+seized_furl_coulomb: 2000.0  # [N·m]

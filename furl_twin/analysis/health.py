@@ -19,8 +19,9 @@ Detectors with thresholds learned from a healthy record (`Thresholds`, `--learn`
   bounded amount while a fault, which keeps l_f high, still adds fast), raises WARN and ERROR at
   `cusum_warn` and `cusum_error`: the limits a healthy turbine's excursions exceed WARN_PER_DAY and
   ERROR_PER_DAY times a day, from the tail of the healthy record's excursion peaks (`tail_limit`).
-  The cause is the hypothesis with the smallest mean square error over the last WINDOW_S, provided
-  it explains the errors (below EXPLAINED × the healthy twin's); else MODEL_MISMATCH,
+  The cause is the hypothesis whose CUSUM leads (the likeliest since the change), provided it explains
+  the errors (its mean square error over the last WINDOW_S below EXPLAINED × the healthy twin's: the
+  offset twin, fitted to the errors, often has the smallest, and is no likelier for it); else MODEL_MISMATCH,
   a departure of no known signature (a sensor offset is one). A named cause stands until the alarm
   clears (G below half the WARN limit); a mismatch gives way to a named cause once one explains it.
 - **Residual CUSUM.** G₀ = max(0, G₀ + min(Σ e₀²/2σ² − KAPPA, CLIP)·dt) grows while the healthy twin's errors
@@ -84,9 +85,13 @@ MISMATCH = ("MODEL_MISMATCH", "measured yaw/furl depart from the twin with no kn
             "a changed turbine or an unmodelled wind)")
 
 
-def hypothesis_overrides(values: dict) -> dict[str, dict]:
-    """The observer's hypothesis rows: the healthy twin first, then each fault of HYPOTHESES."""
-    return {"healthy": {}, **{name: h[2](values) for name, h in HYPOTHESES.items()}}
+def hypothesis_overrides(values: dict, seized_furl_coulomb: float | None = None) -> dict[str, dict]:
+    """The observer's hypothesis rows: the healthy twin first, then each fault of HYPOTHESES; the
+    seized tail's dry friction `seized_furl_coulomb` (N·m) when given (ObserverTuning's: a turbine's own)."""
+    rows = {"healthy": {}, **{name: h[2](values) for name, h in HYPOTHESES.items()}}
+    if seized_furl_coulomb is not None:
+        rows["tail_seized"]["furl_coulomb"] = seized_furl_coulomb
+    return rows
 
 
 @dataclass
@@ -312,7 +317,7 @@ class Health:
                 self._raise(t, active, OK, f"{active} cleared: the healthy twin explains the measurements again")
             return
         mse = self._hsq / max(self._hn, 1)
-        best = int(np.argmin(mse[self.rows])) if self.hyp else -1
+        best = k  # the CUSUM leader, the likeliest fault since the change
         explained = g > th.cusum_warn and mse[self.rows[best]] < EXPLAINED * mse[self.healthy_row]
         if explained:
             code, message = HYPOTHESES[self.hyp[best]][:2]

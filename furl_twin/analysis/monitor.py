@@ -51,7 +51,7 @@ class Monitor:
     def __init__(self, spec: TurbineSpec, thresholds: Thresholds | None = None, tuning: ObserverTuning | None = None):
         self.spec = spec
         self.thresholds = thresholds or Thresholds.default()
-        hyp = hypothesis_overrides(spec.values)
+        hyp = hypothesis_overrides(spec.values, (tuning or ObserverTuning()).seized_furl_coulomb)
         self.observer = TrackingObserver(spec, tuning, hypotheses=hyp)
         self.health = Health(self.thresholds, list(hyp))
         self.t_last = math.nan

@@ -17,11 +17,14 @@ import numpy as np
 
 from furl_twin.sim.twin import Twin, TurbineSpec
 
-#: the faults, as the parameter changes of a turbine of values v (a stuck sensor freezes a reading instead)
+#: the faults, as the parameter changes of a turbine of values v (a stuck sensor freezes a reading instead);
+#: a locked tail is held between its lower stop and an upper one 0.5° above it, the upper one the lower's spring
+#: and damper (the SWRT's up-stop spring, 1000 N·m/rad, would let its tail furl to half the healthy furl)
 FAULTS = {
     "healthy": lambda v: {},
     "hinge_friction": lambda v: {"furl_coulomb": 20.0 * v["furl_coulomb"], "furl_viscous": 20.0 * v["furl_viscous"]},
-    "tail_locked": lambda v: {"furl_upper_deg": v["furl_lower_deg"] + 0.5},
+    "tail_locked": lambda v: {"furl_upper_deg": v["furl_lower_deg"] + 0.5, "furl_upper_damper_deg": v["furl_lower_deg"] + 0.5,
+                              "k_upper": v["k_lower"], "c_upper": v["c_lower"]},
     "fin_damaged": lambda v: {"vane_area": 0.5 * v["vane_area"]},
     "fin_lost": lambda v: {"vane_area": FIN_LOST_AREA},
     "yaw_friction": lambda v: {"yaw_viscous": 10.0 * v["yaw_viscous"], "yaw_coulomb": 10.0 * v["yaw_coulomb"]},

@@ -33,6 +33,9 @@ Tuning (`ObserverTuning`, every value in SI):
   seconds, so V can follow the gusts that furl the tail;
 - `sigma_shear` (1/s), the shear's prior, and `q_shear` ((1/s)²/s), its random walk: 0.1 1/s in
   about 10 s (a site's shear changes with the weather and the wind's meandering, not the gusts).
+- `seized_furl_coulomb` (N·m): the seized-tail signature's hinge dry friction (health.HYPOTHESES;
+  default 20 × the turbine's, at least 20 N·m): a tail whose hinge moments are kN·m (the SWRT's)
+  needs one that holds it on its stop.
 
 Besides the filter's own rows, the batch carries `hypotheses` (named parameter overrides, the
 furl held: `LOCKED`, or sensors reading an offset: `OFFSET`): copies of the twin that run open
@@ -80,6 +83,7 @@ class ObserverTuning:
     sigma_shear: float = 0.2
     q_shear: float = 1e-3
     horizon_s: float = 2.0
+    seized_furl_coulomb: float | None = None
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any] | None) -> "ObserverTuning":
