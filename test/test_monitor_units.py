@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from furl_twin.analysis.cases import AnalysisError
-from furl_twin.analysis.health import PEAK_MARGIN, Health, Thresholds, lorden_limit, tail_limit
+from furl_twin.analysis.health import PEAK_MARGIN, Health, Thresholds, hypothesis_overrides, lorden_limit, tail_limit
 from furl_twin.analysis.observer import ObserverTuning
 
 
@@ -84,3 +84,24 @@ def test_observer_tuning_from_mapping():
         ObserverTuning.from_mapping({"q_gust": 1.0})
     with pytest.raises(AnalysisError, match="positive"):
         ObserverTuning.from_mapping({"sigma_yaw": -1.0})
+
+
+def test_cause_is_the_leading_cusum():
+    """Healthy twin 3° off, the seized twin 0.5° off and the offset twin 0.3° (fitted to the errors, so
+    smaller, but with its allowance its CUSUM trails): the cause named is the seized tail's."""
+    h = Health(Thresholds.default(), ["healthy", "tail_seized", "sensor_offset"])
+    e = np.radians([[3.0, 3.0], [0.5, 0.5], [0.3, 0.3]])
+    for i in range(80):
+        h.update(0.05 * (i + 1), 0.05, np.zeros(3), e, 0.0, np.zeros(2), 8.0)
+    assert h.g[0] > h.g[1] > Thresholds.default().cusum_warn
+    assert {a.code for a in h.alarms} == {"TAIL_SEIZED"}
+
+
+def test_seized_friction_from_the_tuning():
+    """The seized-tail signature's dry friction: 20 × the turbine's (at least 20 N·m), or the tuning's."""
+    v = {"furl_coulomb": 0.0, "furl_viscous": 10.0, "vane_area": 1.0, "yaw_viscous": 0.0, "yaw_coulomb": 0.0}
+    assert hypothesis_overrides(v)["tail_seized"] == {"furl_coulomb": 20.0, "furl_viscous": 200.0}
+    tuning = ObserverTuning.from_mapping({"seized_furl_coulomb": 2000.0})
+    rows = hypothesis_overrides(v, tuning.seized_furl_coulomb)
+    assert rows["tail_seized"] == {"furl_coulomb": 2000.0, "furl_viscous": 200.0} and rows["fin_damaged"] == {"vane_area": 0.6}
+    assert ObserverTuning().seized_furl_coulomb is None
