@@ -5,6 +5,6 @@
 # the wind estimate to its own calibration error, and the healthy twin's yaw follows that wind, not the rotor's.
 sigma_anemometer: 3.0  # [m/s]
 # The seized-tail signature's hinge dry friction: the default 20 N·m is nothing to the SWRT's tail moments (kN·m),
-# and its twin furls almost as the healthy one does; 2 kN·m holds its tail on the stop in the 12-22 m/s winds
-# of the monitor's bench and tests (docs/monitor.md, "The SWRT").
-seized_furl_coulomb: 2000.0  # [N·m]
+# and its twin furls almost as the healthy one does; 1 kN·m holds its tail on the stop in the 12-22 m/s winds
+# of the monitor's bench and tests (0.5-2 kN·m name the same causes; docs/monitor.md, "The SWRT").
+seized_furl_coulomb: 1000.0  # [N·m]
