@@ -43,7 +43,8 @@ def add_arguments(p) -> None:
     p.add_argument("--tuning", metavar="TUNING.yaml",
                    help="the observer's noise levels: a YAML mapping of sigma_yaw, sigma_furl (rad), sigma_rotor (-), "
                         "sigma_anemometer (m/s), q_yaw_acc, q_furl_acc ((rad/s2)2 s), q_wind ((m/s)2/s), spread_mps (m/s), "
-                        "sigma_shear (1/s), q_shear ((1/s)2/s), horizon_s (s); "
+                        "sigma_shear (1/s), q_shear ((1/s)2/s), horizon_s (s), seized_furl_coulomb (N m, the "
+                        "seized-tail signature's hinge friction); "
                         "those not given keep their defaults (docs/monitor.md)")
     p.add_argument("--learn", metavar="HEALTHY", help="learn thresholds from this healthy bag (write them with -o)")
     p.add_argument("-o", "--output", metavar="T.yaml", help="where --learn writes the thresholds")
