@@ -59,6 +59,11 @@ def _open_reader(path: Path, shown: Path) -> Any:
     return reader
 
 
+def _duration(t) -> dict[str, int]:
+    """A rosbags QoS duration as rosbag2 writes it: {sec, nsec}."""
+    return {"sec": int(t.sec), "nsec": int(t.nsec)}
+
+
 class Bag:
     """An open bag; get one from :func:`open_bag` and close it (or use ``with``)."""
 
@@ -200,9 +205,9 @@ class Bag:
                 for q in getattr(c.ext, "offered_qos_profiles", None) or ():
                     out.append({"history": q.history.name.lower(), "depth": q.depth,
                                 "reliability": q.reliability.name.lower(), "durability": q.durability.name.lower(),
-                                "deadline": q.deadline._asdict(), "lifespan": q.lifespan._asdict(),
+                                "deadline": _duration(q.deadline), "lifespan": _duration(q.lifespan),
                                 "liveliness": q.liveliness.name.lower(),
-                                "liveliness_lease_duration": q.liveliness_lease_duration._asdict(),
+                                "liveliness_lease_duration": _duration(q.liveliness_lease_duration),
                                 "avoid_ros_namespace_conventions": q.avoid_ros_namespace_conventions})
         return qos.normalize(out) if out else []
 
