@@ -5,10 +5,9 @@ its files, span and topics (cf. `ros2 bag info`); `play BAG`: its messages publi
 recorded timing (cf. `ros2 bag play`; furl_twin.ros.bag_player)."""
 from __future__ import annotations
 
-import sys
-
 import argparse
 import math
+import sys
 
 from furl_twin.cli.common import print_json
 

@@ -258,18 +258,12 @@ def describe(offer: Mapping[str, Any]) -> str:
 
 # ------------------------------------------------------------------ --qos-profile-overrides-path
 #: The policies and values ``ros2 bag play --qos-profile-overrides-path`` reads (rclpy's short keys,
-#: any case), less ``unknown``, which no publisher can be created with.
-_OVERRIDE_POLICIES = {
-    "history": ("system_default", "keep_last", "keep_all"),
-    "reliability": ("system_default", "reliable", "best_effort", "best_available"),
-    "durability": ("system_default", "transient_local", "volatile", "best_available"),
-    "liveliness": ("system_default", "automatic", "manual_by_topic", "best_available"),
-}
+#: any case), less ``unknown``, which no publisher can be created with, and the deprecated ``manual_by_node``.
+_OVERRIDE_POLICIES = {k: tuple(v for v in values if v not in ("unknown", "manual_by_node"))
+                      for k, values in _POLICIES.items()}
 _OVERRIDE_KEYS = tuple(_ORDER)
 #: rmw's default profile, which an override's unnamed policies take (as rclpy's QoSProfile does).
-_RMW_DEFAULT = {"history": "keep_last", "depth": 10, "reliability": "reliable", "durability": "volatile",
-                "deadline": dict(UNSPECIFIED), "lifespan": dict(UNSPECIFIED), "liveliness": "system_default",
-                "liveliness_lease_duration": dict(UNSPECIFIED), "avoid_ros_namespace_conventions": False}
+_RMW_DEFAULT = Qos(depth=10)
 
 
 def _override_duration(where: str, value: Any) -> dict[str, int]:
@@ -294,7 +288,7 @@ def override(where: str, policies: Any) -> dict[str, Any]:
     needs a depth); an empty or null duration is unspecified, and a duration names both sec and nsec."""
     if not isinstance(policies, Mapping) or not policies:
         raise ConfigError(f"{where}: expected a mapping of QoS policies ({', '.join(_OVERRIDE_KEYS)})")
-    out = {k: dict(v) if isinstance(v, dict) else v for k, v in _RMW_DEFAULT.items()}
+    out = default_offer(_RMW_DEFAULT)
     for key, value in policies.items():
         at = f"{where}: {key}"
         if key in _OVERRIDE_POLICIES:
