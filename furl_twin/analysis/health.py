@@ -223,8 +223,7 @@ class Health:
         self._hsq = np.zeros(len(hypotheses))
         self._hn = 0
         nb = len(FURL_BANDS_DEG) + 1
-        self._e0 = np.zeros((nb, 2))  # running sums of the healthy row's squared error per band (learning)
-        self._e0n = np.zeros(nb, dtype=int)
+        self._e0n = np.zeros(nb, dtype=int)  # the healthy row's samples per band (learning)
         self._fit = np.zeros((nb, 2, 4))  # and per band and channel Σx, Σx², Σy, Σxy of y = e₀² on x = 1/V²
         self._bands = np.radians(FURL_BANDS_DEG)
         self._s2 = np.asarray(thresholds.sigma2, dtype=float)
@@ -267,7 +266,6 @@ class Health:
         band = int(np.searchsorted(self._bands, furl))
         x = 1.0 / max(wind_speed, V_FLOOR) ** 2
         y = e2[self.healthy_row]
-        self._e0[band] += y
         self._e0n[band] += 1
         f = self._fit[band]
         f[:, :2] += (x, x * x)
